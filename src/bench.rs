@@ -1,0 +1,98 @@
+//! `vibrobed bench`: particle-steps per second for the settled and the shaken Mixture A bed
+//! (no gas) at several sizes. A bed of N particles is Mixture A in a container N/1000 times
+//! as wide, so its depth and physics stay those of the paper's case.
+
+use crate::layout::Particle;
+use crate::model::Model;
+use crate::rng::Rng;
+use crate::scenario::Scenario;
+use crate::sim::Simulation;
+use std::time::Instant;
+
+pub const MIXTURE_A: &str = include_str!("../scenarios/mixture-a.toml");
+
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    pub backend: &'static str,
+    pub n: u32,
+    pub shaken: bool,
+    pub steps: u64,
+    pub seconds: f64,
+    pub particle_steps_per_second: f64,
+}
+
+/// Mixture A scaled to `n` particles, gas off.
+pub fn mixture_a(n: u32, shaken: bool) -> Model {
+    let mut s = Scenario::from_toml(MIXTURE_A).expect("the bundled scenario parses");
+    s.container.width *= n as f64 / s.particles.count as f64;
+    s.particles.count = n;
+    s.gas.enabled = false;
+    if !shaken {
+        s.vibration.gamma = Some(0.0);
+        s.vibration.amplitude = None;
+    }
+    s.validate().expect("the scaled bundled scenario is valid");
+    Model::new(&s)
+}
+
+/// A packed start: rows of a triangular lattice from the base up with a 2 % gap, species in
+/// random order, so that a bed of any size needs only a short settling.
+pub fn packed_fill(model: &Model) -> Vec<Particle> {
+    let s = &model.scenario;
+    let d = model.d_max() * 1.02;
+    let w = s.container.width;
+    let per_row = ((w - d) / d).floor() as usize;
+    let mut species: Vec<u32> = Vec::new();
+    for (k, &c) in model.counts.iter().enumerate() {
+        species.extend(std::iter::repeat_n(k as u32, c as usize));
+    }
+    Rng::new(s.seed).shuffle(&mut species);
+    species
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let (row, col) = (i / per_row, i % per_row);
+            let x = d / 2.0 + col as f64 * d + if row % 2 == 1 { d / 2.0 } else { 0.0 };
+            let z = d / 2.0 + row as f64 * d * 0.866;
+            Particle {
+                pos: [x as f32, z as f32],
+                radius: (s.species[k as usize].diameter / 2.0) as f32,
+                species: k,
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
+/// Times one bed on the CPU backend: warm up, then measure.
+pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
+    let model = mixture_a(n, shaken);
+    let particles = packed_fill(&model);
+    let mut sim = Simulation::cpu(model, particles);
+    let warm = ((budget / n as f64) as u64).max(200);
+    sim.advance(warm).expect("the bench bed runs");
+    let steps = ((budget / n as f64) as u64).max(100);
+    let t0 = Instant::now();
+    sim.advance(steps).expect("the bench bed runs");
+    let seconds = t0.elapsed().as_secs_f64();
+    BenchResult {
+        backend: "cpu",
+        n,
+        shaken,
+        steps,
+        seconds,
+        particle_steps_per_second: (n as u64 * steps) as f64 / seconds,
+    }
+}
+
+pub fn format_result(r: &BenchResult) -> String {
+    format!(
+        "{:<4} N = {:>7}  {:<8} {:>7} steps in {:>7.3} s  {:>10.3e} particle-steps/s",
+        r.backend,
+        r.n,
+        if r.shaken { "shaken" } else { "settled" },
+        r.steps,
+        r.seconds,
+        r.particle_steps_per_second
+    )
+}

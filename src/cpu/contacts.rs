@@ -1,0 +1,285 @@
+//! Contacts pass: for each particle, gather the forces and torques of its particle–particle
+//! and particle–wall contacts (SPEC §2), carrying each contact's tangential spring from the
+//! previous step's history slots. Mirror of `shaders/contacts.wgsl`.
+//!
+//! Conventions (x–z plane, rotation about y): for a contact with unit normal n pointing from
+//! the partner to this particle, the tangent is t = (n_z, −n_x); a particle spinning at ω
+//! moves its contact point by −Rω along t. The normal force may turn attractive at the end
+//! of a damped contact (no clipping): that keeps the restitution at the analytic
+//! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
+
+use super::count::cell_coords;
+use super::PAR_THRESHOLD;
+use crate::layout::{
+    Force, Frame, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
+};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// The result of one contact seen from one side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    /// Normal force along n, N (positive pushes this particle away from the partner).
+    pub f_n: f32,
+    /// Tangential force along t, N.
+    pub f_t: f32,
+    /// Rolling-resistance torque, N·m.
+    pub torque_roll: f32,
+    /// The tangential spring after this step, m.
+    pub delta_t: f32,
+}
+
+/// What the contact law needs of one contact, seen from this particle.
+pub struct ContactGeometry {
+    /// Overlap δ_N, m (> 0).
+    pub delta_n: f32,
+    /// Unit normal from the partner to this particle.
+    pub n: [f32; 2],
+    /// Relative velocity of the centres, v_i − v_j, m/s.
+    pub v_rel: [f32; 2],
+    /// R_i ω_i + R_j ω_j, m/s.
+    pub spin: f32,
+    /// ω_i − ω_j, rad/s (rolling).
+    pub omega_rel: f32,
+    /// R_i R_j/(R_i + R_j) (R_i for a wall), m.
+    pub r_eff: f32,
+    /// I_i I_j/(I_i + I_j) (I_i for a wall), kg·m².
+    pub i_eff: f32,
+}
+
+/// The linear spring–dashpot law with tangential history and gross sliding.
+#[inline]
+pub fn contact_law(
+    law: &Law,
+    c_n: f32,
+    c_t: f32,
+    g: &ContactGeometry,
+    delta_t_old: f32,
+    dt: f32,
+) -> ContactForce {
+    let [nx, nz] = g.n;
+    // normal component
+    let v_n = g.v_rel[0] * nx + g.v_rel[1] * nz;
+    let f_ne = law.k_n * g.delta_n;
+    let f_n = f_ne - c_n * v_n - law.cohesion;
+    // tangential spring, integrated over the contact's life
+    let v_t = g.v_rel[0] * nz - g.v_rel[1] * nx - g.spin;
+    let mut delta_t = delta_t_old + v_t * dt;
+    let delta_t_max = law.delta_r * g.delta_n;
+    let f_t = if delta_t.abs() > delta_t_max {
+        // gross sliding: the spring stops growing, friction μF_NE opposes the slip
+        delta_t = delta_t_max.copysign(delta_t);
+        -(law.mu * f_ne).copysign(delta_t)
+    } else {
+        -law.k_t * delta_t - c_t * v_t
+    };
+    // rolling resistance, never reversing the relative rolling within one step
+    let torque_roll = if law.mu_roll > 0.0 && g.omega_rel != 0.0 {
+        let m = (law.mu_roll * g.r_eff * f_ne).min(g.i_eff * g.omega_rel.abs() / dt);
+        -m.copysign(g.omega_rel)
+    } else {
+        0.0
+    };
+    ContactForce {
+        f_n,
+        f_t,
+        torque_roll,
+        delta_t,
+    }
+}
+
+/// Closest point to `p` on the segment a–b.
+#[inline]
+pub fn closest_on_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let ap = [p[0] - a[0], p[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let s = if len2 > 0.0 {
+        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    [a[0] + s * ab[0], a[1] + s * ab[1]]
+}
+
+/// The previous step's tangential spring with `partner`, or 0 for a new contact.
+#[inline]
+fn history(slots: &[Slot], partner: u32) -> f32 {
+    for s in slots {
+        if s.partner == partner {
+            return s.delta_t;
+        }
+        if s.partner == EMPTY {
+            break;
+        }
+    }
+    0.0
+}
+
+/// Gathers everything acting on particle `i`. Returns the force and the number of contacts
+/// (which may exceed [`MAX_SLOTS`]; only the first `MAX_SLOTS` are kept in `out`).
+#[allow(clippy::too_many_arguments)]
+pub fn contacts_one(
+    p: &Params,
+    frame: &Frame,
+    walls: &[Wall],
+    particles: &[Particle],
+    cell_start: &[u32],
+    sorted: &[u32],
+    slots_in: &[Slot],
+    i: usize,
+    out: &mut [Slot],
+) -> (Force, u32) {
+    let me = particles[i];
+    let sp = me.species as usize;
+    let mi = p.species[sp];
+    let old = &slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
+    let dt = p.delta_t;
+    let mut force = Force::default();
+    let mut n_contacts = 0u32;
+    let mut keep = |partner: u32, delta_t: f32, n_contacts: &mut u32| {
+        if (*n_contacts as usize) < MAX_SLOTS {
+            out[*n_contacts as usize] = Slot { partner, delta_t };
+        }
+        *n_contacts += 1;
+    };
+    let apply = |force: &mut Force, n: [f32; 2], c: &ContactForce| {
+        let t = [n[1], -n[0]];
+        force.force[0] += c.f_n * n[0] + c.f_t * t[0];
+        force.force[1] += c.f_n * n[1] + c.f_t * t[1];
+        force.torque += -me.radius * c.f_t + c.torque_roll;
+    };
+
+    // particle–particle, over the 3 × 3 cells around this one
+    let (cx, cz) = cell_coords(p, frame, me.pos);
+    let x0 = cx.saturating_sub(1);
+    let x1 = (cx + 1).min(p.grid_nx - 1);
+    let z0 = cz.saturating_sub(1);
+    let z1 = (cz + 1).min(p.grid_nz - 1);
+    for gz in z0..=z1 {
+        let row = (gz * p.grid_nx) as usize;
+        let (from, to) = (
+            cell_start[row + x0 as usize] as usize,
+            cell_start[row + x1 as usize + 1] as usize,
+        );
+        for &j in &sorted[from..to] {
+            let j = j as usize;
+            if j == i {
+                continue;
+            }
+            let other = particles[j];
+            let d = [me.pos[0] - other.pos[0], me.pos[1] - other.pos[1]];
+            let dist2 = d[0] * d[0] + d[1] * d[1];
+            let r_sum = me.radius + other.radius;
+            if dist2 >= r_sum * r_sum || dist2 == 0.0 {
+                continue;
+            }
+            let dist = dist2.sqrt();
+            let n = [d[0] / dist, d[1] / dist];
+            let so = other.species as usize;
+            let mj = p.species[so];
+            let g = ContactGeometry {
+                delta_n: r_sum - dist,
+                n,
+                v_rel: [me.vel[0] - other.vel[0], me.vel[1] - other.vel[1]],
+                spin: me.radius * me.omega + other.radius * other.omega,
+                omega_rel: me.omega - other.omega,
+                r_eff: me.radius * other.radius / r_sum,
+                i_eff: mi.inertia * mj.inertia / (mi.inertia + mj.inertia),
+            };
+            let pair = sp * MAX_SPECIES + so;
+            let c = contact_law(
+                &p.particle,
+                p.c_n_pp[pair],
+                p.c_t_pp[pair],
+                &g,
+                history(old, j as u32),
+                dt,
+            );
+            apply(&mut force, n, &c);
+            keep(j as u32, c.delta_t, &mut n_contacts);
+        }
+    }
+
+    // particle–wall, in the container frame
+    let pc = [me.pos[0], me.pos[1] - frame.base_z];
+    for (w, wall) in walls.iter().enumerate() {
+        let q = closest_on_segment(pc, wall.a, wall.b);
+        let d = [pc[0] - q[0], pc[1] - q[1]];
+        let dist2 = d[0] * d[0] + d[1] * d[1];
+        if dist2 >= me.radius * me.radius || dist2 == 0.0 {
+            continue;
+        }
+        let dist = dist2.sqrt();
+        let n = [d[0] / dist, d[1] / dist];
+        let g = ContactGeometry {
+            delta_n: me.radius - dist,
+            n,
+            v_rel: [me.vel[0], me.vel[1] - frame.base_vz],
+            spin: me.radius * me.omega,
+            omega_rel: me.omega,
+            r_eff: me.radius,
+            i_eff: mi.inertia,
+        };
+        let id = WALL_ID + w as u32;
+        let c = contact_law(
+            &p.wall,
+            p.c_n_pw[sp],
+            p.c_t_pw[sp],
+            &g,
+            history(old, id),
+            dt,
+        );
+        apply(&mut force, n, &c);
+        if w == 0 {
+            force.base_fz += c.f_n * n[1] - c.f_t * n[0];
+        }
+        keep(id, c.delta_t, &mut n_contacts);
+    }
+    for s in out.iter_mut().skip(n_contacts as usize) {
+        *s = Slot::default();
+    }
+    (force, n_contacts)
+}
+
+/// The pass: every particle, in parallel, each writing only its own force and slots.
+#[allow(clippy::too_many_arguments)]
+pub fn contacts(
+    p: &Params,
+    frame: &Frame,
+    walls: &[Wall],
+    particles: &[Particle],
+    cell_start: &[u32],
+    sorted: &[u32],
+    slots_in: &[Slot],
+    slots_out: &mut [Slot],
+    forces: &mut [Force],
+    overflow: &[AtomicU32; 2],
+) {
+    let one = |i: usize, f: &mut Force, out: &mut [Slot]| {
+        let (force, n) = contacts_one(
+            p, frame, walls, particles, cell_start, sorted, slots_in, i, out,
+        );
+        *f = force;
+        if n as usize > MAX_SLOTS {
+            overflow[0].fetch_max(n, Ordering::Relaxed);
+            overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+        }
+    };
+    if forces.len() < PAR_THRESHOLD {
+        for (i, (f, out)) in forces
+            .iter_mut()
+            .zip(slots_out.chunks_mut(MAX_SLOTS))
+            .enumerate()
+        {
+            one(i, f, out);
+        }
+    } else {
+        forces
+            .par_iter_mut()
+            .zip(slots_out.par_chunks_mut(MAX_SLOTS))
+            .with_min_len(256)
+            .enumerate()
+            .for_each(|(i, (f, out))| one(i, f, out));
+    }
+}

@@ -1,0 +1,35 @@
+//! Count pass: the cell of each particle, and how many particles each cell holds.
+//! Mirror of `shaders/count.wgsl`.
+
+use super::for_each_mut;
+use crate::layout::{Frame, Params, Particle};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Cell of a lab-frame position in the grid fixed to the container; positions outside the
+/// grid fall into its edge cells.
+#[inline]
+pub fn cell_coords(p: &Params, frame: &Frame, pos: [f32; 2]) -> (u32, u32) {
+    let cx = (pos[0] / p.cell[0]).floor();
+    let cz = ((pos[1] - frame.base_z) / p.cell[1]).floor();
+    let cx = cx.clamp(0.0, (p.grid_nx - 1) as f32) as u32;
+    let cz = cz.clamp(0.0, (p.grid_nz - 1) as f32) as u32;
+    (cx, cz)
+}
+
+/// Counts must be zero on entry (the host clears them, as it clears the GPU buffer).
+pub fn count(
+    p: &Params,
+    frame: &Frame,
+    particles: &[Particle],
+    cell_of: &mut [u32],
+    cell_count: &[AtomicU32],
+) {
+    for c in cell_count {
+        c.store(0, Ordering::Relaxed);
+    }
+    for_each_mut(cell_of, |i, cell| {
+        let (cx, cz) = cell_coords(p, frame, particles[i].pos);
+        *cell = cz * p.grid_nx + cx;
+        cell_count[*cell as usize].fetch_add(1, Ordering::Relaxed);
+    });
+}

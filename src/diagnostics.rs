@@ -1,0 +1,189 @@
+//! Figures measured on a state: energies, bed height, species heights, segregation index.
+//! All sums run in particle order in f64, so they are the same for any thread count.
+
+use crate::layout::{Force, Particle};
+use crate::model::Model;
+
+/// Root-mean-square speed of the centres, m/s.
+pub fn rms_speed(particles: &[Particle]) -> f64 {
+    if particles.is_empty() {
+        return 0.0;
+    }
+    let s: f64 = particles
+        .iter()
+        .map(|p| (p.vel[0] as f64).powi(2) + (p.vel[1] as f64).powi(2))
+        .sum();
+    (s / particles.len() as f64).sqrt()
+}
+
+/// Translational plus rotational kinetic energy, J.
+pub fn kinetic_energy(model: &Model, particles: &[Particle]) -> f64 {
+    particles
+        .iter()
+        .map(|p| {
+            let s = model.params.species[p.species as usize];
+            let v2 = (p.vel[0] as f64).powi(2) + (p.vel[1] as f64).powi(2);
+            0.5 * s.mass as f64 * v2 + 0.5 * s.inertia as f64 * (p.omega as f64).powi(2)
+        })
+        .sum()
+}
+
+/// One row of `series.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeriesRow {
+    /// Time since the end of settling, s.
+    pub t: f64,
+    /// Base displacement, m.
+    pub base_z: f64,
+    /// Kinetic energy, J.
+    pub kinetic_energy: f64,
+    /// Bed height above the base: twice the mean centre height, m.
+    pub bed_height: f64,
+    /// Mean centre height above the base per species, m.
+    pub species_z: Vec<f64>,
+    /// Δ = (z̄_heavy − z̄_light)/H_bed (positive: heavy on top).
+    pub segregation_index: f64,
+    /// Vertical force of the base on the bed, N.
+    pub base_force: f64,
+    /// Tracer centre (x, z above the base), m; NaN when there is no tracer.
+    pub tracer: [f64; 2],
+}
+
+pub fn series_row(
+    model: &Model,
+    t: f64,
+    base_z: f64,
+    particles: &[Particle],
+    forces: &[Force],
+) -> SeriesRow {
+    let ns = model.scenario.species.len();
+    let mut sum = vec![0.0; ns];
+    let mut count = vec![0usize; ns];
+    let mut all = 0.0;
+    for p in particles {
+        let z = p.pos[1] as f64 - base_z;
+        sum[p.species as usize] += z;
+        count[p.species as usize] += 1;
+        all += z;
+    }
+    let bed_height = if particles.is_empty() {
+        0.0
+    } else {
+        2.0 * all / particles.len() as f64
+    };
+    let species_z: Vec<f64> = sum
+        .iter()
+        .zip(&count)
+        .map(|(&s, &c)| if c > 0 { s / c as f64 } else { f64::NAN })
+        .collect();
+    let (heavy, light) = (
+        model.scenario.densest_species(),
+        model.scenario.lightest_species(),
+    );
+    let segregation_index = if heavy != light && bed_height > 0.0 {
+        (species_z[heavy] - species_z[light]) / bed_height
+    } else {
+        0.0
+    };
+    let tracer = match (&model.scenario.tracer, particles.first()) {
+        (Some(_), Some(p)) => [p.pos[0] as f64, p.pos[1] as f64 - base_z],
+        _ => [f64::NAN, f64::NAN],
+    };
+    SeriesRow {
+        t,
+        base_z,
+        kinetic_energy: kinetic_energy(model, particles),
+        bed_height,
+        species_z,
+        segregation_index,
+        base_force: forces.iter().map(|f| f.base_fz as f64).sum(),
+        tracer,
+    }
+}
+
+/// Largest overlap between two particles, m (an O(N) grid search).
+pub fn max_overlap(particles: &[Particle]) -> f64 {
+    let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
+    if particles.is_empty() || r_max == 0.0 {
+        return 0.0;
+    }
+    let cell = 2.0 * r_max;
+    let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> =
+        std::collections::HashMap::new();
+    let key = |p: &Particle| {
+        (
+            (p.pos[0] as f64 / cell).floor() as i64,
+            (p.pos[1] as f64 / cell).floor() as i64,
+        )
+    };
+    for (i, p) in particles.iter().enumerate() {
+        map.entry(key(p)).or_default().push(i);
+    }
+    let mut worst: f64 = 0.0;
+    for (i, p) in particles.iter().enumerate() {
+        let (cx, cz) = key(p);
+        for dx in -1..=1 {
+            for dz in -1..=1 {
+                if let Some(v) = map.get(&(cx + dx, cz + dz)) {
+                    for &j in v {
+                        if j <= i {
+                            continue;
+                        }
+                        let q = &particles[j];
+                        let d = ((p.pos[0] as f64 - q.pos[0] as f64).powi(2)
+                            + (p.pos[1] as f64 - q.pos[1] as f64).powi(2))
+                        .sqrt();
+                        worst = worst.max(p.radius as f64 + q.radius as f64 - d);
+                    }
+                }
+            }
+        }
+    }
+    worst
+}
+
+/// Fraction of the window [x0, x1] × [z0, z1] covered by particles, measured on a sample
+/// grid of `res` points per largest diameter.
+pub fn area_fraction(
+    particles: &[Particle],
+    x0: f64,
+    x1: f64,
+    z0: f64,
+    z1: f64,
+    res: usize,
+) -> f64 {
+    let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
+    let h = 2.0 * r_max / res as f64;
+    let cell = 2.0 * r_max;
+    let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> =
+        std::collections::HashMap::new();
+    for (i, p) in particles.iter().enumerate() {
+        map.entry((
+            (p.pos[0] as f64 / cell).floor() as i64,
+            (p.pos[1] as f64 / cell).floor() as i64,
+        ))
+        .or_default()
+        .push(i);
+    }
+    let (nx, nz) = (((x1 - x0) / h) as usize, ((z1 - z0) / h) as usize);
+    let mut covered = 0usize;
+    for a in 0..nx {
+        for b in 0..nz {
+            let (x, z) = (x0 + (a as f64 + 0.5) * h, z0 + (b as f64 + 0.5) * h);
+            let (cx, cz) = ((x / cell).floor() as i64, (z / cell).floor() as i64);
+            let hit = (-1..=1).any(|dx| {
+                (-1..=1).any(|dz| {
+                    map.get(&(cx + dx, cz + dz)).is_some_and(|v| {
+                        v.iter().any(|&j| {
+                            let q = &particles[j];
+                            (x - q.pos[0] as f64).powi(2) + (z - q.pos[1] as f64).powi(2)
+                                < (q.radius as f64).powi(2)
+                        })
+                    })
+                })
+            });
+            covered += hit as usize;
+        }
+    }
+    covered as f64 / (nx * nz).max(1) as f64
+}

@@ -1,0 +1,17 @@
+//! vibrobed: a DEM simulator of vertically vibrated particle beds (after Habib et al. 2014).
+//!
+//! The step is a list of passes ([`passes::STEP`]); the CPU reference path ([`cpu`]) runs
+//! each pass in the shape its WGSL shader takes.
+
+pub mod bench;
+pub mod cpu;
+pub mod diagnostics;
+pub mod fill;
+pub mod layout;
+pub mod model;
+pub mod output;
+pub mod passes;
+pub mod rng;
+pub mod run;
+pub mod scenario;
+pub mod sim;

@@ -1,0 +1,300 @@
+//! Derived parameters: everything a run computes from its scenario before the first step.
+
+use crate::layout::{Law, Params, SpeciesConst, Wall, MAX_SPECIES};
+use crate::scenario::{ContactLaw, Integrator, Scenario, C_MAX};
+use std::f64::consts::PI;
+
+/// Standard gravity used throughout (the seed's 9.8 m/s²).
+pub const G: f64 = 9.8;
+/// Default factor c of Δt = c·√(m_min/K_max).
+pub const C_DEFAULT: f64 = 0.1;
+
+/// A scenario with its derived quantities.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub scenario: Scenario,
+    /// Angular frequency ω = 2πf, rad/s.
+    pub omega: f64,
+    /// Amplitude A, m.
+    pub amplitude: f64,
+    /// Γ = Aω²/g.
+    pub gamma: f64,
+    /// Particles per species.
+    pub counts: Vec<u32>,
+    /// Particle mass per species, kg.
+    pub masses: Vec<f64>,
+    /// Δt, s.
+    pub delta_t: f64,
+    /// The stability limit on Δt, s.
+    pub delta_t_limit: f64,
+    pub walls: Vec<Wall>,
+    pub params: Params,
+}
+
+impl Model {
+    /// Builds the model of a scenario that has passed [`Scenario::validate`].
+    pub fn new(scenario: &Scenario) -> Model {
+        let s = scenario.clone();
+        let omega = 2.0 * PI * s.vibration.frequency;
+        let (amplitude, gamma) = match (s.vibration.amplitude, s.vibration.gamma) {
+            (Some(a), _) => (a, a * omega * omega / G),
+            (None, Some(g)) => (g * G / (omega * omega), g),
+            (None, None) => (0.0, 0.0),
+        };
+        let counts = s.species_counts();
+        let masses: Vec<f64> = (0..s.species.len()).map(|k| s.mass(k)).collect();
+        let delta_t_limit = C_MAX * s.time_scale();
+        let delta_t = s
+            .time
+            .delta_t
+            .unwrap_or_else(|| s.time.c.unwrap_or(C_DEFAULT) * s.time_scale());
+
+        let (w, h) = (s.container.width as f32, s.container.height as f32);
+        let mut walls = vec![
+            Wall {
+                a: [0.0, 0.0],
+                b: [w, 0.0],
+            },
+            Wall {
+                a: [0.0, 0.0],
+                b: [0.0, h],
+            },
+            Wall {
+                a: [w, 0.0],
+                b: [w, h],
+            },
+        ];
+        if s.container.lid {
+            walls.push(Wall {
+                a: [0.0, h],
+                b: [w, h],
+            });
+        }
+        for seg in &s.container.segments {
+            walls.push(Wall {
+                a: [seg.x0 as f32, seg.z0 as f32],
+                b: [seg.x1 as f32, seg.z1 as f32],
+            });
+        }
+
+        let d_max = s.species.iter().map(|x| x.diameter).fold(0.0, f64::max);
+        let grid_nx = ((s.container.width / d_max).floor() as u32).max(1);
+        let grid_nz = ((s.container.height / d_max).floor() as u32).max(1);
+
+        let mut species = [SpeciesConst::default(); MAX_SPECIES];
+        for (k, sp) in s.species.iter().enumerate().take(MAX_SPECIES) {
+            let r = sp.diameter / 2.0;
+            species[k] = SpeciesConst {
+                mass: masses[k] as f32,
+                inertia: (0.4 * masses[k] * r * r) as f32,
+                radius: r as f32,
+                _pad: 0.0,
+            };
+        }
+        let mut params = Params {
+            n_particles: s.particles.count,
+            n_walls: walls.len() as u32,
+            grid_nx,
+            grid_nz,
+            cell: [
+                (s.container.width / grid_nx as f64) as f32,
+                (s.container.height / grid_nz as f64) as f32,
+            ],
+            delta_t: delta_t as f32,
+            gravity: G as f32,
+            integrator: match s.time.integrator {
+                Integrator::SymplecticEuler => 0,
+                Integrator::ExplicitEuler => 1,
+            },
+            n_species: s.species.len() as u32,
+            _pad: [0; 2],
+            particle: law(&s.contact.particle),
+            wall: law(&s.contact.wall),
+            species,
+            c_n_pp: [0.0; MAX_SPECIES * MAX_SPECIES],
+            c_t_pp: [0.0; MAX_SPECIES * MAX_SPECIES],
+            c_n_pw: [0.0; MAX_SPECIES],
+            c_t_pw: [0.0; MAX_SPECIES],
+        };
+        let (gp, gw) = (s.contact.particle.gamma(), s.contact.wall.gamma());
+        for a in 0..s.species.len().min(MAX_SPECIES) {
+            for b in 0..s.species.len().min(MAX_SPECIES) {
+                let m_ij = masses[a] * masses[b] / (masses[a] + masses[b]);
+                params.c_n_pp[a * MAX_SPECIES + b] =
+                    (2.0 * gp * (m_ij * s.contact.particle.k_n).sqrt()) as f32;
+                params.c_t_pp[a * MAX_SPECIES + b] =
+                    (2.0 * gp * (m_ij * s.contact.particle.k_t).sqrt()) as f32;
+            }
+            params.c_n_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_n).sqrt()) as f32;
+            params.c_t_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_t).sqrt()) as f32;
+        }
+        Model {
+            scenario: s,
+            omega,
+            amplitude,
+            gamma,
+            counts,
+            masses,
+            delta_t,
+            delta_t_limit,
+            walls,
+            params,
+        }
+    }
+
+    /// Base displacement and velocity at simulated time t (s) after settling.
+    pub fn base(&self, t: f64) -> (f64, f64) {
+        let t0 = self.scenario.vibration.start;
+        if t <= t0 {
+            return (0.0, 0.0);
+        }
+        let phase = self.omega * (t - t0);
+        (
+            self.amplitude * phase.sin(),
+            self.amplitude * self.omega * phase.cos(),
+        )
+    }
+
+    /// Steps per simulated second.
+    pub fn steps_per_second(&self) -> f64 {
+        1.0 / self.delta_t
+    }
+
+    /// Largest particle diameter, m.
+    pub fn d_max(&self) -> f64 {
+        self.scenario
+            .species
+            .iter()
+            .map(|x| x.diameter)
+            .fold(0.0, f64::max)
+    }
+
+    /// Total particle mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.counts
+            .iter()
+            .zip(&self.masses)
+            .map(|(&n, &m)| n as f64 * m)
+            .sum()
+    }
+
+    /// Human-readable derived quantities (`vibrobed check`).
+    pub fn report(&self) -> String {
+        let s = &self.scenario;
+        let mut out = String::new();
+        let mut line = |k: &str, v: String| out.push_str(&format!("{k:<34} {v}\n"));
+        line(
+            "container (width × height)",
+            format!(
+                "{} m × {} m, lid: {}",
+                s.container.width, s.container.height, s.container.lid
+            ),
+        );
+        line(
+            "walls",
+            format!(
+                "{} (base, sides{}, {} extra segments)",
+                self.walls.len(),
+                if s.container.lid { ", lid" } else { "" },
+                s.container.segments.len()
+            ),
+        );
+        line("frequency f", format!("{} Hz", s.vibration.frequency));
+        line("angular frequency ω", format!("{:.4} rad/s", self.omega));
+        line("amplitude A", format!("{:.4e} m", self.amplitude));
+        line("Γ = Aω²/g", format!("{:.4}", self.gamma));
+        line("particles", format!("{}", s.particles.count));
+        for (k, sp) in s.species.iter().enumerate() {
+            line(
+                &format!("  species {}", sp.name),
+                format!(
+                    "{} particles, d = {:e} m, ρ = {} kg/m³, m = {:.4e} kg",
+                    self.counts[k], sp.diameter, sp.density, self.masses[k]
+                ),
+            );
+        }
+        let mut t_c_min = f64::INFINITY;
+        for a in 0..s.species.len() {
+            for b in a..s.species.len() {
+                let m_ij = self.masses[a] * self.masses[b] / (self.masses[a] + self.masses[b]);
+                let t_c = s.contact.particle.contact_time(m_ij);
+                t_c_min = t_c_min.min(t_c);
+                line(
+                    &format!("  m_ij {}–{}", s.species[a].name, s.species[b].name),
+                    format!("{:.4e} kg, contact time {:.4e} s", m_ij, t_c),
+                );
+            }
+            let t_c = s.contact.wall.contact_time(self.masses[a]);
+            t_c_min = t_c_min.min(t_c);
+            line(
+                &format!("  m_ij {}–wall", s.species[a].name),
+                format!("{:.4e} kg, contact time {:.4e} s", self.masses[a], t_c),
+            );
+        }
+        line(
+            "damping ratio γ (particle, wall)",
+            format!(
+                "{:.5}, {:.5}",
+                s.contact.particle.gamma(),
+                s.contact.wall.gamma()
+            ),
+        );
+        line(
+            "δ_R (particle, wall)",
+            format!(
+                "{:.4}, {:.4}",
+                s.contact.particle.delta_r(),
+                s.contact.wall.delta_r()
+            ),
+        );
+        line("shortest contact time", format!("{:.4e} s", t_c_min));
+        line(
+            "time step Δt",
+            format!(
+                "{:.4e} s ({:.1} steps per contact)",
+                self.delta_t,
+                t_c_min / self.delta_t
+            ),
+        );
+        line(
+            "stability limit on Δt",
+            format!("{:.4e} s", self.delta_t_limit),
+        );
+        line(
+            "steps per simulated second",
+            format!("{:.0}", self.steps_per_second()),
+        );
+        line(
+            "steps for the run",
+            format!("{:.0}", (s.time.duration / self.delta_t).ceil()),
+        );
+        line(
+            "cell grid",
+            format!(
+                "{} × {} cells of {:.4e} m × {:.4e} m",
+                self.params.grid_nx, self.params.grid_nz, self.params.cell[0], self.params.cell[1]
+            ),
+        );
+        line(
+            "gas",
+            if s.gas.enabled {
+                "on".into()
+            } else {
+                "off (vacuum)".into()
+            },
+        );
+        out
+    }
+}
+
+fn law(l: &ContactLaw) -> Law {
+    Law {
+        k_n: l.k_n as f32,
+        k_t: l.k_t as f32,
+        mu: l.friction as f32,
+        delta_r: l.delta_r() as f32,
+        mu_roll: l.rolling_friction as f32,
+        cohesion: l.cohesion as f32,
+        _pad: [0.0; 2],
+    }
+}

@@ -1,0 +1,160 @@
+//! Output files: `run.json`, `series.csv` and `snapshots/` (format in README.md).
+
+use crate::diagnostics::SeriesRow;
+use crate::layout::Particle;
+use crate::model::Model;
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// `series.csv`, appended row by row and flushed at each row.
+pub struct SeriesWriter {
+    out: BufWriter<File>,
+}
+
+impl SeriesWriter {
+    pub fn create(path: &Path, model: &Model) -> std::io::Result<SeriesWriter> {
+        let mut out = BufWriter::new(File::create(path)?);
+        let mut header = String::from("t,base_z,kinetic_energy,bed_height");
+        for s in &model.scenario.species {
+            header.push_str(&format!(",z_mean_{}", s.name));
+        }
+        header.push_str(",segregation_index,base_force,tracer_x,tracer_z\n");
+        out.write_all(header.as_bytes())?;
+        Ok(SeriesWriter { out })
+    }
+
+    pub fn write(&mut self, r: &SeriesRow) -> std::io::Result<()> {
+        let mut line = format!(
+            "{:.7e},{:.7e},{:.7e},{:.7e}",
+            r.t, r.base_z, r.kinetic_energy, r.bed_height
+        );
+        for z in &r.species_z {
+            line.push_str(&format!(",{z:.7e}"));
+        }
+        line.push_str(&format!(
+            ",{:.7e},{:.7e},{:.7e},{:.7e}\n",
+            r.segregation_index, r.base_force, r.tracer[0], r.tracer[1]
+        ));
+        self.out.write_all(line.as_bytes())?;
+        self.out.flush()
+    }
+}
+
+/// One snapshot: every particle's state at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Time since the end of settling, s.
+    pub t: f64,
+    /// Step number since the end of settling.
+    pub step: u64,
+    /// Base displacement, m.
+    pub base_z: f64,
+    /// Particles in id order (id 0 is the tracer when there is one).
+    pub particles: Vec<Particle>,
+}
+
+pub const SNAPSHOT_HEADER: &str = "id,species,x,z,vx,vz,angle,omega,radius";
+
+/// File name of snapshot number k.
+pub fn snapshot_path(dir: &Path, k: usize) -> PathBuf {
+    dir.join(format!("snapshot-{k:06}.csv"))
+}
+
+impl Snapshot {
+    /// Writes the snapshot as CSV: two `#` lines (format version; t, step, base_z), a header
+    /// and one row per particle. Floats are printed in their shortest form that reads back
+    /// to the same f32, so a snapshot round-trips bit for bit. Written to a temporary file
+    /// and renamed, so a reader never sees half a snapshot.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let tmp = path.with_extension("csv.tmp");
+        {
+            let mut out = BufWriter::new(File::create(&tmp)?);
+            writeln!(out, "# vibrobed snapshot v1")?;
+            writeln!(
+                out,
+                "# t={:e} step={} base_z={:e}",
+                self.t, self.step, self.base_z
+            )?;
+            writeln!(out, "{SNAPSHOT_HEADER}")?;
+            for (i, p) in self.particles.iter().enumerate() {
+                writeln!(
+                    out,
+                    "{i},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                    p.species, p.pos[0], p.pos[1], p.vel[0], p.vel[1], p.angle, p.omega, p.radius
+                )?;
+            }
+            out.flush()?;
+        }
+        std::fs::rename(tmp, path)
+    }
+
+    pub fn read(path: &Path) -> Result<Snapshot, String> {
+        let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = BufReader::new(f).lines();
+        let mut next = || -> Result<String, String> {
+            lines
+                .next()
+                .ok_or_else(|| format!("{}: file ends early", path.display()))?
+                .map_err(|e| format!("{}: {e}", path.display()))
+        };
+        let bad = |what: &str| format!("{}: {what}", path.display());
+        if next()?.trim() != "# vibrobed snapshot v1" {
+            return Err(bad("not a vibrobed snapshot v1"));
+        }
+        let meta = next()?;
+        let (mut t, mut step, mut base_z) = (None, None, None);
+        for kv in meta.trim_start_matches('#').split_whitespace() {
+            match kv.split_once('=') {
+                Some(("t", v)) => t = v.parse::<f64>().ok(),
+                Some(("step", v)) => step = v.parse::<u64>().ok(),
+                Some(("base_z", v)) => base_z = v.parse::<f64>().ok(),
+                _ => {}
+            }
+        }
+        if next()?.trim() != SNAPSHOT_HEADER {
+            return Err(bad("unexpected column header"));
+        }
+        let mut particles = Vec::new();
+        for (k, line) in lines.enumerate() {
+            let line = line.map_err(|e| bad(&e.to_string()))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let f: Vec<&str> = line.split(',').collect();
+            if f.len() != 9 {
+                return Err(bad(&format!(
+                    "row {k}: expected 9 fields, found {}",
+                    f.len()
+                )));
+            }
+            let num = |i: usize| {
+                f[i].parse::<f32>()
+                    .map_err(|_| bad(&format!("row {k}: bad number {:?}", f[i])))
+            };
+            particles.push(Particle {
+                species: f[1]
+                    .parse()
+                    .map_err(|_| bad(&format!("row {k}: bad species")))?,
+                pos: [num(2)?, num(3)?],
+                vel: [num(4)?, num(5)?],
+                angle: num(6)?,
+                omega: num(7)?,
+                radius: num(8)?,
+            });
+        }
+        Ok(Snapshot {
+            t: t.ok_or_else(|| bad("missing t"))?,
+            step: step.ok_or_else(|| bad("missing step"))?,
+            base_z: base_z.ok_or_else(|| bad("missing base_z"))?,
+            particles,
+        })
+    }
+}
+
+/// Writes `text` to `path` atomically (temporary file, then rename).
+pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(tmp, path)
+}

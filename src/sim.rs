@@ -1,0 +1,198 @@
+//! A simulation: a model, an engine that runs the pass list, and the clock.
+
+use crate::cpu::CpuState;
+use crate::layout::{Force, Frame, Particle, Slot, MAX_SLOTS};
+use crate::model::Model;
+use crate::passes::STEP;
+use std::fmt;
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// More simultaneous contacts than history slots: a contact would have been dropped.
+    SlotOverflow { needed: u32, particle: u32, t: f64 },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::SlotOverflow { needed, particle, t } => write!(
+                f,
+                "contact history overflow at t = {t:.6} s: particle {particle} had {needed} simultaneous contacts \
+                 but there are {MAX_SLOTS} history slots per particle; no contact was dropped — the run stops here \
+                 (such a pile-up usually means overlapping particles: check Δt and the stiffness)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// What runs the passes: the CPU reference or a GPU.
+pub trait Engine: Send {
+    /// "cpu" or "gpu".
+    fn backend(&self) -> &'static str;
+    /// Runs one step per frame, each frame the base state at the start of its step.
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)>;
+    fn particles(&mut self) -> Vec<Particle>;
+    fn forces(&mut self) -> Vec<Force>;
+    fn slots(&mut self) -> Vec<Slot>;
+}
+
+/// The CPU reference engine.
+pub struct CpuEngine {
+    pub state: CpuState,
+}
+
+impl CpuEngine {
+    pub fn new(model: &Model, particles: Vec<Particle>) -> CpuEngine {
+        let mut params = model.params;
+        params.n_particles = particles.len() as u32;
+        CpuEngine {
+            state: CpuState::new(params, model.walls.clone(), particles),
+        }
+    }
+}
+
+impl Engine for CpuEngine {
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        for (k, frame) in frames.iter().enumerate() {
+            self.state.frame = *frame;
+            for pass in STEP {
+                self.state.run(pass);
+            }
+            if let Some((needed, particle)) = self.state.overflow() {
+                return Err((
+                    SimError::SlotOverflow {
+                        needed,
+                        particle,
+                        t: 0.0,
+                    },
+                    k,
+                ));
+            }
+        }
+        Ok(())
+    }
+    fn particles(&mut self) -> Vec<Particle> {
+        self.state.particles.clone()
+    }
+    fn forces(&mut self) -> Vec<Force> {
+        self.state.forces.clone()
+    }
+    fn slots(&mut self) -> Vec<Slot> {
+        self.state.slots.clone()
+    }
+}
+
+/// A run in progress.
+pub struct Simulation {
+    pub model: Model,
+    pub engine: Box<dyn Engine>,
+    /// Steps taken since the end of settling.
+    pub step: u64,
+    /// Whether the base follows the vibration (false while settling).
+    pub shaking: bool,
+}
+
+impl Simulation {
+    pub fn new(model: Model, engine: Box<dyn Engine>) -> Simulation {
+        Simulation {
+            model,
+            engine,
+            step: 0,
+            shaking: true,
+        }
+    }
+
+    /// A CPU simulation of the given particles.
+    pub fn cpu(model: Model, particles: Vec<Particle>) -> Simulation {
+        let engine = CpuEngine::new(&model, particles);
+        Simulation::new(model, Box::new(engine))
+    }
+
+    /// Simulated time since the end of settling, s.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.model.delta_t
+    }
+
+    /// The base state at the start of step `step`.
+    pub fn frame_at(&self, step: u64) -> Frame {
+        if !self.shaking {
+            return Frame::default();
+        }
+        let (z, vz) = self.model.base(step as f64 * self.model.delta_t);
+        Frame {
+            base_z: z as f32,
+            base_vz: vz as f32,
+            _pad: [0.0; 2],
+        }
+    }
+
+    /// Runs `n` steps.
+    pub fn advance(&mut self, n: u64) -> Result<(), SimError> {
+        const BATCH: u64 = 256;
+        let mut left = n;
+        while left > 0 {
+            let k = left.min(BATCH);
+            let frames: Vec<Frame> = (0..k).map(|s| self.frame_at(self.step + s)).collect();
+            let r = self.engine.advance(&frames);
+            match r {
+                Ok(()) => self.step += k,
+                Err((
+                    SimError::SlotOverflow {
+                        needed, particle, ..
+                    },
+                    done,
+                )) => {
+                    self.step += done as u64;
+                    return Err(SimError::SlotOverflow {
+                        needed,
+                        particle,
+                        t: self.time(),
+                    });
+                }
+            }
+            left -= k;
+        }
+        Ok(())
+    }
+
+    /// Settles the fill under gravity with the base at rest: at least the free-fall time
+    /// from the top of the fill, then until the rms speed falls below the scenario's
+    /// threshold or the maximum settling time passes. Returns the settling time, s.
+    pub fn settle(&mut self) -> Result<f64, SimError> {
+        let settle = self.model.scenario.settle.clone();
+        if settle.max_time <= 0.0 {
+            return Ok(0.0);
+        }
+        let shaking = std::mem::replace(&mut self.shaking, false);
+        let dt = self.model.delta_t;
+        let top = self
+            .engine
+            .particles()
+            .iter()
+            .map(|p| p.pos[1] as f64)
+            .fold(0.0, f64::max);
+        let t_min = (2.0 * top / crate::model::G).sqrt();
+        let chunk = ((2e-3 / dt).ceil() as u64).max(1);
+        let mut t = 0.0;
+        let start = self.step;
+        let result = loop {
+            if let Err(e) = self.advance(chunk) {
+                break Err(e);
+            }
+            t += chunk as f64 * dt;
+            let rms = crate::diagnostics::rms_speed(&self.engine.particles());
+            if (t >= t_min && rms < settle.speed) || t >= settle.max_time {
+                break Ok(t);
+            }
+        };
+        self.step = start;
+        self.shaking = shaking;
+        result
+    }
+}
