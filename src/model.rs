@@ -145,7 +145,8 @@ impl Model {
     /// Base displacement and velocity at simulated time t (s) after settling.
     pub fn base(&self, t: f64) -> (f64, f64) {
         let t0 = self.scenario.vibration.start;
-        if t <= t0 {
+        // from t0 on (t0 included) the base moves: z = A sin(ω(t − t0)), v = Aω cos(ω(t − t0))
+        if t < t0 {
             return (0.0, 0.0);
         }
         let phase = self.omega * (t - t0);

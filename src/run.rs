@@ -91,14 +91,14 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         let step = sim.step;
         let t = sim.time();
         let base_z = sim.frame_at(step).base_z as f64;
-        if step % series_every == 0 || step == total {
+        if step.is_multiple_of(series_every) || step == total {
             if let Some(w) = series.as_mut() {
                 let p = sim.engine.particles();
                 let f = sim.engine.forces();
                 w.write(&series_row(&sim.model, t, base_z, &p, &f))?;
             }
         }
-        if s.output.snapshots && (step % snap_every == 0 || step == total) {
+        if s.output.snapshots && (step.is_multiple_of(snap_every) || step == total) {
             let snap = Snapshot {
                 t,
                 step,

@@ -430,6 +430,16 @@ impl Scenario {
         if self.species.is_empty() {
             v.fail("species", "[]", "give at least one [[species]]");
         }
+        if self.species.len() > crate::layout::MAX_SPECIES {
+            v.fail(
+                "species",
+                format!("{} entries", self.species.len()),
+                &format!(
+                    "at most {} species are supported",
+                    crate::layout::MAX_SPECIES
+                ),
+            );
+        }
         let mut sum = 0.0;
         for (i, s) in self.species.iter().enumerate() {
             let f = |n: &str| format!("species[{i}].{n}");

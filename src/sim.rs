@@ -19,7 +19,7 @@ impl fmt::Display for SimError {
             SimError::SlotOverflow { needed, particle, t } => write!(
                 f,
                 "contact history overflow at t = {t:.6} s: particle {particle} had {needed} simultaneous contacts \
-                 but there are {MAX_SLOTS} history slots per particle; no contact was dropped — the run stops here \
+                 but there are {MAX_SLOTS} history slots per particle; the run stops rather than drop a contact \
                  (such a pile-up usually means overlapping particles: check Δt and the stiffness)"
             ),
         }

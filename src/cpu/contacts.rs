@@ -9,7 +9,10 @@
 //! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
 
 use super::count::cell_coords;
-use super::PAR_THRESHOLD;
+
+/// The contact pass is the heavy one: it pays to split it over threads from a few hundred
+/// particles on.
+pub const CONTACTS_PAR_THRESHOLD: usize = 2048;
 use crate::layout::{
     Force, Frame, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
 };
@@ -175,7 +178,8 @@ pub fn contacts_one(
                 continue;
             }
             let dist = dist2.sqrt();
-            let n = [d[0] / dist, d[1] / dist];
+            let inv = 1.0 / dist;
+            let n = [d[0] * inv, d[1] * inv];
             let so = other.species as usize;
             let mj = p.species[so];
             let g = ContactGeometry {
@@ -266,7 +270,7 @@ pub fn contacts(
             overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
         }
     };
-    if forces.len() < PAR_THRESHOLD {
+    if forces.len() < CONTACTS_PAR_THRESHOLD {
         for (i, (f, out)) in forces
             .iter_mut()
             .zip(slots_out.chunks_mut(MAX_SLOTS))
@@ -278,7 +282,7 @@ pub fn contacts(
         forces
             .par_iter_mut()
             .zip(slots_out.par_chunks_mut(MAX_SLOTS))
-            .with_min_len(256)
+            .with_min_len(64)
             .enumerate()
             .for_each(|(i, (f, out))| one(i, f, out));
     }

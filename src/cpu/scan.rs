@@ -1,15 +1,42 @@
 //! Scan pass: exclusive prefix sum of the cell counts, multi-level over workgroups of
 //! [`WG_SIZE`] so that any number of cells works. Mirror of `shaders/scan.wgsl`.
 
+// The loops index by workgroup and lane on purpose: they are the shader's loops.
+#![allow(clippy::needless_range_loop)]
+
 use std::sync::atomic::{AtomicU32, Ordering};
 
 pub const WG_SIZE: usize = 256;
 
 /// `start[c]` = sum of `counts[..c]`; `start[counts.len()]` is the total.
 pub fn scan(counts: &[AtomicU32], start: &mut [u32]) {
+    let n = counts.len();
+    let n_wg = n.div_ceil(WG_SIZE);
+    if n_wg <= WG_SIZE {
+        // two levels suffice (up to 65536 cells): no allocation
+        let mut block_sums = [0u32; WG_SIZE];
+        for wg in 0..n_wg {
+            let mut acc = 0u32;
+            for local_ix in 0..WG_SIZE.min(n - wg * WG_SIZE) {
+                let ix = wg * WG_SIZE + local_ix;
+                start[ix] = acc;
+                acc += counts[ix].load(Ordering::Relaxed);
+            }
+            block_sums[wg] = acc;
+        }
+        let mut offset = 0u32;
+        for wg in 0..n_wg {
+            let sum = block_sums[wg];
+            for local_ix in 0..WG_SIZE.min(n - wg * WG_SIZE) {
+                start[wg * WG_SIZE + local_ix] += offset;
+            }
+            offset += sum;
+        }
+        start[n] = offset;
+        return;
+    }
     let values: Vec<u32> = counts.iter().map(|c| c.load(Ordering::Relaxed)).collect();
-    let out = exclusive_scan(&values);
-    start.copy_from_slice(&out);
+    start.copy_from_slice(&exclusive_scan(&values));
 }
 
 /// The multi-level scan: scan each block, scan the block totals (recursively), add them back.

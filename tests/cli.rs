@@ -1,0 +1,235 @@
+//! The binary: each bad input gives a message naming the field and a non-zero exit.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+const GOOD: &str = include_str!("../scenarios/mixture-a.toml");
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vibrobed-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn vibrobed(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// `check` on the good scenario with `from` replaced by `to` must fail and print every `expect`.
+fn rejects(case: &str, from: &str, to: &str, expect: &[&str]) {
+    assert!(GOOD.contains(from), "{case}: {from:?} not in the scenario");
+    let path = write(&format!("{case}.toml"), &GOOD.replacen(from, to, 1));
+    for cmd in ["check", "run"] {
+        let p = path.to_str().unwrap();
+        let args: Vec<&str> = if cmd == "run" {
+            vec![cmd, p, "--out", "/dev/null/never", "--quiet"]
+        } else {
+            vec![cmd, p]
+        };
+        let (code, _, err) = vibrobed(&args);
+        assert!(
+            code != 0 && code != 101,
+            "{case}: `{cmd}` exited with {code} (want a clean non-zero exit)\n{err}"
+        );
+        for e in expect {
+            assert!(
+                err.contains(e),
+                "{case}: `{cmd}` message lacks {e:?}:\n{err}"
+            );
+        }
+        assert!(
+            !err.contains("panicked"),
+            "{case}: `{cmd}` panicked:\n{err}"
+        );
+    }
+}
+
+#[test]
+fn good_scenario_checks_and_prints_derived_quantities() {
+    let (code, out, err) = vibrobed(&[
+        "check",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixture-a.toml"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for key in [
+        "amplitude A",
+        "Γ = Aω²/g",
+        "m_ij glass–bronze",
+        "contact time",
+        "time step Δt",
+        "steps per simulated second",
+        "cell grid",
+    ] {
+        assert!(out.contains(key), "check output lacks {key:?}:\n{out}");
+    }
+}
+
+#[test]
+fn non_positive_sizes_and_densities_are_rejected() {
+    rejects(
+        "width",
+        "width = 0.025",
+        "width = 0.0",
+        &["container.width = 0", "must be positive"],
+    );
+    rejects(
+        "diameter",
+        "diameter = 500e-6   # m",
+        "diameter = -5e-4",
+        &["species[0].diameter = -0.0005", "must be positive"],
+    );
+    rejects(
+        "density",
+        "density = 8900.0",
+        "density = 0.0",
+        &["species[1].density = 0", "must be positive"],
+    );
+}
+
+#[test]
+fn fractions_must_sum_to_one() {
+    rejects(
+        "fractions",
+        "fraction = 0.2",
+        "fraction = 0.3",
+        &["species[].fraction", "sum to 1"],
+    );
+}
+
+#[test]
+fn too_many_particles_for_the_container_are_rejected() {
+    rejects(
+        "count",
+        "count = 1000",
+        "count = 5000000",
+        &["particles.count = 5000000", "loose packing"],
+    );
+}
+
+#[test]
+fn time_step_above_the_stability_limit_prints_the_limit() {
+    rejects(
+        "dt",
+        "c = 0.1",
+        "delta_t = 0.001",
+        &["time.delta_t = 0.001", "stability limit 7.6750e-6 s"],
+    );
+    rejects(
+        "c",
+        "c = 0.1",
+        "c = 0.5",
+        &["time.c = 0.5", "stability limit"],
+    );
+}
+
+#[test]
+fn restitution_outside_unit_interval_is_rejected() {
+    rejects(
+        "e",
+        "damping_ratio = 0.3\nfriction",
+        "restitution = 1.5\nfriction",
+        &["contact.particle.restitution = 1.5", "(0, 1]"],
+    );
+    rejects(
+        "e0",
+        "damping_ratio = 0.3\nfriction",
+        "restitution = 0.0\nfriction",
+        &["contact.particle.restitution = 0", "(0, 1]"],
+    );
+}
+
+#[test]
+fn restitution_and_damping_ratio_together_are_rejected() {
+    rejects(
+        "both",
+        "damping_ratio = 0.3\nfriction",
+        "damping_ratio = 0.3\nrestitution = 0.5\nfriction",
+        &[
+            "contact.particle.restitution",
+            "exactly one of restitution and damping_ratio",
+        ],
+    );
+}
+
+#[test]
+fn unknown_keys_are_rejected_with_the_valid_ones() {
+    rejects(
+        "unknown",
+        "lid = true",
+        "lid = true\nwidht = 3",
+        &["unknown field `widht`", "width", "height", "segments"],
+    );
+}
+
+#[test]
+fn non_positive_frequency_is_rejected() {
+    rejects(
+        "freq",
+        "frequency = 30.0",
+        "frequency = -30.0",
+        &["vibration.frequency = -30", "must be positive"],
+    );
+}
+
+#[test]
+fn walls_outside_the_container_are_rejected() {
+    rejects(
+        "wall",
+        "lid = true",
+        "lid = true\n[[container.segments]]\nx0 = 0.0125\nz0 = 0.0\nx1 = 0.0125\nz1 = 0.08",
+        &["container.segments[0].z1 = 0.08", "outside the container"],
+    );
+}
+
+#[test]
+fn missing_file_is_a_clean_error() {
+    let (code, _, err) = vibrobed(&["check", "/nonexistent/scenario.toml"]);
+    assert!(code == 1, "exit {code}: {err}");
+    assert!(err.contains("cannot read scenario"), "{err}");
+}
+
+#[test]
+fn run_writes_run_json_series_and_snapshots() {
+    let path = write(
+        "short.toml",
+        &GOOD.replace("max_time = 0.5", "max_time = 0.01"),
+    );
+    let out = std::env::temp_dir().join(format!("vibrobed-cli-run-{}", std::process::id()));
+    let (code, stdout, err) = vibrobed(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.003",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("particle-steps/s"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(json["backend"], "cpu");
+    assert!(json["particle_steps_per_second"].as_f64().unwrap() > 0.0);
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header = series.lines().next().unwrap();
+    assert_eq!(header, "t,base_z,kinetic_energy,bed_height,z_mean_glass,z_mean_bronze,segregation_index,base_force,tracer_x,tracer_z");
+    assert!(
+        series.lines().count() >= 4,
+        "series has {} lines",
+        series.lines().count()
+    );
+    let snap =
+        vibrobed::output::Snapshot::read(&out.join("snapshots/snapshot-000000.csv")).unwrap();
+    assert_eq!(snap.particles.len(), 1000);
+    let _ = std::fs::remove_dir_all(out);
+}
