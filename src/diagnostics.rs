@@ -61,7 +61,7 @@ pub fn series_row(
     let mut count = vec![0usize; ns];
     let mut all = 0.0;
     for p in particles {
-        let z = p.pos[1] as f64 - base_z;
+        let z = p.centre()[1] - base_z;
         sum[p.species as usize] += z;
         count[p.species as usize] += 1;
         all += z;
@@ -86,7 +86,7 @@ pub fn series_row(
         0.0
     };
     let tracer = match (&model.scenario.tracer, particles.first()) {
-        (Some(_), Some(p)) => [p.pos[0] as f64, p.pos[1] as f64 - base_z],
+        (Some(_), Some(p)) => [p.centre()[0], p.centre()[1] - base_z],
         _ => [f64::NAN, f64::NAN],
     };
     SeriesRow {
@@ -130,9 +130,8 @@ pub fn max_overlap(particles: &[Particle]) -> f64 {
                             continue;
                         }
                         let q = &particles[j];
-                        let d = ((p.pos[0] as f64 - q.pos[0] as f64).powi(2)
-                            + (p.pos[1] as f64 - q.pos[1] as f64).powi(2))
-                        .sqrt();
+                        let (a, b) = (p.centre(), q.centre());
+                        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
                         worst = worst.max(p.radius as f64 + q.radius as f64 - d);
                     }
                 }

@@ -7,6 +7,8 @@ use bytemuck::{Pod, Zeroable};
 
 /// History slots per particle (tangential springs keyed by the partner's stable id).
 pub const MAX_SLOTS: usize = 12;
+/// Neighbour-list entries per particle (partners within the contact distance plus the skin).
+pub const MAX_NEIGHBOURS: usize = 24;
 /// Species the per-pair tables hold.
 pub const MAX_SPECIES: usize = 4;
 /// Partner id of an unused slot.
@@ -15,6 +17,11 @@ pub const EMPTY: u32 = u32::MAX;
 pub const WALL_ID: u32 = 0xFFFF_0000;
 
 /// One particle. Position and velocity are in the lab frame, x horizontal, z up, SI units.
+///
+/// The position is a pair of f32, `pos + pos_lo`: a step moves a particle by ~1e-10 m, below
+/// half an f32 ulp of a coordinate of a few mm, so a plain f32 position would freeze while
+/// its velocity did not (and the dashpots would push on a bed that cannot move). The integrate
+/// pass adds each step's displacement exactly (two-sum) and the contact geometry uses both parts.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Particle {
@@ -30,6 +37,26 @@ pub struct Particle {
     pub radius: f32,
     /// Index into the species table.
     pub species: u32,
+    /// Low part of the position, m: the true centre is `pos + pos_lo`.
+    pub pos_lo: [f32; 2],
+}
+
+impl Particle {
+    /// Centre (x, z) in f64, m.
+    pub fn centre(&self) -> [f64; 2] {
+        [
+            self.pos[0] as f64 + self.pos_lo[0] as f64,
+            self.pos[1] as f64 + self.pos_lo[1] as f64,
+        ]
+    }
+}
+
+/// a + b as an unevaluated pair (sum, error) with sum + error exactly a + b (Knuth's two-sum).
+#[inline]
+pub fn two_sum(a: f32, b: f32) -> (f32, f32) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
 }
 
 /// One tangential-history slot: the partner's id and the tangential spring displacement δ_T, m.
@@ -119,7 +146,9 @@ pub struct Params {
     /// 0: symplectic Euler, 1: explicit Euler.
     pub integrator: u32,
     pub n_species: u32,
-    pub _pad: [u32; 2],
+    /// Neighbour-list skin, m: pairs closer than R_i + R_j + skin are listed.
+    pub skin: f32,
+    pub _pad: u32,
     pub particle: Law,
     pub wall: Law,
     pub species: [SpeciesConst; MAX_SPECIES],
@@ -141,7 +170,9 @@ pub struct Frame {
     pub base_z: f32,
     /// Base vertical velocity, m/s.
     pub base_vz: f32,
-    pub _pad: [f32; 2],
+    /// Low part of the base displacement, m (`base_z + base_z_lo`).
+    pub base_z_lo: f32,
+    pub _pad: f32,
 }
 
 impl Params {

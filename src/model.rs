@@ -6,6 +6,8 @@ use std::f64::consts::PI;
 
 /// Standard gravity used throughout (the seed's 9.8 m/s²).
 pub const G: f64 = 9.8;
+/// Neighbour-list skin as a fraction of the largest diameter.
+pub const SKIN: f64 = 0.1;
 /// Default factor c of Δt = c·√(m_min/K_max).
 pub const C_DEFAULT: f64 = 0.1;
 
@@ -78,8 +80,9 @@ impl Model {
         }
 
         let d_max = s.species.iter().map(|x| x.diameter).fold(0.0, f64::max);
-        let grid_nx = ((s.container.width / d_max).floor() as u32).max(1);
-        let grid_nz = ((s.container.height / d_max).floor() as u32).max(1);
+        let skin = SKIN * d_max;
+        let grid_nx = ((s.container.width / (d_max + skin)).floor() as u32).max(1);
+        let grid_nz = ((s.container.height / (d_max + skin)).floor() as u32).max(1);
 
         let mut species = [SpeciesConst::default(); MAX_SPECIES];
         for (k, sp) in s.species.iter().enumerate().take(MAX_SPECIES) {
@@ -107,7 +110,8 @@ impl Model {
                 Integrator::ExplicitEuler => 1,
             },
             n_species: s.species.len() as u32,
-            _pad: [0; 2],
+            skin: skin as f32,
+            _pad: 0,
             particle: law(&s.contact.particle),
             wall: law(&s.contact.wall),
             species,

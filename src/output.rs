@@ -54,7 +54,7 @@ pub struct Snapshot {
     pub particles: Vec<Particle>,
 }
 
-pub const SNAPSHOT_HEADER: &str = "id,species,x,z,vx,vz,angle,omega,radius";
+pub const SNAPSHOT_HEADER: &str = "id,species,x,z,vx,vz,angle,omega,radius,x_lo,z_lo";
 
 /// File name of snapshot number k.
 pub fn snapshot_path(dir: &Path, k: usize) -> PathBuf {
@@ -80,8 +80,17 @@ impl Snapshot {
             for (i, p) in self.particles.iter().enumerate() {
                 writeln!(
                     out,
-                    "{i},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-                    p.species, p.pos[0], p.pos[1], p.vel[0], p.vel[1], p.angle, p.omega, p.radius
+                    "{i},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                    p.species,
+                    p.pos[0],
+                    p.pos[1],
+                    p.vel[0],
+                    p.vel[1],
+                    p.angle,
+                    p.omega,
+                    p.radius,
+                    p.pos_lo[0],
+                    p.pos_lo[1]
                 )?;
             }
             out.flush()?;
@@ -122,9 +131,9 @@ impl Snapshot {
                 continue;
             }
             let f: Vec<&str> = line.split(',').collect();
-            if f.len() != 9 {
+            if f.len() != 11 {
                 return Err(bad(&format!(
-                    "row {k}: expected 9 fields, found {}",
+                    "row {k}: expected 11 fields, found {}",
                     f.len()
                 )));
             }
@@ -141,6 +150,7 @@ impl Snapshot {
                 angle: num(6)?,
                 omega: num(7)?,
                 radius: num(8)?,
+                pos_lo: [num(9)?, num(10)?],
             });
         }
         Ok(Snapshot {

@@ -12,18 +12,35 @@ pub enum Pass {
     Scatter,
     /// Ids within each cell in ascending order, so that every later sum has a fixed order.
     SortCells,
+    /// Each particle's list of partners closer than the contact distance plus the skin.
+    Neighbours,
     /// Contact forces and torques, gathered per particle, with the tangential history.
     Contacts,
     /// Newton for translation and rotation.
     Integrate,
 }
 
-/// One DEM step.
-pub const STEP: [Pass; 6] = [
+/// The neighbour-list build. It runs before a step whenever some particle has moved more
+/// than half the skin since the last build (the integrate pass tracks that), so every pair in
+/// contact is in the lists.
+pub const BUILD: [Pass; 5] = [
     Pass::Count,
     Pass::Scan,
     Pass::Scatter,
     Pass::SortCells,
+    Pass::Neighbours,
+];
+
+/// One DEM step.
+pub const STEP: [Pass; 2] = [Pass::Contacts, Pass::Integrate];
+
+/// Every pass, in the order a step that rebuilds the lists runs them.
+pub const ALL: [Pass; 7] = [
+    Pass::Count,
+    Pass::Scan,
+    Pass::Scatter,
+    Pass::SortCells,
+    Pass::Neighbours,
     Pass::Contacts,
     Pass::Integrate,
 ];
@@ -35,6 +52,7 @@ impl Pass {
             Pass::Scan => "scan",
             Pass::Scatter => "scatter",
             Pass::SortCells => "sort_cells",
+            Pass::Neighbours => "neighbours",
             Pass::Contacts => "contacts",
             Pass::Integrate => "integrate",
         }

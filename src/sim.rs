@@ -1,9 +1,8 @@
 //! A simulation: a model, an engine that runs the pass list, and the clock.
 
 use crate::cpu::CpuState;
-use crate::layout::{Force, Frame, Particle, Slot, MAX_SLOTS};
+use crate::layout::{Force, Frame, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::model::Model;
-use crate::passes::STEP;
 use std::fmt;
 
 /// Why a run stopped.
@@ -11,6 +10,8 @@ use std::fmt;
 pub enum SimError {
     /// More simultaneous contacts than history slots: a contact would have been dropped.
     SlotOverflow { needed: u32, particle: u32, t: f64 },
+    /// More particles within the skin than a neighbour list holds.
+    NeighbourOverflow { needed: u32, particle: u32, t: f64 },
 }
 
 impl fmt::Display for SimError {
@@ -21,6 +22,12 @@ impl fmt::Display for SimError {
                 "contact history overflow at t = {t:.6} s: particle {particle} had {needed} simultaneous contacts \
                  but there are {MAX_SLOTS} history slots per particle; the run stops rather than drop a contact \
                  (such a pile-up usually means overlapping particles: check Δt and the stiffness)"
+            ),
+            SimError::NeighbourOverflow { needed, particle, t } => write!(
+                f,
+                "neighbour list overflow at t = {t:.6} s: particle {particle} had {needed} particles within the \
+                 contact distance plus the skin but a list holds {MAX_NEIGHBOURS}; the run stops rather than miss a \
+                 contact (a species much smaller than the largest can crowd a list)"
             ),
         }
     }
@@ -61,8 +68,16 @@ impl Engine for CpuEngine {
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
         for (k, frame) in frames.iter().enumerate() {
             self.state.frame = *frame;
-            for pass in STEP {
-                self.state.run(pass);
+            self.state.step();
+            if let Some((needed, particle)) = self.state.neighbour_overflow() {
+                return Err((
+                    SimError::NeighbourOverflow {
+                        needed,
+                        particle,
+                        t: 0.0,
+                    },
+                    k,
+                ));
             }
             if let Some((needed, particle)) = self.state.overflow() {
                 return Err((
@@ -125,10 +140,12 @@ impl Simulation {
             return Frame::default();
         }
         let (z, vz) = self.model.base(step as f64 * self.model.delta_t);
+        let hi = z as f32;
         Frame {
-            base_z: z as f32,
+            base_z: hi,
             base_vz: vz as f32,
-            _pad: [0.0; 2],
+            base_z_lo: (z - hi as f64) as f32,
+            _pad: 0.0,
         }
     }
 
@@ -142,17 +159,24 @@ impl Simulation {
             let r = self.engine.advance(&frames);
             match r {
                 Ok(()) => self.step += k,
-                Err((
-                    SimError::SlotOverflow {
-                        needed, particle, ..
-                    },
-                    done,
-                )) => {
+                Err((e, done)) => {
                     self.step += done as u64;
-                    return Err(SimError::SlotOverflow {
-                        needed,
-                        particle,
-                        t: self.time(),
+                    let t = self.time();
+                    return Err(match e {
+                        SimError::SlotOverflow {
+                            needed, particle, ..
+                        } => SimError::SlotOverflow {
+                            needed,
+                            particle,
+                            t,
+                        },
+                        SimError::NeighbourOverflow {
+                            needed, particle, ..
+                        } => SimError::NeighbourOverflow {
+                            needed,
+                            particle,
+                            t,
+                        },
                     });
                 }
             }

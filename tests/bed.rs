@@ -10,14 +10,10 @@ use vibrobed::model::Model;
 use vibrobed::rng::Rng;
 use vibrobed::sim::Simulation;
 
-#[test]
-fn settled_bed_base_carries_weight_and_packs_at_area_fraction() {
-    let model = mixture_a(1000, false);
-    let d = model.d_max();
-    let weight = model.total_mass() * 9.8;
-    let mut sim = Simulation::cpu(model.clone(), fill(&model).unwrap());
+/// Settles `model`'s bed and averages the base force over 20 ms, sampled every step.
+fn settled(model: &Model) -> (Simulation, f64, f64) {
+    let mut sim = Simulation::cpu(model.clone(), fill(model).unwrap());
     let settle = sim.settle().unwrap();
-    // time average of the base force over 20 ms, sampled every step
     let steps = (0.02 / model.delta_t) as u64;
     let mut sum = 0.0;
     for _ in 0..steps {
@@ -29,7 +25,15 @@ fn settled_bed_base_carries_weight_and_packs_at_area_fraction() {
             .map(|f| f.base_fz as f64)
             .sum::<f64>();
     }
-    let base = sum / steps as f64;
+    (sim, settle, sum / steps as f64)
+}
+
+#[test]
+fn settled_bed_base_carries_weight_and_packs_at_area_fraction() {
+    let model = mixture_a(1000, false);
+    let d = model.d_max();
+    let weight = model.total_mass() * 9.8;
+    let (mut sim, settle, base) = settled(&model);
     let p = sim.engine.particles();
     let row = series_row(&model, 0.0, 0.0, &p, &sim.engine.forces());
     let w = model.scenario.container.width;
@@ -43,8 +47,9 @@ fn settled_bed_base_carries_weight_and_packs_at_area_fraction() {
     );
     let overlap = max_overlap(&p) / d;
     println!(
-        "settled in {settle:.3} s; base force {base:.5e} N vs weight {weight:.5e} N ({:+.3} %); \
-         interior area fraction {phi:.4}; bed height {:.4e} m; max overlap {:.4} % of d",
+        "Mixture A settled in {settle:.3} s; base force {base:.5e} N vs weight {weight:.5e} N ({:+.3} %, \
+         the rest hangs on the frictional side walls); interior area fraction {phi:.4}; bed height {:.4e} m; \
+         max overlap {:.4} % of d",
         100.0 * (base / weight - 1.0),
         row.bed_height,
         100.0 * overlap
@@ -58,6 +63,20 @@ fn settled_bed_base_carries_weight_and_packs_at_area_fraction() {
         "interior area fraction {phi} outside 0.78–0.86"
     );
     assert!(overlap < 0.01, "max overlap {overlap} d (limit 0.01 d)");
+
+    // without tangential forces at the side walls nothing but the base can hold the bed up
+    let mut s = model.scenario.clone();
+    s.contact.wall.friction = 0.0;
+    s.contact.wall.delta_r = Some(0.0);
+    let (_, _, base) = settled(&common::model(&s));
+    println!(
+        "frictionless side walls: base force {base:.6e} N vs weight {weight:.6e} N ({:+.2e})",
+        base / weight - 1.0
+    );
+    assert!(
+        rel(base, weight) < 1e-3,
+        "base carries {base} N of a {weight} N bed (tolerance 0.1 %)"
+    );
 }
 
 /// Elastic energy of the normal and tangential springs: pairs are seen from both sides.
@@ -285,10 +304,36 @@ fn slot_overflow_stops_the_run_and_says_how_many_were_needed() {
     println!("{msg}");
     match err {
         vibrobed::sim::SimError::SlotOverflow { needed, .. } => assert_eq!(needed, 13, "{msg}"),
+        other => panic!("expected a slot overflow, got {other}"),
     }
     assert!(
         msg.contains("13 simultaneous contacts") && msg.contains("12 history slots"),
         "{msg}"
     );
     assert_eq!(sim.step, 0, "the run must stop at the step that overflowed");
+}
+
+#[test]
+fn neighbour_list_overflow_stops_the_run_and_says_how_many() {
+    // 26 particles piled on one spot: each has 25 neighbours, one more than a list holds
+    let mut s = scenario();
+    s.particles.count = 26;
+    let m = model(&s);
+    let ps: Vec<Particle> = (0..26)
+        .map(|k| particle(0.0125 + k as f32 * 1e-6, 0.025, 0.0, 0.0, &m))
+        .collect();
+    let mut sim = sim(m, ps, false);
+    let err = sim.advance(10).unwrap_err();
+    let msg = err.to_string();
+    println!("{msg}");
+    match err {
+        vibrobed::sim::SimError::NeighbourOverflow { needed, .. } => {
+            assert_eq!(needed, 25, "{msg}")
+        }
+        other => panic!("expected a neighbour-list overflow, got {other}"),
+    }
+    assert!(
+        msg.contains("25 particles") && msg.contains("holds 24"),
+        "{msg}"
+    );
 }

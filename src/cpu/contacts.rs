@@ -1,5 +1,5 @@
 //! Contacts pass: for each particle, gather the forces and torques of its particle–particle
-//! and particle–wall contacts (SPEC §2), carrying each contact's tangential spring from the
+//! contacts (over its neighbour list) and particle–wall contacts (SPEC §2), carrying each contact's tangential spring from the
 //! previous step's history slots. Mirror of `shaders/contacts.wgsl`.
 //!
 //! Conventions (x–z plane, rotation about y): for a contact with unit normal n pointing from
@@ -8,11 +8,10 @@
 //! of a damped contact (no clipping): that keeps the restitution at the analytic
 //! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
 
-use super::count::cell_coords;
-
 /// The contact pass is the heavy one: it pays to split it over threads from a few hundred
 /// particles on.
 pub const CONTACTS_PAR_THRESHOLD: usize = 2048;
+use crate::layout::MAX_NEIGHBOURS;
 use crate::layout::{
     Force, Frame, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
 };
@@ -127,8 +126,8 @@ pub fn contacts_one(
     frame: &Frame,
     walls: &[Wall],
     particles: &[Particle],
-    cell_start: &[u32],
-    sorted: &[u32],
+    neighbours: &[u32],
+    neighbour_count: &[u32],
     slots_in: &[Slot],
     i: usize,
     out: &mut [Slot],
@@ -153,25 +152,17 @@ pub fn contacts_one(
         force.torque += -me.radius * c.f_t + c.torque_roll;
     };
 
-    // particle–particle, over the 3 × 3 cells around this one
-    let (cx, cz) = cell_coords(p, frame, me.pos);
-    let x0 = cx.saturating_sub(1);
-    let x1 = (cx + 1).min(p.grid_nx - 1);
-    let z0 = cz.saturating_sub(1);
-    let z1 = (cz + 1).min(p.grid_nz - 1);
-    for gz in z0..=z1 {
-        let row = (gz * p.grid_nx) as usize;
-        let (from, to) = (
-            cell_start[row + x0 as usize] as usize,
-            cell_start[row + x1 as usize + 1] as usize,
-        );
-        for &j in &sorted[from..to] {
+    // particle–particle, over the neighbour list
+    let list = &neighbours[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + neighbour_count[i] as usize];
+    {
+        for &j in list {
             let j = j as usize;
-            if j == i {
-                continue;
-            }
             let other = particles[j];
-            let d = [me.pos[0] - other.pos[0], me.pos[1] - other.pos[1]];
+            // the high parts of nearby centres subtract exactly; the low parts refine
+            let d = [
+                (me.pos[0] - other.pos[0]) + (me.pos_lo[0] - other.pos_lo[0]),
+                (me.pos[1] - other.pos[1]) + (me.pos_lo[1] - other.pos_lo[1]),
+            ];
             let dist2 = d[0] * d[0] + d[1] * d[1];
             let r_sum = me.radius + other.radius;
             if dist2 >= r_sum * r_sum || dist2 == 0.0 {
@@ -206,8 +197,20 @@ pub fn contacts_one(
     }
 
     // particle–wall, in the container frame
-    let pc = [me.pos[0], me.pos[1] - frame.base_z];
+    let pc = [
+        me.pos[0] + me.pos_lo[0],
+        (me.pos[1] - frame.base_z) + (me.pos_lo[1] - frame.base_z_lo),
+    ];
     for (w, wall) in walls.iter().enumerate() {
+        // the segment's bounding box, grown by the radius, rejects most walls cheaply
+        let r = me.radius;
+        if pc[0] + r < wall.a[0].min(wall.b[0])
+            || pc[0] - r > wall.a[0].max(wall.b[0])
+            || pc[1] + r < wall.a[1].min(wall.b[1])
+            || pc[1] - r > wall.a[1].max(wall.b[1])
+        {
+            continue;
+        }
         let q = closest_on_segment(pc, wall.a, wall.b);
         let d = [pc[0] - q[0], pc[1] - q[1]];
         let dist2 = d[0] * d[0] + d[1] * d[1];
@@ -253,8 +256,8 @@ pub fn contacts(
     frame: &Frame,
     walls: &[Wall],
     particles: &[Particle],
-    cell_start: &[u32],
-    sorted: &[u32],
+    neighbours: &[u32],
+    neighbour_count: &[u32],
     slots_in: &[Slot],
     slots_out: &mut [Slot],
     forces: &mut [Force],
@@ -262,7 +265,15 @@ pub fn contacts(
 ) {
     let one = |i: usize, f: &mut Force, out: &mut [Slot]| {
         let (force, n) = contacts_one(
-            p, frame, walls, particles, cell_start, sorted, slots_in, i, out,
+            p,
+            frame,
+            walls,
+            particles,
+            neighbours,
+            neighbour_count,
+            slots_in,
+            i,
+            out,
         );
         *f = force;
         if n as usize > MAX_SLOTS {

@@ -2,11 +2,21 @@
 //! Mirror of `shaders/integrate.wgsl`.
 
 use super::for_each_mut;
-use crate::layout::{Force, Params, Particle};
+use crate::layout::{two_sum, Force, Params, Particle};
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Symplectic Euler (kick, then drift with the new velocity: the Störmer–Verlet trajectory)
 /// when `p.integrator == 0`, the seed's explicit Euler (drift with the old velocity) when 1.
-pub fn integrate(p: &Params, forces: &[Force], particles: &mut [Particle]) {
+///
+/// It also raises `max_moved` (the bits of an f32, which order like the floats for values
+/// ≥ 0) to the largest squared displacement since the neighbour lists were built.
+pub fn integrate(
+    p: &Params,
+    forces: &[Force],
+    particles: &mut [Particle],
+    built_at: &[[f32; 2]],
+    max_moved: &AtomicU32,
+) {
     let dt = p.delta_t;
     for_each_mut(particles, |i, q| {
         let f = forces[i];
@@ -17,16 +27,27 @@ pub fn integrate(p: &Params, forces: &[Force], particles: &mut [Particle]) {
             q.vel[0] += a[0] * dt;
             q.vel[1] += a[1] * dt;
             q.omega += alpha * dt;
-            q.pos[0] += q.vel[0] * dt;
-            q.pos[1] += q.vel[1] * dt;
-            q.angle += q.omega * dt;
+            let v = q.vel;
+            drift(q, v, dt);
         } else {
-            q.pos[0] += q.vel[0] * dt;
-            q.pos[1] += q.vel[1] * dt;
-            q.angle += q.omega * dt;
+            let v = q.vel;
+            drift(q, v, dt);
             q.vel[0] += a[0] * dt;
             q.vel[1] += a[1] * dt;
             q.omega += alpha * dt;
         }
+        let d = [q.pos[0] - built_at[i][0], q.pos[1] - built_at[i][1]];
+        max_moved.fetch_max((d[0] * d[0] + d[1] * d[1]).to_bits(), Ordering::Relaxed);
     });
+}
+
+/// Moves a particle by v·dt, keeping `pos + pos_lo` exact to f32 × f32 precision.
+#[inline]
+fn drift(q: &mut Particle, v: [f32; 2], dt: f32) {
+    for (k, vk) in v.iter().enumerate() {
+        let (hi, lo) = two_sum(q.pos[k], vk * dt + q.pos_lo[k]);
+        q.pos[k] = hi;
+        q.pos_lo[k] = lo;
+    }
+    q.angle += q.omega * dt;
 }

@@ -5,11 +5,12 @@
 pub mod contacts;
 pub mod count;
 pub mod integrate;
+pub mod neighbours;
 pub mod scan;
 pub mod scatter;
 pub mod sort_cells;
 
-use crate::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_SLOTS};
+use crate::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::passes::Pass;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -57,6 +58,16 @@ pub struct CpuState {
     pub cell_cursor: Vec<AtomicU32>,
     /// Particle ids ordered by cell (scatter, then sort_cells).
     pub sorted: Vec<u32>,
+    /// Neighbour lists, `MAX_NEIGHBOURS` per particle (neighbours pass).
+    pub neighbours: Vec<u32>,
+    /// Entries in use in each list.
+    pub neighbour_count: Vec<u32>,
+    /// Where each particle was when the lists were built.
+    pub built_at: Vec<[f32; 2]>,
+    /// Largest squared displacement since the build, as f32 bits (integrate pass).
+    pub max_moved: AtomicU32,
+    /// [most neighbours any particle had, 1 + id of the highest overflowing particle].
+    pub neighbour_overflow: [AtomicU32; 2],
     /// Tangential history read by the contact pass.
     pub slots: Vec<Slot>,
     /// Tangential history written by the contact pass; swapped with `slots` after it.
@@ -79,6 +90,11 @@ impl CpuState {
             cell_start: vec![0; n_cells + 1],
             cell_cursor: (0..n_cells).map(|_| AtomicU32::new(0)).collect(),
             sorted: vec![0; n],
+            neighbours: vec![0; n * MAX_NEIGHBOURS],
+            neighbour_count: vec![0; n],
+            built_at: vec![[0.0; 2]; n],
+            max_moved: AtomicU32::new(f32::INFINITY.to_bits()),
+            neighbour_overflow: [AtomicU32::new(0), AtomicU32::new(0)],
             slots: vec![Slot::default(); n * MAX_SLOTS],
             slots_next: vec![Slot::default(); n * MAX_SLOTS],
             overflow: [AtomicU32::new(0), AtomicU32::new(0)],
@@ -104,14 +120,28 @@ impl CpuState {
                 &mut self.sorted,
             ),
             Pass::SortCells => sort_cells::sort_cells(&self.cell_start, &mut self.sorted),
+            Pass::Neighbours => {
+                neighbours::neighbours(
+                    &self.params,
+                    &self.frame,
+                    &self.particles,
+                    &self.cell_start,
+                    &self.sorted,
+                    &mut self.neighbours,
+                    &mut self.neighbour_count,
+                    &mut self.built_at,
+                    &self.neighbour_overflow,
+                );
+                self.max_moved.store(0, Ordering::Relaxed);
+            }
             Pass::Contacts => {
                 contacts::contacts(
                     &self.params,
                     &self.frame,
                     &self.walls,
                     &self.particles,
-                    &self.cell_start,
-                    &self.sorted,
+                    &self.neighbours,
+                    &self.neighbour_count,
                     &self.slots,
                     &mut self.slots_next,
                     &mut self.forces,
@@ -119,10 +149,39 @@ impl CpuState {
                 );
                 std::mem::swap(&mut self.slots, &mut self.slots_next);
             }
-            Pass::Integrate => {
-                integrate::integrate(&self.params, &self.forces, &mut self.particles)
+            Pass::Integrate => integrate::integrate(
+                &self.params,
+                &self.forces,
+                &mut self.particles,
+                &self.built_at,
+                &self.max_moved,
+            ),
+        }
+    }
+
+    /// Whether the neighbour lists must be rebuilt before the next step: some particle has
+    /// moved half the skin since they were built (or they never were).
+    pub fn lists_stale(&self) -> bool {
+        let half = 0.5 * self.params.skin;
+        f32::from_bits(self.max_moved.load(Ordering::Relaxed)) >= half * half
+    }
+
+    /// One step: the list build when the lists are stale, then contacts and integrate.
+    pub fn step(&mut self) {
+        if self.lists_stale() {
+            for pass in crate::passes::BUILD {
+                self.run(pass);
             }
         }
+        for pass in crate::passes::STEP {
+            self.run(pass);
+        }
+    }
+
+    /// (most neighbours a particle had, id of an overflowing particle) when a list overflowed.
+    pub fn neighbour_overflow(&self) -> Option<(u32, u32)> {
+        let id = self.neighbour_overflow[1].load(Ordering::Relaxed);
+        (id > 0).then(|| (self.neighbour_overflow[0].load(Ordering::Relaxed), id - 1))
     }
 
     /// (most contacts a particle needed, id of an overflowing particle) when the slots overflowed.

@@ -1,0 +1,94 @@
+//! Neighbours pass: for each particle, the ids of every other particle closer than
+//! R_i + R_j + skin, gathered from the 3 × 3 cells around it in cell order (so the list
+//! order is fixed), and the position the list was built at. Mirror of `shaders/neighbours.wgsl`.
+
+use super::count::cell_coords;
+use super::PAR_THRESHOLD;
+use crate::layout::{Frame, Params, Particle, MAX_NEIGHBOURS};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Fills one particle's list; returns how many neighbours it has (which may exceed the list).
+#[allow(clippy::too_many_arguments)]
+pub fn neighbours_one(
+    p: &Params,
+    frame: &Frame,
+    particles: &[Particle],
+    cell_start: &[u32],
+    sorted: &[u32],
+    i: usize,
+    list: &mut [u32],
+) -> u32 {
+    let me = particles[i];
+    let (cx, cz) = cell_coords(p, frame, me.pos);
+    let x0 = cx.saturating_sub(1);
+    let x1 = (cx + 1).min(p.grid_nx - 1);
+    let z0 = cz.saturating_sub(1);
+    let z1 = (cz + 1).min(p.grid_nz - 1);
+    let mut n = 0u32;
+    for gz in z0..=z1 {
+        let row = (gz * p.grid_nx) as usize;
+        let (from, to) = (
+            cell_start[row + x0 as usize] as usize,
+            cell_start[row + x1 as usize + 1] as usize,
+        );
+        for &j in &sorted[from..to] {
+            if j as usize == i {
+                continue;
+            }
+            let other = particles[j as usize];
+            let d = [me.pos[0] - other.pos[0], me.pos[1] - other.pos[1]];
+            let reach = me.radius + other.radius + p.skin;
+            if d[0] * d[0] + d[1] * d[1] < reach * reach {
+                if (n as usize) < MAX_NEIGHBOURS {
+                    list[n as usize] = j;
+                }
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// The pass. `overflow` takes [most neighbours any particle had, 1 + id of the highest
+/// overflowing particle].
+#[allow(clippy::too_many_arguments)]
+pub fn neighbours(
+    p: &Params,
+    frame: &Frame,
+    particles: &[Particle],
+    cell_start: &[u32],
+    sorted: &[u32],
+    lists: &mut [u32],
+    counts: &mut [u32],
+    built_at: &mut [[f32; 2]],
+    overflow: &[AtomicU32; 2],
+) {
+    let one = |i: usize, list: &mut [u32], count: &mut u32, at: &mut [f32; 2]| {
+        let n = neighbours_one(p, frame, particles, cell_start, sorted, i, list);
+        *count = n.min(MAX_NEIGHBOURS as u32);
+        *at = particles[i].pos;
+        if n as usize > MAX_NEIGHBOURS {
+            overflow[0].fetch_max(n, Ordering::Relaxed);
+            overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+        }
+    };
+    if counts.len() < PAR_THRESHOLD {
+        for (i, ((list, count), at)) in lists
+            .chunks_mut(MAX_NEIGHBOURS)
+            .zip(counts.iter_mut())
+            .zip(built_at.iter_mut())
+            .enumerate()
+        {
+            one(i, list, count, at);
+        }
+    } else {
+        lists
+            .par_chunks_mut(MAX_NEIGHBOURS)
+            .zip(counts.par_iter_mut())
+            .zip(built_at.par_iter_mut())
+            .with_min_len(256)
+            .enumerate()
+            .for_each(|(i, ((list, count), at))| one(i, list, count, at));
+    }
+}
