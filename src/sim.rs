@@ -66,28 +66,18 @@ impl Engine for CpuEngine {
         "cpu"
     }
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        let threads = rayon::current_num_threads();
+        if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
+            return match crate::cpu::team::advance(&mut self.state, frames, threads) {
+                None => Ok(()),
+                Some(k) => Err((self.state.failure().expect("a team stops only on an overflow"), k)),
+            };
+        }
         for (k, frame) in frames.iter().enumerate() {
             self.state.frame = *frame;
             self.state.step();
-            if let Some((needed, particle)) = self.state.neighbour_overflow() {
-                return Err((
-                    SimError::NeighbourOverflow {
-                        needed,
-                        particle,
-                        t: 0.0,
-                    },
-                    k,
-                ));
-            }
-            if let Some((needed, particle)) = self.state.overflow() {
-                return Err((
-                    SimError::SlotOverflow {
-                        needed,
-                        particle,
-                        t: 0.0,
-                    },
-                    k,
-                ));
+            if let Some(e) = self.state.failure() {
+                return Err((e, k));
             }
         }
         Ok(())

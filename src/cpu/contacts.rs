@@ -243,8 +243,9 @@ pub fn contacts_one(
         }
         keep(id, c.delta_t, &mut n_contacts);
     }
-    for s in out.iter_mut().skip(n_contacts as usize) {
-        *s = Slot::default();
+    // the list ends at the first empty slot; what lies after it is never read
+    if (n_contacts as usize) < MAX_SLOTS {
+        out[n_contacts as usize] = Slot::default();
     }
     (force, n_contacts)
 }

@@ -1,44 +1,71 @@
 //! Integrate pass: Newton for translation and rotation (seed eqs 29–33), with gravity along −z.
 //! Mirror of `shaders/integrate.wgsl`.
 
-use super::for_each_mut;
+use super::PAR_THRESHOLD;
 use crate::layout::{two_sum, Force, Params, Particle};
+use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Particles per workgroup: each reduces its largest displacement locally, then one atomic.
+pub const WG_SIZE: usize = 256;
 
 /// Symplectic Euler (kick, then drift with the new velocity: the Störmer–Verlet trajectory)
 /// when `p.integrator == 0`, the seed's explicit Euler (drift with the old velocity) when 1.
 ///
 /// It also raises `max_moved` (the bits of an f32, which order like the floats for values
 /// ≥ 0) to the largest squared displacement since the neighbour lists were built.
-pub fn integrate(
+pub fn integrate(p: &Params, forces: &[Force], particles: &mut [Particle], built_at: &[[f32; 2]], max_moved: &AtomicU32) {
+    if particles.len() < PAR_THRESHOLD {
+        integrate_range(p, forces, particles, 0, built_at, max_moved);
+    } else {
+        particles
+            .par_chunks_mut(WG_SIZE)
+            .enumerate()
+            .for_each(|(wg, c)| integrate_range(p, forces, c, wg * WG_SIZE, built_at, max_moved));
+    }
+}
+
+/// The particles `first..first + particles.len()`, in workgroups of [`WG_SIZE`], each
+/// reducing its largest displacement locally before one atomic.
+pub fn integrate_range(
     p: &Params,
     forces: &[Force],
     particles: &mut [Particle],
+    first: usize,
     built_at: &[[f32; 2]],
     max_moved: &AtomicU32,
 ) {
-    let dt = p.delta_t;
-    for_each_mut(particles, |i, q| {
-        let f = forces[i];
-        let s = p.species[q.species as usize];
-        let a = [f.force[0] / s.mass, f.force[1] / s.mass - p.gravity];
-        let alpha = f.torque / s.inertia;
-        if p.integrator == 0 {
-            q.vel[0] += a[0] * dt;
-            q.vel[1] += a[1] * dt;
-            q.omega += alpha * dt;
-            let v = q.vel;
-            drift(q, v, dt);
-        } else {
-            let v = q.vel;
-            drift(q, v, dt);
-            q.vel[0] += a[0] * dt;
-            q.vel[1] += a[1] * dt;
-            q.omega += alpha * dt;
+    for (wg, chunk) in particles.chunks_mut(WG_SIZE).enumerate() {
+        let mut moved = 0.0f32;
+        for (local_ix, q) in chunk.iter_mut().enumerate() {
+            let i = first + wg * WG_SIZE + local_ix;
+            integrate_one(p, &forces[i], q);
+            let d = [q.pos[0] - built_at[i][0], q.pos[1] - built_at[i][1]];
+            moved = moved.max(d[0] * d[0] + d[1] * d[1]);
         }
-        let d = [q.pos[0] - built_at[i][0], q.pos[1] - built_at[i][1]];
-        max_moved.fetch_max((d[0] * d[0] + d[1] * d[1]).to_bits(), Ordering::Relaxed);
-    });
+        max_moved.fetch_max(moved.to_bits(), Ordering::Relaxed);
+    }
+}
+
+#[inline]
+fn integrate_one(p: &Params, f: &Force, q: &mut Particle) {
+    let dt = p.delta_t;
+    let s = p.species[q.species as usize];
+    let a = [f.force[0] / s.mass, f.force[1] / s.mass - p.gravity];
+    let alpha = f.torque / s.inertia;
+    if p.integrator == 0 {
+        q.vel[0] += a[0] * dt;
+        q.vel[1] += a[1] * dt;
+        q.omega += alpha * dt;
+        let v = q.vel;
+        drift(q, v, dt);
+    } else {
+        let v = q.vel;
+        drift(q, v, dt);
+        q.vel[0] += a[0] * dt;
+        q.vel[1] += a[1] * dt;
+        q.omega += alpha * dt;
+    }
 }
 
 /// Moves a particle by v·dt, keeping `pos + pos_lo` exact to f32 × f32 precision.

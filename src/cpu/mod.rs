@@ -9,6 +9,7 @@ pub mod neighbours;
 pub mod scan;
 pub mod scatter;
 pub mod sort_cells;
+pub mod team;
 
 use crate::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::passes::Pass;
@@ -176,6 +177,15 @@ impl CpuState {
         for pass in crate::passes::STEP {
             self.run(pass);
         }
+    }
+
+    /// The overflow that stops the run, if any (time filled in by the caller).
+    pub fn failure(&self) -> Option<crate::sim::SimError> {
+        use crate::sim::SimError;
+        if let Some((needed, particle)) = self.neighbour_overflow() {
+            return Some(SimError::NeighbourOverflow { needed, particle, t: 0.0 });
+        }
+        self.overflow().map(|(needed, particle)| SimError::SlotOverflow { needed, particle, t: 0.0 })
     }
 
     /// (most neighbours a particle had, id of an overflowing particle) when a list overflowed.

@@ -1,0 +1,202 @@
+//! Running the passes on a team of threads that stay awake for a whole batch of steps.
+//!
+//! A bed of a thousand particles does ~50 µs of work per step; waking a thread pool for each
+//! pass costs as much as the pass. A team splits every pass into one contiguous range per
+//! thread — the way a dispatch splits into workgroups — and separates the passes with a
+//! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
+//! atomics claimed), so the results are the same bytes as on one thread.
+
+use super::contacts::contacts_one;
+use super::count::cell_coords;
+use super::integrate::integrate_range;
+use super::neighbours::neighbours_one;
+use super::scan::scan;
+use super::sort_cells::insertion_sort;
+use super::CpuState;
+use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
+use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Beds at least this large run on a team when there is more than one thread.
+pub const TEAM_THRESHOLD: usize = 512;
+
+/// A buffer shared by the team. Safety rests on the pass structure: between two barriers a
+/// thread writes only indices no other thread reads or writes.
+struct Shared<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+unsafe impl<T: Send> Send for Shared<T> {}
+unsafe impl<T: Send> Sync for Shared<T> {}
+
+impl<T> Shared<T> {
+    fn new(v: &mut [T]) -> Shared<T> {
+        Shared { ptr: v.as_mut_ptr(), len: v.len() }
+    }
+    /// # Safety
+    /// No thread writes any part of the buffer until the next barrier.
+    unsafe fn all(&self) -> &[T] {
+        std::slice::from_raw_parts(self.ptr, self.len)
+    }
+    /// # Safety
+    /// Only this thread touches `r` until the next barrier.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn part(&self, r: Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.len);
+        std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
+    }
+}
+
+/// A barrier that spins (then yields) instead of sleeping.
+struct SpinBarrier {
+    waiting: AtomicUsize,
+    generation: AtomicUsize,
+    n: usize,
+}
+
+impl SpinBarrier {
+    fn wait(&self) {
+        let generation = self.generation.load(Ordering::Acquire);
+        if self.waiting.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
+            self.waiting.store(0, Ordering::Relaxed);
+            self.generation.fetch_add(1, Ordering::Release);
+        } else {
+            let mut spins = 0u32;
+            while self.generation.load(Ordering::Acquire) == generation {
+                spins += 1;
+                if spins < 4096 {
+                    std::hint::spin_loop();
+                } else {
+                    std::thread::yield_now();
+                }
+            }
+        }
+    }
+}
+
+fn split(n: usize, threads: usize, t: usize) -> Range<usize> {
+    (n * t / threads)..(n * (t + 1) / threads)
+}
+
+/// Runs one step per frame on `threads` threads. Returns the index of the step after which a
+/// list or the slots overflowed, if one did.
+pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
+    let n = state.particles.len();
+    let n_cells = state.params.n_cells();
+    let p = state.params;
+    let walls = state.walls.clone();
+    let particles = Shared::new(&mut state.particles);
+    let forces = Shared::new(&mut state.forces);
+    let cell_of = Shared::new(&mut state.cell_of);
+    let cell_start = Shared::new(&mut state.cell_start);
+    let sorted = Shared::new(&mut state.sorted);
+    let lists = Shared::new(&mut state.neighbours);
+    let list_count = Shared::new(&mut state.neighbour_count);
+    let built_at = Shared::new(&mut state.built_at);
+    let slots = [Shared::new(&mut state.slots), Shared::new(&mut state.slots_next)];
+    let (cell_count, cursor) = (&state.cell_count, &state.cell_cursor);
+    let (max_moved, overflow, list_overflow) = (&state.max_moved, &state.overflow, &state.neighbour_overflow);
+    let barrier = SpinBarrier { waiting: AtomicUsize::new(0), generation: AtomicUsize::new(0), n: threads };
+    let half_skin2 = (0.5 * p.skin) * (0.5 * p.skin);
+
+    let member = |t: usize| -> (usize, Option<usize>) {
+        let mine = split(n, threads, t);
+        let mut done = 0;
+        for (k, frame) in frames.iter().enumerate() {
+            let stale = f32::from_bits(max_moved.load(Ordering::Relaxed)) >= half_skin2;
+            // SAFETY (every block below): each thread writes only its own range, or cells and
+            // places claimed by atomics, and the barriers order the passes.
+            unsafe {
+                if stale {
+                    if t == 0 {
+                        cell_count.iter().for_each(|c| c.store(0, Ordering::Relaxed));
+                        cursor.iter().for_each(|c| c.store(0, Ordering::Relaxed));
+                    }
+                    barrier.wait();
+                    // count
+                    let all = particles.all();
+                    for (i, c) in mine.clone().zip(cell_of.part(mine.clone())) {
+                        let (cx, cz) = cell_coords(&p, frame, all[i].pos);
+                        *c = cz * p.grid_nx + cx;
+                        cell_count[*c as usize].fetch_add(1, Ordering::Relaxed);
+                    }
+                    barrier.wait();
+                    // scan
+                    if t == 0 {
+                        scan(cell_count, cell_start.part(0..n_cells + 1));
+                    }
+                    barrier.wait();
+                    // scatter
+                    let (starts, cells) = (cell_start.all(), cell_of.all());
+                    for i in mine.clone() {
+                        let c = cells[i] as usize;
+                        let at = (starts[c] + cursor[c].fetch_add(1, Ordering::Relaxed)) as usize;
+                        sorted.part(at..at + 1)[0] = i as u32;
+                    }
+                    barrier.wait();
+                    // sort_cells
+                    for c in split(n_cells, threads, t) {
+                        insertion_sort(sorted.part(starts[c] as usize..starts[c + 1] as usize));
+                    }
+                    barrier.wait();
+                    // neighbours
+                    let order = sorted.all();
+                    for i in mine.clone() {
+                        let list = lists.part(i * MAX_NEIGHBOURS..(i + 1) * MAX_NEIGHBOURS);
+                        let m = neighbours_one(&p, frame, all, starts, order, i, list);
+                        list_count.part(i..i + 1)[0] = m.min(MAX_NEIGHBOURS as u32);
+                        built_at.part(i..i + 1)[0] = all[i].pos;
+                        if m as usize > MAX_NEIGHBOURS {
+                            list_overflow[0].fetch_max(m, Ordering::Relaxed);
+                            list_overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+                        }
+                    }
+                    barrier.wait();
+                    if t == 0 {
+                        max_moved.store(0, Ordering::Relaxed);
+                    }
+                }
+                // contacts: the history read from one buffer and written to the other
+                let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
+                let (all, old) = (particles.all(), from.all());
+                let (l, lc) = (lists.all(), list_count.all());
+                for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
+                    let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
+                    let (force, m) = contacts_one(&p, frame, &walls, all, l, lc, old, i, out);
+                    *f = force;
+                    if m as usize > MAX_SLOTS {
+                        overflow[0].fetch_max(m, Ordering::Relaxed);
+                        overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+                    }
+                }
+                barrier.wait();
+                // integrate
+                integrate_range(&p, forces.all(), particles.part(mine.clone()), mine.start, built_at.all(), max_moved);
+                barrier.wait();
+            }
+            done = k + 1;
+            let failed = overflow[1].load(Ordering::Relaxed) > 0 || list_overflow[1].load(Ordering::Relaxed) > 0;
+            if failed {
+                return (done, Some(k));
+            }
+        }
+        (done, None)
+    };
+
+    let (done, failed) = std::thread::scope(|s| {
+        let helpers: Vec<_> = (1..threads).map(|t| s.spawn(move || member(t))).collect();
+        let lead = member(0);
+        for h in helpers {
+            h.join().expect("a team thread panicked");
+        }
+        lead
+    });
+    if done % 2 == 1 {
+        std::mem::swap(&mut state.slots, &mut state.slots_next);
+    }
+    if let Some(last) = frames.get(done.max(1) - 1) {
+        state.frame = *last;
+    }
+    failed
+}
