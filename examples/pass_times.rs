@@ -6,7 +6,10 @@ use vibrobed::passes::{Pass, ALL, BUILD, STEP};
 use vibrobed::sim::{CpuEngine, Simulation};
 
 fn main() {
-    let n: u32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let n: u32 = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1000);
     let model = mixture_a(n, true);
     let steps = 20_000_000 / n as u64;
     let sim = Simulation::cpu(model.clone(), packed_fill(&model));
@@ -36,9 +39,21 @@ fn main() {
         }
     }
     let total: f64 = t.iter().sum();
-    println!("N = {n}: lists rebuilt every {:.1} steps", steps as f64 / builds.max(1) as f64);
+    println!(
+        "N = {n}: lists rebuilt every {:.1} steps",
+        steps as f64 / builds.max(1) as f64
+    );
     for (k, pass) in ALL.iter().enumerate() {
-        println!("{:<11} {:>8.3} µs/step {:>5.1} %", pass.name(), t[k] / steps as f64 * 1e6, 100.0 * t[k] / total);
+        println!(
+            "{:<11} {:>8.3} µs/step {:>5.1} %",
+            pass.name(),
+            t[k] / steps as f64 * 1e6,
+            100.0 * t[k] / total
+        );
     }
-    println!("total {:.3} µs/step, {:.3e} particle-steps/s", total / steps as f64 * 1e6, (n as u64 * steps) as f64 / total);
+    println!(
+        "total {:.3} µs/step, {:.3e} particle-steps/s",
+        total / steps as f64 * 1e6,
+        (n as u64 * steps) as f64 / total
+    );
 }

@@ -17,7 +17,11 @@ pub struct BenchResult {
     pub n: u32,
     pub shaken: bool,
     pub steps: u64,
+    /// Best of the repetitions, s.
     pub seconds: f64,
+    /// Median of the repetitions, s.
+    pub median_seconds: f64,
+    /// From the best repetition.
     pub particle_steps_per_second: f64,
 }
 
@@ -64,7 +68,11 @@ pub fn packed_fill(model: &Model) -> Vec<Particle> {
         .collect()
 }
 
-/// Times one bed on the CPU backend: warm up, then measure.
+/// Timed repetitions per bed: the machine is shared, so the best of a few is the figure of
+/// the code and the spread says how noisy the machine was.
+pub const REPEATS: usize = 3;
+
+/// Times one bed on the CPU backend: warm up, then measure [`REPEATS`] times.
 pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
@@ -72,27 +80,36 @@ pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let warm = ((budget / n as f64) as u64).max(200);
     sim.advance(warm).expect("the bench bed runs");
     let steps = ((budget / n as f64) as u64).max(100);
-    let t0 = Instant::now();
-    sim.advance(steps).expect("the bench bed runs");
-    let seconds = t0.elapsed().as_secs_f64();
+    let mut times: Vec<f64> = (0..REPEATS)
+        .map(|_| {
+            let t0 = Instant::now();
+            sim.advance(steps).expect("the bench bed runs");
+            t0.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let seconds = times[0];
     BenchResult {
         backend: "cpu",
         n,
         shaken,
         steps,
         seconds,
+        median_seconds: times[times.len() / 2],
         particle_steps_per_second: (n as u64 * steps) as f64 / seconds,
     }
 }
 
 pub fn format_result(r: &BenchResult) -> String {
     format!(
-        "{:<4} N = {:>7}  {:<8} {:>7} steps in {:>7.3} s  {:>10.3e} particle-steps/s",
+        "{:<4} N = {:>7}  {:<8} {:>7} steps in {:>7.3} s (median of {} {:>7.3} s)  {:>10.3e} particle-steps/s",
         r.backend,
         r.n,
         if r.shaken { "shaken" } else { "settled" },
         r.steps,
         r.seconds,
+        REPEATS,
+        r.median_seconds,
         r.particle_steps_per_second
     )
 }

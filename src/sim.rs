@@ -70,7 +70,12 @@ impl Engine for CpuEngine {
         if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
             return match crate::cpu::team::advance(&mut self.state, frames, threads) {
                 None => Ok(()),
-                Some(k) => Err((self.state.failure().expect("a team stops only on an overflow"), k)),
+                Some(k) => Err((
+                    self.state
+                        .failure()
+                        .expect("a team stops only on an overflow"),
+                    k,
+                )),
             };
         }
         for (k, frame) in frames.iter().enumerate() {

@@ -14,7 +14,13 @@ pub const WG_SIZE: usize = 256;
 ///
 /// It also raises `max_moved` (the bits of an f32, which order like the floats for values
 /// ≥ 0) to the largest squared displacement since the neighbour lists were built.
-pub fn integrate(p: &Params, forces: &[Force], particles: &mut [Particle], built_at: &[[f32; 2]], max_moved: &AtomicU32) {
+pub fn integrate(
+    p: &Params,
+    forces: &[Force],
+    particles: &mut [Particle],
+    built_at: &[[f32; 2]],
+    max_moved: &AtomicU32,
+) {
     if particles.len() < PAR_THRESHOLD {
         integrate_range(p, forces, particles, 0, built_at, max_moved);
     } else {

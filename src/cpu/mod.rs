@@ -183,9 +183,18 @@ impl CpuState {
     pub fn failure(&self) -> Option<crate::sim::SimError> {
         use crate::sim::SimError;
         if let Some((needed, particle)) = self.neighbour_overflow() {
-            return Some(SimError::NeighbourOverflow { needed, particle, t: 0.0 });
+            return Some(SimError::NeighbourOverflow {
+                needed,
+                particle,
+                t: 0.0,
+            });
         }
-        self.overflow().map(|(needed, particle)| SimError::SlotOverflow { needed, particle, t: 0.0 })
+        self.overflow()
+            .map(|(needed, particle)| SimError::SlotOverflow {
+                needed,
+                particle,
+                t: 0.0,
+            })
     }
 
     /// (most neighbours a particle had, id of an overflowing particle) when a list overflowed.

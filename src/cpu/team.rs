@@ -32,7 +32,10 @@ unsafe impl<T: Send> Sync for Shared<T> {}
 
 impl<T> Shared<T> {
     fn new(v: &mut [T]) -> Shared<T> {
-        Shared { ptr: v.as_mut_ptr(), len: v.len() }
+        Shared {
+            ptr: v.as_mut_ptr(),
+            len: v.len(),
+        }
     }
     /// # Safety
     /// No thread writes any part of the buffer until the next barrier.
@@ -94,10 +97,18 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     let lists = Shared::new(&mut state.neighbours);
     let list_count = Shared::new(&mut state.neighbour_count);
     let built_at = Shared::new(&mut state.built_at);
-    let slots = [Shared::new(&mut state.slots), Shared::new(&mut state.slots_next)];
+    let slots = [
+        Shared::new(&mut state.slots),
+        Shared::new(&mut state.slots_next),
+    ];
     let (cell_count, cursor) = (&state.cell_count, &state.cell_cursor);
-    let (max_moved, overflow, list_overflow) = (&state.max_moved, &state.overflow, &state.neighbour_overflow);
-    let barrier = SpinBarrier { waiting: AtomicUsize::new(0), generation: AtomicUsize::new(0), n: threads };
+    let (max_moved, overflow, list_overflow) =
+        (&state.max_moved, &state.overflow, &state.neighbour_overflow);
+    let barrier = SpinBarrier {
+        waiting: AtomicUsize::new(0),
+        generation: AtomicUsize::new(0),
+        n: threads,
+    };
     let half_skin2 = (0.5 * p.skin) * (0.5 * p.skin);
 
     let member = |t: usize| -> (usize, Option<usize>) {
@@ -110,7 +121,9 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
             unsafe {
                 if stale {
                     if t == 0 {
-                        cell_count.iter().for_each(|c| c.store(0, Ordering::Relaxed));
+                        cell_count
+                            .iter()
+                            .for_each(|c| c.store(0, Ordering::Relaxed));
                         cursor.iter().for_each(|c| c.store(0, Ordering::Relaxed));
                     }
                     barrier.wait();
@@ -172,11 +185,19 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                 }
                 barrier.wait();
                 // integrate
-                integrate_range(&p, forces.all(), particles.part(mine.clone()), mine.start, built_at.all(), max_moved);
+                integrate_range(
+                    &p,
+                    forces.all(),
+                    particles.part(mine.clone()),
+                    mine.start,
+                    built_at.all(),
+                    max_moved,
+                );
                 barrier.wait();
             }
             done = k + 1;
-            let failed = overflow[1].load(Ordering::Relaxed) > 0 || list_overflow[1].load(Ordering::Relaxed) > 0;
+            let failed = overflow[1].load(Ordering::Relaxed) > 0
+                || list_overflow[1].load(Ordering::Relaxed) > 0;
             if failed {
                 return (done, Some(k));
             }
