@@ -33,7 +33,13 @@ fn scatter_then_sort_gives_each_cell_its_ids_in_order() {
         let cursor: Vec<AtomicU32> = (0..n_cells).map(|_| AtomicU32::new(0)).collect();
         let mut sorted = vec![0u32; n];
         scatter::scatter(&cell_of, &start, &cursor, &mut sorted);
-        sort_cells::sort_cells(&start, &mut sorted);
+        let counts_atomic: Vec<AtomicU32> = counts.iter().map(|&c| AtomicU32::new(c)).collect();
+        sort_cells::sort_cells(&start, &mut sorted, &counts_atomic, &cursor);
+        let zero = |c: &AtomicU32| c.load(std::sync::atomic::Ordering::Relaxed) == 0;
+        assert!(
+            counts_atomic.iter().chain(&cursor).all(zero),
+            "sort_cells leaves counts and cursors zero"
+        );
         for c in 0..n_cells {
             let want: Vec<u32> = (0..n as u32)
                 .filter(|&i| cell_of[i as usize] == c as u32)

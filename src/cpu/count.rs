@@ -16,7 +16,7 @@ pub fn cell_coords(p: &Params, frame: &Frame, pos: [f32; 2]) -> (u32, u32) {
     (cx, cz)
 }
 
-/// Counts must be zero on entry (the host clears them, as it clears the GPU buffer).
+/// Counts are zero on entry: sort_cells leaves them so for the next build.
 pub fn count(
     p: &Params,
     frame: &Frame,
@@ -24,9 +24,6 @@ pub fn count(
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
 ) {
-    for c in cell_count {
-        c.store(0, Ordering::Relaxed);
-    }
     for_each_mut(cell_of, |i, cell| {
         let (cx, cz) = cell_coords(p, frame, particles[i].pos);
         *cell = cz * p.grid_nx + cx;

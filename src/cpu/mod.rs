@@ -120,7 +120,12 @@ impl CpuState {
                 &self.cell_cursor,
                 &mut self.sorted,
             ),
-            Pass::SortCells => sort_cells::sort_cells(&self.cell_start, &mut self.sorted),
+            Pass::SortCells => sort_cells::sort_cells(
+                &self.cell_start,
+                &mut self.sorted,
+                &self.cell_count,
+                &self.cell_cursor,
+            ),
             Pass::Neighbours => {
                 neighbours::neighbours(
                     &self.params,

@@ -5,11 +5,8 @@
 use super::{for_each_index, PAR_THRESHOLD};
 use std::sync::atomic::{AtomicU32, Ordering};
 
-/// `sorted` must have one entry per particle; cursors are cleared here (the host clears the GPU's).
+/// `sorted` has one entry per particle; the cursors are zero on entry (sort_cells leaves them so).
 pub fn scatter(cell_of: &[u32], cell_start: &[u32], cursor: &[AtomicU32], sorted: &mut [u32]) {
-    for c in cursor {
-        c.store(0, Ordering::Relaxed);
-    }
     let claim = |i: usize| {
         let c = cell_of[i] as usize;
         (cell_start[c] + cursor[c].fetch_add(1, Ordering::Relaxed)) as usize

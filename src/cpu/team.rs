@@ -120,13 +120,6 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
             // places claimed by atomics, and the barriers order the passes.
             unsafe {
                 if stale {
-                    if t == 0 {
-                        cell_count
-                            .iter()
-                            .for_each(|c| c.store(0, Ordering::Relaxed));
-                        cursor.iter().for_each(|c| c.store(0, Ordering::Relaxed));
-                    }
-                    barrier.wait();
                     // count
                     let all = particles.all();
                     for (i, c) in mine.clone().zip(cell_of.part(mine.clone())) {
@@ -151,6 +144,8 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                     // sort_cells
                     for c in split(n_cells, threads, t) {
                         insertion_sort(sorted.part(starts[c] as usize..starts[c + 1] as usize));
+                        cell_count[c].store(0, Ordering::Relaxed);
+                        cursor[c].store(0, Ordering::Relaxed);
                     }
                     barrier.wait();
                     // neighbours
