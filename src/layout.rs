@@ -180,3 +180,19 @@ impl Params {
         (self.grid_nx * self.grid_nz) as usize
     }
 }
+
+/// The GPU's own bookkeeping (shaders/shared.wgsl `Control`): which frame of the batch this
+/// step uses, whether it rebuilds the lists, the largest squared displacement since the last
+/// build (f32 bits) and the overflow flags (most needed, 1 + id of the highest offender).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Control {
+    pub step: u32,
+    pub stale: u32,
+    pub max_moved: u32,
+    pub list_needed: u32,
+    pub list_particle: u32,
+    pub slot_needed: u32,
+    pub slot_particle: u32,
+    pub _pad: u32,
+}

@@ -7,6 +7,7 @@ pub mod bench;
 pub mod cpu;
 pub mod diagnostics;
 pub mod fill;
+pub mod gpu;
 pub mod layout;
 pub mod model;
 pub mod output;

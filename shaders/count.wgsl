@@ -1,0 +1,21 @@
+// Count pass: the cell of each particle, and how many particles each cell holds.
+// Mirror: src/cpu/count.rs. Counts are zero on entry (sort_cells leaves them so).
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(2) var<storage, read> control: ControlView;
+@group(0) @binding(3) var<storage, read> particles: array<Particle>;
+@group(0) @binding(4) var<storage, read_write> cell_of: array<u32>;
+@group(0) @binding(5) var<storage, read_write> cell_count: array<atomic<u32>>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (control.stale == 0u || i >= params.n_particles) {
+        return;
+    }
+    let c = cell_coords(params, frames[control.step], particles[i].pos);
+    let cell = c.y * params.grid_nx + c.x;
+    cell_of[i] = cell;
+    atomicAdd(&cell_count[cell], 1u);
+}

@@ -1,0 +1,57 @@
+// Integrate pass: Newton for translation and rotation, gravity along −z; symplectic Euler
+// (integrator 0) or the seed's explicit Euler (1). Positions are (pos + pos_lo), advanced
+// with an exact two-sum. Each workgroup reduces the largest squared displacement since the
+// lists were built, then raises control.max_moved once. Mirror: src/cpu/integrate.rs.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read_write> control: Control;
+@group(0) @binding(2) var<storage, read> forces: array<Force>;
+@group(0) @binding(3) var<storage, read_write> particles: array<Particle>;
+@group(0) @binding(4) var<storage, read> built_at: array<vec2<f32>>;
+
+var<workgroup> wg_moved: atomic<u32>;
+
+fn two_sum(a: f32, b: f32) -> vec2<f32> {
+    let s = a + b;
+    let bb = s - a;
+    return vec2<f32>(s, (a - (s - bb)) + (b - bb));
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    if (lid.x == 0u) {
+        atomicStore(&wg_moved, 0u);
+    }
+    workgroupBarrier();
+    let i = gid.x;
+    if (i < params.n_particles) {
+        var q = particles[i];
+        let f = forces[i];
+        let dt = params.delta_t;
+        let s = params.species[q.species];
+        let a = vec2<f32>(f.force.x / s.mass, f.force.y / s.mass - params.gravity);
+        let alpha = f.torque / s.inertia;
+        var v = q.vel;
+        if (params.integrator == 0u) {
+            q.vel = vec2<f32>(q.vel.x + a.x * dt, q.vel.y + a.y * dt);
+            q.omega = q.omega + alpha * dt;
+            v = q.vel;
+        }
+        let sx = two_sum(q.pos.x, v.x * dt + q.pos_lo.x);
+        let sz = two_sum(q.pos.y, v.y * dt + q.pos_lo.y);
+        q.pos = vec2<f32>(sx.x, sz.x);
+        q.pos_lo = vec2<f32>(sx.y, sz.y);
+        q.angle = q.angle + q.omega * dt;
+        if (params.integrator != 0u) {
+            q.vel = vec2<f32>(q.vel.x + a.x * dt, q.vel.y + a.y * dt);
+            q.omega = q.omega + alpha * dt;
+        }
+        particles[i] = q;
+        let d = q.pos - built_at[i];
+        atomicMax(&wg_moved, bitcast<u32>(d.x * d.x + d.y * d.y));
+    }
+    workgroupBarrier();
+    if (lid.x == 0u) {
+        atomicMax(&control.max_moved, atomicLoad(&wg_moved));
+    }
+}

@@ -1,0 +1,113 @@
+// Records shared by every pass. Keep in sync with src/layout.rs (a test compares the
+// offsets naga computes for these structs with the Rust ones).
+
+const MAX_SLOTS: u32 = 12u;
+const MAX_NEIGHBOURS: u32 = 24u;
+const MAX_SPECIES: u32 = 4u;
+const EMPTY: u32 = 0xffffffffu;
+const WALL_ID: u32 = 0xffff0000u;
+const WG_SIZE: u32 = 64u;
+
+struct Particle {
+    pos: vec2<f32>,
+    vel: vec2<f32>,
+    angle: f32,
+    omega: f32,
+    radius: f32,
+    species: u32,
+    pos_lo: vec2<f32>,
+}
+
+struct Slot {
+    partner: u32,
+    delta_t: f32,
+}
+
+struct Force {
+    force: vec2<f32>,
+    torque: f32,
+    base_fz: f32,
+}
+
+struct Wall {
+    a: vec2<f32>,
+    b: vec2<f32>,
+}
+
+struct Law {
+    k_n: f32,
+    k_t: f32,
+    mu: f32,
+    delta_r: f32,
+    mu_roll: f32,
+    cohesion: f32,
+    _pad0: f32,
+    _pad1: f32,
+}
+
+struct SpeciesConst {
+    mass: f32,
+    inertia: f32,
+    radius: f32,
+    _pad: f32,
+}
+
+struct Params {
+    n_particles: u32,
+    n_walls: u32,
+    grid_nx: u32,
+    grid_nz: u32,
+    cell: vec2<f32>,
+    delta_t: f32,
+    gravity: f32,
+    integrator: u32,
+    n_species: u32,
+    skin: f32,
+    _pad: u32,
+    particle: Law,
+    wall: Law,
+    species: array<SpeciesConst, 4>,
+    // [a * MAX_SPECIES + b] as vec4 rows: element (a, b) is c_n_pp[a][b]
+    c_n_pp: array<vec4<f32>, 4>,
+    c_t_pp: array<vec4<f32>, 4>,
+    c_n_pw: vec4<f32>,
+    c_t_pw: vec4<f32>,
+}
+
+struct Frame {
+    base_z: f32,
+    base_vz: f32,
+    base_z_lo: f32,
+    _pad: f32,
+}
+
+// The GPU's own bookkeeping: which frame this step uses, whether it rebuilds the lists,
+// how far particles moved since the last build, and the overflow flags.
+struct Control {
+    step: u32,
+    stale: u32,
+    max_moved: atomic<u32>,
+    list_needed: atomic<u32>,
+    list_particle: atomic<u32>,
+    slot_needed: atomic<u32>,
+    slot_particle: atomic<u32>,
+    _pad: u32,
+}
+
+// The same record for passes that only read it.
+struct ControlView {
+    step: u32,
+    stale: u32,
+    max_moved: u32,
+    list_needed: u32,
+    list_particle: u32,
+    slot_needed: u32,
+    slot_particle: u32,
+    _pad: u32,
+}
+
+fn cell_coords(p: Params, frame: Frame, pos: vec2<f32>) -> vec2<u32> {
+    let cx = clamp(floor(pos.x / p.cell.x), 0.0, f32(p.grid_nx - 1u));
+    let cz = clamp(floor((pos.y - frame.base_z) / p.cell.y), 0.0, f32(p.grid_nz - 1u));
+    return vec2<u32>(u32(cx), u32(cz));
+}
