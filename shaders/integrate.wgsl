@@ -11,10 +11,15 @@
 
 var<workgroup> wg_moved: atomic<u32>;
 
+// Knuth's two-sum: s + e = a + b exactly. Every intermediate is multiplied by params.one
+// (1.0, unknown to the compiler): a compiler that treats floats as reals (reassociation, as
+// Mesa's does) would otherwise see a - (s - (s - a)) = 0 and fold the error away.
 fn two_sum(a: f32, b: f32) -> vec2<f32> {
-    let s = a + b;
-    let bb = s - a;
-    return vec2<f32>(s, (a - (s - bb)) + (b - bb));
+    let one = params.one;
+    let s = (a + b) * one;
+    let bb = (s - a) * one;
+    let av = (s - bb) * one;
+    return vec2<f32>(s, (a - av) * one + (b - bb));
 }
 
 @compute @workgroup_size(64)

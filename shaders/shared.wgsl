@@ -63,7 +63,8 @@ struct Params {
     integrator: u32,
     n_species: u32,
     skin: f32,
-    _pad: u32,
+    // 1.0, read at run time so that the compiler cannot simplify the exact two-sum away
+    one: f32,
     particle: Law,
     wall: Law,
     species: array<SpeciesConst, 4>,

@@ -76,21 +76,49 @@ pub const REPEATS: usize = 3;
 pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    let mut sim = Simulation::cpu(model, particles);
+    let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
+    bench_engine(model, engine, n, shaken, budget)
+}
+
+/// Times one bed on a GPU adapter.
+pub fn bench_gpu(
+    adapter: Option<&str>,
+    n: u32,
+    shaken: bool,
+    budget: f64,
+) -> Result<BenchResult, crate::gpu::GpuError> {
+    let model = mixture_a(n, shaken);
+    let particles = packed_fill(&model);
+    let ctx = crate::gpu::GpuContext::open(adapter)?;
+    let engine = Box::new(crate::gpu::engine::GpuEngine::new(ctx, &model, &particles));
+    Ok(bench_engine(model, engine, n, shaken, budget))
+}
+
+fn bench_engine(
+    model: Model,
+    engine: Box<dyn crate::sim::Engine>,
+    n: u32,
+    shaken: bool,
+    budget: f64,
+) -> BenchResult {
+    let backend = engine.backend();
+    let mut sim = Simulation::new(model, engine);
     let warm = ((budget / n as f64) as u64).max(200);
     sim.advance(warm).expect("the bench bed runs");
-    let steps = ((budget / n as f64) as u64).max(100);
+    sim.engine.sync();
+    let steps = ((budget / n as f64) as u64).max(20);
     let mut times: Vec<f64> = (0..REPEATS)
         .map(|_| {
             let t0 = Instant::now();
             sim.advance(steps).expect("the bench bed runs");
+            sim.engine.sync();
             t0.elapsed().as_secs_f64()
         })
         .collect();
     times.sort_by(f64::total_cmp);
     let seconds = times[0];
     BenchResult {
-        backend: "cpu",
+        backend,
         n,
         shaken,
         steps,

@@ -148,7 +148,9 @@ pub struct Params {
     pub n_species: u32,
     /// Neighbour-list skin, m: pairs closer than R_i + R_j + skin are listed.
     pub skin: f32,
-    pub _pad: u32,
+    /// 1.0, read at run time: shader compilers that treat float arithmetic as real
+    /// arithmetic (Mesa's does) would otherwise simplify the exact two-sum to zero.
+    pub one: f32,
     pub particle: Law,
     pub wall: Law,
     pub species: [SpeciesConst; MAX_SPECIES],

@@ -3,6 +3,7 @@
 //! The step is a list of passes ([`passes::STEP`]); the CPU reference path ([`cpu`]) runs
 //! each pass in the shape its WGSL shader takes.
 
+pub mod backend;
 pub mod bench;
 pub mod cpu;
 pub mod diagnostics;

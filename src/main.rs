@@ -11,7 +11,7 @@ use vibrobed::scenario::Scenario;
 #[command(
     name = "vibrobed",
     version,
-    after_help = "Examples:\n  vibrobed check scenarios/mixture-a.toml\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.2\n  vibrobed bench --backend cpu"
+    after_help = "Examples:\n  vibrobed check scenarios/mixture-a.toml\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.2\n  vibrobed adapters\n  vibrobed bench --backend cpu"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -20,7 +20,22 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
 enum Backend {
+    /// A GPU adapter when there is one, else the CPU (with a notice).
+    Auto,
+    /// A GPU adapter, or an error saying what to install.
+    Gpu,
+    /// The CPU reference path.
     Cpu,
+}
+
+impl From<Backend> for vibrobed::backend::Backend {
+    fn from(b: Backend) -> Self {
+        match b {
+            Backend::Auto => vibrobed::backend::Backend::Auto,
+            Backend::Gpu => vibrobed::backend::Backend::Gpu,
+            Backend::Cpu => vibrobed::backend::Backend::Cpu,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -33,7 +48,7 @@ enum Command {
     },
     /// Fill, settle and shake a bed; write run.json, series.csv and snapshots/.
     #[command(
-        after_help = "Example:\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.5"
+        after_help = "Examples:\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.5\n  vibrobed run scenarios/mixture-a.toml --backend gpu --adapter llvmpipe"
     )]
     Run {
         /// Scenario file (TOML).
@@ -42,8 +57,11 @@ enum Command {
         #[arg(long, default_value = "runs/latest")]
         out: PathBuf,
         /// Compute backend.
-        #[arg(long, value_enum, default_value = "cpu")]
+        #[arg(long, value_enum, default_value = "auto")]
         backend: Backend,
+        /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
+        #[arg(long)]
+        adapter: Option<String>,
         /// Simulated seconds to run after settling (overrides time.duration).
         #[arg(long)]
         duration: Option<f64>,
@@ -51,15 +69,26 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// List the GPU adapters wgpu sees (WGPU_BACKEND chooses the backends; Vulkan by default).
+    #[command(
+        after_help = "Example:\n  vibrobed adapters\n  WGPU_BACKEND=vulkan,gl vibrobed adapters"
+    )]
+    Adapters,
     /// Particle-steps per second for the settled and the shaken Mixture A bed.
-    #[command(after_help = "Example:\n  vibrobed bench --backend cpu --sizes 1000,10000")]
+    #[command(
+        after_help = "Examples:\n  vibrobed bench --backend cpu --sizes 1000,10000\n  vibrobed bench --backend gpu   (GPU and CPU side by side, up to 1M particles)"
+    )]
     Bench {
+        /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
         #[arg(long, value_enum, default_value = "cpu")]
         backend: Backend,
-        /// Bed sizes (particle counts), comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "1000,10000,100000")]
+        /// GPU adapter (part of its name).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Bed sizes (particle counts), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
+        #[arg(long, value_delimiter = ',')]
         sizes: Vec<u32>,
-        /// Particle-steps to time per bed.
+        /// Particle-steps to time per bed and repetition.
         #[arg(long, default_value_t = 2e7)]
         budget: f64,
     },
@@ -88,23 +117,25 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Run {
             file,
             out,
-            backend: _,
+            backend,
+            adapter,
             duration,
             quiet,
         } => {
             let model = prepare(&file, duration)?;
             let n = model.scenario.particles.count;
-            let summary = run(
-                model,
-                &RunOptions {
-                    out: out.clone(),
-                    duration,
-                    progress: !quiet,
-                },
-            )?;
+            let opts = RunOptions {
+                out: out.clone(),
+                duration,
+                progress: !quiet,
+                backend: backend.into(),
+                adapter,
+            };
+            let summary = run(model, &opts)?;
             println!(
-                "{} particles, settled {:.3} s, {} steps in {:.2} s ({:.3e} particle-steps/s); outputs in {}",
+                "{} particles on {}, settled {:.3} s, {} steps in {:.2} s ({:.3e} particle-steps/s); outputs in {}",
                 n,
+                summary.device,
                 summary.settle_time,
                 summary.steps,
                 summary.wall_seconds,
@@ -113,11 +144,38 @@ fn real_main(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
+        Command::Adapters => {
+            let all = vibrobed::gpu::adapters();
+            if all.is_empty() {
+                println!(
+                    "no adapters on {:?}; {}",
+                    vibrobed::gpu::backends(),
+                    vibrobed::gpu::INSTALL_HINT
+                );
+            }
+            for info in all {
+                println!("{}", vibrobed::gpu::describe(&info));
+            }
+            Ok(())
+        }
         Command::Bench {
-            backend: _,
+            backend,
+            adapter,
             sizes,
             budget,
         } => {
+            let gpu = match backend {
+                Backend::Cpu => None,
+                Backend::Gpu => Some(vibrobed::gpu::GpuContext::open(adapter.as_deref())?),
+                Backend::Auto => vibrobed::gpu::GpuContext::open(adapter.as_deref()).ok(),
+            };
+            let sizes = if !sizes.is_empty() {
+                sizes
+            } else if gpu.is_some() {
+                vec![1000, 10_000, 100_000, 1_000_000]
+            } else {
+                vec![1000, 10_000, 100_000]
+            };
             println!(
                 "machine: {} logical CPUs, rayon threads {}",
                 std::thread::available_parallelism()
@@ -125,10 +183,21 @@ fn real_main(cli: Cli) -> Result<()> {
                     .unwrap_or(1),
                 rayon::current_num_threads()
             );
+            if let Some(ctx) = &gpu {
+                println!("gpu: {}", vibrobed::gpu::describe(&ctx.info));
+            }
+            drop(gpu);
             for &n in &sizes {
                 for shaken in [false, true] {
-                    let r = bench::bench_cpu(n, shaken, budget);
-                    println!("{}", bench::format_result(&r));
+                    if backend != Backend::Cpu {
+                        if let Ok(r) = bench::bench_gpu(adapter.as_deref(), n, shaken, budget) {
+                            println!("{}", bench::format_result(&r));
+                        }
+                    }
+                    println!(
+                        "{}",
+                        bench::format_result(&bench::bench_cpu(n, shaken, budget))
+                    );
                 }
             }
             Ok(())

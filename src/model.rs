@@ -111,7 +111,7 @@ impl Model {
             },
             n_species: s.species.len() as u32,
             skin: skin as f32,
-            _pad: 0,
+            one: 1.0,
             particle: law(&s.contact.particle),
             wall: law(&s.contact.wall),
             species,

@@ -17,6 +17,9 @@ pub struct RunOptions {
     /// Overrides `time.duration`, s.
     pub duration: Option<f64>,
     pub progress: bool,
+    pub backend: crate::backend::Backend,
+    /// Part of the GPU adapter's name (else `WGPU_ADAPTER_NAME`, else the default adapter).
+    pub adapter: Option<String>,
 }
 
 /// What a finished run reports.
@@ -26,6 +29,8 @@ pub struct RunSummary {
     pub settle_time: f64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
+    /// The device the run used, in words.
+    pub device: String,
 }
 
 /// Applies command-line overrides and validates.
@@ -47,7 +52,8 @@ pub fn prepare(path: &Path, duration: Option<f64>) -> Result<Model> {
 pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
     let particles = fill(&model)?;
     let n = particles.len() as u64;
-    let mut sim = Simulation::cpu(model, particles);
+    let engine = crate::backend::engine(&model, particles, opts.backend, opts.adapter.as_deref())?;
+    let mut sim = Simulation::new(model, engine);
     let dir = &opts.out;
     let snap_dir = dir.join("snapshots");
     std::fs::create_dir_all(&snap_dir)
@@ -125,11 +131,13 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         settle_time,
         wall_seconds: wall,
         particle_steps_per_second: (n * total) as f64 / wall.max(1e-9),
+        device: sim.engine.device(),
     };
     let m = &sim.model;
     let json = serde_json::json!({
         "vibrobed_version": env!("CARGO_PKG_VERSION"),
         "backend": sim.engine.backend(),
+        "device": sim.engine.device(),
         "scenario": serde_json::to_value(&m.scenario)?,
         "derived": {
             "omega_rad_per_s": m.omega,

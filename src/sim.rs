@@ -35,15 +35,44 @@ impl fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
+impl SimError {
+    /// The same error at time `t`, s.
+    pub fn at(self, t: f64) -> SimError {
+        match self {
+            SimError::SlotOverflow {
+                needed, particle, ..
+            } => SimError::SlotOverflow {
+                needed,
+                particle,
+                t,
+            },
+            SimError::NeighbourOverflow {
+                needed, particle, ..
+            } => SimError::NeighbourOverflow {
+                needed,
+                particle,
+                t,
+            },
+        }
+    }
+}
+
 /// What runs the passes: the CPU reference or a GPU.
 pub trait Engine: Send {
     /// "cpu" or "gpu".
     fn backend(&self) -> &'static str;
+    /// The device in words: CPU threads, or the GPU adapter.
+    fn device(&self) -> String;
     /// Runs one step per frame, each frame the base state at the start of its step.
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)>;
     fn particles(&mut self) -> Vec<Particle>;
     fn forces(&mut self) -> Vec<Force>;
     fn slots(&mut self) -> Vec<Slot>;
+    /// The overflow that stopped the run, if any (its time is filled in by the caller). The
+    /// GPU reads its flags back here, so callers ask at each dump, not at each step.
+    fn failure(&mut self) -> Option<SimError>;
+    /// Waits until every submitted step has run (for timing).
+    fn sync(&mut self) {}
 }
 
 /// The CPU reference engine.
@@ -64,6 +93,9 @@ impl CpuEngine {
 impl Engine for CpuEngine {
     fn backend(&self) -> &'static str {
         "cpu"
+    }
+    fn device(&self) -> String {
+        format!("CPU, {} threads", rayon::current_num_threads())
     }
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
         let threads = rayon::current_num_threads();
@@ -95,6 +127,9 @@ impl Engine for CpuEngine {
     }
     fn slots(&mut self) -> Vec<Slot> {
         self.state.slots.clone()
+    }
+    fn failure(&mut self) -> Option<SimError> {
+        self.state.failure()
     }
 }
 
@@ -151,31 +186,18 @@ impl Simulation {
         while left > 0 {
             let k = left.min(BATCH);
             let frames: Vec<Frame> = (0..k).map(|s| self.frame_at(self.step + s)).collect();
-            let r = self.engine.advance(&frames);
-            match r {
+            match self.engine.advance(&frames) {
                 Ok(()) => self.step += k,
                 Err((e, done)) => {
                     self.step += done as u64;
-                    let t = self.time();
-                    return Err(match e {
-                        SimError::SlotOverflow {
-                            needed, particle, ..
-                        } => SimError::SlotOverflow {
-                            needed,
-                            particle,
-                            t,
-                        },
-                        SimError::NeighbourOverflow {
-                            needed, particle, ..
-                        } => SimError::NeighbourOverflow {
-                            needed,
-                            particle,
-                            t,
-                        },
-                    });
+                    return Err(e.at(self.time()));
                 }
             }
             left -= k;
+        }
+        // the GPU flags overflows in a buffer: read it once per call (at each dump)
+        if let Some(e) = self.engine.failure() {
+            return Err(e.at(self.time()));
         }
         Ok(())
     }

@@ -256,6 +256,8 @@ fn same_seed_gives_bit_identical_snapshots() {
                 out: out.clone(),
                 duration: None,
                 progress: false,
+                backend: vibrobed::backend::Backend::Cpu,
+                adapter: None,
             };
             vibrobed::run::run(model, &opts).unwrap();
         });

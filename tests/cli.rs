@@ -208,6 +208,8 @@ fn run_writes_run_json_series_and_snapshots() {
     let (code, stdout, err) = vibrobed(&[
         "run",
         path.to_str().unwrap(),
+        "--backend",
+        "cpu",
         "--out",
         out.to_str().unwrap(),
         "--duration",
@@ -232,4 +234,53 @@ fn run_writes_run_json_series_and_snapshots() {
         vibrobed::output::Snapshot::read(&out.join("snapshots/snapshot-000000.csv")).unwrap();
     assert_eq!(snap.particles.len(), 1000);
     let _ = std::fs::remove_dir_all(out);
+}
+
+#[test]
+fn gpu_backend_without_an_adapter_says_what_to_install() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixture-a.toml");
+    // no adapter on a backend this platform lacks
+    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .args([
+            "run",
+            path,
+            "--backend",
+            "gpu",
+            "--out",
+            "/tmp/vibrobed-never",
+            "--quiet",
+        ])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    // and auto falls back to the CPU with a one-line notice
+    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .args([
+            "run",
+            path,
+            "--backend",
+            "auto",
+            "--duration",
+            "0.0005",
+            "--out",
+            "/tmp/vibrobed-auto-cpu",
+            "--quiet",
+        ])
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .unwrap();
+    let (stdout, err) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("note: running on the CPU backend"), "{err}");
+    assert!(stdout.contains("on CPU"), "{stdout}");
+    let _ = std::fs::remove_dir_all("/tmp/vibrobed-auto-cpu");
 }

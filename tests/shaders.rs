@@ -110,7 +110,7 @@ fn shared_structs_match_the_rust_layout() {
             ("integrator", offset_of!(Params, integrator)),
             ("n_species", offset_of!(Params, n_species)),
             ("skin", offset_of!(Params, skin)),
-            ("_pad", offset_of!(Params, _pad)),
+            ("one", offset_of!(Params, one)),
             ("particle", offset_of!(Params, particle)),
             ("wall", offset_of!(Params, wall)),
             ("species", offset_of!(Params, species)),

@@ -118,10 +118,12 @@ fn history(slots: &[Slot], partner: u32) -> f32 {
     0.0
 }
 
-/// Gathers everything acting on particle `i`. Returns the force and the number of contacts
-/// (which may exceed [`MAX_SLOTS`]; only the first `MAX_SLOTS` are kept in `out`).
+/// Calls `visit(partner, n, force)` for every contact of particle `i`: its neighbours in
+/// list order, then the walls in order (partner `WALL_ID + w`). The tangential springs come
+/// from the previous step's slots.
 #[allow(clippy::too_many_arguments)]
-pub fn contacts_one(
+#[inline(always)]
+pub fn for_each_contact(
     p: &Params,
     frame: &Frame,
     walls: &[Wall],
@@ -130,70 +132,52 @@ pub fn contacts_one(
     neighbour_count: &[u32],
     slots_in: &[Slot],
     i: usize,
-    out: &mut [Slot],
-) -> (Force, u32) {
+    mut visit: impl FnMut(u32, [f32; 2], &ContactForce),
+) {
     let me = particles[i];
     let sp = me.species as usize;
     let mi = p.species[sp];
     let old = &slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
     let dt = p.delta_t;
-    let mut force = Force::default();
-    let mut n_contacts = 0u32;
-    let mut keep = |partner: u32, delta_t: f32, n_contacts: &mut u32| {
-        if (*n_contacts as usize) < MAX_SLOTS {
-            out[*n_contacts as usize] = Slot { partner, delta_t };
-        }
-        *n_contacts += 1;
-    };
-    let apply = |force: &mut Force, n: [f32; 2], c: &ContactForce| {
-        let t = [n[1], -n[0]];
-        force.force[0] += c.f_n * n[0] + c.f_t * t[0];
-        force.force[1] += c.f_n * n[1] + c.f_t * t[1];
-        force.torque += -me.radius * c.f_t + c.torque_roll;
-    };
 
     // particle–particle, over the neighbour list
     let list = &neighbours[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + neighbour_count[i] as usize];
-    {
-        for &j in list {
-            let j = j as usize;
-            let other = particles[j];
-            // the high parts of nearby centres subtract exactly; the low parts refine
-            let d = [
-                (me.pos[0] - other.pos[0]) + (me.pos_lo[0] - other.pos_lo[0]),
-                (me.pos[1] - other.pos[1]) + (me.pos_lo[1] - other.pos_lo[1]),
-            ];
-            let dist2 = d[0] * d[0] + d[1] * d[1];
-            let r_sum = me.radius + other.radius;
-            if dist2 >= r_sum * r_sum || dist2 == 0.0 {
-                continue;
-            }
-            let dist = dist2.sqrt();
-            let inv = 1.0 / dist;
-            let n = [d[0] * inv, d[1] * inv];
-            let so = other.species as usize;
-            let mj = p.species[so];
-            let g = ContactGeometry {
-                delta_n: r_sum - dist,
-                n,
-                v_rel: [me.vel[0] - other.vel[0], me.vel[1] - other.vel[1]],
-                spin: me.radius * me.omega + other.radius * other.omega,
-                omega_rel: me.omega - other.omega,
-                r_eff: me.radius * other.radius / r_sum,
-                i_eff: mi.inertia * mj.inertia / (mi.inertia + mj.inertia),
-            };
-            let pair = sp * MAX_SPECIES + so;
-            let c = contact_law(
-                &p.particle,
-                p.c_n_pp[pair],
-                p.c_t_pp[pair],
-                &g,
-                history(old, j as u32),
-                dt,
-            );
-            apply(&mut force, n, &c);
-            keep(j as u32, c.delta_t, &mut n_contacts);
+    for &j in list {
+        let other = particles[j as usize];
+        // the high parts of nearby centres subtract exactly; the low parts refine
+        let d = [
+            (me.pos[0] - other.pos[0]) + (me.pos_lo[0] - other.pos_lo[0]),
+            (me.pos[1] - other.pos[1]) + (me.pos_lo[1] - other.pos_lo[1]),
+        ];
+        let dist2 = d[0] * d[0] + d[1] * d[1];
+        let r_sum = me.radius + other.radius;
+        if dist2 >= r_sum * r_sum || dist2 == 0.0 {
+            continue;
         }
+        let dist = dist2.sqrt();
+        let inv = 1.0 / dist;
+        let n = [d[0] * inv, d[1] * inv];
+        let so = other.species as usize;
+        let mj = p.species[so];
+        let g = ContactGeometry {
+            delta_n: r_sum - dist,
+            n,
+            v_rel: [me.vel[0] - other.vel[0], me.vel[1] - other.vel[1]],
+            spin: me.radius * me.omega + other.radius * other.omega,
+            omega_rel: me.omega - other.omega,
+            r_eff: me.radius * other.radius / r_sum,
+            i_eff: mi.inertia * mj.inertia / (mi.inertia + mj.inertia),
+        };
+        let pair = sp * MAX_SPECIES + so;
+        let c = contact_law(
+            &p.particle,
+            p.c_n_pp[pair],
+            p.c_t_pp[pair],
+            &g,
+            history(old, j),
+            dt,
+        );
+        visit(j, n, &c);
     }
 
     // particle–wall, in the container frame
@@ -201,9 +185,9 @@ pub fn contacts_one(
         me.pos[0] + me.pos_lo[0],
         (me.pos[1] - frame.base_z) + (me.pos_lo[1] - frame.base_z_lo),
     ];
+    let r = me.radius;
     for (w, wall) in walls.iter().enumerate() {
         // the segment's bounding box, grown by the radius, rejects most walls cheaply
-        let r = me.radius;
         if pc[0] + r < wall.a[0].min(wall.b[0])
             || pc[0] - r > wall.a[0].max(wall.b[0])
             || pc[1] + r < wall.a[1].min(wall.b[1])
@@ -214,13 +198,13 @@ pub fn contacts_one(
         let q = closest_on_segment(pc, wall.a, wall.b);
         let d = [pc[0] - q[0], pc[1] - q[1]];
         let dist2 = d[0] * d[0] + d[1] * d[1];
-        if dist2 >= me.radius * me.radius || dist2 == 0.0 {
+        if dist2 >= r * r || dist2 == 0.0 {
             continue;
         }
         let dist = dist2.sqrt();
         let n = [d[0] / dist, d[1] / dist];
         let g = ContactGeometry {
-            delta_n: me.radius - dist,
+            delta_n: r - dist,
             n,
             v_rel: [me.vel[0], me.vel[1] - frame.base_vz],
             spin: me.radius * me.omega,
@@ -237,17 +221,58 @@ pub fn contacts_one(
             history(old, id),
             dt,
         );
-        apply(&mut force, n, &c);
-        if w == 0 {
-            force.base_fz += c.f_n * n[1] - c.f_t * n[0];
-        }
-        keep(id, c.delta_t, &mut n_contacts);
+        visit(id, n, &c);
     }
+}
+
+/// Gathers everything acting on particle `i`. Returns the force and the number of contacts
+/// (which may exceed [`MAX_SLOTS`]; only the first `MAX_SLOTS` are kept in `out`).
+#[allow(clippy::too_many_arguments)]
+pub fn contacts_one(
+    p: &Params,
+    frame: &Frame,
+    walls: &[Wall],
+    particles: &[Particle],
+    neighbours: &[u32],
+    neighbour_count: &[u32],
+    slots_in: &[Slot],
+    i: usize,
+    out: &mut [Slot],
+) -> (Force, u32) {
+    let radius = particles[i].radius;
+    let mut force = Force::default();
+    let mut n_contacts = 0usize;
+    for_each_contact(
+        p,
+        frame,
+        walls,
+        particles,
+        neighbours,
+        neighbour_count,
+        slots_in,
+        i,
+        |partner, n, c| {
+            let t = [n[1], -n[0]];
+            force.force[0] += c.f_n * n[0] + c.f_t * t[0];
+            force.force[1] += c.f_n * n[1] + c.f_t * t[1];
+            force.torque += -radius * c.f_t + c.torque_roll;
+            if partner == WALL_ID {
+                force.base_fz += c.f_n * n[1] - c.f_t * n[0];
+            }
+            if n_contacts < MAX_SLOTS {
+                out[n_contacts] = Slot {
+                    partner,
+                    delta_t: c.delta_t,
+                };
+            }
+            n_contacts += 1;
+        },
+    );
     // the list ends at the first empty slot; what lies after it is never read
-    if (n_contacts as usize) < MAX_SLOTS {
-        out[n_contacts as usize] = Slot::default();
+    if n_contacts < MAX_SLOTS {
+        out[n_contacts] = Slot::default();
     }
-    (force, n_contacts)
+    (force, n_contacts as u32)
 }
 
 /// The pass: every particle, in parallel, each writing only its own force and slots.

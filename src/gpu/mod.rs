@@ -1,1 +1,157 @@
+//! The GPU backend: the same pass list as the CPU reference, as WGSL compute shaders run
+//! through wgpu, headless. Vulkan is preferred; `WGPU_BACKEND` chooses others, and
+//! `--adapter NAME` or `WGPU_ADAPTER_NAME` picks an adapter by (part of) its name.
+
+pub mod check;
+pub mod engine;
 pub mod shaders;
+
+use std::fmt;
+
+/// What the user should install when there is no adapter.
+pub const INSTALL_HINT: &str =
+    "install a Vulkan driver: on Debian/Ubuntu `apt-get install mesa-vulkan-drivers` \
+     gives the lavapipe software adapter; on a machine with a GPU, its vendor's Vulkan driver";
+
+#[derive(Debug, Clone)]
+pub enum GpuError {
+    /// No adapter at all.
+    NoAdapter { backends: String },
+    /// Adapters exist but none matches the requested name.
+    NoSuchAdapter {
+        wanted: String,
+        available: Vec<String>,
+    },
+    /// The adapter would not give a device.
+    Device(String),
+}
+
+impl fmt::Display for GpuError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GpuError::NoAdapter { backends } => {
+                write!(
+                    f,
+                    "no GPU adapter found (backends searched: {backends}); {INSTALL_HINT}"
+                )
+            }
+            GpuError::NoSuchAdapter { wanted, available } => write!(
+                f,
+                "no GPU adapter named like {wanted:?}; available: {}",
+                if available.is_empty() {
+                    "none".to_string()
+                } else {
+                    available.join("; ")
+                }
+            ),
+            GpuError::Device(e) => write!(f, "the GPU adapter gave no device: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for GpuError {}
+
+/// The backends to search: `WGPU_BACKEND` when set, else Vulkan.
+pub fn backends() -> wgpu::Backends {
+    wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN)
+}
+
+fn instance() -> wgpu::Instance {
+    wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: backends(),
+        ..wgpu::InstanceDescriptor::new_without_display_handle()
+    })
+}
+
+/// One line describing an adapter.
+pub fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!(
+        "{} ({:?}, {:?}, driver {} {})",
+        info.name, info.backend, info.device_type, info.driver, info.driver_info
+    )
+}
+
+/// Every adapter wgpu sees on the searched backends.
+pub fn adapters() -> Vec<wgpu::AdapterInfo> {
+    pollster::block_on(instance().enumerate_adapters(backends()))
+        .iter()
+        .map(|a| a.get_info())
+        .collect()
+}
+
+/// A device and its queue.
+pub struct GpuContext {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+}
+
+impl GpuContext {
+    /// Opens an adapter: the first whose name contains `name` (case-insensitive), else
+    /// `WGPU_ADAPTER_NAME`'s, else the default one. The device gets the adapter's own limits
+    /// (the contact pass binds more storage buffers than the portable default of 8).
+    pub fn open(name: Option<&str>) -> Result<GpuContext, GpuError> {
+        let instance = instance();
+        let wanted = name
+            .map(str::to_string)
+            .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
+        let adapter = match &wanted {
+            Some(w) => {
+                let all = pollster::block_on(instance.enumerate_adapters(backends()));
+                let lw = w.to_lowercase();
+                let names: Vec<String> = all.iter().map(|a| describe(&a.get_info())).collect();
+                match all
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&lw))
+                {
+                    Some(a) => a,
+                    None if names.is_empty() => {
+                        return Err(GpuError::NoAdapter {
+                            backends: format!("{:?}", backends()),
+                        })
+                    }
+                    None => {
+                        return Err(GpuError::NoSuchAdapter {
+                            wanted: w.clone(),
+                            available: names,
+                        })
+                    }
+                }
+            }
+            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                ..Default::default()
+            }))
+            .map_err(|_| GpuError::NoAdapter {
+                backends: format!("{:?}", backends()),
+            })?,
+        };
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("vibrobed.device"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device(e.to_string()))?;
+        Ok(GpuContext {
+            device,
+            queue,
+            info,
+        })
+    }
+}
+
+/// For tests: a context, or None with a printed reason — unless `VIBROBED_REQUIRE_GPU=1`,
+/// under which a missing adapter is a failure.
+pub fn test_context() -> Option<GpuContext> {
+    match GpuContext::open(None) {
+        Ok(c) => Some(c),
+        Err(e) => {
+            if std::env::var("VIBROBED_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("VIBROBED_REQUIRE_GPU=1 but {e}");
+            }
+            eprintln!("skipping GPU test: {e}");
+            None
+        }
+    }
+}

@@ -1,0 +1,298 @@
+//! Cross-checking the shaders against their CPU mirrors, pass by pass: the same input state
+//! goes to both, each runs one pass, and the outputs are compared — exactly for the integer
+//! passes, within stated float tolerances for the others. [`hybrid`] runs the CPU up to a
+//! pass and the GPU from it on, which finds the first pass that disagrees.
+
+use super::engine::GpuEngine;
+use crate::cpu::contacts::for_each_contact;
+use crate::cpu::CpuState;
+use crate::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::passes::{Pass, ALL};
+use std::sync::atomic::Ordering::Relaxed;
+
+/// Relative tolerance for float outputs.
+pub const REL: f64 = 1e-5;
+
+/// Float tolerances: relative [`REL`] plus an absolute floor, each in the unit of the value.
+#[derive(Debug, Clone, Copy)]
+pub struct Floors {
+    /// N: a millionth of the lightest particle's weight.
+    pub force: f64,
+    /// N·m: that force on the smallest radius.
+    pub torque: f64,
+    /// m: for tangential springs, positions.
+    pub length: f64,
+    /// m/s.
+    pub speed: f64,
+}
+
+impl Floors {
+    pub fn for_state(s: &CpuState) -> Floors {
+        let p = &s.params;
+        let k = (p.n_species as usize).max(1);
+        let m_min = p.species[..k]
+            .iter()
+            .map(|x| x.mass)
+            .fold(f32::INFINITY, f32::min) as f64;
+        let r_min = p.species[..k]
+            .iter()
+            .map(|x| x.radius)
+            .fold(f32::INFINITY, f32::min) as f64;
+        let force = 1e-6 * m_min * p.gravity.max(9.8) as f64;
+        Floors {
+            force,
+            torque: force * r_min,
+            length: 1e-7 * r_min,
+            speed: 1e-7,
+        }
+    }
+}
+
+fn close(a: f32, b: f32, floor: f64) -> bool {
+    let (a, b) = (a as f64, b as f64);
+    (a - b).abs() <= REL * b.abs() + floor
+}
+
+/// Compares the outputs of `pass` (GPU state `g` against CPU state `c`); the error names the
+/// pass, the first offending index and both values.
+pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
+    let f = Floors::for_state(c);
+    let name = pass.name();
+    let n = c.particles.len();
+    match pass {
+        Pass::Count => {
+            if let Some(i) = (0..n).find(|&i| c.cell_of[i] != g.cell_of[i]) {
+                return Err(format!(
+                    "{name}: cell of particle {i}: cpu {} gpu {}",
+                    c.cell_of[i], g.cell_of[i]
+                ));
+            }
+            for (k, (a, b)) in c.cell_count.iter().zip(&g.cell_count).enumerate() {
+                if a.load(Relaxed) != b.load(Relaxed) {
+                    return Err(format!(
+                        "{name}: count of cell {k}: cpu {} gpu {}",
+                        a.load(Relaxed),
+                        b.load(Relaxed)
+                    ));
+                }
+            }
+        }
+        Pass::Scan => {
+            if let Some(k) = (0..c.cell_start.len()).find(|&k| c.cell_start[k] != g.cell_start[k]) {
+                return Err(format!(
+                    "{name}: start of cell {k}: cpu {} gpu {}",
+                    c.cell_start[k], g.cell_start[k]
+                ));
+            }
+        }
+        Pass::Scatter => {
+            for k in 0..c.cell_start.len() - 1 {
+                let r = c.cell_start[k] as usize..c.cell_start[k + 1] as usize;
+                let (mut a, mut b) = (c.sorted[r.clone()].to_vec(), g.sorted[r].to_vec());
+                a.sort_unstable();
+                b.sort_unstable();
+                if a != b {
+                    return Err(format!("{name}: ids in cell {k}: cpu {a:?} gpu {b:?}"));
+                }
+            }
+        }
+        Pass::SortCells => {
+            if let Some(k) = (0..n).find(|&k| c.sorted[k] != g.sorted[k]) {
+                return Err(format!(
+                    "{name}: sorted[{k}]: cpu {} gpu {}",
+                    c.sorted[k], g.sorted[k]
+                ));
+            }
+            if let Some(k) = (0..g.cell_count.len()).find(|&k| {
+                g.cell_count[k].load(Relaxed) != 0 || g.cell_cursor[k].load(Relaxed) != 0
+            }) {
+                return Err(format!(
+                    "{name}: cell {k}: count and cursor not left at zero"
+                ));
+            }
+        }
+        Pass::Neighbours => {
+            for i in 0..n {
+                let m = c.neighbour_count[i] as usize;
+                let l = i * MAX_NEIGHBOURS;
+                if g.neighbour_count[i] as usize != m
+                    || c.neighbours[l..l + m] != g.neighbours[l..l + m]
+                {
+                    return Err(format!(
+                        "{name}: list of particle {i}: cpu {:?} gpu {:?}",
+                        &c.neighbours[l..l + m],
+                        &g.neighbours[l..l + g.neighbour_count[i] as usize]
+                    ));
+                }
+                if c.built_at[i] != g.built_at[i] {
+                    return Err(format!(
+                        "{name}: built_at of particle {i}: cpu {:?} gpu {:?}",
+                        c.built_at[i], g.built_at[i]
+                    ));
+                }
+            }
+        }
+        Pass::Contacts => {
+            for i in 0..n {
+                let (a, b) = (c.forces[i], g.forces[i]);
+                // the net force is a sum of contact forces that may nearly cancel (a particle
+                // under a column of others): its rounding scales with the terms, so the
+                // tolerance is relative to the sum of their magnitudes
+                let (scale, torque_scale) = contact_scales(c, i);
+                let diff =
+                    ((b.force[0] - a.force[0]) as f64).hypot((b.force[1] - a.force[1]) as f64);
+                let ok = diff <= REL * scale + f.force
+                    && ((b.base_fz - a.base_fz) as f64).abs() <= REL * scale + f.force
+                    && ((b.torque - a.torque) as f64).abs() <= REL * torque_scale + f.torque;
+                if !ok {
+                    return Err(format!(
+                        "{name}: force on particle {i}: cpu {a:?} gpu {b:?} (tolerance {REL} of Σ|F| = {scale:.3e} N \
+                         plus {:.3e} N; {REL} of Σ|M| = {torque_scale:.3e} N·m plus {:.3e} N·m)",
+                        f.force, f.torque
+                    ));
+                }
+                // the new history is what the pass wrote: `slots` after the CPU's swap
+                for k in 0..MAX_SLOTS {
+                    let (x, y) = (c.slots[i * MAX_SLOTS + k], g.slots[i * MAX_SLOTS + k]);
+                    if x.partner != y.partner || !close(y.delta_t, x.delta_t, f.length) {
+                        return Err(format!(
+                            "{name}: history slot {k} of particle {i}: cpu {x:?} gpu {y:?}"
+                        ));
+                    }
+                    if x.partner == EMPTY {
+                        break;
+                    }
+                }
+            }
+            let (a, b) = (c.overflow[0].load(Relaxed), g.overflow[0].load(Relaxed));
+            if a != b {
+                return Err(format!("{name}: overflow flag: cpu {a} gpu {b}"));
+            }
+        }
+        Pass::Integrate => {
+            for i in 0..n {
+                let (a, b) = (c.particles[i], g.particles[i]);
+                // positions to 1e-15 m: the two-part position must keep its low part
+                let (x, y) = (a.centre(), b.centre());
+                let ok = (0..2)
+                    .all(|k| (x[k] - y[k]).abs() <= 1e-15 && close(b.vel[k], a.vel[k], f.speed))
+                    && close(b.omega, a.omega, f.speed / a.radius as f64)
+                    && close(b.angle, a.angle, 1e-7);
+                if !ok {
+                    return Err(format!("{name}: particle {i}: cpu {a:?} gpu {b:?}"));
+                }
+            }
+            let (a, b) = (
+                f32::from_bits(c.max_moved.load(Relaxed)),
+                f32::from_bits(g.max_moved.load(Relaxed)),
+            );
+            if !close(b, a, f.length * f.length) {
+                return Err(format!(
+                    "{name}: largest displacement²: cpu {a:e} gpu {b:e}"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Σ(|F_N| + |F_T|) over the contacts of particle `i`, N, and Σ(R|F_T| + |M_roll|), N·m, from
+/// the state before the contact pass (whose history is `slots_next` after the CPU's swap).
+fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
+    let (mut f, mut m) = (0.0f64, 0.0f64);
+    let r = c.particles[i].radius as f64;
+    for_each_contact(
+        &c.params,
+        &c.frame,
+        &c.walls,
+        &c.particles,
+        &c.neighbours,
+        &c.neighbour_count,
+        &c.slots_next,
+        i,
+        |_, _, k| {
+            f += (k.f_n as f64).abs() + (k.f_t as f64).abs();
+            m += r * (k.f_t as f64).abs() + (k.torque_roll as f64).abs();
+        },
+    );
+    (f, m)
+}
+
+/// A copy of a CPU state (the atomics by value).
+pub fn clone_state(s: &CpuState) -> CpuState {
+    let mut c = CpuState::new(s.params, s.walls.clone(), s.particles.clone());
+    c.frame = s.frame;
+    c.forces = s.forces.clone();
+    c.cell_of = s.cell_of.clone();
+    for (a, b) in c.cell_count.iter().zip(&s.cell_count) {
+        a.store(b.load(Relaxed), Relaxed);
+    }
+    c.cell_start = s.cell_start.clone();
+    for (a, b) in c.cell_cursor.iter().zip(&s.cell_cursor) {
+        a.store(b.load(Relaxed), Relaxed);
+    }
+    c.sorted = s.sorted.clone();
+    c.neighbours = s.neighbours.clone();
+    c.neighbour_count = s.neighbour_count.clone();
+    c.built_at = s.built_at.clone();
+    c.max_moved.store(s.max_moved.load(Relaxed), Relaxed);
+    for k in 0..2 {
+        c.neighbour_overflow[k].store(s.neighbour_overflow[k].load(Relaxed), Relaxed);
+        c.overflow[k].store(s.overflow[k].load(Relaxed), Relaxed);
+    }
+    c.slots = s.slots.clone();
+    c.slots_next = s.slots_next.clone();
+    c
+}
+
+/// One step's passes, each run on both from the CPU's state before it; stops at the first
+/// pass that disagrees. `cpu` ends after the step.
+pub fn each_pass(gpu: &mut GpuEngine, cpu: &mut CpuState, passes: &[Pass]) -> Result<(), String> {
+    for &pass in passes {
+        gpu.upload_begun(cpu);
+        gpu.run_passes(&[pass]);
+        cpu.run(pass);
+        let mut g = clone_state(cpu);
+        gpu.download(&mut g);
+        compare(pass, cpu, &g)?;
+    }
+    Ok(())
+}
+
+/// Runs the CPU for the passes before `k` and the GPU for the rest of the step, and returns
+/// the GPU's state at the end.
+pub fn hybrid(gpu: &mut GpuEngine, start: &CpuState, k: usize) -> CpuState {
+    let mut cpu = clone_state(start);
+    for &p in &ALL[..k] {
+        cpu.run(p);
+    }
+    gpu.upload_begun(&cpu);
+    gpu.run_passes(&ALL[k..]);
+    let mut g = clone_state(&cpu);
+    gpu.download(&mut g);
+    g
+}
+
+/// The first pass whose GPU run makes a step disagree with the CPU's: scanning the splits
+/// from the end, the first k at which CPU-up-to-k then GPU disagrees (while CPU-up-to-(k+1)
+/// then GPU agreed) names pass k. None when every split agrees (compared on the step's end:
+/// forces, history and particles). `start` must be at a step that rebuilds the lists.
+pub fn first_disagreeing_pass(gpu: &mut GpuEngine, start: &CpuState) -> Option<(Pass, String)> {
+    assert!(
+        start.lists_stale(),
+        "the cross-check starts at a step that rebuilds the lists"
+    );
+    let mut reference = clone_state(start);
+    for p in ALL {
+        reference.run(p);
+    }
+    for k in (0..ALL.len()).rev() {
+        let g = hybrid(gpu, start, k);
+        let verdict = compare(Pass::Contacts, &reference, &g)
+            .and_then(|_| compare(Pass::Integrate, &reference, &g));
+        if let Err(e) = verdict {
+            return Some((ALL[k], e));
+        }
+    }
+    None
+}

@@ -1,0 +1,655 @@
+//! The GPU engine: every buffer of a bed lives on the device for the whole run; the host
+//! writes a batch of base frames, records many steps into one submission and reads buffers
+//! back only for snapshots, series rows and the health check.
+
+use super::shaders::source;
+use super::GpuContext;
+use crate::cpu::CpuState;
+use crate::layout::{Control, Force, Frame, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::model::Model;
+use crate::passes::Pass;
+use crate::sim::{Engine, SimError};
+use bytemuck::Pod;
+use std::sync::mpsc;
+use wgpu::util::DeviceExt;
+
+/// Steps recorded per submission (and frames the frame buffer holds).
+pub const BATCH: usize = 256;
+const WG: u32 = 64;
+const SCAN_WG: u32 = 256;
+
+struct Pipes {
+    begin: wgpu::ComputePipeline,
+    count: wgpu::ComputePipeline,
+    scan_counts: wgpu::ComputePipeline,
+    scan_in_place: wgpu::ComputePipeline,
+    scan_add: wgpu::ComputePipeline,
+    scatter: wgpu::ComputePipeline,
+    sort_cells: wgpu::ComputePipeline,
+    neighbours: wgpu::ComputePipeline,
+    contacts: wgpu::ComputePipeline,
+    integrate: wgpu::ComputePipeline,
+}
+
+/// One level of the multi-level scan.
+struct ScanLevel {
+    groups: u32,
+    /// scan_counts (level 0) or scan_in_place
+    up: wgpu::BindGroup,
+    /// scan_add on this level's data with its scanned block sums
+    add: wgpu::BindGroup,
+}
+
+pub struct GpuEngine {
+    pub ctx: GpuContext,
+    pub params: Params,
+    n: usize,
+    n_cells: usize,
+    pub frames: wgpu::Buffer,
+    pub control: wgpu::Buffer,
+    pub particles: wgpu::Buffer,
+    pub forces: wgpu::Buffer,
+    pub cell_of: wgpu::Buffer,
+    pub cell_count: wgpu::Buffer,
+    pub cell_start: wgpu::Buffer,
+    pub cursor: wgpu::Buffer,
+    pub sorted: wgpu::Buffer,
+    pub lists: wgpu::Buffer,
+    pub list_count: wgpu::Buffer,
+    pub built_at: wgpu::Buffer,
+    /// History slots; the contact pass reads `slots[parity]` and writes the other.
+    pub slots: [wgpu::Buffer; 2],
+    parity: usize,
+    pipes: Pipes,
+    begin: wgpu::BindGroup,
+    count: wgpu::BindGroup,
+    scan: Vec<ScanLevel>,
+    scatter: wgpu::BindGroup,
+    sort_cells: wgpu::BindGroup,
+    neighbours: wgpu::BindGroup,
+    contacts: [wgpu::BindGroup; 2],
+    integrate: wgpu::BindGroup,
+}
+
+fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        // a binding may not be empty
+        size: bytes.max(256) as u64,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
+
+fn pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    label: &str,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+fn bind(
+    device: &wgpu::Device,
+    pipe: &wgpu::ComputePipeline,
+    label: &str,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .enumerate()
+        .map(|(k, b)| wgpu::BindGroupEntry {
+            binding: k as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &pipe.get_bind_group_layout(0),
+        entries: &entries,
+    })
+}
+
+fn groups(n: usize, wg: u32) -> u32 {
+    (n as u32).div_ceil(wg).max(1)
+}
+
+impl GpuEngine {
+    /// Puts a bed on the device. Lists start stale (built on the first step), slots empty.
+    pub fn new(ctx: GpuContext, model: &Model, particles: &[Particle]) -> GpuEngine {
+        let device = &ctx.device;
+        let mut params = model.params;
+        params.n_particles = particles.len() as u32;
+        let n = particles.len();
+        let n_cells = params.n_cells();
+        let module = |name: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(source(name).into()),
+            })
+        };
+        let (m_begin, m_count, m_scan, m_scatter, m_sort, m_neigh, m_contacts, m_integrate) = (
+            module("begin_step"),
+            module("count"),
+            module("scan"),
+            module("scatter"),
+            module("sort_cells"),
+            module("neighbours"),
+            module("contacts"),
+            module("integrate"),
+        );
+        let pipes = Pipes {
+            begin: pipeline(device, &m_begin, "vibrobed.begin_step", "main"),
+            count: pipeline(device, &m_count, "vibrobed.count", "main"),
+            scan_counts: pipeline(device, &m_scan, "vibrobed.scan_counts", "scan_counts"),
+            scan_in_place: pipeline(device, &m_scan, "vibrobed.scan_in_place", "scan_in_place"),
+            scan_add: pipeline(device, &m_scan, "vibrobed.scan_add", "scan_add"),
+            scatter: pipeline(device, &m_scatter, "vibrobed.scatter", "main"),
+            sort_cells: pipeline(device, &m_sort, "vibrobed.sort_cells", "main"),
+            neighbours: pipeline(device, &m_neigh, "vibrobed.neighbours", "main"),
+            contacts: pipeline(device, &m_contacts, "vibrobed.contacts", "main"),
+            integrate: pipeline(device, &m_integrate, "vibrobed.integrate", "main"),
+        };
+
+        let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vibrobed.params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let walls = storage(device, "vibrobed.walls", model.walls.len() * 16);
+        ctx.queue
+            .write_buffer(&walls, 0, bytemuck::cast_slice(&model.walls));
+        let frames = storage(device, "vibrobed.frames", BATCH * 16);
+        let control = storage(device, "vibrobed.control", 32);
+        let particles_buf = storage(device, "vibrobed.particles", n * 40);
+        let forces = storage(device, "vibrobed.forces", n * 16);
+        let cell_of = storage(device, "vibrobed.cell_of", n * 4);
+        let cell_count = storage(device, "vibrobed.cell_count", n_cells * 4);
+        let cell_start = storage(device, "vibrobed.cell_start", (n_cells + 1) * 4);
+        let cursor = storage(device, "vibrobed.cursor", n_cells * 4);
+        let sorted = storage(device, "vibrobed.sorted", n * 4);
+        let lists = storage(device, "vibrobed.lists", n * MAX_NEIGHBOURS * 4);
+        let list_count = storage(device, "vibrobed.list_count", n * 4);
+        let built_at = storage(device, "vibrobed.built_at", n * 8);
+        let slots = [
+            storage(device, "vibrobed.slots_a", n * MAX_SLOTS * 8),
+            storage(device, "vibrobed.slots_b", n * MAX_SLOTS * 8),
+        ];
+
+        // the scan's levels: level 0 holds the n_cells + 1 starts, each higher level the block
+        // totals of the one below, up to a level that fits one workgroup
+        let mut sizes = vec![n_cells + 1];
+        while groups(*sizes.last().unwrap(), SCAN_WG) > 1 {
+            sizes.push(groups(*sizes.last().unwrap(), SCAN_WG) as usize);
+        }
+        let scan_sums: Vec<wgpu::Buffer> = sizes
+            .iter()
+            .map(|&m| {
+                storage(
+                    device,
+                    "vibrobed.scan_sums",
+                    groups(m, SCAN_WG) as usize * 4,
+                )
+            })
+            .collect();
+        let scan: Vec<ScanLevel> = sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &m)| {
+                let lvl = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vibrobed.scan_level"),
+                    contents: bytemuck::cast_slice(&[m as u32, 0, 0, 0]),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let data = if k == 0 {
+                    &cell_start
+                } else {
+                    &scan_sums[k - 1]
+                };
+                let sums = &scan_sums[k];
+                let up = if k == 0 {
+                    bind(
+                        device,
+                        &pipes.scan_counts,
+                        "vibrobed.scan_counts",
+                        &[&lvl, &control, data, sums, &cell_count],
+                    )
+                } else {
+                    bind(
+                        device,
+                        &pipes.scan_in_place,
+                        "vibrobed.scan_in_place",
+                        &[&lvl, &control, data, sums],
+                    )
+                };
+                let add = bind(
+                    device,
+                    &pipes.scan_add,
+                    "vibrobed.scan_add",
+                    &[&lvl, &control, data, sums],
+                );
+                ScanLevel {
+                    groups: groups(m, SCAN_WG),
+                    up,
+                    add,
+                }
+            })
+            .collect();
+
+        let begin = bind(
+            device,
+            &pipes.begin,
+            "vibrobed.begin_step",
+            &[&params_buf, &control],
+        );
+        let count = bind(
+            device,
+            &pipes.count,
+            "vibrobed.count",
+            &[
+                &params_buf,
+                &frames,
+                &control,
+                &particles_buf,
+                &cell_of,
+                &cell_count,
+            ],
+        );
+        let scatter = bind(
+            device,
+            &pipes.scatter,
+            "vibrobed.scatter",
+            &[
+                &params_buf,
+                &control,
+                &cell_of,
+                &cell_start,
+                &cursor,
+                &sorted,
+            ],
+        );
+        let sort_cells = bind(
+            device,
+            &pipes.sort_cells,
+            "vibrobed.sort_cells",
+            &[
+                &params_buf,
+                &control,
+                &cell_start,
+                &sorted,
+                &cell_count,
+                &cursor,
+            ],
+        );
+        let neighbours = bind(
+            device,
+            &pipes.neighbours,
+            "vibrobed.neighbours",
+            &[
+                &params_buf,
+                &frames,
+                &control,
+                &particles_buf,
+                &cell_start,
+                &sorted,
+                &lists,
+                &list_count,
+                &built_at,
+            ],
+        );
+        let contacts_bg = |from: usize| {
+            bind(
+                device,
+                &pipes.contacts,
+                "vibrobed.contacts",
+                &[
+                    &params_buf,
+                    &frames,
+                    &control,
+                    &walls,
+                    &particles_buf,
+                    &lists,
+                    &list_count,
+                    &slots[from],
+                    &slots[1 - from],
+                    &forces,
+                ],
+            )
+        };
+        let contacts = [contacts_bg(0), contacts_bg(1)];
+        let integrate = bind(
+            device,
+            &pipes.integrate,
+            "vibrobed.integrate",
+            &[&params_buf, &control, &forces, &particles_buf, &built_at],
+        );
+
+        let engine = GpuEngine {
+            params,
+            n,
+            n_cells,
+            frames,
+            control,
+            particles: particles_buf,
+            forces,
+            cell_of,
+            cell_count,
+            cell_start,
+            cursor,
+            sorted,
+            lists,
+            list_count,
+            built_at,
+            slots,
+            parity: 0,
+            pipes,
+            begin,
+            count,
+            scan,
+            scatter,
+            sort_cells,
+            neighbours,
+            contacts,
+            integrate,
+            ctx,
+        };
+        engine.write(&engine.particles, particles);
+        engine.write(&engine.slots[0], &vec![Slot::default(); n * MAX_SLOTS]);
+        let control = Control {
+            step: u32::MAX,
+            max_moved: f32::INFINITY.to_bits(),
+            ..Default::default()
+        };
+        engine.write(&engine.control, &[control]);
+        engine
+    }
+
+    fn write<T: Pod>(&self, buffer: &wgpu::Buffer, data: &[T]) {
+        if !data.is_empty() {
+            self.ctx
+                .queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(data));
+        }
+    }
+
+    /// Copies `count` records of a buffer back to the host (waits for the device).
+    pub fn read<T: Pod>(&self, buffer: &wgpu::Buffer, count: usize) -> Vec<T> {
+        let size = (count * std::mem::size_of::<T>()) as u64;
+        if size == 0 {
+            return Vec::new();
+        }
+        let device = &self.ctx.device;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vibrobed.readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vibrobed.readback"),
+        });
+        enc.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+        self.ctx.queue.submit([enc.finish()]);
+        let (tx, rx) = mpsc::channel();
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("the device answers");
+        rx.recv()
+            .expect("the map callback ran")
+            .expect("the readback buffer maps");
+        let view = staging
+            .slice(..)
+            .get_mapped_range()
+            .expect("the mapped range is readable");
+        let out = bytemuck::cast_slice(&view).to_vec();
+        drop(view);
+        staging.unmap();
+        out
+    }
+
+    fn record(&self, pass: &mut wgpu::ComputePass, which: Pass, parity: usize) {
+        let np = groups(self.n, WG);
+        let mut run = |pipe: &wgpu::ComputePipeline, bg: &wgpu::BindGroup, g: u32| {
+            pass.set_pipeline(pipe);
+            pass.set_bind_group(0, bg, &[]);
+            pass.dispatch_workgroups(g, 1, 1);
+        };
+        match which {
+            Pass::Count => run(&self.pipes.count, &self.count, np),
+            Pass::Scan => {
+                for (k, level) in self.scan.iter().enumerate() {
+                    let pipe = if k == 0 {
+                        &self.pipes.scan_counts
+                    } else {
+                        &self.pipes.scan_in_place
+                    };
+                    run(pipe, &level.up, level.groups);
+                }
+                for level in self.scan.iter().rev().skip(1) {
+                    run(&self.pipes.scan_add, &level.add, level.groups);
+                }
+            }
+            Pass::Scatter => run(&self.pipes.scatter, &self.scatter, np),
+            Pass::SortCells => run(
+                &self.pipes.sort_cells,
+                &self.sort_cells,
+                groups(self.n_cells, WG),
+            ),
+            Pass::Neighbours => run(&self.pipes.neighbours, &self.neighbours, np),
+            Pass::Contacts => run(&self.pipes.contacts, &self.contacts[parity], np),
+            Pass::Integrate => run(&self.pipes.integrate, &self.integrate, np),
+        }
+    }
+
+    /// Records and submits one step per frame (at most [`BATCH`]); no read-back.
+    fn submit_steps(&mut self, frames: &[Frame]) {
+        assert!(frames.len() <= BATCH);
+        self.write(&self.frames, frames);
+        // the begin-step pass advances this to 0 on the batch's first step
+        self.ctx
+            .queue
+            .write_buffer(&self.control, 0, bytemuck::bytes_of(&u32::MAX));
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("vibrobed.steps"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("vibrobed.steps"),
+                timestamp_writes: None,
+            });
+            let mut parity = self.parity;
+            for _ in frames {
+                pass.set_pipeline(&self.pipes.begin);
+                pass.set_bind_group(0, &self.begin, &[]);
+                pass.dispatch_workgroups(1, 1, 1);
+                for p in crate::passes::ALL {
+                    self.record(&mut pass, p, parity);
+                }
+                parity = 1 - parity;
+            }
+            self.parity = parity;
+        }
+        self.ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Writes a CPU state into the device buffers, to go on with [`Engine::advance`] (whose
+    /// begin-step pass makes the rebuild decision from the state's displacement record).
+    pub fn upload(&mut self, s: &CpuState) {
+        self.upload_state(s, false);
+    }
+
+    /// Writes a CPU state as the begin-step pass would leave it on a step with the CPU's
+    /// frame and the CPU's rebuild decision, for [`GpuEngine::run_passes`] (the pass-by-pass
+    /// cross-check).
+    pub fn upload_begun(&mut self, s: &CpuState) {
+        self.upload_state(s, true);
+    }
+
+    fn upload_state(&mut self, s: &CpuState, begun: bool) {
+        use std::sync::atomic::Ordering::Relaxed;
+        self.parity = 0;
+        self.write(&self.frames, &[s.frame]);
+        self.write(&self.particles, &s.particles);
+        self.write(&self.forces, &s.forces);
+        self.write(&self.cell_of, &s.cell_of);
+        self.write(
+            &self.cell_count,
+            &s.cell_count
+                .iter()
+                .map(|c| c.load(Relaxed))
+                .collect::<Vec<u32>>(),
+        );
+        self.write(&self.cell_start, &s.cell_start);
+        self.write(
+            &self.cursor,
+            &s.cell_cursor
+                .iter()
+                .map(|c| c.load(Relaxed))
+                .collect::<Vec<u32>>(),
+        );
+        self.write(&self.sorted, &s.sorted);
+        self.write(&self.lists, &s.neighbours);
+        self.write(&self.list_count, &s.neighbour_count);
+        self.write(&self.built_at, &s.built_at);
+        self.write(&self.slots[0], &s.slots);
+        self.write(&self.slots[1], &s.slots_next);
+        // begun: as the begin-step pass leaves it (a rebuilding step counts from zero)
+        let stale = s.lists_stale();
+        let control = Control {
+            step: if begun { 0 } else { u32::MAX },
+            stale: stale as u32,
+            max_moved: if begun && stale {
+                0
+            } else {
+                s.max_moved.load(Relaxed)
+            },
+            list_needed: s.neighbour_overflow[0].load(Relaxed),
+            list_particle: s.neighbour_overflow[1].load(Relaxed),
+            slot_needed: s.overflow[0].load(Relaxed),
+            slot_particle: s.overflow[1].load(Relaxed),
+            _pad: 0,
+        };
+        self.write(&self.control, &[control]);
+    }
+
+    /// Runs the given passes once on the uploaded state (no begin-step pass: the frame and the
+    /// rebuild decision are the ones `upload_begun` wrote).
+    pub fn run_passes(&mut self, passes: &[Pass]) {
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("vibrobed.passes"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("vibrobed.passes"),
+                timestamp_writes: None,
+            });
+            for &p in passes {
+                self.record(&mut pass, p, self.parity);
+                if p == Pass::Contacts {
+                    self.parity = 1 - self.parity;
+                }
+            }
+        }
+        self.ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Reads every device buffer into `s` (slots: the current ones into `slots`).
+    pub fn download(&self, s: &mut CpuState) {
+        use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+        let n = self.n;
+        s.particles = self.read(&self.particles, n);
+        s.forces = self.read(&self.forces, n);
+        s.cell_of = self.read(&self.cell_of, n);
+        s.cell_count = self
+            .read::<u32>(&self.cell_count, self.n_cells)
+            .into_iter()
+            .map(AtomicU32::new)
+            .collect();
+        s.cell_start = self.read(&self.cell_start, self.n_cells + 1);
+        s.cell_cursor = self
+            .read::<u32>(&self.cursor, self.n_cells)
+            .into_iter()
+            .map(AtomicU32::new)
+            .collect();
+        s.sorted = self.read(&self.sorted, n);
+        s.neighbours = self.read(&self.lists, n * MAX_NEIGHBOURS);
+        s.neighbour_count = self.read(&self.list_count, n);
+        s.built_at = self.read(&self.built_at, n);
+        s.slots = self.read(&self.slots[self.parity], n * MAX_SLOTS);
+        s.slots_next = self.read(&self.slots[1 - self.parity], n * MAX_SLOTS);
+        let c = self.read::<Control>(&self.control, 1)[0];
+        s.max_moved.store(c.max_moved, Relaxed);
+        s.neighbour_overflow[0].store(c.list_needed, Relaxed);
+        s.neighbour_overflow[1].store(c.list_particle, Relaxed);
+        s.overflow[0].store(c.slot_needed, Relaxed);
+        s.overflow[1].store(c.slot_particle, Relaxed);
+    }
+
+    pub fn control(&self) -> Control {
+        self.read::<Control>(&self.control, 1)[0]
+    }
+}
+
+impl Engine for GpuEngine {
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn device(&self) -> String {
+        super::describe(&self.ctx.info)
+    }
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        for batch in frames.chunks(BATCH) {
+            self.submit_steps(batch);
+        }
+        Ok(())
+    }
+    fn particles(&mut self) -> Vec<Particle> {
+        self.read(&self.particles, self.n)
+    }
+    fn forces(&mut self) -> Vec<Force> {
+        self.read(&self.forces, self.n)
+    }
+    fn slots(&mut self) -> Vec<Slot> {
+        self.read(&self.slots[self.parity], self.n * MAX_SLOTS)
+    }
+    fn sync(&mut self) {
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("the device answers");
+    }
+    fn failure(&mut self) -> Option<SimError> {
+        let c = self.control();
+        if c.list_particle > 0 {
+            return Some(SimError::NeighbourOverflow {
+                needed: c.list_needed,
+                particle: c.list_particle - 1,
+                t: 0.0,
+            });
+        }
+        (c.slot_particle > 0).then(|| SimError::SlotOverflow {
+            needed: c.slot_needed,
+            particle: c.slot_particle - 1,
+            t: 0.0,
+        })
+    }
+}

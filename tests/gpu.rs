@@ -1,0 +1,151 @@
+//! The shaders against their CPU mirrors on a real adapter (lavapipe in CI). Without an
+//! adapter these tests print why and pass, unless VIBROBED_REQUIRE_GPU=1.
+
+use std::sync::atomic::Ordering::Relaxed;
+use vibrobed::bench::{mixture_a, packed_fill};
+use vibrobed::cpu::CpuState;
+use vibrobed::diagnostics::kinetic_energy;
+use vibrobed::gpu::check::{clone_state, each_pass, first_disagreeing_pass};
+use vibrobed::gpu::engine::GpuEngine;
+use vibrobed::gpu::test_context;
+use vibrobed::passes::ALL;
+use vibrobed::sim::{CpuEngine, Engine, Simulation};
+
+/// A shaken Mixture A bed of `n` particles after `steps` CPU steps, at a step that rebuilds
+/// the lists (so every pass has work).
+fn shaken_state(n: u32, steps: u64) -> (vibrobed::model::Model, CpuState) {
+    // small beds keep the seed's cell; the extra particles are dropped
+    let model = mixture_a(n.max(1000), true);
+    let mut particles = packed_fill(&model);
+    particles.truncate(n as usize);
+    let mut sim = Simulation::new(
+        model.clone(),
+        Box::new(CpuEngine::new(&model, particles.clone())),
+    );
+    sim.advance(steps).unwrap();
+    let mut engine = CpuEngine::new(&model, sim.engine.particles());
+    engine.state.slots = sim.engine.slots();
+    engine.state.frame = sim.frame_at(sim.step);
+    // one CPU step builds lists and history consistent with this state
+    let frame = engine.state.frame;
+    engine.advance(&[frame]).unwrap();
+    let mut state = engine.state;
+    state.frame = sim.frame_at(sim.step + 1);
+    state.max_moved.store(f32::INFINITY.to_bits(), Relaxed);
+    (model, state)
+}
+
+#[test]
+fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
+    let Some(_) = test_context() else { return };
+    // 20 000 particles: 81 000 cells, a scan of three levels
+    for n in [0u32, 1, 257, 15071, 20000] {
+        let (model, mut cpu) = shaken_state(n, 300);
+        let ctx = test_context().unwrap();
+        let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
+        let empty = cpu.cell_count.len()
+            - (0..cpu.cell_count.len())
+                .filter(|&k| cpu.cell_start[k + 1] > cpu.cell_start[k])
+                .count();
+        if let Err(e) = each_pass(&mut gpu, &mut cpu, &ALL) {
+            panic!("N = {n}: {e}");
+        }
+        let contacts: usize = cpu
+            .slots
+            .chunks(vibrobed::layout::MAX_SLOTS)
+            .map(|s| {
+                s.iter()
+                    .take_while(|x| x.partner != vibrobed::layout::EMPTY)
+                    .count()
+            })
+            .sum();
+        println!("N = {n}: every pass agrees ({} cells, {empty} of them empty before the step, {contacts} contacts)", cpu.cell_count.len());
+    }
+}
+
+#[test]
+fn cpu_then_gpu_agrees_at_every_split_of_a_step() {
+    let Some(ctx) = test_context() else { return };
+    let (model, start) = shaken_state(1000, 2000);
+    let mut gpu = GpuEngine::new(ctx, &model, &start.particles);
+    if let Some((pass, e)) = first_disagreeing_pass(&mut gpu, &start) {
+        panic!("the first pass that disagrees is {}: {e}", pass.name());
+    }
+}
+
+#[test]
+fn shaken_bed_follows_the_cpu_for_500_steps() {
+    let Some(ctx) = test_context() else { return };
+    let (model, start) = shaken_state(1000, 4000);
+    let d = model.d_max();
+    let mut cpu = Simulation::new(
+        model.clone(),
+        Box::new(CpuEngine {
+            state: clone_state(&start),
+        }),
+    );
+    let mut engine = GpuEngine::new(ctx, &model, &start.particles);
+    engine.upload(&start);
+    let mut gpu = Simulation::new(model.clone(), Box::new(engine));
+    // both continue from the same step of the vibration
+    let step0 = 4001;
+    cpu.step = step0;
+    gpu.step = step0;
+    let (mut worst_ke, mut worst_pos) = (0.0f64, 0.0f64);
+    for _ in 0..10 {
+        cpu.advance(50).unwrap();
+        gpu.advance(50).unwrap();
+        let (a, b) = (cpu.engine.particles(), gpu.engine.particles());
+        let (ka, kb) = (kinetic_energy(&model, &a), kinetic_energy(&model, &b));
+        worst_ke = worst_ke.max((kb - ka).abs() / ka);
+        for (p, q) in a.iter().zip(&b) {
+            let (x, y) = (p.centre(), q.centre());
+            worst_pos = worst_pos.max(((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / d);
+        }
+    }
+    println!("500 steps, 1000 particles: largest position difference {worst_pos:.3e} d, kinetic energy {worst_ke:.3e} relative");
+    assert!(
+        worst_pos < 1e-3,
+        "positions differ by {worst_pos} d (tolerance 1e-3 d)"
+    );
+    assert!(
+        worst_ke < 0.01,
+        "kinetic energy differs by {worst_ke} (tolerance 1 %)"
+    );
+}
+
+#[test]
+fn slot_overflow_on_the_gpu_stops_the_run_with_the_cpu_message() {
+    let Some(ctx) = test_context() else { return };
+    let model = mixture_a(1000, false);
+    // 14 particles on one spot: 13 contacts each, one more than the slots
+    let mut particles = packed_fill(&model);
+    for (k, p) in particles.iter_mut().take(14).enumerate() {
+        p.pos = [0.0125 + k as f32 * 1e-6, 0.025];
+    }
+    let mut cpu = Simulation::new(
+        model.clone(),
+        Box::new(CpuEngine::new(&model, particles.clone())),
+    );
+    let mut gpu = Simulation::new(
+        model.clone(),
+        Box::new(GpuEngine::new(ctx, &model, &particles)),
+    );
+    let (a, b) = (cpu.advance(5).unwrap_err(), gpu.advance(5).unwrap_err());
+    println!("cpu: {a}\ngpu: {b}");
+    match (&a, &b) {
+        (
+            vibrobed::sim::SimError::SlotOverflow {
+                needed: na,
+                particle: pa,
+                ..
+            },
+            vibrobed::sim::SimError::SlotOverflow {
+                needed: nb,
+                particle: pb,
+                ..
+            },
+        ) => assert_eq!((na, pa), (nb, pb)),
+        _ => panic!("expected slot overflows, got {a} and {b}"),
+    }
+}
