@@ -86,10 +86,8 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         ProgressBar::hidden()
     };
     bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {percent:>3}% t = {msg} | {per_sec} steps | ETA {eta}",
-        )
-        .expect("a valid template"),
+        ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} | ETA {eta}")
+            .expect("a valid template"),
     );
     let start = Instant::now();
     let mut n_snap = 0usize;
@@ -122,7 +120,13 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
             .min(total);
         sim.advance(next - step)?;
         bar.set_position(sim.step);
-        bar.set_message(format!("{:.4} s of {:.4} s", sim.time(), s.time.duration));
+        let rate = sim.step as f64 / start.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!(
+            "t = {:.4} s of {:.4} s | {:.0} steps/s",
+            sim.time(),
+            s.time.duration,
+            rate
+        ));
     }
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
