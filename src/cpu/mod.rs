@@ -2,6 +2,7 @@
 //! shape its shader takes (gather, no shared mutable state but integer atomics), run in
 //! parallel with rayon. Every pass gives the same bytes for any thread count.
 
+pub mod begin_step;
 pub mod contacts;
 pub mod count;
 pub mod integrate;
@@ -168,8 +169,7 @@ impl CpuState {
     /// Whether the neighbour lists must be rebuilt before the next step: some particle has
     /// moved half the skin since they were built (or they never were).
     pub fn lists_stale(&self) -> bool {
-        let half = 0.5 * self.params.skin;
-        f32::from_bits(self.max_moved.load(Ordering::Relaxed)) >= half * half
+        begin_step::begin_step(&self.params, self.max_moved.load(Ordering::Relaxed))
     }
 
     /// One step: the list build when the lists are stale, then contacts and integrate.

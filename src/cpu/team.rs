@@ -109,13 +109,12 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         generation: AtomicUsize::new(0),
         n: threads,
     };
-    let half_skin2 = (0.5 * p.skin) * (0.5 * p.skin);
 
     let member = |t: usize| -> (usize, Option<usize>) {
         let mine = split(n, threads, t);
         let mut done = 0;
         for (k, frame) in frames.iter().enumerate() {
-            let stale = f32::from_bits(max_moved.load(Ordering::Relaxed)) >= half_skin2;
+            let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
             // SAFETY (every block below): each thread writes only its own range, or cells and
             // places claimed by atomics, and the barriers order the passes.
             unsafe {

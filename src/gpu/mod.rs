@@ -8,6 +8,9 @@ pub mod shaders;
 
 use std::fmt;
 
+/// Storage buffers the contact pass binds (the portable default limit is 8).
+pub const STORAGE_BUFFERS_NEEDED: u32 = 9;
+
 /// What the user should install when there is no adapter.
 pub const INSTALL_HINT: &str =
     "install a Vulkan driver: on Debian/Ubuntu `apt-get install mesa-vulkan-drivers` \
@@ -127,6 +130,13 @@ impl GpuContext {
             })?,
         };
         let info = adapter.get_info();
+        let limits = adapter.limits();
+        if limits.max_storage_buffers_per_shader_stage < STORAGE_BUFFERS_NEEDED {
+            return Err(GpuError::Device(format!(
+                "{} allows {} storage buffers per shader stage; the contact pass binds {STORAGE_BUFFERS_NEEDED}",
+                info.name, limits.max_storage_buffers_per_shader_stage
+            )));
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vibrobed.device"),
             required_limits: adapter.limits(),
