@@ -79,7 +79,7 @@ struct Frame {
     base_z: f32,
     base_vz: f32,
     base_z_lo: f32,
-    _pad: f32,
+    base_az: f32,
 }
 
 // The GPU's own bookkeeping: which frame this step uses, whether it rebuilds the lists,

@@ -174,7 +174,8 @@ pub struct Frame {
     pub base_vz: f32,
     /// Low part of the base displacement, m (`base_z + base_z_lo`).
     pub base_z_lo: f32,
-    pub _pad: f32,
+    /// Base vertical acceleration, m/s² (the gas feels it in the container's frame).
+    pub base_az: f32,
 }
 
 impl Params {

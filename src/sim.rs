@@ -169,13 +169,14 @@ impl Simulation {
         if !self.shaking {
             return Frame::default();
         }
-        let (z, vz) = self.model.base(step as f64 * self.model.delta_t);
+        let t = step as f64 * self.model.delta_t;
+        let (z, vz) = self.model.base(t);
         let hi = z as f32;
         Frame {
             base_z: hi,
             base_vz: vz as f32,
             base_z_lo: (z - hi as f64) as f32,
-            _pad: 0.0,
+            base_az: self.model.base_accel(t) as f32,
         }
     }
 

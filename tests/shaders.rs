@@ -128,7 +128,7 @@ fn shared_structs_match_the_rust_layout() {
             ("base_z", 0),
             ("base_vz", 4),
             ("base_z_lo", offset_of!(Frame, base_z_lo)),
-            ("_pad", 12),
+            ("base_az", offset_of!(Frame, base_az)),
         ],
     );
     check(
