@@ -160,6 +160,15 @@ impl Model {
         )
     }
 
+    /// Base vertical acceleration at time t, m/s².
+    pub fn base_accel(&self, t: f64) -> f64 {
+        let t0 = self.scenario.vibration.start;
+        if t < t0 {
+            return 0.0;
+        }
+        -self.amplitude * self.omega * self.omega * (self.omega * (t - t0)).sin()
+    }
+
     /// Steps per simulated second.
     pub fn steps_per_second(&self) -> f64 {
         1.0 / self.delta_t
