@@ -47,6 +47,22 @@ pub struct SeriesRow {
     pub base_force: f64,
     /// Tracer centre (x, z above the base), m; NaN when there is no tracer.
     pub tracer: [f64; 2],
+    /// Mean gas pressure of the bottom row of gas cells minus that of the top row, Pa
+    /// (0 in vacuum).
+    pub pressure_under_bed: f64,
+    /// Continuity residual of the last gas update, 1/s (0 in vacuum).
+    pub gas_residual: f64,
+}
+
+/// Bottom-row minus top-row mean pressure of a gas grid `nx` cells wide, Pa.
+pub fn pressure_under_bed(cells: &[crate::gas::GasCell], nx: usize) -> f64 {
+    if cells.is_empty() || nx == 0 {
+        return 0.0;
+    }
+    let mean = |row: &[crate::gas::GasCell]| {
+        row.iter().map(|c| c.p as f64).sum::<f64>() / row.len() as f64
+    };
+    mean(&cells[..nx]) - mean(&cells[cells.len() - nx..])
 }
 
 pub fn series_row(
@@ -98,6 +114,8 @@ pub fn series_row(
         segregation_index,
         base_force: forces.iter().map(|f| f.base_fz as f64).sum(),
         tracer,
+        pressure_under_bed: 0.0,
+        gas_residual: 0.0,
     }
 }
 

@@ -8,6 +8,7 @@ pub mod bench;
 pub mod cpu;
 pub mod diagnostics;
 pub mod fill;
+pub mod gas;
 pub mod gpu;
 pub mod layout;
 pub mod model;

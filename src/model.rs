@@ -31,6 +31,8 @@ pub struct Model {
     pub delta_t_limit: f64,
     pub walls: Vec<Wall>,
     pub params: Params,
+    /// The gas grid's constants; None in vacuum.
+    pub gas: Option<crate::gas::GasParams>,
 }
 
 impl Model {
@@ -132,7 +134,42 @@ impl Model {
             params.c_n_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_n).sqrt()) as f32;
             params.c_t_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_t).sqrt()) as f32;
         }
+        let gas = s.gas.enabled.then(|| {
+            let h = s.gas.cell_size.unwrap_or(4.0 * d_max);
+            let nx = ((s.container.width / h).round() as u32).max(1);
+            let nz = ((s.container.height / h).round() as u32).max(1);
+            let (mut n3, mut n2) = (0.0, 0.0);
+            for (sp, &c) in s.species.iter().zip(&counts) {
+                n3 += c as f64 * sp.diameter.powi(3);
+                n2 += c as f64 * sp.diameter.powi(2);
+            }
+            crate::gas::GasParams {
+                nx,
+                nz,
+                lid: s.container.lid as u32,
+                n_particles: s.particles.count,
+                h: [
+                    (s.container.width / nx as f64) as f32,
+                    (s.container.height / nz as f64) as f32,
+                ],
+                slab: s.gas.slab_thickness.unwrap_or(d_max) as f32,
+                viscosity: s.gas.viscosity as f32,
+                density: s.gas.density as f32,
+                wen_yu_exponent: s.gas.wen_yu_exponent as f32,
+                delta_t: (s.gas.every as f64 * delta_t) as f32,
+                inflow: s.gas.inflow as f32,
+                d_cell: if n2 > 0.0 {
+                    (n3 / n2) as f32
+                } else {
+                    d_max as f32
+                },
+                gravity: G as f32,
+                omega_sor: crate::gas::OMEGA_SOR,
+                eps_min: crate::gas::EPS_MIN,
+            }
+        });
         Model {
+            gas,
             scenario: s,
             omega,
             amplitude,
@@ -289,14 +326,33 @@ impl Model {
                 self.params.grid_nx, self.params.grid_nz, self.params.cell[0], self.params.cell[1]
             ),
         );
-        line(
-            "gas",
-            if s.gas.enabled {
-                "on".into()
-            } else {
-                "off (vacuum)".into()
-            },
-        );
+        match &self.gas {
+            None => line("gas", "off (vacuum)".into()),
+            Some(g) => {
+                line(
+                    "gas grid",
+                    format!(
+                        "{} × {} cells of {:.4e} m × {:.4e} m, slab {:.4e} m",
+                        g.nx, g.nz, g.h[0], g.h[1], g.slab
+                    ),
+                );
+                line(
+                    "gas step Δt_g",
+                    format!(
+                        "{:.4e} s (every {} steps), up to {} sweeps",
+                        g.delta_t, s.gas.every, s.gas.sweeps
+                    ),
+                );
+                line(
+                    "gas top",
+                    if g.lid != 0 {
+                        "closed (lid)".into()
+                    } else {
+                        "open (p = 0)".into()
+                    },
+                );
+            }
+        }
         out
     }
 }

@@ -19,7 +19,9 @@ impl SeriesWriter {
         for s in &model.scenario.species {
             header.push_str(&format!(",z_mean_{}", s.name));
         }
-        header.push_str(",segregation_index,base_force,tracer_x,tracer_z\n");
+        header.push_str(
+            ",segregation_index,base_force,tracer_x,tracer_z,pressure_under_bed,gas_residual\n",
+        );
         out.write_all(header.as_bytes())?;
         Ok(SeriesWriter { out })
     }
@@ -33,8 +35,13 @@ impl SeriesWriter {
             line.push_str(&format!(",{z:.7e}"));
         }
         line.push_str(&format!(
-            ",{:.7e},{:.7e},{:.7e},{:.7e}\n",
-            r.segregation_index, r.base_force, r.tracer[0], r.tracer[1]
+            ",{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.7e}\n",
+            r.segregation_index,
+            r.base_force,
+            r.tracer[0],
+            r.tracer[1],
+            r.pressure_under_bed,
+            r.gas_residual
         ));
         self.out.write_all(line.as_bytes())?;
         self.out.flush()
@@ -167,4 +174,31 @@ pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, text)?;
     std::fs::rename(tmp, path)
+}
+
+/// The gas grid at one time, as CSV: a `#` line (t), the header `i,j,x,z,eps,p,ux,uz,beta_s`,
+/// then one row per cell from the base up (x, z: the cell centre in container coordinates, m;
+/// eps: void fraction; p: gauge pressure, Pa; ux, uz: gas velocity in the container's frame,
+/// m/s; beta_s: β/(1 − ε), kg/(m³·s)). Written atomically.
+pub fn write_gas_grid(
+    path: &Path,
+    g: &crate::gas::GasParams,
+    t: f64,
+    cells: &[crate::gas::GasCell],
+) -> std::io::Result<()> {
+    let mut text = format!("# vibrobed gas grid v1 t={t:e}\ni,j,x,z,eps,p,ux,uz,beta_s\n");
+    for (k, c) in cells.iter().enumerate() {
+        let (i, j) = (k % g.nx as usize, k / g.nx as usize);
+        text.push_str(&format!(
+            "{i},{j},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            (i as f32 + 0.5) * g.h[0],
+            (j as f32 + 0.5) * g.h[1],
+            c.eps,
+            c.p,
+            c.u[0],
+            c.u[1],
+            c.beta_s
+        ));
+    }
+    write_atomic(path, &text)
 }

@@ -99,7 +99,13 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
             if let Some(w) = series.as_mut() {
                 let p = sim.engine.particles();
                 let f = sim.engine.forces();
-                w.write(&series_row(&sim.model, t, base_z, &p, &f))?;
+                let mut row = series_row(&sim.model, t, base_z, &p, &f);
+                if let (Some((cells, residual)), Some(g)) = (sim.engine.gas(), sim.model.gas) {
+                    row.pressure_under_bed =
+                        crate::diagnostics::pressure_under_bed(&cells, g.nx as usize);
+                    row.gas_residual = residual as f64;
+                }
+                w.write(&row)?;
             }
         }
         if s.output.snapshots && (step.is_multiple_of(snap_every) || step == total) {
@@ -110,6 +116,14 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
                 particles: sim.engine.particles(),
             };
             snap.write(&snapshot_path(&snap_dir, n_snap))?;
+            if let (Some((cells, _)), Some(g)) = (sim.engine.gas(), sim.model.gas) {
+                crate::output::write_gas_grid(
+                    &snap_dir.join(format!("gas-{n_snap:06}.csv")),
+                    &g,
+                    t,
+                    &cells,
+                )?;
+            }
             n_snap += 1;
         }
         if step >= total {

@@ -307,13 +307,13 @@ mod defaults {
         -2.65
     }
     pub fn gas_every() -> u32 {
-        1
+        10
     }
     pub fn gas_sweeps() -> u32 {
-        20
+        200
     }
     pub fn gas_tolerance() -> f64 {
-        1e-3
+        1e-2
     }
     pub fn settle_time() -> f64 {
         0.5

@@ -73,6 +73,11 @@ pub trait Engine: Send {
     fn failure(&mut self) -> Option<SimError>;
     /// Waits until every submitted step has run (for timing).
     fn sync(&mut self) {}
+    /// The gas grid's cells (row by row from the base) and the last update's continuity
+    /// residual, 1/s; None in vacuum.
+    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+        None
+    }
 }
 
 /// The CPU reference engine.
@@ -84,9 +89,14 @@ impl CpuEngine {
     pub fn new(model: &Model, particles: Vec<Particle>) -> CpuEngine {
         let mut params = model.params;
         params.n_particles = particles.len() as u32;
-        CpuEngine {
-            state: CpuState::new(params, model.walls.clone(), particles),
+        let mut state = CpuState::new(params, model.walls.clone(), particles);
+        if let Some(g) = model.gas {
+            state.gas = Some(crate::cpu::gas::GasState::new(g));
+            state.gas_every = model.scenario.gas.every as u64;
+            state.gas_sweeps = model.scenario.gas.sweeps;
+            state.gas_tolerance = model.scenario.gas.tolerance as f32;
         }
+        CpuEngine { state }
     }
 }
 
@@ -99,7 +109,9 @@ impl Engine for CpuEngine {
     }
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
         let threads = rayon::current_num_threads();
-        if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
+        // the team runs the vacuum step; with the gas the passes run one by one
+        let team = self.state.gas.is_none();
+        if team && threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
             return match crate::cpu::team::advance(&mut self.state, frames, threads) {
                 None => Ok(()),
                 Some(k) => Err((
@@ -130,6 +142,12 @@ impl Engine for CpuEngine {
     }
     fn failure(&mut self) -> Option<SimError> {
         self.state.failure()
+    }
+    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+        self.state
+            .gas
+            .as_ref()
+            .map(|g| (g.cells.clone(), g.residual))
     }
 }
 

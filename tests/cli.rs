@@ -224,7 +224,7 @@ fn run_writes_run_json_series_and_snapshots() {
     assert!(json["particle_steps_per_second"].as_f64().unwrap() > 0.0);
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let header = series.lines().next().unwrap();
-    assert_eq!(header, "t,base_z,kinetic_energy,bed_height,z_mean_glass,z_mean_bronze,segregation_index,base_force,tracer_x,tracer_z");
+    assert_eq!(header, "t,base_z,kinetic_energy,bed_height,z_mean_glass,z_mean_bronze,segregation_index,base_force,tracer_x,tracer_z,pressure_under_bed,gas_residual");
     assert!(
         series.lines().count() >= 4,
         "series has {} lines",

@@ -5,6 +5,7 @@
 pub mod begin_step;
 pub mod contacts;
 pub mod count;
+pub mod gas;
 pub mod integrate;
 pub mod neighbours;
 pub mod scan;
@@ -76,6 +77,13 @@ pub struct CpuState {
     pub slots_next: Vec<Slot>,
     /// [most contacts any particle needed, 1 + id of the highest overflowing particle].
     pub overflow: [AtomicU32; 2],
+    /// The gas grid, when the gas is on.
+    pub gas: Option<gas::GasState>,
+    /// Gas updates run every `gas_every` steps; `steps` counts the steps taken.
+    pub gas_every: u64,
+    pub gas_sweeps: u32,
+    pub gas_tolerance: f32,
+    pub steps: u64,
 }
 
 impl CpuState {
@@ -100,6 +108,11 @@ impl CpuState {
             slots: vec![Slot::default(); n * MAX_SLOTS],
             slots_next: vec![Slot::default(); n * MAX_SLOTS],
             overflow: [AtomicU32::new(0), AtomicU32::new(0)],
+            gas: None,
+            gas_every: 1,
+            gas_sweeps: 20,
+            gas_tolerance: 1e-3,
+            steps: 0,
             particles,
         }
     }
@@ -172,15 +185,40 @@ impl CpuState {
         begin_step::begin_step(&self.params, self.max_moved.load(Ordering::Relaxed))
     }
 
-    /// One step: the list build when the lists are stale, then contacts and integrate.
+    /// One step: the list build when the lists are stale, contacts, the gas (its update
+    /// every `gas_every` steps, its force on the particles every step), integrate.
     pub fn step(&mut self) {
         if self.lists_stale() {
             for pass in crate::passes::BUILD {
                 self.run(pass);
             }
         }
-        for pass in crate::passes::STEP {
-            self.run(pass);
+        self.run(Pass::Contacts);
+        self.gas_step();
+        self.run(Pass::Integrate);
+        self.steps += 1;
+    }
+
+    /// The gas part of a step, between contacts and integrate.
+    pub fn gas_step(&mut self) {
+        if let Some(g) = self.gas.as_mut() {
+            if self.steps.is_multiple_of(self.gas_every) {
+                gas::gas_update(
+                    g,
+                    &self.frame,
+                    &self.particles,
+                    self.gas_sweeps,
+                    self.gas_tolerance,
+                );
+            }
+            gas::gas_force(
+                &g.g,
+                &self.frame,
+                &self.particles,
+                &g.cells,
+                &g.drag,
+                &mut self.forces,
+            );
         }
     }
 

@@ -207,6 +207,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         }
         lead
     });
+    state.steps += done as u64;
     if done % 2 == 1 {
         std::mem::swap(&mut state.slots, &mut state.slots_next);
     }

@@ -1,0 +1,534 @@
+//! The gas passes (SPEC §4), in the shape of their shaders (`shaders/gas_*.wgsl`): loops over
+//! particles, cells or faces. Deposition scatters with i32 fixed-point atomics (exact and
+//! order-independent); everything else gathers.
+
+use crate::gas::{beta_over_solid, GasCell, GasParams, MOMENTUM_SCALE, VOLUME_SCALE};
+use crate::layout::{Force, Frame, Particle};
+use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
+
+/// The gas grid's buffers.
+pub struct GasState {
+    pub g: GasParams,
+    /// Deposited volume fraction per cell, fixed point ([`VOLUME_SCALE`]).
+    pub vol: Vec<AtomicI32>,
+    /// Deposited volume fraction × particle velocity per cell, (x, z) interleaved, fixed point.
+    pub mom: Vec<AtomicI32>,
+    pub eps: Vec<f32>,
+    pub eps_old: Vec<f32>,
+    /// Mean particle velocity per cell (container frame), m/s.
+    pub vbar: Vec<[f32; 2]>,
+    /// Interstitial gas velocity on x-faces ((nx + 1) × nz) and z-faces (nx × (nz + 1)), m/s.
+    pub ux: Vec<f32>,
+    pub uz: Vec<f32>,
+    /// Predicted superficial flux εû on the faces, m/s.
+    pub fx: Vec<f32>,
+    pub fz: Vec<f32>,
+    /// Face conductance K = ε²/(ρ_gε/Δt_g + β), m³·s/kg.
+    pub kx: Vec<f32>,
+    pub kz: Vec<f32>,
+    /// Pressure per cell (gauge), Pa.
+    pub p: Vec<f32>,
+    pub rhs: Vec<f32>,
+    pub cells: Vec<GasCell>,
+    /// β/(1 − ε) of each particle at its own slip, kg/(m³·s), from the last update.
+    pub drag: Vec<f32>,
+    /// Largest |Σ K(p_nb − p)/h² − rhs| after the last update (the solver's residual), 1/s.
+    pub residual: f32,
+    /// Largest |∂ε/∂t + ∇·(εu)| after the last update, from the corrected fluxes, 1/s.
+    pub flux_residual: f32,
+    /// Sweeps the last update took.
+    pub sweeps: u32,
+    /// Whether ε_old holds a previous update's ε.
+    pub started: bool,
+}
+
+impl GasState {
+    pub fn new(g: GasParams) -> GasState {
+        let (c, fx, fz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
+        GasState {
+            g,
+            vol: (0..c).map(|_| AtomicI32::new(0)).collect(),
+            mom: (0..2 * c).map(|_| AtomicI32::new(0)).collect(),
+            eps: vec![1.0; c],
+            eps_old: vec![1.0; c],
+            vbar: vec![[0.0; 2]; c],
+            ux: vec![0.0; fx],
+            uz: vec![0.0; fz],
+            fx: vec![0.0; fx],
+            fz: vec![0.0; fz],
+            kx: vec![0.0; fx],
+            kz: vec![0.0; fz],
+            p: vec![0.0; c],
+            rhs: vec![0.0; c],
+            cells: vec![
+                GasCell {
+                    eps: 1.0,
+                    ..Default::default()
+                };
+                c
+            ],
+            drag: Vec::new(),
+            residual: 0.0,
+            flux_residual: 0.0,
+            sweeps: 0,
+            started: false,
+        }
+    }
+}
+
+/// Cloud-in-cell stencil of a container-frame point: the four cells and their weights
+/// (indices clamped at the edges, so no weight leaves the grid).
+#[inline]
+pub fn stencil(g: &GasParams, x: f32, z: f32) -> ([usize; 4], [f32; 4]) {
+    let fx = x / g.h[0] - 0.5;
+    let fz = z / g.h[1] - 0.5;
+    let (i0, j0) = (fx.floor(), fz.floor());
+    let (tx, tz) = (fx - i0, fz - j0);
+    let clamp_i = |i: f32| (i.max(0.0) as u32).min(g.nx - 1) as usize;
+    let clamp_j = |j: f32| (j.max(0.0) as u32).min(g.nz - 1) as usize;
+    let (ia, ib, ja, jb) = (
+        clamp_i(i0),
+        clamp_i(i0 + 1.0),
+        clamp_j(j0),
+        clamp_j(j0 + 1.0),
+    );
+    let nx = g.nx as usize;
+    (
+        [ja * nx + ia, ja * nx + ib, jb * nx + ia, jb * nx + ib],
+        [
+            (1.0 - tx) * (1.0 - tz),
+            tx * (1.0 - tz),
+            (1.0 - tx) * tz,
+            tx * tz,
+        ],
+    )
+}
+
+#[inline]
+fn particle_volume(r: f32) -> f32 {
+    4.0 / 3.0 * std::f32::consts::PI * r * r * r
+}
+
+/// Container-frame centre of a particle.
+#[inline]
+fn centre(q: &Particle, frame: &Frame) -> [f32; 2] {
+    [
+        q.pos[0] + q.pos_lo[0],
+        (q.pos[1] - frame.base_z) + (q.pos_lo[1] - frame.base_z_lo),
+    ]
+}
+
+/// gas_deposit: each particle adds its volume fraction and momentum to its four cells.
+/// The accumulators are zero on entry (gas_fields leaves them so).
+pub fn gas_deposit(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    vol: &[AtomicI32],
+    mom: &[AtomicI32],
+) {
+    let cell_volume = g.h[0] * g.h[1] * g.slab;
+    for q in particles {
+        let c = centre(q, frame);
+        let (idx, w) = stencil(g, c[0], c[1]);
+        let frac = particle_volume(q.radius) / cell_volume;
+        let v = [q.vel[0], q.vel[1] - frame.base_vz];
+        for k in 0..4 {
+            let f = frac * w[k];
+            vol[idx[k]].fetch_add(fixed(f, VOLUME_SCALE), Relaxed);
+            mom[2 * idx[k]].fetch_add(fixed(f * v[0], MOMENTUM_SCALE), Relaxed);
+            mom[2 * idx[k] + 1].fetch_add(fixed(f * v[1], MOMENTUM_SCALE), Relaxed);
+        }
+    }
+}
+
+/// A value in fixed point, clamped so that no sum of a cell's few hundred terms overflows.
+#[inline]
+pub fn fixed(x: f32, scale: f32) -> i32 {
+    (x * scale).round().clamp(-2.0e9, 2.0e9) as i32
+}
+
+/// gas_fields: ε = clamp(1 − deposited volume, ε_min, 1) and v̄ per cell; clears the accumulators.
+pub fn gas_fields(
+    g: &GasParams,
+    vol: &[AtomicI32],
+    mom: &[AtomicI32],
+    eps: &mut [f32],
+    vbar: &mut [[f32; 2]],
+) {
+    for c in 0..g.n_cells() {
+        let v = vol[c].swap(0, Relaxed) as f32 / VOLUME_SCALE;
+        let (mx, mz) = (
+            mom[2 * c].swap(0, Relaxed) as f32,
+            mom[2 * c + 1].swap(0, Relaxed) as f32,
+        );
+        eps[c] = (1.0 - v).clamp(g.eps_min, 1.0);
+        vbar[c] = if v > 1e-6 {
+            [mx / (MOMENTUM_SCALE * v), mz / (MOMENTUM_SCALE * v)]
+        } else {
+            [0.0; 2]
+        };
+    }
+}
+
+/// One face's predictor: (predicted flux εû, conductance K) from the face's ε, v̄, u and the
+/// body force per unit mass `body`.
+#[inline]
+fn predict_face(g: &GasParams, eps_f: f32, vbar_f: f32, u_f: f32, body: f32) -> (f32, f32) {
+    let w = (u_f - vbar_f).abs();
+    let beta = beta_over_solid(eps_f, w, g.d_cell, g) * (1.0 - eps_f);
+    let a = g.density * eps_f / g.delta_t + beta;
+    let uhat = (g.density * eps_f * u_f / g.delta_t + beta * vbar_f + eps_f * g.density * body) / a;
+    (eps_f * uhat, eps_f * eps_f / a)
+}
+
+/// gas_predict: the drag-implicit predictor on every face. Side walls, the base (unless a
+/// distributor) and a lid carry no flux; an inflow base carries the imposed superficial flux.
+pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let body_z = -(g.gravity + frame.base_az);
+    for j in 0..nz {
+        for i in 0..=nx {
+            let f = j * (nx + 1) + i;
+            if i == 0 || i == nx {
+                s.fx[f] = 0.0;
+                s.kx[f] = 0.0;
+                continue;
+            }
+            let (l, r) = (j * nx + i - 1, j * nx + i);
+            let eps_f = 0.5 * (s.eps[l] + s.eps[r]);
+            let vbar_f = 0.5 * (s.vbar[l][0] + s.vbar[r][0]);
+            (s.fx[f], s.kx[f]) = predict_face(g, eps_f, vbar_f, s.ux[f], 0.0);
+        }
+    }
+    for j in 0..=nz {
+        for i in 0..nx {
+            let f = j * nx + i;
+            if j == 0 {
+                s.fz[f] = g.inflow;
+                s.kz[f] = 0.0;
+            } else if j == nz {
+                if g.lid != 0 {
+                    s.fz[f] = 0.0;
+                    s.kz[f] = 0.0;
+                } else {
+                    let b = (nz - 1) * nx + i;
+                    (s.fz[f], s.kz[f]) = predict_face(g, s.eps[b], s.vbar[b][1], s.uz[f], body_z);
+                }
+            } else {
+                let (b, t) = ((j - 1) * nx + i, j * nx + i);
+                let eps_f = 0.5 * (s.eps[b] + s.eps[t]);
+                let vbar_f = 0.5 * (s.vbar[b][1] + s.vbar[t][1]);
+                (s.fz[f], s.kz[f]) = predict_face(g, eps_f, vbar_f, s.uz[f], body_z);
+            }
+        }
+    }
+}
+
+/// gas_rhs: ∇·(εû) + (ε − ε_old)/Δt_g per cell. Under a lid the pressure equation is a pure
+/// Neumann problem, solvable only when the sources sum to zero: their mean (a rounding-level
+/// remainder of clamping ε) is removed.
+pub fn gas_rhs(g: &GasParams, s: &mut GasState) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    for j in 0..nz {
+        for i in 0..nx {
+            let c = j * nx + i;
+            let div = (s.fx[j * (nx + 1) + i + 1] - s.fx[j * (nx + 1) + i]) / g.h[0]
+                + (s.fz[(j + 1) * nx + i] - s.fz[j * nx + i]) / g.h[1];
+            s.rhs[c] = div + (s.eps[c] - s.eps_old[c]) / g.delta_t;
+        }
+    }
+    if g.lid != 0 {
+        let mean = s.rhs.iter().map(|&r| r as f64).sum::<f64>() / s.rhs.len() as f64;
+        s.rhs.iter_mut().for_each(|r| *r -= mean as f32);
+    }
+}
+
+/// Under a lid the pressure is defined up to a constant: its mean is set to zero.
+pub fn gas_gauge(g: &GasParams, s: &mut GasState) {
+    if g.lid != 0 {
+        let mean = s.p.iter().map(|&p| p as f64).sum::<f64>() / s.p.len() as f64;
+        s.p.iter_mut().for_each(|p| *p -= mean as f32);
+    }
+}
+
+/// Σ K(p_nb − p)/h² − rhs at one cell: the continuity residual the correction will leave.
+#[inline]
+fn balance(g: &GasParams, s: &GasState, i: usize, j: usize) -> (f32, f32) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let c = j * nx + i;
+    let (hx2, hz2) = (g.h[0] * g.h[0], g.h[1] * g.h[1]);
+    let (mut diag, mut off) = (0.0f32, 0.0f32);
+    let (kw, ke) = (s.kx[j * (nx + 1) + i], s.kx[j * (nx + 1) + i + 1]);
+    let (ks, kn) = (s.kz[j * nx + i], s.kz[(j + 1) * nx + i]);
+    if i > 0 {
+        diag += kw / hx2;
+        off += kw * s.p[c - 1] / hx2;
+    }
+    if i + 1 < nx {
+        diag += ke / hx2;
+        off += ke * s.p[c + 1] / hx2;
+    }
+    if j > 0 {
+        diag += ks / hz2;
+        off += ks * s.p[c - nx] / hz2;
+    }
+    if j + 1 < nz {
+        diag += kn / hz2;
+        off += kn * s.p[c + nx] / hz2;
+    } else {
+        // open top: p = 0 on the face, half a cell away (kn is 0 under a lid)
+        diag += 2.0 * kn / hz2;
+    }
+    (diag, off)
+}
+
+/// gas_sweep: one SOR half-sweep over the cells of one colour ((i + j) % 2 == colour).
+pub fn gas_sweep(g: &GasParams, s: &mut GasState, colour: usize) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    for j in 0..nz {
+        for i in 0..nx {
+            if (i + j) % 2 != colour {
+                continue;
+            }
+            let (diag, off) = balance(g, s, i, j);
+            let c = j * nx + i;
+            if diag > 0.0 {
+                let p_gs = (off - s.rhs[c]) / diag;
+                s.p[c] += g.omega_sor * (p_gs - s.p[c]);
+            }
+        }
+    }
+}
+
+/// gas_correct: u = (εû − K∇p)/ε on every face.
+pub fn gas_correct(g: &GasParams, s: &mut GasState) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    for j in 0..nz {
+        for i in 0..=nx {
+            let f = j * (nx + 1) + i;
+            if i == 0 || i == nx {
+                s.ux[f] = 0.0;
+                continue;
+            }
+            let (l, r) = (j * nx + i - 1, j * nx + i);
+            let eps_f = 0.5 * (s.eps[l] + s.eps[r]);
+            s.ux[f] = (s.fx[f] - s.kx[f] * (s.p[r] - s.p[l]) / g.h[0]) / eps_f;
+        }
+    }
+    for j in 0..=nz {
+        for i in 0..nx {
+            let f = j * nx + i;
+            s.uz[f] = if j == 0 {
+                s.fz[f] / s.eps[i]
+            } else if j == nz {
+                let b = (nz - 1) * nx + i;
+                if g.lid != 0 {
+                    0.0
+                } else {
+                    (s.fz[f] - s.kz[f] * (0.0 - s.p[b]) / (0.5 * g.h[1])) / s.eps[b]
+                }
+            } else {
+                let (b, t) = ((j - 1) * nx + i, j * nx + i);
+                let eps_f = 0.5 * (s.eps[b] + s.eps[t]);
+                (s.fz[f] - s.kz[f] * (s.p[t] - s.p[b]) / g.h[1]) / eps_f
+            };
+        }
+    }
+}
+
+/// Largest |Σ K(p_nb − p)/h² − rhs| over the cells, 1/s.
+pub fn gas_residual(g: &GasParams, s: &GasState) -> f32 {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let mut worst = 0.0f32;
+    for j in 0..nz {
+        for i in 0..nx {
+            let (diag, off) = balance(g, s, i, j);
+            let r = off - diag * s.p[j * nx + i] - s.rhs[j * nx + i];
+            worst = worst.max(r.abs());
+        }
+    }
+    worst
+}
+
+/// The flux form of the residual: |(ε − ε_old)/Δt_g + ∇·(εu)| after the correction, 1/s.
+pub fn continuity_residual(g: &GasParams, s: &GasState) -> f32 {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let eps_x = |f: usize, i: usize, j: usize| -> f32 {
+        if i == 0 || i == nx {
+            0.0
+        } else {
+            0.5 * (s.eps[j * nx + i - 1] + s.eps[j * nx + i]) * s.ux[f]
+        }
+    };
+    let eps_z = |f: usize, i: usize, j: usize| -> f32 {
+        if j == 0 {
+            s.eps[i] * s.uz[f]
+        } else if j == nz {
+            s.eps[(nz - 1) * nx + i] * s.uz[f]
+        } else {
+            0.5 * (s.eps[(j - 1) * nx + i] + s.eps[j * nx + i]) * s.uz[f]
+        }
+    };
+    let mut worst = 0.0f32;
+    for j in 0..nz {
+        for i in 0..nx {
+            let div = (eps_x(j * (nx + 1) + i + 1, i + 1, j) - eps_x(j * (nx + 1) + i, i, j))
+                / g.h[0]
+                + (eps_z((j + 1) * nx + i, i, j + 1) - eps_z(j * nx + i, i, j)) / g.h[1];
+            let c = j * nx + i;
+            worst = worst.max((div + (s.eps[c] - s.eps_old[c]) / g.delta_t).abs());
+        }
+    }
+    worst
+}
+
+/// gas_cells: what particles read, at cell centres: u (mean of the faces), ∇p (mean of the
+/// face gradients that exist in each direction), ε, p and β/(1 − ε). Keeps ε as ε_old.
+pub fn gas_cells(g: &GasParams, s: &mut GasState) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let grad = |a: Option<f32>, b: Option<f32>| match (a, b) {
+        (Some(a), Some(b)) => 0.5 * (a + b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => 0.0,
+    };
+    for j in 0..nz {
+        for i in 0..nx {
+            let c = j * nx + i;
+            let u = [
+                0.5 * (s.ux[j * (nx + 1) + i] + s.ux[j * (nx + 1) + i + 1]),
+                0.5 * (s.uz[j * nx + i] + s.uz[(j + 1) * nx + i]),
+            ];
+            let gx = grad(
+                (i > 0).then(|| (s.p[c] - s.p[c - 1]) / g.h[0]),
+                (i + 1 < nx).then(|| (s.p[c + 1] - s.p[c]) / g.h[0]),
+            );
+            let top = if j + 1 < nz {
+                Some((s.p[c + nx] - s.p[c]) / g.h[1])
+            } else if g.lid == 0 {
+                Some((0.0 - s.p[c]) / (0.5 * g.h[1]))
+            } else {
+                None
+            };
+            let gz = grad((j > 0).then(|| (s.p[c] - s.p[c - nx]) / g.h[1]), top);
+            let w = ((u[0] - s.vbar[c][0]).powi(2) + (u[1] - s.vbar[c][1]).powi(2)).sqrt();
+            s.cells[c] = GasCell {
+                u,
+                grad_p: [gx, gz],
+                eps: s.eps[c],
+                p: s.p[c],
+                beta_s: beta_over_solid(s.eps[c], w, g.d_cell, g),
+                _pad: 0.0,
+            };
+            s.eps_old[c] = s.eps[c];
+        }
+    }
+}
+
+/// The gas fields at a particle: (u, ∇p, ε), bilinear from the cell centres.
+#[inline]
+fn at_particle(
+    g: &GasParams,
+    frame: &Frame,
+    q: &Particle,
+    cells: &[GasCell],
+) -> ([f32; 2], [f32; 2], f32) {
+    let c = centre(q, frame);
+    let (idx, w) = stencil(g, c[0], c[1]);
+    let (mut u, mut gp, mut eps) = ([0.0f32; 2], [0.0f32; 2], 0.0f32);
+    for k in 0..4 {
+        let cell = &cells[idx[k]];
+        u[0] += w[k] * cell.u[0];
+        u[1] += w[k] * cell.u[1];
+        gp[0] += w[k] * cell.grad_p[0];
+        gp[1] += w[k] * cell.grad_p[1];
+        eps += w[k] * cell.eps;
+    }
+    (u, gp, eps)
+}
+
+/// gas_drag (at each gas update): β/(1 − ε) of each particle from ε at the particle, its
+/// own slip |u − v| and its own diameter.
+pub fn gas_drag(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    cells: &[GasCell],
+    drag: &mut Vec<f32>,
+) {
+    drag.resize(particles.len(), 0.0);
+    super::for_each_mut(drag, |i, b| {
+        let q = &particles[i];
+        let (u, _, eps) = at_particle(g, frame, q, cells);
+        let slip = [u[0] - q.vel[0], u[1] - (q.vel[1] - frame.base_vz)];
+        *b = beta_over_solid(
+            eps,
+            (slip[0] * slip[0] + slip[1] * slip[1]).sqrt(),
+            2.0 * q.radius,
+            g,
+        );
+    });
+}
+
+/// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p, with u and ∇p interpolated to
+/// the particle, to the contact force.
+pub fn gas_force(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    cells: &[GasCell],
+    drag: &[f32],
+    forces: &mut [Force],
+) {
+    super::for_each_mut(forces, |i, f| {
+        let q = &particles[i];
+        let (u, gp, _) = at_particle(g, frame, q, cells);
+        let v = particle_volume(q.radius);
+        let slip = [u[0] - q.vel[0], u[1] - (q.vel[1] - frame.base_vz)];
+        f.force[0] += drag[i] * v * slip[0] - v * gp[0];
+        f.force[1] += drag[i] * v * slip[1] - v * gp[1];
+    });
+}
+
+/// One gas update (every `gas.every` DEM steps): deposit, fields, predict, rhs, sweeps until
+/// the residual is below `tolerance` (checked every 4 sweeps) or `max_sweeps`, correct, cells.
+///
+/// The first update starts from rest and may take ten times the sweeps.
+pub fn gas_update(
+    s: &mut GasState,
+    frame: &Frame,
+    particles: &[Particle],
+    max_sweeps: u32,
+    tolerance: f32,
+) {
+    let g = s.g;
+    gas_deposit(&g, frame, particles, &s.vol, &s.mom);
+    gas_fields(&g, &s.vol, &s.mom, &mut s.eps, &mut s.vbar);
+    let max_sweeps = if s.started {
+        max_sweeps
+    } else {
+        10 * max_sweeps
+    };
+    if !s.started {
+        s.eps_old.copy_from_slice(&s.eps);
+        s.started = true;
+    }
+    gas_predict(&g, frame, s);
+    gas_rhs(&g, s);
+    let mut sweeps = 0;
+    while sweeps < max_sweeps {
+        gas_sweep(&g, s, 0);
+        gas_sweep(&g, s, 1);
+        sweeps += 2;
+        if sweeps % 4 == 0 && gas_residual(&g, s) < tolerance {
+            break;
+        }
+    }
+    gas_gauge(&g, s);
+    gas_correct(&g, s);
+    s.residual = gas_residual(&g, s);
+    s.flux_residual = continuity_residual(&g, s);
+    s.sweeps = sweeps;
+    gas_cells(&g, s);
+    gas_drag(&g, frame, particles, &s.cells, &mut s.drag);
+}

@@ -1,0 +1,125 @@
+//! Interstitial air (SPEC §4, seed eqs 25–28): the constants of the gas grid, and the
+//! interphase momentum coefficient β (Ergun below ε = 0.8, Wen–Yu above).
+//!
+//! The grid is fixed to the container, `nx × nz` cells of `h[0] × h[1]`, with pressure at cell
+//! centres and the gas velocity on the faces (a staggered grid). Per unit volume the gas obeys
+//! ρ_g ε ∂u/∂t = −ε∇p + β(v̄ − u) + ερ_g g_eff and ∂ε/∂t + ∇·(εu) = 0 (the convective term
+//! ∇·(εuu) is dropped: beside the drag of a packed bed it is negligible at these speeds). Each
+//! update predicts u with the drag implicit, solves ∇·(K∇p) = ∇·(εû) + ∂ε/∂t for p by SOR
+//! sweeps (red-black, warm-started) with K = ε²/(ρ_gε/Δt_g + β), and corrects u.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Fixed-point scale of deposited volume fractions (i32 atomics: exact, order-independent).
+pub const VOLUME_SCALE: f32 = 536_870_912.0; // 2^29: a cell may hold up to 4
+/// Fixed-point scale of deposited volume fraction × velocity, (m/s)⁻¹.
+pub const MOMENTUM_SCALE: f32 = 33_554_432.0; // 2^25: up to 64 m/s × volume fraction
+/// Void fraction is kept in [EPS_MIN, 1].
+pub const EPS_MIN: f32 = 0.2;
+/// Over-relaxation factor of the pressure sweeps.
+pub const OMEGA_SOR: f32 = 1.8;
+
+/// Constants of the gas passes. Keep in sync with `shaders/gas_shared.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GasParams {
+    pub nx: u32,
+    pub nz: u32,
+    /// 1 when the top is closed (no flow through it), 0 when open (p = 0 there).
+    pub lid: u32,
+    pub n_particles: u32,
+    /// Cell size (x, z), m.
+    pub h: [f32; 2],
+    /// Slab thickness, m.
+    pub slab: f32,
+    /// Gas viscosity μ_g, Pa·s.
+    pub viscosity: f32,
+    /// Gas density ρ_g, kg/m³.
+    pub density: f32,
+    /// Exponent of ε in Wen–Yu.
+    pub wen_yu_exponent: f32,
+    /// Gas time step Δt_g = every × Δt, s.
+    pub delta_t: f32,
+    /// Superficial inflow through the base, m/s.
+    pub inflow: f32,
+    /// Diameter used for the cell's β (Sauter mean of the species), m.
+    pub d_cell: f32,
+    /// Gravity, m/s².
+    pub gravity: f32,
+    pub omega_sor: f32,
+    pub eps_min: f32,
+}
+
+impl GasParams {
+    pub fn n_cells(&self) -> usize {
+        (self.nx * self.nz) as usize
+    }
+    pub fn n_xfaces(&self) -> usize {
+        ((self.nx + 1) * self.nz) as usize
+    }
+    pub fn n_zfaces(&self) -> usize {
+        (self.nx * (self.nz + 1)) as usize
+    }
+}
+
+/// What particles read of the gas, per cell centre.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GasCell {
+    /// Gas velocity (container frame), m/s.
+    pub u: [f32; 2],
+    /// Pressure gradient, Pa/m.
+    pub grad_p: [f32; 2],
+    /// Void fraction.
+    pub eps: f32,
+    /// Pressure (gauge), Pa.
+    pub p: f32,
+    /// β/(1 − ε), kg/(m³·s): the drag coefficient per particle volume.
+    pub beta_s: f32,
+    pub _pad: f32,
+}
+
+/// β/(1−ε), kg/(m³·s), for void fraction `eps`, slip speed `w` (m/s) and diameter `d` (m):
+/// Ergun below ε = 0.8, Wen–Yu (Schiller–Naumann C_D) above. Divided by the solid fraction so
+/// that it stays finite as ε → 1.
+pub fn beta_over_solid(eps: f32, w: f32, d: f32, g: &GasParams) -> f32 {
+    let (mu, rho) = (g.viscosity, g.density);
+    if eps < 0.8 {
+        150.0 * (1.0 - eps) * mu / (eps * d * d) + 1.75 * rho * w / d
+    } else {
+        let re = eps * rho * w * d / mu;
+        // C_D·w, finite as w → 0
+        let cdw = if re < 1000.0 {
+            24.0 * mu / (eps * rho * d) * (1.0 + 0.15 * re.powf(0.687))
+        } else {
+            0.44 * w
+        };
+        0.75 * cdw * eps * rho * eps.powf(g.wen_yu_exponent) / d
+    }
+}
+
+/// The Schiller–Naumann terminal velocity of a sphere (diameter d, density rho_s) in still
+/// gas, m/s, by bisection on C_D(Re) ½ρw² πd²/4 = (ρ_s − ρ)g πd³/6.
+pub fn terminal_velocity(d: f64, rho_s: f64, g: &GasParams) -> f64 {
+    let (mu, rho) = (g.viscosity as f64, g.density as f64);
+    let weight = (rho_s - rho) * g.gravity as f64 * std::f64::consts::PI * d.powi(3) / 6.0;
+    let drag = |w: f64| {
+        let re = rho * w * d / mu;
+        let cd = if re < 1000.0 {
+            24.0 / re * (1.0 + 0.15 * re.powf(0.687))
+        } else {
+            0.44
+        };
+        cd * 0.5 * rho * w * w * std::f64::consts::PI * d * d / 4.0
+    };
+    let (mut lo, mut hi) = (1e-9, 100.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if drag(mid) < weight {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

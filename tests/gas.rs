@@ -1,0 +1,212 @@
+//! The gas (SPEC §4) against Ergun, Schiller–Naumann and continuity; the pressure under a
+//! bed in flight; vacuum unchanged.
+
+mod common;
+use common::*;
+use vibrobed::cpu::gas::{gas_update, GasState};
+use vibrobed::diagnostics::pressure_under_bed;
+use vibrobed::gas::terminal_velocity;
+use vibrobed::layout::{Frame, Particle};
+use vibrobed::sim::{CpuEngine, Engine, Simulation};
+
+/// A square lattice of 500 µm glass, `rows` rows from the base, in a 10 mm wide cell.
+fn lattice(m: &vibrobed::model::Model, rows: usize) -> Vec<Particle> {
+    let d = m.scenario.species[0].diameter as f32;
+    let per_row = (m.scenario.container.width as f32 / d).round() as usize;
+    (0..rows * per_row)
+        .map(|k| {
+            particle(
+                (k % per_row) as f32 * d + d / 2.0,
+                (k / per_row) as f32 * d + d / 2.0,
+                0.0,
+                0.0,
+                m,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn packed_bed_pressure_drop_matches_ergun() {
+    let mut s = scenario();
+    s.container.width = 0.01;
+    s.container.height = 0.04;
+    s.container.lid = false;
+    s.particles.count = 800;
+    s.gas.enabled = true;
+    s.gas.cell_size = Some(0.002);
+    s.gas.sweeps = 400;
+    s.gas.tolerance = 1e-4;
+    let (mu, rho, d) = (1.8e-5f64, 1.2f64, 500e-6f64);
+    for inflow in [0.02, 0.1, 0.3] {
+        s.gas.inflow = inflow;
+        let m = model(&s);
+        let g = m.gas.unwrap();
+        let particles = lattice(&m, 40); // 20 mm of bed: 10 rows of gas cells
+        let mut gas = GasState::new(g);
+        for _ in 0..200 {
+            gas_update(
+                &mut gas,
+                &Frame::default(),
+                &particles,
+                s.gas.sweeps,
+                s.gas.tolerance as f32,
+            );
+        }
+        let nx = g.nx as usize;
+        let row_p = |j: usize| (0..nx).map(|i| gas.p[j * nx + i] as f64).sum::<f64>() / nx as f64;
+        let eps: f64 = (2 * nx..8 * nx).map(|c| gas.eps[c] as f64).sum::<f64>() / (6 * nx) as f64;
+        let measured = (row_p(2) - row_p(7)) / (5.0 * g.h[1] as f64);
+        let ergun = 150.0 * mu * (1.0 - eps).powi(2) * inflow / (eps.powi(3) * d * d)
+            + 1.75 * rho * (1.0 - eps) * inflow * inflow / (eps.powi(3) * d);
+        println!("U = {inflow} m/s: ε = {eps:.4}, −dp/dz = {measured:.5e} Pa/m, Ergun {ergun:.5e} Pa/m ({:+.3} %)", 100.0 * (measured / ergun - 1.0));
+        assert!(
+            rel(measured, ergun) < 0.03,
+            "pressure drop {measured} Pa/m vs Ergun {ergun} Pa/m (tolerance 3 %)"
+        );
+    }
+}
+
+#[test]
+fn falling_particle_reaches_schiller_naumann_terminal_velocity() {
+    let mut s = scenario();
+    s.species[0].diameter = 100e-6;
+    s.container.width = 0.01;
+    s.container.height = 0.3;
+    s.gas.enabled = true;
+    // a big cell and a thick slab: much still air around one particle
+    s.gas.cell_size = Some(0.005);
+    s.gas.slab_thickness = Some(0.01);
+    s.gas.every = 20;
+    // no contact happens in free fall: soft springs allow a longer step
+    s.contact.particle.k_n = 2.5;
+    s.contact.particle.k_t = 2.5;
+    s.contact.wall.k_n = 2.5;
+    s.contact.wall.k_t = 2.5;
+    let m = model(&s);
+    let g = m.gas.unwrap();
+    let v_t = terminal_velocity(100e-6, 2500.0, &g);
+    let mut sim = Simulation::new(
+        m.clone(),
+        Box::new(CpuEngine::new(
+            &m,
+            vec![particle(0.005, 0.29, 0.0, 0.0, &m)],
+        )),
+    );
+    let steps = (0.35 / m.delta_t) as u64;
+    sim.advance(steps).unwrap();
+    let p = sim.engine.particles()[0];
+    let (cells, _) = sim.engine.gas().unwrap();
+    let (idx, w) = vibrobed::cpu::gas::stencil(&g, p.pos[0], p.pos[1]);
+    let u_gas: f64 = (0..4)
+        .map(|k| w[k] as f64 * cells[idx[k]].u[1] as f64)
+        .sum();
+    let slip = u_gas - p.vel[1] as f64;
+    println!(
+        "after 0.35 s: v = {:.5} m/s, gas there {u_gas:+.5} m/s, slip {slip:.5} m/s; Schiller–Naumann {v_t:.5} m/s ({:+.2} %)",
+        -p.vel[1],
+        100.0 * (slip / v_t - 1.0)
+    );
+    assert!(
+        (0.54..0.57).contains(&v_t),
+        "terminal velocity of 100 µm glass {v_t} (SPEC: 0.553 m/s)"
+    );
+    assert!(
+        rel(slip, v_t) < 0.03,
+        "slip {slip} m/s vs terminal velocity {v_t} m/s (tolerance 3 %)"
+    );
+}
+
+#[test]
+fn every_gas_update_leaves_continuity_within_tolerance() {
+    let mut m = vibrobed::bench::mixture_a(1000, true);
+    m.scenario.gas.enabled = true;
+    let m = model(&m.scenario);
+    let tol = m.scenario.gas.tolerance as f32;
+    let mut engine = CpuEngine::new(&m, vibrobed::bench::packed_fill(&m));
+    let sim = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![])));
+    let (mut worst, mut worst_flux, mut updates) = (0.0f32, 0.0f32, 0);
+    for k in 0..6000u64 {
+        engine.advance(&[sim.frame_at(k)]).unwrap();
+        if k % m.scenario.gas.every as u64 == 0 {
+            let g = engine.state.gas.as_ref().unwrap();
+            worst = worst.max(g.residual);
+            worst_flux = worst_flux.max(g.flux_residual);
+            updates += 1;
+        }
+    }
+    println!("{updates} gas updates: largest residual {worst:.3e} 1/s (flux form {worst_flux:.3e} 1/s), tolerance {tol:e} 1/s");
+    assert!(
+        worst < tol,
+        "continuity residual {worst} 1/s above the tolerance {tol}"
+    );
+    assert!(
+        worst_flux < 2.0 * tol,
+        "flux-form residual {worst_flux} 1/s disagrees with the solver's"
+    );
+}
+
+#[test]
+fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
+    let s = vibrobed::scenario::Scenario::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/mixture-a.toml"
+    )))
+    .unwrap();
+    assert!(s.gas.enabled, "mixture-a.toml has the air on");
+    let m = model(&s);
+    let nx = m.gas.unwrap().nx as usize;
+    let mut sim = Simulation::cpu(m.clone(), vibrobed::fill::fill(&m).unwrap());
+    sim.settle().unwrap();
+    let period = 1.0 / s.vibration.frequency;
+    let per_sample = ((period / 40.0) / m.delta_t) as u64;
+    // three periods after one to get going; the lowest pressure under the bed while it is off the base
+    sim.advance((period / m.delta_t) as u64).unwrap();
+    for k in 0..3 {
+        let (mut lowest, mut flight_samples) = (f64::INFINITY, 0);
+        for _ in 0..40 {
+            sim.advance(per_sample).unwrap();
+            let on_base: f64 = sim.engine.forces().iter().map(|f| f.base_fz as f64).sum();
+            let p = pressure_under_bed(&sim.engine.gas().unwrap().0, nx);
+            if on_base == 0.0 {
+                flight_samples += 1;
+                lowest = lowest.min(p);
+            }
+        }
+        println!("period {k}: {flight_samples}/40 samples in flight, lowest pressure under the bed {lowest:.2} Pa");
+        assert!(
+            flight_samples > 0,
+            "the bed never left the base in period {k}"
+        );
+        assert!(
+            lowest < -5.0,
+            "pressure under the bed {lowest} Pa in flight (expected below ambient by > 5 Pa)"
+        );
+    }
+}
+
+#[test]
+fn without_gas_the_bed_moves_exactly_as_in_vacuum() {
+    let load = |f: &str| {
+        vibrobed::scenario::Scenario::load(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f),
+        )
+        .unwrap()
+    };
+    let (mut air_off, vacuum) = (
+        load("scenarios/mixture-a.toml"),
+        load("scenarios/mixture-a-vacuum.toml"),
+    );
+    air_off.gas.enabled = false;
+    let run = |s: &vibrobed::scenario::Scenario| {
+        let m = model(s);
+        let mut sim = Simulation::cpu(m.clone(), vibrobed::bench::packed_fill(&m));
+        sim.advance(3000).unwrap();
+        assert!(sim.engine.gas().is_none(), "no gas grid in vacuum");
+        bytemuck::cast_slice::<Particle, u8>(&sim.engine.particles()).to_vec()
+    };
+    assert!(
+        run(&air_off) == run(&vacuum),
+        "gas off and the vacuum twin differ"
+    );
+}
