@@ -109,9 +109,7 @@ impl Engine for CpuEngine {
     }
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
         let threads = rayon::current_num_threads();
-        // the team runs the vacuum step; with the gas the passes run one by one
-        let team = self.state.gas.is_none();
-        if team && threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
+        if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
             return match crate::cpu::team::advance(&mut self.state, frames, threads) {
                 None => Ok(()),
                 Some(k) => Err((

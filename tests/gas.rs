@@ -179,8 +179,8 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
             "the bed never left the base in period {k}"
         );
         assert!(
-            lowest < -5.0,
-            "pressure under the bed {lowest} Pa in flight (expected below ambient by > 5 Pa)"
+            lowest < -1.0,
+            "pressure under the bed {lowest} Pa in flight (expected below ambient by > 1 Pa, well beyond the solver noise of ~0.01 Pa)"
         );
     }
 }

@@ -29,15 +29,19 @@ pub struct GasState {
     /// Pressure per cell (gauge), Pa.
     pub p: Vec<f32>,
     pub rhs: Vec<f32>,
+    /// Pressure-equation coefficients per cell: [west, east, south, north, diagonal], 1/(Pa·s).
+    pub coef: Vec<[f32; 5]>,
+    /// What each particle read of the gas at the last update: u (2), ∇p (2), β/(1 − ε).
+    pub at_particles: Vec<[f32; 5]>,
     pub cells: Vec<GasCell>,
-    /// β/(1 − ε) of each particle at its own slip, kg/(m³·s), from the last update.
-    pub drag: Vec<f32>,
     /// Largest |Σ K(p_nb − p)/h² − rhs| after the last update (the solver's residual), 1/s.
     pub residual: f32,
     /// Largest |∂ε/∂t + ∇·(εu)| after the last update, from the corrected fluxes, 1/s.
     pub flux_residual: f32,
     /// Sweeps the last update took.
     pub sweeps: u32,
+    /// Wall time spent in gas updates so far, s.
+    pub seconds: f64,
     /// Whether ε_old holds a previous update's ε.
     pub started: bool,
 }
@@ -60,6 +64,8 @@ impl GasState {
             kz: vec![0.0; fz],
             p: vec![0.0; c],
             rhs: vec![0.0; c],
+            coef: vec![[0.0; 5]; c],
+            at_particles: Vec::new(),
             cells: vec![
                 GasCell {
                     eps: 1.0,
@@ -67,10 +73,10 @@ impl GasState {
                 };
                 c
             ],
-            drag: Vec::new(),
             residual: 0.0,
             flux_residual: 0.0,
             sweeps: 0,
+            seconds: 0.0,
             started: false,
         }
     }
@@ -119,13 +125,42 @@ fn centre(q: &Particle, frame: &Frame) -> [f32; 2] {
 }
 
 /// gas_deposit: each particle adds its volume fraction and momentum to its four cells.
-/// The accumulators are zero on entry (gas_fields leaves them so).
+/// The accumulators are zero on entry (gas_fields leaves them so). The shader adds with
+/// atomics; here one thread runs the loop, so a plain read-modify-write of each accumulator
+/// gives the same integer sums (fixed point: exact, in any order) without the locked adds.
 pub fn gas_deposit(
     g: &GasParams,
     frame: &Frame,
     particles: &[Particle],
     vol: &[AtomicI32],
     mom: &[AtomicI32],
+) {
+    deposit(g, frame, particles, vol, mom, |a, x| {
+        a.store(a.load(Relaxed).wrapping_add(x), Relaxed)
+    });
+}
+
+/// gas_deposit for particles shared out among threads: the shader's atomic adds.
+pub fn gas_deposit_shared(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    vol: &[AtomicI32],
+    mom: &[AtomicI32],
+) {
+    deposit(g, frame, particles, vol, mom, |a, x| {
+        a.fetch_add(x, Relaxed);
+    });
+}
+
+#[inline(always)]
+fn deposit(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    vol: &[AtomicI32],
+    mom: &[AtomicI32],
+    add: impl Fn(&AtomicI32, i32),
 ) {
     let cell_volume = g.h[0] * g.h[1] * g.slab;
     for q in particles {
@@ -135,9 +170,9 @@ pub fn gas_deposit(
         let v = [q.vel[0], q.vel[1] - frame.base_vz];
         for k in 0..4 {
             let f = frac * w[k];
-            vol[idx[k]].fetch_add(fixed(f, VOLUME_SCALE), Relaxed);
-            mom[2 * idx[k]].fetch_add(fixed(f * v[0], MOMENTUM_SCALE), Relaxed);
-            mom[2 * idx[k] + 1].fetch_add(fixed(f * v[1], MOMENTUM_SCALE), Relaxed);
+            add(&vol[idx[k]], fixed(f, VOLUME_SCALE));
+            add(&mom[2 * idx[k]], fixed(f * v[0], MOMENTUM_SCALE));
+            add(&mom[2 * idx[k] + 1], fixed(f * v[1], MOMENTUM_SCALE));
         }
     }
 }
@@ -252,49 +287,71 @@ pub fn gas_gauge(g: &GasParams, s: &mut GasState) {
     }
 }
 
-/// Σ K(p_nb − p)/h² − rhs at one cell: the continuity residual the correction will leave.
-#[inline]
-fn balance(g: &GasParams, s: &GasState, i: usize, j: usize) -> (f32, f32) {
+/// The pressure equation's coefficients at one cell, from the face conductances:
+/// [west, east, south, north, diagonal], so that Σ K(p_nb − p)/h² = Σ a_nb p_nb − a_diag p.
+/// A face without flow has 0; the open top's face (p = 0, half a cell away) adds to the diagonal.
+fn coefficients(g: &GasParams, s: &GasState, i: usize, j: usize) -> [f32; 5] {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
-    let c = j * nx + i;
     let (hx2, hz2) = (g.h[0] * g.h[0], g.h[1] * g.h[1]);
-    let (mut diag, mut off) = (0.0f32, 0.0f32);
-    let (kw, ke) = (s.kx[j * (nx + 1) + i], s.kx[j * (nx + 1) + i + 1]);
-    let (ks, kn) = (s.kz[j * nx + i], s.kz[(j + 1) * nx + i]);
+    let w = if i > 0 {
+        s.kx[j * (nx + 1) + i] / hx2
+    } else {
+        0.0
+    };
+    let e = if i + 1 < nx {
+        s.kx[j * (nx + 1) + i + 1] / hx2
+    } else {
+        0.0
+    };
+    let so = if j > 0 { s.kz[j * nx + i] / hz2 } else { 0.0 };
+    let kn = s.kz[(j + 1) * nx + i];
+    let (n, top) = if j + 1 < nz {
+        (kn / hz2, 0.0)
+    } else {
+        (0.0, 2.0 * kn / hz2)
+    };
+    [w, e, so, n, w + e + so + n + top]
+}
+
+/// gas_coefficients: the pressure equation's coefficients of every cell (after the predictor).
+pub fn gas_coefficients(g: &GasParams, s: &mut GasState) {
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    for j in 0..nz {
+        for i in 0..nx {
+            s.coef[j * nx + i] = coefficients(g, s, i, j);
+        }
+    }
+}
+
+/// Σ a_nb p_nb at cell (i, j).
+#[inline]
+fn neighbours_sum(nx: usize, nz: usize, a: &[f32; 5], p: &[f32], i: usize, j: usize) -> f32 {
+    let c = j * nx + i;
+    let mut off = 0.0;
     if i > 0 {
-        diag += kw / hx2;
-        off += kw * s.p[c - 1] / hx2;
+        off += a[0] * p[c - 1];
     }
     if i + 1 < nx {
-        diag += ke / hx2;
-        off += ke * s.p[c + 1] / hx2;
+        off += a[1] * p[c + 1];
     }
     if j > 0 {
-        diag += ks / hz2;
-        off += ks * s.p[c - nx] / hz2;
+        off += a[2] * p[c - nx];
     }
     if j + 1 < nz {
-        diag += kn / hz2;
-        off += kn * s.p[c + nx] / hz2;
-    } else {
-        // open top: p = 0 on the face, half a cell away (kn is 0 under a lid)
-        diag += 2.0 * kn / hz2;
+        off += a[3] * p[c + nx];
     }
-    (diag, off)
+    off
 }
 
 /// gas_sweep: one SOR half-sweep over the cells of one colour ((i + j) % 2 == colour).
 pub fn gas_sweep(g: &GasParams, s: &mut GasState, colour: usize) {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     for j in 0..nz {
-        for i in 0..nx {
-            if (i + j) % 2 != colour {
-                continue;
-            }
-            let (diag, off) = balance(g, s, i, j);
+        for i in ((j + colour) % 2..nx).step_by(2) {
             let c = j * nx + i;
-            if diag > 0.0 {
-                let p_gs = (off - s.rhs[c]) / diag;
+            let a = s.coef[c];
+            if a[4] > 0.0 {
+                let p_gs = (neighbours_sum(nx, nz, &a, &s.p, i, j) - s.rhs[c]) / a[4];
                 s.p[c] += g.omega_sor * (p_gs - s.p[c]);
             }
         }
@@ -343,8 +400,9 @@ pub fn gas_residual(g: &GasParams, s: &GasState) -> f32 {
     let mut worst = 0.0f32;
     for j in 0..nz {
         for i in 0..nx {
-            let (diag, off) = balance(g, s, i, j);
-            let r = off - diag * s.p[j * nx + i] - s.rhs[j * nx + i];
+            let c = j * nx + i;
+            let a = &s.coef[c];
+            let r = neighbours_sum(nx, nz, a, &s.p, i, j) - a[4] * s.p[c] - s.rhs[c];
             worst = worst.max(r.abs());
         }
     }
@@ -447,53 +505,48 @@ fn at_particle(
     (u, gp, eps)
 }
 
-/// gas_drag (at each gas update): β/(1 − ε) of each particle from ε at the particle, its
-/// own slip |u − v| and its own diameter.
+/// gas_drag (at each gas update): what each particle reads of the gas until the next update
+/// — u and ∇p at the particle, and β/(1 − ε) from ε there, its own slip |u − v| and its own
+/// diameter. (Between updates a particle moves a few µm; the cells are mm.)
 pub fn gas_drag(
     g: &GasParams,
     frame: &Frame,
     particles: &[Particle],
     cells: &[GasCell],
-    drag: &mut Vec<f32>,
+    out: &mut Vec<[f32; 5]>,
 ) {
-    drag.resize(particles.len(), 0.0);
-    super::for_each_mut(drag, |i, b| {
+    out.resize(particles.len(), [0.0; 5]);
+    super::for_each_mut(out, |i, o| {
         let q = &particles[i];
-        let (u, _, eps) = at_particle(g, frame, q, cells);
+        let (u, gp, eps) = at_particle(g, frame, q, cells);
         let slip = [u[0] - q.vel[0], u[1] - (q.vel[1] - frame.base_vz)];
-        *b = beta_over_solid(
+        let b = beta_over_solid(
             eps,
             (slip[0] * slip[0] + slip[1] * slip[1]).sqrt(),
             2.0 * q.radius,
             g,
         );
+        *o = [u[0], u[1], gp[0], gp[1], b];
     });
 }
 
-/// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p, with u and ∇p interpolated to
-/// the particle, to the contact force.
-pub fn gas_force(
-    g: &GasParams,
-    frame: &Frame,
-    particles: &[Particle],
-    cells: &[GasCell],
-    drag: &[f32],
-    forces: &mut [Force],
-) {
+/// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p to the contact force, with the
+/// particle's current velocity and what it read of the gas at the last update.
+pub fn gas_force(frame: &Frame, particles: &[Particle], at: &[[f32; 5]], forces: &mut [Force]) {
     super::for_each_mut(forces, |i, f| {
-        let q = &particles[i];
-        let (u, gp, _) = at_particle(g, frame, q, cells);
-        let v = particle_volume(q.radius);
-        let slip = [u[0] - q.vel[0], u[1] - (q.vel[1] - frame.base_vz)];
-        f.force[0] += drag[i] * v * slip[0] - v * gp[0];
-        f.force[1] += drag[i] * v * slip[1] - v * gp[1];
+        gas_force_one(frame, &particles[i], &at[i], f)
     });
 }
 
-/// One gas update (every `gas.every` DEM steps): deposit, fields, predict, rhs, sweeps until
-/// the residual is below `tolerance` (checked every 4 sweeps) or `max_sweeps`, correct, cells.
-///
-/// The first update starts from rest and may take ten times the sweeps.
+#[inline]
+pub fn gas_force_one(frame: &Frame, q: &Particle, at: &[f32; 5], f: &mut Force) {
+    let v = particle_volume(q.radius);
+    let slip = [at[0] - q.vel[0], at[1] - (q.vel[1] - frame.base_vz)];
+    f.force[0] += at[4] * v * slip[0] - v * at[2];
+    f.force[1] += at[4] * v * slip[1] - v * at[3];
+}
+
+/// One gas update (every `gas.every` DEM steps): deposit, then [`gas_grid`], then drag.
 pub fn gas_update(
     s: &mut GasState,
     frame: &Frame,
@@ -501,8 +554,19 @@ pub fn gas_update(
     max_sweeps: u32,
     tolerance: f32,
 ) {
+    let start = std::time::Instant::now();
     let g = s.g;
     gas_deposit(&g, frame, particles, &s.vol, &s.mom);
+    gas_grid(s, frame, max_sweeps, tolerance);
+    gas_drag(&g, frame, particles, &s.cells, &mut s.at_particles);
+    s.seconds += start.elapsed().as_secs_f64();
+}
+
+/// The grid part of an update: fields, predict, coefficients, rhs, sweeps until the residual
+/// is below `tolerance` (checked every 8 sweeps) or `max_sweeps`, gauge, correct, cells. The
+/// first update starts from rest and may take ten times the sweeps.
+pub fn gas_grid(s: &mut GasState, frame: &Frame, max_sweeps: u32, tolerance: f32) {
+    let g = s.g;
     gas_fields(&g, &s.vol, &s.mom, &mut s.eps, &mut s.vbar);
     let max_sweeps = if s.started {
         max_sweeps
@@ -514,13 +578,14 @@ pub fn gas_update(
         s.started = true;
     }
     gas_predict(&g, frame, s);
+    gas_coefficients(&g, s);
     gas_rhs(&g, s);
     let mut sweeps = 0;
     while sweeps < max_sweeps {
         gas_sweep(&g, s, 0);
         gas_sweep(&g, s, 1);
         sweeps += 2;
-        if sweeps % 4 == 0 && gas_residual(&g, s) < tolerance {
+        if sweeps % 8 == 0 && gas_residual(&g, s) < tolerance {
             break;
         }
     }
@@ -530,5 +595,4 @@ pub fn gas_update(
     s.flux_residual = continuity_residual(&g, s);
     s.sweeps = sweeps;
     gas_cells(&g, s);
-    gas_drag(&g, frame, particles, &s.cells, &mut s.drag);
 }

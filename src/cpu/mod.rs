@@ -212,11 +212,9 @@ impl CpuState {
                 );
             }
             gas::gas_force(
-                &g.g,
                 &self.frame,
                 &self.particles,
-                &g.cells,
-                &g.drag,
+                &g.at_particles,
                 &mut self.forces,
             );
         }

@@ -8,6 +8,7 @@
 
 use super::contacts::contacts_one;
 use super::count::cell_coords;
+use super::gas::{gas_deposit_shared, gas_drag, gas_force_one, gas_grid};
 use super::integrate::integrate_range;
 use super::neighbours::neighbours_one;
 use super::scan::scan;
@@ -102,6 +103,24 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         Shared::new(&mut state.slots_next),
     ];
     let (cell_count, cursor) = (&state.cell_count, &state.cell_cursor);
+    // the gas: thread 0 updates it every `gas_every` steps; every thread then reads it
+    let (gas_every, gas_sweeps, gas_tolerance, steps0) = (
+        state.gas_every,
+        state.gas_sweeps,
+        state.gas_tolerance,
+        state.steps,
+    );
+    // what particles read of the gas, shared out by range: held apart from the grid for the
+    // batch, so that writing a range never aliases the grid another thread reads
+    let mut reads = state
+        .gas
+        .as_mut()
+        .map(|g| std::mem::take(&mut g.at_particles))
+        .unwrap_or_default();
+    reads.resize(n, [0.0; 5]);
+    let gas_reads = Shared::new(&mut reads);
+    let gas_seconds = std::sync::Mutex::new(0.0f64);
+    let gas = std::sync::RwLock::new(state.gas.as_mut());
     let (max_moved, overflow, list_overflow) =
         (&state.max_moved, &state.overflow, &state.neighbour_overflow);
     let barrier = SpinBarrier {
@@ -178,6 +197,46 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                     }
                 }
                 barrier.wait();
+                // gas: deposition and drag shared out by particles, the grid on one thread
+                if gas.read().unwrap().is_some() && (steps0 + k as u64).is_multiple_of(gas_every) {
+                    let t_gas = std::time::Instant::now();
+                    if let Some(g) = gas.read().unwrap().as_ref() {
+                        gas_deposit_shared(
+                            &g.g,
+                            frame,
+                            &particles.all()[mine.clone()],
+                            &g.vol,
+                            &g.mom,
+                        );
+                    }
+                    barrier.wait();
+                    if t == 0 {
+                        if let Some(g) = gas.write().unwrap().as_mut() {
+                            gas_grid(g, frame, gas_sweeps, gas_tolerance);
+                        }
+                    }
+                    barrier.wait();
+                    if let Some(g) = gas.read().unwrap().as_ref() {
+                        let mut reads = gas_reads.part(mine.clone()).to_vec();
+                        gas_drag(
+                            &g.g,
+                            frame,
+                            &particles.all()[mine.clone()],
+                            &g.cells,
+                            &mut reads,
+                        );
+                        gas_reads.part(mine.clone()).copy_from_slice(&reads);
+                    }
+                    if t == 0 {
+                        *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
+                    }
+                }
+                if gas.read().unwrap().is_some() {
+                    let (all, reads) = (particles.all(), gas_reads.all());
+                    for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
+                        gas_force_one(frame, &all[i], &reads[i], f);
+                    }
+                }
                 // integrate
                 integrate_range(
                     &p,
@@ -207,6 +266,10 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         }
         lead
     });
+    if let Some(g) = state.gas.as_mut() {
+        g.seconds += *gas_seconds.lock().unwrap();
+        g.at_particles = reads;
+    }
     state.steps += done as u64;
     if done % 2 == 1 {
         std::mem::swap(&mut state.slots, &mut state.slots_next);
