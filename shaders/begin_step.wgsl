@@ -8,6 +8,7 @@
 @compute @workgroup_size(1)
 fn main() {
     control.step = control.step + 1u;
+    control.total = control.total + 1u;
     let moved = bitcast<f32>(atomicLoad(&control.max_moved));
     let half = 0.5 * params.skin;
     if (moved >= half * half) {

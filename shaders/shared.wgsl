@@ -92,7 +92,7 @@ struct Control {
     list_particle: atomic<u32>,
     slot_needed: atomic<u32>,
     slot_particle: atomic<u32>,
-    _pad: u32,
+    total: u32,
 }
 
 // The same record for passes that only read it.
@@ -104,7 +104,7 @@ struct ControlView {
     list_particle: u32,
     slot_needed: u32,
     slot_particle: u32,
-    _pad: u32,
+    total: u32,
 }
 
 fn cell_coords(p: Params, frame: Frame, pos: vec2<f32>) -> vec2<u32> {

@@ -48,6 +48,13 @@ pub struct GasParams {
     pub gravity: f32,
     pub omega_sor: f32,
     pub eps_min: f32,
+    /// The gas advances every `every` DEM steps.
+    pub every: u32,
+    /// Most pressure sweeps per update.
+    pub max_sweeps: u32,
+    /// Continuity residual at which the sweeps stop, 1/s.
+    pub tolerance: f32,
+    pub _pad: u32,
 }
 
 impl GasParams {

@@ -197,5 +197,6 @@ pub struct Control {
     pub list_particle: u32,
     pub slot_needed: u32,
     pub slot_particle: u32,
-    pub _pad: u32,
+    /// Steps begun since the start (the gas updates when (total − 1) % every == 0).
+    pub total: u32,
 }

@@ -166,6 +166,10 @@ impl Model {
                 gravity: G as f32,
                 omega_sor: crate::gas::OMEGA_SOR,
                 eps_min: crate::gas::EPS_MIN,
+                every: s.gas.every,
+                max_sweeps: s.gas.sweeps,
+                tolerance: s.gas.tolerance as f32,
+                _pad: 0,
             }
         });
         Model {

@@ -143,7 +143,7 @@ fn shared_structs_match_the_rust_layout() {
             ("list_particle", offset_of!(Control, list_particle)),
             ("slot_needed", offset_of!(Control, slot_needed)),
             ("slot_particle", offset_of!(Control, slot_particle)),
-            ("_pad", offset_of!(Control, _pad)),
+            ("total", offset_of!(Control, total)),
         ],
     );
 }

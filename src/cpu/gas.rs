@@ -260,10 +260,10 @@ pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
     }
 }
 
-/// gas_rhs: ∇·(εû) + (ε − ε_old)/Δt_g per cell. Under a lid the pressure equation is a pure
-/// Neumann problem, solvable only when the sources sum to zero: their mean (a rounding-level
-/// remainder of clamping ε) is removed.
+/// gas_rhs: the pressure equation's coefficients and right-hand side ∇·(εû) + (ε − ε_old)/Δt_g
+/// of every cell.
 pub fn gas_rhs(g: &GasParams, s: &mut GasState) {
+    gas_coefficients(g, s);
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     for j in 0..nz {
         for i in 0..nx {
@@ -273,10 +273,30 @@ pub fn gas_rhs(g: &GasParams, s: &mut GasState) {
             s.rhs[c] = div + (s.eps[c] - s.eps_old[c]) / g.delta_t;
         }
     }
+}
+
+/// gas_solve (one workgroup on the GPU): red-black SOR sweeps, warm-started, until the
+/// residual is below `tolerance` (checked every 8 sweeps) or `max_sweeps`. Under a lid the
+/// pressure equation is a pure Neumann problem, solvable only when the sources sum to zero:
+/// their mean (a rounding-level remainder of clamping ε) is removed first, and the mean
+/// pressure is set to zero after.
+pub fn gas_solve(g: &GasParams, s: &mut GasState, max_sweeps: u32, tolerance: f32) {
     if g.lid != 0 {
         let mean = s.rhs.iter().map(|&r| r as f64).sum::<f64>() / s.rhs.len() as f64;
         s.rhs.iter_mut().for_each(|r| *r -= mean as f32);
     }
+    let mut sweeps = 0;
+    while sweeps < max_sweeps {
+        gas_sweep(g, s, 0);
+        gas_sweep(g, s, 1);
+        sweeps += 2;
+        if sweeps % 8 == 0 && gas_residual(g, s) < tolerance {
+            break;
+        }
+    }
+    gas_gauge(g, s);
+    s.residual = gas_residual(g, s);
+    s.sweeps = sweeps;
 }
 
 /// Under a lid the pressure is defined up to a constant: its mean is set to zero.
@@ -578,21 +598,9 @@ pub fn gas_grid(s: &mut GasState, frame: &Frame, max_sweeps: u32, tolerance: f32
         s.started = true;
     }
     gas_predict(&g, frame, s);
-    gas_coefficients(&g, s);
     gas_rhs(&g, s);
-    let mut sweeps = 0;
-    while sweeps < max_sweeps {
-        gas_sweep(&g, s, 0);
-        gas_sweep(&g, s, 1);
-        sweeps += 2;
-        if sweeps % 8 == 0 && gas_residual(&g, s) < tolerance {
-            break;
-        }
-    }
-    gas_gauge(&g, s);
+    gas_solve(&g, s, max_sweeps, tolerance);
     gas_correct(&g, s);
-    s.residual = gas_residual(&g, s);
     s.flux_residual = continuity_residual(&g, s);
-    s.sweeps = sweeps;
     gas_cells(&g, s);
 }

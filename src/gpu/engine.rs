@@ -543,7 +543,8 @@ impl GpuEngine {
             list_particle: s.neighbour_overflow[1].load(Relaxed),
             slot_needed: s.overflow[0].load(Relaxed),
             slot_particle: s.overflow[1].load(Relaxed),
-            _pad: 0,
+            // begin-step has counted this step when the state is "begun"
+            total: s.steps as u32 + begun as u32,
         };
         self.write(&self.control, &[control]);
     }

@@ -4,8 +4,11 @@
 /// The shared records and helpers.
 pub const SHARED: &str = include_str!("../../shaders/shared.wgsl");
 
+/// The gas passes' records and helpers (prepended after SHARED to the gas shaders).
+pub const GAS_SHARED: &str = include_str!("../../shaders/gas_shared.wgsl");
+
 /// Every shader file by pass name, in the order a step runs them.
-pub const SHADERS: [(&str, &str); 8] = [
+pub const SHADERS: [(&str, &str); 17] = [
     ("begin_step", include_str!("../../shaders/begin_step.wgsl")),
     ("count", include_str!("../../shaders/count.wgsl")),
     ("scan", include_str!("../../shaders/scan.wgsl")),
@@ -13,6 +16,15 @@ pub const SHADERS: [(&str, &str); 8] = [
     ("sort_cells", include_str!("../../shaders/sort_cells.wgsl")),
     ("neighbours", include_str!("../../shaders/neighbours.wgsl")),
     ("contacts", include_str!("../../shaders/contacts.wgsl")),
+    ("gas_deposit", include_str!("../../shaders/gas_deposit.wgsl")),
+    ("gas_fields", include_str!("../../shaders/gas_fields.wgsl")),
+    ("gas_predict", include_str!("../../shaders/gas_predict.wgsl")),
+    ("gas_rhs", include_str!("../../shaders/gas_rhs.wgsl")),
+    ("gas_solve", include_str!("../../shaders/gas_solve.wgsl")),
+    ("gas_correct", include_str!("../../shaders/gas_correct.wgsl")),
+    ("gas_cells", include_str!("../../shaders/gas_cells.wgsl")),
+    ("gas_drag", include_str!("../../shaders/gas_drag.wgsl")),
+    ("gas_force", include_str!("../../shaders/gas_force.wgsl")),
     ("integrate", include_str!("../../shaders/integrate.wgsl")),
 ];
 
@@ -23,7 +35,11 @@ pub fn source(name: &str) -> String {
         .find(|(n, _)| *n == name)
         .unwrap_or_else(|| panic!("no shader named {name}"))
         .1;
-    format!("{SHARED}\n{pass}")
+    if name.starts_with("gas_") {
+        format!("{SHARED}\n{GAS_SHARED}\n{pass}")
+    } else {
+        format!("{SHARED}\n{pass}")
+    }
 }
 
 /// Parses and validates one shader with naga; the error names the shader and says why.

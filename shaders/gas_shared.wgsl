@@ -1,0 +1,122 @@
+// Records and helpers of the gas passes. Keep in sync with src/gas.rs (a test compares
+// the offsets naga computes with the Rust ones).
+
+const VOLUME_SCALE: f32 = 536870912.0;
+const MOMENTUM_SCALE: f32 = 33554432.0;
+
+struct GasParams {
+    nx: u32,
+    nz: u32,
+    lid: u32,
+    n_particles: u32,
+    h: vec2<f32>,
+    slab: f32,
+    viscosity: f32,
+    density: f32,
+    wen_yu_exponent: f32,
+    delta_t: f32,
+    inflow: f32,
+    d_cell: f32,
+    gravity: f32,
+    omega_sor: f32,
+    eps_min: f32,
+    every: u32,
+    max_sweeps: u32,
+    tolerance: f32,
+    _pad: u32,
+}
+
+struct GasCell {
+    u: vec2<f32>,
+    grad_p: vec2<f32>,
+    eps: f32,
+    p: f32,
+    beta_s: f32,
+    _pad: f32,
+}
+
+// The gas grid's bookkeeping on the device.
+struct GasControl {
+    // 1 once an update has run (the first starts from rest)
+    started: u32,
+    // sweeps the last update took
+    sweeps: u32,
+    // the last update's residual, 1/s
+    residual: f32,
+    _pad: u32,
+}
+
+struct Coef {
+    w: f32,
+    e: f32,
+    s: f32,
+    n: f32,
+    diag: f32,
+}
+
+// scalars only: the Rust side is [f32; 5] (stride 20)
+struct Read {
+    ux: f32,
+    uz: f32,
+    gx: f32,
+    gz: f32,
+    beta_s: f32,
+}
+
+// whether this step updates the gas (control.step counts within the batch: the total is
+// carried in control._pad by begin_step)
+fn gas_step_now(total: u32, g: GasParams) -> bool {
+    return total % g.every == 0u;
+}
+
+fn particle_volume(r: f32) -> f32 {
+    return 4.0 / 3.0 * 3.14159265358979 * r * r * r;
+}
+
+fn container_centre(q: Particle, frame: Frame) -> vec2<f32> {
+    return vec2<f32>(q.pos.x + q.pos_lo.x, (q.pos.y - frame.base_z) + (q.pos_lo.y - frame.base_z_lo));
+}
+
+struct Stencil {
+    idx: vec4<u32>,
+    w: vec4<f32>,
+}
+
+fn stencil(g: GasParams, x: f32, z: f32) -> Stencil {
+    let fx = x / g.h.x - 0.5;
+    let fz = z / g.h.y - 0.5;
+    let i0 = floor(fx);
+    let j0 = floor(fz);
+    let tx = fx - i0;
+    let tz = fz - j0;
+    let ia = min(u32(max(i0, 0.0)), g.nx - 1u);
+    let ib = min(u32(max(i0 + 1.0, 0.0)), g.nx - 1u);
+    let ja = min(u32(max(j0, 0.0)), g.nz - 1u);
+    let jb = min(u32(max(j0 + 1.0, 0.0)), g.nz - 1u);
+    var s: Stencil;
+    s.idx = vec4<u32>(ja * g.nx + ia, ja * g.nx + ib, jb * g.nx + ia, jb * g.nx + ib);
+    s.w = vec4<f32>((1.0 - tx) * (1.0 - tz), tx * (1.0 - tz), (1.0 - tx) * tz, tx * tz);
+    return s;
+}
+
+// β/(1 − ε): Ergun below ε = 0.8, Wen–Yu (Schiller–Naumann C_D) above. Mirror of
+// gas::beta_over_solid.
+fn beta_over_solid(eps: f32, w: f32, d: f32, g: GasParams) -> f32 {
+    let mu = g.viscosity;
+    let rho = g.density;
+    if (eps < 0.8) {
+        return 150.0 * (1.0 - eps) * mu / (eps * d * d) + 1.75 * rho * w / d;
+    }
+    let re = eps * rho * w * d / mu;
+    var cdw: f32;
+    if (re < 1000.0) {
+        cdw = 24.0 * mu / (eps * rho * d) * (1.0 + 0.15 * pow(re, 0.687));
+    } else {
+        cdw = 0.44 * w;
+    }
+    return 0.75 * cdw * eps * rho * pow(eps, g.wen_yu_exponent) / d;
+}
+
+fn fixed_point(x: f32, scale: f32) -> i32 {
+    return i32(clamp(round(x * scale), -2.0e9, 2.0e9));
+}

@@ -1,0 +1,136 @@
+// gas_solve (one workgroup): red-black SOR sweeps of the pressure equation, warm-started,
+// until the residual is below the tolerance (checked every 8 sweeps) or the most sweeps
+// (ten times as many on the first update). Under a lid the equation is a pure Neumann
+// problem: the mean of the sources is removed first and the mean pressure set to zero
+// after. Mirror: src/cpu/gas.rs gas_solve. The grids of vibrated beds have hundreds to a few
+// thousand cells, which one workgroup sweeps without a dispatch per sweep.
+
+const SOLVE_WG: u32 = 256u;
+
+@group(0) @binding(0) var<uniform> gas: GasParams;
+@group(0) @binding(1) var<storage, read> control: ControlView;
+@group(0) @binding(2) var<storage, read_write> gas_control: GasControl;
+@group(0) @binding(3) var<storage, read> coef: array<Coef>;
+@group(0) @binding(4) var<storage, read_write> rhs: array<f32>;
+@group(0) @binding(5) var<storage, read_write> p: array<f32>;
+
+var<workgroup> red: array<f32, 256>;
+var<workgroup> verdict: f32;
+
+fn neighbours_sum(c: u32) -> f32 {
+    let nx = gas.nx;
+    let i = c % nx;
+    let j = c / nx;
+    let a = coef[c];
+    var off = 0.0;
+    if (i > 0u) {
+        off = off + a.w * p[c - 1u];
+    }
+    if (i + 1u < nx) {
+        off = off + a.e * p[c + 1u];
+    }
+    if (j > 0u) {
+        off = off + a.s * p[c - nx];
+    }
+    if (j + 1u < gas.nz) {
+        off = off + a.n * p[c + nx];
+    }
+    return off;
+}
+
+// Sum (max_op = false) or maximum (true) of x over the workgroup, the same for every thread.
+fn reduce(lid: u32, x: f32, max_op: bool) -> f32 {
+    red[lid] = x;
+    workgroupBarrier();
+    for (var half = SOLVE_WG / 2u; half > 0u; half = half / 2u) {
+        if (lid < half) {
+            if (max_op) {
+                red[lid] = max(red[lid], red[lid + half]);
+            } else {
+                red[lid] = red[lid] + red[lid + half];
+            }
+        }
+        workgroupBarrier();
+    }
+    if (lid == 0u) {
+        verdict = red[0];
+    }
+    return workgroupUniformLoad(&verdict);
+}
+
+fn local_residual(lid: u32) -> f32 {
+    var worst = 0.0;
+    for (var c = lid; c < gas.nx * gas.nz; c = c + SOLVE_WG) {
+        let r = neighbours_sum(c) - coef[c].diag * p[c] - rhs[c];
+        worst = max(worst, abs(r));
+    }
+    return worst;
+}
+
+@compute @workgroup_size(256)
+fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
+    if (!gas_step_now(control.total - 1u, gas)) {
+        return;
+    }
+    let lid = lid3.x;
+    let n = gas.nx * gas.nz;
+    if (gas.lid != 0u) {
+        var s = 0.0;
+        for (var c = lid; c < n; c = c + SOLVE_WG) {
+            s = s + rhs[c];
+        }
+        let mean = reduce(lid, s, false) / f32(n);
+        for (var c = lid; c < n; c = c + SOLVE_WG) {
+            rhs[c] = rhs[c] - mean;
+        }
+        workgroupBarrier();
+    }
+    var max_sweeps = gas.max_sweeps;
+    if (gas_control.started == 0u) {
+        max_sweeps = 10u * gas.max_sweeps;
+    }
+    var sweeps = 0u;
+    loop {
+        if (sweeps >= max_sweeps) {
+            break;
+        }
+        for (var colour = 0u; colour < 2u; colour = colour + 1u) {
+            for (var c = lid; c < n; c = c + SOLVE_WG) {
+                let i = c % gas.nx;
+                let j = c / gas.nx;
+                let d = coef[c].diag;
+                if ((i + j) % 2u == colour && d > 0.0) {
+                    let p_gs = (neighbours_sum(c) - rhs[c]) / d;
+                    p[c] = p[c] + gas.omega_sor * (p_gs - p[c]);
+                }
+            }
+            storageBarrier();
+            workgroupBarrier();
+        }
+        sweeps = sweeps + 2u;
+        if (sweeps % 8u == 0u) {
+            let r = reduce(lid, local_residual(lid), true);
+            if (r < gas.tolerance) {
+                break;
+            }
+        }
+    }
+    if (gas.lid != 0u) {
+        var s = 0.0;
+        for (var c = lid; c < n; c = c + SOLVE_WG) {
+            s = s + p[c];
+        }
+        let mean = reduce(lid, s, false) / f32(n);
+        for (var c = lid; c < n; c = c + SOLVE_WG) {
+            p[c] = p[c] - mean;
+        }
+        storageBarrier();
+        workgroupBarrier();
+    }
+    let r = reduce(lid, local_residual(lid), true);
+    if (lid == 0u) {
+        gas_control.residual = r;
+        gas_control.sweeps = sweeps;
+        gas_control.started = 1u;
+    }
+}
