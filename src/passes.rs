@@ -16,9 +16,41 @@ pub enum Pass {
     Neighbours,
     /// Contact forces and torques, gathered per particle, with the tangential history.
     Contacts,
+    /// Gas (every `gas.every` steps): each particle's volume and momentum into its cells.
+    GasDeposit,
+    /// Gas: void fraction and mean particle velocity per cell.
+    GasFields,
+    /// Gas: the drag-implicit predictor and conductance on every face.
+    GasPredict,
+    /// Gas: the pressure equation's coefficients and right-hand side.
+    GasRhs,
+    /// Gas: SOR sweeps of the pressure equation.
+    GasSolve,
+    /// Gas: the corrected velocity on every face.
+    GasCorrect,
+    /// Gas: what particles read, per cell.
+    GasCells,
+    /// Gas: what each particle reads until the next update.
+    GasDrag,
+    /// Gas (every step): the gas force added to the contact force.
+    GasForce,
     /// Newton for translation and rotation.
     Integrate,
 }
+
+/// One gas update and the gas force, between contacts and integrate (the update passes
+/// act only every `gas.every` steps).
+pub const GAS: [Pass; 9] = [
+    Pass::GasDeposit,
+    Pass::GasFields,
+    Pass::GasPredict,
+    Pass::GasRhs,
+    Pass::GasSolve,
+    Pass::GasCorrect,
+    Pass::GasCells,
+    Pass::GasDrag,
+    Pass::GasForce,
+];
 
 /// The neighbour-list build. It runs before a step whenever some particle has moved more
 /// than half the skin since the last build (the integrate pass tracks that), so every pair in
@@ -54,6 +86,15 @@ impl Pass {
             Pass::SortCells => "sort_cells",
             Pass::Neighbours => "neighbours",
             Pass::Contacts => "contacts",
+            Pass::GasDeposit => "gas_deposit",
+            Pass::GasFields => "gas_fields",
+            Pass::GasPredict => "gas_predict",
+            Pass::GasRhs => "gas_rhs",
+            Pass::GasSolve => "gas_solve",
+            Pass::GasCorrect => "gas_correct",
+            Pass::GasCells => "gas_cells",
+            Pass::GasDrag => "gas_drag",
+            Pass::GasForce => "gas_force",
             Pass::Integrate => "integrate",
         }
     }

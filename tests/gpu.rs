@@ -149,3 +149,85 @@ fn slot_overflow_on_the_gpu_stops_the_run_with_the_cpu_message() {
         _ => panic!("expected slot overflows, got {a} and {b}"),
     }
 }
+
+/// Mixture A with air after `steps` CPU steps, at a step that updates the gas.
+fn airy_state(steps: u64) -> (vibrobed::model::Model, CpuState) {
+    let mut s = mixture_a(1000, true).scenario;
+    s.gas.enabled = true;
+    let model = vibrobed::model::Model::new(&s);
+    let sim = Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, vec![])));
+    let mut engine = CpuEngine::new(&model, packed_fill(&model));
+    let every = s.gas.every as u64;
+    let steps = steps.div_ceil(every) * every;
+    let frames: Vec<_> = (0..steps).map(|k| sim.frame_at(k)).collect();
+    for chunk in frames.chunks(256) {
+        engine.advance(chunk).unwrap();
+    }
+    let mut state = engine.state;
+    state.frame = sim.frame_at(steps);
+    (model, state)
+}
+
+#[test]
+fn every_gas_pass_matches_its_cpu_mirror() {
+    let Some(ctx) = test_context() else { return };
+    let (model, mut cpu) = airy_state(3000);
+    let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
+    // the step's DEM passes first (on the CPU), so the gas sees this step's forces
+    for p in [vibrobed::passes::Pass::Contacts] {
+        cpu.run(p);
+    }
+    if let Err(e) = each_pass(&mut gpu, &mut cpu, &vibrobed::passes::GAS) {
+        panic!("{e}");
+    }
+    let g = cpu.gas.as_ref().unwrap();
+    println!(
+        "every gas pass agrees: {} cells, {} sweeps, residual {:.3e} 1/s",
+        g.eps.len(),
+        g.sweeps,
+        g.residual
+    );
+}
+
+#[test]
+fn bed_with_air_follows_the_cpu_for_500_steps() {
+    let Some(ctx) = test_context() else { return };
+    let (model, start) = airy_state(3000);
+    let d = model.d_max();
+    let steps0 = start.steps;
+    let mut cpu = Simulation::new(
+        model.clone(),
+        Box::new(CpuEngine {
+            state: clone_state(&start),
+        }),
+    );
+    let mut engine = GpuEngine::new(ctx, &model, &start.particles);
+    engine.upload(&start);
+    let mut gpu = Simulation::new(model.clone(), Box::new(engine));
+    cpu.step = steps0;
+    gpu.step = steps0;
+    let (mut worst_pos, mut worst_p) = (0.0f64, 0.0f64);
+    for _ in 0..10 {
+        cpu.advance(50).unwrap();
+        gpu.advance(50).unwrap();
+        let (a, b) = (cpu.engine.particles(), gpu.engine.particles());
+        for (p, q) in a.iter().zip(&b) {
+            let (x, y) = (p.centre(), q.centre());
+            worst_pos = worst_pos.max(((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / d);
+        }
+        let (ga, gb) = (cpu.engine.gas().unwrap().0, gpu.engine.gas().unwrap().0);
+        let scale = ga.iter().map(|c| c.p.abs() as f64).fold(1e-3, f64::max);
+        for (x, y) in ga.iter().zip(&gb) {
+            worst_p = worst_p.max((x.p - y.p).abs() as f64 / scale);
+        }
+    }
+    println!("500 steps with air: largest position difference {worst_pos:.3e} d, pressure {worst_p:.3e} of max |p|");
+    assert!(
+        worst_pos < 1e-3,
+        "positions differ by {worst_pos} d (tolerance 1e-3 d)"
+    );
+    assert!(
+        worst_p < 1e-2,
+        "pressures differ by {worst_p} of max |p| (tolerance 1 %)"
+    );
+}

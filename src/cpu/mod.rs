@@ -169,6 +169,15 @@ impl CpuState {
                 );
                 std::mem::swap(&mut self.slots, &mut self.slots_next);
             }
+            Pass::GasDeposit
+            | Pass::GasFields
+            | Pass::GasPredict
+            | Pass::GasRhs
+            | Pass::GasSolve
+            | Pass::GasCorrect
+            | Pass::GasCells
+            | Pass::GasDrag
+            | Pass::GasForce => self.run_gas(pass),
             Pass::Integrate => integrate::integrate(
                 &self.params,
                 &self.forces,
@@ -197,6 +206,42 @@ impl CpuState {
         self.gas_step();
         self.run(Pass::Integrate);
         self.steps += 1;
+    }
+
+    /// One gas pass on its own (the pass-by-pass cross-check); a no-op in vacuum.
+    pub fn run_gas(&mut self, pass: Pass) {
+        let Some(s) = self.gas.as_mut() else { return };
+        let g = s.g;
+        let frame = self.frame;
+        match pass {
+            Pass::GasDeposit => gas::gas_deposit(&g, &frame, &self.particles, &s.vol, &s.mom),
+            Pass::GasFields => {
+                gas::gas_fields(&g, &s.vol, &s.mom, &mut s.eps, &mut s.vbar);
+                if !s.started {
+                    s.eps_old.copy_from_slice(&s.eps);
+                }
+            }
+            Pass::GasPredict => gas::gas_predict(&g, &frame, s),
+            Pass::GasRhs => gas::gas_rhs(&g, s),
+            Pass::GasSolve => {
+                let max = if s.started {
+                    g.max_sweeps
+                } else {
+                    10 * g.max_sweeps
+                };
+                gas::gas_solve(&g, s, max, g.tolerance);
+                s.started = true;
+            }
+            Pass::GasCorrect => gas::gas_correct(&g, s),
+            Pass::GasCells => gas::gas_cells(&g, s),
+            Pass::GasDrag => {
+                gas::gas_drag(&g, &frame, &self.particles, &s.cells, &mut s.at_particles)
+            }
+            Pass::GasForce => {
+                gas::gas_force(&frame, &self.particles, &s.at_particles, &mut self.forces)
+            }
+            _ => unreachable!("not a gas pass"),
+        }
     }
 
     /// The gas part of a step, between contacts and integrate.

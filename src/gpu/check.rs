@@ -169,6 +169,15 @@ pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
                 return Err(format!("{name}: overflow flag: cpu {a} gpu {b}"));
             }
         }
+        Pass::GasDeposit
+        | Pass::GasFields
+        | Pass::GasPredict
+        | Pass::GasRhs
+        | Pass::GasSolve
+        | Pass::GasCorrect
+        | Pass::GasCells
+        | Pass::GasDrag
+        | Pass::GasForce => return compare_gas(pass, c, g),
         Pass::Integrate => {
             for i in 0..n {
                 let (a, b) = (c.particles[i], g.particles[i]);
@@ -192,6 +201,132 @@ pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
                 ));
             }
         }
+    }
+    Ok(())
+}
+
+/// Float tolerance of the gas passes, relative to the largest magnitude of each field (the
+/// pressure solve stops on a residual, so its fields agree to about its tolerance).
+pub const GAS_REL: f64 = 1e-4;
+
+fn close_field(name: &str, pass: &str, a: &[f32], b: &[f32], rel: f64) -> Result<(), String> {
+    if a.len() != b.len() {
+        return Err(format!(
+            "{pass}: {name}: {} values on the cpu, {} on the gpu",
+            a.len(),
+            b.len()
+        ));
+    }
+    let scale = a.iter().map(|x| x.abs() as f64).fold(0.0, f64::max);
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        if ((x - y) as f64).abs() > rel * scale + 1e-30 {
+            return Err(format!("{pass}: {name}[{k}]: cpu {x:e} gpu {y:e} (tolerance {rel} of max |{name}| = {scale:.3e})"));
+        }
+    }
+    Ok(())
+}
+
+fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
+    let (Some(a), Some(b)) = (&c.gas, &g.gas) else {
+        return Ok(());
+    };
+    let name = pass.name();
+    let flat = |v: &[[f32; 2]]| {
+        v.iter()
+            .flat_map(|x| x.iter().copied())
+            .collect::<Vec<f32>>()
+    };
+    match pass {
+        Pass::GasDeposit => {
+            // fixed-point sums are exact and order-independent, but each contribution is
+            // rounded from an f32 product, and the GPU's division need not be correctly
+            // rounded: a cell may differ by a unit per contribution (of 2^29 per unit volume)
+            let units = 4 * c.particles.len() as i64 + 4;
+            for (k, (x, y)) in a.vol.iter().zip(&b.vol).enumerate() {
+                if (x.load(Relaxed) as i64 - y.load(Relaxed) as i64).abs() > units {
+                    return Err(format!(
+                        "{name}: volume of cell {k}: cpu {} gpu {}",
+                        x.load(Relaxed),
+                        y.load(Relaxed)
+                    ));
+                }
+            }
+            for (k, (x, y)) in a.mom.iter().zip(&b.mom).enumerate() {
+                if (x.load(Relaxed) as i64 - y.load(Relaxed) as i64).abs() > units {
+                    return Err(format!(
+                        "{name}: momentum {k}: cpu {} gpu {}",
+                        x.load(Relaxed),
+                        y.load(Relaxed)
+                    ));
+                }
+            }
+        }
+        Pass::GasFields => {
+            close_field("eps", name, &a.eps, &b.eps, 1e-6)?;
+            close_field("vbar", name, &flat(&a.vbar), &flat(&b.vbar), 1e-6)?;
+        }
+        Pass::GasPredict => {
+            close_field("fx", name, &a.fx, &b.fx, GAS_REL)?;
+            close_field("fz", name, &a.fz, &b.fz, GAS_REL)?;
+            close_field("kx", name, &a.kx, &b.kx, GAS_REL)?;
+            close_field("kz", name, &a.kz, &b.kz, GAS_REL)?;
+        }
+        Pass::GasRhs => {
+            let coef = |s: &crate::cpu::gas::GasState| {
+                s.coef
+                    .iter()
+                    .flat_map(|x| x.iter().copied())
+                    .collect::<Vec<f32>>()
+            };
+            close_field("coef", name, &coef(a), &coef(b), GAS_REL)?;
+            close_field("rhs", name, &a.rhs, &b.rhs, GAS_REL)?;
+        }
+        Pass::GasSolve => {
+            close_field("p", name, &a.p, &b.p, 1e-3)?;
+            if b.residual >= a.g.tolerance && b.sweeps < 10 * a.g.max_sweeps {
+                return Err(format!(
+                    "{name}: gpu residual {} after {} sweeps (cpu {} after {})",
+                    b.residual, b.sweeps, a.residual, a.sweeps
+                ));
+            }
+        }
+        Pass::GasCorrect => {
+            close_field("ux", name, &a.ux, &b.ux, GAS_REL)?;
+            close_field("uz", name, &a.uz, &b.uz, GAS_REL)?;
+        }
+        Pass::GasCells => {
+            let cells = |s: &crate::cpu::gas::GasState| {
+                s.cells
+                    .iter()
+                    .flat_map(|x| {
+                        [
+                            x.u[0],
+                            x.u[1],
+                            x.grad_p[0],
+                            x.grad_p[1],
+                            x.eps,
+                            x.p,
+                            x.beta_s,
+                        ]
+                    })
+                    .collect::<Vec<f32>>()
+            };
+            close_field("cells", name, &cells(a), &cells(b), GAS_REL)?;
+        }
+        Pass::GasDrag => {
+            let reads = |s: &crate::cpu::gas::GasState| {
+                s.at_particles
+                    .iter()
+                    .flat_map(|x| x.iter().copied())
+                    .collect::<Vec<f32>>()
+            };
+            close_field("reads", name, &reads(a), &reads(b), GAS_REL)?;
+        }
+        Pass::GasForce => {
+            let f = |s: &CpuState| s.forces.iter().flat_map(|x| x.force).collect::<Vec<f32>>();
+            close_field("force", name, &f(c), &f(g), 1e-5)?;
+        }
+        _ => {}
     }
     Ok(())
 }
@@ -242,6 +377,46 @@ pub fn clone_state(s: &CpuState) -> CpuState {
     }
     c.slots = s.slots.clone();
     c.slots_next = s.slots_next.clone();
+    c.gas = s.gas.as_ref().map(clone_gas);
+    c.gas_every = s.gas_every;
+    c.gas_sweeps = s.gas_sweeps;
+    c.gas_tolerance = s.gas_tolerance;
+    c.steps = s.steps;
+    c
+}
+
+/// A copy of a gas state (the atomics by value).
+pub fn clone_gas(s: &crate::cpu::gas::GasState) -> crate::cpu::gas::GasState {
+    use std::sync::atomic::AtomicI32;
+    let mut c = crate::cpu::gas::GasState::new(s.g);
+    c.vol = s
+        .vol
+        .iter()
+        .map(|a| AtomicI32::new(a.load(Relaxed)))
+        .collect();
+    c.mom = s
+        .mom
+        .iter()
+        .map(|a| AtomicI32::new(a.load(Relaxed)))
+        .collect();
+    c.eps = s.eps.clone();
+    c.eps_old = s.eps_old.clone();
+    c.vbar = s.vbar.clone();
+    c.ux = s.ux.clone();
+    c.uz = s.uz.clone();
+    c.fx = s.fx.clone();
+    c.fz = s.fz.clone();
+    c.kx = s.kx.clone();
+    c.kz = s.kz.clone();
+    c.p = s.p.clone();
+    c.rhs = s.rhs.clone();
+    c.coef = s.coef.clone();
+    c.cells = s.cells.clone();
+    c.at_particles = s.at_particles.clone();
+    c.residual = s.residual;
+    c.flux_residual = s.flux_residual;
+    c.sweeps = s.sweeps;
+    c.started = s.started;
     c
 }
 
@@ -254,6 +429,9 @@ pub fn each_pass(gpu: &mut GpuEngine, cpu: &mut CpuState, passes: &[Pass]) -> Re
         cpu.run(pass);
         let mut g = clone_state(cpu);
         gpu.download(&mut g);
+        if let Some(gs) = g.gas.as_mut() {
+            gpu.download_gas(gs);
+        }
         compare(pass, cpu, &g)?;
     }
     Ok(())

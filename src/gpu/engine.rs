@@ -69,9 +69,11 @@ pub struct GpuEngine {
     neighbours: wgpu::BindGroup,
     contacts: [wgpu::BindGroup; 2],
     integrate: wgpu::BindGroup,
+    /// The gas passes, when the gas is on.
+    pub gas: Option<super::gas::GpuGas>,
 }
 
-fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
+pub(crate) fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
     device.create_buffer(&wgpu::BufferDescriptor {
         label: Some(label),
         // a binding may not be empty
@@ -83,7 +85,7 @@ fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
     })
 }
 
-fn pipeline(
+pub(crate) fn pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     label: &str,
@@ -99,7 +101,7 @@ fn pipeline(
     })
 }
 
-fn bind(
+pub(crate) fn bind(
     device: &wgpu::Device,
     pipe: &wgpu::ComputePipeline,
     label: &str,
@@ -334,7 +336,24 @@ impl GpuEngine {
             &[&params_buf, &control, &forces, &particles_buf, &built_at],
         );
 
+        let gas = model.gas.map(|g| {
+            let mut g = g;
+            g.n_particles = n as u32;
+            super::gas::GpuGas::new(
+                device,
+                &ctx.queue,
+                g,
+                n,
+                super::gas::DemBuffers {
+                    frames: &frames,
+                    control: &control,
+                    particles: &particles_buf,
+                    forces: &forces,
+                },
+            )
+        });
         let engine = GpuEngine {
+            gas,
             params,
             n,
             n_cells,
@@ -451,6 +470,11 @@ impl GpuEngine {
             Pass::Neighbours => run(&self.pipes.neighbours, &self.neighbours, np),
             Pass::Contacts => run(&self.pipes.contacts, &self.contacts[parity], np),
             Pass::Integrate => run(&self.pipes.integrate, &self.integrate, np),
+            gas_pass => {
+                if let Some(g) = &self.gas {
+                    g.record(pass, gas_pass);
+                }
+            }
         }
     }
 
@@ -479,6 +503,11 @@ impl GpuEngine {
                 pass.set_bind_group(0, &self.begin, &[]);
                 pass.dispatch_workgroups(1, 1, 1);
                 for p in crate::passes::ALL {
+                    if p == Pass::Integrate && self.gas.is_some() {
+                        for g in crate::passes::GAS {
+                            self.record(&mut pass, g, parity);
+                        }
+                    }
                     self.record(&mut pass, p, parity);
                 }
                 parity = 1 - parity;
@@ -547,6 +576,9 @@ impl GpuEngine {
             total: s.steps as u32 + begun as u32,
         };
         self.write(&self.control, &[control]);
+        if let (Some(g), Some(gs)) = (&self.gas, &s.gas) {
+            g.upload(&self.ctx.queue, gs);
+        }
     }
 
     /// Runs the given passes once on the uploaded state (no begin-step pass: the frame and the
@@ -637,6 +669,12 @@ impl Engine for GpuEngine {
             .device
             .poll(wgpu::PollType::wait_indefinitely())
             .expect("the device answers");
+    }
+    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+        let g = self.gas.as_ref()?;
+        let cells = self.read(&g.cells, g.g.n_cells());
+        let control = self.read::<super::gas::GasControl>(&g.control, 1)[0];
+        Some((cells, control.residual))
     }
     fn failure(&mut self) -> Option<SimError> {
         let c = self.control();

@@ -4,6 +4,7 @@
 
 pub mod check;
 pub mod engine;
+pub mod gas;
 pub mod shaders;
 
 use std::fmt;

@@ -1,0 +1,335 @@
+//! The gas passes on the GPU: their buffers, pipelines and bind groups, beside the DEM's.
+
+use super::engine::{bind, pipeline, storage};
+use crate::cpu::gas::GasState;
+use crate::gas::{GasCell, GasParams};
+use crate::passes::Pass;
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+/// The device's gas bookkeeping (shaders/gas_shared.wgsl `GasControl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GasControl {
+    pub started: u32,
+    pub sweeps: u32,
+    pub residual: f32,
+    pub _pad: u32,
+}
+
+/// The DEM buffers the gas passes read or write.
+pub struct DemBuffers<'a> {
+    pub frames: &'a wgpu::Buffer,
+    pub control: &'a wgpu::Buffer,
+    pub particles: &'a wgpu::Buffer,
+    pub forces: &'a wgpu::Buffer,
+}
+
+pub struct GpuGas {
+    pub g: GasParams,
+    pub control: wgpu::Buffer,
+    pub vol: wgpu::Buffer,
+    pub mom: wgpu::Buffer,
+    pub eps: wgpu::Buffer,
+    pub eps_old: wgpu::Buffer,
+    pub vbar: wgpu::Buffer,
+    pub ux: wgpu::Buffer,
+    pub uz: wgpu::Buffer,
+    pub fx: wgpu::Buffer,
+    pub fz: wgpu::Buffer,
+    pub kx: wgpu::Buffer,
+    pub kz: wgpu::Buffer,
+    pub p: wgpu::Buffer,
+    pub rhs: wgpu::Buffer,
+    pub coef: wgpu::Buffer,
+    pub cells: wgpu::Buffer,
+    pub reads: wgpu::Buffer,
+    passes: Vec<(Pass, wgpu::ComputePipeline, wgpu::BindGroup, u32)>,
+}
+
+impl GpuGas {
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        g: GasParams,
+        n: usize,
+        dem: DemBuffers,
+    ) -> GpuGas {
+        let (c, nfx, nfz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
+        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vibrobed.gas_params"),
+            contents: bytemuck::bytes_of(&g),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let b = |label: &str, bytes: usize| storage(device, label, bytes);
+        let gas = GpuGas {
+            g,
+            control: b("vibrobed.gas_control", 16),
+            vol: b("vibrobed.gas_vol", c * 4),
+            mom: b("vibrobed.gas_mom", 2 * c * 4),
+            eps: b("vibrobed.gas_eps", c * 4),
+            eps_old: b("vibrobed.gas_eps_old", c * 4),
+            vbar: b("vibrobed.gas_vbar", c * 8),
+            ux: b("vibrobed.gas_ux", nfx * 4),
+            uz: b("vibrobed.gas_uz", nfz * 4),
+            fx: b("vibrobed.gas_fx", nfx * 4),
+            fz: b("vibrobed.gas_fz", nfz * 4),
+            kx: b("vibrobed.gas_kx", nfx * 4),
+            kz: b("vibrobed.gas_kz", nfz * 4),
+            p: b("vibrobed.gas_p", c * 4),
+            rhs: b("vibrobed.gas_rhs", c * 4),
+            coef: b("vibrobed.gas_coef", c * 20),
+            cells: b("vibrobed.gas_cells", c * 32),
+            reads: b("vibrobed.gas_reads", n * 20),
+            passes: Vec::new(),
+        };
+        queue.write_buffer(&gas.eps, 0, bytemuck::cast_slice(&vec![1.0f32; c]));
+        queue.write_buffer(&gas.eps_old, 0, bytemuck::cast_slice(&vec![1.0f32; c]));
+        queue.write_buffer(
+            &gas.cells,
+            0,
+            bytemuck::cast_slice(&vec![
+                GasCell {
+                    eps: 1.0,
+                    ..Default::default()
+                };
+                c
+            ]),
+        );
+        let module = |name: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(super::shaders::source(name).into()),
+            })
+        };
+        let per = |k: usize| (k as u32).div_ceil(64).max(1);
+        let table: Vec<(Pass, &str, Vec<&wgpu::Buffer>, u32)> = vec![
+            (
+                Pass::GasDeposit,
+                "gas_deposit",
+                vec![
+                    &params,
+                    dem.frames,
+                    dem.control,
+                    dem.particles,
+                    &gas.vol,
+                    &gas.mom,
+                ],
+                per(n),
+            ),
+            (
+                Pass::GasFields,
+                "gas_fields",
+                vec![
+                    &params,
+                    dem.control,
+                    &gas.control,
+                    &gas.vol,
+                    &gas.mom,
+                    &gas.eps,
+                    &gas.eps_old,
+                    &gas.vbar,
+                ],
+                per(c),
+            ),
+            (
+                Pass::GasPredict,
+                "gas_predict",
+                vec![
+                    &params,
+                    dem.frames,
+                    dem.control,
+                    &gas.eps,
+                    &gas.vbar,
+                    &gas.ux,
+                    &gas.uz,
+                    &gas.fx,
+                    &gas.fz,
+                    &gas.kx,
+                    &gas.kz,
+                ],
+                per(nfx + nfz),
+            ),
+            (
+                Pass::GasRhs,
+                "gas_rhs",
+                vec![
+                    &params,
+                    dem.control,
+                    &gas.eps,
+                    &gas.eps_old,
+                    &gas.fx,
+                    &gas.fz,
+                    &gas.kx,
+                    &gas.kz,
+                    &gas.coef,
+                    &gas.rhs,
+                ],
+                per(c),
+            ),
+            (
+                Pass::GasSolve,
+                "gas_solve",
+                vec![
+                    &params,
+                    dem.control,
+                    &gas.control,
+                    &gas.coef,
+                    &gas.rhs,
+                    &gas.p,
+                ],
+                1,
+            ),
+            (
+                Pass::GasCorrect,
+                "gas_correct",
+                vec![
+                    &params,
+                    dem.control,
+                    &gas.eps,
+                    &gas.p,
+                    &gas.fx,
+                    &gas.fz,
+                    &gas.kx,
+                    &gas.kz,
+                    &gas.ux,
+                    &gas.uz,
+                ],
+                per(nfx + nfz),
+            ),
+            (
+                Pass::GasCells,
+                "gas_cells",
+                vec![
+                    &params,
+                    dem.control,
+                    &gas.eps,
+                    &gas.vbar,
+                    &gas.p,
+                    &gas.ux,
+                    &gas.uz,
+                    &gas.cells,
+                    &gas.eps_old,
+                ],
+                per(c),
+            ),
+            (
+                Pass::GasDrag,
+                "gas_drag",
+                vec![
+                    &params,
+                    dem.frames,
+                    dem.control,
+                    dem.particles,
+                    &gas.cells,
+                    &gas.reads,
+                ],
+                per(n),
+            ),
+            (
+                Pass::GasForce,
+                "gas_force",
+                vec![
+                    &params,
+                    dem.frames,
+                    dem.control,
+                    dem.particles,
+                    &gas.reads,
+                    dem.forces,
+                ],
+                per(n),
+            ),
+        ];
+        let passes = table
+            .into_iter()
+            .map(|(pass, name, buffers, groups)| {
+                let pipe = pipeline(device, &module(name), &format!("vibrobed.{name}"), "main");
+                let bg = bind(device, &pipe, &format!("vibrobed.{name}"), &buffers);
+                (pass, pipe, bg, groups)
+            })
+            .collect();
+        GpuGas { passes, ..gas }
+    }
+
+    /// Records one gas pass.
+    pub fn record(&self, pass: &mut wgpu::ComputePass, which: Pass) {
+        if let Some((_, pipe, bg, groups)) = self.passes.iter().find(|(p, ..)| *p == which) {
+            pass.set_pipeline(pipe);
+            pass.set_bind_group(0, bg, &[]);
+            pass.dispatch_workgroups(*groups, 1, 1);
+        }
+    }
+
+    /// Writes a CPU gas state into the device buffers.
+    pub fn upload(&self, queue: &wgpu::Queue, s: &GasState) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let w = |b: &wgpu::Buffer, bytes: &[u8]| {
+            if !bytes.is_empty() {
+                queue.write_buffer(b, 0, bytes)
+            }
+        };
+        let vol: Vec<i32> = s.vol.iter().map(|a| a.load(Relaxed)).collect();
+        let mom: Vec<i32> = s.mom.iter().map(|a| a.load(Relaxed)).collect();
+        w(&self.vol, bytemuck::cast_slice(&vol));
+        w(&self.mom, bytemuck::cast_slice(&mom));
+        w(&self.eps, bytemuck::cast_slice(&s.eps));
+        w(&self.eps_old, bytemuck::cast_slice(&s.eps_old));
+        w(&self.vbar, bytemuck::cast_slice(&s.vbar));
+        w(&self.ux, bytemuck::cast_slice(&s.ux));
+        w(&self.uz, bytemuck::cast_slice(&s.uz));
+        w(&self.fx, bytemuck::cast_slice(&s.fx));
+        w(&self.fz, bytemuck::cast_slice(&s.fz));
+        w(&self.kx, bytemuck::cast_slice(&s.kx));
+        w(&self.kz, bytemuck::cast_slice(&s.kz));
+        w(&self.p, bytemuck::cast_slice(&s.p));
+        w(&self.rhs, bytemuck::cast_slice(&s.rhs));
+        w(&self.coef, bytemuck::cast_slice(&s.coef));
+        w(&self.cells, bytemuck::cast_slice(&s.cells));
+        w(&self.reads, bytemuck::cast_slice(&s.at_particles));
+        let control = GasControl {
+            started: s.started as u32,
+            sweeps: s.sweeps,
+            residual: s.residual,
+            _pad: 0,
+        };
+        w(&self.control, bytemuck::bytes_of(&control));
+    }
+}
+
+impl super::engine::GpuEngine {
+    /// Reads the gas buffers back into `s` (which has the right sizes).
+    pub fn download_gas(&self, s: &mut GasState) {
+        use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
+        let Some(g) = &self.gas else { return };
+        let (c, nfx, nfz) = (g.g.n_cells(), g.g.n_xfaces(), g.g.n_zfaces());
+        s.vol = self
+            .read::<i32>(&g.vol, c)
+            .into_iter()
+            .map(AtomicI32::new)
+            .collect();
+        s.mom = self
+            .read::<i32>(&g.mom, 2 * c)
+            .into_iter()
+            .map(AtomicI32::new)
+            .collect();
+        s.eps = self.read(&g.eps, c);
+        s.eps_old = self.read(&g.eps_old, c);
+        s.vbar = self.read(&g.vbar, c);
+        s.ux = self.read(&g.ux, nfx);
+        s.uz = self.read(&g.uz, nfz);
+        s.fx = self.read(&g.fx, nfx);
+        s.fz = self.read(&g.fz, nfz);
+        s.kx = self.read(&g.kx, nfx);
+        s.kz = self.read(&g.kz, nfz);
+        s.p = self.read(&g.p, c);
+        s.rhs = self.read(&g.rhs, c);
+        s.coef = self.read(&g.coef, c);
+        s.cells = self.read(&g.cells, c);
+        s.at_particles = self.read(&g.reads, g.g.n_particles as usize);
+        let control = self.read::<GasControl>(&g.control, 1)[0];
+        s.started = control.started != 0;
+        s.sweeps = control.sweeps;
+        s.residual = control.residual;
+        let _ = Relaxed;
+    }
+}
