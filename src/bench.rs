@@ -128,6 +128,38 @@ fn bench_engine(
     }
 }
 
+/// Mixture A of 1000 particles with air against the same bed in vacuum on one backend:
+/// (with air, vacuum) and the share of a step the gas takes, 1 − t_vacuum/t_air.
+pub fn bench_air(
+    gpu: bool,
+    adapter: Option<&str>,
+    steps: u64,
+) -> Result<(BenchResult, BenchResult, f64), crate::gpu::GpuError> {
+    let n = 1000;
+    let run = |air: bool| -> Result<BenchResult, crate::gpu::GpuError> {
+        let mut model = mixture_a(n, true);
+        model.scenario.gas.enabled = air;
+        let model = Model::new(&model.scenario);
+        let particles = packed_fill(&model);
+        let engine: Box<dyn crate::sim::Engine> = if gpu {
+            let ctx = crate::gpu::GpuContext::open(adapter)?;
+            Box::new(crate::gpu::engine::GpuEngine::new(ctx, &model, &particles))
+        } else {
+            Box::new(crate::sim::CpuEngine::new(&model, particles))
+        };
+        Ok(bench_engine(
+            model,
+            engine,
+            n,
+            true,
+            (steps * n as u64) as f64,
+        ))
+    };
+    let (air, vacuum) = (run(true)?, run(false)?);
+    let share = 1.0 - vacuum.seconds / air.seconds;
+    Ok((air, vacuum, share))
+}
+
 pub fn format_result(r: &BenchResult) -> String {
     format!(
         "{:<4} N = {:>7}  {:<8} {:>7} steps in {:>7.3} s (median of {} {:>7.3} s)  {:>10.3e} particle-steps/s",

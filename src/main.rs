@@ -200,6 +200,23 @@ fn real_main(cli: Cli) -> Result<()> {
                     );
                 }
             }
+            println!("Mixture A, 1000 particles, shaken, with air against vacuum:");
+            let mut backends = vec![false];
+            if backend != Backend::Cpu {
+                backends.insert(0, true);
+            }
+            for gpu in backends {
+                let steps = if gpu { 2000 } else { 20_000 };
+                if let Ok((air, vacuum, share)) = bench::bench_air(gpu, adapter.as_deref(), steps) {
+                    println!(
+                        "{:<4} with air {:.3e} particle-steps/s, vacuum {:.3e}: the gas takes {:.0} % of a step",
+                        air.backend,
+                        air.particle_steps_per_second,
+                        vacuum.particle_steps_per_second,
+                        100.0 * share
+                    );
+                }
+            }
             Ok(())
         }
     }

@@ -307,7 +307,7 @@ mod defaults {
         -2.65
     }
     pub fn gas_every() -> u32 {
-        10
+        20
     }
     pub fn gas_sweeps() -> u32 {
         200

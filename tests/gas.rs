@@ -210,3 +210,66 @@ fn without_gas_the_bed_moves_exactly_as_in_vacuum() {
         "gas off and the vacuum twin differ"
     );
 }
+
+/// Ergun's superficial velocity at which the drag carries the buoyant weight of a bed of void
+/// fraction `eps`, m/s.
+fn minimum_fluidisation(eps: f64, d: f64, rho_s: f64) -> f64 {
+    let (mu, rho, g) = (1.8e-5, 1.2, 9.8);
+    let (a, b) = (
+        150.0 * mu * (1.0 - eps).powi(2) / (eps.powi(3) * d * d),
+        1.75 * rho * (1.0 - eps) / (eps.powi(3) * d),
+    );
+    let weight = (1.0 - eps) * (rho_s - rho) * g;
+    (-a + (a * a + 4.0 * b * weight).sqrt()) / (2.0 * b)
+}
+
+#[test]
+fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
+    let mut s = scenario();
+    s.container.width = 0.01;
+    s.container.height = 0.06;
+    s.container.lid = false;
+    s.particles.count = 400;
+    s.gas.enabled = true;
+    s.gas.cell_size = Some(0.002);
+    let m = model(&s);
+    let clock = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![])));
+    let mut settle = Simulation::cpu(m.clone(), vibrobed::fill::fill(&m).unwrap());
+    settle.settle().unwrap();
+    let start = settle.engine.particles();
+    let height =
+        |p: &[Particle]| 2.0 * p.iter().map(|q| q.pos[1] as f64).sum::<f64>() / p.len() as f64;
+    let h0 = height(&start);
+    // the bed's void fraction: gas cells wholly inside it
+    let mut probe = CpuEngine::new(&m, start.clone());
+    probe.advance(&[Frame::default()]).unwrap();
+    let g = probe.state.gas.as_ref().unwrap();
+    let nx = g.g.nx as usize;
+    let rows = ((0.6 * h0) / g.g.h[1] as f64) as usize;
+    let eps: f64 = (nx..rows * nx).map(|c| g.eps[c] as f64).sum::<f64>() / ((rows - 1) * nx) as f64;
+    let u_mf = minimum_fluidisation(eps, 500e-6, 2500.0);
+    for (factor, lifts) in [(0.5, false), (1.5, true)] {
+        let mut engine = CpuEngine::new(&m, start.clone());
+        engine.state.gas.as_mut().unwrap().g.inflow = (factor * u_mf) as f32;
+        let steps = (0.05 / m.delta_t) as u64;
+        let frames: Vec<Frame> = (0..steps).map(|k| clock.frame_at(k)).collect();
+        for chunk in frames.chunks(256) {
+            engine.advance(chunk).unwrap();
+        }
+        let h = height(&engine.state.particles);
+        println!("ε = {eps:.3}, U_mf = {u_mf:.4} m/s; at {factor} U_mf the bed height goes {h0:.5e} → {h:.5e} m ({:+.2} %)", 100.0 * (h / h0 - 1.0));
+        if lifts {
+            assert!(
+                h > 1.05 * h0,
+                "at {factor} U_mf the bed rose only {:.2} %",
+                100.0 * (h / h0 - 1.0)
+            );
+        } else {
+            assert!(
+                (h / h0 - 1.0).abs() < 0.01,
+                "at {factor} U_mf the bed height changed {:.2} %",
+                100.0 * (h / h0 - 1.0)
+            );
+        }
+    }
+}

@@ -174,9 +174,7 @@ fn every_gas_pass_matches_its_cpu_mirror() {
     let (model, mut cpu) = airy_state(3000);
     let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
     // the step's DEM passes first (on the CPU), so the gas sees this step's forces
-    for p in [vibrobed::passes::Pass::Contacts] {
-        cpu.run(p);
-    }
+    cpu.run(vibrobed::passes::Pass::Contacts);
     if let Err(e) = each_pass(&mut gpu, &mut cpu, &vibrobed::passes::GAS) {
         panic!("{e}");
     }

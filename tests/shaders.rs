@@ -168,3 +168,66 @@ fn shader_constants_match_the_rust_ones() {
     assert_eq!(constant("EMPTY"), EMPTY);
     assert_eq!(constant("WALL_ID"), WALL_ID);
 }
+
+#[test]
+fn gas_structs_match_the_rust_layout() {
+    use vibrobed::gas::{GasCell, GasParams};
+    let module = validate("gas_solve", &source("gas_solve")).unwrap();
+    check(
+        &module,
+        "GasParams",
+        size_of::<GasParams>(),
+        &[
+            ("nx", offset_of!(GasParams, nx)),
+            ("nz", offset_of!(GasParams, nz)),
+            ("lid", offset_of!(GasParams, lid)),
+            ("n_particles", offset_of!(GasParams, n_particles)),
+            ("h", offset_of!(GasParams, h)),
+            ("slab", offset_of!(GasParams, slab)),
+            ("viscosity", offset_of!(GasParams, viscosity)),
+            ("density", offset_of!(GasParams, density)),
+            ("wen_yu_exponent", offset_of!(GasParams, wen_yu_exponent)),
+            ("delta_t", offset_of!(GasParams, delta_t)),
+            ("inflow", offset_of!(GasParams, inflow)),
+            ("d_cell", offset_of!(GasParams, d_cell)),
+            ("gravity", offset_of!(GasParams, gravity)),
+            ("omega_sor", offset_of!(GasParams, omega_sor)),
+            ("eps_min", offset_of!(GasParams, eps_min)),
+            ("every", offset_of!(GasParams, every)),
+            ("max_sweeps", offset_of!(GasParams, max_sweeps)),
+            ("tolerance", offset_of!(GasParams, tolerance)),
+            ("_pad", offset_of!(GasParams, _pad)),
+        ],
+    );
+    check(
+        &module,
+        "GasCell",
+        size_of::<GasCell>(),
+        &[
+            ("u", offset_of!(GasCell, u)),
+            ("grad_p", offset_of!(GasCell, grad_p)),
+            ("eps", offset_of!(GasCell, eps)),
+            ("p", offset_of!(GasCell, p)),
+            ("beta_s", offset_of!(GasCell, beta_s)),
+            ("_pad", offset_of!(GasCell, _pad)),
+        ],
+    );
+    check(
+        &module,
+        "Coef",
+        size_of::<[f32; 5]>(),
+        &[("w", 0), ("e", 4), ("s", 8), ("n", 12), ("diag", 16)],
+    );
+    check(
+        &module,
+        "Read",
+        size_of::<[f32; 5]>(),
+        &[("ux", 0), ("uz", 4), ("gx", 8), ("gz", 12), ("beta_s", 16)],
+    );
+    check(
+        &module,
+        "GasControl",
+        size_of::<vibrobed::gpu::gas::GasControl>(),
+        &[("started", 0), ("sweeps", 4), ("residual", 8), ("_pad", 12)],
+    );
+}
