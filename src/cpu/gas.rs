@@ -140,17 +140,23 @@ pub fn gas_deposit(
     });
 }
 
-/// gas_deposit for particles shared out among threads: the shader's atomic adds.
-pub fn gas_deposit_shared(
-    g: &GasParams,
-    frame: &Frame,
-    particles: &[Particle],
-    vol: &[AtomicI32],
-    mom: &[AtomicI32],
-) {
-    deposit(g, frame, particles, vol, mom, |a, x| {
-        a.fetch_add(x, Relaxed);
-    });
+/// gas_deposit for one thread's share of the particles, into that thread's own
+/// accumulators (volume then momentum x, z per cell: 3 × cells); the shares are summed into
+/// the grid's afterwards, which gives the same integers as the shader's atomics.
+pub fn gas_deposit_private(g: &GasParams, frame: &Frame, particles: &[Particle], acc: &mut [i32]) {
+    let cell_volume = g.h[0] * g.h[1] * g.slab;
+    for q in particles {
+        let c = centre(q, frame);
+        let (idx, w) = stencil(g, c[0], c[1]);
+        let frac = particle_volume(q.radius) / cell_volume;
+        let v = [q.vel[0], q.vel[1] - frame.base_vz];
+        for k in 0..4 {
+            let f = frac * w[k];
+            acc[3 * idx[k]] = acc[3 * idx[k]].wrapping_add(fixed(f, VOLUME_SCALE));
+            acc[3 * idx[k] + 1] = acc[3 * idx[k] + 1].wrapping_add(fixed(f * v[0], MOMENTUM_SCALE));
+            acc[3 * idx[k] + 2] = acc[3 * idx[k] + 2].wrapping_add(fixed(f * v[1], MOMENTUM_SCALE));
+        }
+    }
 }
 
 #[inline(always)]

@@ -8,7 +8,7 @@
 
 use super::contacts::contacts_one;
 use super::count::cell_coords;
-use super::gas::{gas_deposit_shared, gas_drag, gas_force_one, gas_grid};
+use super::gas::{gas_deposit_private, gas_drag, gas_force_one, gas_grid};
 use super::integrate::integrate_range;
 use super::neighbours::neighbours_one;
 use super::scan::scan;
@@ -119,6 +119,10 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         .unwrap_or_default();
     reads.resize(n, [0.0; 5]);
     let gas_reads = Shared::new(&mut reads);
+    // each thread's own deposition accumulators (3 per gas cell), summed per cell afterwards
+    let gas_cells_n = state.gas.as_ref().map(|g| g.g.n_cells()).unwrap_or(0);
+    let mut private: Vec<Vec<i32>> = (0..threads).map(|_| vec![0; 3 * gas_cells_n]).collect();
+    let private: Vec<Shared<i32>> = private.iter_mut().map(|v| Shared::new(v)).collect();
     let gas_seconds = std::sync::Mutex::new(0.0f64);
     let gas = std::sync::RwLock::new(state.gas.as_mut());
     let (max_moved, overflow, list_overflow) =
@@ -201,13 +205,29 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                 if gas.read().unwrap().is_some() && (steps0 + k as u64).is_multiple_of(gas_every) {
                     let t_gas = std::time::Instant::now();
                     if let Some(g) = gas.read().unwrap().as_ref() {
-                        gas_deposit_shared(
+                        gas_deposit_private(
                             &g.g,
                             frame,
                             &particles.all()[mine.clone()],
-                            &g.vol,
-                            &g.mom,
+                            private[t].part(0..3 * gas_cells_n),
                         );
+                    }
+                    barrier.wait();
+                    // sum the threads' shares, cell by cell
+                    if let Some(g) = gas.read().unwrap().as_ref() {
+                        for c in split(gas_cells_n, threads, t) {
+                            let (mut v, mut mx, mut mz) = (0i32, 0i32, 0i32);
+                            for acc in &private {
+                                let a = acc.part(3 * c..3 * c + 3);
+                                v = v.wrapping_add(a[0]);
+                                mx = mx.wrapping_add(a[1]);
+                                mz = mz.wrapping_add(a[2]);
+                                a.fill(0);
+                            }
+                            g.vol[c].store(v, Ordering::Relaxed);
+                            g.mom[2 * c].store(mx, Ordering::Relaxed);
+                            g.mom[2 * c + 1].store(mz, Ordering::Relaxed);
+                        }
                     }
                     barrier.wait();
                     if t == 0 {
