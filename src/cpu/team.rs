@@ -124,6 +124,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     let mut private: Vec<Vec<i32>> = (0..threads).map(|_| vec![0; 3 * gas_cells_n]).collect();
     let private: Vec<Shared<i32>> = private.iter_mut().map(|v| Shared::new(v)).collect();
     let gas_seconds = std::sync::Mutex::new(0.0f64);
+    let has_gas = state.gas.is_some();
     let gas = std::sync::RwLock::new(state.gas.as_mut());
     let (max_moved, overflow, list_overflow) =
         (&state.max_moved, &state.overflow, &state.neighbour_overflow);
@@ -202,7 +203,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                 }
                 barrier.wait();
                 // gas: deposition and drag shared out by particles, the grid on one thread
-                if gas.read().unwrap().is_some() && (steps0 + k as u64).is_multiple_of(gas_every) {
+                if has_gas && (steps0 + k as u64).is_multiple_of(gas_every) {
                     let t_gas = std::time::Instant::now();
                     if let Some(g) = gas.read().unwrap().as_ref() {
                         gas_deposit_private(
@@ -251,7 +252,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                         *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
                     }
                 }
-                if gas.read().unwrap().is_some() {
+                if has_gas {
                     let (all, reads) = (particles.all(), gas_reads.all());
                     for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                         gas_force_one(frame, &all[i], &reads[i], f);
