@@ -38,6 +38,15 @@ impl From<Backend> for vibrobed::backend::Backend {
     }
 }
 
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum OverlayArg {
+    None,
+    /// Void fraction ε.
+    Eps,
+    /// Gas pressure.
+    Pressure,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scenario and print its derived quantities.
@@ -68,6 +77,35 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Also render the frames, the animation and series.png when the run ends (as `vibrobed render`).
+        #[arg(long)]
+        frames: bool,
+    },
+    /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
+    #[command(
+        after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows"
+    )]
+    Render {
+        /// A run's output folder.
+        dir: PathBuf,
+        /// Colour map under the particles (needs the gas).
+        #[arg(long, value_enum, default_value = "none")]
+        overlay: OverlayArg,
+        /// Gas velocity arrows (needs the gas).
+        #[arg(long)]
+        arrows: bool,
+        /// Pixels per metre (default: about 600 pixels across the container).
+        #[arg(long, default_value_t = 0.0)]
+        scale: f64,
+        /// Snapshots of the tracer's trail.
+        #[arg(long, default_value_t = 20)]
+        trail: usize,
+    },
+    /// Write a run's snapshots for ParaView (vtk/*.vtp, *.vti, *.pvd) and OVITO (dump.lammpstrj).
+    #[command(after_help = "Example:\n  vibrobed export runs/latest")]
+    Export {
+        /// A run's output folder.
+        dir: PathBuf,
     },
     /// List the GPU adapters wgpu sees (WGPU_BACKEND chooses the backends; Vulkan by default).
     #[command(
@@ -114,6 +152,43 @@ fn real_main(cli: Cli) -> Result<()> {
             print!("{}", model.report());
             Ok(())
         }
+        Command::Render {
+            dir,
+            overlay,
+            arrows,
+            scale,
+            trail,
+        } => {
+            let overlay = match overlay {
+                OverlayArg::None => vibrobed::render::Overlay::None,
+                OverlayArg::Eps => vibrobed::render::Overlay::VoidFraction,
+                OverlayArg::Pressure => vibrobed::render::Overlay::Pressure,
+            };
+            let n = vibrobed::export::render(
+                &dir,
+                &vibrobed::export::RenderOptions {
+                    scale,
+                    overlay,
+                    arrows,
+                    trail,
+                },
+            )?;
+            println!(
+                "{n} frames in {}, animation.gif and series.png in {}",
+                dir.join("frames").display(),
+                dir.display()
+            );
+            Ok(())
+        }
+        Command::Export { dir } => {
+            let n = vibrobed::export::export(&dir)?;
+            println!(
+                "{n} snapshots to {} and {}",
+                dir.join("vtk").display(),
+                dir.join("dump.lammpstrj").display()
+            );
+            Ok(())
+        }
         Command::Run {
             file,
             out,
@@ -121,6 +196,7 @@ fn real_main(cli: Cli) -> Result<()> {
             adapter,
             duration,
             quiet,
+            frames,
         } => {
             let model = prepare(&file, duration)?;
             let n = model.scenario.particles.count;
@@ -142,6 +218,16 @@ fn real_main(cli: Cli) -> Result<()> {
                 summary.particle_steps_per_second,
                 out.display()
             );
+            if frames {
+                let opts = vibrobed::export::RenderOptions {
+                    scale: 0.0,
+                    overlay: vibrobed::render::Overlay::None,
+                    arrows: false,
+                    trail: 20,
+                };
+                let k = vibrobed::export::render(&out, &opts)?;
+                println!("{k} frames in {}", out.join("frames").display());
+            }
             Ok(())
         }
         Command::Adapters => {

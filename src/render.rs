@@ -1,0 +1,364 @@
+//! Pictures of a run, drawn on the CPU: frames of the bed (filled disks coloured by species,
+//! the tracer green with a ring and a trail, the walls where the base has them, a label),
+//! optional gas overlays, and `series.png`.
+
+use crate::gas::GasParams;
+use crate::layout::Wall;
+use crate::output::Snapshot;
+use std::path::Path;
+
+pub type Rgb = [u8; 3];
+pub const WHITE: Rgb = [255, 255, 255];
+pub const BLACK: Rgb = [0, 0, 0];
+pub const TRACER: Rgb = [0, 170, 0];
+
+/// An RGB image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Canvas {
+    pub w: u32,
+    pub h: u32,
+    pub px: Vec<Rgb>,
+}
+
+impl Canvas {
+    pub fn new(w: u32, h: u32, bg: Rgb) -> Canvas {
+        Canvas {
+            w,
+            h,
+            px: vec![bg; (w * h) as usize],
+        }
+    }
+    pub fn get(&self, x: u32, y: u32) -> Rgb {
+        self.px[(y * self.w + x) as usize]
+    }
+    pub fn set(&mut self, x: i64, y: i64, c: Rgb) {
+        if x >= 0 && y >= 0 && (x as u32) < self.w && (y as u32) < self.h {
+            self.px[(y as u32 * self.w + x as u32) as usize] = c;
+        }
+    }
+    /// A filled disk (pixel centres within r of the centre).
+    pub fn disk(&mut self, cx: f64, cy: f64, r: f64, c: Rgb) {
+        for y in (cy - r).floor() as i64..=(cy + r).ceil() as i64 {
+            for x in (cx - r).floor() as i64..=(cx + r).ceil() as i64 {
+                let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+                if dx * dx + dy * dy <= r * r {
+                    self.set(x, y, c);
+                }
+            }
+        }
+    }
+    /// A ring of the given thickness at radius r.
+    pub fn ring(&mut self, cx: f64, cy: f64, r: f64, thick: f64, c: Rgb) {
+        let ro = r + thick / 2.0;
+        for y in (cy - ro).floor() as i64..=(cy + ro).ceil() as i64 {
+            for x in (cx - ro).floor() as i64..=(cx + ro).ceil() as i64 {
+                let d = ((x as f64 + 0.5 - cx).powi(2) + (y as f64 + 0.5 - cy).powi(2)).sqrt();
+                if (d - r).abs() <= thick / 2.0 {
+                    self.set(x, y, c);
+                }
+            }
+        }
+    }
+    /// A line of the given thickness.
+    pub fn line(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, thick: f64, c: Rgb) {
+        let len = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt().max(1e-9);
+        let steps = (len * 2.0).ceil() as usize + 1;
+        for k in 0..=steps {
+            let s = k as f64 / steps as f64;
+            self.disk(x0 + s * (x1 - x0), y0 + s * (y1 - y0), thick / 2.0, c);
+        }
+    }
+    /// A filled rectangle, pixel corners inclusive–exclusive.
+    pub fn rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, c: Rgb) {
+        for y in y0.round() as i64..y1.round() as i64 {
+            for x in x0.round() as i64..x1.round() as i64 {
+                self.set(x, y, c);
+            }
+        }
+    }
+    /// Text in a 5 × 7 pixel font, `scale` pixels per font pixel.
+    pub fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
+        let mut cx = x;
+        for ch in s.chars() {
+            if let Some(rows) = glyph(ch) {
+                for (r, bits) in rows.iter().enumerate() {
+                    for b in 0..5 {
+                        if bits & (1 << (4 - b)) != 0 {
+                            for dy in 0..scale {
+                                for dx in 0..scale {
+                                    self.set(cx + b * scale + dx, y + r as i64 * scale + dy, c);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            cx += 6 * scale;
+        }
+    }
+    pub fn write_png(&self, path: &Path) -> std::io::Result<()> {
+        let img = image::RgbImage::from_fn(self.w, self.h, |x, y| image::Rgb(self.get(x, y)));
+        img.save_with_format(path, image::ImageFormat::Png)
+            .map_err(std::io::Error::other)
+    }
+    pub fn to_rgba(&self) -> image::RgbaImage {
+        image::RgbaImage::from_fn(self.w, self.h, |x, y| {
+            let [r, g, b] = self.get(x, y);
+            image::Rgba([r, g, b, 255])
+        })
+    }
+}
+
+/// 5 × 7 glyphs, one byte per row (low 5 bits).
+fn glyph(c: char) -> Option<[u8; 7]> {
+    Some(match c {
+        '0' => [14, 17, 19, 21, 25, 17, 14],
+        '1' => [4, 12, 4, 4, 4, 4, 14],
+        '2' => [14, 17, 1, 2, 4, 8, 31],
+        '3' => [31, 2, 4, 2, 1, 17, 14],
+        '4' => [2, 6, 10, 18, 31, 2, 2],
+        '5' => [31, 16, 30, 1, 1, 17, 14],
+        '6' => [6, 8, 16, 30, 17, 17, 14],
+        '7' => [31, 1, 2, 4, 8, 8, 8],
+        '8' => [14, 17, 17, 14, 17, 17, 14],
+        '9' => [14, 17, 17, 15, 1, 2, 12],
+        '.' => [0, 0, 0, 0, 0, 12, 12],
+        '-' => [0, 0, 0, 31, 0, 0, 0],
+        '+' => [0, 4, 4, 31, 4, 4, 0],
+        '=' => [0, 0, 31, 0, 31, 0, 0],
+        'e' => [0, 0, 14, 17, 31, 16, 14],
+        't' => [8, 8, 28, 8, 8, 9, 6],
+        's' => [0, 0, 15, 16, 14, 1, 30],
+        'f' => [6, 9, 8, 28, 8, 8, 8],
+        'H' => [17, 17, 17, 31, 17, 17, 17],
+        'z' => [0, 0, 31, 2, 4, 8, 31],
+        'G' => [14, 17, 16, 23, 17, 17, 15],
+        'a' => [0, 0, 14, 1, 15, 17, 15],
+        'm' => [0, 0, 26, 21, 21, 17, 17],
+        'P' => [30, 17, 17, 30, 16, 16, 16],
+        'p' => [0, 0, 30, 17, 30, 16, 16],
+        'D' => [28, 18, 17, 17, 17, 18, 28],
+        'h' => [16, 16, 22, 25, 17, 17, 17],
+        'b' => [16, 16, 22, 25, 17, 17, 30],
+        'd' => [1, 1, 13, 19, 17, 17, 15],
+        'r' => [0, 0, 22, 25, 16, 16, 16],
+        'i' => [4, 0, 12, 4, 4, 4, 14],
+        'n' => [0, 0, 22, 25, 17, 17, 17],
+        'u' => [0, 0, 17, 17, 17, 19, 13],
+        'o' => [0, 0, 14, 17, 17, 17, 14],
+        'x' => [0, 0, 17, 10, 4, 10, 17],
+        'c' => [0, 0, 14, 16, 16, 17, 14],
+        'l' => [12, 4, 4, 4, 4, 4, 14],
+        'g' => [0, 15, 17, 17, 15, 1, 14],
+        'y' => [0, 0, 17, 17, 15, 1, 14],
+        'v' => [0, 0, 17, 17, 17, 10, 4],
+        'w' => [0, 0, 17, 17, 21, 21, 10],
+        'k' => [16, 16, 18, 20, 24, 20, 18],
+        ' ' => [0; 7],
+        _ => return None,
+    })
+}
+
+/// What a frame needs of the run besides its snapshot.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub width: f64,
+    pub height: f64,
+    pub walls: Vec<Wall>,
+    pub colours: Vec<Rgb>,
+    pub frequency: f64,
+    pub gamma: f64,
+    pub amplitude: f64,
+    pub tracer: bool,
+    /// Pixels per metre.
+    pub scale: f64,
+}
+
+/// A gas overlay drawn under the particles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Overlay {
+    None,
+    VoidFraction,
+    Pressure,
+}
+
+pub struct GasFrame<'a> {
+    pub g: &'a GasParams,
+    /// Per cell: (eps, p, ux, uz).
+    pub cells: &'a [[f32; 4]],
+}
+
+impl Scene {
+    const MARGIN: f64 = 10.0;
+    const LABEL: f64 = 24.0;
+    pub fn size(&self) -> (u32, u32) {
+        let w = self.width * self.scale + 2.0 * Self::MARGIN;
+        let h =
+            (self.height + 2.0 * self.amplitude) * self.scale + 2.0 * Self::MARGIN + Self::LABEL;
+        (w.ceil() as u32, h.ceil() as u32)
+    }
+    /// Pixel of a lab-frame point.
+    pub fn to_px(&self, x: f64, z: f64) -> (f64, f64) {
+        let (_, h) = self.size();
+        (
+            Self::MARGIN + x * self.scale,
+            h as f64 - Self::MARGIN - (z + self.amplitude) * self.scale,
+        )
+    }
+
+    /// One frame: overlay, walls at the base's position, particles, tracer with its trail
+    /// (lab-frame points, oldest first), label.
+    pub fn frame(
+        &self,
+        snap: &Snapshot,
+        trail: &[[f64; 2]],
+        gas: Option<(&GasFrame, Overlay, bool)>,
+    ) -> Canvas {
+        let (w, h) = self.size();
+        let mut c = Canvas::new(w, h, WHITE);
+        let base = snap.base_z;
+        if let Some((gf, overlay, arrows)) = gas {
+            let (nx, nz) = (gf.g.nx as usize, gf.g.nz as usize);
+            let (hx, hz) = (gf.g.h[0] as f64, gf.g.h[1] as f64);
+            let pmax = gf.cells.iter().map(|v| v[1].abs()).fold(1e-9f32, f32::max) as f64;
+            for j in 0..nz {
+                for i in 0..nx {
+                    let v = gf.cells[j * nx + i];
+                    let colour = match overlay {
+                        Overlay::None => None,
+                        Overlay::VoidFraction => {
+                            Some(ramp(((v[0] as f64 - 0.3) / 0.7).clamp(0.0, 1.0)))
+                        }
+                        Overlay::Pressure => Some(diverging(v[1] as f64 / pmax)),
+                    };
+                    let (x0, y0) = self.to_px(i as f64 * hx, base + (j + 1) as f64 * hz);
+                    let (x1, y1) = self.to_px((i + 1) as f64 * hx, base + j as f64 * hz);
+                    if let Some(col) = colour {
+                        c.rect(x0, y0, x1, y1, col);
+                    }
+                    if arrows {
+                        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+                        // 1 m/s = one cell
+                        let (ax, ay) = (
+                            v[2] as f64 * hx * self.scale,
+                            -(v[3] as f64) * hz * self.scale,
+                        );
+                        c.line(cx, cy, cx + ax, cy + ay, 1.0, [90, 90, 90]);
+                    }
+                }
+            }
+        }
+        for wall in &self.walls {
+            let (x0, y0) = self.to_px(wall.a[0] as f64, wall.a[1] as f64 + base);
+            let (x1, y1) = self.to_px(wall.b[0] as f64, wall.b[1] as f64 + base);
+            c.line(x0, y0, x1, y1, 2.0, BLACK);
+        }
+        for (k, q) in snap.particles.iter().enumerate() {
+            let ctr = q.centre();
+            let (x, y) = self.to_px(ctr[0], ctr[1]);
+            let r = q.radius as f64 * self.scale;
+            if k == 0 && self.tracer {
+                continue;
+            }
+            let col = self
+                .colours
+                .get(q.species as usize)
+                .copied()
+                .unwrap_or([128, 128, 128]);
+            c.disk(x, y, r, col);
+        }
+        if self.tracer {
+            for w2 in trail.windows(2) {
+                let (x0, y0) = self.to_px(w2[0][0], w2[0][1]);
+                let (x1, y1) = self.to_px(w2[1][0], w2[1][1]);
+                c.line(x0, y0, x1, y1, 1.5, TRACER);
+            }
+            if let Some(q) = snap.particles.first() {
+                let ctr = q.centre();
+                let (x, y) = self.to_px(ctr[0], ctr[1]);
+                let r = q.radius as f64 * self.scale;
+                c.disk(x, y, r, TRACER);
+                c.ring(x, y, r + 1.5, 1.5, BLACK);
+            }
+        }
+        let label = format!(
+            "t = {:.3} s   f = {} Hz   Gamma = {:.2}",
+            snap.t, self.frequency, self.gamma
+        );
+        c.text(Self::MARGIN as i64, 4, &label, 2, BLACK);
+        c
+    }
+}
+
+/// Blue (0) to red (1).
+pub fn ramp(s: f64) -> Rgb {
+    let s = s.clamp(0.0, 1.0);
+    [
+        (40.0 + 215.0 * s) as u8,
+        (80.0 + 120.0 * (1.0 - (2.0 * s - 1.0).abs())) as u8,
+        (255.0 - 215.0 * s) as u8,
+    ]
+}
+
+/// Blue (−1), white (0), red (+1), pale.
+pub fn diverging(s: f64) -> Rgb {
+    let s = s.clamp(-1.0, 1.0);
+    if s < 0.0 {
+        let k = (-s * 150.0) as u8;
+        [255 - k, 255 - k, 255]
+    } else {
+        let k = (s * 150.0) as u8;
+        [255, 255 - k, 255 - k]
+    }
+}
+
+/// `series.png`: panels of columns of `series.csv` against t, each with its range labelled.
+pub fn series_plot(t: &[f64], panels: &[(&str, Vec<f64>)], path: &Path) -> std::io::Result<()> {
+    let (w, ph) = (900u32, 200u32);
+    let mut c = Canvas::new(w, ph * panels.len() as u32, WHITE);
+    let (t0, t1) = (
+        t.first().copied().unwrap_or(0.0),
+        t.last().copied().unwrap_or(1.0).max(1e-12),
+    );
+    for (k, (name, ys)) in panels.iter().enumerate() {
+        let top = (k as u32 * ph) as f64;
+        let (x0, x1, y0, y1) = (90.0, w as f64 - 10.0, top + 20.0, top + ph as f64 - 25.0);
+        let finite: Vec<f64> = ys.iter().copied().filter(|v| v.is_finite()).collect();
+        let (lo, hi) = finite
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let (lo, hi) = if lo < hi {
+            (lo, hi)
+        } else {
+            (lo - 1.0, lo + 1.0)
+        };
+        c.line(x0, y1, x1, y1, 1.0, BLACK);
+        c.line(x0, y0, x0, y1, 1.0, BLACK);
+        c.text(x0 as i64, top as i64 + 4, name, 2, BLACK);
+        c.text(4, y0 as i64, &format!("{hi:.3e}"), 1, BLACK);
+        c.text(4, y1 as i64 - 7, &format!("{lo:.3e}"), 1, BLACK);
+        c.text(x0 as i64, y1 as i64 + 6, &format!("{t0:.3}"), 1, BLACK);
+        c.text(
+            x1 as i64 - 60,
+            y1 as i64 + 6,
+            &format!("t = {t1:.3} s"),
+            1,
+            BLACK,
+        );
+        let px = |ti: f64, v: f64| {
+            (
+                x0 + (ti - t0) / (t1 - t0) * (x1 - x0),
+                y1 - (v - lo) / (hi - lo) * (y1 - y0),
+            )
+        };
+        for i in 1..ys.len().min(t.len()) {
+            if ys[i - 1].is_finite() && ys[i].is_finite() {
+                let (a, b) = (px(t[i - 1], ys[i - 1]), px(t[i], ys[i]));
+                c.line(a.0, a.1, b.0, b.1, 1.5, [200, 40, 30]);
+            }
+        }
+    }
+    c.write_png(path)
+}

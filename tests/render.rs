@@ -1,0 +1,226 @@
+//! Pictures and files: a hand-made configuration drawn and checked pixel by pixel, the VTK
+//! files parsed back, the LAMMPS dump round-tripped, a run rendered and exported.
+
+use vibrobed::export::{lammps_frame, pvd, read_lammps, vti, vtp};
+use vibrobed::layout::{Particle, Wall};
+use vibrobed::output::Snapshot;
+use vibrobed::render::{Scene, BLACK, TRACER, WHITE};
+
+fn scene() -> Scene {
+    let (w, h) = (0.01f32, 0.01f32);
+    Scene {
+        width: w as f64,
+        height: h as f64,
+        walls: vec![
+            Wall {
+                a: [0.0, 0.0],
+                b: [w, 0.0],
+            },
+            Wall {
+                a: [0.0, 0.0],
+                b: [0.0, h],
+            },
+            Wall {
+                a: [w, 0.0],
+                b: [w, h],
+            },
+            Wall {
+                a: [0.0, h],
+                b: [w, h],
+            },
+        ],
+        colours: vec![[48, 96, 255], [224, 48, 32]],
+        frequency: 30.0,
+        gamma: 2.0,
+        amplitude: 1e-3,
+        tracer: true,
+        scale: 20_000.0,
+    }
+}
+
+fn particle(x: f32, z: f32, species: u32) -> Particle {
+    Particle {
+        pos: [x, z],
+        radius: 5e-4,
+        species,
+        vel: [0.1, -0.2],
+        omega: 3.0,
+        ..Default::default()
+    }
+}
+
+fn snapshot() -> Snapshot {
+    Snapshot {
+        t: 0.125,
+        step: 42,
+        base_z: 5e-4,
+        particles: vec![
+            particle(0.005, 0.0015, 1),
+            particle(0.003, 0.003, 0),
+            particle(0.007, 0.005, 1),
+        ],
+    }
+}
+
+#[test]
+fn frame_has_species_colours_at_centres_tracer_green_walls_black_background_white() {
+    let sc = scene();
+    let snap = snapshot();
+    let c = sc.frame(&snap, &[], None);
+    let at = |x: f64, z: f64| {
+        let (px, py) = sc.to_px(x, z);
+        c.get(px as u32, py as u32)
+    };
+    assert_eq!(at(0.003, 0.003), sc.colours[0], "species 0 at its centre");
+    assert_eq!(at(0.007, 0.005), sc.colours[1], "species 1 at its centre");
+    assert_eq!(
+        at(0.005, 0.0015),
+        TRACER,
+        "the tracer (particle 0) is green"
+    );
+    // the base is drawn where the base is now: 0.5 mm up
+    assert_eq!(
+        at(0.002, 5e-4),
+        BLACK,
+        "the base wall at its current height"
+    );
+    assert_eq!(at(0.0, 0.004), BLACK, "the left wall");
+    assert_eq!(at(0.005, 0.008), WHITE, "the background");
+    // nothing of the walls where the base was at rest
+    assert_eq!(at(0.002, 0.0), WHITE, "no wall where the base is not");
+}
+
+#[test]
+fn vtk_files_parse_with_the_right_counts_and_values() {
+    let snap = snapshot();
+    let text = vtp(&snap);
+    let array = |name: &str| -> Vec<f64> {
+        let key = if name == "Points" {
+            "<Points><DataArray".to_string()
+        } else {
+            format!("Name=\"{name}\"")
+        };
+        let start = text
+            .find(&key)
+            .unwrap_or_else(|| panic!("no {name} in the vtp"))
+            + if name == "Points" { 8 } else { 0 };
+        let open = start + text[start..].find('>').unwrap() + 1;
+        let close = open + text[open..].find("</DataArray>").unwrap();
+        text[open..close]
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect()
+    };
+    assert!(text.contains("NumberOfPoints=\"3\""), "{text}");
+    let pts = array("Points");
+    assert_eq!(pts.len(), 9);
+    assert_eq!((pts[3], pts[5]), (0.003f32 as f64, 0.003f32 as f64));
+    assert_eq!(
+        array("radius")
+            .iter()
+            .map(|&v| v as f32)
+            .collect::<Vec<_>>(),
+        vec![5e-4f32; 3]
+    );
+    assert_eq!(array("species"), vec![1.0, 0.0, 1.0]);
+    assert_eq!(array("velocity").len(), 9);
+    assert_eq!(array("connectivity"), vec![0.0, 1.0, 2.0]);
+
+    let mut g = vibrobed::gas::GasParams {
+        nx: 3,
+        nz: 2,
+        h: [1e-3, 2e-3],
+        ..Default::default()
+    };
+    g.every = 1;
+    let cells: Vec<[f32; 4]> = (0..6)
+        .map(|k| [0.4 + 0.1 * k as f32, k as f32, 0.0, -1.0])
+        .collect();
+    let image = vti(&g, 1e-4, &cells);
+    assert!(
+        image.contains("WholeExtent=\"0 3 0 0 0 2\"")
+            && image.contains("Spacing=\"0.001 1 0.002\""),
+        "{image}"
+    );
+    let eps_at = image.find("Name=\"eps\"").unwrap();
+    let eps_open = eps_at + image[eps_at..].find('>').unwrap() + 1;
+    let eps: Vec<f32> = image[eps_open..eps_open + image[eps_open..].find('<').unwrap()]
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(eps, cells.iter().map(|c| c[0]).collect::<Vec<_>>());
+
+    let collection = pvd(&[(0.0, "a.vtp".into()), (0.01, "b.vtp".into())]);
+    assert_eq!(collection.matches("<DataSet").count(), 2);
+    assert!(collection.contains("timestep=\"0.01\" file=\"b.vtp\""));
+}
+
+#[test]
+fn lammps_dump_round_trips() {
+    let mut snap = snapshot();
+    snap.particles[1].pos_lo = [3.1e-12, -2.5e-12];
+    let text = format!(
+        "{}{}",
+        lammps_frame(&snap, 0.01, 0.01),
+        lammps_frame(&snap, 0.01, 0.01)
+    );
+    let frames = read_lammps(&text).unwrap();
+    assert_eq!(frames.len(), 2);
+    let (step, back) = &frames[0];
+    assert_eq!(*step, 42);
+    for (a, b) in snap.particles.iter().zip(back) {
+        assert_eq!(a.centre(), b.centre(), "centres round-trip exactly");
+        assert_eq!(
+            (a.vel, a.radius, a.omega, a.species),
+            (b.vel, b.radius, b.omega, b.species)
+        );
+    }
+}
+
+#[test]
+fn a_run_renders_frames_animation_plot_and_exports() {
+    let dir = std::env::temp_dir().join(format!("vibrobed-render-{}", std::process::id()));
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
+    let mut model = vibrobed::run::prepare(&path, Some(0.004)).unwrap();
+    model.scenario.settle.max_time = 0.01;
+    model.scenario.output.snapshot_interval = 2e-3;
+    let opts = vibrobed::run::RunOptions {
+        out: dir.clone(),
+        duration: None,
+        progress: false,
+        backend: vibrobed::backend::Backend::Cpu,
+        adapter: None,
+    };
+    vibrobed::run::run(model, &opts).unwrap();
+    let render = vibrobed::export::RenderOptions {
+        scale: 0.0,
+        overlay: vibrobed::render::Overlay::Pressure,
+        arrows: true,
+        trail: 5,
+    };
+    let n = vibrobed::export::render(&dir, &render).unwrap();
+    assert_eq!(n, 3, "snapshots at 0, 2 and 4 ms");
+    let frame = image::open(dir.join("frames/frame-000002.png")).unwrap();
+    assert!(frame.width() >= 600, "frame {} px wide", frame.width());
+    let gif = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(dir.join("animation.gif")).unwrap(),
+    ))
+    .unwrap();
+    use image::AnimationDecoder;
+    assert_eq!(gif.into_frames().count(), 3);
+    assert!(image::open(dir.join("series.png")).is_ok());
+    assert_eq!(vibrobed::export::export(&dir).unwrap(), 3);
+    for f in [
+        "vtk/particles.pvd",
+        "vtk/gas.pvd",
+        "vtk/particles-000002.vtp",
+        "vtk/gas-000002.vti",
+        "dump.lammpstrj",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let dump = read_lammps(&std::fs::read_to_string(dir.join("dump.lammpstrj")).unwrap()).unwrap();
+    assert_eq!(dump.len(), 3);
+    assert_eq!(dump[2].1.len(), 1000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
