@@ -104,6 +104,8 @@ pub struct RenderOptions {
     pub arrows: bool,
     /// Snapshots of tracer trail.
     pub trail: usize,
+    /// Snapshots per time-averaged picture.
+    pub average: usize,
 }
 
 /// Renders every snapshot to `frames/frame-NNNNNN.png`, the animation `animation.gif`
@@ -167,7 +169,95 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             .status();
     }
     plot_series(dir)?;
+    render_averages(dir, opts.average, 0.0)?;
     Ok(files.len())
+}
+
+/// Time-averaged pictures, as in the seed's figures: over each window of `window` snapshots,
+/// the area fraction each species covers in cells of about two diameters, one panel per
+/// species (blue 0 → red at the densest packing), to `averaged/average-NNNNNN.png`.
+/// Returns the number of pictures.
+pub fn render_averages(dir: &Path, window: usize, scale: f64) -> Result<usize> {
+    let model = run_model(dir)?;
+    let s = &model.scenario;
+    let d = model.d_max();
+    let (w, h) = (s.container.width, s.container.height);
+    let (nx, nz) = (
+        ((w / (2.0 * d)).round() as usize).max(1),
+        ((h / (2.0 * d)).round() as usize).max(1),
+    );
+    let (cw, ch) = (w / nx as f64, h / nz as f64);
+    let ns = s.species.len();
+    let out = dir.join("averaged");
+    std::fs::create_dir_all(&out)?;
+    let files = snapshot_files(dir)?;
+    let scale = if scale > 0.0 {
+        scale
+    } else {
+        300.0 / w.max(1e-9)
+    };
+    let mut pictures = 0;
+    for (k, chunk) in files.chunks(window.max(1)).enumerate() {
+        let mut area = vec![0.0f64; ns * nx * nz];
+        for (snap_path, _) in chunk {
+            let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
+            for q in &snap.particles {
+                let c = q.centre();
+                let (x, z) = (c[0], c[1] - snap.base_z);
+                let i = ((x / cw).floor().max(0.0) as usize).min(nx - 1);
+                let j = ((z / ch).floor().max(0.0) as usize).min(nz - 1);
+                area[(q.species as usize * nz + j) * nx + i] +=
+                    std::f64::consts::PI * (q.radius as f64).powi(2);
+            }
+        }
+        let norm = chunk.len() as f64 * cw * ch * 0.85;
+        let (pw, ph) = ((w * scale).ceil() as u32, (h * scale).ceil() as u32);
+        let mut c =
+            crate::render::Canvas::new(ns as u32 * (pw + 10) + 10, ph + 40, crate::render::WHITE);
+        for sp in 0..ns {
+            let x0 = 10.0 + sp as f64 * (pw as f64 + 10.0);
+            for j in 0..nz {
+                for i in 0..nx {
+                    let f = area[(sp * nz + j) * nx + i] / norm;
+                    if f > 0.0 {
+                        let (px0, px1) =
+                            (x0 + i as f64 * cw * scale, x0 + (i + 1) as f64 * cw * scale);
+                        let (py0, py1) = (
+                            30.0 + (nz - 1 - j) as f64 * ch * scale,
+                            30.0 + (nz - j) as f64 * ch * scale,
+                        );
+                        c.rect(px0, py0, px1, py1, crate::render::ramp(f));
+                    }
+                }
+            }
+            c.line(x0, 30.0, x0, 30.0 + ph as f64, 1.0, crate::render::BLACK);
+            c.line(
+                x0 + pw as f64,
+                30.0,
+                x0 + pw as f64,
+                30.0 + ph as f64,
+                1.0,
+                crate::render::BLACK,
+            );
+            c.line(
+                x0,
+                30.0 + ph as f64,
+                x0 + pw as f64,
+                30.0 + ph as f64,
+                1.0,
+                crate::render::BLACK,
+            );
+            let name: String = s.species[sp]
+                .name
+                .chars()
+                .filter(|ch| ch.is_ascii_lowercase())
+                .collect();
+            c.text(x0 as i64, 8, &name, 2, crate::render::BLACK);
+        }
+        c.write_png(&out.join(format!("average-{k:06}.png")))?;
+        pictures += 1;
+    }
+    Ok(pictures)
 }
 
 fn write_gif(path: &Path, frames: Vec<image::RgbaImage>) -> Result<()> {

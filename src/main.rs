@@ -100,6 +100,9 @@ enum Command {
         /// Snapshots of the tracer's trail.
         #[arg(long, default_value_t = 20)]
         trail: usize,
+        /// Snapshots per time-averaged picture (averaged/average-NNNNNN.png).
+        #[arg(long, default_value_t = 10)]
+        average: usize,
     },
     /// Write a run's snapshots for ParaView (vtk/*.vtp, *.vti, *.pvd) and OVITO (dump.lammpstrj).
     #[command(after_help = "Example:\n  vibrobed export runs/latest")]
@@ -158,6 +161,7 @@ fn real_main(cli: Cli) -> Result<()> {
             arrows,
             scale,
             trail,
+            average,
         } => {
             let overlay = match overlay {
                 OverlayArg::None => vibrobed::render::Overlay::None,
@@ -171,6 +175,7 @@ fn real_main(cli: Cli) -> Result<()> {
                     overlay,
                     arrows,
                     trail,
+                    average,
                 },
             )?;
             println!(
@@ -224,6 +229,7 @@ fn real_main(cli: Cli) -> Result<()> {
                     overlay: vibrobed::render::Overlay::None,
                     arrows: false,
                     trail: 20,
+                    average: 10,
                 };
                 let k = vibrobed::export::render(&out, &opts)?;
                 println!("{k} frames in {}", out.join("frames").display());

@@ -197,6 +197,7 @@ fn a_run_renders_frames_animation_plot_and_exports() {
         overlay: vibrobed::render::Overlay::Pressure,
         arrows: true,
         trail: 5,
+        average: 2,
     };
     let n = vibrobed::export::render(&dir, &render).unwrap();
     assert_eq!(n, 3, "snapshots at 0, 2 and 4 ms");
@@ -209,6 +210,11 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     use image::AnimationDecoder;
     assert_eq!(gif.into_frames().count(), 3);
     assert!(image::open(dir.join("series.png")).is_ok());
+    // windows of two snapshots: 0–2 ms and 4 ms
+    assert!(
+        dir.join("averaged/average-000001.png").exists()
+            && !dir.join("averaged/average-000002.png").exists()
+    );
     assert_eq!(vibrobed::export::export(&dir).unwrap(), 3);
     for f in [
         "vtk/particles.pvd",
