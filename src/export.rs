@@ -126,7 +126,9 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         if let Some(q) = snap.particles.first() {
-            trail.push(q.centre());
+            // the trail in the container's frame: the path relative to the walls
+            let c = q.centre();
+            trail.push([c[0], c[1] - snap.base_z]);
             if trail.len() > opts.trail.max(1) {
                 trail.remove(0);
             }

@@ -207,7 +207,7 @@ impl Scene {
     }
 
     /// One frame: overlay, walls at the base's position, particles, tracer with its trail
-    /// (lab-frame points, oldest first), label.
+    /// (container-frame points, oldest first, drawn where the container is now), label.
     pub fn frame(
         &self,
         snap: &Snapshot,
@@ -269,8 +269,8 @@ impl Scene {
         }
         if self.tracer {
             for w2 in trail.windows(2) {
-                let (x0, y0) = self.to_px(w2[0][0], w2[0][1]);
-                let (x1, y1) = self.to_px(w2[1][0], w2[1][1]);
+                let (x0, y0) = self.to_px(w2[0][0], w2[0][1] + base);
+                let (x1, y1) = self.to_px(w2[1][0], w2[1][1] + base);
                 c.line(x0, y0, x1, y1, 1.5, TRACER);
             }
             if let Some(q) = snap.particles.first() {
@@ -285,7 +285,8 @@ impl Scene {
             "t = {:.3} s   f = {} Hz   Gamma = {:.2}",
             snap.t, self.frequency, self.gamma
         );
-        c.text(Self::MARGIN as i64, 4, &label, 2, BLACK);
+        let size = if label.len() as u32 * 12 + 20 <= w { 2 } else { 1 };
+        c.text(Self::MARGIN as i64, 4, &label, size, BLACK);
         c
     }
 }
