@@ -106,6 +106,9 @@ pub struct RenderOptions {
     pub trail: usize,
     /// Snapshots per time-averaged picture.
     pub average: usize,
+    /// Draw with a wgpu render pass when there is an adapter (the gas overlays are drawn on
+    /// the CPU either way); otherwise, or when false, the CPU rasteriser.
+    pub gpu: bool,
 }
 
 /// Renders every snapshot to `frames/frame-NNNNNN.png`, the animation `animation.gif`
@@ -123,6 +126,12 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     let files = snapshot_files(dir)?;
     let mut trail: Vec<[f64; 2]> = Vec::new();
     let mut gif_frames = Vec::new();
+    let plain = opts.overlay == Overlay::None && !opts.arrows;
+    let ctx = if opts.gpu && plain {
+        crate::gpu::GpuContext::open(None).ok()
+    } else {
+        None
+    };
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         if let Some(q) = snap.particles.first() {
@@ -144,11 +153,14 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             }
             _ => None,
         };
-        let canvas = sc.frame(
-            &snap,
-            &trail,
-            gas.as_ref().map(|gf| (gf, opts.overlay, opts.arrows)),
-        );
+        let canvas = match &ctx {
+            Some(ctx) => crate::gpu::draw::frame(ctx, &sc, &snap, &trail),
+            None => sc.frame(
+                &snap,
+                &trail,
+                gas.as_ref().map(|gf| (gf, opts.overlay, opts.arrows)),
+            ),
+        };
         canvas.write_png(&frames_dir.join(format!("frame-{k:06}.png")))?;
         gif_frames.push(canvas.to_rgba());
     }

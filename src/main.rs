@@ -103,6 +103,9 @@ enum Command {
         /// Snapshots per time-averaged picture (averaged/average-NNNNNN.png).
         #[arg(long, default_value_t = 10)]
         average: usize,
+        /// Draw with a wgpu render pass (auto: when there is an adapter) or the CPU rasteriser.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
     },
     /// Write a run's snapshots for ParaView (vtk/*.vtp, *.vti, *.pvd) and OVITO (dump.lammpstrj).
     #[command(after_help = "Example:\n  vibrobed export runs/latest")]
@@ -162,6 +165,7 @@ fn real_main(cli: Cli) -> Result<()> {
             scale,
             trail,
             average,
+            backend,
         } => {
             let overlay = match overlay {
                 OverlayArg::None => vibrobed::render::Overlay::None,
@@ -176,6 +180,7 @@ fn real_main(cli: Cli) -> Result<()> {
                     arrows,
                     trail,
                     average,
+                    gpu: backend != Backend::Cpu,
                 },
             )?;
             println!(
@@ -230,6 +235,7 @@ fn real_main(cli: Cli) -> Result<()> {
                     arrows: false,
                     trail: 20,
                     average: 10,
+                    gpu: true,
                 };
                 let k = vibrobed::export::render(&out, &opts)?;
                 println!("{k} frames in {}", out.join("frames").display());

@@ -281,13 +281,22 @@ impl Scene {
                 c.ring(x, y, r + 1.5, 1.5, BLACK);
             }
         }
+        self.label(&mut c, snap);
+        c
+    }
+
+    /// The label: t, f and Γ.
+    pub fn label(&self, c: &mut Canvas, snap: &Snapshot) {
         let label = format!(
             "t = {:.3} s   f = {} Hz   Gamma = {:.2}",
             snap.t, self.frequency, self.gamma
         );
-        let size = if label.len() as u32 * 12 + 20 <= w { 2 } else { 1 };
+        let size = if label.len() as u32 * 12 + 20 <= c.w {
+            2
+        } else {
+            1
+        };
         c.text(Self::MARGIN as i64, 4, &label, size, BLACK);
-        c
     }
 }
 

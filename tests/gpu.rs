@@ -229,3 +229,53 @@ fn bed_with_air_follows_the_cpu_for_500_steps() {
         "pressures differ by {worst_p} of max |p| (tolerance 1 %)"
     );
 }
+
+#[test]
+fn gpu_and_cpu_frames_differ_by_under_one_percent() {
+    let Some(ctx) = test_context() else { return };
+    let model = mixture_a(1000, true);
+    let mut sim = Simulation::cpu(model.clone(), packed_fill(&model));
+    sim.advance(3000).unwrap();
+    let p = sim.engine.particles();
+    let snap = vibrobed::output::Snapshot {
+        t: sim.time(),
+        step: sim.step,
+        base_z: sim.frame_at(sim.step).base_z as f64,
+        particles: p.clone(),
+    };
+    let trail: Vec<[f64; 2]> = (0..5)
+        .map(|k| {
+            [
+                p[0].centre()[0] + k as f64 * 2e-4,
+                p[0].centre()[1] + 1e-4 * k as f64,
+            ]
+        })
+        .collect();
+    let sc = vibrobed::export::scene(&model, 24_000.0);
+    let cpu = sc.frame(&snap, &trail, None);
+    let gpu = vibrobed::gpu::draw::frame(&ctx, &sc, &snap, &trail);
+    assert_eq!((cpu.w, cpu.h), (gpu.w, gpu.h));
+    let diff: f64 = cpu
+        .px
+        .iter()
+        .zip(&gpu.px)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|k| (a[k] as f64 - b[k] as f64).abs())
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        / (3.0 * 255.0 * cpu.px.len() as f64);
+    let differing = cpu.px.iter().zip(&gpu.px).filter(|(a, b)| a != b).count();
+    println!(
+        "{} × {} frame: mean pixel difference {:.4} % ({differing} pixels differ)",
+        cpu.w,
+        cpu.h,
+        100.0 * diff
+    );
+    assert!(
+        diff < 0.01,
+        "GPU and CPU frames differ by {:.3} % (tolerance 1 %)",
+        100.0 * diff
+    );
+}

@@ -231,3 +231,10 @@ fn gas_structs_match_the_rust_layout() {
         &[("started", 0), ("sweeps", 4), ("residual", 8), ("_pad", 12)],
     );
 }
+
+#[test]
+fn the_frame_drawing_shader_validates() {
+    if let Err(e) = validate("draw", include_str!("../shaders/draw.wgsl")) {
+        panic!("{e}");
+    }
+}
