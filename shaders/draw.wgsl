@@ -1,6 +1,8 @@
 // Frame drawing (a render pass, not a compute pass): every shape is a capsule — the points
 // within [r_in, r_out] of a segment a–b, in pixels — drawn as one instanced quad. Disks have
-// a = b and r_in = 0; rings a = b and r_in > 0; lines a ≠ b. Mirror: src/render.rs (Canvas).
+// a = b and r_in = 0; rings a = b and r_in > 0; lines a ≠ b. With radii.z = 1 the shape is the
+// axis-aligned rectangle with corners a and b instead (gas overlay cells). Mirror:
+// src/render.rs (Canvas).
 
 struct Shape {
     @location(0) ab: vec4<f32>,
@@ -46,6 +48,13 @@ fn fs(in: Varyings) -> @location(0) vec4<f32> {
     let p = in.pos.xy;
     let a = in.ab.xy;
     let b = in.ab.zw;
+    if (in.radii.z > 0.5) {
+        // the CPU fills pixels round(a) ≤ pixel < round(b)
+        if (p.x < round(a.x) || p.x >= round(b.x) || p.y < round(a.y) || p.y >= round(b.y)) {
+            discard;
+        }
+        return in.colour;
+    }
     let ab = b - a;
     let len2 = dot(ab, ab);
     var s = 0.0;

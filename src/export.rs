@@ -126,8 +126,7 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     let files = snapshot_files(dir)?;
     let mut trail: Vec<[f64; 2]> = Vec::new();
     let mut gif_frames = Vec::new();
-    let plain = opts.overlay == Overlay::None && !opts.arrows;
-    let ctx = if opts.gpu && plain {
+    let ctx = if opts.gpu {
         crate::gpu::GpuContext::open(None).ok()
     } else {
         None
@@ -154,7 +153,13 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             _ => None,
         };
         let canvas = match &ctx {
-            Some(ctx) => crate::gpu::draw::frame(ctx, &sc, &snap, &trail),
+            Some(ctx) => crate::gpu::draw::frame(
+                ctx,
+                &sc,
+                &snap,
+                &trail,
+                gas.as_ref().map(|gf| (gf, opts.overlay, opts.arrows)),
+            ),
             None => sc.frame(
                 &snap,
                 &trail,

@@ -11,6 +11,22 @@ pub type Rgb = [u8; 3];
 pub const WHITE: Rgb = [255, 255, 255];
 pub const BLACK: Rgb = [0, 0, 0];
 pub const TRACER: Rgb = [0, 170, 0];
+pub const ARROW: Rgb = [90, 90, 90];
+
+/// One shape of a gas overlay, in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GasShape {
+    /// A cell's colour (pixels round(x0) ≤ x < round(x1), likewise y).
+    Rect {
+        x0: f64,
+        y0: f64,
+        x1: f64,
+        y1: f64,
+        colour: Rgb,
+    },
+    /// The gas velocity at a cell's centre: one cell per m/s.
+    Arrow { x0: f64, y0: f64, x1: f64, y1: f64 },
+}
 
 /// An RGB image.
 #[derive(Clone, Debug, PartialEq)]
@@ -206,6 +222,60 @@ impl Scene {
         )
     }
 
+    /// The overlay's shapes: every cell's colour, then the arrows.
+    pub fn gas_cells(
+        &self,
+        gf: &GasFrame,
+        base: f64,
+        overlay: Overlay,
+        arrows: bool,
+    ) -> Vec<GasShape> {
+        let (nx, nz) = (gf.g.nx as usize, gf.g.nz as usize);
+        let (hx, hz) = (gf.g.h[0] as f64, gf.g.h[1] as f64);
+        let pmax = gf.cells.iter().map(|v| v[1].abs()).fold(1e-9f32, f32::max) as f64;
+        let mut out = Vec::new();
+        for (pass, want) in [(0, overlay != Overlay::None), (1, arrows)] {
+            if !want {
+                continue;
+            }
+            for j in 0..nz {
+                for i in 0..nx {
+                    let v = gf.cells[j * nx + i];
+                    let (x0, y0) = self.to_px(i as f64 * hx, base + (j + 1) as f64 * hz);
+                    let (x1, y1) = self.to_px((i + 1) as f64 * hx, base + j as f64 * hz);
+                    if pass == 0 {
+                        let colour = match overlay {
+                            Overlay::VoidFraction => {
+                                ramp(((v[0] as f64 - 0.3) / 0.7).clamp(0.0, 1.0))
+                            }
+                            _ => diverging(v[1] as f64 / pmax),
+                        };
+                        out.push(GasShape::Rect {
+                            x0,
+                            y0,
+                            x1,
+                            y1,
+                            colour,
+                        });
+                    } else {
+                        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+                        let (ax, ay) = (
+                            v[2] as f64 * hx * self.scale,
+                            -(v[3] as f64) * hz * self.scale,
+                        );
+                        out.push(GasShape::Arrow {
+                            x0: cx,
+                            y0: cy,
+                            x1: cx + ax,
+                            y1: cy + ay,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// One frame: overlay, walls at the base's position, particles, tracer with its trail
     /// (container-frame points, oldest first, drawn where the container is now), label.
     pub fn frame(
@@ -218,33 +288,16 @@ impl Scene {
         let mut c = Canvas::new(w, h, WHITE);
         let base = snap.base_z;
         if let Some((gf, overlay, arrows)) = gas {
-            let (nx, nz) = (gf.g.nx as usize, gf.g.nz as usize);
-            let (hx, hz) = (gf.g.h[0] as f64, gf.g.h[1] as f64);
-            let pmax = gf.cells.iter().map(|v| v[1].abs()).fold(1e-9f32, f32::max) as f64;
-            for j in 0..nz {
-                for i in 0..nx {
-                    let v = gf.cells[j * nx + i];
-                    let colour = match overlay {
-                        Overlay::None => None,
-                        Overlay::VoidFraction => {
-                            Some(ramp(((v[0] as f64 - 0.3) / 0.7).clamp(0.0, 1.0)))
-                        }
-                        Overlay::Pressure => Some(diverging(v[1] as f64 / pmax)),
-                    };
-                    let (x0, y0) = self.to_px(i as f64 * hx, base + (j + 1) as f64 * hz);
-                    let (x1, y1) = self.to_px((i + 1) as f64 * hx, base + j as f64 * hz);
-                    if let Some(col) = colour {
-                        c.rect(x0, y0, x1, y1, col);
-                    }
-                    if arrows {
-                        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-                        // 1 m/s = one cell
-                        let (ax, ay) = (
-                            v[2] as f64 * hx * self.scale,
-                            -(v[3] as f64) * hz * self.scale,
-                        );
-                        c.line(cx, cy, cx + ax, cy + ay, 1.0, [90, 90, 90]);
-                    }
+            for cell in self.gas_cells(gf, base, overlay, arrows) {
+                match cell {
+                    GasShape::Rect {
+                        x0,
+                        y0,
+                        x1,
+                        y1,
+                        colour,
+                    } => c.rect(x0, y0, x1, y1, colour),
+                    GasShape::Arrow { x0, y0, x1, y1 } => c.line(x0, y0, x1, y1, 1.0, ARROW),
                 }
             }
         }

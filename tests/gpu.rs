@@ -252,30 +252,61 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
         })
         .collect();
     let sc = vibrobed::export::scene(&model, 24_000.0);
-    let cpu = sc.frame(&snap, &trail, None);
-    let gpu = vibrobed::gpu::draw::frame(&ctx, &sc, &snap, &trail);
-    assert_eq!((cpu.w, cpu.h), (gpu.w, gpu.h));
-    let diff: f64 = cpu
-        .px
-        .iter()
-        .zip(&gpu.px)
-        .map(|(a, b)| {
-            (0..3)
-                .map(|k| (a[k] as f64 - b[k] as f64).abs())
-                .sum::<f64>()
+    // a gas grid to overlay: made-up fields with structure in both directions
+    let mut s = model.scenario.clone();
+    s.gas.enabled = true;
+    let g = vibrobed::model::Model::new(&s).gas.unwrap();
+    let cells: Vec<[f32; 4]> = (0..g.n_cells())
+        .map(|k| {
+            let (i, j) = ((k % g.nx as usize) as f32, (k / g.nx as usize) as f32);
+            [
+                0.35 + 0.02 * j,
+                (i - 6.0) * (j - 12.0),
+                0.1 * (j * 0.3).sin(),
+                -0.05 * i.cos(),
+            ]
         })
-        .sum::<f64>()
-        / (3.0 * 255.0 * cpu.px.len() as f64);
-    let differing = cpu.px.iter().zip(&gpu.px).filter(|(a, b)| a != b).count();
-    println!(
-        "{} × {} frame: mean pixel difference {:.4} % ({differing} pixels differ)",
-        cpu.w,
-        cpu.h,
-        100.0 * diff
-    );
-    assert!(
-        diff < 0.01,
-        "GPU and CPU frames differ by {:.3} % (tolerance 1 %)",
-        100.0 * diff
-    );
+        .collect();
+    let gf = vibrobed::render::GasFrame {
+        g: &g,
+        cells: &cells,
+    };
+    for (name, gas) in [
+        ("plain", None),
+        (
+            "pressure and arrows",
+            Some((&gf, vibrobed::render::Overlay::Pressure, true)),
+        ),
+        (
+            "void fraction",
+            Some((&gf, vibrobed::render::Overlay::VoidFraction, false)),
+        ),
+    ] {
+        let cpu = sc.frame(&snap, &trail, gas);
+        let gpu = vibrobed::gpu::draw::frame(&ctx, &sc, &snap, &trail, gas);
+        assert_eq!((cpu.w, cpu.h), (gpu.w, gpu.h));
+        let diff: f64 = cpu
+            .px
+            .iter()
+            .zip(&gpu.px)
+            .map(|(a, b)| {
+                (0..3)
+                    .map(|k| (a[k] as f64 - b[k] as f64).abs())
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / (3.0 * 255.0 * cpu.px.len() as f64);
+        let differing = cpu.px.iter().zip(&gpu.px).filter(|(a, b)| a != b).count();
+        println!(
+            "{name}: {} × {} frame, mean pixel difference {:.4} % ({differing} pixels differ)",
+            cpu.w,
+            cpu.h,
+            100.0 * diff
+        );
+        assert!(
+            diff < 0.01,
+            "{name}: GPU and CPU frames differ by {:.3} % (tolerance 1 %)",
+            100.0 * diff
+        );
+    }
 }

@@ -1,10 +1,10 @@
 //! Frames drawn by a wgpu render pass off-screen: the same shapes as the CPU rasteriser
-//! ([`crate::render::Scene::frame`]), as instanced capsules (`shaders/draw.wgsl`); the label
-//! is added on the CPU. The gas overlays are CPU-only.
+//! ([`crate::render::Scene::frame`]), as instanced capsules and rectangles
+//! (`shaders/draw.wgsl`); the label is added on the CPU.
 
 use super::GpuContext;
 use crate::output::Snapshot;
-use crate::render::{Canvas, Rgb, Scene, BLACK, TRACER};
+use crate::render::{Canvas, GasFrame, GasShape, Overlay, Rgb, Scene, BLACK, TRACER};
 use wgpu::util::DeviceExt;
 
 /// One capsule: segment a–b in pixels, radii [outer, inner], colour.
@@ -29,10 +29,36 @@ fn shape(a: (f64, f64), b: (f64, f64), r_out: f64, r_in: f64, c: Rgb) -> Shape {
     }
 }
 
-/// The shapes of a frame in drawing order: walls, particles, the tracer's trail, the tracer.
-fn shapes(sc: &Scene, snap: &Snapshot, trail: &[[f64; 2]]) -> Vec<Shape> {
+/// The shapes of a frame in drawing order: gas overlay and arrows, walls, particles, the
+/// tracer's trail, the tracer.
+fn shapes(
+    sc: &Scene,
+    snap: &Snapshot,
+    trail: &[[f64; 2]],
+    gas: Option<(&GasFrame, Overlay, bool)>,
+) -> Vec<Shape> {
     let base = snap.base_z;
     let mut out = Vec::new();
+    if let Some((gf, overlay, arrows)) = gas {
+        for cell in sc.gas_cells(gf, base, overlay, arrows) {
+            match cell {
+                GasShape::Rect {
+                    x0,
+                    y0,
+                    x1,
+                    y1,
+                    colour,
+                } => {
+                    let mut s = shape((x0, y0), (x1, y1), 0.0, 0.0, colour);
+                    s.radii[2] = 1.0;
+                    out.push(s);
+                }
+                GasShape::Arrow { x0, y0, x1, y1 } => {
+                    out.push(shape((x0, y0), (x1, y1), 0.5, 0.0, crate::render::ARROW))
+                }
+            }
+        }
+    }
     for w in &sc.walls {
         out.push(shape(
             sc.to_px(w.a[0] as f64, w.a[1] as f64 + base),
@@ -77,7 +103,13 @@ fn shapes(sc: &Scene, snap: &Snapshot, trail: &[[f64; 2]]) -> Vec<Shape> {
 }
 
 /// Draws one frame on the GPU and reads it back.
-pub fn frame(ctx: &GpuContext, sc: &Scene, snap: &Snapshot, trail: &[[f64; 2]]) -> Canvas {
+pub fn frame(
+    ctx: &GpuContext,
+    sc: &Scene,
+    snap: &Snapshot,
+    trail: &[[f64; 2]],
+    gas: Option<(&GasFrame, Overlay, bool)>,
+) -> Canvas {
     let (w, h) = sc.size();
     let device = &ctx.device;
     let texture = device.create_texture(&wgpu::TextureDescriptor {
@@ -142,7 +174,7 @@ pub fn frame(ctx: &GpuContext, sc: &Scene, snap: &Snapshot, trail: &[[f64; 2]]) 
             resource: size.as_entire_binding(),
         }],
     });
-    let list = shapes(sc, snap, trail);
+    let list = shapes(sc, snap, trail, gas);
     let instances = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("vibrobed.shapes"),
         contents: bytemuck::cast_slice(if list.is_empty() {
