@@ -573,6 +573,12 @@ impl Scenario {
         v.positive("gas.tolerance", g.tolerance, "1/s");
         if !g.inflow.is_finite() {
             v.fail("gas.inflow", g.inflow, "must be finite");
+        } else if g.enabled && g.inflow != 0.0 && c.lid {
+            v.fail(
+                "gas.inflow",
+                g.inflow,
+                "gas fed through the base needs an open top: set container.lid = false",
+            );
         }
 
         let t = &self.time;

@@ -192,6 +192,16 @@ fn walls_outside_the_container_are_rejected() {
 }
 
 #[test]
+fn inflow_into_a_closed_cell_is_rejected() {
+    rejects(
+        "inflow",
+        "enabled = true",
+        "enabled = true\ninflow = 0.1",
+        &["gas.inflow = 0.1", "open top"],
+    );
+}
+
+#[test]
 fn missing_file_is_a_clean_error() {
     let (code, _, err) = vibrobed(&["check", "/nonexistent/scenario.toml"]);
     assert!(code == 1, "exit {code}: {err}");
