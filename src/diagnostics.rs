@@ -52,6 +52,23 @@ pub struct SeriesRow {
     pub pressure_under_bed: f64,
     /// Continuity residual of the last gas update, 1/s (0 in vacuum).
     pub gas_residual: f64,
+    /// With vertical partitions: particles of each species in each chamber, chambers from
+    /// left to right ([chamber][species]); empty otherwise.
+    pub chambers: Vec<Vec<u32>>,
+}
+
+/// x positions of the vertical partitions (extra segments with x0 = x1), ascending, m.
+pub fn partitions(model: &Model) -> Vec<f64> {
+    let mut xs: Vec<f64> = model
+        .scenario
+        .container
+        .segments
+        .iter()
+        .filter(|s| s.x0 == s.x1)
+        .map(|s| s.x0)
+        .collect();
+    xs.sort_by(f64::total_cmp);
+    xs
 }
 
 /// Bottom-row minus top-row mean pressure of a gas grid `nx` cells wide, Pa.
@@ -116,7 +133,24 @@ pub fn series_row(
         tracer,
         pressure_under_bed: 0.0,
         gas_residual: 0.0,
+        chambers: chamber_counts(model, particles),
     }
+}
+
+/// Particles of each species in each chamber between vertical partitions (none without them).
+pub fn chamber_counts(model: &Model, particles: &[Particle]) -> Vec<Vec<u32>> {
+    let xs = partitions(model);
+    if xs.is_empty() {
+        return Vec::new();
+    }
+    let ns = model.scenario.species.len();
+    let mut out = vec![vec![0u32; ns]; xs.len() + 1];
+    for p in particles {
+        let x = p.centre()[0];
+        let k = xs.iter().filter(|&&w| x > w).count();
+        out[k][p.species as usize] += 1;
+    }
+    out
 }
 
 /// Largest overlap between two particles, m (an O(N) grid search).

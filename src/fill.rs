@@ -47,7 +47,8 @@ pub fn fill(model: &Model) -> Result<Vec<Particle>, FillError> {
         .iter()
         .map(|&k| std::f64::consts::PI * radius(k as usize).powi(2))
         .sum();
-    let mut top = (area / (PLACEMENT_FRACTION * w)).clamp(model.d_max() * 2.0, h);
+    let fill_w = (s.particles.x_max - s.particles.x_min) * w;
+    let mut top = (area / (PLACEMENT_FRACTION * fill_w)).clamp(model.d_max() * 2.0, h);
     let cell = model.d_max();
     let mut grid = Grid::new(w, h, cell);
     for q in &placed {
@@ -59,7 +60,8 @@ pub fn fill(model: &Model) -> Result<Vec<Particle>, FillError> {
         loop {
             let mut done = false;
             for _ in 0..ATTEMPTS {
-                let x = r + rng.uniform() * (w - 2.0 * r);
+                let (xa, xb) = (s.particles.x_min * w, s.particles.x_max * w);
+                let x = xa + r + rng.uniform() * (xb - xa - 2.0 * r).max(0.0);
                 let z = r + rng.uniform() * (top - 2.0 * r).max(0.0);
                 if grid.free(&placed, x, z, r) && clear_of_walls(&model.walls, x, z, r) {
                     let q = particle(x, z, r, k);

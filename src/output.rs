@@ -20,8 +20,17 @@ impl SeriesWriter {
             header.push_str(&format!(",z_mean_{}", s.name));
         }
         header.push_str(
-            ",segregation_index,base_force,tracer_x,tracer_z,pressure_under_bed,gas_residual\n",
+            ",segregation_index,base_force,tracer_x,tracer_z,pressure_under_bed,gas_residual",
         );
+        let partitions = crate::diagnostics::partitions(model).len();
+        if partitions > 0 {
+            for k in 1..=partitions + 1 {
+                for s in &model.scenario.species {
+                    header.push_str(&format!(",n_{}_chamber{k}", s.name));
+                }
+            }
+        }
+        header.push('\n');
         out.write_all(header.as_bytes())?;
         Ok(SeriesWriter { out })
     }
@@ -35,7 +44,7 @@ impl SeriesWriter {
             line.push_str(&format!(",{z:.7e}"));
         }
         line.push_str(&format!(
-            ",{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.7e}\n",
+            ",{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.7e}",
             r.segregation_index,
             r.base_force,
             r.tracer[0],
@@ -43,6 +52,12 @@ impl SeriesWriter {
             r.pressure_under_bed,
             r.gas_residual
         ));
+        for chamber in &r.chambers {
+            for n in chamber {
+                line.push_str(&format!(",{n}"));
+            }
+        }
+        line.push('\n');
         self.out.write_all(line.as_bytes())?;
         self.out.flush()
     }

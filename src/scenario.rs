@@ -85,6 +85,12 @@ pub struct Species {
 pub struct Particles {
     /// Total number of particles (the tracer included).
     pub count: u32,
+    /// The fill's horizontal extent as fractions of the width (e.g. one chamber of a
+    /// partitioned cell), default 0 to 1.
+    #[serde(default)]
+    pub x_min: f64,
+    #[serde(default = "defaults::one")]
+    pub x_max: f64,
 }
 
 /// Contact parameters for particle–particle and particle–wall contacts.
@@ -294,6 +300,9 @@ mod defaults {
     pub fn half() -> f64 {
         0.5
     }
+    pub fn one() -> f64 {
+        1.0
+    }
     pub fn colour() -> String {
         "#808080".into()
     }
@@ -482,6 +491,21 @@ impl Scenario {
         if self.particles.count == 0 {
             v.fail("particles.count", 0, "must be at least 1");
         }
+        let (x_min, x_max) = (self.particles.x_min, self.particles.x_max);
+        if !(x_min.is_finite() && (0.0..1.0).contains(&x_min)) {
+            v.fail(
+                "particles.x_min",
+                x_min,
+                "must lie in [0, 1) (fraction of the width)",
+            );
+        }
+        if !(x_max.is_finite() && x_max > x_min && x_max <= 1.0) {
+            v.fail(
+                "particles.x_max",
+                x_max,
+                "must lie in (x_min, 1] (fraction of the width)",
+            );
+        }
 
         for (name, law) in [
             ("contact.particle", &self.contact.particle),
@@ -633,14 +657,15 @@ impl Scenario {
                 .zip(&counts)
                 .map(|(s, &n)| n as f64 * std::f64::consts::PI * s.diameter * s.diameter / 4.0)
                 .sum();
-            let capacity = LOOSE_PACKING * c.width * c.height;
+            let capacity =
+                LOOSE_PACKING * c.width * (self.particles.x_max - self.particles.x_min) * c.height;
             if area > capacity {
                 v.fail(
                     "particles.count",
                     self.particles.count,
                     &format!(
                         "more particles than fit the container at a loose packing: they cover {:.3e} m² \
-                         but {} × width × height = {:.3e} m²",
+                         but {} × the fill's width × height = {:.3e} m²",
                         area, LOOSE_PACKING, capacity
                     ),
                 );
