@@ -16,6 +16,7 @@ pub mod model;
 pub mod output;
 pub mod passes;
 pub mod render;
+pub mod report;
 pub mod rng;
 pub mod run;
 pub mod scenario;

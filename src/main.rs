@@ -113,6 +113,17 @@ enum Command {
         /// A run's output folder.
         dir: PathBuf,
     },
+    /// docs/results.md from runs of the paper's cases (one folder per case and its -vacuum twin).
+    #[command(
+        after_help = "Example:\n  for f in scenarios/*.toml; do vibrobed run $f --out cases/$(basename $f .toml) --duration 1; done\n  vibrobed report cases --out docs/results.md"
+    )]
+    Report {
+        /// Folder of run folders named after the scenario files.
+        cases: PathBuf,
+        /// The Markdown file to write; its pictures go beside it, in a folder of the same stem.
+        #[arg(long, default_value = "docs/results.md")]
+        out: PathBuf,
+    },
     /// List the GPU adapters wgpu sees (WGPU_BACKEND chooses the backends; Vulkan by default).
     #[command(
         after_help = "Example:\n  vibrobed adapters\n  WGPU_BACKEND=vulkan,gl vibrobed adapters"
@@ -188,6 +199,11 @@ fn real_main(cli: Cli) -> Result<()> {
                 dir.join("frames").display(),
                 dir.display()
             );
+            Ok(())
+        }
+        Command::Report { cases, out } => {
+            let n = vibrobed::report::report(&cases, &out)?;
+            println!("{n} cases in {}", out.display());
             Ok(())
         }
         Command::Export { dir } => {

@@ -231,3 +231,48 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     assert_eq!(dump[2].1.len(), 1000);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn report_tables_a_case_with_its_vacuum_twin() {
+    let cases = std::env::temp_dir().join(format!("vibrobed-report-{}", std::process::id()));
+    for name in [
+        "mixture-c-200-45hz-g2.25",
+        "mixture-c-200-45hz-g2.25-vacuum",
+    ] {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
+        let mut model = vibrobed::run::prepare(&path, Some(0.02)).unwrap();
+        model.scenario.settle.max_time = 0.01;
+        let opts = vibrobed::run::RunOptions {
+            out: cases.join(name),
+            duration: None,
+            progress: false,
+            backend: vibrobed::backend::Backend::Cpu,
+            adapter: None,
+        };
+        vibrobed::run::run(model, &opts).unwrap();
+    }
+    let out = cases.join("doc/results.md");
+    assert_eq!(vibrobed::report::report(&cases, &out).unwrap(), 1);
+    let md = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        md.contains("| [mixture-c-200-45hz-g2.25]") && md.contains("bronze clearly on top"),
+        "{md}"
+    );
+    assert!(
+        md.contains("0.02 s"),
+        "simulated duration in the table:\n{md}"
+    );
+    for k in 0..3 {
+        assert!(
+            cases
+                .join(format!("doc/results/mixture-c-200-45hz-g2.25-{k}.png"))
+                .exists(),
+            "frame {k}"
+        );
+    }
+    assert!(cases
+        .join("doc/results/mixture-c-200-45hz-g2.25-series.png")
+        .exists());
+    let _ = std::fs::remove_dir_all(&cases);
+}
