@@ -197,7 +197,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         }
         let _ = writeln!(sections, "![series]({rel}/{series_file})\n");
     }
-    md.push_str("\nHow far these runs reproduce the seed: the table says it case by case, and where our\nfinding differs from the seed's it is reported as such. The runs are short (1 s; the partition\ncell 2 s) against the seconds to minutes of the seed's pictures, so slow processes (convection\nrolls, heaping, the partition cell's separation over 4 s) may not have developed yet.\n");
+    md.push_str("\nHow far these runs reproduce the seed: the table says it case by case, and where our\nfinding differs from the seed's it is reported as such. Each run's simulated duration is in the\ntable; the seed's pictures come after about 4 s (Mixture C), 5 s (Table 2 with 600 particles,\nMixture B), 10 s (Mixture A) and up to 19 s (Table 2 with 1000), the partition cell's at 0.6, 1\nand 4 s, so in shorter runs the slow processes (convection rolls, heaping, the separation\nbetween the chambers) may not have developed yet.\n");
     md.push_str(&sections);
     std::fs::write(out, md)?;
     Ok(names.len())
