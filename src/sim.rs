@@ -92,9 +92,6 @@ impl CpuEngine {
         let mut state = CpuState::new(params, model.walls.clone(), particles);
         if let Some(g) = model.gas {
             state.gas = Some(crate::cpu::gas::GasState::new(g));
-            state.gas_every = model.scenario.gas.every as u64;
-            state.gas_sweeps = model.scenario.gas.sweeps;
-            state.gas_tolerance = model.scenario.gas.tolerance as f32;
         }
         CpuEngine { state }
     }

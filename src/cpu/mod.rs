@@ -79,10 +79,7 @@ pub struct CpuState {
     pub overflow: [AtomicU32; 2],
     /// The gas grid, when the gas is on.
     pub gas: Option<gas::GasState>,
-    /// Gas updates run every `gas_every` steps; `steps` counts the steps taken.
-    pub gas_every: u64,
-    pub gas_sweeps: u32,
-    pub gas_tolerance: f32,
+    /// Steps taken (the gas updates every `gas.every` of them).
     pub steps: u64,
 }
 
@@ -109,9 +106,6 @@ impl CpuState {
             slots_next: vec![Slot::default(); n * MAX_SLOTS],
             overflow: [AtomicU32::new(0), AtomicU32::new(0)],
             gas: None,
-            gas_every: 1,
-            gas_sweeps: 20,
-            gas_tolerance: 1e-3,
             steps: 0,
             particles,
         }
@@ -195,7 +189,7 @@ impl CpuState {
     }
 
     /// One step: the list build when the lists are stale, contacts, the gas (its update
-    /// every `gas_every` steps, its force on the particles every step), integrate.
+    /// every `gas.every` steps, its force on the particles every step), integrate.
     pub fn step(&mut self) {
         if self.lists_stale() {
             for pass in crate::passes::BUILD {
@@ -247,13 +241,13 @@ impl CpuState {
     /// The gas part of a step, between contacts and integrate.
     pub fn gas_step(&mut self) {
         if let Some(g) = self.gas.as_mut() {
-            if self.steps.is_multiple_of(self.gas_every) {
+            if self.steps.is_multiple_of(g.g.every as u64) {
                 gas::gas_update(
                     g,
                     &self.frame,
                     &self.particles,
-                    self.gas_sweeps,
-                    self.gas_tolerance,
+                    g.g.max_sweeps,
+                    g.g.tolerance,
                 );
             }
             gas::gas_force(

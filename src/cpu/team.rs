@@ -103,13 +103,9 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         Shared::new(&mut state.slots_next),
     ];
     let (cell_count, cursor) = (&state.cell_count, &state.cell_cursor);
-    // the gas: thread 0 updates it every `gas_every` steps; every thread then reads it
-    let (gas_every, gas_sweeps, gas_tolerance, steps0) = (
-        state.gas_every,
-        state.gas_sweeps,
-        state.gas_tolerance,
-        state.steps,
-    );
+    // the gas: thread 0 updates it every `gas.every` steps; every thread then reads it
+    let gas_every = state.gas.as_ref().map_or(1, |g| g.g.every as u64);
+    let steps0 = state.steps;
     // what particles read of the gas, shared out by range: held apart from the grid for the
     // batch, so that writing a range never aliases the grid another thread reads
     let mut reads = state
@@ -233,7 +229,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                     barrier.wait();
                     if t == 0 {
                         if let Some(g) = gas.write().unwrap().as_mut() {
-                            gas_grid(g, frame, gas_sweeps, gas_tolerance);
+                            gas_grid(g, frame, g.g.max_sweeps, g.g.tolerance);
                         }
                     }
                     barrier.wait();

@@ -378,9 +378,6 @@ pub fn clone_state(s: &CpuState) -> CpuState {
     c.slots = s.slots.clone();
     c.slots_next = s.slots_next.clone();
     c.gas = s.gas.as_ref().map(clone_gas);
-    c.gas_every = s.gas_every;
-    c.gas_sweeps = s.gas_sweeps;
-    c.gas_tolerance = s.gas_tolerance;
     c.steps = s.steps;
     c
 }
