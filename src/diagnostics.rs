@@ -153,6 +153,24 @@ pub fn chamber_counts(model: &Model, particles: &[Particle]) -> Vec<Vec<u32>> {
     out
 }
 
+type HashGrid = std::collections::HashMap<(i64, i64), Vec<usize>>;
+
+#[inline]
+fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
+    ((x / cell).floor() as i64, (z / cell).floor() as i64)
+}
+
+/// Particle indices by square cell of side `cell` (for the diagnostics' neighbour searches).
+fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
+    let mut map = HashGrid::new();
+    for (i, p) in particles.iter().enumerate() {
+        map.entry(cell_key(p.pos[0] as f64, p.pos[1] as f64, cell))
+            .or_default()
+            .push(i);
+    }
+    map
+}
+
 /// Largest overlap between two particles, m (an O(N) grid search).
 pub fn max_overlap(particles: &[Particle]) -> f64 {
     let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
@@ -160,17 +178,8 @@ pub fn max_overlap(particles: &[Particle]) -> f64 {
         return 0.0;
     }
     let cell = 2.0 * r_max;
-    let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> =
-        std::collections::HashMap::new();
-    let key = |p: &Particle| {
-        (
-            (p.pos[0] as f64 / cell).floor() as i64,
-            (p.pos[1] as f64 / cell).floor() as i64,
-        )
-    };
-    for (i, p) in particles.iter().enumerate() {
-        map.entry(key(p)).or_default().push(i);
-    }
+    let map = hash_grid(particles, cell);
+    let key = |p: &Particle| cell_key(p.pos[0] as f64, p.pos[1] as f64, cell);
     let mut worst: f64 = 0.0;
     for (i, p) in particles.iter().enumerate() {
         let (cx, cz) = key(p);
@@ -206,16 +215,7 @@ pub fn area_fraction(
     let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
     let h = 2.0 * r_max / res as f64;
     let cell = 2.0 * r_max;
-    let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> =
-        std::collections::HashMap::new();
-    for (i, p) in particles.iter().enumerate() {
-        map.entry((
-            (p.pos[0] as f64 / cell).floor() as i64,
-            (p.pos[1] as f64 / cell).floor() as i64,
-        ))
-        .or_default()
-        .push(i);
-    }
+    let map = hash_grid(particles, cell);
     let (nx, nz) = (((x1 - x0) / h) as usize, ((z1 - z0) / h) as usize);
     let mut covered = 0usize;
     for a in 0..nx {
