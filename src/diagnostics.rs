@@ -156,12 +156,12 @@ pub fn chamber_counts(model: &Model, particles: &[Particle]) -> Vec<Vec<u32>> {
 type HashGrid = std::collections::HashMap<(i64, i64), Vec<usize>>;
 
 #[inline]
-fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
+pub(crate) fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
     ((x / cell).floor() as i64, (z / cell).floor() as i64)
 }
 
 /// Particle indices by square cell of side `cell` (for the diagnostics' neighbour searches).
-fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
+pub(crate) fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
     let mut map = HashGrid::new();
     for (i, p) in particles.iter().enumerate() {
         map.entry(cell_key(p.pos[0] as f64, p.pos[1] as f64, cell))

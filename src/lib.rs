@@ -5,12 +5,14 @@
 
 pub mod backend;
 pub mod bench;
+pub mod checkpoint;
 pub mod cpu;
 pub mod diagnostics;
 pub mod export;
 pub mod fill;
 pub mod gas;
 pub mod gpu;
+pub mod health;
 pub mod layout;
 pub mod model;
 pub mod output;

@@ -47,6 +47,45 @@ enum OverlayArg {
     Pressure,
 }
 
+/// What `run` and `resume` share.
+#[derive(clap::Args)]
+struct Going {
+    /// Compute backend (for `resume`, auto takes the checkpoint's).
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Backend,
+    /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
+    #[arg(long)]
+    adapter: Option<String>,
+    /// Simulated seconds to run after settling (overrides time.duration; `resume` may lengthen a run).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Write a checkpoint (OUT/checkpoint.bin) every this many simulated seconds (for `resume`, default: the run's own); Ctrl-C always writes one.
+    #[arg(long, value_name = "SECONDS")]
+    checkpoint_every: Option<f64>,
+    /// Stop at this simulated time, writing a checkpoint, as Ctrl-C would (`vibrobed resume` goes on).
+    #[arg(long, value_name = "SECONDS")]
+    stop_at: Option<f64>,
+}
+
+impl Going {
+    fn options(self, out: PathBuf) -> Result<RunOptions> {
+        positive("--checkpoint-every", self.checkpoint_every)?;
+        positive("--stop-at", self.stop_at)?;
+        Ok(RunOptions {
+            out,
+            duration: self.duration,
+            progress: !self.quiet,
+            backend: self.backend.into(),
+            adapter: self.adapter,
+            checkpoint_every: self.checkpoint_every,
+            stop_at: self.stop_at,
+        })
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scenario and print its derived quantities.
@@ -65,21 +104,21 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "runs/latest")]
         out: PathBuf,
-        /// Compute backend.
-        #[arg(long, value_enum, default_value = "auto")]
-        backend: Backend,
-        /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
-        #[arg(long)]
-        adapter: Option<String>,
-        /// Simulated seconds to run after settling (overrides time.duration).
-        #[arg(long)]
-        duration: Option<f64>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
         /// Also render the frames, the animation and series.png when the run ends (as `vibrobed render`).
         #[arg(long)]
         frames: bool,
+        #[command(flatten)]
+        go: Going,
+    },
+    /// Go on with a run from its checkpoint: bit-identical to the uninterrupted run on the same backend and adapter.
+    #[command(
+        after_help = "Examples:\n  vibrobed run scenarios/mixture-a.toml --out runs/a --checkpoint-every 0.5\n  (Ctrl-C, a crash, or a killed job)\n  vibrobed resume runs/a\n  vibrobed resume runs/a --duration 20    # lengthen a finished run"
+    )]
+    Resume {
+        /// The run's output folder (it holds checkpoint.bin).
+        dir: PathBuf,
+        #[command(flatten)]
+        go: Going,
     },
     /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
     #[command(
@@ -160,6 +199,71 @@ fn main() -> ExitCode {
     }
 }
 
+/// A value that must be a positive number of seconds when given.
+fn positive(flag: &str, v: Option<f64>) -> Result<()> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            anyhow::bail!("{flag} = {x}: must be a positive number of simulated seconds")
+        }
+        _ => Ok(()),
+    }
+}
+
+/// SIGINT and SIGTERM ask the run to write a checkpoint and stop; a second one ends at once.
+fn install_signal_handler() {
+    use std::sync::atomic::Ordering;
+    let _ = ctrlc::set_handler(|| {
+        if vibrobed::run::INTERRUPT.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+}
+
+/// What a run or a resume prints at its end; exits with 130 after an interrupt.
+fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bool) -> Result<()> {
+    use vibrobed::run::Stop;
+    if let Some(why) = &summary.stopped {
+        let what = match why {
+            Stop::StopAt => "stopped",
+            Stop::Signal => "interrupted",
+        };
+        println!(
+            "{what} at t = {:.6} s (step {}); checkpoint in {}; go on with `vibrobed resume {}`",
+            summary.stopped_at,
+            summary.steps,
+            vibrobed::checkpoint::path(out).display(),
+            out.display()
+        );
+        if *why == Stop::Signal {
+            std::process::exit(130);
+        }
+        return Ok(());
+    }
+    println!(
+        "{} particles on {}, settled {:.3} s, {} steps in {:.2} s ({:.3e} particle-steps/s); outputs in {}",
+        summary.particles,
+        summary.device,
+        summary.settle_time,
+        summary.steps,
+        summary.wall_seconds,
+        summary.particle_steps_per_second,
+        out.display()
+    );
+    if frames {
+        let opts = vibrobed::export::RenderOptions {
+            scale: 0.0,
+            overlay: vibrobed::render::Overlay::None,
+            arrows: false,
+            trail: 20,
+            average: 10,
+            gpu: true,
+        };
+        let k = vibrobed::export::render(out, &opts)?;
+        println!("{k} frames in {}", out.join("frames").display());
+    }
+    Ok(())
+}
+
 fn real_main(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { file } => {
@@ -218,45 +322,20 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Run {
             file,
             out,
-            backend,
-            adapter,
-            duration,
-            quiet,
             frames,
+            go,
         } => {
-            let model = prepare(&file, duration)?;
-            let n = model.scenario.particles.count;
-            let opts = RunOptions {
-                out: out.clone(),
-                duration,
-                progress: !quiet,
-                backend: backend.into(),
-                adapter,
-            };
+            let opts = go.options(out.clone())?;
+            let model = prepare(&file, opts.duration)?;
+            install_signal_handler();
             let summary = run(model, &opts)?;
-            println!(
-                "{} particles on {}, settled {:.3} s, {} steps in {:.2} s ({:.3e} particle-steps/s); outputs in {}",
-                n,
-                summary.device,
-                summary.settle_time,
-                summary.steps,
-                summary.wall_seconds,
-                summary.particle_steps_per_second,
-                out.display()
-            );
-            if frames {
-                let opts = vibrobed::export::RenderOptions {
-                    scale: 0.0,
-                    overlay: vibrobed::render::Overlay::None,
-                    arrows: false,
-                    trail: 20,
-                    average: 10,
-                    gpu: true,
-                };
-                let k = vibrobed::export::render(&out, &opts)?;
-                println!("{k} frames in {}", out.join("frames").display());
-            }
-            Ok(())
+            finish(&summary, &out, frames)
+        }
+        Command::Resume { dir, go } => {
+            let opts = go.options(dir.clone())?;
+            install_signal_handler();
+            let summary = vibrobed::run::resume(&dir, &opts)?;
+            finish(&summary, &dir, false)
         }
         Command::Adapters => {
             let all = vibrobed::gpu::adapters();

@@ -7,14 +7,39 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// `series.csv`, appended row by row and flushed at each row.
+/// `series.csv`, appended a whole row at a time (one write per row, no buffering), so that a
+/// run killed at any moment leaves the file readable up to its last row.
 pub struct SeriesWriter {
-    out: BufWriter<File>,
+    out: File,
+    bytes: u64,
 }
 
 impl SeriesWriter {
+    /// Opens an existing series and cuts it to its first `bytes` bytes (a resumed run's
+    /// length at its checkpoint), to append from there.
+    pub fn append(path: &Path, bytes: u64) -> std::io::Result<SeriesWriter> {
+        let out = std::fs::OpenOptions::new().write(true).open(path)?;
+        let len = out.metadata()?.len();
+        if len < bytes {
+            return Err(std::io::Error::other(format!(
+                "{} is {len} bytes long, shorter than the {bytes} bytes it had at the checkpoint",
+                path.display()
+            )));
+        }
+        out.set_len(bytes)?;
+        let mut w = SeriesWriter { out, bytes };
+        use std::io::Seek;
+        w.out.seek(std::io::SeekFrom::End(0))?;
+        Ok(w)
+    }
+
+    /// Bytes written so far.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
     pub fn create(path: &Path, model: &Model) -> std::io::Result<SeriesWriter> {
-        let mut out = BufWriter::new(File::create(path)?);
+        let mut out = File::create(path)?;
         let mut header = String::from("t,base_z,kinetic_energy,bed_height");
         for s in &model.scenario.species {
             header.push_str(&format!(",z_mean_{}", s.name));
@@ -32,7 +57,10 @@ impl SeriesWriter {
         }
         header.push('\n');
         out.write_all(header.as_bytes())?;
-        Ok(SeriesWriter { out })
+        Ok(SeriesWriter {
+            out,
+            bytes: header.len() as u64,
+        })
     }
 
     pub fn write(&mut self, r: &SeriesRow) -> std::io::Result<()> {
@@ -59,7 +87,8 @@ impl SeriesWriter {
         }
         line.push('\n');
         self.out.write_all(line.as_bytes())?;
-        self.out.flush()
+        self.bytes += line.len() as u64;
+        Ok(())
     }
 }
 

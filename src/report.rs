@@ -83,6 +83,14 @@ fn chambers(dir: &Path, last: &[f64]) -> Option<String> {
     )
 }
 
+/// Whether `dir` holds a run that ran to its end (a run stopped at a checkpoint is left out).
+fn finished(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|j| j["status"].as_str().is_none_or(|s| s == "finished"))
+}
+
 /// Writes `out` (Markdown) and its pictures beside it in `<out stem>/`.
 pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     let pictures = out.with_extension("");
@@ -90,7 +98,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     let rel = pictures.file_name().unwrap().to_string_lossy().to_string();
     let mut names: Vec<String> = std::fs::read_dir(cases)?
         .filter_map(|e| e.ok())
-        .filter(|e| e.path().join("run.json").exists())
+        .filter(|e| finished(&e.path()))
         .map(|e| e.file_name().to_string_lossy().to_string())
         .filter(|n| !n.ends_with("-vacuum"))
         .collect();
@@ -101,7 +109,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     for name in &names {
         let air = cases.join(name);
         let vac = cases.join(format!("{name}-vacuum"));
-        let has_vac = vac.join("run.json").exists();
+        let has_vac = finished(&vac);
         let json = |d: &Path| -> Result<serde_json::Value> {
             Ok(serde_json::from_str(&std::fs::read_to_string(
                 d.join("run.json"),

@@ -78,6 +78,11 @@ pub trait Engine: Send {
     fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
         None
     }
+    /// Every buffer of the bed as a CPU state, for a checkpoint (the GPU reads its buffers
+    /// back; the walls and parameters stay with the model).
+    fn state(&mut self) -> CpuState;
+    /// Puts a checkpoint's buffers in place of the engine's.
+    fn restore(&mut self, s: &CpuState);
 }
 
 /// The CPU reference engine.
@@ -137,6 +142,15 @@ impl Engine for CpuEngine {
     }
     fn failure(&mut self) -> Option<SimError> {
         self.state.failure()
+    }
+    fn state(&mut self) -> CpuState {
+        self.state.duplicate()
+    }
+    fn restore(&mut self, s: &CpuState) {
+        let (params, walls) = (self.state.params, std::mem::take(&mut self.state.walls));
+        self.state = s.duplicate();
+        self.state.params = params;
+        self.state.walls = walls;
     }
     fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
         self.state

@@ -258,6 +258,8 @@ fn same_seed_gives_bit_identical_snapshots() {
                 progress: false,
                 backend: vibrobed::backend::Backend::Cpu,
                 adapter: None,
+                checkpoint_every: None,
+                stop_at: None,
             };
             vibrobed::run::run(model, &opts).unwrap();
         });

@@ -190,6 +190,8 @@ fn a_run_renders_frames_animation_plot_and_exports() {
         progress: false,
         backend: vibrobed::backend::Backend::Cpu,
         adapter: None,
+        checkpoint_every: None,
+        stop_at: None,
     };
     vibrobed::run::run(model, &opts).unwrap();
     let render = vibrobed::export::RenderOptions {
@@ -249,6 +251,8 @@ fn report_tables_a_case_with_its_vacuum_twin() {
             progress: false,
             backend: vibrobed::backend::Backend::Cpu,
             adapter: None,
+            checkpoint_every: None,
+            stop_at: None,
         };
         vibrobed::run::run(model, &opts).unwrap();
     }

@@ -47,6 +47,43 @@ pub struct GasState {
 }
 
 impl GasState {
+    /// A copy of every buffer (the atomics by value).
+    pub fn duplicate(&self) -> GasState {
+        use std::sync::atomic::Ordering::Relaxed;
+        let s = self;
+        use std::sync::atomic::AtomicI32;
+        let mut c = GasState::new(s.g);
+        c.vol = s
+            .vol
+            .iter()
+            .map(|a| AtomicI32::new(a.load(Relaxed)))
+            .collect();
+        c.mom = s
+            .mom
+            .iter()
+            .map(|a| AtomicI32::new(a.load(Relaxed)))
+            .collect();
+        c.eps = s.eps.clone();
+        c.eps_old = s.eps_old.clone();
+        c.vbar = s.vbar.clone();
+        c.ux = s.ux.clone();
+        c.uz = s.uz.clone();
+        c.fx = s.fx.clone();
+        c.fz = s.fz.clone();
+        c.kx = s.kx.clone();
+        c.kz = s.kz.clone();
+        c.p = s.p.clone();
+        c.rhs = s.rhs.clone();
+        c.coef = s.coef.clone();
+        c.cells = s.cells.clone();
+        c.at_particles = s.at_particles.clone();
+        c.residual = s.residual;
+        c.flux_residual = s.flux_residual;
+        c.sweeps = s.sweeps;
+        c.started = s.started;
+        c
+    }
+
     pub fn new(g: GasParams) -> GasState {
         let (c, fx, fz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
         GasState {

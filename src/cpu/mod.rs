@@ -111,6 +111,37 @@ impl CpuState {
         }
     }
 
+    /// A copy of every buffer (the atomics by value).
+    pub fn duplicate(&self) -> CpuState {
+        use std::sync::atomic::Ordering::Relaxed;
+        let s = self;
+        let mut c = CpuState::new(s.params, s.walls.clone(), s.particles.clone());
+        c.frame = s.frame;
+        c.forces = s.forces.clone();
+        c.cell_of = s.cell_of.clone();
+        for (a, b) in c.cell_count.iter().zip(&s.cell_count) {
+            a.store(b.load(Relaxed), Relaxed);
+        }
+        c.cell_start = s.cell_start.clone();
+        for (a, b) in c.cell_cursor.iter().zip(&s.cell_cursor) {
+            a.store(b.load(Relaxed), Relaxed);
+        }
+        c.sorted = s.sorted.clone();
+        c.neighbours = s.neighbours.clone();
+        c.neighbour_count = s.neighbour_count.clone();
+        c.built_at = s.built_at.clone();
+        c.max_moved.store(s.max_moved.load(Relaxed), Relaxed);
+        for k in 0..2 {
+            c.neighbour_overflow[k].store(s.neighbour_overflow[k].load(Relaxed), Relaxed);
+            c.overflow[k].store(s.overflow[k].load(Relaxed), Relaxed);
+        }
+        c.slots = s.slots.clone();
+        c.slots_next = s.slots_next.clone();
+        c.gas = s.gas.as_ref().map(|g| g.duplicate());
+        c.steps = s.steps;
+        c
+    }
+
     /// Runs one pass on these buffers.
     pub fn run(&mut self, pass: Pass) {
         match pass {

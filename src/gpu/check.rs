@@ -355,66 +355,12 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
 
 /// A copy of a CPU state (the atomics by value).
 pub fn clone_state(s: &CpuState) -> CpuState {
-    let mut c = CpuState::new(s.params, s.walls.clone(), s.particles.clone());
-    c.frame = s.frame;
-    c.forces = s.forces.clone();
-    c.cell_of = s.cell_of.clone();
-    for (a, b) in c.cell_count.iter().zip(&s.cell_count) {
-        a.store(b.load(Relaxed), Relaxed);
-    }
-    c.cell_start = s.cell_start.clone();
-    for (a, b) in c.cell_cursor.iter().zip(&s.cell_cursor) {
-        a.store(b.load(Relaxed), Relaxed);
-    }
-    c.sorted = s.sorted.clone();
-    c.neighbours = s.neighbours.clone();
-    c.neighbour_count = s.neighbour_count.clone();
-    c.built_at = s.built_at.clone();
-    c.max_moved.store(s.max_moved.load(Relaxed), Relaxed);
-    for k in 0..2 {
-        c.neighbour_overflow[k].store(s.neighbour_overflow[k].load(Relaxed), Relaxed);
-        c.overflow[k].store(s.overflow[k].load(Relaxed), Relaxed);
-    }
-    c.slots = s.slots.clone();
-    c.slots_next = s.slots_next.clone();
-    c.gas = s.gas.as_ref().map(clone_gas);
-    c.steps = s.steps;
-    c
+    s.duplicate()
 }
 
 /// A copy of a gas state (the atomics by value).
 pub fn clone_gas(s: &crate::cpu::gas::GasState) -> crate::cpu::gas::GasState {
-    use std::sync::atomic::AtomicI32;
-    let mut c = crate::cpu::gas::GasState::new(s.g);
-    c.vol = s
-        .vol
-        .iter()
-        .map(|a| AtomicI32::new(a.load(Relaxed)))
-        .collect();
-    c.mom = s
-        .mom
-        .iter()
-        .map(|a| AtomicI32::new(a.load(Relaxed)))
-        .collect();
-    c.eps = s.eps.clone();
-    c.eps_old = s.eps_old.clone();
-    c.vbar = s.vbar.clone();
-    c.ux = s.ux.clone();
-    c.uz = s.uz.clone();
-    c.fx = s.fx.clone();
-    c.fz = s.fz.clone();
-    c.kx = s.kx.clone();
-    c.kz = s.kz.clone();
-    c.p = s.p.clone();
-    c.rhs = s.rhs.clone();
-    c.coef = s.coef.clone();
-    c.cells = s.cells.clone();
-    c.at_particles = s.at_particles.clone();
-    c.residual = s.residual;
-    c.flux_residual = s.flux_residual;
-    c.sweeps = s.sweeps;
-    c.started = s.started;
-    c
+    s.duplicate()
 }
 
 /// One step's passes, each run on both from the CPU's state before it; stops at the first

@@ -676,6 +676,20 @@ impl Engine for GpuEngine {
         let control = self.read::<super::gas::GasControl>(&g.control, 1)[0];
         Some((cells, control.residual))
     }
+    fn state(&mut self) -> CpuState {
+        let mut s = CpuState::new(self.params, Vec::new(), Vec::new());
+        self.download(&mut s);
+        s.steps = self.control().total as u64;
+        if let Some(g) = &self.gas {
+            let mut gs = crate::cpu::gas::GasState::new(g.g);
+            self.download_gas(&mut gs);
+            s.gas = Some(gs);
+        }
+        s
+    }
+    fn restore(&mut self, s: &CpuState) {
+        self.upload(s);
+    }
     fn failure(&mut self) -> Option<SimError> {
         let c = self.control();
         if c.list_particle > 0 {

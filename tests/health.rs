@@ -1,0 +1,229 @@
+//! Runtime health checks, each provoked: a good run is stopped at a checkpoint, the checkpoint
+//! is spoiled in one way, and `vibrobed resume` must stop with a message naming the particle or
+//! cell, where and when, exit non-zero, and leave the (last good) checkpoint as it was.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use vibrobed::checkpoint::Checkpoint;
+
+const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
+
+fn vibrobed(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A run of the 200-particle Mixture C stopped at 5 ms, on `backend`.
+fn stopped_run(name: &str, backend: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vibrobed-health-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let (code, out, err) = vibrobed(&[
+        "run",
+        SMALL,
+        "--out",
+        d,
+        "--duration",
+        "0.02",
+        "--stop-at",
+        "0.005",
+        "--quiet",
+        "--backend",
+        backend,
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    dir
+}
+
+/// Spoils the checkpoint with `edit`, resumes, and returns the error message after checking
+/// the exit code and that the checkpoint was left alone.
+fn provoke(dir: &Path, backend: &str, edit: impl FnOnce(&mut Checkpoint)) -> String {
+    let path = dir.join("checkpoint.bin");
+    let (mut ck, model) = Checkpoint::read(&path).unwrap();
+    // a record (and so a health check) after every step
+    ck.run.scenario.output.series_interval = model.delta_t;
+    edit(&mut ck);
+    ck.write(&path).unwrap();
+    let before = std::fs::read(&path).unwrap();
+    let (code, out, err) = vibrobed(&[
+        "resume",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--backend",
+        backend,
+    ]);
+    assert_eq!(code, 1, "want exit 1\n{out}\n{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        std::fs::read(&path).unwrap() == before,
+        "the last good checkpoint was overwritten"
+    );
+    assert!(
+        err.contains("last good checkpoint, at t = 0.00") && err.contains("checkpoint.bin"),
+        "the message must say where the last good checkpoint is:\n{err}"
+    );
+    println!("{}", err.trim());
+    err
+}
+
+/// The particle highest above the base.
+fn top_particle(ck: &Checkpoint) -> usize {
+    let ps = &ck.state.particles;
+    (0..ps.len())
+        .max_by(|&a, &b| ps[a].pos[1].total_cmp(&ps[b].pos[1]))
+        .unwrap()
+}
+
+fn has(err: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(err.contains(p), "message lacks {p:?}:\n{err}");
+    }
+}
+
+fn nan_velocity(backend: &str) {
+    let dir = stopped_run(&format!("nan-{backend}"), backend);
+    let err = provoke(&dir, backend, |ck| ck.state.particles[57].vel[1] = f32::NAN);
+    has(
+        &err,
+        &[
+            "health check failed at t = 0.005",
+            "particle 57",
+            "non-finite",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_nan_velocity_stops_the_run_naming_the_particle() {
+    nan_velocity("cpu");
+}
+
+#[test]
+fn a_nan_on_the_gpu_stops_the_run_the_same_way() {
+    if vibrobed::gpu::test_context().is_some() {
+        nan_velocity("gpu");
+    }
+}
+
+#[test]
+fn a_particle_outside_the_container_stops_the_run() {
+    let dir = stopped_run("outside", "cpu");
+    let err = provoke(&dir, "cpu", |ck| {
+        ck.state.particles[12].pos[0] = -0.004;
+        ck.state.particles[12].pos_lo[0] = 0.0;
+    });
+    has(&err, &["particle 12 is outside the container", "x = -3.99"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_overlap_above_a_tenth_of_a_diameter_stops_the_run() {
+    let dir = stopped_run("overlap", "cpu");
+    let mut pair = String::new();
+    let err = provoke(&dir, "cpu", |ck| {
+        // particle 3 put 0.7 d above the bed's top particle (an overlap of 0.3 d)
+        let top = top_particle(ck);
+        let p = ck.state.particles[top];
+        let q = &mut ck.state.particles[3];
+        q.pos = [p.pos[0], p.pos[1] + 1.4 * p.radius];
+        q.pos_lo = p.pos_lo;
+        q.radius = p.radius;
+        q.vel = p.vel;
+        pair = format!("particles {} and {} overlap by", top.min(3), top.max(3));
+    });
+    has(&err, &[&pair, "% of a diameter"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_contact_slot_overflow_stops_the_run_and_keeps_the_checkpoint() {
+    let dir = stopped_run("slots", "cpu");
+    let err = provoke(&dir, "cpu", |ck| {
+        // 14 particles piled on one spot above the bed: 13 contacts each, one more than the
+        // 12 slots
+        let top = ck.state.particles[top_particle(ck)];
+        let spot = [top.pos[0], top.pos[1] + 6.0 * top.radius];
+        for k in 0..14 {
+            let q = &mut ck.state.particles[100 + k];
+            q.pos = [spot[0] + k as f32 * 1e-6, spot[1]];
+            q.pos_lo = [0.0; 2];
+            q.radius = top.radius;
+        }
+        // the lists are rebuilt on the first step
+        ck.state.max_moved.store(
+            f32::INFINITY.to_bits(),
+            std::sync::atomic::Ordering::Relaxed,
+        );
+    });
+    has(
+        &err,
+        &[
+            "contact history overflow at t = 0.00",
+            "13 simultaneous contacts",
+        ],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_diverging_gas_solve_stops_the_run_naming_the_cell() {
+    let dir = stopped_run("gas", "cpu");
+    let err = provoke(&dir, "cpu", |ck| {
+        let g = ck.state.gas.as_mut().expect("the scenario has air");
+        // a void fraction with no value in one cell: its ∂ε/∂t, then its pressure, then
+        // the whole solve go non-finite at the next gas update
+        let k = g.eps_old.len() / 2;
+        g.eps_old[k] = f32::NAN;
+    });
+    has(&err, &["the gas solve diverged: cell (", "Pa", "residual"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_checks_pass_a_sound_bed_and_flag_each_fault_directly() {
+    use vibrobed::health::{check, Fault};
+    let dir = stopped_run("direct", "cpu");
+    let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+    let base_z = model.base(ck.run.t).0;
+    let ps = ck.state.particles.clone();
+    assert_eq!(
+        check(&model, base_z, &ps, None),
+        None,
+        "a sound bed is flagged"
+    );
+    let mut bad = ps.clone();
+    bad[9].omega = f32::INFINITY;
+    assert!(
+        matches!(
+            check(&model, base_z, &bad, None),
+            Some(Fault::NonFinite { particle: 9, .. })
+        ),
+        "{:?}",
+        check(&model, base_z, &bad, None)
+    );
+    let mut bad = ps.clone();
+    bad[9].pos[1] = (base_z + model.scenario.container.height + 0.001) as f32;
+    assert!(matches!(
+        check(&model, base_z, &bad, None),
+        Some(Fault::Outside { particle: 9, .. })
+    ));
+    let mut bad = ps.clone();
+    // into the left wall by 0.3 d
+    bad[9].pos[0] = 0.2 * 2.0 * bad[9].radius;
+    bad[9].pos_lo[0] = 0.0;
+    let f = check(&model, base_z, &bad, None);
+    assert!(
+        matches!(f, Some(Fault::WallOverlap { particle: 9, overlap, .. }) if (overlap - 0.3).abs() < 1e-3),
+        "{f:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
