@@ -383,6 +383,14 @@ impl std::error::Error for ScenarioError {}
 /// Largest allowed factor c in Δt = c·√(m_min/K_max). Above it a contact is resolved in fewer
 /// than ~10 steps and dense packs (several contacts per particle) go unstable.
 pub const C_MAX: f64 = 0.3;
+/// Smallest allowed c: a step below it is ~300× shorter than accuracy needs.
+pub const C_MIN: f64 = 1e-3;
+/// Most steps one run may take.
+pub const MAX_STEPS: f64 = 1e12;
+/// Most cells of one largest diameter the container may span (the neighbour grid).
+pub const MAX_GRID_CELLS: f64 = 1e8;
+/// Most gas cells.
+pub const MAX_GAS_CELLS: f64 = 4e6;
 /// Area fraction at which the container is taken as full ("loose packing").
 pub const LOOSE_PACKING: f64 = 0.55;
 
@@ -702,6 +710,61 @@ impl Scenario {
                         ),
                     );
                 }
+            }
+            // grids the memory can hold: the neighbour grid of one diameter, the gas grid
+            let d_max = self.species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+            let cells = (c.width / d_max) * (c.height / d_max);
+            if cells > MAX_GRID_CELLS {
+                v.fail(
+                    "container.width",
+                    c.width,
+                    &format!(
+                        "the container is {:.3e} × {:.3e} diameters ({cells:.3e} cells of one diameter); at most {MAX_GRID_CELLS:.0e}",
+                        c.width / d_max,
+                        c.height / d_max
+                    ),
+                );
+            }
+            if self.gas.enabled {
+                let h = self.gas.cell_size.unwrap_or(4.0 * d_max);
+                let gas_cells = (c.width / h).round().max(1.0) * (c.height / h).round().max(1.0);
+                if gas_cells > MAX_GAS_CELLS {
+                    v.fail(
+                        "gas.cell_size",
+                        h,
+                        &format!("{gas_cells:.3e} gas cells; at most {MAX_GAS_CELLS:.0e}"),
+                    );
+                }
+            }
+            // a step far below the contact time only burns time (and a tiny one underflows)
+            let scale = self.time_scale();
+            let dt = t
+                .delta_t
+                .unwrap_or(t.c.unwrap_or(crate::model::C_DEFAULT) * scale);
+            let field = if t.delta_t.is_some() {
+                "time.delta_t"
+            } else {
+                "time.c"
+            };
+            let value = t.delta_t.or(t.c).unwrap_or(crate::model::C_DEFAULT);
+            if !(dt > 0.0 && dt >= C_MIN * scale) {
+                v.fail(
+                    field,
+                    value,
+                    &format!(
+                        "a step of {dt:.4e} s is below {C_MIN} √(m_min/K_max) = {:.4e} s, far shorter than accuracy needs",
+                        C_MIN * scale
+                    ),
+                );
+            } else if dt > 0.0 && t.duration / dt > MAX_STEPS {
+                v.fail(
+                    "time.duration",
+                    t.duration,
+                    &format!(
+                        "{:.3e} steps of {dt:.4e} s; at most {MAX_STEPS:.0e} steps in one run",
+                        t.duration / dt
+                    ),
+                );
             }
         }
         if v.errors.is_empty() {
