@@ -173,3 +173,75 @@ pub fn format_result(r: &BenchResult) -> String {
         r.particle_steps_per_second
     )
 }
+
+/// One sample of a soak run.
+#[derive(Debug, Clone)]
+pub struct SoakSample {
+    pub step: u64,
+    /// Simulated time since the end of settling, s.
+    pub t: f64,
+    pub kinetic_energy: f64,
+    /// Particles whose centre is inside the container.
+    pub particles: usize,
+    /// Resident memory of the process, kB (Linux; 0 elsewhere).
+    pub rss_kb: u64,
+    pub wall_seconds: f64,
+}
+
+/// Resident memory of this process, kB (0 where /proc is absent).
+pub fn rss_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+/// The soak: `steps` steps of the shipped Mixture A (air on) on the CPU backend after its
+/// settling, sampled `samples` times; the health checks run at every sample and a fault ends
+/// the soak with an error.
+pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
+    let s = Scenario::from_toml(MIXTURE_A).expect("the bundled scenario parses");
+    let model = Model::new(&s);
+    let particles = crate::fill::fill(&model).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::cpu(model, particles);
+    sim.settle().map_err(|e| e.to_string())?;
+    let chunk = (steps / samples.max(1)).max(1);
+    let start = Instant::now();
+    let mut out = Vec::new();
+    while sim.step < steps {
+        let k = chunk.min(steps - sim.step);
+        sim.advance(k).map_err(|e| e.to_string())?;
+        let p = sim.engine.particles();
+        let base = sim.frame_at(sim.step);
+        let gas = sim.engine.gas();
+        if let Some(f) = crate::health::check(
+            &sim.model,
+            base.base_z as f64 + base.base_z_lo as f64,
+            &p,
+            gas.as_ref().map(|(c, r)| (c.as_slice(), *r)),
+        ) {
+            return Err(format!("step {}: {f}", sim.step));
+        }
+        out.push(SoakSample {
+            step: sim.step,
+            t: sim.time(),
+            kinetic_energy: crate::diagnostics::kinetic_energy(&sim.model, &p),
+            particles: p
+                .iter()
+                .filter(|q| {
+                    let [x, z] = q.centre();
+                    let z = z - base.base_z as f64;
+                    let c = &sim.model.scenario.container;
+                    (0.0..=c.width).contains(&x) && (0.0..=c.height).contains(&z)
+                })
+                .count(),
+            rss_kb: rss_kb(),
+            wall_seconds: start.elapsed().as_secs_f64(),
+        });
+    }
+    Ok(out)
+}

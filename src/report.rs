@@ -1,5 +1,5 @@
 //! `vibrobed report CASES_DIR`: `docs/results.md` from real runs of the paper's cases — for
-//! each case, frames at the start, the middle and the end, the time-averaged picture of the
+//! each case, frames at the seed's instants, the time-averaged picture of the
 //! second half, the series plot, and a table of the seed's finding against what the run shows
 //! with air and in vacuum.
 
@@ -25,6 +25,26 @@ pub fn seed_finding(case: &str) -> &'static str {
         c if c.starts_with("mixture-c-600") => "bronze on top and at the bottom",
         c if c.starts_with("partition") => "the species separate between the chambers within 4 s",
         _ => "—",
+    }
+}
+
+/// The instants, s after the shaking starts, of the seed's frames of each case (its figures
+/// 6–11); where the seed gives no instants, or has no figure, None (the report then shows the
+/// start, the middle and the end of the run).
+pub fn seed_times(case: &str) -> Option<&'static [f64]> {
+    match case {
+        // Fig. 6a: 600 particles "in nearly 5 sec"
+        c if c.starts_with("table2-600") => Some(&[0.0, 5.0]),
+        // Fig. 6c–f: 1000 particles after 10, 13, 17 and 19 s
+        c if c.starts_with("table2-1000") => Some(&[0.0, 10.0, 13.0, 17.0, 19.0]),
+        // Fig. 9: "nearly 5.0 sec"
+        c if c.starts_with("mixture-b") => Some(&[0.0, 5.0]),
+        // Fig. 10: "nearly 4 sec"
+        c if c.starts_with("mixture-c") => Some(&[0.0, 4.0]),
+        // Fig. 11a–d: the charge, then 0.6, 1.0 and 4.0 s
+        c if c.starts_with("partition") => Some(&[0.0, 0.6, 1.0, 4.0]),
+        // Figs. 7 and 8: a–l over about 10 s, instants not given
+        _ => None,
     }
 }
 
@@ -141,10 +161,25 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         );
         let files = snapshot_files(&air)?;
         let mut imgs = Vec::new();
-        for (k, idx) in [0, files.len() / 2, files.len().saturating_sub(1)]
-            .into_iter()
-            .enumerate()
-        {
+        // the snapshot nearest each of the seed's instants within the run, else start/middle/end
+        let wanted: Vec<usize> = match seed_times(name) {
+            Some(times) => times
+                .iter()
+                .filter(|&&t| t <= sim + 1e-6)
+                .map(|&t| {
+                    let every = model.scenario.output.snapshot_interval;
+                    ((t / every).round() as usize).min(files.len().saturating_sub(1))
+                })
+                .collect(),
+            None => vec![0, files.len() / 2, files.len().saturating_sub(1)],
+        };
+        let beyond: Vec<f64> = seed_times(name)
+            .unwrap_or(&[])
+            .iter()
+            .copied()
+            .filter(|&t| t > sim + 1e-6)
+            .collect();
+        for (k, idx) in wanted.into_iter().enumerate() {
             if let Some((p, _)) = files.get(idx) {
                 let snap = Snapshot::read(p).map_err(anyhow::Error::msg)?;
                 let file = format!("{name}-{k}.png");
@@ -192,9 +227,26 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         for (t, f) in &imgs {
             let _ = write!(sections, "![{name} at t = {t:.2} s]({rel}/{f}) ");
         }
+        let which = if seed_times(name).is_some() {
+            "the seed's instants"
+        } else {
+            "the start, middle and end (the seed gives no instants)"
+        };
+        let missing = if beyond.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; the seed's frames at {} s lie beyond this run",
+                beyond
+                    .iter()
+                    .map(|t| format!("{t}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
         let _ = writeln!(
             sections,
-            "\n\n*Frames at t = {}; glass blue, bronze red, the tracer green.*\n",
+            "\n\n*Frames at {which}: t = {}{missing}; glass blue, bronze red, the tracer green.*\n",
             imgs.iter()
                 .map(|(t, _)| format!("{t:.2} s"))
                 .collect::<Vec<_>>()

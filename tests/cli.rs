@@ -299,6 +299,16 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
 fn steps_too_small_or_too_many_and_grids_too_large_are_rejected() {
     // found by the scenario fuzzer: a tiny c made Δt underflow to zero
     rejects("tiny_c", "c = 0.1", "c = 2.2e-308", &["time.c", "below"]);
-    rejects("long_run", "duration = 1.0", "duration = 1e9", &["time.duration", "at most"]);
-    rejects("huge_box", "width = 0.025", "width = 1e5", &["container.width", "diameters"]);
+    rejects(
+        "long_run",
+        "duration = 1.0",
+        "duration = 1e9",
+        &["time.duration", "at most"],
+    );
+    rejects(
+        "huge_box",
+        "width = 0.025",
+        "width = 1e5",
+        &["container.width", "diameters"],
+    );
 }
