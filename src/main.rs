@@ -120,6 +120,41 @@ enum Command {
         #[command(flatten)]
         go: Going,
     },
+    /// Run a phase diagram: every (f, Γ) point, R replicas each; write sweep.csv and phase-diagram.png.
+    #[command(
+        after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
+    )]
+    Sweep {
+        /// Scenario file (TOML); not needed with --collect.
+        file: Option<PathBuf>,
+        /// Frequencies START:STOP:STEP, Hz (inclusive).
+        #[arg(long)]
+        frequency: Option<String>,
+        /// Γ values START:STOP:STEP (inclusive).
+        #[arg(long)]
+        gamma: Option<String>,
+        /// Replicas per point (seeds seed, seed + 1, …).
+        #[arg(long, default_value_t = 1)]
+        replicas: u32,
+        /// Simulated seconds per member after settling (overrides time.duration).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Output folder.
+        #[arg(long, default_value = "runs/sweep")]
+        out: PathBuf,
+        /// Members running at once (default: the logical CPUs).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
+        #[arg(long, value_name = "DIR")]
+        emit_jobs: Option<PathBuf>,
+        /// Merge the runs of an emitted sweep in DIR into DIR/sweep.csv and DIR/phase-diagram.png.
+        #[arg(long, value_name = "DIR")]
+        collect: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
     #[command(
         after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows"
@@ -264,6 +299,101 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
     Ok(())
 }
 
+struct SweepArgs {
+    file: Option<PathBuf>,
+    frequency: Option<String>,
+    gamma: Option<String>,
+    replicas: u32,
+    duration: Option<f64>,
+    out: PathBuf,
+    threads: Option<usize>,
+    emit_jobs: Option<PathBuf>,
+    collect: Option<PathBuf>,
+    quiet: bool,
+}
+
+fn sweep(a: SweepArgs) -> Result<()> {
+    use vibrobed::sweep;
+    if let Some(dir) = a.collect {
+        let results = sweep::collect(&dir)?;
+        println!(
+            "{} members merged into {} and {}",
+            results.len(),
+            dir.join("sweep.csv").display(),
+            dir.join("phase-diagram.png").display()
+        );
+        return Ok(());
+    }
+    let file = a
+        .file
+        .ok_or_else(|| anyhow::anyhow!("give a scenario file (or --collect DIR)"))?;
+    let freqs = sweep::parse_range(
+        "--frequency",
+        a.frequency
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("give --frequency START:STOP:STEP"))?,
+    )?;
+    let gammas = sweep::parse_range(
+        "--gamma",
+        a.gamma
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("give --gamma START:STOP:STEP"))?,
+    )?;
+    if a.replicas == 0 {
+        anyhow::bail!("--replicas = 0: must be at least 1");
+    }
+    let model = prepare(&file, a.duration)?;
+    let base = model.scenario;
+    let members = sweep::members(&base, &freqs, &gammas, a.replicas);
+    // every member's scenario must be valid (a high f with a large Γ may not be)
+    for m in &members {
+        m.scenario(&base).validate().map_err(|e| {
+            anyhow::anyhow!("sweep point f = {} Hz, Γ = {}: {e}", m.frequency, m.gamma)
+        })?;
+    }
+    if let Some(dir) = a.emit_jobs {
+        sweep::emit_jobs(&dir, &base, &members)?;
+        println!(
+            "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
+            members.len(),
+            dir.join("points").display(),
+            dir.join("jobs.txt").display(),
+            dir.join("sweep.slurm").display(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    let threads = a.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(members.len() as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} members | ETA {eta}")
+            .expect("a valid template"),
+    );
+    let start = std::time::Instant::now();
+    let results = sweep::run_ensemble(&base, &members, threads, || bar.inc(1));
+    bar.finish_and_clear();
+    let results: Vec<_> = results.into_iter().collect::<Result<_>>()?;
+    sweep::finish(&a.out, &base, &results)?;
+    println!(
+        "{} members ({} points × {} replicas) on {threads} CPU threads in {:.1} s; {} and {}",
+        results.len(),
+        freqs.len() * gammas.len(),
+        a.replicas,
+        start.elapsed().as_secs_f64(),
+        a.out.join("sweep.csv").display(),
+        a.out.join("phase-diagram.png").display()
+    );
+    Ok(())
+}
+
 fn real_main(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { file } => {
@@ -337,6 +467,29 @@ fn real_main(cli: Cli) -> Result<()> {
             let summary = vibrobed::run::resume(&dir, &opts)?;
             finish(&summary, &dir, false)
         }
+        Command::Sweep {
+            file,
+            frequency,
+            gamma,
+            replicas,
+            duration,
+            out,
+            threads,
+            emit_jobs,
+            collect,
+            quiet,
+        } => sweep(SweepArgs {
+            file,
+            frequency,
+            gamma,
+            replicas,
+            duration,
+            out,
+            threads,
+            emit_jobs,
+            collect,
+            quiet,
+        }),
         Command::Adapters => {
             let all = vibrobed::gpu::adapters();
             if all.is_empty() {
