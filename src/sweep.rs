@@ -233,15 +233,21 @@ fn summarise(
 /// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
 /// both at the last step.
 pub fn run_member(base: &Scenario, member: &Member) -> Result<MemberResult> {
+    run_member_on(base, member, 1)
+}
+
+/// [`run_member`] with `threads` CPU threads for the one member (the one-after-another
+/// baseline of the ensemble benchmark).
+pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result<MemberResult> {
     let s = member.scenario(base);
     s.validate()
         .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
     let model = Model::new(&s);
     let particles = crate::fill::fill(&model)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(threads.max(1))
         .build()
-        .context("a one-thread pool")?;
+        .context("a thread pool")?;
     pool.install(|| -> Result<MemberResult> {
         let mut sim = Simulation::cpu(model, particles);
         sim.settle()
