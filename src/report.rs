@@ -22,6 +22,7 @@ pub fn seed_finding(case: &str) -> &'static str {
         }
         c if c.starts_with("mixture-b") => "like Mixture A: local bronze concentration",
         "mixture-c-200-45hz-g2.25" => "bronze clearly on top",
+        "mixture-c-600-45hz-g2.25" => "no appreciable segregation",
         c if c.starts_with("mixture-c-600") => "bronze on top and at the bottom",
         c if c.starts_with("partition") => "the species separate between the chambers within 4 s",
         _ => "—",
@@ -46,6 +47,108 @@ pub fn seed_times(case: &str) -> Option<&'static [f64]> {
         // Figs. 7 and 8: a–l over about 10 s, instants not given
         _ => None,
     }
+}
+
+/// What the seed's finding means in terms the runs measure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Expect {
+    /// No layering (local concentrates at most): Δ̄ within ±0.05.
+    Mixed,
+    /// The heavy species on top: Δ̄ > 0.05.
+    HeavyOnTop,
+    /// Density segregation, either way: |Δ̄| > 0.05.
+    Segregated,
+    /// Heavy in the top and the bottom thirds (enrichment above 1 in both).
+    TopAndBottom,
+    /// The species in different chambers.
+    Chambers,
+}
+
+fn expectation(case: &str) -> Expect {
+    match case {
+        c if c.starts_with("table2") => Expect::Segregated,
+        "mixture-c-200-45hz-g2.25" => Expect::HeavyOnTop,
+        "mixture-c-600-9hz-g2.0" => Expect::TopAndBottom,
+        c if c.starts_with("partition") => Expect::Chambers,
+        _ => Expect::Mixed,
+    }
+}
+
+/// The duration of the seed's run of each case, s.
+fn seed_duration(case: &str) -> f64 {
+    seed_times(case)
+        .and_then(|t| t.last().copied())
+        .unwrap_or(10.0)
+}
+
+/// The heavy species' enrichment in the bed's thirds, averaged over (at most 40 of) the
+/// snapshots of the second half.
+fn thirds(dir: &Path, model: &crate::model::Model) -> Result<[f64; 3]> {
+    let files = snapshot_files(dir)?;
+    let second = &files[files.len() / 2..];
+    let stride = second.len().div_ceil(40).max(1);
+    let mut e = [0.0; 3];
+    let mut n = 0.0;
+    for (p, _) in second.iter().step_by(stride) {
+        let snap = Snapshot::read(p).map_err(anyhow::Error::msg)?;
+        let x = crate::sweep::enrichment(model, &snap.particles, snap.base_z);
+        for k in 0..3 {
+            e[k] += x[k];
+        }
+        n += 1.0;
+    }
+    Ok(if n > 0.0 { e.map(|v| v / n) } else { [1.0; 3] })
+}
+
+/// Whether a run shows what the seed found, and where it differs, why (what the runs say).
+fn compare(
+    case: &str,
+    air: (f64, [f64; 3]),
+    vacuum: Option<f64>,
+    chambers: Option<f64>,
+    sim: f64,
+) -> (&'static str, String) {
+    let (ma, e) = air;
+    let tol = crate::sweep::ENRICHMENT_TOLERANCE;
+    let agrees = match expectation(case) {
+        Expect::Mixed => ma.abs() <= 0.05,
+        Expect::HeavyOnTop => ma > 0.05,
+        Expect::Segregated => ma.abs() > 0.05,
+        Expect::TopAndBottom => e[0] > 1.0 + tol / 2.0 && e[2] > 1.0 + tol / 2.0,
+        // one species' share in the far chambers exceeds the other's by over 0.2
+        Expect::Chambers => chambers.is_some_and(|s| s > 0.2),
+    };
+    let mut why = Vec::new();
+    if let Some(mv) = vacuum {
+        let d = ma - mv;
+        if d.abs() > 0.03 {
+            why.push(format!(
+                "the air moves the heavy species {} (Δ̄ {d:+.3} against vacuum)",
+                if d > 0.0 { "up" } else { "down" }
+            ));
+        } else {
+            why.push(format!("the air changes Δ̄ by only {d:+.3}"));
+        }
+    }
+    if let Some(sep) = chambers {
+        why.push(format!(
+            "the species' shares outside chamber 1 differ by {sep:.2}"
+        ));
+    }
+    why.push(format!(
+        "heavy-species enrichment bottom/middle/top {:.2}/{:.2}/{:.2}",
+        e[0], e[1], e[2]
+    ));
+    let seed_t = seed_duration(case);
+    if sim + 1e-6 < seed_t {
+        why.push(format!(
+            "this run is {sim:.1} s, the seed's about {seed_t} s"
+        ));
+    }
+    if !agrees {
+        why.push("not reproduced (see the note under the table)".into());
+    }
+    (if agrees { "yes" } else { "no" }, why.join("; "))
 }
 
 /// Mean of the segregation index over the second half of a run, and its last value.
@@ -80,6 +183,36 @@ fn state(delta: f64) -> &'static str {
     } else {
         "mixed"
     }
+}
+
+/// How far the species have separated between the chambers at the end: the difference of
+/// the shares of the first two species found outside chamber 1 (0: none, 1: complete).
+fn chamber_separation(dir: &Path, last: &[f64]) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("series.csv")).ok()?;
+    let header: Vec<&str> = text.lines().next()?.split(',').collect();
+    let mut per: Vec<(String, f64, f64)> = Vec::new(); // species, total, outside chamber 1
+    for (k, h) in header.iter().enumerate() {
+        let Some(rest) = h.strip_prefix("n_") else {
+            continue;
+        };
+        let (sp, ch) = rest.rsplit_once("_chamber")?;
+        let n = *last.get(k)?;
+        let at = match per.iter().position(|p| p.0 == sp) {
+            Some(i) => i,
+            None => {
+                per.push((sp.to_string(), 0.0, 0.0));
+                per.len() - 1
+            }
+        };
+        per[at].1 += n;
+        if ch != "1" {
+            per[at].2 += n;
+        }
+    }
+    if per.len() < 2 || per[0].1 <= 0.0 || per[1].1 <= 0.0 {
+        return None;
+    }
+    Some((per[0].2 / per[0].1 - per[1].2 / per[1].1).abs())
 }
 
 /// The last row's chamber counts ("chamber 1: 333 glass, 494 bronze; …"), if any.
@@ -124,8 +257,9 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         .collect();
     names.sort();
     let mut md = String::from("# The paper's cases\n\nMade by `vibrobed report` from real runs (`vibrobed run scenarios/<case>.toml --backend cpu`,\nand its `-vacuum` twin) on the CPU backend of a 2-core machine. Δ is the segregation index\n(z̄_heavy − z̄_light)/H_bed: positive means the heavy species sits higher; \"mixed\" is |Δ| ≤ 0.05.\nΔ̄ is its mean over the second half of the run.\n\n");
-    md.push_str("| case | seed's finding | with air: Δ̄ (final) | in vacuum: Δ̄ (final) | simulated | wall (air, vacuum) |\n|---|---|---|---|---|---|\n");
+    md.push_str("| case | seed's finding | with air: Δ̄ (final) | in vacuum: Δ̄ (final) | agrees? | where they differ and why | simulated | wall (air, vacuum) |\n|---|---|---|---|---|---|---|---|\n");
     let mut sections = String::new();
+    let (mut up, mut pairs) = (0, 0);
     for name in &names {
         let air = cases.join(name);
         let vac = cases.join(format!("{name}-vacuum"));
@@ -151,10 +285,22 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             ),
             None => ("not run".into(), "—".into(), None),
         };
-        let _ = writeln!(md, "| [{name}](#{name}) | {} | {ma:+.3} ({fa:+.3}), {} | {vac_cell} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
-
-        // pictures: start, middle, end; the average of the second half; the series
+        if let Some((_, (mv, _, _))) = &vacuum {
+            pairs += 1;
+            up += (ma > *mv) as usize;
+        }
         let model = run_model(&air)?;
+        let e = thirds(&air, &model)?;
+        let (agrees, why) = compare(
+            name,
+            (ma, e),
+            vacuum.as_ref().map(|(_, (mv, _, _))| *mv),
+            chamber_separation(&air, &la),
+            sim,
+        );
+        let _ = writeln!(md, "| [{name}](#{name}) | {} | {ma:+.3} ({fa:+.3}), {} | {vac_cell} | {agrees} | {why} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
+
+        // pictures at the seed's instants; the average of the second half; the series
         let sc = scene(
             &model,
             8000.0 * 0.025 / model.scenario.container.width.max(1e-9),
@@ -216,7 +362,8 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         };
         let _ = writeln!(
             sections,
-            "{verdict} Simulated {sim:.2} s after settling, {wall_a:.0} s of wall time with air.\n"
+            "{verdict} Simulated {sim:.2} s after settling, {wall_a:.0} s of wall time with air ({}).\n",
+            ja["device"].as_str().unwrap_or("device not recorded")
         );
         if let Some(c) = chambers(&air, &la) {
             let _ = writeln!(
@@ -257,6 +404,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         }
         let _ = writeln!(sections, "![series]({rel}/{series_file})\n");
     }
+    md.push_str(&format!("\n*Agrees?* compares the run with air to the seed's finding: \"nothing happens\" and \"local concentrates\" mean |Δ̄| ≤ 0.05; \"bronze on top\" Δ̄ > 0.05; \"segregation\" |Δ̄| > 0.05 either way; \"top and bottom\" the heavy species enriched (above 1.1) in both the top and the bottom third; \"separate between the chambers\" the two species' shares outside chamber 1 differing by more than 0.2. Where a case is not reproduced, what we can say of the cause: the seed's container dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only sketched (4-diameter cells assumed here); the layered states with air (bronze on top, top and bottom) need an air drag strong enough to carry the heavy species against the bed's flow, which depends on the bed's depth, its permeability and the cell; the runs show the air moving the heavy species up in {up} of {pairs} cases (Δ̄ with air above Δ̄ in vacuum), but not, in the cases not reproduced, far enough. Whether a longer run, a 3D slab or another gas cell changes the outcome we have not measured.\n"));
     md.push_str("\nHow far these runs reproduce the seed: the table says it case by case, and where our\nfinding differs from the seed's it is reported as such. Each run's simulated duration is in the\ntable; the seed's pictures come after about 4 s (Mixture C), 5 s (Table 2 with 600 particles,\nMixture B), 10 s (Mixture A) and up to 19 s (Table 2 with 1000), the partition cell's at 0.6, 1\nand 4 s, so in shorter runs the slow processes (convection rolls, heaping, the separation\nbetween the chambers) may not have developed yet.\n");
     md.push_str(&sections);
     std::fs::write(out, md)?;
