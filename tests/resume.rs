@@ -171,9 +171,11 @@ fn series_rows(dir: &Path) -> usize {
         .unwrap_or(0)
 }
 
-#[test]
-fn ctrl_c_writes_a_checkpoint_and_the_resumed_run_matches() {
-    let (full, part) = (scratch("int-full"), scratch("int-part"));
+fn interrupted_by(signal: &str) {
+    let (full, part) = (
+        scratch(&format!("{signal}-full")),
+        scratch(&format!("{signal}-part")),
+    );
     let common = ["--duration", "0.4", "--quiet", "--backend", "cpu"];
     ok(&[
         &["run", SMALL, "--out", full.to_str().unwrap()],
@@ -182,7 +184,7 @@ fn ctrl_c_writes_a_checkpoint_and_the_resumed_run_matches() {
     .concat());
     let child = start_and_wait(&part, &[], |d| series_rows(d) > 30);
     let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([&format!("-{signal}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(sent.success());
@@ -191,7 +193,7 @@ fn ctrl_c_writes_a_checkpoint_and_the_resumed_run_matches() {
     assert_eq!(
         out.status.code(),
         Some(130),
-        "exit after SIGINT\n{stdout}\n{}",
+        "exit after SIG{signal}\n{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(stdout.contains("interrupted at t = "), "{stdout}");
@@ -201,9 +203,19 @@ fn ctrl_c_writes_a_checkpoint_and_the_resumed_run_matches() {
     let rows = series_rows(&part);
     ok(&["resume", part.to_str().unwrap(), "--quiet"]);
     let n = same_outputs(&full, &part);
-    println!("SIGINT after {rows} series rows ({stdout}); {n} files equal after the resume");
+    println!("SIG{signal} after {rows} series rows ({stdout}); {n} files equal after the resume");
     let _ = std::fs::remove_dir_all(&full);
     let _ = std::fs::remove_dir_all(&part);
+}
+
+#[test]
+fn ctrl_c_writes_a_checkpoint_and_the_resumed_run_matches() {
+    interrupted_by("INT");
+}
+
+#[test]
+fn sigterm_writes_a_checkpoint_and_the_resumed_run_matches() {
+    interrupted_by("TERM");
 }
 
 #[test]
