@@ -267,14 +267,19 @@ fn report_tables_a_case_with_its_vacuum_twin() {
         md.contains("0.02 s"),
         "simulated duration in the table:\n{md}"
     );
-    for k in 0..3 {
-        assert!(
-            cases
-                .join(format!("doc/results/mixture-c-200-45hz-g2.25-{k}.png"))
-                .exists(),
-            "frame {k}"
-        );
-    }
+    // the seed shows this case at 0 and 4 s: a 0.02 s run has the first, and says so
+    assert!(cases
+        .join("doc/results/mixture-c-200-45hz-g2.25-0.png")
+        .exists());
+    assert!(
+        md.contains("the seed's frames at 4 s lie beyond this run"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| agrees? | where they differ and why |")
+            && md.contains("heavy-species enrichment bottom/middle/top"),
+        "{md}"
+    );
     assert!(cases
         .join("doc/results/mixture-c-200-45hz-g2.25-series.png")
         .exists());
