@@ -146,7 +146,25 @@ fn compare(
         ));
     }
     if !agrees {
-        why.push("not reproduced (see the note under the table)".into());
+        let miss = match expectation(case) {
+            Expect::Mixed if ma > 0.05 => {
+                "not reproduced: the bed layers with the heavy species risen, where the seed saw only local concentrates".to_string()
+            }
+            Expect::Mixed => {
+                "not reproduced: the heavy species sinks, where the seed saw only local concentrates".to_string()
+            }
+            Expect::HeavyOnTop | Expect::TopAndBottom if ma > 0.05 => {
+                "not reproduced: the heavy species rises, but not into the seed's layers".to_string()
+            }
+            Expect::HeavyOnTop | Expect::TopAndBottom => {
+                "not reproduced: the air does not lift the heavy species far enough".to_string()
+            }
+            Expect::Segregated => "not reproduced: Δ̄ stays within ±0.05".to_string(),
+            Expect::Chambers => {
+                "not reproduced: the species leave chamber 1 in nearly equal shares".to_string()
+            }
+        };
+        why.push(format!("{miss} (see the note under the table)"));
     }
     (if agrees { "yes" } else { "no" }, why.join("; "))
 }
@@ -404,7 +422,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         }
         let _ = writeln!(sections, "![series]({rel}/{series_file})\n");
     }
-    md.push_str(&format!("\n*Agrees?* compares the run with air to the seed's finding: \"nothing happens\" and \"local concentrates\" mean |Δ̄| ≤ 0.05; \"bronze on top\" Δ̄ > 0.05; \"segregation\" |Δ̄| > 0.05 either way; \"top and bottom\" the heavy species enriched (above 1.1) in both the top and the bottom third; \"separate between the chambers\" the two species' shares outside chamber 1 differing by more than 0.2. Where a case is not reproduced, what we can say of the cause: the seed's container dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only sketched (4-diameter cells assumed here); the layered states with air (bronze on top, top and bottom) need an air drag strong enough to carry the heavy species against the bed's flow, which depends on the bed's depth, its permeability and the cell; the runs show the air moving the heavy species up in {up} of {pairs} cases (Δ̄ with air above Δ̄ in vacuum), but not, in the cases not reproduced, far enough. Whether a longer run, a 3D slab or another gas cell changes the outcome we have not measured.\n"));
+    md.push_str(&format!("\n*Agrees?* compares the run with air to the seed's finding: \"nothing happens\" and \"local concentrates\" mean |Δ̄| ≤ 0.05; \"bronze on top\" Δ̄ > 0.05; \"segregation\" |Δ̄| > 0.05 either way; \"top and bottom\" the heavy species enriched (above 1.1) in both the top and the bottom third; \"separate between the chambers\" the two species' shares outside chamber 1 differing by more than 0.2. Where a case is not reproduced, what we can say of the cause: the seed's container dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only sketched (4-diameter cells assumed here); how far the air lifts the heavy species depends on the drag between air and bed, and so on the bed's depth, its permeability and the cell, which we could not match to the seed's; the runs show the air moving the heavy species up in {up} of {pairs} cases (Δ̄ with air above Δ̄ in vacuum), and each row says which way the case misses the seed. Whether a longer run, a 3D slab or another gas cell changes the outcome we have not measured.\n"));
     md.push_str("\nHow far these runs reproduce the seed: the table says it case by case, and where our\nfinding differs from the seed's it is reported as such. Each run's simulated duration is in the\ntable; the seed's pictures come after about 4 s (Mixture C), 5 s (Table 2 with 600 particles,\nMixture B), 10 s (Mixture A) and up to 19 s (Table 2 with 1000), the partition cell's at 0.6, 1\nand 4 s, so in shorter runs the slow processes (convection rolls, heaping, the separation\nbetween the chambers) may not have developed yet.\n");
     md.push_str(&sections);
     std::fs::write(out, md)?;
