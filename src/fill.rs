@@ -1,6 +1,6 @@
 //! Initial fill: random non-overlapping placement (random sequential addition over a hash
 //! grid) in the lower part of the container, species in random order, the tracer first at
-//! the bottom. Settling under gravity happens in [`crate::sim::Simulation::settle`].
+//! the bottom, the other ids then given in spatial order (rows from the base up). Settling under gravity happens in [`crate::sim::Simulation::settle`].
 
 use crate::layout::{Particle, Wall};
 use crate::model::Model;
@@ -87,6 +87,16 @@ pub fn fill(model: &Model) -> Result<Vec<Particle>, FillError> {
             top = (top * 1.1).min(h);
         }
     }
+    // ids in spatial order, row by row from the base (the tracer stays first): a thread's
+    // share of the ids is then a compact band of the bed, and the threads of the CPU team
+    // share only the particles along the band's edges instead of every other neighbour
+    let first = s.tracer.is_some() as usize;
+    let row = 2.0 * model.d_max();
+    placed[first..].sort_by(|a, b| {
+        let key = |p: &Particle| ((p.pos[1] as f64 / row).floor() as i64, p.pos[0]);
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
     Ok(placed)
 }
 

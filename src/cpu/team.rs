@@ -83,6 +83,31 @@ fn split(n: usize, threads: usize, t: usize) -> Range<usize> {
     (n * t / threads)..(n * (t + 1) / threads)
 }
 
+/// Particle ranges of equal work: a particle costs a fixed part plus one per entry of its
+/// neighbour list (as the lists stand at the batch's start). The fill gives ids in spatial
+/// order, so the bottom of the bed, densely packed and on the base, holds more work per id
+/// than its surface. Any cut gives the same bits: every pass is a gather per particle.
+fn balanced(list_count: &[u32], threads: usize) -> Vec<Range<usize>> {
+    const FIXED: u64 = 3;
+    let n = list_count.len();
+    let total: u64 = list_count.iter().map(|&c| FIXED + c as u64).sum();
+    let mut cuts = vec![0usize];
+    let mut acc = 0u64;
+    let mut t = 1;
+    for (i, &c) in list_count.iter().enumerate() {
+        while t < threads && acc >= total * t as u64 / threads as u64 {
+            cuts.push(i);
+            t += 1;
+        }
+        acc += FIXED + c as u64;
+    }
+    while cuts.len() < threads {
+        cuts.push(n);
+    }
+    cuts.push(n);
+    (0..threads).map(|t| cuts[t]..cuts[t + 1]).collect()
+}
+
 /// Runs one step per frame on `threads` threads. Returns the index of the step after which a
 /// list or the slots overflowed, if one did.
 pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
@@ -130,8 +155,9 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         n: threads,
     };
 
+    let ranges = balanced(&state.neighbour_count, threads);
     let member = |t: usize| -> (usize, Option<usize>) {
-        let mine = split(n, threads, t);
+        let mine = ranges[t].clone();
         let mut done = 0;
         for (k, frame) in frames.iter().enumerate() {
             let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
