@@ -12,9 +12,10 @@
 //! particle's third is z/H in [0, 1/3), [1/3, 2/3) or [2/3, ∞). The enrichment of a third is its
 //! heavy fraction over the whole bed's heavy fraction (1 when the third is empty), averaged over
 //! the snapshots of the run's second half. The state is *mixed* when every enrichment is within
-//! [`ENRICHMENT_TOLERANCE`] of 1; otherwise the most enriched third names it: bottom
-//! *heavy-at-bottom*, middle *sandwich* (light–heavy–light, as Burtally, King & Swift 2002 saw
-//! with air), top *heavy-on-top*.
+//! [`ENRICHMENT_TOLERANCE`] of 1; else *sandwich* (light–heavy–light, as Burtally, King & Swift
+//! 2002 saw with air) when the middle third is enriched beyond the tolerance and both the bottom
+//! and the top are depleted (below 1); else *heavy-on-top* when the top third is richer than the
+//! bottom one, and *heavy-at-bottom* otherwise.
 
 use crate::model::Model;
 use crate::output::Snapshot;
@@ -69,16 +70,19 @@ impl State {
 
 /// The state of a profile: enrichment of the heavy species in the [bottom, middle, top] thirds.
 pub fn classify(enrichment: [f64; 3]) -> State {
+    let [bottom, middle, top] = enrichment;
     if enrichment
         .iter()
         .all(|e| (e - 1.0).abs() <= ENRICHMENT_TOLERANCE)
     {
-        return State::Mixed;
+        State::Mixed
+    } else if middle > 1.0 + ENRICHMENT_TOLERANCE && bottom < 1.0 && top < 1.0 {
+        State::Sandwich
+    } else if top > bottom {
+        State::HeavyOnTop
+    } else {
+        State::HeavyAtBottom
     }
-    let k = (0..3)
-        .max_by(|&a, &b| enrichment[a].total_cmp(&enrichment[b]))
-        .unwrap_or(0);
-    [State::HeavyAtBottom, State::Sandwich, State::HeavyOnTop][k]
 }
 
 /// The heavy species' enrichment in the bed's [bottom, middle, top] thirds (see the module's

@@ -39,6 +39,9 @@ fn the_classifier_names_hand_made_profiles() {
         ([0.7, 1.6, 0.7], State::Sandwich),
         ([0.0, 0.5, 2.5], State::HeavyOnTop),
         ([1.3, 0.4, 1.25], State::HeavyAtBottom),
+        // heavy in the lower two thirds, light on top: not a sandwich (the bottom is rich)
+        ([1.32, 1.33, 0.17], State::HeavyAtBottom),
+        ([0.8, 1.3, 0.9], State::Sandwich),
     ];
     for (e, want) in cases {
         assert_eq!(classify(e), want, "profile {e:?}");
