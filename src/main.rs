@@ -381,7 +381,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
     let results = sweep::run_ensemble(&base, &members, threads, || bar.inc(1));
     bar.finish_and_clear();
     let results: Vec<_> = results.into_iter().collect::<Result<_>>()?;
-    sweep::finish(&a.out, &base, &results)?;
+    sweep::finish(&a.out, &results)?;
     println!(
         "{} members ({} points × {} replicas) on {threads} CPU threads in {:.1} s; {} and {}",
         results.len(),

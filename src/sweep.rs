@@ -547,17 +547,18 @@ pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
             missing.join(", ")
         );
     }
-    finish(dir, &plan.scenario, &results)?;
+    finish(dir, &results)?;
     Ok(results)
 }
 
 /// Writes `sweep.csv` and `phase-diagram.png`.
-pub fn finish(dir: &Path, base: &Scenario, results: &[MemberResult]) -> Result<()> {
+pub fn finish(dir: &Path, results: &[MemberResult]) -> Result<()> {
     std::fs::create_dir_all(dir)?;
     write_csv(&dir.join("sweep.csv"), results)?;
-    phase_diagram(
-        &dir.join("phase-diagram.png"),
-        results,
-        &base.description.to_lowercase(),
-    )
+    let title = format!(
+        "phase diagram: {} points, {} members",
+        point_states(results).len(),
+        results.len()
+    );
+    phase_diagram(&dir.join("phase-diagram.png"), results, &title)
 }
