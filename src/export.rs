@@ -298,24 +298,8 @@ fn write_gif(path: &Path, frames: Vec<image::RgbaImage>) -> Result<()> {
 
 /// `series.png` from `series.csv`: segregation index, bed height, pressure under the bed.
 pub fn plot_series(dir: &Path) -> Result<()> {
-    let path = dir.join("series.csv");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    let series = |name: &str| -> Vec<f64> {
-        col(name)
-            .map(|k| rows.iter().map(|r| r[k]).collect())
-            .unwrap_or_default()
-    };
+    let table = crate::output::SeriesTable::read(dir)?;
+    let series = |name: &str| -> Vec<f64> { table.column(name).unwrap_or_default() };
     let t = series("t");
     let panels = vec![
         ("segregation index", series("segregation_index")),

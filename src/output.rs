@@ -92,6 +92,60 @@ impl SeriesWriter {
     }
 }
 
+/// `series.csv` read back: its header and every row as numbers (NaN where a field does not
+/// parse).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeriesTable {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl SeriesTable {
+    /// Reads `DIR/series.csv`.
+    pub fn read(dir: &Path) -> std::io::Result<SeriesTable> {
+        let path = dir.join("series.csv");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            std::io::Error::new(e.kind(), format!("cannot read {}: {e}", path.display()))
+        })?;
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(String::from)
+            .collect();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        Ok(SeriesTable { header, rows })
+    }
+
+    /// The index of column `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Column `name`, top to bottom; None when there is no such column.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.index(name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+
+    /// The last row (empty when there is none).
+    pub fn last(&self) -> &[f64] {
+        self.rows.last().map_or(&[], |r| r.as_slice())
+    }
+}
+
 /// One snapshot: every particle's state at one time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {

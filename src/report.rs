@@ -4,7 +4,7 @@
 //! with air and in vacuum.
 
 use crate::export::{render_averages, run_model, scene, snapshot_files};
-use crate::output::Snapshot;
+use crate::output::{SeriesTable, Snapshot};
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -170,27 +170,18 @@ fn compare(
 }
 
 /// Mean of the segregation index over the second half of a run, and its last value.
-fn segregation(dir: &Path) -> Result<(f64, f64, Vec<f64>)> {
-    let text = std::fs::read_to_string(dir.join("series.csv"))
-        .with_context(|| format!("no series.csv in {}", dir.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = header
-        .iter()
-        .position(|h| *h == "segregation_index")
+fn segregation(series: &SeriesTable) -> Result<(f64, f64)> {
+    let delta = series
+        .column("segregation_index")
         .context("no segregation_index column")?;
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    let delta: Vec<f64> = rows.iter().map(|r| r[col]).collect();
     let half = &delta[delta.len() / 2..];
     let mean = half.iter().sum::<f64>() / half.len().max(1) as f64;
-    let last = rows.last().cloned().unwrap_or_default();
-    Ok((mean, *delta.last().unwrap_or(&f64::NAN), last))
+    Ok((mean, *delta.last().unwrap_or(&f64::NAN)))
+}
+
+/// A run's `series.csv`, with the folder named when it is missing.
+fn series_of(dir: &Path) -> Result<SeriesTable> {
+    SeriesTable::read(dir).with_context(|| format!("no series.csv in {}", dir.display()))
 }
 
 fn state(delta: f64) -> &'static str {
@@ -205,11 +196,10 @@ fn state(delta: f64) -> &'static str {
 
 /// How far the species have separated between the chambers at the end: the difference of
 /// the shares of the first two species found outside chamber 1 (0: none, 1: complete).
-fn chamber_separation(dir: &Path, last: &[f64]) -> Option<f64> {
-    let text = std::fs::read_to_string(dir.join("series.csv")).ok()?;
-    let header: Vec<&str> = text.lines().next()?.split(',').collect();
+fn chamber_separation(series: &SeriesTable) -> Option<f64> {
+    let last = series.last();
     let mut per: Vec<(String, f64, f64)> = Vec::new(); // species, total, outside chamber 1
-    for (k, h) in header.iter().enumerate() {
+    for (k, h) in series.header.iter().enumerate() {
         let Some(rest) = h.strip_prefix("n_") else {
             continue;
         };
@@ -234,14 +224,14 @@ fn chamber_separation(dir: &Path, last: &[f64]) -> Option<f64> {
 }
 
 /// The last row's chamber counts ("chamber 1: 333 glass, 494 bronze; …"), if any.
-fn chambers(dir: &Path, last: &[f64]) -> Option<String> {
-    let text = std::fs::read_to_string(dir.join("series.csv")).ok()?;
-    let header: Vec<&str> = text.lines().next()?.split(',').collect();
-    let cols: Vec<(usize, &str)> = header
+fn chambers(series: &SeriesTable) -> Option<String> {
+    let last = series.last();
+    let cols: Vec<(usize, &str)> = series
+        .header
         .iter()
         .enumerate()
         .filter(|(_, h)| h.starts_with("n_"))
-        .map(|(k, h)| (k, *h))
+        .map(|(k, h)| (k, h.as_str()))
         .collect();
     if cols.is_empty() {
         return None;
@@ -287,23 +277,24 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                 d.join("run.json"),
             )?)?)
         };
-        let (ja, (ma, fa, la)) = (json(&air)?, segregation(&air)?);
+        let air_series = series_of(&air)?;
+        let (ja, (ma, fa)) = (json(&air)?, segregation(&air_series)?);
         let vacuum = if has_vac {
-            Some((json(&vac)?, segregation(&vac)?))
+            Some((json(&vac)?, segregation(&series_of(&vac)?)?))
         } else {
             None
         };
         let sim = ja["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
         let wall_a = ja["wall_seconds"].as_f64().unwrap_or(f64::NAN);
         let (vac_cell, wall_v, vac_state) = match &vacuum {
-            Some((jv, (mv, fv, _))) => (
+            Some((jv, (mv, fv))) => (
                 format!("{mv:+.3} ({fv:+.3}), {}", state(*mv)),
                 format!("{:.0} s", jv["wall_seconds"].as_f64().unwrap_or(f64::NAN)),
                 Some(state(*mv)),
             ),
             None => ("not run".into(), "—".into(), None),
         };
-        if let Some((_, (mv, _, _))) = &vacuum {
+        if let Some((_, (mv, _))) = &vacuum {
             pairs += 1;
             up += (ma > *mv) as usize;
         }
@@ -312,8 +303,8 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         let (agrees, why) = compare(
             name,
             (ma, e),
-            vacuum.as_ref().map(|(_, (mv, _, _))| *mv),
-            chamber_separation(&air, &la),
+            vacuum.as_ref().map(|(_, (mv, _))| *mv),
+            chamber_separation(&air_series),
             sim,
         );
         let _ = writeln!(md, "| [{name}](#{name}) | {} | {ma:+.3} ({fa:+.3}), {} | {vac_cell} | {agrees} | {why} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
@@ -383,7 +374,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             "{verdict} Simulated {sim:.2} s after settling, {wall_a:.0} s of wall time with air ({}).\n",
             ja["device"].as_str().unwrap_or("device not recorded")
         );
-        if let Some(c) = chambers(&air, &la) {
+        if let Some(c) = chambers(&air_series) {
             let _ = writeln!(
                 sections,
                 "Particles per chamber at the end (with air): {c}.\n"

@@ -500,17 +500,10 @@ pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member]) -> Result<()> 
 /// The result of a member from its `vibrobed run` folder: the series' segregation index and
 /// the profiles of its snapshots.
 pub fn member_from_run(run: &Path, member: &Member, model: &Model) -> Result<MemberResult> {
-    let text = std::fs::read_to_string(run.join("series.csv"))
-        .with_context(|| format!("{}: no series.csv (has the job run?)", run.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = header
-        .iter()
-        .position(|h| *h == "segregation_index")
+    let deltas = crate::output::SeriesTable::read(run)
+        .with_context(|| format!("{}: no series.csv (has the job run?)", run.display()))?
+        .column("segregation_index")
         .with_context(|| format!("{}: no segregation_index column", run.display()))?;
-    let deltas: Vec<f64> = lines
-        .filter_map(|l| l.split(',').nth(col)?.parse().ok())
-        .collect();
     let files = crate::export::snapshot_files(run)?;
     let mut profiles = Vec::new();
     let mut last = Vec::new();
