@@ -216,28 +216,19 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
         let k = chunk.min(steps - sim.step);
         sim.advance(k).map_err(|e| e.to_string())?;
         let p = sim.engine.particles();
-        let base = sim.frame_at(sim.step);
         let gas = sim.engine.gas();
-        if let Some(f) = crate::health::check(
-            &sim.model,
-            base.base_z as f64 + base.base_z_lo as f64,
-            &p,
-            gas.as_ref().map(|(c, r)| (c.as_slice(), *r)),
-        ) {
+        if let Some(f) = crate::health::check_simulation(&sim, &p, gas.as_ref()) {
             return Err(format!("step {}: {f}", sim.step));
         }
+        let frame = sim.frame_at(sim.step);
+        let base_z = frame.base_z as f64 + frame.base_z_lo as f64;
         out.push(SoakSample {
             step: sim.step,
             t: sim.time(),
             kinetic_energy: crate::diagnostics::kinetic_energy(&sim.model, &p),
             particles: p
                 .iter()
-                .filter(|q| {
-                    let [x, z] = q.centre();
-                    let z = z - base.base_z as f64;
-                    let c = &sim.model.scenario.container;
-                    (0.0..=c.width).contains(&x) && (0.0..=c.height).contains(&z)
-                })
+                .filter(|q| crate::health::inside(&sim.model, base_z, q))
                 .count(),
             rss_kb: rss_kb(),
             wall_seconds: start.elapsed().as_secs_f64(),

@@ -156,12 +156,12 @@ pub fn chamber_counts(model: &Model, particles: &[Particle]) -> Vec<Vec<u32>> {
 type HashGrid = std::collections::HashMap<(i64, i64), Vec<usize>>;
 
 #[inline]
-pub(crate) fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
+fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
     ((x / cell).floor() as i64, (z / cell).floor() as i64)
 }
 
 /// Particle indices by square cell of side `cell` (for the diagnostics' neighbour searches).
-pub(crate) fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
+fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
     let mut map = HashGrid::new();
     for (i, p) in particles.iter().enumerate() {
         map.entry(cell_key(p.pos[0] as f64, p.pos[1] as f64, cell))
@@ -171,34 +171,38 @@ pub(crate) fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
     map
 }
 
-/// Largest overlap between two particles, m (an O(N) grid search).
-pub fn max_overlap(particles: &[Particle]) -> f64 {
+/// Calls `f(i, j, distance)` for every pair i < j whose centres lie within one cell of side
+/// two largest radii of each other (so every touching pair), in the order of i, then of the
+/// 3 × 3 cells around it, then of j: an O(N) grid search.
+pub(crate) fn for_each_near_pair(particles: &[Particle], mut f: impl FnMut(usize, usize, f64)) {
     let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
-    if particles.is_empty() || r_max == 0.0 {
-        return 0.0;
+    if particles.is_empty() || r_max <= 0.0 {
+        return;
     }
     let cell = 2.0 * r_max;
     let map = hash_grid(particles, cell);
-    let key = |p: &Particle| cell_key(p.pos[0] as f64, p.pos[1] as f64, cell);
-    let mut worst: f64 = 0.0;
     for (i, p) in particles.iter().enumerate() {
-        let (cx, cz) = key(p);
+        let (cx, cz) = cell_key(p.pos[0] as f64, p.pos[1] as f64, cell);
         for dx in -1..=1 {
             for dz in -1..=1 {
-                if let Some(v) = map.get(&(cx + dx, cz + dz)) {
-                    for &j in v {
-                        if j <= i {
-                            continue;
-                        }
-                        let q = &particles[j];
-                        let (a, b) = (p.centre(), q.centre());
-                        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-                        worst = worst.max(p.radius as f64 + q.radius as f64 - d);
-                    }
+                let Some(v) = map.get(&(cx + dx, cz + dz)) else {
+                    continue;
+                };
+                for &j in v.iter().filter(|&&j| j > i) {
+                    let (a, b) = (p.centre(), particles[j].centre());
+                    f(i, j, ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
                 }
             }
         }
     }
+}
+
+/// Largest overlap between two particles, m (an O(N) grid search).
+pub fn max_overlap(particles: &[Particle]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for_each_near_pair(particles, |i, j, d| {
+        worst = worst.max(particles[i].radius as f64 + particles[j].radius as f64 - d);
+    });
     worst
 }
 

@@ -139,18 +139,40 @@ pub fn check(
             });
         }
     }
-    let c = &model.scenario.container;
     for (i, p) in particles.iter().enumerate() {
-        let [x, z] = p.centre();
-        let z = z - base_z;
-        if !(0.0..=c.width).contains(&x) || !(0.0..=c.height).contains(&z) {
+        if !inside(model, base_z, p) {
+            let [x, z] = p.centre();
             return Some(Fault::Outside {
                 particle: i,
-                at: [x, z],
+                at: [x, z - base_z],
             });
         }
     }
     check_walls(model, base_z, particles).or_else(|| check_pairs(base_z, particles))
+}
+
+/// Whether a particle's centre lies inside the container (walls, base, top) when the base is
+/// at `base_z`, m.
+pub fn inside(model: &Model, base_z: f64, p: &Particle) -> bool {
+    let c = &model.scenario.container;
+    let [x, z] = p.centre();
+    (0.0..=c.width).contains(&x) && (0.0..=c.height).contains(&(z - base_z))
+}
+
+/// [`check`] on a simulation's current state: `particles` and `gas` as just read back from
+/// its engine, the base where the simulation's clock puts it.
+pub fn check_simulation(
+    sim: &crate::sim::Simulation,
+    particles: &[Particle],
+    gas: Option<&(Vec<GasCell>, f32)>,
+) -> Option<Fault> {
+    let frame = sim.frame_at(sim.step);
+    check(
+        &sim.model,
+        frame.base_z as f64 + frame.base_z_lo as f64,
+        particles,
+        gas.map(|(c, r)| (c.as_slice(), *r)),
+    )
 }
 
 fn check_gas(g: &crate::gas::GasParams, cells: &[GasCell], residual: f32) -> Option<Fault> {
@@ -219,40 +241,22 @@ fn check_walls(model: &Model, base_z: f64, particles: &[Particle]) -> Option<Fau
 }
 
 fn check_pairs(base_z: f64, particles: &[Particle]) -> Option<Fault> {
-    let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
-    if r_max <= 0.0 {
-        return None;
-    }
-    let cell = 2.0 * r_max;
-    let map = crate::diagnostics::hash_grid(particles, cell);
     let mut worst: Option<Fault> = None;
     let mut worst_overlap = MAX_OVERLAP;
-    for (i, p) in particles.iter().enumerate() {
-        let a = p.centre();
-        let (cx, cz) = crate::diagnostics::cell_key(p.pos[0] as f64, p.pos[1] as f64, cell);
-        for dx in -1..=1 {
-            for dz in -1..=1 {
-                let Some(v) = map.get(&(cx + dx, cz + dz)) else {
-                    continue;
-                };
-                for &j in v.iter().filter(|&&j| j > i) {
-                    let q = &particles[j];
-                    let b = q.centre();
-                    let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-                    let overlap = (p.radius as f64 + q.radius as f64 - d)
-                        / (2.0 * p.radius.min(q.radius) as f64);
-                    if overlap > worst_overlap {
-                        worst_overlap = overlap;
-                        worst = Some(Fault::Overlap {
-                            a: i,
-                            b: j,
-                            at: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]) - base_z],
-                            overlap,
-                        });
-                    }
-                }
-            }
+    crate::diagnostics::for_each_near_pair(particles, |i, j, d| {
+        let (p, q) = (&particles[i], &particles[j]);
+        let overlap =
+            (p.radius as f64 + q.radius as f64 - d) / (2.0 * p.radius.min(q.radius) as f64);
+        if overlap > worst_overlap {
+            let (a, b) = (p.centre(), q.centre());
+            worst_overlap = overlap;
+            worst = Some(Fault::Overlap {
+                a: i,
+                b: j,
+                at: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]) - base_z],
+                overlap,
+            });
         }
-    }
+    });
     worst
 }

@@ -3,7 +3,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use vibrobed::bench;
-use vibrobed::run::{prepare, run, RunOptions};
+use vibrobed::run::{positive_seconds, prepare, run, RunOptions};
 use vibrobed::scenario::Scenario;
 
 /// DEM simulator of vertically vibrated particle beds (glass/bronze mixtures in a shaken cell).
@@ -72,8 +72,8 @@ struct Going {
 
 impl Going {
     fn options(self, out: PathBuf) -> Result<RunOptions> {
-        positive("--checkpoint-every", self.checkpoint_every)?;
-        positive("--stop-at", self.stop_at)?;
+        positive_seconds("--checkpoint-every", self.checkpoint_every)?;
+        positive_seconds("--stop-at", self.stop_at)?;
         Ok(RunOptions {
             out,
             duration: self.duration,
@@ -124,37 +124,7 @@ enum Command {
     #[command(
         after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
     )]
-    Sweep {
-        /// Scenario file (TOML); not needed with --collect.
-        file: Option<PathBuf>,
-        /// Frequencies START:STOP:STEP, Hz (inclusive).
-        #[arg(long)]
-        frequency: Option<String>,
-        /// Γ values START:STOP:STEP (inclusive).
-        #[arg(long)]
-        gamma: Option<String>,
-        /// Replicas per point (seeds seed, seed + 1, …).
-        #[arg(long, default_value_t = 1)]
-        replicas: u32,
-        /// Simulated seconds per member after settling (overrides time.duration).
-        #[arg(long)]
-        duration: Option<f64>,
-        /// Output folder.
-        #[arg(long, default_value = "runs/sweep")]
-        out: PathBuf,
-        /// Members running at once (default: the logical CPUs).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
-        #[arg(long, value_name = "DIR")]
-        emit_jobs: Option<PathBuf>,
-        /// Merge the runs of an emitted sweep in DIR into DIR/sweep.csv and DIR/phase-diagram.png.
-        #[arg(long, value_name = "DIR")]
-        collect: Option<PathBuf>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Sweep(SweepArgs),
     /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
     #[command(
         after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows"
@@ -234,16 +204,6 @@ fn main() -> ExitCode {
     }
 }
 
-/// A value that must be a positive number of seconds when given.
-fn positive(flag: &str, v: Option<f64>) -> Result<()> {
-    match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => {
-            anyhow::bail!("{flag} = {x}: must be a positive number of simulated seconds")
-        }
-        _ => Ok(()),
-    }
-}
-
 /// SIGINT and SIGTERM ask the run to write a checkpoint and stop; a second one ends at once.
 fn install_signal_handler() {
     use std::sync::atomic::Ordering;
@@ -299,16 +259,37 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
     Ok(())
 }
 
+/// `vibrobed sweep`'s arguments.
+#[derive(clap::Args)]
 struct SweepArgs {
+    /// Scenario file (TOML); not needed with --collect.
     file: Option<PathBuf>,
+    /// Frequencies START:STOP:STEP, Hz (inclusive).
+    #[arg(long)]
     frequency: Option<String>,
+    /// Γ values START:STOP:STEP (inclusive).
+    #[arg(long)]
     gamma: Option<String>,
+    /// Replicas per point (seeds seed, seed + 1, …).
+    #[arg(long, default_value_t = 1)]
     replicas: u32,
+    /// Simulated seconds per member after settling (overrides time.duration).
+    #[arg(long)]
     duration: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "runs/sweep")]
     out: PathBuf,
+    /// Members running at once (default: the logical CPUs).
+    #[arg(long)]
     threads: Option<usize>,
+    /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
+    #[arg(long, value_name = "DIR")]
     emit_jobs: Option<PathBuf>,
+    /// Merge the runs of an emitted sweep in DIR into DIR/sweep.csv and DIR/phase-diagram.png.
+    #[arg(long, value_name = "DIR")]
     collect: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
     quiet: bool,
 }
 
@@ -467,29 +448,7 @@ fn real_main(cli: Cli) -> Result<()> {
             let summary = vibrobed::run::resume(&dir, &opts)?;
             finish(&summary, &dir, false)
         }
-        Command::Sweep {
-            file,
-            frequency,
-            gamma,
-            replicas,
-            duration,
-            out,
-            threads,
-            emit_jobs,
-            collect,
-            quiet,
-        } => sweep(SweepArgs {
-            file,
-            frequency,
-            gamma,
-            replicas,
-            duration,
-            out,
-            threads,
-            emit_jobs,
-            collect,
-            quiet,
-        }),
+        Command::Sweep(a) => sweep(a),
         Command::Adapters => {
             let all = vibrobed::gpu::adapters();
             if all.is_empty() {

@@ -84,16 +84,24 @@ pub struct RunSummary {
     pub stopped_at: f64,
 }
 
+/// A command-line time, when given, must be a positive number of simulated seconds.
+pub fn positive_seconds(flag: &str, v: Option<f64>) -> Result<()> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            bail!("{flag} = {x}: must be a positive number of simulated seconds")
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Applies command-line overrides and validates.
 pub fn prepare(path: &Path, duration: Option<f64>) -> Result<Model> {
     let mut scenario = Scenario::from_toml(
         &std::fs::read_to_string(path)
             .with_context(|| format!("cannot read scenario {}", path.display()))?,
     )?;
+    positive_seconds("--duration", duration)?;
     if let Some(d) = duration {
-        if !(d.is_finite() && d > 0.0) {
-            bail!("--duration = {d}: must be a positive number of seconds");
-        }
         scenario.time.duration = d;
     }
     scenario.validate()?;
@@ -150,10 +158,8 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary> {
     }
     let (ck, mut model) = Checkpoint::read(&path)?;
     let run = ck.run.clone();
+    positive_seconds("--duration", opts.duration)?;
     if let Some(d) = opts.duration {
-        if !(d.is_finite() && d > 0.0) {
-            bail!("--duration = {d}: must be a positive number of seconds");
-        }
         if d < run.t {
             bail!(
                 "--duration = {d}: the checkpoint is already at t = {} s; give a longer duration",
@@ -309,7 +315,8 @@ fn drive(
         if let Some(why) = stop {
             if place.last_checkpoint != Some(sim.time()) {
                 let particles = sim.engine.particles();
-                health(&mut sim, &particles, &dir, place.last_checkpoint)?;
+                let gas = sim.engine.gas();
+                health(&sim, &particles, gas.as_ref(), &dir, place.last_checkpoint)?;
                 write_checkpoint(
                     &mut sim,
                     &series,
@@ -360,19 +367,13 @@ fn drive(
 
 /// Runs the health checks on the state just read back; a fault stops the run.
 fn health(
-    sim: &mut Simulation,
+    sim: &Simulation,
     particles: &[crate::layout::Particle],
+    gas: Option<&(Vec<crate::gas::GasCell>, f32)>,
     dir: &Path,
     last: Option<f64>,
 ) -> Result<()> {
-    let base_z = sim.frame_at(sim.step).base_z as f64 + sim.frame_at(sim.step).base_z_lo as f64;
-    let gas = sim.engine.gas();
-    let fault = crate::health::check(
-        &sim.model,
-        base_z,
-        particles,
-        gas.as_ref().map(|(c, r)| (c.as_slice(), *r)),
-    );
+    let fault = crate::health::check_simulation(sim, particles, gas);
     match fault {
         None => Ok(()),
         Some(f) => Err(with_checkpoint(
@@ -401,28 +402,23 @@ fn write_records(
     let t = sim.time();
     let base_z = sim.frame_at(step).base_z as f64;
     let particles = sim.engine.particles();
-    health(sim, &particles, dir, place.last_checkpoint)?;
+    let gas = sim.engine.gas();
+    health(sim, &particles, gas.as_ref(), dir, place.last_checkpoint)?;
     if row {
         if let Some(w) = series.as_mut() {
             let f = sim.engine.forces();
             let mut r = series_row(&sim.model, t, base_z, &particles, &f);
-            if let (Some((cells, residual)), Some(g)) = (sim.engine.gas(), sim.model.gas) {
-                r.pressure_under_bed =
-                    crate::diagnostics::pressure_under_bed(&cells, g.nx as usize);
-                r.gas_residual = residual as f64;
+            if let (Some((cells, residual)), Some(g)) = (&gas, sim.model.gas) {
+                r.pressure_under_bed = crate::diagnostics::pressure_under_bed(cells, g.nx as usize);
+                r.gas_residual = *residual as f64;
             }
             w.write(&r)?;
         }
     }
     if snap {
         let k = place.n_snap;
-        if let (Some((cells, _)), Some(g)) = (sim.engine.gas(), sim.model.gas) {
-            crate::output::write_gas_grid(
-                &snap_dir.join(format!("gas-{k:06}.csv")),
-                &g,
-                t,
-                &cells,
-            )?;
+        if let (Some((cells, _)), Some(g)) = (&gas, sim.model.gas) {
+            crate::output::write_gas_grid(&snap_dir.join(format!("gas-{k:06}.csv")), &g, t, cells)?;
         }
         let snapshot = Snapshot {
             t,
