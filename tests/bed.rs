@@ -253,13 +253,8 @@ fn same_seed_gives_bit_identical_snapshots() {
             model.scenario.settle.max_time = 0.02;
             model.scenario.output.snapshot_interval = 1e-3;
             let opts = vibrobed::run::RunOptions {
-                out: out.clone(),
-                duration: None,
-                progress: false,
                 backend: vibrobed::backend::Backend::Cpu,
-                adapter: None,
-                checkpoint_every: None,
-                stop_at: None,
+                ..vibrobed::run::RunOptions::new(out.clone())
             };
             vibrobed::run::run(model, &opts).unwrap();
         });

@@ -185,13 +185,8 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     model.scenario.settle.max_time = 0.01;
     model.scenario.output.snapshot_interval = 2e-3;
     let opts = vibrobed::run::RunOptions {
-        out: dir.clone(),
-        duration: None,
-        progress: false,
         backend: vibrobed::backend::Backend::Cpu,
-        adapter: None,
-        checkpoint_every: None,
-        stop_at: None,
+        ..vibrobed::run::RunOptions::new(dir.clone())
     };
     vibrobed::run::run(model, &opts).unwrap();
     let render = vibrobed::export::RenderOptions {
@@ -246,13 +241,8 @@ fn report_tables_a_case_with_its_vacuum_twin() {
         let mut model = vibrobed::run::prepare(&path, Some(0.02)).unwrap();
         model.scenario.settle.max_time = 0.01;
         let opts = vibrobed::run::RunOptions {
-            out: cases.join(name),
-            duration: None,
-            progress: false,
             backend: vibrobed::backend::Backend::Cpu,
-            adapter: None,
-            checkpoint_every: None,
-            stop_at: None,
+            ..vibrobed::run::RunOptions::new(cases.join(name))
         };
         vibrobed::run::run(model, &opts).unwrap();
     }
