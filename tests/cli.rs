@@ -1,7 +1,9 @@
 //! The binary: each bad input gives a message naming the field and a non-zero exit.
 
+use common::vibrobed;
 use std::path::PathBuf;
-use std::process::Command;
+
+mod common;
 
 const GOOD: &str = include_str!("../scenarios/mixture-a.toml");
 
@@ -11,18 +13,6 @@ fn write(name: &str, text: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
     path
-}
-
-fn vibrobed(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 /// `check` on the good scenario with `from` replaced by `to` must fail and print every `expect`.
@@ -250,7 +240,7 @@ fn run_writes_run_json_series_and_snapshots() {
 fn gpu_backend_without_an_adapter_says_what_to_install() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixture-a.toml");
     // no adapter on a backend this platform lacks
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+    let out = common::command()
         .args([
             "run",
             path,
@@ -270,7 +260,7 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
         "{err}"
     );
     // and auto falls back to the CPU with a one-line notice
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
+    let out = common::command()
         .args([
             "run",
             path,

@@ -2,24 +2,13 @@
 //! is spoiled in one way, and `vibrobed resume` must stop with a message naming the particle or
 //! cell, where and when, exit non-zero, and leave the (last good) checkpoint as it was.
 
+use common::vibrobed;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use vibrobed::checkpoint::Checkpoint;
 
-const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
+mod common;
 
-fn vibrobed(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
 
 /// A run of the 200-particle Mixture C stopped at 5 ms, on `backend`.
 fn stopped_run(name: &str, backend: &str) -> PathBuf {

@@ -2,27 +2,15 @@
 //! uninterrupted one (CPU; GPU on the same adapter), Ctrl-C writes a checkpoint, a run killed
 //! with SIGKILL leaves readable outputs and resumes from its last checkpoint.
 
+use common::vibrobed;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+
 const MIXTURE_A: &str = "scenarios/mixture-a.toml";
 const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_vibrobed"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn vibrobed(args: &[&str]) -> (i32, String, String) {
-    let out = bin().args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn ok(args: &[&str]) -> String {
     let (code, out, err) = vibrobed(args);
@@ -134,7 +122,7 @@ fn start_and_wait(
     ready: impl Fn(&Path) -> bool,
 ) -> std::process::Child {
     let d = dir.to_str().unwrap();
-    let mut child = bin()
+    let mut child = common::command()
         .args([
             "run",
             SMALL,

@@ -1,10 +1,11 @@
 //! Sweeps: the classifier on hand-made profiles, a 2×2-point, 2-replica sweep through the
 //! binary, and a member of an ensemble against a single run of its point.
 
-use std::process::Command;
 use vibrobed::layout::Particle;
 use vibrobed::scenario::Scenario;
 use vibrobed::sweep::{classify, enrichment, State};
+
+mod common;
 
 const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
 
@@ -14,18 +15,10 @@ fn scratch(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// Runs the binary in `dir`; it must succeed. Returns its stdout.
 fn vibrobed(args: &[&str], dir: &std::path::Path) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_vibrobed"))
-        .current_dir(dir)
-        .env("VIBROBED", env!("CARGO_BIN_EXE_vibrobed"))
-        .args(args)
-        .output()
-        .unwrap();
-    let (o, e) = (
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    );
-    assert!(out.status.success(), "vibrobed {args:?}: {o}\n{e}");
+    let (code, o, e) = common::vibrobed_in(Some(dir), args);
+    assert_eq!(code, 0, "vibrobed {args:?}: {o}\n{e}");
     o
 }
 

@@ -72,3 +72,30 @@ pub fn sim(mut m: Model, particles: Vec<Particle>, gravity: bool) -> Simulation 
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// The binary, started in the crate's root, with `$VIBROBED` naming it (for emitted jobs).
+pub fn command() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_vibrobed"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("VIBROBED", env!("CARGO_BIN_EXE_vibrobed"));
+    c
+}
+
+/// Runs the binary in `dir` (None: the crate's root): (exit code, stdout, stderr).
+pub fn vibrobed_in(dir: Option<&std::path::Path>, args: &[&str]) -> (i32, String, String) {
+    let mut c = command();
+    if let Some(d) = dir {
+        c.current_dir(d);
+    }
+    let out = c.args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs the binary in the crate's root: (exit code, stdout, stderr).
+pub fn vibrobed(args: &[&str]) -> (i32, String, String) {
+    vibrobed_in(None, args)
+}
