@@ -172,8 +172,10 @@ pub fn gas_deposit(
     vol: &[AtomicI32],
     mom: &[AtomicI32],
 ) {
-    deposit(g, frame, particles, vol, mom, |a, x| {
-        a.store(a.load(Relaxed).wrapping_add(x), Relaxed)
+    let add = |a: &AtomicI32, x: i32| a.store(a.load(Relaxed).wrapping_add(x), Relaxed);
+    deposit(g, frame, particles, |c, k, x| match k {
+        0 => add(&vol[c], x),
+        _ => add(&mom[2 * c + k - 1], x),
     });
 }
 
@@ -181,29 +183,19 @@ pub fn gas_deposit(
 /// accumulators (volume then momentum x, z per cell: 3 × cells); the shares are summed into
 /// the grid's afterwards, which gives the same integers as the shader's atomics.
 pub fn gas_deposit_private(g: &GasParams, frame: &Frame, particles: &[Particle], acc: &mut [i32]) {
-    let cell_volume = g.h[0] * g.h[1] * g.slab;
-    for q in particles {
-        let c = centre(q, frame);
-        let (idx, w) = stencil(g, c[0], c[1]);
-        let frac = particle_volume(q.radius) / cell_volume;
-        let v = [q.vel[0], q.vel[1] - frame.base_vz];
-        for k in 0..4 {
-            let f = frac * w[k];
-            acc[3 * idx[k]] = acc[3 * idx[k]].wrapping_add(fixed(f, VOLUME_SCALE));
-            acc[3 * idx[k] + 1] = acc[3 * idx[k] + 1].wrapping_add(fixed(f * v[0], MOMENTUM_SCALE));
-            acc[3 * idx[k] + 2] = acc[3 * idx[k] + 2].wrapping_add(fixed(f * v[1], MOMENTUM_SCALE));
-        }
-    }
+    deposit(g, frame, particles, |c, k, x| {
+        acc[3 * c + k] = acc[3 * c + k].wrapping_add(x)
+    });
 }
 
+/// The cloud-in-cell deposition: `add(cell, k, x)` for each particle's four cells, k = 0 the
+/// volume fraction, 1 and 2 its momentum along x and z (container frame), all fixed point.
 #[inline(always)]
 fn deposit(
     g: &GasParams,
     frame: &Frame,
     particles: &[Particle],
-    vol: &[AtomicI32],
-    mom: &[AtomicI32],
-    add: impl Fn(&AtomicI32, i32),
+    mut add: impl FnMut(usize, usize, i32),
 ) {
     let cell_volume = g.h[0] * g.h[1] * g.slab;
     for q in particles {
@@ -213,9 +205,9 @@ fn deposit(
         let v = [q.vel[0], q.vel[1] - frame.base_vz];
         for k in 0..4 {
             let f = frac * w[k];
-            add(&vol[idx[k]], fixed(f, VOLUME_SCALE));
-            add(&mom[2 * idx[k]], fixed(f * v[0], MOMENTUM_SCALE));
-            add(&mom[2 * idx[k] + 1], fixed(f * v[1], MOMENTUM_SCALE));
+            add(idx[k], 0, fixed(f, VOLUME_SCALE));
+            add(idx[k], 1, fixed(f * v[0], MOMENTUM_SCALE));
+            add(idx[k], 2, fixed(f * v[1], MOMENTUM_SCALE));
         }
     }
 }
