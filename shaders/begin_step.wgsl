@@ -1,20 +1,28 @@
-// Begin-step pass (one thread): advance to this step's frame and decide whether the
-// neighbour lists are rebuilt (some particle moved half the skin since the last build).
-// The CPU engine makes the same decision on the host (CpuState::lists_stale).
+// Begin-step pass (one thread per replica): advance to this step's frames and decide, for
+// each replica, whether its neighbour lists are rebuilt (one of its particles moved half the
+// skin since its last build). The CPU engine makes the same decision on the host
+// (CpuState::lists_stale).
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> control: Control;
 
-@compute @workgroup_size(1)
-fn main() {
-    control.step = control.step + 1u;
-    control.total = control.total + 1u;
-    let moved = bitcast<f32>(atomicLoad(&control.max_moved));
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let r = gid.x;
+    if (r == 0u) {
+        control.step = control.step + 1u;
+        control.total = control.total + 1u;
+    }
+    if (r >= params.replicas) {
+        return;
+    }
+    let moved = bitcast<f32>(atomicLoad(&control.replica[r].max_moved));
     let half = 0.5 * params.skin;
     if (moved >= half * half) {
-        control.stale = 1u;
-        atomicStore(&control.max_moved, 0u);
+        control.replica[r].stale = 1u;
+        atomicStore(&control.replica[r].max_moved, 0u);
+        atomicOr(&control.stale, 1u);
     } else {
-        control.stale = 0u;
+        control.replica[r].stale = 0u;
     }
 }

@@ -87,7 +87,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= params.n_particles) {
         return;
     }
-    let frame = frames[control.step];
+    let frame = frames[control.step * params.replicas + replica_of(params, i)];
     let me = particles[i];
     let sp = me.species;
     let mi = params.species[sp];

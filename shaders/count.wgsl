@@ -1,4 +1,5 @@
-// Count pass: the cell of each particle, and how many particles each cell holds.
+// Count pass: the cell of each particle (in its replica's block), and how many particles
+// each cell holds.
 // Mirror: src/cpu/count.rs. Counts are zero on entry (sort_cells leaves them so).
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -11,11 +12,15 @@
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if (control.stale == 0u || i >= params.n_particles) {
+    if (i >= params.n_particles) {
         return;
     }
-    let c = cell_coords(params, frames[control.step], particles[i].pos);
-    let cell = c.y * params.grid_nx + c.x;
+    let r = replica_of(params, i);
+    if (control.replica[r].stale == 0u) {
+        return;
+    }
+    let c = cell_coords(params, frames[control.step * params.replicas + r], particles[i].pos);
+    let cell = r * replica_cells(params) + c.y * params.grid_nx + c.x;
     cell_of[i] = cell;
     atomicAdd(&cell_count[cell], 1u);
 }

@@ -31,12 +31,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let nx = gas.nx;
     let nz = gas.nz;
     let c = gid.x;
-    if (!gas_step_now(control.total - 1u, gas) || c >= nx * nz) {
+    if (!gas_step_now(control.total - 1u, gas) || c >= nx * nz * gas.replicas) {
         return;
     }
-    let i = c % nx;
-    let j = c / nx;
-    let u = vec2<f32>(0.5 * (ux[j * (nx + 1u) + i] + ux[j * (nx + 1u) + i + 1u]), 0.5 * (uz[j * nx + i] + uz[(j + 1u) * nx + i]));
+    // this replica's faces, one block after another
+    let rep = c / (nx * nz);
+    let fxo = rep * (nx + 1u) * nz;
+    let fzo = rep * nx * (nz + 1u);
+    let i = (c % (nx * nz)) % nx;
+    let j = (c % (nx * nz)) / nx;
+    let u = vec2<f32>(0.5 * (ux[fxo + j * (nx + 1u) + i] + ux[fxo + j * (nx + 1u) + i + 1u]), 0.5 * (uz[fzo + j * nx + i] + uz[fzo + (j + 1u) * nx + i]));
     var west = 0.0;
     var east = 0.0;
     if (i > 0u) {

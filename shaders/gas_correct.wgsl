@@ -18,38 +18,43 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let nz = gas.nz;
     let n_x = (nx + 1u) * nz;
     let n_z = nx * (nz + 1u);
-    let f = gid.x;
-    if (!gas_step_now(control.total - 1u, gas) || f >= n_x + n_z) {
+    if (!gas_step_now(control.total - 1u, gas) || gid.x >= (n_x + n_z) * gas.replicas) {
         return;
     }
+    // this replica's faces and cells, one block after another
+    let rep = gid.x / (n_x + n_z);
+    let f = gid.x % (n_x + n_z);
+    let fxo = rep * n_x;
+    let fzo = rep * n_z;
+    let co = rep * nx * nz;
     if (f < n_x) {
         let j = f / (nx + 1u);
         let i = f % (nx + 1u);
         if (i == 0u || i == nx) {
-            ux[f] = 0.0;
+            ux[fxo + f] = 0.0;
             return;
         }
-        let l = j * nx + i - 1u;
-        let r = j * nx + i;
+        let l = co + j * nx + i - 1u;
+        let r = co + j * nx + i;
         let eps_f = 0.5 * (eps[l] + eps[r]);
-        ux[f] = (fx[f] - kx[f] * (p[r] - p[l]) / gas.h.x) / eps_f;
+        ux[fxo + f] = (fx[fxo + f] - kx[fxo + f] * (p[r] - p[l]) / gas.h.x) / eps_f;
         return;
     }
-    let k = f - n_x;
-    let j = k / nx;
-    let i = k % nx;
+    let k = fzo + f - n_x;
+    let j = (f - n_x) / nx;
+    let i = (f - n_x) % nx;
     if (j == 0u) {
-        uz[k] = fz[k] / eps[i];
+        uz[k] = fz[k] / eps[co + i];
     } else if (j == nz) {
-        let b = (nz - 1u) * nx + i;
+        let b = co + (nz - 1u) * nx + i;
         if (gas.lid != 0u) {
             uz[k] = 0.0;
         } else {
             uz[k] = (fz[k] - kz[k] * (0.0 - p[b]) / (0.5 * gas.h.y)) / eps[b];
         }
     } else {
-        let b = (j - 1u) * nx + i;
-        let t = j * nx + i;
+        let b = co + (j - 1u) * nx + i;
+        let t = co + j * nx + i;
         let eps_f = 0.5 * (eps[b] + eps[t]);
         uz[k] = (fz[k] - kz[k] * (p[t] - p[b]) / gas.h.y) / eps_f;
     }

@@ -15,7 +15,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
         return;
     }
-    let frame = frames[control.step];
+    let r = gas_replica(gas, i);
+    let frame = frames[control.step * gas.replicas + r];
+    let block = r * gas.nx * gas.nz;
     let q = particles[i];
     let c = container_centre(q, frame);
     let st = stencil(gas, c.x, c.y);
@@ -23,7 +25,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let v = vec2<f32>(q.vel.x, q.vel.y - frame.base_vz);
     for (var k = 0u; k < 4u; k = k + 1u) {
         let f = frac * st.w[k];
-        let cell = st.idx[k];
+        let cell = block + st.idx[k];
         atomicAdd(&vol[cell], fixed_point(f, VOLUME_SCALE));
         atomicAdd(&mom[2u * cell], fixed_point(f * v.x, MOMENTUM_SCALE));
         atomicAdd(&mom[2u * cell + 1u], fixed_point(f * v.y, MOMENTUM_SCALE));

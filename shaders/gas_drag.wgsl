@@ -15,7 +15,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
         return;
     }
-    let frame = frames[control.step];
+    let r = gas_replica(gas, i);
+    let frame = frames[control.step * gas.replicas + r];
+    let block = r * gas.nx * gas.nz;
     let q = particles[i];
     let c = container_centre(q, frame);
     let st = stencil(gas, c.x, c.y);
@@ -23,7 +25,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var gp = vec2<f32>(0.0, 0.0);
     var eps = 0.0;
     for (var k = 0u; k < 4u; k = k + 1u) {
-        let cell = cells[st.idx[k]];
+        let cell = cells[block + st.idx[k]];
         u = vec2<f32>(u.x + st.w[k] * cell.u.x, u.y + st.w[k] * cell.u.y);
         gp = vec2<f32>(gp.x + st.w[k] * cell.grad_p.x, gp.y + st.w[k] * cell.grad_p.y);
         eps = eps + st.w[k] * cell.eps;

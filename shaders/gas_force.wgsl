@@ -15,7 +15,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= gas.n_particles) {
         return;
     }
-    let frame = frames[control.step];
+    let frame = frames[control.step * gas.replicas + gas_replica(gas, i)];
     let q = particles[i];
     let at = reads[i];
     let v = particle_volume(q.radius);

@@ -30,29 +30,34 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let nz = gas.nz;
     let n_x = (nx + 1u) * nz;
     let n_z = nx * (nz + 1u);
-    let f = gid.x;
-    if (!gas_step_now(control.total - 1u, gas) || f >= n_x + n_z) {
+    if (!gas_step_now(control.total - 1u, gas) || gid.x >= (n_x + n_z) * gas.replicas) {
         return;
     }
+    // this replica's faces and cells, one block after another
+    let rep = gid.x / (n_x + n_z);
+    let f = gid.x % (n_x + n_z);
+    let fxo = rep * n_x;
+    let fzo = rep * n_z;
+    let co = rep * nx * nz;
     if (f < n_x) {
         let j = f / (nx + 1u);
         let i = f % (nx + 1u);
         if (i == 0u || i == nx) {
-            fx[f] = 0.0;
-            kx[f] = 0.0;
+            fx[fxo + f] = 0.0;
+            kx[fxo + f] = 0.0;
             return;
         }
-        let l = j * nx + i - 1u;
-        let r = j * nx + i;
-        let r2 = predict_face(0.5 * (eps[l] + eps[r]), 0.5 * (vbar[l].x + vbar[r].x), ux[f], 0.0);
-        fx[f] = r2.x;
-        kx[f] = r2.y;
+        let l = co + j * nx + i - 1u;
+        let r = co + j * nx + i;
+        let r2 = predict_face(0.5 * (eps[l] + eps[r]), 0.5 * (vbar[l].x + vbar[r].x), ux[fxo + f], 0.0);
+        fx[fxo + f] = r2.x;
+        kx[fxo + f] = r2.y;
         return;
     }
-    let fz_ix = f - n_x;
-    let j = fz_ix / nx;
-    let i = fz_ix % nx;
-    let body_z = -(gas.gravity + frames[control.step].base_az);
+    let fz_ix = fzo + f - n_x;
+    let j = (f - n_x) / nx;
+    let i = (f - n_x) % nx;
+    let body_z = -(gas.gravity + frames[control.step * gas.replicas + rep].base_az);
     if (j == 0u) {
         fz[fz_ix] = gas.inflow;
         kz[fz_ix] = 0.0;
@@ -61,14 +66,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             fz[fz_ix] = 0.0;
             kz[fz_ix] = 0.0;
         } else {
-            let b = (nz - 1u) * nx + i;
+            let b = co + (nz - 1u) * nx + i;
             let r2 = predict_face(eps[b], vbar[b].y, uz[fz_ix], body_z);
             fz[fz_ix] = r2.x;
             kz[fz_ix] = r2.y;
         }
     } else {
-        let b = (j - 1u) * nx + i;
-        let t = j * nx + i;
+        let b = co + (j - 1u) * nx + i;
+        let t = co + j * nx + i;
         let r2 = predict_face(0.5 * (eps[b] + eps[t]), 0.5 * (vbar[b].y + vbar[t].y), uz[fz_ix], body_z);
         fz[fz_ix] = r2.x;
         kz[fz_ix] = r2.y;

@@ -17,18 +17,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let nx = gas.nx;
     let nz = gas.nz;
     let c = gid.x;
-    if (!gas_step_now(control.total - 1u, gas) || c >= nx * nz) {
+    if (!gas_step_now(control.total - 1u, gas) || c >= nx * nz * gas.replicas) {
         return;
     }
-    let i = c % nx;
-    let j = c / nx;
+    // this replica's faces, one block after another
+    let rep = c / (nx * nz);
+    let fxo = rep * (nx + 1u) * nz;
+    let fzo = rep * nx * (nz + 1u);
+    let i = (c % (nx * nz)) % nx;
+    let j = (c % (nx * nz)) / nx;
     let hx2 = gas.h.x * gas.h.x;
     let hz2 = gas.h.y * gas.h.y;
     var a: Coef;
-    a.w = select(0.0, kx[j * (nx + 1u) + i] / hx2, i > 0u);
-    a.e = select(0.0, kx[j * (nx + 1u) + i + 1u] / hx2, i + 1u < nx);
-    a.s = select(0.0, kz[j * nx + i] / hz2, j > 0u);
-    let kn = kz[(j + 1u) * nx + i];
+    a.w = select(0.0, kx[fxo + j * (nx + 1u) + i] / hx2, i > 0u);
+    a.e = select(0.0, kx[fxo + j * (nx + 1u) + i + 1u] / hx2, i + 1u < nx);
+    a.s = select(0.0, kz[fzo + j * nx + i] / hz2, j > 0u);
+    let kn = kz[fzo + (j + 1u) * nx + i];
     var top = 0.0;
     if (j + 1u < nz) {
         a.n = kn / hz2;
@@ -38,7 +42,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     a.diag = a.w + a.e + a.s + a.n + top;
     coef[c] = a;
-    let div = (fx[j * (nx + 1u) + i + 1u] - fx[j * (nx + 1u) + i]) / gas.h.x
-        + (fz[(j + 1u) * nx + i] - fz[j * nx + i]) / gas.h.y;
+    let div = (fx[fxo + j * (nx + 1u) + i + 1u] - fx[fxo + j * (nx + 1u) + i]) / gas.h.x
+        + (fz[fzo + (j + 1u) * nx + i] - fz[fzo + j * nx + i]) / gas.h.y;
     rhs[c] = div + (eps[c] - eps_old[c]) / gas.delta_t;
 }

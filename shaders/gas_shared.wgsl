@@ -23,7 +23,9 @@ struct GasParams {
     every: u32,
     max_sweeps: u32,
     tolerance: f32,
-    _pad: u32,
+    // beds advanced together; each has its own grid of nx × nz cells (arrays hold them one
+    // after another) and n_particles / replicas particles
+    replicas: u32,
 }
 
 struct GasCell {
@@ -71,6 +73,11 @@ fn gas_step_now(total: u32, g: GasParams) -> bool {
 
 fn particle_volume(r: f32) -> f32 {
     return 4.0 / 3.0 * 3.14159265358979 * r * r * r;
+}
+
+// The replica of particle i.
+fn gas_replica(g: GasParams, i: u32) -> u32 {
+    return i / (g.n_particles / g.replicas);
 }
 
 fn container_centre(q: Particle, frame: Frame) -> vec2<f32> {

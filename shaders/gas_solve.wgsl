@@ -3,37 +3,40 @@
 // (ten times as many on the first update). Under a lid the equation is a pure Neumann
 // problem: the mean of the sources is removed first and the mean pressure set to zero
 // after. Mirror: src/cpu/gas.rs gas_solve. The grids of vibrated beds have hundreds to a few
-// thousand cells, which one workgroup sweeps without a dispatch per sweep.
+// thousand cells, which one workgroup sweeps without a dispatch per sweep: one workgroup per
+// replica, each on its own block of cells.
 
 const SOLVE_WG: u32 = 256u;
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
-@group(0) @binding(2) var<storage, read_write> gas_control: GasControl;
+@group(0) @binding(2) var<storage, read_write> gas_control: array<GasControl>;
 @group(0) @binding(3) var<storage, read> coef: array<Coef>;
 @group(0) @binding(4) var<storage, read_write> rhs: array<f32>;
 @group(0) @binding(5) var<storage, read_write> p: array<f32>;
 
 var<workgroup> red: array<f32, 256>;
 var<workgroup> verdict: f32;
+// the first cell of this workgroup's replica
+var<private> base: u32;
 
 fn neighbours_sum(c: u32) -> f32 {
     let nx = gas.nx;
     let i = c % nx;
     let j = c / nx;
-    let a = coef[c];
+    let a = coef[base + c];
     var off = 0.0;
     if (i > 0u) {
-        off = off + a.w * p[c - 1u];
+        off = off + a.w * p[base + c - 1u];
     }
     if (i + 1u < nx) {
-        off = off + a.e * p[c + 1u];
+        off = off + a.e * p[base + c + 1u];
     }
     if (j > 0u) {
-        off = off + a.s * p[c - nx];
+        off = off + a.s * p[base + c - nx];
     }
     if (j + 1u < gas.nz) {
-        off = off + a.n * p[c + nx];
+        off = off + a.n * p[base + c + nx];
     }
     return off;
 }
@@ -61,32 +64,34 @@ fn reduce(lid: u32, x: f32, max_op: bool) -> f32 {
 fn local_residual(lid: u32) -> f32 {
     var worst = 0.0;
     for (var c = lid; c < gas.nx * gas.nz; c = c + SOLVE_WG) {
-        let r = neighbours_sum(c) - coef[c].diag * p[c] - rhs[c];
+        let r = neighbours_sum(c) - coef[base + c].diag * p[base + c] - rhs[base + c];
         worst = max(worst, abs(r));
     }
     return worst;
 }
 
 @compute @workgroup_size(256)
-fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
+fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     if (!gas_step_now(control.total - 1u, gas)) {
         return;
     }
+    let rep = wid.x;
     let lid = lid3.x;
+    base = rep * gas.nx * gas.nz;
     let n = gas.nx * gas.nz;
     if (gas.lid != 0u) {
         var s = 0.0;
         for (var c = lid; c < n; c = c + SOLVE_WG) {
-            s = s + rhs[c];
+            s = s + rhs[base + c];
         }
         let mean = reduce(lid, s, false) / f32(n);
         for (var c = lid; c < n; c = c + SOLVE_WG) {
-            rhs[c] = rhs[c] - mean;
+            rhs[base + c] = rhs[base + c] - mean;
         }
         workgroupBarrier();
     }
     var max_sweeps = gas.max_sweeps;
-    if (gas_control.started == 0u) {
+    if (gas_control[rep].started == 0u) {
         max_sweeps = 10u * gas.max_sweeps;
     }
     var sweeps = 0u;
@@ -98,10 +103,10 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
             for (var c = lid; c < n; c = c + SOLVE_WG) {
                 let i = c % gas.nx;
                 let j = c / gas.nx;
-                let d = coef[c].diag;
+                let d = coef[base + c].diag;
                 if ((i + j) % 2u == colour && d > 0.0) {
-                    let p_gs = (neighbours_sum(c) - rhs[c]) / d;
-                    p[c] = p[c] + gas.omega_sor * (p_gs - p[c]);
+                    let p_gs = (neighbours_sum(c) - rhs[base + c]) / d;
+                    p[base + c] = p[base + c] + gas.omega_sor * (p_gs - p[base + c]);
                 }
             }
             storageBarrier();
@@ -118,19 +123,19 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
     if (gas.lid != 0u) {
         var s = 0.0;
         for (var c = lid; c < n; c = c + SOLVE_WG) {
-            s = s + p[c];
+            s = s + p[base + c];
         }
         let mean = reduce(lid, s, false) / f32(n);
         for (var c = lid; c < n; c = c + SOLVE_WG) {
-            p[c] = p[c] - mean;
+            p[base + c] = p[base + c] - mean;
         }
         storageBarrier();
         workgroupBarrier();
     }
     let r = reduce(lid, local_residual(lid), true);
     if (lid == 0u) {
-        gas_control.residual = r;
-        gas_control.sweeps = sweeps;
-        gas_control.started = 1u;
+        gas_control[rep].residual = r;
+        gas_control[rep].sweeps = sweeps;
+        gas_control[rep].started = 1u;
     }
 }

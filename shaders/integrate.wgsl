@@ -1,7 +1,8 @@
 // Integrate pass: Newton for translation and rotation, gravity along −z; symplectic Euler
 // (integrator 0) or the seed's explicit Euler (1). Positions are (pos + pos_lo), advanced
 // with an exact two-sum. Each workgroup reduces the largest squared displacement since the
-// lists were built, then raises control.max_moved once. Mirror: src/cpu/integrate.rs.
+// lists were built for (at most) the first two replicas it spans, then raises each one's
+// max_moved once. Mirror: src/cpu/integrate.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> control: Control;
@@ -9,7 +10,7 @@
 @group(0) @binding(3) var<storage, read_write> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read> built_at: array<vec2<f32>>;
 
-var<workgroup> wg_moved: atomic<u32>;
+var<workgroup> wg_moved: array<atomic<u32>, 2>;
 
 // Knuth's two-sum: s + e = a + b exactly. Every intermediate is multiplied by params.one
 // (1.0, unknown to the compiler): a compiler that treats floats as reals (reassociation, as
@@ -23,12 +24,14 @@ fn two_sum(a: f32, b: f32) -> vec2<f32> {
 }
 
 @compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
-    if (lid.x == 0u) {
-        atomicStore(&wg_moved, 0u);
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    if (lid.x < 2u) {
+        atomicStore(&wg_moved[lid.x], 0u);
     }
     workgroupBarrier();
     let i = gid.x;
+    // the replica of the workgroup's first particle
+    let r0 = (wid.x * 64u) / params.replica_particles;
     if (i < params.n_particles) {
         var q = particles[i];
         let f = forces[i];
@@ -53,10 +56,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         }
         particles[i] = q;
         let d = q.pos - built_at[i];
-        atomicMax(&wg_moved, bitcast<u32>(d.x * d.x + d.y * d.y));
+        let moved = bitcast<u32>(d.x * d.x + d.y * d.y);
+        let r = replica_of(params, i);
+        if (r - r0 < 2u) {
+            atomicMax(&wg_moved[r - r0], moved);
+        } else {
+            atomicMax(&control.replica[r].max_moved, moved);
+        }
     }
     workgroupBarrier();
-    if (lid.x == 0u) {
-        atomicMax(&control.max_moved, atomicLoad(&wg_moved));
+    if (lid.x < 2u && r0 + lid.x < params.replicas) {
+        atomicMax(&control.replica[r0 + lid.x].max_moved, atomicLoad(&wg_moved[lid.x]));
+    }
+    if (gid.x == 0u) {
+        atomicStore(&control.stale, 0u);
     }
 }

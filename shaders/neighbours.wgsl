@@ -1,5 +1,6 @@
 // Neighbours pass: each particle's list of the particles closer than R_i + R_j + skin,
-// gathered from the 3 × 3 cells around it in cell order, and where it was at the build.
+// gathered from the 3 × 3 cells around it (in its replica's block) in cell order, and where
+// it was at the build. Only replicas whose lists are stale rebuild.
 // Mirror: src/cpu/neighbours.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -15,18 +16,23 @@
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if (control.stale == 0u || i >= params.n_particles) {
+    if (i >= params.n_particles) {
+        return;
+    }
+    let rep = replica_of(params, i);
+    if (control.replica[rep].stale == 0u) {
         return;
     }
     let me = particles[i];
-    let c = cell_coords(params, frames[control.step], me.pos);
+    let c = cell_coords(params, frames[control.step * params.replicas + rep], me.pos);
+    let block = rep * replica_cells(params);
     let x0 = select(c.x - 1u, 0u, c.x == 0u);
     let x1 = min(c.x + 1u, params.grid_nx - 1u);
     let z0 = select(c.y - 1u, 0u, c.y == 0u);
     let z1 = min(c.y + 1u, params.grid_nz - 1u);
     var n = 0u;
     for (var gz = z0; gz <= z1; gz = gz + 1u) {
-        let row = gz * params.grid_nx;
+        let row = block + gz * params.grid_nx;
         let first = cell_start[row + x0];
         let last = cell_start[row + x1 + 1u];
         for (var k = first; k < last; k = k + 1u) {

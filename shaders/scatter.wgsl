@@ -11,7 +11,7 @@
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if (control.stale == 0u || i >= params.n_particles) {
+    if (i >= params.n_particles || control.replica[replica_of(params, i)].stale == 0u) {
         return;
     }
     let c = cell_of[i];

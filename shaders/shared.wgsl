@@ -73,6 +73,12 @@ struct Params {
     c_t_pp: array<vec4<f32>, 4>,
     c_n_pw: vec4<f32>,
     c_t_pw: vec4<f32>,
+    // beds advanced together (an ensemble; 1 for a single run), each of replica_particles
+    // consecutive ids, each with its own block of grid_nx × grid_nz cells and its own frames
+    replicas: u32,
+    replica_particles: u32,
+    _pad2: u32,
+    _pad3: u32,
 }
 
 struct Frame {
@@ -82,29 +88,55 @@ struct Frame {
     base_az: f32,
 }
 
-// The GPU's own bookkeeping: which frame this step uses, whether it rebuilds the lists,
-// how far particles moved since the last build, and the overflow flags.
+// Each replica's rebuild bookkeeping: the largest squared displacement since its last build
+// (f32 bits) and whether it rebuilds its lists this step.
+struct ReplicaControl {
+    max_moved: atomic<u32>,
+    stale: u32,
+}
+
+struct ReplicaView {
+    max_moved: u32,
+    stale: u32,
+}
+
+// The GPU's own bookkeeping: which step of the batch this is (its frames are
+// frames[step * replicas + r]), whether some replica rebuilds its lists, the overflow flags,
+// and each replica's rebuild record.
 struct Control {
     step: u32,
-    stale: u32,
-    max_moved: atomic<u32>,
+    // 1 when some replica rebuilds this step (set by begin_step, cleared by integrate)
+    stale: atomic<u32>,
+    _reserved: u32,
     list_needed: atomic<u32>,
     list_particle: atomic<u32>,
     slot_needed: atomic<u32>,
     slot_particle: atomic<u32>,
     total: u32,
+    replica: array<ReplicaControl>,
 }
 
 // The same record for passes that only read it.
 struct ControlView {
     step: u32,
     stale: u32,
-    max_moved: u32,
+    _reserved: u32,
     list_needed: u32,
     list_particle: u32,
     slot_needed: u32,
     slot_particle: u32,
     total: u32,
+    replica: array<ReplicaView>,
+}
+
+// The replica particle i belongs to.
+fn replica_of(p: Params, i: u32) -> u32 {
+    return i / p.replica_particles;
+}
+
+// Cells in each replica's block.
+fn replica_cells(p: Params) -> u32 {
+    return p.grid_nx * p.grid_nz;
 }
 
 fn cell_coords(p: Params, frame: Frame, pos: vec2<f32>) -> vec2<u32> {

@@ -12,7 +12,7 @@
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = gid.x;
-    if (control.stale == 0u || c >= params.grid_nx * params.grid_nz) {
+    if (c >= replica_cells(params) * params.replicas || control.replica[c / replica_cells(params)].stale == 0u) {
         return;
     }
     let first = cell_start[c];

@@ -54,7 +54,8 @@ pub struct GasParams {
     pub max_sweeps: u32,
     /// Continuity residual at which the sweeps stop, 1/s.
     pub tolerance: f32,
-    pub _pad: u32,
+    /// Beds advanced together on the GPU (an ensemble), each with its own grid; 1 on the CPU.
+    pub replicas: u32,
 }
 
 impl GasParams {

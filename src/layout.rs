@@ -162,6 +162,13 @@ pub struct Params {
     pub c_n_pw: [f32; MAX_SPECIES],
     /// C_T for a particle of each species on a wall, kg/s.
     pub c_t_pw: [f32; MAX_SPECIES],
+    /// Beds advanced together in one set of dispatches (an ensemble; 1 for a single run).
+    /// Replica r holds the ids `r * replica_particles ..`, its own block of
+    /// `grid_nx * grid_nz` cells and its own frames. The CPU mirrors hold one bed.
+    pub replicas: u32,
+    /// Particles per replica.
+    pub replica_particles: u32,
+    pub _pad: [u32; 2],
 }
 
 /// The per-step state of the container that the host advances.
@@ -184,19 +191,29 @@ impl Params {
     }
 }
 
-/// The GPU's own bookkeeping (shaders/shared.wgsl `Control`): which frame of the batch this
-/// step uses, whether it rebuilds the lists, the largest squared displacement since the last
-/// build (f32 bits) and the overflow flags (most needed, 1 + id of the highest offender).
+/// The GPU's own bookkeeping (shaders/shared.wgsl `Control`): which step of the batch this
+/// is (its frames are `frames[step * replicas + r]`), whether some replica rebuilds its lists
+/// this step, and the overflow flags (most needed, 1 + id of the highest offender). On the
+/// device one [`ReplicaControl`] per replica follows it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Control {
     pub step: u32,
     pub stale: u32,
-    pub max_moved: u32,
+    pub _reserved: u32,
     pub list_needed: u32,
     pub list_particle: u32,
     pub slot_needed: u32,
     pub slot_particle: u32,
     /// Steps begun since the start (the gas updates when (total − 1) % every == 0).
     pub total: u32,
+}
+
+/// One replica's rebuild record on the device (after [`Control`]): the largest squared
+/// displacement since its last build (f32 bits) and whether it rebuilds this step.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct ReplicaControl {
+    pub max_moved: u32,
+    pub stale: u32,
 }

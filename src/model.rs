@@ -121,6 +121,9 @@ impl Model {
             c_t_pp: [0.0; MAX_SPECIES * MAX_SPECIES],
             c_n_pw: [0.0; MAX_SPECIES],
             c_t_pw: [0.0; MAX_SPECIES],
+            replicas: 1,
+            replica_particles: s.particles.count.max(1),
+            _pad: [0; 2],
         };
         let (gp, gw) = (s.contact.particle.gamma(), s.contact.wall.gamma());
         for a in 0..s.species.len().min(MAX_SPECIES) {
@@ -169,7 +172,7 @@ impl Model {
                 every: s.gas.every,
                 max_sweeps: s.gas.sweeps,
                 tolerance: s.gas.tolerance as f32,
-                _pad: 0,
+                replicas: 1,
             }
         });
         Model {
@@ -199,6 +202,19 @@ impl Model {
             self.amplitude * phase.sin(),
             self.amplitude * self.omega * phase.cos(),
         )
+    }
+
+    /// The base state at the start of step `step` after settling.
+    pub fn frame(&self, step: u64) -> crate::layout::Frame {
+        let t = step as f64 * self.delta_t;
+        let (z, vz) = self.base(t);
+        let hi = z as f32;
+        crate::layout::Frame {
+            base_z: hi,
+            base_vz: vz as f32,
+            base_z_lo: (z - hi as f64) as f32,
+            base_az: self.base_accel(t) as f32,
+        }
     }
 
     /// Base vertical acceleration at time t, m/s².

@@ -196,15 +196,7 @@ impl Simulation {
         if !self.shaking {
             return Frame::default();
         }
-        let t = step as f64 * self.model.delta_t;
-        let (z, vz) = self.model.base(t);
-        let hi = z as f32;
-        Frame {
-            base_z: hi,
-            base_vz: vz as f32,
-            base_z_lo: (z - hi as f64) as f32,
-            base_az: self.model.base_accel(t) as f32,
-        }
+        self.model.frame(step)
     }
 
     /// Runs `n` steps.

@@ -118,6 +118,10 @@ fn shared_structs_match_the_rust_layout() {
             ("c_t_pp", offset_of!(Params, c_t_pp)),
             ("c_n_pw", offset_of!(Params, c_n_pw)),
             ("c_t_pw", offset_of!(Params, c_t_pw)),
+            ("replicas", offset_of!(Params, replicas)),
+            ("replica_particles", offset_of!(Params, replica_particles)),
+            ("_pad2", offset_of!(Params, _pad)),
+            ("_pad3", offset_of!(Params, _pad) + 4),
         ],
     );
     check(
@@ -134,16 +138,27 @@ fn shared_structs_match_the_rust_layout() {
     check(
         &module,
         "Control",
-        size_of::<Control>(),
+        // naga counts one element of the trailing runtime-sized array in the span
+        size_of::<Control>() + size_of::<ReplicaControl>(),
         &[
             ("step", offset_of!(Control, step)),
             ("stale", offset_of!(Control, stale)),
-            ("max_moved", offset_of!(Control, max_moved)),
+            ("_reserved", offset_of!(Control, _reserved)),
             ("list_needed", offset_of!(Control, list_needed)),
             ("list_particle", offset_of!(Control, list_particle)),
             ("slot_needed", offset_of!(Control, slot_needed)),
             ("slot_particle", offset_of!(Control, slot_particle)),
             ("total", offset_of!(Control, total)),
+            ("replica", size_of::<Control>()),
+        ],
+    );
+    check(
+        &module,
+        "ReplicaControl",
+        size_of::<ReplicaControl>(),
+        &[
+            ("max_moved", 0),
+            ("stale", offset_of!(ReplicaControl, stale)),
         ],
     );
 }
@@ -196,7 +211,7 @@ fn gas_structs_match_the_rust_layout() {
             ("every", offset_of!(GasParams, every)),
             ("max_sweeps", offset_of!(GasParams, max_sweeps)),
             ("tolerance", offset_of!(GasParams, tolerance)),
-            ("_pad", offset_of!(GasParams, _pad)),
+            ("replicas", offset_of!(GasParams, replicas)),
         ],
     );
     check(

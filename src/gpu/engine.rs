@@ -5,7 +5,9 @@
 use super::shaders::source;
 use super::GpuContext;
 use crate::cpu::CpuState;
-use crate::layout::{Control, Force, Frame, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::layout::{
+    Control, Force, Frame, Params, Particle, ReplicaControl, Slot, MAX_NEIGHBOURS, MAX_SLOTS,
+};
 use crate::model::Model;
 use crate::passes::Pass;
 use crate::sim::{Engine, SimError};
@@ -44,6 +46,9 @@ pub struct GpuEngine {
     pub ctx: GpuContext,
     pub params: Params,
     n: usize,
+    /// Beds advanced together (1 for a single run).
+    replicas: usize,
+    /// Cells of all replicas together.
     n_cells: usize,
     pub frames: wgpu::Buffer,
     pub control: wgpu::Buffer,
@@ -129,11 +134,33 @@ fn groups(n: usize, wg: u32) -> u32 {
 impl GpuEngine {
     /// Puts a bed on the device. Lists start stale (built on the first step), slots empty.
     pub fn new(ctx: GpuContext, model: &Model, particles: &[Particle]) -> GpuEngine {
+        GpuEngine::ensemble(ctx, model, particles, 1)
+    }
+
+    /// Puts `replicas` beds of the same model on the device, to advance in the same
+    /// dispatches: `particles` holds them one after another (`particles.len() / replicas`
+    /// each, ids local to nothing: replica r's particle k has id `r * n + k`). Each replica
+    /// has its own block of cells, its own gas grid, its own rebuild decisions and its own
+    /// frames ([`GpuEngine::advance_replicas`]); the walls and constants are shared.
+    pub fn ensemble(
+        ctx: GpuContext,
+        model: &Model,
+        particles: &[Particle],
+        replicas: usize,
+    ) -> GpuEngine {
         let device = &ctx.device;
+        let replicas = replicas.max(1);
+        assert_eq!(
+            particles.len() % replicas,
+            0,
+            "every replica holds the same number of particles"
+        );
         let mut params = model.params;
         params.n_particles = particles.len() as u32;
+        params.replicas = replicas as u32;
+        params.replica_particles = ((particles.len() / replicas) as u32).max(1);
         let n = particles.len();
-        let n_cells = params.n_cells();
+        let n_cells = params.n_cells() * replicas;
         let module = |name: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(name),
@@ -171,8 +198,8 @@ impl GpuEngine {
         let walls = storage(device, "vibrobed.walls", model.walls.len() * 16);
         ctx.queue
             .write_buffer(&walls, 0, bytemuck::cast_slice(&model.walls));
-        let frames = storage(device, "vibrobed.frames", BATCH * 16);
-        let control = storage(device, "vibrobed.control", 32);
+        let frames = storage(device, "vibrobed.frames", BATCH * replicas * 16);
+        let control = storage(device, "vibrobed.control", 32 + 8 * replicas);
         let particles_buf = storage(device, "vibrobed.particles", n * 40);
         let forces = storage(device, "vibrobed.forces", n * 16);
         let cell_of = storage(device, "vibrobed.cell_of", n * 4);
@@ -339,6 +366,7 @@ impl GpuEngine {
         let gas = model.gas.map(|g| {
             let mut g = g;
             g.n_particles = n as u32;
+            g.replicas = replicas as u32;
             super::gas::GpuGas::new(
                 device,
                 &ctx.queue,
@@ -356,6 +384,7 @@ impl GpuEngine {
             gas,
             params,
             n,
+            replicas,
             n_cells,
             frames,
             control,
@@ -386,11 +415,30 @@ impl GpuEngine {
         engine.write(&engine.slots[0], &vec![Slot::default(); n * MAX_SLOTS]);
         let control = Control {
             step: u32::MAX,
-            max_moved: f32::INFINITY.to_bits(),
             ..Default::default()
         };
-        engine.write(&engine.control, &[control]);
+        engine.write_control(
+            &control,
+            &vec![
+                ReplicaControl {
+                    max_moved: f32::INFINITY.to_bits(),
+                    stale: 0,
+                };
+                replicas
+            ],
+        );
         engine
+    }
+
+    /// Beds advanced together.
+    pub fn replicas(&self) -> usize {
+        self.replicas
+    }
+
+    fn write_control(&self, control: &Control, replicas: &[ReplicaControl]) {
+        let mut bytes = bytemuck::bytes_of(control).to_vec();
+        bytes.extend_from_slice(bytemuck::cast_slice(replicas));
+        self.ctx.queue.write_buffer(&self.control, 0, &bytes);
     }
 
     fn write<T: Pod>(&self, buffer: &wgpu::Buffer, data: &[T]) {
@@ -403,7 +451,13 @@ impl GpuEngine {
 
     /// Copies `count` records of a buffer back to the host (waits for the device).
     pub fn read<T: Pod>(&self, buffer: &wgpu::Buffer, count: usize) -> Vec<T> {
+        self.read_range(buffer, 0, count)
+    }
+
+    /// Copies records `first .. first + count` of a buffer back to the host.
+    pub fn read_range<T: Pod>(&self, buffer: &wgpu::Buffer, first: usize, count: usize) -> Vec<T> {
         let size = (count * std::mem::size_of::<T>()) as u64;
+        let offset = (first * std::mem::size_of::<T>()) as u64;
         if size == 0 {
             return Vec::new();
         }
@@ -417,7 +471,7 @@ impl GpuEngine {
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("vibrobed.readback"),
         });
-        enc.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
+        enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
         self.ctx.queue.submit([enc.finish()]);
         let (tx, rx) = mpsc::channel();
         staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
@@ -478,9 +532,12 @@ impl GpuEngine {
         }
     }
 
-    /// Records and submits one step per frame (at most [`BATCH`]); no read-back.
+    /// Records and submits one step per `replicas` frames (at most [`BATCH`] steps); no
+    /// read-back.
     fn submit_steps(&mut self, frames: &[Frame]) {
-        assert!(frames.len() <= BATCH);
+        assert!(
+            frames.len() <= BATCH * self.replicas && frames.len().is_multiple_of(self.replicas)
+        );
         self.write(&self.frames, frames);
         // the begin-step pass advances this to 0 on the batch's first step
         self.ctx
@@ -498,10 +555,10 @@ impl GpuEngine {
                 timestamp_writes: None,
             });
             let mut parity = self.parity;
-            for _ in frames {
+            for _ in frames.chunks(self.replicas) {
                 pass.set_pipeline(&self.pipes.begin);
                 pass.set_bind_group(0, &self.begin, &[]);
-                pass.dispatch_workgroups(1, 1, 1);
+                pass.dispatch_workgroups(groups(self.replicas, WG), 1, 1);
                 for p in crate::passes::ALL {
                     if p == Pass::Integrate && self.gas.is_some() {
                         for g in crate::passes::GAS {
@@ -532,6 +589,7 @@ impl GpuEngine {
 
     fn upload_state(&mut self, s: &CpuState, begun: bool) {
         use std::sync::atomic::Ordering::Relaxed;
+        assert_eq!(self.replicas, 1, "a CPU state holds one bed");
         self.parity = 0;
         self.write(&self.frames, &[s.frame]);
         self.write(&self.particles, &s.particles);
@@ -560,14 +618,18 @@ impl GpuEngine {
         self.write(&self.slots[1], &s.slots_next);
         // begun: as the begin-step pass leaves it (a rebuilding step counts from zero)
         let stale = s.lists_stale();
-        let control = Control {
-            step: if begun { 0 } else { u32::MAX },
-            stale: stale as u32,
+        let replica = ReplicaControl {
             max_moved: if begun && stale {
                 0
             } else {
                 s.max_moved.load(Relaxed)
             },
+            stale: (begun && stale) as u32,
+        };
+        let control = Control {
+            step: if begun { 0 } else { u32::MAX },
+            stale: (begun && stale) as u32,
+            _reserved: 0,
             list_needed: s.neighbour_overflow[0].load(Relaxed),
             list_particle: s.neighbour_overflow[1].load(Relaxed),
             slot_needed: s.overflow[0].load(Relaxed),
@@ -575,7 +637,7 @@ impl GpuEngine {
             // begin-step has counted this step when the state is "begun"
             total: s.steps as u32 + begun as u32,
         };
-        self.write(&self.control, &[control]);
+        self.write_control(&control, &[replica]);
         if let (Some(g), Some(gs)) = (&self.gas, &s.gas) {
             g.upload(&self.ctx.queue, gs);
         }
@@ -630,7 +692,8 @@ impl GpuEngine {
         s.slots = self.read(&self.slots[self.parity], n * MAX_SLOTS);
         s.slots_next = self.read(&self.slots[1 - self.parity], n * MAX_SLOTS);
         let c = self.read::<Control>(&self.control, 1)[0];
-        s.max_moved.store(c.max_moved, Relaxed);
+        let r = self.read_range::<ReplicaControl>(&self.control, 4, 1)[0];
+        s.max_moved.store(r.max_moved, Relaxed);
         s.neighbour_overflow[0].store(c.list_needed, Relaxed);
         s.neighbour_overflow[1].store(c.list_particle, Relaxed);
         s.overflow[0].store(c.slot_needed, Relaxed);
@@ -649,8 +712,10 @@ impl Engine for GpuEngine {
     fn device(&self) -> String {
         super::describe(&self.ctx.info)
     }
+    /// One step per frame; an ensemble takes `replicas` frames per step (step-major:
+    /// `frames[step * replicas + r]`).
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
-        for batch in frames.chunks(BATCH) {
+        for batch in frames.chunks(BATCH * self.replicas) {
             self.submit_steps(batch);
         }
         Ok(())

@@ -55,7 +55,9 @@ impl GpuGas {
         n: usize,
         dem: DemBuffers,
     ) -> GpuGas {
-        let (c, nfx, nfz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
+        // every replica's grid, one after another
+        let r = g.replicas.max(1) as usize;
+        let (c, nfx, nfz) = (g.n_cells() * r, g.n_xfaces() * r, g.n_zfaces() * r);
         let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("vibrobed.gas_params"),
             contents: bytemuck::bytes_of(&g),
@@ -64,7 +66,7 @@ impl GpuGas {
         let b = |label: &str, bytes: usize| storage(device, label, bytes);
         let gas = GpuGas {
             g,
-            control: b("vibrobed.gas_control", 16),
+            control: b("vibrobed.gas_control", 16 * r),
             vol: b("vibrobed.gas_vol", c * 4),
             mom: b("vibrobed.gas_mom", 2 * c * 4),
             eps: b("vibrobed.gas_eps", c * 4),
@@ -178,7 +180,7 @@ impl GpuGas {
                     &gas.rhs,
                     &gas.p,
                 ],
-                1,
+                r as u32,
             ),
             (
                 Pass::GasCorrect,

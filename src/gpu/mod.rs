@@ -85,6 +85,7 @@ pub fn adapters() -> Vec<wgpu::AdapterInfo> {
 }
 
 /// A device and its queue.
+#[derive(Clone)]
 pub struct GpuContext {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
