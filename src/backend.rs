@@ -27,21 +27,13 @@ impl std::str::FromStr for Backend {
     }
 }
 
-/// An engine for `particles` on the chosen backend. With `auto` and no hardware adapter (none,
-/// or only a software one, unless named) it prints a one-line notice and takes the CPU.
-pub fn engine(
-    model: &Model,
-    particles: Vec<Particle>,
-    backend: Backend,
-    adapter: Option<&str>,
-) -> Result<Box<dyn Engine>, GpuError> {
+/// The GPU the chosen backend runs on, or None for the CPU. With `auto` and no hardware
+/// adapter (none, or only a software one, unless named) it prints a one-line notice and
+/// takes the CPU.
+pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuContext>, GpuError> {
     match backend {
-        Backend::Cpu => Ok(Box::new(CpuEngine::new(model, particles))),
-        Backend::Gpu => Ok(Box::new(GpuEngine::new(
-            GpuContext::open(adapter)?,
-            model,
-            &particles,
-        ))),
+        Backend::Cpu => Ok(None),
+        Backend::Gpu => Ok(Some(GpuContext::open(adapter)?)),
         Backend::Auto => match GpuContext::open(adapter) {
             // a software rasteriser (lavapipe) is slower than the CPU backend on the same cores
             Ok(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu && adapter.is_none() => {
@@ -50,13 +42,26 @@ pub fn engine(
                      which is slower (--backend gpu uses it anyway)",
                     ctx.info.name
                 );
-                Ok(Box::new(CpuEngine::new(model, particles)))
+                Ok(None)
             }
-            Ok(ctx) => Ok(Box::new(GpuEngine::new(ctx, model, &particles))),
+            Ok(ctx) => Ok(Some(ctx)),
             Err(e) => {
                 eprintln!("note: running on the CPU backend ({e})");
-                Ok(Box::new(CpuEngine::new(model, particles)))
+                Ok(None)
             }
         },
     }
+}
+
+/// An engine for `particles` on the chosen backend (see [`context`]).
+pub fn engine(
+    model: &Model,
+    particles: Vec<Particle>,
+    backend: Backend,
+    adapter: Option<&str>,
+) -> Result<Box<dyn Engine>, GpuError> {
+    Ok(match context(backend, adapter)? {
+        None => Box::new(CpuEngine::new(model, particles)),
+        Some(ctx) => Box::new(GpuEngine::new(ctx, model, &particles)),
+    })
 }

@@ -8,6 +8,7 @@ pub mod bench;
 pub mod checkpoint;
 pub mod cpu;
 pub mod diagnostics;
+pub mod ensemble;
 pub mod export;
 pub mod fill;
 pub mod gas;

@@ -122,7 +122,7 @@ enum Command {
     },
     /// Run a phase diagram: every (f, Γ) point, R replicas each; write sweep.csv and phase-diagram.png.
     #[command(
-        after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
+        after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 4 --backend gpu   (every member in one GPU ensemble)\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
     )]
     Sweep(SweepArgs),
     /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
@@ -279,9 +279,17 @@ struct SweepArgs {
     /// Output folder.
     #[arg(long, default_value = "runs/sweep")]
     out: PathBuf,
-    /// Members running at once (default: the logical CPUs).
+    /// Members running at once on the CPU backend (default: the logical CPUs).
     #[arg(long)]
     threads: Option<usize>,
+    /// gpu: every member of the sweep in ensembles on one GPU (replicas advance in the same
+    /// dispatches); cpu: members in parallel, one per thread; auto: the GPU when there is a
+    /// hardware adapter.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    backend: Backend,
+    /// GPU adapter (a part of its name; see `vibrobed adapters`).
+    #[arg(long)]
+    adapter: Option<String>,
     /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
     #[arg(long, value_name = "DIR")]
     emit_jobs: Option<PathBuf>,
@@ -344,6 +352,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
+    let gpu = vibrobed::backend::context(a.backend.into(), a.adapter.as_deref())?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -359,12 +368,28 @@ fn sweep(a: SweepArgs) -> Result<()> {
             .expect("a valid template"),
     );
     let start = std::time::Instant::now();
-    let results = sweep::run_ensemble(&base, &members, threads, || bar.inc(1));
+    let (results, on) = match &gpu {
+        Some(ctx) => {
+            let per = vibrobed::ensemble::capacity(ctx, base.particles.count as usize);
+            let r = vibrobed::ensemble::run_members(ctx, &base, &members, || bar.inc(1));
+            let groups = members.len().div_ceil(per);
+            let on = format!(
+                "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
+                vibrobed::gpu::describe(&ctx.info),
+                if groups == 1 { "" } else { "s" }
+            );
+            (r, on)
+        }
+        None => (
+            sweep::run_ensemble(&base, &members, threads, || bar.inc(1)),
+            format!("{threads} CPU threads"),
+        ),
+    };
     bar.finish_and_clear();
     let results: Vec<_> = results.into_iter().collect::<Result<_>>()?;
     sweep::finish(&a.out, &results)?;
     println!(
-        "{} members ({} points × {} replicas) on {threads} CPU threads in {:.1} s; {} and {}",
+        "{} members ({} points × {} replicas) on {on} in {:.1} s; {} and {}",
         results.len(),
         freqs.len() * gammas.len(),
         a.replicas,

@@ -190,6 +190,8 @@ pub fn members(base: &Scenario, freqs: &[f64], gammas: &[f64], replicas: u32) ->
 #[derive(Debug, Clone, PartialEq)]
 pub struct MemberResult {
     pub member: Member,
+    /// How long the member settled before the shaking began, s.
+    pub settle_time: f64,
     pub final_delta: f64,
     /// Mean segregation index over the second half of the series.
     pub mean_delta: f64,
@@ -207,6 +209,7 @@ fn as_printed(x: f64) -> f64 {
 /// The summary of a member's run from its records.
 fn summarise(
     member: Member,
+    settle_time: f64,
     deltas: &[f64],
     profiles: &[[f64; 3]],
     particles: Vec<crate::layout::Particle>,
@@ -225,6 +228,7 @@ fn summarise(
     }
     MemberResult {
         member,
+        settle_time,
         final_delta: *deltas.last().unwrap_or(&f64::NAN),
         mean_delta,
         enrichment: e,
@@ -252,43 +256,116 @@ pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result
         .num_threads(threads.max(1))
         .build()
         .context("a thread pool")?;
-    pool.install(|| -> Result<MemberResult> {
-        let mut sim = Simulation::cpu(model, particles);
-        sim.settle()
+    pool.install(|| drive_member(Simulation::cpu(model, particles), member))
+}
+
+/// One member alone on a GPU (what a replica of a GPU ensemble is compared against).
+pub fn run_member_gpu(
+    ctx: &crate::gpu::GpuContext,
+    base: &Scenario,
+    member: &Member,
+) -> Result<MemberResult> {
+    let s = member.scenario(base);
+    s.validate()
+        .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
+    let model = Model::new(&s);
+    let particles = crate::fill::fill(&model)?;
+    let engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
+    drive_member(Simulation::new(model, Box::new(engine)), member)
+}
+
+/// Settles, shakes and records one member's simulation.
+fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
+    {
+        let settle_time = sim
+            .settle()
             .map_err(|e| anyhow!("{}: {e}", member.name()))?;
-        let dt = sim.model.delta_t;
-        let total = (s.time.duration / dt).ceil() as u64;
-        let series_every = ((s.output.series_interval / dt).round() as u64).max(1);
-        let snap_every = ((s.output.snapshot_interval / dt).round() as u64).max(1);
-        let (mut deltas, mut profiles) = (Vec::new(), Vec::new());
+        let mut rec = Recorder::new(&sim.model);
         loop {
             let step = sim.step;
-            let row = step.is_multiple_of(series_every) || step == total;
-            let snap = step.is_multiple_of(snap_every) || step == total;
+            let (row, snap) = rec.wants(step);
             if row || snap {
                 let p = sim.engine.particles();
-                let base_z = sim.frame_at(step).base_z as f64;
-                if row {
-                    let f = sim.engine.forces();
-                    let r = crate::diagnostics::series_row(&sim.model, sim.time(), base_z, &p, &f);
-                    deltas.push(as_printed(r.segregation_index));
-                }
-                if snap {
-                    profiles.push(enrichment(&sim.model, &p, base_z));
-                }
+                let f = if row { sim.engine.forces() } else { Vec::new() };
+                rec.record(&sim.model, step, &p, row.then_some(&f[..]), snap);
             }
-            if step >= total {
+            if step >= rec.total {
                 break;
             }
-            let next = ((step / series_every + 1) * series_every)
-                .min((step / snap_every + 1) * snap_every)
-                .min(total);
-            sim.advance(next - step)
+            sim.advance(rec.next(step) - step)
                 .map_err(|e| anyhow!("{}: {e}", member.name()))?;
         }
         let p = sim.engine.particles();
-        Ok(summarise(member.clone(), &deltas, &profiles, p))
-    })
+        Ok(rec.finish(member.clone(), settle_time, p))
+    }
+}
+
+/// A member's records, taken at the steps `vibrobed run` writes them: series rows every
+/// `series_interval`, snapshots every `snapshot_interval`, both at the last step.
+pub(crate) struct Recorder {
+    /// Steps of the run after settling.
+    pub total: u64,
+    series_every: u64,
+    snap_every: u64,
+    deltas: Vec<f64>,
+    profiles: Vec<[f64; 3]>,
+}
+
+impl Recorder {
+    pub fn new(model: &Model) -> Recorder {
+        let (s, dt) = (&model.scenario, model.delta_t);
+        Recorder {
+            total: (s.time.duration / dt).ceil() as u64,
+            series_every: ((s.output.series_interval / dt).round() as u64).max(1),
+            snap_every: ((s.output.snapshot_interval / dt).round() as u64).max(1),
+            deltas: Vec::new(),
+            profiles: Vec::new(),
+        }
+    }
+
+    /// Whether step `step` (after settling) takes a series row, a snapshot.
+    pub fn wants(&self, step: u64) -> (bool, bool) {
+        (
+            step.is_multiple_of(self.series_every) || step == self.total,
+            step.is_multiple_of(self.snap_every) || step == self.total,
+        )
+    }
+
+    /// The next step after `step` that records something.
+    pub fn next(&self, step: u64) -> u64 {
+        ((step / self.series_every + 1) * self.series_every)
+            .min((step / self.snap_every + 1) * self.snap_every)
+            .min(self.total)
+    }
+
+    /// Records step `step`: a series row when `forces` are given, a profile when `snap`.
+    pub fn record(
+        &mut self,
+        model: &Model,
+        step: u64,
+        particles: &[crate::layout::Particle],
+        forces: Option<&[crate::layout::Force]>,
+        snap: bool,
+    ) {
+        let base_z = model.frame(step).base_z as f64;
+        if let Some(f) = forces {
+            let t = step as f64 * model.delta_t;
+            let r = crate::diagnostics::series_row(model, t, base_z, particles, f);
+            self.deltas.push(as_printed(r.segregation_index));
+        }
+        if snap {
+            self.profiles.push(enrichment(model, particles, base_z));
+        }
+    }
+
+    pub fn finish(
+        self,
+        member: Member,
+        settle_time: f64,
+        particles: Vec<crate::layout::Particle>,
+    ) -> MemberResult {
+        summarise(member, settle_time, &self.deltas, &self.profiles, particles)
+    }
 }
 
 /// Runs the members on `threads` threads at once (each member on one), in order of the list;
@@ -327,17 +404,18 @@ pub fn run_ensemble(
 /// `sweep.csv`: one row per member.
 pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
     let mut t = String::from(
-        "frequency,gamma,replica,seed,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n",
+        "frequency,gamma,replica,seed,settle_time,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n",
     );
     for r in results {
         let m = &r.member;
         let _ = writeln!(
             t,
-            "{},{},{},{},{:.6e},{:.6e},{:.4},{:.4},{:.4},{}",
+            "{},{},{},{},{:.6e},{:.6e},{:.6e},{:.4},{:.4},{:.4},{}",
             m.frequency,
             m.gamma,
             m.replica,
             m.seed,
+            r.settle_time,
             r.final_delta,
             r.mean_delta,
             r.enrichment[0],
@@ -512,7 +590,18 @@ pub fn member_from_run(run: &Path, member: &Member, model: &Model) -> Result<Mem
         profiles.push(enrichment(model, &snap.particles, snap.base_z));
         last = snap.particles;
     }
-    Ok(summarise(member.clone(), &deltas, &profiles, last))
+    let settle_time = std::fs::read_to_string(run.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["settle_time_s"].as_f64())
+        .with_context(|| format!("{}: no settle_time_s in run.json", run.display()))?;
+    Ok(summarise(
+        member.clone(),
+        settle_time,
+        &deltas,
+        &profiles,
+        last,
+    ))
 }
 
 /// `--collect DIR`: every member's run folder to `sweep.csv` and `phase-diagram.png`.

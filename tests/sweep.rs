@@ -73,29 +73,24 @@ fn the_enrichment_of_hand_made_beds_gives_their_state() {
     }
 }
 
-#[test]
-fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
-    let dir = scratch("grid");
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL);
-    let out = vibrobed(
-        &[
-            "sweep",
-            file.to_str().unwrap(),
-            "--frequency",
-            "30:45:15",
-            "--gamma",
-            "2:3:1",
-            "--replicas",
-            "2",
-            "--duration",
-            "0.03",
-            "--out",
-            "grid",
-            "--quiet",
-        ],
-        &dir,
-    );
+/// Runs a 2 × 2-point, 2-replica sweep of `file` through the binary with `extra` arguments and
+/// checks its rows; returns its stdout.
+fn two_by_two(dir: &std::path::Path, file: &std::path::Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "sweep",
+        file.to_str().unwrap(),
+        "--frequency",
+        "30:45:15",
+        "--gamma",
+        "2:3:1",
+        "--replicas",
+        "2",
+        "--out",
+        "grid",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let out = vibrobed(&args, dir);
     println!("{out}");
     let csv = std::fs::read_to_string(dir.join("grid/sweep.csv")).unwrap();
     print!("{csv}");
@@ -107,7 +102,7 @@ fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
     assert_eq!(rows.len(), 8, "2 × 2 points × 2 replicas");
     let mut seen = Vec::new();
     for r in &rows {
-        assert_eq!(r.len(), 10, "{r:?}");
+        assert_eq!(r.len(), 11, "{r:?}");
         seen.push((r[0], r[1], r[2]));
         assert_eq!(
             r[3],
@@ -115,10 +110,10 @@ fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
             "seed of replica {}",
             r[2]
         );
-        for k in 4..9 {
+        for k in 4..10 {
             assert!(r[k].parse::<f64>().unwrap().is_finite(), "{r:?}");
         }
-        assert!(State::parse(r[9]).is_some(), "state {:?}", r[9]);
+        assert!(State::parse(r[10]).is_some(), "state {:?}", r[10]);
     }
     for f in ["30", "45"] {
         for g in ["2", "3"] {
@@ -131,8 +126,34 @@ fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
         }
     }
     // the replicas are different beds
-    assert_ne!(rows[0][4], rows[1][4], "replicas 0 and 1 gave the same Δ");
+    assert_ne!(rows[0][5], rows[1][5], "replicas 0 and 1 gave the same Δ");
     assert!(dir.join("grid/phase-diagram.png").exists());
+    out
+}
+
+#[test]
+fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
+    let dir = scratch("grid");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL);
+    let out = two_by_two(&dir, &file, &["--duration", "0.03", "--backend", "cpu"]);
+    assert!(out.contains("CPU threads"), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_two_by_two_sweep_on_the_gpu_runs_as_one_ensemble() {
+    if vibrobed::gpu::test_context().is_none() {
+        return;
+    }
+    let dir = scratch("grid-gpu");
+    std::fs::create_dir_all(&dir).unwrap();
+    // settling cut to 0.004 s and 600 steps of shaking, to suit a software adapter
+    let s = short(0.004, 600);
+    let file = dir.join("small.toml");
+    std::fs::write(&file, s.to_toml()).unwrap();
+    let out = two_by_two(&dir, &file, &["--backend", "gpu"]);
+    assert!(out.contains("as 1 ensemble of up to"), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -181,4 +202,129 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
         ens.state.name()
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The small scenario cut to a GPU test's length: `settle` s of settling at most, then
+/// `steps` steps, a series row every 100 steps and a snapshot every 200.
+fn short(settle: f64, steps: u64) -> Scenario {
+    let mut s =
+        Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
+    let dt = vibrobed::model::Model::new(&s).delta_t;
+    s.settle.max_time = settle;
+    s.time.duration = steps as f64 * dt;
+    s.output.series_interval = 100.0 * dt;
+    s.output.snapshot_interval = 200.0 * dt;
+    s
+}
+
+/// Largest distance between the same particle in two beds, in diameters.
+fn worst_distance(a: &[Particle], b: &[Particle], d: f64) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| {
+            let (x, y) = (p.centre(), q.centre());
+            ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / d
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
+    use vibrobed::sweep::{members, run_member_gpu};
+    let Some(ctx) = vibrobed::gpu::test_context() else {
+        return;
+    };
+    // settling (to its 0.004 s limit: 2 checks), then 800 steps of shaking, with air; two
+    // points and two seeds in one ensemble
+    let s = short(0.004, 800);
+    let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 2);
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    assert_eq!(ens.len(), all.len());
+    for (m, e) in all.iter().zip(&ens) {
+        let e = e.as_ref().unwrap();
+        let single = run_member_gpu(&ctx, &s, m).unwrap();
+        let worst = worst_distance(&e.particles, &single.particles, 5e-4);
+        let identical = e.particles == single.particles;
+        println!(
+            "{}: ensemble vs alone on the GPU: {} (largest distance {worst:.3e} d); Δ {:+.6} vs {:+.6}",
+            m.name(),
+            if identical { "bit-identical" } else { "differs" },
+            e.final_delta,
+            single.final_delta
+        );
+        assert!(
+            identical,
+            "{}: the replica differs from its point run alone by up to {worst:.3e} d (expected bit-identical: the same passes on the same data)",
+            m.name()
+        );
+        assert_eq!(e.final_delta, single.final_delta);
+        assert_eq!(e.enrichment, single.enrichment);
+    }
+}
+
+#[test]
+fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
+    use vibrobed::sweep::{members, run_member};
+    let Some(ctx) = vibrobed::gpu::test_context() else {
+        return;
+    };
+    // no settling: the fill falls on the shaken base for 500 steps (a chaotic trajectory,
+    // compared over a short horizon, with the cross-check's tolerance of 1e-3 d)
+    let s = short(0.0, 500);
+    let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 1);
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    for (m, e) in all.iter().zip(&ens) {
+        let e = e.as_ref().unwrap();
+        let cpu = run_member(&s, m).unwrap();
+        let worst = worst_distance(&e.particles, &cpu.particles, 5e-4);
+        println!(
+            "{}: GPU ensemble vs CPU: largest distance {worst:.3e} d (tolerance 1e-3 d); Δ {:+.6} vs {:+.6}",
+            m.name(),
+            e.final_delta,
+            cpu.final_delta
+        );
+        assert!(
+            worst < 1e-3,
+            "{}: the GPU replica is {worst:.3e} d from the CPU run (tolerance 1e-3 d)",
+            m.name()
+        );
+        assert!(
+            (e.final_delta - cpu.final_delta).abs() < 1e-3,
+            "{}: Δ {} on the GPU, {} on the CPU (tolerance 1e-3)",
+            m.name(),
+            e.final_delta,
+            cpu.final_delta
+        );
+    }
+}
+
+#[test]
+#[ignore = "long on a software adapter (about 5 min): settles by the speed rule"]
+fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
+    use vibrobed::sweep::{members, run_member_gpu};
+    let Some(ctx) = vibrobed::gpu::test_context() else {
+        return;
+    };
+    // the scenario's own settling rule (rms speed below 1e-3 m/s after the free-fall time):
+    // each seed settles on its own step, so the replicas shake and record on shifted clocks
+    let mut s = short(0.5, 600);
+    s.settle = Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL))
+        .unwrap()
+        .settle;
+    let all = members(&s, &[45.0], &[2.5], 3);
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    for (m, e) in all.iter().zip(&ens) {
+        let e = e.as_ref().unwrap();
+        let single = run_member_gpu(&ctx, &s, m).unwrap();
+        println!(
+            "{}: settled {:.4} s in the ensemble, {:.4} s alone; bit-identical: {}",
+            m.name(),
+            e.settle_time,
+            single.settle_time,
+            e.particles == single.particles
+        );
+        assert_eq!(e.settle_time, single.settle_time);
+        assert!(e.particles == single.particles, "{}", m.name());
+    }
 }

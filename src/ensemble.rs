@@ -1,0 +1,243 @@
+//! Sweep members on the GPU as ensembles: up to [`capacity`] beds of the same scenario (its
+//! points differ only in frequency, Γ and seed) advance together in the same dispatches, each
+//! in its own block of cells with its own gas grid, rebuild decisions and base frames
+//! ([`GpuEngine::ensemble`]).
+//!
+//! Each replica follows the single run of its point step for step: it fills from its own
+//! seed, settles by its own rule (checked every settling chunk, as [`Simulation::settle`]
+//! does; while it settles its base is at rest), then shakes from phase zero from the step it
+//! settled on, and records at its own steps ([`crate::sweep::Recorder`]). A replica that has
+//! finished goes on shaking until the ensemble's last member is done; what it does then is
+//! not recorded.
+//!
+//! [`Simulation::settle`]: crate::sim::Simulation::settle
+
+use crate::gpu::engine::GpuEngine;
+use crate::gpu::GpuContext;
+use crate::layout::{Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::model::Model;
+use crate::scenario::Scenario;
+use crate::sim::Engine;
+use crate::sweep::{Member, MemberResult, Recorder};
+use anyhow::{anyhow, Result};
+
+/// Most particles one ensemble holds (all replicas together).
+pub const MAX_PARTICLES: usize = 1 << 20;
+
+/// How many beds of `n` particles one ensemble on this device holds: as many as keep every
+/// buffer within the device's largest storage binding, and at most [`MAX_PARTICLES`] in all.
+pub fn capacity(ctx: &GpuContext, n: usize) -> usize {
+    let binding = ctx.device.limits().max_storage_buffer_binding_size as usize;
+    // the largest per-particle buffers: the neighbour lists and each history-slot buffer
+    let per_particle = (MAX_NEIGHBOURS * 4).max(MAX_SLOTS * 8);
+    let fit = (binding / per_particle).min(MAX_PARTICLES);
+    (fit / n.max(1)).max(1)
+}
+
+/// One bed of the ensemble.
+struct Replica {
+    member: Member,
+    model: Model,
+    rec: Recorder,
+    /// The ensemble step its shaking began on, once it has settled.
+    shaking_from: Option<u64>,
+    /// Settling time so far, s (summed as `Simulation::settle` sums it).
+    settled_for: f64,
+    /// The free-fall time from the top of its fill, s.
+    t_min: f64,
+    result: Option<MemberResult>,
+}
+
+impl Replica {
+    fn frame(&self, step: u64) -> Frame {
+        match self.shaking_from {
+            Some(s0) if step >= s0 => self.model.frame(step - s0),
+            _ => Frame::default(),
+        }
+    }
+}
+
+/// Runs `members` of the sweep of `base` on the GPU, [`capacity`] at a time in one ensemble;
+/// `progress` is called as each member finishes. A member whose point does not validate
+/// gets its error; an overflow stops its ensemble (every member of it gets the error).
+pub fn run_members(
+    ctx: &GpuContext,
+    base: &Scenario,
+    members: &[Member],
+    progress: impl Fn(),
+) -> Vec<Result<MemberResult>> {
+    let n = base.particles.count as usize;
+    let per = capacity(ctx, n);
+    let mut out = Vec::with_capacity(members.len());
+    for group in members.chunks(per) {
+        out.extend(run_group(ctx, base, group, &progress));
+    }
+    out
+}
+
+fn run_group(
+    ctx: &GpuContext,
+    base: &Scenario,
+    members: &[Member],
+    progress: &impl Fn(),
+) -> Vec<Result<MemberResult>> {
+    let mut slots: Vec<Option<Result<MemberResult>>> = (0..members.len()).map(|_| None).collect();
+    let mut reps = Vec::new();
+    let mut index = Vec::new();
+    let mut particles: Vec<Particle> = Vec::new();
+    for (k, m) in members.iter().enumerate() {
+        let s = m.scenario(base);
+        if let Err(e) = s.validate() {
+            slots[k] = Some(Err(anyhow!("sweep point {}: {e}", m.name())));
+            continue;
+        }
+        let model = Model::new(&s);
+        let fill = match crate::fill::fill(&model) {
+            Ok(p) => p,
+            Err(e) => {
+                slots[k] = Some(Err(anyhow!("{}: {e}", m.name())));
+                continue;
+            }
+        };
+        let top = fill.iter().map(|p| p.pos[1] as f64).fold(0.0, f64::max);
+        let mut rep = Replica {
+            member: m.clone(),
+            rec: Recorder::new(&model),
+            shaking_from: None,
+            settled_for: 0.0,
+            t_min: (2.0 * top / crate::model::G).sqrt(),
+            model,
+            result: None,
+        };
+        if rep.model.scenario.settle.max_time <= 0.0 {
+            rep.shaking_from = Some(0);
+        }
+        particles.extend_from_slice(&fill);
+        reps.push(rep);
+        index.push(k);
+    }
+    if !reps.is_empty() {
+        match advance_group(ctx, &mut reps, &particles, progress) {
+            Ok(()) => {
+                for (rep, &k) in reps.iter_mut().zip(&index) {
+                    slots[k] = rep.result.take().map(Ok);
+                }
+            }
+            Err(e) => {
+                for &k in &index {
+                    slots[k] = Some(Err(anyhow!("{e}")));
+                }
+            }
+        }
+    }
+    slots
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!("member not run"))))
+        .collect()
+}
+
+/// Advances the replicas together until each has recorded its run.
+fn advance_group(
+    ctx: &GpuContext,
+    reps: &mut [Replica],
+    particles: &[Particle],
+    progress: &impl Fn(),
+) -> Result<()> {
+    let first = &reps[0].model;
+    for r in reps.iter() {
+        // the points of a sweep share every constant but the base motion
+        let same = bytemuck::bytes_of(&r.model.params) == bytemuck::bytes_of(&first.params)
+            && r.model.walls == first.walls
+            && r.model.gas == first.gas;
+        if !same {
+            return Err(anyhow!(
+                "{}: its constants differ from {}'s, so it cannot join its ensemble",
+                r.member.name(),
+                reps[0].member.name()
+            ));
+        }
+    }
+    let n = particles.len() / reps.len();
+    let mut engine = GpuEngine::ensemble(ctx.clone(), first, particles, reps.len());
+    let dt = first.delta_t;
+    let chunk = ((2e-3 / dt).ceil() as u64).max(1);
+    let mut step = 0u64;
+    loop {
+        // settling: the rule of Simulation::settle, at every chunk's end
+        if step > 0 && step.is_multiple_of(chunk) && reps.iter().any(|r| r.shaking_from.is_none()) {
+            let all = engine.read::<Particle>(&engine.particles, particles.len());
+            for (k, r) in reps.iter_mut().enumerate() {
+                if r.shaking_from.is_some() {
+                    continue;
+                }
+                r.settled_for += chunk as f64 * dt;
+                let rms = crate::diagnostics::rms_speed(&all[k * n..(k + 1) * n]);
+                let rule = &r.model.scenario.settle;
+                if (r.settled_for >= r.t_min && rms < rule.speed) || r.settled_for >= rule.max_time
+                {
+                    r.shaking_from = Some(step);
+                }
+            }
+        }
+        // records of the shaking replicas
+        for (k, r) in reps.iter_mut().enumerate() {
+            let (Some(s0), None) = (r.shaking_from, &r.result) else {
+                continue;
+            };
+            let local = step - s0;
+            let (row, snap) = r.rec.wants(local);
+            if row || snap {
+                let p = engine.read_range::<Particle>(&engine.particles, k * n, n);
+                let f = if row {
+                    engine.read_range(&engine.forces, k * n, n)
+                } else {
+                    Vec::new()
+                };
+                r.rec
+                    .record(&r.model, local, &p, row.then_some(&f[..]), snap);
+                if local >= r.rec.total {
+                    let rec = std::mem::replace(&mut r.rec, Recorder::new(&r.model));
+                    r.result = Some(rec.finish(r.member.clone(), r.settled_for, p));
+                    progress();
+                }
+            }
+        }
+        if reps.iter().all(|r| r.result.is_some()) {
+            return Ok(());
+        }
+        // on to the next step at which some replica settles or records
+        let next = reps
+            .iter()
+            .filter(|r| r.result.is_none())
+            .map(|r| match r.shaking_from {
+                None => (step / chunk + 1) * chunk,
+                Some(s0) => s0 + r.rec.next(step - s0),
+            })
+            .min()
+            .unwrap_or(step + 1)
+            .min(step + 4096);
+        let frames: Vec<Frame> = (step..next)
+            .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
+            .collect();
+        engine.advance(&frames).map_err(|(e, _)| anyhow!("{e}"))?;
+        step = next;
+        if let Some(e) = engine.failure() {
+            let id = match &e {
+                crate::sim::SimError::SlotOverflow { particle, .. }
+                | crate::sim::SimError::NeighbourOverflow { particle, .. } => *particle as usize,
+            };
+            let r = &reps[(id / n).min(reps.len() - 1)];
+            let t = match r.shaking_from {
+                Some(s0) => (step - s0) as f64 * dt,
+                None => 0.0,
+            };
+            return Err(anyhow!(
+                "{} (particle {} of the ensemble, in its member {}): {}; the members run with it are stopped too",
+                r.member.name(),
+                id,
+                id % n,
+                e.at(t)
+            ));
+        }
+    }
+}
