@@ -236,3 +236,79 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
     }
     Ok(out)
 }
+
+/// The ensemble benchmark's scenario: Mixture A with air at 30 Hz, Γ 3.5, `steps` steps of
+/// shaking from the fill (no settling: the fill falls while the base shakes; the throughput
+/// is what is measured), four records.
+pub fn ensemble_scenario(steps: u64) -> crate::scenario::Scenario {
+    let mut s = crate::scenario::Scenario::from_toml(MIXTURE_A).expect("the shipped scenario");
+    let dt = Model::new(&s).delta_t;
+    s.time.duration = steps as f64 * dt;
+    s.settle.max_time = 0.0;
+    s.output.series_interval = s.time.duration / 4.0;
+    s.output.snapshot_interval = s.time.duration / 4.0;
+    s
+}
+
+/// `replicas` Mixture A beds (seeds 1, 2, …) as one ensemble against the same beds one after
+/// another: on the GPU `ctx` when given (`gpu_steps` each: the ensemble advances every replica
+/// in the same dispatches, one after another each is a GPU run of its own), then on the CPU
+/// backend (`steps` each: the ensemble runs a member per core, one after another each member
+/// uses every core). Prints a line per backend and returns (backend, together s, apart s).
+pub fn ensemble(
+    ctx: Option<&crate::gpu::GpuContext>,
+    replicas: u32,
+    steps: u64,
+    gpu_steps: u64,
+) -> Vec<(&'static str, f64, f64)> {
+    use crate::sweep::{members, run_ensemble, run_member_gpu, run_member_on};
+    let report = |what: &str, steps: u64, together: f64, apart: f64| {
+        let n = 1000.0 * replicas as f64 * steps as f64;
+        println!(
+            "{what}: as one ensemble {together:.1} s ({:.3e} particle-steps/s); one after another {apart:.1} s ({:.3e}); ensemble {:.2}× faster",
+            n / together,
+            n / apart,
+            apart / together
+        );
+    };
+    let mut out = Vec::new();
+    if let Some(ctx) = ctx {
+        let s = ensemble_scenario(gpu_steps);
+        let ms = members(&s, &[30.0], &[3.5], replicas);
+        println!(
+            "ensemble on the GPU ({}): {replicas} replicas × 1000 particles × {gpu_steps} steps",
+            crate::gpu::describe(&ctx.info)
+        );
+        let t0 = Instant::now();
+        let together = crate::ensemble::run_members(ctx, &s, &ms, || {});
+        let t_ens = t0.elapsed().as_secs_f64();
+        assert!(together.iter().all(|r| r.is_ok()), "a replica failed");
+        let t0 = Instant::now();
+        for m in &ms {
+            run_member_gpu(ctx, &s, m).expect("a member runs");
+        }
+        let t_seq = t0.elapsed().as_secs_f64();
+        report("GPU", gpu_steps, t_ens, t_seq);
+        out.push(("gpu", t_ens, t_seq));
+    }
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let s = ensemble_scenario(steps);
+    let ms = members(&s, &[30.0], &[3.5], replicas);
+    println!(
+        "ensemble on the CPU backend ({cores} cores): {replicas} replicas × 1000 particles × {steps} steps"
+    );
+    let t0 = Instant::now();
+    let together = run_ensemble(&s, &ms, cores, || {});
+    let t_ens = t0.elapsed().as_secs_f64();
+    assert!(together.iter().all(|r| r.is_ok()), "a member failed");
+    let t0 = Instant::now();
+    for m in &ms {
+        run_member_on(&s, m, cores).expect("a member runs");
+    }
+    let t_seq = t0.elapsed().as_secs_f64();
+    report("CPU", steps, t_ens, t_seq);
+    out.push(("cpu", t_ens, t_seq));
+    out
+}

@@ -175,7 +175,7 @@ enum Command {
     Adapters,
     /// Particle-steps per second for the settled and the shaken Mixture A bed.
     #[command(
-        after_help = "Examples:\n  vibrobed bench --backend cpu --sizes 1000,10000\n  vibrobed bench --backend gpu   (GPU and CPU side by side, up to 1M particles)"
+        after_help = "Examples:\n  vibrobed bench --backend cpu --sizes 1000,10000\n  vibrobed bench --backend gpu   (GPU and CPU side by side, up to 1M particles)\n  vibrobed bench --backend gpu --ensemble 64   (64 beds in one ensemble against one after another)"
     )]
     Bench {
         /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
@@ -190,6 +190,10 @@ enum Command {
         /// Particle-steps to time per bed and repetition.
         #[arg(long, default_value_t = 2e7)]
         budget: f64,
+        /// Instead: REPLICAS Mixture A beds as one ensemble against the same one after another
+        /// (GPU: 2000 steps each, CPU: 20000), as `cargo bench --bench ensemble`.
+        #[arg(long, value_name = "REPLICAS")]
+        ensemble: Option<u32>,
     },
 }
 
@@ -493,12 +497,20 @@ fn real_main(cli: Cli) -> Result<()> {
             adapter,
             sizes,
             budget,
+            ensemble,
         } => {
             let gpu = match backend {
                 Backend::Cpu => None,
                 Backend::Gpu => Some(vibrobed::gpu::GpuContext::open(adapter.as_deref())?),
                 Backend::Auto => vibrobed::gpu::GpuContext::open(adapter.as_deref()).ok(),
             };
+            if let Some(replicas) = ensemble {
+                if replicas == 0 {
+                    anyhow::bail!("--ensemble = 0: must be at least 1");
+                }
+                bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000);
+                return Ok(());
+            }
             let sizes = if !sizes.is_empty() {
                 sizes
             } else if gpu.is_some() {

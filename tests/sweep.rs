@@ -1,5 +1,8 @@
 //! Sweeps: the classifier on hand-made profiles, a 2×2-point, 2-replica sweep through the
-//! binary, and a member of an ensemble against a single run of its point.
+//! binary on each backend, and a member of an ensemble against a single run of its point: on
+//! the CPU bit for bit, on the GPU bit for bit against its point run alone on the GPU (also
+//! when the replicas settle for different times) and within the cross-check's 1e-3 d of the
+//! CPU run over a short horizon.
 
 use vibrobed::layout::Particle;
 use vibrobed::scenario::Scenario;
@@ -300,7 +303,6 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
 }
 
 #[test]
-#[ignore = "long on a software adapter (about 5 min): settles by the speed rule"]
 fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
     use vibrobed::sweep::{members, run_member_gpu};
     let Some(ctx) = vibrobed::gpu::test_context() else {
@@ -314,6 +316,15 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
         .settle;
     let all = members(&s, &[45.0], &[2.5], 3);
     let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    let mut times: Vec<f64> = ens
+        .iter()
+        .map(|e| e.as_ref().unwrap().settle_time)
+        .collect();
+    times.dedup();
+    assert!(
+        times.len() > 1,
+        "every replica settled in {times:?} s: the test needs shifted clocks"
+    );
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
         let single = run_member_gpu(&ctx, &s, m).unwrap();
