@@ -24,14 +24,31 @@ use anyhow::{anyhow, Result};
 /// Most particles one ensemble holds (all replicas together).
 pub const MAX_PARTICLES: usize = 1 << 20;
 
-/// How many beds of `n` particles one ensemble on this device holds: as many as keep every
-/// buffer within the device's largest storage binding, and at most [`MAX_PARTICLES`] in all.
-pub fn capacity(ctx: &GpuContext, n: usize) -> usize {
-    let binding = ctx.device.limits().max_storage_buffer_binding_size as usize;
+/// How many beds of `model` one ensemble on this device holds: as many as keep every buffer
+/// within the device's largest storage binding and every dispatch within its most workgroups
+/// (64 threads each: one per particle, cell or gas face), and at most [`MAX_PARTICLES`] in all.
+pub fn capacity(ctx: &GpuContext, model: &Model) -> usize {
+    let limits = ctx.device.limits();
+    let binding = limits.max_storage_buffer_binding_size as usize;
+    let threads = limits.max_compute_workgroups_per_dimension as usize * 64;
+    let n = (model.scenario.particles.count as usize).max(1);
+    let cells = model.params.n_cells().max(1);
+    let faces = model
+        .gas
+        .map(|g| g.n_xfaces() + g.n_zfaces())
+        .unwrap_or(1)
+        .max(1);
     // the largest per-particle buffers: the neighbour lists and each history-slot buffer
     let per_particle = (MAX_NEIGHBOURS * 4).max(MAX_SLOTS * 8);
-    let fit = (binding / per_particle).min(MAX_PARTICLES);
-    (fit / n.max(1)).max(1)
+    let beds = [
+        binding / per_particle / n,
+        MAX_PARTICLES / n,
+        threads / n,
+        threads / cells,
+        binding / (4 * cells),
+        threads / faces,
+    ];
+    beds.into_iter().min().unwrap_or(1).max(1)
 }
 
 /// One bed of the ensemble.
@@ -66,8 +83,7 @@ pub fn run_members(
     members: &[Member],
     progress: impl Fn(),
 ) -> Vec<Result<MemberResult>> {
-    let n = base.particles.count as usize;
-    let per = capacity(ctx, n);
+    let per = capacity(ctx, &Model::new(base));
     let mut out = Vec::with_capacity(members.len());
     for group in members.chunks(per) {
         out.extend(run_group(ctx, base, group, &progress));

@@ -374,7 +374,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let (results, on) = match &gpu {
         Some(ctx) => {
-            let per = vibrobed::ensemble::capacity(ctx, base.particles.count as usize);
+            let per = vibrobed::ensemble::capacity(ctx, &vibrobed::model::Model::new(&base));
             let r = vibrobed::ensemble::run_members(ctx, &base, &members, || bar.inc(1));
             let groups = members.len().div_ceil(per);
             let on = format!(
@@ -393,10 +393,17 @@ fn sweep(a: SweepArgs) -> Result<()> {
     let results: Vec<_> = results.into_iter().collect::<Result<_>>()?;
     sweep::finish(&a.out, &results)?;
     println!(
-        "{} members ({} points × {} replicas) on {on} in {:.1} s; {} and {}",
+        "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",
         results.len(),
+        if results.len() == 1 { "" } else { "s" },
         freqs.len() * gammas.len(),
+        if freqs.len() * gammas.len() == 1 {
+            ""
+        } else {
+            "s"
+        },
         a.replicas,
+        if a.replicas == 1 { "" } else { "s" },
         start.elapsed().as_secs_f64(),
         a.out.join("sweep.csv").display(),
         a.out.join("phase-diagram.png").display()
