@@ -310,3 +310,44 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
         );
     }
 }
+
+#[test]
+fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
+    use vibrobed::passes::{Pass, BUILD, GAS};
+    let Some(ctx) = test_context() else { return };
+    // three beds with air at different instants (their own frames), sharing one step count at
+    // a gas update; replicas 0 and 2 rebuild their lists this step, replica 1 does not. 1000
+    // particles each: the integrate pass's workgroups straddle the replicas
+    let (model, first) = airy_state(3000);
+    let mut cpus = vec![first];
+    for steps in [3400, 3800] {
+        let (_, mut s) = airy_state(steps);
+        s.steps = cpus[0].steps;
+        cpus.push(s);
+    }
+    for (r, s) in cpus.iter().enumerate() {
+        let moved = if r == 1 { 0.0f32 } else { f32::INFINITY };
+        s.max_moved.store(moved.to_bits(), Relaxed);
+    }
+    assert!(cpus[0].lists_stale() && !cpus[1].lists_stale() && cpus[2].lists_stale());
+    let all: Vec<vibrobed::layout::Particle> =
+        cpus.iter().flat_map(|s| s.particles.clone()).collect();
+    let mut gpu = GpuEngine::ensemble(ctx, &model, &all, cpus.len());
+    let mut passes: Vec<Pass> = BUILD.to_vec();
+    passes.push(Pass::Contacts);
+    passes.extend(GAS);
+    passes.push(Pass::Integrate);
+    if let Err(e) = vibrobed::gpu::check::each_pass_replicas(&mut gpu, &mut cpus, &passes) {
+        panic!("{e}");
+    }
+    for (r, s) in cpus.iter().enumerate() {
+        let g = s.gas.as_ref().unwrap();
+        println!(
+            "replica {r}: every pass agrees (base at {:.3e} m, lists {}, {} sweeps, residual {:.3e} 1/s)",
+            s.frame.base_z,
+            if r == 1 { "kept" } else { "rebuilt" },
+            g.sweeps,
+            g.residual
+        );
+    }
+}

@@ -331,11 +331,18 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
     Ok(())
 }
 
-/// Σ(|F_N| + |F_T|) over the contacts of particle `i`, N, and Σ(R|F_T| + |M_roll|), N·m, from
-/// the state before the contact pass (whose history is `slots_next` after the CPU's swap).
+/// Σ(|F_N| + T) over the contacts of particle `i`, N, and Σ(R T + |M_roll|), N·m, from the
+/// state before the contact pass (whose history is `slots_next` after the CPU's swap). T is the
+/// size of the terms the tangential force is computed from: |F_T|, the old spring K_T|δ_T,old|,
+/// and the stretch and dashpot (K_T Δt + C_T)(|v_rel| + |spin|) — the tangential slip is a
+/// difference of products of the relative velocity's size, so a contact that slips little
+/// rounds with that size, not with its small F_T.
 fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
     let (mut f, mut m) = (0.0f64, 0.0f64);
-    let r = c.particles[i].radius as f64;
+    let me = c.particles[i];
+    let r = me.radius as f64;
+    let sp = me.species as usize;
+    let dt = c.params.delta_t as f64;
     for_each_contact(
         &c.params,
         &c.frame,
@@ -345,9 +352,32 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
         &c.neighbour_count,
         &c.slots_next,
         i,
-        |_, _, k| {
-            f += (k.f_n as f64).abs() + (k.f_t as f64).abs();
-            m += r * (k.f_t as f64).abs() + (k.torque_roll as f64).abs();
+        |partner, _, k| {
+            let (law, c_t, v_rel, spin) = if partner >= crate::layout::WALL_ID {
+                (
+                    &c.params.wall,
+                    c.params.c_t_pw[sp],
+                    [me.vel[0], me.vel[1] - c.frame.base_vz],
+                    me.radius * me.omega,
+                )
+            } else {
+                let o = c.particles[partner as usize];
+                (
+                    &c.params.particle,
+                    c.params.c_t_pp[sp * crate::layout::MAX_SPECIES + o.species as usize],
+                    [me.vel[0] - o.vel[0], me.vel[1] - o.vel[1]],
+                    me.radius * me.omega + o.radius * o.omega,
+                )
+            };
+            let old = c.slots_next[i * MAX_SLOTS..(i + 1) * MAX_SLOTS]
+                .iter()
+                .find(|s| s.partner == partner)
+                .map_or(0.0, |s| s.delta_t as f64);
+            let speed = (v_rel[0] as f64).hypot(v_rel[1] as f64) + (spin as f64).abs();
+            let k_t = law.k_t as f64;
+            let t = (k.f_t as f64).abs() + k_t * old.abs() + (k_t * dt + c_t as f64) * speed;
+            f += (k.f_n as f64).abs() + t;
+            m += r * t + (k.torque_roll as f64).abs();
         },
     );
     (f, m)
@@ -372,10 +402,39 @@ pub fn each_pass(gpu: &mut GpuEngine, cpu: &mut CpuState, passes: &[Pass]) -> Re
         cpu.run(pass);
         let mut g = clone_state(cpu);
         gpu.download(&mut g);
-        if let Some(gs) = g.gas.as_mut() {
-            gpu.download_gas(gs);
-        }
         compare(pass, cpu, &g)?;
+    }
+    Ok(())
+}
+
+/// [`each_pass`] on an ensemble: one CPU state per replica (the same step count), each pass
+/// run on the GPU for all replicas at once and on the CPU for each replica's own state, from
+/// the CPU's states before it. As in a step, the list build runs only for the replicas whose
+/// lists are stale, and only their build outputs are compared (the others must keep their
+/// lists). Stops at the first pass and replica that disagree; `cpus` end after the step.
+pub fn each_pass_replicas(
+    gpu: &mut GpuEngine,
+    cpus: &mut [CpuState],
+    passes: &[Pass],
+) -> Result<(), String> {
+    let stale: Vec<bool> = cpus.iter().map(|c| c.lists_stale()).collect();
+    for &pass in passes {
+        let build = crate::passes::BUILD.contains(&pass);
+        gpu.upload_replicas(cpus, true);
+        gpu.run_passes(&[pass]);
+        for (c, &st) in cpus.iter_mut().zip(&stale) {
+            if st || !build {
+                c.run(pass);
+            }
+        }
+        let mut g: Vec<CpuState> = cpus.iter().map(clone_state).collect();
+        gpu.download_replicas(&mut g);
+        for (r, (c, g)) in cpus.iter().zip(&g).enumerate() {
+            let skip = build && !stale[r] && !matches!(pass, Pass::Count | Pass::Neighbours);
+            if !skip {
+                compare(pass, c, g).map_err(|e| format!("replica {r}: {e}"))?;
+            }
+        }
     }
     Ok(())
 }

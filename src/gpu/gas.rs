@@ -262,76 +262,117 @@ impl GpuGas {
         }
     }
 
-    /// Writes a CPU gas state into the device buffers.
-    pub fn upload(&self, queue: &wgpu::Queue, s: &GasState) {
+    /// Writes one CPU gas state per replica into the device buffers, one grid after another.
+    pub fn upload(&self, queue: &wgpu::Queue, states: &[&GasState]) {
         use std::sync::atomic::Ordering::Relaxed;
         let w = |b: &wgpu::Buffer, bytes: &[u8]| {
             if !bytes.is_empty() {
                 queue.write_buffer(b, 0, bytes)
             }
         };
-        let vol: Vec<i32> = s.vol.iter().map(|a| a.load(Relaxed)).collect();
-        let mom: Vec<i32> = s.mom.iter().map(|a| a.load(Relaxed)).collect();
+        fn cat<T: Copy>(states: &[&GasState], f: impl Fn(&GasState) -> &[T]) -> Vec<T> {
+            states.iter().flat_map(|s| f(s).iter().copied()).collect()
+        }
+        let vol: Vec<i32> = states
+            .iter()
+            .flat_map(|s| s.vol.iter().map(|a| a.load(Relaxed)))
+            .collect();
+        let mom: Vec<i32> = states
+            .iter()
+            .flat_map(|s| s.mom.iter().map(|a| a.load(Relaxed)))
+            .collect();
         w(&self.vol, bytemuck::cast_slice(&vol));
         w(&self.mom, bytemuck::cast_slice(&mom));
-        w(&self.eps, bytemuck::cast_slice(&s.eps));
-        w(&self.eps_old, bytemuck::cast_slice(&s.eps_old));
-        w(&self.vbar, bytemuck::cast_slice(&s.vbar));
-        w(&self.ux, bytemuck::cast_slice(&s.ux));
-        w(&self.uz, bytemuck::cast_slice(&s.uz));
-        w(&self.fx, bytemuck::cast_slice(&s.fx));
-        w(&self.fz, bytemuck::cast_slice(&s.fz));
-        w(&self.kx, bytemuck::cast_slice(&s.kx));
-        w(&self.kz, bytemuck::cast_slice(&s.kz));
-        w(&self.p, bytemuck::cast_slice(&s.p));
-        w(&self.rhs, bytemuck::cast_slice(&s.rhs));
-        w(&self.coef, bytemuck::cast_slice(&s.coef));
-        w(&self.cells, bytemuck::cast_slice(&s.cells));
-        w(&self.reads, bytemuck::cast_slice(&s.at_particles));
-        let control = GasControl {
-            started: s.started as u32,
-            sweeps: s.sweeps,
-            residual: s.residual,
-            _pad: 0,
-        };
-        w(&self.control, bytemuck::bytes_of(&control));
+        w(&self.eps, bytemuck::cast_slice(&cat(states, |s| &s.eps)));
+        w(
+            &self.eps_old,
+            bytemuck::cast_slice(&cat(states, |s| &s.eps_old)),
+        );
+        w(&self.vbar, bytemuck::cast_slice(&cat(states, |s| &s.vbar)));
+        w(&self.ux, bytemuck::cast_slice(&cat(states, |s| &s.ux)));
+        w(&self.uz, bytemuck::cast_slice(&cat(states, |s| &s.uz)));
+        w(&self.fx, bytemuck::cast_slice(&cat(states, |s| &s.fx)));
+        w(&self.fz, bytemuck::cast_slice(&cat(states, |s| &s.fz)));
+        w(&self.kx, bytemuck::cast_slice(&cat(states, |s| &s.kx)));
+        w(&self.kz, bytemuck::cast_slice(&cat(states, |s| &s.kz)));
+        w(&self.p, bytemuck::cast_slice(&cat(states, |s| &s.p)));
+        w(&self.rhs, bytemuck::cast_slice(&cat(states, |s| &s.rhs)));
+        w(&self.coef, bytemuck::cast_slice(&cat(states, |s| &s.coef)));
+        w(
+            &self.cells,
+            bytemuck::cast_slice(&cat(states, |s| &s.cells)),
+        );
+        w(
+            &self.reads,
+            bytemuck::cast_slice(&cat(states, |s| &s.at_particles)),
+        );
+        let control: Vec<GasControl> = states
+            .iter()
+            .map(|s| GasControl {
+                started: s.started as u32,
+                sweeps: s.sweeps,
+                residual: s.residual,
+                _pad: 0,
+            })
+            .collect();
+        w(&self.control, bytemuck::cast_slice(&control));
     }
 }
 
 impl super::engine::GpuEngine {
-    /// Reads the gas buffers back into `s` (which has the right sizes).
+    /// Reads the gas buffers back into `s` (which has the right sizes; one bed).
     pub fn download_gas(&self, s: &mut GasState) {
-        use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
+        self.download_gas_replicas(&mut [s]);
+    }
+
+    /// Reads the gas buffers back into one gas state per replica.
+    pub fn download_gas_replicas(&self, states: &mut [&mut GasState]) {
+        use std::sync::atomic::AtomicI32;
         let Some(g) = &self.gas else { return };
+        let r = states.len();
         let (c, nfx, nfz) = (g.g.n_cells(), g.g.n_xfaces(), g.g.n_zfaces());
-        s.vol = self
-            .read::<i32>(&g.vol, c)
-            .into_iter()
-            .map(AtomicI32::new)
-            .collect();
-        s.mom = self
-            .read::<i32>(&g.mom, 2 * c)
-            .into_iter()
-            .map(AtomicI32::new)
-            .collect();
-        s.eps = self.read(&g.eps, c);
-        s.eps_old = self.read(&g.eps_old, c);
-        s.vbar = self.read(&g.vbar, c);
-        s.ux = self.read(&g.ux, nfx);
-        s.uz = self.read(&g.uz, nfz);
-        s.fx = self.read(&g.fx, nfx);
-        s.fz = self.read(&g.fz, nfz);
-        s.kx = self.read(&g.kx, nfx);
-        s.kz = self.read(&g.kz, nfz);
-        s.p = self.read(&g.p, c);
-        s.rhs = self.read(&g.rhs, c);
-        s.coef = self.read(&g.coef, c);
-        s.cells = self.read(&g.cells, c);
-        s.at_particles = self.read(&g.reads, g.g.n_particles as usize);
-        let control = self.read::<GasControl>(&g.control, 1)[0];
-        s.started = control.started != 0;
-        s.sweeps = control.sweeps;
-        s.residual = control.residual;
-        let _ = Relaxed;
+        let n = g.g.n_particles as usize / r;
+        let vol: Vec<i32> = self.read(&g.vol, c * r);
+        let mom: Vec<i32> = self.read(&g.mom, 2 * c * r);
+        let eps: Vec<f32> = self.read(&g.eps, c * r);
+        let eps_old: Vec<f32> = self.read(&g.eps_old, c * r);
+        let vbar: Vec<[f32; 2]> = self.read(&g.vbar, c * r);
+        let ux: Vec<f32> = self.read(&g.ux, nfx * r);
+        let uz: Vec<f32> = self.read(&g.uz, nfz * r);
+        let fx: Vec<f32> = self.read(&g.fx, nfx * r);
+        let fz: Vec<f32> = self.read(&g.fz, nfz * r);
+        let kx: Vec<f32> = self.read(&g.kx, nfx * r);
+        let kz: Vec<f32> = self.read(&g.kz, nfz * r);
+        let p: Vec<f32> = self.read(&g.p, c * r);
+        let rhs: Vec<f32> = self.read(&g.rhs, c * r);
+        let coef: Vec<[f32; 5]> = self.read(&g.coef, c * r);
+        let cells: Vec<GasCell> = self.read(&g.cells, c * r);
+        let reads: Vec<[f32; 5]> = self.read(&g.reads, n * r);
+        let control: Vec<GasControl> = self.read(&g.control, r);
+        for (k, s) in states.iter_mut().enumerate() {
+            let part = |len: usize| k * len..(k + 1) * len;
+            s.vol = vol[part(c)].iter().map(|&x| AtomicI32::new(x)).collect();
+            s.mom = mom[part(2 * c)]
+                .iter()
+                .map(|&x| AtomicI32::new(x))
+                .collect();
+            s.eps = eps[part(c)].to_vec();
+            s.eps_old = eps_old[part(c)].to_vec();
+            s.vbar = vbar[part(c)].to_vec();
+            s.ux = ux[part(nfx)].to_vec();
+            s.uz = uz[part(nfz)].to_vec();
+            s.fx = fx[part(nfx)].to_vec();
+            s.fz = fz[part(nfz)].to_vec();
+            s.kx = kx[part(nfx)].to_vec();
+            s.kz = kz[part(nfz)].to_vec();
+            s.p = p[part(c)].to_vec();
+            s.rhs = rhs[part(c)].to_vec();
+            s.coef = coef[part(c)].to_vec();
+            s.cells = cells[part(c)].to_vec();
+            s.at_particles = reads[part(n)].to_vec();
+            s.started = control[k].started != 0;
+            s.sweeps = control[k].sweeps;
+            s.residual = control[k].residual;
+        }
     }
 }
