@@ -38,7 +38,7 @@ fn shaken_state(n: u32, steps: u64) -> (vibrobed::model::Model, CpuState) {
 #[test]
 fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
     let Some(_) = test_context() else { return };
-    // 20 000 particles: 81 000 cells, a scan of three levels
+    // 20 000 particles: 81 000 cells, a scan of two levels (blocks of 4096)
     for n in [0u32, 1, 257, 15071, 20000] {
         let (model, mut cpu) = shaken_state(n, 300);
         let ctx = test_context().unwrap();

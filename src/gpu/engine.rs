@@ -19,6 +19,8 @@ use wgpu::util::DeviceExt;
 pub const BATCH: usize = 256;
 const WG: u32 = 64;
 const SCAN_WG: u32 = 256;
+/// Elements a scan workgroup covers (shaders/scan.wgsl SCAN_BLOCK).
+const SCAN_BLOCK: u32 = 4096;
 
 struct Pipes {
     begin: wgpu::ComputePipeline,
@@ -35,7 +37,10 @@ struct Pipes {
 
 /// One level of the multi-level scan.
 struct ScanLevel {
+    /// workgroups of the up-sweep (a block each)
     groups: u32,
+    /// workgroups of scan_add (an element per thread)
+    add_groups: u32,
     /// scan_counts (level 0) or scan_in_place
     up: wgpu::BindGroup,
     /// scan_add on this level's data with its scanned block sums
@@ -62,6 +67,8 @@ pub struct GpuEngine {
     pub lists: wgpu::Buffer,
     pub list_count: wgpu::Buffer,
     pub built_at: wgpu::Buffer,
+    /// Steps begun since the start, as the device counts them (`Control::total`).
+    total: u64,
     /// History slots; the contact pass reads `slots[parity]` and writes the other.
     pub slots: [wgpu::Buffer; 2],
     parity: usize,
@@ -231,8 +238,8 @@ impl GpuEngine {
         // the scan's levels: level 0 holds the n_cells + 1 starts, each higher level the block
         // totals of the one below, up to a level that fits one workgroup
         let mut sizes = vec![n_cells + 1];
-        while groups(*sizes.last().unwrap(), SCAN_WG) > 1 {
-            sizes.push(groups(*sizes.last().unwrap(), SCAN_WG) as usize);
+        while groups(*sizes.last().unwrap(), SCAN_BLOCK) > 1 {
+            sizes.push(groups(*sizes.last().unwrap(), SCAN_BLOCK) as usize);
         }
         let scan_sums: Vec<wgpu::Buffer> = sizes
             .iter()
@@ -240,7 +247,7 @@ impl GpuEngine {
                 storage(
                     device,
                     "vibrobed.scan_sums",
-                    groups(m, SCAN_WG) as usize * 4,
+                    groups(m, SCAN_BLOCK) as usize * 4,
                 )
             })
             .collect();
@@ -271,7 +278,8 @@ impl GpuEngine {
                         device,
                         &pipes.scan_in_place,
                         "vibrobed.scan_in_place",
-                        &[&lvl, &control, data, sums],
+                        // the shared block code names the counts too (unread here)
+                        &[&lvl, &control, data, sums, &cell_count],
                     )
                 };
                 let add = bind(
@@ -281,7 +289,8 @@ impl GpuEngine {
                     &[&lvl, &control, data, sums],
                 );
                 ScanLevel {
-                    groups: groups(m, SCAN_WG),
+                    groups: groups(m, SCAN_BLOCK),
+                    add_groups: groups(m, SCAN_WG),
                     up,
                     add,
                 }
@@ -412,6 +421,7 @@ impl GpuEngine {
             list_count,
             built_at,
             slots,
+            total: 0,
             parity: 0,
             pipes,
             begin,
@@ -525,7 +535,7 @@ impl GpuEngine {
                     run(pipe, &level.up, level.groups);
                 }
                 for level in self.scan.iter().rev().skip(1) {
-                    run(&self.pipes.scan_add, &level.add, level.groups);
+                    run(&self.pipes.scan_add, &level.add, level.add_groups);
                 }
             }
             Pass::Scatter => run(&self.pipes.scatter, &self.scatter, np),
@@ -572,10 +582,19 @@ impl GpuEngine {
                 pass.set_pipeline(&self.pipes.begin);
                 pass.set_bind_group(0, &self.begin, &[]);
                 pass.dispatch_workgroups(groups(self.replicas, WG), 1, 1);
+                // the gas update passes act on every `every`-th step only (they check it
+                // themselves): the others are not recorded
+                let update = self
+                    .gas
+                    .as_ref()
+                    .is_some_and(|g| self.total.is_multiple_of(g.g.every.max(1) as u64));
+                self.total += 1;
                 for p in crate::passes::ALL {
                     if p == Pass::Integrate && self.gas.is_some() {
                         for g in crate::passes::GAS {
-                            self.record(&mut pass, g, parity);
+                            if update || g == Pass::GasForce {
+                                self.record(&mut pass, g, parity);
+                            }
                         }
                     }
                     self.record(&mut pass, p, parity);
@@ -619,6 +638,7 @@ impl GpuEngine {
         let (mut lists, mut list_count, mut slots, mut slots_next) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut replicas = Vec::new();
+        self.total = states[0].steps + begun as u64;
         let mut control = Control {
             step: if begun { 0 } else { u32::MAX },
             // begin-step has counted this step when the state is "begun"
