@@ -345,7 +345,13 @@ fn sweep(a: SweepArgs) -> Result<()> {
         })?;
     }
     if let Some(dir) = a.emit_jobs {
-        sweep::emit_jobs(&dir, &base, &members)?;
+        // each job runs one bed: on the CPU unless the sweep asks for the GPU
+        let backend = if a.backend == Backend::Gpu {
+            "gpu"
+        } else {
+            "cpu"
+        };
+        sweep::emit_jobs(&dir, &base, &members, backend)?;
         println!(
             "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
             members.len(),

@@ -537,11 +537,11 @@ pub struct Plan {
     pub members: Vec<Member>,
 }
 
-/// `--emit-jobs DIR`: `DIR/points/NAME.toml` per member, `DIR/jobs.txt` (one `vibrobed run`
-/// per line, for GNU parallel; `$VIBROBED` names the binary when it is not `vibrobed` on the
-/// PATH), `DIR/sweep.slurm` (a Slurm job array over those lines) and `DIR/sweep.json` for
-/// `--collect`.
-pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member]) -> Result<()> {
+/// `--emit-jobs DIR`: `DIR/points/NAME.toml` per member, `DIR/jobs.txt` (one `vibrobed run
+/// … --backend BACKEND` per line, for GNU parallel; `$VIBROBED` names the binary when it is
+/// not `vibrobed` on the PATH), `DIR/sweep.slurm` (a Slurm job array over those lines) and
+/// `DIR/sweep.json` for `--collect`.
+pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str) -> Result<()> {
     let points = dir.join("points");
     std::fs::create_dir_all(&points)
         .with_context(|| format!("cannot create {}", points.display()))?;
@@ -554,7 +554,7 @@ pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member]) -> Result<()> 
         crate::output::write_atomic(&file, &s.to_toml())?;
         let _ = writeln!(
             jobs,
-            "${{VIBROBED:-vibrobed}} run points/{name}.toml --out runs/{name} --backend cpu --quiet",
+            "${{VIBROBED:-vibrobed}} run points/{name}.toml --out runs/{name} --backend {backend} --quiet",
             name = m.name()
         );
     }

@@ -171,7 +171,7 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
     // the ensemble: four members, two at a time
     let results = run_ensemble(&s, &all, 2, || {});
     // member 3 (Γ 3, replica 1) as a single `vibrobed run` of its emitted point
-    emit_jobs(&dir, &s, &all).unwrap();
+    emit_jobs(&dir, &s, &all, "cpu").unwrap();
     let m = &all[3];
     let name = m.name();
     vibrobed(
