@@ -280,7 +280,7 @@ pub fn ensemble(
             crate::gpu::describe(&ctx.info)
         );
         let t0 = Instant::now();
-        let together = crate::ensemble::run_members(ctx, &s, &ms, || {});
+        let together = crate::ensemble::run_members(ctx, &s, &ms, |_| {});
         let t_ens = t0.elapsed().as_secs_f64();
         assert!(together.iter().all(|r| r.is_ok()), "a replica failed");
         let t0 = Instant::now();

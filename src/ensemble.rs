@@ -75,13 +75,14 @@ impl Replica {
 }
 
 /// Runs `members` of the sweep of `base` on the GPU, [`capacity`] at a time in one ensemble;
-/// `progress` is called as each member finishes. A member whose point does not validate
+/// `progress(k)` is called as the shaking members advance, k member-steps at a time (a
+/// member counts `time.duration / Δt` of them in all). A member whose point does not validate
 /// gets its error; an overflow stops its ensemble (every member of it gets the error).
 pub fn run_members(
     ctx: &GpuContext,
     base: &Scenario,
     members: &[Member],
-    progress: impl Fn(),
+    progress: impl Fn(u64),
 ) -> Vec<Result<MemberResult>> {
     let per = capacity(ctx, &Model::new(base));
     let mut out = Vec::with_capacity(members.len());
@@ -95,7 +96,7 @@ fn run_group(
     ctx: &GpuContext,
     base: &Scenario,
     members: &[Member],
-    progress: &impl Fn(),
+    progress: &impl Fn(u64),
 ) -> Vec<Result<MemberResult>> {
     let mut slots: Vec<Option<Result<MemberResult>>> = (0..members.len()).map(|_| None).collect();
     let mut reps = Vec::new();
@@ -157,7 +158,7 @@ fn advance_group(
     ctx: &GpuContext,
     reps: &mut [Replica],
     particles: &[Particle],
-    progress: &impl Fn(),
+    progress: &impl Fn(u64),
 ) -> Result<()> {
     let first = &reps[0].model;
     for r in reps.iter() {
@@ -214,7 +215,6 @@ fn advance_group(
                 if local >= r.rec.total {
                     let rec = std::mem::replace(&mut r.rec, Recorder::new(&r.model));
                     r.result = Some(rec.finish(r.member.clone(), r.settled_for, p));
-                    progress();
                 }
             }
         }
@@ -236,6 +236,14 @@ fn advance_group(
             .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
             .collect();
         engine.advance(&frames).map_err(|(e, _)| anyhow!("{e}"))?;
+        // the shaking steps this advance took off the members' runs
+        let done: u64 = reps
+            .iter()
+            .filter(|r| r.result.is_none())
+            .filter_map(|r| r.shaking_from.map(|s0| (r.rec.total, s0)))
+            .map(|(total, s0)| (next - s0).min(total) - (step.max(s0) - s0).min(total))
+            .sum();
+        progress(done);
         step = next;
         if let Some(e) = engine.failure() {
             let id = match &e {

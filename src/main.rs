@@ -368,20 +368,25 @@ fn sweep(a: SweepArgs) -> Result<()> {
             .map(|n| n.get())
             .unwrap_or(1)
     });
+    // the bar counts member-steps of shaking (settling has no known length)
+    let steps = (base.time.duration / vibrobed::model::Model::new(&base).delta_t).ceil() as u64;
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
-        indicatif::ProgressBar::new(members.len() as u64)
+        indicatif::ProgressBar::new(members.len() as u64 * steps)
     };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} members | ETA {eta}")
-            .expect("a valid template"),
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{percent}} % of {} members' shaking | ETA {{eta}}",
+            members.len()
+        ))
+        .expect("a valid template"),
     );
     let start = std::time::Instant::now();
     let (results, on) = match &gpu {
         Some(ctx) => {
             let per = vibrobed::ensemble::capacity(ctx, &vibrobed::model::Model::new(&base));
-            let r = vibrobed::ensemble::run_members(ctx, &base, &members, || bar.inc(1));
+            let r = vibrobed::ensemble::run_members(ctx, &base, &members, |k| bar.inc(k));
             let groups = members.len().div_ceil(per);
             let on = format!(
                 "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
@@ -391,7 +396,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
             (r, on)
         }
         None => (
-            sweep::run_ensemble(&base, &members, threads, || bar.inc(1)),
+            sweep::run_ensemble(&base, &members, threads, || bar.inc(steps)),
             format!("{threads} CPU threads"),
         ),
     };

@@ -242,7 +242,7 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
     // points and two seeds in one ensemble
     let s = short(0.004, 800);
     let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 2);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
     assert_eq!(ens.len(), all.len());
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
@@ -276,7 +276,7 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
     // compared over a short horizon, with the cross-check's tolerance of 1e-3 d)
     let s = short(0.0, 500);
     let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 1);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
         let cpu = run_member(&s, m).unwrap();
@@ -315,7 +315,7 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
         .unwrap()
         .settle;
     let all = members(&s, &[45.0], &[2.5], 3);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, || {});
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
     let mut times: Vec<f64> = ens
         .iter()
         .map(|e| e.as_ref().unwrap().settle_time)
