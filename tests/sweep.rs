@@ -339,3 +339,32 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
         assert!(e.particles == single.particles, "{}", m.name());
     }
 }
+
+#[test]
+fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
+    use vibrobed::sweep::{members, run_member_gpu};
+    let Some(ctx) = vibrobed::gpu::test_context() else {
+        return;
+    };
+    // more replicas than a begin-step workgroup has threads, and beds so small that one
+    // integrate workgroup spans four of them (the displacement record of all but its first
+    // two goes straight to the replica's own): 20 particles in a cell 5 diameters wide, in
+    // contact in four layers; no settling, 3000 steps, in which each bed rebuilds its lists
+    // several times, on its own steps
+    let mut s = short(0.0, 3000);
+    s.particles.count = 20;
+    s.container.width = 2.5e-3;
+    let all = members(&s, &[40.0], &[2.5], 70);
+    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
+    for k in [0usize, 1, 2, 3, 4, 33, 69] {
+        let e = ens[k].as_ref().unwrap();
+        let single = run_member_gpu(&ctx, &s, &all[k]).unwrap();
+        assert!(
+            e.particles == single.particles,
+            "{}: the replica differs from its run alone by up to {:.3e} d",
+            all[k].name(),
+            worst_distance(&e.particles, &single.particles, 5e-4)
+        );
+    }
+    println!("replicas 0, 1, 2, 3, 4, 33 and 69 of 70: bit-identical to their runs alone");
+}
