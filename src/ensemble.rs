@@ -231,7 +231,8 @@ fn advance_group(
             })
             .min()
             .unwrap_or(step + 1)
-            .min(step + 4096);
+            // at most about a million frames (16 MB) on the host per advance
+            .min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
         let frames: Vec<Frame> = (step..next)
             .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
             .collect();
