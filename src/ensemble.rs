@@ -17,7 +17,7 @@ use crate::gpu::GpuContext;
 use crate::layout::{Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::model::Model;
 use crate::scenario::Scenario;
-use crate::sim::Engine;
+use crate::sim::{Engine, Settling};
 use crate::sweep::{Member, MemberResult, Recorder};
 use anyhow::{anyhow, Result};
 
@@ -58,10 +58,8 @@ struct Replica {
     rec: Recorder,
     /// The ensemble step its shaking began on, once it has settled.
     shaking_from: Option<u64>,
-    /// Settling time so far, s (summed as `Simulation::settle` sums it).
-    settled_for: f64,
-    /// The free-fall time from the top of its fill, s.
-    t_min: f64,
+    /// Its settling (None when the scenario does not settle).
+    settling: Option<Settling>,
     result: Option<MemberResult>,
 }
 
@@ -116,19 +114,15 @@ fn run_group(
                 continue;
             }
         };
-        let top = fill.iter().map(|p| p.pos[1] as f64).fold(0.0, f64::max);
-        let mut rep = Replica {
+        let settling = Settling::new(&model, &fill);
+        let rep = Replica {
             member: m.clone(),
             rec: Recorder::new(&model),
-            shaking_from: None,
-            settled_for: 0.0,
-            t_min: (2.0 * top / crate::model::G).sqrt(),
+            shaking_from: settling.is_none().then_some(0),
+            settling,
             model,
             result: None,
         };
-        if rep.model.scenario.settle.max_time <= 0.0 {
-            rep.shaking_from = Some(0);
-        }
         particles.extend_from_slice(&fill);
         reps.push(rep);
         index.push(k);
@@ -177,7 +171,11 @@ fn advance_group(
     let n = particles.len() / reps.len();
     let mut engine = GpuEngine::ensemble(ctx.clone(), first, particles, reps.len());
     let dt = first.delta_t;
-    let chunk = ((2e-3 / dt).ceil() as u64).max(1);
+    // the replicas share Δt, so their settling chunks line up
+    let chunk = reps
+        .iter()
+        .find_map(|r| r.settling.as_ref().map(|s| s.chunk))
+        .unwrap_or(1);
     let mut step = 0u64;
     loop {
         // settling: the rule of Simulation::settle, at every chunk's end
@@ -187,11 +185,11 @@ fn advance_group(
                 if r.shaking_from.is_some() {
                     continue;
                 }
-                r.settled_for += chunk as f64 * dt;
-                let rms = crate::diagnostics::rms_speed(&all[k * n..(k + 1) * n]);
-                let rule = &r.model.scenario.settle;
-                if (r.settled_for >= r.t_min && rms < rule.speed) || r.settled_for >= rule.max_time
-                {
+                let settling = r
+                    .settling
+                    .as_mut()
+                    .expect("a settling replica has its rule");
+                if settling.settled_after_chunk(&all[k * n..(k + 1) * n]) {
                     r.shaking_from = Some(step);
                 }
             }
@@ -214,7 +212,8 @@ fn advance_group(
                     .record(&r.model, local, &p, row.then_some(&f[..]), snap);
                 if local >= r.rec.total {
                     let rec = std::mem::replace(&mut r.rec, Recorder::new(&r.model));
-                    r.result = Some(rec.finish(r.member.clone(), r.settled_for, p));
+                    let settled = r.settling.as_ref().map_or(0.0, |s| s.time);
+                    r.result = Some(rec.finish(r.member.clone(), settled, p));
                 }
             }
         }
@@ -247,10 +246,7 @@ fn advance_group(
         progress(done);
         step = next;
         if let Some(e) = engine.failure() {
-            let id = match &e {
-                crate::sim::SimError::SlotOverflow { particle, .. }
-                | crate::sim::SimError::NeighbourOverflow { particle, .. } => *particle as usize,
-            };
+            let id = e.particle() as usize;
             let r = &reps[(id / n).min(reps.len() - 1)];
             let t = match r.shaking_from {
                 Some(s0) => (step - s0) as f64 * dt,

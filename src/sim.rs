@@ -36,6 +36,14 @@ impl fmt::Display for SimError {
 impl std::error::Error for SimError {}
 
 impl SimError {
+    /// The particle that overflowed.
+    pub fn particle(&self) -> u32 {
+        match self {
+            SimError::SlotOverflow { particle, .. }
+            | SimError::NeighbourOverflow { particle, .. } => *particle,
+        }
+    }
+
     /// The same error at time `t`, s.
     pub fn at(self, t: f64) -> SimError {
         match self {
@@ -226,34 +234,65 @@ impl Simulation {
     /// from the top of the fill, then until the rms speed falls below the scenario's
     /// threshold or the maximum settling time passes. Returns the settling time, s.
     pub fn settle(&mut self) -> Result<f64, SimError> {
-        let settle = self.model.scenario.settle.clone();
-        if settle.max_time <= 0.0 {
+        let Some(mut settling) = Settling::new(&self.model, &self.engine.particles()) else {
             return Ok(0.0);
-        }
+        };
         let shaking = std::mem::replace(&mut self.shaking, false);
-        let dt = self.model.delta_t;
-        let top = self
-            .engine
-            .particles()
-            .iter()
-            .map(|p| p.pos[1] as f64)
-            .fold(0.0, f64::max);
-        let t_min = (2.0 * top / crate::model::G).sqrt();
-        let chunk = ((2e-3 / dt).ceil() as u64).max(1);
-        let mut t = 0.0;
         let start = self.step;
         let result = loop {
-            if let Err(e) = self.advance(chunk) {
+            if let Err(e) = self.advance(settling.chunk) {
                 break Err(e);
             }
-            t += chunk as f64 * dt;
-            let rms = crate::diagnostics::rms_speed(&self.engine.particles());
-            if (t >= t_min && rms < settle.speed) || t >= settle.max_time {
-                break Ok(t);
+            if settling.settled_after_chunk(&self.engine.particles()) {
+                break Ok(settling.time);
             }
         };
         self.step = start;
         self.shaking = shaking;
         result
+    }
+}
+
+/// The settling rule ([`Simulation::settle`]; a GPU ensemble's replicas follow it each on its
+/// own): checked every `chunk` steps (2 ms) with the base at rest, a bed has settled once at
+/// least the free-fall time from the top of its fill has passed and its rms speed is below
+/// `settle.speed`, or once `settle.max_time` has passed.
+#[derive(Debug, Clone)]
+pub struct Settling {
+    /// Steps between checks.
+    pub chunk: u64,
+    /// Settling time so far, s (summed chunk by chunk).
+    pub time: f64,
+    chunk_time: f64,
+    t_min: f64,
+    speed: f64,
+    max_time: f64,
+}
+
+impl Settling {
+    /// The rule for a fill of `model`; None when the scenario does not settle.
+    pub fn new(model: &Model, fill: &[Particle]) -> Option<Settling> {
+        let rule = &model.scenario.settle;
+        if rule.max_time <= 0.0 {
+            return None;
+        }
+        let top = fill.iter().map(|p| p.pos[1] as f64).fold(0.0, f64::max);
+        let chunk = ((2e-3 / model.delta_t).ceil() as u64).max(1);
+        Some(Settling {
+            chunk,
+            time: 0.0,
+            chunk_time: chunk as f64 * model.delta_t,
+            t_min: (2.0 * top / crate::model::G).sqrt(),
+            speed: rule.speed,
+            max_time: rule.max_time,
+        })
+    }
+
+    /// Counts one more chunk of settling that left the bed's particles as `particles`;
+    /// whether the bed has now settled.
+    pub fn settled_after_chunk(&mut self, particles: &[Particle]) -> bool {
+        self.time += self.chunk_time;
+        let rms = crate::diagnostics::rms_speed(particles);
+        (self.time >= self.t_min && rms < self.speed) || self.time >= self.max_time
     }
 }
