@@ -254,13 +254,8 @@ pub fn ensemble_scenario(steps: u64) -> crate::scenario::Scenario {
 /// another: on the GPU `ctx` when given (`gpu_steps` each: the ensemble advances every replica
 /// in the same dispatches, one after another each is a GPU run of its own), then on the CPU
 /// backend (`steps` each: the ensemble runs a member per core, one after another each member
-/// uses every core). Prints a line per backend and returns (backend, together s, apart s).
-pub fn ensemble(
-    ctx: Option<&crate::gpu::GpuContext>,
-    replicas: u32,
-    steps: u64,
-    gpu_steps: u64,
-) -> Vec<(&'static str, f64, f64)> {
+/// uses every core). Prints a line per backend.
+pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64, gpu_steps: u64) {
     use crate::sweep::{members, run_ensemble, run_member_gpu, run_member_on};
     let report = |what: &str, steps: u64, together: f64, apart: f64| {
         let n = 1000.0 * replicas as f64 * steps as f64;
@@ -271,7 +266,6 @@ pub fn ensemble(
             apart / together
         );
     };
-    let mut out = Vec::new();
     if let Some(ctx) = ctx {
         let s = ensemble_scenario(gpu_steps);
         let ms = members(&s, &[30.0], &[3.5], replicas);
@@ -289,7 +283,6 @@ pub fn ensemble(
         }
         let t_seq = t0.elapsed().as_secs_f64();
         report("GPU", gpu_steps, t_ens, t_seq);
-        out.push(("gpu", t_ens, t_seq));
     }
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -309,6 +302,4 @@ pub fn ensemble(
     }
     let t_seq = t0.elapsed().as_secs_f64();
     report("CPU", steps, t_ens, t_seq);
-    out.push(("cpu", t_ens, t_seq));
-    out
 }

@@ -161,7 +161,7 @@ impl GpuEngine {
     /// dispatches: `particles` holds them one after another (`particles.len() / replicas`
     /// each, ids local to nothing: replica r's particle k has id `r * n + k`). Each replica
     /// has its own block of cells, its own gas grid, its own rebuild decisions and its own
-    /// frames ([`GpuEngine::advance_replicas`]); the walls and constants are shared.
+    /// frames (`replicas` per step in [`Engine::advance`]); the walls and constants are shared.
     pub fn ensemble(
         ctx: GpuContext,
         model: &Model,
@@ -451,11 +451,6 @@ impl GpuEngine {
             ],
         );
         engine
-    }
-
-    /// Beds advanced together.
-    pub fn replicas(&self) -> usize {
-        self.replicas
     }
 
     fn write_control(&self, control: &Control, replicas: &[ReplicaControl]) {
@@ -772,7 +767,7 @@ impl GpuEngine {
             // the scan packs the blocks of the replicas that rebuilt: this replica's run of
             // sorted ids starts where its block's first cell says (r·n when every replica
             // rebuilt; what a replica that did not rebuild finds there is stale)
-            let base = (cell_start[r * cells] as usize).min(self.n - n.min(self.n));
+            let base = (cell_start[r * cells] as usize).min(self.n - n);
             s.cell_start = cell_start[r * cells..=(r + 1) * cells]
                 .iter()
                 .map(|c| c.wrapping_sub(base as u32))
@@ -862,13 +857,13 @@ impl Engine for GpuEngine {
     }
     fn state(&mut self) -> CpuState {
         let mut s = CpuState::new(self.params, Vec::new(), Vec::new());
+        // download fills the gas state too
+        s.gas = self
+            .gas
+            .as_ref()
+            .map(|g| crate::cpu::gas::GasState::new(g.g));
         self.download(&mut s);
-        s.steps = self.control().total as u64;
-        if let Some(g) = &self.gas {
-            let mut gs = crate::cpu::gas::GasState::new(g.g);
-            self.download_gas(&mut gs);
-            s.gas = Some(gs);
-        }
+        s.steps = self.total;
         s
     }
     fn restore(&mut self, s: &CpuState) {

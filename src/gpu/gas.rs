@@ -320,11 +320,6 @@ impl GpuGas {
 }
 
 impl super::engine::GpuEngine {
-    /// Reads the gas buffers back into `s` (which has the right sizes; one bed).
-    pub fn download_gas(&self, s: &mut GasState) {
-        self.download_gas_replicas(&mut [s]);
-    }
-
     /// Reads the gas buffers back into one gas state per replica.
     pub fn download_gas_replicas(&self, states: &mut [&mut GasState]) {
         use std::sync::atomic::AtomicI32;
