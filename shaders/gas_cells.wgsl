@@ -1,11 +1,12 @@
 // gas_cells: what particles read, at cell centres — u (mean of the faces), ∇p (mean of the
-// face gradients that exist in each direction), ε, p, β/(1 − ε) — and ε kept as ε_old.
+// face gradients that exist in each direction), ε, p, the deposited β/(1 − ε) — and ε kept
+// as ε_old.
 // Mirror: src/cpu/gas.rs gas_cells.
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
 @group(0) @binding(2) var<storage, read> eps: array<f32>;
-@group(0) @binding(3) var<storage, read> vbar: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> drag: array<i32>;
 @group(0) @binding(4) var<storage, read> p: array<f32>;
 @group(0) @binding(5) var<storage, read> ux: array<f32>;
 @group(0) @binding(6) var<storage, read> uz: array<f32>;
@@ -64,8 +65,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         has_north = true;
     }
     let gz = grad(south, j > 0u, north, has_north);
-    let dv = u - vbar[c];
-    let w = sqrt(dv.x * dv.x + dv.y * dv.y);
-    cells[c] = GasCell(u, vec2<f32>(gx, gz), eps[c], p[c], beta_over_solid(eps[c], w, gas.d_cell, gas), 0.0);
+    let o = DRAG_WORDS * c;
+    let d = join_fixed(drag[o], drag[o + 1u], gas.drag_scale);
+    cells[c] = GasCell(u, vec2<f32>(gx, gz), eps[c], p[c], beta_solid(d, eps[c]), 0.0);
     eps_old[c] = eps[c];
 }

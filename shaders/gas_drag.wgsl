@@ -1,6 +1,6 @@
-// gas_drag (at each gas update): what each particle reads of the gas until the next update —
-// u and ∇p at the particle (bilinear from the cell centres), and β/(1 − ε) from ε there, its
-// own slip and its own diameter. Mirror: src/cpu/gas.rs gas_drag.
+// gas_drag (at each gas update, last): what each particle reads of the gas until the next
+// update — u and ∇p at the particle (bilinear from the cell centres), beside the β/(1 − ε)
+// gas_beta gave it. Mirror: src/cpu/gas.rs gas_drag.
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> frames: array<Frame>;
@@ -23,14 +23,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let st = stencil(gas, c.x, c.y);
     var u = vec2<f32>(0.0, 0.0);
     var gp = vec2<f32>(0.0, 0.0);
-    var eps = 0.0;
     for (var k = 0u; k < 4u; k = k + 1u) {
         let cell = cells[block + st.idx[k]];
         u = vec2<f32>(u.x + st.w[k] * cell.u.x, u.y + st.w[k] * cell.u.y);
         gp = vec2<f32>(gp.x + st.w[k] * cell.grad_p.x, gp.y + st.w[k] * cell.grad_p.y);
-        eps = eps + st.w[k] * cell.eps;
     }
-    let slip = vec2<f32>(u.x - q.vel.x, u.y - (q.vel.y - frame.base_vz));
-    let b = beta_over_solid(eps, sqrt(slip.x * slip.x + slip.y * slip.y), 2.0 * q.radius, gas);
-    reads[i] = Read(u.x, u.y, gp.x, gp.y, b);
+    reads[i] = Read(u.x, u.y, gp.x, gp.y, reads[i].beta_s);
 }

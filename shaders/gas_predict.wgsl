@@ -7,7 +7,7 @@
 @group(0) @binding(1) var<storage, read> frames: array<Frame>;
 @group(0) @binding(2) var<storage, read> control: ControlView;
 @group(0) @binding(3) var<storage, read> eps: array<f32>;
-@group(0) @binding(4) var<storage, read> vbar: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read> drag: array<i32>;
 @group(0) @binding(5) var<storage, read> ux: array<f32>;
 @group(0) @binding(6) var<storage, read> uz: array<f32>;
 @group(0) @binding(7) var<storage, read_write> fx: array<f32>;
@@ -15,12 +15,22 @@
 @group(0) @binding(9) var<storage, read_write> kx: array<f32>;
 @group(0) @binding(10) var<storage, read_write> kz: array<f32>;
 
-// (εû, K)
-fn predict_face(eps_f: f32, vbar_f: f32, u_f: f32, body: f32) -> vec2<f32> {
-    let w = abs(u_f - vbar_f);
-    let beta = beta_over_solid(eps_f, w, gas.d_cell, gas) * (1.0 - eps_f);
-    let a = gas.density * eps_f / gas.delta_t + beta;
-    let uhat = (gas.density * eps_f * u_f / gas.delta_t + beta * vbar_f + eps_f * gas.density * body) / a;
+// a cell's (D, D·v_x, D·v_z)
+fn cell_d(c: u32) -> vec3<f32> {
+    let o = DRAG_WORDS * c;
+    return cell_drag_of(array<i32, 6>(drag[o], drag[o + 1u], drag[o + 2u], drag[o + 3u], drag[o + 4u], drag[o + 5u]), gas);
+}
+
+// (β, β v̄) on a face along `axis` from its two cells: half of each cell's D and D·v (mirror
+// of cpu::gas::face_drag); a boundary face has one cell
+fn face_drag2(a: vec3<f32>, b: vec3<f32>, axis: u32) -> vec2<f32> {
+    return vec2<f32>(0.5 * (a.x + b.x), 0.5 * (a[1u + axis] + b[1u + axis]));
+}
+
+// (εû, K): ρ_g ε (û − u)/Δt_g = β (v̄ − û) + ε ρ_g body
+fn predict_face(eps_f: f32, d: vec2<f32>, u_f: f32, body: f32) -> vec2<f32> {
+    let a = gas.density * eps_f / gas.delta_t + d.x;
+    let uhat = (gas.density * eps_f * u_f / gas.delta_t + d.y + eps_f * gas.density * body) / a;
     return vec2<f32>(eps_f * uhat, eps_f * eps_f / a);
 }
 
@@ -49,7 +59,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
         let l = co + j * nx + i - 1u;
         let r = co + j * nx + i;
-        let r2 = predict_face(0.5 * (eps[l] + eps[r]), 0.5 * (vbar[l].x + vbar[r].x), ux[fxo + f], 0.0);
+        let r2 = predict_face(0.5 * (eps[l] + eps[r]), face_drag2(cell_d(l), cell_d(r), 0u), ux[fxo + f], 0.0);
         fx[fxo + f] = r2.x;
         kx[fxo + f] = r2.y;
         return;
@@ -67,14 +77,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             kz[fz_ix] = 0.0;
         } else {
             let b = co + (nz - 1u) * nx + i;
-            let r2 = predict_face(eps[b], vbar[b].y, uz[fz_ix], body_z);
+            let r2 = predict_face(eps[b], face_drag2(cell_d(b), vec3<f32>(0.0), 1u), uz[fz_ix], body_z);
             fz[fz_ix] = r2.x;
             kz[fz_ix] = r2.y;
         }
     } else {
         let b = co + (j - 1u) * nx + i;
         let t = co + j * nx + i;
-        let r2 = predict_face(0.5 * (eps[b] + eps[t]), 0.5 * (vbar[b].y + vbar[t].y), uz[fz_ix], body_z);
+        let r2 = predict_face(0.5 * (eps[b] + eps[t]), face_drag2(cell_d(b), cell_d(t), 1u), uz[fz_ix], body_z);
         fz[fz_ix] = r2.x;
         kz[fz_ix] = r2.y;
     }

@@ -2,7 +2,9 @@
 // the offsets naga computes with the Rust ones).
 
 const VOLUME_SCALE: f32 = 536870912.0;
-const MOMENTUM_SCALE: f32 = 33554432.0;
+// drag sums in two i32 each: x·scale = hi·DRAG_SPLIT + lo (src/gas.rs split_fixed)
+const DRAG_SPLIT: f32 = 4096.0;
+const DRAG_WORDS: u32 = 6u;
 
 struct GasParams {
     nx: u32,
@@ -16,7 +18,7 @@ struct GasParams {
     wen_yu_exponent: f32,
     delta_t: f32,
     inflow: f32,
-    d_cell: f32,
+    drag_scale: f32,
     gravity: f32,
     omega_sor: f32,
     eps_min: f32,
@@ -126,4 +128,30 @@ fn beta_over_solid(eps: f32, w: f32, d: f32, g: GasParams) -> f32 {
 
 fn fixed_point(x: f32, scale: f32) -> i32 {
     return i32(clamp(round(x * scale), -2.0e9, 2.0e9));
+}
+
+// (hi, lo) with x·scale ≈ hi·DRAG_SPLIT + lo, lo in [0, DRAG_SPLIT]. Mirror of gas::split_fixed.
+fn split_fixed(x: f32, scale: f32) -> vec2<i32> {
+    let y = x * scale;
+    let hi = floor(y / DRAG_SPLIT);
+    let lo = round(y - hi * DRAG_SPLIT);
+    return vec2<i32>(i32(clamp(hi, -2.0e9, 2.0e9)), i32(lo));
+}
+
+fn join_fixed(hi: i32, lo: i32, scale: f32) -> f32 {
+    return (f32(hi) * DRAG_SPLIT + f32(lo)) / scale;
+}
+
+// A cell's deposited drag sums from their words, (D, D·v_x, D·v_z). Mirror of gas::cell_drag.
+fn cell_drag_of(w: array<i32, 6>, g: GasParams) -> vec3<f32> {
+    return vec3<f32>(join_fixed(w[0], w[1], g.drag_scale), join_fixed(w[2], w[3], g.drag_scale), join_fixed(w[4], w[5], g.drag_scale));
+}
+
+// β/(1 − ε) per solid volume from a cell's D; 0 where it holds no solid. Mirror of
+// cpu::gas::beta_solid.
+fn beta_solid(d: f32, eps: f32) -> f32 {
+    if (eps < 1.0) {
+        return d / (1.0 - eps);
+    }
+    return 0.0;
 }

@@ -20,7 +20,7 @@ use std::sync::atomic::{AtomicI32, AtomicU32, Ordering::Relaxed};
 /// The checkpoint's file name inside a run's folder.
 pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 16] = b"vibrobed-ckpt\0\0\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// Where a run stood at its checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -37,6 +37,9 @@ pub struct RunPoint {
     pub t: f64,
     /// Settling time before the shaking started, s.
     pub settle_time: f64,
+    /// The settled bed's segregation index and enrichments.
+    #[serde(default)]
+    pub settled: crate::diagnostics::Settled,
     /// Snapshots written so far.
     pub snapshots: usize,
     /// Length of `series.csv` at the checkpoint, bytes (a resumed run cuts it there).
@@ -172,10 +175,9 @@ impl Checkpoint {
         w.section("gas", &[s.gas.is_some() as u32]);
         if let Some(g) = &s.gas {
             w.section("gas.vol", &i32s(&g.vol));
-            w.section("gas.mom", &i32s(&g.mom));
+            w.section("gas.drag", &i32s(&g.drag));
             w.section("gas.eps", &g.eps);
             w.section("gas.eps_old", &g.eps_old);
-            w.section("gas.vbar", &g.vbar);
             w.section("gas.ux", &g.ux);
             w.section("gas.uz", &g.uz);
             w.section("gas.fx", &g.fx);
@@ -253,10 +255,9 @@ impl Checkpoint {
             let (c, fx, fz) = (gp.n_cells(), gp.n_xfaces(), gp.n_zfaces());
             let ints = |v: Vec<i32>| v.into_iter().map(AtomicI32::new).collect::<Vec<_>>();
             g.vol = ints(r.section("gas.vol", Some(c))?);
-            g.mom = ints(r.section("gas.mom", Some(2 * c))?);
+            g.drag = ints(r.section("gas.drag", Some(crate::gas::DRAG_WORDS * c))?);
             g.eps = r.section("gas.eps", Some(c))?;
             g.eps_old = r.section("gas.eps_old", Some(c))?;
-            g.vbar = r.section("gas.vbar", Some(c))?;
             g.ux = r.section("gas.ux", Some(fx))?;
             g.uz = r.section("gas.uz", Some(fz))?;
             g.fx = r.section("gas.fx", Some(fx))?;

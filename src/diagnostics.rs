@@ -242,3 +242,21 @@ pub fn area_fraction(
     }
     covered as f64 / (nx * nz).max(1) as f64
 }
+
+/// The bed as it starts shaking: its segregation index Δ and the heavy species' enrichment in
+/// its [bottom, middle, top] thirds (as in `sweep.csv`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settled {
+    pub segregation_index: f64,
+    pub enrichment: [f64; 3],
+}
+
+impl Settled {
+    /// Of a settled bed whose base is at `base_z` (m).
+    pub fn of(model: &Model, particles: &[Particle], base_z: f64) -> Settled {
+        Settled {
+            segregation_index: series_row(model, 0.0, base_z, particles, &[]).segregation_index,
+            enrichment: crate::sweep::enrichment(model, particles, base_z),
+        }
+    }
+}

@@ -12,8 +12,12 @@ use bytemuck::{Pod, Zeroable};
 
 /// Fixed-point scale of deposited volume fractions (i32 atomics: exact, order-independent).
 pub const VOLUME_SCALE: f32 = 536_870_912.0; // 2^29: a cell may hold up to 4
-/// Fixed-point scale of deposited volume fraction × velocity, (m/s)⁻¹.
-pub const MOMENTUM_SCALE: f32 = 33_554_432.0; // 2^25: up to 64 m/s × volume fraction
+/// Fixed-point drag sums are carried in two i32 each, x·scale = hi·DRAG_SPLIT + lo with
+/// 0 ≤ lo ≤ DRAG_SPLIT: each accumulator sums integers (exact, order-independent) and together
+/// they hold 43 bits, so a term keeps its f32 precision over a wide range.
+pub const DRAG_SPLIT: f32 = 4096.0;
+/// i32 per gas cell in the drag accumulators: (hi, lo) of D, of D·v_x and of D·v_z.
+pub const DRAG_WORDS: usize = 6;
 /// Void fraction is kept in [EPS_MIN, 1].
 pub const EPS_MIN: f32 = 0.2;
 /// Over-relaxation factor of the pressure sweeps.
@@ -42,8 +46,10 @@ pub struct GasParams {
     pub delta_t: f32,
     /// Superficial inflow through the base, m/s.
     pub inflow: f32,
-    /// Diameter used for the cell's β (Sauter mean of the species), m.
-    pub d_cell: f32,
+    /// Fixed-point scale of the deposited drag coefficient D = Σ β/(1 − ε) V_i w / V_cell
+    /// (and of D·v), (kg/(m³·s))⁻¹: 2^30 over β/(1 − ε) of a packed bed (ε = 0.4) of the
+    /// smallest particles at rest.
+    pub drag_scale: f32,
     /// Gravity, m/s².
     pub gravity: f32,
     pub omega_sor: f32,
@@ -104,6 +110,34 @@ pub fn beta_over_solid(eps: f32, w: f32, d: f32, g: &GasParams) -> f32 {
         };
         0.75 * cdw * eps * rho * eps.powf(g.wen_yu_exponent) / d
     }
+}
+
+/// Splits `x · scale` into (hi, lo) with x·scale ≈ hi·DRAG_SPLIT + lo, lo in [0, DRAG_SPLIT]
+/// (the shaders' `split_fixed`): hi is exact in f32 and so is the remainder.
+#[inline]
+pub fn split_fixed(x: f32, scale: f32) -> (i32, i32) {
+    let y = x * scale;
+    let hi = (y / DRAG_SPLIT).floor();
+    let lo = (y - hi * DRAG_SPLIT).round();
+    (hi.clamp(-2.0e9, 2.0e9) as i32, lo as i32)
+}
+
+/// The value of a (hi, lo) pair of sums (the shaders' `join_fixed`).
+#[inline]
+pub fn join_fixed(hi: i32, lo: i32, scale: f32) -> f32 {
+    (hi as f32 * DRAG_SPLIT + lo as f32) / scale
+}
+
+/// One cell's deposited drag from its accumulators: [D, D·v_x, D·v_z] with
+/// D = Σ β_i/(1 − ε_i) V_i w_i / V_cell over the particles that deposit into it (kg/(m³·s)) and
+/// v the particles' velocities in the container's frame (m/s).
+#[inline]
+pub fn cell_drag(g: &GasParams, acc: &[i32]) -> [f32; 3] {
+    [
+        join_fixed(acc[0], acc[1], g.drag_scale),
+        join_fixed(acc[2], acc[3], g.drag_scale),
+        join_fixed(acc[4], acc[5], g.drag_scale),
+    ]
 }
 
 /// The Schiller–Naumann terminal velocity of a sphere (diameter d, density rho_s) in still

@@ -141,11 +141,6 @@ impl Model {
             let h = s.gas.cell_size.unwrap_or(4.0 * d_max);
             let nx = ((s.container.width / h).round() as u32).max(1);
             let nz = ((s.container.height / h).round() as u32).max(1);
-            let (mut n3, mut n2) = (0.0, 0.0);
-            for (sp, &c) in s.species.iter().zip(&counts) {
-                n3 += c as f64 * sp.diameter.powi(3);
-                n2 += c as f64 * sp.diameter.powi(2);
-            }
             crate::gas::GasParams {
                 nx,
                 nz,
@@ -161,10 +156,15 @@ impl Model {
                 wen_yu_exponent: s.gas.wen_yu_exponent as f32,
                 delta_t: (s.gas.every as f64 * delta_t) as f32,
                 inflow: s.gas.inflow as f32,
-                d_cell: if n2 > 0.0 {
-                    (n3 / n2) as f32
-                } else {
-                    d_max as f32
+                drag_scale: {
+                    // β/(1 − ε) of a packed bed (ε = 0.4) of the smallest particles at rest
+                    let d_min = s
+                        .species
+                        .iter()
+                        .map(|sp| sp.diameter)
+                        .fold(f64::MAX, f64::min);
+                    let beta_ref = 150.0 * 0.6 * s.gas.viscosity / (0.4 * d_min * d_min);
+                    (1073741824.0 / beta_ref) as f32
                 },
                 gravity: G as f32,
                 omega_sor: crate::gas::OMEGA_SOR,

@@ -16,10 +16,13 @@ pub enum Pass {
     Neighbours,
     /// Contact forces and torques, gathered per particle, with the tangential history.
     Contacts,
-    /// Gas (every `gas.every` steps): each particle's volume and momentum into its cells.
+    /// Gas (every `gas.every` steps): each particle's volume into its cells.
     GasDeposit,
-    /// Gas: void fraction and mean particle velocity per cell.
+    /// Gas: void fraction per cell.
     GasFields,
+    /// Gas: each particle's drag coefficient, kept for its drag and deposited into its cells
+    /// as the drag the gas feels.
+    GasBeta,
     /// Gas: the drag-implicit predictor and conductance on every face.
     GasPredict,
     /// Gas: the pressure equation's coefficients and right-hand side.
@@ -40,9 +43,10 @@ pub enum Pass {
 
 /// One gas update and the gas force, between contacts and integrate (the update passes
 /// act only every `gas.every` steps).
-pub const GAS: [Pass; 9] = [
+pub const GAS: [Pass; 10] = [
     Pass::GasDeposit,
     Pass::GasFields,
+    Pass::GasBeta,
     Pass::GasPredict,
     Pass::GasRhs,
     Pass::GasSolve,
@@ -88,6 +92,7 @@ impl Pass {
             Pass::Contacts => "contacts",
             Pass::GasDeposit => "gas_deposit",
             Pass::GasFields => "gas_fields",
+            Pass::GasBeta => "gas_beta",
             Pass::GasPredict => "gas_predict",
             Pass::GasRhs => "gas_rhs",
             Pass::GasSolve => "gas_solve",

@@ -75,6 +75,8 @@ pub struct RunSummary {
     /// Steps since the end of settling.
     pub steps: u64,
     pub settle_time: f64,
+    /// The bed as it started shaking.
+    pub settled: crate::diagnostics::Settled,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     /// The device the run used, in words.
@@ -128,6 +130,8 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
     spinner.enable_steady_tick(std::time::Duration::from_millis(200));
     let settle_time = sim.settle()?;
     spinner.finish_and_clear();
+    let settled =
+        crate::diagnostics::Settled::of(&sim.model, &sim.engine.particles(), sim.model.base(0.0).0);
 
     let series = if sim.model.scenario.output.series {
         Some(SeriesWriter::create(&dir.join("series.csv"), &sim.model)?)
@@ -137,6 +141,7 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
     let place = Place {
         n_snap: 0,
         settle_time,
+        settled,
         wall_before: 0.0,
         last_checkpoint: None,
         checkpoint_every: opts.checkpoint_every,
@@ -204,6 +209,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary> {
     let place = Place {
         n_snap: run.snapshots,
         settle_time: run.settle_time,
+        settled: run.settled,
         wall_before: run.wall_seconds,
         last_checkpoint: Some(run.t),
         checkpoint_every: opts.checkpoint_every.or(run.checkpoint_every),
@@ -217,6 +223,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary> {
 struct Place {
     n_snap: usize,
     settle_time: f64,
+    settled: crate::diagnostics::Settled,
     /// Wall time of earlier segments (before a resume), s.
     wall_before: f64,
     /// Time of the last checkpoint written, s.
@@ -355,6 +362,7 @@ fn drive(
         particles: n,
         steps: sim.step,
         settle_time: place.settle_time,
+        settled: place.settled,
         wall_seconds: wall,
         particle_steps_per_second: (n * (sim.step - start_step)) as f64 / segment.max(1e-9),
         device: sim.engine.device(),
@@ -451,6 +459,7 @@ fn write_checkpoint(
             step: sim.step,
             t: sim.time(),
             settle_time: place.settle_time,
+            settled: place.settled,
             snapshots: place.n_snap,
             series_bytes: series.as_ref().map_or(0, |w| w.bytes()),
             wall_seconds: place.wall_before + segment_wall,
@@ -497,6 +506,12 @@ fn write_run_json(
             "cell_m": m.params.cell,
         },
         "settle_time_s": summary.settle_time,
+        "settled": {
+            "segregation_index": summary.settled.segregation_index,
+            "enrichment_bottom": summary.settled.enrichment[0],
+            "enrichment_middle": summary.settled.enrichment[1],
+            "enrichment_top": summary.settled.enrichment[2],
+        },
         "steps": summary.steps,
         "simulated_seconds": summary.steps as f64 * dt,
         "snapshots": n_snap,

@@ -22,6 +22,9 @@ pub struct Scenario {
     /// One entry per species, `[[species]]`.
     pub species: Vec<Species>,
     pub particles: Particles,
+    /// How the initial fill places the particles and mixes the species.
+    #[serde(default)]
+    pub fill: Fill,
     pub contact: Contact,
     pub vibration: Vibration,
     #[serde(default)]
@@ -91,6 +94,38 @@ pub struct Particles {
     pub x_min: f64,
     #[serde(default = "defaults::one")]
     pub x_max: f64,
+}
+
+/// The initial fill (src/fill.rs).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Fill {
+    /// How the species are spread over the bed: `layered` (default) gives every layer the
+    /// scenario's fractions, species random within a layer; `random` draws every particle's
+    /// place independently of its species.
+    #[serde(default)]
+    pub mix: Mix,
+    /// Where the particles start: `dense` (default) drops them row by row onto the base and
+    /// each other, close to their settled packing; `loose` places them at random, not
+    /// overlapping, at an area fraction of 0.35 (the fill of vibrobed before 0.2).
+    #[serde(default)]
+    pub packing: Packing,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mix {
+    #[default]
+    Layered,
+    Random,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Packing {
+    #[default]
+    Dense,
+    Loose,
 }
 
 /// Contact parameters for particle–particle and particle–wall contacts.

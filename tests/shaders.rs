@@ -204,7 +204,7 @@ fn gas_structs_match_the_rust_layout() {
             ("wen_yu_exponent", offset_of!(GasParams, wen_yu_exponent)),
             ("delta_t", offset_of!(GasParams, delta_t)),
             ("inflow", offset_of!(GasParams, inflow)),
-            ("d_cell", offset_of!(GasParams, d_cell)),
+            ("drag_scale", offset_of!(GasParams, drag_scale)),
             ("gravity", offset_of!(GasParams, gravity)),
             ("omega_sor", offset_of!(GasParams, omega_sor)),
             ("eps_min", offset_of!(GasParams, eps_min)),

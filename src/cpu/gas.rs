@@ -2,7 +2,9 @@
 //! particles, cells or faces. Deposition scatters with i32 fixed-point atomics (exact and
 //! order-independent); everything else gathers.
 
-use crate::gas::{beta_over_solid, GasCell, GasParams, MOMENTUM_SCALE, VOLUME_SCALE};
+use crate::gas::{
+    beta_over_solid, cell_drag, split_fixed, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
+};
 use crate::layout::{Force, Frame, Particle};
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
@@ -11,12 +13,11 @@ pub struct GasState {
     pub g: GasParams,
     /// Deposited volume fraction per cell, fixed point ([`VOLUME_SCALE`]).
     pub vol: Vec<AtomicI32>,
-    /// Deposited volume fraction × particle velocity per cell, (x, z) interleaved, fixed point.
-    pub mom: Vec<AtomicI32>,
+    /// The particles' drag coefficients deposited per cell ([`DRAG_WORDS`] i32 each: hi and
+    /// lo of D, D·v_x, D·v_z; see [`crate::gas::cell_drag`]), what the gas predictor feels.
+    pub drag: Vec<AtomicI32>,
     pub eps: Vec<f32>,
     pub eps_old: Vec<f32>,
-    /// Mean particle velocity per cell (container frame), m/s.
-    pub vbar: Vec<[f32; 2]>,
     /// Interstitial gas velocity on x-faces ((nx + 1) × nz) and z-faces (nx × (nz + 1)), m/s.
     pub ux: Vec<f32>,
     pub uz: Vec<f32>,
@@ -58,14 +59,13 @@ impl GasState {
             .iter()
             .map(|a| AtomicI32::new(a.load(Relaxed)))
             .collect();
-        c.mom = s
-            .mom
+        c.drag = s
+            .drag
             .iter()
             .map(|a| AtomicI32::new(a.load(Relaxed)))
             .collect();
         c.eps = s.eps.clone();
         c.eps_old = s.eps_old.clone();
-        c.vbar = s.vbar.clone();
         c.ux = s.ux.clone();
         c.uz = s.uz.clone();
         c.fx = s.fx.clone();
@@ -89,10 +89,9 @@ impl GasState {
         GasState {
             g,
             vol: (0..c).map(|_| AtomicI32::new(0)).collect(),
-            mom: (0..2 * c).map(|_| AtomicI32::new(0)).collect(),
+            drag: (0..DRAG_WORDS * c).map(|_| AtomicI32::new(0)).collect(),
             eps: vec![1.0; c],
             eps_old: vec![1.0; c],
-            vbar: vec![[0.0; 2]; c],
             ux: vec![0.0; fx],
             uz: vec![0.0; fz],
             fx: vec![0.0; fx],
@@ -161,53 +160,37 @@ fn centre(q: &Particle, frame: &Frame) -> [f32; 2] {
     ]
 }
 
-/// gas_deposit: each particle adds its volume fraction and momentum to its four cells.
-/// The accumulators are zero on entry (gas_fields leaves them so). The shader adds with
-/// atomics; here one thread runs the loop, so a plain read-modify-write of each accumulator
-/// gives the same integer sums (fixed point: exact, in any order) without the locked adds.
-pub fn gas_deposit(
-    g: &GasParams,
-    frame: &Frame,
-    particles: &[Particle],
-    vol: &[AtomicI32],
-    mom: &[AtomicI32],
-) {
-    let add = |a: &AtomicI32, x: i32| a.store(a.load(Relaxed).wrapping_add(x), Relaxed);
-    deposit(g, frame, particles, |c, k, x| match k {
-        0 => add(&vol[c], x),
-        _ => add(&mom[2 * c + k - 1], x),
-    });
+/// gas_deposit: each particle adds its volume fraction to its four cells. The accumulators
+/// are zero on entry (gas_fields leaves them so). The shader adds with atomics; here one
+/// thread runs the loop, so a plain read-modify-write of each accumulator gives the same
+/// integer sums (fixed point: exact, in any order) without the locked adds.
+pub fn gas_deposit(g: &GasParams, frame: &Frame, particles: &[Particle], vol: &[AtomicI32]) {
+    deposit(g, frame, particles, |c, x| add(&vol[c], x));
+}
+
+#[inline]
+fn add(a: &AtomicI32, x: i32) {
+    a.store(a.load(Relaxed).wrapping_add(x), Relaxed)
 }
 
 /// gas_deposit for one thread's share of the particles, into that thread's own
-/// accumulators (volume then momentum x, z per cell: 3 × cells); the shares are summed into
-/// the grid's afterwards, which gives the same integers as the shader's atomics.
+/// accumulators (one per cell); the shares are summed into the grid's afterwards, which gives
+/// the same integers as the shader's atomics.
 pub fn gas_deposit_private(g: &GasParams, frame: &Frame, particles: &[Particle], acc: &mut [i32]) {
-    deposit(g, frame, particles, |c, k, x| {
-        acc[3 * c + k] = acc[3 * c + k].wrapping_add(x)
-    });
+    deposit(g, frame, particles, |c, x| acc[c] = acc[c].wrapping_add(x));
 }
 
-/// The cloud-in-cell deposition: `add(cell, k, x)` for each particle's four cells, k = 0 the
-/// volume fraction, 1 and 2 its momentum along x and z (container frame), all fixed point.
+/// The cloud-in-cell deposition of the volume fraction: `add(cell, x)` for each particle's
+/// four cells, fixed point.
 #[inline(always)]
-fn deposit(
-    g: &GasParams,
-    frame: &Frame,
-    particles: &[Particle],
-    mut add: impl FnMut(usize, usize, i32),
-) {
+fn deposit(g: &GasParams, frame: &Frame, particles: &[Particle], mut add: impl FnMut(usize, i32)) {
     let cell_volume = g.h[0] * g.h[1] * g.slab;
     for q in particles {
         let c = centre(q, frame);
         let (idx, w) = stencil(g, c[0], c[1]);
         let frac = particle_volume(q.radius) / cell_volume;
-        let v = [q.vel[0], q.vel[1] - frame.base_vz];
         for k in 0..4 {
-            let f = frac * w[k];
-            add(idx[k], 0, fixed(f, VOLUME_SCALE));
-            add(idx[k], 1, fixed(f * v[0], MOMENTUM_SCALE));
-            add(idx[k], 2, fixed(f * v[1], MOMENTUM_SCALE));
+            add(idx[k], fixed(frac * w[k], VOLUME_SCALE));
         }
     }
 }
@@ -218,37 +201,125 @@ pub fn fixed(x: f32, scale: f32) -> i32 {
     (x * scale).round().clamp(-2.0e9, 2.0e9) as i32
 }
 
-/// gas_fields: ε = clamp(1 − deposited volume, ε_min, 1) and v̄ per cell; clears the accumulators.
-pub fn gas_fields(
-    g: &GasParams,
-    vol: &[AtomicI32],
-    mom: &[AtomicI32],
-    eps: &mut [f32],
-    vbar: &mut [[f32; 2]],
-) {
+/// gas_fields: ε = clamp(1 − deposited volume, ε_min, 1) per cell; clears the volume and
+/// drag accumulators.
+pub fn gas_fields(g: &GasParams, vol: &[AtomicI32], drag: &[AtomicI32], eps: &mut [f32]) {
     for c in 0..g.n_cells() {
         let v = vol[c].swap(0, Relaxed) as f32 / VOLUME_SCALE;
-        let (mx, mz) = (
-            mom[2 * c].swap(0, Relaxed) as f32,
-            mom[2 * c + 1].swap(0, Relaxed) as f32,
-        );
         eps[c] = (1.0 - v).clamp(g.eps_min, 1.0);
-        vbar[c] = if v > 1e-6 {
-            [mx / (MOMENTUM_SCALE * v), mz / (MOMENTUM_SCALE * v)]
-        } else {
-            [0.0; 2]
-        };
+        for a in &drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)] {
+            a.store(0, Relaxed);
+        }
     }
 }
 
-/// One face's predictor: (predicted flux εû, conductance K) from the face's ε, v̄, u and the
-/// body force per unit mass `body`.
+/// One particle's drag coefficient β/(1 − ε) at a gas update, from ε at the particle (this
+/// update's, bilinear from the cells), the gas velocity there (the last update's: the drag
+/// is implicit in the new one), its own slip and its own diameter; and its share of the
+/// drag on the gas, `add(cell, word, x)` into the four cells it deposits into (D, D·v_x,
+/// D·v_z, each as a (hi, lo) pair, fixed point).
+#[inline(always)]
+pub fn beta_one(
+    g: &GasParams,
+    frame: &Frame,
+    q: &Particle,
+    eps: &[f32],
+    cells: &[GasCell],
+    mut add: impl FnMut(usize, usize, i32),
+) -> f32 {
+    let c = centre(q, frame);
+    let (idx, w) = stencil(g, c[0], c[1]);
+    let (mut u, mut e) = ([0.0f32; 2], 0.0f32);
+    for k in 0..4 {
+        u[0] += w[k] * cells[idx[k]].u[0];
+        u[1] += w[k] * cells[idx[k]].u[1];
+        e += w[k] * eps[idx[k]];
+    }
+    let v = [q.vel[0], q.vel[1] - frame.base_vz];
+    let slip = [u[0] - v[0], u[1] - v[1]];
+    let b = beta_over_solid(
+        e,
+        (slip[0] * slip[0] + slip[1] * slip[1]).sqrt(),
+        2.0 * q.radius,
+        g,
+    );
+    let frac = particle_volume(q.radius) / (g.h[0] * g.h[1] * g.slab);
+    for k in 0..4 {
+        let d = b * frac * w[k];
+        for (word, x) in [d, d * v[0], d * v[1]].into_iter().enumerate() {
+            let (hi, lo) = split_fixed(x, g.drag_scale);
+            add(idx[k], 2 * word, hi);
+            add(idx[k], 2 * word + 1, lo);
+        }
+    }
+    b
+}
+
+/// gas_beta (at each gas update, after gas_fields): each particle's drag coefficient into
+/// `reads[i][4]` (what it feels until the next update) and, deposited onto its cells, the drag
+/// the gas feels from it: the two are the same coefficients, so the drag on the gas is minus
+/// the sum of the drags on the particles.
+pub fn gas_beta(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    eps: &[f32],
+    cells: &[GasCell],
+    drag: &[AtomicI32],
+    reads: &mut [[f32; 5]],
+) {
+    for (q, r) in particles.iter().zip(reads.iter_mut()) {
+        r[4] = beta_one(g, frame, q, eps, cells, |c, k, x| {
+            add(&drag[DRAG_WORDS * c + k], x)
+        });
+    }
+}
+
+/// gas_beta for one thread's share of the particles, into that thread's own accumulators
+/// ([`DRAG_WORDS`] per cell), summed into the grid's afterwards.
+pub fn gas_beta_private(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    eps: &[f32],
+    cells: &[GasCell],
+    acc: &mut [i32],
+    reads: &mut [[f32; 5]],
+) {
+    for (q, r) in particles.iter().zip(reads.iter_mut()) {
+        r[4] = beta_one(g, frame, q, eps, cells, |c, k, x| {
+            let a = &mut acc[DRAG_WORDS * c + k];
+            *a = a.wrapping_add(x)
+        });
+    }
+}
+
+/// The drag coefficient on a face and the drag-weighted particle velocity term: each cell
+/// gives half its deposited D and D·v to each of its two faces in a direction, so an empty
+/// neighbour adds nothing (the face's solid velocity is the mean of its cells' weighted by
+/// their drag, i.e. by their solid fraction for particles alike) and the faces together feel
+/// what the particles feel.
 #[inline]
-fn predict_face(g: &GasParams, eps_f: f32, vbar_f: f32, u_f: f32, body: f32) -> (f32, f32) {
-    let w = (u_f - vbar_f).abs();
-    let beta = beta_over_solid(eps_f, w, g.d_cell, g) * (1.0 - eps_f);
+pub fn face_drag(a: [f32; 3], b: Option<[f32; 3]>, axis: usize) -> (f32, f32) {
+    match b {
+        Some(b) => (0.5 * (a[0] + b[0]), 0.5 * (a[1 + axis] + b[1 + axis])),
+        None => (0.5 * a[0], 0.5 * a[1 + axis]),
+    }
+}
+
+/// One face's predictor: (predicted flux εû, conductance K) from the face's ε, its drag
+/// coefficient β and drag term β v̄ (from [`face_drag`]), u and the body force per unit mass
+/// `body`: ρ_g ε (û − u)/Δt_g = β (v̄ − û) + ε ρ_g body.
+#[inline]
+fn predict_face(
+    g: &GasParams,
+    eps_f: f32,
+    (beta, beta_v): (f32, f32),
+    u_f: f32,
+    body: f32,
+) -> (f32, f32) {
     let a = g.density * eps_f / g.delta_t + beta;
-    let uhat = (g.density * eps_f * u_f / g.delta_t + beta * vbar_f + eps_f * g.density * body) / a;
+    let uhat = (g.density * eps_f * u_f / g.delta_t + beta_v + eps_f * g.density * body) / a;
     (eps_f * uhat, eps_f * eps_f / a)
 }
 
@@ -257,6 +328,12 @@ fn predict_face(g: &GasParams, eps_f: f32, vbar_f: f32, u_f: f32, body: f32) -> 
 pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     let body_z = -(g.gravity + frame.base_az);
+    let d = |c: usize| {
+        cell_drag(
+            g,
+            &ints::<DRAG_WORDS>(&s.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
+        )
+    };
     for j in 0..nz {
         for i in 0..=nx {
             let f = j * (nx + 1) + i;
@@ -267,8 +344,8 @@ pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
             }
             let (l, r) = (j * nx + i - 1, j * nx + i);
             let eps_f = 0.5 * (s.eps[l] + s.eps[r]);
-            let vbar_f = 0.5 * (s.vbar[l][0] + s.vbar[r][0]);
-            (s.fx[f], s.kx[f]) = predict_face(g, eps_f, vbar_f, s.ux[f], 0.0);
+            let drag = face_drag(d(l), Some(d(r)), 0);
+            (s.fx[f], s.kx[f]) = predict_face(g, eps_f, drag, s.ux[f], 0.0);
         }
     }
     for j in 0..=nz {
@@ -283,13 +360,14 @@ pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
                     s.kz[f] = 0.0;
                 } else {
                     let b = (nz - 1) * nx + i;
-                    (s.fz[f], s.kz[f]) = predict_face(g, s.eps[b], s.vbar[b][1], s.uz[f], body_z);
+                    let drag = face_drag(d(b), None, 1);
+                    (s.fz[f], s.kz[f]) = predict_face(g, s.eps[b], drag, s.uz[f], body_z);
                 }
             } else {
                 let (b, t) = ((j - 1) * nx + i, j * nx + i);
                 let eps_f = 0.5 * (s.eps[b] + s.eps[t]);
-                let vbar_f = 0.5 * (s.vbar[b][1] + s.vbar[t][1]);
-                (s.fz[f], s.kz[f]) = predict_face(g, eps_f, vbar_f, s.uz[f], body_z);
+                let drag = face_drag(d(b), Some(d(t)), 1);
+                (s.fz[f], s.kz[f]) = predict_face(g, eps_f, drag, s.uz[f], body_z);
             }
         }
     }
@@ -496,8 +574,26 @@ pub fn continuity_residual(g: &GasParams, s: &GasState) -> f32 {
     worst
 }
 
+/// The values of a run of atomics.
+#[inline]
+fn ints<const N: usize>(a: &[AtomicI32]) -> [i32; N] {
+    std::array::from_fn(|k| a[k].load(Relaxed))
+}
+
+/// A cell's deposited drag coefficient per solid volume, β/(1 − ε), kg/(m³·s); 0 where the
+/// cell holds no solid (the shaders' `beta_solid`).
+#[inline]
+pub fn beta_solid(d: f32, eps: f32) -> f32 {
+    if eps < 1.0 {
+        d / (1.0 - eps)
+    } else {
+        0.0
+    }
+}
+
 /// gas_cells: what particles read, at cell centres: u (mean of the faces), ∇p (mean of the
-/// face gradients that exist in each direction), ε, p and β/(1 − ε). Keeps ε as ε_old.
+/// face gradients that exist in each direction), ε, p and the deposited β/(1 − ε). Keeps ε as
+/// ε_old.
 pub fn gas_cells(g: &GasParams, s: &mut GasState) {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     let grad = |a: Option<f32>, b: Option<f32>| match (a, b) {
@@ -524,13 +620,16 @@ pub fn gas_cells(g: &GasParams, s: &mut GasState) {
                 None
             };
             let gz = grad((j > 0).then(|| (s.p[c] - s.p[c - nx]) / g.h[1]), top);
-            let w = ((u[0] - s.vbar[c][0]).powi(2) + (u[1] - s.vbar[c][1]).powi(2)).sqrt();
+            let d = cell_drag(
+                g,
+                &ints::<DRAG_WORDS>(&s.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
+            );
             s.cells[c] = GasCell {
                 u,
                 grad_p: [gx, gz],
                 eps: s.eps[c],
                 p: s.p[c],
-                beta_s: beta_over_solid(s.eps[c], w, g.d_cell, g),
+                beta_s: beta_solid(d[0], s.eps[c]),
                 _pad: 0.0,
             };
             s.eps_old[c] = s.eps[c];
@@ -538,50 +637,40 @@ pub fn gas_cells(g: &GasParams, s: &mut GasState) {
     }
 }
 
-/// The gas fields at a particle: (u, ∇p, ε), bilinear from the cell centres.
+/// The gas fields at a particle: (u, ∇p), bilinear from the cell centres.
 #[inline]
 fn at_particle(
     g: &GasParams,
     frame: &Frame,
     q: &Particle,
     cells: &[GasCell],
-) -> ([f32; 2], [f32; 2], f32) {
+) -> ([f32; 2], [f32; 2]) {
     let c = centre(q, frame);
     let (idx, w) = stencil(g, c[0], c[1]);
-    let (mut u, mut gp, mut eps) = ([0.0f32; 2], [0.0f32; 2], 0.0f32);
+    let (mut u, mut gp) = ([0.0f32; 2], [0.0f32; 2]);
     for k in 0..4 {
         let cell = &cells[idx[k]];
         u[0] += w[k] * cell.u[0];
         u[1] += w[k] * cell.u[1];
         gp[0] += w[k] * cell.grad_p[0];
         gp[1] += w[k] * cell.grad_p[1];
-        eps += w[k] * cell.eps;
     }
-    (u, gp, eps)
+    (u, gp)
 }
 
-/// gas_drag (at each gas update): what each particle reads of the gas until the next update
-/// — u and ∇p at the particle, and β/(1 − ε) from ε there, its own slip |u − v| and its own
-/// diameter. (Between updates a particle moves a few µm; the cells are mm.)
+/// gas_drag (at each gas update, last): what each particle reads of the gas until the next
+/// update — u and ∇p at the particle, beside the β/(1 − ε) gas_beta gave it. (Between updates
+/// a particle moves a few µm; the cells are mm.)
 pub fn gas_drag(
     g: &GasParams,
     frame: &Frame,
     particles: &[Particle],
     cells: &[GasCell],
-    out: &mut Vec<[f32; 5]>,
+    out: &mut [[f32; 5]],
 ) {
-    out.resize(particles.len(), [0.0; 5]);
     super::for_each_mut(out, |i, o| {
-        let q = &particles[i];
-        let (u, gp, eps) = at_particle(g, frame, q, cells);
-        let slip = [u[0] - q.vel[0], u[1] - (q.vel[1] - frame.base_vz)];
-        let b = beta_over_solid(
-            eps,
-            (slip[0] * slip[0] + slip[1] * slip[1]).sqrt(),
-            2.0 * q.radius,
-            g,
-        );
-        *o = [u[0], u[1], gp[0], gp[1], b];
+        let (u, gp) = at_particle(g, frame, &particles[i], cells);
+        *o = [u[0], u[1], gp[0], gp[1], o[4]];
     });
 }
 
@@ -601,7 +690,8 @@ pub fn gas_force_one(frame: &Frame, q: &Particle, at: &[f32; 5], f: &mut Force) 
     f.force[1] += at[4] * v * slip[1] - v * at[3];
 }
 
-/// One gas update (every `gas.every` DEM steps): deposit, then [`gas_grid`], then drag.
+/// One gas update (every `gas.every` DEM steps): deposit, fields, beta, then [`gas_grid`],
+/// then drag.
 pub fn gas_update(
     s: &mut GasState,
     frame: &Frame,
@@ -611,31 +701,98 @@ pub fn gas_update(
 ) {
     let start = std::time::Instant::now();
     let g = s.g;
-    gas_deposit(&g, frame, particles, &s.vol, &s.mom);
+    s.at_particles.resize(particles.len(), [0.0; 5]);
+    gas_deposit(&g, frame, particles, &s.vol);
+    gas_start(s);
+    gas_beta(
+        &g,
+        frame,
+        particles,
+        &s.eps,
+        &s.cells,
+        &s.drag,
+        &mut s.at_particles,
+    );
     gas_grid(s, frame, max_sweeps, tolerance);
     gas_drag(&g, frame, particles, &s.cells, &mut s.at_particles);
     s.seconds += start.elapsed().as_secs_f64();
 }
 
-/// The grid part of an update: fields, predict, coefficients, rhs, sweeps until the residual
-/// is below `tolerance` (checked every 8 sweeps) or `max_sweeps`, gauge, correct, cells. The
-/// first update starts from rest and may take ten times the sweeps.
+/// The fields of an update (after the deposit): ε, the drag accumulators cleared for
+/// gas_beta, and on the first update ε_old = ε.
+pub fn gas_start(s: &mut GasState) {
+    let g = s.g;
+    gas_fields(&g, &s.vol, &s.drag, &mut s.eps);
+    if !s.started {
+        s.eps_old.copy_from_slice(&s.eps);
+    }
+}
+
+/// The grid part of an update (after gas_beta): predict, coefficients, rhs, sweeps until the
+/// residual is below `tolerance` (checked every 8 sweeps) or `max_sweeps`, gauge, correct,
+/// cells. The first update starts from rest and may take ten times the sweeps.
 pub fn gas_grid(s: &mut GasState, frame: &Frame, max_sweeps: u32, tolerance: f32) {
     let g = s.g;
-    gas_fields(&g, &s.vol, &s.mom, &mut s.eps, &mut s.vbar);
     let max_sweeps = if s.started {
         max_sweeps
     } else {
         10 * max_sweeps
     };
-    if !s.started {
-        s.eps_old.copy_from_slice(&s.eps);
-        s.started = true;
-    }
+    s.started = true;
     gas_predict(&g, frame, s);
     gas_rhs(&g, s);
     gas_solve(&g, s, max_sweeps, tolerance);
     gas_correct(&g, s);
     s.flux_residual = continuity_residual(&g, s);
     gas_cells(&g, s);
+}
+
+/// The drag the gas feels on its faces (N, container frame), Σ over every face of
+/// V_cell β_f (v̄_f − u_f) with the face coefficients the predictor used (boundary faces
+/// included: there the wall, lid or distributor holds the gas and takes the force), summed
+/// in f64. Minus the sum of the particles' drags β/(1 − ε) V (u − v) at the same update.
+pub fn drag_on_gas(s: &GasState) -> [f64; 2] {
+    let g = &s.g;
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let d = |c: usize| {
+        cell_drag(
+            g,
+            &ints::<DRAG_WORDS>(&s.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
+        )
+    };
+    let v_cell = (g.h[0] * g.h[1] * g.slab) as f64;
+    let mut f = [0.0f64; 2];
+    for j in 0..nz {
+        for i in 0..=nx {
+            let (beta, beta_v) = match (i > 0, i < nx) {
+                (true, true) => face_drag(d(j * nx + i - 1), Some(d(j * nx + i)), 0),
+                (true, false) => face_drag(d(j * nx + i - 1), None, 0),
+                _ => face_drag(d(j * nx + i), None, 0),
+            };
+            f[0] += v_cell * (beta_v as f64 - beta as f64 * s.ux[j * (nx + 1) + i] as f64);
+        }
+    }
+    for j in 0..=nz {
+        for i in 0..nx {
+            let (beta, beta_v) = match (j > 0, j < nz) {
+                (true, true) => face_drag(d((j - 1) * nx + i), Some(d(j * nx + i)), 1),
+                (true, false) => face_drag(d((j - 1) * nx + i), None, 1),
+                _ => face_drag(d(j * nx + i), None, 1),
+            };
+            f[1] += v_cell * (beta_v as f64 - beta as f64 * s.uz[j * nx + i] as f64);
+        }
+    }
+    f
+}
+
+/// The sum of the particles' drags β/(1 − ε) V (u − v) (N, f64) from what they read at the
+/// last update and their velocities now (the pressure-gradient force left out).
+pub fn drag_on_particles(frame: &Frame, particles: &[Particle], at: &[[f32; 5]]) -> [f64; 2] {
+    let mut f = [0.0f64; 2];
+    for (q, a) in particles.iter().zip(at) {
+        let v = particle_volume(q.radius) as f64 * a[4] as f64;
+        f[0] += v * (a[0] as f64 - q.vel[0] as f64);
+        f[1] += v * (a[1] as f64 - (q.vel[1] - frame.base_vz) as f64);
+    }
+    f
 }

@@ -196,6 +196,7 @@ impl CpuState {
             }
             Pass::GasDeposit
             | Pass::GasFields
+            | Pass::GasBeta
             | Pass::GasPredict
             | Pass::GasRhs
             | Pass::GasSolve
@@ -239,12 +240,19 @@ impl CpuState {
         let g = s.g;
         let frame = self.frame;
         match pass {
-            Pass::GasDeposit => gas::gas_deposit(&g, &frame, &self.particles, &s.vol, &s.mom),
-            Pass::GasFields => {
-                gas::gas_fields(&g, &s.vol, &s.mom, &mut s.eps, &mut s.vbar);
-                if !s.started {
-                    s.eps_old.copy_from_slice(&s.eps);
-                }
+            Pass::GasDeposit => gas::gas_deposit(&g, &frame, &self.particles, &s.vol),
+            Pass::GasFields => gas::gas_start(s),
+            Pass::GasBeta => {
+                s.at_particles.resize(self.particles.len(), [0.0; 5]);
+                gas::gas_beta(
+                    &g,
+                    &frame,
+                    &self.particles,
+                    &s.eps,
+                    &s.cells,
+                    &s.drag,
+                    &mut s.at_particles,
+                )
             }
             Pass::GasPredict => gas::gas_predict(&g, &frame, s),
             Pass::GasRhs => gas::gas_rhs(&g, s),

@@ -8,12 +8,15 @@
 
 use super::contacts::contacts_one;
 use super::count::cell_coords;
-use super::gas::{gas_deposit_private, gas_drag, gas_force_one, gas_grid};
+use super::gas::{
+    gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_grid, gas_start,
+};
 use super::integrate::integrate_range;
 use super::neighbours::neighbours_one;
 use super::scan::scan;
 use super::sort_cells::insertion_sort;
 use super::CpuState;
+use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -140,9 +143,11 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         .unwrap_or_default();
     reads.resize(n, [0.0; 5]);
     let gas_reads = Shared::new(&mut reads);
-    // each thread's own deposition accumulators (3 per gas cell), summed per cell afterwards
+    // each thread's own deposition accumulators (the volume, then the drag: 1 + DRAG_WORDS
+    // per gas cell), summed per cell afterwards
     let gas_cells_n = state.gas.as_ref().map(|g| g.g.n_cells()).unwrap_or(0);
-    let mut private: Vec<Vec<i32>> = (0..threads).map(|_| vec![0; 3 * gas_cells_n]).collect();
+    const WORDS: usize = 1 + DRAG_WORDS;
+    let mut private: Vec<Vec<i32>> = (0..threads).map(|_| vec![0; WORDS * gas_cells_n]).collect();
     let private: Vec<Shared<i32>> = private.iter_mut().map(|v| Shared::new(v)).collect();
     let gas_seconds = std::sync::Mutex::new(0.0f64);
     let has_gas = state.gas.is_some();
@@ -228,28 +233,57 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                 if has_gas && (steps0 + k as u64).is_multiple_of(gas_every) {
                     let t_gas = std::time::Instant::now();
                     if let Some(g) = gas.read().unwrap().as_ref() {
-                        gas_deposit_private(
+                        let vol = private[t].part(0..gas_cells_n);
+                        gas_deposit_private(&g.g, frame, &particles.all()[mine.clone()], vol);
+                    }
+                    barrier.wait();
+                    // sum the threads' shares of the volume, cell by cell
+                    if let Some(g) = gas.read().unwrap().as_ref() {
+                        for c in split(gas_cells_n, threads, t) {
+                            let mut v = 0i32;
+                            for acc in &private {
+                                let a = &mut acc.part(c..c + 1)[0];
+                                v = v.wrapping_add(*a);
+                                *a = 0;
+                            }
+                            g.vol[c].store(v, Ordering::Relaxed);
+                        }
+                    }
+                    barrier.wait();
+                    if t == 0 {
+                        if let Some(g) = gas.write().unwrap().as_mut() {
+                            gas_start(g);
+                        }
+                    }
+                    barrier.wait();
+                    // each particle's drag coefficient, and its share of the gas's
+                    if let Some(g) = gas.read().unwrap().as_ref() {
+                        let drag = private[t].part(gas_cells_n..WORDS * gas_cells_n);
+                        gas_beta_private(
                             &g.g,
                             frame,
                             &particles.all()[mine.clone()],
-                            private[t].part(0..3 * gas_cells_n),
+                            &g.eps,
+                            &g.cells,
+                            drag,
+                            gas_reads.part(mine.clone()),
                         );
                     }
                     barrier.wait();
-                    // sum the threads' shares, cell by cell
                     if let Some(g) = gas.read().unwrap().as_ref() {
+                        let at = gas_cells_n;
                         for c in split(gas_cells_n, threads, t) {
-                            let (mut v, mut mx, mut mz) = (0i32, 0i32, 0i32);
+                            let mut d = [0i32; DRAG_WORDS];
                             for acc in &private {
-                                let a = acc.part(3 * c..3 * c + 3);
-                                v = v.wrapping_add(a[0]);
-                                mx = mx.wrapping_add(a[1]);
-                                mz = mz.wrapping_add(a[2]);
-                                a.fill(0);
+                                let a = acc.part(at + DRAG_WORDS * c..at + DRAG_WORDS * (c + 1));
+                                for (x, y) in d.iter_mut().zip(a.iter_mut()) {
+                                    *x = x.wrapping_add(*y);
+                                    *y = 0;
+                                }
                             }
-                            g.vol[c].store(v, Ordering::Relaxed);
-                            g.mom[2 * c].store(mx, Ordering::Relaxed);
-                            g.mom[2 * c + 1].store(mz, Ordering::Relaxed);
+                            for (k, x) in d.into_iter().enumerate() {
+                                g.drag[DRAG_WORDS * c + k].store(x, Ordering::Relaxed);
+                            }
                         }
                     }
                     barrier.wait();
@@ -260,15 +294,13 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                     }
                     barrier.wait();
                     if let Some(g) = gas.read().unwrap().as_ref() {
-                        let mut reads = gas_reads.part(mine.clone()).to_vec();
                         gas_drag(
                             &g.g,
                             frame,
                             &particles.all()[mine.clone()],
                             &g.cells,
-                            &mut reads,
+                            gas_reads.part(mine.clone()),
                         );
-                        gas_reads.part(mine.clone()).copy_from_slice(&reads);
                     }
                     if t == 0 {
                         *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();

@@ -171,6 +171,7 @@ pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
         }
         Pass::GasDeposit
         | Pass::GasFields
+        | Pass::GasBeta
         | Pass::GasPredict
         | Pass::GasRhs
         | Pass::GasSolve
@@ -231,11 +232,6 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
         return Ok(());
     };
     let name = pass.name();
-    let flat = |v: &[[f32; 2]]| {
-        v.iter()
-            .flat_map(|x| x.iter().copied())
-            .collect::<Vec<f32>>()
-    };
     match pass {
         Pass::GasDeposit => {
             // fixed-point sums are exact and order-independent, but each contribution is
@@ -251,19 +247,27 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
                     ));
                 }
             }
-            for (k, (x, y)) in a.mom.iter().zip(&b.mom).enumerate() {
-                if (x.load(Relaxed) as i64 - y.load(Relaxed) as i64).abs() > units {
-                    return Err(format!(
-                        "{name}: momentum {k}: cpu {} gpu {}",
-                        x.load(Relaxed),
-                        y.load(Relaxed)
-                    ));
-                }
-            }
         }
         Pass::GasFields => {
             close_field("eps", name, &a.eps, &b.eps, 1e-6)?;
-            close_field("vbar", name, &flat(&a.vbar), &flat(&b.vbar), 1e-6)?;
+        }
+        Pass::GasBeta => {
+            // each term keeps its f32 precision in the (hi, lo) sums; the GPU's products and
+            // divisions need not be correctly rounded
+            let drag = |s: &crate::cpu::gas::GasState| {
+                s.drag
+                    .chunks(crate::gas::DRAG_WORDS)
+                    .flat_map(|w| {
+                        let w: Vec<i32> = w.iter().map(|a| a.load(Relaxed)).collect();
+                        crate::gas::cell_drag(&s.g, &w)
+                    })
+                    .collect::<Vec<f32>>()
+            };
+            close_field("drag", name, &drag(a), &drag(b), 1e-5)?;
+            let beta = |s: &crate::cpu::gas::GasState| {
+                s.at_particles.iter().map(|x| x[4]).collect::<Vec<f32>>()
+            };
+            close_field("beta", name, &beta(a), &beta(b), 1e-5)?;
         }
         Pass::GasPredict => {
             close_field("fx", name, &a.fx, &b.fx, GAS_REL)?;

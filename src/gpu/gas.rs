@@ -2,7 +2,7 @@
 
 use super::engine::{bind, pipeline, storage};
 use crate::cpu::gas::GasState;
-use crate::gas::{GasCell, GasParams};
+use crate::gas::{GasCell, GasParams, DRAG_WORDS};
 use crate::passes::Pass;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -29,10 +29,9 @@ pub struct GpuGas {
     pub g: GasParams,
     pub control: wgpu::Buffer,
     pub vol: wgpu::Buffer,
-    pub mom: wgpu::Buffer,
+    pub drag: wgpu::Buffer,
     pub eps: wgpu::Buffer,
     pub eps_old: wgpu::Buffer,
-    pub vbar: wgpu::Buffer,
     pub ux: wgpu::Buffer,
     pub uz: wgpu::Buffer,
     pub fx: wgpu::Buffer,
@@ -68,10 +67,9 @@ impl GpuGas {
             g,
             control: b("vibrobed.gas_control", 16 * r),
             vol: b("vibrobed.gas_vol", c * 4),
-            mom: b("vibrobed.gas_mom", 2 * c * 4),
+            drag: b("vibrobed.gas_drag", DRAG_WORDS * c * 4),
             eps: b("vibrobed.gas_eps", c * 4),
             eps_old: b("vibrobed.gas_eps_old", c * 4),
-            vbar: b("vibrobed.gas_vbar", c * 8),
             ux: b("vibrobed.gas_ux", nfx * 4),
             uz: b("vibrobed.gas_uz", nfz * 4),
             fx: b("vibrobed.gas_fx", nfx * 4),
@@ -109,14 +107,7 @@ impl GpuGas {
             (
                 Pass::GasDeposit,
                 "gas_deposit",
-                vec![
-                    &params,
-                    dem.frames,
-                    dem.control,
-                    dem.particles,
-                    &gas.vol,
-                    &gas.mom,
-                ],
+                vec![&params, dem.frames, dem.control, dem.particles, &gas.vol],
                 per(n),
             ),
             (
@@ -127,12 +118,26 @@ impl GpuGas {
                     dem.control,
                     &gas.control,
                     &gas.vol,
-                    &gas.mom,
+                    &gas.drag,
                     &gas.eps,
                     &gas.eps_old,
-                    &gas.vbar,
                 ],
                 per(c),
+            ),
+            (
+                Pass::GasBeta,
+                "gas_beta",
+                vec![
+                    &params,
+                    dem.frames,
+                    dem.control,
+                    dem.particles,
+                    &gas.eps,
+                    &gas.cells,
+                    &gas.reads,
+                    &gas.drag,
+                ],
+                per(n),
             ),
             (
                 Pass::GasPredict,
@@ -142,7 +147,7 @@ impl GpuGas {
                     dem.frames,
                     dem.control,
                     &gas.eps,
-                    &gas.vbar,
+                    &gas.drag,
                     &gas.ux,
                     &gas.uz,
                     &gas.fx,
@@ -206,7 +211,7 @@ impl GpuGas {
                     &params,
                     dem.control,
                     &gas.eps,
-                    &gas.vbar,
+                    &gas.drag,
                     &gas.p,
                     &gas.ux,
                     &gas.uz,
@@ -277,18 +282,17 @@ impl GpuGas {
             .iter()
             .flat_map(|s| s.vol.iter().map(|a| a.load(Relaxed)))
             .collect();
-        let mom: Vec<i32> = states
+        let drag: Vec<i32> = states
             .iter()
-            .flat_map(|s| s.mom.iter().map(|a| a.load(Relaxed)))
+            .flat_map(|s| s.drag.iter().map(|a| a.load(Relaxed)))
             .collect();
         w(&self.vol, bytemuck::cast_slice(&vol));
-        w(&self.mom, bytemuck::cast_slice(&mom));
+        w(&self.drag, bytemuck::cast_slice(&drag));
         w(&self.eps, bytemuck::cast_slice(&cat(states, |s| &s.eps)));
         w(
             &self.eps_old,
             bytemuck::cast_slice(&cat(states, |s| &s.eps_old)),
         );
-        w(&self.vbar, bytemuck::cast_slice(&cat(states, |s| &s.vbar)));
         w(&self.ux, bytemuck::cast_slice(&cat(states, |s| &s.ux)));
         w(&self.uz, bytemuck::cast_slice(&cat(states, |s| &s.uz)));
         w(&self.fx, bytemuck::cast_slice(&cat(states, |s| &s.fx)));
@@ -328,10 +332,9 @@ impl super::engine::GpuEngine {
         let (c, nfx, nfz) = (g.g.n_cells(), g.g.n_xfaces(), g.g.n_zfaces());
         let n = g.g.n_particles as usize / r;
         let vol: Vec<i32> = self.read(&g.vol, c * r);
-        let mom: Vec<i32> = self.read(&g.mom, 2 * c * r);
+        let drag: Vec<i32> = self.read(&g.drag, DRAG_WORDS * c * r);
         let eps: Vec<f32> = self.read(&g.eps, c * r);
         let eps_old: Vec<f32> = self.read(&g.eps_old, c * r);
-        let vbar: Vec<[f32; 2]> = self.read(&g.vbar, c * r);
         let ux: Vec<f32> = self.read(&g.ux, nfx * r);
         let uz: Vec<f32> = self.read(&g.uz, nfz * r);
         let fx: Vec<f32> = self.read(&g.fx, nfx * r);
@@ -347,13 +350,12 @@ impl super::engine::GpuEngine {
         for (k, s) in states.iter_mut().enumerate() {
             let part = |len: usize| k * len..(k + 1) * len;
             s.vol = vol[part(c)].iter().map(|&x| AtomicI32::new(x)).collect();
-            s.mom = mom[part(2 * c)]
+            s.drag = drag[part(DRAG_WORDS * c)]
                 .iter()
                 .map(|&x| AtomicI32::new(x))
                 .collect();
             s.eps = eps[part(c)].to_vec();
             s.eps_old = eps_old[part(c)].to_vec();
-            s.vbar = vbar[part(c)].to_vec();
             s.ux = ux[part(nfx)].to_vec();
             s.uz = uz[part(nfz)].to_vec();
             s.fx = fx[part(nfx)].to_vec();

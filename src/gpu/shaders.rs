@@ -8,7 +8,7 @@ pub const SHARED: &str = include_str!("../../shaders/shared.wgsl");
 pub const GAS_SHARED: &str = include_str!("../../shaders/gas_shared.wgsl");
 
 /// Every shader file by pass name, in the order a step runs them.
-pub const SHADERS: [(&str, &str); 17] = [
+pub const SHADERS: [(&str, &str); 18] = [
     ("begin_step", include_str!("../../shaders/begin_step.wgsl")),
     ("count", include_str!("../../shaders/count.wgsl")),
     ("scan", include_str!("../../shaders/scan.wgsl")),
@@ -21,6 +21,7 @@ pub const SHADERS: [(&str, &str); 17] = [
         include_str!("../../shaders/gas_deposit.wgsl"),
     ),
     ("gas_fields", include_str!("../../shaders/gas_fields.wgsl")),
+    ("gas_beta", include_str!("../../shaders/gas_beta.wgsl")),
     (
         "gas_predict",
         include_str!("../../shaders/gas_predict.wgsl"),

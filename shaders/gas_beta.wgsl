@@ -1,0 +1,55 @@
+// gas_beta (at each gas update, after gas_fields): each particle's drag coefficient β/(1 − ε)
+// from ε at the particle (this update's), the gas velocity there (the last update's: the drag
+// is implicit in the new one), its own slip and its own diameter — kept in reads for its
+// drag until the next update — and the same coefficient deposited onto its four cells as the
+// drag the gas feels (D, D·v_x, D·v_z in (hi, lo) i32 pairs with atomics: exact and
+// order-independent). So the drag on the gas is minus the sum of the drags on the particles.
+// Mirror: src/cpu/gas.rs gas_beta (beta_one).
+
+@group(0) @binding(0) var<uniform> gas: GasParams;
+@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(2) var<storage, read> control: ControlView;
+@group(0) @binding(3) var<storage, read> particles: array<Particle>;
+@group(0) @binding(4) var<storage, read> eps: array<f32>;
+@group(0) @binding(5) var<storage, read> cells: array<GasCell>;
+@group(0) @binding(6) var<storage, read_write> reads: array<Read>;
+@group(0) @binding(7) var<storage, read_write> drag: array<atomic<i32>>;
+
+fn deposit(cell: u32, word: u32, x: f32) {
+    let p = split_fixed(x, gas.drag_scale);
+    atomicAdd(&drag[DRAG_WORDS * cell + 2u * word], p.x);
+    atomicAdd(&drag[DRAG_WORDS * cell + 2u * word + 1u], p.y);
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
+        return;
+    }
+    let r = gas_replica(gas, i);
+    let frame = frames[control.step * gas.replicas + r];
+    let block = r * gas.nx * gas.nz;
+    let q = particles[i];
+    let c = container_centre(q, frame);
+    let st = stencil(gas, c.x, c.y);
+    var u = vec2<f32>(0.0, 0.0);
+    var e = 0.0;
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let cell = block + st.idx[k];
+        u = vec2<f32>(u.x + st.w[k] * cells[cell].u.x, u.y + st.w[k] * cells[cell].u.y);
+        e = e + st.w[k] * eps[cell];
+    }
+    let v = vec2<f32>(q.vel.x, q.vel.y - frame.base_vz);
+    let slip = u - v;
+    let b = beta_over_solid(e, sqrt(slip.x * slip.x + slip.y * slip.y), 2.0 * q.radius, gas);
+    reads[i].beta_s = b;
+    let frac = particle_volume(q.radius) / (gas.h.x * gas.h.y * gas.slab);
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let d = b * frac * st.w[k];
+        let cell = block + st.idx[k];
+        deposit(cell, 0u, d);
+        deposit(cell, 1u, d * v.x);
+        deposit(cell, 2u, d * v.y);
+    }
+}
