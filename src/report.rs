@@ -252,6 +252,64 @@ fn finished(dir: &Path) -> bool {
         .is_some_and(|j| j["status"].as_str().is_none_or(|s| s == "finished"))
 }
 
+/// A case's runs: `<name>` (its scenario's seed) and any `<name>.seedK` beside it (the same
+/// scenario with seed K), the finished ones, in order.
+fn seed_runs(cases: &Path, name: &str) -> Vec<std::path::PathBuf> {
+    let mut extra: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(cases)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            let k = n.strip_prefix(&format!("{name}.seed"))?.parse().ok()?;
+            finished(&e.path()).then_some((k, e.path()))
+        })
+        .collect();
+    extra.sort();
+    let mut runs = vec![cases.join(name)];
+    runs.extend(extra.into_iter().map(|(_, p)| p));
+    runs.retain(|p| finished(p));
+    runs
+}
+
+/// The settled Δ(0) a run recorded (NaN where its run.json predates it).
+fn start_delta(dir: &Path) -> f64 {
+    std::fs::read_to_string(dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|j| j["settled"]["segregation_index"].as_f64())
+        .unwrap_or(f64::NAN)
+}
+
+/// Over a case's seeds: (Δ(0) of each, Δ̄ of each).
+fn over_seeds(runs: &[std::path::PathBuf]) -> Result<(Vec<f64>, Vec<f64>)> {
+    let mut d0 = Vec::new();
+    let mut mean = Vec::new();
+    for r in runs {
+        d0.push(start_delta(r));
+        mean.push(segregation(&series_of(r)?)?.0);
+    }
+    Ok((d0, mean))
+}
+
+/// "Δ(0) → Δ̄ (final)" for one seed, and with more, the mean and spread of each over them.
+fn delta_cell(d0: &[f64], means: &[f64], last: f64) -> String {
+    let one = format!("{:+.3} → {:+.3} ({last:+.3})", d0[0], means[0]);
+    if means.len() < 2 {
+        return one;
+    }
+    let stats = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt();
+        (m, sd)
+    };
+    let ((m0, s0), (m, s)) = (stats(d0), stats(means));
+    format!(
+        "{one}; {} seeds: Δ(0) {m0:+.3} ± {s0:.3}, Δ̄ {m:+.3} ± {s:.3}",
+        means.len()
+    )
+}
+
 /// Writes `out` (Markdown) and its pictures beside it in `<out stem>/`.
 pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     let pictures = out.with_extension("");
@@ -261,11 +319,11 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         .filter_map(|e| e.ok())
         .filter(|e| finished(&e.path()))
         .map(|e| e.file_name().to_string_lossy().to_string())
-        .filter(|n| !n.ends_with("-vacuum"))
+        .filter(|n| !n.ends_with("-vacuum") && !n.contains(".seed"))
         .collect();
     names.sort();
-    let mut md = String::from("# The paper's cases\n\nMade by `vibrobed report` from real runs (`vibrobed run scenarios/<case>.toml --backend cpu`,\nand its `-vacuum` twin) on the CPU backend of a 2-core machine. Δ is the segregation index\n(z̄_heavy − z̄_light)/H_bed: positive means the heavy species sits higher; \"mixed\" is |Δ| ≤ 0.05.\nΔ̄ is its mean over the second half of the run.\n\n");
-    md.push_str("| case | seed's finding | with air: Δ̄ (final) | in vacuum: Δ̄ (final) | agrees? | where they differ and why | simulated | wall (air, vacuum) |\n|---|---|---|---|---|---|---|---|\n");
+    let mut md = String::from("# The paper's cases\n\nMade by `vibrobed report` from real runs (`vibrobed run scenarios/<case>.toml --backend cpu`,\nand its `-vacuum` twin) on the CPU backend of a 2-core machine. Δ is the segregation index\n(z̄_heavy − z̄_light)/H_bed: positive means the heavy species sits higher; \"mixed\" is |Δ| ≤ 0.05.\nΔ(0) is its value when the shaking starts (after settling), Δ̄ its mean over the second half of\nthe run; where a case ran with several seeds (the scenario's, then `<case>.seedK`), the mean\nand the spread (sample standard deviation) over them follow, and *agrees?* judges the mean.\n\n");
+    md.push_str("| case | seed's finding | with air: Δ(0) → Δ̄ (final) | in vacuum: Δ(0) → Δ̄ (final) | agrees? | where they differ and why | simulated | wall (air, vacuum) |\n|---|---|---|---|---|---|---|---|\n");
     let mut sections = String::new();
     let (mut up, mut pairs) = (0, 0);
     for name in &names {
@@ -278,17 +336,23 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             )?)?)
         };
         let air_series = series_of(&air)?;
-        let (ja, (ma, fa)) = (json(&air)?, segregation(&air_series)?);
+        let (ja, (_, fa)) = (json(&air)?, segregation(&air_series)?);
+        let (air_d0, air_means) = over_seeds(&seed_runs(cases, name))?;
+        let ma = air_means.iter().sum::<f64>() / air_means.len() as f64;
+        let air_cell = delta_cell(&air_d0, &air_means, fa);
         let vacuum = if has_vac {
-            Some((json(&vac)?, segregation(&series_of(&vac)?)?))
+            let (d0, means) = over_seeds(&seed_runs(cases, &format!("{name}-vacuum")))?;
+            let fv = segregation(&series_of(&vac)?)?.1;
+            let mv = means.iter().sum::<f64>() / means.len() as f64;
+            Some((json(&vac)?, (mv, delta_cell(&d0, &means, fv))))
         } else {
             None
         };
         let sim = ja["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
         let wall_a = ja["wall_seconds"].as_f64().unwrap_or(f64::NAN);
         let (vac_cell, wall_v, vac_state) = match &vacuum {
-            Some((jv, (mv, fv))) => (
-                format!("{mv:+.3} ({fv:+.3}), {}", state(*mv)),
+            Some((jv, (mv, cell))) => (
+                format!("{cell}, {}", state(*mv)),
                 format!("{:.0} s", jv["wall_seconds"].as_f64().unwrap_or(f64::NAN)),
                 Some(state(*mv)),
             ),
@@ -307,7 +371,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             chamber_separation(&air_series),
             sim,
         );
-        let _ = writeln!(md, "| [{name}](#{name}) | {} | {ma:+.3} ({fa:+.3}), {} | {vac_cell} | {agrees} | {why} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
+        let _ = writeln!(md, "| [{name}](#{name}) | {} | {air_cell}, {} | {vac_cell} | {agrees} | {why} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
 
         // pictures at the seed's instants; the average of the second half; the series
         let sc = scene(

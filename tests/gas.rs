@@ -56,13 +56,15 @@ fn packed_bed_pressure_drop_matches_ergun() {
         let nx = g.nx as usize;
         let row_p = |j: usize| (0..nx).map(|i| gas.p[j * nx + i] as f64).sum::<f64>() / nx as f64;
         let eps: f64 = (2 * nx..8 * nx).map(|c| gas.eps[c] as f64).sum::<f64>() / (6 * nx) as f64;
-        let measured = (row_p(2) - row_p(7)) / (5.0 * g.h[1] as f64);
+        // −dp/dz = β u/ε + ρ_g g in a steady bed: the gas's own weight (11.8 Pa/m) left out
+        let weight = rho * g.gravity as f64;
+        let measured = (row_p(2) - row_p(7)) / (5.0 * g.h[1] as f64) - weight;
         let ergun = 150.0 * mu * (1.0 - eps).powi(2) * inflow / (eps.powi(3) * d * d)
             + 1.75 * rho * (1.0 - eps) * inflow * inflow / (eps.powi(3) * d);
         println!("U = {inflow} m/s: ε = {eps:.4}, −dp/dz = {measured:.5e} Pa/m, Ergun {ergun:.5e} Pa/m ({:+.3} %)", 100.0 * (measured / ergun - 1.0));
         assert!(
-            rel(measured, ergun) < 0.03,
-            "pressure drop {measured} Pa/m vs Ergun {ergun} Pa/m (tolerance 3 %)"
+            rel(measured, ergun) < 0.01,
+            "pressure drop {measured} Pa/m vs Ergun {ergun} Pa/m (tolerance 1 %)"
         );
     }
 }
@@ -155,7 +157,8 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
     .unwrap();
     assert!(s.gas.enabled, "mixture-a.toml has the air on");
     let m = model(&s);
-    let nx = m.gas.unwrap().nx as usize;
+    let g = m.gas.unwrap();
+    let nx = g.nx as usize;
     let mut sim = Simulation::cpu(m.clone(), vibrobed::fill::fill(&m).unwrap());
     sim.settle().unwrap();
     let period = 1.0 / s.vibration.frequency;
@@ -164,29 +167,33 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
     sim.advance((period / m.delta_t) as u64).unwrap();
     for k in 0..3 {
         let (mut lowest, mut flight_samples) = (f64::INFINITY, 0);
+        let (rho, hz, nz) = (g.density as f64, g.h[1] as f64, g.nz as f64);
         for _ in 0..40 {
             sim.advance(per_sample).unwrap();
             let on_base: f64 = sim.engine.forces().iter().map(|f| f.base_fz as f64).sum();
-            let p = pressure_under_bed(&sim.engine.gas().unwrap().0, nx);
+            // the air column alone: ρ_g (g + a) Δz between the bottom and the top row
+            let a = sim.frame_at(sim.step).base_az as f64;
+            let column = rho * (g.gravity as f64 + a) * (nz - 1.0) * hz;
+            let p = pressure_under_bed(&sim.engine.gas().unwrap().0, nx) - column;
             if on_base == 0.0 {
                 flight_samples += 1;
                 lowest = lowest.min(p);
             }
         }
-        println!("period {k}: {flight_samples}/40 samples in flight, lowest pressure under the bed {lowest:.2} Pa");
+        println!("period {k}: {flight_samples}/40 samples in flight, lowest pressure under the bed {lowest:.2} Pa beside the air column's");
         assert!(
             flight_samples > 0,
             "the bed never left the base in period {k}"
         );
         assert!(
             lowest < -1.0,
-            "pressure under the bed {lowest} Pa in flight (expected below ambient by > 1 Pa, well beyond the solver noise of ~0.01 Pa)"
+            "pressure under the bed {lowest} Pa in flight beside the air column's (expected below by > 1 Pa, well beyond the solver noise of ~0.01 Pa)"
         );
     }
 }
 
 #[test]
-fn without_gas_the_bed_moves_exactly_as_in_vacuum() {
+fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     let load = |f: &str| {
         vibrobed::scenario::Scenario::load(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f),
@@ -197,18 +204,34 @@ fn without_gas_the_bed_moves_exactly_as_in_vacuum() {
         load("scenarios/mixture-a.toml"),
         load("scenarios/mixture-a-vacuum.toml"),
     );
-    air_off.gas.enabled = false;
+    // the gas on, every gas pass running, but its forces far below an f32 ulp of the rest
+    assert!(air_off.gas.enabled);
+    air_off.gas.viscosity = 1e-15;
+    air_off.gas.density = 1e-15;
     let run = |s: &vibrobed::scenario::Scenario| {
         let m = model(s);
         let mut sim = Simulation::cpu(m.clone(), vibrobed::bench::packed_fill(&m));
         sim.advance(3000).unwrap();
-        assert!(sim.engine.gas().is_none(), "no gas grid in vacuum");
-        bytemuck::cast_slice::<Particle, u8>(&sim.engine.particles()).to_vec()
+        let gas = sim.engine.gas().map(|(cells, _)| {
+            cells
+                .iter()
+                .map(|c| (c.eps as f64, c.p.abs() as f64))
+                .fold((1.0f64, 0.0f64), |a, b| (a.0.min(b.0), a.1.max(b.1)))
+        });
+        (
+            bytemuck::cast_slice::<Particle, u8>(&sim.engine.particles()).to_vec(),
+            gas,
+        )
     };
-    assert!(
-        run(&air_off) == run(&vacuum),
-        "gas off and the vacuum twin differ"
+    let ((air, gas), (vac, none)) = (run(&air_off), run(&vacuum));
+    let (eps_min, p_max) = gas.expect("the gas grid runs");
+    println!(
+        "the gas ran: smallest ε {eps_min:.3}, largest |p| {p_max:.3e} Pa; particles identical: {}",
+        air == vac
     );
+    assert!(none.is_none(), "no gas grid in vacuum");
+    assert!(eps_min < 0.6, "the gas saw the bed (smallest ε {eps_min})");
+    assert!(air == vac, "a vanishing gas changed the bed");
 }
 
 /// Ergun's superficial velocity at which the drag carries the buoyant weight of a bed of void

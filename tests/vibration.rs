@@ -47,8 +47,8 @@ fn liftoff_phase_is_arcsin_inverse_gamma() {
     let err_periods = (phase - expected).abs() / (2.0 * std::f64::consts::PI);
     println!("Γ = {gamma}: leaves at phase {phase:.4} rad, arcsin(1/Γ) = {expected:.4} rad, error {err_periods:.4} periods");
     assert!(
-        err_periods < 0.02,
-        "liftoff phase {phase} vs {expected}: {err_periods} periods off (tolerance 0.02)"
+        err_periods < 0.005,
+        "liftoff phase {phase} vs {expected}: {err_periods} periods off (tolerance 0.005)"
     );
 }
 
