@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# vibrobed against LAMMPS on the seed's Mixture A in vacuum (scenarios/mixture-a-vacuum.toml
+# with rolling friction 0): for seeds 1..N both start from vibrobed's fill of that seed,
+# settle it with the base at rest for as long as vibrobed's settling rule took, and shake it
+# for 1 s. Prints, per seed and as means, the time-averaged kinetic energy and centre height
+# of each species above the base over the shaking, the settled segregation index and each
+# code's particle-steps per second.
+#
+# usage: benches/peers/lammps/compare.sh [N_SEEDS (default 3)]
+# needs: lmp (LAMMPS with GRANULAR: apt-get install lammps) and python3; $VIBROBED names the
+# vibrobed binary (default: target/release/vibrobed, built if missing).
+set -euo pipefail
+n=${1:-3}
+# seconds of shaking (1 for the comparison; shorter to try the script)
+duration=${DURATION:-1}
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../../.." && pwd)
+if ! command -v lmp >/dev/null 2>&1; then
+  echo "lmp (LAMMPS) is not installed: 'apt-get install lammps' gives LAMMPS with the GRANULAR package" >&2
+  exit 1
+fi
+if ! command -v python3 >/dev/null 2>&1; then
+  echo "python3 is needed to read both codes' outputs" >&2
+  exit 1
+fi
+vb=${VIBROBED:-$root/target/release/vibrobed}
+if [ ! -x "$vb" ]; then
+  (cd "$root" && cargo build --release --quiet)
+fi
+work=$(mktemp -d)
+trap '[ -n "${KEEP:-}" ] || rm -rf "$work"' EXIT; echo "work: $work" >&2
+for seed in $(seq 1 "$n"); do
+  echo "seed $seed: vibrobed ..." >&2
+  sed -e "s/^seed = .*/seed = $seed/" -e "s/^rolling_friction = .*/rolling_friction = 0.0/" \
+    "$root/scenarios/mixture-a-vacuum.toml" >"$work/s$seed.toml"
+  # the fill alone (no settling): its snapshot at t = 0 starts LAMMPS
+  sed -e 's/^max_time = .*/max_time = 0.0/' "$work/s$seed.toml" >"$work/fill$seed.toml"
+  "$vb" run "$work/fill$seed.toml" --duration 1e-5 --backend cpu --out "$work/fill$seed" >/dev/null
+  "$vb" run "$work/s$seed.toml" --duration "$duration" --backend cpu --out "$work/vb$seed" >/dev/null
+  python3 "$here/peer.py" prepare "$work" "$seed"
+  echo "seed $seed: LAMMPS ..." >&2
+  (cd "$work" && lmp -in "$here/in.mixture-a-vacuum" -log "lmp$seed.log" -screen none \
+    $(cat "vars$seed.txt"))
+done
+python3 "$here/peer.py" table "$work" "$n"
