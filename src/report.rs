@@ -479,6 +479,23 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     }
     md.push_str(&format!("\n*Agrees?* compares the run with air to the seed's finding: \"nothing happens\" and \"local concentrates\" mean |Δ̄| ≤ 0.05; \"bronze on top\" Δ̄ > 0.05; \"segregation\" |Δ̄| > 0.05 either way; \"top and bottom\" the heavy species enriched (above 1.1) in both the top and the bottom third; \"separate between the chambers\" the two species' shares outside chamber 1 differing by more than 0.2. Where a case is not reproduced, what we can say of the cause: the seed's container dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only sketched (4-diameter cells assumed here); how far the air lifts the heavy species depends on the drag between air and bed, and so on the bed's depth, its permeability and the cell, which we could not match to the seed's; the runs show the air moving the heavy species up in {up} of {pairs} cases (Δ̄ with air above Δ̄ in vacuum), and each row says which way the case misses the seed. Whether a longer run, a 3D slab or another gas cell changes the outcome we have not measured.\n"));
     md.push_str("\nHow far these runs reproduce the seed: the table says it case by case, and where our\nfinding differs from the seed's it is reported as such. Each run's simulated duration is in the\ntable; the seed's pictures come after about 4 s (Mixture C), 5 s (Table 2 with 600 particles,\nMixture B), 10 s (Mixture A) and up to 19 s (Table 2 with 1000), the partition cell's at 0.6, 1\nand 4 s, so in shorter runs the slow processes (convection rolls, heaping, the separation\nbetween the chambers) may not have developed yet.\n");
+    let mut unfinished: Vec<String> = std::fs::read_dir(cases)?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir() && !finished(&e.path()))
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .collect();
+    unfinished.sort();
+    if !unfinished.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nRuns that did not finish (no `run.json` with status finished; a run stopped by a health check writes none), left out of the table above: {}.",
+            unfinished
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     md.push_str(&sections);
     std::fs::write(out, md)?;
     Ok(names.len())

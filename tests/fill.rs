@@ -48,8 +48,8 @@ fn figures(file: &str, mix: Mix, seeds: std::ops::RangeInclusive<u64>) -> Figure
             f.segregation_index, f.enrichment[0], f.enrichment[1], f.enrichment[2], top * 1e3
         );
         deltas.push(f.segregation_index);
-        for k in 0..3 {
-            e[k] += f.enrichment[k];
+        for (x, y) in e.iter_mut().zip(f.enrichment) {
+            *x += y;
         }
     }
     let n = deltas.len() as f64;

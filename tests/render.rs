@@ -266,7 +266,8 @@ fn report_tables_a_case_with_its_vacuum_twin() {
         "{md}"
     );
     assert!(
-        md.contains("| agrees? | where they differ and why |")
+        md.contains("| with air: Δ(0) → Δ̄ (final) |")
+            && md.contains("| agrees? | where they differ and why |")
             && md.contains("heavy-species enrichment bottom/middle/top"),
         "{md}"
     );
