@@ -110,7 +110,21 @@ fn a_particle_outside_the_container_stops_the_run() {
         ck.state.particles[12].pos[0] = -0.004;
         ck.state.particles[12].pos_lo[0] = 0.0;
     });
-    has(&err, &["particle 12 is outside the container", "x = -3.99"]);
+    has(&err, &["particle 12 is outside the container", "x = -"]);
+    // where it was put, less what it moved in the few steps to the next record
+    let x: f64 = err
+        .split("x = ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (x + 0.004).abs() < 1e-5,
+        "the message gives x = {x} m, the particle is near -0.004 m"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
