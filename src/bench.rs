@@ -25,6 +25,9 @@ pub struct BenchResult {
     pub particle_steps_per_second: f64,
 }
 
+/// The smallest bed the bench times: Mixture A's cell scaled to 50 particles is 1.25 mm wide.
+pub const MIN_SIZE: u32 = 50;
+
 /// Mixture A scaled to `n` particles, gas off.
 pub fn mixture_a(n: u32, shaken: bool) -> Model {
     let mut s = Scenario::from_toml(MIXTURE_A).expect("the bundled scenario parses");
@@ -259,7 +262,7 @@ pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64,
     use crate::sweep::{members, run_ensemble, run_member_gpu, run_member_on};
     let report = |what: &str, steps: u64, together: f64, apart: f64| {
         let n = 1000.0 * replicas as f64 * steps as f64;
-        println!(
+        crate::say!(
             "{what}: as one ensemble {together:.1} s ({:.3e} particle-steps/s); one after another {apart:.1} s ({:.3e}); ensemble {:.2}× faster",
             n / together,
             n / apart,
@@ -269,7 +272,7 @@ pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64,
     if let Some(ctx) = ctx {
         let s = ensemble_scenario(gpu_steps);
         let ms = members(&s, &[30.0], &[3.5], replicas);
-        println!(
+        crate::say!(
             "ensemble on the GPU ({}): {replicas} replicas × 1000 particles × {gpu_steps} steps",
             crate::gpu::describe(&ctx.info)
         );
@@ -289,7 +292,7 @@ pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64,
         .unwrap_or(1);
     let s = ensemble_scenario(steps);
     let ms = members(&s, &[30.0], &[3.5], replicas);
-    println!(
+    crate::say!(
         "ensemble on the CPU backend ({cores} cores): {replicas} replicas × 1000 particles × {steps} steps"
     );
     let t0 = Instant::now();

@@ -184,7 +184,7 @@ enum Command {
         /// GPU adapter (part of its name).
         #[arg(long)]
         adapter: Option<String>,
-        /// Bed sizes (particle counts), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
+        /// Bed sizes (particle counts, at least 50 each), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
         #[arg(long, value_delimiter = ',')]
         sizes: Vec<u32>,
         /// Particle-steps to time per bed and repetition.
@@ -226,7 +226,7 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
             Stop::StopAt => "stopped",
             Stop::Signal => "interrupted",
         };
-        println!(
+        vibrobed::say!(
             "{what} at t = {:.6} s (step {}); checkpoint in {}; go on with `vibrobed resume {}`",
             summary.stopped_at,
             summary.steps,
@@ -238,7 +238,7 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
         }
         return Ok(());
     }
-    println!(
+    vibrobed::say!(
         "{} particles on {}, settled {:.3} s, {} steps in {:.2} s ({:.3e} particle-steps/s); outputs in {}",
         summary.particles,
         summary.device,
@@ -258,7 +258,7 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
             gpu: true,
         };
         let k = vibrobed::export::render(out, &opts)?;
-        println!("{k} frames in {}", out.join("frames").display());
+        vibrobed::say!("{k} frames in {}", out.join("frames").display());
     }
     Ok(())
 }
@@ -309,7 +309,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
     use vibrobed::sweep;
     if let Some(dir) = a.collect {
         let results = sweep::collect(&dir)?;
-        println!(
+        vibrobed::say!(
             "{} members merged into {} and {}",
             results.len(),
             dir.join("sweep.csv").display(),
@@ -352,7 +352,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
             "cpu"
         };
         sweep::emit_jobs(&dir, &base, &members, backend)?;
-        println!(
+        vibrobed::say!(
             "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
             members.len(),
             dir.join("points").display(),
@@ -403,7 +403,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
     bar.finish_and_clear();
     let results: Vec<_> = results.into_iter().collect::<Result<_>>()?;
     sweep::finish(&a.out, &results)?;
-    println!(
+    vibrobed::say!(
         "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",
         results.len(),
         if results.len() == 1 { "" } else { "s" },
@@ -427,8 +427,8 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Check { file } => {
             let scenario = Scenario::load(&file)?;
             let model = vibrobed::model::Model::new(&scenario);
-            println!("{}: valid", file.display());
-            print!("{}", model.report());
+            vibrobed::say!("{}: valid", file.display());
+            vibrobed::say_part!("{}", model.report());
             Ok(())
         }
         Command::Render {
@@ -456,7 +456,7 @@ fn real_main(cli: Cli) -> Result<()> {
                     gpu: backend != Backend::Cpu,
                 },
             )?;
-            println!(
+            vibrobed::say!(
                 "{n} frames in {}, animation.gif and series.png in {}",
                 dir.join("frames").display(),
                 dir.display()
@@ -465,12 +465,12 @@ fn real_main(cli: Cli) -> Result<()> {
         }
         Command::Report { cases, out } => {
             let n = vibrobed::report::report(&cases, &out)?;
-            println!("{n} cases in {}", out.display());
+            vibrobed::say!("{n} cases in {}", out.display());
             Ok(())
         }
         Command::Export { dir } => {
             let n = vibrobed::export::export(&dir)?;
-            println!(
+            vibrobed::say!(
                 "{n} snapshots to {} and {}",
                 dir.join("vtk").display(),
                 dir.join("dump.lammpstrj").display()
@@ -499,14 +499,14 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Adapters => {
             let all = vibrobed::gpu::adapters();
             if all.is_empty() {
-                println!(
+                vibrobed::say!(
                     "no adapters on {:?}; {}",
                     vibrobed::gpu::backends(),
                     vibrobed::gpu::INSTALL_HINT
                 );
             }
             for info in all {
-                println!("{}", vibrobed::gpu::describe(&info));
+                vibrobed::say!("{}", vibrobed::gpu::describe(&info));
             }
             Ok(())
         }
@@ -529,6 +529,13 @@ fn real_main(cli: Cli) -> Result<()> {
                 bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000);
                 return Ok(());
             }
+            if let Some(&n) = sizes.iter().find(|&&n| n < bench::MIN_SIZE) {
+                anyhow::bail!(
+                    "--sizes: {n} particles: each bed must hold at least {} (the bench scales \
+                     Mixture A's 25 mm cell by N/1000, and below that the cell is a few particles wide)",
+                    bench::MIN_SIZE
+                );
+            }
             let sizes = if !sizes.is_empty() {
                 sizes
             } else if gpu.is_some() {
@@ -536,7 +543,7 @@ fn real_main(cli: Cli) -> Result<()> {
             } else {
                 vec![1000, 10_000, 100_000]
             };
-            println!(
+            vibrobed::say!(
                 "machine: {} logical CPUs, rayon threads {}",
                 std::thread::available_parallelism()
                     .map(|n| n.get())
@@ -544,23 +551,23 @@ fn real_main(cli: Cli) -> Result<()> {
                 rayon::current_num_threads()
             );
             if let Some(ctx) = &gpu {
-                println!("gpu: {}", vibrobed::gpu::describe(&ctx.info));
+                vibrobed::say!("gpu: {}", vibrobed::gpu::describe(&ctx.info));
             }
             drop(gpu);
             for &n in &sizes {
                 for shaken in [false, true] {
                     if backend != Backend::Cpu {
                         if let Ok(r) = bench::bench_gpu(adapter.as_deref(), n, shaken, budget) {
-                            println!("{}", bench::format_result(&r));
+                            vibrobed::say!("{}", bench::format_result(&r));
                         }
                     }
-                    println!(
+                    vibrobed::say!(
                         "{}",
                         bench::format_result(&bench::bench_cpu(n, shaken, budget))
                     );
                 }
             }
-            println!("Mixture A, 1000 particles, shaken, with air against vacuum:");
+            vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
             let mut backends = vec![false];
             if backend != Backend::Cpu {
                 backends.insert(0, true);
@@ -568,7 +575,7 @@ fn real_main(cli: Cli) -> Result<()> {
             for gpu in backends {
                 let steps = if gpu { 2000 } else { 20_000 };
                 if let Ok((air, vacuum, share)) = bench::bench_air(gpu, adapter.as_deref(), steps) {
-                    println!(
+                    vibrobed::say!(
                         "{:<4} with air {:.3e} particle-steps/s, vacuum {:.3e}: the gas takes {:.0} % of a step",
                         air.backend,
                         air.particle_steps_per_second,

@@ -300,3 +300,39 @@ pub fn write_gas_grid(
     }
     write_atomic(path, &text)
 }
+
+/// Writes `args` to standard output (with a newline when `line`). A closed pipe (`vibrobed
+/// check F | head -1`) ends the program quietly with status 0: the reader wants no more, and
+/// everything the command writes to files is written before it prints. Any other failure
+/// (`> /dev/full`) ends it with a message and status 1. `println!` would panic instead.
+pub fn say_fmt(args: std::fmt::Arguments, line: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let written = out
+        .write_fmt(args)
+        .and_then(|_| if line { out.write_all(b"\n") } else { Ok(()) })
+        .and_then(|_| out.flush());
+    if let Err(e) = written {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// `println!` through [`say_fmt`].
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::output::say_fmt(format_args!($($t)*), true)
+    };
+}
+
+/// `print!` through [`say_fmt`].
+#[macro_export]
+macro_rules! say_part {
+    ($($t:tt)*) => {
+        $crate::output::say_fmt(format_args!($($t)*), false)
+    };
+}

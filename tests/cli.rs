@@ -302,3 +302,55 @@ fn steps_too_small_or_too_many_and_grids_too_large_are_rejected() {
         &["container.width", "diameters"],
     );
 }
+
+/// A closed or full standard output is no panic: `check F | head -1` ends quietly (status 0),
+/// `check F > /dev/full` with a message and status 1; `bench --sizes 0` is refused by name.
+#[test]
+fn closed_or_full_stdout_and_empty_bench_beds_are_no_panic() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = common::command()
+        .args(["check", "scenarios/mixture-a.toml"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // close the pipe before it writes, as a reader that has all it wants would
+    drop(child.stdout.take());
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    println!("check into a closed pipe: {status}, stderr {err:?}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(status.code(), Some(0), "{err}");
+    if std::path::Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = common::command()
+            .args(["check", "scenarios/mixture-a.toml"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        println!("check into /dev/full: {}, {}", out.status, err.trim());
+        assert_eq!(out.status.code(), Some(1));
+        assert!(
+            err.contains("cannot write to standard output") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+    let (code, _, err) = vibrobed(&["bench", "--backend", "cpu", "--sizes", "0"]);
+    println!("bench --sizes 0: {code}, {}", err.trim());
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--sizes: 0 particles") && !err.contains("panicked"),
+        "{err}"
+    );
+}
