@@ -6,7 +6,6 @@ mod common;
 use common::*;
 use vibrobed::cpu::gas::{drag_on_gas, drag_on_particles, face_drag, GasState};
 use vibrobed::cpu::CpuState;
-use vibrobed::gas::{cell_drag, DRAG_WORDS};
 use vibrobed::layout::Frame;
 use vibrobed::model::Model;
 use vibrobed::passes::{Pass, GAS};
@@ -116,13 +115,7 @@ fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
     let mut gas = GasState::new(g);
     vibrobed::cpu::gas::gas_update(&mut gas, &Frame::default(), &particles, 200, 1e-2);
     let nx = g.nx as usize;
-    let d = |c: usize| {
-        let w: Vec<i32> = gas.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]
-            .iter()
-            .map(|a| a.load(std::sync::atomic::Ordering::Relaxed))
-            .collect();
-        cell_drag(&g, &w)
-    };
+    let d = |c: usize| gas.cell_drag(c);
     // the bed sits in row 0 of cells; row 1 is empty
     let (below, above) = (d(0), d(nx));
     assert!(

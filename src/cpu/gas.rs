@@ -84,6 +84,11 @@ impl GasState {
         c
     }
 
+    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::gas::cell_drag`]).
+    pub fn cell_drag(&self, c: usize) -> [f32; 3] {
+        drag_of(&self.g, &self.drag, c)
+    }
+
     pub fn new(g: GasParams) -> GasState {
         let (c, fx, fz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
         GasState {
@@ -328,12 +333,7 @@ fn predict_face(
 pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     let body_z = -(g.gravity + frame.base_az);
-    let d = |c: usize| {
-        cell_drag(
-            g,
-            &ints::<DRAG_WORDS>(&s.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
-        )
-    };
+    let d = |c: usize| drag_of(g, &s.drag, c);
     for j in 0..nz {
         for i in 0..=nx {
             let f = j * (nx + 1) + i;
@@ -574,6 +574,16 @@ pub fn continuity_residual(g: &GasParams, s: &GasState) -> f32 {
     worst
 }
 
+/// Cell `c`'s deposited drag from the accumulators `drag` ([`GasState::cell_drag`]; a free
+/// function so that a pass can read it while it writes the state's other fields).
+#[inline]
+fn drag_of(g: &GasParams, drag: &[AtomicI32], c: usize) -> [f32; 3] {
+    cell_drag(
+        g,
+        &ints::<DRAG_WORDS>(&drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
+    )
+}
+
 /// The values of a run of atomics.
 #[inline]
 fn ints<const N: usize>(a: &[AtomicI32]) -> [i32; N] {
@@ -620,10 +630,7 @@ pub fn gas_cells(g: &GasParams, s: &mut GasState) {
                 None
             };
             let gz = grad((j > 0).then(|| (s.p[c] - s.p[c - nx]) / g.h[1]), top);
-            let d = cell_drag(
-                g,
-                &ints::<DRAG_WORDS>(&s.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
-            );
+            let d = drag_of(g, &s.drag, c);
             s.cells[c] = GasCell {
                 u,
                 grad_p: [gx, gz],
@@ -754,12 +761,7 @@ pub fn gas_grid(s: &mut GasState, frame: &Frame, max_sweeps: u32, tolerance: f32
 pub fn drag_on_gas(s: &GasState) -> [f64; 2] {
     let g = &s.g;
     let (nx, nz) = (g.nx as usize, g.nz as usize);
-    let d = |c: usize| {
-        cell_drag(
-            g,
-            &ints::<DRAG_WORDS>(&s.drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
-        )
-    };
+    let d = |c: usize| s.cell_drag(c);
     let v_cell = (g.h[0] * g.h[1] * g.slab) as f64;
     let mut f = [0.0f64; 2];
     for j in 0..nz {

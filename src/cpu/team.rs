@@ -111,6 +111,30 @@ fn balanced(list_count: &[u32], threads: usize) -> Vec<Range<usize>> {
     (0..threads).map(|t| cuts[t]..cuts[t + 1]).collect()
 }
 
+/// Sums the threads' private accumulators into `dest` for `cells` (`words` i32 per cell, from
+/// `at` in each thread's buffer) and clears them. Integer sums: the same in any order.
+///
+/// # Safety
+/// No other thread touches these cells' words of any buffer meanwhile.
+unsafe fn sum_shares(
+    private: &[Shared<i32>],
+    at: usize,
+    words: usize,
+    cells: Range<usize>,
+    dest: &[std::sync::atomic::AtomicI32],
+) {
+    let words = words * cells.start..words * cells.end;
+    for (w, out) in words.clone().zip(&dest[words]) {
+        let mut sum = 0i32;
+        for acc in private {
+            let a = &mut acc.part(at + w..at + w + 1)[0];
+            sum = sum.wrapping_add(*a);
+            *a = 0;
+        }
+        out.store(sum, Ordering::Relaxed);
+    }
+}
+
 /// Runs one step per frame on `threads` threads. Returns the index of the step after which a
 /// list or the slots overflowed, if one did.
 pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
@@ -239,15 +263,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                     barrier.wait();
                     // sum the threads' shares of the volume, cell by cell
                     if let Some(g) = gas.read().unwrap().as_ref() {
-                        for c in split(gas_cells_n, threads, t) {
-                            let mut v = 0i32;
-                            for acc in &private {
-                                let a = &mut acc.part(c..c + 1)[0];
-                                v = v.wrapping_add(*a);
-                                *a = 0;
-                            }
-                            g.vol[c].store(v, Ordering::Relaxed);
-                        }
+                        sum_shares(&private, 0, 1, split(gas_cells_n, threads, t), &g.vol);
                     }
                     barrier.wait();
                     if t == 0 {
@@ -270,21 +286,10 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                         );
                     }
                     barrier.wait();
+                    // sum the threads' shares of the drag, cell by cell
                     if let Some(g) = gas.read().unwrap().as_ref() {
-                        let at = gas_cells_n;
-                        for c in split(gas_cells_n, threads, t) {
-                            let mut d = [0i32; DRAG_WORDS];
-                            for acc in &private {
-                                let a = acc.part(at + DRAG_WORDS * c..at + DRAG_WORDS * (c + 1));
-                                for (x, y) in d.iter_mut().zip(a.iter_mut()) {
-                                    *x = x.wrapping_add(*y);
-                                    *y = 0;
-                                }
-                            }
-                            for (k, x) in d.into_iter().enumerate() {
-                                g.drag[DRAG_WORDS * c + k].store(x, Ordering::Relaxed);
-                            }
-                        }
+                        let cells = split(gas_cells_n, threads, t);
+                        sum_shares(&private, gas_cells_n, DRAG_WORDS, cells, &g.drag);
                     }
                     barrier.wait();
                     if t == 0 {

@@ -255,12 +255,8 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
             // each term keeps its f32 precision in the (hi, lo) sums; the GPU's products and
             // divisions need not be correctly rounded
             let drag = |s: &crate::cpu::gas::GasState| {
-                s.drag
-                    .chunks(crate::gas::DRAG_WORDS)
-                    .flat_map(|w| {
-                        let w: Vec<i32> = w.iter().map(|a| a.load(Relaxed)).collect();
-                        crate::gas::cell_drag(&s.g, &w)
-                    })
+                (0..s.g.n_cells())
+                    .flat_map(|c| s.cell_drag(c))
                     .collect::<Vec<f32>>()
             };
             close_field("drag", name, &drag(a), &drag(b), 1e-5)?;
