@@ -192,7 +192,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
             let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
             // SAFETY (every block below): each thread writes only its own range, or cells and
             // places claimed by atomics, and the barriers order the passes.
-            unsafe {
+            let failed = unsafe {
                 if stale {
                     // count
                     let all = particles.all();
@@ -326,11 +326,17 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                     built_at.all(),
                     max_moved,
                 );
+                // every thread reads the overflow flags before the end-of-step barrier: they
+                // were all set before the barrier after the contacts (or the lists), and none of
+                // the next step's can be set yet, so the threads agree on whether to stop (read
+                // after it, a fast thread could be at the next step's contacts, with no barrier
+                // before them, and set a flag that stops the others and leaves it waiting)
+                let failed = overflow[1].load(Ordering::Relaxed) > 0
+                    || list_overflow[1].load(Ordering::Relaxed) > 0;
                 barrier.wait();
-            }
+                failed
+            };
             done = k + 1;
-            let failed = overflow[1].load(Ordering::Relaxed) > 0
-                || list_overflow[1].load(Ordering::Relaxed) > 0;
             if failed {
                 return (done, Some(k));
             }
