@@ -205,7 +205,8 @@ pub struct Control {
     pub list_particle: u32,
     pub slot_needed: u32,
     pub slot_particle: u32,
-    /// Steps begun since the start (the gas updates when (total − 1) % every == 0).
+    /// Steps begun since the start, modulo gas.every at the start of each batch (the gas
+    /// updates when (total − 1) % every == 0); the host counts in u64.
     pub total: u32,
 }
 

@@ -351,3 +351,45 @@ fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
         );
     }
 }
+
+/// The device counts steps as the host does past 2^32 (about 3 h simulated at Mixture A's
+/// Δt): a bed with air started at step 2^32 − 10 and one started at the same step modulo
+/// gas.every update the gas at the same steps, so 60 steps later they are bit-identical.
+#[test]
+fn the_gpu_step_count_goes_on_past_two_to_the_32() {
+    let Some(ctx) = test_context() else { return };
+    let (model, start) = airy_state(600);
+    let every = model.gas.unwrap().every as u64;
+    let big = (1u64 << 32) - 10;
+    let run = |steps0: u64| {
+        let mut s = clone_state(&start);
+        s.steps = steps0;
+        let mut engine = GpuEngine::new(ctx.clone(), &model, &s.particles);
+        engine.upload(&s);
+        let mut sim = Simulation::new(model.clone(), Box::new(engine));
+        sim.step = start.steps;
+        sim.advance(60).unwrap();
+        let state = sim.engine.state();
+        (
+            sim.engine.particles(),
+            sim.engine.gas().unwrap().0,
+            state.steps,
+        )
+    };
+    let (a, ga, sa) = run(big);
+    let (b, gb, sb) = run(big % every);
+    let moved = a
+        .iter()
+        .zip(&start.particles)
+        .filter(|(p, q)| p.pos != q.pos)
+        .count();
+    let same = a == b && ga == gb;
+    println!(
+        "from step 2^32 - 10 to {sa} (and from {} to {sb}), gas every {every}: {moved} particles moved, identical: {same}",
+        big % every
+    );
+    assert_eq!(sa, big + 60);
+    assert!(moved > 0);
+    assert!(a == b, "the particles differ after crossing 2^32 steps");
+    assert!(ga == gb, "the gas grids differ after crossing 2^32 steps");
+}

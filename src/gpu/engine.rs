@@ -453,6 +453,13 @@ impl GpuEngine {
         engine
     }
 
+    /// The device's step count for the host's `total`: its remainder modulo gas.every (a
+    /// batch adds at most a few thousand to it, far from u32's end).
+    fn device_total(&self, total: u64) -> u32 {
+        let every = self.gas.as_ref().map_or(1, |g| g.g.every.max(1)) as u64;
+        (total % every) as u32
+    }
+
     fn write_control(&self, control: &Control, replicas: &[ReplicaControl]) {
         let mut bytes = bytemuck::bytes_of(control).to_vec();
         bytes.extend_from_slice(bytemuck::cast_slice(replicas));
@@ -561,6 +568,13 @@ impl GpuEngine {
         self.ctx
             .queue
             .write_buffer(&self.control, 0, bytemuck::bytes_of(&u32::MAX));
+        // the device counts steps from the host's u64 count modulo gas.every (all the gas
+        // passes ask of it), so the two agree past 2^32 steps
+        self.ctx.queue.write_buffer(
+            &self.control,
+            std::mem::offset_of!(Control, total) as u64,
+            bytemuck::bytes_of(&self.device_total(self.total)),
+        );
         let mut enc = self
             .ctx
             .device
@@ -637,7 +651,7 @@ impl GpuEngine {
         let mut control = Control {
             step: if begun { 0 } else { u32::MAX },
             // begin-step has counted this step when the state is "begun"
-            total: states[0].steps as u32 + begun as u32,
+            total: self.device_total(states[0].steps) + begun as u32,
             ..Default::default()
         };
         for (r, s) in states.iter().enumerate() {
