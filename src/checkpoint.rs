@@ -48,6 +48,10 @@ pub struct RunPoint {
     pub wall_seconds: f64,
     /// `--checkpoint-every`, simulated s.
     pub checkpoint_every: Option<f64>,
+    /// Where the settling stood when the run stopped while settling (`step` and `t` are 0
+    /// then, and there is no series yet); None once the bed shakes.
+    #[serde(default)]
+    pub settling: Option<crate::sim::Settling>,
 }
 
 /// A checkpoint: the run's place and the engine's buffers.
@@ -318,13 +322,12 @@ impl Checkpoint {
     /// Writes the checkpoint atomically: a synced temporary file renamed over `path`.
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
         use std::io::Write;
-        let tmp = path.with_extension("bin.tmp");
-        {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&self.to_bytes())?;
-            f.sync_all()?;
-        }
-        std::fs::rename(&tmp, path)
+        let bytes = self.to_bytes();
+        crate::output::atomic(path, |f| {
+            f.write_all(&bytes)?;
+            f.flush()?;
+            f.get_ref().sync_all()
+        })
     }
 
     /// Reads `RUN_DIR/checkpoint.bin` and builds its model. Errors name the file and what is

@@ -85,6 +85,10 @@ pub fn run_members(
     let per = capacity(ctx, &Model::new(base));
     let mut out = Vec::with_capacity(members.len());
     for group in members.chunks(per) {
+        if crate::run::interrupted() {
+            out.extend(group.iter().map(|_| Err(anyhow!(crate::run::Interrupted))));
+            continue;
+        }
         out.extend(run_group(ctx, base, group, &progress));
     }
     out
@@ -143,7 +147,7 @@ fn run_group(
     }
     slots
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(anyhow!("member not run"))))
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::run::Interrupted))))
         .collect()
 }
 
@@ -189,7 +193,17 @@ fn advance_group(
                     .settling
                     .as_mut()
                     .expect("a settling replica has its rule");
-                if settling.settled_after_chunk(&all[k * n..(k + 1) * n]) {
+                let mine = &all[k * n..(k + 1) * n];
+                let settled = settling.settled_after_chunk(mine);
+                if let Some(fault) = crate::health::check(&r.model, 0.0, mine, None) {
+                    return Err(anyhow!(
+                        "{}: health check failed while settling, t = {:.6} s of settling: {fault}; \
+                         the members run with it are stopped too",
+                        r.member.name(),
+                        settling.time
+                    ));
+                }
+                if settled {
                     r.shaking_from = Some(step);
                 }
             }
@@ -232,6 +246,9 @@ fn advance_group(
             .unwrap_or(step + 1)
             // at most about a million frames (16 MB) on the host per advance
             .min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
+        if crate::run::interrupted() {
+            return Ok(()); // the unfinished members have no result: interrupted
+        }
         let frames: Vec<Frame> = (step..next)
             .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
             .collect();

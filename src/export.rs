@@ -12,9 +12,38 @@ use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The model a run was made with, from its `run.json`.
+/// The model a run was made with, from its `run.json`; a run that failed, or stopped early,
+/// is read with a note saying so. A run with no `run.json` (killed, or still running) is read
+/// from the scenario in its checkpoint, with a note.
 pub fn run_model(dir: &Path) -> Result<Model> {
+    static NOTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let note = |text: String| {
+        if !NOTED.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            eprintln!("{text}");
+        }
+    };
+    if !dir.is_dir() {
+        bail!(
+            "{}: no such folder (give a run's output folder)",
+            dir.display()
+        );
+    }
     let path = dir.join("run.json");
+    if !path.exists() {
+        let ck = crate::checkpoint::path(dir);
+        if ck.exists() {
+            let (_, model) = crate::checkpoint::Checkpoint::read(&ck).with_context(|| {
+                format!("{} has no run.json, and its checkpoint", dir.display())
+            })?;
+            note(format!(
+                "note: {} has no run.json (the run has not ended, or was killed): reading its snapshots \
+                 with the scenario of {}",
+                dir.display(),
+                ck.display()
+            ));
+            return Ok(model);
+        }
+    }
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
             "cannot read {} (is {} a run folder?)",
@@ -26,6 +55,20 @@ pub fn run_model(dir: &Path) -> Result<Model> {
         serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
     let scenario: Scenario = serde_json::from_value(json["scenario"].clone())
         .with_context(|| format!("{}: no scenario in it", path.display()))?;
+    match json["status"].as_str() {
+        Some("failed") => note(format!(
+            "note: the run in {} failed after {:.6} s of shaking ({}); reading the outputs it wrote before",
+            dir.display(),
+            json["simulated_seconds"].as_f64().unwrap_or(0.0),
+            json["reason"].as_str().unwrap_or("no reason recorded").lines().next().unwrap_or("")
+        )),
+        Some(s @ ("stopped" | "interrupted")) => note(format!(
+            "note: the run in {} was {s} at t = {:.6} s; reading the outputs it wrote so far",
+            dir.display(),
+            json["simulated_seconds"].as_f64().unwrap_or(0.0)
+        )),
+        _ => {}
+    }
     Ok(Model::new(&scenario))
 }
 
@@ -114,7 +157,20 @@ pub struct RenderOptions {
 /// Renders every snapshot to `frames/frame-NNNNNN.png`, the animation `animation.gif`
 /// (and `animation.mp4` when ffmpeg is on the PATH), and `series.png`. Returns the frame count.
 pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
+    if !(opts.scale.is_finite() && opts.scale >= 0.0) {
+        bail!(
+            "--scale = {}: give a positive number of pixels per metre (0: about 600 pixels across)",
+            opts.scale
+        );
+    }
     let model = run_model(dir)?;
+    if model.gas.is_none() && (opts.overlay != Overlay::None || opts.arrows) {
+        bail!(
+            "{}: the run has no gas (a vacuum scenario), so there is nothing for {} to draw",
+            dir.display(),
+            if opts.arrows { "--arrows" } else { "--overlay" }
+        );
+    }
     let scale = if opts.scale > 0.0 {
         opts.scale
     } else {
@@ -132,6 +188,10 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
         None
     };
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
+        if crate::run::interrupted() {
+            crate::run::kept(format!("{k} frames in {}", frames_dir.display()));
+            bail!(crate::run::Interrupted);
+        }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         if let Some(q) = snap.particles.first() {
             // the trail in the container's frame: the path relative to the walls
@@ -298,7 +358,15 @@ fn write_gif(path: &Path, frames: Vec<image::RgbaImage>) -> Result<()> {
 
 /// `series.png` from `series.csv`: segregation index, bed height, pressure under the bed.
 pub fn plot_series(dir: &Path) -> Result<()> {
-    let table = crate::output::SeriesTable::read(dir)?;
+    if !dir.join("series.csv").exists() {
+        eprintln!(
+            "note: {} has no series.csv (the run wrote none), so no series.png",
+            dir.display()
+        );
+        return Ok(());
+    }
+    let table = crate::output::SeriesTable::read(dir)
+        .with_context(|| format!("cannot read {}", dir.join("series.csv").display()))?;
     let series = |name: &str| -> Vec<f64> { table.column(name).unwrap_or_default() };
     let t = series("t");
     let panels = vec![
@@ -487,6 +555,13 @@ pub fn export(dir: &Path) -> Result<usize> {
     let (mut parts, mut gases, mut dump) = (Vec::new(), Vec::new(), String::new());
     let files = snapshot_files(dir)?;
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
+        if crate::run::interrupted() {
+            crate::run::kept(format!(
+                "{k} snapshots in {} (no .pvd collections, no dump.lammpstrj)",
+                vtk.display()
+            ));
+            bail!(crate::run::Interrupted);
+        }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         let name = format!("particles-{k:06}.vtp");
         write_atomic(&vtk.join(&name), &vtp(&snap))?;

@@ -136,6 +136,9 @@ fn dense(model: &Model) -> Result<Vec<Particle>, FillError> {
     let mut next = 0;
     let mut row = 0usize;
     while next < order.len() {
+        if crate::run::interrupted() {
+            return Err(FillError("interrupted while filling".into()));
+        }
         // march the row: (place in `order`, x); a new segment starts past the obstacle
         let mut members: Vec<(usize, f64)> = Vec::new();
         let mut segments: Vec<(usize, f64)> = Vec::new(); // (first member, right bound)

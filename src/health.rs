@@ -44,7 +44,9 @@ pub enum Fault {
     GasDiverged {
         cell: [usize; 2],
         at: [f64; 2],
-        pressure: f64,
+        /// The cell's worst field, in words with its unit ("pressure p, Pa"), and its value.
+        field: &'static str,
+        value: [f64; 2],
         residual: f64,
         tolerance: f64,
     },
@@ -91,14 +93,24 @@ impl fmt::Display for Fault {
             Fault::GasDiverged {
                 cell,
                 at,
-                pressure,
+                field,
+                value,
                 residual,
                 tolerance,
-            } => write!(
-                f,
-                "the gas solve diverged: cell ({}, {}) at x = {:.4e} m, z = {:.4e} m has pressure {pressure:e} Pa, the residual is {residual:e} 1/s (tolerance {tolerance:e}); try more [gas] sweeps or a smaller [gas] every",
-                cell[0], cell[1], at[0], at[1]
-            ),
+            } => {
+                let shown = if field.starts_with("pressure") || field.starts_with("void") {
+                    format!("{:e}", value[0])
+                } else {
+                    format!("({:e}, {:e})", value[0], value[1])
+                };
+                write!(
+                    f,
+                    "the gas solve diverged: cell ({}, {}) at x = {:.4e} m, z = {:.4e} m has {field} = {shown}; \
+                     the continuity residual is {residual:e} 1/s (tolerance {tolerance:e}, the limit {RESIDUAL_FACTOR:e} × that); \
+                     try more gas.sweeps or a smaller gas.every",
+                    cell[0], cell[1], at[0], at[1]
+                )
+            }
         }
     }
 }
@@ -183,12 +195,31 @@ fn check_gas(g: &crate::gas::GasParams, cells: &[GasCell], residual: f32) -> Opt
             ((k / nx) as f64 + 0.5) * g.h[1] as f64,
         ]
     };
-    let fault = |k: usize, c: &GasCell| Fault::GasDiverged {
-        cell: [k % nx, k / nx],
-        at: at(k),
-        pressure: c.p as f64,
-        residual: residual as f64,
-        tolerance: g.tolerance as f64,
+    // the cell's first non-finite field, else its pressure
+    let worst = |c: &GasCell| -> (&'static str, [f64; 2]) {
+        let v = |x: [f32; 2]| [x[0] as f64, x[1] as f64];
+        if !c.p.is_finite() {
+            ("pressure p, Pa", [c.p as f64, 0.0])
+        } else if !finite2(c.u) {
+            ("gas velocity u, m/s", v(c.u))
+        } else if !finite2(c.grad_p) {
+            ("pressure gradient ∇p, Pa/m", v(c.grad_p))
+        } else if !c.eps.is_finite() {
+            ("void fraction ε", [c.eps as f64, 0.0])
+        } else {
+            ("pressure p, Pa", [c.p as f64, 0.0])
+        }
+    };
+    let fault = |k: usize, c: &GasCell| {
+        let (field, value) = worst(c);
+        Fault::GasDiverged {
+            cell: [k % nx, k / nx],
+            at: at(k),
+            field,
+            value,
+            residual: residual as f64,
+            tolerance: g.tolerance as f64,
+        }
     };
     if let Some((k, c)) = cells
         .iter()
@@ -207,7 +238,6 @@ fn check_gas(g: &crate::gas::GasParams, cells: &[GasCell], residual: f32) -> Opt
     None
 }
 
-/// Distance from `q` to the segment a–b.
 fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
     let (ax, az) = (a[0] as f64, a[1] as f64);
     let (dx, dz) = (b[0] as f64 - ax, b[1] as f64 - az);

@@ -57,16 +57,16 @@ struct Going {
     #[arg(long)]
     adapter: Option<String>,
     /// Simulated seconds to run after settling (overrides time.duration; `resume` may lengthen a run).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
     /// Write a checkpoint (OUT/checkpoint.bin) every this many simulated seconds (for `resume`, default: the run's own); Ctrl-C always writes one.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SECONDS")]
     checkpoint_every: Option<f64>,
     /// Stop at this simulated time, writing a checkpoint, as Ctrl-C would (`vibrobed resume` goes on).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, allow_hyphen_values = true, value_name = "SECONDS")]
     stop_at: Option<f64>,
 }
 
@@ -82,6 +82,7 @@ impl Going {
             adapter: self.adapter,
             checkpoint_every: self.checkpoint_every,
             stop_at: self.stop_at,
+            overwrite: false,
         })
     }
 }
@@ -101,9 +102,13 @@ enum Command {
     Run {
         /// Scenario file (TOML).
         file: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "runs/latest")]
-        out: PathBuf,
+        /// Output folder (default: a new runs/STEM-N, with the link runs/latest pointing at it).
+        /// A folder that holds a run is refused unless --overwrite.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Clear the run already in --out (its run.json, checkpoint, series and snapshots) and run anew.
+        #[arg(long)]
+        overwrite: bool,
         /// Also render the frames, the animation and series.png when the run ends (as `vibrobed render`).
         #[arg(long)]
         frames: bool,
@@ -117,6 +122,11 @@ enum Command {
     Resume {
         /// The run's output folder (it holds checkpoint.bin).
         dir: PathBuf,
+        /// Change a parameter of the checkpoint's scenario before going on, as KEY=VALUE with a
+        /// TOML value (e.g. gas.sweeps=400, contact.particle.friction=0.4); repeatable. The bed
+        /// (species, particles, container, fill, seed) and the time step stay as they are.
+        #[arg(long, value_name = "KEY=VALUE")]
+        set: Vec<String>,
         #[command(flatten)]
         go: Going,
     },
@@ -139,7 +149,7 @@ enum Command {
         #[arg(long)]
         arrows: bool,
         /// Pixels per metre (default: about 600 pixels across the container).
-        #[arg(long, default_value_t = 0.0)]
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         scale: f64,
         /// Snapshots of the tracer's trail.
         #[arg(long, default_value_t = 20)]
@@ -188,7 +198,7 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         sizes: Vec<u32>,
         /// Particle-steps to time per bed and repetition.
-        #[arg(long, default_value_t = 2e7)]
+        #[arg(long, default_value_t = 2e7, allow_hyphen_values = true)]
         budget: f64,
         /// Instead: REPLICAS Mixture A beds as one ensemble against the same one after another
         /// (GPU: 2000 steps each, CPU: 20000), as `cargo bench --bench ensemble`.
@@ -199,8 +209,13 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    install_signal_handler();
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if vibrobed::run::is_interrupted(&e) => {
+            eprintln!("interrupted; kept: {}", vibrobed::run::kept_text());
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
@@ -208,13 +223,19 @@ fn main() -> ExitCode {
     }
 }
 
-/// SIGINT and SIGTERM ask the run to write a checkpoint and stop; a second one ends at once.
+/// SIGINT and SIGTERM ask the command to stop at its next record (a run writes a
+/// checkpoint); a second one ends it at once, saying what was kept.
 fn install_signal_handler() {
     use std::sync::atomic::Ordering;
     let _ = ctrlc::set_handler(|| {
         if vibrobed::run::INTERRUPT.swap(true, Ordering::SeqCst) {
+            eprintln!(
+                "second signal: stopping at once; kept: {}",
+                vibrobed::run::kept_text()
+            );
             std::process::exit(130);
         }
+        eprintln!("signal: stopping at the next record (a second signal stops at once)");
     });
 }
 
@@ -226,10 +247,15 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
             Stop::StopAt => "stopped",
             Stop::Signal => "interrupted",
         };
+        let at = match summary.stopped_settling {
+            Some(t) => format!("while settling, after about {t:.4} s of settling"),
+            None => format!(
+                "at t = {:.6} s (step {})",
+                summary.stopped_at, summary.steps
+            ),
+        };
         vibrobed::say!(
-            "{what} at t = {:.6} s (step {}); checkpoint in {}; go on with `vibrobed resume {}`",
-            summary.stopped_at,
-            summary.steps,
+            "{what} {at}; checkpoint in {}; go on with `vibrobed resume {}`",
             vibrobed::checkpoint::path(out).display(),
             out.display()
         );
@@ -278,7 +304,7 @@ struct SweepArgs {
     #[arg(long, default_value_t = 1)]
     replicas: u32,
     /// Simulated seconds per member after settling (overrides time.duration).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "runs/sweep")]
@@ -303,7 +329,13 @@ struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Replace a different sweep already in --out (the same sweep, interrupted, is continued).
+    #[arg(long)]
+    overwrite: bool,
 }
+
+/// Most members of one sweep.
+const MAX_MEMBERS: usize = 100_000;
 
 fn sweep(a: SweepArgs) -> Result<()> {
     use vibrobed::sweep;
@@ -335,11 +367,24 @@ fn sweep(a: SweepArgs) -> Result<()> {
     if a.replicas == 0 {
         anyhow::bail!("--replicas = 0: must be at least 1");
     }
+    if a.threads == Some(0) {
+        anyhow::bail!("--threads = 0: give at least 1 (or leave it out for one per logical CPU)");
+    }
     let model = prepare(&file, a.duration)?;
     let base = model.scenario;
-    let members = sweep::members(&base, &freqs, &gammas, a.replicas);
+    let count = (freqs.len() * gammas.len()).saturating_mul(a.replicas as usize);
+    if count > MAX_MEMBERS {
+        anyhow::bail!(
+            "{count} members ({} frequencies × {} Γ values × --replicas {}): at most {MAX_MEMBERS} in one sweep",
+            freqs.len(),
+            gammas.len(),
+            a.replicas
+        );
+    }
+    let all = sweep::members(&base, &freqs, &gammas, a.replicas);
+    let members = &all;
     // every member's scenario must be valid (a high f with a large Γ may not be)
-    for m in &members {
+    for m in members {
         m.scenario(&base).validate().map_err(|e| {
             anyhow::anyhow!("sweep point f = {} Hz, Γ = {}: {e}", m.frequency, m.gamma)
         })?;
@@ -351,7 +396,7 @@ fn sweep(a: SweepArgs) -> Result<()> {
         } else {
             "cpu"
         };
-        sweep::emit_jobs(&dir, &base, &members, backend)?;
+        sweep::emit_jobs(&dir, &base, members, backend)?;
         vibrobed::say!(
             "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
             members.len(),
@@ -361,6 +406,20 @@ fn sweep(a: SweepArgs) -> Result<()> {
             dir.display()
         );
         return Ok(());
+    }
+    let done = sweep::continue_from(&a.out, &base, &all, a.overwrite)?;
+    let members: Vec<_> = all
+        .iter()
+        .filter(|m| !done.iter().any(|r| r.member == **m))
+        .cloned()
+        .collect();
+    if !done.is_empty() {
+        eprintln!(
+            "note: going on with the sweep in {}: {} of {} members are already in its sweep.csv",
+            a.out.display(),
+            done.len(),
+            all.len()
+        );
     }
     let gpu = vibrobed::backend::context(a.backend.into(), a.adapter.as_deref())?;
     let threads = a.threads.unwrap_or_else(|| {
@@ -401,8 +460,29 @@ fn sweep(a: SweepArgs) -> Result<()> {
         ),
     };
     bar.finish_and_clear();
-    let results: Vec<_> = results.into_iter().collect::<Result<_>>()?;
+    let mut results = results;
+    let mut finished = done;
+    let mut interrupted = 0;
+    for r in results.drain(..) {
+        match r {
+            Ok(r) => finished.push(r),
+            Err(e) if vibrobed::run::is_interrupted(&e) => interrupted += 1,
+            Err(e) => return Err(e),
+        }
+    }
+    // sweep.csv in the order of the plan
+    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
+    let results = finished;
     sweep::finish(&a.out, &results)?;
+    if interrupted > 0 {
+        vibrobed::run::kept(format!(
+            "{} of {} members in {}; run the same command again to go on",
+            results.len(),
+            all.len(),
+            a.out.join("sweep.csv").display()
+        ));
+        anyhow::bail!(vibrobed::run::Interrupted);
+    }
     vibrobed::say!(
         "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",
         results.len(),
@@ -429,6 +509,19 @@ fn real_main(cli: Cli) -> Result<()> {
             let model = vibrobed::model::Model::new(&scenario);
             vibrobed::say!("{}: valid", file.display());
             vibrobed::say_part!("{}", model.report());
+            let (bytes, snaps, rows) = scenario.projected_output();
+            vibrobed::say!(
+                "{:<34} about {} ({snaps} snapshots of {} particles, {rows} series rows)",
+                "projected output",
+                vibrobed::output::human_bytes(bytes),
+                scenario.particles.count
+            );
+            if bytes > vibrobed::scenario::OUTPUT_WARN_BYTES {
+                eprintln!(
+                    "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
+                    vibrobed::output::human_bytes(bytes)
+                );
+            }
             Ok(())
         }
         Command::Render {
@@ -480,19 +573,38 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Run {
             file,
             out,
+            overwrite,
             frames,
             go,
         } => {
-            let opts = go.options(out.clone())?;
+            let mut opts = go.options(PathBuf::new())?;
+            opts.overwrite = overwrite;
             let model = prepare(&file, opts.duration)?;
-            install_signal_handler();
+            let (bytes, _, _) = model.scenario.projected_output();
+            if bytes > vibrobed::scenario::OUTPUT_WARN_BYTES {
+                eprintln!(
+                    "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
+                    vibrobed::output::human_bytes(bytes)
+                );
+            }
+            let out = match out {
+                Some(out) => out,
+                None => {
+                    let (dir, note) =
+                        vibrobed::run::fresh_out(std::path::Path::new("runs"), &file)?;
+                    if let Some(note) = note {
+                        eprintln!("note: {note}");
+                    }
+                    dir
+                }
+            };
+            opts.out = out.clone();
             let summary = run(model, &opts)?;
             finish(&summary, &out, frames)
         }
-        Command::Resume { dir, go } => {
+        Command::Resume { dir, set, go } => {
             let opts = go.options(dir.clone())?;
-            install_signal_handler();
-            let summary = vibrobed::run::resume(&dir, &opts)?;
+            let summary = vibrobed::run::resume_with(&dir, &opts, &set)?;
             finish(&summary, &dir, false)
         }
         Command::Sweep(a) => sweep(a),
@@ -528,6 +640,11 @@ fn real_main(cli: Cli) -> Result<()> {
                 }
                 bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000);
                 return Ok(());
+            }
+            if !(budget.is_finite() && budget >= 1e4) {
+                anyhow::bail!(
+                    "--budget = {budget}: give at least 1e4 particle-steps per bed and repetition"
+                );
             }
             if let Some(&n) = sizes.iter().find(|&&n| n < bench::MIN_SIZE) {
                 anyhow::bail!(

@@ -172,9 +172,7 @@ impl Snapshot {
     /// to the same f32, so a snapshot round-trips bit for bit. Written to a temporary file
     /// and renamed, so a reader never sees half a snapshot.
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
-        let tmp = path.with_extension("csv.tmp");
-        {
-            let mut out = BufWriter::new(File::create(&tmp)?);
+        atomic(path, |out| {
             writeln!(out, "# vibrobed snapshot v1")?;
             writeln!(
                 out,
@@ -198,9 +196,8 @@ impl Snapshot {
                     p.pos_lo[1]
                 )?;
             }
-            out.flush()?;
-        }
-        std::fs::rename(tmp, path)
+            Ok(())
+        })
     }
 
     pub fn read(path: &Path) -> Result<Snapshot, String> {
@@ -267,11 +264,48 @@ impl Snapshot {
     }
 }
 
-/// Writes `text` to `path` atomically (temporary file, then rename).
+/// A byte count in words: 512 B, 3.4 kB, 12.0 MB, 1.2 GB.
+pub fn human_bytes(b: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB"];
+    let mut x = b;
+    let mut k = 0;
+    while x >= 1000.0 && k + 1 < units.len() {
+        x /= 1000.0;
+        k += 1;
+    }
+    if k == 0 {
+        format!("{x:.0} B")
+    } else {
+        format!("{x:.1} {}", units[k])
+    }
+}
+
+/// Writes `path` atomically: `write` fills a temporary file beside it (PATH.EXT where `ext`
+/// is the file's extension followed by `.tmp`), which is then renamed over `path`. A write
+/// that fails removes the temporary file, so none is left behind.
+pub fn atomic(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".tmp");
+    let tmp = PathBuf::from(name);
+    let result = (|| {
+        let mut out = BufWriter::new(File::create(&tmp)?);
+        write(&mut out)?;
+        out.flush()?;
+        drop(out);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes `text` to `path` atomically ([`atomic`]).
 pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(tmp, path)
+    atomic(path, |out| out.write_all(text.as_bytes()))
 }
 
 /// The gas grid at one time, as CSV: a `#` line (t), the header `i,j,x,z,eps,p,ux,uz,beta_s`,

@@ -114,8 +114,10 @@ impl Canvas {
     }
     pub fn write_png(&self, path: &Path) -> std::io::Result<()> {
         let img = image::RgbImage::from_fn(self.w, self.h, |x, y| image::Rgb(self.get(x, y)));
-        img.save_with_format(path, image::ImageFormat::Png)
-            .map_err(std::io::Error::other)
+        crate::output::atomic(path, |out| {
+            img.write_to(out, image::ImageFormat::Png)
+                .map_err(std::io::Error::other)
+        })
     }
     pub fn to_rgba(&self) -> image::RgbaImage {
         image::RgbaImage::from_fn(self.w, self.h, |x, y| {

@@ -422,10 +422,30 @@ pub const C_MAX: f64 = 0.3;
 pub const C_MIN: f64 = 1e-3;
 /// Most steps one run may take.
 pub const MAX_STEPS: f64 = 1e12;
-/// Most cells of one largest diameter the container may span (the neighbour grid).
-pub const MAX_GRID_CELLS: f64 = 1e8;
-/// Most gas cells.
+/// Most cells of one largest diameter the container may span (the neighbour grid), 2²⁴: a
+/// step visits every cell when it rebuilds the lists, so an emptier grid only burns time.
+pub const MAX_GRID_CELLS: f64 = 16_777_216.0;
+/// Below this many neighbour-grid cells any container is allowed; above it at most
+/// [`GRID_CELLS_PER_PARTICLE`] per particle.
+pub const GRID_CELLS_FREE: f64 = 1_048_576.0;
+pub const GRID_CELLS_PER_PARTICLE: f64 = 256.0;
+/// Most gas cells (and, above 2¹⁸, at most 64 per particle).
 pub const MAX_GAS_CELLS: f64 = 4e6;
+/// Largest magnitude of an input the engine's f32 arithmetic takes (f32 holds 3.4e38; the
+/// passes multiply inputs together, so a margin is kept), and the smallest nonzero one.
+pub const F32_LIMIT: f64 = 1e30;
+pub const F32_FLOOR: f64 = 1e-30;
+/// Fewest steps per base period: a coarser step misses the base's motion.
+pub const MIN_STEPS_PER_PERIOD: f64 = 50.0;
+/// Fewest steps between two snapshots.
+pub const MIN_SNAPSHOT_STEPS: f64 = 10.0;
+/// Longest settling, s.
+pub const MAX_SETTLE_TIME: f64 = 10.0;
+/// f32 resolves a continuity residual down to about this fraction of its scale U/h (its
+/// relative precision is 1.2e-7).
+pub const RESIDUAL_RESOLUTION: f64 = 1e-7;
+/// `check` warns above this projected output size, bytes.
+pub const OUTPUT_WARN_BYTES: f64 = 10e9;
 /// Area fraction at which the container is taken as full ("loose packing").
 pub const LOOSE_PACKING: f64 = 0.55;
 
@@ -441,7 +461,7 @@ impl Scenario {
 
     /// Parses TOML without checking values.
     pub fn from_toml(text: &str) -> Result<Scenario, ScenarioError> {
-        toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))
+        toml::from_str(text).map_err(|e| ScenarioError::Parse(shorten_lines(&e.to_string(), 200)))
     }
 
     pub fn to_toml(&self) -> String {
@@ -667,6 +687,16 @@ impl Scenario {
             }
         }
         v.non_negative("settle.max_time", self.settle.max_time, "s");
+        if self.settle.max_time > MAX_SETTLE_TIME {
+            v.fail(
+                "settle.max_time",
+                self.settle.max_time,
+                &format!(
+                    "at most {MAX_SETTLE_TIME} s (a bed settles in well under a second; a longer \
+                     settling only hides a bed that does not come to rest)"
+                ),
+            );
+        }
         v.positive("settle.speed", self.settle.speed, "m/s");
         v.positive("output.series_interval", self.output.series_interval, "s");
         v.positive(
@@ -736,7 +766,7 @@ impl Scenario {
                 if dt > limit {
                     v.fail(
                         "time.delta_t",
-                        dt,
+                        Num(dt),
                         &format!(
                             "above the stability limit {:.4e} s (= {} √(m_min/K_max); the contact time is {:.4e} s)",
                             limit,
@@ -746,15 +776,20 @@ impl Scenario {
                     );
                 }
             }
-            // grids the memory can hold: the neighbour grid of one diameter, the gas grid
+            // grids a step can afford: the neighbour grid of one diameter, the gas grid
             let d_max = self.species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+            let n = self.particles.count as f64;
             let cells = (c.width / d_max) * (c.height / d_max);
-            if cells > MAX_GRID_CELLS {
+            let budget = MAX_GRID_CELLS.min(GRID_CELLS_FREE.max(GRID_CELLS_PER_PARTICLE * n));
+            if cells > budget {
                 v.fail(
                     "container.width",
-                    c.width,
+                    format!("{} m (height {} m)", c.width, c.height),
                     &format!(
-                        "the container is {:.3e} × {:.3e} diameters ({cells:.3e} cells of one diameter); at most {MAX_GRID_CELLS:.0e}",
+                        "the container is {:.3e} × {:.3e} diameters ({cells:.3e} cells of one diameter) \
+                         for {n} particles; the budget is {budget:.3e} cells (at most 2^24, and above \
+                         2^20 at most {GRID_CELLS_PER_PARTICLE} per particle): a step visits every cell, \
+                         so a container mostly empty runs for a long time doing nothing",
                         c.width / d_max,
                         c.height / d_max
                     ),
@@ -763,14 +798,21 @@ impl Scenario {
             if self.gas.enabled {
                 let h = self.gas.cell_size.unwrap_or(4.0 * d_max);
                 let gas_cells = (c.width / h).round().max(1.0) * (c.height / h).round().max(1.0);
-                if gas_cells > MAX_GAS_CELLS {
+                let budget = MAX_GAS_CELLS.min(262_144f64.max(64.0 * n));
+                if gas_cells > budget {
                     v.fail(
                         "gas.cell_size",
                         h,
-                        &format!("{gas_cells:.3e} gas cells; at most {MAX_GAS_CELLS:.0e}"),
+                        &format!(
+                            "{gas_cells:.3e} gas cells for {n} particles; the budget is {budget:.3e} \
+                             (at most {MAX_GAS_CELLS:.0e}, and above 2^18 at most 64 per particle)"
+                        ),
                     );
                 }
             }
+            self.check_derived(&mut v);
+        }
+        if v.errors.is_empty() {
             // a step far below the contact time only burns time (and a tiny one underflows)
             let scale = self.time_scale();
             let dt = t
@@ -785,18 +827,27 @@ impl Scenario {
             if !(dt > 0.0 && dt >= C_MIN * scale) {
                 v.fail(
                     field,
-                    value,
+                    Num(value),
                     &format!(
                         "a step of {dt:.4e} s is below {C_MIN} √(m_min/K_max) = {:.4e} s, far shorter than accuracy needs",
                         C_MIN * scale
                     ),
                 );
             } else if dt > 0.0 && t.duration / dt > MAX_STEPS {
+                // a step below a nanosecond is the stiffness's doing, not the duration's
+                let (k_field, k) = self.stiffest();
+                let (field, value) = if dt < 1e-9 {
+                    (k_field.clone(), k)
+                } else {
+                    ("time.duration".to_string(), t.duration)
+                };
                 v.fail(
-                    "time.duration",
-                    t.duration,
+                    &field,
+                    Num(value),
                     &format!(
-                        "{:.3e} steps of {dt:.4e} s; at most {MAX_STEPS:.0e} steps in one run",
+                        "time.duration = {} s would take {:.3e} steps of Δt = {dt:.4e} s (Δt = c·√(m_min/K_max), \
+                         K_max = {k:e} N/m from {k_field}); at most {MAX_STEPS:.0e} steps in one run",
+                        t.duration,
                         t.duration / dt
                     ),
                 );
@@ -807,6 +858,170 @@ impl Scenario {
         } else {
             Err(ScenarioError::Invalid(v.errors))
         }
+    }
+
+    /// The checks on quantities derived from several fields (only run once every field is
+    /// sane on its own): what the engine computes in f32, the step against the base's period,
+    /// the snapshot cadence, the gas solve's tolerance.
+    fn check_derived(&self, v: &mut Checker) {
+        let m = crate::model::Model::new(self);
+        for (k, sp) in self.species.iter().enumerate() {
+            let field = format!("species[{k}].density");
+            let r = sp.diameter / 2.0;
+            v.derived(
+                &field,
+                sp.density,
+                "a particle mass (kg)",
+                m.masses[k],
+                false,
+            );
+            v.derived(
+                &field,
+                sp.density,
+                "a moment of inertia (kg·m²)",
+                0.4 * m.masses[k] * r * r,
+                false,
+            );
+        }
+        for (name, law) in [
+            ("contact.particle", &self.contact.particle),
+            ("contact.wall", &self.contact.wall),
+        ] {
+            let gamma = law.gamma();
+            for (a, ma) in m.masses.iter().enumerate() {
+                let m_ij = if name == "contact.wall" {
+                    *ma
+                } else {
+                    m.masses
+                        .iter()
+                        .map(|mb| ma * mb / (ma + mb))
+                        .fold(f64::MAX, f64::min)
+                };
+                let what = format!("a damping coefficient 2γ√(m·K) (kg/s) for species {a}");
+                v.derived(
+                    &format!("{name}.k_n"),
+                    law.k_n,
+                    &what,
+                    2.0 * gamma * (m_ij * law.k_n.max(law.k_t)).sqrt(),
+                    true,
+                );
+            }
+        }
+        let field = if self.vibration.amplitude.is_some() {
+            "vibration.amplitude"
+        } else {
+            "vibration.gamma"
+        };
+        let value = self
+            .vibration
+            .amplitude
+            .or(self.vibration.gamma)
+            .unwrap_or(0.0);
+        v.derived(field, value, "an amplitude A (m)", m.amplitude, true);
+        v.derived(
+            field,
+            value,
+            "a peak base speed Aω (m/s)",
+            m.amplitude * m.omega,
+            true,
+        );
+        if let Some(g) = m.gas {
+            v.derived(
+                "gas.viscosity",
+                self.gas.viscosity,
+                "a drag scale 2^30/β_ref (m³·s/kg)",
+                g.drag_scale as f64,
+                false,
+            );
+        }
+        let dt = m.delta_t;
+        if dt as f32 <= 0.0 || dt.is_nan() {
+            return; // the step checks below say why
+        }
+        let per_period = 1.0 / (self.vibration.frequency * dt);
+        if per_period < MIN_STEPS_PER_PERIOD {
+            v.fail(
+                "vibration.frequency",
+                Num(self.vibration.frequency),
+                &format!(
+                    "a base period of {:.4e} s is {per_period:.3} steps of Δt = {dt:.4e} s; at least \
+                     {MIN_STEPS_PER_PERIOD} steps per period are needed, so at this Δt f ≤ {:.4e} Hz",
+                    1.0 / self.vibration.frequency,
+                    1.0 / (MIN_STEPS_PER_PERIOD * dt)
+                ),
+            );
+        }
+        let snap = self.output.snapshot_interval;
+        if self.output.snapshots && snap < MIN_SNAPSHOT_STEPS * dt {
+            v.fail(
+                "output.snapshot_interval",
+                Num(snap),
+                &format!(
+                    "shorter than {MIN_SNAPSHOT_STEPS} steps (Δt = {dt:.4e} s): give at least {:.4e} s, \
+                     or set output.snapshots = false",
+                    MIN_SNAPSHOT_STEPS * dt
+                ),
+            );
+        }
+        if self.gas.enabled {
+            let h = m.gas.map_or(1.0, |g| g.h[0].min(g.h[1]) as f64);
+            let u = m.amplitude * m.omega + (crate::model::G * h).sqrt();
+            let floor = RESIDUAL_RESOLUTION * u / h;
+            if self.gas.tolerance < floor {
+                v.fail(
+                    "gas.tolerance",
+                    Num(self.gas.tolerance),
+                    &format!(
+                        "below what the f32 gas solve resolves: {RESIDUAL_RESOLUTION:e} × U/h = {floor:.3e} 1/s \
+                         (U = Aω + √(g h) = {u:.3e} m/s, h = {h:.3e} m, the gas cell); give at least that"
+                    ),
+                );
+            }
+        }
+    }
+
+    /// The field that sets K_max of Δt = c·√(m_min/K_max), and its value.
+    pub fn stiffest(&self) -> (String, f64) {
+        let mut best = (
+            String::from("contact.particle.k_n"),
+            self.contact.particle.k_n,
+        );
+        for (name, law) in [
+            ("contact.particle", &self.contact.particle),
+            ("contact.wall", &self.contact.wall),
+        ] {
+            for (k, x) in [("k_n", law.k_n), ("k_t", law.k_t)] {
+                if x > best.1 {
+                    best = (format!("{name}.{k}"), x);
+                }
+            }
+        }
+        best
+    }
+
+    /// About how many bytes a run's outputs take: snapshots (and their gas grids), series
+    /// rows; with the counts of each.
+    pub fn projected_output(&self) -> (f64, u64, u64) {
+        let m = crate::model::Model::new(self);
+        let o = &self.output;
+        let d = self.time.duration;
+        let steps = (d / m.delta_t).ceil().max(1.0);
+        let every = |interval: f64| ((interval / m.delta_t).round()).max(1.0);
+        // every `every` steps from the first, and at the last
+        let snaps = if o.snapshots {
+            (steps / every(o.snapshot_interval)).ceil() + 1.0
+        } else {
+            0.0
+        };
+        let rows = if o.series {
+            (steps / every(o.series_interval)).ceil() + 1.0
+        } else {
+            0.0
+        };
+        let per_snap = 140.0 * self.particles.count as f64
+            + m.gas.map_or(0.0, |g| 110.0 * (g.nx * g.nz) as f64);
+        let per_row = 14.0 * (12 + 3 * self.species.len()) as f64;
+        (snaps * per_snap + rows * per_row, snaps as u64, rows as u64)
     }
 
     /// Particles per species: the fractions rounded, the remainder given to the largest fraction.
@@ -933,6 +1148,37 @@ pub fn parse_colour(s: &str) -> Option<[u8; 3]> {
     Some([b(0)?, b(2)?, b(4)?])
 }
 
+/// `text` with every line cut to at most `max` characters (a parse error quotes the line it
+/// is about, and a one-line file of megabytes must not be echoed whole).
+fn shorten_lines(text: &str, max: usize) -> String {
+    text.lines()
+        .map(|l| {
+            if l.chars().count() > max {
+                let cut: String = l.chars().take(max).collect();
+                format!("{cut}… ({} characters in all)", l.chars().count())
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A number as a message prints it: plainly in 1e-4..1e7, else in e-notation (1e300 is not
+/// three hundred digits).
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e7).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 #[derive(Default)]
 struct Checker {
     errors: Vec<FieldError>,
@@ -948,15 +1194,53 @@ impl Checker {
     }
     fn positive(&mut self, field: &str, x: f64, unit: &str) {
         if !(x.is_finite() && x > 0.0) {
-            self.fail(field, x, &format!("must be positive{}", unit_suffix(unit)));
+            self.fail(
+                field,
+                Num(x),
+                &format!("must be positive{}", unit_suffix(unit)),
+            );
+        } else {
+            self.in_f32(field, x, unit);
         }
     }
     fn non_negative(&mut self, field: &str, x: f64, unit: &str) {
         if !(x.is_finite() && x >= 0.0) {
             self.fail(
                 field,
-                x,
+                Num(x),
                 &format!("must be zero or positive{}", unit_suffix(unit)),
+            );
+        } else {
+            self.in_f32(field, x, unit);
+        }
+    }
+    /// A finite value must also be one the engine's f32 arithmetic holds.
+    fn in_f32(&mut self, field: &str, x: f64, unit: &str) {
+        if x.abs() > F32_LIMIT || (x != 0.0 && x.abs() < F32_FLOOR) {
+            self.fail(
+                field,
+                Num(x),
+                &format!(
+                    "outside what the engine's f32 arithmetic holds: give a magnitude between \
+                     {F32_FLOOR:e} and {F32_LIMIT:e}{}",
+                    unit_suffix(unit)
+                ),
+            );
+        }
+    }
+    /// A quantity derived from `field` must be a normal f32 (the passes compute with it).
+    fn derived(&mut self, field: &str, value: f64, what: &str, x: f64, zero_ok: bool) {
+        let ok = x.is_finite()
+            && x.abs() <= F32_LIMIT
+            && (x.abs() >= F32_FLOOR || (zero_ok && x == 0.0));
+        if !ok {
+            self.fail(
+                field,
+                Num(value),
+                &format!(
+                    "gives {what} = {x:.4e}, outside what the engine's f32 arithmetic holds \
+                     ({F32_FLOOR:e} to {F32_LIMIT:e})"
+                ),
             );
         }
     }

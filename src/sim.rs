@@ -44,6 +44,13 @@ impl SimError {
         }
     }
 
+    /// The time of the error, s.
+    pub fn t(&self) -> f64 {
+        match self {
+            SimError::SlotOverflow { t, .. } | SimError::NeighbourOverflow { t, .. } => *t,
+        }
+    }
+
     /// The same error at time `t`, s.
     pub fn at(self, t: f64) -> SimError {
         match self {
@@ -155,10 +162,15 @@ impl Engine for CpuEngine {
         self.state.duplicate()
     }
     fn restore(&mut self, s: &CpuState) {
+        // the model's constants stay (a resume may have changed some: `resume --set`)
         let (params, walls) = (self.state.params, std::mem::take(&mut self.state.walls));
+        let gas_params = self.state.gas.as_ref().map(|g| g.g);
         self.state = s.duplicate();
         self.state.params = params;
         self.state.walls = walls;
+        if let (Some(g), Some(p)) = (self.state.gas.as_mut(), gas_params) {
+            g.g = p;
+        }
     }
     fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
         self.state
@@ -230,37 +242,106 @@ impl Simulation {
         Ok(())
     }
 
+    /// Runs `n` steps with the base at rest (settling); the clock (`step`) stays where it is.
+    pub fn advance_at_rest(&mut self, n: u64) -> Result<(), SimError> {
+        let shaking = std::mem::replace(&mut self.shaking, false);
+        let start = self.step;
+        let r = self.advance(n);
+        self.step = start;
+        self.shaking = shaking;
+        r
+    }
+
     /// Settles the fill under gravity with the base at rest: at least the free-fall time
     /// from the top of the fill, then until the rms speed falls below the scenario's
     /// threshold or the maximum settling time passes. Returns the settling time, s.
-    pub fn settle(&mut self) -> Result<f64, SimError> {
+    pub fn settle(&mut self) -> Result<f64, SettleError> {
         let Some(mut settling) = Settling::new(&self.model, &self.engine.particles()) else {
             return Ok(0.0);
         };
-        let shaking = std::mem::replace(&mut self.shaking, false);
-        let start = self.step;
-        let result = loop {
-            if let Err(e) = self.advance(settling.chunk) {
-                break Err(e);
+        let piece = settling.chunk;
+        Ok(self
+            .settle_from(&mut settling, piece, &|| false)?
+            .expect("settling that is never asked to stop ends settled"))
+    }
+
+    /// Goes on settling as `settling` says, in pieces of at most `piece` steps, asking `stop`
+    /// before each; checks the bed's health at the end of every chunk. Ok(Some(settling
+    /// time, s)) once settled; Ok(None) when stopped, with `settling` holding where it stands
+    /// (a checkpoint carries it, and going on from there is bit-identical to not stopping).
+    pub fn settle_from(
+        &mut self,
+        settling: &mut Settling,
+        piece: u64,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<f64>, SettleError> {
+        let dt = self.model.delta_t;
+        loop {
+            if stop() {
+                return Ok(None);
             }
-            if settling.settled_after_chunk(&self.engine.particles()) {
-                break Ok(settling.time);
+            let k = (settling.chunk - settling.done).min(piece.max(1));
+            let t0 = settling.time + settling.done as f64 * dt;
+            if let Err(e) = self.advance_at_rest(k) {
+                let t = t0 + e.t();
+                return Err(SettleError::Sim(e.at(t)));
             }
-        };
-        self.step = start;
-        self.shaking = shaking;
-        result
+            settling.done += k;
+            if settling.done < settling.chunk {
+                continue;
+            }
+            settling.done = 0;
+            let particles = self.engine.particles();
+            let settled = settling.settled_after_chunk(&particles);
+            let gas = self.engine.gas();
+            let gas = gas.as_ref().map(|(c, r)| (c.as_slice(), *r));
+            if let Some(fault) = crate::health::check(&self.model, 0.0, &particles, gas) {
+                return Err(SettleError::Health {
+                    fault,
+                    t: settling.time,
+                });
+            }
+            if settled {
+                return Ok(Some(settling.time));
+            }
+        }
     }
 }
+
+/// Why settling failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SettleError {
+    /// A pass overflowed (its time is the settling time).
+    Sim(SimError),
+    /// A health check failed at the end of a chunk, at settling time `t`, s.
+    Health { fault: crate::health::Fault, t: f64 },
+}
+
+impl fmt::Display for SettleError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SettleError::Sim(e) => write!(f, "while settling: {e}"),
+            SettleError::Health { fault, t } => write!(
+                f,
+                "health check failed while settling, t = {t:.6} s of settling: {fault}; the run stops"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SettleError {}
 
 /// The settling rule ([`Simulation::settle`]; a GPU ensemble's replicas follow it each on its
 /// own): checked every `chunk` steps (2 ms) with the base at rest, a bed has settled once at
 /// least the free-fall time from the top of its fill has passed and its rms speed is below
 /// `settle.speed`, or once `settle.max_time` has passed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Settling {
     /// Steps between checks.
     pub chunk: u64,
+    /// Steps of the current chunk already taken.
+    #[serde(default)]
+    pub done: u64,
     /// Settling time so far, s (summed chunk by chunk).
     pub time: f64,
     chunk_time: f64,
@@ -280,6 +361,7 @@ impl Settling {
         let chunk = ((2e-3 / model.delta_t).ceil() as u64).max(1);
         Some(Settling {
             chunk,
+            done: 0,
             time: 0.0,
             chunk_time: chunk as f64 * model.delta_t,
             t_min: (2.0 * top / crate::model::G).sqrt(),

@@ -126,9 +126,13 @@ pub fn parse_range(flag: &str, text: &str) -> Result<Vec<f64>> {
     };
     let (a, b, step) = match parts.as_slice() {
         [x] => (num(x)?, num(x)?, 1.0),
-        [a, b] => (num(a)?, num(b)?, 1.0),
+        [a, b] => bail!(
+            "{flag} = {text:?}: give the step too, START:STOP:STEP (e.g. {}:{}:5), or one value",
+            a.trim(),
+            b.trim()
+        ),
         [a, b, s] => (num(a)?, num(b)?, num(s)?),
-        _ => bail!("{flag} = {text:?}: give START:STOP:STEP, e.g. 10:60:5"),
+        _ => bail!("{flag} = {text:?}: give START:STOP:STEP, e.g. 10:60:5, or one value"),
     };
     if a <= 0.0 || b < a {
         bail!("{flag} = {text:?}: need 0 < START <= STOP");
@@ -274,12 +278,18 @@ pub fn run_member_gpu(
     drive_member(Simulation::new(model, Box::new(engine)), member)
 }
 
-/// Settles, shakes and records one member's simulation.
+/// Settles, shakes and records one member's simulation; a signal stops it with
+/// [`crate::run::Interrupted`].
 fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
     {
-        let settle_time = sim
-            .settle()
-            .map_err(|e| anyhow!("{}: {e}", member.name()))?;
+        let piece = crate::run::piece(sim.model.params.n_particles as u64);
+        let settle_time = match crate::sim::Settling::new(&sim.model, &sim.engine.particles()) {
+            None => 0.0,
+            Some(mut settling) => sim
+                .settle_from(&mut settling, piece, &crate::run::interrupted)
+                .map_err(|e| anyhow!("{}: {e}", member.name()))?
+                .ok_or(crate::run::Interrupted)?,
+        };
         let mut rec = Recorder::new(&sim.model);
         loop {
             let step = sim.step;
@@ -292,7 +302,10 @@ fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
             if step >= rec.total {
                 break;
             }
-            sim.advance(rec.next(step) - step)
+            if crate::run::interrupted() {
+                bail!(crate::run::Interrupted);
+            }
+            sim.advance(rec.next(step).min(step + piece) - step)
                 .map_err(|e| anyhow!("{}: {e}", member.name()))?;
         }
         let p = sim.engine.particles();
@@ -384,6 +397,9 @@ pub fn run_ensemble(
     std::thread::scope(|sc| {
         for _ in 0..threads.max(1).min(members.len().max(1)) {
             sc.spawn(|| loop {
+                if crate::run::interrupted() {
+                    break;
+                }
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 if k >= members.len() {
                     break;
@@ -397,8 +413,76 @@ pub fn run_ensemble(
     out.into_inner()
         .expect("no member panics")
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(anyhow!("member not run"))))
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::run::Interrupted))))
         .collect()
+}
+
+/// The rows of a `sweep.csv` ([`write_csv`]) as results (without the final particles).
+pub fn read_csv(path: &Path) -> Result<Vec<MemberResult>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let bad = || anyhow!("{} line {}: not a sweep.csv row", path.display(), k + 1);
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 11 {
+            return Err(bad());
+        }
+        let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
+        out.push(MemberResult {
+            member: Member {
+                frequency: num(0)?,
+                gamma: num(1)?,
+                replica: f[2].parse().map_err(|_| bad())?,
+                seed: f[3].parse().map_err(|_| bad())?,
+            },
+            settle_time: num(4)?,
+            final_delta: num(5)?,
+            mean_delta: num(6)?,
+            enrichment: [num(7)?, num(8)?, num(9)?],
+            state: State::parse(f[10]).ok_or_else(bad)?,
+            particles: Vec::new(),
+        });
+    }
+    Ok(out)
+}
+
+/// The members of `members` already in `DIR/sweep.csv` from an earlier, interrupted run of
+/// the same sweep (`DIR/sweep-plan.json` holds its plan), and writes the plan for this one.
+/// A folder holding another sweep is refused unless `overwrite`.
+pub fn continue_from(
+    dir: &Path,
+    base: &Scenario,
+    members: &[Member],
+    overwrite: bool,
+) -> Result<Vec<MemberResult>> {
+    let plan = serde_json::to_value(Plan {
+        scenario: base.clone(),
+        members: members.to_vec(),
+    })?;
+    let plan_path = dir.join("sweep-plan.json");
+    let csv = dir.join("sweep.csv");
+    let mut done = Vec::new();
+    if csv.exists() && !overwrite {
+        let old: Option<serde_json::Value> = std::fs::read_to_string(&plan_path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        if old.as_ref() != Some(&plan) {
+            bail!(
+                "{} holds another sweep (its sweep-plan.json differs from this one's): give --overwrite \
+                 to replace it, or another --out",
+                dir.display()
+            );
+        }
+        done = read_csv(&csv)?
+            .into_iter()
+            .filter(|r| members.contains(&r.member))
+            .collect();
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    crate::output::write_atomic(&plan_path, &serde_json::to_string_pretty(&plan)?)
+        .with_context(|| format!("cannot write {}", plan_path.display()))?;
+    Ok(done)
 }
 
 /// `sweep.csv`: one row per member.

@@ -288,7 +288,12 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
 #[test]
 fn steps_too_small_or_too_many_and_grids_too_large_are_rejected() {
     // found by the scenario fuzzer: a tiny c made Δt underflow to zero
-    rejects("tiny_c", "c = 0.1", "c = 2.2e-308", &["time.c", "below"]);
+    rejects(
+        "tiny_c",
+        "c = 0.1",
+        "c = 2.2e-308",
+        &["time.c = 2.2e-308", "f32"],
+    );
     rejects(
         "long_run",
         "duration = 1.0",
@@ -353,4 +358,274 @@ fn closed_or_full_stdout_and_empty_bench_beds_are_no_panic() {
         err.contains("--sizes: 0 particles") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+/// Values the engine cannot hold are refused by name: inputs beyond f32, a step too coarse
+/// for the base's period, a snapshot per step, a grid far beyond the particles, a gas
+/// tolerance f32 cannot resolve, an unbounded settling.
+#[test]
+fn values_the_engine_cannot_hold_are_refused() {
+    let glass = "density = 2500.0    # kg/m³";
+    rejects(
+        "dense",
+        glass,
+        "density = 1e300",
+        &["species[0].density = 1e300", "f32"],
+    );
+    rejects(
+        "light",
+        glass,
+        "density = 1e-25",
+        &["species[0].density", "particle mass"],
+    );
+    rejects(
+        "sticky",
+        "friction = 0.3\n",
+        "friction = 0.3\ncohesion = 1e300\n",
+        &["contact.particle.cohesion = 1e300", "f32"],
+    );
+    rejects(
+        "rolling",
+        "rolling_friction = 0.0005",
+        "rolling_friction = 1e300",
+        &["contact.particle.rolling_friction = 1e300"],
+    );
+    rejects(
+        "viscous",
+        "[gas]\nenabled = true",
+        "[gas]\nenabled = true\nviscosity = 1e300",
+        &["gas.viscosity = 1e300"],
+    );
+    rejects(
+        "heavy_gas",
+        "[gas]\nenabled = true",
+        "[gas]\nenabled = true\ndensity = 1e300",
+        &["gas.density = 1e300"],
+    );
+    rejects(
+        "f_huge",
+        "frequency = 30.0",
+        "frequency = 1e300",
+        &["vibration.frequency = 1e300"],
+    );
+    rejects(
+        "f_fast",
+        "frequency = 30.0",
+        "frequency = 1e5",
+        &[
+            "vibration.frequency = 100000",
+            "3.9",
+            "at least 50 steps per period",
+            "f ≤",
+        ],
+    );
+    rejects(
+        "snap_per_step",
+        "snapshot_interval = 1e-2",
+        "snapshot_interval = 1e-9",
+        &["output.snapshot_interval", "shorter than 10 steps"],
+    );
+    rejects(
+        "tolerance",
+        "[gas]\nenabled = true",
+        "[gas]\nenabled = true\ntolerance = 1e-30",
+        &["gas.tolerance = 1e-30", "f32"],
+    );
+    rejects(
+        "big_box",
+        "width = 0.025    # m\nheight = 0.05    # m",
+        "width = 2.5\nheight = 5.0",
+        &["container.width = 2.5 m (height 5 m)", "budget"],
+    );
+    rejects(
+        "k_t",
+        "k_t = 250.0             # N/m",
+        "k_t = 1e300",
+        &["contact.particle.k_t = 1e300"],
+    );
+    rejects(
+        "k_t_stiff",
+        "k_t = 250.0             # N/m",
+        "k_t = 1e29",
+        &[
+            "contact.particle.k_t = 1e29",
+            "K_max = 1e29 N/m from contact.particle.k_t",
+        ],
+    );
+    rejects(
+        "settle",
+        "max_time = 0.5",
+        "max_time = 1000",
+        &["settle.max_time = 1000", "at most 10"],
+    );
+    // the message quotes a long line in part, not whole
+    let long = format!("description = \"{}", "x".repeat(5_000_000));
+    let path = write("long.toml", &long);
+    let (code, _, err) = vibrobed(&["check", path.to_str().unwrap()]);
+    println!("a 5 MB line: exit {code}, {} bytes of message", err.len());
+    assert_eq!(code, 1);
+    assert!(
+        err.len() < 2000 && err.contains("characters in all"),
+        "{}",
+        &err[..err.len().min(3000)]
+    );
+}
+
+/// `check` says how much a run will write and warns above 10 GB.
+#[test]
+fn check_prints_the_projected_output_and_warns_when_it_is_large() {
+    let (code, out, err) = vibrobed(&["check", "scenarios/mixture-a.toml"]);
+    assert_eq!(code, 0, "{err}");
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("projected output"))
+        .unwrap_or("");
+    println!("{line}");
+    // 1 s: 101 snapshots of 1000 particles (about 140 B each) with 325 gas cells, 1001 rows
+    assert!(
+        line.contains("MB") && line.contains("101 snapshots") && line.contains("1001 series rows"),
+        "{line}"
+    );
+    assert!(!err.contains("warning"), "{err}");
+    let path = write(
+        "long-run.toml",
+        &GOOD.replace("duration = 1.0", "duration = 2000.0"),
+    );
+    let (code, out, err) = vibrobed(&["check", path.to_str().unwrap()]);
+    println!("{}\n{}", out.lines().last().unwrap_or(""), err.trim());
+    assert_eq!(code, 0);
+    assert!(
+        err.contains("warning: the outputs would take about") && err.contains("GB"),
+        "{err}"
+    );
+}
+
+/// The minor ones: each bad argument is refused by name with a non-zero exit, no panic.
+#[test]
+fn bad_arguments_are_refused_by_name() {
+    let vacuum = "scenarios/mixture-a-vacuum.toml";
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "sweep",
+                vacuum,
+                "--frequency",
+                "30",
+                "--gamma",
+                "3",
+                "--threads",
+                "0",
+            ],
+            "--threads = 0",
+        ),
+        (
+            vec!["sweep", vacuum, "--frequency", "10:20", "--gamma", "3"],
+            "give the step too",
+        ),
+        (
+            vec![
+                "sweep",
+                vacuum,
+                "--frequency",
+                "30",
+                "--gamma",
+                "3",
+                "--replicas",
+                "100000000",
+                "--emit-jobs",
+                "/dev/null/never",
+            ],
+            "at most 100000 in one sweep",
+        ),
+        (
+            vec![
+                "run",
+                vacuum,
+                "--duration",
+                "-1",
+                "--out",
+                "/dev/null/never",
+            ],
+            "--duration = -1",
+        ),
+        (vec!["resume", "/nonexistent/run"], "no such folder"),
+        (vec!["render", "/nonexistent/run"], "no such folder"),
+        (vec!["render", "docs", "--scale", "-5"], "--scale = -5"),
+        (vec!["bench", "--budget", "0"], "--budget = 0"),
+    ];
+    for (args, want) in cases {
+        let t = std::time::Instant::now();
+        let (code, _, err) = vibrobed(&args);
+        println!(
+            "{args:?}: exit {code} in {:.2} s, {}",
+            t.elapsed().as_secs_f64(),
+            err.trim()
+        );
+        assert_eq!(code, 1, "{args:?}: {err}");
+        assert!(
+            err.contains(want) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// `render --overlay eps` or `--arrows` on a run without gas is refused, not ignored.
+#[test]
+fn gas_overlays_on_a_vacuum_run_are_refused() {
+    let dir = std::env::temp_dir().join(format!("vibrobed-cli-vacuum-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let (code, _, err) = vibrobed(&[
+        "run",
+        "scenarios/mixture-a-vacuum.toml",
+        "--out",
+        d,
+        "--duration",
+        "0.002",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for flag in [vec!["--overlay", "eps"], vec!["--arrows"]] {
+        let args = [&["render", d, "--backend", "cpu"][..], &flag[..]].concat();
+        let (code, _, err) = vibrobed(&args);
+        println!("{flag:?}: exit {code}, {}", err.trim());
+        assert_eq!(code, 1);
+        assert!(err.contains("has no gas"), "{err}");
+    }
+    // and every command with its standard output closed ends without a panic
+    for args in [
+        vec!["check", "scenarios/mixture-a-vacuum.toml"],
+        vec!["adapters"],
+        vec!["export", d],
+        vec!["render", d, "--backend", "cpu"],
+        vec![
+            "run",
+            "scenarios/mixture-a-vacuum.toml",
+            "--out",
+            d,
+            "--overwrite",
+            "--duration",
+            "0.002",
+            "--quiet",
+            "--backend",
+            "cpu",
+        ],
+        vec!["bench", "--sizes", "0"],
+    ] {
+        let mut child = common::command()
+            .args(&args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        println!("{args:?} into a closed pipe: {}", out.status);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(matches!(out.status.code(), Some(0 | 1)), "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

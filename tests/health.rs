@@ -59,6 +59,10 @@ fn provoke(dir: &Path, backend: &str, edit: impl FnOnce(&mut Checkpoint)) -> Str
         err.contains("last good checkpoint, at t = 0.00") && err.contains("checkpoint.bin"),
         "the message must say where the last good checkpoint is:\n{err}"
     );
+    assert!(
+        err.contains("--set KEY=VALUE") && err.contains("edit the scenario and run again"),
+        "the message must say how to change a parameter and go on:\n{err}"
+    );
     println!("{}", err.trim());
     err
 }
@@ -228,5 +232,42 @@ fn the_checks_pass_a_sound_bed_and_flag_each_fault_directly() {
         matches!(f, Some(Fault::WallOverlap { particle: 9, overlap, .. }) if (overlap - 0.3).abs() < 1e-3),
         "{f:?}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A diverged gas cell is reported with the field that went bad (not the pressure alone).
+#[test]
+fn a_diverged_gas_cell_names_its_bad_field() {
+    use vibrobed::health::{check, Fault};
+    let dir = stopped_run("gas-field", "cpu");
+    let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+    let base_z = model.base(ck.run.t).0;
+    let g = ck.state.gas.as_ref().expect("the scenario has air");
+    let k = g.cells.len() / 3;
+    for (field, spoil) in [
+        ("gas velocity u, m/s", 0),
+        ("pressure gradient ∇p, Pa/m", 1),
+        ("void fraction ε", 2),
+    ] {
+        let mut cells = g.cells.clone();
+        match spoil {
+            0 => cells[k].u[1] = f32::NAN,
+            1 => cells[k].grad_p[0] = f32::INFINITY,
+            _ => cells[k].eps = f32::NAN,
+        }
+        let f = check(
+            &model,
+            base_z,
+            &ck.state.particles,
+            Some((&cells, g.residual)),
+        );
+        let text = f.as_ref().map(|f| f.to_string()).unwrap_or_default();
+        println!("{text}");
+        assert!(
+            matches!(&f, Some(Fault::GasDiverged { field: got, .. }) if *got == field),
+            "{f:?}"
+        );
+        assert!(text.contains(&format!("has {field} = ")), "{text}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -261,6 +261,10 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_a_message() {
     let d = dir.to_str().unwrap();
     let (code, _, err) = vibrobed(&["resume", d]);
     assert_eq!(code, 1, "{err}");
+    assert!(err.contains("no such folder"), "{err}");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, _, err) = vibrobed(&["resume", d]);
+    assert_eq!(code, 1, "{err}");
     assert!(err.contains("no checkpoint"), "{err}");
     ok(&[
         "run",
