@@ -1,6 +1,6 @@
 //! vibrobed: a DEM simulator of vertically vibrated particle beds (after Habib et al. 2014).
 //!
-//! The step is a list of passes ([`passes::STEP`]); the CPU reference path ([`cpu`]) runs
+//! The step is a list of passes ([`passes::PLAN`]); the CPU reference path ([`cpu`]) runs
 //! each pass in the shape its WGSL shader takes.
 
 pub mod backend;

@@ -1,4 +1,5 @@
-//! The step as data: the list of passes both backends run, in order.
+//! The step as data: [`PLAN`], every pass in order with the gate that decides whether it runs;
+//! every executor (the serial CPU step, the CPU team, the GPU) iterates it.
 
 /// One compute pass. Each has a shader `shaders/<name>.wgsl` and a CPU mirror
 /// `src/cpu/<name>.rs` of the same name.
@@ -41,8 +42,88 @@ pub enum Pass {
     Integrate,
 }
 
-/// One gas update and the gas force, between contacts and integrate (the update passes
-/// act only every `gas.every` steps).
+/// What decides whether a pass runs in a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Gate {
+    /// Every step.
+    Always,
+    /// Steps that rebuild the neighbour lists (some particle moved half the skin since the
+    /// last build). The CPU decides on the host; on the GPU the begin-step pass decides on the
+    /// device, so these passes are always recorded and skip there.
+    Rebuild,
+    /// With a gas, the steps that update it (every `gas.every`-th, [`gas_update_due`]).
+    GasUpdate,
+    /// With a gas, every step.
+    Gas,
+}
+
+/// The step, once: every pass in the order it runs, with its gate. Every executor iterates
+/// this table (the serial CPU step, the CPU team, the GPU's recording); none spells the order
+/// out again.
+pub const PLAN: [(Pass, Gate); 17] = [
+    (Pass::Count, Gate::Rebuild),
+    (Pass::Scan, Gate::Rebuild),
+    (Pass::Scatter, Gate::Rebuild),
+    (Pass::SortCells, Gate::Rebuild),
+    (Pass::Neighbours, Gate::Rebuild),
+    (Pass::Contacts, Gate::Always),
+    (Pass::GasDeposit, Gate::GasUpdate),
+    (Pass::GasFields, Gate::GasUpdate),
+    (Pass::GasBeta, Gate::GasUpdate),
+    (Pass::GasPredict, Gate::GasUpdate),
+    (Pass::GasRhs, Gate::GasUpdate),
+    (Pass::GasSolve, Gate::GasUpdate),
+    (Pass::GasCorrect, Gate::GasUpdate),
+    (Pass::GasCells, Gate::GasUpdate),
+    (Pass::GasDrag, Gate::GasUpdate),
+    (Pass::GasForce, Gate::Gas),
+    (Pass::Integrate, Gate::Always),
+];
+
+/// What the gates of one step are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Step {
+    /// The lists are rebuilt (a GPU records the rebuild passes in any case: `true`).
+    pub rebuild: bool,
+    /// The scenario has a gas.
+    pub gas: bool,
+    /// This step updates the gas.
+    pub gas_update: bool,
+}
+
+impl Gate {
+    pub fn open(self, s: Step) -> bool {
+        match self {
+            Gate::Always => true,
+            Gate::Rebuild => s.rebuild,
+            Gate::GasUpdate => s.gas && s.gas_update,
+            Gate::Gas => s.gas,
+        }
+    }
+}
+
+/// The passes of one step, in order.
+pub fn plan(s: Step) -> impl Iterator<Item = Pass> {
+    PLAN.into_iter()
+        .filter(move |(_, gate)| gate.open(s))
+        .map(|(p, _)| p)
+}
+
+/// The passes a gate opens, in plan order.
+pub fn gated(gate: Gate) -> Vec<Pass> {
+    PLAN.iter()
+        .filter(|(_, g)| *g == gate)
+        .map(|(p, _)| *p)
+        .collect()
+}
+
+/// Whether the step that starts with `steps` steps taken updates a gas updated every `every`
+/// steps (the first step does).
+pub fn gas_update_due(steps: u64, every: u32) -> bool {
+    steps.is_multiple_of(every.max(1) as u64)
+}
+
+/// The gas passes in plan order: an update, then the force on the particles.
 pub const GAS: [Pass; 10] = [
     Pass::GasDeposit,
     Pass::GasFields,
@@ -56,9 +137,7 @@ pub const GAS: [Pass; 10] = [
     Pass::GasForce,
 ];
 
-/// The neighbour-list build. It runs before a step whenever some particle has moved more
-/// than half the skin since the last build (the integrate pass tracks that), so every pair in
-/// contact is in the lists.
+/// The list build, in plan order (the passes gated by [`Gate::Rebuild`]).
 pub const BUILD: [Pass; 5] = [
     Pass::Count,
     Pass::Scan,
@@ -67,11 +146,8 @@ pub const BUILD: [Pass; 5] = [
     Pass::Neighbours,
 ];
 
-/// One DEM step.
-pub const STEP: [Pass; 2] = [Pass::Contacts, Pass::Integrate];
-
-/// Every pass, in the order a step that rebuilds the lists runs them.
-pub const ALL: [Pass; 7] = [
+/// The passes of a step in vacuum that rebuilds: the plan without the gas.
+pub const DEM: [Pass; 7] = [
     Pass::Count,
     Pass::Scan,
     Pass::Scatter,
@@ -82,6 +158,11 @@ pub const ALL: [Pass; 7] = [
 ];
 
 impl Pass {
+    /// Whether the pass is part of a gas update (gated by [`Gate::GasUpdate`]).
+    pub fn updates_gas(self) -> bool {
+        PLAN.iter().any(|&(p, g)| p == self && g == Gate::GasUpdate)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Pass::Count => "count",
@@ -102,5 +183,32 @@ impl Pass {
             Pass::GasForce => "gas_force",
             Pass::Integrate => "integrate",
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_named_lists_are_the_plan_s() {
+        assert_eq!(gated(Gate::Rebuild), BUILD.to_vec());
+        let mut gas = gated(Gate::GasUpdate);
+        gas.extend(gated(Gate::Gas));
+        assert_eq!(gas, GAS.to_vec());
+        let dem: Vec<Pass> = plan(Step {
+            rebuild: true,
+            gas: false,
+            gas_update: true,
+        })
+        .collect();
+        assert_eq!(dem, DEM.to_vec());
+        let all: Vec<Pass> = plan(Step {
+            rebuild: true,
+            gas: true,
+            gas_update: true,
+        })
+        .collect();
+        assert_eq!(all.len(), PLAN.len());
     }
 }

@@ -8,7 +8,7 @@ use vibrobed::diagnostics::kinetic_energy;
 use vibrobed::gpu::check::{clone_state, each_pass, first_disagreeing_pass};
 use vibrobed::gpu::engine::GpuEngine;
 use vibrobed::gpu::test_context;
-use vibrobed::passes::ALL;
+use vibrobed::passes::DEM;
 use vibrobed::sim::{CpuEngine, Engine, Simulation};
 
 /// A shaken Mixture A bed of `n` particles after `steps` CPU steps, at a step that rebuilds
@@ -47,7 +47,7 @@ fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
             - (0..cpu.cell_count.len())
                 .filter(|&k| cpu.cell_start[k + 1] > cpu.cell_start[k])
                 .count();
-        if let Err(e) = each_pass(&mut gpu, &mut cpu, &ALL) {
+        if let Err(e) = each_pass(&mut gpu, &mut cpu, &DEM) {
             panic!("N = {n}: {e}");
         }
         let contacts: usize = cpu

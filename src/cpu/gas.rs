@@ -697,34 +697,6 @@ pub fn gas_force_one(frame: &Frame, q: &Particle, at: &[f32; 5], f: &mut Force) 
     f.force[1] += at[4] * v * slip[1] - v * at[3];
 }
 
-/// One gas update (every `gas.every` DEM steps): deposit, fields, beta, then [`gas_grid`],
-/// then drag.
-pub fn gas_update(
-    s: &mut GasState,
-    frame: &Frame,
-    particles: &[Particle],
-    max_sweeps: u32,
-    tolerance: f32,
-) {
-    let start = std::time::Instant::now();
-    let g = s.g;
-    s.at_particles.resize(particles.len(), [0.0; 5]);
-    gas_deposit(&g, frame, particles, &s.vol);
-    gas_start(s);
-    gas_beta(
-        &g,
-        frame,
-        particles,
-        &s.eps,
-        &s.cells,
-        &s.drag,
-        &mut s.at_particles,
-    );
-    gas_grid(s, frame, max_sweeps, tolerance);
-    gas_drag(&g, frame, particles, &s.cells, &mut s.at_particles);
-    s.seconds += start.elapsed().as_secs_f64();
-}
-
 /// The fields of an update (after the deposit): ε, the drag accumulators cleared for
 /// gas_beta, and on the first update ε_old = ε.
 pub fn gas_start(s: &mut GasState) {
@@ -735,23 +707,82 @@ pub fn gas_start(s: &mut GasState) {
     }
 }
 
-/// The grid part of an update (after gas_beta): predict, coefficients, rhs, sweeps until the
-/// residual is below `tolerance` (checked every 8 sweeps) or `max_sweeps`, gauge, correct,
-/// cells. The first update starts from rest and may take ten times the sweeps.
-pub fn gas_grid(s: &mut GasState, frame: &Frame, max_sweeps: u32, tolerance: f32) {
+/// One pass of a gas update (every pass but the force) on a gas state, for `particles`.
+pub fn update_pass(
+    pass: crate::passes::Pass,
+    s: &mut GasState,
+    frame: &Frame,
+    particles: &[Particle],
+) {
+    use crate::passes::Pass;
     let g = s.g;
-    let max_sweeps = if s.started {
-        max_sweeps
-    } else {
-        10 * max_sweeps
-    };
-    s.started = true;
-    gas_predict(&g, frame, s);
-    gas_rhs(&g, s);
-    gas_solve(&g, s, max_sweeps, tolerance);
-    gas_correct(&g, s);
-    s.flux_residual = continuity_residual(&g, s);
-    gas_cells(&g, s);
+    match pass {
+        Pass::GasDeposit => gas_deposit(&g, frame, particles, &s.vol),
+        Pass::GasFields => gas_start(s),
+        Pass::GasBeta => {
+            s.at_particles.resize(particles.len(), [0.0; 5]);
+            gas_beta(
+                &g,
+                frame,
+                particles,
+                &s.eps,
+                &s.cells,
+                &s.drag,
+                &mut s.at_particles,
+            )
+        }
+        Pass::GasDrag => gas_drag(&g, frame, particles, &s.cells, &mut s.at_particles),
+        _ => grid_pass(pass, s, frame),
+    }
+}
+
+/// One whole gas update of a gas state for `particles`: every pass the plan gates by the gas
+/// update, in order, with `max_sweeps` and `tolerance` for the sweeps (the state's own are
+/// `gas.sweeps` and `gas.tolerance`).
+pub fn gas_update(
+    s: &mut GasState,
+    frame: &Frame,
+    particles: &[Particle],
+    max_sweeps: u32,
+    tolerance: f32,
+) {
+    let start = std::time::Instant::now();
+    let own = (s.g.max_sweeps, s.g.tolerance);
+    (s.g.max_sweeps, s.g.tolerance) = (max_sweeps, tolerance);
+    for pass in crate::passes::gated(crate::passes::Gate::GasUpdate) {
+        update_pass(pass, s, frame, particles);
+    }
+    (s.g.max_sweeps, s.g.tolerance) = own;
+    s.seconds += start.elapsed().as_secs_f64();
+}
+
+/// One pass of the grid part of an update, on the whole grid (one workgroup on the GPU):
+/// predict, coefficients and rhs, the sweeps ([`gas_solve`] until the residual is below
+/// `gas.tolerance`, checked every 8 sweeps, or `gas.sweeps`; the first update starts from
+/// rest and may take ten times the sweeps), correct (and the update's continuity residual),
+/// cells.
+pub fn grid_pass(pass: crate::passes::Pass, s: &mut GasState, frame: &Frame) {
+    use crate::passes::Pass;
+    let g = s.g;
+    match pass {
+        Pass::GasPredict => gas_predict(&g, frame, s),
+        Pass::GasRhs => gas_rhs(&g, s),
+        Pass::GasSolve => {
+            let max_sweeps = if s.started {
+                g.max_sweeps
+            } else {
+                10 * g.max_sweeps
+            };
+            s.started = true;
+            gas_solve(&g, s, max_sweeps, g.tolerance);
+        }
+        Pass::GasCorrect => {
+            gas_correct(&g, s);
+            s.flux_residual = continuity_residual(&g, s);
+        }
+        Pass::GasCells => gas_cells(&g, s),
+        _ => unreachable!("{} is not a pass of the gas grid", pass.name()),
+    }
 }
 
 /// The drag the gas feels on its faces (N, container frame), Σ over every face of

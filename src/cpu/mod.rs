@@ -220,81 +220,45 @@ impl CpuState {
         begin_step::begin_step(&self.params, self.max_moved.load(Ordering::Relaxed))
     }
 
-    /// One step: the list build when the lists are stale, contacts, the gas (its update
-    /// every `gas.every` steps, its force on the particles every step), integrate.
+    /// The gates of the next step: the lists are stale, the scenario has a gas, the gas is
+    /// due an update.
+    pub fn next_step(&self) -> crate::passes::Step {
+        crate::passes::Step {
+            rebuild: self.lists_stale(),
+            gas: self.gas.is_some(),
+            gas_update: self
+                .gas
+                .as_ref()
+                .is_some_and(|g| crate::passes::gas_update_due(self.steps, g.g.every)),
+        }
+    }
+
+    /// One step: every pass of [`crate::passes::PLAN`] its gates open, in order.
     pub fn step(&mut self) {
-        if self.lists_stale() {
-            for pass in crate::passes::BUILD {
-                self.run(pass);
+        let step = self.next_step();
+        let mut gas_seconds = 0.0;
+        for pass in crate::passes::plan(step) {
+            let start = std::time::Instant::now();
+            self.run(pass);
+            if pass.updates_gas() {
+                gas_seconds += start.elapsed().as_secs_f64();
             }
         }
-        self.run(Pass::Contacts);
-        self.gas_step();
-        self.run(Pass::Integrate);
+        if let Some(g) = self.gas.as_mut() {
+            g.seconds += gas_seconds;
+        }
         self.steps += 1;
     }
 
     /// One gas pass on its own (the pass-by-pass cross-check); a no-op in vacuum.
     pub fn run_gas(&mut self, pass: Pass) {
         let Some(s) = self.gas.as_mut() else { return };
-        let g = s.g;
         let frame = self.frame;
         match pass {
-            Pass::GasDeposit => gas::gas_deposit(&g, &frame, &self.particles, &s.vol),
-            Pass::GasFields => gas::gas_start(s),
-            Pass::GasBeta => {
-                s.at_particles.resize(self.particles.len(), [0.0; 5]);
-                gas::gas_beta(
-                    &g,
-                    &frame,
-                    &self.particles,
-                    &s.eps,
-                    &s.cells,
-                    &s.drag,
-                    &mut s.at_particles,
-                )
-            }
-            Pass::GasPredict => gas::gas_predict(&g, &frame, s),
-            Pass::GasRhs => gas::gas_rhs(&g, s),
-            Pass::GasSolve => {
-                let max = if s.started {
-                    g.max_sweeps
-                } else {
-                    10 * g.max_sweeps
-                };
-                gas::gas_solve(&g, s, max, g.tolerance);
-                s.started = true;
-            }
-            Pass::GasCorrect => gas::gas_correct(&g, s),
-            Pass::GasCells => gas::gas_cells(&g, s),
-            Pass::GasDrag => {
-                gas::gas_drag(&g, &frame, &self.particles, &s.cells, &mut s.at_particles)
-            }
             Pass::GasForce => {
                 gas::gas_force(&frame, &self.particles, &s.at_particles, &mut self.forces)
             }
-            _ => unreachable!("not a gas pass"),
-        }
-    }
-
-    /// The gas part of a step, between contacts and integrate.
-    pub fn gas_step(&mut self) {
-        if let Some(g) = self.gas.as_mut() {
-            if self.steps.is_multiple_of(g.g.every as u64) {
-                gas::gas_update(
-                    g,
-                    &self.frame,
-                    &self.particles,
-                    g.g.max_sweeps,
-                    g.g.tolerance,
-                );
-            }
-            gas::gas_force(
-                &self.frame,
-                &self.particles,
-                &g.at_particles,
-                &mut self.forces,
-            );
+            _ => gas::update_pass(pass, s, &frame, &self.particles),
         }
     }
 

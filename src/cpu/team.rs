@@ -9,7 +9,7 @@
 use super::contacts::contacts_one;
 use super::count::cell_coords;
 use super::gas::{
-    gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_grid, gas_start,
+    gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_start, grid_pass,
 };
 use super::integrate::integrate_range;
 use super::neighbours::neighbours_one;
@@ -18,6 +18,7 @@ use super::sort_cells::insertion_sort;
 use super::CpuState;
 use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::passes::{gas_update_due, plan, Pass, Step};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -156,7 +157,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     ];
     let (cell_count, cursor) = (&state.cell_count, &state.cell_cursor);
     // the gas: thread 0 updates it every `gas.every` steps; every thread then reads it
-    let gas_every = state.gas.as_ref().map_or(1, |g| g.g.every as u64);
+    let gas_every = state.gas.as_ref().map_or(1, |g| g.g.every);
     let steps0 = state.steps;
     // what particles read of the gas, shared out by range: held apart from the grid for the
     // batch, so that writing a range never aliases the grid another thread reads
@@ -192,150 +193,195 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
             let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
             // SAFETY (every block below): each thread writes only its own range, or cells and
             // places claimed by atomics, and the barriers order the passes.
-            let failed = unsafe {
-                if stale {
-                    // count
-                    let all = particles.all();
-                    for (i, c) in mine.clone().zip(cell_of.part(mine.clone())) {
-                        let (cx, cz) = cell_coords(&p, frame, all[i].pos);
-                        *c = cz * p.grid_nx + cx;
-                        cell_count[*c as usize].fetch_add(1, Ordering::Relaxed);
-                    }
-                    barrier.wait();
-                    // scan
-                    if t == 0 {
-                        scan(cell_count, cell_start.part(0..n_cells + 1));
-                    }
-                    barrier.wait();
-                    // scatter
-                    let (starts, cells) = (cell_start.all(), cell_of.all());
-                    for i in mine.clone() {
-                        let c = cells[i] as usize;
-                        let at = (starts[c] + cursor[c].fetch_add(1, Ordering::Relaxed)) as usize;
-                        sorted.part(at..at + 1)[0] = i as u32;
-                    }
-                    barrier.wait();
-                    // sort_cells
-                    for c in split(n_cells, threads, t) {
-                        insertion_sort(sorted.part(starts[c] as usize..starts[c + 1] as usize));
-                        cell_count[c].store(0, Ordering::Relaxed);
-                        cursor[c].store(0, Ordering::Relaxed);
-                    }
-                    barrier.wait();
-                    // neighbours
-                    let order = sorted.all();
-                    for i in mine.clone() {
-                        let list = lists.part(i * MAX_NEIGHBOURS..(i + 1) * MAX_NEIGHBOURS);
-                        let m = neighbours_one(&p, frame, all, starts, order, i, list);
-                        list_count.part(i..i + 1)[0] = m.min(MAX_NEIGHBOURS as u32);
-                        built_at.part(i..i + 1)[0] = all[i].pos;
-                        if m as usize > MAX_NEIGHBOURS {
-                            list_overflow[0].fetch_max(m, Ordering::Relaxed);
-                            list_overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-                        }
-                    }
-                    barrier.wait();
-                    if t == 0 {
-                        max_moved.store(0, Ordering::Relaxed);
-                    }
-                }
-                // contacts: the history read from one buffer and written to the other
-                let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
-                let (all, old) = (particles.all(), from.all());
-                let (l, lc) = (lists.all(), list_count.all());
-                for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
-                    let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
-                    let (force, m) = contacts_one(&p, frame, &walls, all, l, lc, old, i, out);
-                    *f = force;
-                    if m as usize > MAX_SLOTS {
-                        overflow[0].fetch_max(m, Ordering::Relaxed);
-                        overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-                    }
-                }
-                barrier.wait();
-                // gas: deposition and drag shared out by particles, the grid on one thread
-                if has_gas && (steps0 + k as u64).is_multiple_of(gas_every) {
-                    let t_gas = std::time::Instant::now();
-                    if let Some(g) = gas.read().unwrap().as_ref() {
-                        let vol = private[t].part(0..gas_cells_n);
-                        gas_deposit_private(&g.g, frame, &particles.all()[mine.clone()], vol);
-                    }
-                    barrier.wait();
-                    // sum the threads' shares of the volume, cell by cell
-                    if let Some(g) = gas.read().unwrap().as_ref() {
-                        sum_shares(&private, 0, 1, split(gas_cells_n, threads, t), &g.vol);
-                    }
-                    barrier.wait();
-                    if t == 0 {
-                        if let Some(g) = gas.write().unwrap().as_mut() {
-                            gas_start(g);
-                        }
-                    }
-                    barrier.wait();
-                    // each particle's drag coefficient, and its share of the gas's
-                    if let Some(g) = gas.read().unwrap().as_ref() {
-                        let drag = private[t].part(gas_cells_n..WORDS * gas_cells_n);
-                        gas_beta_private(
-                            &g.g,
-                            frame,
-                            &particles.all()[mine.clone()],
-                            &g.eps,
-                            &g.cells,
-                            drag,
-                            gas_reads.part(mine.clone()),
-                        );
-                    }
-                    barrier.wait();
-                    // sum the threads' shares of the drag, cell by cell
-                    if let Some(g) = gas.read().unwrap().as_ref() {
-                        let cells = split(gas_cells_n, threads, t);
-                        sum_shares(&private, gas_cells_n, DRAG_WORDS, cells, &g.drag);
-                    }
-                    barrier.wait();
-                    if t == 0 {
-                        if let Some(g) = gas.write().unwrap().as_mut() {
-                            gas_grid(g, frame, g.g.max_sweeps, g.g.tolerance);
-                        }
-                    }
-                    barrier.wait();
-                    if let Some(g) = gas.read().unwrap().as_ref() {
-                        gas_drag(
-                            &g.g,
-                            frame,
-                            &particles.all()[mine.clone()],
-                            &g.cells,
-                            gas_reads.part(mine.clone()),
-                        );
-                    }
-                    if t == 0 {
-                        *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
-                    }
-                }
-                if has_gas {
-                    let (all, reads) = (particles.all(), gas_reads.all());
-                    for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
-                        gas_force_one(frame, &all[i], &reads[i], f);
-                    }
-                }
-                // integrate
-                integrate_range(
-                    &p,
-                    forces.all(),
-                    particles.part(mine.clone()),
-                    mine.start,
-                    built_at.all(),
-                    max_moved,
-                );
-                // every thread reads the overflow flags before the end-of-step barrier: they
-                // were all set before the barrier after the contacts (or the lists), and none of
-                // the next step's can be set yet, so the threads agree on whether to stop (read
-                // after it, a fast thread could be at the next step's contacts, with no barrier
-                // before them, and set a flag that stops the others and leaves it waiting)
-                let failed = overflow[1].load(Ordering::Relaxed) > 0
-                    || list_overflow[1].load(Ordering::Relaxed) > 0;
-                barrier.wait();
-                failed
+            let step = Step {
+                rebuild: stale,
+                gas: has_gas,
+                gas_update: has_gas && gas_update_due(steps0 + k as u64, gas_every),
             };
+            let mut failed = false;
+            let mut t_gas = std::time::Instant::now();
+            // SAFETY (every block below): each thread writes only its own range, or cells and
+            // places claimed by atomics, or (the lead) what no other thread touches until the
+            // next barrier; the barriers order the passes.
+            for pass in plan(step) {
+                unsafe {
+                    match pass {
+                        Pass::Count => {
+                            let all = particles.all();
+                            for (i, c) in mine.clone().zip(cell_of.part(mine.clone())) {
+                                let (cx, cz) = cell_coords(&p, frame, all[i].pos);
+                                *c = cz * p.grid_nx + cx;
+                                cell_count[*c as usize].fetch_add(1, Ordering::Relaxed);
+                            }
+                            barrier.wait();
+                        }
+                        Pass::Scan => {
+                            if t == 0 {
+                                scan(cell_count, cell_start.part(0..n_cells + 1));
+                            }
+                            barrier.wait();
+                        }
+                        Pass::Scatter => {
+                            let (starts, cells) = (cell_start.all(), cell_of.all());
+                            for i in mine.clone() {
+                                let c = cells[i] as usize;
+                                let at = (starts[c] + cursor[c].fetch_add(1, Ordering::Relaxed))
+                                    as usize;
+                                sorted.part(at..at + 1)[0] = i as u32;
+                            }
+                            barrier.wait();
+                        }
+                        Pass::SortCells => {
+                            let starts = cell_start.all();
+                            for c in split(n_cells, threads, t) {
+                                insertion_sort(
+                                    sorted.part(starts[c] as usize..starts[c + 1] as usize),
+                                );
+                                cell_count[c].store(0, Ordering::Relaxed);
+                                cursor[c].store(0, Ordering::Relaxed);
+                            }
+                            barrier.wait();
+                        }
+                        Pass::Neighbours => {
+                            let (all, starts, order) =
+                                (particles.all(), cell_start.all(), sorted.all());
+                            for i in mine.clone() {
+                                let list = lists.part(i * MAX_NEIGHBOURS..(i + 1) * MAX_NEIGHBOURS);
+                                let m = neighbours_one(&p, frame, all, starts, order, i, list);
+                                list_count.part(i..i + 1)[0] = m.min(MAX_NEIGHBOURS as u32);
+                                built_at.part(i..i + 1)[0] = all[i].pos;
+                                if m as usize > MAX_NEIGHBOURS {
+                                    list_overflow[0].fetch_max(m, Ordering::Relaxed);
+                                    list_overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+                                }
+                            }
+                            barrier.wait();
+                            if t == 0 {
+                                max_moved.store(0, Ordering::Relaxed);
+                            }
+                        }
+                        Pass::Contacts => {
+                            let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
+                            let (all, old) = (particles.all(), from.all());
+                            let (l, lc) = (lists.all(), list_count.all());
+                            for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
+                                let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
+                                let (force, m) =
+                                    contacts_one(&p, frame, &walls, all, l, lc, old, i, out);
+                                *f = force;
+                                if m as usize > MAX_SLOTS {
+                                    overflow[0].fetch_max(m, Ordering::Relaxed);
+                                    overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+                                }
+                            }
+                            barrier.wait();
+                        }
+                        // each thread deposits its particles' volumes into its own grid,
+                        // then each sums its share of the cells over the threads' grids
+                        Pass::GasDeposit => {
+                            t_gas = std::time::Instant::now();
+                            if let Some(g) = gas.read().unwrap().as_ref() {
+                                let vol = private[t].part(0..gas_cells_n);
+                                gas_deposit_private(
+                                    &g.g,
+                                    frame,
+                                    &particles.all()[mine.clone()],
+                                    vol,
+                                );
+                            }
+                            barrier.wait();
+                            if let Some(g) = gas.read().unwrap().as_ref() {
+                                sum_shares(&private, 0, 1, split(gas_cells_n, threads, t), &g.vol);
+                            }
+                            barrier.wait();
+                        }
+                        Pass::GasFields => {
+                            if t == 0 {
+                                if let Some(g) = gas.write().unwrap().as_mut() {
+                                    gas_start(g);
+                                }
+                            }
+                            barrier.wait();
+                        }
+                        Pass::GasBeta => {
+                            if let Some(g) = gas.read().unwrap().as_ref() {
+                                let drag = private[t].part(gas_cells_n..WORDS * gas_cells_n);
+                                gas_beta_private(
+                                    &g.g,
+                                    frame,
+                                    &particles.all()[mine.clone()],
+                                    &g.eps,
+                                    &g.cells,
+                                    drag,
+                                    gas_reads.part(mine.clone()),
+                                );
+                            }
+                            barrier.wait();
+                            if let Some(g) = gas.read().unwrap().as_ref() {
+                                let cells = split(gas_cells_n, threads, t);
+                                sum_shares(&private, gas_cells_n, DRAG_WORDS, cells, &g.drag);
+                            }
+                            barrier.wait();
+                        }
+                        // the grid's passes: the lead alone, one after another; the others
+                        // wait for them at the barrier after the last
+                        Pass::GasPredict
+                        | Pass::GasRhs
+                        | Pass::GasSolve
+                        | Pass::GasCorrect
+                        | Pass::GasCells => {
+                            if t == 0 {
+                                if let Some(g) = gas.write().unwrap().as_mut() {
+                                    grid_pass(pass, g, frame);
+                                }
+                            }
+                            if pass == Pass::GasCells {
+                                barrier.wait();
+                            }
+                        }
+                        Pass::GasDrag => {
+                            if let Some(g) = gas.read().unwrap().as_ref() {
+                                gas_drag(
+                                    &g.g,
+                                    frame,
+                                    &particles.all()[mine.clone()],
+                                    &g.cells,
+                                    gas_reads.part(mine.clone()),
+                                );
+                            }
+                            if t == 0 {
+                                *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
+                            }
+                        }
+                        Pass::GasForce => {
+                            let (all, reads) = (particles.all(), gas_reads.all());
+                            for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
+                                gas_force_one(frame, &all[i], &reads[i], f);
+                            }
+                        }
+                        Pass::Integrate => {
+                            integrate_range(
+                                &p,
+                                forces.all(),
+                                particles.part(mine.clone()),
+                                mine.start,
+                                built_at.all(),
+                                max_moved,
+                            );
+                            // every thread reads the overflow flags before the end-of-step
+                            // barrier: they were all set before the barrier after the contacts
+                            // (or the lists), and none of the next step's can be set yet, so
+                            // the threads agree on whether to stop (read after it, a fast
+                            // thread could be at the next step's contacts, with no barrier
+                            // before them, and set a flag that stops the others and leaves it
+                            // waiting)
+                            failed = overflow[1].load(Ordering::Relaxed) > 0
+                                || list_overflow[1].load(Ordering::Relaxed) > 0;
+                            barrier.wait();
+                        }
+                    }
+                }
+            }
             done = k + 1;
             if failed {
                 return (done, Some(k));

@@ -7,7 +7,7 @@ use super::engine::GpuEngine;
 use crate::cpu::contacts::for_each_contact;
 use crate::cpu::CpuState;
 use crate::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::passes::{Pass, ALL};
+use crate::passes::{Pass, DEM};
 use std::sync::atomic::Ordering::Relaxed;
 
 /// Relative tolerance for float outputs.
@@ -443,11 +443,11 @@ pub fn each_pass_replicas(
 /// the GPU's state at the end.
 pub fn hybrid(gpu: &mut GpuEngine, start: &CpuState, k: usize) -> CpuState {
     let mut cpu = clone_state(start);
-    for &p in &ALL[..k] {
+    for &p in &DEM[..k] {
         cpu.run(p);
     }
     gpu.upload_begun(&cpu);
-    gpu.run_passes(&ALL[k..]);
+    gpu.run_passes(&DEM[k..]);
     let mut g = clone_state(&cpu);
     gpu.download(&mut g);
     g
@@ -463,15 +463,15 @@ pub fn first_disagreeing_pass(gpu: &mut GpuEngine, start: &CpuState) -> Option<(
         "the cross-check starts at a step that rebuilds the lists"
     );
     let mut reference = clone_state(start);
-    for p in ALL {
+    for p in DEM {
         reference.run(p);
     }
-    for k in (0..ALL.len()).rev() {
+    for k in (0..DEM.len()).rev() {
         let g = hybrid(gpu, start, k);
         let verdict = compare(Pass::Contacts, &reference, &g)
             .and_then(|_| compare(Pass::Integrate, &reference, &g));
         if let Err(e) = verdict {
-            return Some((ALL[k], e));
+            return Some((DEM[k], e));
         }
     }
     None

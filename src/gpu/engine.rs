@@ -591,21 +591,19 @@ impl GpuEngine {
                 pass.set_pipeline(&self.pipes.begin);
                 pass.set_bind_group(0, &self.begin, &[]);
                 pass.dispatch_workgroups(groups(self.replicas, WG), 1, 1);
-                // the gas update passes act on every `every`-th step only (they check it
-                // themselves): the others are not recorded
-                let update = self
-                    .gas
-                    .as_ref()
-                    .is_some_and(|g| self.total.is_multiple_of(g.g.every.max(1) as u64));
+                // the plan's passes: the rebuild is decided on the device (the begin-step
+                // pass), so the list build is recorded and skips there; the gas update is due
+                // on steps the host knows (the passes check it themselves too)
+                let step = crate::passes::Step {
+                    rebuild: true,
+                    gas: self.gas.is_some(),
+                    gas_update: self
+                        .gas
+                        .as_ref()
+                        .is_some_and(|g| crate::passes::gas_update_due(self.total, g.g.every)),
+                };
                 self.total += 1;
-                for p in crate::passes::ALL {
-                    if p == Pass::Integrate && self.gas.is_some() {
-                        for g in crate::passes::GAS {
-                            if update || g == Pass::GasForce {
-                                self.record(&mut pass, g, parity);
-                            }
-                        }
-                    }
+                for p in crate::passes::plan(step) {
                     self.record(&mut pass, p, parity);
                 }
                 parity = 1 - parity;
