@@ -67,8 +67,8 @@ struct Read {
     beta_s: f32,
 }
 
-// whether this step updates the gas (control.step counts within the batch: the total is
-// carried in control._pad by begin_step)
+// whether this step updates the gas: `total` is control.total − 1, the steps begun before
+// this one (begin_step counts them; the host writes the count modulo gas.every at each batch)
 fn gas_step_now(total: u32, g: GasParams) -> bool {
     return total % g.every == 0u;
 }

@@ -7,11 +7,14 @@ use crate::model::Model;
 use crate::sim::{CpuEngine, Engine};
 
 /// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Backend {
+    /// A GPU adapter when there is one, else the CPU (with a notice).
     #[default]
     Auto,
+    /// A GPU adapter, or an error saying what to install.
     Gpu,
+    /// The CPU reference path.
     Cpu,
 }
 

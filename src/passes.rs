@@ -1,8 +1,11 @@
 //! The step as data: [`PLAN`], every pass in order with the gate that decides whether it runs;
 //! every executor (the serial CPU step, the CPU team, the GPU) iterates it.
 
-/// One compute pass. Each has a shader `shaders/<name>.wgsl` and a CPU mirror
-/// `src/cpu/<name>.rs` of the same name.
+/// One compute pass. Each has a shader `shaders/<name>.wgsl` and a CPU mirror of the same
+/// name: `src/cpu/<name>.rs` for the list build, contacts and integrate, the function
+/// `<name>` in `src/cpu/gas/` (particles.rs for those that go particle by particle, grid.rs
+/// for those on the grid) for the gas passes. `tests/gpu.rs` checks every shader against its
+/// mirror (`each_pass`), the gas passes in `every_gas_pass_matches_its_cpu_mirror`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
     /// Cell index of each particle and the particle count of each cell.

@@ -8,8 +8,8 @@
 //! of a damped contact (no clipping): that keeps the restitution at the analytic
 //! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
 
-/// The contact pass is the heavy one: it pays to split it over threads from a few hundred
-/// particles on.
+/// The contact pass is the heavy one: the serial path splits it over threads from this many
+/// particles on (the CPU team, from `team::TEAM_THRESHOLD`, splits every pass).
 pub const CONTACTS_PAR_THRESHOLD: usize = 2048;
 use crate::layout::MAX_NEIGHBOURS;
 use crate::layout::{

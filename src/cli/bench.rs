@@ -1,0 +1,89 @@
+//! `vibrobed bench`: particle-steps per second of the CPU and the GPU, side by side.
+
+use anyhow::Result;
+use vibrobed::backend::Backend;
+use vibrobed::bench;
+
+/// Times the settled and the shaken Mixture A bed at each size (or an ensemble), as
+/// `vibrobed bench` prints it.
+pub fn bench(
+    backend: Backend,
+    adapter: Option<String>,
+    sizes: Vec<u32>,
+    budget: f64,
+    ensemble: Option<u32>,
+) -> Result<()> {
+    let gpu = match backend {
+        Backend::Cpu => None,
+        Backend::Gpu => Some(vibrobed::gpu::GpuContext::open(adapter.as_deref())?),
+        Backend::Auto => vibrobed::gpu::GpuContext::open(adapter.as_deref()).ok(),
+    };
+    if let Some(replicas) = ensemble {
+        if replicas == 0 {
+            anyhow::bail!("--ensemble = 0: must be at least 1");
+        }
+        bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000);
+        return Ok(());
+    }
+    if !(budget.is_finite() && budget >= 1e4) {
+        anyhow::bail!(
+            "--budget = {budget}: give at least 1e4 particle-steps per bed and repetition"
+        );
+    }
+    if let Some(&n) = sizes.iter().find(|&&n| n < bench::MIN_SIZE) {
+        anyhow::bail!(
+            "--sizes: {n} particles: each bed must hold at least {} (the bench scales \
+             Mixture A's 25 mm cell by N/1000, and below that the cell is a few particles wide)",
+            bench::MIN_SIZE
+        );
+    }
+    let sizes = if !sizes.is_empty() {
+        sizes
+    } else if gpu.is_some() {
+        vec![1000, 10_000, 100_000, 1_000_000]
+    } else {
+        vec![1000, 10_000, 100_000]
+    };
+    vibrobed::say!(
+        "machine: {} logical CPUs, rayon threads {}",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        rayon::current_num_threads()
+    );
+    if let Some(ctx) = &gpu {
+        vibrobed::say!("gpu: {}", vibrobed::gpu::describe(&ctx.info));
+    }
+    drop(gpu);
+    for &n in &sizes {
+        for shaken in [false, true] {
+            if backend != Backend::Cpu {
+                if let Ok(r) = bench::bench_gpu(adapter.as_deref(), n, shaken, budget) {
+                    vibrobed::say!("{}", bench::format_result(&r));
+                }
+            }
+            vibrobed::say!(
+                "{}",
+                bench::format_result(&bench::bench_cpu(n, shaken, budget))
+            );
+        }
+    }
+    vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
+    let mut backends = vec![false];
+    if backend != Backend::Cpu {
+        backends.insert(0, true);
+    }
+    for gpu in backends {
+        let steps = if gpu { 2000 } else { 20_000 };
+        if let Ok((air, vacuum, share)) = bench::bench_air(gpu, adapter.as_deref(), steps) {
+            vibrobed::say!(
+                "{:<4} with air {:.3e} particle-steps/s, vacuum {:.3e}: the gas takes {:.0} % of a step",
+                air.backend,
+                air.particle_steps_per_second,
+                vacuum.particle_steps_per_second,
+                100.0 * share
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,236 @@
+//! The command line: clap's definitions of every command and its options.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use vibrobed::backend::Backend;
+use vibrobed::run::{positive_seconds, RunOptions};
+
+pub mod bench;
+pub mod sweep;
+
+/// DEM simulator of vertically vibrated particle beds (glass/bronze mixtures in a shaken cell).
+#[derive(Parser)]
+#[command(
+    name = "vibrobed",
+    version,
+    after_help = "Examples:\n  vibrobed check scenarios/mixture-a.toml\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.2\n  vibrobed run scenarios/mixture-a.toml --out runs/long --duration 10 --checkpoint-every 1\n  vibrobed resume runs/long\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --replicas 2 --duration 1\n  vibrobed adapters\n  vibrobed bench --backend cpu"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+pub enum OverlayArg {
+    None,
+    /// Void fraction ε.
+    Eps,
+    /// Gas pressure.
+    Pressure,
+}
+
+/// What `run` and `resume` share.
+#[derive(clap::Args)]
+pub struct Going {
+    /// Compute backend (for `resume`, auto takes the checkpoint's).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: Backend,
+    /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Simulated seconds to run after settling (overrides time.duration; `resume` may lengthen a run).
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write a checkpoint (OUT/checkpoint.bin) every this many simulated seconds (for `resume`, default: the run's own); Ctrl-C always writes one.
+    #[arg(long, allow_hyphen_values = true, value_name = "SECONDS")]
+    pub checkpoint_every: Option<f64>,
+    /// Stop at this simulated time, writing a checkpoint, as Ctrl-C would (`vibrobed resume` goes on).
+    #[arg(long, allow_hyphen_values = true, value_name = "SECONDS")]
+    pub stop_at: Option<f64>,
+}
+
+impl Going {
+    pub fn options(self, out: PathBuf) -> Result<RunOptions> {
+        positive_seconds("--checkpoint-every", self.checkpoint_every)?;
+        positive_seconds("--stop-at", self.stop_at)?;
+        Ok(RunOptions {
+            out,
+            duration: self.duration,
+            progress: !self.quiet,
+            backend: self.backend,
+            adapter: self.adapter,
+            checkpoint_every: self.checkpoint_every,
+            stop_at: self.stop_at,
+            overwrite: false,
+        })
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Validate a scenario and print its derived quantities.
+    #[command(after_help = "Example:\n  vibrobed check scenarios/mixture-a.toml")]
+    Check {
+        /// Scenario file (TOML).
+        file: PathBuf,
+    },
+    /// Fill, settle and shake a bed; write run.json, series.csv and snapshots/.
+    #[command(
+        after_help = "Examples:\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.5\n  vibrobed run scenarios/mixture-a.toml --backend gpu --adapter llvmpipe"
+    )]
+    Run {
+        /// Scenario file (TOML).
+        file: PathBuf,
+        /// Output folder (default: a new runs/STEM-N, with the link runs/latest pointing at it).
+        /// A folder that holds a run is refused unless --overwrite.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Clear the run already in --out (its run.json, checkpoint, series and snapshots) and run anew.
+        #[arg(long)]
+        overwrite: bool,
+        /// Also render the frames, the animation and series.png when the run ends (as `vibrobed render`).
+        #[arg(long)]
+        frames: bool,
+        #[command(flatten)]
+        go: Going,
+    },
+    /// Go on with a run from its checkpoint: bit-identical to the uninterrupted run on the same backend and adapter.
+    #[command(
+        after_help = "Examples:\n  vibrobed run scenarios/mixture-a.toml --out runs/a --checkpoint-every 0.5\n  (Ctrl-C, a crash, or a killed job)\n  vibrobed resume runs/a\n  vibrobed resume runs/a --duration 20    # lengthen a finished run"
+    )]
+    Resume {
+        /// The run's output folder (it holds checkpoint.bin).
+        dir: PathBuf,
+        /// Change a parameter of the checkpoint's scenario before going on, as KEY=VALUE with a
+        /// TOML value (e.g. gas.sweeps=400, contact.particle.friction=0.4); repeatable. The bed
+        /// (species, particles, container, fill, seed) and the time step stay as they are.
+        #[arg(long, value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[command(flatten)]
+        go: Going,
+    },
+    /// Run a phase diagram: every (f, Γ) point, R replicas each; write sweep.csv and phase-diagram.png.
+    #[command(
+        after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 4 --backend gpu   (every member in one GPU ensemble)\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
+    )]
+    Sweep(SweepArgs),
+    /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
+    #[command(
+        after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows"
+    )]
+    Render {
+        /// A run's output folder.
+        dir: PathBuf,
+        /// Colour map under the particles (needs the gas).
+        #[arg(long, value_enum, default_value = "none")]
+        overlay: OverlayArg,
+        /// Gas velocity arrows (needs the gas).
+        #[arg(long)]
+        arrows: bool,
+        /// Pixels per metre (default: about 600 pixels across the container).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        scale: f64,
+        /// Snapshots of the tracer's trail.
+        #[arg(long, default_value_t = 20)]
+        trail: usize,
+        /// Snapshots per time-averaged picture (averaged/average-NNNNNN.png).
+        #[arg(long, default_value_t = 10)]
+        average: usize,
+        /// Draw with a wgpu render pass (auto: when there is an adapter) or the CPU rasteriser.
+        #[arg(long, value_enum, default_value = "auto")]
+        backend: Backend,
+    },
+    /// Write a run's snapshots for ParaView (vtk/*.vtp, *.vti, *.pvd) and OVITO (dump.lammpstrj).
+    #[command(after_help = "Example:\n  vibrobed export runs/latest")]
+    Export {
+        /// A run's output folder.
+        dir: PathBuf,
+    },
+    /// docs/results.md from runs of the paper's cases (one folder per case and its -vacuum twin).
+    #[command(
+        after_help = "Example:\n  for f in scenarios/*.toml; do vibrobed run $f --out cases/$(basename $f .toml) --duration 1; done\n  vibrobed report cases --out docs/results.md"
+    )]
+    Report {
+        /// Folder of run folders named after the scenario files.
+        cases: PathBuf,
+        /// The Markdown file to write; its pictures go beside it, in a folder of the same stem.
+        #[arg(long, default_value = "docs/results.md")]
+        out: PathBuf,
+    },
+    /// List the GPU adapters wgpu sees (WGPU_BACKEND chooses the backends; Vulkan by default).
+    #[command(
+        after_help = "Example:\n  vibrobed adapters\n  WGPU_BACKEND=vulkan,gl vibrobed adapters"
+    )]
+    Adapters,
+    /// Particle-steps per second for the settled and the shaken Mixture A bed.
+    #[command(
+        after_help = "Examples:\n  vibrobed bench --backend cpu --sizes 1000,10000\n  vibrobed bench --backend gpu   (GPU and CPU side by side, up to 1M particles)\n  vibrobed bench --backend gpu --ensemble 64   (64 beds in one ensemble against one after another)"
+    )]
+    Bench {
+        /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        /// GPU adapter (part of its name).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Bed sizes (particle counts, at least 50 each), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
+        #[arg(long, value_delimiter = ',')]
+        sizes: Vec<u32>,
+        /// Particle-steps to time per bed and repetition.
+        #[arg(long, default_value_t = 2e7, allow_hyphen_values = true)]
+        budget: f64,
+        /// Instead: REPLICAS Mixture A beds as one ensemble against the same one after another
+        /// (GPU: 2000 steps each, CPU: 20000), as `cargo bench --bench ensemble`.
+        #[arg(long, value_name = "REPLICAS")]
+        ensemble: Option<u32>,
+    },
+}
+
+/// `vibrobed sweep`'s arguments.
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Scenario file (TOML); not needed with --collect.
+    pub file: Option<PathBuf>,
+    /// Frequencies START:STOP:STEP, Hz (inclusive).
+    #[arg(long)]
+    pub frequency: Option<String>,
+    /// Γ values START:STOP:STEP (inclusive).
+    #[arg(long)]
+    pub gamma: Option<String>,
+    /// Replicas per point (seeds seed, seed + 1, …).
+    #[arg(long, default_value_t = 1)]
+    pub replicas: u32,
+    /// Simulated seconds per member after settling (overrides time.duration).
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Output folder.
+    #[arg(long, default_value = "runs/sweep")]
+    pub out: PathBuf,
+    /// Members running at once on the CPU backend (default: the logical CPUs).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// gpu: every member of the sweep in ensembles on one GPU (replicas advance in the same
+    /// dispatches); cpu: members in parallel, one per thread; auto: the GPU when there is a
+    /// hardware adapter.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// GPU adapter (a part of its name; see `vibrobed adapters`).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
+    #[arg(long, value_name = "DIR")]
+    pub emit_jobs: Option<PathBuf>,
+    /// Merge the runs of an emitted sweep in DIR into DIR/sweep.csv and DIR/phase-diagram.png.
+    #[arg(long, value_name = "DIR")]
+    pub collect: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Replace a different sweep already in --out (the same sweep, interrupted, is continued).
+    #[arg(long)]
+    pub overwrite: bool,
+}

@@ -1,0 +1,175 @@
+//! `vibrobed sweep`: a phase diagram in process (CPU threads or GPU ensembles), as jobs, or
+//! merged from jobs.
+
+use super::SweepArgs;
+use anyhow::Result;
+use vibrobed::backend::Backend;
+use vibrobed::run::prepare;
+
+/// Most members of one sweep.
+const MAX_MEMBERS: usize = 100_000;
+
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    use vibrobed::sweep;
+    if let Some(dir) = a.collect {
+        let results = sweep::collect(&dir)?;
+        vibrobed::say!(
+            "{} members merged into {} and {}",
+            results.len(),
+            dir.join("sweep.csv").display(),
+            dir.join("phase-diagram.png").display()
+        );
+        return Ok(());
+    }
+    let file = a
+        .file
+        .ok_or_else(|| anyhow::anyhow!("give a scenario file (or --collect DIR)"))?;
+    let freqs = sweep::parse_range(
+        "--frequency",
+        a.frequency
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("give --frequency START:STOP:STEP"))?,
+    )?;
+    let gammas = sweep::parse_range(
+        "--gamma",
+        a.gamma
+            .as_deref()
+            .ok_or_else(|| anyhow::anyhow!("give --gamma START:STOP:STEP"))?,
+    )?;
+    if a.replicas == 0 {
+        anyhow::bail!("--replicas = 0: must be at least 1");
+    }
+    if a.threads == Some(0) {
+        anyhow::bail!("--threads = 0: give at least 1 (or leave it out for one per logical CPU)");
+    }
+    let model = prepare(&file, a.duration)?;
+    let base = model.scenario;
+    let count = (freqs.len() * gammas.len()).saturating_mul(a.replicas as usize);
+    if count > MAX_MEMBERS {
+        anyhow::bail!(
+            "{count} members ({} frequencies × {} Γ values × --replicas {}): at most {MAX_MEMBERS} in one sweep",
+            freqs.len(),
+            gammas.len(),
+            a.replicas
+        );
+    }
+    let all = sweep::members(&base, &freqs, &gammas, a.replicas);
+    let members = &all;
+    // every member's scenario must be valid (a high f with a large Γ may not be)
+    for m in members {
+        m.scenario(&base).validate().map_err(|e| {
+            anyhow::anyhow!("sweep point f = {} Hz, Γ = {}: {e}", m.frequency, m.gamma)
+        })?;
+    }
+    if let Some(dir) = a.emit_jobs {
+        // each job runs one bed: on the CPU unless the sweep asks for the GPU
+        let backend = if a.backend == Backend::Gpu {
+            "gpu"
+        } else {
+            "cpu"
+        };
+        sweep::emit_jobs(&dir, &base, members, backend)?;
+        vibrobed::say!(
+            "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
+            members.len(),
+            dir.join("points").display(),
+            dir.join("jobs.txt").display(),
+            dir.join("sweep.slurm").display(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    let done = sweep::continue_from(&a.out, &base, &all, a.overwrite)?;
+    let members: Vec<_> = all
+        .iter()
+        .filter(|m| !done.iter().any(|r| r.member == **m))
+        .cloned()
+        .collect();
+    if !done.is_empty() {
+        eprintln!(
+            "note: going on with the sweep in {}: {} of {} members are already in its sweep.csv",
+            a.out.display(),
+            done.len(),
+            all.len()
+        );
+    }
+    let gpu = vibrobed::backend::context(a.backend, a.adapter.as_deref())?;
+    let threads = a.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    // the bar counts member-steps of shaking (settling has no known length)
+    let steps = (base.time.duration / vibrobed::model::Model::new(&base).delta_t).ceil() as u64;
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(members.len() as u64 * steps)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{percent}} % of {} members' shaking | ETA {{eta}}",
+            members.len()
+        ))
+        .expect("a valid template"),
+    );
+    let start = std::time::Instant::now();
+    let (results, on) = match &gpu {
+        Some(ctx) => {
+            let per = vibrobed::ensemble::capacity(ctx, &vibrobed::model::Model::new(&base));
+            let r = vibrobed::ensemble::run_members(ctx, &base, &members, |k| bar.inc(k));
+            let groups = members.len().div_ceil(per);
+            let on = format!(
+                "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
+                vibrobed::gpu::describe(&ctx.info),
+                if groups == 1 { "" } else { "s" }
+            );
+            (r, on)
+        }
+        None => (
+            sweep::run_ensemble(&base, &members, threads, || bar.inc(steps)),
+            format!("{threads} CPU threads"),
+        ),
+    };
+    bar.finish_and_clear();
+    let mut results = results;
+    let mut finished = done;
+    let mut interrupted = 0;
+    for r in results.drain(..) {
+        match r {
+            Ok(r) => finished.push(r),
+            Err(e) if vibrobed::run::is_interrupted(&e) => interrupted += 1,
+            Err(e) => return Err(e),
+        }
+    }
+    // sweep.csv in the order of the plan
+    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
+    let results = finished;
+    sweep::finish(&a.out, &results)?;
+    if interrupted > 0 {
+        vibrobed::run::kept(format!(
+            "{} of {} members in {}; run the same command again to go on",
+            results.len(),
+            all.len(),
+            a.out.join("sweep.csv").display()
+        ));
+        anyhow::bail!(vibrobed::run::Interrupted);
+    }
+    vibrobed::say!(
+        "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",
+        results.len(),
+        if results.len() == 1 { "" } else { "s" },
+        freqs.len() * gammas.len(),
+        if freqs.len() * gammas.len() == 1 {
+            ""
+        } else {
+            "s"
+        },
+        a.replicas,
+        if a.replicas == 1 { "" } else { "s" },
+        start.elapsed().as_secs_f64(),
+        a.out.join("sweep.csv").display(),
+        a.out.join("phase-diagram.png").display()
+    );
+    Ok(())
+}

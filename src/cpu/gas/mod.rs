@@ -1,0 +1,291 @@
+//! The gas passes (SPEC §4), in the shape of their shaders (`shaders/gas_*.wgsl`): loops over
+//! particles, cells or faces. Deposition scatters with i32 fixed-point atomics (exact and
+//! order-independent); everything else gathers.
+
+use crate::gas::{
+    beta_over_solid, cell_drag, split_fixed, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
+};
+use crate::layout::{Force, Frame, Particle};
+use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
+
+/// The gas grid's buffers.
+pub struct GasState {
+    pub g: GasParams,
+    /// Deposited volume fraction per cell, fixed point ([`VOLUME_SCALE`]).
+    pub vol: Vec<AtomicI32>,
+    /// The particles' drag coefficients deposited per cell ([`DRAG_WORDS`] i32 each: hi and
+    /// lo of D, D·v_x, D·v_z; see [`crate::gas::cell_drag`]), what the gas predictor feels.
+    pub drag: Vec<AtomicI32>,
+    pub eps: Vec<f32>,
+    pub eps_old: Vec<f32>,
+    /// Interstitial gas velocity on x-faces ((nx + 1) × nz) and z-faces (nx × (nz + 1)), m/s.
+    pub ux: Vec<f32>,
+    pub uz: Vec<f32>,
+    /// Predicted superficial flux εû on the faces, m/s.
+    pub fx: Vec<f32>,
+    pub fz: Vec<f32>,
+    /// Face conductance K = ε²/(ρ_gε/Δt_g + β), m³·s/kg.
+    pub kx: Vec<f32>,
+    pub kz: Vec<f32>,
+    /// Pressure per cell (gauge), Pa.
+    pub p: Vec<f32>,
+    pub rhs: Vec<f32>,
+    /// Pressure-equation coefficients per cell: [west, east, south, north, diagonal], 1/(Pa·s).
+    pub coef: Vec<[f32; 5]>,
+    /// What each particle read of the gas at the last update: u (2), ∇p (2), β/(1 − ε).
+    pub at_particles: Vec<[f32; 5]>,
+    pub cells: Vec<GasCell>,
+    /// Largest |Σ K(p_nb − p)/h² − rhs| after the last update (the solver's residual), 1/s.
+    pub residual: f32,
+    /// Largest |∂ε/∂t + ∇·(εu)| after the last update, from the corrected fluxes, 1/s.
+    pub flux_residual: f32,
+    /// Sweeps the last update took.
+    pub sweeps: u32,
+    /// Wall time spent in gas updates so far, s.
+    pub seconds: f64,
+    /// Whether ε_old holds a previous update's ε.
+    pub started: bool,
+}
+
+impl GasState {
+    /// A copy of every buffer (the atomics by value).
+    pub fn duplicate(&self) -> GasState {
+        use std::sync::atomic::Ordering::Relaxed;
+        let s = self;
+        use std::sync::atomic::AtomicI32;
+        let mut c = GasState::new(s.g);
+        c.vol = s
+            .vol
+            .iter()
+            .map(|a| AtomicI32::new(a.load(Relaxed)))
+            .collect();
+        c.drag = s
+            .drag
+            .iter()
+            .map(|a| AtomicI32::new(a.load(Relaxed)))
+            .collect();
+        c.eps = s.eps.clone();
+        c.eps_old = s.eps_old.clone();
+        c.ux = s.ux.clone();
+        c.uz = s.uz.clone();
+        c.fx = s.fx.clone();
+        c.fz = s.fz.clone();
+        c.kx = s.kx.clone();
+        c.kz = s.kz.clone();
+        c.p = s.p.clone();
+        c.rhs = s.rhs.clone();
+        c.coef = s.coef.clone();
+        c.cells = s.cells.clone();
+        c.at_particles = s.at_particles.clone();
+        c.residual = s.residual;
+        c.flux_residual = s.flux_residual;
+        c.sweeps = s.sweeps;
+        c.started = s.started;
+        c
+    }
+
+    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::gas::cell_drag`]).
+    pub fn cell_drag(&self, c: usize) -> [f32; 3] {
+        drag_of(&self.g, &self.drag, c)
+    }
+
+    pub fn new(g: GasParams) -> GasState {
+        let (c, fx, fz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
+        GasState {
+            g,
+            vol: (0..c).map(|_| AtomicI32::new(0)).collect(),
+            drag: (0..DRAG_WORDS * c).map(|_| AtomicI32::new(0)).collect(),
+            eps: vec![1.0; c],
+            eps_old: vec![1.0; c],
+            ux: vec![0.0; fx],
+            uz: vec![0.0; fz],
+            fx: vec![0.0; fx],
+            fz: vec![0.0; fz],
+            kx: vec![0.0; fx],
+            kz: vec![0.0; fz],
+            p: vec![0.0; c],
+            rhs: vec![0.0; c],
+            coef: vec![[0.0; 5]; c],
+            at_particles: Vec::new(),
+            cells: vec![
+                GasCell {
+                    eps: 1.0,
+                    ..Default::default()
+                };
+                c
+            ],
+            residual: 0.0,
+            flux_residual: 0.0,
+            sweeps: 0,
+            seconds: 0.0,
+            started: false,
+        }
+    }
+}
+
+/// Cloud-in-cell stencil of a container-frame point: the four cells and their weights
+/// (indices clamped at the edges, so no weight leaves the grid).
+#[inline]
+pub fn stencil(g: &GasParams, x: f32, z: f32) -> ([usize; 4], [f32; 4]) {
+    let fx = x / g.h[0] - 0.5;
+    let fz = z / g.h[1] - 0.5;
+    let (i0, j0) = (fx.floor(), fz.floor());
+    let (tx, tz) = (fx - i0, fz - j0);
+    let clamp_i = |i: f32| (i.max(0.0) as u32).min(g.nx - 1) as usize;
+    let clamp_j = |j: f32| (j.max(0.0) as u32).min(g.nz - 1) as usize;
+    let (ia, ib, ja, jb) = (
+        clamp_i(i0),
+        clamp_i(i0 + 1.0),
+        clamp_j(j0),
+        clamp_j(j0 + 1.0),
+    );
+    let nx = g.nx as usize;
+    (
+        [ja * nx + ia, ja * nx + ib, jb * nx + ia, jb * nx + ib],
+        [
+            (1.0 - tx) * (1.0 - tz),
+            tx * (1.0 - tz),
+            (1.0 - tx) * tz,
+            tx * tz,
+        ],
+    )
+}
+
+mod grid;
+mod particles;
+
+pub use grid::*;
+pub use particles::*;
+
+/// The fields of an update (after the deposit): ε, the drag accumulators cleared for
+/// gas_beta, and on the first update ε_old = ε.
+pub fn gas_start(s: &mut GasState) {
+    let g = s.g;
+    gas_fields(&g, &s.vol, &s.drag, &mut s.eps);
+    if !s.started {
+        s.eps_old.copy_from_slice(&s.eps);
+    }
+}
+
+/// One pass of a gas update (every pass but the force) on a gas state, for `particles`.
+pub fn update_pass(
+    pass: crate::passes::Pass,
+    s: &mut GasState,
+    frame: &Frame,
+    particles: &[Particle],
+) {
+    use crate::passes::Pass;
+    let g = s.g;
+    match pass {
+        Pass::GasDeposit => gas_deposit(&g, frame, particles, &s.vol),
+        Pass::GasFields => gas_start(s),
+        Pass::GasBeta => {
+            s.at_particles.resize(particles.len(), [0.0; 5]);
+            gas_beta(
+                &g,
+                frame,
+                particles,
+                &s.eps,
+                &s.cells,
+                &s.drag,
+                &mut s.at_particles,
+            )
+        }
+        Pass::GasDrag => gas_drag(&g, frame, particles, &s.cells, &mut s.at_particles),
+        _ => grid_pass(pass, s, frame),
+    }
+}
+
+/// One whole gas update of a gas state for `particles`: every pass the plan gates by the gas
+/// update, in order, with `max_sweeps` and `tolerance` for the sweeps (the state's own are
+/// `gas.sweeps` and `gas.tolerance`).
+pub fn gas_update(
+    s: &mut GasState,
+    frame: &Frame,
+    particles: &[Particle],
+    max_sweeps: u32,
+    tolerance: f32,
+) {
+    let start = std::time::Instant::now();
+    let own = (s.g.max_sweeps, s.g.tolerance);
+    (s.g.max_sweeps, s.g.tolerance) = (max_sweeps, tolerance);
+    for pass in crate::passes::gated(crate::passes::Gate::GasUpdate) {
+        update_pass(pass, s, frame, particles);
+    }
+    (s.g.max_sweeps, s.g.tolerance) = own;
+    s.seconds += start.elapsed().as_secs_f64();
+}
+
+/// One pass of the grid part of an update, on the whole grid (one workgroup on the GPU):
+/// predict, coefficients and rhs, the sweeps ([`gas_solve`] until the residual is below
+/// `gas.tolerance`, checked every 8 sweeps, or `gas.sweeps`; the first update starts from
+/// rest and may take ten times the sweeps), correct (and the update's continuity residual),
+/// cells.
+pub fn grid_pass(pass: crate::passes::Pass, s: &mut GasState, frame: &Frame) {
+    use crate::passes::Pass;
+    let g = s.g;
+    match pass {
+        Pass::GasPredict => gas_predict(&g, frame, s),
+        Pass::GasRhs => gas_rhs(&g, s),
+        Pass::GasSolve => {
+            let max_sweeps = if s.started {
+                g.max_sweeps
+            } else {
+                10 * g.max_sweeps
+            };
+            s.started = true;
+            gas_solve(&g, s, max_sweeps, g.tolerance);
+        }
+        Pass::GasCorrect => {
+            gas_correct(&g, s);
+            s.flux_residual = continuity_residual(&g, s);
+        }
+        Pass::GasCells => gas_cells(&g, s),
+        _ => unreachable!("{} is not a pass of the gas grid", pass.name()),
+    }
+}
+
+/// The drag the gas feels on its faces (N, container frame), Σ over every face of
+/// V_cell β_f (v̄_f − u_f) with the face coefficients the predictor used (boundary faces
+/// included: there the wall, lid or distributor holds the gas and takes the force), summed
+/// in f64. Minus the sum of the particles' drags β/(1 − ε) V (u − v) at the same update.
+pub fn drag_on_gas(s: &GasState) -> [f64; 2] {
+    let g = &s.g;
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let d = |c: usize| s.cell_drag(c);
+    let v_cell = (g.h[0] * g.h[1] * g.slab) as f64;
+    let mut f = [0.0f64; 2];
+    for j in 0..nz {
+        for i in 0..=nx {
+            let (beta, beta_v) = match (i > 0, i < nx) {
+                (true, true) => face_drag(d(j * nx + i - 1), Some(d(j * nx + i)), 0),
+                (true, false) => face_drag(d(j * nx + i - 1), None, 0),
+                _ => face_drag(d(j * nx + i), None, 0),
+            };
+            f[0] += v_cell * (beta_v as f64 - beta as f64 * s.ux[j * (nx + 1) + i] as f64);
+        }
+    }
+    for j in 0..=nz {
+        for i in 0..nx {
+            let (beta, beta_v) = match (j > 0, j < nz) {
+                (true, true) => face_drag(d((j - 1) * nx + i), Some(d(j * nx + i)), 1),
+                (true, false) => face_drag(d((j - 1) * nx + i), None, 1),
+                _ => face_drag(d(j * nx + i), None, 1),
+            };
+            f[1] += v_cell * (beta_v as f64 - beta as f64 * s.uz[j * nx + i] as f64);
+        }
+    }
+    f
+}
+
+/// The sum of the particles' drags β/(1 − ε) V (u − v) (N, f64) from what they read at the
+/// last update and their velocities now (the pressure-gradient force left out).
+pub fn drag_on_particles(frame: &Frame, particles: &[Particle], at: &[[f32; 5]]) -> [f64; 2] {
+    let mut f = [0.0f64; 2];
+    for (q, a) in particles.iter().zip(at) {
+        let v = particle_volume(q.radius) as f64 * a[4] as f64;
+        f[0] += v * (a[0] as f64 - q.vel[0] as f64);
+        f[1] += v * (a[1] as f64 - (q.vel[1] - frame.base_vz) as f64);
+    }
+    f
+}

@@ -1,0 +1,446 @@
+//! The GPU engine: every buffer of a bed lives on the device for the whole run; the host
+//! writes a batch of base frames, records many steps into one submission and reads buffers
+//! back only for snapshots, series rows and the health check.
+
+use super::shaders::source;
+use super::GpuContext;
+use crate::cpu::CpuState;
+use crate::layout::{
+    Control, Force, Frame, Params, Particle, ReplicaControl, Slot, MAX_NEIGHBOURS, MAX_SLOTS,
+};
+use crate::model::Model;
+use crate::passes::Pass;
+use crate::sim::{Engine, SimError};
+use bytemuck::Pod;
+use std::sync::mpsc;
+use wgpu::util::DeviceExt;
+
+/// Steps recorded per submission (and frames the frame buffer holds).
+pub const BATCH: usize = 256;
+const WG: u32 = 64;
+const SCAN_WG: u32 = 256;
+/// Elements a scan workgroup covers (shaders/scan.wgsl SCAN_BLOCK).
+const SCAN_BLOCK: u32 = 4096;
+
+struct Pipes {
+    begin: wgpu::ComputePipeline,
+    count: wgpu::ComputePipeline,
+    scan_counts: wgpu::ComputePipeline,
+    scan_in_place: wgpu::ComputePipeline,
+    scan_add: wgpu::ComputePipeline,
+    scatter: wgpu::ComputePipeline,
+    sort_cells: wgpu::ComputePipeline,
+    neighbours: wgpu::ComputePipeline,
+    contacts: wgpu::ComputePipeline,
+    integrate: wgpu::ComputePipeline,
+}
+
+/// One level of the multi-level scan.
+struct ScanLevel {
+    /// workgroups of the up-sweep (a block each)
+    groups: u32,
+    /// workgroups of scan_add (an element per thread)
+    add_groups: u32,
+    /// scan_counts (level 0) or scan_in_place
+    up: wgpu::BindGroup,
+    /// scan_add on this level's data with its scanned block sums
+    add: wgpu::BindGroup,
+}
+
+pub struct GpuEngine {
+    pub ctx: GpuContext,
+    pub params: Params,
+    n: usize,
+    /// Beds advanced together (1 for a single run).
+    replicas: usize,
+    /// Cells of all replicas together.
+    n_cells: usize,
+    pub frames: wgpu::Buffer,
+    pub control: wgpu::Buffer,
+    pub particles: wgpu::Buffer,
+    pub forces: wgpu::Buffer,
+    pub cell_of: wgpu::Buffer,
+    pub cell_count: wgpu::Buffer,
+    pub cell_start: wgpu::Buffer,
+    pub cursor: wgpu::Buffer,
+    pub sorted: wgpu::Buffer,
+    pub lists: wgpu::Buffer,
+    pub list_count: wgpu::Buffer,
+    pub built_at: wgpu::Buffer,
+    /// Steps begun since the start, as the device counts them (`Control::total`).
+    total: u64,
+    /// History slots; the contact pass reads `slots[parity]` and writes the other.
+    pub slots: [wgpu::Buffer; 2],
+    parity: usize,
+    pipes: Pipes,
+    begin: wgpu::BindGroup,
+    count: wgpu::BindGroup,
+    scan: Vec<ScanLevel>,
+    scatter: wgpu::BindGroup,
+    sort_cells: wgpu::BindGroup,
+    neighbours: wgpu::BindGroup,
+    contacts: [wgpu::BindGroup; 2],
+    integrate: wgpu::BindGroup,
+    /// The gas passes, when the gas is on.
+    pub gas: Option<super::gas::GpuGas>,
+}
+
+pub(crate) fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        // a binding may not be empty
+        size: bytes.max(256) as u64,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}
+
+pub(crate) fn pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    label: &str,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+pub(crate) fn bind(
+    device: &wgpu::Device,
+    pipe: &wgpu::ComputePipeline,
+    label: &str,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .enumerate()
+        .map(|(k, b)| wgpu::BindGroupEntry {
+            binding: k as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &pipe.get_bind_group_layout(0),
+        entries: &entries,
+    })
+}
+
+fn groups(n: usize, wg: u32) -> u32 {
+    (n as u32).div_ceil(wg).max(1)
+}
+
+impl GpuEngine {
+    /// Puts a bed on the device. Lists start stale (built on the first step), slots empty.
+    pub fn new(ctx: GpuContext, model: &Model, particles: &[Particle]) -> GpuEngine {
+        GpuEngine::ensemble(ctx, model, particles, 1)
+    }
+
+    /// Puts `replicas` beds of the same model on the device, to advance in the same
+    /// dispatches: `particles` holds them one after another (`particles.len() / replicas`
+    /// each, ids local to nothing: replica r's particle k has id `r * n + k`). Each replica
+    /// has its own block of cells, its own gas grid, its own rebuild decisions and its own
+    /// frames (`replicas` per step in [`Engine::advance`]); the walls and constants are shared.
+    pub fn ensemble(
+        ctx: GpuContext,
+        model: &Model,
+        particles: &[Particle],
+        replicas: usize,
+    ) -> GpuEngine {
+        let device = &ctx.device;
+        let replicas = replicas.max(1);
+        assert_eq!(
+            particles.len() % replicas,
+            0,
+            "every replica holds the same number of particles"
+        );
+        let mut params = model.params;
+        params.n_particles = particles.len() as u32;
+        params.replicas = replicas as u32;
+        params.replica_particles = ((particles.len() / replicas) as u32).max(1);
+        let n = particles.len();
+        let n_cells = params.n_cells() * replicas;
+        let module = |name: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(source(name).into()),
+            })
+        };
+        let (m_begin, m_count, m_scan, m_scatter, m_sort, m_neigh, m_contacts, m_integrate) = (
+            module("begin_step"),
+            module("count"),
+            module("scan"),
+            module("scatter"),
+            module("sort_cells"),
+            module("neighbours"),
+            module("contacts"),
+            module("integrate"),
+        );
+        let pipes = Pipes {
+            begin: pipeline(device, &m_begin, "vibrobed.begin_step", "main"),
+            count: pipeline(device, &m_count, "vibrobed.count", "main"),
+            scan_counts: pipeline(device, &m_scan, "vibrobed.scan_counts", "scan_counts"),
+            scan_in_place: pipeline(device, &m_scan, "vibrobed.scan_in_place", "scan_in_place"),
+            scan_add: pipeline(device, &m_scan, "vibrobed.scan_add", "scan_add"),
+            scatter: pipeline(device, &m_scatter, "vibrobed.scatter", "main"),
+            sort_cells: pipeline(device, &m_sort, "vibrobed.sort_cells", "main"),
+            neighbours: pipeline(device, &m_neigh, "vibrobed.neighbours", "main"),
+            contacts: pipeline(device, &m_contacts, "vibrobed.contacts", "main"),
+            integrate: pipeline(device, &m_integrate, "vibrobed.integrate", "main"),
+        };
+
+        let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vibrobed.params"),
+            contents: bytemuck::bytes_of(&params),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let walls = storage(device, "vibrobed.walls", model.walls.len() * 16);
+        ctx.queue
+            .write_buffer(&walls, 0, bytemuck::cast_slice(&model.walls));
+        let frames = storage(device, "vibrobed.frames", BATCH * replicas * 16);
+        let control = storage(device, "vibrobed.control", 32 + 8 * replicas);
+        let particles_buf = storage(device, "vibrobed.particles", n * 40);
+        let forces = storage(device, "vibrobed.forces", n * 16);
+        let cell_of = storage(device, "vibrobed.cell_of", n * 4);
+        let cell_count = storage(device, "vibrobed.cell_count", n_cells * 4);
+        let cell_start = storage(device, "vibrobed.cell_start", (n_cells + 1) * 4);
+        let cursor = storage(device, "vibrobed.cursor", n_cells * 4);
+        let sorted = storage(device, "vibrobed.sorted", n * 4);
+        let lists = storage(device, "vibrobed.lists", n * MAX_NEIGHBOURS * 4);
+        let list_count = storage(device, "vibrobed.list_count", n * 4);
+        let built_at = storage(device, "vibrobed.built_at", n * 8);
+        let slots = [
+            storage(device, "vibrobed.slots_a", n * MAX_SLOTS * 8),
+            storage(device, "vibrobed.slots_b", n * MAX_SLOTS * 8),
+        ];
+
+        // the scan's levels: level 0 holds the n_cells + 1 starts, each higher level the block
+        // totals of the one below, up to a level that fits one workgroup
+        let mut sizes = vec![n_cells + 1];
+        while groups(*sizes.last().unwrap(), SCAN_BLOCK) > 1 {
+            sizes.push(groups(*sizes.last().unwrap(), SCAN_BLOCK) as usize);
+        }
+        let scan_sums: Vec<wgpu::Buffer> = sizes
+            .iter()
+            .map(|&m| {
+                storage(
+                    device,
+                    "vibrobed.scan_sums",
+                    groups(m, SCAN_BLOCK) as usize * 4,
+                )
+            })
+            .collect();
+        let scan: Vec<ScanLevel> = sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &m)| {
+                let lvl = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("vibrobed.scan_level"),
+                    contents: bytemuck::cast_slice(&[m as u32, 0, 0, 0]),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let data = if k == 0 {
+                    &cell_start
+                } else {
+                    &scan_sums[k - 1]
+                };
+                let sums = &scan_sums[k];
+                let up = if k == 0 {
+                    bind(
+                        device,
+                        &pipes.scan_counts,
+                        "vibrobed.scan_counts",
+                        &[&lvl, &control, data, sums, &cell_count],
+                    )
+                } else {
+                    bind(
+                        device,
+                        &pipes.scan_in_place,
+                        "vibrobed.scan_in_place",
+                        // the shared block code names the counts too (unread here)
+                        &[&lvl, &control, data, sums, &cell_count],
+                    )
+                };
+                let add = bind(
+                    device,
+                    &pipes.scan_add,
+                    "vibrobed.scan_add",
+                    &[&lvl, &control, data, sums],
+                );
+                ScanLevel {
+                    groups: groups(m, SCAN_BLOCK),
+                    add_groups: groups(m, SCAN_WG),
+                    up,
+                    add,
+                }
+            })
+            .collect();
+
+        let begin = bind(
+            device,
+            &pipes.begin,
+            "vibrobed.begin_step",
+            &[&params_buf, &control],
+        );
+        let count = bind(
+            device,
+            &pipes.count,
+            "vibrobed.count",
+            &[
+                &params_buf,
+                &frames,
+                &control,
+                &particles_buf,
+                &cell_of,
+                &cell_count,
+            ],
+        );
+        let scatter = bind(
+            device,
+            &pipes.scatter,
+            "vibrobed.scatter",
+            &[
+                &params_buf,
+                &control,
+                &cell_of,
+                &cell_start,
+                &cursor,
+                &sorted,
+            ],
+        );
+        let sort_cells = bind(
+            device,
+            &pipes.sort_cells,
+            "vibrobed.sort_cells",
+            &[
+                &params_buf,
+                &control,
+                &cell_start,
+                &sorted,
+                &cell_count,
+                &cursor,
+            ],
+        );
+        let neighbours = bind(
+            device,
+            &pipes.neighbours,
+            "vibrobed.neighbours",
+            &[
+                &params_buf,
+                &frames,
+                &control,
+                &particles_buf,
+                &cell_start,
+                &sorted,
+                &lists,
+                &list_count,
+                &built_at,
+            ],
+        );
+        let contacts_bg = |from: usize| {
+            bind(
+                device,
+                &pipes.contacts,
+                "vibrobed.contacts",
+                &[
+                    &params_buf,
+                    &frames,
+                    &control,
+                    &walls,
+                    &particles_buf,
+                    &lists,
+                    &list_count,
+                    &slots[from],
+                    &slots[1 - from],
+                    &forces,
+                ],
+            )
+        };
+        let contacts = [contacts_bg(0), contacts_bg(1)];
+        let integrate = bind(
+            device,
+            &pipes.integrate,
+            "vibrobed.integrate",
+            &[&params_buf, &control, &forces, &particles_buf, &built_at],
+        );
+
+        let gas = model.gas.map(|g| {
+            let mut g = g;
+            g.n_particles = n as u32;
+            g.replicas = replicas as u32;
+            super::gas::GpuGas::new(
+                device,
+                &ctx.queue,
+                g,
+                n,
+                super::gas::DemBuffers {
+                    frames: &frames,
+                    control: &control,
+                    particles: &particles_buf,
+                    forces: &forces,
+                },
+            )
+        });
+        let engine = GpuEngine {
+            gas,
+            params,
+            n,
+            replicas,
+            n_cells,
+            frames,
+            control,
+            particles: particles_buf,
+            forces,
+            cell_of,
+            cell_count,
+            cell_start,
+            cursor,
+            sorted,
+            lists,
+            list_count,
+            built_at,
+            slots,
+            total: 0,
+            parity: 0,
+            pipes,
+            begin,
+            count,
+            scan,
+            scatter,
+            sort_cells,
+            neighbours,
+            contacts,
+            integrate,
+            ctx,
+        };
+        engine.write(&engine.particles, particles);
+        engine.write(&engine.slots[0], &vec![Slot::default(); n * MAX_SLOTS]);
+        let control = Control {
+            step: u32::MAX,
+            ..Default::default()
+        };
+        engine.write_control(
+            &control,
+            &vec![
+                ReplicaControl {
+                    max_moved: f32::INFINITY.to_bits(),
+                    stale: 0,
+                };
+                replicas
+            ],
+        );
+        engine
+    }
+}
+
+mod readback;
+mod replicas;
+mod steps;

@@ -1,0 +1,141 @@
+//! Writing to and reading back from the device's buffers, and the engine as [`Engine`].
+
+use super::*;
+
+impl GpuEngine {
+    /// The device's step count for the host's `total`: its remainder modulo gas.every (a
+    /// batch adds at most a few thousand to it, far from u32's end).
+    pub(crate) fn device_total(&self, total: u64) -> u32 {
+        let every = self.gas.as_ref().map_or(1, |g| g.g.every.max(1)) as u64;
+        (total % every) as u32
+    }
+
+    pub(crate) fn write_control(&self, control: &Control, replicas: &[ReplicaControl]) {
+        let mut bytes = bytemuck::bytes_of(control).to_vec();
+        bytes.extend_from_slice(bytemuck::cast_slice(replicas));
+        self.ctx.queue.write_buffer(&self.control, 0, &bytes);
+    }
+
+    pub(crate) fn write<T: Pod>(&self, buffer: &wgpu::Buffer, data: &[T]) {
+        if !data.is_empty() {
+            self.ctx
+                .queue
+                .write_buffer(buffer, 0, bytemuck::cast_slice(data));
+        }
+    }
+
+    /// Copies `count` records of a buffer back to the host (waits for the device).
+    pub fn read<T: Pod>(&self, buffer: &wgpu::Buffer, count: usize) -> Vec<T> {
+        self.read_range(buffer, 0, count)
+    }
+
+    /// Copies records `first .. first + count` of a buffer back to the host.
+    pub fn read_range<T: Pod>(&self, buffer: &wgpu::Buffer, first: usize, count: usize) -> Vec<T> {
+        let size = (count * std::mem::size_of::<T>()) as u64;
+        let offset = (first * std::mem::size_of::<T>()) as u64;
+        if size == 0 {
+            return Vec::new();
+        }
+        let device = &self.ctx.device;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vibrobed.readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vibrobed.readback"),
+        });
+        enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
+        self.ctx.queue.submit([enc.finish()]);
+        let (tx, rx) = mpsc::channel();
+        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("the device answers");
+        rx.recv()
+            .expect("the map callback ran")
+            .expect("the readback buffer maps");
+        let view = staging
+            .slice(..)
+            .get_mapped_range()
+            .expect("the mapped range is readable");
+        let out = bytemuck::cast_slice(&view).to_vec();
+        drop(view);
+        staging.unmap();
+        out
+    }
+
+    pub fn control(&self) -> Control {
+        self.read::<Control>(&self.control, 1)[0]
+    }
+}
+
+impl Engine for GpuEngine {
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn device(&self) -> String {
+        crate::gpu::describe(&self.ctx.info)
+    }
+    /// One step per frame; an ensemble takes `replicas` frames per step (step-major:
+    /// `frames[step * replicas + r]`).
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        for batch in frames.chunks(BATCH * self.replicas) {
+            self.submit_steps(batch);
+        }
+        Ok(())
+    }
+    fn particles(&mut self) -> Vec<Particle> {
+        self.read(&self.particles, self.n)
+    }
+    fn forces(&mut self) -> Vec<Force> {
+        self.read(&self.forces, self.n)
+    }
+    fn slots(&mut self) -> Vec<Slot> {
+        self.read(&self.slots[self.parity], self.n * MAX_SLOTS)
+    }
+    fn sync(&mut self) {
+        self.ctx
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .expect("the device answers");
+    }
+    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+        let g = self.gas.as_ref()?;
+        let cells = self.read(&g.cells, g.g.n_cells());
+        let control = self.read::<crate::gpu::gas::GasControl>(&g.control, 1)[0];
+        Some((cells, control.residual))
+    }
+    fn state(&mut self) -> CpuState {
+        let mut s = CpuState::new(self.params, Vec::new(), Vec::new());
+        // download fills the gas state too
+        s.gas = self
+            .gas
+            .as_ref()
+            .map(|g| crate::cpu::gas::GasState::new(g.g));
+        self.download(&mut s);
+        s.steps = self.total;
+        s
+    }
+    fn restore(&mut self, s: &CpuState) {
+        self.upload(s);
+    }
+    fn failure(&mut self) -> Option<SimError> {
+        let c = self.control();
+        if c.list_particle > 0 {
+            return Some(SimError::NeighbourOverflow {
+                needed: c.list_needed,
+                particle: c.list_particle - 1,
+                t: 0.0,
+            });
+        }
+        (c.slot_particle > 0).then(|| SimError::SlotOverflow {
+            needed: c.slot_needed,
+            particle: c.slot_particle - 1,
+            t: 0.0,
+        })
+    }
+}

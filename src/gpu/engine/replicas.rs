@@ -1,0 +1,208 @@
+//! CPU states into and out of the device buffers, one per replica (ids, cells and history
+//! partners moved into and out of the ensemble's numbering).
+
+use super::*;
+
+/// A history slot's partner moved into (`into`) or out of the ensemble's numbering by `id`
+/// (walls and empty slots keep theirs).
+fn renumber(mut s: Slot, id: u32, into: bool) -> Slot {
+    if s.partner != crate::layout::EMPTY && s.partner < crate::layout::WALL_ID {
+        s.partner = if into {
+            s.partner.wrapping_add(id)
+        } else {
+            s.partner.wrapping_sub(id)
+        };
+    }
+    s
+}
+
+impl GpuEngine {
+    /// Writes a CPU state into the device buffers, to go on with [`Engine::advance`] (whose
+    /// begin-step pass makes the rebuild decision from the state's displacement record).
+    pub fn upload(&mut self, s: &CpuState) {
+        self.upload_state(s, false);
+    }
+
+    /// Writes a CPU state as the begin-step pass would leave it on a step with the CPU's
+    /// frame and the CPU's rebuild decision, for [`GpuEngine::run_passes`] (the pass-by-pass
+    /// cross-check).
+    pub fn upload_begun(&mut self, s: &CpuState) {
+        self.upload_state(s, true);
+    }
+
+    pub(crate) fn upload_state(&mut self, s: &CpuState, begun: bool) {
+        self.upload_replicas(std::slice::from_ref(s), begun);
+    }
+
+    /// Writes one CPU state per replica into the device buffers (ids, cells and history
+    /// partners moved into the ensemble's numbering), as [`GpuEngine::upload_begun`] does
+    /// for one bed when `begun`; the states must have taken the same number of steps.
+    pub fn upload_replicas(&mut self, states: &[CpuState], begun: bool) {
+        use std::sync::atomic::Ordering::Relaxed;
+        assert_eq!(states.len(), self.replicas, "one CPU state per replica");
+        let (n, cells) = (self.n / self.replicas, self.n_cells / self.replicas);
+        self.parity = 0;
+        let mut frames = Vec::new();
+        let (mut particles, mut forces, mut built_at) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut cell_of, mut cell_count, mut cell_start, mut cursor, mut sorted) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut lists, mut list_count, mut slots, mut slots_next) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut replicas = Vec::new();
+        self.total = states[0].steps + begun as u64;
+        let mut control = Control {
+            step: if begun { 0 } else { u32::MAX },
+            // begin-step has counted this step when the state is "begun"
+            total: self.device_total(states[0].steps) + begun as u32,
+            ..Default::default()
+        };
+        for (r, s) in states.iter().enumerate() {
+            assert_eq!(
+                s.steps, states[0].steps,
+                "the replicas share one step count"
+            );
+            let (id, cell) = ((r * n) as u32, (r * cells) as u32);
+            frames.push(s.frame);
+            particles.extend_from_slice(&s.particles);
+            forces.extend_from_slice(&s.forces);
+            built_at.extend_from_slice(&s.built_at);
+            cell_of.extend(s.cell_of.iter().map(|c| c + cell));
+            cell_count.extend(s.cell_count.iter().map(|c| c.load(Relaxed)));
+            cell_start.extend(s.cell_start[..cells].iter().map(|c| c + id));
+            cursor.extend(s.cell_cursor.iter().map(|c| c.load(Relaxed)));
+            sorted.extend(s.sorted.iter().map(|k| k + id));
+            lists.extend(s.neighbours.iter().map(|k| k.wrapping_add(id)));
+            list_count.extend_from_slice(&s.neighbour_count);
+            slots.extend(s.slots.iter().map(|x| renumber(*x, id, true)));
+            slots_next.extend(s.slots_next.iter().map(|x| renumber(*x, id, true)));
+            // begun: as the begin-step pass leaves it (a rebuilding step counts from zero)
+            let stale = begun && s.lists_stale();
+            replicas.push(ReplicaControl {
+                max_moved: if stale { 0 } else { s.max_moved.load(Relaxed) },
+                stale: stale as u32,
+            });
+            control.stale |= stale as u32;
+            let offender = |k: u32| if k > 0 { k + id } else { 0 };
+            control.list_needed = control
+                .list_needed
+                .max(s.neighbour_overflow[0].load(Relaxed));
+            control.list_particle = control
+                .list_particle
+                .max(offender(s.neighbour_overflow[1].load(Relaxed)));
+            control.slot_needed = control.slot_needed.max(s.overflow[0].load(Relaxed));
+            control.slot_particle = control
+                .slot_particle
+                .max(offender(s.overflow[1].load(Relaxed)));
+        }
+        let last = states.len() - 1;
+        cell_start.push(states[last].cell_start[cells] + (last * n) as u32);
+        self.write(&self.frames, &frames);
+        self.write(&self.particles, &particles);
+        self.write(&self.forces, &forces);
+        self.write(&self.cell_of, &cell_of);
+        self.write(&self.cell_count, &cell_count);
+        self.write(&self.cell_start, &cell_start);
+        self.write(&self.cursor, &cursor);
+        self.write(&self.sorted, &sorted);
+        self.write(&self.lists, &lists);
+        self.write(&self.list_count, &list_count);
+        self.write(&self.built_at, &built_at);
+        self.write(&self.slots[0], &slots);
+        self.write(&self.slots[1], &slots_next);
+        self.write_control(&control, &replicas);
+        if let Some(g) = &self.gas {
+            let gas: Vec<&crate::cpu::gas::GasState> =
+                states.iter().filter_map(|s| s.gas.as_ref()).collect();
+            if gas.len() == states.len() {
+                g.upload(&self.ctx.queue, &gas);
+            }
+        }
+    }
+
+    /// Reads every device buffer into `s` (slots: the current ones into `slots`).
+    pub fn download(&self, s: &mut CpuState) {
+        self.download_replicas(std::slice::from_mut(s));
+    }
+
+    /// Reads every device buffer into one CPU state per replica, back in each bed's own
+    /// numbering (the gas too, into the states that have a gas state).
+    pub fn download_replicas(&self, states: &mut [CpuState]) {
+        use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+        assert_eq!(states.len(), self.replicas, "one CPU state per replica");
+        let (n, cells) = (self.n / self.replicas, self.n_cells / self.replicas);
+        let particles: Vec<Particle> = self.read(&self.particles, self.n);
+        let forces: Vec<Force> = self.read(&self.forces, self.n);
+        let cell_of: Vec<u32> = self.read(&self.cell_of, self.n);
+        let cell_count: Vec<u32> = self.read(&self.cell_count, self.n_cells);
+        let cell_start: Vec<u32> = self.read(&self.cell_start, self.n_cells + 1);
+        let cursor: Vec<u32> = self.read(&self.cursor, self.n_cells);
+        let sorted: Vec<u32> = self.read(&self.sorted, self.n);
+        let lists: Vec<u32> = self.read(&self.lists, self.n * MAX_NEIGHBOURS);
+        let list_count: Vec<u32> = self.read(&self.list_count, self.n);
+        let built_at: Vec<[f32; 2]> = self.read(&self.built_at, self.n);
+        let slots: Vec<Slot> = self.read(&self.slots[self.parity], self.n * MAX_SLOTS);
+        let slots_next: Vec<Slot> = self.read(&self.slots[1 - self.parity], self.n * MAX_SLOTS);
+        let c = self.read::<Control>(&self.control, 1)[0];
+        let replicas = self.read_range::<ReplicaControl>(&self.control, 4, self.replicas);
+        for (r, s) in states.iter_mut().enumerate() {
+            let (id, cell) = ((r * n) as u32, (r * cells) as u32);
+            let ids = r * n..(r + 1) * n;
+            let cs = r * cells..(r + 1) * cells;
+            let atomics = |v: &[u32]| v.iter().map(|&x| AtomicU32::new(x)).collect();
+            s.particles = particles[ids.clone()].to_vec();
+            s.forces = forces[ids.clone()].to_vec();
+            s.cell_of = cell_of[ids.clone()]
+                .iter()
+                .map(|c| c.wrapping_sub(cell))
+                .collect();
+            s.cell_count = atomics(&cell_count[cs.clone()]);
+            // the scan packs the blocks of the replicas that rebuilt: this replica's run of
+            // sorted ids starts where its block's first cell says (r·n when every replica
+            // rebuilt; what a replica that did not rebuild finds there is stale)
+            let base = (cell_start[r * cells] as usize).min(self.n - n);
+            s.cell_start = cell_start[r * cells..=(r + 1) * cells]
+                .iter()
+                .map(|c| c.wrapping_sub(base as u32))
+                .collect();
+            s.cell_cursor = atomics(&cursor[cs]);
+            s.sorted = sorted[base..base + n]
+                .iter()
+                .map(|k| k.wrapping_sub(id))
+                .collect();
+            s.neighbours = lists[r * n * MAX_NEIGHBOURS..(r + 1) * n * MAX_NEIGHBOURS]
+                .iter()
+                .map(|k| k.wrapping_sub(id))
+                .collect();
+            s.neighbour_count = list_count[ids.clone()].to_vec();
+            s.built_at = built_at[ids].to_vec();
+            let slot_range = r * n * MAX_SLOTS..(r + 1) * n * MAX_SLOTS;
+            s.slots = slots[slot_range.clone()]
+                .iter()
+                .map(|x| renumber(*x, id, false))
+                .collect();
+            s.slots_next = slots_next[slot_range]
+                .iter()
+                .map(|x| renumber(*x, id, false))
+                .collect();
+            s.max_moved.store(replicas[r].max_moved, Relaxed);
+            // an overflow belongs to the replica of its particle
+            let mine = |k: u32| {
+                if k > id && k <= id + n as u32 {
+                    k - id
+                } else {
+                    0
+                }
+            };
+            let (lp, sp) = (mine(c.list_particle), mine(c.slot_particle));
+            s.neighbour_overflow[0].store(if lp > 0 { c.list_needed } else { 0 }, Relaxed);
+            s.neighbour_overflow[1].store(lp, Relaxed);
+            s.overflow[0].store(if sp > 0 { c.slot_needed } else { 0 }, Relaxed);
+            s.overflow[1].store(sp, Relaxed);
+        }
+        let mut gas: Vec<&mut crate::cpu::gas::GasState> =
+            states.iter_mut().filter_map(|s| s.gas.as_mut()).collect();
+        if self.gas.is_some() && gas.len() == self.replicas {
+            self.download_gas_replicas(&mut gas);
+        }
+    }
+}

@@ -1,0 +1,124 @@
+//! Recording the steps: the plan's passes with their pipelines and bind groups.
+
+use super::*;
+
+impl GpuEngine {
+    pub(crate) fn record(&self, pass: &mut wgpu::ComputePass, which: Pass, parity: usize) {
+        let np = groups(self.n, WG);
+        let mut run = |pipe: &wgpu::ComputePipeline, bg: &wgpu::BindGroup, g: u32| {
+            pass.set_pipeline(pipe);
+            pass.set_bind_group(0, bg, &[]);
+            pass.dispatch_workgroups(g, 1, 1);
+        };
+        match which {
+            Pass::Count => run(&self.pipes.count, &self.count, np),
+            Pass::Scan => {
+                for (k, level) in self.scan.iter().enumerate() {
+                    let pipe = if k == 0 {
+                        &self.pipes.scan_counts
+                    } else {
+                        &self.pipes.scan_in_place
+                    };
+                    run(pipe, &level.up, level.groups);
+                }
+                for level in self.scan.iter().rev().skip(1) {
+                    run(&self.pipes.scan_add, &level.add, level.add_groups);
+                }
+            }
+            Pass::Scatter => run(&self.pipes.scatter, &self.scatter, np),
+            Pass::SortCells => run(
+                &self.pipes.sort_cells,
+                &self.sort_cells,
+                groups(self.n_cells, WG),
+            ),
+            Pass::Neighbours => run(&self.pipes.neighbours, &self.neighbours, np),
+            Pass::Contacts => run(&self.pipes.contacts, &self.contacts[parity], np),
+            Pass::Integrate => run(&self.pipes.integrate, &self.integrate, np),
+            gas_pass => {
+                if let Some(g) = &self.gas {
+                    g.record(pass, gas_pass);
+                }
+            }
+        }
+    }
+
+    /// Records and submits one step per `replicas` frames (at most [`BATCH`] steps); no
+    /// read-back.
+    pub(crate) fn submit_steps(&mut self, frames: &[Frame]) {
+        assert!(
+            frames.len() <= BATCH * self.replicas && frames.len().is_multiple_of(self.replicas)
+        );
+        self.write(&self.frames, frames);
+        // the begin-step pass advances this to 0 on the batch's first step
+        self.ctx
+            .queue
+            .write_buffer(&self.control, 0, bytemuck::bytes_of(&u32::MAX));
+        // the device counts steps from the host's u64 count modulo gas.every (all the gas
+        // passes ask of it), so the two agree past 2^32 steps
+        self.ctx.queue.write_buffer(
+            &self.control,
+            std::mem::offset_of!(Control, total) as u64,
+            bytemuck::bytes_of(&self.device_total(self.total)),
+        );
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("vibrobed.steps"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("vibrobed.steps"),
+                timestamp_writes: None,
+            });
+            let mut parity = self.parity;
+            for _ in frames.chunks(self.replicas) {
+                pass.set_pipeline(&self.pipes.begin);
+                pass.set_bind_group(0, &self.begin, &[]);
+                pass.dispatch_workgroups(groups(self.replicas, WG), 1, 1);
+                // the plan's passes: the rebuild is decided on the device (the begin-step
+                // pass), so the list build is recorded and skips there; the gas update is due
+                // on steps the host knows (the passes check it themselves too)
+                let step = crate::passes::Step {
+                    rebuild: true,
+                    gas: self.gas.is_some(),
+                    gas_update: self
+                        .gas
+                        .as_ref()
+                        .is_some_and(|g| crate::passes::gas_update_due(self.total, g.g.every)),
+                };
+                self.total += 1;
+                for p in crate::passes::plan(step) {
+                    self.record(&mut pass, p, parity);
+                }
+                parity = 1 - parity;
+            }
+            self.parity = parity;
+        }
+        self.ctx.queue.submit([enc.finish()]);
+    }
+
+    /// Runs the given passes once on the uploaded state (no begin-step pass: the frame and the
+    /// rebuild decision are the ones `upload_begun` wrote).
+    pub fn run_passes(&mut self, passes: &[Pass]) {
+        let mut enc = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("vibrobed.passes"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("vibrobed.passes"),
+                timestamp_writes: None,
+            });
+            for &p in passes {
+                self.record(&mut pass, p, self.parity);
+                if p == Pass::Contacts {
+                    self.parity = 1 - self.parity;
+                }
+            }
+        }
+        self.ctx.queue.submit([enc.finish()]);
+    }
+}

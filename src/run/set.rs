@@ -1,0 +1,98 @@
+//! `vibrobed resume --set KEY=VALUE`: a parameter of the checkpoint's scenario changed
+//! before going on.
+
+use super::{resume, RunOptions, RunSummary};
+use crate::checkpoint::{self, Checkpoint};
+use crate::model::Model;
+use crate::scenario::Scenario;
+use anyhow::{anyhow, bail, Context, Result};
+use std::path::Path;
+
+/// The scenario keys `resume --set` may change: none that changes the bed (species,
+/// particles, container, fill, seed, tracer) or the gas grid.
+const SETTABLE: [&str; 6] = [
+    "contact.",
+    "vibration.",
+    "settle.",
+    "output.",
+    "time.",
+    "gas.",
+];
+const FIXED_GAS: [&str; 4] = [
+    "gas.enabled",
+    "gas.cell_size",
+    "gas.slab_thickness",
+    "gas.inflow",
+];
+
+/// `scenario` with each `KEY=VALUE` of `sets` applied (VALUE in TOML: 0.4, true, "text").
+pub fn apply_sets(scenario: &Scenario, sets: &[String]) -> Result<Scenario> {
+    let mut doc: toml::Value =
+        toml::from_str(&scenario.to_toml()).context("the scenario as TOML")?;
+    for set in sets {
+        let (key, value) = set
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set {set:?}: give KEY=VALUE, e.g. gas.sweeps=400"))?;
+        let key = key.trim();
+        if !SETTABLE.iter().any(|p| key.starts_with(p)) || FIXED_GAS.contains(&key) {
+            bail!(
+                "--set {key}: a resumed run keeps its bed and gas grid; the keys it may change start with {} \
+                 (not {}); to change anything else, edit the scenario and run again",
+                SETTABLE.join(", "),
+                FIXED_GAS.join(", ")
+            );
+        }
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .ok_or_else(|| anyhow!("--set {key}: {value:?} is not a TOML value (a number, true/false, or \"text\")"))?;
+        let mut at = &mut doc;
+        let parts: Vec<&str> = key.split('.').collect();
+        for part in &parts[..parts.len() - 1] {
+            at = at
+                .as_table_mut()
+                .and_then(|t| t.get_mut(*part))
+                .ok_or_else(|| anyhow!("--set {key}: the scenario has no table {part:?}"))?;
+        }
+        let table = at
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("--set {key}: not a field of a table"))?;
+        table.insert(parts[parts.len() - 1].to_string(), value);
+    }
+    let text = toml::to_string(&doc).context("the changed scenario as TOML")?;
+    let s = Scenario::from_toml(&text).map_err(|e| anyhow!("--set: {e}"))?;
+    s.validate().map_err(|e| anyhow!("--set: {e}"))?;
+    Ok(s)
+}
+
+/// [`resume`] with the scenario changed by `sets` ([`apply_sets`]); the time step must stay.
+pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSummary> {
+    if sets.is_empty() {
+        return resume(dir, opts);
+    }
+    let path = checkpoint::path(dir);
+    if !path.exists() {
+        return resume(dir, opts); // says what is missing
+    }
+    let (ck, model) = Checkpoint::read(&path)?;
+    let changed = apply_sets(&ck.run.scenario, sets)?;
+    let new = Model::new(&changed);
+    if new.delta_t != model.delta_t {
+        bail!(
+            "--set: the change makes Δt {:.6e} s instead of {:.6e} s, and a run keeps its step (its \
+             times are step × Δt); give time.delta_t = {:e} with it, or edit the scenario and run again",
+            new.delta_t,
+            model.delta_t,
+            model.delta_t
+        );
+    }
+    let mut ck = ck;
+    ck.run.scenario = changed;
+    ck.write(&path)
+        .with_context(|| format!("cannot write checkpoint {}", path.display()))?;
+    eprintln!(
+        "note: {} changed in the checkpoint's scenario",
+        sets.join(", ")
+    );
+    resume(dir, opts)
+}

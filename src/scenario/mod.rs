@@ -1,0 +1,475 @@
+//! Scenario files: TOML, SI units, unknown keys rejected.
+//!
+//! Every field is documented with its unit here and in `scenarios/README.md`. Parsing
+//! ([`Scenario::from_toml`]) only checks the shape; [`Scenario::validate`] checks the values
+//! and reports every problem it finds, each naming the field, the value and the reason.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::Path;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text describing the case.
+    #[serde(default)]
+    pub description: String,
+    /// Random seed for the initial fill (any unsigned 64-bit integer).
+    #[serde(default = "defaults::seed")]
+    pub seed: u64,
+    pub container: Container,
+    /// One entry per species, `[[species]]`.
+    pub species: Vec<Species>,
+    pub particles: Particles,
+    /// How the initial fill places the particles and mixes the species.
+    #[serde(default)]
+    pub fill: Fill,
+    pub contact: Contact,
+    pub vibration: Vibration,
+    #[serde(default)]
+    pub gas: Gas,
+    pub time: Time,
+    #[serde(default)]
+    pub settle: Settle,
+    #[serde(default)]
+    pub output: Output,
+    /// The optional tracer particle; absent means none.
+    #[serde(default)]
+    pub tracer: Option<Tracer>,
+}
+
+/// The closed rectangular cell. Its origin is the bottom-left corner of the base.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Container {
+    /// Inner width, m.
+    pub width: f64,
+    /// Inner height, m.
+    pub height: f64,
+    /// Whether the top is closed by a wall (a lid), default true.
+    #[serde(default = "defaults::yes")]
+    pub lid: bool,
+    /// Extra wall segments (partitions), `[[container.segments]]`, in container coordinates.
+    #[serde(default)]
+    pub segments: Vec<Segment>,
+}
+
+/// A straight wall segment from (x0, z0) to (x1, z1), m, in container coordinates.
+/// It moves with the base like every wall.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Segment {
+    pub x0: f64,
+    pub z0: f64,
+    pub x1: f64,
+    pub z1: f64,
+}
+
+/// One particle species.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Species {
+    /// Name used in outputs (letters, digits, '-' and '_').
+    pub name: String,
+    /// Diameter, m.
+    pub diameter: f64,
+    /// Material density, kg/m³.
+    pub density: f64,
+    /// Fraction of the particle count, 0..1; the fractions sum to 1.
+    pub fraction: f64,
+    /// Colour for pictures, "#rrggbb".
+    #[serde(default = "defaults::colour")]
+    pub colour: String,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Particles {
+    /// Total number of particles (the tracer included).
+    pub count: u32,
+    /// The fill's horizontal extent as fractions of the width (e.g. one chamber of a
+    /// partitioned cell), default 0 to 1.
+    #[serde(default)]
+    pub x_min: f64,
+    #[serde(default = "defaults::one")]
+    pub x_max: f64,
+}
+
+/// The initial fill (src/fill.rs).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Fill {
+    /// How the species are spread over the bed: `layered` (default) gives every layer the
+    /// scenario's fractions, species random within a layer; `random` draws every particle's
+    /// place independently of its species.
+    #[serde(default)]
+    pub mix: Mix,
+    /// Where the particles start: `dense` (default) drops them row by row onto the base and
+    /// each other, close to their settled packing; `loose` places them at random, not
+    /// overlapping, at an area fraction of 0.35 (the fill of vibrobed before 0.2).
+    #[serde(default)]
+    pub packing: Packing,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mix {
+    #[default]
+    Layered,
+    Random,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Packing {
+    #[default]
+    Dense,
+    Loose,
+}
+
+/// Contact parameters for particle–particle and particle–wall contacts.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    pub particle: ContactLaw,
+    pub wall: ContactLaw,
+}
+
+/// Linear spring–dashpot with tangential history (SPEC §2).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContactLaw {
+    /// Normal stiffness K_N, N/m.
+    pub k_n: f64,
+    /// Tangential stiffness K_T, N/m.
+    pub k_t: f64,
+    /// Coefficient of restitution e, in (0, 1]. Give exactly one of this and `damping_ratio`.
+    #[serde(default)]
+    pub restitution: Option<f64>,
+    /// Damping ratio γ, in [0, 1). Give exactly one of this and `restitution`.
+    #[serde(default)]
+    pub damping_ratio: Option<f64>,
+    /// Coulomb friction coefficient μ, ≥ 0.
+    pub friction: f64,
+    /// δ_R of δ_Tmax = δ_R δ_N, ≥ 0. Give at most one of this and `poisson_ratio`;
+    /// with neither, ν = 0.3 is assumed.
+    #[serde(default)]
+    pub delta_r: Option<f64>,
+    /// Poisson ratio ν in [0, 0.5], giving δ_R = μ(2−ν)/(2(1−ν)) (Mindlin).
+    #[serde(default)]
+    pub poisson_ratio: Option<f64>,
+    /// Rolling friction coefficient μ_r (torque μ_r R_eff F_N), dimensionless, ≥ 0.
+    #[serde(default)]
+    pub rolling_friction: f64,
+    /// Constant cohesive (attractive) force while in contact, N, ≥ 0.
+    #[serde(default)]
+    pub cohesion: f64,
+}
+
+/// Sinusoidal vertical vibration of the whole container: z = A sin(ω(t − t_start)).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Vibration {
+    /// Frequency f, Hz (ω = 2πf).
+    pub frequency: f64,
+    /// Dimensionless peak acceleration Γ = Aω²/g. Give exactly one of this and `amplitude`.
+    #[serde(default)]
+    pub gamma: Option<f64>,
+    /// Amplitude A, m. Give exactly one of this and `gamma`.
+    #[serde(default)]
+    pub amplitude: Option<f64>,
+    /// Time at which shaking starts, s (after the settling phase), ≥ 0.
+    #[serde(default)]
+    pub start: f64,
+}
+
+/// Interstitial air (SPEC §4). Parsed and validated; used by the gas passes.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Gas {
+    /// false means vacuum.
+    #[serde(default)]
+    pub enabled: bool,
+    /// Dynamic viscosity μ_g, Pa·s.
+    #[serde(default = "defaults::air_viscosity")]
+    pub viscosity: f64,
+    /// Density ρ_g, kg/m³.
+    #[serde(default = "defaults::air_density")]
+    pub density: f64,
+    /// Gas cell size, m; absent: 4 largest diameters.
+    #[serde(default)]
+    pub cell_size: Option<f64>,
+    /// Slab thickness for the void fraction, m; absent: the largest diameter.
+    #[serde(default)]
+    pub slab_thickness: Option<f64>,
+    /// Exponent of ε in Wen–Yu drag (standard −2.65; the seed prints −2.7).
+    #[serde(default = "defaults::wen_yu_exponent")]
+    pub wen_yu_exponent: f64,
+    /// The gas advances every `every` DEM steps, ≥ 1.
+    #[serde(default = "defaults::gas_every")]
+    pub every: u32,
+    /// Pressure relaxation sweeps per gas update, ≥ 1.
+    #[serde(default = "defaults::gas_sweeps")]
+    pub sweeps: u32,
+    /// Continuity residual at which the sweeps stop early, 1/s, > 0.
+    #[serde(default = "defaults::gas_tolerance")]
+    pub tolerance: f64,
+    /// Imposed superficial inflow through the base (a distributor), m/s; 0 = closed base.
+    #[serde(default)]
+    pub inflow: f64,
+}
+
+impl Default for Gas {
+    fn default() -> Self {
+        Gas {
+            enabled: false,
+            viscosity: defaults::air_viscosity(),
+            density: defaults::air_density(),
+            cell_size: None,
+            slab_thickness: None,
+            wen_yu_exponent: defaults::wen_yu_exponent(),
+            every: defaults::gas_every(),
+            sweeps: defaults::gas_sweeps(),
+            tolerance: defaults::gas_tolerance(),
+            inflow: 0.0,
+        }
+    }
+}
+
+/// Time integration.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// Simulated duration after settling, s.
+    pub duration: f64,
+    /// Explicit time step Δt, s. Absent: Δt = c·√(m_min/K_max).
+    #[serde(default)]
+    pub delta_t: Option<f64>,
+    /// Factor c of Δt = c·√(m_min/K_max), default 0.1.
+    #[serde(default)]
+    pub c: Option<f64>,
+    /// "symplectic-euler" (default; kick then drift, the Störmer–Verlet trajectory) or
+    /// "explicit-euler" (the seed's eqs 30–31).
+    #[serde(default)]
+    pub integrator: Integrator,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    #[default]
+    SymplecticEuler,
+    ExplicitEuler,
+}
+
+/// Settling under gravity before shaking.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Settle {
+    /// Longest settling time, s, ≥ 0 (0 skips settling).
+    #[serde(default = "defaults::settle_time")]
+    pub max_time: f64,
+    /// Settling ends once the root-mean-square particle speed falls below this, m/s.
+    #[serde(default = "defaults::settle_speed")]
+    pub speed: f64,
+}
+
+impl Default for Settle {
+    fn default() -> Self {
+        Settle {
+            max_time: defaults::settle_time(),
+            speed: defaults::settle_speed(),
+        }
+    }
+}
+
+/// What the run writes, and how often (simulated seconds).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Interval between rows of `series.csv`, s.
+    #[serde(default = "defaults::series_interval")]
+    pub series_interval: f64,
+    /// Interval between files in `snapshots/`, s.
+    #[serde(default = "defaults::snapshot_interval")]
+    pub snapshot_interval: f64,
+    /// Write `series.csv`.
+    #[serde(default = "defaults::yes")]
+    pub series: bool,
+    /// Write `snapshots/`.
+    #[serde(default = "defaults::yes")]
+    pub snapshots: bool,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            series_interval: defaults::series_interval(),
+            snapshot_interval: defaults::snapshot_interval(),
+            series: true,
+            snapshots: true,
+        }
+    }
+}
+
+/// One heavy particle placed in the bottom layer whose path is recorded.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Tracer {
+    /// Species of the tracer (one of the particles of that species); absent: the densest.
+    #[serde(default)]
+    pub species: Option<String>,
+    /// Horizontal position as a fraction of the width, 0..1, default 0.5.
+    #[serde(default = "defaults::half")]
+    pub x: f64,
+}
+
+mod defaults;
+mod derived;
+mod validate;
+
+pub use validate::*;
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io(path.display().to_string(), e))?;
+        let s = Scenario::from_toml(&text)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Parses TOML without checking values.
+    pub fn from_toml(text: &str) -> Result<Scenario, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse(shorten_lines(&e.to_string(), 200)))
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scenario always serialises")
+    }
+
+    /// Particles per species: the fractions rounded, the remainder given to the largest fraction.
+    pub fn species_counts(&self) -> Vec<u32> {
+        let n = self.particles.count as f64;
+        let mut counts: Vec<u32> = self
+            .species
+            .iter()
+            .map(|s| (s.fraction * n).round() as u32)
+            .collect();
+        let total: i64 = counts.iter().map(|&c| c as i64).sum();
+        let diff = self.particles.count as i64 - total;
+        if let Some(k) = (0..self.species.len()).max_by(|&a, &b| {
+            self.species[a]
+                .fraction
+                .total_cmp(&self.species[b].fraction)
+        }) {
+            counts[k] = (counts[k] as i64 + diff).max(0) as u32;
+        }
+        counts
+    }
+
+    /// Index of the tracer's species: the named one, or the densest.
+    pub fn tracer_species(&self, tracer: &Tracer) -> usize {
+        match &tracer.species {
+            Some(name) => self
+                .species
+                .iter()
+                .position(|s| &s.name == name)
+                .unwrap_or(0),
+            None => self.densest_species(),
+        }
+    }
+
+    pub fn densest_species(&self) -> usize {
+        (0..self.species.len())
+            .max_by(|&a, &b| self.species[a].density.total_cmp(&self.species[b].density))
+            .unwrap_or(0)
+    }
+
+    pub fn lightest_species(&self) -> usize {
+        (0..self.species.len())
+            .min_by(|&a, &b| self.species[a].density.total_cmp(&self.species[b].density))
+            .unwrap_or(0)
+    }
+
+    /// Mass of one particle of species k, kg.
+    pub fn mass(&self, k: usize) -> f64 {
+        let s = &self.species[k];
+        s.density * std::f64::consts::PI / 6.0 * s.diameter.powi(3)
+    }
+
+    /// √(m_min/K_max), s: the time scale of eq 35.
+    pub fn time_scale(&self) -> f64 {
+        let m_min = (0..self.species.len())
+            .map(|k| self.mass(k))
+            .fold(f64::INFINITY, f64::min);
+        let laws = [&self.contact.particle, &self.contact.wall];
+        let k_max = laws.iter().map(|l| l.k_n.max(l.k_t)).fold(0.0, f64::max);
+        (m_min / k_max).sqrt()
+    }
+
+    /// The shortest contact time over particle–particle and particle–wall pairs, s.
+    pub fn contact_time_min(&self) -> f64 {
+        let mut t = f64::INFINITY;
+        for a in 0..self.species.len() {
+            for b in 0..self.species.len() {
+                let (ma, mb) = (self.mass(a), self.mass(b));
+                t = t.min(self.contact.particle.contact_time(ma * mb / (ma + mb)));
+            }
+            t = t.min(self.contact.wall.contact_time(self.mass(a)));
+        }
+        t
+    }
+}
+
+impl ContactLaw {
+    /// γ, from whichever of restitution and damping ratio is given.
+    pub fn gamma(&self) -> f64 {
+        match (self.damping_ratio, self.restitution) {
+            (Some(g), _) => g,
+            (None, Some(e)) => damping_ratio_from_restitution(e),
+            (None, None) => 0.0,
+        }
+    }
+
+    /// δ_R, given or from the Poisson ratio (ν = 0.3 when neither is given).
+    pub fn delta_r(&self) -> f64 {
+        match self.delta_r {
+            Some(d) => d,
+            None => {
+                let nu = self.poisson_ratio.unwrap_or(0.3);
+                self.friction * (2.0 - nu) / (2.0 * (1.0 - nu))
+            }
+        }
+    }
+
+    /// Contact time t_c = π/(ω₀√(1−γ²)) for reduced mass m, s.
+    pub fn contact_time(&self, m: f64) -> f64 {
+        let g = self.gamma();
+        let w0 = (self.k_n / m).sqrt();
+        std::f64::consts::PI / (w0 * (1.0 - g * g).sqrt())
+    }
+}
+
+/// γ = −ln e/√(π² + ln² e).
+pub fn damping_ratio_from_restitution(e: f64) -> f64 {
+    let l = e.ln();
+    -l / (std::f64::consts::PI.powi(2) + l * l).sqrt()
+}
+
+/// e = exp(−πγ/√(1−γ²)).
+pub fn restitution_from_damping_ratio(g: f64) -> f64 {
+    (-std::f64::consts::PI * g / (1.0 - g * g).sqrt()).exp()
+}
+
+/// "#rrggbb" → [r, g, b].
+pub fn parse_colour(s: &str) -> Option<[u8; 3]> {
+    let h = s.strip_prefix('#')?;
+    if h.len() != 6 || !h.chars().all(|c| c.is_ascii_hexdigit()) {
+        return None;
+    }
+    let b = |i: usize| u8::from_str_radix(&h[i..i + 2], 16).ok();
+    Some([b(0)?, b(2)?, b(4)?])
+}

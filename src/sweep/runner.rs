@@ -1,0 +1,172 @@
+//! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
+
+use super::*;
+use crate::sim::Cadence;
+
+/// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
+/// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
+/// both at the last step.
+pub fn run_member(base: &Scenario, member: &Member) -> Result<MemberResult> {
+    run_member_on(base, member, 1)
+}
+
+/// [`run_member`] with `threads` CPU threads for the one member (the one-after-another
+/// baseline of the ensemble benchmark).
+pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result<MemberResult> {
+    let s = member.scenario(base);
+    s.validate()
+        .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
+    let model = Model::new(&s);
+    let particles = crate::fill::fill(&model)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .context("a thread pool")?;
+    pool.install(|| drive_member(Simulation::cpu(model, particles), member))
+}
+
+/// One member alone on a GPU (what a replica of a GPU ensemble is compared against).
+pub fn run_member_gpu(
+    ctx: &crate::gpu::GpuContext,
+    base: &Scenario,
+    member: &Member,
+) -> Result<MemberResult> {
+    let s = member.scenario(base);
+    s.validate()
+        .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
+    let model = Model::new(&s);
+    let particles = crate::fill::fill(&model)?;
+    let engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
+    drive_member(Simulation::new(model, Box::new(engine)), member)
+}
+
+/// Settles, shakes and records one member's simulation; a signal stops it with
+/// [`crate::run::Interrupted`].
+pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
+    {
+        let piece = crate::run::piece(sim.model.params.n_particles as u64);
+        let settle_time = match crate::sim::Settling::new(&sim.model, &sim.engine.particles()) {
+            None => 0.0,
+            Some(mut settling) => sim
+                .settle_from(&mut settling, piece, &crate::run::interrupted)
+                .map_err(|e| anyhow!("{}: {e}", member.name()))?
+                .ok_or(crate::run::Interrupted)?,
+        };
+        let mut rec = Recorder::new(&sim.model);
+        loop {
+            let step = sim.step;
+            let (row, snap) = rec.wants(step);
+            if row || snap {
+                let p = sim.engine.particles();
+                let f = if row { sim.engine.forces() } else { Vec::new() };
+                rec.record(&sim.model, step, &p, row.then_some(&f[..]), snap);
+            }
+            if step >= rec.total {
+                break;
+            }
+            if crate::run::interrupted() {
+                bail!(crate::run::Interrupted);
+            }
+            sim.advance(rec.next(step).min(step + piece) - step)
+                .map_err(|e| anyhow!("{}: {e}", member.name()))?;
+        }
+        let p = sim.engine.particles();
+        Ok(rec.finish(member.clone(), settle_time, p))
+    }
+}
+
+/// A member's records, taken at the steps `vibrobed run` writes them ([`Cadence`]).
+pub(crate) struct Recorder {
+    cadence: Cadence,
+    /// Steps of the run after settling.
+    pub total: u64,
+    deltas: Vec<f64>,
+    profiles: Vec<[f64; 3]>,
+}
+
+impl Recorder {
+    pub fn new(model: &Model) -> Recorder {
+        let cadence = Cadence::new(model);
+        Recorder {
+            total: cadence.total,
+            cadence,
+            deltas: Vec::new(),
+            profiles: Vec::new(),
+        }
+    }
+
+    /// Whether step `step` (after settling) takes a series row, a snapshot.
+    pub fn wants(&self, step: u64) -> (bool, bool) {
+        self.cadence.wants(step)
+    }
+
+    /// The next step after `step` that records something.
+    pub fn next(&self, step: u64) -> u64 {
+        self.cadence.next(step)
+    }
+
+    /// Records step `step`: a series row when `forces` are given, a profile when `snap`.
+    pub fn record(
+        &mut self,
+        model: &Model,
+        step: u64,
+        particles: &[crate::layout::Particle],
+        forces: Option<&[crate::layout::Force]>,
+        snap: bool,
+    ) {
+        let base_z = model.frame(step).base_z as f64;
+        if let Some(f) = forces {
+            let t = step as f64 * model.delta_t;
+            let r = crate::diagnostics::series_row(model, t, base_z, particles, f);
+            self.deltas.push(as_printed(r.segregation_index));
+        }
+        if snap {
+            self.profiles.push(enrichment(model, particles, base_z));
+        }
+    }
+
+    pub fn finish(
+        self,
+        member: Member,
+        settle_time: f64,
+        particles: Vec<crate::layout::Particle>,
+    ) -> MemberResult {
+        summarise(member, settle_time, &self.deltas, &self.profiles, particles)
+    }
+}
+
+/// Runs the members on `threads` threads at once (each member on one), in order of the list;
+/// `progress` is called after each member.
+pub fn run_ensemble(
+    base: &Scenario,
+    members: &[Member],
+    threads: usize,
+    progress: impl Fn() + Sync,
+) -> Vec<Result<MemberResult>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let next = AtomicUsize::new(0);
+    let out: Mutex<Vec<Option<Result<MemberResult>>>> =
+        Mutex::new((0..members.len()).map(|_| None).collect());
+    std::thread::scope(|sc| {
+        for _ in 0..threads.max(1).min(members.len().max(1)) {
+            sc.spawn(|| loop {
+                if crate::run::interrupted() {
+                    break;
+                }
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= members.len() {
+                    break;
+                }
+                let r = run_member(base, &members[k]);
+                out.lock().expect("no member panics")[k] = Some(r);
+                progress();
+            });
+        }
+    });
+    out.into_inner()
+        .expect("no member panics")
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::run::Interrupted))))
+        .collect()
+}
