@@ -3,8 +3,8 @@
 
 /// One compute pass. Each has a shader `shaders/<name>.wgsl` and a CPU mirror of the same
 /// name: `src/cpu/<name>.rs` for the list build, contacts and integrate, the function
-/// `<name>` in `src/cpu/gas/` (particles.rs for those that go particle by particle, grid.rs
-/// for those on the grid) for the gas passes. `tests/gpu.rs` checks every shader against its
+/// `<name>` in `src/cpu/gas/<name without gas_>.rs` for the gas passes (gas_deposit in
+/// src/cpu/gas/deposit.rs, …). `tests/gpu.rs` checks every shader against its
 /// mirror (`each_pass`), the gas passes in `every_gas_pass_matches_its_cpu_mirror`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {

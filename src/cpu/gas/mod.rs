@@ -151,11 +151,27 @@ pub fn stencil(g: &GasParams, x: f32, z: f32) -> ([usize; 4], [f32; 4]) {
     )
 }
 
-mod grid;
-mod particles;
+mod beta;
+mod cells;
+mod correct;
+mod deposit;
+mod drag;
+mod fields;
+mod force;
+mod predict;
+mod rhs;
+mod solve;
 
-pub use grid::*;
-pub use particles::*;
+pub use beta::*;
+pub use cells::*;
+pub use correct::*;
+pub use deposit::*;
+pub use drag::*;
+pub use fields::*;
+pub use force::*;
+pub use predict::*;
+pub use rhs::*;
+pub use solve::*;
 
 /// The fields of an update (after the deposit): ε, the drag accumulators cleared for
 /// gas_beta, and on the first update ε_old = ε.
@@ -288,4 +304,45 @@ pub fn drag_on_particles(frame: &Frame, particles: &[Particle], at: &[[f32; 5]])
         f[1] += v * (a[1] as f64 - (q.vel[1] - frame.base_vz) as f64);
     }
     f
+}
+
+#[inline]
+pub(crate) fn particle_volume(r: f32) -> f32 {
+    4.0 / 3.0 * std::f32::consts::PI * r * r * r
+}
+
+/// Container-frame centre of a particle.
+#[inline]
+pub(crate) fn centre(q: &Particle, frame: &Frame) -> [f32; 2] {
+    [
+        q.pos[0] + q.pos_lo[0],
+        (q.pos[1] - frame.base_z) + (q.pos_lo[1] - frame.base_z_lo),
+    ]
+}
+
+#[inline]
+pub(crate) fn add(a: &AtomicI32, x: i32) {
+    a.store(a.load(Relaxed).wrapping_add(x), Relaxed)
+}
+
+/// A value in fixed point, clamped so that no sum of a cell's few hundred terms overflows.
+#[inline]
+pub fn fixed(x: f32, scale: f32) -> i32 {
+    (x * scale).round().clamp(-2.0e9, 2.0e9) as i32
+}
+
+/// Cell `c`'s deposited drag from the accumulators `drag` ([`GasState::cell_drag`]; a free
+/// function so that a pass can read it while it writes the state's other fields).
+#[inline]
+pub(crate) fn drag_of(g: &GasParams, drag: &[AtomicI32], c: usize) -> [f32; 3] {
+    cell_drag(
+        g,
+        &ints::<DRAG_WORDS>(&drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]),
+    )
+}
+
+/// The values of a run of atomics.
+#[inline]
+pub(crate) fn ints<const N: usize>(a: &[AtomicI32]) -> [i32; N] {
+    std::array::from_fn(|k| a[k].load(Relaxed))
 }

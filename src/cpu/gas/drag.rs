@@ -1,0 +1,40 @@
+//! The CPU mirror of gas_drag: what each particle reads of the gas (velocity, pressure gradient, drag coefficient).
+
+use super::*;
+
+/// The gas fields at a particle: (u, ∇p), bilinear from the cell centres.
+#[inline]
+pub(crate) fn at_particle(
+    g: &GasParams,
+    frame: &Frame,
+    q: &Particle,
+    cells: &[GasCell],
+) -> ([f32; 2], [f32; 2]) {
+    let c = centre(q, frame);
+    let (idx, w) = stencil(g, c[0], c[1]);
+    let (mut u, mut gp) = ([0.0f32; 2], [0.0f32; 2]);
+    for k in 0..4 {
+        let cell = &cells[idx[k]];
+        u[0] += w[k] * cell.u[0];
+        u[1] += w[k] * cell.u[1];
+        gp[0] += w[k] * cell.grad_p[0];
+        gp[1] += w[k] * cell.grad_p[1];
+    }
+    (u, gp)
+}
+
+/// gas_drag (at each gas update, last): what each particle reads of the gas until the next
+/// update — u and ∇p at the particle, beside the β/(1 − ε) gas_beta gave it. (Between updates
+/// a particle moves a few µm; the cells are mm.)
+pub fn gas_drag(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    cells: &[GasCell],
+    out: &mut [[f32; 5]],
+) {
+    crate::cpu::for_each_mut(out, |i, o| {
+        let (u, gp) = at_particle(g, frame, &particles[i], cells);
+        *o = [u[0], u[1], gp[0], gp[1], o[4]];
+    });
+}

@@ -1,0 +1,19 @@
+//! The CPU mirror of gas_force: the gas's force on each particle, every step.
+
+use super::*;
+
+/// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p to the contact force, with the
+/// particle's current velocity and what it read of the gas at the last update.
+pub fn gas_force(frame: &Frame, particles: &[Particle], at: &[[f32; 5]], forces: &mut [Force]) {
+    crate::cpu::for_each_mut(forces, |i, f| {
+        gas_force_one(frame, &particles[i], &at[i], f)
+    });
+}
+
+#[inline]
+pub fn gas_force_one(frame: &Frame, q: &Particle, at: &[f32; 5], f: &mut Force) {
+    let v = particle_volume(q.radius);
+    let slip = [at[0] - q.vel[0], at[1] - (q.vel[1] - frame.base_vz)];
+    f.force[0] += at[4] * v * slip[0] - v * at[2];
+    f.force[1] += at[4] * v * slip[1] - v * at[3];
+}
