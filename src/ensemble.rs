@@ -224,7 +224,7 @@ fn advance_group(
                 };
                 r.rec
                     .record(&r.model, local, &p, row.then_some(&f[..]), snap);
-                if local >= r.rec.total {
+                if local >= r.rec.cadence.total {
                     let rec = std::mem::replace(&mut r.rec, Recorder::new(&r.model));
                     let settled = r.settling.as_ref().map_or(0.0, |s| s.time);
                     r.result = Some(rec.finish(r.member.clone(), settled, p));
@@ -257,7 +257,7 @@ fn advance_group(
         let done: u64 = reps
             .iter()
             .filter(|r| r.result.is_none())
-            .filter_map(|r| r.shaking_from.map(|s0| (r.rec.total, s0)))
+            .filter_map(|r| r.shaking_from.map(|s0| (r.rec.cadence.total, s0)))
             .map(|(total, s0)| (next - s0).min(total) - (step.max(s0) - s0).min(total))
             .sum();
         progress(done);

@@ -238,10 +238,11 @@ impl CpuState {
         let step = self.next_step();
         let mut gas_seconds = 0.0;
         for pass in crate::passes::plan(step) {
-            let start = std::time::Instant::now();
+            // only the gas update is timed (the bench's share of the gas)
+            let start = pass.updates_gas().then(std::time::Instant::now);
             self.run(pass);
-            if pass.updates_gas() {
-                gas_seconds += start.elapsed().as_secs_f64();
+            if let Some(t) = start {
+                gas_seconds += t.elapsed().as_secs_f64();
             }
         }
         if let Some(g) = self.gas.as_mut() {

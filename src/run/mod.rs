@@ -124,10 +124,12 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         "nothing yet in {} (the run was filling its container)",
         dir.display()
     ));
-    let particles = match fill(&model) {
-        Err(_) | Ok(_) if interrupted() => bail!(Interrupted),
-        r => r?,
-    };
+    // an interrupted fill ends early with an error: the signal is the reason
+    let particles = fill(&model);
+    if interrupted() {
+        bail!(Interrupted);
+    }
+    let particles = particles?;
     let engine = crate::backend::engine(&model, particles, opts.backend, opts.adapter.as_deref())?;
     let mut sim = Simulation::new(model, engine);
     let settling = crate::sim::Settling::new(&sim.model, &sim.engine.particles());
@@ -148,6 +150,12 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
 /// run; `opts.backend` auto takes the checkpoint's backend; `opts.checkpoint_every` None keeps
 /// the checkpoint's cadence.
 pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary> {
+    resume_with(dir, opts, &[])
+}
+
+/// [`resume`] with the checkpoint's scenario changed by `sets` ([`with_sets`]: `resume --set`);
+/// the checkpoints written from here on carry the change.
+pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSummary> {
     let path = checkpoint::path(dir);
     if !dir.is_dir() {
         bail!(
@@ -163,6 +171,9 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary> {
         );
     }
     let (ck, mut model) = Checkpoint::read(&path)?;
+    if !sets.is_empty() {
+        model = with_sets(&model, sets)?;
+    }
     let run = ck.run.clone();
     positive_seconds("--duration", opts.duration)?;
     if let Some(d) = opts.duration {

@@ -19,7 +19,7 @@ pub(super) fn with_checkpoint(
         Some(t) => anyhow!(
             "{e}\nthe last good checkpoint, at t = {t:.6} s, is kept in {}; resuming it as it is would meet \
              the same fault: change the parameter the message names with `vibrobed resume {} --set KEY=VALUE` \
-             (e.g. --set time.c=0.05), or edit the scenario and run again",
+             (e.g. --set gas.sweeps=400), or edit the scenario and run again",
             checkpoint::path(dir).display(),
             dir.display()
         ),

@@ -1,12 +1,9 @@
 //! `vibrobed resume --set KEY=VALUE`: a parameter of the checkpoint's scenario changed
 //! before going on.
 
-use super::{resume, RunOptions, RunSummary};
-use crate::checkpoint::{self, Checkpoint};
 use crate::model::Model;
 use crate::scenario::Scenario;
 use anyhow::{anyhow, bail, Context, Result};
-use std::path::Path;
 
 /// The scenario keys `resume --set` may change: none that changes the bed (species,
 /// particles, container, fill, seed, tracer) or the gas grid.
@@ -65,34 +62,22 @@ pub fn apply_sets(scenario: &Scenario, sets: &[String]) -> Result<Scenario> {
     Ok(s)
 }
 
-/// [`resume`] with the scenario changed by `sets` ([`apply_sets`]); the time step must stay.
-pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSummary> {
-    if sets.is_empty() {
-        return resume(dir, opts);
-    }
-    let path = checkpoint::path(dir);
-    if !path.exists() {
-        return resume(dir, opts); // says what is missing
-    }
-    let (ck, model) = Checkpoint::read(&path)?;
-    let changed = apply_sets(&ck.run.scenario, sets)?;
-    let new = Model::new(&changed);
-    if new.delta_t != model.delta_t {
+/// The model of a checkpoint's scenario changed by `sets` ([`apply_sets`]); the time step
+/// must stay (a run's times are step × Δt).
+pub fn with_sets(model: &Model, sets: &[String]) -> Result<Model> {
+    let changed = Model::new(&apply_sets(&model.scenario, sets)?);
+    if changed.delta_t != model.delta_t {
         bail!(
             "--set: the change makes Δt {:.6e} s instead of {:.6e} s, and a run keeps its step (its \
              times are step × Δt); give time.delta_t = {:e} with it, or edit the scenario and run again",
-            new.delta_t,
+            changed.delta_t,
             model.delta_t,
             model.delta_t
         );
     }
-    let mut ck = ck;
-    ck.run.scenario = changed;
-    ck.write(&path)
-        .with_context(|| format!("cannot write checkpoint {}", path.display()))?;
     eprintln!(
         "note: {} changed in the checkpoint's scenario",
         sets.join(", ")
     );
-    resume(dir, opts)
+    Ok(changed)
 }

@@ -287,23 +287,21 @@ impl Scenario {
     pub fn projected_output(&self) -> (f64, u64, u64) {
         let m = crate::model::Model::new(self);
         let o = &self.output;
-        let d = self.time.duration;
-        let steps = (d / m.delta_t).ceil().max(1.0);
-        let every = |interval: f64| ((interval / m.delta_t).round()).max(1.0);
-        // every `every` steps from the first, and at the last
+        // the records of sim::Cadence: every so many steps from the first, and at the last
+        let c = crate::sim::Cadence::new(&m);
         let snaps = if o.snapshots {
-            (steps / every(o.snapshot_interval)).ceil() + 1.0
+            c.total.div_ceil(c.snap_every) + 1
         } else {
-            0.0
+            0
         };
         let rows = if o.series {
-            (steps / every(o.series_interval)).ceil() + 1.0
+            c.total.div_ceil(c.series_every) + 1
         } else {
-            0.0
+            0
         };
         let per_snap = 140.0 * self.particles.count as f64
             + m.gas.map_or(0.0, |g| 110.0 * (g.nx * g.nz) as f64);
         let per_row = 14.0 * (12 + 3 * self.species.len()) as f64;
-        (snaps * per_snap + rows * per_row, snaps as u64, rows as u64)
+        (snaps as f64 * per_snap + rows as f64 * per_row, snaps, rows)
     }
 }

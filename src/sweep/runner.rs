@@ -61,7 +61,7 @@ pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<Membe
                 let f = if row { sim.engine.forces() } else { Vec::new() };
                 rec.record(&sim.model, step, &p, row.then_some(&f[..]), snap);
             }
-            if step >= rec.total {
+            if step >= rec.cadence.total {
                 break;
             }
             if crate::run::interrupted() {
@@ -77,9 +77,7 @@ pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<Membe
 
 /// A member's records, taken at the steps `vibrobed run` writes them ([`Cadence`]).
 pub(crate) struct Recorder {
-    cadence: Cadence,
-    /// Steps of the run after settling.
-    pub total: u64,
+    pub cadence: Cadence,
     deltas: Vec<f64>,
     profiles: Vec<[f64; 3]>,
 }
@@ -88,7 +86,6 @@ impl Recorder {
     pub fn new(model: &Model) -> Recorder {
         let cadence = Cadence::new(model);
         Recorder {
-            total: cadence.total,
             cadence,
             deltas: Vec::new(),
             profiles: Vec::new(),
