@@ -4,8 +4,9 @@
 # series.csv and of every snapshot and gas grid in order.
 #   scripts/identity.sh record [BINARY] [EXECUTOR...]   every scenario with each executor
 #       (cpu-1 cpu-2 gpu by default) into scripts/identity.md5, before a change
-#   scripts/identity.sh check [BINARY]    runs every (scenario, executor) the file lists and
-#       compares, after the change; exit 1 on a difference
+#   scripts/identity.sh check [BINARY] [PATTERN]    runs every (scenario, executor) the file
+#       lists (those whose line matches the extended regex PATTERN) and compares, after the
+#       change; exit 1 on a difference
 # BINARY defaults to target/release/vibrobed (build it first: cargo build --release).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -47,11 +48,12 @@ case $mode in
         cp "$work/identity.md5" scripts/identity.md5
         echo "recorded $(wc -l < scripts/identity.md5) runs in scripts/identity.md5" ;;
     check)
-        differ=0
+        differ=0 runs=0
         while read -r name exec want; do
             got=$(one "$name" "$exec" | cut -d' ' -f3)
+            runs=$((runs + 1))
             if [ "$got" = "$want" ]; then echo "$name $exec identical"; else echo "$name $exec DIFFERS"; differ=1; fi
-        done < scripts/identity.md5
-        [ $differ = 0 ] && echo "all $(wc -l < scripts/identity.md5) runs byte-identical" || { echo "outputs differ"; exit 1; } ;;
-    *) echo "usage: $0 record [BINARY] [EXECUTOR...] | check [BINARY]"; exit 2 ;;
+        done < <(grep -E -- "${3:-.}" scripts/identity.md5)
+        [ $differ = 0 ] && echo "all $runs runs byte-identical" || { echo "outputs differ"; exit 1; } ;;
+    *) echo "usage: $0 record [BINARY] [EXECUTOR...] | check [BINARY] [PATTERN]"; exit 2 ;;
 esac

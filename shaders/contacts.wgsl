@@ -81,21 +81,34 @@ fn damping(table: array<vec4<f32>, 4>, a: u32, b: u32) -> f32 {
     return table[a][b];
 }
 
-@compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= params.n_particles) {
-        return;
+// what one particle gathers over its contacts, in the order it meets them
+struct Gathered {
+    force: vec2<f32>,
+    torque: f32,
+    base_fz: f32,
+    n_contacts: u32,
+}
+
+// adds contact c (f_n, f_t, rolling torque, new spring) with `partner` along n to what
+// particle i (of radius r) gathers, and keeps its spring in the next free slot
+fn add_contact(acc: ptr<function, Gathered>, i: u32, r: f32, partner: u32, n: vec2<f32>, c: vec4<f32>) {
+    (*acc).force.x = (*acc).force.x + (c.x * n.x + c.y * n.y);
+    (*acc).force.y = (*acc).force.y + (c.x * n.y + c.y * -n.x);
+    (*acc).torque = (*acc).torque + (-r * c.y + c.z);
+    if ((*acc).n_contacts < MAX_SLOTS) {
+        slots_out[i * MAX_SLOTS + (*acc).n_contacts] = Slot(partner, c.w);
     }
+    (*acc).n_contacts = (*acc).n_contacts + 1u;
+}
+
+// contacts on one particle: i indexes them over all replicas.
+fn contacts_item(i: u32) {
     let frame = frames[control.step * params.replicas + replica_of(params, i)];
     let me = particles[i];
     let sp = me.species;
     let mi = params.species[sp];
     let dt = params.delta_t;
-    var force = vec2<f32>(0.0, 0.0);
-    var torque = 0.0;
-    var base_fz = 0.0;
-    var n_contacts = 0u;
+    var acc = Gathered(vec2<f32>(0.0, 0.0), 0.0, 0.0, 0u);
 
     // particle–particle, over the neighbour list
     let count = list_count[i];
@@ -123,13 +136,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         g.r_eff = me.radius * other.radius / r_sum;
         g.i_eff = mi.inertia * mj.inertia / (mi.inertia + mj.inertia);
         let c = contact_law(params.particle, damping(params.c_n_pp, sp, so), damping(params.c_t_pp, sp, so), g, history(i, j), dt);
-        force.x = force.x + (c.x * n.x + c.y * n.y);
-        force.y = force.y + (c.x * n.y + c.y * -n.x);
-        torque = torque + (-me.radius * c.y + c.z);
-        if (n_contacts < MAX_SLOTS) {
-            slots_out[i * MAX_SLOTS + n_contacts] = Slot(j, c.w);
-        }
-        n_contacts = n_contacts + 1u;
+        add_contact(&acc, i, me.radius, j, n, c);
     }
 
     // particle–wall, in the container frame
@@ -159,24 +166,27 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         g.i_eff = mi.inertia;
         let id = WALL_ID + w;
         let c = contact_law(params.wall, params.c_n_pw[sp], params.c_t_pw[sp], g, history(i, id), dt);
-        force.x = force.x + (c.x * n.x + c.y * n.y);
-        force.y = force.y + (c.x * n.y + c.y * -n.x);
-        torque = torque + (-me.radius * c.y + c.z);
+        add_contact(&acc, i, me.radius, id, n, c);
         if (w == 0u) {
-            base_fz = base_fz + (c.x * n.y - c.y * n.x);
+            acc.base_fz = acc.base_fz + (c.x * n.y - c.y * n.x);
         }
-        if (n_contacts < MAX_SLOTS) {
-            slots_out[i * MAX_SLOTS + n_contacts] = Slot(id, c.w);
-        }
-        n_contacts = n_contacts + 1u;
     }
     // the list ends at the first empty slot; what lies after it is never read
-    if (n_contacts < MAX_SLOTS) {
-        slots_out[i * MAX_SLOTS + n_contacts] = Slot(EMPTY, 0.0);
+    if (acc.n_contacts < MAX_SLOTS) {
+        slots_out[i * MAX_SLOTS + acc.n_contacts] = Slot(EMPTY, 0.0);
     }
-    forces[i] = Force(force, torque, base_fz);
-    if (n_contacts > MAX_SLOTS) {
-        atomicMax(&control.slot_needed, n_contacts);
+    forces[i] = Force(acc.force, acc.torque, acc.base_fz);
+    if (acc.n_contacts > MAX_SLOTS) {
+        atomicMax(&control.slot_needed, acc.n_contacts);
         atomicMax(&control.slot_particle, i + 1u);
     }
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= params.n_particles) {
+        return;
+    }
+    contacts_item(i);
 }

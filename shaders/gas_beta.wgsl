@@ -4,7 +4,7 @@
 // drag until the next update — and the same coefficient deposited onto its four cells as the
 // drag the gas feels (D, D·v_x, D·v_z in (hi, lo) i32 pairs with atomics: exact and
 // order-independent). So the drag on the gas is minus the sum of the drags on the particles.
-// Mirror: src/cpu/gas.rs gas_beta (beta_one).
+// Mirror: src/cpu/gas/beta.rs gas_beta (beta_one).
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> frames: array<Frame>;
@@ -21,35 +21,37 @@ fn deposit(cell: u32, word: u32, x: f32) {
     atomicAdd(&drag[DRAG_WORDS * cell + 2u * word + 1u], p.y);
 }
 
+// gas_beta on one particle: i indexes them over all replicas.
+fn gas_beta_item(i: u32) {
+    let q = particles[i];
+    let frame = frames[control.step * gas.replicas + gas_replica(gas, i)];
+    let at = at_particle(gas, i, q, frame);
+    var u = vec2<f32>(0.0, 0.0);
+    var e = 0.0;
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let cell = at.block + at.st.idx[k];
+        u = vec2<f32>(u.x + at.st.w[k] * cells[cell].u.x, u.y + at.st.w[k] * cells[cell].u.y);
+        e = e + at.st.w[k] * eps[cell];
+    }
+    let v = vec2<f32>(q.vel.x, q.vel.y - frame.base_vz);
+    let slip = u - v;
+    let b = beta_over_solid(e, sqrt(slip.x * slip.x + slip.y * slip.y), 2.0 * q.radius, gas);
+    reads[i].beta_s = b;
+    let frac = volume_fraction(gas, q);
+    for (var k = 0u; k < 4u; k = k + 1u) {
+        let d = b * frac * at.st.w[k];
+        let cell = at.block + at.st.idx[k];
+        deposit(cell, 0u, d);
+        deposit(cell, 1u, d * v.x);
+        deposit(cell, 2u, d * v.y);
+    }
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
         return;
     }
-    let r = gas_replica(gas, i);
-    let frame = frames[control.step * gas.replicas + r];
-    let block = r * gas.nx * gas.nz;
-    let q = particles[i];
-    let c = container_centre(q, frame);
-    let st = stencil(gas, c.x, c.y);
-    var u = vec2<f32>(0.0, 0.0);
-    var e = 0.0;
-    for (var k = 0u; k < 4u; k = k + 1u) {
-        let cell = block + st.idx[k];
-        u = vec2<f32>(u.x + st.w[k] * cells[cell].u.x, u.y + st.w[k] * cells[cell].u.y);
-        e = e + st.w[k] * eps[cell];
-    }
-    let v = vec2<f32>(q.vel.x, q.vel.y - frame.base_vz);
-    let slip = u - v;
-    let b = beta_over_solid(e, sqrt(slip.x * slip.x + slip.y * slip.y), 2.0 * q.radius, gas);
-    reads[i].beta_s = b;
-    let frac = particle_volume(q.radius) / (gas.h.x * gas.h.y * gas.slab);
-    for (var k = 0u; k < 4u; k = k + 1u) {
-        let d = b * frac * st.w[k];
-        let cell = block + st.idx[k];
-        deposit(cell, 0u, d);
-        deposit(cell, 1u, d * v.x);
-        deposit(cell, 2u, d * v.y);
-    }
+    gas_beta_item(i);
 }

@@ -1,7 +1,7 @@
 // gas_cells: what particles read, at cell centres — u (mean of the faces), ∇p (mean of the
 // face gradients that exist in each direction), ε, p, the deposited β/(1 − ε) — and ε kept
 // as ε_old.
-// Mirror: src/cpu/gas.rs gas_cells.
+// Mirror: src/cpu/gas/cells.rs gas_cells.
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
@@ -27,21 +27,14 @@ fn grad(a: f32, has_a: bool, b: f32, has_b: bool) -> f32 {
     return 0.0;
 }
 
-@compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+// gas_cells on one cell: c indexes them over all replicas.
+fn gas_cells_item(c: u32) {
     let nx = gas.nx;
     let nz = gas.nz;
-    let c = gid.x;
-    if (!gas_step_now(control.total - 1u, gas) || c >= nx * nz * gas.replicas) {
-        return;
-    }
-    // this replica's faces, one block after another
-    let rep = c / (nx * nz);
-    let fxo = rep * (nx + 1u) * nz;
-    let fzo = rep * nx * (nz + 1u);
-    let i = (c % (nx * nz)) % nx;
-    let j = (c % (nx * nz)) / nx;
-    let u = vec2<f32>(0.5 * (ux[fxo + j * (nx + 1u) + i] + ux[fxo + j * (nx + 1u) + i + 1u]), 0.5 * (uz[fzo + j * nx + i] + uz[fzo + (j + 1u) * nx + i]));
+    let cf = cell_faces(gas, c);
+    let i = cf.i;
+    let j = cf.j;
+    let u = vec2<f32>(0.5 * (ux[cf.w] + ux[cf.e]), 0.5 * (uz[cf.s] + uz[cf.n]));
     var west = 0.0;
     var east = 0.0;
     if (i > 0u) {
@@ -69,4 +62,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let d = join_fixed(drag[o], drag[o + 1u], gas.drag_scale);
     cells[c] = GasCell(u, vec2<f32>(gx, gz), eps[c], p[c], beta_solid(d, eps[c]), 0.0);
     eps_old[c] = eps[c];
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let c = gid.x;
+    if (!gas_step_now(control.total - 1u, gas) || c >= gas.nx * gas.nz * gas.replicas) {
+        return;
+    }
+    gas_cells_item(c);
 }

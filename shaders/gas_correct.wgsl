@@ -1,5 +1,5 @@
 // gas_correct: the interstitial gas velocity u = (εû − K∇p)/ε on every face (x-faces first,
-// then z-faces, as gas_predict). Mirror: src/cpu/gas.rs gas_correct.
+// then z-faces, as gas_predict). Mirror: src/cpu/gas/correct.rs gas_correct.
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
@@ -12,50 +12,39 @@
 @group(0) @binding(8) var<storage, read_write> ux: array<f32>;
 @group(0) @binding(9) var<storage, read_write> uz: array<f32>;
 
+// gas_correct on one face: id indexes them over all replicas.
+fn gas_correct_item(id: u32) {
+    let f = face_of(gas, id);
+    switch f.kind {
+        case FACE_WALL: {
+            ux[f.at] = 0.0;
+        }
+        case FACE_X: {
+            let eps_f = 0.5 * (eps[f.lo] + eps[f.hi]);
+            ux[f.at] = (fx[f.at] - kx[f.at] * (p[f.hi] - p[f.lo]) / gas.h.x) / eps_f;
+        }
+        case FACE_BASE: {
+            uz[f.at] = fz[f.at] / eps[f.hi];
+        }
+        case FACE_TOP: {
+            if (gas.lid != 0u) {
+                uz[f.at] = 0.0;
+            } else {
+                uz[f.at] = (fz[f.at] - kz[f.at] * (0.0 - p[f.lo]) / (0.5 * gas.h.y)) / eps[f.lo];
+            }
+        }
+        default: {
+            let eps_f = 0.5 * (eps[f.lo] + eps[f.hi]);
+            uz[f.at] = (fz[f.at] - kz[f.at] * (p[f.hi] - p[f.lo]) / gas.h.y) / eps_f;
+        }
+    }
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let nx = gas.nx;
-    let nz = gas.nz;
-    let n_x = (nx + 1u) * nz;
-    let n_z = nx * (nz + 1u);
-    if (!gas_step_now(control.total - 1u, gas) || gid.x >= (n_x + n_z) * gas.replicas) {
+    let id = gid.x;
+    if (!gas_step_now(control.total - 1u, gas) || id >= gas_faces(gas) * gas.replicas) {
         return;
     }
-    // this replica's faces and cells, one block after another
-    let rep = gid.x / (n_x + n_z);
-    let f = gid.x % (n_x + n_z);
-    let fxo = rep * n_x;
-    let fzo = rep * n_z;
-    let co = rep * nx * nz;
-    if (f < n_x) {
-        let j = f / (nx + 1u);
-        let i = f % (nx + 1u);
-        if (i == 0u || i == nx) {
-            ux[fxo + f] = 0.0;
-            return;
-        }
-        let l = co + j * nx + i - 1u;
-        let r = co + j * nx + i;
-        let eps_f = 0.5 * (eps[l] + eps[r]);
-        ux[fxo + f] = (fx[fxo + f] - kx[fxo + f] * (p[r] - p[l]) / gas.h.x) / eps_f;
-        return;
-    }
-    let k = fzo + f - n_x;
-    let j = (f - n_x) / nx;
-    let i = (f - n_x) % nx;
-    if (j == 0u) {
-        uz[k] = fz[k] / eps[co + i];
-    } else if (j == nz) {
-        let b = co + (nz - 1u) * nx + i;
-        if (gas.lid != 0u) {
-            uz[k] = 0.0;
-        } else {
-            uz[k] = (fz[k] - kz[k] * (0.0 - p[b]) / (0.5 * gas.h.y)) / eps[b];
-        }
-    } else {
-        let b = co + (j - 1u) * nx + i;
-        let t = co + j * nx + i;
-        let eps_f = 0.5 * (eps[b] + eps[t]);
-        uz[k] = (fz[k] - kz[k] * (p[t] - p[b]) / gas.h.y) / eps_f;
-    }
+    gas_correct_item(id);
 }

@@ -1,7 +1,7 @@
 // gas_predict: the drag-implicit predictor on every face — the predicted superficial flux εû
 // and the conductance K = ε²/(ρ_gε/Δt_g + β). Side walls, the base (unless a distributor)
 // and a lid carry no flux; an inflow base carries the imposed flux. One invocation per face:
-// x-faces first ((nx + 1) × nz), then z-faces (nx × (nz + 1)). Mirror: src/cpu/gas.rs gas_predict.
+// x-faces first ((nx + 1) × nz), then z-faces (nx × (nz + 1)). Mirror: src/cpu/gas/predict.rs gas_predict.
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> frames: array<Frame>;
@@ -34,58 +34,51 @@ fn predict_face(eps_f: f32, d: vec2<f32>, u_f: f32, body: f32) -> vec2<f32> {
     return vec2<f32>(eps_f * uhat, eps_f * eps_f / a);
 }
 
+// the body force per unit mass on the gas, vertically, in replica rep's frame
+fn body_z(rep: u32) -> f32 {
+    return -(gas.gravity + frames[control.step * gas.replicas + rep].base_az);
+}
+
+// gas_predict on one face: id indexes them over all replicas.
+fn gas_predict_item(id: u32) {
+    let f = face_of(gas, id);
+    switch f.kind {
+        case FACE_WALL: {
+            fx[f.at] = 0.0;
+            kx[f.at] = 0.0;
+        }
+        case FACE_X: {
+            let r2 = predict_face(0.5 * (eps[f.lo] + eps[f.hi]), face_drag2(cell_d(f.lo), cell_d(f.hi), 0u), ux[f.at], 0.0);
+            fx[f.at] = r2.x;
+            kx[f.at] = r2.y;
+        }
+        case FACE_BASE: {
+            fz[f.at] = gas.inflow;
+            kz[f.at] = 0.0;
+        }
+        case FACE_TOP: {
+            if (gas.lid != 0u) {
+                fz[f.at] = 0.0;
+                kz[f.at] = 0.0;
+            } else {
+                let r2 = predict_face(eps[f.lo], face_drag2(cell_d(f.lo), vec3<f32>(0.0), 1u), uz[f.at], body_z(f.rep));
+                fz[f.at] = r2.x;
+                kz[f.at] = r2.y;
+            }
+        }
+        default: {
+            let r2 = predict_face(0.5 * (eps[f.lo] + eps[f.hi]), face_drag2(cell_d(f.lo), cell_d(f.hi), 1u), uz[f.at], body_z(f.rep));
+            fz[f.at] = r2.x;
+            kz[f.at] = r2.y;
+        }
+    }
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let nx = gas.nx;
-    let nz = gas.nz;
-    let n_x = (nx + 1u) * nz;
-    let n_z = nx * (nz + 1u);
-    if (!gas_step_now(control.total - 1u, gas) || gid.x >= (n_x + n_z) * gas.replicas) {
+    let id = gid.x;
+    if (!gas_step_now(control.total - 1u, gas) || id >= gas_faces(gas) * gas.replicas) {
         return;
     }
-    // this replica's faces and cells, one block after another
-    let rep = gid.x / (n_x + n_z);
-    let f = gid.x % (n_x + n_z);
-    let fxo = rep * n_x;
-    let fzo = rep * n_z;
-    let co = rep * nx * nz;
-    if (f < n_x) {
-        let j = f / (nx + 1u);
-        let i = f % (nx + 1u);
-        if (i == 0u || i == nx) {
-            fx[fxo + f] = 0.0;
-            kx[fxo + f] = 0.0;
-            return;
-        }
-        let l = co + j * nx + i - 1u;
-        let r = co + j * nx + i;
-        let r2 = predict_face(0.5 * (eps[l] + eps[r]), face_drag2(cell_d(l), cell_d(r), 0u), ux[fxo + f], 0.0);
-        fx[fxo + f] = r2.x;
-        kx[fxo + f] = r2.y;
-        return;
-    }
-    let fz_ix = fzo + f - n_x;
-    let j = (f - n_x) / nx;
-    let i = (f - n_x) % nx;
-    let body_z = -(gas.gravity + frames[control.step * gas.replicas + rep].base_az);
-    if (j == 0u) {
-        fz[fz_ix] = gas.inflow;
-        kz[fz_ix] = 0.0;
-    } else if (j == nz) {
-        if (gas.lid != 0u) {
-            fz[fz_ix] = 0.0;
-            kz[fz_ix] = 0.0;
-        } else {
-            let b = co + (nz - 1u) * nx + i;
-            let r2 = predict_face(eps[b], face_drag2(cell_d(b), vec3<f32>(0.0), 1u), uz[fz_ix], body_z);
-            fz[fz_ix] = r2.x;
-            kz[fz_ix] = r2.y;
-        }
-    } else {
-        let b = co + (j - 1u) * nx + i;
-        let t = co + j * nx + i;
-        let r2 = predict_face(0.5 * (eps[b] + eps[t]), face_drag2(cell_d(b), cell_d(t), 1u), uz[fz_ix], body_z);
-        fz[fz_ix] = r2.x;
-        kz[fz_ix] = r2.y;
-    }
+    gas_predict_item(id);
 }

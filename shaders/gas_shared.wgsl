@@ -155,3 +155,101 @@ fn beta_solid(d: f32, eps: f32) -> f32 {
     }
     return 0.0;
 }
+
+// Particle i (q, in its replica's frame) on its replica's grid: the replica, its first cell
+// and the bilinear stencil of its centre in the container frame. Shared by the passes that read or deposit at
+// particles (gas_deposit, gas_beta, gas_drag).
+struct AtParticle {
+    r: u32,
+    block: u32,
+    st: Stencil,
+}
+
+fn at_particle(g: GasParams, i: u32, q: Particle, frame: Frame) -> AtParticle {
+    let r = gas_replica(g, i);
+    let c = container_centre(q, frame);
+    return AtParticle(r, r * g.nx * g.nz, stencil(g, c.x, c.y));
+}
+
+// The particle's volume as a fraction of one cell's.
+fn volume_fraction(g: GasParams, q: Particle) -> f32 {
+    return particle_volume(q.radius) / (g.h.x * g.h.y * g.slab);
+}
+
+// Faces of every replica's grid, one replica's block after another: x-faces first
+// ((nx + 1) × nz), then z-faces (nx × (nz + 1)).
+fn gas_faces(g: GasParams) -> u32 {
+    return (g.nx + 1u) * g.nz + g.nx * (g.nz + 1u);
+}
+
+const FACE_WALL: u32 = 0u; // an x-face on a side wall
+const FACE_X: u32 = 1u;    // an x-face between cells lo (west) and hi (east)
+const FACE_BASE: u32 = 2u; // the z-face under the bottom cell hi
+const FACE_TOP: u32 = 3u;  // the z-face over the top cell lo
+const FACE_Z: u32 = 4u;    // a z-face between cells lo (below) and hi (above)
+
+struct Face {
+    kind: u32,
+    // the replica
+    rep: u32,
+    // the face's index in ux, fx, kx (x-faces) or uz, fz, kz (z-faces), over all replicas
+    at: u32,
+    // its cells (over all replicas), where it has them
+    lo: u32,
+    hi: u32,
+}
+
+// Face `id` (< gas_faces · replicas), as gas_predict and gas_correct number them.
+fn face_of(g: GasParams, id: u32) -> Face {
+    let nx = g.nx;
+    let nz = g.nz;
+    let n_x = (nx + 1u) * nz;
+    let n_z = nx * (nz + 1u);
+    let rep = id / (n_x + n_z);
+    let f = id % (n_x + n_z);
+    let co = rep * nx * nz;
+    if (f < n_x) {
+        let j = f / (nx + 1u);
+        let i = f % (nx + 1u);
+        if (i == 0u || i == nx) {
+            return Face(FACE_WALL, rep, rep * n_x + f, 0u, 0u);
+        }
+        return Face(FACE_X, rep, rep * n_x + f, co + j * nx + i - 1u, co + j * nx + i);
+    }
+    let at = rep * n_z + f - n_x;
+    let j = (f - n_x) / nx;
+    let i = (f - n_x) % nx;
+    if (j == 0u) {
+        return Face(FACE_BASE, rep, at, 0u, co + i);
+    }
+    if (j == nz) {
+        return Face(FACE_TOP, rep, at, co + (nz - 1u) * nx + i, 0u);
+    }
+    return Face(FACE_Z, rep, at, co + (j - 1u) * nx + i, co + j * nx + i);
+}
+
+// Cell c (over all replicas) and the indices of its four faces, as gas_rhs and gas_cells
+// read them.
+struct CellFaces {
+    i: u32,
+    j: u32,
+    // x-faces west and east, in ux, fx, kx
+    w: u32,
+    e: u32,
+    // z-faces south and north, in uz, fz, kz
+    s: u32,
+    n: u32,
+}
+
+fn cell_faces(g: GasParams, c: u32) -> CellFaces {
+    let nx = g.nx;
+    let nz = g.nz;
+    let rep = c / (nx * nz);
+    let fxo = rep * (nx + 1u) * nz;
+    let fzo = rep * nx * (nz + 1u);
+    let i = (c % (nx * nz)) % nx;
+    let j = (c % (nx * nz)) / nx;
+    let w = fxo + j * (nx + 1u) + i;
+    let s = fzo + j * nx + i;
+    return CellFaces(i, j, w, w + 1u, s, s + nx);
+}

@@ -2,7 +2,7 @@
 // until the residual is below the tolerance (checked every 8 sweeps) or the most sweeps
 // (ten times as many on the first update). Under a lid the equation is a pure Neumann
 // problem: the mean of the sources is removed first and the mean pressure set to zero
-// after. Mirror: src/cpu/gas.rs gas_solve. The grids of vibrated beds have hundreds to a few
+// after. Mirror: src/cpu/gas/solve.rs gas_solve. The grids of vibrated beds have hundreds to a few
 // thousand cells, which one workgroup sweeps without a dispatch per sweep: one workgroup per
 // replica, each on its own block of cells.
 

@@ -13,12 +13,8 @@
 @group(0) @binding(7) var<storage, read_write> list_count: array<u32>;
 @group(0) @binding(8) var<storage, read_write> built_at: array<vec2<f32>>;
 
-@compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= params.n_particles) {
-        return;
-    }
+// neighbours on one particle: i indexes them over all replicas.
+fn neighbours_item(i: u32) {
     let rep = replica_of(params, i);
     if (control.replica[rep].stale == 0u) {
         return;
@@ -57,4 +53,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         atomicMax(&control.list_needed, n);
         atomicMax(&control.list_particle, i + 1u);
     }
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= params.n_particles) {
+        return;
+    }
+    neighbours_item(i);
 }

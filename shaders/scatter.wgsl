@@ -8,13 +8,18 @@
 @group(0) @binding(4) var<storage, read_write> cursor: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> sorted: array<u32>;
 
+// scatter on one particle: i indexes them over all replicas.
+fn scatter_item(i: u32) {
+    let c = cell_of[i];
+    let at = cell_start[c] + atomicAdd(&cursor[c], 1u);
+    sorted[at] = i;
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= params.n_particles || control.replica[replica_of(params, i)].stale == 0u) {
         return;
     }
-    let c = cell_of[i];
-    let at = cell_start[c] + atomicAdd(&cursor[c], 1u);
-    sorted[at] = i;
+    scatter_item(i);
 }

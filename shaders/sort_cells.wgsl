@@ -9,12 +9,8 @@
 @group(0) @binding(4) var<storage, read_write> cell_count: array<u32>;
 @group(0) @binding(5) var<storage, read_write> cursor: array<u32>;
 
-@compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let c = gid.x;
-    if (c >= replica_cells(params) * params.replicas || control.replica[c / replica_cells(params)].stale == 0u) {
-        return;
-    }
+// sort_cells on one cell: c indexes them over all replicas.
+fn sort_cells_item(c: u32) {
     let first = cell_start[c];
     let last = cell_start[c + 1u];
     for (var k = first + 1u; k < last; k = k + 1u) {
@@ -28,4 +24,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     cell_count[c] = 0u;
     cursor[c] = 0u;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let c = gid.x;
+    if (c >= replica_cells(params) * params.replicas || control.replica[c / replica_cells(params)].stale == 0u) {
+        return;
+    }
+    sort_cells_item(c);
 }

@@ -4,8 +4,8 @@
 /// One compute pass. Each has a shader `shaders/<name>.wgsl` and a CPU mirror of the same
 /// name: `src/cpu/<name>.rs` for the list build, contacts and integrate, the function
 /// `<name>` in `src/cpu/gas/<name without gas_>.rs` for the gas passes (gas_deposit in
-/// src/cpu/gas/deposit.rs, …). `tests/gpu.rs` checks every shader against its
-/// mirror (`each_pass`), the gas passes in `every_gas_pass_matches_its_cpu_mirror`.
+/// src/cpu/gas/deposit.rs, …). `tests/gpu.rs` checks each shader against its mirror in
+/// the test `<name>_matches_its_shader`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Pass {
     /// Cell index of each particle and the particle count of each cell.
@@ -164,6 +164,11 @@ impl Pass {
     /// Whether the pass is part of a gas update (gated by [`Gate::GasUpdate`]).
     pub fn updates_gas(self) -> bool {
         PLAN.iter().any(|&(p, g)| p == self && g == Gate::GasUpdate)
+    }
+
+    /// Whether the pass is one of the gas's ([`GAS`]: an update's or the force's).
+    pub fn is_gas(self) -> bool {
+        GAS.contains(&self)
     }
 
     pub fn name(self) -> &'static str {

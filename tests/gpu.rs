@@ -8,7 +8,7 @@ use vibrobed::diagnostics::kinetic_energy;
 use vibrobed::gpu::check::{clone_state, each_pass, first_disagreeing_pass};
 use vibrobed::gpu::engine::GpuEngine;
 use vibrobed::gpu::test_context;
-use vibrobed::passes::DEM;
+use vibrobed::passes::{plan, Pass, Step, DEM};
 use vibrobed::sim::{CpuEngine, Engine, Simulation};
 
 /// A shaken Mixture A bed of `n` particles after `steps` CPU steps, at a step that rebuilds
@@ -168,23 +168,85 @@ fn airy_state(steps: u64) -> (vibrobed::model::Model, CpuState) {
     (model, state)
 }
 
-#[test]
-fn every_gas_pass_matches_its_cpu_mirror() {
+/// One pass's shader against its CPU kernel: from a shaken bed at a step that rebuilds its
+/// lists (15 071 particles: a two-level scan, a last workgroup part full) for the DEM passes,
+/// or Mixture A with air at a gas update for the gas passes, the CPU runs the plan's passes
+/// before this one, then both run it and their outputs are compared (integers exactly, floats
+/// within `vibrobed::gpu::check`'s stated tolerances).
+fn pass_matches_its_shader(pass: Pass) {
     let Some(ctx) = test_context() else { return };
-    let (model, mut cpu) = airy_state(3000);
+    let (model, mut cpu) = if pass.is_gas() {
+        airy_state(3000)
+    } else {
+        shaken_state(15071, 300)
+    };
+    let step = Step {
+        rebuild: cpu.lists_stale(),
+        gas: cpu.gas.is_some(),
+        gas_update: true,
+    };
+    let before: Vec<Pass> = plan(step).take_while(|&p| p != pass).collect();
+    for &p in &before {
+        cpu.run(p);
+    }
     let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
-    // the step's DEM passes first (on the CPU), so the gas sees this step's forces
-    cpu.run(vibrobed::passes::Pass::Contacts);
-    if let Err(e) = each_pass(&mut gpu, &mut cpu, &vibrobed::passes::GAS) {
+    if let Err(e) = each_pass(&mut gpu, &mut cpu, &[pass]) {
         panic!("{e}");
     }
-    let g = cpu.gas.as_ref().unwrap();
     println!(
-        "every gas pass agrees: {} cells, {} sweeps, residual {:.3e} 1/s",
-        g.eps.len(),
-        g.sweeps,
-        g.residual
+        "{}: the shader agrees with its CPU kernel ({} particles, after {} CPU passes{})",
+        pass.name(),
+        cpu.particles.len(),
+        before.len(),
+        cpu.gas.as_ref().map_or(String::new(), |g| format!(
+            "; {} cells, {} sweeps, residual {:.3e} 1/s",
+            g.eps.len(),
+            g.sweeps,
+            g.residual
+        ))
     );
+}
+
+/// One test per pass of the plan, named after it: `cargo test --test gpu gas_rhs` finds the
+/// check of shaders/gas_rhs.wgsl against src/cpu/gas/rhs.rs.
+macro_rules! each_pass_has_a_test {
+    ($($test:ident: $pass:ident),* $(,)?) => {
+        $(
+            #[test]
+            fn $test() {
+                pass_matches_its_shader(Pass::$pass);
+            }
+        )*
+
+        #[test]
+        fn every_pass_of_the_plan_has_a_test() {
+            let tested = [$(Pass::$pass),*];
+            for (p, _) in vibrobed::passes::PLAN {
+                assert!(tested.contains(&p), "{} has no test", p.name());
+            }
+            println!("{} passes, {} tests", vibrobed::passes::PLAN.len(), tested.len());
+        }
+    };
+}
+
+each_pass_has_a_test! {
+    count_matches_its_shader: Count,
+    scan_matches_its_shader: Scan,
+    scatter_matches_its_shader: Scatter,
+    sort_cells_matches_its_shader: SortCells,
+    neighbours_matches_its_shader: Neighbours,
+    contacts_matches_its_shader: Contacts,
+    gas_deposit_matches_its_shader: GasDeposit,
+    gas_fields_matches_its_shader: GasFields,
+    gas_beta_matches_its_shader: GasBeta,
+    gas_predict_matches_its_shader: GasPredict,
+    gas_rhs_matches_its_shader: GasRhs,
+    gas_solve_matches_its_shader: GasSolve,
+    gas_correct_matches_its_shader: GasCorrect,
+    gas_cells_matches_its_shader: GasCells,
+    gas_drag_matches_its_shader: GasDrag,
+    gas_force_matches_its_shader: GasForce,
+    integrate_matches_its_shader: Integrate,
 }
 
 #[test]
@@ -313,7 +375,7 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
 
 #[test]
 fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
-    use vibrobed::passes::{Pass, BUILD, GAS};
+    use vibrobed::passes::{BUILD, GAS};
     let Some(ctx) = test_context() else { return };
     // three beds with air at different instants (their own frames), sharing one step count at
     // a gas update; replicas 0 and 2 rebuild their lists this step, replica 1 does not. 1000

@@ -118,22 +118,37 @@ fn history(slots: &[Slot], partner: u32) -> f32 {
     0.0
 }
 
+/// What the contact pass reads: the bed's constants, this step's frame, the walls, the
+/// particles, their neighbour lists and the previous step's history slots.
+#[derive(Clone, Copy)]
+pub struct ContactInputs<'a> {
+    pub p: &'a Params,
+    pub frame: &'a Frame,
+    pub walls: &'a [Wall],
+    pub particles: &'a [Particle],
+    pub neighbours: &'a [u32],
+    pub neighbour_count: &'a [u32],
+    pub slots_in: &'a [Slot],
+}
+
 /// Calls `visit(partner, n, force)` for every contact of particle `i`: its neighbours in
 /// list order, then the walls in order (partner `WALL_ID + w`). The tangential springs come
 /// from the previous step's slots.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn for_each_contact(
-    p: &Params,
-    frame: &Frame,
-    walls: &[Wall],
-    particles: &[Particle],
-    neighbours: &[u32],
-    neighbour_count: &[u32],
-    slots_in: &[Slot],
+    inputs: &ContactInputs,
     i: usize,
     mut visit: impl FnMut(u32, [f32; 2], &ContactForce),
 ) {
+    let ContactInputs {
+        p,
+        frame,
+        walls,
+        particles,
+        neighbours,
+        neighbour_count,
+        slots_in,
+    } = *inputs;
     let me = particles[i];
     let sp = me.species as usize;
     let mi = p.species[sp];
@@ -227,47 +242,26 @@ pub fn for_each_contact(
 
 /// Gathers everything acting on particle `i`. Returns the force and the number of contacts
 /// (which may exceed [`MAX_SLOTS`]; only the first `MAX_SLOTS` are kept in `out`).
-#[allow(clippy::too_many_arguments)]
-pub fn contacts_one(
-    p: &Params,
-    frame: &Frame,
-    walls: &[Wall],
-    particles: &[Particle],
-    neighbours: &[u32],
-    neighbour_count: &[u32],
-    slots_in: &[Slot],
-    i: usize,
-    out: &mut [Slot],
-) -> (Force, u32) {
-    let radius = particles[i].radius;
+pub fn contacts_one(inputs: &ContactInputs, i: usize, out: &mut [Slot]) -> (Force, u32) {
+    let radius = inputs.particles[i].radius;
     let mut force = Force::default();
     let mut n_contacts = 0usize;
-    for_each_contact(
-        p,
-        frame,
-        walls,
-        particles,
-        neighbours,
-        neighbour_count,
-        slots_in,
-        i,
-        |partner, n, c| {
-            let t = [n[1], -n[0]];
-            force.force[0] += c.f_n * n[0] + c.f_t * t[0];
-            force.force[1] += c.f_n * n[1] + c.f_t * t[1];
-            force.torque += -radius * c.f_t + c.torque_roll;
-            if partner == WALL_ID {
-                force.base_fz += c.f_n * n[1] - c.f_t * n[0];
-            }
-            if n_contacts < MAX_SLOTS {
-                out[n_contacts] = Slot {
-                    partner,
-                    delta_t: c.delta_t,
-                };
-            }
-            n_contacts += 1;
-        },
-    );
+    for_each_contact(inputs, i, |partner, n, c| {
+        let t = [n[1], -n[0]];
+        force.force[0] += c.f_n * n[0] + c.f_t * t[0];
+        force.force[1] += c.f_n * n[1] + c.f_t * t[1];
+        force.torque += -radius * c.f_t + c.torque_roll;
+        if partner == WALL_ID {
+            force.base_fz += c.f_n * n[1] - c.f_t * n[0];
+        }
+        if n_contacts < MAX_SLOTS {
+            out[n_contacts] = Slot {
+                partner,
+                delta_t: c.delta_t,
+            };
+        }
+        n_contacts += 1;
+    });
     // the list ends at the first empty slot; what lies after it is never read
     if n_contacts < MAX_SLOTS {
         out[n_contacts] = Slot::default();
@@ -276,31 +270,14 @@ pub fn contacts_one(
 }
 
 /// The pass: every particle, in parallel, each writing only its own force and slots.
-#[allow(clippy::too_many_arguments)]
 pub fn contacts(
-    p: &Params,
-    frame: &Frame,
-    walls: &[Wall],
-    particles: &[Particle],
-    neighbours: &[u32],
-    neighbour_count: &[u32],
-    slots_in: &[Slot],
+    inputs: &ContactInputs,
     slots_out: &mut [Slot],
     forces: &mut [Force],
     overflow: &[AtomicU32; 2],
 ) {
     let one = |i: usize, f: &mut Force, out: &mut [Slot]| {
-        let (force, n) = contacts_one(
-            p,
-            frame,
-            walls,
-            particles,
-            neighbours,
-            neighbour_count,
-            slots_in,
-            i,
-            out,
-        );
+        let (force, n) = contacts_one(inputs, i, out);
         *f = force;
         if n as usize > MAX_SLOTS {
             overflow[0].fetch_max(n, Ordering::Relaxed);

@@ -180,30 +180,23 @@ impl CpuState {
                 self.max_moved.store(0, Ordering::Relaxed);
             }
             Pass::Contacts => {
+                let inputs = contacts::ContactInputs {
+                    p: &self.params,
+                    frame: &self.frame,
+                    walls: &self.walls,
+                    particles: &self.particles,
+                    neighbours: &self.neighbours,
+                    neighbour_count: &self.neighbour_count,
+                    slots_in: &self.slots,
+                };
                 contacts::contacts(
-                    &self.params,
-                    &self.frame,
-                    &self.walls,
-                    &self.particles,
-                    &self.neighbours,
-                    &self.neighbour_count,
-                    &self.slots,
+                    &inputs,
                     &mut self.slots_next,
                     &mut self.forces,
                     &self.overflow,
                 );
                 std::mem::swap(&mut self.slots, &mut self.slots_next);
             }
-            Pass::GasDeposit
-            | Pass::GasFields
-            | Pass::GasBeta
-            | Pass::GasPredict
-            | Pass::GasRhs
-            | Pass::GasSolve
-            | Pass::GasCorrect
-            | Pass::GasCells
-            | Pass::GasDrag
-            | Pass::GasForce => self.run_gas(pass),
             Pass::Integrate => integrate::integrate(
                 &self.params,
                 &self.forces,
@@ -211,6 +204,8 @@ impl CpuState {
                 &self.built_at,
                 &self.max_moved,
             ),
+            // the rest are the gas's
+            gas => self.run_gas(gas),
         }
     }
 

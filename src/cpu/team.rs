@@ -6,7 +6,7 @@
 //! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
 //! atomics claimed), so the results are the same bytes as on one thread.
 
-use super::contacts::contacts_one;
+use super::contacts::{contacts_one, ContactInputs};
 use super::count::cell_coords;
 use super::gas::{
     gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_start, grid_pass,
@@ -262,12 +262,18 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                         }
                         Pass::Contacts => {
                             let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
-                            let (all, old) = (particles.all(), from.all());
-                            let (l, lc) = (lists.all(), list_count.all());
+                            let inputs = ContactInputs {
+                                p: &p,
+                                frame,
+                                walls: &walls,
+                                particles: particles.all(),
+                                neighbours: lists.all(),
+                                neighbour_count: list_count.all(),
+                                slots_in: from.all(),
+                            };
                             for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                                 let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
-                                let (force, m) =
-                                    contacts_one(&p, frame, &walls, all, l, lc, old, i, out);
+                                let (force, m) = contacts_one(&inputs, i, out);
                                 *f = force;
                                 if m as usize > MAX_SLOTS {
                                     overflow[0].fetch_max(m, Ordering::Relaxed);

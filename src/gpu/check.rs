@@ -4,7 +4,7 @@
 //! pass and the GPU from it on, which finds the first pass that disagrees.
 
 use super::engine::GpuEngine;
-use crate::cpu::contacts::for_each_contact;
+use crate::cpu::contacts::{for_each_contact, ContactInputs};
 use crate::cpu::CpuState;
 use crate::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::passes::{Pass, DEM};
@@ -169,16 +169,6 @@ pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
                 return Err(format!("{name}: overflow flag: cpu {a} gpu {b}"));
             }
         }
-        Pass::GasDeposit
-        | Pass::GasFields
-        | Pass::GasBeta
-        | Pass::GasPredict
-        | Pass::GasRhs
-        | Pass::GasSolve
-        | Pass::GasCorrect
-        | Pass::GasCells
-        | Pass::GasDrag
-        | Pass::GasForce => return compare_gas(pass, c, g),
         Pass::Integrate => {
             for i in 0..n {
                 let (a, b) = (c.particles[i], g.particles[i]);
@@ -202,6 +192,8 @@ pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
                 ));
             }
         }
+        // the rest are the gas's
+        gas => return compare_gas(gas, c, g),
     }
     Ok(())
 }
@@ -343,43 +335,42 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
     let r = me.radius as f64;
     let sp = me.species as usize;
     let dt = c.params.delta_t as f64;
-    for_each_contact(
-        &c.params,
-        &c.frame,
-        &c.walls,
-        &c.particles,
-        &c.neighbours,
-        &c.neighbour_count,
-        &c.slots_next,
-        i,
-        |partner, _, k| {
-            let (law, c_t, v_rel, spin) = if partner >= crate::layout::WALL_ID {
-                (
-                    &c.params.wall,
-                    c.params.c_t_pw[sp],
-                    [me.vel[0], me.vel[1] - c.frame.base_vz],
-                    me.radius * me.omega,
-                )
-            } else {
-                let o = c.particles[partner as usize];
-                (
-                    &c.params.particle,
-                    c.params.c_t_pp[sp * crate::layout::MAX_SPECIES + o.species as usize],
-                    [me.vel[0] - o.vel[0], me.vel[1] - o.vel[1]],
-                    me.radius * me.omega + o.radius * o.omega,
-                )
-            };
-            let old = c.slots_next[i * MAX_SLOTS..(i + 1) * MAX_SLOTS]
-                .iter()
-                .find(|s| s.partner == partner)
-                .map_or(0.0, |s| s.delta_t as f64);
-            let speed = (v_rel[0] as f64).hypot(v_rel[1] as f64) + (spin as f64).abs();
-            let k_t = law.k_t as f64;
-            let t = (k.f_t as f64).abs() + k_t * old.abs() + (k_t * dt + c_t as f64) * speed;
-            f += (k.f_n as f64).abs() + t;
-            m += r * t + (k.torque_roll as f64).abs();
-        },
-    );
+    let inputs = ContactInputs {
+        p: &c.params,
+        frame: &c.frame,
+        walls: &c.walls,
+        particles: &c.particles,
+        neighbours: &c.neighbours,
+        neighbour_count: &c.neighbour_count,
+        slots_in: &c.slots_next,
+    };
+    for_each_contact(&inputs, i, |partner, _, k| {
+        let (law, c_t, v_rel, spin) = if partner >= crate::layout::WALL_ID {
+            (
+                &c.params.wall,
+                c.params.c_t_pw[sp],
+                [me.vel[0], me.vel[1] - c.frame.base_vz],
+                me.radius * me.omega,
+            )
+        } else {
+            let o = c.particles[partner as usize];
+            (
+                &c.params.particle,
+                c.params.c_t_pp[sp * crate::layout::MAX_SPECIES + o.species as usize],
+                [me.vel[0] - o.vel[0], me.vel[1] - o.vel[1]],
+                me.radius * me.omega + o.radius * o.omega,
+            )
+        };
+        let old = c.slots_next[i * MAX_SLOTS..(i + 1) * MAX_SLOTS]
+            .iter()
+            .find(|s| s.partner == partner)
+            .map_or(0.0, |s| s.delta_t as f64);
+        let speed = (v_rel[0] as f64).hypot(v_rel[1] as f64) + (spin as f64).abs();
+        let k_t = law.k_t as f64;
+        let t = (k.f_t as f64).abs() + k_t * old.abs() + (k_t * dt + c_t as f64) * speed;
+        f += (k.f_n as f64).abs() + t;
+        m += r * t + (k.torque_roll as f64).abs();
+    });
     (f, m)
 }
 

@@ -239,21 +239,7 @@ pub fn frame(
             depth_or_array_layers: 1,
         },
     );
-    ctx.queue.submit([enc.finish()]);
-    let (tx, rx) = std::sync::mpsc::channel();
-    readback.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .expect("the device answers");
-    rx.recv()
-        .expect("the map callback ran")
-        .expect("the frame maps");
-    let data = readback
-        .slice(..)
-        .get_mapped_range()
-        .expect("the frame is readable");
+    let data = super::submit_and_map(ctx, enc, &readback, "frame");
     let mut c = Canvas::new(w, h, [255; 3]);
     for y in 0..h {
         for x in 0..w {
@@ -261,8 +247,6 @@ pub fn frame(
             c.px[(y * w + x) as usize] = [data[k], data[k + 1], data[k + 2]];
         }
     }
-    drop(data);
-    readback.unmap();
     sc.label(&mut c, snap);
     c
 }

@@ -1,6 +1,7 @@
 //! The gas passes on the GPU: their buffers, pipelines and bind groups, beside the DEM's.
 
-use super::engine::{bind, pipeline, storage};
+use super::bindings::{Named, Over, Recorded};
+use super::engine::storage;
 use crate::cpu::gas::GasState;
 use crate::gas::{GasCell, GasParams, DRAG_WORDS};
 use crate::passes::Pass;
@@ -17,13 +18,20 @@ pub struct GasControl {
     pub _pad: u32,
 }
 
-/// The DEM buffers the gas passes read or write.
-pub struct DemBuffers<'a> {
-    pub frames: &'a wgpu::Buffer,
-    pub control: &'a wgpu::Buffer,
-    pub particles: &'a wgpu::Buffer,
-    pub forces: &'a wgpu::Buffer,
-}
+/// The gas passes in plan order, with what one invocation covers. Each binds, to every
+/// variable its shader declares, the buffer of that name: the gas's below or the DEM's.
+const KERNELS: [(Pass, Over); 10] = [
+    (Pass::GasDeposit, Over::Particles),
+    (Pass::GasFields, Over::GasCells),
+    (Pass::GasBeta, Over::Particles),
+    (Pass::GasPredict, Over::GasFaces),
+    (Pass::GasRhs, Over::GasCells),
+    (Pass::GasSolve, Over::Replicas),
+    (Pass::GasCorrect, Over::GasFaces),
+    (Pass::GasCells, Over::GasCells),
+    (Pass::GasDrag, Over::Particles),
+    (Pass::GasForce, Over::Particles),
+];
 
 pub struct GpuGas {
     pub g: GasParams,
@@ -43,7 +51,7 @@ pub struct GpuGas {
     pub coef: wgpu::Buffer,
     pub cells: wgpu::Buffer,
     pub reads: wgpu::Buffer,
-    passes: Vec<(Pass, wgpu::ComputePipeline, wgpu::BindGroup, u32)>,
+    passes: Vec<(Pass, Recorded)>,
 }
 
 impl GpuGas {
@@ -52,7 +60,7 @@ impl GpuGas {
         queue: &wgpu::Queue,
         g: GasParams,
         n: usize,
-        dem: DemBuffers,
+        dem: &Named,
     ) -> GpuGas {
         // every replica's grid, one after another
         let r = g.replicas.max(1) as usize;
@@ -96,163 +104,38 @@ impl GpuGas {
                 c
             ]),
         );
-        let module = |name: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(name),
-                source: wgpu::ShaderSource::Wgsl(super::shaders::source(name).into()),
-            })
-        };
+        let named = dem.with(&[
+            ("gas", &params),
+            ("gas_control", &gas.control),
+            ("vol", &gas.vol),
+            ("drag", &gas.drag),
+            ("eps", &gas.eps),
+            ("eps_old", &gas.eps_old),
+            ("ux", &gas.ux),
+            ("uz", &gas.uz),
+            ("fx", &gas.fx),
+            ("fz", &gas.fz),
+            ("kx", &gas.kx),
+            ("kz", &gas.kz),
+            ("p", &gas.p),
+            ("rhs", &gas.rhs),
+            ("coef", &gas.coef),
+            ("cells", &gas.cells),
+            ("reads", &gas.reads),
+        ]);
         let per = |k: usize| (k as u32).div_ceil(64).max(1);
-        let table: Vec<(Pass, &str, Vec<&wgpu::Buffer>, u32)> = vec![
-            (
-                Pass::GasDeposit,
-                "gas_deposit",
-                vec![&params, dem.frames, dem.control, dem.particles, &gas.vol],
-                per(n),
-            ),
-            (
-                Pass::GasFields,
-                "gas_fields",
-                vec![
-                    &params,
-                    dem.control,
-                    &gas.control,
-                    &gas.vol,
-                    &gas.drag,
-                    &gas.eps,
-                    &gas.eps_old,
-                ],
-                per(c),
-            ),
-            (
-                Pass::GasBeta,
-                "gas_beta",
-                vec![
-                    &params,
-                    dem.frames,
-                    dem.control,
-                    dem.particles,
-                    &gas.eps,
-                    &gas.cells,
-                    &gas.reads,
-                    &gas.drag,
-                ],
-                per(n),
-            ),
-            (
-                Pass::GasPredict,
-                "gas_predict",
-                vec![
-                    &params,
-                    dem.frames,
-                    dem.control,
-                    &gas.eps,
-                    &gas.drag,
-                    &gas.ux,
-                    &gas.uz,
-                    &gas.fx,
-                    &gas.fz,
-                    &gas.kx,
-                    &gas.kz,
-                ],
-                per(nfx + nfz),
-            ),
-            (
-                Pass::GasRhs,
-                "gas_rhs",
-                vec![
-                    &params,
-                    dem.control,
-                    &gas.eps,
-                    &gas.eps_old,
-                    &gas.fx,
-                    &gas.fz,
-                    &gas.kx,
-                    &gas.kz,
-                    &gas.coef,
-                    &gas.rhs,
-                ],
-                per(c),
-            ),
-            (
-                Pass::GasSolve,
-                "gas_solve",
-                vec![
-                    &params,
-                    dem.control,
-                    &gas.control,
-                    &gas.coef,
-                    &gas.rhs,
-                    &gas.p,
-                ],
-                r as u32,
-            ),
-            (
-                Pass::GasCorrect,
-                "gas_correct",
-                vec![
-                    &params,
-                    dem.control,
-                    &gas.eps,
-                    &gas.p,
-                    &gas.fx,
-                    &gas.fz,
-                    &gas.kx,
-                    &gas.kz,
-                    &gas.ux,
-                    &gas.uz,
-                ],
-                per(nfx + nfz),
-            ),
-            (
-                Pass::GasCells,
-                "gas_cells",
-                vec![
-                    &params,
-                    dem.control,
-                    &gas.eps,
-                    &gas.drag,
-                    &gas.p,
-                    &gas.ux,
-                    &gas.uz,
-                    &gas.cells,
-                    &gas.eps_old,
-                ],
-                per(c),
-            ),
-            (
-                Pass::GasDrag,
-                "gas_drag",
-                vec![
-                    &params,
-                    dem.frames,
-                    dem.control,
-                    dem.particles,
-                    &gas.cells,
-                    &gas.reads,
-                ],
-                per(n),
-            ),
-            (
-                Pass::GasForce,
-                "gas_force",
-                vec![
-                    &params,
-                    dem.frames,
-                    dem.control,
-                    dem.particles,
-                    &gas.reads,
-                    dem.forces,
-                ],
-                per(n),
-            ),
-        ];
-        let passes = table
-            .into_iter()
-            .map(|(pass, name, buffers, groups)| {
-                let pipe = pipeline(device, &module(name), &format!("vibrobed.{name}"), "main");
-                let bg = bind(device, &pipe, &format!("vibrobed.{name}"), &buffers);
-                (pass, pipe, bg, groups)
+        let passes = KERNELS
+            .iter()
+            .map(|&(pass, over)| {
+                let workgroups = match over {
+                    Over::Particles => per(n),
+                    Over::GasCells => per(c),
+                    Over::GasFaces => per(nfx + nfz),
+                    Over::Replicas => r as u32,
+                    Over::Cells => unreachable!("the gas passes cover no list-build cell"),
+                };
+                let named = std::slice::from_ref(&named);
+                (pass, Recorded::new(device, pass.name(), named, workgroups))
             })
             .collect();
         GpuGas { passes, ..gas }
@@ -260,10 +143,8 @@ impl GpuGas {
 
     /// Records one gas pass.
     pub fn record(&self, pass: &mut wgpu::ComputePass, which: Pass) {
-        if let Some((_, pipe, bg, groups)) = self.passes.iter().find(|(p, ..)| *p == which) {
-            pass.set_pipeline(pipe);
-            pass.set_bind_group(0, bg, &[]);
-            pass.dispatch_workgroups(*groups, 1, 1);
+        if let Some((_, k)) = self.passes.iter().find(|(p, _)| *p == which) {
+            k.record(pass, 0);
         }
     }
 

@@ -2,6 +2,7 @@
 //! through wgpu, headless. Vulkan is preferred; `WGPU_BACKEND` chooses others, and
 //! `--adapter NAME` or `WGPU_ADAPTER_NAME` picks an adapter by (part of) its name.
 
+pub mod bindings;
 pub mod check;
 pub mod draw;
 pub mod engine;
@@ -156,6 +157,35 @@ impl GpuContext {
 
 /// For tests: a context, or None with a printed reason — unless `VIBROBED_REQUIRE_GPU=1`,
 /// under which a missing adapter is a failure.
+/// Submits `enc`, waits for the device and maps `staging` (MAP_READ) for reading: the copy
+/// `enc` ends with is then on the host. `what` names the data in the messages.
+pub(crate) fn submit_and_map(
+    ctx: &GpuContext,
+    enc: wgpu::CommandEncoder,
+    staging: &wgpu::Buffer,
+    what: &str,
+) -> Vec<u8> {
+    ctx.queue.submit([enc.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("the device answers");
+    rx.recv()
+        .expect("the map callback ran")
+        .unwrap_or_else(|e| panic!("the {what} maps: {e}"));
+    let view = staging
+        .slice(..)
+        .get_mapped_range()
+        .unwrap_or_else(|e| panic!("the {what} is readable: {e}"));
+    let out = view.to_vec();
+    drop(view);
+    staging.unmap();
+    out
+}
+
 pub fn test_context() -> Option<GpuContext> {
     match GpuContext::open(None) {
         Ok(c) => Some(c),

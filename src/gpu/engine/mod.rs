@@ -2,7 +2,7 @@
 //! writes a batch of base frames, records many steps into one submission and reads buffers
 //! back only for snapshots, series rows and the health check.
 
-use super::shaders::source;
+use super::bindings::{bind_group, pipeline, Named, Over, Recorded};
 use super::GpuContext;
 use crate::cpu::CpuState;
 use crate::layout::{
@@ -12,7 +12,6 @@ use crate::model::Model;
 use crate::passes::Pass;
 use crate::sim::{Engine, SimError};
 use bytemuck::Pod;
-use std::sync::mpsc;
 use wgpu::util::DeviceExt;
 
 /// Steps recorded per submission (and frames the frame buffer holds).
@@ -22,17 +21,23 @@ const SCAN_WG: u32 = 256;
 /// Elements a scan workgroup covers (shaders/scan.wgsl SCAN_BLOCK).
 const SCAN_BLOCK: u32 = 4096;
 
-struct Pipes {
-    begin: wgpu::ComputePipeline,
-    count: wgpu::ComputePipeline,
-    scan_counts: wgpu::ComputePipeline,
-    scan_in_place: wgpu::ComputePipeline,
-    scan_add: wgpu::ComputePipeline,
-    scatter: wgpu::ComputePipeline,
-    sort_cells: wgpu::ComputePipeline,
-    neighbours: wgpu::ComputePipeline,
-    contacts: wgpu::ComputePipeline,
-    integrate: wgpu::ComputePipeline,
+/// The DEM passes dispatched as one kernel each (the scan, with its levels, apart), with what
+/// one invocation covers. Each binds, to every variable its shader declares, the engine's
+/// buffer of that name (`super::bindings`).
+const KERNELS: [(Pass, Over); 6] = [
+    (Pass::Count, Over::Particles),
+    (Pass::Scatter, Over::Particles),
+    (Pass::SortCells, Over::Cells),
+    (Pass::Neighbours, Over::Particles),
+    (Pass::Contacts, Over::Particles),
+    (Pass::Integrate, Over::Particles),
+];
+
+/// The scan's three entry points.
+struct ScanPipes {
+    counts: wgpu::ComputePipeline,
+    in_place: wgpu::ComputePipeline,
+    add: wgpu::ComputePipeline,
 }
 
 /// One level of the multi-level scan.
@@ -72,15 +77,11 @@ pub struct GpuEngine {
     /// History slots; the contact pass reads `slots[parity]` and writes the other.
     pub slots: [wgpu::Buffer; 2],
     parity: usize,
-    pipes: Pipes,
-    begin: wgpu::BindGroup,
-    count: wgpu::BindGroup,
+    begin: Recorded,
+    scan_pipes: ScanPipes,
     scan: Vec<ScanLevel>,
-    scatter: wgpu::BindGroup,
-    sort_cells: wgpu::BindGroup,
-    neighbours: wgpu::BindGroup,
-    contacts: [wgpu::BindGroup; 2],
-    integrate: wgpu::BindGroup,
+    /// The passes of [`KERNELS`], in its order.
+    kernels: Vec<(Pass, Recorded)>,
     /// The gas passes, when the gas is on.
     pub gas: Option<super::gas::GpuGas>,
 }
@@ -94,43 +95,6 @@ pub(crate) fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu:
             | wgpu::BufferUsages::COPY_DST
             | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
-    })
-}
-
-pub(crate) fn pipeline(
-    device: &wgpu::Device,
-    module: &wgpu::ShaderModule,
-    label: &str,
-    entry: &str,
-) -> wgpu::ComputePipeline {
-    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(label),
-        layout: None,
-        module,
-        entry_point: Some(entry),
-        compilation_options: Default::default(),
-        cache: None,
-    })
-}
-
-pub(crate) fn bind(
-    device: &wgpu::Device,
-    pipe: &wgpu::ComputePipeline,
-    label: &str,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
-        .iter()
-        .enumerate()
-        .map(|(k, b)| wgpu::BindGroupEntry {
-            binding: k as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout: &pipe.get_bind_group_layout(0),
-        entries: &entries,
     })
 }
 
@@ -168,33 +132,10 @@ impl GpuEngine {
         params.replica_particles = ((particles.len() / replicas) as u32).max(1);
         let n = particles.len();
         let n_cells = params.n_cells() * replicas;
-        let module = |name: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(name),
-                source: wgpu::ShaderSource::Wgsl(source(name).into()),
-            })
-        };
-        let (m_begin, m_count, m_scan, m_scatter, m_sort, m_neigh, m_contacts, m_integrate) = (
-            module("begin_step"),
-            module("count"),
-            module("scan"),
-            module("scatter"),
-            module("sort_cells"),
-            module("neighbours"),
-            module("contacts"),
-            module("integrate"),
-        );
-        let pipes = Pipes {
-            begin: pipeline(device, &m_begin, "vibrobed.begin_step", "main"),
-            count: pipeline(device, &m_count, "vibrobed.count", "main"),
-            scan_counts: pipeline(device, &m_scan, "vibrobed.scan_counts", "scan_counts"),
-            scan_in_place: pipeline(device, &m_scan, "vibrobed.scan_in_place", "scan_in_place"),
-            scan_add: pipeline(device, &m_scan, "vibrobed.scan_add", "scan_add"),
-            scatter: pipeline(device, &m_scatter, "vibrobed.scatter", "main"),
-            sort_cells: pipeline(device, &m_sort, "vibrobed.sort_cells", "main"),
-            neighbours: pipeline(device, &m_neigh, "vibrobed.neighbours", "main"),
-            contacts: pipeline(device, &m_contacts, "vibrobed.contacts", "main"),
-            integrate: pipeline(device, &m_integrate, "vibrobed.integrate", "main"),
+        let scan_pipes = ScanPipes {
+            counts: pipeline(device, "scan", "scan_counts"),
+            in_place: pipeline(device, "scan", "scan_in_place"),
+            add: pipeline(device, "scan", "scan_add"),
         };
 
         let params_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -221,6 +162,22 @@ impl GpuEngine {
             storage(device, "vibrobed.slots_a", n * MAX_SLOTS * 8),
             storage(device, "vibrobed.slots_b", n * MAX_SLOTS * 8),
         ];
+        let named = Named::new(&[
+            ("params", &params_buf),
+            ("walls", &walls),
+            ("frames", &frames),
+            ("control", &control),
+            ("particles", &particles_buf),
+            ("forces", &forces),
+            ("cell_of", &cell_of),
+            ("cell_count", &cell_count),
+            ("cell_start", &cell_start),
+            ("cursor", &cursor),
+            ("sorted", &sorted),
+            ("lists", &lists),
+            ("list_count", &list_count),
+            ("built_at", &built_at),
+        ]);
 
         // the scan's levels: level 0 holds the n_cells + 1 starts, each higher level the block
         // totals of the one below, up to a level that fits one workgroup
@@ -253,28 +210,19 @@ impl GpuEngine {
                     &scan_sums[k - 1]
                 };
                 let sums = &scan_sums[k];
-                let up = if k == 0 {
-                    bind(
-                        device,
-                        &pipes.scan_counts,
-                        "vibrobed.scan_counts",
-                        &[&lvl, &control, data, sums, &cell_count],
-                    )
+                let level = named.with(&[
+                    ("level", &lvl),
+                    ("data", data),
+                    ("sums", sums),
+                    ("counts", &cell_count),
+                ]);
+                let (up_pipe, up_entry) = if k == 0 {
+                    (&scan_pipes.counts, "scan_counts")
                 } else {
-                    bind(
-                        device,
-                        &pipes.scan_in_place,
-                        "vibrobed.scan_in_place",
-                        // the shared block code names the counts too (unread here)
-                        &[&lvl, &control, data, sums, &cell_count],
-                    )
+                    (&scan_pipes.in_place, "scan_in_place")
                 };
-                let add = bind(
-                    device,
-                    &pipes.scan_add,
-                    "vibrobed.scan_add",
-                    &[&lvl, &control, data, sums],
-                );
+                let up = bind_group(device, up_pipe, "scan", up_entry, &level);
+                let add = bind_group(device, &scan_pipes.add, "scan", "scan_add", &level);
                 ScanLevel {
                     groups: groups(m, SCAN_BLOCK),
                     add_groups: groups(m, SCAN_WG),
@@ -284,110 +232,45 @@ impl GpuEngine {
             })
             .collect();
 
-        let begin = bind(
+        let begin = Recorded::new(
             device,
-            &pipes.begin,
-            "vibrobed.begin_step",
-            &[&params_buf, &control],
+            "begin_step",
+            std::slice::from_ref(&named),
+            groups(replicas, WG),
         );
-        let count = bind(
-            device,
-            &pipes.count,
-            "vibrobed.count",
-            &[
-                &params_buf,
-                &frames,
-                &control,
-                &particles_buf,
-                &cell_of,
-                &cell_count,
-            ],
-        );
-        let scatter = bind(
-            device,
-            &pipes.scatter,
-            "vibrobed.scatter",
-            &[
-                &params_buf,
-                &control,
-                &cell_of,
-                &cell_start,
-                &cursor,
-                &sorted,
-            ],
-        );
-        let sort_cells = bind(
-            device,
-            &pipes.sort_cells,
-            "vibrobed.sort_cells",
-            &[
-                &params_buf,
-                &control,
-                &cell_start,
-                &sorted,
-                &cell_count,
-                &cursor,
-            ],
-        );
-        let neighbours = bind(
-            device,
-            &pipes.neighbours,
-            "vibrobed.neighbours",
-            &[
-                &params_buf,
-                &frames,
-                &control,
-                &particles_buf,
-                &cell_start,
-                &sorted,
-                &lists,
-                &list_count,
-                &built_at,
-            ],
-        );
-        let contacts_bg = |from: usize| {
-            bind(
-                device,
-                &pipes.contacts,
-                "vibrobed.contacts",
-                &[
-                    &params_buf,
-                    &frames,
-                    &control,
-                    &walls,
-                    &particles_buf,
-                    &lists,
-                    &list_count,
-                    &slots[from],
-                    &slots[1 - from],
-                    &forces,
-                ],
-            )
-        };
-        let contacts = [contacts_bg(0), contacts_bg(1)];
-        let integrate = bind(
-            device,
-            &pipes.integrate,
-            "vibrobed.integrate",
-            &[&params_buf, &control, &forces, &particles_buf, &built_at],
-        );
+        let kernels = KERNELS
+            .iter()
+            .map(|&(pass, over)| {
+                let workgroups = match over {
+                    Over::Particles => groups(n, WG),
+                    Over::Cells => groups(n_cells, WG),
+                    _ => unreachable!("the DEM kernels cover particles or cells"),
+                };
+                // the contact pass reads slots[parity] and writes the other
+                let alternates: Vec<Named> = if pass == Pass::Contacts {
+                    (0..2)
+                        .map(|from| {
+                            named.with(&[
+                                ("slots_in", &slots[from]),
+                                ("slots_out", &slots[1 - from]),
+                            ])
+                        })
+                        .collect()
+                } else {
+                    vec![named.clone()]
+                };
+                (
+                    pass,
+                    Recorded::new(device, pass.name(), &alternates, workgroups),
+                )
+            })
+            .collect();
 
         let gas = model.gas.map(|g| {
             let mut g = g;
             g.n_particles = n as u32;
             g.replicas = replicas as u32;
-            super::gas::GpuGas::new(
-                device,
-                &ctx.queue,
-                g,
-                n,
-                super::gas::DemBuffers {
-                    frames: &frames,
-                    control: &control,
-                    particles: &particles_buf,
-                    forces: &forces,
-                },
-            )
+            super::gas::GpuGas::new(device, &ctx.queue, g, n, &named)
         });
         let engine = GpuEngine {
             gas,
@@ -410,15 +293,10 @@ impl GpuEngine {
             slots,
             total: 0,
             parity: 0,
-            pipes,
             begin,
-            count,
+            scan_pipes,
             scan,
-            scatter,
-            sort_cells,
-            neighbours,
-            contacts,
-            integrate,
+            kernels,
             ctx,
         };
         engine.write(&engine.particles, particles);

@@ -47,25 +47,8 @@ impl GpuEngine {
             label: Some("vibrobed.readback"),
         });
         enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
-        self.ctx.queue.submit([enc.finish()]);
-        let (tx, rx) = mpsc::channel();
-        staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .expect("the device answers");
-        rx.recv()
-            .expect("the map callback ran")
-            .expect("the readback buffer maps");
-        let view = staging
-            .slice(..)
-            .get_mapped_range()
-            .expect("the mapped range is readable");
-        let out = bytemuck::cast_slice(&view).to_vec();
-        drop(view);
-        staging.unmap();
-        out
+        let bytes = crate::gpu::submit_and_map(&self.ctx, enc, &staging, "readback buffer");
+        bytemuck::pod_collect_to_vec(&bytes)
     }
 
     pub fn control(&self) -> Control {

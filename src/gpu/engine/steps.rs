@@ -4,41 +4,27 @@ use super::*;
 
 impl GpuEngine {
     pub(crate) fn record(&self, pass: &mut wgpu::ComputePass, which: Pass, parity: usize) {
-        let np = groups(self.n, WG);
-        let mut run = |pipe: &wgpu::ComputePipeline, bg: &wgpu::BindGroup, g: u32| {
-            pass.set_pipeline(pipe);
-            pass.set_bind_group(0, bg, &[]);
-            pass.dispatch_workgroups(g, 1, 1);
-        };
-        match which {
-            Pass::Count => run(&self.pipes.count, &self.count, np),
-            Pass::Scan => {
-                for (k, level) in self.scan.iter().enumerate() {
-                    let pipe = if k == 0 {
-                        &self.pipes.scan_counts
-                    } else {
-                        &self.pipes.scan_in_place
-                    };
-                    run(pipe, &level.up, level.groups);
-                }
-                for level in self.scan.iter().rev().skip(1) {
-                    run(&self.pipes.scan_add, &level.add, level.add_groups);
-                }
+        if which == Pass::Scan {
+            let mut run = |pipe: &wgpu::ComputePipeline, bg: &wgpu::BindGroup, g: u32| {
+                pass.set_pipeline(pipe);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups(g, 1, 1);
+            };
+            for (k, level) in self.scan.iter().enumerate() {
+                let pipe = if k == 0 {
+                    &self.scan_pipes.counts
+                } else {
+                    &self.scan_pipes.in_place
+                };
+                run(pipe, &level.up, level.groups);
             }
-            Pass::Scatter => run(&self.pipes.scatter, &self.scatter, np),
-            Pass::SortCells => run(
-                &self.pipes.sort_cells,
-                &self.sort_cells,
-                groups(self.n_cells, WG),
-            ),
-            Pass::Neighbours => run(&self.pipes.neighbours, &self.neighbours, np),
-            Pass::Contacts => run(&self.pipes.contacts, &self.contacts[parity], np),
-            Pass::Integrate => run(&self.pipes.integrate, &self.integrate, np),
-            gas_pass => {
-                if let Some(g) = &self.gas {
-                    g.record(pass, gas_pass);
-                }
+            for level in self.scan.iter().rev().skip(1) {
+                run(&self.scan_pipes.add, &level.add, level.add_groups);
             }
+        } else if let Some((_, k)) = self.kernels.iter().find(|(p, _)| *p == which) {
+            k.record(pass, parity);
+        } else if let Some(g) = &self.gas {
+            g.record(pass, which);
         }
     }
 
@@ -73,9 +59,7 @@ impl GpuEngine {
             });
             let mut parity = self.parity;
             for _ in frames.chunks(self.replicas) {
-                pass.set_pipeline(&self.pipes.begin);
-                pass.set_bind_group(0, &self.begin, &[]);
-                pass.dispatch_workgroups(groups(self.replicas, WG), 1, 1);
+                self.begin.record(&mut pass, 0);
                 // the plan's passes: the rebuild is decided on the device (the begin-step
                 // pass), so the list build is recorded and skips there; the gas update is due
                 // on steps the host knows (the passes check it themselves too)
