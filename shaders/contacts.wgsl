@@ -15,6 +15,16 @@
 @group(0) @binding(8) var<storage, read_write> slots_out: array<Slot>;
 @group(0) @binding(9) var<storage, read_write> forces: array<Force>;
 
+// the history slots, read from the previous step's and written to this step's
+fn slot_in(k: u32) -> Slot {
+    return slots_in[k];
+}
+
+fn slot_out(k: u32, s: Slot) {
+    slots_out[k] = s;
+}
+// @item
+
 struct Geometry {
     delta_n: f32,
     n: vec2<f32>,
@@ -66,7 +76,7 @@ fn closest_on_segment(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
 
 fn history(i: u32, partner: u32) -> f32 {
     for (var k = 0u; k < MAX_SLOTS; k = k + 1u) {
-        let s = slots_in[i * MAX_SLOTS + k];
+        let s = slot_in(i * MAX_SLOTS + k);
         if (s.partner == partner) {
             return s.delta_t;
         }
@@ -96,14 +106,14 @@ fn add_contact(acc: ptr<function, Gathered>, i: u32, r: f32, partner: u32, n: ve
     (*acc).force.y = (*acc).force.y + (c.x * n.y + c.y * -n.x);
     (*acc).torque = (*acc).torque + (-r * c.y + c.z);
     if ((*acc).n_contacts < MAX_SLOTS) {
-        slots_out[i * MAX_SLOTS + (*acc).n_contacts] = Slot(partner, c.w);
+        slot_out(i * MAX_SLOTS + (*acc).n_contacts, Slot(partner, c.w));
     }
     (*acc).n_contacts = (*acc).n_contacts + 1u;
 }
 
 // contacts on one particle: i indexes them over all replicas.
-fn contacts_item(i: u32) {
-    let frame = frames[control.step * params.replicas + replica_of(params, i)];
+fn contacts_item(i: u32, step: u32) {
+    let frame = frames[step * params.replicas + replica_of(params, i)];
     let me = particles[i];
     let sp = me.species;
     let mi = params.species[sp];
@@ -173,7 +183,7 @@ fn contacts_item(i: u32) {
     }
     // the list ends at the first empty slot; what lies after it is never read
     if (acc.n_contacts < MAX_SLOTS) {
-        slots_out[i * MAX_SLOTS + acc.n_contacts] = Slot(EMPTY, 0.0);
+        slot_out(i * MAX_SLOTS + acc.n_contacts, Slot(EMPTY, 0.0));
     }
     forces[i] = Force(acc.force, acc.torque, acc.base_fz);
     if (acc.n_contacts > MAX_SLOTS) {
@@ -182,11 +192,12 @@ fn contacts_item(i: u32) {
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= params.n_particles) {
         return;
     }
-    contacts_item(i);
+    contacts_item(i, control.step);
 }

@@ -14,6 +14,7 @@
 @group(0) @binding(5) var<storage, read> cells: array<GasCell>;
 @group(0) @binding(6) var<storage, read_write> reads: array<Read>;
 @group(0) @binding(7) var<storage, read_write> drag: array<atomic<i32>>;
+// @item
 
 fn deposit(cell: u32, word: u32, x: f32) {
     let p = split_fixed(x, gas.drag_scale);
@@ -22,9 +23,9 @@ fn deposit(cell: u32, word: u32, x: f32) {
 }
 
 // gas_beta on one particle: i indexes them over all replicas.
-fn gas_beta_item(i: u32) {
+fn gas_beta_item(i: u32, step: u32) {
     let q = particles[i];
-    let frame = frames[control.step * gas.replicas + gas_replica(gas, i)];
+    let frame = frames[step * gas.replicas + gas_replica(gas, i)];
     let at = at_particle(gas, i, q, frame);
     var u = vec2<f32>(0.0, 0.0);
     var e = 0.0;
@@ -47,11 +48,12 @@ fn gas_beta_item(i: u32) {
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
         return;
     }
-    gas_beta_item(i);
+    gas_beta_item(i, control.step);
 }

@@ -6,12 +6,13 @@
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
 @group(0) @binding(2) var<storage, read> eps: array<f32>;
-@group(0) @binding(3) var<storage, read> drag: array<i32>;
+@group(0) @binding(3) var<storage, read_write> drag: array<atomic<i32>>;
 @group(0) @binding(4) var<storage, read> p: array<f32>;
 @group(0) @binding(5) var<storage, read> ux: array<f32>;
 @group(0) @binding(6) var<storage, read> uz: array<f32>;
 @group(0) @binding(7) var<storage, read_write> cells: array<GasCell>;
 @group(0) @binding(8) var<storage, read_write> eps_old: array<f32>;
+// @item
 
 // mean of the gradients that exist (a flag each)
 fn grad(a: f32, has_a: bool, b: f32, has_b: bool) -> f32 {
@@ -59,11 +60,12 @@ fn gas_cells_item(c: u32) {
     }
     let gz = grad(south, j > 0u, north, has_north);
     let o = DRAG_WORDS * c;
-    let d = join_fixed(drag[o], drag[o + 1u], gas.drag_scale);
+    let d = join_fixed(atomicLoad(&drag[o]), atomicLoad(&drag[o + 1u]), gas.drag_scale);
     cells[c] = GasCell(u, vec2<f32>(gx, gz), eps[c], p[c], beta_solid(d, eps[c]), 0.0);
     eps_old[c] = eps[c];
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = gid.x;

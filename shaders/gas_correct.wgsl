@@ -11,6 +11,7 @@
 @group(0) @binding(7) var<storage, read> kz: array<f32>;
 @group(0) @binding(8) var<storage, read_write> ux: array<f32>;
 @group(0) @binding(9) var<storage, read_write> uz: array<f32>;
+// @item
 
 // gas_correct on one face: id indexes them over all replicas.
 fn gas_correct_item(id: u32) {
@@ -40,6 +41,7 @@ fn gas_correct_item(id: u32) {
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = gid.x;

@@ -7,11 +7,12 @@
 @group(0) @binding(2) var<storage, read> control: ControlView;
 @group(0) @binding(3) var<storage, read> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read_write> vol: array<atomic<i32>>;
+// @item
 
 // gas_deposit on one particle: i indexes them over all replicas.
-fn gas_deposit_item(i: u32) {
+fn gas_deposit_item(i: u32, step: u32) {
     let q = particles[i];
-    let frame = frames[control.step * gas.replicas + gas_replica(gas, i)];
+    let frame = frames[step * gas.replicas + gas_replica(gas, i)];
     let at = at_particle(gas, i, q, frame);
     let frac = volume_fraction(gas, q);
     for (var k = 0u; k < 4u; k = k + 1u) {
@@ -19,11 +20,12 @@ fn gas_deposit_item(i: u32) {
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
         return;
     }
-    gas_deposit_item(i);
+    gas_deposit_item(i, control.step);
 }

@@ -8,11 +8,12 @@
 @group(0) @binding(3) var<storage, read> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read> cells: array<GasCell>;
 @group(0) @binding(5) var<storage, read_write> reads: array<Read>;
+// @item
 
 // gas_drag on one particle: i indexes them over all replicas.
-fn gas_drag_item(i: u32) {
+fn gas_drag_item(i: u32, step: u32) {
     let q = particles[i];
-    let frame = frames[control.step * gas.replicas + gas_replica(gas, i)];
+    let frame = frames[step * gas.replicas + gas_replica(gas, i)];
     let at = at_particle(gas, i, q, frame);
     var u = vec2<f32>(0.0, 0.0);
     var gp = vec2<f32>(0.0, 0.0);
@@ -24,11 +25,12 @@ fn gas_drag_item(i: u32) {
     reads[i] = Read(u.x, u.y, gp.x, gp.y, reads[i].beta_s);
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (!gas_step_now(control.total - 1u, gas) || i >= gas.n_particles) {
         return;
     }
-    gas_drag_item(i);
+    gas_drag_item(i, control.step);
 }

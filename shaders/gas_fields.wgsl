@@ -5,17 +5,18 @@
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
 @group(0) @binding(2) var<storage, read> gas_control: array<GasControl>;
-@group(0) @binding(3) var<storage, read_write> vol: array<i32>;
-@group(0) @binding(4) var<storage, read_write> drag: array<i32>;
+@group(0) @binding(3) var<storage, read_write> vol: array<atomic<i32>>;
+@group(0) @binding(4) var<storage, read_write> drag: array<atomic<i32>>;
 @group(0) @binding(5) var<storage, read_write> eps: array<f32>;
 @group(0) @binding(6) var<storage, read_write> eps_old: array<f32>;
+// @item
 
 // gas_fields on one cell: c indexes them over all replicas.
 fn gas_fields_item(c: u32) {
-    let v = f32(vol[c]) / VOLUME_SCALE;
-    vol[c] = 0;
+    let v = f32(atomicLoad(&vol[c])) / VOLUME_SCALE;
+    atomicStore(&vol[c], 0);
     for (var k = 0u; k < DRAG_WORDS; k = k + 1u) {
-        drag[DRAG_WORDS * c + k] = 0;
+        atomicStore(&drag[DRAG_WORDS * c + k], 0);
     }
     eps[c] = clamp(1.0 - v, gas.eps_min, 1.0);
     if (gas_control[c / (gas.nx * gas.nz)].started == 0u) {
@@ -23,6 +24,7 @@ fn gas_fields_item(c: u32) {
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = gid.x;

@@ -8,10 +8,11 @@
 @group(0) @binding(3) var<storage, read> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read> reads: array<Read>;
 @group(0) @binding(5) var<storage, read_write> forces: array<Force>;
+// @item
 
 // gas_force on one particle: i indexes them over all replicas.
-fn gas_force_item(i: u32) {
-    let frame = frames[control.step * gas.replicas + gas_replica(gas, i)];
+fn gas_force_item(i: u32, step: u32) {
+    let frame = frames[step * gas.replicas + gas_replica(gas, i)];
     let q = particles[i];
     let at = reads[i];
     let v = particle_volume(q.radius);
@@ -21,11 +22,12 @@ fn gas_force_item(i: u32) {
     forces[i] = f;
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= gas.n_particles) {
         return;
     }
-    gas_force_item(i);
+    gas_force_item(i, control.step);
 }

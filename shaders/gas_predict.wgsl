@@ -7,18 +7,19 @@
 @group(0) @binding(1) var<storage, read> frames: array<Frame>;
 @group(0) @binding(2) var<storage, read> control: ControlView;
 @group(0) @binding(3) var<storage, read> eps: array<f32>;
-@group(0) @binding(4) var<storage, read> drag: array<i32>;
+@group(0) @binding(4) var<storage, read_write> drag: array<atomic<i32>>;
 @group(0) @binding(5) var<storage, read> ux: array<f32>;
 @group(0) @binding(6) var<storage, read> uz: array<f32>;
 @group(0) @binding(7) var<storage, read_write> fx: array<f32>;
 @group(0) @binding(8) var<storage, read_write> fz: array<f32>;
 @group(0) @binding(9) var<storage, read_write> kx: array<f32>;
 @group(0) @binding(10) var<storage, read_write> kz: array<f32>;
+// @item
 
 // a cell's (D, D·v_x, D·v_z)
 fn cell_d(c: u32) -> vec3<f32> {
     let o = DRAG_WORDS * c;
-    return cell_drag_of(array<i32, 6>(drag[o], drag[o + 1u], drag[o + 2u], drag[o + 3u], drag[o + 4u], drag[o + 5u]), gas);
+    return cell_drag_of(array<i32, 6>(atomicLoad(&drag[o]), atomicLoad(&drag[o + 1u]), atomicLoad(&drag[o + 2u]), atomicLoad(&drag[o + 3u]), atomicLoad(&drag[o + 4u]), atomicLoad(&drag[o + 5u])), gas);
 }
 
 // (β, β v̄) on a face along `axis` from its two cells: half of each cell's D and D·v (mirror
@@ -34,13 +35,13 @@ fn predict_face(eps_f: f32, d: vec2<f32>, u_f: f32, body: f32) -> vec2<f32> {
     return vec2<f32>(eps_f * uhat, eps_f * eps_f / a);
 }
 
-// the body force per unit mass on the gas, vertically, in replica rep's frame
-fn body_z(rep: u32) -> f32 {
-    return -(gas.gravity + frames[control.step * gas.replicas + rep].base_az);
+// the body force per unit mass on the gas, vertically, in replica rep's frame at batch step `step`
+fn body_z(rep: u32, step: u32) -> f32 {
+    return -(gas.gravity + frames[step * gas.replicas + rep].base_az);
 }
 
 // gas_predict on one face: id indexes them over all replicas.
-fn gas_predict_item(id: u32) {
+fn gas_predict_item(id: u32, step: u32) {
     let f = face_of(gas, id);
     switch f.kind {
         case FACE_WALL: {
@@ -61,24 +62,25 @@ fn gas_predict_item(id: u32) {
                 fz[f.at] = 0.0;
                 kz[f.at] = 0.0;
             } else {
-                let r2 = predict_face(eps[f.lo], face_drag2(cell_d(f.lo), vec3<f32>(0.0), 1u), uz[f.at], body_z(f.rep));
+                let r2 = predict_face(eps[f.lo], face_drag2(cell_d(f.lo), vec3<f32>(0.0), 1u), uz[f.at], body_z(f.rep, step));
                 fz[f.at] = r2.x;
                 kz[f.at] = r2.y;
             }
         }
         default: {
-            let r2 = predict_face(0.5 * (eps[f.lo] + eps[f.hi]), face_drag2(cell_d(f.lo), cell_d(f.hi), 1u), uz[f.at], body_z(f.rep));
+            let r2 = predict_face(0.5 * (eps[f.lo] + eps[f.hi]), face_drag2(cell_d(f.lo), cell_d(f.hi), 1u), uz[f.at], body_z(f.rep, step));
             fz[f.at] = r2.x;
             kz[f.at] = r2.y;
         }
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let id = gid.x;
     if (!gas_step_now(control.total - 1u, gas) || id >= gas_faces(gas) * gas.replicas) {
         return;
     }
-    gas_predict_item(id);
+    gas_predict_item(id, control.step);
 }

@@ -11,6 +11,7 @@
 @group(0) @binding(7) var<storage, read> kz: array<f32>;
 @group(0) @binding(8) var<storage, read_write> coef: array<Coef>;
 @group(0) @binding(9) var<storage, read_write> rhs: array<f32>;
+// @item
 
 // gas_rhs on one cell: c indexes them over all replicas.
 fn gas_rhs_item(c: u32) {
@@ -40,6 +41,7 @@ fn gas_rhs_item(c: u32) {
     rhs[c] = div + (eps[c] - eps_old[c]) / gas.delta_t;
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = gid.x;

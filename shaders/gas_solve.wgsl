@@ -6,14 +6,14 @@
 // thousand cells, which one workgroup sweeps without a dispatch per sweep: one workgroup per
 // replica, each on its own block of cells.
 
-const SOLVE_WG: u32 = 256u;
-
 @group(0) @binding(0) var<uniform> gas: GasParams;
 @group(0) @binding(1) var<storage, read> control: ControlView;
 @group(0) @binding(2) var<storage, read_write> gas_control: array<GasControl>;
 @group(0) @binding(3) var<storage, read> coef: array<Coef>;
 @group(0) @binding(4) var<storage, read_write> rhs: array<f32>;
 @group(0) @binding(5) var<storage, read_write> p: array<f32>;
+// @item
+const SOLVE_WG: u32 = 256u;
 
 var<workgroup> red: array<f32, 256>;
 var<workgroup> verdict: f32;
@@ -41,22 +41,33 @@ fn neighbours_sum(c: u32) -> f32 {
     return off;
 }
 
-// Sum (max_op = false) or maximum (true) of x over the workgroup, the same for every thread.
-fn reduce(lid: u32, x: f32, max_op: bool) -> f32 {
+// The sum of x over the workgroup (a tree, in a fixed order), the same for every thread.
+fn reduce_sum(lid: u32, x: f32) -> f32 {
     red[lid] = x;
     workgroupBarrier();
     for (var half = SOLVE_WG / 2u; half > 0u; half = half / 2u) {
         if (lid < half) {
-            if (max_op) {
-                red[lid] = max(red[lid], red[lid + half]);
-            } else {
-                red[lid] = red[lid] + red[lid + half];
-            }
+            red[lid] = red[lid] + red[lid + half];
         }
         workgroupBarrier();
     }
     if (lid == 0u) {
         verdict = red[0];
+    }
+    return workgroupUniformLoad(&verdict);
+}
+
+// The largest of x ≥ 0 over the workgroup, the same for every thread: an atomic maximum of
+// the bits (non-negative floats order as their bits do), two barriers where a tree takes nine
+// (a software adapter's barriers are dear). Left at 0 for the next call.
+var<workgroup> worst_bits: atomic<u32>;
+
+fn reduce_max(lid: u32, x: f32) -> f32 {
+    atomicMax(&worst_bits, bitcast<u32>(x));
+    workgroupBarrier();
+    if (lid == 0u) {
+        verdict = bitcast<f32>(atomicLoad(&worst_bits));
+        atomicStore(&worst_bits, 0u);
     }
     return workgroupUniformLoad(&verdict);
 }
@@ -70,13 +81,9 @@ fn local_residual(lid: u32) -> f32 {
     return worst;
 }
 
-@compute @workgroup_size(256)
-fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
-    if (!gas_step_now(control.total - 1u, gas)) {
-        return;
-    }
-    let rep = wid.x;
-    let lid = lid3.x;
+// gas_solve on one replica's grid, by the SOLVE_WG invocations of one workgroup (lid is
+// this invocation's index in it); every invocation must call it.
+fn gas_solve_item(rep: u32, lid: u32) {
     base = rep * gas.nx * gas.nz;
     let n = gas.nx * gas.nz;
     if (gas.lid != 0u) {
@@ -84,7 +91,7 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wi
         for (var c = lid; c < n; c = c + SOLVE_WG) {
             s = s + rhs[base + c];
         }
-        let mean = reduce(lid, s, false) / f32(n);
+        let mean = reduce_sum(lid, s) / f32(n);
         for (var c = lid; c < n; c = c + SOLVE_WG) {
             rhs[base + c] = rhs[base + c] - mean;
         }
@@ -109,12 +116,12 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wi
                     p[base + c] = p[base + c] + gas.omega_sor * (p_gs - p[base + c]);
                 }
             }
+            // a control barrier for the storage the half-sweep wrote
             storageBarrier();
-            workgroupBarrier();
         }
         sweeps = sweeps + 2u;
         if (sweeps % 8u == 0u) {
-            let r = reduce(lid, local_residual(lid), true);
+            let r = reduce_max(lid, local_residual(lid));
             if (r < gas.tolerance) {
                 break;
             }
@@ -125,17 +132,26 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wi
         for (var c = lid; c < n; c = c + SOLVE_WG) {
             s = s + p[base + c];
         }
-        let mean = reduce(lid, s, false) / f32(n);
+        let mean = reduce_sum(lid, s) / f32(n);
         for (var c = lid; c < n; c = c + SOLVE_WG) {
             p[base + c] = p[base + c] - mean;
         }
         storageBarrier();
         workgroupBarrier();
     }
-    let r = reduce(lid, local_residual(lid), true);
+    let r = reduce_max(lid, local_residual(lid));
     if (lid == 0u) {
         gas_control[rep].residual = r;
         gas_control[rep].sweeps = sweeps;
         gas_control[rep].started = 1u;
     }
+}
+
+// @entry
+@compute @workgroup_size(256)
+fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    if (!gas_step_now(control.total - 1u, gas)) {
+        return;
+    }
+    gas_solve_item(wid.x, lid3.x);
 }

@@ -12,15 +12,16 @@
 @group(0) @binding(6) var<storage, read_write> lists: array<u32>;
 @group(0) @binding(7) var<storage, read_write> list_count: array<u32>;
 @group(0) @binding(8) var<storage, read_write> built_at: array<vec2<f32>>;
+// @item
 
 // neighbours on one particle: i indexes them over all replicas.
-fn neighbours_item(i: u32) {
+fn neighbours_item(i: u32, step: u32) {
     let rep = replica_of(params, i);
     if (control.replica[rep].stale == 0u) {
         return;
     }
     let me = particles[i];
-    let c = cell_coords(params, frames[control.step * params.replicas + rep], me.pos);
+    let c = cell_coords(params, frames[step * params.replicas + rep], me.pos);
     let block = rep * replica_cells(params);
     let x0 = select(c.x - 1u, 0u, c.x == 0u);
     let x1 = min(c.x + 1u, params.grid_nx - 1u);
@@ -55,11 +56,12 @@ fn neighbours_item(i: u32) {
     }
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= params.n_particles) {
         return;
     }
-    neighbours_item(i);
+    neighbours_item(i, control.step);
 }

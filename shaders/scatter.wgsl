@@ -7,6 +7,7 @@
 @group(0) @binding(3) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(4) var<storage, read_write> cursor: array<atomic<u32>>;
 @group(0) @binding(5) var<storage, read_write> sorted: array<u32>;
+// @item
 
 // scatter on one particle: i indexes them over all replicas.
 fn scatter_item(i: u32) {
@@ -15,6 +16,7 @@ fn scatter_item(i: u32) {
     sorted[at] = i;
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;

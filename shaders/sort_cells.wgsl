@@ -6,8 +6,9 @@
 @group(0) @binding(1) var<storage, read> control: ControlView;
 @group(0) @binding(2) var<storage, read> cell_start: array<u32>;
 @group(0) @binding(3) var<storage, read_write> sorted: array<u32>;
-@group(0) @binding(4) var<storage, read_write> cell_count: array<u32>;
-@group(0) @binding(5) var<storage, read_write> cursor: array<u32>;
+@group(0) @binding(4) var<storage, read_write> cell_count: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read_write> cursor: array<atomic<u32>>;
+// @item
 
 // sort_cells on one cell: c indexes them over all replicas.
 fn sort_cells_item(c: u32) {
@@ -22,10 +23,11 @@ fn sort_cells_item(c: u32) {
         }
         sorted[m] = x;
     }
-    cell_count[c] = 0u;
-    cursor[c] = 0u;
+    atomicStore(&cell_count[c], 0u);
+    atomicStore(&cursor[c], 0u);
 }
 
+// @entry
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = gid.x;

@@ -30,6 +30,37 @@ impl std::str::FromStr for Backend {
     }
 }
 
+/// `--gpu-step`: which GPU executor advances the beds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum GpuStepArg {
+    /// The fused step where a bed fits it (at most 16384 particles a bed and the storage
+    /// buffers it binds within the adapter's limit), else the passes.
+    #[default]
+    Auto,
+    /// One workgroup a bed, many steps a dispatch; an error where a bed does not fit.
+    Fused,
+    /// A dispatch a pass, several a step (any bed size).
+    Passes,
+}
+
+/// Puts `engine` on the executor `choice` asks for: auto takes the fused step where the bed
+/// fits it and the passes otherwise; fused fails with the reason where the bed does not fit.
+pub fn choose_step(engine: &mut GpuEngine, choice: GpuStepArg) -> Result<(), GpuError> {
+    use crate::gpu::fused::GpuStep;
+    match choice {
+        GpuStepArg::Passes => engine.set_step(GpuStep::Passes).map_err(GpuError::Device),
+        GpuStepArg::Fused => engine
+            .set_step(GpuStep::Fused)
+            .map_err(|e| GpuError::Device(format!("--gpu-step fused: {e}"))),
+        GpuStepArg::Auto => {
+            if engine.set_step(GpuStep::Fused).is_err() {
+                engine.set_step(GpuStep::Passes).map_err(GpuError::Device)?;
+            }
+            Ok(())
+        }
+    }
+}
+
 /// The GPU the chosen backend runs on, or None for the CPU. With `auto` and no hardware
 /// adapter (none, or only a software one, unless named) it prints a one-line notice and
 /// takes the CPU.
@@ -56,15 +87,21 @@ pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuCont
     }
 }
 
-/// An engine for `particles` on the chosen backend (see [`context`]).
+/// An engine for `particles` on the chosen backend (see [`context`]), on the GPU with the
+/// executor `gpu_step` asks for ([`choose_step`]).
 pub fn engine(
     model: &Model,
     particles: Vec<Particle>,
     backend: Backend,
     adapter: Option<&str>,
+    gpu_step: GpuStepArg,
 ) -> Result<Box<dyn Engine>, GpuError> {
     Ok(match context(backend, adapter)? {
         None => Box::new(CpuEngine::new(model, particles)),
-        Some(ctx) => Box::new(GpuEngine::new(ctx, model, &particles)),
+        Some(ctx) => {
+            let mut gpu = GpuEngine::new(ctx, model, &particles);
+            choose_step(&mut gpu, gpu_step)?;
+            Box::new(gpu)
+        }
     })
 }

@@ -2,6 +2,7 @@
 //! (no gas) at several sizes. A bed of N particles is Mixture A in a container N/1000 times
 //! as wide, so its depth and physics stay those of the paper's case.
 
+use crate::gpu::fused::GpuStep;
 use crate::layout::Particle;
 use crate::model::Model;
 use crate::rng::Rng;
@@ -14,6 +15,10 @@ pub const MIXTURE_A: &str = include_str!("../scenarios/mixture-a.toml");
 #[derive(Debug, Clone)]
 pub struct BenchResult {
     pub backend: &'static str,
+    /// The GPU executor ("fused" or "passes"); empty on the CPU.
+    pub executor: &'static str,
+    /// GPU dispatches per step (on average over the timed steps); none on the CPU.
+    pub dispatches_per_step: Option<f64>,
     pub n: u32,
     pub shaken: bool,
     pub steps: u64,
@@ -80,21 +85,48 @@ pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
     let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
-    bench_engine(model, engine, n, shaken, budget)
+    bench_engine(model, engine, n, shaken, budget, "", None)
 }
 
 /// Times one bed on a GPU adapter.
+/// The error says why (no adapter, or a bed the fused executor does not take).
 pub fn bench_gpu(
     adapter: Option<&str>,
     n: u32,
     shaken: bool,
     budget: f64,
-) -> Result<BenchResult, crate::gpu::GpuError> {
+    step: GpuStep,
+) -> Result<BenchResult, String> {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    let ctx = crate::gpu::GpuContext::open(adapter)?;
-    let engine = Box::new(crate::gpu::engine::GpuEngine::new(ctx, &model, &particles));
-    Ok(bench_engine(model, engine, n, shaken, budget))
+    gpu_engine(adapter, &model, &particles, step, n, shaken, budget)
+}
+
+/// Times `particles` of `model` on a GPU engine with the executor `step`.
+fn gpu_engine(
+    adapter: Option<&str>,
+    model: &Model,
+    particles: &[Particle],
+    step: GpuStep,
+    n: u32,
+    shaken: bool,
+    budget: f64,
+) -> Result<BenchResult, String> {
+    let ctx = crate::gpu::GpuContext::open(adapter).map_err(|e| e.to_string())?;
+    let mut engine = crate::gpu::engine::GpuEngine::new(ctx, model, particles);
+    engine.set_step(step)?;
+    let steps = ((budget / n as f64) as u64).max(20);
+    let dispatches =
+        engine.dispatches_per_step(steps.min(crate::gpu::engine::BATCH as u64) as usize);
+    Ok(bench_engine(
+        model.clone(),
+        Box::new(engine),
+        n,
+        shaken,
+        budget,
+        step.name(),
+        Some(dispatches),
+    ))
 }
 
 fn bench_engine(
@@ -103,6 +135,8 @@ fn bench_engine(
     n: u32,
     shaken: bool,
     budget: f64,
+    executor: &'static str,
+    dispatches_per_step: Option<f64>,
 ) -> BenchResult {
     let backend = engine.backend();
     let mut sim = Simulation::new(model, engine);
@@ -122,6 +156,8 @@ fn bench_engine(
     let seconds = times[0];
     BenchResult {
         backend,
+        executor,
+        dispatches_per_step,
         n,
         shaken,
         steps,
@@ -134,29 +170,24 @@ fn bench_engine(
 /// Mixture A of 1000 particles with air against the same bed in vacuum on one backend:
 /// (with air, vacuum) and the share of a step the gas takes, 1 − t_vacuum/t_air.
 pub fn bench_air(
-    gpu: bool,
+    gpu: Option<GpuStep>,
     adapter: Option<&str>,
     steps: u64,
-) -> Result<(BenchResult, BenchResult, f64), crate::gpu::GpuError> {
+) -> Result<(BenchResult, BenchResult, f64), String> {
     let n = 1000;
-    let run = |air: bool| -> Result<BenchResult, crate::gpu::GpuError> {
+    let budget = (steps * n as u64) as f64;
+    let run = |air: bool| -> Result<BenchResult, String> {
         let mut model = mixture_a(n, true);
         model.scenario.gas.enabled = air;
         let model = Model::new(&model.scenario);
         let particles = packed_fill(&model);
-        let engine: Box<dyn crate::sim::Engine> = if gpu {
-            let ctx = crate::gpu::GpuContext::open(adapter)?;
-            Box::new(crate::gpu::engine::GpuEngine::new(ctx, &model, &particles))
-        } else {
-            Box::new(crate::sim::CpuEngine::new(&model, particles))
-        };
-        Ok(bench_engine(
-            model,
-            engine,
-            n,
-            true,
-            (steps * n as u64) as f64,
-        ))
+        match gpu {
+            Some(step) => gpu_engine(adapter, &model, &particles, step, n, true, budget),
+            None => {
+                let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
+                Ok(bench_engine(model, engine, n, true, budget, "", None))
+            }
+        }
     };
     let (air, vacuum) = (run(true)?, run(false)?);
     let share = 1.0 - vacuum.seconds / air.seconds;
@@ -165,15 +196,21 @@ pub fn bench_air(
 
 pub fn format_result(r: &BenchResult) -> String {
     format!(
-        "{:<4} N = {:>7}  {:<8} {:>7} steps in {:>7.3} s (median of {} {:>7.3} s)  {:>10.3e} particle-steps/s",
-        r.backend,
+        "{:<11} N = {:>7}  {:<8} {:>7} steps in {:>7.3} s (median of {} {:>7.3} s)  {:>10.3e} particle-steps/s{}",
+        if r.executor.is_empty() {
+            r.backend.to_string()
+        } else {
+            format!("{} {}", r.backend, r.executor)
+        },
         r.n,
         if r.shaken { "shaken" } else { "settled" },
         r.steps,
         r.seconds,
         REPEATS,
         r.median_seconds,
-        r.particle_steps_per_second
+        r.particle_steps_per_second,
+        r.dispatches_per_step
+            .map_or(String::new(), |d| format!("  {d:.3} dispatches/step"))
     )
 }
 
@@ -277,12 +314,13 @@ pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64,
             crate::gpu::describe(&ctx.info)
         );
         let t0 = Instant::now();
-        let together = crate::ensemble::run_members(ctx, &s, &ms, |_| {});
+        let together =
+            crate::ensemble::run_members(ctx, &s, &ms, crate::backend::GpuStepArg::Auto, |_| {});
         let t_ens = t0.elapsed().as_secs_f64();
         assert!(together.iter().all(|r| r.is_ok()), "a replica failed");
         let t0 = Instant::now();
         for m in &ms {
-            run_member_gpu(ctx, &s, m).expect("a member runs");
+            run_member_gpu(ctx, &s, m, crate::backend::GpuStepArg::Auto).expect("a member runs");
         }
         let t_seq = t0.elapsed().as_secs_f64();
         report("GPU", gpu_steps, t_ens, t_seq);

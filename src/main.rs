@@ -216,6 +216,7 @@ fn real_main(cli: Cli) -> Result<()> {
             sizes,
             budget,
             ensemble,
-        } => cli::bench::bench(backend, adapter, sizes, budget, ensemble),
+            gpu_step,
+        } => cli::bench::bench(backend, adapter, sizes, budget, ensemble, gpu_step),
     }
 }

@@ -78,6 +78,10 @@ pub trait Engine: Send {
     fn backend(&self) -> &'static str;
     /// The device in words: CPU threads, or the GPU adapter.
     fn device(&self) -> String;
+    /// The GPU executor that advances the bed ("fused" or "passes"); None on the CPU.
+    fn executor(&self) -> Option<&'static str> {
+        None
+    }
     /// Runs one step per frame, each frame the base state at the start of its step.
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)>;
     fn particles(&mut self) -> Vec<Particle>;

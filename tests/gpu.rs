@@ -6,7 +6,7 @@ use vibrobed::bench::{mixture_a, packed_fill};
 use vibrobed::cpu::CpuState;
 use vibrobed::diagnostics::kinetic_energy;
 use vibrobed::gpu::check::{clone_state, each_pass, first_disagreeing_pass};
-use vibrobed::gpu::engine::GpuEngine;
+use vibrobed::gpu::engine::{GpuEngine, GpuStep};
 use vibrobed::gpu::test_context;
 use vibrobed::passes::{plan, Pass, Step, DEM};
 use vibrobed::sim::{CpuEngine, Engine, Simulation};
@@ -116,6 +116,12 @@ fn shaken_bed_follows_the_cpu_for_500_steps() {
 
 #[test]
 fn slot_overflow_on_the_gpu_stops_the_run_with_the_cpu_message() {
+    for step in [GpuStep::Passes, GpuStep::Fused] {
+        slot_overflow_stops_the_run_with_the_cpu_message(step);
+    }
+}
+
+fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
     let Some(ctx) = test_context() else { return };
     let model = mixture_a(1000, false);
     // 14 particles on one spot: 13 contacts each, one more than the slots
@@ -127,12 +133,11 @@ fn slot_overflow_on_the_gpu_stops_the_run_with_the_cpu_message() {
         model.clone(),
         Box::new(CpuEngine::new(&model, particles.clone())),
     );
-    let mut gpu = Simulation::new(
-        model.clone(),
-        Box::new(GpuEngine::new(ctx, &model, &particles)),
-    );
+    let mut engine = GpuEngine::new(ctx, &model, &particles);
+    engine.set_step(step).unwrap();
+    let mut gpu = Simulation::new(model.clone(), Box::new(engine));
     let (a, b) = (cpu.advance(5).unwrap_err(), gpu.advance(5).unwrap_err());
-    println!("cpu: {a}\ngpu: {b}");
+    println!("cpu: {a}\ngpu ({}): {b}", step.name());
     match (&a, &b) {
         (
             vibrobed::sim::SimError::SlotOverflow {

@@ -90,8 +90,19 @@ fn a_resumed_gpu_run_is_bit_identical_on_the_same_adapter() {
     if vibrobed::gpu::test_context().is_none() {
         return;
     }
-    let (full, part) = (scratch("gpu-full"), scratch("gpu-part"));
+    for step in ["fused", "passes"] {
+        resumed_gpu_run_is_bit_identical(step);
+    }
+}
+
+fn resumed_gpu_run_is_bit_identical(step: &str) {
+    let (full, part) = (
+        scratch(&format!("gpu-full-{step}")),
+        scratch(&format!("gpu-part-{step}")),
+    );
     let common = [
+        "--gpu-step",
+        step,
         "--duration",
         "0.008",
         "--quiet",
@@ -108,9 +119,16 @@ fn a_resumed_gpu_run_is_bit_identical_on_the_same_adapter() {
         &common[..],
     ]
     .concat());
-    ok(&["resume", p, "--quiet"]);
+    ok(&["resume", p, "--quiet", "--gpu-step", step]);
     let n = same_outputs(&full, &part);
-    println!("GPU: {n} files equal byte for byte after a stop at 0.0047 s and a resume");
+    let json = std::fs::read_to_string(part.join("run.json")).unwrap();
+    assert!(
+        json.contains(&format!("\"gpu_step\": \"{step}\"")),
+        "run.json names the executor: {json}"
+    );
+    println!(
+        "GPU, {step} step: {n} files equal byte for byte after a stop at 0.0047 s and a resume"
+    );
     let _ = std::fs::remove_dir_all(&full);
     let _ = std::fs::remove_dir_all(&part);
 }

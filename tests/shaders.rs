@@ -253,3 +253,20 @@ fn the_frame_drawing_shader_validates() {
         panic!("{e}");
     }
 }
+
+#[test]
+fn the_fused_kernel_composes_and_validates_with_and_without_gas() {
+    for gas in [false, true] {
+        let src = vibrobed::gpu::fused::source(gas);
+        if let Err(e) = vibrobed::gpu::shaders::validate("fused", &src) {
+            panic!("gas {gas}: {e}");
+        }
+        let binds = vibrobed::gpu::bindings::bindings_in("fused", &src, "main");
+        println!(
+            "fused kernel (gas {gas}): {} lines, {} bindings, {} storage buffers",
+            src.lines().count(),
+            binds.len(),
+            vibrobed::gpu::fused::storage_buffers_needed(gas)
+        );
+    }
+}

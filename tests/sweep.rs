@@ -242,11 +242,17 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
     // points and two seeds in one ensemble
     let s = short(0.004, 800);
     let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 2);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
+    let ens = vibrobed::ensemble::run_members(
+        &ctx,
+        &s,
+        &all,
+        vibrobed::backend::GpuStepArg::Auto,
+        |_| {},
+    );
     assert_eq!(ens.len(), all.len());
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, m).unwrap();
+        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuStepArg::Auto).unwrap();
         let worst = worst_distance(&e.particles, &single.particles, 5e-4);
         let identical = e.particles == single.particles;
         println!(
@@ -276,7 +282,13 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
     // compared over a short horizon, with the cross-check's tolerance of 1e-3 d)
     let s = short(0.0, 500);
     let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 1);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
+    let ens = vibrobed::ensemble::run_members(
+        &ctx,
+        &s,
+        &all,
+        vibrobed::backend::GpuStepArg::Auto,
+        |_| {},
+    );
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
         let cpu = run_member(&s, m).unwrap();
@@ -315,7 +327,13 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
         .unwrap()
         .settle;
     let all = members(&s, &[45.0], &[2.5], 3);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
+    let ens = vibrobed::ensemble::run_members(
+        &ctx,
+        &s,
+        &all,
+        vibrobed::backend::GpuStepArg::Auto,
+        |_| {},
+    );
     let mut times: Vec<f64> = ens
         .iter()
         .map(|e| e.as_ref().unwrap().settle_time)
@@ -327,7 +345,7 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
     );
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, m).unwrap();
+        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuStepArg::Auto).unwrap();
         println!(
             "{}: settled {:.4} s in the ensemble, {:.4} s alone; bit-identical: {}",
             m.name(),
@@ -355,10 +373,17 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     s.particles.count = 20;
     s.container.width = 2.5e-3;
     let all = members(&s, &[40.0], &[2.5], 70);
-    let ens = vibrobed::ensemble::run_members(&ctx, &s, &all, |_| {});
+    let ens = vibrobed::ensemble::run_members(
+        &ctx,
+        &s,
+        &all,
+        vibrobed::backend::GpuStepArg::Auto,
+        |_| {},
+    );
     for k in [0usize, 1, 2, 3, 4, 33, 69] {
         let e = ens[k].as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, &all[k]).unwrap();
+        let single =
+            run_member_gpu(&ctx, &s, &all[k], vibrobed::backend::GpuStepArg::Auto).unwrap();
         assert!(
             e.particles == single.particles,
             "{}: the replica differs from its run alone by up to {:.3e} d",

@@ -1,8 +1,9 @@
 //! `vibrobed bench`: particle-steps per second of the CPU and the GPU, side by side.
 
 use anyhow::Result;
-use vibrobed::backend::Backend;
+use vibrobed::backend::{Backend, GpuStepArg};
 use vibrobed::bench;
+use vibrobed::gpu::fused::GpuStep;
 
 /// Times the settled and the shaken Mixture A bed at each size (or an ensemble), as
 /// `vibrobed bench` prints it.
@@ -12,7 +13,14 @@ pub fn bench(
     sizes: Vec<u32>,
     budget: f64,
     ensemble: Option<u32>,
+    gpu_step: GpuStepArg,
 ) -> Result<()> {
+    // the GPU executors to time: both side by side unless one is named
+    let steps: Vec<GpuStep> = match gpu_step {
+        GpuStepArg::Auto => vec![GpuStep::Fused, GpuStep::Passes],
+        GpuStepArg::Fused => vec![GpuStep::Fused],
+        GpuStepArg::Passes => vec![GpuStep::Passes],
+    };
     let gpu = match backend {
         Backend::Cpu => None,
         Backend::Gpu => Some(vibrobed::gpu::GpuContext::open(adapter.as_deref())?),
@@ -58,8 +66,11 @@ pub fn bench(
     for &n in &sizes {
         for shaken in [false, true] {
             if backend != Backend::Cpu {
-                if let Ok(r) = bench::bench_gpu(adapter.as_deref(), n, shaken, budget) {
-                    vibrobed::say!("{}", bench::format_result(&r));
+                for &step in &steps {
+                    match bench::bench_gpu(adapter.as_deref(), n, shaken, budget, step) {
+                        Ok(r) => vibrobed::say!("{}", bench::format_result(&r)),
+                        Err(e) => vibrobed::say!("gpu {:<7} N = {n:>7}: not run: {e}", step.name()),
+                    }
                 }
             }
             vibrobed::say!(
@@ -69,20 +80,23 @@ pub fn bench(
         }
     }
     vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
-    let mut backends = vec![false];
+    let mut on: Vec<Option<GpuStep>> = vec![None];
     if backend != Backend::Cpu {
-        backends.insert(0, true);
+        on.splice(0..0, steps.iter().map(|&s| Some(s)));
     }
-    for gpu in backends {
-        let steps = if gpu { 2000 } else { 20_000 };
-        if let Ok((air, vacuum, share)) = bench::bench_air(gpu, adapter.as_deref(), steps) {
-            vibrobed::say!(
-                "{:<4} with air {:.3e} particle-steps/s, vacuum {:.3e}: the gas takes {:.0} % of a step",
-                air.backend,
+    for gpu in on {
+        let n_steps = if gpu.is_some() { 2000 } else { 20_000 };
+        match bench::bench_air(gpu, adapter.as_deref(), n_steps) {
+            Ok((air, vacuum, share)) => vibrobed::say!(
+                "{:<11} with air {:.3e} particle-steps/s, vacuum {:.3e}: the gas takes {:.0} % of a step{}",
+                format!("{} {}", air.backend, air.executor).trim_end(),
                 air.particle_steps_per_second,
                 vacuum.particle_steps_per_second,
-                100.0 * share
-            );
+                100.0 * share,
+                air.dispatches_per_step
+                    .map_or(String::new(), |d| format!("; {d:.3} dispatches/step with air"))
+            ),
+            Err(e) => vibrobed::say!("{:?}: not run: {e}", gpu.map(|s| s.name())),
         }
     }
     Ok(())

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
-use vibrobed::backend::Backend;
+use vibrobed::backend::{Backend, GpuStepArg};
 use vibrobed::run::{positive_seconds, RunOptions};
 
 pub mod bench;
@@ -39,6 +39,9 @@ pub struct Going {
     /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
     #[arg(long)]
     pub adapter: Option<String>,
+    /// GPU executor: fused (one workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the bed fits: at most 16384 particles).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub gpu_step: GpuStepArg,
     /// Simulated seconds to run after settling (overrides time.duration; `resume` may lengthen a run).
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
@@ -63,6 +66,7 @@ impl Going {
             progress: !self.quiet,
             backend: self.backend,
             adapter: self.adapter,
+            gpu_step: self.gpu_step,
             checkpoint_every: self.checkpoint_every,
             stop_at: self.stop_at,
             overwrite: false,
@@ -187,6 +191,9 @@ pub enum Command {
         /// (GPU: 2000 steps each, CPU: 20000), as `cargo bench --bench ensemble`.
         #[arg(long, value_name = "REPLICAS")]
         ensemble: Option<u32>,
+        /// GPU executor to time: auto times the fused step and the passes side by side.
+        #[arg(long, value_enum, default_value = "auto")]
+        gpu_step: GpuStepArg,
     },
 }
 
@@ -221,6 +228,9 @@ pub struct SweepArgs {
     /// GPU adapter (a part of its name; see `vibrobed adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
+    /// GPU executor: fused (a workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the beds fit: at most 16384 particles each).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub gpu_step: GpuStepArg,
     /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
     #[arg(long, value_name = "DIR")]
     pub emit_jobs: Option<PathBuf>,

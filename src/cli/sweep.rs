@@ -117,7 +117,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let (results, on) = match &gpu {
         Some(ctx) => {
             let per = vibrobed::ensemble::capacity(ctx, &vibrobed::model::Model::new(&base));
-            let r = vibrobed::ensemble::run_members(ctx, &base, &members, |k| bar.inc(k));
+            let r =
+                vibrobed::ensemble::run_members(ctx, &base, &members, a.gpu_step, |k| bar.inc(k));
             let groups = members.len().div_ceil(per);
             let on = format!(
                 "the GPU ({}) as {groups} ensemble{} of up to {per} beds",

@@ -38,15 +38,19 @@ impl<'a> Named<'a> {
 /// order: those of group 0 the entry point (or a function it calls) uses — what the
 /// pipeline's derived layout holds.
 pub fn bindings(shader: &str, entry: &str) -> Vec<(u32, String)> {
-    let src = source(shader);
-    let module = naga::front::wgsl::parse_str(&src)
-        .unwrap_or_else(|e| panic!("{shader}.wgsl: {}", e.emit_to_string(&src)));
+    bindings_in(shader, &source(shader), entry)
+}
+
+/// [`bindings`] of the WGSL source `src` (named `shader` in messages).
+pub fn bindings_in(shader: &str, src: &str, entry: &str) -> Vec<(u32, String)> {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{shader}.wgsl: {}", e.emit_to_string(src)));
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
     )
     .validate(&module)
-    .unwrap_or_else(|e| panic!("{shader}.wgsl: {}", e.emit_to_string(&src)));
+    .unwrap_or_else(|e| panic!("{shader}.wgsl: {}", e.emit_to_string(src)));
     let ep = module
         .entry_points
         .iter()
@@ -68,9 +72,19 @@ pub fn bindings(shader: &str, entry: &str) -> Vec<(u32, String)> {
 
 /// A compute pipeline of `shader`'s `entry` with the layout derived from the shader.
 pub fn pipeline(device: &wgpu::Device, shader: &str, entry: &str) -> wgpu::ComputePipeline {
+    pipeline_of(device, shader, &source(shader), entry)
+}
+
+/// [`pipeline`] of the WGSL source `src` (named `shader` in labels).
+pub fn pipeline_of(
+    device: &wgpu::Device,
+    shader: &str,
+    src: &str,
+    entry: &str,
+) -> wgpu::ComputePipeline {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(shader),
-        source: wgpu::ShaderSource::Wgsl(source(shader).into()),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
     });
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(&format!("vibrobed.{shader}.{entry}")),
@@ -91,12 +105,31 @@ pub fn bind_group(
     entry: &str,
     buffers: &Named,
 ) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = bindings(shader, entry)
-        .into_iter()
+    bind_group_of(
+        device,
+        pipe,
+        shader,
+        &bindings(shader, entry),
+        entry,
+        buffers,
+    )
+}
+
+/// [`bind_group`] from the bindings `binds` ([`bindings_in`]).
+pub fn bind_group_of(
+    device: &wgpu::Device,
+    pipe: &wgpu::ComputePipeline,
+    shader: &str,
+    binds: &[(u32, String)],
+    entry: &str,
+    buffers: &Named,
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = binds
+        .iter()
         .map(|(binding, name)| wgpu::BindGroupEntry {
-            binding,
+            binding: *binding,
             resource: buffers
-                .get(&name)
+                .get(name)
                 .unwrap_or_else(|| panic!("{shader}.wgsl binds `{name}`, which the engine lacks"))
                 .as_entire_binding(),
         })

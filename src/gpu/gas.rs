@@ -35,6 +35,8 @@ const KERNELS: [(Pass, Over); 10] = [
 
 pub struct GpuGas {
     pub g: GasParams,
+    /// `g` on the device (the shaders' `gas`).
+    pub params: wgpu::Buffer,
     pub control: wgpu::Buffer,
     pub vol: wgpu::Buffer,
     pub drag: wgpu::Buffer,
@@ -73,6 +75,7 @@ impl GpuGas {
         let b = |label: &str, bytes: usize| storage(device, label, bytes);
         let gas = GpuGas {
             g,
+            params,
             control: b("vibrobed.gas_control", 16 * r),
             vol: b("vibrobed.gas_vol", c * 4),
             drag: b("vibrobed.gas_drag", DRAG_WORDS * c * 4),
@@ -104,25 +107,7 @@ impl GpuGas {
                 c
             ]),
         );
-        let named = dem.with(&[
-            ("gas", &params),
-            ("gas_control", &gas.control),
-            ("vol", &gas.vol),
-            ("drag", &gas.drag),
-            ("eps", &gas.eps),
-            ("eps_old", &gas.eps_old),
-            ("ux", &gas.ux),
-            ("uz", &gas.uz),
-            ("fx", &gas.fx),
-            ("fz", &gas.fz),
-            ("kx", &gas.kx),
-            ("kz", &gas.kz),
-            ("p", &gas.p),
-            ("rhs", &gas.rhs),
-            ("coef", &gas.coef),
-            ("cells", &gas.cells),
-            ("reads", &gas.reads),
-        ]);
+        let named = gas.named(dem);
         let per = |k: usize| (k as u32).div_ceil(64).max(1);
         let passes = KERNELS
             .iter()
@@ -139,6 +124,29 @@ impl GpuGas {
             })
             .collect();
         GpuGas { passes, ..gas }
+    }
+
+    /// The DEM's buffers `dem` and the gas's, by the names the shaders give them.
+    pub fn named<'a>(&'a self, dem: &Named<'a>) -> Named<'a> {
+        dem.with(&[
+            ("gas", &self.params),
+            ("gas_control", &self.control),
+            ("vol", &self.vol),
+            ("drag", &self.drag),
+            ("eps", &self.eps),
+            ("eps_old", &self.eps_old),
+            ("ux", &self.ux),
+            ("uz", &self.uz),
+            ("fx", &self.fx),
+            ("fz", &self.fz),
+            ("kx", &self.kx),
+            ("kz", &self.kz),
+            ("p", &self.p),
+            ("rhs", &self.rhs),
+            ("coef", &self.coef),
+            ("cells", &self.cells),
+            ("reads", &self.reads),
+        ])
     }
 
     /// Records one gas pass.

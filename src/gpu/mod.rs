@@ -6,6 +6,7 @@ pub mod bindings;
 pub mod check;
 pub mod draw;
 pub mod engine;
+pub mod fused;
 pub mod gas;
 pub mod shaders;
 
@@ -155,8 +156,6 @@ impl GpuContext {
     }
 }
 
-/// For tests: a context, or None with a printed reason — unless `VIBROBED_REQUIRE_GPU=1`,
-/// under which a missing adapter is a failure.
 /// Submits `enc`, waits for the device and maps `staging` (MAP_READ) for reading: the copy
 /// `enc` ends with is then on the host. `what` names the data in the messages.
 pub(crate) fn submit_and_map(
@@ -186,6 +185,8 @@ pub(crate) fn submit_and_map(
     out
 }
 
+/// For tests: a context, or None with a printed reason — unless `VIBROBED_REQUIRE_GPU=1`,
+/// under which a missing adapter is a failure.
 pub fn test_context() -> Option<GpuContext> {
     match GpuContext::open(None) {
         Ok(c) => Some(c),

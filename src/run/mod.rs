@@ -38,6 +38,8 @@ pub struct RunOptions {
     pub backend: crate::backend::Backend,
     /// Part of the GPU adapter's name (else `WGPU_ADAPTER_NAME`, else the default adapter).
     pub adapter: Option<String>,
+    /// Which GPU executor advances the bed.
+    pub gpu_step: crate::backend::GpuStepArg,
     /// Simulated seconds between checkpoints; None: only at a stop or an interrupt.
     pub checkpoint_every: Option<f64>,
     /// Stop at this simulated time as if interrupted (a checkpoint is written), s.
@@ -56,6 +58,7 @@ impl RunOptions {
             progress: false,
             backend: crate::backend::Backend::Auto,
             adapter: None,
+            gpu_step: crate::backend::GpuStepArg::Auto,
             checkpoint_every: None,
             stop_at: None,
             overwrite: false,
@@ -130,7 +133,13 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         bail!(Interrupted);
     }
     let particles = particles?;
-    let engine = crate::backend::engine(&model, particles, opts.backend, opts.adapter.as_deref())?;
+    let engine = crate::backend::engine(
+        &model,
+        particles,
+        opts.backend,
+        opts.adapter.as_deref(),
+        opts.gpu_step,
+    )?;
     let mut sim = Simulation::new(model, engine);
     let settling = crate::sim::Settling::new(&sim.model, &sim.engine.particles());
     let place = Place {
@@ -194,6 +203,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
         ck.state.particles.clone(),
         backend,
         opts.adapter.as_deref(),
+        opts.gpu_step,
     )?;
     let mut sim = Simulation::new(model, engine);
     sim.engine.restore(&ck.state);

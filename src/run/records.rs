@@ -173,6 +173,7 @@ pub(super) fn write_run_json(
         "status": status,
         "backend": sim.engine.backend(),
         "device": sim.engine.device(),
+        "gpu_step": sim.engine.executor(),
         "scenario": serde_json::to_value(&m.scenario)?,
         "derived": {
             "omega_rad_per_s": m.omega,

@@ -30,13 +30,15 @@ pub fn run_member_gpu(
     ctx: &crate::gpu::GpuContext,
     base: &Scenario,
     member: &Member,
+    gpu_step: crate::backend::GpuStepArg,
 ) -> Result<MemberResult> {
     let s = member.scenario(base);
     s.validate()
         .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
     let model = Model::new(&s);
     let particles = crate::fill::fill(&model)?;
-    let engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
+    let mut engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
+    crate::backend::choose_step(&mut engine, gpu_step)?;
     drive_member(Simulation::new(model, Box::new(engine)), member)
 }
 

@@ -3,6 +3,7 @@
 //! back only for snapshots, series rows and the health check.
 
 use super::bindings::{bind_group, pipeline, Named, Over, Recorded};
+pub use super::fused::GpuStep;
 use super::GpuContext;
 use crate::cpu::CpuState;
 use crate::layout::{
@@ -77,11 +78,17 @@ pub struct GpuEngine {
     /// History slots; the contact pass reads `slots[parity]` and writes the other.
     pub slots: [wgpu::Buffer; 2],
     parity: usize,
-    begin: Recorded,
+    params_buf: wgpu::Buffer,
+    walls: wgpu::Buffer,
+    begin: Option<Recorded>,
     scan_pipes: ScanPipes,
     scan: Vec<ScanLevel>,
     /// The passes of [`KERNELS`], in its order.
     kernels: Vec<(Pass, Recorded)>,
+    /// The fused kernel, once built ([`GpuEngine::set_step`]).
+    fused: Option<super::fused::FusedKernel>,
+    /// Which executor advances the beds.
+    step_kind: GpuStep,
     /// The gas passes, when the gas is on.
     pub gas: Option<super::gas::GpuGas>,
 }
@@ -162,23 +169,97 @@ impl GpuEngine {
             storage(device, "vibrobed.slots_a", n * MAX_SLOTS * 8),
             storage(device, "vibrobed.slots_b", n * MAX_SLOTS * 8),
         ];
-        let named = Named::new(&[
-            ("params", &params_buf),
-            ("walls", &walls),
-            ("frames", &frames),
-            ("control", &control),
-            ("particles", &particles_buf),
-            ("forces", &forces),
-            ("cell_of", &cell_of),
-            ("cell_count", &cell_count),
-            ("cell_start", &cell_start),
-            ("cursor", &cursor),
-            ("sorted", &sorted),
-            ("lists", &lists),
-            ("list_count", &list_count),
-            ("built_at", &built_at),
-        ]);
 
+        let mut engine = GpuEngine {
+            gas: None,
+            params_buf,
+            walls,
+            params,
+            n,
+            replicas,
+            n_cells,
+            frames,
+            control,
+            particles: particles_buf,
+            forces,
+            cell_of,
+            cell_count,
+            cell_start,
+            cursor,
+            sorted,
+            lists,
+            list_count,
+            built_at,
+            slots,
+            total: 0,
+            parity: 0,
+            begin: None,
+            scan_pipes,
+            scan: Vec::new(),
+            kernels: Vec::new(),
+            fused: None,
+            step_kind: GpuStep::Passes,
+            ctx,
+        };
+        let gas = model.gas.map(|g| {
+            let mut g = g;
+            g.n_particles = n as u32;
+            g.replicas = replicas as u32;
+            let ctx = &engine.ctx;
+            super::gas::GpuGas::new(&ctx.device, &ctx.queue, g, n, &engine.named())
+        });
+        engine.gas = gas;
+        engine.build_kernels();
+        engine.write(&engine.particles, particles);
+        engine.write(&engine.slots[0], &vec![Slot::default(); n * MAX_SLOTS]);
+        let control = Control {
+            step: u32::MAX,
+            ..Default::default()
+        };
+        engine.write_control(
+            &control,
+            &vec![
+                ReplicaControl {
+                    max_moved: f32::INFINITY.to_bits(),
+                    stale: 0,
+                };
+                replicas
+            ],
+        );
+        engine
+    }
+
+    /// The engine's buffers by the names the shaders give them (the gas's too).
+    pub(crate) fn named(&self) -> Named<'_> {
+        let dem = Named::new(&[
+            ("params", &self.params_buf),
+            ("walls", &self.walls),
+            ("frames", &self.frames),
+            ("control", &self.control),
+            ("particles", &self.particles),
+            ("forces", &self.forces),
+            ("cell_of", &self.cell_of),
+            ("cell_count", &self.cell_count),
+            ("cell_start", &self.cell_start),
+            ("cursor", &self.cursor),
+            ("sorted", &self.sorted),
+            ("lists", &self.lists),
+            ("list_count", &self.list_count),
+            ("built_at", &self.built_at),
+        ]);
+        match &self.gas {
+            Some(g) => g.named(&dem),
+            None => dem,
+        }
+    }
+
+    /// The passes executor's pipelines' bind groups: the scan's levels, the begin-step pass
+    /// and [`KERNELS`].
+    fn build_kernels(&mut self) {
+        let device = &self.ctx.device;
+        let (n, n_cells, replicas) = (self.n, self.n_cells, self.replicas);
+        let scan_pipes = &self.scan_pipes;
+        let named = self.named();
         // the scan's levels: level 0 holds the n_cells + 1 starts, each higher level the block
         // totals of the one below, up to a level that fits one workgroup
         let mut sizes = vec![n_cells + 1];
@@ -205,7 +286,7 @@ impl GpuEngine {
                     usage: wgpu::BufferUsages::UNIFORM,
                 });
                 let data = if k == 0 {
-                    &cell_start
+                    &self.cell_start
                 } else {
                     &scan_sums[k - 1]
                 };
@@ -214,7 +295,7 @@ impl GpuEngine {
                     ("level", &lvl),
                     ("data", data),
                     ("sums", sums),
-                    ("counts", &cell_count),
+                    ("counts", &self.cell_count),
                 ]);
                 let (up_pipe, up_entry) = if k == 0 {
                     (&scan_pipes.counts, "scan_counts")
@@ -251,8 +332,8 @@ impl GpuEngine {
                     (0..2)
                         .map(|from| {
                             named.with(&[
-                                ("slots_in", &slots[from]),
-                                ("slots_out", &slots[1 - from]),
+                                ("slots_in", &self.slots[from]),
+                                ("slots_out", &self.slots[1 - from]),
                             ])
                         })
                         .collect()
@@ -266,56 +347,10 @@ impl GpuEngine {
             })
             .collect();
 
-        let gas = model.gas.map(|g| {
-            let mut g = g;
-            g.n_particles = n as u32;
-            g.replicas = replicas as u32;
-            super::gas::GpuGas::new(device, &ctx.queue, g, n, &named)
-        });
-        let engine = GpuEngine {
-            gas,
-            params,
-            n,
-            replicas,
-            n_cells,
-            frames,
-            control,
-            particles: particles_buf,
-            forces,
-            cell_of,
-            cell_count,
-            cell_start,
-            cursor,
-            sorted,
-            lists,
-            list_count,
-            built_at,
-            slots,
-            total: 0,
-            parity: 0,
-            begin,
-            scan_pipes,
-            scan,
-            kernels,
-            ctx,
-        };
-        engine.write(&engine.particles, particles);
-        engine.write(&engine.slots[0], &vec![Slot::default(); n * MAX_SLOTS]);
-        let control = Control {
-            step: u32::MAX,
-            ..Default::default()
-        };
-        engine.write_control(
-            &control,
-            &vec![
-                ReplicaControl {
-                    max_moved: f32::INFINITY.to_bits(),
-                    stale: 0,
-                };
-                replicas
-            ],
-        );
-        engine
+        let begin = Some(begin);
+        self.begin = begin;
+        self.scan = scan;
+        self.kernels = kernels;
     }
 }
 

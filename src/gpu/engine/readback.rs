@@ -63,6 +63,9 @@ impl Engine for GpuEngine {
     fn device(&self) -> String {
         crate::gpu::describe(&self.ctx.info)
     }
+    fn executor(&self) -> Option<&'static str> {
+        Some(self.step_kind.name())
+    }
     /// One step per frame; an ensemble takes `replicas` frames per step (step-major:
     /// `frames[step * replicas + r]`).
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {

@@ -1,0 +1,266 @@
+//! The fused executor of the step plan: one workgroup advances one bed through K steps in
+//! one dispatch (an ensemble of R beds is R workgroups of that dispatch). Its kernel is
+//! composed from the per-pass shaders — the item code of each (between `// @item` and
+//! `// @entry`: the functions the pass's own entry point calls) and shaders/fused.wgsl —
+//! with the plan's passes written out from [`PLAN`] as loops of the workgroup's invocations
+//! over the bed's particles, cells or faces, a barrier after each. So no physics is written
+//! twice and the step's order stays in the plan.
+
+use super::shaders::{GAS_SHARED, SHADERS, SHARED};
+use crate::passes::{Gate, Pass, PLAN};
+
+/// Invocations of a fused workgroup (shaders/fused.wgsl FUSED_WG; the gas solve's too).
+pub const FUSED_WG: u32 = 256;
+
+/// The largest bed (particles) the fused executor takes: a bed is one workgroup, whose
+/// invocations each carry about `n / 256` particles; beyond this the passes executor, which
+/// spreads a bed over many workgroups, is the faster.
+pub const FUSED_MAX_PARTICLES: usize = 16384;
+
+/// Particle-steps one fused dispatch may advance (K = this / particles of a bed, at most the
+/// host's batch): about 2–20 ms on a hardware GPU, so a desktop stays responsive.
+pub const FUSED_PARTICLE_STEPS: usize = 2_000_000;
+
+const FUSED: &str = include_str!("../../shaders/fused.wgsl");
+
+/// A shader's item code: between `// @item` and `// @entry`.
+fn item_code(name: &str, src: &str) -> String {
+    let a = src
+        .find("// @item\n")
+        .unwrap_or_else(|| panic!("{name}.wgsl has no `// @item` line"));
+    let b = src
+        .find("// @entry\n")
+        .unwrap_or_else(|| panic!("{name}.wgsl has no `// @entry` line"));
+    src[a + "// @item\n".len()..b].to_string()
+}
+
+/// A shader's binding declarations: (name, declaration without its `@group @binding`).
+fn declarations(src: &str) -> Vec<(String, String)> {
+    src.lines()
+        .filter_map(|l| {
+            let rest = l.strip_prefix("@group(0) @binding(")?;
+            let decl = rest[rest.find(") ")? + 2..].trim().to_string();
+            // var<…> NAME: TYPE;
+            let name = decl[decl.find('>')? + 1..decl.find(':')?]
+                .trim()
+                .to_string();
+            Some((name, decl))
+        })
+        .collect()
+}
+
+/// How the fused kernel runs one pass over bed `r` at step `k` (its invocation `lid`).
+fn pass_code(pass: Pass) -> String {
+    let over = |var: &str, from: &str, to: &str, call: &str| {
+        format!(
+            "for (var {var} = {from} + lid; {var} < {to}; {var} = {var} + FUSED_WG) {{ {call}; }}"
+        )
+    };
+    let particles = |call: &str| over("i", "p0", "p1", call);
+    let cells = |call: &str| over("c", "c0", "c1", call);
+    let gas_cells = |call: &str| over("c", "g0", "g1", call);
+    let faces = |call: &str| over("f", "f0", "f1", call);
+    match pass {
+        Pass::Count => particles("count_item(i, k)"),
+        Pass::Scan => "fused_scan(r, lid);".into(),
+        Pass::Scatter => particles("scatter_item(i)"),
+        Pass::SortCells => cells("sort_cells_item(c)"),
+        Pass::Neighbours => particles("neighbours_item(i, k)"),
+        Pass::Contacts => particles("contacts_item(i, k)"),
+        Pass::GasDeposit => particles("gas_deposit_item(i, k)"),
+        Pass::GasFields => gas_cells("gas_fields_item(c)"),
+        Pass::GasBeta => particles("gas_beta_item(i, k)"),
+        Pass::GasPredict => faces("gas_predict_item(f, k)"),
+        Pass::GasRhs => gas_cells("gas_rhs_item(c)"),
+        Pass::GasSolve => "gas_solve_item(r, lid);".into(),
+        Pass::GasCorrect => faces("gas_correct_item(f)"),
+        Pass::GasCells => gas_cells("gas_cells_item(c)"),
+        Pass::GasDrag => particles("gas_drag_item(i, k)"),
+        Pass::GasForce => particles("gas_force_item(i, k)"),
+        Pass::Integrate => format!(
+            "{}\nworkgroupBarrier();\nfused_moved(r, lid);",
+            particles("atomicMax(&wg_moved_max, integrate_item(i))")
+        ),
+    }
+}
+
+/// After each pass: a control barrier for the storage it wrote (the passes that share
+/// workgroup memory synchronise it themselves).
+const BARRIER: &str = "storageBarrier();";
+
+/// The condition a gate puts on a pass inside the step loop (None: always).
+fn condition(gate: Gate) -> Option<&'static str> {
+    match gate {
+        Gate::Always | Gate::Gas => None,
+        Gate::Rebuild => Some("stale != 0u"),
+        Gate::GasUpdate => Some("gas_step_now(fused.total + k, gas)"),
+    }
+}
+
+/// The fused kernel's WGSL: with the gas passes when `gas`. `drop_barrier_after` leaves out
+/// the barrier after that pass (for the test that shows a barrier is needed).
+pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
+    let passes: Vec<(Pass, Gate)> = PLAN
+        .iter()
+        .copied()
+        .filter(|(p, _)| gas || !p.is_gas())
+        .collect();
+    // the item code and bindings of every pass the kernel runs (the scan's are its own)
+    let mut items = String::new();
+    let mut decls: Vec<(String, String)> = Vec::new();
+    let mut add_decls = |src: &str| {
+        for (name, decl) in declarations(src) {
+            match decls.iter_mut().find(|(n, _)| *n == name) {
+                None => decls.push((name, decl)),
+                // a read-write declaration stands for a read-only one
+                Some((_, d)) if *d != decl && decl.contains("read_write") => {
+                    assert!(
+                        !d.contains("read_write"),
+                        "two passes declare `{name}` differently: {d} / {decl}"
+                    );
+                    *d = decl;
+                }
+                Some(_) => {}
+            }
+        }
+    };
+    for (pass, _) in &passes {
+        if *pass == Pass::Scan {
+            continue;
+        }
+        let (name, src) = SHADERS
+            .iter()
+            .find(|(n, _)| *n == pass.name())
+            .expect("every pass has a shader");
+        add_decls(src);
+        items.push_str(&format!("// ---- {name}\n{}\n", item_code(name, src)));
+    }
+    add_decls(FUSED);
+    // the contact pass's own slot bindings give way to the fused slots
+    decls.retain(|(n, _)| n != "slots_in" && n != "slots_out");
+
+    // the step: the plan's passes, a barrier after each, grouped under their gates
+    let mut plan = String::new();
+    let mut open: Option<&str> = None;
+    for (pass, gate) in &passes {
+        let cond = condition(*gate);
+        if cond != open {
+            if open.is_some() {
+                plan.push_str("}\n");
+            }
+            if let Some(c) = cond {
+                plan.push_str(&format!("if ({c}) {{\n"));
+            }
+            open = cond;
+        }
+        plan.push_str(&format!("// {}\n{}\n", pass.name(), pass_code(*pass)));
+        if drop_barrier_after != Some(*pass) {
+            plan.push_str(BARRIER);
+            plan.push('\n');
+        }
+    }
+    if open.is_some() {
+        plan.push_str("}\n");
+    }
+    let indent = |code: &str, by: &str| {
+        code.lines()
+            .map(|l| format!("{by}{l}"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let ranges = if gas {
+        "// the bed's gas cells and faces\n\
+         let g0 = r * gas.nx * gas.nz;\n\
+         let g1 = g0 + gas.nx * gas.nz;\n\
+         let f0 = r * gas_faces(gas);\n\
+         let f1 = f0 + gas_faces(gas);"
+    } else {
+        ""
+    };
+    let bindings: String = decls
+        .iter()
+        .enumerate()
+        .map(|(k, (_, d))| format!("@group(0) @binding({k}) {d}\n"))
+        .collect();
+    let fused = item_code("fused", FUSED)
+        + &FUSED[FUSED.find("// @entry\n").unwrap()..]
+            .replace("    // @ranges", &indent(ranges, "    "))
+            .replace("        // @plan", &indent(&plan, "        "));
+    let shared = if gas {
+        format!("{SHARED}\n{GAS_SHARED}")
+    } else {
+        SHARED.to_string()
+    };
+    format!("{shared}\n// ---- bindings\n{bindings}\n{items}// ---- fused\n{fused}")
+}
+
+/// The fused kernel's WGSL.
+pub fn source(gas: bool) -> String {
+    source_with(gas, None)
+}
+
+/// Whether the fused executor takes a bed of `particles` particles (`storage_buffers` the
+/// adapter allows per shader stage): why not, if not.
+pub fn fits(particles: usize, gas: bool, storage_buffers: u32) -> Result<(), String> {
+    if particles == 0 {
+        return Err("the bed is empty".into());
+    }
+    if particles > FUSED_MAX_PARTICLES {
+        return Err(format!(
+            "{particles} particles a bed is more than the fused step's {FUSED_MAX_PARTICLES}"
+        ));
+    }
+    let needed = storage_buffers_needed(gas);
+    if storage_buffers < needed {
+        return Err(format!(
+            "the adapter allows {storage_buffers} storage buffers per shader stage; the fused step binds {needed}"
+        ));
+    }
+    Ok(())
+}
+
+/// Storage buffers the fused kernel binds.
+pub fn storage_buffers_needed(gas: bool) -> u32 {
+    super::bindings::bindings_in("fused", &source(gas), "main")
+        .iter()
+        .filter(|(_, n)| n != "params" && n != "gas" && n != "fused")
+        .count() as u32
+}
+
+/// Which GPU executor advances the beds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GpuStep {
+    /// One workgroup a bed, many steps a dispatch (shaders/fused.wgsl).
+    Fused,
+    /// A dispatch a pass (several per step), the plan recorded step by step.
+    Passes,
+}
+
+impl GpuStep {
+    pub fn name(self) -> &'static str {
+        match self {
+            GpuStep::Fused => "fused",
+            GpuStep::Passes => "passes",
+        }
+    }
+}
+
+/// The device's share of a dispatch of the fused kernel (shaders/fused.wgsl FusedControl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FusedControl {
+    pub steps: u32,
+    pub parity: u32,
+    pub total: u32,
+    pub _pad: u32,
+}
+
+/// The fused kernel of one engine: its pipeline, bind group and control buffer.
+pub struct FusedKernel {
+    pub pipe: wgpu::ComputePipeline,
+    pub group: wgpu::BindGroup,
+    pub control: wgpu::Buffer,
+    /// Steps a dispatch advances at most.
+    pub steps: usize,
+}
