@@ -19,5 +19,12 @@ fn main() {
             None
         }
     };
-    vibrobed::bench::ensemble(ctx.as_ref(), replicas, steps, gpu_steps);
+    use vibrobed::gpu::fused::GpuStep;
+    vibrobed::bench::ensemble(
+        ctx.as_ref(),
+        replicas,
+        steps,
+        gpu_steps,
+        &[GpuStep::Fused, GpuStep::Passes],
+    );
 }

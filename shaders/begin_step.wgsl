@@ -16,9 +16,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (r >= params.replicas) {
         return;
     }
-    let moved = bitcast<f32>(atomicLoad(&control.replica[r].max_moved));
-    let half = 0.5 * params.skin;
-    if (moved >= half * half) {
+    if (lists_stale(params, atomicLoad(&control.replica[r].max_moved))) {
         control.replica[r].stale = 1u;
         atomicStore(&control.replica[r].max_moved, 0u);
         atomicOr(&control.stale, 1u);

@@ -44,15 +44,13 @@ fn slot_out(k: u32, s: Slot) {
 
 var<workgroup> wg_stale: u32;
 var<workgroup> wg_moved_max: atomic<u32>;
-var<workgroup> wg_runs: array<u32, 256>;
+var<workgroup> wg_runs: array<u32, FUSED_WG>;
 
 // begin_step for bed r: whether it rebuilds its lists this step (some particle moved half the
 // skin since the last build), the same for every invocation.
 fn begin_bed(r: u32, lid: u32) -> u32 {
     if (lid == 0u) {
-        let moved = bitcast<f32>(atomicLoad(&control.replica[r].max_moved));
-        let half = 0.5 * params.skin;
-        if (moved >= half * half) {
+        if (lists_stale(params, atomicLoad(&control.replica[r].max_moved))) {
             control.replica[r].stale = 1u;
             atomicStore(&control.replica[r].max_moved, 0u);
             wg_stale = 1u;
@@ -109,7 +107,7 @@ fn fused_moved(r: u32, lid: u32) {
 }
 
 // @entry
-@compute @workgroup_size(256)
+@compute @workgroup_size(FUSED_WG)
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     let r = wid.x;
     let lid = lid3.x;

@@ -15,7 +15,7 @@
 // @item
 const SOLVE_WG: u32 = 256u;
 
-var<workgroup> red: array<f32, 256>;
+var<workgroup> red: array<f32, SUM_LANES>;
 var<workgroup> verdict: f32;
 // the first cell of this workgroup's replica
 var<private> base: u32;
@@ -41,13 +41,33 @@ fn neighbours_sum(c: u32) -> f32 {
     return off;
 }
 
-// The sum of x over the workgroup (a tree, in a fixed order), the same for every thread.
-fn reduce_sum(lid: u32, x: f32) -> f32 {
-    red[lid] = x;
+// Partial sums a sum over the grid is cut into, whatever the workgroup's size (which must
+// divide it): the same bits from a workgroup of 64 as of 256.
+const SUM_LANES: u32 = 256u;
+
+// rhs (which = 0) or p (1) of this replica's cell c
+fn cell_value(which: u32, c: u32) -> f32 {
+    if (which == 0u) {
+        return rhs[base + c];
+    }
+    return p[base + c];
+}
+
+// The sum of rhs (which = 0) or p (1) over this replica's grid, the same for every thread: lane
+// v of SUM_LANES sums the cells c ≡ v (mod SUM_LANES) in order, then a tree of the lanes.
+fn grid_sum(lid: u32, which: u32) -> f32 {
+    let n = gas.nx * gas.nz;
+    for (var v = lid; v < SUM_LANES; v = v + SOLVE_WG) {
+        var s = 0.0;
+        for (var c = v; c < n; c = c + SUM_LANES) {
+            s = s + cell_value(which, c);
+        }
+        red[v] = s;
+    }
     workgroupBarrier();
-    for (var half = SOLVE_WG / 2u; half > 0u; half = half / 2u) {
-        if (lid < half) {
-            red[lid] = red[lid] + red[lid + half];
+    for (var half = SUM_LANES / 2u; half > 0u; half = half / 2u) {
+        for (var v = lid; v < half; v = v + SOLVE_WG) {
+            red[v] = red[v] + red[v + half];
         }
         workgroupBarrier();
     }
@@ -87,11 +107,7 @@ fn gas_solve_item(rep: u32, lid: u32) {
     base = rep * gas.nx * gas.nz;
     let n = gas.nx * gas.nz;
     if (gas.lid != 0u) {
-        var s = 0.0;
-        for (var c = lid; c < n; c = c + SOLVE_WG) {
-            s = s + rhs[base + c];
-        }
-        let mean = reduce_sum(lid, s) / f32(n);
+        let mean = grid_sum(lid, 0u) / f32(n);
         for (var c = lid; c < n; c = c + SOLVE_WG) {
             rhs[base + c] = rhs[base + c] - mean;
         }
@@ -128,11 +144,7 @@ fn gas_solve_item(rep: u32, lid: u32) {
         }
     }
     if (gas.lid != 0u) {
-        var s = 0.0;
-        for (var c = lid; c < n; c = c + SOLVE_WG) {
-            s = s + p[base + c];
-        }
-        let mean = reduce_sum(lid, s) / f32(n);
+        let mean = grid_sum(lid, 1u) / f32(n);
         for (var c = lid; c < n; c = c + SOLVE_WG) {
             p[base + c] = p[base + c] - mean;
         }

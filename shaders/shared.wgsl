@@ -129,6 +129,15 @@ struct ControlView {
     replica: array<ReplicaView>,
 }
 
+// Whether a bed rebuilds its lists this step: some particle has moved half the skin since the
+// last build (`moved_bits`: the largest squared displacement, f32 bits). Mirror:
+// src/cpu/begin_step.rs.
+fn lists_stale(p: Params, moved_bits: u32) -> bool {
+    let moved = bitcast<f32>(moved_bits);
+    let half = 0.5 * p.skin;
+    return moved >= half * half;
+}
+
 // The replica particle i belongs to.
 fn replica_of(p: Params, i: u32) -> u32 {
     return i / p.replica_particles;

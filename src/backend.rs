@@ -45,19 +45,27 @@ pub enum GpuStepArg {
 
 /// Puts `engine` on the executor `choice` asks for: auto takes the fused step where the bed
 /// fits it and the passes otherwise; fused fails with the reason where the bed does not fit.
-pub fn choose_step(engine: &mut GpuEngine, choice: GpuStepArg) -> Result<(), GpuError> {
+/// Returns the choice in words ("fused step", or "passes step" and why not fused).
+pub fn choose_step(engine: &mut GpuEngine, choice: GpuStepArg) -> Result<String, GpuError> {
     use crate::gpu::fused::GpuStep;
     match choice {
-        GpuStepArg::Passes => engine.set_step(GpuStep::Passes).map_err(GpuError::Device),
-        GpuStepArg::Fused => engine
-            .set_step(GpuStep::Fused)
-            .map_err(|e| GpuError::Device(format!("--gpu-step fused: {e}"))),
-        GpuStepArg::Auto => {
-            if engine.set_step(GpuStep::Fused).is_err() {
-                engine.set_step(GpuStep::Passes).map_err(GpuError::Device)?;
-            }
-            Ok(())
+        GpuStepArg::Passes => {
+            engine.set_step(GpuStep::Passes).map_err(GpuError::Device)?;
+            Ok("passes step".into())
         }
+        GpuStepArg::Fused => {
+            engine
+                .set_step(GpuStep::Fused)
+                .map_err(|e| GpuError::Device(format!("--gpu-step fused: {e}")))?;
+            Ok("fused step".into())
+        }
+        GpuStepArg::Auto => match engine.set_step(GpuStep::Fused) {
+            Ok(()) => Ok("fused step".into()),
+            Err(why) => {
+                engine.set_step(GpuStep::Passes).map_err(GpuError::Device)?;
+                Ok(format!("passes step ({why})"))
+            }
+        },
     }
 }
 
@@ -99,8 +107,12 @@ pub fn engine(
     Ok(match context(backend, adapter)? {
         None => Box::new(CpuEngine::new(model, particles)),
         Some(ctx) => {
+            let name = ctx.info.name.clone();
             let mut gpu = GpuEngine::new(ctx, model, &particles);
-            choose_step(&mut gpu, gpu_step)?;
+            let how = choose_step(&mut gpu, gpu_step)?;
+            if backend == Backend::Auto {
+                eprintln!("note: running on the GPU ({name}), {how}; --backend cpu takes the CPU");
+            }
             Box::new(gpu)
         }
     })

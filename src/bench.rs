@@ -295,7 +295,13 @@ pub fn ensemble_scenario(steps: u64) -> crate::scenario::Scenario {
 /// in the same dispatches, one after another each is a GPU run of its own), then on the CPU
 /// backend (`steps` each: the ensemble runs a member per core, one after another each member
 /// uses every core). Prints a line per backend.
-pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64, gpu_steps: u64) {
+pub fn ensemble(
+    ctx: Option<&crate::gpu::GpuContext>,
+    replicas: u32,
+    steps: u64,
+    gpu_steps: u64,
+    executors: &[GpuStep],
+) {
     use crate::sweep::{members, run_ensemble, run_member_gpu, run_member_on};
     let report = |what: &str, steps: u64, together: f64, apart: f64| {
         let n = 1000.0 * replicas as f64 * steps as f64;
@@ -306,24 +312,34 @@ pub fn ensemble(ctx: Option<&crate::gpu::GpuContext>, replicas: u32, steps: u64,
             apart / together
         );
     };
-    if let Some(ctx) = ctx {
+    for (ctx, &step) in ctx
+        .iter()
+        .flat_map(|c| executors.iter().map(move |s| (c, s)))
+    {
+        let choice = match step {
+            GpuStep::Fused => crate::backend::GpuStepArg::Fused,
+            GpuStep::Passes => crate::backend::GpuStepArg::Passes,
+        };
         let s = ensemble_scenario(gpu_steps);
         let ms = members(&s, &[30.0], &[3.5], replicas);
         crate::say!(
-            "ensemble on the GPU ({}): {replicas} replicas × 1000 particles × {gpu_steps} steps",
-            crate::gpu::describe(&ctx.info)
+            "ensemble on the GPU ({}), {} step: {replicas} replicas × 1000 particles × {gpu_steps} steps",
+            crate::gpu::describe(&ctx.info),
+            step.name()
         );
         let t0 = Instant::now();
-        let together =
-            crate::ensemble::run_members(ctx, &s, &ms, crate::backend::GpuStepArg::Auto, |_| {});
+        let together = crate::ensemble::run_members(ctx, &s, &ms, choice, |_| {});
         let t_ens = t0.elapsed().as_secs_f64();
-        assert!(together.iter().all(|r| r.is_ok()), "a replica failed");
+        if let Some(Err(e)) = together.iter().find(|r| r.is_err()) {
+            crate::say!("  not run: {e}");
+            continue;
+        }
         let t0 = Instant::now();
         for m in &ms {
-            run_member_gpu(ctx, &s, m, crate::backend::GpuStepArg::Auto).expect("a member runs");
+            run_member_gpu(ctx, &s, m, choice).expect("a member runs");
         }
         let t_seq = t0.elapsed().as_secs_f64();
-        report("GPU", gpu_steps, t_ens, t_seq);
+        report(&format!("GPU {}", step.name()), gpu_steps, t_ens, t_seq);
     }
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())

@@ -30,7 +30,7 @@ pub fn bench(
         if replicas == 0 {
             anyhow::bail!("--ensemble = 0: must be at least 1");
         }
-        bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000);
+        bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000, &steps);
         return Ok(());
     }
     if !(budget.is_finite() && budget >= 1e4) {

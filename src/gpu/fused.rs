@@ -9,8 +9,15 @@
 use super::shaders::{GAS_SHARED, SHADERS, SHARED};
 use crate::passes::{Gate, Pass, PLAN};
 
-/// Invocations of a fused workgroup (shaders/fused.wgsl FUSED_WG; the gas solve's too).
+/// Invocations of a fused workgroup (shaders/fused.wgsl FUSED_WG, and the gas solve's
+/// SOLVE_WG within the kernel).
 pub const FUSED_WG: u32 = 256;
+
+/// The workgroup sizes the kernel may take: the results are the same bits for each (the gas
+/// solve's sums are cut into 256 lanes whatever the size; a test runs each). Smaller ones ran
+/// faster on lavapipe (Mesa 22.3) but not right there: 64 gave another bed in one of the
+/// ensemble tests with air, 32 in vacuum too.
+pub const FUSED_WGS: [u32; 2] = [128, 256];
 
 /// The largest bed (particles) the fused executor takes: a bed is one workgroup, whose
 /// invocations each carry about `n / 256` particles; beyond this the passes executor, which
@@ -99,7 +106,8 @@ fn condition(gate: Gate) -> Option<&'static str> {
 
 /// The fused kernel's WGSL: with the gas passes when `gas`. `drop_barrier_after` leaves out
 /// the barrier after that pass (for the test that shows a barrier is needed).
-pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
+pub fn source_with(gas: bool, wg: u32, drop_barrier_after: Option<Pass>) -> String {
+    assert!(FUSED_WGS.contains(&wg), "a fused workgroup of {wg}");
     let passes: Vec<(Pass, Gate)> = PLAN
         .iter()
         .copied()
@@ -133,7 +141,11 @@ pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
             .find(|(n, _)| *n == pass.name())
             .expect("every pass has a shader");
         add_decls(src);
-        items.push_str(&format!("// ---- {name}\n{}\n", item_code(name, src)));
+        let code = item_code(name, src).replace(
+            "const SOLVE_WG: u32 = 256u;",
+            "const SOLVE_WG: u32 = FUSED_WG;",
+        );
+        items.push_str(&format!("// ---- {name}\n{code}\n"));
     }
     add_decls(FUSED);
     // the contact pass's own slot bindings give way to the fused slots
@@ -182,10 +194,12 @@ pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
         .enumerate()
         .map(|(k, (_, d))| format!("@group(0) @binding({k}) {d}\n"))
         .collect();
-    let fused = item_code("fused", FUSED)
-        + &FUSED[FUSED.find("// @entry\n").unwrap()..]
-            .replace("    // @ranges", &indent(ranges, "    "))
-            .replace("        // @plan", &indent(&plan, "        "));
+    let fused = item_code("fused", FUSED).replace(
+        "const FUSED_WG: u32 = 256u;",
+        &format!("const FUSED_WG: u32 = {wg}u;"),
+    ) + &FUSED[FUSED.find("// @entry\n").unwrap()..]
+        .replace("    // @ranges", &indent(ranges, "    "))
+        .replace("        // @plan", &indent(&plan, "        "));
     let shared = if gas {
         format!("{SHARED}\n{GAS_SHARED}")
     } else {
@@ -194,9 +208,9 @@ pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
     format!("{shared}\n// ---- bindings\n{bindings}\n{items}// ---- fused\n{fused}")
 }
 
-/// The fused kernel's WGSL.
-pub fn source(gas: bool) -> String {
-    source_with(gas, None)
+/// The fused kernel's WGSL, of workgroups of `wg` invocations (one of [`FUSED_WGS`]).
+pub fn source(gas: bool, wg: u32) -> String {
+    source_with(gas, wg, None)
 }
 
 /// Whether the fused executor takes a bed of `particles` particles (`storage_buffers` the
@@ -221,7 +235,7 @@ pub fn fits(particles: usize, gas: bool, storage_buffers: u32) -> Result<(), Str
 
 /// Storage buffers the fused kernel binds.
 pub fn storage_buffers_needed(gas: bool) -> u32 {
-    super::bindings::bindings_in("fused", &source(gas), "main")
+    super::bindings::bindings_in("fused", &source(gas, FUSED_WG), "main")
         .iter()
         .filter(|(_, n)| n != "params" && n != "gas" && n != "fused")
         .count() as u32
@@ -263,4 +277,6 @@ pub struct FusedKernel {
     pub control: wgpu::Buffer,
     /// Steps a dispatch advances at most.
     pub steps: usize,
+    /// Invocations of a workgroup.
+    pub wg: u32,
 }

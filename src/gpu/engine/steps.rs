@@ -31,7 +31,13 @@ impl GpuEngine {
     /// Chooses the executor that advances the beds. The fused kernel is built on first use;
     /// the error says why a bed does not fit it (then the passes executor stays).
     pub fn set_step(&mut self, kind: GpuStep) -> Result<(), String> {
-        if kind == GpuStep::Fused && self.fused.is_none() {
+        self.set_step_with(kind, crate::gpu::fused::FUSED_WG)
+    }
+
+    /// [`GpuEngine::set_step`] with fused workgroups of `wg` invocations (one of
+    /// [`crate::gpu::fused::FUSED_WGS`]; a test runs each on one adapter).
+    pub fn set_step_with(&mut self, kind: GpuStep, wg: u32) -> Result<(), String> {
+        if kind == GpuStep::Fused && self.fused.as_ref().is_none_or(|f| f.wg != wg) {
             use crate::gpu::{bindings, fused};
             let device = &self.ctx.device;
             let per_bed = self.n / self.replicas;
@@ -41,7 +47,7 @@ impl GpuEngine {
                 gas,
                 device.limits().max_storage_buffers_per_shader_stage,
             )?;
-            let src = fused::source(gas);
+            let src = fused::source(gas, wg);
             let pipe = bindings::pipeline_of(device, "fused", &src, "main");
             let control = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vibrobed.fused_control"),
@@ -62,6 +68,7 @@ impl GpuEngine {
                 group,
                 control,
                 steps,
+                wg,
             });
         }
         self.step_kind = kind;
