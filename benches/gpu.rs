@@ -21,14 +21,13 @@ fn main() {
     println!("cpu: {} rayon threads", rayon::current_num_threads());
     for n in sizes {
         for shaken in [false, true] {
-            if let Ok(r) = vibrobed::bench::bench_gpu(
-                None,
-                n,
-                shaken,
-                2e7,
-                vibrobed::gpu::fused::GpuStep::Passes,
-            ) {
-                println!("{}", vibrobed::bench::format_result(&r));
+            use vibrobed::gpu::fused::GpuStep;
+            let steps = [GpuStep::Fused, GpuStep::Passes];
+            for r in vibrobed::bench::bench_gpu(None, n, shaken, 2e7, &steps)
+                .iter()
+                .flatten()
+            {
+                println!("{}", vibrobed::bench::format_result(r));
             }
             println!(
                 "{}",

@@ -22,6 +22,8 @@ pub struct BenchResult {
     pub n: u32,
     pub shaken: bool,
     pub steps: u64,
+    /// Timed repetitions.
+    pub repeats: usize,
     /// Best of the repetitions, s.
     pub seconds: f64,
     /// Median of the repetitions, s.
@@ -85,49 +87,72 @@ pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
     let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
-    bench_engine(model, engine, n, shaken, budget, "", None)
+    bench_engine(model, engine, n, shaken, budget)
 }
 
 /// Times one bed on a GPU adapter.
-/// The error says why (no adapter, or a bed the fused executor does not take).
+/// Repetitions of each GPU executor when they are timed side by side, alternating.
+pub const GPU_REPEATS: usize = 5;
+
+/// Times one bed on a GPU adapter with each executor of `steps`, side by side: the engines
+/// advance the same bed (bit for bit the same states), and their repetitions alternate, so a
+/// shared machine's slow minutes fall on both. An executor the bed does not fit gets the
+/// reason (as does every one without an adapter).
 pub fn bench_gpu(
     adapter: Option<&str>,
     n: u32,
     shaken: bool,
     budget: f64,
-    step: GpuStep,
-) -> Result<BenchResult, String> {
+    steps: &[GpuStep],
+) -> Vec<Result<BenchResult, String>> {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    gpu_engine(adapter, &model, &particles, step, n, shaken, budget)
+    gpu_engines(adapter, &model, &particles, steps, n, shaken, budget)
 }
 
-/// Times `particles` of `model` on a GPU engine with the executor `step`.
-fn gpu_engine(
+/// [`bench_gpu`] of `particles` of `model`.
+fn gpu_engines(
     adapter: Option<&str>,
     model: &Model,
     particles: &[Particle],
-    step: GpuStep,
+    steps: &[GpuStep],
     n: u32,
     shaken: bool,
     budget: f64,
-) -> Result<BenchResult, String> {
-    let ctx = crate::gpu::GpuContext::open(adapter).map_err(|e| e.to_string())?;
-    let mut engine = crate::gpu::engine::GpuEngine::new(ctx, model, particles);
-    engine.set_step(step)?;
-    let steps = ((budget / n as f64) as u64).max(20);
-    let dispatches =
-        engine.dispatches_per_step(steps.min(crate::gpu::engine::BATCH as u64) as usize);
-    Ok(bench_engine(
-        model.clone(),
-        Box::new(engine),
-        n,
-        shaken,
-        budget,
-        step.name(),
-        Some(dispatches),
-    ))
+) -> Vec<Result<BenchResult, String>> {
+    let timed_steps = ((budget / n as f64) as u64).max(20);
+    let mut out: Vec<Result<BenchResult, String>> = Vec::new();
+    let mut engines: Vec<Timed> = Vec::new();
+    let mut slot = Vec::new();
+    for &step in steps {
+        let made = crate::gpu::GpuContext::open(adapter)
+            .map_err(|e| e.to_string())
+            .and_then(|ctx| {
+                let mut e = crate::gpu::engine::GpuEngine::new(ctx, model, particles);
+                e.set_step(step)?;
+                Ok(e)
+            });
+        match made {
+            Ok(e) => {
+                let batch = timed_steps.min(crate::gpu::engine::BATCH as u64) as usize;
+                let d = e.dispatches_per_step(batch);
+                slot.push(out.len());
+                out.push(Err(String::new()));
+                engines.push((Box::new(e), step.name(), Some(d)));
+            }
+            Err(e) => out.push(Err(e)),
+        }
+    }
+    let results = time_engines(model, engines, n, shaken, budget, GPU_REPEATS);
+    for (k, r) in slot.into_iter().zip(results) {
+        out[k] = Ok(r);
+    }
+    out
 }
+
+/// An engine to time: the engine, its GPU executor's name ("" on the CPU) and its
+/// dispatches per step.
+type Timed = (Box<dyn crate::sim::Engine>, &'static str, Option<f64>);
 
 fn bench_engine(
     model: Model,
@@ -135,63 +160,91 @@ fn bench_engine(
     n: u32,
     shaken: bool,
     budget: f64,
-    executor: &'static str,
-    dispatches_per_step: Option<f64>,
 ) -> BenchResult {
-    let backend = engine.backend();
-    let mut sim = Simulation::new(model, engine);
+    let mut r = time_engines(&model, vec![(engine, "", None)], n, shaken, budget, REPEATS);
+    r.remove(0)
+}
+
+/// Warms each engine up on its own copy of the bed, then times `repeats` repetitions of each,
+/// alternating between the engines.
+fn time_engines(
+    model: &Model,
+    engines: Vec<Timed>,
+    n: u32,
+    shaken: bool,
+    budget: f64,
+    repeats: usize,
+) -> Vec<BenchResult> {
     let warm = ((budget / n as f64) as u64).max(200);
-    sim.advance(warm).expect("the bench bed runs");
-    sim.engine.sync();
     let steps = ((budget / n as f64) as u64).max(20);
-    let mut times: Vec<f64> = (0..REPEATS)
-        .map(|_| {
+    let mut sims: Vec<(Simulation, &'static str, Option<f64>)> = engines
+        .into_iter()
+        .map(|(e, x, d)| {
+            let mut sim = Simulation::new(model.clone(), e);
+            sim.advance(warm).expect("the bench bed runs");
+            sim.engine.sync();
+            (sim, x, d)
+        })
+        .collect();
+    let mut times = vec![Vec::new(); sims.len()];
+    for _ in 0..repeats {
+        for (k, (sim, _, _)) in sims.iter_mut().enumerate() {
             let t0 = Instant::now();
             sim.advance(steps).expect("the bench bed runs");
             sim.engine.sync();
-            t0.elapsed().as_secs_f64()
-        })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    let seconds = times[0];
-    BenchResult {
-        backend,
-        executor,
-        dispatches_per_step,
-        n,
-        shaken,
-        steps,
-        seconds,
-        median_seconds: times[times.len() / 2],
-        particle_steps_per_second: (n as u64 * steps) as f64 / seconds,
+            times[k].push(t0.elapsed().as_secs_f64());
+        }
     }
+    sims.iter()
+        .zip(times)
+        .map(|((sim, executor, dispatches), mut t)| {
+            t.sort_by(f64::total_cmp);
+            BenchResult {
+                backend: sim.engine.backend(),
+                executor,
+                dispatches_per_step: *dispatches,
+                n,
+                shaken,
+                steps,
+                repeats,
+                seconds: t[0],
+                median_seconds: t[t.len() / 2],
+                particle_steps_per_second: (n as u64 * steps) as f64 / t[0],
+            }
+        })
+        .collect()
 }
 
 /// Mixture A of 1000 particles with air against the same bed in vacuum on one backend:
 /// (with air, vacuum) and the share of a step the gas takes, 1 − t_vacuum/t_air.
 pub fn bench_air(
-    gpu: Option<GpuStep>,
+    gpu: &[GpuStep],
     adapter: Option<&str>,
     steps: u64,
-) -> Result<(BenchResult, BenchResult, f64), String> {
+) -> Vec<Result<(BenchResult, BenchResult, f64), String>> {
     let n = 1000;
     let budget = (steps * n as u64) as f64;
-    let run = |air: bool| -> Result<BenchResult, String> {
+    let run = |air: bool| -> Vec<Result<BenchResult, String>> {
         let mut model = mixture_a(n, true);
         model.scenario.gas.enabled = air;
         let model = Model::new(&model.scenario);
         let particles = packed_fill(&model);
-        match gpu {
-            Some(step) => gpu_engine(adapter, &model, &particles, step, n, true, budget),
-            None => {
-                let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
-                Ok(bench_engine(model, engine, n, true, budget, "", None))
-            }
+        if gpu.is_empty() {
+            let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
+            vec![Ok(bench_engine(model, engine, n, true, budget))]
+        } else {
+            gpu_engines(adapter, &model, &particles, gpu, n, true, budget)
         }
     };
-    let (air, vacuum) = (run(true)?, run(false)?);
-    let share = 1.0 - vacuum.seconds / air.seconds;
-    Ok((air, vacuum, share))
+    run(true)
+        .into_iter()
+        .zip(run(false))
+        .map(|(air, vacuum)| {
+            let (air, vacuum) = (air?, vacuum?);
+            let share = 1.0 - vacuum.median_seconds / air.median_seconds;
+            Ok((air, vacuum, share))
+        })
+        .collect()
 }
 
 pub fn format_result(r: &BenchResult) -> String {
@@ -206,7 +259,7 @@ pub fn format_result(r: &BenchResult) -> String {
         if r.shaken { "shaken" } else { "settled" },
         r.steps,
         r.seconds,
-        REPEATS,
+        r.repeats,
         r.median_seconds,
         r.particle_steps_per_second,
         r.dispatches_per_step

@@ -28,18 +28,13 @@ fn advance(
     fill: &[Particle],
     replicas: usize,
     kind: GpuStep,
-    wg: Option<u32>,
     steps: u64,
     chunk: u64,
 ) -> Option<(Vec<CpuState>, usize)> {
     let ctx = test_context()?;
     let all: Vec<Particle> = (0..replicas).flat_map(|_| fill.to_vec()).collect();
     let mut gpu = GpuEngine::ensemble(ctx, m, &all, replicas);
-    let set = match wg {
-        Some(wg) => gpu.set_step_with(kind, wg),
-        None => gpu.set_step(kind),
-    };
-    if let Err(e) = set {
+    if let Err(e) = gpu.set_step(kind) {
         panic!("{kind:?}: {e}");
     }
     let clock = Simulation::new(
@@ -140,23 +135,10 @@ fn check(n: u32, replicas: usize, air: bool, steps: u64) {
 /// The passes executor in batches of 256 steps against the fused one in chunks of 100 (its
 /// dispatches then hold fewer steps than its most).
 fn check_beds(m: &Model, fill: &[Particle], replicas: usize, steps: u64, what: &str) {
-    check_beds_with(m, fill, replicas, steps, None, what)
-}
-
-/// [`check_beds`] with fused workgroups of `wg` invocations (None: the adapter's).
-fn check_beds_with(
-    m: &Model,
-    fill: &[Particle],
-    replicas: usize,
-    steps: u64,
-    wg: Option<u32>,
-    what: &str,
-) {
-    let Some((passes, rebuilds)) = advance(m, fill, replicas, GpuStep::Passes, None, steps, 256)
-    else {
+    let Some((passes, rebuilds)) = advance(m, fill, replicas, GpuStep::Passes, steps, 256) else {
         return;
     };
-    let (fused, _) = advance(m, fill, replicas, GpuStep::Fused, wg, steps, 100).unwrap();
+    let (fused, _) = advance(m, fill, replicas, GpuStep::Fused, steps, 100).unwrap();
     if let Err(e) = same(&passes, &fused) {
         panic!("{what}: fused and passes differ after {steps} steps: {e}");
     }
@@ -208,28 +190,6 @@ fn fused_equals_passes_in_the_partition_cell_under_its_lid() {
             1,
             3000,
             &format!("{file} ({} walls)", m.walls.len()),
-        );
-    }
-}
-
-/// The kernel's workgroup size changes no bit: the partition cell with air, whose lid makes the gas solve sum
-/// over the grid, at each size against the passes.
-#[test]
-fn fused_equals_passes_at_every_workgroup_size() {
-    let s = vibrobed::scenario::Scenario::load(std::path::Path::new(
-        "scenarios/partition-cell-45hz-g2.25.toml",
-    ))
-    .unwrap();
-    let m = Model::new(&s);
-    let fill = vibrobed::fill::fill(&m).unwrap();
-    for wg in vibrobed::gpu::fused::FUSED_WGS {
-        check_beds_with(
-            &m,
-            &fill,
-            2,
-            1000,
-            Some(wg),
-            &format!("partition cell with air, workgroups of {wg}"),
         );
     }
 }

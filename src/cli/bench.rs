@@ -66,12 +66,16 @@ pub fn bench(
     for &n in &sizes {
         for shaken in [false, true] {
             if backend != Backend::Cpu {
-                for &step in &steps {
-                    match bench::bench_gpu(adapter.as_deref(), n, shaken, budget, step) {
-                        Ok(r) => vibrobed::say!("{}", bench::format_result(&r)),
-                        Err(e) => vibrobed::say!("gpu {:<7} N = {n:>7}: not run: {e}", step.name()),
+                let results = bench::bench_gpu(adapter.as_deref(), n, shaken, budget, &steps);
+                for (r, step) in results.iter().zip(&steps) {
+                    match r {
+                        Ok(r) => vibrobed::say!("{}", bench::format_result(r)),
+                        Err(e) => {
+                            vibrobed::say!("gpu {:<7} N = {n:>7}: not run: {e}", step.name())
+                        }
                     }
                 }
+                say_ratio(&results);
             }
             vibrobed::say!(
                 "{}",
@@ -80,24 +84,47 @@ pub fn bench(
         }
     }
     vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
-    let mut on: Vec<Option<GpuStep>> = vec![None];
+    let mut on: Vec<Vec<GpuStep>> = vec![Vec::new()];
     if backend != Backend::Cpu {
-        on.splice(0..0, steps.iter().map(|&s| Some(s)));
+        on.insert(0, steps.clone());
     }
     for gpu in on {
-        let n_steps = if gpu.is_some() { 2000 } else { 20_000 };
-        match bench::bench_air(gpu, adapter.as_deref(), n_steps) {
-            Ok((air, vacuum, share)) => vibrobed::say!(
-                "{:<11} with air {:.3e} particle-steps/s, vacuum {:.3e}: the gas takes {:.0} % of a step{}",
-                format!("{} {}", air.backend, air.executor).trim_end(),
-                air.particle_steps_per_second,
-                vacuum.particle_steps_per_second,
-                100.0 * share,
-                air.dispatches_per_step
-                    .map_or(String::new(), |d| format!("; {d:.3} dispatches/step with air"))
-            ),
-            Err(e) => vibrobed::say!("{:?}: not run: {e}", gpu.map(|s| s.name())),
+        let n_steps = if gpu.is_empty() { 20_000 } else { 2000 };
+        let results = bench::bench_air(&gpu, adapter.as_deref(), n_steps);
+        for r in &results {
+            match r {
+                Ok((air, vacuum, share)) => vibrobed::say!(
+                    "{:<11} with air {:.3e} particle-steps/s (median {:.3e}), vacuum {:.3e}: the gas takes {:.0} % of a step (medians){}",
+                    format!("{} {}", air.backend, air.executor).trim_end(),
+                    air.particle_steps_per_second,
+                    air.particle_steps_per_second * air.seconds / air.median_seconds,
+                    vacuum.particle_steps_per_second,
+                    100.0 * share,
+                    air.dispatches_per_step
+                        .map_or(String::new(), |d| format!("; {d:.3} dispatches/step with air"))
+                ),
+                Err(e) => vibrobed::say!("not run: {e}"),
+            }
         }
+        let air: Vec<Result<bench::BenchResult, String>> = results
+            .into_iter()
+            .map(|r| r.map(|(air, _, _)| air))
+            .collect();
+        say_ratio(&air);
     }
     Ok(())
+}
+
+/// The fused executor against the passes, when both ran side by side: ratios of the best and
+/// of the median repetitions.
+fn say_ratio(results: &[Result<bench::BenchResult, String>]) {
+    let find = |x: &str| results.iter().flatten().find(|r| r.executor == x);
+    if let (Some(f), Some(p)) = (find("fused"), find("passes")) {
+        vibrobed::say!(
+            "            fused / passes: {:.2}× (best), {:.2}× (median of {} alternating repetitions each)",
+            p.seconds / f.seconds,
+            p.median_seconds / f.median_seconds,
+            f.repeats
+        );
+    }
 }

@@ -13,20 +13,29 @@ use crate::passes::{Gate, Pass, PLAN};
 /// SOLVE_WG within the kernel).
 pub const FUSED_WG: u32 = 256;
 
-/// The workgroup sizes the kernel may take: the results are the same bits for each (the gas
-/// solve's sums are cut into 256 lanes whatever the size; a test runs each). Smaller ones ran
-/// faster on lavapipe (Mesa 22.3) but not right there: 64 gave another bed in one of the
-/// ensemble tests with air, 32 in vacuum too.
-pub const FUSED_WGS: [u32; 2] = [128, 256];
+/// The workgroup sizes the kernel may take. The kernel is written for any (the gas solve's
+/// sums are cut into 256 lanes whatever the size), but only 256 is trusted: on lavapipe (Mesa
+/// 22.3) smaller ones ran faster (128: 1.14× the passes with air, 256: 0.96×; 64: 1.8× in
+/// vacuum) and agreed with the passes over 3000 steps, yet gave other bits in longer runs
+/// (128: Mixture A with air over 0.05 s after settling; 64: one bed of an ensemble with air;
+/// 32: in vacuum). No race was found in the kernel; why is open.
+pub const FUSED_WGS: [u32; 1] = [256];
 
 /// The largest bed (particles) the fused executor takes: a bed is one workgroup, whose
 /// invocations each carry about `n / 256` particles; beyond this the passes executor, which
 /// spreads a bed over many workgroups, is the faster.
 pub const FUSED_MAX_PARTICLES: usize = 16384;
 
-/// Particle-steps one fused dispatch may advance (K = this / particles of a bed, at most the
-/// host's batch): about 2–20 ms on a hardware GPU, so a desktop stays responsive.
+/// Particle-steps the first fused dispatch of an engine may advance (K = this / particles of
+/// a bed, at most the host's batch): about 2–20 ms on a hardware GPU.
 pub const FUSED_PARTICLE_STEPS: usize = 2_000_000;
+
+/// Wall time a fused dispatch should take at most, s: the first dispatch is timed and the
+/// steps of the later ones cut to this, so that a desktop GPU stays responsive.
+pub const FUSED_BUDGET_S: f64 = 0.05;
+
+/// The fewest steps a fused dispatch is cut to (at most one dispatch per 20 steps).
+pub const FUSED_MIN_STEPS: usize = 20;
 
 const FUSED: &str = include_str!("../../shaders/fused.wgsl");
 
@@ -277,6 +286,8 @@ pub struct FusedKernel {
     pub control: wgpu::Buffer,
     /// Steps a dispatch advances at most.
     pub steps: usize,
+    /// Whether a dispatch has been timed (and `steps` cut to [`FUSED_BUDGET_S`]).
+    pub timed: bool,
     /// Invocations of a workgroup.
     pub wg: u32,
 }

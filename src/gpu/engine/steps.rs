@@ -35,7 +35,7 @@ impl GpuEngine {
     }
 
     /// [`GpuEngine::set_step`] with fused workgroups of `wg` invocations (one of
-    /// [`crate::gpu::fused::FUSED_WGS`]; a test runs each on one adapter).
+    /// [`crate::gpu::fused::FUSED_WGS`]).
     pub fn set_step_with(&mut self, kind: GpuStep, wg: u32) -> Result<(), String> {
         if kind == GpuStep::Fused && self.fused.as_ref().is_none_or(|f| f.wg != wg) {
             use crate::gpu::{bindings, fused};
@@ -68,6 +68,7 @@ impl GpuEngine {
                 group,
                 control,
                 steps,
+                timed: false,
                 wg,
             });
         }
@@ -143,7 +144,22 @@ impl GpuEngine {
                 pass.set_bind_group(0, &f.group, &[]);
                 pass.dispatch_workgroups(self.replicas as u32, 1, 1);
             }
+            // the first dispatch is timed (the device is waited for once): the later ones take
+            // as many steps as fit the wall-time budget (the results do not depend on it)
+            let time_it = !f.timed && steps >= crate::gpu::fused::FUSED_MIN_STEPS;
+            let t0 = std::time::Instant::now();
             self.ctx.queue.submit([enc.finish()]);
+            if time_it {
+                use crate::gpu::fused::{FUSED_BUDGET_S, FUSED_MIN_STEPS};
+                self.ctx
+                    .device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .expect("the device answers");
+                let per_step = t0.elapsed().as_secs_f64() / steps as f64;
+                let f = self.fused.as_mut().unwrap();
+                f.timed = true;
+                f.steps = ((FUSED_BUDGET_S / per_step) as usize).clamp(FUSED_MIN_STEPS, f.steps);
+            }
             self.total += steps as u64;
             self.parity ^= steps % 2;
         }
