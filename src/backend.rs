@@ -50,19 +50,25 @@ pub fn choose_step(engine: &mut GpuEngine, choice: GpuStepArg) -> Result<String,
     use crate::gpu::fused::GpuStep;
     match choice {
         GpuStepArg::Passes => {
-            engine.set_step(GpuStep::Passes).map_err(GpuError::Device)?;
+            engine
+                .set_step(GpuStep::Passes)
+                .map_err(GpuError::Executor)?;
             Ok("passes step".into())
         }
         GpuStepArg::Fused => {
-            engine
-                .set_step(GpuStep::Fused)
-                .map_err(|e| GpuError::Device(format!("--gpu-step fused: {e}")))?;
+            engine.set_step(GpuStep::Fused).map_err(|e| {
+                GpuError::Executor(format!(
+                    "--gpu-step fused: {e} (--gpu-step passes or auto takes the passes)"
+                ))
+            })?;
             Ok("fused step".into())
         }
         GpuStepArg::Auto => match engine.set_step(GpuStep::Fused) {
             Ok(()) => Ok("fused step".into()),
             Err(why) => {
-                engine.set_step(GpuStep::Passes).map_err(GpuError::Device)?;
+                engine
+                    .set_step(GpuStep::Passes)
+                    .map_err(GpuError::Executor)?;
                 Ok(format!("passes step ({why})"))
             }
         },

@@ -193,3 +193,20 @@ fn fused_equals_passes_in_the_partition_cell_under_its_lid() {
         );
     }
 }
+
+/// A bed larger than a fused workgroup takes is refused by name, and `auto` takes the passes.
+#[test]
+fn a_bed_too_large_for_the_fused_step_is_refused_and_auto_takes_the_passes() {
+    let Some(ctx) = test_context() else { return };
+    let n = vibrobed::gpu::fused::FUSED_MAX_PARTICLES as u32 + 1;
+    let m = mixture_a(n, true);
+    let fill = packed_fill(&m);
+    let mut gpu = GpuEngine::new(ctx, &m, &fill);
+    let e = gpu.set_step(GpuStep::Fused).unwrap_err();
+    println!("fused, {n} particles: {e}");
+    assert!(e.contains(&n.to_string()) && e.contains("16384"), "{e}");
+    let how =
+        vibrobed::backend::choose_step(&mut gpu, vibrobed::backend::GpuStepArg::Auto).unwrap();
+    println!("auto: {how}");
+    assert_eq!(gpu.step_kind(), GpuStep::Passes);
+}

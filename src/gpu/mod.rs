@@ -31,6 +31,8 @@ pub enum GpuError {
     },
     /// The adapter would not give a device.
     Device(String),
+    /// The bed does not fit the GPU executor asked for (the reason).
+    Executor(String),
 }
 
 impl fmt::Display for GpuError {
@@ -52,6 +54,7 @@ impl fmt::Display for GpuError {
                 }
             ),
             GpuError::Device(e) => write!(f, "the GPU adapter gave no device: {e}"),
+            GpuError::Executor(e) => write!(f, "{e}"),
         }
     }
 }
