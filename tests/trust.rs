@@ -451,9 +451,10 @@ fn render_and_export_stop_on_a_signal() {
         "--backend",
         "cpu",
     ]);
-    // 400 snapshots: copies of the first
+    // 3000 snapshots (copies of the first): more than either command gets through in the
+    // second before the signal, however fast the machine
     let first = out.join("snapshots/snapshot-000000.csv");
-    for k in 2..400 {
+    for k in 2..3000 {
         std::fs::copy(&first, out.join(format!("snapshots/snapshot-{k:06}.csv"))).unwrap();
     }
     for (cmd, kept) in [
