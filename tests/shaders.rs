@@ -257,7 +257,7 @@ fn the_frame_drawing_shader_validates() {
 #[test]
 fn the_fused_kernel_composes_and_validates_with_and_without_gas() {
     for gas in [false, true] {
-        let src = vibrobed::gpu::fused::source(gas, vibrobed::gpu::fused::FUSED_WG);
+        let src = vibrobed::gpu::fused::source(gas);
         if let Err(e) = vibrobed::gpu::shaders::validate("fused", &src) {
             panic!("gas {gas}: {e}");
         }
@@ -266,7 +266,7 @@ fn the_fused_kernel_composes_and_validates_with_and_without_gas() {
             "fused kernel (gas {gas}): {} lines, {} bindings, {} storage buffers",
             src.lines().count(),
             binds.len(),
-            vibrobed::gpu::fused::storage_buffers_needed(gas)
+            vibrobed::gpu::fused::storage_buffers(&src, &binds)
         );
     }
 }

@@ -96,26 +96,8 @@ pub fn pipeline_of(
     })
 }
 
-/// The bind group of `pipe` (made of `shader`'s `entry`): to each variable the entry point
-/// binds, the buffer of its name.
-pub fn bind_group(
-    device: &wgpu::Device,
-    pipe: &wgpu::ComputePipeline,
-    shader: &str,
-    entry: &str,
-    buffers: &Named,
-) -> wgpu::BindGroup {
-    bind_group_of(
-        device,
-        pipe,
-        shader,
-        &bindings(shader, entry),
-        entry,
-        buffers,
-    )
-}
-
-/// [`bind_group`] from the bindings `binds` ([`bindings_in`]).
+/// The bind group of `pipe` (made of `shader`'s `entry`, whose bindings are `binds`:
+/// [`bindings`], [`bindings_in`]): to each variable, the buffer of its name.
 pub fn bind_group_of(
     device: &wgpu::Device,
     pipe: &wgpu::ComputePipeline,
@@ -173,9 +155,10 @@ impl Recorded {
         workgroups: u32,
     ) -> Recorded {
         let pipe = pipeline(device, shader, "main");
+        let binds = bindings(shader, "main");
         let groups = alternates
             .iter()
-            .map(|b| bind_group(device, &pipe, shader, "main", b))
+            .map(|b| bind_group_of(device, &pipe, shader, &binds, "main", b))
             .collect();
         Recorded {
             pipe,

@@ -9,17 +9,14 @@
 use super::shaders::{GAS_SHARED, SHADERS, SHARED};
 use crate::passes::{Gate, Pass, PLAN};
 
-/// Invocations of a fused workgroup (shaders/fused.wgsl FUSED_WG, and the gas solve's
-/// SOLVE_WG within the kernel).
+/// Invocations of a fused workgroup (written into the kernel as FUSED_WG, and the gas solve's
+/// SOLVE_WG within it). The kernel is written for any size (the gas solve's sums are cut into
+/// 256 lanes whatever the size), but only 256 is trusted: on lavapipe (Mesa 22.3) smaller ones
+/// ran faster (128: 1.14× the passes with air, 256: 0.96×; 64: 1.8× in vacuum) and agreed with
+/// the passes over 3000 steps, yet gave other bits in longer runs (128: Mixture A with air over
+/// 0.05 s after settling; 64: one bed of an ensemble with air; 32: in vacuum). No race was
+/// found in the kernel; why is open.
 pub const FUSED_WG: u32 = 256;
-
-/// The workgroup sizes the kernel may take. The kernel is written for any (the gas solve's
-/// sums are cut into 256 lanes whatever the size), but only 256 is trusted: on lavapipe (Mesa
-/// 22.3) smaller ones ran faster (128: 1.14× the passes with air, 256: 0.96×; 64: 1.8× in
-/// vacuum) and agreed with the passes over 3000 steps, yet gave other bits in longer runs
-/// (128: Mixture A with air over 0.05 s after settling; 64: one bed of an ensemble with air;
-/// 32: in vacuum). No race was found in the kernel; why is open.
-pub const FUSED_WGS: [u32; 1] = [256];
 
 /// The largest bed (particles) the fused executor takes: a bed is one workgroup, whose
 /// invocations each carry about `n / 256` particles; beyond this the passes executor, which
@@ -115,8 +112,7 @@ fn condition(gate: Gate) -> Option<&'static str> {
 
 /// The fused kernel's WGSL: with the gas passes when `gas`. `drop_barrier_after` leaves out
 /// the barrier after that pass (for the test that shows a barrier is needed).
-pub fn source_with(gas: bool, wg: u32, drop_barrier_after: Option<Pass>) -> String {
-    assert!(FUSED_WGS.contains(&wg), "a fused workgroup of {wg}");
+pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
     let passes: Vec<(Pass, Gate)> = PLAN
         .iter()
         .copied()
@@ -205,7 +201,7 @@ pub fn source_with(gas: bool, wg: u32, drop_barrier_after: Option<Pass>) -> Stri
         .collect();
     let fused = item_code("fused", FUSED).replace(
         "const FUSED_WG: u32 = 256u;",
-        &format!("const FUSED_WG: u32 = {wg}u;"),
+        &format!("const FUSED_WG: u32 = {FUSED_WG}u;"),
     ) + &FUSED[FUSED.find("// @entry\n").unwrap()..]
         .replace("    // @ranges", &indent(ranges, "    "))
         .replace("        // @plan", &indent(&plan, "        "));
@@ -217,14 +213,15 @@ pub fn source_with(gas: bool, wg: u32, drop_barrier_after: Option<Pass>) -> Stri
     format!("{shared}\n// ---- bindings\n{bindings}\n{items}// ---- fused\n{fused}")
 }
 
-/// The fused kernel's WGSL, of workgroups of `wg` invocations (one of [`FUSED_WGS`]).
-pub fn source(gas: bool, wg: u32) -> String {
-    source_with(gas, wg, None)
+/// The fused kernel's WGSL.
+pub fn source(gas: bool) -> String {
+    source_with(gas, None)
 }
 
-/// Whether the fused executor takes a bed of `particles` particles (`storage_buffers` the
-/// adapter allows per shader stage): why not, if not.
-pub fn fits(particles: usize, gas: bool, storage_buffers: u32) -> Result<(), String> {
+/// Whether the fused executor takes a bed of `particles` particles, its kernel binding
+/// `needed` storage buffers ([`storage_buffers`]) where the adapter allows `storage_buffers`
+/// per shader stage: why not, if not.
+pub fn fits(particles: usize, needed: u32, storage_buffers: u32) -> Result<(), String> {
     if particles == 0 {
         return Err("the bed is empty".into());
     }
@@ -233,7 +230,6 @@ pub fn fits(particles: usize, gas: bool, storage_buffers: u32) -> Result<(), Str
             "{particles} particles a bed is more than the fused step's {FUSED_MAX_PARTICLES}"
         ));
     }
-    let needed = storage_buffers_needed(gas);
     if storage_buffers < needed {
         return Err(format!(
             "the adapter allows {storage_buffers} storage buffers per shader stage; the fused step binds {needed}"
@@ -242,17 +238,22 @@ pub fn fits(particles: usize, gas: bool, storage_buffers: u32) -> Result<(), Str
     Ok(())
 }
 
-/// Storage buffers the fused kernel binds.
-pub fn storage_buffers_needed(gas: bool) -> u32 {
-    super::bindings::bindings_in("fused", &source(gas, FUSED_WG), "main")
+/// Storage buffers among `binds`, the bindings ([`super::bindings::bindings_in`]) of the
+/// kernel source `src`.
+pub fn storage_buffers(src: &str, binds: &[(u32, String)]) -> u32 {
+    let decls = declarations(src);
+    binds
         .iter()
-        .filter(|(_, n)| n != "params" && n != "gas" && n != "fused")
+        .filter(|(_, name)| {
+            decls
+                .iter()
+                .any(|(n, d)| n == name && d.starts_with("var<storage"))
+        })
         .count() as u32
 }
 
 /// Which GPU executor advances the beds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GpuStep {
     /// One workgroup a bed, many steps a dispatch (shaders/fused.wgsl).
     Fused,
@@ -288,6 +289,4 @@ pub struct FusedKernel {
     pub steps: usize,
     /// Whether a dispatch has been timed (and `steps` cut to [`FUSED_BUDGET_S`]).
     pub timed: bool,
-    /// Invocations of a workgroup.
-    pub wg: u32,
 }

@@ -2,7 +2,7 @@
 //! writes a batch of base frames, records many steps into one submission and reads buffers
 //! back only for snapshots, series rows and the health check.
 
-use super::bindings::{bind_group, pipeline, Named, Over, Recorded};
+use super::bindings::{bind_group_of, pipeline, Named, Over, Recorded};
 pub use super::fused::GpuStep;
 use super::GpuContext;
 use crate::cpu::CpuState;
@@ -276,6 +276,13 @@ impl GpuEngine {
                 )
             })
             .collect();
+        // each entry point's bindings, the same at every level
+        let binds = |entry: &str| super::bindings::bindings("scan", entry);
+        let (b_counts, b_in_place, b_add) = (
+            binds("scan_counts"),
+            binds("scan_in_place"),
+            binds("scan_add"),
+        );
         let scan: Vec<ScanLevel> = sizes
             .iter()
             .enumerate()
@@ -297,13 +304,14 @@ impl GpuEngine {
                     ("sums", sums),
                     ("counts", &self.cell_count),
                 ]);
-                let (up_pipe, up_entry) = if k == 0 {
-                    (&scan_pipes.counts, "scan_counts")
+                let (up_pipe, up_entry, up_binds) = if k == 0 {
+                    (&scan_pipes.counts, "scan_counts", &b_counts)
                 } else {
-                    (&scan_pipes.in_place, "scan_in_place")
+                    (&scan_pipes.in_place, "scan_in_place", &b_in_place)
                 };
-                let up = bind_group(device, up_pipe, "scan", up_entry, &level);
-                let add = bind_group(device, &scan_pipes.add, "scan", "scan_add", &level);
+                let up = bind_group_of(device, up_pipe, "scan", up_binds, up_entry, &level);
+                let add =
+                    bind_group_of(device, &scan_pipes.add, "scan", &b_add, "scan_add", &level);
                 ScanLevel {
                     groups: groups(m, SCAN_BLOCK),
                     add_groups: groups(m, SCAN_WG),
@@ -347,8 +355,7 @@ impl GpuEngine {
             })
             .collect();
 
-        let begin = Some(begin);
-        self.begin = begin;
+        self.begin = Some(begin);
         self.scan = scan;
         self.kernels = kernels;
     }

@@ -31,23 +31,17 @@ impl GpuEngine {
     /// Chooses the executor that advances the beds. The fused kernel is built on first use;
     /// the error says why a bed does not fit it (then the passes executor stays).
     pub fn set_step(&mut self, kind: GpuStep) -> Result<(), String> {
-        self.set_step_with(kind, crate::gpu::fused::FUSED_WG)
-    }
-
-    /// [`GpuEngine::set_step`] with fused workgroups of `wg` invocations (one of
-    /// [`crate::gpu::fused::FUSED_WGS`]).
-    pub fn set_step_with(&mut self, kind: GpuStep, wg: u32) -> Result<(), String> {
-        if kind == GpuStep::Fused && self.fused.as_ref().is_none_or(|f| f.wg != wg) {
+        if kind == GpuStep::Fused && self.fused.is_none() {
             use crate::gpu::{bindings, fused};
             let device = &self.ctx.device;
             let per_bed = self.n / self.replicas;
-            let gas = self.gas.is_some();
+            let src = fused::source(self.gas.is_some());
+            let binds = bindings::bindings_in("fused", &src, "main");
             fused::fits(
                 per_bed,
-                gas,
+                fused::storage_buffers(&src, &binds),
                 device.limits().max_storage_buffers_per_shader_stage,
             )?;
-            let src = fused::source(gas, wg);
             let pipe = bindings::pipeline_of(device, "fused", &src, "main");
             let control = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vibrobed.fused_control"),
@@ -60,7 +54,6 @@ impl GpuEngine {
                 ("slots_a", &self.slots[0]),
                 ("slots_b", &self.slots[1]),
             ]);
-            let binds = bindings::bindings_in("fused", &src, "main");
             let group = bindings::bind_group_of(device, &pipe, "fused", &binds, "main", &named);
             let steps = (fused::FUSED_PARTICLE_STEPS / per_bed.max(1)).clamp(1, BATCH);
             self.fused = Some(fused::FusedKernel {
@@ -69,7 +62,6 @@ impl GpuEngine {
                 control,
                 steps,
                 timed: false,
-                wg,
             });
         }
         self.step_kind = kind;
