@@ -5,6 +5,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod bench_profile;
 pub mod checkpoint;
 pub mod cpu;
 pub mod diagnostics;

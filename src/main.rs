@@ -217,6 +217,13 @@ fn real_main(cli: Cli) -> Result<()> {
             budget,
             ensemble,
             gpu_step,
-        } => cli::bench::bench(backend, adapter, sizes, budget, ensemble, gpu_step),
+            profile,
+        } => {
+            if profile {
+                cli::bench::profile(backend, sizes, budget)
+            } else {
+                cli::bench::bench(backend, adapter, sizes, budget, ensemble, gpu_step)
+            }
+        }
     }
 }

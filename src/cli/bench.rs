@@ -128,3 +128,64 @@ fn say_ratio(results: &[Result<bench::BenchResult, String>]) {
         );
     }
 }
+
+/// `vibrobed bench --profile`: time per pass on the CPU, then a short run's split.
+pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
+    if backend != Backend::Cpu {
+        anyhow::bail!("--profile times the CPU's passes: use it with --backend cpu");
+    }
+    if !(budget.is_finite() && budget >= 1e4) {
+        anyhow::bail!(
+            "--budget = {budget}: give at least 1e4 particle-steps per bed and repetition"
+        );
+    }
+    let sizes = if sizes.is_empty() { vec![1000] } else { sizes };
+    if let Some(&n) = sizes.iter().find(|&&n| n < bench::MIN_SIZE) {
+        anyhow::bail!(
+            "--sizes: {n} particles: each bed must hold at least {}",
+            bench::MIN_SIZE
+        );
+    }
+    vibrobed::say!(
+        "machine: {} logical CPUs, rayon threads {}",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        rayon::current_num_threads()
+    );
+    use vibrobed::bench_profile::{format_profile, profile_bed};
+    for &n in &sizes {
+        let steps = ((budget / n as f64) as u64).max(20);
+        for (shaken, air) in [(false, false), (true, false), (true, true)] {
+            vibrobed::say!("{}", format_profile(&profile_bed(n, shaken, air, steps)));
+        }
+    }
+    // a whole run: where the wall time goes besides the steps
+    let dir = std::env::temp_dir().join(format!("vibrobed-profile-{}", std::process::id()));
+    let mut scenario = vibrobed::scenario::Scenario::from_toml(bench::MIXTURE_A)?;
+    scenario.time.duration = 0.05;
+    scenario.validate()?;
+    let model = vibrobed::model::Model::new(&scenario);
+    let mut opts = vibrobed::run::RunOptions::new(&dir);
+    opts.backend = Backend::Cpu;
+    let summary = vibrobed::run::run(model, &opts);
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = summary?;
+    let stepping = s.shake_wall_seconds - s.records_seconds;
+    vibrobed::say!(
+        "run of scenarios/mixture-a.toml for 0.05 s (series every 1 ms, snapshots every 10 ms): \
+         {:.2} s wall: settling {:.2} s ({:.0} %), shaking {:.2} s of which stepping {:.2} s \
+         ({:.3e} particle-steps/s) and records {:.3} s ({:.1} % of the shaking); the rest \
+         (fill, run.json) {:.2} s",
+        s.wall_seconds,
+        s.settle_wall_seconds,
+        100.0 * s.settle_wall_seconds / s.wall_seconds,
+        s.shake_wall_seconds,
+        stepping,
+        (s.particles * s.steps) as f64 / stepping.max(1e-9),
+        s.records_seconds,
+        100.0 * s.records_seconds / s.shake_wall_seconds.max(1e-9),
+        s.wall_seconds - s.settle_wall_seconds - s.shake_wall_seconds
+    );
+    Ok(())
+}

@@ -194,6 +194,11 @@ pub enum Command {
         /// GPU executor to time: auto times the fused step and the passes side by side.
         #[arg(long, value_enum, default_value = "auto")]
         gpu_step: GpuStepArg,
+        /// Instead: where the CPU's time goes: µs per pass per step on the settled, the shaken
+        /// and the shaken bed with air (--sizes, default 1000; --budget particle-steps each),
+        /// then a 0.05 s run of Mixture A split into settling, stepping and records.
+        #[arg(long, conflicts_with = "ensemble")]
+        profile: bool,
     },
 }
 

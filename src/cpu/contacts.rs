@@ -77,7 +77,11 @@ pub fn contact_law(
     };
     // rolling resistance, never reversing the relative rolling within one step
     let torque_roll = if law.mu_roll > 0.0 && g.omega_rel != 0.0 {
-        let m = (law.mu_roll * g.r_eff * f_ne).min(g.i_eff * g.omega_rel.abs() / dt);
+        let m = min_quotient(
+            law.mu_roll * g.r_eff * f_ne,
+            g.i_eff * g.omega_rel.abs(),
+            dt,
+        );
         -m.copysign(g.omega_rel)
     } else {
         0.0
@@ -87,6 +91,18 @@ pub fn contact_law(
         f_t,
         torque_roll,
         delta_t,
+    }
+}
+
+/// `a.min(x / dt)` for a, x ≥ 0 and dt > 0, bit for bit, dividing only when the quotient is
+/// the smaller: a · dt is exact in f64 (two 24-bit significands), and rounding is monotone, so
+/// x ≥ a · dt exactly means x / dt rounds to a or above.
+#[inline(always)]
+pub fn min_quotient(a: f32, x: f32, dt: f32) -> f32 {
+    if x as f64 >= a as f64 * dt as f64 {
+        a
+    } else {
+        a.min(x / dt)
     }
 }
 
@@ -106,7 +122,7 @@ pub fn closest_on_segment(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> [f32; 2] {
 
 /// The previous step's tangential spring with `partner`, or 0 for a new contact.
 #[inline]
-fn history(slots: &[Slot], partner: u32) -> f32 {
+pub fn history(slots: &[Slot], partner: u32) -> f32 {
     for s in slots {
         if s.partner == partner {
             return s.delta_t;
@@ -118,6 +134,56 @@ fn history(slots: &[Slot], partner: u32) -> f32 {
     0.0
 }
 
+/// The contact of particle `me` with particle `other` seen from `me`, when they overlap: the
+/// unit normal from `other` to `me` and the law's result. `effective(r_sum)` gives
+/// (R_i R_j/(R_i + R_j), I_i I_j/(I_i + I_j)), computed or looked up, and `old` the previous
+/// step's tangential spring; both are asked only of a contact. Every operation is symmetric in the two
+/// particles or exactly negated (a − b = −(b − a) in IEEE arithmetic), so the result seen
+/// from `other` is the same force negated, bit for bit (the pair kernel relies on it).
+#[inline(always)]
+pub fn pp_contact(
+    p: &Params,
+    me: &Particle,
+    other: &Particle,
+    effective: impl FnOnce(f32) -> (f32, f32),
+    old: impl FnOnce() -> f32,
+) -> Option<([f32; 2], ContactForce)> {
+    // the high parts of nearby centres subtract exactly; the low parts refine
+    let d = [
+        (me.pos[0] - other.pos[0]) + (me.pos_lo[0] - other.pos_lo[0]),
+        (me.pos[1] - other.pos[1]) + (me.pos_lo[1] - other.pos_lo[1]),
+    ];
+    let dist2 = d[0] * d[0] + d[1] * d[1];
+    let r_sum = me.radius + other.radius;
+    if dist2 >= r_sum * r_sum || dist2 == 0.0 {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let inv = 1.0 / dist;
+    let n = [d[0] * inv, d[1] * inv];
+    let (sp, so) = (me.species as usize, other.species as usize);
+    let (r_eff, i_eff) = effective(r_sum);
+    let g = ContactGeometry {
+        delta_n: r_sum - dist,
+        n,
+        v_rel: [me.vel[0] - other.vel[0], me.vel[1] - other.vel[1]],
+        spin: me.radius * me.omega + other.radius * other.omega,
+        omega_rel: me.omega - other.omega,
+        r_eff,
+        i_eff,
+    };
+    let pair = sp * MAX_SPECIES + so;
+    let c = contact_law(
+        &p.particle,
+        p.c_n_pp[pair],
+        p.c_t_pp[pair],
+        &g,
+        old(),
+        p.delta_t,
+    );
+    Some((n, c))
+}
+
 /// What the contact pass reads: the bed's constants, this step's frame, the walls, the
 /// particles, their neighbour lists and the previous step's history slots.
 #[derive(Clone, Copy)]
@@ -125,6 +191,8 @@ pub struct ContactInputs<'a> {
     pub p: &'a Params,
     pub frame: &'a Frame,
     pub walls: &'a [Wall],
+    /// Each wall's bounding box (x_min, x_max, z_min, z_max), m: [`wall_boxes`] of `walls`.
+    pub wall_boxes: &'a [[f32; 4]],
     pub particles: &'a [Particle],
     pub neighbours: &'a [u32],
     pub neighbour_count: &'a [u32],
@@ -144,70 +212,74 @@ pub fn for_each_contact(
         p,
         frame,
         walls,
+        wall_boxes,
         particles,
         neighbours,
         neighbour_count,
         slots_in,
     } = *inputs;
     let me = particles[i];
-    let sp = me.species as usize;
-    let mi = p.species[sp];
+    let mi = p.species[me.species as usize];
     let old = &slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
-    let dt = p.delta_t;
 
     // particle–particle, over the neighbour list
     let list = &neighbours[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + neighbour_count[i] as usize];
     for &j in list {
-        let other = particles[j as usize];
-        // the high parts of nearby centres subtract exactly; the low parts refine
-        let d = [
-            (me.pos[0] - other.pos[0]) + (me.pos_lo[0] - other.pos_lo[0]),
-            (me.pos[1] - other.pos[1]) + (me.pos_lo[1] - other.pos_lo[1]),
-        ];
-        let dist2 = d[0] * d[0] + d[1] * d[1];
-        let r_sum = me.radius + other.radius;
-        if dist2 >= r_sum * r_sum || dist2 == 0.0 {
-            continue;
-        }
-        let dist = dist2.sqrt();
-        let inv = 1.0 / dist;
-        let n = [d[0] * inv, d[1] * inv];
-        let so = other.species as usize;
-        let mj = p.species[so];
-        let g = ContactGeometry {
-            delta_n: r_sum - dist,
-            n,
-            v_rel: [me.vel[0] - other.vel[0], me.vel[1] - other.vel[1]],
-            spin: me.radius * me.omega + other.radius * other.omega,
-            omega_rel: me.omega - other.omega,
-            r_eff: me.radius * other.radius / r_sum,
-            i_eff: mi.inertia * mj.inertia / (mi.inertia + mj.inertia),
+        let other = &particles[j as usize];
+        let effective = |r_sum: f32| {
+            let mj = p.species[other.species as usize];
+            (
+                me.radius * other.radius / r_sum,
+                mi.inertia * mj.inertia / (mi.inertia + mj.inertia),
+            )
         };
-        let pair = sp * MAX_SPECIES + so;
-        let c = contact_law(
-            &p.particle,
-            p.c_n_pp[pair],
-            p.c_t_pp[pair],
-            &g,
-            history(old, j),
-            dt,
-        );
-        visit(j, n, &c);
+        if let Some((n, c)) = pp_contact(p, &me, other, effective, || history(old, j)) {
+            visit(j, n, &c);
+        }
     }
 
+    for_each_wall_contact(p, frame, walls, wall_boxes, &me, old, visit);
+}
+
+/// Each wall's bounding box (x_min, x_max, z_min, z_max) in container coordinates, m.
+pub fn wall_boxes(walls: &[Wall]) -> Vec<[f32; 4]> {
+    walls
+        .iter()
+        .map(|w| {
+            [
+                w.a[0].min(w.b[0]),
+                w.a[0].max(w.b[0]),
+                w.a[1].min(w.b[1]),
+                w.a[1].max(w.b[1]),
+            ]
+        })
+        .collect()
+}
+
+/// Calls `visit(WALL_ID + w, n, force)` for every wall `w` particle `me` touches, in order,
+/// with the tangential springs from its previous step's slots `old`.
+#[inline(always)]
+pub fn for_each_wall_contact(
+    p: &Params,
+    frame: &Frame,
+    walls: &[Wall],
+    boxes: &[[f32; 4]],
+    me: &Particle,
+    old: &[Slot],
+    mut visit: impl FnMut(u32, [f32; 2], &ContactForce),
+) {
+    let mi = p.species[me.species as usize];
+    let sp = me.species as usize;
+    let dt = p.delta_t;
     // particle–wall, in the container frame
     let pc = [
         me.pos[0] + me.pos_lo[0],
         (me.pos[1] - frame.base_z) + (me.pos_lo[1] - frame.base_z_lo),
     ];
     let r = me.radius;
-    for (w, wall) in walls.iter().enumerate() {
+    for (w, (wall, b)) in walls.iter().zip(boxes).enumerate() {
         // the segment's bounding box, grown by the radius, rejects most walls cheaply
-        if pc[0] + r < wall.a[0].min(wall.b[0])
-            || pc[0] - r > wall.a[0].max(wall.b[0])
-            || pc[1] + r < wall.a[1].min(wall.b[1])
-            || pc[1] - r > wall.a[1].max(wall.b[1])
-        {
+        if pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3] {
             continue;
         }
         let q = closest_on_segment(pc, wall.a, wall.b);
@@ -243,30 +315,9 @@ pub fn for_each_contact(
 /// Gathers everything acting on particle `i`. Returns the force and the number of contacts
 /// (which may exceed [`MAX_SLOTS`]; only the first `MAX_SLOTS` are kept in `out`).
 pub fn contacts_one(inputs: &ContactInputs, i: usize, out: &mut [Slot]) -> (Force, u32) {
-    let radius = inputs.particles[i].radius;
-    let mut force = Force::default();
-    let mut n_contacts = 0usize;
-    for_each_contact(inputs, i, |partner, n, c| {
-        let t = [n[1], -n[0]];
-        force.force[0] += c.f_n * n[0] + c.f_t * t[0];
-        force.force[1] += c.f_n * n[1] + c.f_t * t[1];
-        force.torque += -radius * c.f_t + c.torque_roll;
-        if partner == WALL_ID {
-            force.base_fz += c.f_n * n[1] - c.f_t * n[0];
-        }
-        if n_contacts < MAX_SLOTS {
-            out[n_contacts] = Slot {
-                partner,
-                delta_t: c.delta_t,
-            };
-        }
-        n_contacts += 1;
-    });
-    // the list ends at the first empty slot; what lies after it is never read
-    if n_contacts < MAX_SLOTS {
-        out[n_contacts] = Slot::default();
-    }
-    (force, n_contacts as u32)
+    let mut acc = super::pairs::Gathered::new(inputs.particles[i].radius, out);
+    for_each_contact(inputs, i, |partner, n, c| acc.contact(partner, n, c));
+    acc.finish()
 }
 
 /// The pass: every particle, in parallel, each writing only its own force and slots.

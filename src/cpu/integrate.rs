@@ -53,12 +53,44 @@ pub fn integrate_range(
     }
 }
 
+/// Four quotients in one vector division where there is one (each lane is the IEEE quotient,
+/// the scalar division's bits).
+#[inline(always)]
+fn divide4(num: [f32; 4], den: [f32; 4]) -> [f32; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_div_ps, _mm_loadu_ps, _mm_storeu_ps};
+        let mut q = [0.0f32; 4];
+        // SAFETY: SSE is part of x86_64; the pointers are to four f32 each
+        unsafe {
+            _mm_storeu_ps(
+                q.as_mut_ptr(),
+                _mm_div_ps(_mm_loadu_ps(num.as_ptr()), _mm_loadu_ps(den.as_ptr())),
+            )
+        };
+        q
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        [
+            num[0] / den[0],
+            num[1] / den[1],
+            num[2] / den[2],
+            num[3] / den[3],
+        ]
+    }
+}
+
 #[inline]
-fn integrate_one(p: &Params, f: &Force, q: &mut Particle) {
+pub fn integrate_one(p: &Params, f: &Force, q: &mut Particle) {
     let dt = p.delta_t;
     let s = p.species[q.species as usize];
-    let a = [f.force[0] / s.mass, f.force[1] / s.mass - p.gravity];
-    let alpha = f.torque / s.inertia;
+    let q4 = divide4(
+        [f.force[0], f.force[1], f.torque, 1.0],
+        [s.mass, s.mass, s.inertia, 1.0],
+    );
+    let a = [q4[0], q4[1] - p.gravity];
+    let alpha = q4[2];
     if p.integrator == 0 {
         q.vel[0] += a[0] * dt;
         q.vel[1] += a[1] * dt;

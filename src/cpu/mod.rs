@@ -8,9 +8,13 @@ pub mod count;
 pub mod gas;
 pub mod integrate;
 pub mod neighbours;
+pub mod pairs;
+pub mod profile;
 pub mod scan;
 pub mod scatter;
+pub mod shared;
 pub mod sort_cells;
+pub mod tail;
 pub mod team;
 
 use crate::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
@@ -81,6 +85,10 @@ pub struct CpuState {
     pub gas: Option<gas::GasState>,
     /// Steps taken (the gas updates every `gas.every` of them).
     pub steps: u64,
+    /// Time per pass, when asked for (`vibrobed bench --profile`).
+    pub profile: Option<Box<profile::Profile>>,
+    /// The lists' pairs, for the contact pass (built from the lists when not fresh).
+    pub pairs: pairs::Pairs,
 }
 
 impl CpuState {
@@ -107,6 +115,8 @@ impl CpuState {
             overflow: [AtomicU32::new(0), AtomicU32::new(0)],
             gas: None,
             steps: 0,
+            profile: None,
+            pairs: pairs::Pairs::default(),
             particles,
         }
     }
@@ -177,6 +187,7 @@ impl CpuState {
                     &mut self.built_at,
                     &self.neighbour_overflow,
                 );
+                self.pairs.fresh = false;
                 self.max_moved.store(0, Ordering::Relaxed);
             }
             Pass::Contacts => {
@@ -184,13 +195,15 @@ impl CpuState {
                     p: &self.params,
                     frame: &self.frame,
                     walls: &self.walls,
+                    wall_boxes: &contacts::wall_boxes(&self.walls),
                     particles: &self.particles,
                     neighbours: &self.neighbours,
                     neighbour_count: &self.neighbour_count,
                     slots_in: &self.slots,
                 };
-                contacts::contacts(
+                pairs::contacts(
                     &inputs,
+                    &mut self.pairs,
                     &mut self.slots_next,
                     &mut self.forces,
                     &self.overflow,
@@ -232,18 +245,111 @@ impl CpuState {
     pub fn step(&mut self) {
         let step = self.next_step();
         let mut gas_seconds = 0.0;
+        let mut profile = self.profile.take();
+        let mut lap = std::time::Instant::now();
+        let mut fused = false;
         for pass in crate::passes::plan(step) {
             // only the gas update is timed (the bench's share of the gas)
             let start = pass.updates_gas().then(std::time::Instant::now);
-            self.run(pass);
+            match pass {
+                // the pair kernel; the gathers join the tail (unless a list was cut short)
+                Pass::Contacts => {
+                    fused = self.pair_kernel();
+                    if !fused {
+                        self.run(pass);
+                    }
+                }
+                Pass::GasForce if fused => {}
+                Pass::Integrate if fused => self.tail(),
+                _ => self.run(pass),
+            }
             if let Some(t) = start {
                 gas_seconds += t.elapsed().as_secs_f64();
             }
+            if let Some(p) = profile.as_mut() {
+                lap = p.lap(pass, lap);
+            }
         }
+        if let Some(p) = profile.as_mut() {
+            p.steps += 1;
+        }
+        self.profile = profile;
         if let Some(g) = self.gas.as_mut() {
             g.seconds += gas_seconds;
         }
         self.steps += 1;
+    }
+
+    /// The contact pass's pair kernel (building the pairs when they are not the lists').
+    /// Returns whether the tail may take the gathers (no list was cut short).
+    fn pair_kernel(&mut self) -> bool {
+        if !self.pairs.fresh {
+            let s = &mut *self;
+            s.pairs
+                .build(&s.params, &s.particles, &s.neighbours, &s.neighbour_count);
+        }
+        if self.pairs.cut_short {
+            return false;
+        }
+        let (pairs, p, particles, slots) =
+            (&self.pairs, &self.params, &self.particles, &self.slots);
+        let total = pairs.ij.len();
+        const CHUNK: usize = 2048;
+        if particles.len() < contacts::CONTACTS_PAR_THRESHOLD {
+            // SAFETY: one thread
+            unsafe { pairs.compute(p, particles, slots, 0..total) };
+        } else {
+            (0..total.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+                // SAFETY: each chunk of pairs is one task's
+                unsafe {
+                    pairs.compute(p, particles, slots, c * CHUNK..((c + 1) * CHUNK).min(total))
+                }
+            });
+        }
+        true
+    }
+
+    /// The tail after [`Self::pair_kernel`]: every particle's gather, gas force and
+    /// integration in one sweep, then the slots swap as after the contact pass.
+    fn tail(&mut self) {
+        use shared::Shared;
+        let wall_boxes = contacts::wall_boxes(&self.walls);
+        let gas_reads = self.gas.as_ref().map(|g| &g.at_particles[..]);
+        let inputs = tail::TailInputs {
+            p: &self.params,
+            frame: &self.frame,
+            walls: &self.walls,
+            wall_boxes: &wall_boxes,
+            neighbours: &self.neighbours,
+            neighbour_count: &self.neighbour_count,
+            slots_in: &self.slots,
+            pairs: &self.pairs,
+            gas_reads,
+            built_at: &self.built_at,
+            max_moved: &self.max_moved,
+            overflow: &self.overflow,
+        };
+        let n = self.particles.len();
+        let particles = Shared::new(&mut self.particles);
+        let forces = Shared::new(&mut self.forces);
+        let slots_out = Shared::new(&mut self.slots_next);
+        const WG: usize = integrate::WG_SIZE;
+        // SAFETY: the pair kernel has returned, no list is cut short, and each workgroup of
+        // particles is one task's
+        if n < PAR_THRESHOLD {
+            unsafe { tail::tail(&inputs, &particles, &forces, &slots_out, 0..n) };
+        } else {
+            (0..n.div_ceil(WG)).into_par_iter().for_each(|w| unsafe {
+                tail::tail(
+                    &inputs,
+                    &particles,
+                    &forces,
+                    &slots_out,
+                    w * WG..((w + 1) * WG).min(n),
+                )
+            });
+        }
+        std::mem::swap(&mut self.slots, &mut self.slots_next);
     }
 
     /// One gas pass on its own (the pass-by-pass cross-check); a no-op in vacuum.

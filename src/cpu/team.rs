@@ -6,15 +6,18 @@
 //! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
 //! atomics claimed), so the results are the same bytes as on one thread.
 
-use super::contacts::{contacts_one, ContactInputs};
+use super::contacts::ContactInputs;
 use super::count::cell_coords;
 use super::gas::{
     gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_start, grid_pass,
 };
 use super::integrate::integrate_range;
 use super::neighbours::neighbours_one;
+use super::profile::Profile;
 use super::scan::scan;
+use super::shared::Shared;
 use super::sort_cells::insertion_sort;
+use super::tail::{tail, TailInputs};
 use super::CpuState;
 use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
@@ -24,37 +27,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Beds at least this large run on a team when there is more than one thread.
 pub const TEAM_THRESHOLD: usize = 512;
-
-/// A buffer shared by the team. Safety rests on the pass structure: between two barriers a
-/// thread writes only indices no other thread reads or writes.
-struct Shared<T> {
-    ptr: *mut T,
-    len: usize,
-}
-
-unsafe impl<T: Send> Send for Shared<T> {}
-unsafe impl<T: Send> Sync for Shared<T> {}
-
-impl<T> Shared<T> {
-    fn new(v: &mut [T]) -> Shared<T> {
-        Shared {
-            ptr: v.as_mut_ptr(),
-            len: v.len(),
-        }
-    }
-    /// # Safety
-    /// No thread writes any part of the buffer until the next barrier.
-    unsafe fn all(&self) -> &[T] {
-        std::slice::from_raw_parts(self.ptr, self.len)
-    }
-    /// # Safety
-    /// Only this thread touches `r` until the next barrier.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn part(&self, r: Range<usize>) -> &mut [T] {
-        assert!(r.start <= r.end && r.end <= self.len);
-        std::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start)
-    }
-}
 
 /// A barrier that spins (then yields) instead of sleeping.
 struct SpinBarrier {
@@ -141,8 +113,15 @@ unsafe fn sum_shares(
 pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
     let n = state.particles.len();
     let n_cells = state.params.n_cells();
+    if !state.pairs.fresh {
+        let s = &mut *state;
+        s.pairs
+            .build(&s.params, &s.particles, &s.neighbours, &s.neighbour_count);
+    }
+    let pairs = Shared::new(std::slice::from_mut(&mut state.pairs));
     let p = state.params;
     let walls = state.walls.clone();
+    let wall_boxes = super::contacts::wall_boxes(&walls);
     let particles = Shared::new(&mut state.particles);
     let forces = Shared::new(&mut state.forces);
     let cell_of = Shared::new(&mut state.cell_of);
@@ -186,9 +165,13 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     };
 
     let ranges = balanced(&state.neighbour_count, threads);
-    let member = |t: usize| -> (usize, Option<usize>) {
+    let profiling = state.profile.is_some();
+    let member = |t: usize| -> (usize, Option<usize>, Option<Profile>) {
         let mine = ranges[t].clone();
         let mut done = 0;
+        // the lead's clock: a pass's time includes its wait at the barrier
+        let mut prof = (t == 0 && profiling).then(Profile::default);
+        let mut lap = std::time::Instant::now();
         for (k, frame) in frames.iter().enumerate() {
             let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
             // SAFETY (every block below): each thread writes only its own range, or cells and
@@ -258,7 +241,14 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             barrier.wait();
                             if t == 0 {
                                 max_moved.store(0, Ordering::Relaxed);
+                                pairs.part(0..1)[0].build(
+                                    &p,
+                                    particles.all(),
+                                    lists.all(),
+                                    list_count.all(),
+                                );
                             }
+                            barrier.wait();
                         }
                         Pass::Contacts => {
                             let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
@@ -266,21 +256,34 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 p: &p,
                                 frame,
                                 walls: &walls,
+                                wall_boxes: &wall_boxes,
                                 particles: particles.all(),
                                 neighbours: lists.all(),
                                 neighbour_count: list_count.all(),
                                 slots_in: from.all(),
                             };
-                            for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
-                                let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
-                                let (force, m) = contacts_one(&inputs, i, out);
-                                *f = force;
-                                if m as usize > MAX_SLOTS {
-                                    overflow[0].fetch_max(m, Ordering::Relaxed);
-                                    overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-                                }
-                            }
+                            // each pair once, from its lower id (the pairs cut evenly over
+                            // the threads), then each particle gathers its pairs
+                            let pr = &pairs.all()[0];
+                            let share = split(pr.ij.len(), threads, t);
+                            pr.compute(&p, inputs.particles, inputs.slots_in, share);
                             barrier.wait();
+                            // the gathers join the tail (the integration) unless a list was
+                            // cut short: then a gather reads its partner's position, and all
+                            // gather here, before a barrier
+                            if pr.cut_short {
+                                for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
+                                    let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
+                                    let (force, m) =
+                                        pr.gather(&inputs, i, &inputs.particles[i], out);
+                                    *f = force;
+                                    if m as usize > MAX_SLOTS {
+                                        overflow[0].fetch_max(m, Ordering::Relaxed);
+                                        overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+                                    }
+                                }
+                                barrier.wait();
+                            }
                         }
                         // each thread deposits its particles' volumes into its own grid,
                         // then each sums its share of the cells over the threads' grids
@@ -359,11 +362,38 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
                             }
                         }
+                        Pass::GasForce if !pairs.all()[0].cut_short => {}
                         Pass::GasForce => {
                             let (all, reads) = (particles.all(), gas_reads.all());
                             for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                                 gas_force_one(frame, &all[i], &reads[i], f);
                             }
+                        }
+                        Pass::Integrate if !pairs.all()[0].cut_short => {
+                            let inputs = TailInputs {
+                                p: &p,
+                                frame,
+                                walls: &walls,
+                                wall_boxes: &wall_boxes,
+                                neighbours: lists.all(),
+                                neighbour_count: list_count.all(),
+                                slots_in: slots[k % 2].all(),
+                                pairs: &pairs.all()[0],
+                                gas_reads: has_gas.then(|| gas_reads.all()),
+                                built_at: built_at.all(),
+                                max_moved,
+                                overflow,
+                            };
+                            tail(
+                                &inputs,
+                                &particles,
+                                &forces,
+                                &slots[(k + 1) % 2],
+                                mine.clone(),
+                            );
+                            barrier.wait();
+                            failed = overflow[1].load(Ordering::Relaxed) > 0
+                                || list_overflow[1].load(Ordering::Relaxed) > 0;
                         }
                         Pass::Integrate => {
                             integrate_range(
@@ -374,29 +404,34 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 built_at.all(),
                                 max_moved,
                             );
-                            // every thread reads the overflow flags before the end-of-step
-                            // barrier: they were all set before the barrier after the contacts
-                            // (or the lists), and none of the next step's can be set yet, so
-                            // the threads agree on whether to stop (read after it, a fast
-                            // thread could be at the next step's contacts, with no barrier
-                            // before them, and set a flag that stops the others and leaves it
-                            // waiting)
+                            barrier.wait();
+                            // every thread reads the overflow flags right after the
+                            // end-of-step barrier: all were set before it (in the gathers and
+                            // the list build), and none of the next step's can be set yet (a
+                            // fast thread meets the next step's first barrier, the pair
+                            // kernel's or the count's, before it can set one), so the threads
+                            // agree on whether to stop
                             failed = overflow[1].load(Ordering::Relaxed) > 0
                                 || list_overflow[1].load(Ordering::Relaxed) > 0;
-                            barrier.wait();
                         }
                     }
                 }
+                if let Some(p) = prof.as_mut() {
+                    lap = p.lap(pass, lap);
+                }
+            }
+            if let Some(p) = prof.as_mut() {
+                p.steps += 1;
             }
             done = k + 1;
             if failed {
-                return (done, Some(k));
+                return (done, Some(k), prof);
             }
         }
-        (done, None)
+        (done, None, prof)
     };
 
-    let (done, failed) = std::thread::scope(|s| {
+    let (done, failed, prof) = std::thread::scope(|s| {
         let helpers: Vec<_> = (1..threads).map(|t| s.spawn(move || member(t))).collect();
         let lead = member(0);
         for h in helpers {
@@ -404,6 +439,9 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         }
         lead
     });
+    if let (Some(total), Some(p)) = (state.profile.as_mut(), prof) {
+        total.add(&p);
+    }
     if let Some(g) = state.gas.as_mut() {
         g.seconds += *gas_seconds.lock().unwrap();
         g.at_particles = reads;

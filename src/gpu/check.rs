@@ -339,6 +339,7 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
         p: &c.params,
         frame: &c.frame,
         walls: &c.walls,
+        wall_boxes: &crate::cpu::contacts::wall_boxes(&c.walls),
         particles: &c.particles,
         neighbours: &c.neighbours,
         neighbour_count: &c.neighbour_count,

@@ -93,6 +93,13 @@ pub struct RunSummary {
     pub stopped_at: f64,
     /// Set when it stopped while settling: the settling time so far, s.
     pub stopped_settling: Option<f64>,
+    /// Wall time of this segment's settling, s.
+    pub settle_wall_seconds: f64,
+    /// Wall time of this segment's shaking, s (stepping and records).
+    pub shake_wall_seconds: f64,
+    /// Of the shaking, the wall time spent writing records (series rows, snapshots,
+    /// checkpoints and their health checks), s.
+    pub records_seconds: f64,
 }
 
 /// A command-line time, when given, must be a positive number of simulated seconds.
@@ -151,6 +158,8 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         checkpoint_every: opts.checkpoint_every,
         settling,
         shake_wall: 0.0,
+        settle_wall: 0.0,
+        records_wall: 0.0,
     };
     drive(sim, None, place, false, opts)
 }
@@ -245,6 +254,8 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
         checkpoint_every: opts.checkpoint_every.or(run.checkpoint_every),
         settling: run.settling.clone(),
         shake_wall: 0.0,
+        settle_wall: 0.0,
+        records_wall: 0.0,
     };
     let mut opts = opts.clone();
     opts.out = dir.to_path_buf();
@@ -265,6 +276,10 @@ pub(super) struct Place {
     pub(super) settling: Option<crate::sim::Settling>,
     /// Wall time of this segment's shaking, s.
     pub(super) shake_wall: f64,
+    /// Wall time of this segment's settling, s.
+    pub(super) settle_wall: f64,
+    /// Of this segment's shaking, the wall time spent writing records, s.
+    pub(super) records_wall: f64,
 }
 
 /// The run from where `place` stands: the rest of the settling (when the bed still settles),
@@ -294,6 +309,9 @@ fn drive(
         stopped_at: sim.time(),
         stopped: outcome.as_ref().ok().cloned().flatten(),
         stopped_settling: place.settling.as_ref().map(|s| s.time),
+        settle_wall_seconds: place.settle_wall,
+        shake_wall_seconds: place.shake_wall,
+        records_seconds: place.records_wall,
     };
     match outcome {
         Ok(_) => {
@@ -359,7 +377,9 @@ fn go(
                 dir.display()
             ));
         }
+        let settle_start = Instant::now();
         let r = sim.settle_from(&mut settling, piece, &interrupted);
+        place.settle_wall = settle_start.elapsed().as_secs_f64();
         spinner.finish_and_clear();
         match r {
             Err(e) => return Err(with_checkpoint(e, &dir, place.last_checkpoint)),
@@ -407,6 +427,7 @@ fn go(
         let snap = snap && s.output.snapshots;
         let ck_due = ck_every.is_some_and(|k| step > 0 && step.is_multiple_of(k) && step < total);
         if !records_done && (row || snap || ck_due) {
+            let t_records = Instant::now();
             write_records(
                 sim,
                 series,
@@ -416,6 +437,7 @@ fn go(
                 [row, snap, ck_due],
                 start.elapsed().as_secs_f64(),
             )?;
+            place.records_wall += t_records.elapsed().as_secs_f64();
         }
         records_done = false;
         if step >= total {

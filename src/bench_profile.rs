@@ -1,0 +1,104 @@
+//! `vibrobed bench --profile`: where a CPU step's time goes (time per pass per step on the
+//! settled and the shaken bed, in vacuum and with air), and where a whole run's goes
+//! (settling, stepping, records and output).
+
+use crate::bench::{mixture_a, packed_fill};
+use crate::cpu::profile::Profile;
+use crate::model::Model;
+use crate::sim::{CpuEngine, Engine};
+use std::time::Instant;
+
+/// One bed of the profile.
+pub struct BedProfile {
+    /// "settled", "shaken" or "shaken, air".
+    pub bed: &'static str,
+    pub n: u32,
+    pub profile: Profile,
+    /// Wall time of the profiled steps, s.
+    pub seconds: f64,
+    /// At the end: list entries, pairs and touching pairs per particle.
+    pub lists: [f64; 3],
+}
+
+/// Steps `engine` from step `from` through `steps` more, in the batches a run uses.
+fn step(engine: &mut CpuEngine, model: &Model, from: u64, steps: u64) {
+    let batch = 256;
+    let mut k = from;
+    while k < from + steps {
+        let m = batch.min(from + steps - k);
+        let frames: Vec<_> = (k..k + m).map(|s| model.frame(s)).collect();
+        engine.advance(&frames).expect("the bench bed runs");
+        k += m;
+    }
+}
+
+/// Mixture A of `n` particles on the CPU backend (this process's rayon threads), warmed up,
+/// then `steps` steps timed pass by pass.
+pub fn profile_bed(n: u32, shaken: bool, air: bool, steps: u64) -> BedProfile {
+    let mut model = mixture_a(n, shaken);
+    if air {
+        model.scenario.gas.enabled = true;
+        model = Model::new(&model.scenario);
+    }
+    let mut engine = CpuEngine::new(&model, packed_fill(&model));
+    let warm = steps.max(200);
+    step(&mut engine, &model, 0, warm);
+    engine.state.profile = Some(Box::default());
+    let t0 = Instant::now();
+    step(&mut engine, &model, warm, steps);
+    let seconds = t0.elapsed().as_secs_f64();
+    let s = &mut engine.state;
+    let per = |k: usize| k as f64 / n as f64;
+    let entries: u32 = s.neighbour_count.iter().sum();
+    let lists = [
+        per(entries as usize),
+        per(s.pairs.ij.len()),
+        per(s.pairs.touching()),
+    ];
+    BedProfile {
+        lists,
+        bed: match (shaken, air) {
+            (false, _) => "settled",
+            (true, false) => "shaken",
+            (true, true) => "shaken, air",
+        },
+        n,
+        profile: *engine.state.profile.take().expect("profiled"),
+        seconds,
+    }
+}
+
+/// The table `bench --profile` prints for one bed: a line per pass that ran.
+pub fn format_profile(b: &BedProfile) -> String {
+    let p = &b.profile;
+    let per_step = 1e6 * b.seconds / p.steps.max(1) as f64;
+    let mut out = format!(
+        "cpu N = {} {}: {:.2} µs a step ({:.3e} particle-steps/s), {} steps\n",
+        b.n,
+        b.bed,
+        per_step,
+        (b.n as u64 * p.steps) as f64 / b.seconds,
+        p.steps
+    );
+    out.push_str(&format!(
+        "  per particle: {:.2} list entries, {:.2} pairs, {:.2} touching\n",
+        b.lists[0], b.lists[1], b.lists[2]
+    ));
+    out.push_str("  pass            µs/step   share   runs/step\n");
+    for (pass, us, share, runs) in p.rows() {
+        out.push_str(&format!(
+            "  {:<14} {:>8.3} {:>6.1} % {:>9.4}\n",
+            pass.name(),
+            us,
+            100.0 * share,
+            runs
+        ));
+    }
+    let outside = b.seconds - p.total();
+    out.push_str(&format!(
+        "  {:<14} {:>8.3} (between the passes: batching, frames)\n",
+        "other",
+        1e6 * outside / p.steps.max(1) as f64
+    ));
+    out
+}

@@ -1,0 +1,365 @@
+//! The contact pass as the CPU executors run it: each listed pair once, then a gather.
+//!
+//! The shader computes every contact twice, once from each side (a gather per particle, no
+//! scatter). The pair kernel computes it once, from the lower id, and each particle then adds
+//! its pairs' results in its own list order, the higher id negated. Every operation of the
+//! contact ([`pp_contact`]) is symmetric in the two particles or exactly negated, and the two
+//! sides' tangential springs start together at zero and evolve alike, so the other side's
+//! force is the negated one bit for bit: the forces, torques and slots are the bytes the
+//! per-side pass ([`super::contacts::contacts`]) gives, which `tests/pairs.rs` checks. A
+//! list entry whose partner's list lacks it (a truncated list, on the step that stops the
+//! run) is computed from its own side, as the shader does.
+//!
+//! The constants a contact needs of its pair, R_i R_j/(R_i + R_j) and I_i I_j/(I_i + I_j),
+//! are computed once per build (the same operations, so the same bits).
+
+use super::contacts::{for_each_wall_contact, history, pp_contact, ContactForce, ContactInputs};
+use crate::layout::{
+    Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES, WALL_ID,
+};
+use std::cell::UnsafeCell;
+use std::ops::Range;
+
+/// A list entry whose partner's list lacks it.
+pub const NO_PAIR: u32 = u32::MAX;
+/// Set in a list entry's pair when the particle is the pair's higher id (its force negated).
+pub const FLIP: u32 = 1 << 31;
+
+/// One pair's result this step, seen from its lower id.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairForce {
+    /// Whether the pair touches (the rest is meaningless otherwise).
+    pub touching: bool,
+    /// The force on the lower id, (f_N n + f_T t), N.
+    pub f: [f32; 2],
+    /// Tangential force, N (the same from both sides).
+    pub f_t: f32,
+    /// Rolling torque on the lower id, N·m.
+    pub roll: f32,
+    /// The tangential spring after this step, m (the same from both sides).
+    pub delta_t: f32,
+}
+
+/// The pair results, written by the pair kernel (each pair by one thread) and read by the
+/// gather after a barrier.
+#[derive(Default)]
+pub struct PairOut(Vec<UnsafeCell<PairForce>>);
+
+// SAFETY: the pair kernel writes each pair from one thread and the gather reads them only
+// after the barrier that ends the kernel.
+unsafe impl Sync for PairOut {}
+
+impl PairOut {
+    fn resize(&mut self, n: usize) {
+        self.0.resize_with(n, Default::default);
+    }
+    /// # Safety
+    /// No other thread reads or writes pair `k` until the next barrier.
+    #[inline(always)]
+    unsafe fn set(&self, k: usize, v: PairForce) {
+        *self.0[k].get() = v;
+    }
+    /// # Safety
+    /// No thread writes pair `k` until the next barrier.
+    #[inline(always)]
+    unsafe fn get(&self, k: usize) -> &PairForce {
+        &*self.0[k].get()
+    }
+}
+
+/// The pairs of the neighbour lists, rebuilt with them.
+#[derive(Default)]
+pub struct Pairs {
+    /// Whether the pairs are those of the current lists (false after a list build, a restore
+    /// or a copy: the next contact pass builds them).
+    pub fresh: bool,
+    /// (i, j) with i < j: each pair once, in order of i, then of i's list.
+    pub ij: Vec<[u32; 2]>,
+    /// R_i R_j/(R_i + R_j) of each pair, m.
+    pub r_eff: Vec<f32>,
+    /// First pair of each particle's (n + 1 entries): particle i's pairs are
+    /// `start[i]..start[i + 1]`.
+    pub start: Vec<u32>,
+    /// Each list entry's pair (`i * MAX_NEIGHBOURS + k`), with [`FLIP`] when the particle is
+    /// its higher id, or [`NO_PAIR`].
+    pub entry: Vec<u32>,
+    /// Whether some entry is [`NO_PAIR`] (its gather then reads the partner's position).
+    pub cut_short: bool,
+    /// I_i I_j/(I_i + I_j) per species pair, kg·m².
+    pub i_eff: [f32; MAX_SPECIES * MAX_SPECIES],
+    /// This step's result per pair.
+    pub out: PairOut,
+}
+
+impl Pairs {
+    /// The pairs of `lists` (the lists of `particles`).
+    pub fn build(&mut self, p: &Params, particles: &[Particle], lists: &[u32], counts: &[u32]) {
+        let n = counts.len();
+        let list = |i: usize| &lists[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + counts[i] as usize];
+        for a in 0..MAX_SPECIES {
+            for b in 0..MAX_SPECIES {
+                let (ia, ib) = (p.species[a].inertia, p.species[b].inertia);
+                self.i_eff[a * MAX_SPECIES + b] = ia * ib / (ia + ib);
+            }
+        }
+        self.ij.clear();
+        self.r_eff.clear();
+        self.start.clear();
+        self.entry.clear();
+        self.entry.resize(n * MAX_NEIGHBOURS, NO_PAIR);
+        for i in 0..n {
+            self.start.push(self.ij.len() as u32);
+            let me = &particles[i];
+            for (k, &j) in list(i).iter().enumerate() {
+                if j as usize > i {
+                    let other = &particles[j as usize];
+                    let r_sum = me.radius + other.radius;
+                    self.entry[i * MAX_NEIGHBOURS + k] = self.ij.len() as u32;
+                    self.ij.push([i as u32, j]);
+                    self.r_eff.push(me.radius * other.radius / r_sum);
+                }
+            }
+        }
+        self.start.push(self.ij.len() as u32);
+        // the higher id's entries: the pair's place among the lower id's pairs
+        for i in 0..n {
+            for (k, &j) in list(i).iter().enumerate() {
+                if (j as usize) < i {
+                    let upper = list(j as usize).iter().filter(|&&m| m > j);
+                    if let Some(rank) = upper.clone().position(|&m| m as usize == i) {
+                        self.entry[i * MAX_NEIGHBOURS + k] =
+                            (self.start[j as usize] + rank as u32) | FLIP;
+                    }
+                }
+            }
+        }
+        self.cut_short = (0..n).any(|i| {
+            self.entry[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + counts[i] as usize]
+                .contains(&NO_PAIR)
+        });
+        self.out.resize(self.ij.len());
+        self.fresh = true;
+    }
+
+    /// How many pairs touched in the last contact pass.
+    pub fn touching(&mut self) -> usize {
+        self.out
+            .0
+            .iter_mut()
+            .map(|c| c.get_mut().touching)
+            .filter(|&t| t)
+            .count()
+    }
+
+    /// The pair kernel over `pairs`: each pair's contact from its lower id.
+    ///
+    /// # Safety
+    /// No other thread reads or writes these pairs' results until the next barrier.
+    pub unsafe fn compute(
+        &self,
+        p: &Params,
+        particles: &[Particle],
+        slots_in: &[Slot],
+        pairs: Range<usize>,
+    ) {
+        for k in pairs {
+            let [i, j] = self.ij[k];
+            let (me, other) = (&particles[i as usize], &particles[j as usize]);
+            let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
+            let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
+            let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
+            let result = match hit {
+                None => PairForce::default(),
+                Some((n, c)) => PairForce {
+                    touching: true,
+                    f: [c.f_n * n[0] + c.f_t * n[1], c.f_n * n[1] + c.f_t * -n[0]],
+                    f_t: c.f_t,
+                    roll: c.torque_roll,
+                    delta_t: c.delta_t,
+                },
+            };
+            self.out.set(k, result);
+        }
+    }
+
+    /// Everything acting on particle `i` (`me`) from its pairs (in list order) and the walls,
+    /// with its slots; the same as [`super::contacts::contacts_one`]. Only a list entry
+    /// without a pair reads `inputs.particles` (never when `!self.cut_short`).
+    ///
+    /// # Safety
+    /// The pair kernel has finished (a barrier lies between) and no thread writes pairs.
+    #[inline(always)]
+    pub unsafe fn gather(
+        &self,
+        inputs: &ContactInputs,
+        i: usize,
+        me: &Particle,
+        out: &mut [Slot],
+    ) -> (Force, u32) {
+        let mut acc = Gathered::new(me.radius, out);
+        let base = i * MAX_NEIGHBOURS;
+        let count = inputs.neighbour_count[i] as usize;
+        for (k, &e) in self.entry[base..base + count].iter().enumerate() {
+            let j = inputs.neighbours[base + k];
+            if e == NO_PAIR {
+                // the partner's list was cut short: this side computes its own contact
+                let other = &inputs.particles[j as usize];
+                let old = &inputs.slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
+                let effective = |r_sum: f32| {
+                    let i_eff =
+                        self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
+                    (me.radius * other.radius / r_sum, i_eff)
+                };
+                if let Some((n, c)) = pp_contact(inputs.p, me, other, effective, || history(old, j))
+                {
+                    acc.contact(j, n, &c);
+                }
+                continue;
+            }
+            let r = self.out.get((e & !FLIP) as usize);
+            if !r.touching {
+                continue;
+            }
+            if e & FLIP == 0 {
+                acc.add(j, r.f, r.roll, r.f_t, r.delta_t);
+            } else {
+                acc.add(j, [-r.f[0], -r.f[1]], -r.roll, r.f_t, r.delta_t);
+            }
+        }
+        let old = &inputs.slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
+        for_each_wall_contact(
+            inputs.p,
+            inputs.frame,
+            inputs.walls,
+            inputs.wall_boxes,
+            me,
+            old,
+            |w, n, c| acc.contact(w, n, c),
+        );
+        acc.finish()
+    }
+}
+
+/// One particle's sums over its contacts, in order, and its slots.
+pub struct Gathered<'a> {
+    radius: f32,
+    force: Force,
+    n: usize,
+    out: &'a mut [Slot],
+}
+
+impl<'a> Gathered<'a> {
+    pub fn new(radius: f32, out: &'a mut [Slot]) -> Gathered<'a> {
+        Gathered {
+            radius,
+            force: Force::default(),
+            n: 0,
+            out,
+        }
+    }
+
+    /// A contact with `partner`: force `f` (f_N n + f_T t), rolling torque `roll`,
+    /// tangential force `f_t` and spring `delta_t`.
+    #[inline(always)]
+    pub fn add(&mut self, partner: u32, f: [f32; 2], roll: f32, f_t: f32, delta_t: f32) {
+        self.force.force[0] += f[0];
+        self.force.force[1] += f[1];
+        self.force.torque += -self.radius * f_t + roll;
+        if self.n < MAX_SLOTS {
+            self.out[self.n] = Slot { partner, delta_t };
+        }
+        self.n += 1;
+    }
+
+    /// A contact with `partner` along the unit normal `n` (from it to this particle).
+    #[inline(always)]
+    pub fn contact(&mut self, partner: u32, n: [f32; 2], c: &ContactForce) {
+        let t = [n[1], -n[0]];
+        let f = [c.f_n * n[0] + c.f_t * t[0], c.f_n * n[1] + c.f_t * t[1]];
+        self.add(partner, f, c.torque_roll, c.f_t, c.delta_t);
+        if partner == WALL_ID {
+            self.force.base_fz += c.f_n * n[1] - c.f_t * n[0];
+        }
+    }
+
+    /// The force and the number of contacts (which may exceed [`MAX_SLOTS`]: only the first
+    /// `MAX_SLOTS` are kept); the slot list ends at the first empty slot.
+    pub fn finish(self) -> (Force, u32) {
+        if self.n < MAX_SLOTS {
+            self.out[self.n] = Slot::default();
+        }
+        (self.force, self.n as u32)
+    }
+}
+
+/// The contact pass on one thread's share of the work, or on all of it: the pair kernel over
+/// every pair, then the gather of every particle into `forces` and `slots_out`, with the
+/// overflow flags raised as the per-side pass raises them. Builds the pairs first when they
+/// are not those of the lists.
+pub fn contacts(
+    inputs: &ContactInputs,
+    pairs: &mut Pairs,
+    slots_out: &mut [Slot],
+    forces: &mut [Force],
+    overflow: &[std::sync::atomic::AtomicU32; 2],
+) {
+    use rayon::prelude::*;
+    use std::sync::atomic::Ordering;
+    if !pairs.fresh {
+        pairs.build(
+            inputs.p,
+            inputs.particles,
+            inputs.neighbours,
+            inputs.neighbour_count,
+        );
+    }
+    let pairs = &*pairs;
+    let n = forces.len();
+    let one = |i: usize, f: &mut Force, out: &mut [Slot]| {
+        // SAFETY: the pair kernel below has returned before any gather
+        let (force, m) = unsafe { pairs.gather(inputs, i, &inputs.particles[i], out) };
+        *f = force;
+        if m as usize > MAX_SLOTS {
+            overflow[0].fetch_max(m, Ordering::Relaxed);
+            overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+        }
+    };
+    if n < super::contacts::CONTACTS_PAR_THRESHOLD {
+        // SAFETY: one thread
+        unsafe {
+            pairs.compute(
+                inputs.p,
+                inputs.particles,
+                inputs.slots_in,
+                0..pairs.ij.len(),
+            )
+        };
+        for (i, (f, out)) in forces
+            .iter_mut()
+            .zip(slots_out.chunks_mut(MAX_SLOTS))
+            .enumerate()
+        {
+            one(i, f, out);
+        }
+    } else {
+        const CHUNK: usize = 1024;
+        let total = pairs.ij.len();
+        (0..total.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+            // SAFETY: each chunk of pairs is one task's
+            unsafe {
+                pairs.compute(
+                    inputs.p,
+                    inputs.particles,
+                    inputs.slots_in,
+                    c * CHUNK..((c + 1) * CHUNK).min(total),
+                )
+            }
+        });
+        forces
+            .par_iter_mut()
+            .zip(slots_out.par_chunks_mut(MAX_SLOTS))
+            .with_min_len(64)
+            .enumerate()
+            .for_each(|(i, (f, out))| one(i, f, out));
+    }
+}

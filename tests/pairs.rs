@@ -1,0 +1,179 @@
+//! The CPU's fast contact pass (each pair once, then a gather: src/cpu/pairs.rs) and its fused
+//! tail (gather, gas force and integration in one sweep: src/cpu/tail.rs) give the bytes of
+//! the per-side contact pass (the shader's shape, src/cpu/contacts.rs) and of the passes run
+//! one after another.
+
+use proptest::prelude::*;
+use vibrobed::bench::{mixture_a, packed_fill};
+use vibrobed::cpu::contacts::{self, min_quotient, wall_boxes, ContactInputs};
+use vibrobed::cpu::{pairs, CpuState};
+use vibrobed::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use vibrobed::model::Model;
+use vibrobed::passes::plan;
+use vibrobed::sim::CpuEngine;
+
+/// Mixture A of 1000 particles (settled or shaken, in vacuum or with air) after `steps` steps.
+fn bed(shaken: bool, air: bool, steps: u64) -> (Model, CpuState) {
+    let mut model = mixture_a(1000, shaken);
+    if air {
+        model.scenario.gas.enabled = true;
+        model = Model::new(&model.scenario);
+    }
+    let mut state = CpuEngine::new(&model, packed_fill(&model)).state;
+    advance(&mut state, &model, 0, steps, true);
+    (model, state)
+}
+
+/// `steps` steps from step `from`: `fused` with the CPU's own step, else the plan's passes
+/// one after another with [`CpuState::run`].
+fn advance(state: &mut CpuState, model: &Model, from: u64, steps: u64, fused: bool) {
+    for k in from..from + steps {
+        state.frame = model.frame(k);
+        if fused {
+            state.step();
+        } else {
+            for pass in plan(state.next_step()) {
+                state.run(pass);
+            }
+            state.steps += 1;
+        }
+    }
+}
+
+/// The forces and the slots out of one contact pass on `state`: the per-side pass, or the
+/// pair kernel and its gather.
+fn contact_pass(state: &CpuState, by_pairs: bool) -> (Vec<Force>, Vec<Slot>, usize) {
+    let s = state.duplicate();
+    let boxes = wall_boxes(&s.walls);
+    let inputs = ContactInputs {
+        p: &s.params,
+        frame: &s.frame,
+        walls: &s.walls,
+        wall_boxes: &boxes,
+        particles: &s.particles,
+        neighbours: &s.neighbours,
+        neighbour_count: &s.neighbour_count,
+        slots_in: &s.slots,
+    };
+    let mut forces = vec![Force::default(); s.particles.len()];
+    let mut out = vec![Slot::default(); s.particles.len() * MAX_SLOTS];
+    let mut touching = 0;
+    if by_pairs {
+        let mut p = pairs::Pairs::default();
+        pairs::contacts(&inputs, &mut p, &mut out, &mut forces, &s.overflow);
+        touching = p.touching();
+    } else {
+        contacts::contacts(&inputs, &mut out, &mut forces, &s.overflow);
+    }
+    (forces, out, touching)
+}
+
+fn same_contacts(state: &CpuState, what: &str) {
+    let (f1, s1, _) = contact_pass(state, false);
+    let (f2, s2, touching) = contact_pass(state, true);
+    let lit: usize = f1.iter().filter(|f| f.force != [0.0, 0.0]).count();
+    println!("{what}: {touching} touching pairs, {lit} particles with a force");
+    assert!(touching > 0, "{what}: no contact to compare");
+    let first = f1
+        .iter()
+        .zip(&f2)
+        .position(|(a, b)| bytemuck::bytes_of(a) != bytemuck::bytes_of(b));
+    assert!(
+        first.is_none(),
+        "{what}: forces differ first at particle {first:?}: {:?} against {:?}",
+        first.map(|i| f1[i]),
+        first.map(|i| f2[i])
+    );
+    assert!(
+        bytemuck::cast_slice::<Slot, u8>(&s1) == bytemuck::cast_slice::<Slot, u8>(&s2),
+        "{what}: slots differ"
+    );
+}
+
+#[test]
+fn each_pair_once_gives_the_per_side_contact_pass_bit_for_bit() {
+    for (shaken, air) in [(false, false), (true, false), (true, true)] {
+        let (model, mut state) = bed(shaken, air, 1500);
+        for k in 0..6 {
+            same_contacts(
+                &state,
+                &format!("shaken {shaken}, air {air}, step {}", 1500 + 500 * k),
+            );
+            advance(&mut state, &model, 1500 + 500 * k, 500, true);
+        }
+    }
+}
+
+#[test]
+fn a_list_cut_short_is_computed_from_its_own_side() {
+    let (model, mut state) = bed(false, false, 4000);
+    // drop particle i from its first partner's list: the pair is then listed by i alone
+    let i = (0..1000).find(|&i| state.neighbour_count[i] > 2).unwrap();
+    let j = state.neighbours[i * MAX_NEIGHBOURS] as usize;
+    let list = &mut state.neighbours[j * MAX_NEIGHBOURS..(j + 1) * MAX_NEIGHBOURS];
+    let m = state.neighbour_count[j] as usize;
+    let at = list[..m].iter().position(|&k| k as usize == i).unwrap();
+    list.copy_within(at + 1..m, at);
+    state.neighbour_count[j] -= 1;
+    state.pairs.fresh = false;
+    same_contacts(&state, "settled, one list cut short");
+    // the CPU's step takes the unfused way then, and still gives the passes' bytes
+    let mut by_passes = state.duplicate();
+    state.frame = model.frame(4000);
+    state.step();
+    assert!(state.pairs.cut_short, "the cut-short list went unnoticed");
+    by_passes.frame = model.frame(4000);
+    for pass in plan(by_passes.next_step()) {
+        by_passes.run(pass);
+    }
+    assert_eq!(
+        bytemuck::cast_slice::<_, u8>(&state.particles),
+        bytemuck::cast_slice::<_, u8>(&by_passes.particles)
+    );
+}
+
+#[test]
+fn the_fused_tail_gives_the_passes_one_after_another() {
+    for air in [false, true] {
+        let (model, start) = bed(true, air, 100);
+        let mut fused = start.duplicate();
+        let mut passes = start.duplicate();
+        advance(&mut fused, &model, 100, 3000, true);
+        advance(&mut passes, &model, 100, 3000, false);
+        println!(
+            "air {air}: steps 100 to {}, fused and by passes, compared",
+            fused.steps
+        );
+        assert!(
+            bytemuck::cast_slice::<_, u8>(&fused.particles)
+                == bytemuck::cast_slice::<_, u8>(&passes.particles),
+            "air {air}: particles differ"
+        );
+        assert!(
+            bytemuck::cast_slice::<_, u8>(&fused.forces)
+                == bytemuck::cast_slice::<_, u8>(&passes.forces),
+            "air {air}: forces differ"
+        );
+        assert!(
+            bytemuck::cast_slice::<_, u8>(&fused.slots)
+                == bytemuck::cast_slice::<_, u8>(&passes.slots),
+            "air {air}: slots differ"
+        );
+    }
+}
+
+proptest! {
+    /// The rolling torque's min(a, x/dt) without the division when a is the smaller.
+    #[test]
+    fn min_quotient_is_the_min_of_the_quotient(
+        a in 0.0f32..1e-6, x in 0.0f32..1e-12, dt in 1e-7f32..1e-4, scale in -30i32..30
+    ) {
+        let a = a * 2f32.powi(scale);
+        prop_assert_eq!(min_quotient(a, x, dt).to_bits(), a.min(x / dt).to_bits());
+        // near the tie, where the two are a rounding apart
+        let x = a * dt;
+        for x in [x, f32::from_bits(x.to_bits() + 1), f32::from_bits(x.to_bits().max(1) - 1)] {
+            prop_assert_eq!(min_quotient(a, x, dt).to_bits(), a.min(x / dt).to_bits());
+        }
+    }
+}
