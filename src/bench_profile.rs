@@ -68,6 +68,41 @@ pub fn profile_bed(n: u32, shaken: bool, air: bool, steps: u64) -> BedProfile {
     }
 }
 
+/// The shipped Mixture A with air as `vibrobed run` has it: filled and settled as a run does,
+/// shaken `shaken_for` s, then `steps` steps timed pass by pass.
+pub fn profile_run_bed(shaken_for: f64, steps: u64) -> Result<BedProfile, String> {
+    let s =
+        crate::scenario::Scenario::from_toml(crate::bench::MIXTURE_A).map_err(|e| e.to_string())?;
+    let model = Model::new(&s);
+    let particles = crate::fill::fill(&model).map_err(|e| e.to_string())?;
+    let mut sim =
+        crate::sim::Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, particles)));
+    sim.settle().map_err(|e| e.to_string())?;
+    let warm = (shaken_for / model.delta_t).round() as u64;
+    sim.advance(warm).map_err(|e| e.to_string())?;
+    let mut engine = CpuEngine::new(&model, Vec::new());
+    engine.restore(&sim.engine.state());
+    engine.state.profile = Some(Box::default());
+    let t0 = Instant::now();
+    step(&mut engine, &model, warm, steps);
+    let seconds = t0.elapsed().as_secs_f64();
+    let n = model.params.n_particles;
+    let st = &mut engine.state;
+    let per = |k: usize| k as f64 / n as f64;
+    let entries: u32 = st.neighbour_count.iter().sum();
+    Ok(BedProfile {
+        bed: "as a run has it, air",
+        n,
+        lists: [
+            per(entries as usize),
+            per(st.pairs.ij.len()),
+            per(st.pairs.touching()),
+        ],
+        profile: *st.profile.take().expect("profiled"),
+        seconds,
+    })
+}
+
 /// The table `bench --profile` prints for one bed: a line per pass that ran.
 pub fn format_profile(b: &BedProfile) -> String {
     let p = &b.profile;

@@ -160,6 +160,11 @@ pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
             vibrobed::say!("{}", format_profile(&profile_bed(n, shaken, air, steps)));
         }
     }
+    // the bed a run shakes (settled, then 0.1 s of shaking), at the cadence of a run
+    match vibrobed::bench_profile::profile_run_bed(0.1, 20_000) {
+        Ok(b) => vibrobed::say!("{}", format_profile(&b)),
+        Err(e) => vibrobed::say!("the bed as a run has it: not run: {e}"),
+    }
     // a whole run: where the wall time goes besides the steps
     let dir = std::env::temp_dir().join(format!("vibrobed-profile-{}", std::process::id()));
     let mut scenario = vibrobed::scenario::Scenario::from_toml(bench::MIXTURE_A)?;
