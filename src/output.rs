@@ -308,6 +308,11 @@ pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
     atomic(path, |out| out.write_all(text.as_bytes()))
 }
 
+/// [`write_atomic`] of bytes.
+pub fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    atomic(path, |out| out.write_all(bytes))
+}
+
 /// The gas grid at one time, as CSV: a `#` line (t), the header `i,j,x,z,eps,p,ux,uz,beta_s`,
 /// then one row per cell from the base up (x, z: the cell centre in container coordinates, m;
 /// eps: void fraction; p: gauge pressure, Pa; ux, uz: gas velocity in the container's frame,

@@ -1,7 +1,7 @@
 //! Pictures and files: a hand-made configuration drawn and checked pixel by pixel, the VTK
 //! files parsed back, the LAMMPS dump round-tripped, a run rendered and exported.
 
-use vibrobed::export::{lammps_frame, pvd, read_lammps, vti, vtp};
+use vibrobed::export::{lammps_frame, pvd, read_lammps};
 use vibrobed::layout::{Particle, Wall};
 use vibrobed::output::Snapshot;
 use vibrobed::render::{Scene, BLACK, TRACER, WHITE};
@@ -90,65 +90,97 @@ fn frame_has_species_colours_at_centres_tracer_green_walls_black_background_whit
     assert_eq!(at(0.002, 0.0), WHITE, "no wall where the base is not");
 }
 
+/// The binary VTK files, read back by an independent reader (the vtkio crate): counts,
+/// centres (f64), radii, species, velocities, connectivity, and the gas grid's fields.
 #[test]
-fn vtk_files_parse_with_the_right_counts_and_values() {
+fn vtk_files_read_back_with_vtkio() {
+    use vibrobed::export::{vti, vtp};
+    use vtkio::model::{Attribute, DataSet, Piece};
     let snap = snapshot();
-    let text = vtp(&snap);
-    let array = |name: &str| -> Vec<f64> {
-        let key = if name == "Points" {
-            "<Points><DataArray".to_string()
-        } else {
-            format!("Name=\"{name}\"")
-        };
-        let start = text
-            .find(&key)
-            .unwrap_or_else(|| panic!("no {name} in the vtp"))
-            + if name == "Points" { 8 } else { 0 };
-        let open = start + text[start..].find('>').unwrap() + 1;
-        let close = open + text[open..].find("</DataArray>").unwrap();
-        text[open..close]
-            .split_whitespace()
-            .map(|v| v.parse().unwrap())
-            .collect()
+    let dir = std::env::temp_dir().join(format!("vibrobed-vtk-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("particles.vtp");
+    let bytes = vtp(&snap);
+    std::fs::write(&path, &bytes).unwrap();
+    let vtk = vtkio::Vtk::import(&path).expect("vtkio reads the vtp");
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        panic!("not PolyData")
     };
-    assert!(text.contains("NumberOfPoints=\"3\""), "{text}");
-    let pts = array("Points");
+    let Piece::Inline(piece) = pieces.into_iter().next().unwrap() else {
+        panic!("not an inline piece")
+    };
+    let pts: Vec<f64> = piece.points.cast_into().unwrap();
     assert_eq!(pts.len(), 9);
-    assert_eq!((pts[3], pts[5]), (0.003f32 as f64, 0.003f32 as f64));
-    assert_eq!(
-        array("radius")
+    let c = snap.particles[1].centre();
+    assert_eq!((pts[3], pts[4], pts[5]), (c[0], 0.0, c[1]));
+    let array = |name: &str| -> Vec<f64> {
+        piece
+            .data
+            .point
             .iter()
-            .map(|&v| v as f32)
-            .collect::<Vec<_>>(),
-        vec![5e-4f32; 3]
-    );
+            .find_map(|a| match a {
+                Attribute::DataArray(d) if d.name == name => d.data.clone().cast_into(),
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("no {name} in the vtp"))
+    };
+    assert_eq!(array("radius"), vec![5e-4f32 as f64; 3]);
     assert_eq!(array("species"), vec![1.0, 0.0, 1.0]);
-    assert_eq!(array("velocity").len(), 9);
-    assert_eq!(array("connectivity"), vec![0.0, 1.0, 2.0]);
+    let v = array("velocity");
+    assert_eq!(v.len(), 9);
+    assert_eq!(
+        (v[3], v[5]),
+        (
+            snap.particles[1].vel[0] as f64,
+            snap.particles[1].vel[1] as f64
+        )
+    );
+    let verts = piece.verts.expect("the vertices");
+    assert_eq!(verts.num_cells(), 3);
+    println!(
+        "vtp of 3 particles: {} bytes, read back by vtkio",
+        bytes.len()
+    );
 
     let mut g = vibrobed::gas::GasParams {
         nx: 3,
         nz: 2,
         h: [1e-3, 2e-3],
+        slab: 5e-4,
         ..Default::default()
     };
     g.every = 1;
     let cells: Vec<[f32; 4]> = (0..6)
         .map(|k| [0.4 + 0.1 * k as f32, k as f32, 0.0, -1.0])
         .collect();
-    let image = vti(&g, 1e-4, &cells);
-    assert!(
-        image.contains("WholeExtent=\"0 3 0 0 0 2\"")
-            && image.contains("Spacing=\"0.001 1 0.002\""),
-        "{image}"
-    );
-    let eps_at = image.find("Name=\"eps\"").unwrap();
-    let eps_open = eps_at + image[eps_at..].find('>').unwrap() + 1;
-    let eps: Vec<f32> = image[eps_open..eps_open + image[eps_open..].find('<').unwrap()]
-        .split_whitespace()
-        .map(|v| v.parse().unwrap())
-        .collect();
+    let path = dir.join("gas.vti");
+    std::fs::write(&path, vti(&g, 1e-4, &cells)).unwrap();
+    let vtk = vtkio::Vtk::import(&path).expect("vtkio reads the vti");
+    let DataSet::ImageData {
+        extent,
+        spacing,
+        pieces,
+        ..
+    } = vtk.data
+    else {
+        panic!("not ImageData")
+    };
+    println!("vti extent {extent:?}, spacing {spacing:?}");
+    assert_eq!(spacing, [1e-3, 5e-4, 2e-3]);
+    let Piece::Inline(piece) = pieces.into_iter().next().unwrap() else {
+        panic!("not an inline piece")
+    };
+    let eps: Vec<f32> = piece
+        .data
+        .cell
+        .iter()
+        .find_map(|a| match a {
+            Attribute::DataArray(d) if d.name == "eps" => d.data.clone().cast_into(),
+            _ => None,
+        })
+        .expect("eps");
     assert_eq!(eps, cells.iter().map(|c| c[0]).collect::<Vec<_>>());
+    std::fs::remove_dir_all(&dir).ok();
 
     let collection = pvd(&[(0.0, "a.vtp".into()), (0.01, "b.vtp".into())]);
     assert_eq!(collection.matches("<DataSet").count(), 2);

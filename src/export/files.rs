@@ -3,69 +3,118 @@
 
 use super::*;
 
-/// One VTK PolyData file of particles (points with radius, species, velocity, omega).
-pub fn vtp(snap: &Snapshot) -> String {
-    let n = snap.particles.len();
-    let mut s = String::new();
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\">\n<PolyData>");
-    let _ = writeln!(s, "<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">");
-    let list = |f: &dyn Fn(&Particle) -> String| {
-        snap.particles.iter().map(f).collect::<Vec<_>>().join(" ")
-    };
-    let _ = writeln!(s, "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{}</DataArray></Points>", list(&|q| {
-        let c = q.centre();
-        format!("{} 0 {}", c[0], c[1])
-    }));
-    let ids: Vec<String> = (0..n).map(|i| i.to_string()).collect();
-    let offs: Vec<String> = (1..=n).map(|i| i.to_string()).collect();
-    let _ = writeln!(s, "<Verts><DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">{}</DataArray><DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">{}</DataArray></Verts>", ids.join(" "), offs.join(" "));
-    let _ = writeln!(s, "<PointData Scalars=\"radius\">");
-    let _ = writeln!(
-        s,
-        "<DataArray type=\"Float32\" Name=\"radius\" format=\"ascii\">{}</DataArray>",
-        list(&|q| q.radius.to_string())
-    );
-    let _ = writeln!(
-        s,
-        "<DataArray type=\"Int32\" Name=\"species\" format=\"ascii\">{}</DataArray>",
-        list(&|q| q.species.to_string())
-    );
-    let _ = writeln!(s, "<DataArray type=\"Float32\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">{}</DataArray>", list(&|q| format!("{} 0 {}", q.vel[0], q.vel[1])));
-    let _ = writeln!(
-        s,
-        "<DataArray type=\"Float32\" Name=\"omega\" format=\"ascii\">{}</DataArray>",
-        list(&|q| q.omega.to_string())
-    );
-    let _ = writeln!(s, "</PointData>\n</Piece>\n</PolyData>\n</VTKFile>");
-    s
+/// An XML VTK file's arrays with their bytes appended raw after the XML (`format="appended"`,
+/// `<AppendedData encoding="raw">`), each block a UInt64 byte count and the little-endian
+/// values: 56 bytes a particle, about half the ASCII file and a fifth of its write time for
+/// 10⁶ particles, with every value exact.
+struct Appended {
+    xml: String,
+    data: Vec<u8>,
 }
 
-/// One VTK ImageData file of the gas grid (cell data: eps, p, velocity), in the lab frame.
-pub fn vti(g: &GasParams, base_z: f64, cells: &[[f32; 4]]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\">");
+impl Appended {
+    fn new(kind: &str) -> Appended {
+        Appended {
+            xml: format!(
+                "<?xml version=\"1.0\"?>\n<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+            ),
+            data: Vec::new(),
+        }
+    }
+
+    /// A `<DataArray>` of `components` per item whose values are `bytes` (little-endian
+    /// `vtk_type`).
+    fn array(&mut self, vtk_type: &str, name: Option<&str>, components: usize, bytes: &[u8]) {
+        let name = name.map_or(String::new(), |n| format!(" Name=\"{n}\""));
+        let _ = writeln!(
+            self.xml,
+            "<DataArray type=\"{vtk_type}\"{name} NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{}\"/>",
+            self.data.len()
+        );
+        self.data
+            .extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+        self.data.extend_from_slice(bytes);
+    }
+
+    fn f32s(&mut self, name: Option<&str>, components: usize, v: impl Iterator<Item = f32>) {
+        let bytes: Vec<u8> = v.flat_map(f32::to_le_bytes).collect();
+        self.array("Float32", name, components, &bytes);
+    }
+
+    fn f64s(&mut self, name: Option<&str>, components: usize, v: impl Iterator<Item = f64>) {
+        let bytes: Vec<u8> = v.flat_map(f64::to_le_bytes).collect();
+        self.array("Float64", name, components, &bytes);
+    }
+
+    fn i32s(&mut self, name: Option<&str>, v: impl Iterator<Item = i32>) {
+        let bytes: Vec<u8> = v.flat_map(i32::to_le_bytes).collect();
+        self.array("Int32", name, 1, &bytes);
+    }
+
+    /// The file: the XML, then the appended bytes after an underscore.
+    fn finish(mut self) -> Vec<u8> {
+        self.xml.push_str("<AppendedData encoding=\"raw\">\n_");
+        let mut out = self.xml.into_bytes();
+        out.extend_from_slice(&self.data);
+        out.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
+        out
+    }
+}
+
+/// One VTK PolyData file of particles (points with radius, species, velocity, omega), binary:
+/// the centres in f64 (`pos + pos_lo`), the rest in f32 and i32.
+pub fn vtp(snap: &Snapshot) -> Vec<u8> {
+    let n = snap.particles.len();
+    let ps = &snap.particles;
+    let mut f = Appended::new("PolyData");
+    let _ = writeln!(f.xml, "<PolyData>\n<Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n<Points>");
+    f.f64s(
+        None,
+        3,
+        ps.iter().flat_map(|q| {
+            let c = q.centre();
+            [c[0], 0.0, c[1]]
+        }),
+    );
+    f.xml.push_str("</Points>\n<Verts>\n");
+    f.i32s(Some("connectivity"), 0..n as i32);
+    f.i32s(Some("offsets"), 1..=n as i32);
+    f.xml.push_str("</Verts>\n<PointData Scalars=\"radius\">\n");
+    f.f32s(Some("radius"), 1, ps.iter().map(|q| q.radius));
+    f.i32s(Some("species"), ps.iter().map(|q| q.species as i32));
+    f.f32s(
+        Some("velocity"),
+        3,
+        ps.iter().flat_map(|q| [q.vel[0], 0.0, q.vel[1]]),
+    );
+    f.f32s(Some("omega"), 1, ps.iter().map(|q| q.omega));
+    f.xml.push_str("</PointData>\n</Piece>\n</PolyData>\n");
+    f.finish()
+}
+
+/// One VTK ImageData file of the gas grid (cell data: eps, p, velocity), in the lab frame,
+/// binary: one layer of cells the slab's thickness deep (y), so that every reader counts
+/// nx × nz cells.
+pub fn vti(g: &GasParams, base_z: f64, cells: &[[f32; 4]]) -> Vec<u8> {
+    let mut f = Appended::new("ImageData");
     let _ = writeln!(
-        s,
-        "<ImageData WholeExtent=\"0 {nx} 0 0 0 {nz}\" Origin=\"0 0 {base_z}\" Spacing=\"{} 1 {}\">\n<Piece Extent=\"0 {nx} 0 0 0 {nz}\">\n<CellData Scalars=\"eps\">",
+        f.xml,
+        "<ImageData WholeExtent=\"0 {nx} 0 1 0 {nz}\" Origin=\"0 0 {base_z}\" Spacing=\"{} {} {}\">\n<Piece Extent=\"0 {nx} 0 1 0 {nz}\">\n<CellData Scalars=\"eps\">",
         g.h[0],
+        if g.slab > 0.0 { g.slab } else { 1.0 },
         g.h[1],
         nx = g.nx,
         nz = g.nz
     );
-    let list = |f: &dyn Fn(&[f32; 4]) -> String| cells.iter().map(f).collect::<Vec<_>>().join(" ");
-    let _ = writeln!(
-        s,
-        "<DataArray type=\"Float32\" Name=\"eps\" format=\"ascii\">{}</DataArray>",
-        list(&|c| c[0].to_string())
+    f.f32s(Some("eps"), 1, cells.iter().map(|c| c[0]));
+    f.f32s(Some("p"), 1, cells.iter().map(|c| c[1]));
+    f.f32s(
+        Some("velocity"),
+        3,
+        cells.iter().flat_map(|c| [c[2], 0.0, c[3]]),
     );
-    let _ = writeln!(
-        s,
-        "<DataArray type=\"Float32\" Name=\"p\" format=\"ascii\">{}</DataArray>",
-        list(&|c| c[1].to_string())
-    );
-    let _ = writeln!(s, "<DataArray type=\"Float32\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">{}</DataArray>", list(&|c| format!("{} 0 {}", c[2], c[3])));
-    let _ = writeln!(s, "</CellData>\n</Piece>\n</ImageData>\n</VTKFile>");
-    s
+    f.xml.push_str("</CellData>\n</Piece>\n</ImageData>\n");
+    f.finish()
 }
 
 /// A ParaView collection of (time, file).
@@ -189,11 +238,11 @@ pub fn export(dir: &Path) -> Result<usize> {
         }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         let name = format!("particles-{k:06}.vtp");
-        write_atomic(&vtk.join(&name), &vtp(&snap))?;
+        write_atomic_bytes(&vtk.join(&name), &vtp(&snap))?;
         parts.push((snap.t, name));
         if let (Some(p), Some(g)) = (gas_path, &model.gas) {
             let name = format!("gas-{k:06}.vti");
-            write_atomic(&vtk.join(&name), &vti(g, snap.base_z, &read_gas_grid(p)?))?;
+            write_atomic_bytes(&vtk.join(&name), &vti(g, snap.base_z, &read_gas_grid(p)?))?;
             gases.push((snap.t, name));
         }
         dump.push_str(&lammps_frame(

@@ -5,7 +5,7 @@
 use crate::gas::GasParams;
 use crate::layout::Particle;
 use crate::model::Model;
-use crate::output::{write_atomic, Snapshot};
+use crate::output::{write_atomic, write_atomic_bytes, Snapshot};
 use crate::render::{series_plot, GasFrame, Overlay, Scene};
 use crate::scenario::{parse_colour, Scenario};
 use anyhow::{bail, Context, Result};
