@@ -138,7 +138,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 },
             )?;
             vibrobed::say!(
-                "{n} frames in {}, animation.gif and series.png in {}",
+                "{n} frames in {}, animation.gif and series.png (and .svg) in {}",
                 dir.join("frames").display(),
                 dir.display()
             );

@@ -239,7 +239,37 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     .unwrap();
     use image::AnimationDecoder;
     assert_eq!(gif.into_frames().count(), 3);
-    assert!(image::open(dir.join("series.png")).is_ok());
+    // the series plot: its stated size (three panels with air), not blank, and its SVG twin
+    // with the axes' labels as text
+    let plot = image::open(dir.join("series.png")).unwrap().to_rgb8();
+    let (w, h) = vibrobed::export::plots::SERIES_SIZE;
+    assert_eq!((plot.width(), plot.height()), (w, 3 * h));
+    // each panel holds its curve (the series' red)
+    for k in 0..3 {
+        let red = (k * h..(k + 1) * h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let [r, g, b] = plot.get_pixel(x, y).0;
+                r > 150 && g < 100 && b < 100
+            })
+            .count();
+        println!(
+            "series.png {w}×{} px: panel {k} has {red} px of its curve",
+            3 * h
+        );
+        assert!(red > 200, "panel {k} of series.png has no curve ({red} px)");
+    }
+    let svg = std::fs::read_to_string(dir.join("series.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for label in [
+        "t, s",
+        "segregation index Δ",
+        "bed height, mm",
+        "pressure under the bed, Pa",
+        "mixed",
+    ] {
+        assert!(svg.contains(label), "series.svg lacks the label {label:?}");
+    }
     // windows of two snapshots: 0–2 ms and 4 ms
     assert!(
         dir.join("averaged/average-000001.png").exists()

@@ -96,7 +96,7 @@ pub enum Command {
         /// Clear the run already in --out (its run.json, checkpoint, series and snapshots) and run anew.
         #[arg(long)]
         overwrite: bool,
-        /// Also render the frames, the animation and series.png when the run ends (as `vibrobed render`).
+        /// Also render the frames, the animation and series.png and .svg when the run ends (as `vibrobed render`).
         #[arg(long)]
         frames: bool,
         #[command(flatten)]
@@ -122,7 +122,7 @@ pub enum Command {
         after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 4 --backend gpu   (every member in one GPU ensemble)\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
     )]
     Sweep(SweepArgs),
-    /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png.
+    /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png and series.svg.
     #[command(
         after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows"
     )]

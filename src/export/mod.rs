@@ -6,7 +6,7 @@ use crate::gas::GasParams;
 use crate::layout::Particle;
 use crate::model::Model;
 use crate::output::{write_atomic, write_atomic_bytes, Snapshot};
-use crate::render::{series_plot, GasFrame, Overlay, Scene};
+use crate::render::{GasFrame, Overlay, Scene};
 use crate::scenario::{parse_colour, Scenario};
 use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
@@ -121,6 +121,7 @@ pub fn read_gas_grid(path: &Path) -> Result<Vec<[f32; 4]>> {
 
 mod files;
 mod pictures;
+pub mod plots;
 
 pub use files::*;
 pub use pictures::*;

@@ -239,7 +239,9 @@ pub(crate) fn write_gif(path: &Path, frames: Vec<image::RgbaImage>) -> Result<()
     Ok(())
 }
 
-/// `series.png` from `series.csv`: segregation index, bed height, pressure under the bed.
+/// `series.png` and `series.svg` from `series.csv`: the segregation index (with its zero line
+/// and the seed's mixed band), the bed height and, with air, the pressure under the bed,
+/// sharing one time axis.
 pub fn plot_series(dir: &Path) -> Result<()> {
     if !dir.join("series.csv").exists() {
         eprintln!(
@@ -252,11 +254,47 @@ pub fn plot_series(dir: &Path) -> Result<()> {
         .with_context(|| format!("cannot read {}", dir.join("series.csv").display()))?;
     let series = |name: &str| -> Vec<f64> { table.column(name).unwrap_or_default() };
     let t = series("t");
-    let panels = vec![
-        ("segregation index", series("segregation_index")),
-        ("bed height m", series("bed_height")),
-        ("pressure under the bed Pa", series("pressure_under_bed")),
+    let delta = series("segregation_index");
+    let height: Vec<f64> = series("bed_height").iter().map(|h| 1e3 * h).collect();
+    let pressure = series("pressure_under_bed");
+    let band = super::plots::MIXED_BAND;
+    let mixed = format!("mixed, |Δ| ≤ {band}");
+    let mut panels = vec![
+        super::plots::Panel {
+            label: "segregation index Δ",
+            values: &delta,
+            zero_line: true,
+            band: Some((-band, band, &mixed)),
+        },
+        super::plots::Panel {
+            label: "bed height, mm",
+            values: &height,
+            zero_line: false,
+            band: None,
+        },
     ];
-    series_plot(&t, &panels, &dir.join("series.png"))?;
+    // in vacuum the pressure column is empty or zero: no panel
+    if pressure.iter().any(|p| p.is_finite() && *p != 0.0) {
+        panels.push(super::plots::Panel {
+            label: "pressure under the bed, Pa",
+            values: &pressure,
+            zero_line: true,
+            band: None,
+        });
+    }
+    // the scenario's description, else the folder's name
+    let title = std::fs::read_to_string(dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|j| j["scenario"]["description"].as_str().map(String::from))
+        .or_else(|| dir.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_default();
+    super::plots::series(
+        &t,
+        &panels,
+        &title,
+        &dir.join("series.png"),
+        &dir.join("series.svg"),
+    )?;
     Ok(())
 }

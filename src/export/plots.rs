@@ -1,0 +1,166 @@
+//! Plots with ticks and labelled axes, as PNG and SVG, drawn with plotters in DejaVu Sans
+//! (shipped in assets/fonts under its licence, so that every machine draws the same text).
+
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+/// The family name the shipped font is registered under.
+const FAMILY: &str = "vibrobed-sans";
+
+/// Registers the shipped font with plotters (once).
+fn font() -> Result<()> {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *DONE
+        .get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the shipped font DejaVu Sans could not be read"))
+    }
+}
+
+/// The band of the segregation index the seed calls mixed: |Δ| ≤ this.
+pub const MIXED_BAND: f64 = 0.05;
+
+/// One panel of a series plot: a column against t.
+pub struct Panel<'a> {
+    /// The y axis's label, with its unit.
+    pub label: &'a str,
+    pub values: &'a [f64],
+    /// Draw the line y = 0.
+    pub zero_line: bool,
+    /// A shaded band (low, high, legend).
+    pub band: Option<(f64, f64, &'a str)>,
+}
+
+/// Pixels of the series plot: width, and height per panel.
+pub const SERIES_SIZE: (u32, u32) = (1000, 260);
+
+/// The series plot: panels sharing one time axis in s, as `stem.png` and `stem.svg`.
+pub fn series(t: &[f64], panels: &[Panel], title: &str, png: &Path, svg: &Path) -> Result<()> {
+    font()?;
+    let size = (SERIES_SIZE.0, SERIES_SIZE.1 * panels.len().max(1) as u32);
+    {
+        let root = BitMapBackend::new(png, size).into_drawing_area();
+        draw_series(&root, t, panels, title)?;
+        root.present()
+            .map_err(|e| anyhow!("cannot write {}: {e}", png.display()))?;
+    }
+    let root = SVGBackend::new(svg, size).into_drawing_area();
+    draw_series(&root, t, panels, title)?;
+    root.present()
+        .map_err(|e| anyhow!("cannot write {}: {e}", svg.display()))?;
+    Ok(())
+}
+
+/// The range a panel's axis spans: its finite values with 5 % on each side (and the band).
+fn span(values: &[f64], band: Option<(f64, f64, &str)>) -> (f64, f64) {
+    let (mut lo, mut hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if let Some((a, b, _)) = band {
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
+        let mid = if lo.is_finite() { lo } else { 0.0 };
+        let half = if mid == 0.0 { 1.0 } else { mid.abs() * 0.1 };
+        return (mid - half, mid + half);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+fn draw_series<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    t: &[f64],
+    panels: &[Panel],
+    title: &str,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the series plot: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let (t0, t1) = (
+        t.first().copied().unwrap_or(0.0),
+        t.last().copied().unwrap_or(1.0),
+    );
+    let t1 = if t1 > t0 { t1 } else { t0 + 1e-3 };
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    let text = |size: u32| (FAMILY, size).into_font();
+    for (k, (panel, area)) in panels.iter().zip(&areas).enumerate() {
+        let last = k + 1 == panels.len();
+        let (lo, hi) = span(panel.values, panel.band);
+        let mut chart = ChartBuilder::on(area)
+            .margin(12)
+            .caption(
+                if k == 0 { title } else { "" },
+                text(if k == 0 { 20 } else { 1 }),
+            )
+            .x_label_area_size(if last { 48 } else { 24 })
+            .y_label_area_size(96)
+            .build_cartesian_2d(t0..t1, lo..hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(if last { "t, s" } else { "" })
+            .y_desc(panel.label)
+            .label_style(text(14))
+            .axis_desc_style(text(16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        if let Some((a, b, name)) = panel.band {
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(t0, a), (t1, b)],
+                    RGBColor(200, 230, 200).mix(0.6).filled(),
+                )))
+                .map_err(err)?
+                .label(name)
+                .legend(|(x, y)| {
+                    Rectangle::new(
+                        [(x, y - 6), (x + 16, y + 6)],
+                        RGBColor(200, 230, 200).filled(),
+                    )
+                });
+        }
+        if panel.zero_line {
+            chart
+                .draw_series(LineSeries::new(
+                    [(t0, 0.0), (t1, 0.0)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(err)?;
+        }
+        let points = t
+            .iter()
+            .zip(panel.values)
+            .filter(|(_, v)| v.is_finite())
+            .map(|(&a, &b)| (a, b));
+        chart
+            .draw_series(LineSeries::new(
+                points,
+                RGBColor(200, 40, 30).stroke_width(2),
+            ))
+            .map_err(err)?;
+        if panel.band.is_some() {
+            chart
+                .configure_series_labels()
+                .label_font(text(14))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(err)?;
+        }
+    }
+    Ok(())
+}
