@@ -130,8 +130,35 @@ fn two_by_two(dir: &std::path::Path, file: &std::path::Path, extra: &[&str]) -> 
     }
     // the replicas are different beds
     assert_ne!(rows[0][5], rows[1][5], "replicas 0 and 1 gave the same Δ");
-    assert!(dir.join("grid/phase-diagram.png").exists());
+    phase_diagram_is_drawn(&dir.join("grid"));
     out
+}
+
+/// The phase diagram: its stated size, a square in each point's majority colour, and in its
+/// SVG twin the axes' labels, the legend and each point's replica count.
+fn phase_diagram_is_drawn(dir: &std::path::Path) {
+    let png = image::open(dir.join("phase-diagram.png"))
+        .unwrap()
+        .to_rgb8();
+    assert_eq!(
+        (png.width(), png.height()),
+        vibrobed::export::plots::MAP_SIZE
+    );
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let svg = std::fs::read_to_string(dir.join("phase-diagram.svg")).unwrap();
+    for label in ["frequency f, Hz", "Γ", "mixed", "heavy-at-bottom", "/2"] {
+        assert!(svg.contains(label), "phase-diagram.svg lacks {label:?}");
+    }
+    for state in csv.lines().skip(1).filter_map(|l| l.rsplit(',').next()) {
+        let colour = State::parse(state).unwrap().colour();
+        let n = png.pixels().filter(|p| p.0 == colour).count();
+        // a square of 0.9 grid steps on a side is some thousands of pixels
+        assert!(
+            n > 2000,
+            "{state}: {n} px of its colour in phase-diagram.png"
+        );
+    }
+    println!("phase-diagram.png {}×{} px", png.width(), png.height());
 }
 
 #[test]

@@ -164,3 +164,145 @@ where
     }
     Ok(())
 }
+
+/// One point of the phase map: (f, Γ), its colour and the text written in it.
+pub struct MapPoint {
+    pub f: f64,
+    pub gamma: f64,
+    pub colour: [u8; 3],
+    pub text: String,
+}
+
+/// Pixels of the phase map.
+pub const MAP_SIZE: (u32, u32) = (900, 640);
+
+/// The phase diagram as an (f, Γ) map: a square per point in its state's colour with its
+/// text, axes in Hz and Γ with ticks, and a legend of the states; as `png` and `svg`.
+pub fn phase_map(
+    points: &[MapPoint],
+    legend: &[(&str, [u8; 3])],
+    title: &str,
+    png: &Path,
+    svg: &Path,
+) -> Result<()> {
+    font()?;
+    {
+        let root = BitMapBackend::new(png, MAP_SIZE).into_drawing_area();
+        draw_map(&root, points, legend, title)?;
+        root.present()
+            .map_err(|e| anyhow!("cannot write {}: {e}", png.display()))?;
+    }
+    let root = SVGBackend::new(svg, MAP_SIZE).into_drawing_area();
+    draw_map(&root, points, legend, title)?;
+    root.present()
+        .map_err(|e| anyhow!("cannot write {}: {e}", svg.display()))?;
+    Ok(())
+}
+
+/// The smallest gap between distinct values (the grid's step), or a tenth of the value.
+fn step(values: &mut Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values.dedup();
+    let gap = values
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    if gap.is_finite() && gap > 0.0 {
+        gap
+    } else {
+        values.first().map_or(1.0, |v| (0.1 * v.abs()).max(1e-3))
+    }
+}
+
+fn draw_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    points: &[MapPoint],
+    legend: &[(&str, [u8; 3])],
+    title: &str,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing the phase diagram: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let text = |size: u32| (FAMILY, size).into_font();
+    let mut fs: Vec<f64> = points.iter().map(|p| p.f).collect();
+    let mut gs: Vec<f64> = points.iter().map(|p| p.gamma).collect();
+    let (df, dg) = (step(&mut fs), step(&mut gs));
+    let (f0, f1) = (
+        fs.first().copied().unwrap_or(0.0),
+        fs.last().copied().unwrap_or(1.0),
+    );
+    let (g0, g1) = (
+        gs.first().copied().unwrap_or(0.0),
+        gs.last().copied().unwrap_or(1.0),
+    );
+    // the map on the left, the legend in a column on the right
+    let (map, side) = root.split_horizontally(MAP_SIZE.0 as i32 - 200);
+    let mut chart = ChartBuilder::on(&map)
+        .margin(16)
+        .caption(title, text(20))
+        .x_label_area_size(52)
+        .y_label_area_size(64)
+        .build_cartesian_2d(f0 - 0.6 * df..f1 + 0.6 * df, g0 - 0.6 * dg..g1 + 0.6 * dg)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("frequency f, Hz")
+        .y_desc("Γ = A ω² / g")
+        .label_style(text(14))
+        .axis_desc_style(text(16))
+        .draw()
+        .map_err(err)?;
+    let colour = |c: [u8; 3]| RGBColor(c[0], c[1], c[2]);
+    chart
+        .draw_series(points.iter().map(|p| {
+            Rectangle::new(
+                [
+                    (p.f - 0.45 * df, p.gamma - 0.45 * dg),
+                    (p.f + 0.45 * df, p.gamma + 0.45 * dg),
+                ],
+                colour(p.colour).filled(),
+            )
+        }))
+        .map_err(err)?;
+    let centred = plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Center,
+        plotters::style::text_anchor::VPos::Center,
+    );
+    chart
+        .draw_series(points.iter().map(|p| {
+            Text::new(
+                p.text.clone(),
+                (p.f, p.gamma),
+                text(15).color(&BLACK).pos(centred),
+            )
+        }))
+        .map_err(err)?;
+    side.draw(&Text::new("majority state", (10, 60), text(16)))
+        .map_err(err)?;
+    for (k, (name, c)) in legend.iter().enumerate() {
+        let y = 90 + 28 * k as i32;
+        side.draw(&Rectangle::new(
+            [(10, y), (28, y + 18)],
+            colour(*c).filled(),
+        ))
+        .map_err(err)?;
+        side.draw(&Text::new(name.to_string(), (36, y + 2), text(14)))
+            .map_err(err)?;
+    }
+    let y = 100 + 28 * legend.len() as i32;
+    for (k, line) in ["n/R in a square: n of its", "R replicas in that state"]
+        .iter()
+        .enumerate()
+    {
+        side.draw(&Text::new(
+            line.to_string(),
+            (10, y + 20 * k as i32),
+            text(13),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}

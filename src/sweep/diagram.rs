@@ -35,71 +35,25 @@ pub fn point_states(results: &[MemberResult]) -> Vec<(f64, f64, State, usize, us
         .collect()
 }
 
-/// `phase-diagram.png`: one cell per point, f across, Γ up, coloured by the majority state,
-/// with the agreement of the replicas written in it, and a legend.
+/// `phase-diagram.png` and `.svg`: an (f, Γ) map, a square per point in its majority state's
+/// colour with how many of its replicas agree ("n/R"), axes in Hz and Γ, and a legend.
 pub fn phase_diagram(path: &Path, results: &[MemberResult], title: &str) -> Result<()> {
-    use crate::render::{Canvas, BLACK, WHITE};
-    let pts = point_states(results);
-    let mut fs: Vec<f64> = pts.iter().map(|p| p.0).collect();
-    let mut gs: Vec<f64> = pts.iter().map(|p| p.1).collect();
-    fs.sort_by(f64::total_cmp);
-    fs.dedup();
-    gs.sort_by(f64::total_cmp);
-    gs.dedup();
-    let cell = 48i64;
-    let (left, top, bottom) = (70i64, 40i64, 60i64);
-    let w = (left + cell * fs.len() as i64 + 180).max(20 + 12 * title.chars().count() as i64);
-    let h = top + cell * gs.len() as i64 + bottom;
-    let mut c = Canvas::new(w as u32, h as u32, WHITE);
-    c.text(10, 10, title, 2, BLACK);
-    for (f, g, s, n, of) in &pts {
-        let i = fs.iter().position(|x| x == f).unwrap_or(0) as i64;
-        let j = gs.iter().position(|x| x == g).unwrap_or(0) as i64;
-        let x0 = left + i * cell;
-        let y0 = top + (gs.len() as i64 - 1 - j) * cell;
-        c.rect(
-            x0 as f64 + 1.0,
-            y0 as f64 + 1.0,
-            (x0 + cell) as f64 - 1.0,
-            (y0 + cell) as f64 - 1.0,
-            s.colour(),
-        );
-        c.text(x0 + 6, y0 + cell / 2 - 7, &format!("{n}/{of}"), 2, BLACK);
-    }
-    for (i, f) in fs.iter().enumerate() {
-        c.text(
-            left + i as i64 * cell + 4,
-            top + cell * gs.len() as i64 + 8,
-            &format!("{f}"),
-            1,
-            BLACK,
-        );
-    }
-    c.text(left, top + cell * gs.len() as i64 + 30, "f (Hz)", 2, BLACK);
-    for (j, g) in gs.iter().enumerate() {
-        let y = top + (gs.len() as i64 - 1 - j as i64) * cell + cell / 2 - 4;
-        c.text(8, y, &format!("G {g}"), 1, BLACK);
-    }
-    let lx = left + cell * fs.len() as i64 + 16;
-    for (k, s) in [
+    use crate::export::plots::{phase_map, MapPoint};
+    let points: Vec<MapPoint> = point_states(results)
+        .into_iter()
+        .map(|(f, gamma, s, n, of)| MapPoint {
+            f,
+            gamma,
+            colour: s.colour(),
+            text: format!("{n}/{of}"),
+        })
+        .collect();
+    let states = [
         State::Mixed,
         State::HeavyOnTop,
         State::Sandwich,
         State::HeavyAtBottom,
-    ]
-    .iter()
-    .enumerate()
-    {
-        let y = top + k as i64 * 24;
-        c.rect(
-            lx as f64,
-            y as f64,
-            (lx + 16) as f64,
-            (y + 16) as f64,
-            s.colour(),
-        );
-        c.text(lx + 22, y + 4, s.name(), 1, BLACK);
-    }
-    c.write_png(path)?;
-    Ok(())
+    ];
+    let legend: Vec<(&str, [u8; 3])> = states.iter().map(|s| (s.name(), s.colour())).collect();
+    phase_map(&points, &legend, title, path, &path.with_extension("svg"))
 }
