@@ -32,6 +32,35 @@ fn step(engine: &mut CpuEngine, model: &Model, from: u64, steps: u64) {
     }
 }
 
+/// `steps` steps of `engine` from step `from`, timed pass by pass, as the profile of `bed`.
+fn profiled(
+    mut engine: CpuEngine,
+    model: &Model,
+    from: u64,
+    steps: u64,
+    bed: &'static str,
+) -> BedProfile {
+    engine.state.profile = Some(Box::default());
+    let t0 = Instant::now();
+    step(&mut engine, model, from, steps);
+    let seconds = t0.elapsed().as_secs_f64();
+    let s = &mut engine.state;
+    let n = s.particles.len() as u32;
+    let per = |k: usize| k as f64 / n as f64;
+    let entries: u32 = s.neighbour_count.iter().sum();
+    BedProfile {
+        lists: [
+            per(entries as usize),
+            per(s.pairs.ij.len()),
+            per(s.pairs.touching()),
+        ],
+        bed,
+        n,
+        profile: *s.profile.take().expect("profiled"),
+        seconds,
+    }
+}
+
 /// Mixture A of `n` particles on the CPU backend (this process's rayon threads), warmed up,
 /// then `steps` steps timed pass by pass.
 pub fn profile_bed(n: u32, shaken: bool, air: bool, steps: u64) -> BedProfile {
@@ -43,29 +72,12 @@ pub fn profile_bed(n: u32, shaken: bool, air: bool, steps: u64) -> BedProfile {
     let mut engine = CpuEngine::new(&model, packed_fill(&model));
     let warm = steps.max(200);
     step(&mut engine, &model, 0, warm);
-    engine.state.profile = Some(Box::default());
-    let t0 = Instant::now();
-    step(&mut engine, &model, warm, steps);
-    let seconds = t0.elapsed().as_secs_f64();
-    let s = &mut engine.state;
-    let per = |k: usize| k as f64 / n as f64;
-    let entries: u32 = s.neighbour_count.iter().sum();
-    let lists = [
-        per(entries as usize),
-        per(s.pairs.ij.len()),
-        per(s.pairs.touching()),
-    ];
-    BedProfile {
-        lists,
-        bed: match (shaken, air) {
-            (false, _) => "settled",
-            (true, false) => "shaken",
-            (true, true) => "shaken, air",
-        },
-        n,
-        profile: *engine.state.profile.take().expect("profiled"),
-        seconds,
-    }
+    let bed = match (shaken, air) {
+        (false, _) => "settled",
+        (true, false) => "shaken",
+        (true, true) => "shaken, air",
+    };
+    profiled(engine, &model, warm, steps, bed)
 }
 
 /// The shipped Mixture A with air as `vibrobed run` has it: filled and settled as a run does,
@@ -82,25 +94,13 @@ pub fn profile_run_bed(shaken_for: f64, steps: u64) -> Result<BedProfile, String
     sim.advance(warm).map_err(|e| e.to_string())?;
     let mut engine = CpuEngine::new(&model, Vec::new());
     engine.restore(&sim.engine.state());
-    engine.state.profile = Some(Box::default());
-    let t0 = Instant::now();
-    step(&mut engine, &model, warm, steps);
-    let seconds = t0.elapsed().as_secs_f64();
-    let n = model.params.n_particles;
-    let st = &mut engine.state;
-    let per = |k: usize| k as f64 / n as f64;
-    let entries: u32 = st.neighbour_count.iter().sum();
-    Ok(BedProfile {
-        bed: "as a run has it, air",
-        n,
-        lists: [
-            per(entries as usize),
-            per(st.pairs.ij.len()),
-            per(st.pairs.touching()),
-        ],
-        profile: *st.profile.take().expect("profiled"),
-        seconds,
-    })
+    Ok(profiled(
+        engine,
+        &model,
+        warm,
+        steps,
+        "as a run has it, air",
+    ))
 }
 
 /// The table `bench --profile` prints for one bed: a line per pass that ran.

@@ -33,18 +33,7 @@ pub fn bench(
         bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000, &steps);
         return Ok(());
     }
-    if !(budget.is_finite() && budget >= 1e4) {
-        anyhow::bail!(
-            "--budget = {budget}: give at least 1e4 particle-steps per bed and repetition"
-        );
-    }
-    if let Some(&n) = sizes.iter().find(|&&n| n < bench::MIN_SIZE) {
-        anyhow::bail!(
-            "--sizes: {n} particles: each bed must hold at least {} (the bench scales \
-             Mixture A's 25 mm cell by N/1000, and below that the cell is a few particles wide)",
-            bench::MIN_SIZE
-        );
-    }
+    check_beds(&sizes, budget)?;
     let sizes = if !sizes.is_empty() {
         sizes
     } else if gpu.is_some() {
@@ -52,13 +41,7 @@ pub fn bench(
     } else {
         vec![1000, 10_000, 100_000]
     };
-    vibrobed::say!(
-        "machine: {} logical CPUs, rayon threads {}",
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-        rayon::current_num_threads()
-    );
+    say_machine();
     if let Some(ctx) = &gpu {
         vibrobed::say!("gpu: {}", vibrobed::gpu::describe(&ctx.info));
     }
@@ -129,23 +112,26 @@ fn say_ratio(results: &[Result<bench::BenchResult, String>]) {
     }
 }
 
-/// `vibrobed bench --profile`: time per pass on the CPU, then a short run's split.
-pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
-    if backend != Backend::Cpu {
-        anyhow::bail!("--profile times the CPU's passes: use it with --backend cpu");
-    }
+/// The bench's beds: `--budget` at least 1e4 particle-steps, each of `--sizes` at least
+/// [`bench::MIN_SIZE`] particles.
+fn check_beds(sizes: &[u32], budget: f64) -> Result<()> {
     if !(budget.is_finite() && budget >= 1e4) {
         anyhow::bail!(
             "--budget = {budget}: give at least 1e4 particle-steps per bed and repetition"
         );
     }
-    let sizes = if sizes.is_empty() { vec![1000] } else { sizes };
     if let Some(&n) = sizes.iter().find(|&&n| n < bench::MIN_SIZE) {
         anyhow::bail!(
-            "--sizes: {n} particles: each bed must hold at least {}",
+            "--sizes: {n} particles: each bed must hold at least {} (the bench scales \
+             Mixture A's 25 mm cell by N/1000, and below that the cell is a few particles wide)",
             bench::MIN_SIZE
         );
     }
+    Ok(())
+}
+
+/// The machine line every bench starts with.
+fn say_machine() {
     vibrobed::say!(
         "machine: {} logical CPUs, rayon threads {}",
         std::thread::available_parallelism()
@@ -153,6 +139,16 @@ pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
             .unwrap_or(1),
         rayon::current_num_threads()
     );
+}
+
+/// `vibrobed bench --profile`: time per pass on the CPU, then a short run's split.
+pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
+    if backend != Backend::Cpu {
+        anyhow::bail!("--profile times the CPU's passes: use it with --backend cpu");
+    }
+    check_beds(&sizes, budget)?;
+    let sizes = if sizes.is_empty() { vec![1000] } else { sizes };
+    say_machine();
     use vibrobed::bench_profile::{format_profile, profile_bed};
     for &n in &sizes {
         let steps = ((budget / n as f64) as u64).max(20);

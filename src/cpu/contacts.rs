@@ -320,20 +320,28 @@ pub fn contacts_one(inputs: &ContactInputs, i: usize, out: &mut [Slot]) -> (Forc
     acc.finish()
 }
 
-/// The pass: every particle, in parallel, each writing only its own force and slots.
-pub fn contacts(
-    inputs: &ContactInputs,
+/// Raises the slot-overflow flags when particle `i` needed more than [`MAX_SLOTS`] slots.
+#[inline]
+pub fn raise_overflow(overflow: &[AtomicU32; 2], needed: u32, i: usize) {
+    if needed as usize > MAX_SLOTS {
+        overflow[0].fetch_max(needed, Ordering::Relaxed);
+        overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+    }
+}
+
+/// Gathers every particle's force and slots with `one(i, slots)` (which returns the force and
+/// the contacts it needed), raising the overflow flags; in parallel from
+/// [`CONTACTS_PAR_THRESHOLD`] particles on.
+pub fn gather_all(
     slots_out: &mut [Slot],
     forces: &mut [Force],
     overflow: &[AtomicU32; 2],
+    one: impl Fn(usize, &mut [Slot]) -> (Force, u32) + Sync,
 ) {
-    let one = |i: usize, f: &mut Force, out: &mut [Slot]| {
-        let (force, n) = contacts_one(inputs, i, out);
+    let each = |i: usize, f: &mut Force, out: &mut [Slot]| {
+        let (force, n) = one(i, out);
         *f = force;
-        if n as usize > MAX_SLOTS {
-            overflow[0].fetch_max(n, Ordering::Relaxed);
-            overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-        }
+        raise_overflow(overflow, n, i);
     };
     if forces.len() < CONTACTS_PAR_THRESHOLD {
         for (i, (f, out)) in forces
@@ -341,7 +349,7 @@ pub fn contacts(
             .zip(slots_out.chunks_mut(MAX_SLOTS))
             .enumerate()
         {
-            one(i, f, out);
+            each(i, f, out);
         }
     } else {
         forces
@@ -349,6 +357,18 @@ pub fn contacts(
             .zip(slots_out.par_chunks_mut(MAX_SLOTS))
             .with_min_len(64)
             .enumerate()
-            .for_each(|(i, (f, out))| one(i, f, out));
+            .for_each(|(i, (f, out))| each(i, f, out));
     }
+}
+
+/// The pass: every particle, in parallel, each writing only its own force and slots.
+pub fn contacts(
+    inputs: &ContactInputs,
+    slots_out: &mut [Slot],
+    forces: &mut [Force],
+    overflow: &[AtomicU32; 2],
+) {
+    gather_all(slots_out, forces, overflow, |i, out| {
+        contacts_one(inputs, i, out)
+    });
 }

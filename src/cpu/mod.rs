@@ -291,21 +291,11 @@ impl CpuState {
         if self.pairs.cut_short {
             return false;
         }
-        let (pairs, p, particles, slots) =
-            (&self.pairs, &self.params, &self.particles, &self.slots);
-        let total = pairs.ij.len();
-        const CHUNK: usize = 2048;
-        if particles.len() < contacts::CONTACTS_PAR_THRESHOLD {
-            // SAFETY: one thread
-            unsafe { pairs.compute(p, particles, slots, 0..total) };
-        } else {
-            (0..total.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
-                // SAFETY: each chunk of pairs is one task's
-                unsafe {
-                    pairs.compute(p, particles, slots, c * CHUNK..((c + 1) * CHUNK).min(total))
-                }
-            });
-        }
+        // SAFETY: `&mut self`: nothing else touches the pairs meanwhile
+        unsafe {
+            self.pairs
+                .compute_all(&self.params, &self.particles, &self.slots)
+        };
         true
     }
 
@@ -316,13 +306,16 @@ impl CpuState {
         let wall_boxes = contacts::wall_boxes(&self.walls);
         let gas_reads = self.gas.as_ref().map(|g| &g.at_particles[..]);
         let inputs = tail::TailInputs {
-            p: &self.params,
-            frame: &self.frame,
-            walls: &self.walls,
-            wall_boxes: &wall_boxes,
-            neighbours: &self.neighbours,
-            neighbour_count: &self.neighbour_count,
-            slots_in: &self.slots,
+            contacts: contacts::ContactInputs {
+                p: &self.params,
+                frame: &self.frame,
+                walls: &self.walls,
+                wall_boxes: &wall_boxes,
+                particles: &[],
+                neighbours: &self.neighbours,
+                neighbour_count: &self.neighbour_count,
+                slots_in: &self.slots,
+            },
             pairs: &self.pairs,
             gas_reads,
             built_at: &self.built_at,

@@ -182,6 +182,33 @@ impl Pairs {
         }
     }
 
+    /// The pair kernel over every pair, in parallel (chunks of pairs) from
+    /// [`super::contacts::CONTACTS_PAR_THRESHOLD`] particles on.
+    ///
+    /// # Safety
+    /// No other thread reads or writes any pair's results until it returns.
+    pub unsafe fn compute_all(&self, p: &Params, particles: &[Particle], slots_in: &[Slot]) {
+        use rayon::prelude::*;
+        const CHUNK: usize = 1024;
+        let total = self.ij.len();
+        if particles.len() < super::contacts::CONTACTS_PAR_THRESHOLD {
+            // SAFETY: one thread
+            unsafe { self.compute(p, particles, slots_in, 0..total) };
+        } else {
+            (0..total.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
+                // SAFETY: each chunk of pairs is one task's
+                unsafe {
+                    self.compute(
+                        p,
+                        particles,
+                        slots_in,
+                        c * CHUNK..((c + 1) * CHUNK).min(total),
+                    )
+                }
+            });
+        }
+    }
+
     /// Everything acting on particle `i` (`me`) from its pairs (in list order) and the walls,
     /// with its slots; the same as [`super::contacts::contacts_one`]. Only a list entry
     /// without a pair reads `inputs.particles` (never when `!self.cut_short`).
@@ -292,10 +319,9 @@ impl<'a> Gathered<'a> {
     }
 }
 
-/// The contact pass on one thread's share of the work, or on all of it: the pair kernel over
-/// every pair, then the gather of every particle into `forces` and `slots_out`, with the
-/// overflow flags raised as the per-side pass raises them. Builds the pairs first when they
-/// are not those of the lists.
+/// The contact pass on all of a bed: the pair kernel over every pair, then the gather of
+/// every particle into `forces` and `slots_out`, with the overflow flags raised as the
+/// per-side pass raises them. Builds the pairs first when they are not those of the lists.
 pub fn contacts(
     inputs: &ContactInputs,
     pairs: &mut Pairs,
@@ -303,8 +329,6 @@ pub fn contacts(
     forces: &mut [Force],
     overflow: &[std::sync::atomic::AtomicU32; 2],
 ) {
-    use rayon::prelude::*;
-    use std::sync::atomic::Ordering;
     if !pairs.fresh {
         pairs.build(
             inputs.p,
@@ -314,52 +338,10 @@ pub fn contacts(
         );
     }
     let pairs = &*pairs;
-    let n = forces.len();
-    let one = |i: usize, f: &mut Force, out: &mut [Slot]| {
-        // SAFETY: the pair kernel below has returned before any gather
-        let (force, m) = unsafe { pairs.gather(inputs, i, &inputs.particles[i], out) };
-        *f = force;
-        if m as usize > MAX_SLOTS {
-            overflow[0].fetch_max(m, Ordering::Relaxed);
-            overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-        }
-    };
-    if n < super::contacts::CONTACTS_PAR_THRESHOLD {
-        // SAFETY: one thread
-        unsafe {
-            pairs.compute(
-                inputs.p,
-                inputs.particles,
-                inputs.slots_in,
-                0..pairs.ij.len(),
-            )
-        };
-        for (i, (f, out)) in forces
-            .iter_mut()
-            .zip(slots_out.chunks_mut(MAX_SLOTS))
-            .enumerate()
-        {
-            one(i, f, out);
-        }
-    } else {
-        const CHUNK: usize = 1024;
-        let total = pairs.ij.len();
-        (0..total.div_ceil(CHUNK)).into_par_iter().for_each(|c| {
-            // SAFETY: each chunk of pairs is one task's
-            unsafe {
-                pairs.compute(
-                    inputs.p,
-                    inputs.particles,
-                    inputs.slots_in,
-                    c * CHUNK..((c + 1) * CHUNK).min(total),
-                )
-            }
-        });
-        forces
-            .par_iter_mut()
-            .zip(slots_out.par_chunks_mut(MAX_SLOTS))
-            .with_min_len(64)
-            .enumerate()
-            .for_each(|(i, (f, out))| one(i, f, out));
-    }
+    // SAFETY: this function holds the pairs alone (`&mut`) until it returns
+    unsafe { pairs.compute_all(inputs.p, inputs.particles, inputs.slots_in) };
+    super::contacts::gather_all(slots_out, forces, overflow, |i, out| {
+        // SAFETY: the pair kernel has returned
+        unsafe { pairs.gather(inputs, i, &inputs.particles[i], out) }
+    });
 }

@@ -6,24 +6,19 @@
 //! after another. A bed with a cut-short list (whose gather reads a partner's position) runs
 //! the gather for all its particles before it integrates any.
 
-use super::contacts::ContactInputs;
+use super::contacts::{raise_overflow, ContactInputs};
 use super::gas::gas_force_one;
 use super::integrate::{integrate_one, WG_SIZE};
 use super::pairs::Pairs;
 use super::shared::Shared;
-use crate::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_SLOTS};
+use crate::layout::{Force, Particle, Slot, MAX_SLOTS};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// What the tail reads besides the particles, forces and slots it writes.
 pub struct TailInputs<'a> {
-    pub p: &'a Params,
-    pub frame: &'a Frame,
-    pub walls: &'a [Wall],
-    pub wall_boxes: &'a [[f32; 4]],
-    pub neighbours: &'a [u32],
-    pub neighbour_count: &'a [u32],
-    pub slots_in: &'a [Slot],
+    /// What the gathers read (their `particles` are not read: the tail passes each its own).
+    pub contacts: ContactInputs<'a>,
     pub pairs: &'a Pairs,
     /// What each particle reads of the gas; None in vacuum.
     pub gas_reads: Option<&'a [[f32; 5]]>,
@@ -48,14 +43,8 @@ pub unsafe fn tail(
     debug_assert!(!t.pairs.cut_short);
     // the gather of an entry with a pair never reads the particles
     let inputs = ContactInputs {
-        p: t.p,
-        frame: t.frame,
-        walls: t.walls,
-        wall_boxes: t.wall_boxes,
         particles: &[],
-        neighbours: t.neighbours,
-        neighbour_count: t.neighbour_count,
-        slots_in: t.slots_in,
+        ..t.contacts
     };
     let mut start = range.start;
     while start < range.end {
@@ -65,15 +54,12 @@ pub unsafe fn tail(
             let q = &mut particles.part(i..i + 1)[0];
             let out = slots_out.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
             let (mut force, m) = t.pairs.gather(&inputs, i, q, out);
-            if m as usize > MAX_SLOTS {
-                t.overflow[0].fetch_max(m, Ordering::Relaxed);
-                t.overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-            }
+            raise_overflow(t.overflow, m, i);
             if let Some(reads) = t.gas_reads {
-                gas_force_one(t.frame, q, &reads[i], &mut force);
+                gas_force_one(t.contacts.frame, q, &reads[i], &mut force);
             }
             forces.part(i..i + 1)[0] = force;
-            integrate_one(t.p, &force, q);
+            integrate_one(t.contacts.p, &force, q);
             let b = t.built_at[i];
             let d = [q.pos[0] - b[0], q.pos[1] - b[1]];
             moved = moved.max(d[0] * d[0] + d[1] * d[1]);

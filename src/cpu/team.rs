@@ -6,7 +6,7 @@
 //! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
 //! atomics claimed), so the results are the same bytes as on one thread.
 
-use super::contacts::ContactInputs;
+use super::contacts::{raise_overflow, ContactInputs};
 use super::count::cell_coords;
 use super::gas::{
     gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_start, grid_pass,
@@ -277,10 +277,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     let (force, m) =
                                         pr.gather(&inputs, i, &inputs.particles[i], out);
                                     *f = force;
-                                    if m as usize > MAX_SLOTS {
-                                        overflow[0].fetch_max(m, Ordering::Relaxed);
-                                        overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-                                    }
+                                    raise_overflow(overflow, m, i);
                                 }
                                 barrier.wait();
                             }
@@ -371,13 +368,16 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                         }
                         Pass::Integrate if !pairs.all()[0].cut_short => {
                             let inputs = TailInputs {
-                                p: &p,
-                                frame,
-                                walls: &walls,
-                                wall_boxes: &wall_boxes,
-                                neighbours: lists.all(),
-                                neighbour_count: list_count.all(),
-                                slots_in: slots[k % 2].all(),
+                                contacts: ContactInputs {
+                                    p: &p,
+                                    frame,
+                                    walls: &walls,
+                                    wall_boxes: &wall_boxes,
+                                    particles: &[],
+                                    neighbours: lists.all(),
+                                    neighbour_count: list_count.all(),
+                                    slots_in: slots[k % 2].all(),
+                                },
                                 pairs: &pairs.all()[0],
                                 gas_reads: has_gas.then(|| gas_reads.all()),
                                 built_at: built_at.all(),

@@ -22,6 +22,27 @@ fn font() -> Result<()> {
     }
 }
 
+/// Draws a figure (`draw` on the drawing area `root`, any backend) into `png` and `svg` of
+/// `size` pixels, in the shipped font: a macro, as the drawing is generic over the backend.
+macro_rules! png_and_svg {
+    ($png:expr, $svg:expr, $size:expr, |$root:ident| $draw:expr) => {{
+        font()?;
+        {
+            let $root = BitMapBackend::new($png, $size).into_drawing_area();
+            $draw?;
+            $root
+                .present()
+                .map_err(|e| anyhow!("cannot write {}: {e}", $png.display()))?;
+        }
+        let $root = SVGBackend::new($svg, $size).into_drawing_area();
+        $draw?;
+        $root
+            .present()
+            .map_err(|e| anyhow!("cannot write {}: {e}", $svg.display()))?;
+        Ok(())
+    }};
+}
+
 /// The band of the segregation index the seed calls mixed: |Δ| ≤ this.
 pub const MIXED_BAND: f64 = 0.05;
 
@@ -41,19 +62,8 @@ pub const SERIES_SIZE: (u32, u32) = (1000, 260);
 
 /// The series plot: panels sharing one time axis in s, as `stem.png` and `stem.svg`.
 pub fn series(t: &[f64], panels: &[Panel], title: &str, png: &Path, svg: &Path) -> Result<()> {
-    font()?;
     let size = (SERIES_SIZE.0, SERIES_SIZE.1 * panels.len().max(1) as u32);
-    {
-        let root = BitMapBackend::new(png, size).into_drawing_area();
-        draw_series(&root, t, panels, title)?;
-        root.present()
-            .map_err(|e| anyhow!("cannot write {}: {e}", png.display()))?;
-    }
-    let root = SVGBackend::new(svg, size).into_drawing_area();
-    draw_series(&root, t, panels, title)?;
-    root.present()
-        .map_err(|e| anyhow!("cannot write {}: {e}", svg.display()))?;
-    Ok(())
+    png_and_svg!(png, svg, size, |root| draw_series(&root, t, panels, title))
 }
 
 /// The range a panel's axis spans: its finite values with 5 % on each side (and the band).
@@ -185,18 +195,9 @@ pub fn phase_map(
     png: &Path,
     svg: &Path,
 ) -> Result<()> {
-    font()?;
-    {
-        let root = BitMapBackend::new(png, MAP_SIZE).into_drawing_area();
-        draw_map(&root, points, legend, title)?;
-        root.present()
-            .map_err(|e| anyhow!("cannot write {}: {e}", png.display()))?;
-    }
-    let root = SVGBackend::new(svg, MAP_SIZE).into_drawing_area();
-    draw_map(&root, points, legend, title)?;
-    root.present()
-        .map_err(|e| anyhow!("cannot write {}: {e}", svg.display()))?;
-    Ok(())
+    png_and_svg!(png, svg, MAP_SIZE, |root| draw_map(
+        &root, points, legend, title
+    ))
 }
 
 /// The smallest gap between distinct values (the grid's step), or a tenth of the value.
