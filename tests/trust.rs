@@ -41,14 +41,20 @@ fn long_settling(dir: &Path, settle: f64) -> PathBuf {
     p
 }
 
-/// Sends `signal` to a child process.
-fn signal(pid: u32, signal: &str) {
-    let ok = std::process::Command::new("kill")
-        .args([signal, &pid.to_string()])
+/// Sends `signals` (space-separated, e.g. "-TERM -INT") to a child process from one shell,
+/// so that several arrive microseconds apart: two signals sent by two `kill` processes
+/// arrive milliseconds apart, time enough for a fast run to stop on the first alone.
+fn signal(pid: u32, signals: &str) {
+    let script: String = signals
+        .split_whitespace()
+        .map(|s| format!("kill {s} {pid} && "))
+        .collect();
+    let ok = std::process::Command::new("sh")
+        .args(["-c", &format!("{script}true")])
         .status()
         .unwrap()
         .success();
-    assert!(ok, "kill {signal} {pid}");
+    assert!(ok, "kill {signals} {pid}");
 }
 
 /// Starts `vibrobed args`, sends `signals` (name, delay after the start) and waits: (exit
@@ -168,10 +174,11 @@ fn a_run_interrupted_while_settling_resumes_bit_identical() {
         assert!(a == b, "{f} differs from the uninterrupted run's");
     }
 
-    // two signals a millisecond apart: the second ends the run before the next record
+    // two signals microseconds apart (two kinds, which the kernel never merges): the
+    // second ends the run before the next record
     let again = d.join("again");
     let args = [&["run", s, "--out", again.to_str().unwrap()], &common[..]].concat();
-    let (code, err, latency) = interrupted(&args, &[("-TERM", 1.0), ("-TERM", 1.001)]);
+    let (code, err, latency) = interrupted(&args, &[("-TERM -INT", 1.0)]);
     println!("two signals: exit {code} {latency:.3} s after the second\n{err}");
     assert_eq!(code, 130, "{err}");
     assert!(
