@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the pictures in docs/ with the commands the README names:
 #   docs/mixture-a-frame.png, docs/mixture-a-series.png and .svg, docs/mixture-a-average.png
+#     and .svg
 #     from `vibrobed run scenarios/mixture-a.toml --duration 0.25 --frames` (CPU backend);
 #   docs/sweep/ (sweep.csv, phase-diagram.png and .svg) from the Mixture C sweep
 #     (15–45 Hz × Γ 1.5–3.5, 2 replicas of 2 s).
@@ -17,9 +18,11 @@ trap 'rm -rf "$work"' EXIT
 cp "$(ls "$work"/a/frames/frame-*.png | sort | tail -1)" docs/mixture-a-frame.png
 cp "$work/a/series.png" docs/mixture-a-series.png
 cp "$work/a/series.svg" docs/mixture-a-series.svg
-cp "$(ls "$work"/a/averaged/average-*.png | sort | tail -1)" docs/mixture-a-average.png
+last=$(ls "$work"/a/averaged/average-*.png | sort | tail -1)
+cp "$last" docs/mixture-a-average.png
+cp "${last%.png}.svg" docs/mixture-a-average.svg
 "$bin" sweep scenarios/mixture-c-200-45hz-g2.25.toml --frequency 15:45:15 --gamma 1.5:3.5:1 \
   --replicas 2 --duration 2 --backend cpu --quiet --out "$work/sweep"
 mkdir -p docs/sweep
 cp "$work/sweep/sweep.csv" "$work/sweep/phase-diagram.png" "$work/sweep/phase-diagram.svg" docs/sweep/
-echo "docs/: mixture-a-frame.png, mixture-a-series.png/.svg, mixture-a-average.png, sweep/ written"
+echo "docs/: mixture-a-frame.png, mixture-a-series.png/.svg, mixture-a-average.png/.svg, sweep/ written"

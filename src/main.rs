@@ -138,7 +138,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 },
             )?;
             vibrobed::say!(
-                "{n} frames in {}, animation.gif and series.png (and .svg) in {}",
+                "{n} frames in {}; animation.gif, series.png and .svg, averaged/ (time-averaged maps) in {}",
                 dir.join("frames").display(),
                 dir.display()
             );

@@ -92,25 +92,21 @@ impl Canvas {
             }
         }
     }
-    /// Text in a 5 × 7 pixel font, `scale` pixels per font pixel.
-    pub fn text(&mut self, x: i64, y: i64, s: &str, scale: i64, c: Rgb) {
-        let mut cx = x;
-        for ch in s.chars() {
-            if let Some(rows) = glyph(ch) {
-                for (r, bits) in rows.iter().enumerate() {
-                    for b in 0..5 {
-                        if bits & (1 << (4 - b)) != 0 {
-                            for dy in 0..scale {
-                                for dx in 0..scale {
-                                    self.set(cx + b * scale + dx, y + r as i64 * scale + dy, c);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-            cx += 6 * scale;
-        }
+    /// Text in the shipped DejaVu Sans, `px` pixels high, its top-left corner at (x, y)
+    /// (its top-right corner when `right`). The font is compiled in and read by a test, so
+    /// it cannot fail to load; were it to, the frame would come without its text.
+    pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, c: Rgb, right: bool) {
+        let size = (self.w, self.h);
+        let at = (x.round() as i32, y.round() as i32);
+        let _ = crate::export::plots::text_on_rgb(
+            self.px.as_flattened_mut(),
+            size,
+            at,
+            s,
+            px,
+            c,
+            right,
+        );
     }
     pub fn write_png(&self, path: &Path) -> std::io::Result<()> {
         let img = image::RgbImage::from_fn(self.w, self.h, |x, y| image::Rgb(self.get(x, y)));
@@ -125,61 +121,6 @@ impl Canvas {
             image::Rgba([r, g, b, 255])
         })
     }
-}
-
-/// 5 × 7 glyphs, one byte per row (low 5 bits).
-fn glyph(c: char) -> Option<[u8; 7]> {
-    Some(match c {
-        '0' => [14, 17, 19, 21, 25, 17, 14],
-        '1' => [4, 12, 4, 4, 4, 4, 14],
-        '2' => [14, 17, 1, 2, 4, 8, 31],
-        '3' => [31, 2, 4, 2, 1, 17, 14],
-        '4' => [2, 6, 10, 18, 31, 2, 2],
-        '5' => [31, 16, 30, 1, 1, 17, 14],
-        '6' => [6, 8, 16, 30, 17, 17, 14],
-        '7' => [31, 1, 2, 4, 8, 8, 8],
-        '8' => [14, 17, 17, 14, 17, 17, 14],
-        '9' => [14, 17, 17, 15, 1, 2, 12],
-        '.' => [0, 0, 0, 0, 0, 12, 12],
-        '-' => [0, 0, 0, 31, 0, 0, 0],
-        '+' => [0, 4, 4, 31, 4, 4, 0],
-        '=' => [0, 0, 31, 0, 31, 0, 0],
-        'q' => [0, 0, 15, 17, 15, 1, 1],
-        '/' => [1, 1, 2, 4, 8, 16, 16],
-        '(' => [2, 4, 8, 8, 8, 4, 2],
-        ')' => [8, 4, 2, 2, 2, 4, 8],
-        ':' => [0, 12, 12, 0, 12, 12, 0],
-        'e' => [0, 0, 14, 17, 31, 16, 14],
-        't' => [8, 8, 28, 8, 8, 9, 6],
-        's' => [0, 0, 15, 16, 14, 1, 30],
-        'f' => [6, 9, 8, 28, 8, 8, 8],
-        'H' => [17, 17, 17, 31, 17, 17, 17],
-        'z' => [0, 0, 31, 2, 4, 8, 31],
-        'G' => [14, 17, 16, 23, 17, 17, 15],
-        'a' => [0, 0, 14, 1, 15, 17, 15],
-        'm' => [0, 0, 26, 21, 21, 17, 17],
-        'P' => [30, 17, 17, 30, 16, 16, 16],
-        'p' => [0, 0, 30, 17, 30, 16, 16],
-        'D' => [28, 18, 17, 17, 17, 18, 28],
-        'h' => [16, 16, 22, 25, 17, 17, 17],
-        'b' => [16, 16, 22, 25, 17, 17, 30],
-        'd' => [1, 1, 13, 19, 17, 17, 15],
-        'r' => [0, 0, 22, 25, 16, 16, 16],
-        'i' => [4, 0, 12, 4, 4, 4, 14],
-        'n' => [0, 0, 22, 25, 17, 17, 17],
-        'u' => [0, 0, 17, 17, 17, 19, 13],
-        'o' => [0, 0, 14, 17, 17, 17, 14],
-        'x' => [0, 0, 17, 10, 4, 10, 17],
-        'c' => [0, 0, 14, 16, 16, 17, 14],
-        'l' => [12, 4, 4, 4, 4, 4, 14],
-        'g' => [0, 15, 17, 17, 15, 1, 14],
-        'y' => [0, 0, 17, 17, 15, 1, 14],
-        'v' => [0, 0, 17, 17, 17, 10, 4],
-        'w' => [0, 0, 17, 17, 21, 21, 10],
-        'k' => [16, 16, 18, 20, 24, 20, 18],
-        ' ' => [0; 7],
-        _ => return None,
-    })
 }
 
 /// What a frame needs of the run besides its snapshot.
@@ -213,11 +154,18 @@ pub struct GasFrame<'a> {
 
 impl Scene {
     const MARGIN: f64 = 10.0;
-    const LABEL: f64 = 24.0;
+    /// The strip above the container holding the label.
+    const LABEL: f64 = 30.0;
+    /// The strip below it holding the scale bar.
+    const BAR: f64 = 28.0;
+    /// The largest size of a frame, pixels a side (what every GPU can draw).
+    pub const MAX_SIDE: u32 = 8192;
     pub fn size(&self) -> (u32, u32) {
         let w = self.width * self.scale + 2.0 * Self::MARGIN;
-        let h =
-            (self.height + 2.0 * self.amplitude) * self.scale + 2.0 * Self::MARGIN + Self::LABEL;
+        let h = (self.height + 2.0 * self.amplitude) * self.scale
+            + 2.0 * Self::MARGIN
+            + Self::LABEL
+            + Self::BAR;
         (w.ceil() as u32, h.ceil() as u32)
     }
     /// Pixel of a lab-frame point.
@@ -225,8 +173,27 @@ impl Scene {
         let (_, h) = self.size();
         (
             Self::MARGIN + x * self.scale,
-            h as f64 - Self::MARGIN - (z + self.amplitude) * self.scale,
+            h as f64 - Self::MARGIN - Self::BAR - (z + self.amplitude) * self.scale,
         )
+    }
+    /// The scale bar: its length in mm (1, 2 or 5 times a power of ten, the longest within a
+    /// fifth of the container's width) and in pixels.
+    pub fn scale_bar(&self) -> (f64, f64) {
+        let fifth_mm = self.width * 1e3 / 5.0 * (1.0 + 1e-6);
+        let mut best = 1e-3;
+        for e in -3..=4 {
+            for m in [1.0, 2.0, 5.0] {
+                let mm = m * 10f64.powi(e);
+                if mm <= fifth_mm {
+                    best = mm;
+                }
+            }
+        }
+        (best, best * 1e-3 * self.scale)
+    }
+    /// The label's text size, pixels: smaller in narrow frames.
+    fn text_px(&self) -> f64 {
+        (self.size().0 as f64 / 34.0).clamp(10.0, 18.0)
     }
 
     /// The overlay's shapes: every cell's colour, then the arrows.
@@ -345,18 +312,34 @@ impl Scene {
         c
     }
 
-    /// The label: t, f and Γ.
+    /// The label (t, f and Γ, above the container) and the scale bar in mm (below it), in
+    /// the shipped font.
     pub fn label(&self, c: &mut Canvas, snap: &Snapshot) {
         let label = format!(
-            "t = {:.3} s   f = {} Hz   Gamma = {:.2}",
+            "t = {:.3} s     f = {} Hz     Γ = {:.2}",
             snap.t, self.frequency, self.gamma
         );
-        let size = if label.len() as u32 * 12 + 20 <= c.w {
-            2
+        let px = self.text_px();
+        c.text(
+            Self::MARGIN,
+            (Self::LABEL - px) / 2.0,
+            &label,
+            px,
+            BLACK,
+            false,
+        );
+        let (mm, len) = self.scale_bar();
+        let y = c.h as f64 - Self::MARGIN - Self::BAR / 2.0;
+        let x0 = Self::MARGIN;
+        c.rect(x0, y - 1.0, x0 + len, y + 2.0, BLACK);
+        c.rect(x0, y - 5.0, x0 + 2.0, y + 6.0, BLACK);
+        c.rect(x0 + len - 2.0, y - 5.0, x0 + len, y + 6.0, BLACK);
+        let text = if mm >= 1.0 {
+            format!("{mm} mm")
         } else {
-            1
+            format!("{:.0} µm", mm * 1e3)
         };
-        c.text(Self::MARGIN as i64, 4, &label, size, BLACK);
+        c.text(x0 + len + 8.0, y - px / 2.0 - 1.0, &text, px, BLACK, false);
     }
 }
 

@@ -594,6 +594,14 @@ fn gas_overlays_on_a_vacuum_run_are_refused() {
         assert_eq!(code, 1);
         assert!(err.contains("has no gas"), "{err}");
     }
+    // a scale whose frames no GPU could draw is refused, saying the largest that fits
+    let (code, _, err) = vibrobed(&["render", d, "--scale", "1000", "--backend", "cpu"]);
+    println!("--scale 1000: exit {code}, {}", err.trim());
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("--scale = 1000 px/mm draws") && err.contains("give at most"),
+        "{err}"
+    );
     // and every command with its standard output closed ends without a panic
     for args in [
         vec!["check", "scenarios/mixture-a-vacuum.toml"],

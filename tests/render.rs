@@ -90,6 +90,115 @@ fn frame_has_species_colours_at_centres_tracer_green_walls_black_background_whit
     assert_eq!(at(0.002, 0.0), WHITE, "no wall where the base is not");
 }
 
+/// The scale bar below the container is as long as its label says (in mm, at the frame's
+/// scale), and the label above it is drawn in the shipped font: anti-aliased, so grey
+/// levels between black and white, which no bitmap font has.
+#[test]
+fn a_frame_has_a_scale_bar_in_mm_and_its_label_in_the_shipped_font() {
+    let sc = scene();
+    let c = sc.frame(&snapshot(), &[], None);
+    let (mm, px) = sc.scale_bar();
+    let (_, base) = sc.to_px(0.0, -sc.amplitude);
+    // the longest run of black pixels on a row below the container
+    let longest = (base.ceil() as u32 + 1..c.h)
+        .map(|y| {
+            let (mut best, mut run) = (0u32, 0u32);
+            for x in 0..c.w {
+                run = if c.get(x, y) == BLACK { run + 1 } else { 0 };
+                best = best.max(run);
+            }
+            best
+        })
+        .max()
+        .unwrap();
+    println!(
+        "scale bar: {mm} mm = {px:.1} px at {} px/mm; drawn {longest} px long",
+        sc.scale * 1e-3
+    );
+    assert_eq!(mm, 2.0, "a fifth of the 10 mm cell rounds down to 2 mm");
+    assert!(
+        (longest as f64 - px).abs() <= 1.0,
+        "the bar is {longest} px, its {mm} mm are {px} px"
+    );
+    let (_, top) = sc.to_px(0.0, sc.height + sc.amplitude);
+    let mut ink = 0;
+    let mut grey = 0;
+    for y in 0..top.floor() as u32 - 1 {
+        for x in 0..c.w {
+            let [r, g, b] = c.get(x, y);
+            if (r, g, b) != (255, 255, 255) {
+                ink += 1;
+            }
+            if r == g && g == b && (40..215).contains(&r) {
+                grey += 1;
+            }
+        }
+    }
+    println!("label strip: {ink} inked pixels, {grey} of them grey");
+    assert!(
+        ink > 150 && grey > 60,
+        "the label strip has {ink} inked pixels, {grey} grey: no anti-aliased text"
+    );
+}
+
+/// The tracer's path is kept in the container's frame: points given relative to the base are
+/// drawn relative to where the base is now, inside the cell, not where the lab frame had them.
+#[test]
+fn the_tracer_path_is_drawn_in_the_container_frame() {
+    let sc = scene();
+    let snap = snapshot();
+    // a horizontal path 1.5 mm above the base, left of every particle
+    let trail = [[0.0008, 0.0015], [0.0022, 0.0015]];
+    let c = sc.frame(&snap, &trail, None);
+    let at = |x: f64, z: f64| {
+        let (px, py) = sc.to_px(x, z);
+        c.get(px as u32, py as u32)
+    };
+    let lifted = at(0.0015, 0.0015 + snap.base_z);
+    let lab = at(0.0015, 0.0015);
+    println!("path pixel at the base's height + 1.5 mm: {lifted:?}; at 1.5 mm in the lab: {lab:?}");
+    assert_eq!(lifted, TRACER, "the path, 1.5 mm above the moved base");
+    assert_eq!(lab, WHITE, "nothing where the lab frame would put the path");
+}
+
+/// The frames' default scale draws the smallest particle of every shipped scenario at least
+/// 10 px across, the container at least 600 px across, within the largest frame.
+#[test]
+fn default_frames_draw_the_smallest_particle_ten_pixels_across() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    for path in names {
+        let model = vibrobed::run::prepare(&path, None).unwrap();
+        let scale = vibrobed::export::frame_scale(&model);
+        let d_min = model
+            .scenario
+            .species
+            .iter()
+            .map(|s| s.diameter)
+            .fold(f64::INFINITY, f64::min);
+        let sc = vibrobed::export::scene(&model, scale);
+        let (w, h) = sc.size();
+        println!(
+            "{}: {:.1} px/mm, smallest particle {:.1} px, frame {w} × {h} px",
+            path.file_stem().unwrap().to_string_lossy(),
+            scale * 1e-3,
+            d_min * scale
+        );
+        assert!(
+            d_min * scale >= 10.0 - 1e-9,
+            "smallest particle {} px",
+            d_min * scale
+        );
+        assert!(model.scenario.container.width * scale >= 600.0 - 1e-9);
+        assert!(w.max(h) <= Scene::MAX_SIDE);
+    }
+}
+
 /// The binary VTK files, read back by an independent reader (the vtkio crate): counts,
 /// centres (f64), radii, species, velocities, connectivity, and the gas grid's fields.
 #[test]
@@ -232,7 +341,13 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     let n = vibrobed::export::render(&dir, &render).unwrap();
     assert_eq!(n, 3, "snapshots at 0, 2 and 4 ms");
     let frame = image::open(dir.join("frames/frame-000002.png")).unwrap();
-    assert!(frame.width() >= 600, "frame {} px wide", frame.width());
+    let model = vibrobed::export::run_model(&dir).unwrap();
+    let want = vibrobed::export::scene(&model, vibrobed::export::frame_scale(&model)).size();
+    assert_eq!(
+        (frame.width(), frame.height()),
+        want,
+        "the default scale's frame"
+    );
     let gif = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
         std::fs::File::open(dir.join("animation.gif")).unwrap(),
     ))
@@ -275,6 +390,41 @@ fn a_run_renders_frames_animation_plot_and_exports() {
         dir.join("averaged/average-000001.png").exists()
             && !dir.join("averaged/average-000002.png").exists()
     );
+    // the averaged map: its stated size, each species' panel coloured (not blank) in the
+    // bar's colours, and its SVG twin with the titles, axes and colour bar as text
+    let avg = image::open(dir.join("averaged/average-000000.png"))
+        .unwrap()
+        .to_rgb8();
+    let (aw, ah) = vibrobed::export::averages::size(2, 0.025, 0.05);
+    assert_eq!((avg.width(), avg.height()), (aw, ah));
+    let bar = 150;
+    for k in 0..2u32 {
+        let panel = (aw - bar) / 2;
+        let coloured = (k * panel..(k + 1) * panel)
+            .flat_map(|x| (0..ah).map(move |y| (x, y)))
+            .filter(|&(x, y)| {
+                let [r, g, b] = avg.get_pixel(x, y).0;
+                // the ramp's colours: never grey
+                r.max(g).max(b) - r.min(g).min(b) > 60
+            })
+            .count();
+        println!("average-000000.png {aw}×{ah} px: panel {k} has {coloured} coloured px");
+        assert!(
+            coloured > 5000,
+            "panel {k} of the averaged map is blank ({coloured} px)"
+        );
+    }
+    let svg = std::fs::read_to_string(dir.join("averaged/average-000000.svg")).unwrap();
+    for label in [
+        "glass (500 µm)",
+        "bronze (500 µm)",
+        "x, mm",
+        "z above the base, mm",
+        "area fraction",
+        "Γ = 3.50",
+    ] {
+        assert!(svg.contains(label), "average-000000.svg lacks {label:?}");
+    }
     assert_eq!(vibrobed::export::export(&dir).unwrap(), 3);
     for f in [
         "vtk/particles.pvd",

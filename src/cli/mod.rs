@@ -122,9 +122,9 @@ pub enum Command {
         after_help = "Examples:\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 2 --duration 2 --out runs/sweep\n  vibrobed sweep scenarios/mixture-a.toml --frequency 10:60:5 --gamma 1:5:0.5 --replicas 4 --backend gpu   (every member in one GPU ensemble)\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --emit-jobs runs/sweep-jobs\n  (cd runs/sweep-jobs && sbatch sweep.slurm)   # or: parallel < jobs.txt\n  vibrobed sweep --collect runs/sweep-jobs"
     )]
     Sweep(SweepArgs),
-    /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png and series.svg.
+    /// Draw a run's snapshots: frames/frame-NNNNNN.png, animation.gif (and .mp4 with ffmpeg), series.png and .svg, averaged/average-NNNNNN.png and .svg.
     #[command(
-        after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows"
+        after_help = "Examples:\n  vibrobed render runs/latest\n  vibrobed render runs/latest --overlay eps --arrows\n  vibrobed render runs/latest --scale 40"
     )]
     Render {
         /// A run's output folder.
@@ -135,8 +135,14 @@ pub enum Command {
         /// Gas velocity arrows (needs the gas).
         #[arg(long)]
         arrows: bool,
-        /// Pixels per metre (default: about 600 pixels across the container).
-        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        /// Frames' pixels per millimetre (0, the default: the smallest particle 10 px across, the
+        /// container at least 600 px across).
+        #[arg(
+            long,
+            value_name = "PX_PER_MM",
+            default_value_t = 0.0,
+            allow_hyphen_values = true
+        )]
         scale: f64,
         /// Snapshots of the tracer's trail.
         #[arg(long, default_value_t = 20)]

@@ -119,6 +119,7 @@ pub fn read_gas_grid(path: &Path) -> Result<Vec<[f32; 4]>> {
     Ok(out)
 }
 
+pub mod averages;
 mod files;
 mod pictures;
 pub mod plots;

@@ -22,9 +22,41 @@ pub fn scene(model: &Model, scale: f64) -> Scene {
     }
 }
 
+/// The smallest particle is at least this many pixels across in a frame drawn at the
+/// default scale.
+pub const MIN_PARTICLE_PX: f64 = 10.0;
+
+/// The frames' default scale, pixels per metre: the smallest particle [`MIN_PARTICLE_PX`]
+/// across and the container at least 600 px across, unless that makes a frame larger than
+/// [`Scene::MAX_SIDE`] a side (then the largest that fits).
+pub fn frame_scale(model: &Model) -> f64 {
+    let s = &model.scenario;
+    let d_min = s
+        .species
+        .iter()
+        .map(|x| x.diameter)
+        .fold(f64::INFINITY, f64::min);
+    let want = (MIN_PARTICLE_PX / d_min).max(600.0 / s.container.width);
+    let probe = scene(model, want);
+    let (w, h) = probe.size();
+    let side = w.max(h) as f64;
+    if side <= Scene::MAX_SIDE as f64 {
+        return want;
+    }
+    // the margins and strips do not scale: shrink by the ratio, then by 1 % until it fits
+    let mut fit = want * Scene::MAX_SIDE as f64 / side;
+    while {
+        let (w, h) = scene(model, fit).size();
+        w.max(h) > Scene::MAX_SIDE
+    } {
+        fit *= 0.99;
+    }
+    fit
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct RenderOptions {
-    /// Pixels per metre; 0 picks about 600 pixels across.
+    /// Pixels per millimetre; 0 picks [`frame_scale`]'s.
     pub scale: f64,
     pub overlay: Overlay,
     pub arrows: bool,
@@ -42,7 +74,8 @@ pub struct RenderOptions {
 pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     if !(opts.scale.is_finite() && opts.scale >= 0.0) {
         bail!(
-            "--scale = {}: give a positive number of pixels per metre (0: about 600 pixels across)",
+            "--scale = {}: give a positive number of pixels per millimetre (0: the default, \
+             the smallest particle {MIN_PARTICLE_PX} px across)",
             opts.scale
         );
     }
@@ -55,11 +88,29 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
         );
     }
     let scale = if opts.scale > 0.0 {
-        opts.scale
+        opts.scale * 1e3
     } else {
-        600.0 / model.scenario.container.width.max(1e-9)
+        frame_scale(&model)
     };
-    let sc = scene(&model, scale.min(4.0e5));
+    let sc = scene(&model, scale);
+    let (w, h) = sc.size();
+    if w.max(h) > Scene::MAX_SIDE {
+        // the largest scale in tenths of a px/mm that fits (margins and strips do not scale)
+        let mut most = (opts.scale * Scene::MAX_SIDE as f64 / w.max(h) as f64 * 10.0).floor();
+        while most > 1.0 && {
+            let (w, h) = scene(&model, most * 100.0).size();
+            w.max(h) > Scene::MAX_SIDE
+        } {
+            most -= 1.0;
+        }
+        bail!(
+            "--scale = {} px/mm draws {w} × {h} px frames; the largest is {} px a side, \
+             so give at most {:.1} px/mm",
+            opts.scale,
+            Scene::MAX_SIDE,
+            most / 10.0
+        );
+    }
     let frames_dir = dir.join("frames");
     std::fs::create_dir_all(&frames_dir)?;
     let files = snapshot_files(dir)?;
@@ -131,15 +182,15 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             .status();
     }
     plot_series(dir)?;
-    render_averages(dir, opts.average, 0.0)?;
+    render_averages(dir, opts.average)?;
     Ok(files.len())
 }
 
 /// Time-averaged pictures, as in the seed's figures: over each window of `window` snapshots,
-/// the area fraction each species covers in cells of about two diameters, one panel per
-/// species (blue 0 → red at the densest packing), to `averaged/average-NNNNNN.png`.
-/// Returns the number of pictures.
-pub fn render_averages(dir: &Path, window: usize, scale: f64) -> Result<usize> {
+/// the area fraction each species covers in cells of about two diameters (a particle's area
+/// in the cell of its centre), one panel per species with the container's walls and a colour
+/// bar, to `averaged/average-NNNNNN.png` and `.svg`. Returns the number of pictures.
+pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
     let model = run_model(dir)?;
     let s = &model.scenario;
     let d = model.d_max();
@@ -153,70 +204,62 @@ pub fn render_averages(dir: &Path, window: usize, scale: f64) -> Result<usize> {
     let out = dir.join("averaged");
     std::fs::create_dir_all(&out)?;
     let files = snapshot_files(dir)?;
-    let scale = if scale > 0.0 {
-        scale
-    } else {
-        300.0 / w.max(1e-9)
-    };
     let mut pictures = 0;
     for (k, chunk) in files.chunks(window.max(1)).enumerate() {
+        if crate::run::interrupted() {
+            crate::run::kept(format!("{k} averaged pictures in {}", out.display()));
+            bail!(crate::run::Interrupted);
+        }
         let mut area = vec![0.0f64; ns * nx * nz];
+        let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
         for (snap_path, _) in chunk {
             let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
+            (t0, t1) = (t0.min(snap.t), t1.max(snap.t));
             for q in &snap.particles {
                 let c = q.centre();
                 let (x, z) = (c[0], c[1] - snap.base_z);
                 let i = ((x / cw).floor().max(0.0) as usize).min(nx - 1);
                 let j = ((z / ch).floor().max(0.0) as usize).min(nz - 1);
-                area[(q.species as usize * nz + j) * nx + i] +=
-                    std::f64::consts::PI * (q.radius as f64).powi(2);
-            }
-        }
-        let norm = chunk.len() as f64 * cw * ch * 0.85;
-        let (pw, ph) = ((w * scale).ceil() as u32, (h * scale).ceil() as u32);
-        let mut c =
-            crate::render::Canvas::new(ns as u32 * (pw + 10) + 10, ph + 40, crate::render::WHITE);
-        for sp in 0..ns {
-            let x0 = 10.0 + sp as f64 * (pw as f64 + 10.0);
-            for j in 0..nz {
-                for i in 0..nx {
-                    let f = area[(sp * nz + j) * nx + i] / norm;
-                    if f > 0.0 {
-                        let (px0, px1) =
-                            (x0 + i as f64 * cw * scale, x0 + (i + 1) as f64 * cw * scale);
-                        let (py0, py1) = (
-                            30.0 + (nz - 1 - j) as f64 * ch * scale,
-                            30.0 + (nz - j) as f64 * ch * scale,
-                        );
-                        c.rect(px0, py0, px1, py1, crate::render::ramp(f));
-                    }
+                if let Some(a) = area.get_mut((q.species as usize * nz + j) * nx + i) {
+                    *a += std::f64::consts::PI * (q.radius as f64).powi(2);
                 }
             }
-            c.line(x0, 30.0, x0, 30.0 + ph as f64, 1.0, crate::render::BLACK);
-            c.line(
-                x0 + pw as f64,
-                30.0,
-                x0 + pw as f64,
-                30.0 + ph as f64,
-                1.0,
-                crate::render::BLACK,
-            );
-            c.line(
-                x0,
-                30.0 + ph as f64,
-                x0 + pw as f64,
-                30.0 + ph as f64,
-                1.0,
-                crate::render::BLACK,
-            );
-            let name: String = s.species[sp]
-                .name
-                .chars()
-                .filter(|ch| ch.is_ascii_lowercase())
-                .collect();
-            c.text(x0 as i64, 8, &name, 2, crate::render::BLACK);
         }
-        c.write_png(&out.join(format!("average-{k:06}.png")))?;
+        let norm = chunk.len() as f64 * cw * ch;
+        let species = s
+            .species
+            .iter()
+            .enumerate()
+            .map(|(sp, x)| {
+                let cells = area[sp * nx * nz..(sp + 1) * nx * nz]
+                    .iter()
+                    .map(|a| a / norm)
+                    .collect();
+                (
+                    format!("{} ({} µm)", x.name, (x.diameter * 1e6).round()),
+                    cells,
+                )
+            })
+            .collect();
+        let maps = super::averages::Averages {
+            width: w,
+            height: h,
+            nx,
+            nz,
+            species,
+            walls: &model.walls,
+            title: format!(
+                "area fraction, t = {t0:.3}–{t1:.3} s ({} snapshots), {} Hz, Γ = {:.2}",
+                chunk.len(),
+                s.vibration.frequency,
+                model.gamma
+            ),
+        };
+        super::averages::draw(
+            &maps,
+            &out.join(format!("average-{k:06}.png")),
+            &out.join(format!("average-{k:06}.svg")),
+        )?;
         pictures += 1;
     }
     Ok(pictures)

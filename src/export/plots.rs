@@ -8,10 +8,10 @@ use std::path::Path;
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name the shipped font is registered under.
-const FAMILY: &str = "vibrobed-sans";
+pub(crate) const FAMILY: &str = "vibrobed-sans";
 
 /// Registers the shipped font with plotters (once).
-fn font() -> Result<()> {
+pub(crate) fn font() -> Result<()> {
     static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *DONE
         .get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
@@ -41,6 +41,33 @@ macro_rules! png_and_svg {
             .map_err(|e| anyhow!("cannot write {}: {e}", $svg.display()))?;
         Ok(())
     }};
+}
+pub(crate) use png_and_svg;
+
+/// Writes `text` in the shipped font, `px` pixels high, onto an RGB image (`buf`, 3 bytes a
+/// pixel, `size` pixels): its top-left corner at `at`, or its top-right corner there when
+/// `right` is true.
+pub(crate) fn text_on_rgb(
+    buf: &mut [u8],
+    size: (u32, u32),
+    at: (i32, i32),
+    text: &str,
+    px: f64,
+    colour: [u8; 3],
+    right: bool,
+) -> Result<()> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    font()?;
+    let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
+    let h = if right { HPos::Right } else { HPos::Left };
+    let style = (FAMILY, px)
+        .into_font()
+        .color(&RGBColor(colour[0], colour[1], colour[2]))
+        .pos(Pos::new(h, VPos::Top));
+    root.draw_text(text, &style, at)
+        .map_err(|e| anyhow!("drawing the text {text:?}: {e}"))?;
+    root.present()
+        .map_err(|e| anyhow!("drawing the text {text:?}: {e}"))
 }
 
 /// The band of the segregation index the seed calls mixed: |Δ| ≤ this.

@@ -3,7 +3,7 @@
 //! second half, the series plot, and a table of the seed's finding against what the run shows
 //! with air and in vacuum.
 
-use crate::export::{render_averages, run_model, scene, snapshot_files};
+use crate::export::{frame_scale, render_averages, run_model, scene, snapshot_files};
 use crate::output::{SeriesTable, Snapshot};
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
@@ -306,10 +306,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         let _ = writeln!(md, "| [{name}](#{name}) | {} | {air_cell}, {} | {vac_cell} | {agrees} | {why} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
 
         // pictures at the seed's instants; the average of the second half; the series
-        let sc = scene(
-            &model,
-            8000.0 * 0.025 / model.scenario.container.width.max(1e-9),
-        );
+        let sc = scene(&model, frame_scale(&model));
         let files = snapshot_files(&air)?;
         let mut imgs = Vec::new();
         // the snapshot nearest each of the seed's instants within the run, else start/middle/end
@@ -340,11 +337,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             }
         }
         let half = files.len().div_ceil(2).max(1);
-        render_averages(
-            &air,
-            half,
-            4000.0 * 0.025 / model.scenario.container.width.max(1e-9),
-        )?;
+        render_averages(&air, half)?;
         let avg = air.join("averaged").join(format!(
             "average-{:06}.png",
             (files.len().saturating_sub(1)) / half
