@@ -82,6 +82,40 @@ pub fn pressure_under_bed(cells: &[crate::gas::GasCell], nx: usize) -> f64 {
     mean(&cells[..nx]) - mean(&cells[cells.len() - nx..])
 }
 
+impl SeriesRow {
+    /// The row's values in the order of [`crate::output::series_columns`].
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = vec![self.t, self.base_z, self.kinetic_energy, self.bed_height];
+        v.extend(&self.species_z);
+        v.extend([
+            self.segregation_index,
+            self.base_force,
+            self.tracer[0],
+            self.tracer[1],
+            self.pressure_under_bed,
+            self.gas_residual,
+        ]);
+        v.extend(self.chambers.iter().flatten().map(|&n| n as f64));
+        v
+    }
+}
+
+/// The series row of a simulation now, from its particles and gas as just read back.
+pub fn series_row_now(
+    sim: &mut crate::sim::Simulation,
+    particles: &[Particle],
+    gas: Option<&(Vec<crate::gas::GasCell>, f32)>,
+) -> SeriesRow {
+    let base_z = sim.frame_at(sim.step).base_z as f64;
+    let f = sim.engine.forces();
+    let mut r = series_row(&sim.model, sim.time(), base_z, particles, &f);
+    if let (Some((cells, residual)), Some(g)) = (gas, sim.model.gas) {
+        r.pressure_under_bed = pressure_under_bed(cells, g.nx as usize);
+        r.gas_residual = *residual as f64;
+    }
+    r
+}
+
 pub fn series_row(
     model: &Model,
     t: f64,

@@ -250,6 +250,23 @@ impl Model {
     }
 
     /// Human-readable derived quantities (`vibrobed check`).
+    /// The derived quantities as run.json gives them (units in the keys).
+    pub fn derived_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "omega_rad_per_s": self.omega,
+            "amplitude_m": self.amplitude,
+            "gamma": self.gamma,
+            "delta_t_s": self.delta_t,
+            "delta_t_limit_s": self.delta_t_limit,
+            "steps_per_second": self.steps_per_second(),
+            "species_counts": self.counts,
+            "species_masses_kg": self.masses,
+            "contact_time_min_s": self.scenario.contact_time_min(),
+            "grid": [self.params.grid_nx, self.params.grid_nz],
+            "cell_m": self.params.cell,
+        })
+    }
+
     pub fn report(&self) -> String {
         let s = &self.scenario;
         let mut out = String::new();

@@ -40,22 +40,7 @@ impl SeriesWriter {
 
     pub fn create(path: &Path, model: &Model) -> std::io::Result<SeriesWriter> {
         let mut out = File::create(path)?;
-        let mut header = String::from("t,base_z,kinetic_energy,bed_height");
-        for s in &model.scenario.species {
-            header.push_str(&format!(",z_mean_{}", s.name));
-        }
-        header.push_str(
-            ",segregation_index,base_force,tracer_x,tracer_z,pressure_under_bed,gas_residual",
-        );
-        let partitions = crate::diagnostics::partitions(model).len();
-        if partitions > 0 {
-            for k in 1..=partitions + 1 {
-                for s in &model.scenario.species {
-                    header.push_str(&format!(",n_{}_chamber{k}", s.name));
-                }
-            }
-        }
-        header.push('\n');
+        let header = series_columns(model).join(",") + "\n";
         out.write_all(header.as_bytes())?;
         Ok(SeriesWriter {
             out,
@@ -90,6 +75,35 @@ impl SeriesWriter {
         self.bytes += line.len() as u64;
         Ok(())
     }
+}
+
+/// The columns of `series.csv` (and of [`SeriesRow::values`]) for a model.
+pub fn series_columns(model: &Model) -> Vec<String> {
+    let mut c: Vec<String> = ["t", "base_z", "kinetic_energy", "bed_height"]
+        .map(String::from)
+        .into();
+    for s in &model.scenario.species {
+        c.push(format!("z_mean_{}", s.name));
+    }
+    for name in [
+        "segregation_index",
+        "base_force",
+        "tracer_x",
+        "tracer_z",
+        "pressure_under_bed",
+        "gas_residual",
+    ] {
+        c.push(name.into());
+    }
+    let partitions = crate::diagnostics::partitions(model).len();
+    if partitions > 0 {
+        for k in 1..=partitions + 1 {
+            for s in &model.scenario.species {
+                c.push(format!("n_{}_chamber{k}", s.name));
+            }
+        }
+    }
+    c
 }
 
 /// `series.csv` read back: its header and every row as numbers (NaN where a field does not

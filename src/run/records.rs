@@ -3,7 +3,7 @@
 
 use super::{kept, Place, RunSummary, Stop};
 use crate::checkpoint::{self, Checkpoint, RunPoint};
-use crate::diagnostics::series_row;
+use crate::diagnostics::series_row_now;
 use crate::output::{snapshot_path, write_atomic, SeriesWriter, Snapshot};
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context, Result};
@@ -70,12 +70,7 @@ pub(super) fn write_records(
     health(sim, &particles, gas.as_ref(), dir, place.last_checkpoint)?;
     if row {
         if let Some(w) = series.as_mut() {
-            let f = sim.engine.forces();
-            let mut r = series_row(&sim.model, t, base_z, &particles, &f);
-            if let (Some((cells, residual)), Some(g)) = (&gas, sim.model.gas) {
-                r.pressure_under_bed = crate::diagnostics::pressure_under_bed(cells, g.nx as usize);
-                r.gas_residual = *residual as f64;
-            }
+            let r = series_row_now(sim, &particles, gas.as_ref());
             w.write(&r)
                 .with_context(|| format!("cannot write {}", dir.join("series.csv").display()))?;
         }
@@ -175,19 +170,7 @@ pub(super) fn write_run_json(
         "device": sim.engine.device(),
         "gpu_step": sim.engine.executor(),
         "scenario": serde_json::to_value(&m.scenario)?,
-        "derived": {
-            "omega_rad_per_s": m.omega,
-            "amplitude_m": m.amplitude,
-            "gamma": m.gamma,
-            "delta_t_s": m.delta_t,
-            "delta_t_limit_s": m.delta_t_limit,
-            "steps_per_second": m.steps_per_second(),
-            "species_counts": m.counts,
-            "species_masses_kg": m.masses,
-            "contact_time_min_s": m.scenario.contact_time_min(),
-            "grid": [m.params.grid_nx, m.params.grid_nz],
-            "cell_m": m.params.cell,
-        },
+        "derived": m.derived_json(),
         "settle_time_s": summary.settle_time,
         "settled": {
             "segregation_index": summary.settled.segregation_index,

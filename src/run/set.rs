@@ -24,8 +24,7 @@ const FIXED_GAS: [&str; 4] = [
 
 /// `scenario` with each `KEY=VALUE` of `sets` applied (VALUE in TOML: 0.4, true, "text").
 pub fn apply_sets(scenario: &Scenario, sets: &[String]) -> Result<Scenario> {
-    let mut doc: toml::Value =
-        toml::from_str(&scenario.to_toml()).context("the scenario as TOML")?;
+    let mut fields = Vec::new();
     for set in sets {
         let (key, value) = set
             .split_once('=')
@@ -43,22 +42,41 @@ pub fn apply_sets(scenario: &Scenario, sets: &[String]) -> Result<Scenario> {
             .ok()
             .and_then(|mut t| t.remove("v"))
             .ok_or_else(|| anyhow!("--set {key}: {value:?} is not a TOML value (a number, true/false, or \"text\")"))?;
+        fields.push((key.to_string(), value));
+    }
+    with_fields(scenario, &fields, "--set ")
+}
+
+/// `scenario` with each field `key` (dotted: `vibration.frequency`) set to its value, read
+/// and validated as a scenario file is; errors name the key, after `prefix`.
+pub fn with_fields(
+    scenario: &Scenario,
+    fields: &[(String, toml::Value)],
+    prefix: &str,
+) -> Result<Scenario> {
+    let mut doc: toml::Value =
+        toml::from_str(&scenario.to_toml()).context("the scenario as TOML")?;
+    for (key, value) in fields {
         let mut at = &mut doc;
         let parts: Vec<&str> = key.split('.').collect();
         for part in &parts[..parts.len() - 1] {
             at = at
                 .as_table_mut()
                 .and_then(|t| t.get_mut(*part))
-                .ok_or_else(|| anyhow!("--set {key}: the scenario has no table {part:?}"))?;
+                .ok_or_else(|| anyhow!("{prefix}{key}: the scenario has no table {part:?}"))?;
         }
         let table = at
             .as_table_mut()
-            .ok_or_else(|| anyhow!("--set {key}: not a field of a table"))?;
-        table.insert(parts[parts.len() - 1].to_string(), value);
+            .ok_or_else(|| anyhow!("{prefix}{key}: not a field of a table"))?;
+        table.insert(parts[parts.len() - 1].to_string(), value.clone());
     }
     let text = toml::to_string(&doc).context("the changed scenario as TOML")?;
-    let s = Scenario::from_toml(&text).map_err(|e| anyhow!("--set: {e}"))?;
-    s.validate().map_err(|e| anyhow!("--set: {e}"))?;
+    let named = |e: crate::scenario::ScenarioError| match prefix.trim_end() {
+        "" => anyhow!("{e}"),
+        p => anyhow!("{p}: {e}"),
+    };
+    let s = Scenario::from_toml(&text).map_err(named)?;
+    s.validate().map_err(named)?;
     Ok(s)
 }
 

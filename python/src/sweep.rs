@@ -1,0 +1,164 @@
+//! `sweep`: a phase diagram from Python, run as `vibrobed sweep` runs it.
+
+use crate::{runtime_error, value_error, PyScenario};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use vibrobed::backend::{Backend, GpuStepArg};
+use vibrobed::sweep::{self as plan, MemberResult};
+
+/// Runs every (frequency, Γ) point `replicas` times (seeds base, base + 1, …), on CPU threads
+/// or as GPU ensembles; writes sweep.csv and the phase diagram into `out` when given; returns
+/// the sweep table as a dict of lists. Ctrl-C stops the members running, keeps the finished
+/// ones in `out` and raises KeyboardInterrupt.
+#[pyfunction]
+#[pyo3(signature = (scenario, frequencies, gammas, replicas = 1, duration = None, backend = "cpu", threads = None, out = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn sweep<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    frequencies: Vec<f64>,
+    gammas: Vec<f64>,
+    replicas: u32,
+    duration: Option<f64>,
+    backend: &str,
+    threads: Option<usize>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let backend: Backend = backend
+        .parse()
+        .map_err(|e: String| PyValueError::new_err(e.replace("--backend", "backend")))?;
+    if replicas == 0 {
+        return Err(PyValueError::new_err("replicas = 0: must be at least 1"));
+    }
+    if threads == Some(0) {
+        return Err(PyValueError::new_err("threads = 0: give at least 1"));
+    }
+    for (name, v) in [("frequencies", &frequencies), ("gammas", &gammas)] {
+        if v.is_empty() {
+            return Err(PyValueError::new_err(format!(
+                "{name}: give at least one value"
+            )));
+        }
+    }
+    vibrobed::run::positive_seconds("duration", duration).map_err(value_error)?;
+    let mut base = scenario.inner.clone();
+    if let Some(d) = duration {
+        base.time.duration = d;
+    }
+    base.validate().map_err(value_error)?;
+    let members = plan::members(&base, &frequencies, &gammas, replicas);
+    for m in &members {
+        m.scenario(&base).validate().map_err(|e| {
+            PyValueError::new_err(format!(
+                "sweep point f = {} Hz, Γ = {}: {e}",
+                m.frequency, m.gamma
+            ))
+        })?;
+    }
+    let threads = threads.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
+    let gpu = vibrobed::backend::context(backend, None).map_err(runtime_error)?;
+    // the sweep on a thread of its own; this one waits with the GIL released and looks at
+    // Python's signals ten times a second
+    let (tx, rx) = std::sync::mpsc::channel();
+    let rx = std::sync::Mutex::new(rx);
+    let results = std::thread::scope(|sc| -> PyResult<Vec<anyhow::Result<MemberResult>>> {
+        let (base, members, gpu) = (&base, &members, &gpu);
+        sc.spawn(move || {
+            let r = match gpu {
+                Some(ctx) => {
+                    vibrobed::ensemble::run_members(ctx, base, members, GpuStepArg::Auto, |_| {})
+                }
+                None => plan::run_ensemble(base, members, threads, || {}),
+            };
+            let _ = tx.send(r);
+        });
+        let mut signal = None;
+        loop {
+            let got = py.detach(|| {
+                let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
+                rx.recv_timeout(std::time::Duration::from_millis(100))
+            });
+            match got {
+                Ok(r) => {
+                    vibrobed::run::INTERRUPT.store(false, Ordering::SeqCst);
+                    return match signal {
+                        Some(e) => {
+                            keep_finished(out.as_deref(), &members_of(&r))?;
+                            Err(e)
+                        }
+                        None => Ok(r),
+                    };
+                }
+                Err(_) if signal.is_some() => continue,
+                Err(_) => {
+                    if let Err(e) = py.check_signals() {
+                        // the members stop at their next look at the flag
+                        vibrobed::run::INTERRUPT.store(true, Ordering::SeqCst);
+                        signal = Some(e);
+                    }
+                }
+            }
+        }
+    })?;
+    let mut finished = Vec::new();
+    for r in results {
+        finished.push(r.map_err(runtime_error)?);
+    }
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| PyValueError::new_err(format!("cannot create {}: {e}", dir.display())))?;
+        plan::finish(dir, &finished).map_err(runtime_error)?;
+    }
+    table(py, &finished)
+}
+
+/// The members that finished.
+fn members_of(results: &[anyhow::Result<MemberResult>]) -> Vec<MemberResult> {
+    results
+        .iter()
+        .filter_map(|r| r.as_ref().ok().cloned())
+        .collect()
+}
+
+/// Writes the finished members of an interrupted sweep into `out`, when given.
+fn keep_finished(out: Option<&std::path::Path>, finished: &[MemberResult]) -> PyResult<()> {
+    if let (Some(dir), false) = (out, finished.is_empty()) {
+        std::fs::create_dir_all(dir).map_err(runtime_error)?;
+        plan::finish(dir, finished).map_err(runtime_error)?;
+    }
+    Ok(())
+}
+
+/// The sweep table (the columns of sweep.csv) as a dict of lists.
+fn table<'py>(py: Python<'py>, results: &[MemberResult]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&MemberResult) -> f64| -> Vec<f64> { results.iter().map(f).collect() };
+    d.set_item("frequency", col(&|r| r.member.frequency))?;
+    d.set_item("gamma", col(&|r| r.member.gamma))?;
+    d.set_item(
+        "replica",
+        results.iter().map(|r| r.member.replica).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "seed",
+        results.iter().map(|r| r.member.seed).collect::<Vec<_>>(),
+    )?;
+    d.set_item("settle_time", col(&|r| r.settle_time))?;
+    d.set_item("final_delta", col(&|r| r.final_delta))?;
+    d.set_item("mean_delta", col(&|r| r.mean_delta))?;
+    d.set_item("enrichment_bottom", col(&|r| r.enrichment[0]))?;
+    d.set_item("enrichment_middle", col(&|r| r.enrichment[1]))?;
+    d.set_item("enrichment_top", col(&|r| r.enrichment[2]))?;
+    d.set_item(
+        "state",
+        results.iter().map(|r| r.state.name()).collect::<Vec<_>>(),
+    )?;
+    Ok(d)
+}

@@ -1,0 +1,272 @@
+"""The Python package against the simulator: the same scenarios, validation, physics and
+files as the command-line tool. Run from the repository's root: `pytest python/tests`.
+
+Tests that compare with the command-line tool use target/release/vibrobed (the README's
+test command builds it) or $VIBROBED_BIN, and are skipped, saying why, without it."""
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import vibrobed
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = ROOT / "scenarios"
+VACUUM = SCENARIOS / "mixture-a-vacuum.toml"
+AIR = SCENARIOS / "mixture-a.toml"
+BIN = Path(os.environ.get("VIBROBED_BIN", ROOT / "target" / "release" / "vibrobed"))
+needs_cli = pytest.mark.skipif(
+    not BIN.exists(), reason=f"no {BIN} (build it with cargo build --release)"
+)
+ENV = dict(os.environ, XDG_RUNTIME_DIR=os.environ.get("XDG_RUNTIME_DIR", "/tmp"))
+
+
+def cli(*args):
+    """Runs the command-line tool: (exit code, stderr)."""
+    p = subprocess.run([str(BIN), *map(str, args)], capture_output=True, text=True, env=ENV)
+    return p.returncode, p.stderr
+
+
+@pytest.fixture
+def scratch():
+    d = Path(tempfile.mkdtemp(prefix="vibrobed-py-"))
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
+
+
+def test_scenario_fields_and_derived_quantities():
+    s = vibrobed.Scenario.load(AIR)
+    assert s.get("vibration.frequency") == 30.0
+    assert s.vibration.gamma == 3.5
+    assert s.particles.count == 1000
+    d = s.check()
+    omega = 2 * math.pi * 30.0
+    a = 3.5 * 9.8 / omega**2
+    print(f"check(): omega {d['omega_rad_per_s']:.6f} rad/s, A {d['amplitude_m']:.6e} m "
+          f"(A = Γ g / ω² = {a:.6e}), Δt {d['delta_t_s']:.3e} s, counts {d['species_counts']}")
+    assert abs(d["omega_rad_per_s"] - omega) < 1e-9 * omega
+    assert abs(d["amplitude_m"] - a) < 1e-9 * a
+    assert d["species_counts"] == [800, 200]
+    assert 0 < d["delta_t_s"] < d["delta_t_limit_s"]
+    # a change by name and by attribute, each seen by check()
+    s.set("vibration.frequency", 40.0)
+    assert abs(s.check()["omega_rad_per_s"] - 2 * math.pi * 40.0) < 1e-9
+    s.vibration.frequency = 20.0
+    assert s.vibration.frequency == 20.0
+    # the scenario written out reads back the same
+    assert vibrobed.Scenario.from_toml(s.to_toml()).to_dict() == s.to_dict()
+
+
+@needs_cli
+def test_invalid_fields_raise_value_error_with_the_clis_message(scratch):
+    s = vibrobed.Scenario.load(VACUUM)
+    with pytest.raises(ValueError) as e:
+        s.set("vibration.frequency", -5.0)
+    print(f"ValueError: {e.value}")
+    assert "vibration.frequency = -5" in str(e.value)
+    assert s.vibration.frequency == 30.0, "a refused change leaves the scenario as it was"
+    # the command-line tool says the same of the same file
+    bad = scratch / "bad.toml"
+    bad.write_text(VACUUM.read_text().replace("frequency = 30.0", "frequency = -5.0"))
+    code, err = cli("check", bad)
+    assert code == 1
+    line = next(l for l in str(e.value).splitlines() if "vibration.frequency" in l)
+    print(f"vibrobed check: {err.strip()}")
+    assert line.strip() in err
+    with pytest.raises(ValueError, match="frequncy"):
+        s.set("vibration.frequncy", 1.0)
+    with pytest.raises(ValueError, match="backend"):
+        vibrobed.Simulation(s, backend="tpu")
+    with pytest.raises(ValueError, match="seconds = -1"):
+        vibrobed.Simulation(s, backend="cpu").advance(-1.0)
+
+
+@needs_cli
+def test_a_simulation_gives_what_vibrobed_run_gives(scratch):
+    """Settled and shaken from Python, the bed is the bytes `vibrobed run` writes: the last
+    snapshot equal bit for bit, the series equal as printed; read_run reads them back."""
+    out = scratch / "run"
+    code, err = cli("run", VACUUM, "--duration", "0.01", "--backend", "cpu", "--quiet",
+                    "--out", out)
+    assert code == 0, err
+    sim = vibrobed.Simulation(VACUUM, backend="cpu")
+    settle = sim.settle()
+    sim.advance(0.01)
+    run = vibrobed.read_run(out)
+    last = run.snapshots[-1]
+    now = sim.state()
+    print(f"settled {settle:.4f} s (run.json {run.info['settle_time_s']:.4f} s); "
+          f"t = {now['t']:.6f} s, last snapshot t = {last['t']:.6f} s, {len(run.snapshots)} "
+          f"snapshots")
+    assert settle == run.info["settle_time_s"]
+    assert now["t"] == pytest.approx(last["t"], abs=1e-12)
+    for k in ["x", "z", "vx", "vz", "angle", "omega", "radius", "species"]:
+        diff = np.max(np.abs(now[k] - last[k]))
+        assert np.array_equal(now[k], last[k]), f"{k} differs by up to {diff}"
+    # and read independently of the package: the CSV as numpy reads it, centres in f32 hi + lo
+    raw = np.genfromtxt(run.snapshots.files[-1], delimiter=",", skip_header=2, names=True,
+                        dtype=None)
+    f32 = lambda name: raw[name].astype(np.float32).astype(np.float64)
+    assert np.array_equal(now["x"], f32("x") + f32("x_lo"))
+    assert np.array_equal(now["z"], f32("z") + f32("z_lo"))
+    assert np.array_equal(now["vz"], f32("vz"))
+    series = sim.series()
+    table = run.series
+    cols = list(table.keys()) if isinstance(table, dict) else list(table.columns)
+    assert list(series.keys() if isinstance(series, dict) else series.columns) == cols
+    t_py, t_cli = np.asarray(series["t"]), np.asarray(table["t"])
+    common = np.isin(np.round(t_cli, 9), np.round(t_py, 9))
+    rows = int(common.sum())
+    print(f"series: {len(t_py)} rows from Python, {len(t_cli)} in series.csv, {rows} shared")
+    assert rows >= 10
+    for c in ["segregation_index", "bed_height", "kinetic_energy", "base_force"]:
+        a = np.asarray(series[c])[np.isin(np.round(t_py, 9), np.round(t_cli, 9))]
+        b = np.asarray(table[c])[common]
+        rel = np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-30))
+        print(f"  {c}: largest relative difference {rel:.1e} (printed to 8 digits)")
+        assert rel < 1e-6, c
+    # Mixture A's bed is 800 glass and 200 bronze, inside the cell
+    assert np.bincount(now["species"]).tolist() == [800, 200]
+    assert np.all((now["x"] > 0) & (now["x"] < 0.025))
+    assert np.all(now["z"] - now["radius"] > now["base_z"] - 1e-4)
+
+
+def test_the_gas_grid_with_air_and_none_in_vacuum():
+    sim = vibrobed.Simulation(AIR, backend="cpu")
+    sim.advance(0.005)
+    g = sim.gas()
+    nz, nx = g["eps"].shape
+    hx, hz = g["h"]
+    print(f"gas: {nx} × {nz} cells of {hx * 1e3:.2f} × {hz * 1e3:.2f} mm; ε {g['eps'].min():.3f}"
+          f"–{g['eps'].max():.3f}; p {g['p'].min():.1f}–{g['p'].max():.1f} Pa")
+    assert abs(nx * hx - 0.025) < 1e-6 and abs(nz * hz - 0.05) < 1e-6
+    assert np.all((g["eps"] > 0.2) & (g["eps"] <= 1.0))
+    assert g["eps"][-1].min() > 0.99, "the top row is free of particles"
+    assert g["eps"][0].mean() < 0.7, "the bottom row holds the bed"
+    for k in ["p", "ux", "uz"]:
+        assert g[k].shape == (nz, nx) and np.all(np.isfinite(g[k]))
+    assert vibrobed.Simulation(VACUUM, backend="cpu").gas() is None
+
+
+def test_the_gil_is_released_while_the_engine_steps():
+    """A Python thread counts while another advances the bed: with the GIL released it
+    counts at nearly its own pace; held, it would stop for the whole advance."""
+    sim = vibrobed.Simulation(VACUUM, backend="cpu")
+    sim.settle()
+
+    def count(stop):
+        n = 0
+        while not stop.is_set():
+            n += 1
+        return n
+
+    # the same loop, alone for 0.3 s and then beside the advance
+    stop = threading.Event()
+    threading.Timer(0.3, stop.set).start()
+    start = time.perf_counter()
+    alone = count(stop) / (time.perf_counter() - start)
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (sim.advance(steps=8000), done.set()))
+    start = time.perf_counter()
+    worker.start()
+    n = count(done)
+    took = time.perf_counter() - start
+    worker.join()
+    rate = n / took
+    print(f"counting alone {alone:.3e}/s, beside advance(steps=8000) ({took:.2f} s) "
+          f"{rate:.3e}/s: {rate / alone:.2f} of its pace")
+    assert took > 0.2, "the advance was too short to tell"
+    assert rate > 0.2 * alone, "the counting thread stalled: the GIL was held"
+
+
+SCRIPT = textwrap.dedent("""
+    import os, signal, sys, threading, time
+    import numpy as np
+    import vibrobed
+    path, n = sys.argv[1], int(sys.argv[2])
+    whole = vibrobed.Simulation(path, backend="cpu")
+    whole.advance(steps=n)
+    sim = vibrobed.Simulation(path, backend="cpu")
+    sim.settle()
+    sent = []
+    def ctrl_c():
+        sent.append(time.perf_counter())
+        os.kill(os.getpid(), signal.SIGINT)
+    threading.Timer(0.4, ctrl_c).start()
+    try:
+        sim.advance(steps=n)
+        print("not interrupted")
+    except KeyboardInterrupt:
+        print(f"latency {time.perf_counter() - sent[0]:.3f}")
+    print(f"step {sim.step} of {n}")
+    sim.advance(steps=n - sim.step)
+    a, b = whole.state(), sim.state()
+    same = all(np.array_equal(a[k], b[k]) for k in ["x", "z", "vx", "vz", "angle", "omega"])
+    print(f"identical {same}")
+""")
+
+
+def test_ctrl_c_raises_keyboard_interrupt_and_the_bed_goes_on_bit_identical(scratch):
+    script = scratch / "interrupt.py"
+    script.write_text(SCRIPT)
+    p = subprocess.run([sys.executable, str(script), str(VACUUM), "30000"],
+                       capture_output=True, text=True, timeout=300)
+    print(p.stdout, p.stderr[-2000:])
+    assert p.returncode == 0
+    lines = dict(l.split(" ", 1) for l in p.stdout.splitlines())
+    assert "latency" in lines, "advance was not interrupted"
+    assert float(lines["latency"]) < 1.0, "Ctrl-C took over a second"
+    done, n = (int(x) for x in lines["step"].split(" of "))
+    assert 0 < done < n, "stopped part way"
+    assert lines["identical"] == "True", "going on after Ctrl-C changed the bed"
+
+
+@needs_cli
+def test_read_run_reads_series_snapshots_and_gas_lazily(scratch):
+    out = scratch / "air"
+    code, err = cli("run", AIR, "--duration", "0.004", "--backend", "cpu", "--quiet",
+                    "--out", out)
+    assert code == 0, err
+    run = vibrobed.read_run(out)
+    print(run)
+    assert run.info["status"] == "finished"
+    assert len(run.snapshots) == len(run.gas) > 0
+    s = run.series
+    assert "segregation_index" in (s.keys() if isinstance(s, dict) else s.columns)
+    snap = run.snapshots[0]
+    assert snap["x"].shape == (1000,) and snap["t"] == 0.0
+    g = run.gas[-1]
+    assert g["eps"].shape == (25, 13) and np.all(g["eps"] <= 1.0)
+    assert run.scenario.vibration.frequency == 30.0
+    with pytest.raises(ValueError, match="no such folder"):
+        vibrobed.read_run(scratch / "nowhere")
+
+
+@needs_cli
+def test_sweep_gives_the_table_vibrobed_sweep_writes(scratch):
+    args = dict(frequency=[30.0], gamma="2:3:1", replicas=1, duration=0.05, backend="cpu")
+    table = vibrobed.sweep(SCENARIOS / "mixture-c-200-45hz-g2.25.toml", out=scratch / "py",
+                           **args)
+    code, err = cli("sweep", SCENARIOS / "mixture-c-200-45hz-g2.25.toml", "--frequency",
+                    "30:30:1", "--gamma", "2:3:1", "--duration", "0.05", "--backend", "cpu",
+                    "--quiet", "--out", scratch / "cli")
+    assert code == 0, err
+    print({k: list(table[k]) for k in ["gamma", "mean_delta", "state"]})
+    assert list(table["gamma"]) == [2.0, 3.0]
+    assert (scratch / "py" / "phase-diagram.png").exists()
+    ours = (scratch / "py" / "sweep.csv").read_text()
+    theirs = (scratch / "cli" / "sweep.csv").read_text()
+    assert ours == theirs, "the same sweep, another table"
+    with pytest.raises(ValueError, match="--gamma|gamma"):
+        vibrobed.sweep(VACUUM, frequency=30.0, gamma="3:2:1")

@@ -1,0 +1,315 @@
+"""vibrobed from Python: vertically vibrated particle beds with interstitial air.
+
+    import vibrobed
+    s = vibrobed.Scenario.load("scenarios/mixture-a.toml")
+    s.vibration.frequency = 40.0            # or s.set("vibration.frequency", 40.0)
+    sim = vibrobed.Simulation(s, backend="cpu")
+    sim.settle(); sim.advance(0.1)
+    delta = sim.series()["segregation_index"]
+
+Units are SI throughout (m, s, kg, Pa), as in the scenario files. A scenario or an argument
+that the command-line tool would refuse raises ValueError with its message, naming the
+field; a run that fails (an overflow, a health check) raises RuntimeError. The engine steps
+with the GIL released; Ctrl-C raises KeyboardInterrupt with the simulation kept where it had
+got to, so it can go on.
+"""
+
+import json as _json
+import os as _os
+from pathlib import Path as _Path
+
+import numpy as _np
+
+from . import _native
+
+__version__ = _native.__version__
+
+__all__ = ["Scenario", "Simulation", "Run", "read_run", "sweep", "__version__"]
+
+
+def _table(columns):
+    """A dict of equal-length columns as a pandas DataFrame when pandas is installed, else
+    the dict of numpy arrays."""
+    try:
+        import pandas
+    except ImportError:
+        return {k: _np.asarray(v) for k, v in columns.items()}
+    return pandas.DataFrame({k: _np.asarray(v) for k, v in columns.items()})
+
+
+class _Table:
+    """Attribute access to a table of a scenario: `scenario.vibration.frequency`."""
+
+    __slots__ = ("_scenario", "_prefix")
+
+    def __init__(self, scenario, prefix):
+        object.__setattr__(self, "_scenario", scenario)
+        object.__setattr__(self, "_prefix", prefix)
+
+    def __getattr__(self, name):
+        return self._scenario.get(self._prefix + name)
+
+    def __setattr__(self, name, value):
+        self._scenario.set(self._prefix + name, value)
+
+    def __repr__(self):
+        return f"<scenario table {self._prefix[:-1]}: {self._scenario.get(self._prefix[:-1])}>"
+
+
+class Scenario:
+    """A scenario: the fields of a scenario file (TOML), validated as `vibrobed check` does.
+
+    Fields are read and changed by their dotted names, as in the file
+    (`scenario.get("vibration.frequency")`, `scenario.set("vibration.frequency", 40.0)`) or
+    as attributes (`scenario.vibration.frequency = 40.0`); a change that makes the scenario
+    invalid raises ValueError naming the field and leaves the scenario as it was.
+    """
+
+    __slots__ = ("_native",)
+
+    def __init__(self, native):
+        object.__setattr__(self, "_native", native)
+
+    @staticmethod
+    def load(path):
+        """Reads and validates a scenario file."""
+        return Scenario(_native.Scenario.load(_os.fspath(path)))
+
+    @staticmethod
+    def from_toml(text):
+        """Reads and validates a scenario from TOML text."""
+        return Scenario(_native.Scenario.from_toml(text))
+
+    def set(self, key, value):
+        """Sets the field `key` ("vibration.frequency") to `value`; returns the scenario."""
+        if isinstance(value, tuple):
+            value = list(value)
+        self._native.set(key, value)
+        return self
+
+    def get(self, key):
+        """The field `key` (a number, a string, a list, or a dict for a table)."""
+        return _json.loads(self._native.get_json(key))
+
+    def check(self):
+        """The derived quantities, as a dict (units in the keys, as in run.json's
+        "derived"): omega_rad_per_s, amplitude_m, gamma, delta_t_s, delta_t_limit_s,
+        steps_per_second, species_counts, species_masses_kg, contact_time_min_s, grid,
+        cell_m."""
+        return _json.loads(self._native.check_json())
+
+    def report(self):
+        """`vibrobed check`'s report, as text."""
+        return self._native.report()
+
+    def to_toml(self):
+        """The scenario as TOML text."""
+        return self._native.to_toml()
+
+    def save(self, path):
+        """Writes the scenario as a TOML file `vibrobed run` reads."""
+        _Path(path).write_text(self.to_toml())
+
+    def to_dict(self):
+        """The whole scenario as a dict."""
+        return _json.loads(self._native.to_json())
+
+    def copy(self):
+        return Scenario.from_toml(self.to_toml())
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            value = self.get(name)
+        except KeyError:
+            raise AttributeError(f"the scenario has no field {name!r}") from None
+        return _Table(self, name + ".") if isinstance(value, dict) else value
+
+    def __setattr__(self, name, value):
+        self.set(name, value)
+
+    def __repr__(self):
+        d = self.to_dict()
+        return f"<vibrobed.Scenario {d.get('description', '')!r}>"
+
+
+class Simulation:
+    """A bed filled as `vibrobed run` fills it, on `backend` ("auto": a GPU when there is
+    one, "gpu", "cpu"); `adapter` picks a GPU by name, `gpu_step` its executor ("auto",
+    "fused", "passes")."""
+
+    def __init__(self, scenario, backend="auto", adapter=None, gpu_step="auto"):
+        if not isinstance(scenario, Scenario):
+            scenario = Scenario.load(scenario)
+        self.scenario = scenario.copy()
+        self._native = _native.Simulation(scenario._native, backend, adapter, gpu_step)
+
+    def settle(self):
+        """Settles the fill with the base at rest; returns the settling time, s."""
+        return self._native.settle()
+
+    def advance(self, seconds=None, steps=None):
+        """Shakes the bed for `seconds` (or `steps` steps), settling it first if need be;
+        returns the time since the shaking began, s. A series row is taken every
+        `output.series_interval`."""
+        return self._native.advance(seconds, steps)
+
+    @property
+    def time(self):
+        """Time since the shaking began, s."""
+        return self._native.time
+
+    @property
+    def step(self):
+        """Steps since the shaking began."""
+        return self._native.step
+
+    @property
+    def delta_t(self):
+        """The time step, s."""
+        return self._native.delta_t
+
+    @property
+    def settle_time(self):
+        """How long the bed settled, s (None before settling)."""
+        return self._native.settle_time
+
+    @property
+    def device(self):
+        """(backend, device in words, GPU executor or None)."""
+        return self._native.device
+
+    def state(self):
+        """The particles now: a dict of numpy arrays x, z (centres, m, lab frame), vx, vz
+        (m/s), angle (rad), omega (rad/s), radius (m), species (index into the scenario's
+        species), and t (s) and base_z (m)."""
+        return self._native.state()
+
+    def gas(self):
+        """The gas grid now: a dict of (nz, nx) arrays eps (void fraction), p (gauge
+        pressure, Pa), ux, uz (gas velocity in the container's frame, m/s), row 0 at the
+        base, and h (the cell size, m); None in vacuum."""
+        return self._native.gas()
+
+    def series(self):
+        """The series rows taken so far, columns as in series.csv (t in s, base_z in m,
+        kinetic_energy in J, bed_height in m, z_mean_<species> in m, segregation_index,
+        base_force in N, tracer_x/z in m, pressure_under_bed in Pa, gas_residual in 1/s):
+        a pandas DataFrame when pandas is installed, else a dict of numpy arrays."""
+        return _table(self._native.series())
+
+    def __repr__(self):
+        backend, device, executor = self.device
+        return f"<vibrobed.Simulation t = {self.time:.6f} s on {device}>"
+
+
+class _Snapshots:
+    """A run's snapshots, read when asked for: `run.snapshots[k]` is a dict of particle
+    arrays (as Simulation.state()) with t, step and base_z."""
+
+    def __init__(self, files):
+        self._files = files
+
+    def __len__(self):
+        return len(self._files)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        t, step, base_z, arrays = _native.read_snapshot(_os.fspath(self._files[k]))
+        arrays.update(t=t, step=step, base_z=base_z)
+        return arrays
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
+
+    @property
+    def files(self):
+        return list(self._files)
+
+
+class _GasGrids(_Snapshots):
+    """A run's gas grids, read when asked for: dicts of (nz, nx) arrays (as
+    Simulation.gas())."""
+
+    def __init__(self, files, shape):
+        super().__init__(files)
+        self._shape = shape
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        nx, nz = self._shape
+        return _native.read_gas(_os.fspath(self._files[k]), nx, nz)
+
+
+class Run:
+    """A run's output folder: `series` (a DataFrame with pandas, else a dict of arrays),
+    `snapshots` and `gas` (read lazily), `info` (run.json as a dict, None when absent) and
+    `scenario`."""
+
+    def __init__(self, path):
+        self.path = _Path(path)
+        if not self.path.is_dir():
+            raise ValueError(f"{self.path}: no such folder (give a run's output folder)")
+        info = self.path / "run.json"
+        self.info = _json.loads(info.read_text()) if info.exists() else None
+        snaps = sorted((self.path / "snapshots").glob("snapshot-*.csv"))
+        self.snapshots = _Snapshots(snaps)
+        grids = sorted((self.path / "snapshots").glob("gas-*.csv"))
+        shape = _native.run_gas_shape(_os.fspath(self.path)) if grids else None
+        self.gas = _GasGrids(grids, shape) if shape else _GasGrids([], (0, 0))
+        self._series = None
+
+    @property
+    def series(self):
+        if self._series is None:
+            self._series = _table(_native.read_series(_os.fspath(self.path)))
+        return self._series
+
+    @property
+    def scenario(self):
+        return Scenario(_native.run_scenario(_os.fspath(self.path)))
+
+    def __repr__(self):
+        status = self.info.get("status") if self.info else "no run.json"
+        return f"<vibrobed.Run {self.path} ({status}, {len(self.snapshots)} snapshots)>"
+
+
+def read_run(path):
+    """A run's output folder (`vibrobed run … --out DIR`) as a Run."""
+    return Run(path)
+
+
+def _values(name, v):
+    """A list of values from a list, a number, or "START:STOP:STEP" (read as the CLI reads
+    its --frequency and --gamma)."""
+    if isinstance(v, str):
+        return _native.parse_range(name, v)
+    if isinstance(v, (int, float)):
+        return [float(v)]
+    return [float(x) for x in v]
+
+
+def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
+          threads=None, out=None):
+    """A phase diagram, as `vibrobed sweep` runs it: every (frequency in Hz, Γ) point
+    `replicas` times. `frequency` and `gamma` are lists, numbers or "START:STOP:STEP";
+    `duration` (s) replaces the scenario's; `out` (a folder) receives sweep.csv and
+    phase-diagram.png/.svg. Returns the table (a DataFrame with pandas, else a dict of
+    arrays): frequency, gamma, replica, seed, settle_time, final_delta, mean_delta,
+    enrichment_bottom/middle/top, state."""
+    if not isinstance(scenario, Scenario):
+        scenario = Scenario.load(scenario)
+    cols = _native.sweep(
+        scenario._native,
+        _values("frequency", frequency),
+        _values("gamma", gamma),
+        replicas,
+        duration,
+        backend,
+        threads,
+        None if out is None else _os.fspath(out),
+    )
+    return _table(cols)
