@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Python package's tests: builds and installs ./python into a fresh virtual environment
-# (pip fetches maturin, numpy and pytest), then runs pytest on python/tests. The tests that
+# (pip fetches maturin, numpy, pytest and pandas), then runs pytest on python/tests. The tests that
 # compare with the command-line tool use target/release/vibrobed (cargo build --release).
 # About 4 minutes from a clean checkout on 2 cores (the extension's release build).
 # usage: scripts/test-python.sh [VENV]   (default: a temporary folder)
@@ -8,6 +8,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=${1:-$(mktemp -d)/venv}
 python3 -m venv "$venv"
-"$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest
+"$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest pandas
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 "$venv/bin/python" -m pytest python/tests -q -rs

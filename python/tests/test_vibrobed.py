@@ -253,6 +253,20 @@ def test_read_run_reads_series_snapshots_and_gas_lazily(scratch):
         vibrobed.read_run(scratch / "nowhere")
 
 
+def test_tables_are_dataframes_with_pandas_and_dicts_of_arrays_without(monkeypatch):
+    sim = vibrobed.Simulation(VACUUM, backend="cpu")
+    sim.advance(0.003)
+    pandas = pytest.importorskip("pandas", reason="pandas is not installed")
+    frame = sim.series()
+    print(f"with pandas: {type(frame).__name__} {frame.shape}, columns {list(frame.columns)[:5]}…")
+    assert isinstance(frame, pandas.DataFrame) and len(frame) == 4
+    monkeypatch.setitem(sys.modules, "pandas", None)   # as if pandas were not installed
+    plain = sim.series()
+    assert isinstance(plain, dict) and list(plain) == list(frame.columns)
+    for k in plain:
+        assert np.array_equal(plain[k], frame[k].to_numpy(), equal_nan=True), k
+
+
 @needs_cli
 def test_sweep_gives_the_table_vibrobed_sweep_writes(scratch):
     args = dict(frequency=[30.0], gamma="2:3:1", replicas=1, duration=0.05, backend="cpu")
