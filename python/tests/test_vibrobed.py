@@ -142,6 +142,19 @@ def test_a_simulation_gives_what_vibrobed_run_gives(scratch):
     assert np.all(now["z"] - now["radius"] > now["base_z"] - 1e-4)
 
 
+def test_a_failing_bed_raises_runtime_error_naming_the_fault():
+    """Springs a thousand times softer than the seed's: the bed sinks into itself while it
+    settles, and the health check stops it as it stops `vibrobed run`."""
+    s = vibrobed.Scenario.load(VACUUM)
+    s.set("contact.particle.k_n", 0.2).set("contact.particle.k_t", 0.2)
+    sim = vibrobed.Simulation(s, backend="cpu")
+    with pytest.raises(RuntimeError) as e:
+        sim.advance(0.01)
+    print(f"RuntimeError: {e.value}")
+    assert "health check failed while settling" in str(e.value)
+    assert "overlap" in str(e.value)
+
+
 def test_the_gas_grid_with_air_and_none_in_vacuum():
     sim = vibrobed.Simulation(AIR, backend="cpu")
     sim.advance(0.005)
