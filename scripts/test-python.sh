@@ -2,7 +2,7 @@
 # The Python package's tests: builds and installs ./python into a fresh virtual environment
 # (pip fetches maturin, numpy, pytest and pandas), then runs pytest on python/tests. The tests that
 # compare with the command-line tool use target/release/vibrobed (cargo build --release).
-# About 4 minutes from a clean checkout on 2 cores (the extension's release build).
+# About 3 minutes from a clean checkout on 2 cores (the extension's release build).
 # usage: scripts/test-python.sh [VENV]   (default: a temporary folder)
 set -euo pipefail
 cd "$(dirname "$0")/.."
