@@ -154,18 +154,14 @@ pub struct GasFrame<'a> {
 
 impl Scene {
     const MARGIN: f64 = 10.0;
-    /// The strip above the container holding the label.
-    const LABEL: f64 = 30.0;
-    /// The strip below it holding the scale bar.
-    const BAR: f64 = 28.0;
     /// The largest size of a frame, pixels a side (what every GPU can draw).
     pub const MAX_SIDE: u32 = 8192;
     pub fn size(&self) -> (u32, u32) {
         let w = self.width * self.scale + 2.0 * Self::MARGIN;
         let h = (self.height + 2.0 * self.amplitude) * self.scale
             + 2.0 * Self::MARGIN
-            + Self::LABEL
-            + Self::BAR;
+            + self.label_h()
+            + self.bar_h();
         (w.ceil() as u32, h.ceil() as u32)
     }
     /// Pixel of a lab-frame point.
@@ -173,7 +169,7 @@ impl Scene {
         let (_, h) = self.size();
         (
             Self::MARGIN + x * self.scale,
-            h as f64 - Self::MARGIN - Self::BAR - (z + self.amplitude) * self.scale,
+            h as f64 - Self::MARGIN - self.bar_h() - (z + self.amplitude) * self.scale,
         )
     }
     /// The scale bar: its length in mm (1, 2 or 5 times a power of ten, the longest within a
@@ -193,7 +189,17 @@ impl Scene {
     }
     /// The label's text size, pixels: smaller in narrow frames.
     fn text_px(&self) -> f64 {
-        (self.size().0 as f64 / 34.0).clamp(10.0, 18.0)
+        ((self.width * self.scale + 2.0 * Self::MARGIN) / 34.0)
+            .clamp(10.0, 48.0)
+            .round()
+    }
+    /// The strip above the container holding the label, pixels.
+    fn label_h(&self) -> f64 {
+        (1.7 * self.text_px()).ceil()
+    }
+    /// The strip below it holding the scale bar, pixels.
+    fn bar_h(&self) -> f64 {
+        (1.6 * self.text_px()).ceil()
     }
 
     /// The overlay's shapes: every cell's colour, then the arrows.
@@ -322,24 +328,26 @@ impl Scene {
         let px = self.text_px();
         c.text(
             Self::MARGIN,
-            (Self::LABEL - px) / 2.0,
+            (self.label_h() - px) / 2.0,
             &label,
             px,
             BLACK,
             false,
         );
         let (mm, len) = self.scale_bar();
-        let y = c.h as f64 - Self::MARGIN - Self::BAR / 2.0;
+        let y = c.h as f64 - Self::MARGIN - self.bar_h() / 2.0;
         let x0 = Self::MARGIN;
-        c.rect(x0, y - 1.0, x0 + len, y + 2.0, BLACK);
-        c.rect(x0, y - 5.0, x0 + 2.0, y + 6.0, BLACK);
-        c.rect(x0 + len - 2.0, y - 5.0, x0 + len, y + 6.0, BLACK);
+        // the bar and its end ticks, as thick as the text's strokes
+        let t = (px / 8.0).round().max(2.0);
+        c.rect(x0, y - t / 2.0, x0 + len, y + t / 2.0, BLACK);
+        c.rect(x0, y - px / 3.0, x0 + t, y + px / 3.0, BLACK);
+        c.rect(x0 + len - t, y - px / 3.0, x0 + len, y + px / 3.0, BLACK);
         let text = if mm >= 1.0 {
             format!("{mm} mm")
         } else {
             format!("{:.0} µm", mm * 1e3)
         };
-        c.text(x0 + len + 8.0, y - px / 2.0 - 1.0, &text, px, BLACK, false);
+        c.text(x0 + len + px / 2.0, y - px / 2.0 - 1.0, &text, px, BLACK, false);
     }
 }
 
