@@ -347,7 +347,14 @@ impl Scene {
         } else {
             format!("{:.0} µm", mm * 1e3)
         };
-        c.text(x0 + len + px / 2.0, y - px / 2.0 - 1.0, &text, px, BLACK, false);
+        c.text(
+            x0 + len + px / 2.0,
+            y - px / 2.0 - 1.0,
+            &text,
+            px,
+            BLACK,
+            false,
+        );
     }
 }
 

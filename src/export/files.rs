@@ -228,8 +228,11 @@ pub fn export(dir: &Path) -> Result<usize> {
     std::fs::create_dir_all(&vtk)?;
     let (mut parts, mut gases, mut dump) = (Vec::new(), Vec::new(), String::new());
     let files = snapshot_files(dir)?;
+    let bar = super::progress(files.len(), "snapshots exported");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
+        bar.set_position(k as u64);
         if crate::run::interrupted() {
+            bar.finish_and_clear();
             crate::run::kept(format!(
                 "{k} snapshots in {} (no .pvd collections, no dump.lammpstrj)",
                 vtk.display()
@@ -251,6 +254,7 @@ pub fn export(dir: &Path) -> Result<usize> {
             model.scenario.container.height,
         ));
     }
+    bar.finish_and_clear();
     write_atomic(&vtk.join("particles.pvd"), &pvd(&parts))?;
     if !gases.is_empty() {
         write_atomic(&vtk.join("gas.pvd"), &pvd(&gases))?;

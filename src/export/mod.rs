@@ -120,6 +120,19 @@ pub fn read_gas_grid(path: &Path) -> Result<Vec<[f32; 4]>> {
 }
 
 pub mod averages;
+/// A progress bar over `n` items of work (`what`, e.g. "frames") on standard error; drawn only
+/// where standard error is a terminal.
+pub(crate) fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what} | ETA {{eta}}"
+        ))
+        .expect("a valid template"),
+    );
+    bar
+}
+
 mod files;
 mod pictures;
 pub mod plots;

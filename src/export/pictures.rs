@@ -121,8 +121,11 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     } else {
         None
     };
+    let bar = super::progress(files.len(), "frames");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
+        bar.set_position(k as u64);
         if crate::run::interrupted() {
+            bar.finish_and_clear();
             crate::run::kept(format!("{k} frames in {}", frames_dir.display()));
             bail!(crate::run::Interrupted);
         }
@@ -163,6 +166,7 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
         canvas.write_png(&frames_dir.join(format!("frame-{k:06}.png")))?;
         gif_frames.push(canvas.to_rgba());
     }
+    bar.finish_and_clear();
     write_gif(&dir.join("animation.gif"), gif_frames)?;
     if std::process::Command::new("ffmpeg")
         .arg("-version")
@@ -205,8 +209,12 @@ pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
     std::fs::create_dir_all(&out)?;
     let files = snapshot_files(dir)?;
     let mut pictures = 0;
+    let windows = files.len().div_ceil(window.max(1));
+    let bar = super::progress(windows, "time-averaged maps");
     for (k, chunk) in files.chunks(window.max(1)).enumerate() {
+        bar.set_position(k as u64);
         if crate::run::interrupted() {
+            bar.finish_and_clear();
             crate::run::kept(format!("{k} averaged pictures in {}", out.display()));
             bail!(crate::run::Interrupted);
         }
@@ -262,6 +270,7 @@ pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
         )?;
         pictures += 1;
     }
+    bar.finish_and_clear();
     Ok(pictures)
 }
 
