@@ -92,21 +92,12 @@ impl Canvas {
             }
         }
     }
-    /// Text in the shipped DejaVu Sans, `px` pixels high, its top-left corner at (x, y)
-    /// (its top-right corner when `right`). The font is compiled in and read by a test, so
+    /// Text in the shipped DejaVu Sans, `px` pixels high, its top-left corner at (x, y). The font is compiled in and read by a test, so
     /// it cannot fail to load; were it to, the frame would come without its text.
-    pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, c: Rgb, right: bool) {
+    pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, c: Rgb) {
         let size = (self.w, self.h);
         let at = (x.round() as i32, y.round() as i32);
-        let _ = crate::export::plots::text_on_rgb(
-            self.px.as_flattened_mut(),
-            size,
-            at,
-            s,
-            px,
-            c,
-            right,
-        );
+        let _ = crate::export::plots::text_on_rgb(self.px.as_flattened_mut(), size, at, s, px, c);
     }
     pub fn write_png(&self, path: &Path) -> std::io::Result<()> {
         let img = image::RgbImage::from_fn(self.w, self.h, |x, y| image::Rgb(self.get(x, y)));
@@ -326,14 +317,7 @@ impl Scene {
             snap.t, self.frequency, self.gamma
         );
         let px = self.text_px();
-        c.text(
-            Self::MARGIN,
-            (self.label_h() - px) / 2.0,
-            &label,
-            px,
-            BLACK,
-            false,
-        );
+        c.text(Self::MARGIN, (self.label_h() - px) / 2.0, &label, px, BLACK);
         let (mm, len) = self.scale_bar();
         let y = c.h as f64 - Self::MARGIN - self.bar_h() / 2.0;
         let x0 = Self::MARGIN;
@@ -347,14 +331,7 @@ impl Scene {
         } else {
             format!("{:.0} µm", mm * 1e3)
         };
-        c.text(
-            x0 + len + px / 2.0,
-            y - px / 2.0 - 1.0,
-            &text,
-            px,
-            BLACK,
-            false,
-        );
+        c.text(x0 + len + px / 2.0, y - px / 2.0 - 1.0, &text, px, BLACK);
     }
 }
 

@@ -199,6 +199,16 @@ fn read_snapshot<'py>(
     Ok((s.t, s.step, s.base_z, particle_arrays(py, &s.particles)?))
 }
 
+/// A run folder's snapshot files in order, each with its gas grid where there is one (none
+/// when the run kept no snapshots).
+#[pyfunction]
+fn snapshot_files(dir: PathBuf) -> PyResult<Vec<(PathBuf, Option<PathBuf>)>> {
+    if !dir.join("snapshots").is_dir() {
+        return Ok(Vec::new());
+    }
+    vibrobed::export::snapshot_files(&dir).map_err(value_error)
+}
+
 /// A run folder's gas grid shape (nx, nz), None in vacuum.
 #[pyfunction]
 fn run_gas_shape(dir: PathBuf) -> PyResult<Option<(usize, usize)>> {
@@ -249,6 +259,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_snapshot, m)?)?;
     m.add_function(wrap_pyfunction!(read_gas, m)?)?;
     m.add_function(wrap_pyfunction!(run_gas_shape, m)?)?;
+    m.add_function(wrap_pyfunction!(snapshot_files, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(parse_range, m)?)?;

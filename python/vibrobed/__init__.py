@@ -204,12 +204,12 @@ class Simulation:
         return f"<vibrobed.Simulation t = {self.time:.6f} s on {device}>"
 
 
-class _Snapshots:
-    """A run's snapshots, read when asked for: `run.snapshots[k]` is a dict of particle
-    arrays (as Simulation.state()) with t, step and base_z."""
+class _Lazy:
+    """Files of a run read when asked for: `files[k]` (or a slice) is `read(path)`."""
 
-    def __init__(self, files):
+    def __init__(self, files, read):
         self._files = files
+        self._read = read
 
     def __len__(self):
         return len(self._files)
@@ -217,9 +217,7 @@ class _Snapshots:
     def __getitem__(self, k):
         if isinstance(k, slice):
             return [self[i] for i in range(*k.indices(len(self)))]
-        t, step, base_z, arrays = _native.read_snapshot(_os.fspath(self._files[k]))
-        arrays.update(t=t, step=step, base_z=base_z)
-        return arrays
+        return self._read(_os.fspath(self._files[k]))
 
     def __iter__(self):
         return (self[k] for k in range(len(self)))
@@ -229,24 +227,18 @@ class _Snapshots:
         return list(self._files)
 
 
-class _GasGrids(_Snapshots):
-    """A run's gas grids, read when asked for: dicts of (nz, nx) arrays (as
-    Simulation.gas())."""
-
-    def __init__(self, files, shape):
-        super().__init__(files)
-        self._shape = shape
-
-    def __getitem__(self, k):
-        if isinstance(k, slice):
-            return [self[i] for i in range(*k.indices(len(self)))]
-        nx, nz = self._shape
-        return _native.read_gas(_os.fspath(self._files[k]), nx, nz)
+def _read_snapshot(path):
+    """A snapshot file as a dict of particle arrays (as Simulation.state()) with t, step and
+    base_z."""
+    t, step, base_z, arrays = _native.read_snapshot(path)
+    arrays.update(t=t, step=step, base_z=base_z)
+    return arrays
 
 
 class Run:
     """A run's output folder: `series` (a DataFrame with pandas, else a dict of arrays),
-    `snapshots` and `gas` (read lazily), `info` (run.json as a dict, None when absent) and
+    `snapshots` (dicts of particle arrays, as Simulation.state(), with t, step and base_z) and
+    `gas` (dicts of (nz, nx) arrays, as Simulation.gas()), both read when asked for, `info` (run.json as a dict, None when absent) and
     `scenario`."""
 
     def __init__(self, path):
@@ -255,11 +247,15 @@ class Run:
             raise ValueError(f"{self.path}: no such folder (give a run's output folder)")
         info = self.path / "run.json"
         self.info = _json.loads(info.read_text()) if info.exists() else None
-        snaps = sorted((self.path / "snapshots").glob("snapshot-*.csv"))
-        self.snapshots = _Snapshots(snaps)
-        grids = sorted((self.path / "snapshots").glob("gas-*.csv"))
+        files = _native.snapshot_files(_os.fspath(self.path))
+        self.snapshots = _Lazy([snap for snap, _ in files], _read_snapshot)
+        grids = [gas for _, gas in files if gas is not None]
         shape = _native.run_gas_shape(_os.fspath(self.path)) if grids else None
-        self.gas = _GasGrids(grids, shape) if shape else _GasGrids([], (0, 0))
+        if shape:
+            nx, nz = shape
+            self.gas = _Lazy(grids, lambda path: _native.read_gas(path, nx, nz))
+        else:
+            self.gas = _Lazy([], None)
         self._series = None
 
     @property

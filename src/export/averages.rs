@@ -2,7 +2,7 @@
 //! about two diameters, one panel per species with axes in mm and the container's walls, and
 //! a colour bar; as PNG and SVG.
 
-use super::plots::{font, png_and_svg, FAMILY};
+use super::plots::{centred, font, png_and_svg, FAMILY};
 use crate::layout::Wall;
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
@@ -69,15 +69,11 @@ where
     let text = |size: u32| (FAMILY, size).into_font();
     root.fill(&WHITE).map_err(err)?;
     let (top, root) = root.split_vertically(TITLE);
-    let centre = plotters::style::text_anchor::Pos::new(
-        plotters::style::text_anchor::HPos::Center,
-        plotters::style::text_anchor::VPos::Center,
-    );
     let (tw, th) = top.dim_in_pixel();
     top.draw(&Text::new(
         a.title.clone(),
         (tw as i32 / 2, th as i32 / 2),
-        text(18).color(&BLACK).pos(centre),
+        text(18).color(&BLACK).pos(centred()),
     ))
     .map_err(err)?;
     let (w_mm, h_mm) = (a.width * 1e3, a.height * 1e3);

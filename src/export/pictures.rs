@@ -28,7 +28,7 @@ pub const MIN_PARTICLE_PX: f64 = 10.0;
 
 /// The frames' default scale, pixels per metre: the smallest particle [`MIN_PARTICLE_PX`]
 /// across and the container at least 600 px across, unless that makes a frame larger than
-/// [`Scene::MAX_SIDE`] a side (then the largest that fits).
+/// [`Scene::MAX_SIDE`] a side (then the largest that fits, in tenths of a px/mm).
 pub fn frame_scale(model: &Model) -> f64 {
     let s = &model.scenario;
     let d_min = s
@@ -37,21 +37,28 @@ pub fn frame_scale(model: &Model) -> f64 {
         .map(|x| x.diameter)
         .fold(f64::INFINITY, f64::min);
     let want = (MIN_PARTICLE_PX / d_min).max(600.0 / s.container.width);
-    let probe = scene(model, want);
-    let (w, h) = probe.size();
-    let side = w.max(h) as f64;
-    if side <= Scene::MAX_SIDE as f64 {
+    largest_fitting(model, want)
+}
+
+/// Whether frames at `scale` pixels per metre are at most [`Scene::MAX_SIDE`] a side.
+fn fits(model: &Model, scale: f64) -> bool {
+    let (w, h) = scene(model, scale).size();
+    w.max(h) <= Scene::MAX_SIDE
+}
+
+/// `want` (pixels per metre) where its frames fit, else the largest scale in tenths of a
+/// px/mm whose frames do: the margins and strips do not scale, so from the ratio of the
+/// sizes down a tenth at a time.
+fn largest_fitting(model: &Model, want: f64) -> f64 {
+    if fits(model, want) {
         return want;
     }
-    // the margins and strips do not scale: shrink by the ratio, then by 1 % until it fits
-    let mut fit = want * Scene::MAX_SIDE as f64 / side;
-    while {
-        let (w, h) = scene(model, fit).size();
-        w.max(h) > Scene::MAX_SIDE
-    } {
-        fit *= 0.99;
+    let (w, h) = scene(model, want).size();
+    let mut tenths = (want / 100.0 * Scene::MAX_SIDE as f64 / w.max(h) as f64).floor();
+    while tenths > 1.0 && !fits(model, tenths * 100.0) {
+        tenths -= 1.0;
     }
-    fit
+    tenths * 100.0
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -93,22 +100,14 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
         frame_scale(&model)
     };
     let sc = scene(&model, scale);
-    let (w, h) = sc.size();
-    if w.max(h) > Scene::MAX_SIDE {
-        // the largest scale in tenths of a px/mm that fits (margins and strips do not scale)
-        let mut most = (opts.scale * Scene::MAX_SIDE as f64 / w.max(h) as f64 * 10.0).floor();
-        while most > 1.0 && {
-            let (w, h) = scene(&model, most * 100.0).size();
-            w.max(h) > Scene::MAX_SIDE
-        } {
-            most -= 1.0;
-        }
+    if !fits(&model, scale) {
+        let (w, h) = sc.size();
         bail!(
             "--scale = {} px/mm draws {w} × {h} px frames; the largest is {} px a side, \
              so give at most {:.1} px/mm",
             opts.scale,
             Scene::MAX_SIDE,
-            most / 10.0
+            largest_fitting(&model, scale) / 1e3
         );
     }
     let frames_dir = dir.join("frames");

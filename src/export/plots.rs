@@ -45,8 +45,7 @@ macro_rules! png_and_svg {
 pub(crate) use png_and_svg;
 
 /// Writes `text` in the shipped font, `px` pixels high, onto an RGB image (`buf`, 3 bytes a
-/// pixel, `size` pixels): its top-left corner at `at`, or its top-right corner there when
-/// `right` is true.
+/// pixel, `size` pixels), its top-left corner at `at`.
 pub(crate) fn text_on_rgb(
     buf: &mut [u8],
     size: (u32, u32),
@@ -54,20 +53,22 @@ pub(crate) fn text_on_rgb(
     text: &str,
     px: f64,
     colour: [u8; 3],
-    right: bool,
 ) -> Result<()> {
-    use plotters::style::text_anchor::{HPos, Pos, VPos};
     font()?;
     let root = BitMapBackend::with_buffer(buf, size).into_drawing_area();
-    let h = if right { HPos::Right } else { HPos::Left };
     let style = (FAMILY, px)
         .into_font()
-        .color(&RGBColor(colour[0], colour[1], colour[2]))
-        .pos(Pos::new(h, VPos::Top));
+        .color(&RGBColor(colour[0], colour[1], colour[2]));
     root.draw_text(text, &style, at)
         .map_err(|e| anyhow!("drawing the text {text:?}: {e}"))?;
     root.present()
         .map_err(|e| anyhow!("drawing the text {text:?}: {e}"))
+}
+
+/// A text anchor at the text's centre, across and up.
+pub(crate) fn centred() -> plotters::style::text_anchor::Pos {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    Pos::new(HPos::Center, VPos::Center)
 }
 
 /// The band of the segregation index the seed calls mixed: |Δ| ≤ this.
@@ -295,16 +296,12 @@ where
             )
         }))
         .map_err(err)?;
-    let centred = plotters::style::text_anchor::Pos::new(
-        plotters::style::text_anchor::HPos::Center,
-        plotters::style::text_anchor::VPos::Center,
-    );
     chart
         .draw_series(points.iter().map(|p| {
             Text::new(
                 p.text.clone(),
                 (p.f, p.gamma),
-                text(15).color(&BLACK).pos(centred),
+                text(15).color(&BLACK).pos(centred()),
             )
         }))
         .map_err(err)?;
