@@ -50,14 +50,7 @@ pub fn sweep<'py>(
     }
     base.validate().map_err(value_error)?;
     let members = plan::members(&base, &frequencies, &gammas, replicas);
-    for m in &members {
-        m.scenario(&base).validate().map_err(|e| {
-            PyValueError::new_err(format!(
-                "sweep point f = {} Hz, Γ = {}: {e}",
-                m.frequency, m.gamma
-            ))
-        })?;
-    }
+    plan::validate_members(&base, &members).map_err(value_error)?;
     let threads = threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -71,12 +64,14 @@ pub fn sweep<'py>(
     let results = std::thread::scope(|sc| -> PyResult<Vec<anyhow::Result<MemberResult>>> {
         let (base, members, gpu) = (&base, &members, &gpu);
         sc.spawn(move || {
-            let r = match gpu {
-                Some(ctx) => {
-                    vibrobed::ensemble::run_members(ctx, base, members, GpuStepArg::Auto, |_| {})
-                }
-                None => plan::run_ensemble(base, members, threads, || {}),
-            };
+            let r = plan::run_members_on(
+                gpu.as_ref(),
+                base,
+                members,
+                threads,
+                GpuStepArg::Auto,
+                |_| {},
+            );
             let _ = tx.send(r);
         });
         let mut signal = None;
@@ -90,7 +85,11 @@ pub fn sweep<'py>(
                     vibrobed::run::INTERRUPT.store(false, Ordering::SeqCst);
                     return match signal {
                         Some(e) => {
-                            keep_finished(out.as_deref(), &members_of(&r))?;
+                            // keep the members that finished
+                            let finished: Vec<_> = r.into_iter().filter_map(Result::ok).collect();
+                            if !finished.is_empty() {
+                                write_out(out.as_deref(), &finished)?;
+                            }
                             Err(e)
                         }
                         None => Ok(r),
@@ -111,26 +110,15 @@ pub fn sweep<'py>(
     for r in results {
         finished.push(r.map_err(runtime_error)?);
     }
-    if let Some(dir) = &out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| PyValueError::new_err(format!("cannot create {}: {e}", dir.display())))?;
-        plan::finish(dir, &finished).map_err(runtime_error)?;
-    }
+    write_out(out.as_deref(), &finished)?;
     table(py, &finished)
 }
 
-/// The members that finished.
-fn members_of(results: &[anyhow::Result<MemberResult>]) -> Vec<MemberResult> {
-    results
-        .iter()
-        .filter_map(|r| r.as_ref().ok().cloned())
-        .collect()
-}
-
-/// Writes the finished members of an interrupted sweep into `out`, when given.
-fn keep_finished(out: Option<&std::path::Path>, finished: &[MemberResult]) -> PyResult<()> {
-    if let (Some(dir), false) = (out, finished.is_empty()) {
-        std::fs::create_dir_all(dir).map_err(runtime_error)?;
+/// Writes sweep.csv and the phase diagram of `finished` into `out`, when given.
+fn write_out(out: Option<&std::path::Path>, finished: &[MemberResult]) -> PyResult<()> {
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| PyValueError::new_err(format!("cannot create {}: {e}", dir.display())))?;
         plan::finish(dir, finished).map_err(runtime_error)?;
     }
     Ok(())

@@ -55,12 +55,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     }
     let all = sweep::members(&base, &freqs, &gammas, a.replicas);
     let members = &all;
-    // every member's scenario must be valid (a high f with a large Γ may not be)
-    for m in members {
-        m.scenario(&base).validate().map_err(|e| {
-            anyhow::anyhow!("sweep point f = {} Hz, Γ = {}: {e}", m.frequency, m.gamma)
-        })?;
-    }
+    sweep::validate_members(&base, members)?;
     if let Some(dir) = a.emit_jobs {
         // each job runs one bed: on the CPU unless the sweep asks for the GPU
         let backend = if a.backend == Backend::Gpu {
@@ -114,23 +109,20 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .expect("a valid template"),
     );
     let start = std::time::Instant::now();
-    let (results, on) = match &gpu {
+    let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, a.gpu_step, |k| {
+        bar.inc(k)
+    });
+    let on = match &gpu {
         Some(ctx) => {
             let per = vibrobed::ensemble::capacity(ctx, &vibrobed::model::Model::new(&base));
-            let r =
-                vibrobed::ensemble::run_members(ctx, &base, &members, a.gpu_step, |k| bar.inc(k));
             let groups = members.len().div_ceil(per);
-            let on = format!(
+            format!(
                 "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
                 vibrobed::gpu::describe(&ctx.info),
                 if groups == 1 { "" } else { "s" }
-            );
-            (r, on)
+            )
         }
-        None => (
-            sweep::run_ensemble(&base, &members, threads, || bar.inc(steps)),
-            format!("{threads} CPU threads"),
-        ),
+        None => format!("{threads} CPU threads"),
     };
     bar.finish_and_clear();
     let mut results = results;

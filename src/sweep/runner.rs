@@ -169,3 +169,33 @@ pub fn run_ensemble(
         .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::run::Interrupted))))
         .collect()
 }
+
+/// Every member's scenario must be valid (a high f with a large Γ may not be): the first that
+/// is not, named by its point.
+pub fn validate_members(base: &Scenario, members: &[Member]) -> Result<()> {
+    for m in members {
+        m.scenario(base)
+            .validate()
+            .map_err(|e| anyhow!("sweep point f = {} Hz, Γ = {}: {e}", m.frequency, m.gamma))?;
+    }
+    Ok(())
+}
+
+/// Runs the members on the GPU `gpu` as ensembles when there is one, else on `threads` CPU
+/// threads; `progress(k)` is told of k more member-steps of shaking as they finish.
+pub fn run_members_on(
+    gpu: Option<&crate::gpu::GpuContext>,
+    base: &Scenario,
+    members: &[Member],
+    threads: usize,
+    gpu_step: crate::backend::GpuStepArg,
+    progress: impl Fn(u64) + Sync,
+) -> Vec<Result<MemberResult>> {
+    match gpu {
+        Some(ctx) => crate::ensemble::run_members(ctx, base, members, gpu_step, progress),
+        None => {
+            let steps = Cadence::new(&Model::new(base)).total;
+            run_ensemble(base, members, threads, || progress(steps))
+        }
+    }
+}
