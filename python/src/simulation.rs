@@ -75,12 +75,8 @@ impl PySimulation {
     fn record(st: &mut State) -> anyhow::Result<()> {
         let particles = st.sim.engine.particles();
         let gas = st.sim.engine.gas();
-        if let Some(f) = vibrobed::health::check_simulation(&st.sim, &particles, gas.as_ref()) {
-            anyhow::bail!(
-                "health check failed at t = {:.6} s (step {}): {f}",
-                st.sim.time(),
-                st.sim.step
-            );
+        if let Some(fault) = vibrobed::run::health_fault(&st.sim, &particles, gas.as_ref()) {
+            anyhow::bail!(fault);
         }
         let row = vibrobed::diagnostics::series_row_now(&mut st.sim, &particles, gas.as_ref());
         st.rows.push(row.values());

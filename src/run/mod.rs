@@ -14,6 +14,7 @@ mod set;
 mod signal;
 
 pub use folder::*;
+pub use records::health_fault;
 use records::*;
 pub use set::*;
 pub use signal::*;

@@ -29,6 +29,22 @@ pub(super) fn with_checkpoint(
     }
 }
 
+/// The health checks on the state just read back: the fault, in words with where and when
+/// it happened, if there is one.
+pub fn health_fault(
+    sim: &Simulation,
+    particles: &[crate::layout::Particle],
+    gas: Option<&(Vec<crate::gas::GasCell>, f32)>,
+) -> Option<String> {
+    crate::health::check_simulation(sim, particles, gas).map(|f| {
+        format!(
+            "health check failed at t = {:.6} s (step {}): {f}",
+            sim.time(),
+            sim.step
+        )
+    })
+}
+
 /// Runs the health checks on the state just read back; a fault stops the run.
 pub(super) fn health(
     sim: &Simulation,
@@ -37,18 +53,9 @@ pub(super) fn health(
     dir: &Path,
     last: Option<f64>,
 ) -> Result<()> {
-    let fault = crate::health::check_simulation(sim, particles, gas);
-    match fault {
+    match health_fault(sim, particles, gas) {
         None => Ok(()),
-        Some(f) => Err(with_checkpoint(
-            format!(
-                "health check failed at t = {:.6} s (step {}): {f}; the run stops",
-                sim.time(),
-                sim.step
-            ),
-            dir,
-            last,
-        )),
+        Some(f) => Err(with_checkpoint(format!("{f}; the run stops"), dir, last)),
     }
 }
 
