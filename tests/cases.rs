@@ -1,19 +1,14 @@
 //! Every scenario of the paper's cases, run briefly on the CPU backend: it stays physical.
 
-use std::path::Path;
+mod common;
+
 use vibrobed::diagnostics::{kinetic_energy, max_overlap};
 use vibrobed::scenario::Scenario;
 use vibrobed::sim::Simulation;
 
 #[test]
 fn every_scenario_runs_briefly_and_stays_physical() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
+    let files = common::shipped_scenarios();
     assert!(
         files.len() >= 26,
         "expected the paper's cases and their vacuum twins, found {}",

@@ -127,14 +127,7 @@ fn layered_and_random_fills_over_sixteen_seeds() {
 /// place on the base, and gives each species its count; for every shipped scenario.
 #[test]
 fn dense_fill_is_valid_for_every_shipped_scenario() {
-    let dir = format!("{}/scenarios", env!("CARGO_MANIFEST_DIR"));
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    for path in files {
+    for path in common::shipped_scenarios() {
         let s = Scenario::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let m: Model = common::model(&s);
         let p = fill(&m).unwrap();

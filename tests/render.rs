@@ -1,6 +1,8 @@
 //! Pictures and files: a hand-made configuration drawn and checked pixel by pixel, the VTK
 //! files parsed back, the LAMMPS dump round-tripped, a run rendered and exported.
 
+mod common;
+
 use vibrobed::export::{lammps_frame, pvd, read_lammps};
 use vibrobed::layout::{Particle, Wall};
 use vibrobed::output::Snapshot;
@@ -165,14 +167,7 @@ fn the_tracer_path_is_drawn_in_the_container_frame() {
 /// 10 px across, the container at least 600 px across, within the largest frame.
 #[test]
 fn default_frames_draw_the_smallest_particle_ten_pixels_across() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    names.sort();
-    for path in names {
+    for path in common::shipped_scenarios() {
         let model = vibrobed::run::prepare(&path, None).unwrap();
         let scale = vibrobed::export::frame_scale(&model);
         let d_min = model

@@ -6,6 +6,18 @@ use vibrobed::model::Model;
 use vibrobed::scenario::Scenario;
 use vibrobed::sim::Simulation;
 
+/// The shipped scenario files (scenarios/*.toml), in name order.
+pub fn shipped_scenarios() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 /// One 500 µm glass species in the seed's 25 mm × 50 mm cell, Table 1 contacts, no shaking.
 pub const BASE: &str = r#"
 seed = 7
