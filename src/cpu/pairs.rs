@@ -25,11 +25,9 @@ pub const NO_PAIR: u32 = u32::MAX;
 /// Set in a list entry's pair when the particle is the pair's higher id (its force negated).
 pub const FLIP: u32 = 1 << 31;
 
-/// One pair's result this step, seen from its lower id.
+/// One touching pair's result this step, seen from its lower id.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PairForce {
-    /// Whether the pair touches (the rest is meaningless otherwise).
-    pub touching: bool,
     /// The force on the lower id, (f_N n + f_T t), N.
     pub f: [f32; 2],
     /// Tangential force, N (the same from both sides).
@@ -40,34 +38,44 @@ pub struct PairForce {
     pub delta_t: f32,
 }
 
-/// The pair results, written by the pair kernel (each pair by one thread) and read by the
+/// Per-pair results, written by the pair kernel (each pair by one thread) and read by the
 /// gather after a barrier.
-#[derive(Default)]
-pub struct PairOut(Vec<UnsafeCell<PairForce>>);
+pub struct PairOut<T>(Vec<UnsafeCell<T>>);
+
+impl<T> Default for PairOut<T> {
+    fn default() -> Self {
+        PairOut(Vec::new())
+    }
+}
 
 // SAFETY: the pair kernel writes each pair from one thread and the gather reads them only
 // after the barrier that ends the kernel.
-unsafe impl Sync for PairOut {}
+unsafe impl<T: Send> Sync for PairOut<T> {}
 
-impl PairOut {
+impl<T: Default> PairOut<T> {
     fn resize(&mut self, n: usize) {
         self.0.resize_with(n, Default::default);
     }
     /// # Safety
     /// No other thread reads or writes pair `k` until the next barrier.
     #[inline(always)]
-    unsafe fn set(&self, k: usize, v: PairForce) {
+    unsafe fn set(&self, k: usize, v: T) {
         *self.0[k].get() = v;
     }
     /// # Safety
     /// No thread writes pair `k` until the next barrier.
     #[inline(always)]
-    unsafe fn get(&self, k: usize) -> &PairForce {
+    unsafe fn get(&self, k: usize) -> &T {
         &*self.0[k].get()
     }
 }
 
 /// The pairs of the neighbour lists, rebuilt with them.
+///
+/// The gather of a particle walks its links (compact, in list order, each with its partner's
+/// id), reads a byte per pair to learn whether it touched and the pair's forces only when it
+/// did: a bed's lists hold several pairs for each that touches (the skin), and a large bed
+/// streams these arrays from memory.
 #[derive(Default)]
 pub struct Pairs {
     /// Whether the pairs are those of the current lists (false after a list build, a restore
@@ -80,15 +88,20 @@ pub struct Pairs {
     /// First pair of each particle's (n + 1 entries): particle i's pairs are
     /// `start[i]..start[i + 1]`.
     pub start: Vec<u32>,
-    /// Each list entry's pair (`i * MAX_NEIGHBOURS + k`), with [`FLIP`] when the particle is
-    /// its higher id, or [`NO_PAIR`].
-    pub entry: Vec<u32>,
+    /// Every particle's list entries in list order, packed: (the entry's pair, with [`FLIP`]
+    /// when the particle is its higher id, or [`NO_PAIR`]; the partner's id).
+    pub links: Vec<[u32; 2]>,
+    /// First link of each particle's (n + 1 entries): particle i's are
+    /// `link_start[i]..link_start[i + 1]`.
+    pub link_start: Vec<u32>,
     /// Whether some entry is [`NO_PAIR`] (its gather then reads the partner's position).
     pub cut_short: bool,
     /// I_i I_j/(I_i + I_j) per species pair, kg·m².
     pub i_eff: [f32; MAX_SPECIES * MAX_SPECIES],
-    /// This step's result per pair.
-    pub out: PairOut,
+    /// Whether each pair touches this step.
+    pub touches: PairOut<bool>,
+    /// This step's result per touching pair.
+    pub out: PairOut<PairForce>,
 }
 
 impl Pairs {
@@ -105,48 +118,56 @@ impl Pairs {
         self.ij.clear();
         self.r_eff.clear();
         self.start.clear();
-        self.entry.clear();
-        self.entry.resize(n * MAX_NEIGHBOURS, NO_PAIR);
         for i in 0..n {
             self.start.push(self.ij.len() as u32);
             let me = &particles[i];
-            for (k, &j) in list(i).iter().enumerate() {
+            for &j in list(i) {
                 if j as usize > i {
                     let other = &particles[j as usize];
                     let r_sum = me.radius + other.radius;
-                    self.entry[i * MAX_NEIGHBOURS + k] = self.ij.len() as u32;
                     self.ij.push([i as u32, j]);
                     self.r_eff.push(me.radius * other.radius / r_sum);
                 }
             }
         }
         self.start.push(self.ij.len() as u32);
-        // the higher id's entries: the pair's place among the lower id's pairs
+        // each entry's pair: the lower id's next, or for the higher id the pair's place
+        // among the lower id's pairs
+        self.links.clear();
+        self.link_start.clear();
+        self.cut_short = false;
         for i in 0..n {
-            for (k, &j) in list(i).iter().enumerate() {
-                if (j as usize) < i {
+            self.link_start.push(self.links.len() as u32);
+            let mut own = self.start[i];
+            for &j in list(i) {
+                let e = if j as usize > i {
+                    own += 1;
+                    own - 1
+                } else {
                     let upper = list(j as usize).iter().filter(|&&m| m > j);
-                    if let Some(rank) = upper.clone().position(|&m| m as usize == i) {
-                        self.entry[i * MAX_NEIGHBOURS + k] =
-                            (self.start[j as usize] + rank as u32) | FLIP;
+                    match upper.clone().position(|&m| m as usize == i) {
+                        Some(rank) => (self.start[j as usize] + rank as u32) | FLIP,
+                        None => {
+                            self.cut_short = true;
+                            NO_PAIR
+                        }
                     }
-                }
+                };
+                self.links.push([e, j]);
             }
         }
-        self.cut_short = (0..n).any(|i| {
-            self.entry[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + counts[i] as usize]
-                .contains(&NO_PAIR)
-        });
+        self.link_start.push(self.links.len() as u32);
+        self.touches.resize(self.ij.len());
         self.out.resize(self.ij.len());
         self.fresh = true;
     }
 
     /// How many pairs touched in the last contact pass.
     pub fn touching(&mut self) -> usize {
-        self.out
+        self.touches
             .0
             .iter_mut()
-            .map(|c| c.get_mut().touching)
+            .map(|c| *c.get_mut())
             .filter(|&t| t)
             .count()
     }
@@ -168,17 +189,16 @@ impl Pairs {
             let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
             let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
             let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
-            let result = match hit {
-                None => PairForce::default(),
-                Some((n, c)) => PairForce {
-                    touching: true,
+            self.touches.set(k, hit.is_some());
+            if let Some((n, c)) = hit {
+                let result = PairForce {
                     f: [c.f_n * n[0] + c.f_t * n[1], c.f_n * n[1] + c.f_t * -n[0]],
                     f_t: c.f_t,
                     roll: c.torque_roll,
                     delta_t: c.delta_t,
-                },
-            };
-            self.out.set(k, result);
+                };
+                self.out.set(k, result);
+            }
         }
     }
 
@@ -224,10 +244,8 @@ impl Pairs {
         out: &mut [Slot],
     ) -> (Force, u32) {
         let mut acc = Gathered::new(me.radius, out);
-        let base = i * MAX_NEIGHBOURS;
-        let count = inputs.neighbour_count[i] as usize;
-        for (k, &e) in self.entry[base..base + count].iter().enumerate() {
-            let j = inputs.neighbours[base + k];
+        let links = self.link_start[i] as usize..self.link_start[i + 1] as usize;
+        for &[e, j] in &self.links[links] {
             if e == NO_PAIR {
                 // the partner's list was cut short: this side computes its own contact
                 let other = &inputs.particles[j as usize];
@@ -243,10 +261,11 @@ impl Pairs {
                 }
                 continue;
             }
-            let r = self.out.get((e & !FLIP) as usize);
-            if !r.touching {
+            let k = (e & !FLIP) as usize;
+            if !*self.touches.get(k) {
                 continue;
             }
+            let r = self.out.get(k);
             if e & FLIP == 0 {
                 acc.add(j, r.f, r.roll, r.f_t, r.delta_t);
             } else {
