@@ -122,6 +122,61 @@ pub fn split_fixed(x: f32, scale: f32) -> (i32, i32) {
     (hi.clamp(-2.0e9, 2.0e9) as i32, lo as i32)
 }
 
+/// [`split_fixed`] of twelve values at once (a particle's drag shares): the his and the los,
+/// the same bits as one by one. On x86-64 with AVX-512 in one 16-lane vector: the floor and
+/// the round (half away from zero, as `f32::round`: the truncation of x + copysign(0.5⁻, x))
+/// are the scalar ones lane by lane, the clamp and the conversion the same for every finite
+/// value, and a NaN gives 0 as `as i32` does.
+#[inline(always)]
+pub fn split_fixed_12(x: &[f32; 12], scale: f32) -> ([i32; 12], [i32; 12]) {
+    #[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+    {
+        use std::arch::x86_64::*;
+        let mut lanes = [0.0f32; 16];
+        lanes[..12].copy_from_slice(x);
+        let (mut hi_out, mut lo_out) = ([0i32; 16], [0i32; 16]);
+        // SAFETY: AVX-512F is enabled at compile time; the pointers are to 16 lanes each
+        unsafe {
+            let y = _mm512_mul_ps(_mm512_loadu_ps(lanes.as_ptr()), _mm512_set1_ps(scale));
+            // y / DRAG_SPLIT: a power of two, so the product by its inverse is the quotient
+            let q = _mm512_mul_ps(y, _mm512_set1_ps(1.0 / DRAG_SPLIT));
+            let hi = _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(q);
+            let r = _mm512_sub_ps(y, _mm512_mul_ps(hi, _mm512_set1_ps(DRAG_SPLIT)));
+            let sign = _mm512_and_si512(_mm512_castps_si512(r), _mm512_set1_epi32(i32::MIN));
+            let half = _mm512_or_si512(sign, _mm512_set1_epi32(0.49999997f32.to_bits() as i32));
+            let lo = _mm512_roundscale_ps::<{ _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC }>(
+                _mm512_add_ps(r, _mm512_castsi512_ps(half)),
+            );
+            let clamped = _mm512_min_ps(
+                _mm512_max_ps(hi, _mm512_set1_ps(-2.0e9)),
+                _mm512_set1_ps(2.0e9),
+            );
+            let hi_ok = _mm512_cmp_ps_mask::<_CMP_ORD_Q>(hi, hi);
+            let lo_ok = _mm512_cmp_ps_mask::<_CMP_ORD_Q>(lo, lo);
+            _mm512_storeu_si512(
+                hi_out.as_mut_ptr().cast(),
+                _mm512_maskz_mov_epi32(hi_ok, _mm512_cvttps_epi32(clamped)),
+            );
+            _mm512_storeu_si512(
+                lo_out.as_mut_ptr().cast(),
+                _mm512_maskz_mov_epi32(lo_ok, _mm512_cvttps_epi32(lo)),
+            );
+        }
+        let mut out = ([0i32; 12], [0i32; 12]);
+        out.0.copy_from_slice(&hi_out[..12]);
+        out.1.copy_from_slice(&lo_out[..12]);
+        out
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+    {
+        let mut out = ([0i32; 12], [0i32; 12]);
+        for (m, &xm) in x.iter().enumerate() {
+            (out.0[m], out.1[m]) = split_fixed(xm, scale);
+        }
+        out
+    }
+}
+
 /// The value of a (hi, lo) pair of sums (the shaders' `join_fixed`).
 #[inline]
 pub fn join_fixed(hi: i32, lo: i32, scale: f32) -> f32 {

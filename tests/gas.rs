@@ -296,3 +296,67 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
         }
     }
 }
+
+/// The drag shares' twelve-lane split (one AVX-512 vector where the build has it) gives the
+/// scalar split's bits for every kind of value: random bit patterns (NaN, infinities,
+/// subnormals, any magnitude), exact halves and their neighbours, zeros, and values beyond the
+/// clamp.
+#[test]
+fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
+    use vibrobed::gas::{split_fixed, split_fixed_12, DRAG_SPLIT};
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 32) as u32
+    };
+    let scales = [1.0f32, 3.0e7, 1.0e-3, DRAG_SPLIT];
+    let mut values = vec![
+        0.0f32,
+        -0.0,
+        f32::NAN,
+        f32::INFINITY,
+        -f32::INFINITY,
+        1.0e30,
+        -1.0e30,
+    ];
+    for k in -20_000..20_000 {
+        // exact halves of the low word and the floats either side of them
+        let h = k as f32 * 0.5;
+        values.extend([
+            h,
+            f32::from_bits(h.to_bits() + 1),
+            f32::from_bits(h.to_bits().max(1) - 1),
+        ]);
+        values.push(k as f32 * DRAG_SPLIT + 0.5);
+    }
+    for _ in 0..200_000 {
+        values.push(f32::from_bits(next()));
+        values.push((next() as f32 / u32::MAX as f32 - 0.5) * 1.0e7);
+    }
+    let (mut lanes, mut differ) = (0usize, 0usize);
+    for &scale in &scales {
+        for chunk in values.chunks(12) {
+            let mut x = [0.0f32; 12];
+            x[..chunk.len()].copy_from_slice(chunk);
+            let (hi, lo) = split_fixed_12(&x, scale);
+            for m in 0..12 {
+                lanes += 1;
+                if (hi[m], lo[m]) != split_fixed(x[m], scale) {
+                    differ += 1;
+                    if differ < 5 {
+                        eprintln!(
+                            "x = {:e} (scale {scale:e}): {:?} against {:?}",
+                            x[m],
+                            (hi[m], lo[m]),
+                            split_fixed(x[m], scale)
+                        );
+                    }
+                }
+            }
+        }
+    }
+    println!("{lanes} lanes compared, {differ} differ (tolerance: none)");
+    assert_eq!(differ, 0);
+}

@@ -5,8 +5,8 @@ use super::*;
 /// One particle's drag coefficient β/(1 − ε) at a gas update, from ε at the particle (this
 /// update's, bilinear from the cells), the gas velocity there (the last update's: the drag
 /// is implicit in the new one), its own slip and its own diameter; and its share of the
-/// drag on the gas, `add(cell, word, x)` into the four cells it deposits into (D, D·v_x,
-/// D·v_z, each as a (hi, lo) pair, fixed point).
+/// drag on the gas, `add(cell, words)` into each of the four cells it deposits into (D, D·v_x,
+/// D·v_z, each as a (hi, lo) pair, fixed point: [`DRAG_WORDS`] words).
 #[inline(always)]
 pub fn beta_one(
     g: &GasParams,
@@ -14,7 +14,7 @@ pub fn beta_one(
     q: &Particle,
     eps: &[f32],
     cells: &[GasCell],
-    mut add: impl FnMut(usize, usize, i32),
+    mut add: impl FnMut(usize, &[i32]),
 ) -> f32 {
     let c = centre(q, frame);
     let (idx, w) = stencil(g, c[0], c[1]);
@@ -33,13 +33,20 @@ pub fn beta_one(
         g,
     );
     let frac = particle_volume(q.radius) / (g.h[0] * g.h[1] * g.slab);
+    // the twelve shares, split at once (one vector where there is AVX-512), then added a
+    // cell's six words at a time: the same integers into the same words
+    let mut x = [0.0f32; 12];
     for k in 0..4 {
         let d = b * frac * w[k];
-        for (word, x) in [d, d * v[0], d * v[1]].into_iter().enumerate() {
-            let (hi, lo) = split_fixed(x, g.drag_scale);
-            add(idx[k], 2 * word, hi);
-            add(idx[k], 2 * word + 1, lo);
-        }
+        x[3 * k..3 * k + 3].copy_from_slice(&[d, d * v[0], d * v[1]]);
+    }
+    let (hi, lo) = split_fixed_12(&x, g.drag_scale);
+    for (k, &cell) in idx.iter().enumerate() {
+        let m = 3 * k;
+        add(
+            cell,
+            &[hi[m], lo[m], hi[m + 1], lo[m + 1], hi[m + 2], lo[m + 2]],
+        );
     }
     b
 }
@@ -58,8 +65,10 @@ pub fn gas_beta(
     reads: &mut [[f32; 5]],
 ) {
     for (q, r) in particles.iter().zip(reads.iter_mut()) {
-        r[4] = beta_one(g, frame, q, eps, cells, |c, k, x| {
-            add(&drag[DRAG_WORDS * c + k], x)
+        r[4] = beta_one(g, frame, q, eps, cells, |c, words| {
+            for (a, &x) in drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)].iter().zip(words) {
+                add(a, x)
+            }
         });
     }
 }
@@ -76,9 +85,13 @@ pub fn gas_beta_private(
     reads: &mut [[f32; 5]],
 ) {
     for (q, r) in particles.iter().zip(reads.iter_mut()) {
-        r[4] = beta_one(g, frame, q, eps, cells, |c, k, x| {
-            let a = &mut acc[DRAG_WORDS * c + k];
-            *a = a.wrapping_add(x)
+        r[4] = beta_one(g, frame, q, eps, cells, |c, words| {
+            for (a, &x) in acc[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]
+                .iter_mut()
+                .zip(words)
+            {
+                *a = a.wrapping_add(x)
+            }
         });
     }
 }

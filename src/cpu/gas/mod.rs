@@ -3,7 +3,7 @@
 //! order-independent); everything else gathers.
 
 use crate::gas::{
-    beta_over_solid, cell_drag, split_fixed, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
+    beta_over_solid, cell_drag, split_fixed_12, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
 };
 use crate::layout::{Force, Frame, Particle};
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
