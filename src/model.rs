@@ -249,7 +249,6 @@ impl Model {
             .sum()
     }
 
-    /// Human-readable derived quantities (`vibrobed check`).
     /// The derived quantities as run.json gives them (units in the keys).
     pub fn derived_json(&self) -> serde_json::Value {
         serde_json::json!({
@@ -267,6 +266,7 @@ impl Model {
         })
     }
 
+    /// Human-readable derived quantities (`vibrobed check`).
     pub fn report(&self) -> String {
         let s = &self.scenario;
         let mut out = String::new();

@@ -92,8 +92,9 @@ impl Canvas {
             }
         }
     }
-    /// Text in the shipped DejaVu Sans, `px` pixels high, its top-left corner at (x, y). The font is compiled in and read by a test, so
-    /// it cannot fail to load; were it to, the frame would come without its text.
+    /// Text in the shipped DejaVu Sans, `px` pixels high, its top-left corner at (x, y). The
+    /// font is compiled in and read by a test, so it cannot fail to load; were it to, the
+    /// frame would come without its text.
     pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, c: Rgb) {
         let size = (self.w, self.h);
         let at = (x.round() as i32, y.round() as i32);
