@@ -360,3 +360,91 @@ fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
     println!("{lanes} lanes compared, {differ} differ (tolerance: none)");
     assert_eq!(differ, 0);
 }
+
+/// The pressure sweeps and residuals on the grid split by colour (vectors of cells) give the
+/// reference sweeps' bits, cell by cell and sweep by sweep: grids odd and even in width, one
+/// cell wide or high, coefficients of any size (nonzero and infinite ones where a neighbour is
+/// missing, which must not count), cells with a zero, negative or NaN diagonal (never swept), and a NaN
+/// or infinite pressure.
+#[test]
+fn the_colour_split_sweeps_are_the_reference_sweeps_bit_for_bit() {
+    use vibrobed::cpu::gas::{gas_residual, gas_sweep, ColourGrid};
+    use vibrobed::gas::{GasParams, OMEGA_SOR};
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let shapes = [
+        (13, 25),
+        (12, 7),
+        (1, 5),
+        (6, 1),
+        (17, 9),
+        (50, 100),
+        (2, 2),
+    ];
+    let (mut cells, mut differ, mut residuals) = (0usize, 0usize, 0usize);
+    for (trial, &(nx, nz)) in shapes.iter().cycle().take(3 * shapes.len()).enumerate() {
+        let g = GasParams {
+            nx,
+            nz,
+            omega_sor: OMEGA_SOR,
+            ..Default::default()
+        };
+        let mut reference = GasState::new(g);
+        for c in 0..g.n_cells() {
+            let mut a: [f32; 4] = std::array::from_fn(|_| (uniform() * 3.0).exp2() * 1.0e6);
+            // now and then an infinite one: where the neighbour is missing it must not count
+            a[(c + trial) % 4] *= if (c * 13 + trial) % 29 == 0 {
+                f32::INFINITY
+            } else {
+                1.0
+            };
+            let extra = uniform() * 1.0e6;
+            let diag = match (c * 7 + trial) % 23 {
+                0 => 0.0,
+                1 => -a[0],
+                2 if trial % 3 == 2 => f32::NAN,
+                _ => a.iter().sum::<f32>() + extra,
+            };
+            reference.coef[c] = [a[0], a[1], a[2], a[3], diag];
+            reference.rhs[c] = (uniform() - 0.5) * 1.0e3;
+            reference.p[c] = (uniform() - 0.5) * 10.0;
+        }
+        if trial % 3 == 1 {
+            reference.p[g.n_cells() / 2] = f32::NAN;
+            reference.p[0] = f32::INFINITY;
+        }
+        let mut split = ColourGrid::default();
+        let mut fast = GasState::new(g);
+        fast.p = reference.p.clone();
+        split.pack(&g, &reference);
+        for sweep in 0..24 {
+            gas_sweep(&g, &mut reference, sweep % 2);
+            split.half_sweep(sweep % 2, g.omega_sor);
+            split.unpack(&mut fast);
+            for (c, (a, b)) in reference.p.iter().zip(&fast.p).enumerate() {
+                cells += 1;
+                if a.to_bits() != b.to_bits() {
+                    differ += 1;
+                    if differ < 5 {
+                        eprintln!("{nx} x {nz}, sweep {sweep}, cell {c}: {a:e} against {b:e}");
+                    }
+                }
+            }
+            let (r, s) = (gas_residual(&g, &reference), split.residual());
+            residuals += 1;
+            if r.to_bits() != s.to_bits() {
+                differ += 1;
+                eprintln!("{nx} x {nz}, sweep {sweep}: residual {r:e} against {s:e}");
+            }
+        }
+    }
+    println!(
+        "{cells} cell updates and {residuals} residuals compared, {differ} differ (tolerance: none)"
+    );
+    assert_eq!(differ, 0);
+}

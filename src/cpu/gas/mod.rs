@@ -45,6 +45,8 @@ pub struct GasState {
     pub seconds: f64,
     /// Whether ε_old holds a previous update's ε.
     pub started: bool,
+    /// The solver's scratch: the pressure equation split by colour.
+    pub by_colour: ColourGrid,
 }
 
 impl GasState {
@@ -119,6 +121,7 @@ impl GasState {
             sweeps: 0,
             seconds: 0.0,
             started: false,
+            by_colour: ColourGrid::default(),
         }
     }
 }
