@@ -19,6 +19,19 @@ use crate::layout::{
 };
 use std::cell::UnsafeCell;
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Particle i's neighbour list.
+#[inline(always)]
+fn list<'a>(lists: &'a [u32], counts: &[u32], i: usize) -> &'a [u32] {
+    &lists[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + counts[i] as usize]
+}
+
+/// How many of particle `i`'s list entries are its pairs (the partners of higher id).
+#[inline]
+pub fn upper(list: &[u32], i: usize) -> u32 {
+    list.iter().filter(|&&j| j as usize > i).count() as u32
+}
 
 /// A list entry whose partner's list lacks it.
 pub const NO_PAIR: u32 = u32::MAX;
@@ -38,8 +51,9 @@ pub struct PairForce {
     pub delta_t: f32,
 }
 
-/// Per-pair results, written by the pair kernel (each pair by one thread) and read by the
-/// gather after a barrier.
+/// Per-pair (or per-link) entries that the team's threads write, each entry by one thread,
+/// and read after a barrier: the pair kernel's results, and the pairs and links the build
+/// fills range by range.
 pub struct PairOut<T>(Vec<UnsafeCell<T>>);
 
 impl<T> Default for PairOut<T> {
@@ -48,8 +62,8 @@ impl<T> Default for PairOut<T> {
     }
 }
 
-// SAFETY: the pair kernel writes each pair from one thread and the gather reads them only
-// after the barrier that ends the kernel.
+// SAFETY: each entry is written by one thread (the pair kernel's pair, the build's particle
+// range) and read only after the barrier that ends the writing.
 unsafe impl<T: Send> Sync for PairOut<T> {}
 
 impl<T: Default> PairOut<T> {
@@ -68,6 +82,20 @@ impl<T: Default> PairOut<T> {
     unsafe fn get(&self, k: usize) -> &T {
         &*self.0[k].get()
     }
+    /// # Safety
+    /// No thread writes these entries until the next barrier.
+    #[inline(always)]
+    unsafe fn slice(&self, r: Range<usize>) -> &[T] {
+        let cells = &self.0[r];
+        // SAFETY: UnsafeCell<T> has T's layout
+        std::slice::from_raw_parts(cells.as_ptr().cast(), cells.len())
+    }
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
 }
 
 /// The pairs of the neighbour lists, rebuilt with them.
@@ -82,20 +110,21 @@ pub struct Pairs {
     /// or a copy: the next contact pass builds them).
     pub fresh: bool,
     /// (i, j) with i < j: each pair once, in order of i, then of i's list.
-    pub ij: Vec<[u32; 2]>,
+    pub ij: PairOut<[u32; 2]>,
     /// R_i R_j/(R_i + R_j) of each pair, m.
-    pub r_eff: Vec<f32>,
+    pub r_eff: PairOut<f32>,
     /// First pair of each particle's (n + 1 entries): particle i's pairs are
     /// `start[i]..start[i + 1]`.
     pub start: Vec<u32>,
     /// Every particle's list entries in list order, packed: (the entry's pair, with [`FLIP`]
     /// when the particle is its higher id, or [`NO_PAIR`]; the partner's id).
-    pub links: Vec<[u32; 2]>,
+    pub links: PairOut<[u32; 2]>,
     /// First link of each particle's (n + 1 entries): particle i's are
     /// `link_start[i]..link_start[i + 1]`.
     pub link_start: Vec<u32>,
-    /// Whether some entry is [`NO_PAIR`] (its gather then reads the partner's position).
-    pub cut_short: bool,
+    /// Whether some entry is [`NO_PAIR`] (its gather then reads the partner's position): set
+    /// by the build's fills, read after them ([`Pairs::cut_short`]).
+    cut_short: AtomicBool,
     /// I_i I_j/(I_i + I_j) per species pair, kg·m².
     pub i_eff: [f32; MAX_SPECIES * MAX_SPECIES],
     /// Whether each pair touches this step.
@@ -105,61 +134,95 @@ pub struct Pairs {
 }
 
 impl Pairs {
-    /// The pairs of `lists` (the lists of `particles`).
+    /// The pairs of `lists` (the lists of `particles`): [`upper`], [`Pairs::lay_out`] and
+    /// [`Pairs::fill`] on one thread.
     pub fn build(&mut self, p: &Params, particles: &[Particle], lists: &[u32], counts: &[u32]) {
-        let n = counts.len();
-        let list = |i: usize| &lists[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + counts[i] as usize];
+        let upper: Vec<u32> = (0..counts.len())
+            .map(|i| upper(list(lists, counts, i), i))
+            .collect();
+        self.lay_out(p, &upper, counts);
+        // SAFETY: `&mut self`: this thread alone fills every range
+        unsafe { self.fill(particles, lists, counts, 0..counts.len()) };
+    }
+
+    /// Where each particle's pairs and links go, from how many pairs each has (`upper`, its
+    /// list entries of higher id) and its list's length (`counts`): the starts, and every
+    /// array sized. The pairs count as fresh from here (the fills complete them).
+    pub fn lay_out(&mut self, p: &Params, upper: &[u32], counts: &[u32]) {
         for a in 0..MAX_SPECIES {
             for b in 0..MAX_SPECIES {
                 let (ia, ib) = (p.species[a].inertia, p.species[b].inertia);
                 self.i_eff[a * MAX_SPECIES + b] = ia * ib / (ia + ib);
             }
         }
-        self.ij.clear();
-        self.r_eff.clear();
-        self.start.clear();
-        for i in 0..n {
-            self.start.push(self.ij.len() as u32);
+        let prefix = |v: &mut Vec<u32>, of: &[u32]| {
+            v.clear();
+            v.push(0);
+            let mut sum = 0;
+            v.extend(of.iter().map(|&c| {
+                sum += c;
+                sum
+            }));
+            sum as usize
+        };
+        let n_pairs = prefix(&mut self.start, upper);
+        let n_links = prefix(&mut self.link_start, counts);
+        self.ij.resize(n_pairs);
+        self.r_eff.resize(n_pairs);
+        self.links.resize(n_links);
+        self.touches.resize(n_pairs);
+        self.out.resize(n_pairs);
+        *self.cut_short.get_mut() = false;
+        self.fresh = true;
+    }
+
+    /// Particles `range`'s pairs and links, after [`Pairs::lay_out`]: each entry's pair is
+    /// the lower id's next, or for the higher id the pair's place among the lower id's pairs.
+    ///
+    /// # Safety
+    /// No other thread fills an overlapping range, and none reads the pairs or links until
+    /// the next barrier.
+    pub unsafe fn fill(
+        &self,
+        particles: &[Particle],
+        lists: &[u32],
+        counts: &[u32],
+        range: Range<usize>,
+    ) {
+        let mut cut_short = false;
+        for i in range {
             let me = &particles[i];
-            for &j in list(i) {
-                if j as usize > i {
+            let mut own = self.start[i] as usize;
+            let first_link = self.link_start[i] as usize;
+            for (m, &j) in list(lists, counts, i).iter().enumerate() {
+                let e = if j as usize > i {
                     let other = &particles[j as usize];
                     let r_sum = me.radius + other.radius;
-                    self.ij.push([i as u32, j]);
-                    self.r_eff.push(me.radius * other.radius / r_sum);
-                }
-            }
-        }
-        self.start.push(self.ij.len() as u32);
-        // each entry's pair: the lower id's next, or for the higher id the pair's place
-        // among the lower id's pairs
-        self.links.clear();
-        self.link_start.clear();
-        self.cut_short = false;
-        for i in 0..n {
-            self.link_start.push(self.links.len() as u32);
-            let mut own = self.start[i];
-            for &j in list(i) {
-                let e = if j as usize > i {
+                    self.ij.set(own, [i as u32, j]);
+                    self.r_eff.set(own, me.radius * other.radius / r_sum);
                     own += 1;
-                    own - 1
+                    own as u32 - 1
                 } else {
-                    let upper = list(j as usize).iter().filter(|&&m| m > j);
+                    let upper = list(lists, counts, j as usize).iter().filter(|&&m| m > j);
                     match upper.clone().position(|&m| m as usize == i) {
                         Some(rank) => (self.start[j as usize] + rank as u32) | FLIP,
                         None => {
-                            self.cut_short = true;
+                            cut_short = true;
                             NO_PAIR
                         }
                     }
                 };
-                self.links.push([e, j]);
+                self.links.set(first_link + m, [e, j]);
             }
         }
-        self.link_start.push(self.links.len() as u32);
-        self.touches.resize(self.ij.len());
-        self.out.resize(self.ij.len());
-        self.fresh = true;
+        if cut_short {
+            self.cut_short.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Whether some list entry has no pair (a list was cut short).
+    pub fn cut_short(&self) -> bool {
+        self.cut_short.load(Ordering::Relaxed)
     }
 
     /// How many pairs touched in the last contact pass.
@@ -184,11 +247,17 @@ impl Pairs {
         pairs: Range<usize>,
     ) {
         for k in pairs {
-            let [i, j] = self.ij[k];
+            let [i, j] = *self.ij.get(k);
             let (me, other) = (&particles[i as usize], &particles[j as usize]);
             let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
             let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
-            let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
+            let hit = pp_contact(
+                p,
+                me,
+                other,
+                |_| (*self.r_eff.get(k), i_eff),
+                || history(old, j),
+            );
             self.touches.set(k, hit.is_some());
             if let Some((n, c)) = hit {
                 let result = PairForce {
@@ -245,7 +314,7 @@ impl Pairs {
     ) -> (Force, u32) {
         let mut acc = Gathered::new(me.radius, out);
         let links = self.link_start[i] as usize..self.link_start[i + 1] as usize;
-        for &[e, j] in &self.links[links] {
+        for &[e, j] in self.links.slice(links) {
             if e == NO_PAIR {
                 // the partner's list was cut short: this side computes its own contact
                 let other = &inputs.particles[j as usize];

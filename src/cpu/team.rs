@@ -130,6 +130,9 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     let lists = Shared::new(&mut state.neighbours);
     let list_count = Shared::new(&mut state.neighbour_count);
     let built_at = Shared::new(&mut state.built_at);
+    // each particle's pairs (list entries of higher id), counted as its list is built
+    let mut upper = vec![0u32; n];
+    let upper = Shared::new(&mut upper);
     let slots = [
         Shared::new(&mut state.slots),
         Shared::new(&mut state.slots_next),
@@ -225,13 +228,19 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             }
                             barrier.wait();
                         }
+                        // each thread builds its particles' lists and counts their pairs;
+                        // the lead lays the pairs out; each fills its particles' pairs and
+                        // links (Pairs::build, range by range)
                         Pass::Neighbours => {
                             let (all, starts, order) =
                                 (particles.all(), cell_start.all(), sorted.all());
                             for i in mine.clone() {
                                 let list = lists.part(i * MAX_NEIGHBOURS..(i + 1) * MAX_NEIGHBOURS);
                                 let m = neighbours_one(&p, frame, all, starts, order, i, list);
-                                list_count.part(i..i + 1)[0] = m.min(MAX_NEIGHBOURS as u32);
+                                let count = m.min(MAX_NEIGHBOURS as u32);
+                                list_count.part(i..i + 1)[0] = count;
+                                upper.part(i..i + 1)[0] =
+                                    super::pairs::upper(&list[..count as usize], i);
                                 built_at.part(i..i + 1)[0] = all[i].pos;
                                 if m as usize > MAX_NEIGHBOURS {
                                     list_overflow[0].fetch_max(m, Ordering::Relaxed);
@@ -241,13 +250,15 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             barrier.wait();
                             if t == 0 {
                                 max_moved.store(0, Ordering::Relaxed);
-                                pairs.part(0..1)[0].build(
-                                    &p,
-                                    particles.all(),
-                                    lists.all(),
-                                    list_count.all(),
-                                );
+                                pairs.part(0..1)[0].lay_out(&p, upper.all(), list_count.all());
                             }
+                            barrier.wait();
+                            pairs.all()[0].fill(
+                                particles.all(),
+                                lists.all(),
+                                list_count.all(),
+                                mine.clone(),
+                            );
                             barrier.wait();
                         }
                         Pass::Contacts => {
@@ -271,7 +282,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             // the gathers join the tail (the integration) unless a list was
                             // cut short: then a gather reads its partner's position, and all
                             // gather here, before a barrier
-                            if pr.cut_short {
+                            if pr.cut_short() {
                                 for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                                     let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
                                     let (force, m) =
@@ -359,14 +370,14 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
                             }
                         }
-                        Pass::GasForce if !pairs.all()[0].cut_short => {}
+                        Pass::GasForce if !pairs.all()[0].cut_short() => {}
                         Pass::GasForce => {
                             let (all, reads) = (particles.all(), gas_reads.all());
                             for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                                 gas_force_one(frame, &all[i], &reads[i], f);
                             }
                         }
-                        Pass::Integrate if !pairs.all()[0].cut_short => {
+                        Pass::Integrate if !pairs.all()[0].cut_short() => {
                             let inputs = TailInputs {
                                 contacts: ContactInputs {
                                     p: &p,
