@@ -187,7 +187,32 @@ pub fn chamber_counts(model: &Model, particles: &[Particle]) -> Vec<Vec<u32>> {
     out
 }
 
-type HashGrid = std::collections::HashMap<(i64, i64), Vec<usize>>;
+type HashGrid = std::collections::HashMap<(i64, i64), Vec<usize>, CellHash>;
+
+/// A cheap hash of a cell's two coordinates (multiply and rotate, as rustc's FxHash): the
+/// grids are rebuilt at every health check and record, and the default (SipHash, proof against
+/// crafted keys) costs more than the search. Lookups find the same cells with any hash.
+type CellHash = std::hash::BuildHasherDefault<CellHasher>;
+
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl std::hash::Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7cc1_b727_220a_95);
+    }
+    fn write_i64(&mut self, x: i64) {
+        self.write_u64(x as u64);
+    }
+}
 
 #[inline]
 fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
@@ -196,7 +221,7 @@ fn cell_key(x: f64, z: f64, cell: f64) -> (i64, i64) {
 
 /// Particle indices by square cell of side `cell` (for the diagnostics' neighbour searches).
 fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
-    let mut map = HashGrid::new();
+    let mut map = HashGrid::default();
     for (i, p) in particles.iter().enumerate() {
         map.entry(cell_key(p.pos[0] as f64, p.pos[1] as f64, cell))
             .or_default()
