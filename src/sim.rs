@@ -225,10 +225,12 @@ impl Simulation {
 
     /// Runs `n` steps.
     pub fn advance(&mut self, n: u64) -> Result<(), SimError> {
-        const BATCH: u64 = 256;
+        // steps an engine call takes: a CPU team starts its threads once a call (tens of µs),
+        // so a small bed takes many steps a call; a large one no fewer than 256
+        let batch = ((1u64 << 22) / (self.model.params.n_particles as u64).max(1)).clamp(256, 4096);
         let mut left = n;
         while left > 0 {
-            let k = left.min(BATCH);
+            let k = left.min(batch);
             let frames: Vec<Frame> = (0..k).map(|s| self.frame_at(self.step + s)).collect();
             match self.engine.advance(&frames) {
                 Ok(()) => self.step += k,
