@@ -51,9 +51,8 @@ pub struct PairForce {
     pub delta_t: f32,
 }
 
-/// Per-pair (or per-link) entries that the team's threads write, each entry by one thread,
-/// and read after a barrier: the pair kernel's results, and the pairs and links the build
-/// fills range by range.
+/// Per-pair results, written by the pair kernel (each pair by one thread) and read by the
+/// gather after a barrier.
 pub struct PairOut<T>(Vec<UnsafeCell<T>>);
 
 impl<T> Default for PairOut<T> {
@@ -62,8 +61,8 @@ impl<T> Default for PairOut<T> {
     }
 }
 
-// SAFETY: each entry is written by one thread (the pair kernel's pair, the build's particle
-// range) and read only after the barrier that ends the writing.
+// SAFETY: the pair kernel writes each pair from one thread and the gather reads them only
+// after the barrier that ends the kernel.
 unsafe impl<T: Send> Sync for PairOut<T> {}
 
 impl<T: Default> PairOut<T> {
@@ -82,20 +81,6 @@ impl<T: Default> PairOut<T> {
     unsafe fn get(&self, k: usize) -> &T {
         &*self.0[k].get()
     }
-    /// # Safety
-    /// No thread writes these entries until the next barrier.
-    #[inline(always)]
-    unsafe fn slice(&self, r: Range<usize>) -> &[T] {
-        let cells = &self.0[r];
-        // SAFETY: UnsafeCell<T> has T's layout
-        std::slice::from_raw_parts(cells.as_ptr().cast(), cells.len())
-    }
-    pub fn len(&self) -> usize {
-        self.0.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
-    }
 }
 
 /// The pairs of the neighbour lists, rebuilt with them.
@@ -110,15 +95,15 @@ pub struct Pairs {
     /// or a copy: the next contact pass builds them).
     pub fresh: bool,
     /// (i, j) with i < j: each pair once, in order of i, then of i's list.
-    pub ij: PairOut<[u32; 2]>,
+    pub ij: Vec<[u32; 2]>,
     /// R_i R_j/(R_i + R_j) of each pair, m.
-    pub r_eff: PairOut<f32>,
+    pub r_eff: Vec<f32>,
     /// First pair of each particle's (n + 1 entries): particle i's pairs are
     /// `start[i]..start[i + 1]`.
     pub start: Vec<u32>,
     /// Every particle's list entries in list order, packed: (the entry's pair, with [`FLIP`]
     /// when the particle is its higher id, or [`NO_PAIR`]; the partner's id).
-    pub links: PairOut<[u32; 2]>,
+    pub links: Vec<[u32; 2]>,
     /// First link of each particle's (n + 1 entries): particle i's are
     /// `link_start[i]..link_start[i + 1]`.
     pub link_start: Vec<u32>,
@@ -133,6 +118,32 @@ pub struct Pairs {
     pub out: PairOut<PairForce>,
 }
 
+/// Where [`Pairs::fill`] writes the pairs and links: their arrays as [`Pairs::lay_out`] sized
+/// them, by raw pointer, so that the team's threads fill their ranges side by side (the
+/// arrays stay plain vectors for the pair kernel and the gathers that read them).
+#[derive(Clone, Copy)]
+pub struct Fill {
+    ij: *mut [u32; 2],
+    r_eff: *mut f32,
+    links: *mut [u32; 2],
+}
+
+// SAFETY: the threads write disjoint ranges through these pointers between two barriers,
+// and nothing reads the arrays meanwhile
+unsafe impl Send for Fill {}
+unsafe impl Sync for Fill {}
+
+impl Default for Fill {
+    fn default() -> Fill {
+        use std::ptr::null_mut;
+        Fill {
+            ij: null_mut(),
+            r_eff: null_mut(),
+            links: null_mut(),
+        }
+    }
+}
+
 impl Pairs {
     /// The pairs of `lists` (the lists of `particles`): [`upper`], [`Pairs::lay_out`] and
     /// [`Pairs::fill`] on one thread.
@@ -140,15 +151,16 @@ impl Pairs {
         let upper: Vec<u32> = (0..counts.len())
             .map(|i| upper(list(lists, counts, i), i))
             .collect();
-        self.lay_out(p, &upper, counts);
+        let to = self.lay_out(p, &upper, counts);
         // SAFETY: `&mut self`: this thread alone fills every range
-        unsafe { self.fill(particles, lists, counts, 0..counts.len()) };
+        unsafe { self.fill(to, particles, lists, counts, 0..counts.len()) };
     }
 
     /// Where each particle's pairs and links go, from how many pairs each has (`upper`, its
     /// list entries of higher id) and its list's length (`counts`): the starts, and every
-    /// array sized. The pairs count as fresh from here (the fills complete them).
-    pub fn lay_out(&mut self, p: &Params, upper: &[u32], counts: &[u32]) {
+    /// array sized; returns where the fills write. The pairs count as fresh from here (the
+    /// fills complete them).
+    pub fn lay_out(&mut self, p: &Params, upper: &[u32], counts: &[u32]) -> Fill {
         for a in 0..MAX_SPECIES {
             for b in 0..MAX_SPECIES {
                 let (ia, ib) = (p.species[a].inertia, p.species[b].inertia);
@@ -167,23 +179,29 @@ impl Pairs {
         };
         let n_pairs = prefix(&mut self.start, upper);
         let n_links = prefix(&mut self.link_start, counts);
-        self.ij.resize(n_pairs);
-        self.r_eff.resize(n_pairs);
-        self.links.resize(n_links);
+        self.ij.resize(n_pairs, [0; 2]);
+        self.r_eff.resize(n_pairs, 0.0);
+        self.links.resize(n_links, [0; 2]);
         self.touches.resize(n_pairs);
         self.out.resize(n_pairs);
         *self.cut_short.get_mut() = false;
         self.fresh = true;
+        Fill {
+            ij: self.ij.as_mut_ptr(),
+            r_eff: self.r_eff.as_mut_ptr(),
+            links: self.links.as_mut_ptr(),
+        }
     }
 
     /// Particles `range`'s pairs and links, after [`Pairs::lay_out`]: each entry's pair is
     /// the lower id's next, or for the higher id the pair's place among the lower id's pairs.
     ///
     /// # Safety
-    /// No other thread fills an overlapping range, and none reads the pairs or links until
-    /// the next barrier.
+    /// `to` is the last [`Pairs::lay_out`]'s; no other thread fills an overlapping range, and
+    /// none reads the pairs or links until the next barrier.
     pub unsafe fn fill(
         &self,
+        to: Fill,
         particles: &[Particle],
         lists: &[u32],
         counts: &[u32],
@@ -198,8 +216,8 @@ impl Pairs {
                 let e = if j as usize > i {
                     let other = &particles[j as usize];
                     let r_sum = me.radius + other.radius;
-                    self.ij.set(own, [i as u32, j]);
-                    self.r_eff.set(own, me.radius * other.radius / r_sum);
+                    *to.ij.add(own) = [i as u32, j];
+                    *to.r_eff.add(own) = me.radius * other.radius / r_sum;
                     own += 1;
                     own as u32 - 1
                 } else {
@@ -212,7 +230,7 @@ impl Pairs {
                         }
                     }
                 };
-                self.links.set(first_link + m, [e, j]);
+                *to.links.add(first_link + m) = [e, j];
             }
         }
         if cut_short {
@@ -247,17 +265,11 @@ impl Pairs {
         pairs: Range<usize>,
     ) {
         for k in pairs {
-            let [i, j] = *self.ij.get(k);
+            let [i, j] = self.ij[k];
             let (me, other) = (&particles[i as usize], &particles[j as usize]);
             let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
             let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
-            let hit = pp_contact(
-                p,
-                me,
-                other,
-                |_| (*self.r_eff.get(k), i_eff),
-                || history(old, j),
-            );
+            let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
             self.touches.set(k, hit.is_some());
             if let Some((n, c)) = hit {
                 let result = PairForce {
@@ -314,7 +326,7 @@ impl Pairs {
     ) -> (Force, u32) {
         let mut acc = Gathered::new(me.radius, out);
         let links = self.link_start[i] as usize..self.link_start[i + 1] as usize;
-        for &[e, j] in self.links.slice(links) {
+        for &[e, j] in &self.links[links] {
             if e == NO_PAIR {
                 // the partner's list was cut short: this side computes its own contact
                 let other = &inputs.particles[j as usize];

@@ -133,6 +133,9 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     // each particle's pairs (list entries of higher id), counted as its list is built
     let mut upper = vec![0u32; n];
     let upper = Shared::new(&mut upper);
+    // where the pairs' fills write, as the lead lays them out
+    let mut fill_to = [super::pairs::Fill::default()];
+    let fill_to = Shared::new(&mut fill_to);
     let slots = [
         Shared::new(&mut state.slots),
         Shared::new(&mut state.slots_next),
@@ -250,10 +253,12 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             barrier.wait();
                             if t == 0 {
                                 max_moved.store(0, Ordering::Relaxed);
-                                pairs.part(0..1)[0].lay_out(&p, upper.all(), list_count.all());
+                                fill_to.part(0..1)[0] =
+                                    pairs.part(0..1)[0].lay_out(&p, upper.all(), list_count.all());
                             }
                             barrier.wait();
                             pairs.all()[0].fill(
+                                fill_to.all()[0],
                                 particles.all(),
                                 lists.all(),
                                 list_count.all(),
