@@ -121,7 +121,7 @@ fn a_list_cut_short_is_computed_from_its_own_side() {
     let mut by_passes = state.duplicate();
     state.frame = model.frame(4000);
     state.step();
-    assert!(state.pairs.cut_short(), "the cut-short list went unnoticed");
+    assert!(state.pairs.cut_short, "the cut-short list went unnoticed");
     by_passes.frame = model.frame(4000);
     for pass in plan(by_passes.next_step()) {
         by_passes.run(pass);

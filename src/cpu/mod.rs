@@ -288,7 +288,7 @@ impl CpuState {
             s.pairs
                 .build(&s.params, &s.particles, &s.neighbours, &s.neighbour_count);
         }
-        if self.pairs.cut_short() {
+        if self.pairs.cut_short {
             return false;
         }
         // SAFETY: `&mut self`: nothing else touches the pairs meanwhile

@@ -19,7 +19,6 @@ use crate::layout::{
 };
 use std::cell::UnsafeCell;
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Particle i's neighbour list.
 #[inline(always)]
@@ -107,9 +106,11 @@ pub struct Pairs {
     /// First link of each particle's (n + 1 entries): particle i's are
     /// `link_start[i]..link_start[i + 1]`.
     pub link_start: Vec<u32>,
-    /// Whether some entry is [`NO_PAIR`] (its gather then reads the partner's position): set
-    /// by the build's fills, read after them ([`Pairs::cut_short`]).
-    cut_short: AtomicBool,
+    /// Whether some entry is [`NO_PAIR`] (its gather then reads the partner's position). A
+    /// plain flag (an atomic here would cost the pair kernel: a `&Pairs` holding a cell
+    /// inline is no longer known to be read-only, and every Vec is reloaded at each store);
+    /// the team keeps its own while it fills ([`Pairs::fill`] says).
+    pub cut_short: bool,
     /// I_i I_j/(I_i + I_j) per species pair, kg·m².
     pub i_eff: [f32; MAX_SPECIES * MAX_SPECIES],
     /// Whether each pair touches this step.
@@ -153,7 +154,7 @@ impl Pairs {
             .collect();
         let to = self.lay_out(p, &upper, counts);
         // SAFETY: `&mut self`: this thread alone fills every range
-        unsafe { self.fill(to, particles, lists, counts, 0..counts.len()) };
+        self.cut_short = unsafe { self.fill(to, particles, lists, counts, 0..counts.len()) };
     }
 
     /// Where each particle's pairs and links go, from how many pairs each has (`upper`, its
@@ -184,7 +185,7 @@ impl Pairs {
         self.links.resize(n_links, [0; 2]);
         self.touches.resize(n_pairs);
         self.out.resize(n_pairs);
-        *self.cut_short.get_mut() = false;
+        self.cut_short = false;
         self.fresh = true;
         Fill {
             ij: self.ij.as_mut_ptr(),
@@ -195,6 +196,7 @@ impl Pairs {
 
     /// Particles `range`'s pairs and links, after [`Pairs::lay_out`]: each entry's pair is
     /// the lower id's next, or for the higher id the pair's place among the lower id's pairs.
+    /// Returns whether some entry of the range has no pair (the caller sets `cut_short`).
     ///
     /// # Safety
     /// `to` is the last [`Pairs::lay_out`]'s; no other thread fills an overlapping range, and
@@ -206,7 +208,7 @@ impl Pairs {
         lists: &[u32],
         counts: &[u32],
         range: Range<usize>,
-    ) {
+    ) -> bool {
         let mut cut_short = false;
         for i in range {
             let me = &particles[i];
@@ -233,14 +235,7 @@ impl Pairs {
                 *to.links.add(first_link + m) = [e, j];
             }
         }
-        if cut_short {
-            self.cut_short.store(true, Ordering::Relaxed);
-        }
-    }
-
-    /// Whether some list entry has no pair (a list was cut short).
-    pub fn cut_short(&self) -> bool {
-        self.cut_short.load(Ordering::Relaxed)
+        cut_short
     }
 
     /// How many pairs touched in the last contact pass.

@@ -31,7 +31,7 @@ pub struct TailInputs<'a> {
 /// workgroups of [`WG_SIZE`] that each reduce their largest displacement before one atomic.
 ///
 /// # Safety
-/// The pair kernel has finished, `!t.pairs.cut_short()`, and no other thread touches the
+/// The pair kernel has finished, `!t.pairs.cut_short`, and no other thread touches the
 /// particles, forces and slots of `range` until the next barrier.
 pub unsafe fn tail(
     t: &TailInputs,
@@ -40,7 +40,7 @@ pub unsafe fn tail(
     slots_out: &Shared<Slot>,
     range: Range<usize>,
 ) {
-    debug_assert!(!t.pairs.cut_short());
+    debug_assert!(!t.pairs.cut_short);
     // the gather of an entry with a pair never reads the particles
     let inputs = ContactInputs {
         particles: &[],

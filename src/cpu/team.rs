@@ -23,7 +23,7 @@ use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::passes::{gas_update_due, plan, Pass, Step};
 use std::ops::Range;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Beds at least this large run on a team when there is more than one thread.
 pub const TEAM_THRESHOLD: usize = 512;
@@ -133,6 +133,8 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     // each particle's pairs (list entries of higher id), counted as its list is built
     let mut upper = vec![0u32; n];
     let upper = Shared::new(&mut upper);
+    // whether a list was cut short: the pairs' flag, kept here while the fills set it
+    let cut_short = AtomicBool::new(state.pairs.cut_short);
     // where the pairs' fills write, as the lead lays them out
     let mut fill_to = [super::pairs::Fill::default()];
     let fill_to = Shared::new(&mut fill_to);
@@ -255,15 +257,18 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 max_moved.store(0, Ordering::Relaxed);
                                 fill_to.part(0..1)[0] =
                                     pairs.part(0..1)[0].lay_out(&p, upper.all(), list_count.all());
+                                cut_short.store(false, Ordering::Relaxed);
                             }
                             barrier.wait();
-                            pairs.all()[0].fill(
+                            if pairs.all()[0].fill(
                                 fill_to.all()[0],
                                 particles.all(),
                                 lists.all(),
                                 list_count.all(),
                                 mine.clone(),
-                            );
+                            ) {
+                                cut_short.store(true, Ordering::Relaxed);
+                            }
                             barrier.wait();
                         }
                         Pass::Contacts => {
@@ -287,7 +292,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             // the gathers join the tail (the integration) unless a list was
                             // cut short: then a gather reads its partner's position, and all
                             // gather here, before a barrier
-                            if pr.cut_short() {
+                            if cut_short.load(Ordering::Relaxed) {
                                 for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                                     let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
                                     let (force, m) =
@@ -375,14 +380,14 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
                             }
                         }
-                        Pass::GasForce if !pairs.all()[0].cut_short() => {}
+                        Pass::GasForce if !cut_short.load(Ordering::Relaxed) => {}
                         Pass::GasForce => {
                             let (all, reads) = (particles.all(), gas_reads.all());
                             for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
                                 gas_force_one(frame, &all[i], &reads[i], f);
                             }
                         }
-                        Pass::Integrate if !pairs.all()[0].cut_short() => {
+                        Pass::Integrate if !cut_short.load(Ordering::Relaxed) => {
                             let inputs = TailInputs {
                                 contacts: ContactInputs {
                                     p: &p,
@@ -455,6 +460,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         }
         lead
     });
+    state.pairs.cut_short = cut_short.into_inner();
     if let (Some(total), Some(p)) = (state.profile.as_mut(), prof) {
         total.add(&p);
     }
