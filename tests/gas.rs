@@ -304,13 +304,8 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
 #[test]
 fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
     use vibrobed::gas::{split_fixed, split_fixed_12, DRAG_SPLIT};
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 32) as u32
-    };
+    let mut rng = vibrobed::rng::Rng::new(7);
+    let mut next = || (rng.next_u64() >> 32) as u32;
     let scales = [1.0f32, 3.0e7, 1.0e-3, DRAG_SPLIT];
     let mut values = vec![
         0.0f32,
@@ -364,19 +359,14 @@ fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
 /// The pressure sweeps and residuals on the grid split by colour (vectors of cells) give the
 /// reference sweeps' bits, cell by cell and sweep by sweep: grids odd and even in width, one
 /// cell wide or high, coefficients of any size (nonzero and infinite ones where a neighbour is
-/// missing, which must not count), cells with a zero, negative or NaN diagonal (never swept), and a NaN
-/// or infinite pressure.
+/// missing, which must not count), cells with a zero, negative or NaN diagonal (never swept),
+/// and a NaN or infinite pressure.
 #[test]
 fn the_colour_split_sweeps_are_the_reference_sweeps_bit_for_bit() {
     use vibrobed::cpu::gas::{gas_residual, gas_sweep, ColourGrid};
     use vibrobed::gas::{GasParams, OMEGA_SOR};
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut uniform = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rng = vibrobed::rng::Rng::new(11);
+    let mut uniform = || rng.uniform() as f32;
     let shapes = [
         (13, 25),
         (12, 7),

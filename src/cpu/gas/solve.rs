@@ -67,7 +67,8 @@ pub(crate) fn neighbours_sum(
     off
 }
 
-/// gas_sweep: the reference for [`ColourGrid::half_sweep`]: one SOR half-sweep over the cells of one colour ((i + j) % 2 == colour).
+/// gas_sweep: one SOR half-sweep over the cells of one colour ((i + j) % 2 == colour), the
+/// reference for [`ColourGrid::half_sweep`].
 pub fn gas_sweep(g: &GasParams, s: &mut GasState, colour: usize) {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     for j in 0..nz {
@@ -249,6 +250,7 @@ impl ColourGrid {
         worst.iter().fold(0.0f32, |m, &x| m.max(x))
     }
 }
+
 /// `LANES` values from `at`.
 #[inline(always)]
 fn lanes(v: &[f32], at: usize) -> [f32; LANES] {
