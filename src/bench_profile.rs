@@ -119,15 +119,28 @@ pub fn format_profile(b: &BedProfile) -> String {
         "  per particle: {:.2} list entries, {:.2} pairs, {:.2} touching\n",
         b.lists[0], b.lists[1], b.lists[2]
     ));
-    out.push_str("  pass            µs/step   share   runs/step\n");
-    for (pass, us, share, runs) in p.rows() {
+    let team = p.others > 0;
+    out.push_str("  pass            µs/step   share   runs/step");
+    out.push_str(if team {
+        "   waits µs/step: lead, others\n"
+    } else {
+        "\n"
+    });
+    for r in p.rows() {
         out.push_str(&format!(
-            "  {:<14} {:>8.3} {:>6.1} % {:>9.4}\n",
-            pass.name(),
-            us,
-            100.0 * share,
-            runs
+            "  {:<14} {:>8.3} {:>6.1} % {:>9.4}",
+            r.pass.name(),
+            r.us,
+            100.0 * r.share,
+            r.runs
         ));
+        if team {
+            out.push_str(&format!(
+                "   {:>8.3} {:>8.3}",
+                r.lead_wait_us, r.other_wait_us
+            ));
+        }
+        out.push('\n');
     }
     let outside = b.seconds - p.total();
     out.push_str(&format!(

@@ -203,8 +203,9 @@ pub enum Command {
         /// Instead: where the CPU's time goes: µs per pass per step on the settled, the shaken
         /// and the shaken bed with air (--sizes, default 1000; --budget particle-steps each)
         /// and on the bed a run shakes (the shipped Mixture A filled and settled as `run` does,
-        /// 0.1 s into its shaking), then a 0.05 s run of Mixture A split into settling,
-        /// stepping and records. Example: `vibrobed bench --profile`.
+        /// 0.1 s into its shaking), with, on a team of threads, the lead's and the other
+        /// threads' waits at each pass's barriers (µs per step); then a 0.05 s run of Mixture A
+        /// split into settling, stepping and records. Example: `vibrobed bench --profile`.
         #[arg(long, conflicts_with = "ensemble")]
         profile: bool,
     },

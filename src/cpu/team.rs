@@ -21,7 +21,7 @@ use super::tail::{tail, TailInputs};
 use super::CpuState;
 use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::passes::{gas_update_due, plan, Pass, Step};
+use crate::passes::{gas_update_due, plan, Pass, Step, PLAN};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -174,12 +174,32 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
 
     let ranges = balanced(&state.neighbour_count, threads);
     let profiling = state.profile.is_some();
-    let member = |t: usize| -> (usize, Option<usize>, Option<Profile>) {
+    // what a thread of the team returns: the steps done, the step that overflowed, the lead's
+    // profile and, when profiling, the thread's waits at each pass's barriers
+    type Outcome = (
+        usize,
+        Option<usize>,
+        Option<Profile>,
+        Option<[f64; PLAN.len()]>,
+    );
+    let member = |t: usize| -> Outcome {
         let mine = ranges[t].clone();
         let mut done = 0;
         // the lead's clock: a pass's time includes its wait at the barrier
         let mut prof = (t == 0 && profiling).then(Profile::default);
         let mut lap = std::time::Instant::now();
+        // this thread's waits at each pass's barriers, and the current pass's so far
+        let mut waits = profiling.then_some([0.0f64; PLAN.len()]);
+        let mut waited = 0.0f64;
+        let wait = |waited: &mut f64| {
+            if profiling {
+                let t0 = std::time::Instant::now();
+                barrier.wait();
+                *waited += t0.elapsed().as_secs_f64();
+            } else {
+                barrier.wait();
+            }
+        };
         for (k, frame) in frames.iter().enumerate() {
             let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
             // SAFETY (every block below): each thread writes only its own range, or cells and
@@ -204,13 +224,13 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 *c = cz * p.grid_nx + cx;
                                 cell_count[*c as usize].fetch_add(1, Ordering::Relaxed);
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         Pass::Scan => {
                             if t == 0 {
                                 scan(cell_count, cell_start.part(0..n_cells + 1));
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         Pass::Scatter => {
                             let (starts, cells) = (cell_start.all(), cell_of.all());
@@ -220,7 +240,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     as usize;
                                 sorted.part(at..at + 1)[0] = i as u32;
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         Pass::SortCells => {
                             let starts = cell_start.all();
@@ -231,7 +251,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 cell_count[c].store(0, Ordering::Relaxed);
                                 cursor[c].store(0, Ordering::Relaxed);
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         // each thread builds its particles' lists and counts their pairs;
                         // the lead lays the pairs out; each fills its particles' pairs and
@@ -252,14 +272,14 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     list_overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
                                 }
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                             if t == 0 {
                                 max_moved.store(0, Ordering::Relaxed);
                                 fill_to.part(0..1)[0] =
                                     pairs.part(0..1)[0].lay_out(&p, upper.all(), list_count.all());
                                 cut_short.store(false, Ordering::Relaxed);
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                             if pairs.all()[0].fill(
                                 fill_to.all()[0],
                                 particles.all(),
@@ -269,7 +289,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             ) {
                                 cut_short.store(true, Ordering::Relaxed);
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         Pass::Contacts => {
                             let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
@@ -288,7 +308,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                             let pr = &pairs.all()[0];
                             let share = split(pr.ij.len(), threads, t);
                             pr.compute(&p, inputs.particles, inputs.slots_in, share);
-                            barrier.wait();
+                            wait(&mut waited);
                             // the gathers join the tail (the integration) unless a list was
                             // cut short: then a gather reads its partner's position, and all
                             // gather here, before a barrier
@@ -300,7 +320,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     *f = force;
                                     raise_overflow(overflow, m, i);
                                 }
-                                barrier.wait();
+                                wait(&mut waited);
                             }
                         }
                         // each thread deposits its particles' volumes into its own grid,
@@ -316,11 +336,11 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     vol,
                                 );
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                             if let Some(g) = gas.read().unwrap().as_ref() {
                                 sum_shares(&private, 0, 1, split(gas_cells_n, threads, t), &g.vol);
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         Pass::GasFields => {
                             if t == 0 {
@@ -328,7 +348,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     gas_start(g);
                                 }
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         Pass::GasBeta => {
                             if let Some(g) = gas.read().unwrap().as_ref() {
@@ -343,12 +363,12 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                     gas_reads.part(mine.clone()),
                                 );
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                             if let Some(g) = gas.read().unwrap().as_ref() {
                                 let cells = split(gas_cells_n, threads, t);
                                 sum_shares(&private, gas_cells_n, DRAG_WORDS, cells, &g.drag);
                             }
-                            barrier.wait();
+                            wait(&mut waited);
                         }
                         // the grid's passes: the lead alone, one after another; the others
                         // wait for them at the barrier after the last
@@ -363,7 +383,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 }
                             }
                             if pass == Pass::GasCells {
-                                barrier.wait();
+                                wait(&mut waited);
                             }
                         }
                         Pass::GasDrag => {
@@ -412,7 +432,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 &slots[(k + 1) % 2],
                                 mine.clone(),
                             );
-                            barrier.wait();
+                            wait(&mut waited);
                             failed = overflow[1].load(Ordering::Relaxed) > 0
                                 || list_overflow[1].load(Ordering::Relaxed) > 0;
                         }
@@ -425,7 +445,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                                 built_at.all(),
                                 max_moved,
                             );
-                            barrier.wait();
+                            wait(&mut waited);
                             // every thread reads the overflow flags right after the
                             // end-of-step barrier: all were set before it (in the gathers and
                             // the list build), and none of the next step's can be set yet (a
@@ -440,28 +460,39 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
                 if let Some(p) = prof.as_mut() {
                     lap = p.lap(pass, lap);
                 }
+                if let Some(w) = waits.as_mut() {
+                    w[super::profile::slot(pass)] += waited;
+                }
+                waited = 0.0;
             }
             if let Some(p) = prof.as_mut() {
                 p.steps += 1;
             }
             done = k + 1;
             if failed {
-                return (done, Some(k), prof);
+                return (done, Some(k), prof, waits);
             }
         }
-        (done, None, prof)
+        (done, None, prof, waits)
     };
 
-    let (done, failed, prof) = std::thread::scope(|s| {
+    let ((done, failed, prof, lead_waits), other_waits) = std::thread::scope(|s| {
         let helpers: Vec<_> = (1..threads).map(|t| s.spawn(move || member(t))).collect();
         let lead = member(0);
+        let mut others = [0.0f64; PLAN.len()];
         for h in helpers {
-            h.join().expect("a team thread panicked");
+            let (.., waits) = h.join().expect("a team thread panicked");
+            for (sum, w) in others.iter_mut().zip(waits.unwrap_or_default()) {
+                *sum += w;
+            }
         }
-        lead
+        (lead, others)
     });
     state.pairs.cut_short = cut_short.into_inner();
-    if let (Some(total), Some(p)) = (state.profile.as_mut(), prof) {
+    if let (Some(total), Some(mut p)) = (state.profile.as_mut(), prof) {
+        p.lead_waits = lead_waits.unwrap_or_default();
+        p.other_waits = other_waits;
+        p.others = threads as u32 - 1;
         total.add(&p);
     }
     if let Some(g) = state.gas.as_mut() {

@@ -1,0 +1,65 @@
+//! `bench --profile`'s figures on a team of two threads: each pass's time on the lead, and the
+//! waits of every thread at the pass's barriers.
+
+use vibrobed::bench_profile::profile_bed;
+use vibrobed::passes::Pass;
+
+/// On a gas update the lead runs the grid's passes (predict to cells) alone while the other
+/// thread waits at the barrier after them: that wait holds the lead's time in those passes.
+/// And a thread's waits are part of its time in a pass, so the lead's never exceed it.
+#[test]
+fn the_helper_waits_out_the_leads_gas_grid_and_the_leads_waits_lie_within_its_passes() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    // 1000 particles: a team (from 512); 500 steps hold 25 gas updates
+    let b = pool.install(|| profile_bed(1000, true, true, 500));
+    let p = &b.profile;
+    assert_eq!(p.others, 1, "one thread beside the lead");
+    let rows = p.rows();
+    for r in &rows {
+        println!(
+            "{:<12} {:8.3} µs/step, the lead waits {:8.3}, the other {:8.3}",
+            r.pass.name(),
+            r.us,
+            r.lead_wait_us,
+            r.other_wait_us
+        );
+        assert!(
+            r.lead_wait_us >= 0.0 && r.other_wait_us >= 0.0,
+            "{}: negative wait",
+            r.pass.name()
+        );
+        assert!(
+            r.lead_wait_us <= r.us * (1.0 + 1e-9),
+            "{}: the lead waits {} µs a step of its {} µs in the pass",
+            r.pass.name(),
+            r.lead_wait_us,
+            r.us
+        );
+    }
+    let us = |pass: Pass| rows.iter().find(|r| r.pass == pass).map_or(0.0, |r| r.us);
+    let grid: f64 = [
+        Pass::GasPredict,
+        Pass::GasRhs,
+        Pass::GasSolve,
+        Pass::GasCorrect,
+    ]
+    .into_iter()
+    .map(us)
+    .sum();
+    let helper = rows
+        .iter()
+        .find(|r| r.pass == Pass::GasCells)
+        .expect("gas_cells ran")
+        .other_wait_us;
+    println!("the lead's grid passes {grid:.3} µs a step; the other thread waits {helper:.3} at gas_cells");
+    // the wait covers the grid but for the moment between the barriers (tolerance: half)
+    assert!(grid > 0.0, "the grid passes ran");
+    assert!(
+        helper >= 0.5 * grid,
+        "the other thread waits {helper} µs a step at gas_cells, less than half the lead's \
+         {grid} µs in the grid passes before it"
+    );
+}
