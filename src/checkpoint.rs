@@ -209,7 +209,7 @@ impl Checkpoint {
     }
 
     /// Reads a checkpoint back; `model` gives the walls and the gas grid's parameters, and
-    /// must be the model of the checkpoint's own scenario (see [`Checkpoint::scenario`]).
+    /// must be the model of the checkpoint's own scenario ([`RunPoint::scenario`]).
     pub fn from_bytes(bytes: &[u8], model: &crate::model::Model) -> Result<Checkpoint, String> {
         let (run, mut r) = Self::header(bytes)?;
         let params: Params = r.one("params")?;

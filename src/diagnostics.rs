@@ -53,7 +53,7 @@ pub struct SeriesRow {
     /// Continuity residual of the last gas update, 1/s (0 in vacuum).
     pub gas_residual: f64,
     /// With vertical partitions: particles of each species in each chamber, chambers from
-    /// left to right ([chamber][species]); empty otherwise.
+    /// left to right (indexed `[chamber][species]`); empty otherwise.
     pub chambers: Vec<Vec<u32>>,
 }
 

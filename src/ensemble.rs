@@ -6,7 +6,7 @@
 //! Each replica follows the single run of its point step for step: it fills from its own
 //! seed, settles by its own rule (checked every settling chunk, as [`Simulation::settle`]
 //! does; while it settles its base is at rest), then shakes from phase zero from the step it
-//! settled on, and records at its own steps ([`crate::sweep::Recorder`]). A replica that has
+//! settled on, and records at its own steps (as the sweep's recorder does). A replica that has
 //! finished goes on shaking until the ensemble's last member is done; what it does then is
 //! not recorded.
 //!
