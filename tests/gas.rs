@@ -409,8 +409,8 @@ fn the_colour_split_sweeps_are_the_reference_sweeps_bit_for_bit() {
             reference.p[0] = f32::INFINITY;
         }
         let mut split = ColourGrid::default();
+        // the split grid's pressures, unpacked after each half-sweep (every cell written)
         let mut fast = GasState::new(g);
-        fast.p = reference.p.clone();
         split.pack(&g, &reference);
         for sweep in 0..24 {
             gas_sweep(&g, &mut reference, sweep % 2);

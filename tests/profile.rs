@@ -39,7 +39,7 @@ fn the_helper_waits_out_the_leads_gas_grid_and_the_leads_waits_lie_within_its_pa
             r.us
         );
     }
-    let us = |pass: Pass| rows.iter().find(|r| r.pass == pass).map_or(0.0, |r| r.us);
+    let row = |pass: Pass| rows.iter().find(|r| r.pass == pass);
     let grid: f64 = [
         Pass::GasPredict,
         Pass::GasRhs,
@@ -47,13 +47,9 @@ fn the_helper_waits_out_the_leads_gas_grid_and_the_leads_waits_lie_within_its_pa
         Pass::GasCorrect,
     ]
     .into_iter()
-    .map(us)
+    .map(|pass| row(pass).map_or(0.0, |r| r.us))
     .sum();
-    let helper = rows
-        .iter()
-        .find(|r| r.pass == Pass::GasCells)
-        .expect("gas_cells ran")
-        .other_wait_us;
+    let helper = row(Pass::GasCells).expect("gas_cells ran").other_wait_us;
     println!("the lead's grid passes {grid:.3} µs a step; the other thread waits {helper:.3} at gas_cells");
     // the wait covers the grid but for the moment between the barriers (tolerance: half)
     assert!(grid > 0.0, "the grid passes ran");

@@ -2,6 +2,7 @@
 //! shape its shader takes (gather, no shared mutable state but integer atomics), run in
 //! parallel with rayon. Every pass gives the same bytes for any thread count.
 
+pub mod barrier;
 pub mod begin_step;
 pub mod contacts;
 pub mod count;

@@ -6,6 +6,7 @@
 //! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
 //! atomics claimed), so the results are the same bytes as on one thread.
 
+use super::barrier::SpinBarrier;
 use super::contacts::{raise_overflow, ContactInputs};
 use super::count::cell_coords;
 use super::gas::{
@@ -23,37 +24,10 @@ use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::passes::{gas_update_due, plan, Pass, Step, PLAN};
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Beds at least this large run on a team when there is more than one thread.
 pub const TEAM_THRESHOLD: usize = 512;
-
-/// A barrier that spins (then yields) instead of sleeping.
-struct SpinBarrier {
-    waiting: AtomicUsize,
-    generation: AtomicUsize,
-    n: usize,
-}
-
-impl SpinBarrier {
-    fn wait(&self) {
-        let generation = self.generation.load(Ordering::Acquire);
-        if self.waiting.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
-            self.waiting.store(0, Ordering::Relaxed);
-            self.generation.fetch_add(1, Ordering::Release);
-        } else {
-            let mut spins = 0u32;
-            while self.generation.load(Ordering::Acquire) == generation {
-                spins += 1;
-                if spins < 4096 {
-                    std::hint::spin_loop();
-                } else {
-                    std::thread::yield_now();
-                }
-            }
-        }
-    }
-}
 
 fn split(n: usize, threads: usize, t: usize) -> Range<usize> {
     (n * t / threads)..(n * (t + 1) / threads)
@@ -166,11 +140,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     let gas = std::sync::RwLock::new(state.gas.as_mut());
     let (max_moved, overflow, list_overflow) =
         (&state.max_moved, &state.overflow, &state.neighbour_overflow);
-    let barrier = SpinBarrier {
-        waiting: AtomicUsize::new(0),
-        generation: AtomicUsize::new(0),
-        n: threads,
-    };
+    let barrier = SpinBarrier::new(threads);
 
     let ranges = balanced(&state.neighbour_count, threads);
     let profiling = state.profile.is_some();
@@ -191,15 +161,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         // this thread's waits at each pass's barriers, and the current pass's so far
         let mut waits = profiling.then_some([0.0f64; PLAN.len()]);
         let mut waited = 0.0f64;
-        let wait = |waited: &mut f64| {
-            if profiling {
-                let t0 = std::time::Instant::now();
-                barrier.wait();
-                *waited += t0.elapsed().as_secs_f64();
-            } else {
-                barrier.wait();
-            }
-        };
+        let wait = |waited: &mut f64| barrier.wait_timed(profiling.then_some(waited));
         for (k, frame) in frames.iter().enumerate() {
             let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
             // SAFETY (every block below): each thread writes only its own range, or cells and
