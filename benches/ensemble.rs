@@ -26,5 +26,6 @@ fn main() {
         steps,
         gpu_steps,
         &[GpuStep::Fused, GpuStep::Passes],
+        None,
     );
 }

@@ -23,7 +23,7 @@ fn main() {
         for shaken in [false, true] {
             use vibrobed::gpu::fused::GpuStep;
             let steps = [GpuStep::Fused, GpuStep::Passes];
-            for r in vibrobed::bench::bench_gpu(None, n, shaken, 2e7, &steps)
+            for r in vibrobed::bench::bench_gpu(None, n, shaken, 2e7, &steps, None)
                 .iter()
                 .flatten()
             {

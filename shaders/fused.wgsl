@@ -10,6 +10,8 @@
 @group(0) @binding(2) var<storage, read_write> slots_b: array<Slot>;
 // the scan is the fused kernel's own
 @group(0) @binding(3) var<storage, read_write> cell_start: array<u32>;
+// invocation-steps each bed finished whole, which the host checks against what it dispatched
+@group(0) @binding(4) var<storage, read_write> fused_done: array<atomic<u32>>;
 
 // @item
 struct FusedControl {
@@ -110,16 +112,22 @@ fn fused_moved(r: u32, lid: u32) {
 @compute @workgroup_size(FUSED_WG)
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     let r = wid.x;
-    let lid = lid3.x;
+    // which item of each pass this invocation takes (the tests permute it)
+    let lid = lid3.x; // @lid
     // the bed's particles and list-build cells
     let p0 = r * params.replica_particles;
     let p1 = p0 + params.replica_particles;
     let c0 = r * replica_cells(params);
     let c1 = c0 + replica_cells(params);
     // @ranges
-    for (var k = 0u; k < fused.steps; k = k + 1u) {
+    var k = 0u;
+    for (; k < fused.steps; k = k + 1u) {
         parity = (fused.parity + k) % 2u;
         let stale = begin_bed(r, lid);
         // @plan
     }
+    // the steps this invocation finished whole: every one it began, unless its loop budget ran
+    // out (then not the one it was in)
+    let whole = select(k - min(k, 1u), k, budget_left(fused.steps));
+    atomicAdd(&fused_done[r], whole);
 }

@@ -47,7 +47,9 @@ struct GasControl {
     sweeps: u32,
     // the last update's residual, 1/s
     residual: f32,
-    _pad: u32,
+    // solves that ran whole (every invocation with loop budget left at the end), which the
+    // host checks against the updates it dispatched
+    solved: u32,
 }
 
 struct Coef {

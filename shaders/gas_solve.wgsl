@@ -81,6 +81,8 @@ fn grid_sum(lid: u32, which: u32) -> f32 {
 // the bits (non-negative floats order as their bits do), two barriers where a tree takes nine
 // (a software adapter's barriers are dear). Left at 0 for the next call.
 var<workgroup> worst_bits: atomic<u32>;
+// invocations of this solve that still had loop budget at its end
+var<workgroup> solve_whole: atomic<u32>;
 
 fn reduce_max(lid: u32, x: f32) -> f32 {
     atomicMax(&worst_bits, bitcast<u32>(x));
@@ -151,11 +153,21 @@ fn gas_solve_item(rep: u32, lid: u32) {
         storageBarrier();
         workgroupBarrier();
     }
-    let r = reduce_max(lid, local_residual(lid));
+    let worst = local_residual(lid);
+    // the proof that the solve ran whole: each invocation with loop budget left counts itself
+    // (reduce_max's barrier orders the counts before lid 0 reads them)
+    if (budget_left(gas.nx)) {
+        atomicAdd(&solve_whole, 1u);
+    }
+    let r = reduce_max(lid, worst);
     if (lid == 0u) {
         gas_control[rep].residual = r;
         gas_control[rep].sweeps = sweeps;
         gas_control[rep].started = 1u;
+        if (atomicLoad(&solve_whole) == SOLVE_WG) {
+            gas_control[rep].solved = gas_control[rep].solved + 1u;
+        }
+        atomicStore(&solve_whole, 0u);
     }
 }
 

@@ -129,6 +129,20 @@ struct ControlView {
     replica: array<ReplicaView>,
 }
 
+// Whether this invocation's chunk still has loop budget here. A software adapter (llvmpipe)
+// gives each 8-wide chunk of invocations one budget of loop trips per dispatch and, once it is
+// spent, ends every loop after its current trip without an error (src/gpu/budget.rs). A loop
+// of two trips whose count the compiler cannot know (`n` is any value >= 1 read at run time,
+// so the loop is not unrolled) finishes its second trip only while budget is left.
+fn budget_left(n: u32) -> bool {
+    let trips = min(n, 1u) + 1u;
+    var done = 0u;
+    for (var q = 0u; q < trips; q = q + 1u) {
+        done = done + 1u;
+    }
+    return done == 2u;
+}
+
 // Whether a bed rebuilds its lists this step: some particle has moved half the skin since the
 // last build (`moved_bits`: the largest squared displacement, f32 bits). Mirror:
 // src/cpu/begin_step.rs.

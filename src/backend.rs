@@ -43,32 +43,67 @@ pub enum GpuStepArg {
     Passes,
 }
 
+/// The GPU executor and the fused step's workgroup: `--gpu-step` and `--gpu-workgroup`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GpuChoice {
+    pub step: GpuStepArg,
+    /// Invocations of a fused workgroup (None: [`crate::gpu::fused::FUSED_WG`]).
+    pub workgroup: Option<u32>,
+}
+
+impl From<GpuStepArg> for GpuChoice {
+    fn from(step: GpuStepArg) -> GpuChoice {
+        GpuChoice {
+            step,
+            workgroup: None,
+        }
+    }
+}
+
+/// `--gpu-workgroup N`: one of [`crate::gpu::fused::WORKGROUPS`].
+pub fn parse_workgroup(s: &str) -> Result<u32, String> {
+    let allowed = crate::gpu::fused::WORKGROUPS;
+    s.trim()
+        .parse::<u32>()
+        .ok()
+        .filter(|w| allowed.contains(w))
+        .ok_or_else(|| {
+            let list: Vec<String> = allowed.iter().map(u32::to_string).collect();
+            format!(
+                "--gpu-workgroup {s:?}: use one of {} (invocations of a fused workgroup)",
+                list.join(", ")
+            )
+        })
+}
+
 /// Puts `engine` on the executor `choice` asks for: auto takes the fused step where the bed
 /// fits it and the passes otherwise; fused fails with the reason where the bed does not fit.
 /// Returns the choice in words ("fused step", or "passes step" and why not fused).
-pub fn choose_step(engine: &mut GpuEngine, choice: GpuStepArg) -> Result<String, GpuError> {
-    use crate::gpu::fused::GpuStep;
-    match choice {
+pub fn choose_step(engine: &mut GpuEngine, choice: GpuChoice) -> Result<String, GpuError> {
+    use crate::gpu::fused::{GpuStep, StepOptions};
+    let opts = StepOptions::with_workgroup(choice.workgroup);
+    let wg = opts.workgroup;
+    match choice.step {
         GpuStepArg::Passes => {
             engine
-                .set_step(GpuStep::Passes)
-                .map_err(GpuError::Executor)?;
+                .set_step_with(GpuStep::Passes, opts)
+                .map_err(|e| GpuError::Executor(format!("--gpu-step passes: {e}")))?;
             Ok("passes step".into())
         }
         GpuStepArg::Fused => {
-            engine.set_step(GpuStep::Fused).map_err(|e| {
+            engine.set_step_with(GpuStep::Fused, opts).map_err(|e| {
                 GpuError::Executor(format!(
                     "--gpu-step fused: {e} (--gpu-step passes or auto takes the passes)"
                 ))
             })?;
-            Ok("fused step".into())
+            Ok(format!("fused step, workgroups of {wg}"))
         }
-        GpuStepArg::Auto => match engine.set_step(GpuStep::Fused) {
-            Ok(()) => Ok("fused step".into()),
+        GpuStepArg::Auto => match engine.set_step_with(GpuStep::Fused, opts) {
+            Ok(()) => Ok(format!("fused step, workgroups of {wg}")),
             Err(why) => {
                 engine
-                    .set_step(GpuStep::Passes)
-                    .map_err(GpuError::Executor)?;
+                    .set_step_with(GpuStep::Passes, opts)
+                    .map_err(|e| GpuError::Executor(format!("{why}; and the passes: {e}")))?;
                 Ok(format!("passes step ({why})"))
             }
         },
@@ -102,24 +137,24 @@ pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuCont
 }
 
 /// An engine for `particles` on the chosen backend (see [`context`]), on the GPU with the
-/// executor `gpu_step` asks for ([`choose_step`]).
+/// executor `gpu` asks for ([`choose_step`]).
 pub fn engine(
     model: &Model,
     particles: Vec<Particle>,
     backend: Backend,
     adapter: Option<&str>,
-    gpu_step: GpuStepArg,
+    gpu: GpuChoice,
 ) -> Result<Box<dyn Engine>, GpuError> {
     Ok(match context(backend, adapter)? {
         None => Box::new(CpuEngine::new(model, particles)),
         Some(ctx) => {
             let name = ctx.info.name.clone();
-            let mut gpu = GpuEngine::new(ctx, model, &particles);
-            let how = choose_step(&mut gpu, gpu_step)?;
+            let mut engine = GpuEngine::new(ctx, model, &particles);
+            let how = choose_step(&mut engine, gpu)?;
             if backend == Backend::Auto {
                 eprintln!("note: running on the GPU ({name}), {how}; --backend cpu takes the CPU");
             }
-            Box::new(gpu)
+            Box::new(engine)
         }
     })
 }

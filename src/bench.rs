@@ -104,10 +104,12 @@ pub fn bench_gpu(
     shaken: bool,
     budget: f64,
     steps: &[GpuStep],
+    workgroup: Option<u32>,
 ) -> Vec<Result<BenchResult, String>> {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    gpu_engines(adapter, &model, &particles, steps, n, shaken, budget)
+    let opts = crate::gpu::fused::StepOptions::with_workgroup(workgroup);
+    gpu_engines(adapter, &model, &particles, steps, opts, shaken, budget)
 }
 
 /// [`bench_gpu`] of `particles` of `model`.
@@ -116,10 +118,11 @@ fn gpu_engines(
     model: &Model,
     particles: &[Particle],
     steps: &[GpuStep],
-    n: u32,
+    opts: crate::gpu::fused::StepOptions,
     shaken: bool,
     budget: f64,
 ) -> Vec<Result<BenchResult, String>> {
+    let n = particles.len() as u32;
     let timed_steps = ((budget / n as f64) as u64).max(20);
     let mut out: Vec<Result<BenchResult, String>> = Vec::new();
     let mut engines: Vec<Timed> = Vec::new();
@@ -129,7 +132,7 @@ fn gpu_engines(
             .map_err(|e| e.to_string())
             .and_then(|ctx| {
                 let mut e = crate::gpu::engine::GpuEngine::new(ctx, model, particles);
-                e.set_step(step)?;
+                e.set_step_with(step, opts)?;
                 Ok(e)
             });
         match made {
@@ -221,6 +224,7 @@ pub fn bench_air(
     gpu: &[GpuStep],
     adapter: Option<&str>,
     steps: u64,
+    workgroup: Option<u32>,
 ) -> Vec<Result<(BenchResult, BenchResult, f64), String>> {
     let n = 1000;
     let budget = (steps * n as u64) as f64;
@@ -233,7 +237,8 @@ pub fn bench_air(
             let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
             vec![Ok(bench_engine(model, engine, n, true, budget))]
         } else {
-            gpu_engines(adapter, &model, &particles, gpu, n, true, budget)
+            let opts = crate::gpu::fused::StepOptions::with_workgroup(workgroup);
+            gpu_engines(adapter, &model, &particles, gpu, opts, true, budget)
         }
     };
     run(true)
@@ -346,14 +351,15 @@ pub fn ensemble_scenario(steps: u64) -> crate::scenario::Scenario {
 /// `replicas` Mixture A beds (seeds 1, 2, …) as one ensemble against the same beds one after
 /// another: on the GPU `ctx` when given (`gpu_steps` each: the ensemble advances every replica
 /// in the same dispatches, one after another each is a GPU run of its own), then on the CPU
-/// backend (`steps` each: the ensemble runs a member per core, one after another each member
-/// uses every core). Prints a line per backend.
+/// backend (`steps` each, none when 0: the ensemble runs a member per core, one after another
+/// each member uses every core). Prints a line per backend.
 pub fn ensemble(
     ctx: Option<&crate::gpu::GpuContext>,
     replicas: u32,
     steps: u64,
     gpu_steps: u64,
     executors: &[GpuStep],
+    workgroup: Option<u32>,
 ) {
     use crate::sweep::{members, run_ensemble, run_member_gpu, run_member_on};
     let report = |what: &str, steps: u64, together: f64, apart: f64| {
@@ -369,9 +375,12 @@ pub fn ensemble(
         .iter()
         .flat_map(|c| executors.iter().map(move |s| (c, s)))
     {
-        let choice = match step {
-            GpuStep::Fused => crate::backend::GpuStepArg::Fused,
-            GpuStep::Passes => crate::backend::GpuStepArg::Passes,
+        let choice = crate::backend::GpuChoice {
+            step: match step {
+                GpuStep::Fused => crate::backend::GpuStepArg::Fused,
+                GpuStep::Passes => crate::backend::GpuStepArg::Passes,
+            },
+            workgroup,
         };
         let s = ensemble_scenario(gpu_steps);
         let ms = members(&s, &[30.0], &[3.5], replicas);
@@ -393,6 +402,9 @@ pub fn ensemble(
         }
         let t_seq = t0.elapsed().as_secs_f64();
         report(&format!("GPU {}", step.name()), gpu_steps, t_ens, t_seq);
+    }
+    if steps == 0 {
+        return;
     }
     let cores = std::thread::available_parallelism()
         .map(|n| n.get())

@@ -80,7 +80,7 @@ pub fn run_members(
     ctx: &GpuContext,
     base: &Scenario,
     members: &[Member],
-    gpu_step: crate::backend::GpuStepArg,
+    gpu: crate::backend::GpuChoice,
     progress: impl Fn(u64),
 ) -> Vec<Result<MemberResult>> {
     let per = capacity(ctx, &Model::new(base));
@@ -90,7 +90,7 @@ pub fn run_members(
             out.extend(group.iter().map(|_| Err(anyhow!(crate::run::Interrupted))));
             continue;
         }
-        out.extend(run_group(ctx, base, group, gpu_step, &progress));
+        out.extend(run_group(ctx, base, group, gpu, &progress));
     }
     out
 }
@@ -99,7 +99,7 @@ fn run_group(
     ctx: &GpuContext,
     base: &Scenario,
     members: &[Member],
-    gpu_step: crate::backend::GpuStepArg,
+    gpu: crate::backend::GpuChoice,
     progress: &impl Fn(u64),
 ) -> Vec<Result<MemberResult>> {
     let mut slots: Vec<Option<Result<MemberResult>>> = (0..members.len()).map(|_| None).collect();
@@ -134,7 +134,7 @@ fn run_group(
         index.push(k);
     }
     if !reps.is_empty() {
-        match advance_group(ctx, &mut reps, &particles, gpu_step, progress) {
+        match advance_group(ctx, &mut reps, &particles, gpu, progress) {
             Ok(()) => {
                 for (rep, &k) in reps.iter_mut().zip(&index) {
                     slots[k] = rep.result.take().map(Ok);
@@ -158,7 +158,7 @@ fn advance_group(
     ctx: &GpuContext,
     reps: &mut [Replica],
     particles: &[Particle],
-    gpu_step: crate::backend::GpuStepArg,
+    gpu: crate::backend::GpuChoice,
     progress: &impl Fn(u64),
 ) -> Result<()> {
     let first = &reps[0].model;
@@ -177,7 +177,7 @@ fn advance_group(
     }
     let n = particles.len() / reps.len();
     let mut engine = GpuEngine::ensemble(ctx.clone(), first, particles, reps.len());
-    crate::backend::choose_step(&mut engine, gpu_step)?;
+    crate::backend::choose_step(&mut engine, gpu)?;
     let dt = first.delta_t;
     // the replicas share Δt, so their settling chunks line up
     let chunk = reps

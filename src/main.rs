@@ -210,19 +210,11 @@ fn real_main(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Bench {
-            backend,
-            adapter,
-            sizes,
-            budget,
-            ensemble,
-            gpu_step,
-            profile,
-        } => {
-            if profile {
-                cli::bench::profile(backend, sizes, budget)
+        Command::Bench(args) => {
+            if args.profile {
+                cli::bench::profile(args.backend, args.sizes, args.budget)
             } else {
-                cli::bench::bench(backend, adapter, sizes, budget, ensemble, gpu_step)
+                cli::bench::bench(&args)
             }
         }
     }

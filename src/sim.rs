@@ -12,6 +12,13 @@ pub enum SimError {
     SlotOverflow { needed: u32, particle: u32, t: f64 },
     /// More particles within the skin than a neighbour list holds.
     NeighbourOverflow { needed: u32, particle: u32, t: f64 },
+    /// A GPU dispatch did not finish what it was given (the message says which bed, what it
+    /// finished, the dispatch and the adapter); `particle` is the bed's first.
+    Incomplete {
+        message: String,
+        particle: u32,
+        t: f64,
+    },
 }
 
 impl fmt::Display for SimError {
@@ -29,6 +36,9 @@ impl fmt::Display for SimError {
                  contact distance plus the skin but a list holds {MAX_NEIGHBOURS}; the run stops rather than miss a \
                  contact (a species much smaller than the largest can crowd a list)"
             ),
+            SimError::Incomplete { message, t, .. } => {
+                write!(f, "at t = {t:.6} s (the last check's step or later): {message}")
+            }
         }
     }
 }
@@ -40,14 +50,17 @@ impl SimError {
     pub fn particle(&self) -> u32 {
         match self {
             SimError::SlotOverflow { particle, .. }
-            | SimError::NeighbourOverflow { particle, .. } => *particle,
+            | SimError::NeighbourOverflow { particle, .. }
+            | SimError::Incomplete { particle, .. } => *particle,
         }
     }
 
     /// The time of the error, s.
     pub fn t(&self) -> f64 {
         match self {
-            SimError::SlotOverflow { t, .. } | SimError::NeighbourOverflow { t, .. } => *t,
+            SimError::SlotOverflow { t, .. }
+            | SimError::NeighbourOverflow { t, .. }
+            | SimError::Incomplete { t, .. } => *t,
         }
     }
 
@@ -68,6 +81,13 @@ impl SimError {
                 particle,
                 t,
             },
+            SimError::Incomplete {
+                message, particle, ..
+            } => SimError::Incomplete {
+                message,
+                particle,
+                t,
+            },
         }
     }
 }
@@ -80,6 +100,10 @@ pub trait Engine: Send {
     fn device(&self) -> String;
     /// The GPU executor that advances the bed ("fused" or "passes"); None on the CPU.
     fn executor(&self) -> Option<&'static str> {
+        None
+    }
+    /// Invocations of the fused GPU step's workgroup; None on the CPU and the GPU's passes.
+    fn workgroup(&self) -> Option<u32> {
         None
     }
     /// Runs one step per frame, each frame the base state at the start of its step.

@@ -243,7 +243,12 @@ fn gas_structs_match_the_rust_layout() {
         &module,
         "GasControl",
         size_of::<vibrobed::gpu::gas::GasControl>(),
-        &[("started", 0), ("sweeps", 4), ("residual", 8), ("_pad", 12)],
+        &[
+            ("started", 0),
+            ("sweeps", 4),
+            ("residual", 8),
+            ("solved", 12),
+        ],
     );
 }
 

@@ -273,13 +273,13 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuStepArg::Auto,
+        vibrobed::backend::GpuChoice::default(),
         |_| {},
     );
     assert_eq!(ens.len(), all.len());
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuStepArg::Auto).unwrap();
+        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuChoice::default()).unwrap();
         let worst = worst_distance(&e.particles, &single.particles, 5e-4);
         let identical = e.particles == single.particles;
         println!(
@@ -313,7 +313,7 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuStepArg::Auto,
+        vibrobed::backend::GpuChoice::default(),
         |_| {},
     );
     for (m, e) in all.iter().zip(&ens) {
@@ -358,7 +358,7 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuStepArg::Auto,
+        vibrobed::backend::GpuChoice::default(),
         |_| {},
     );
     let mut times: Vec<f64> = ens
@@ -372,7 +372,7 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
     );
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuStepArg::Auto).unwrap();
+        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuChoice::default()).unwrap();
         println!(
             "{}: settled {:.4} s in the ensemble, {:.4} s alone; bit-identical: {}",
             m.name(),
@@ -404,13 +404,13 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuStepArg::Auto,
+        vibrobed::backend::GpuChoice::default(),
         |_| {},
     );
     for k in [0usize, 1, 2, 3, 4, 33, 69] {
         let e = ens[k].as_ref().unwrap();
         let single =
-            run_member_gpu(&ctx, &s, &all[k], vibrobed::backend::GpuStepArg::Auto).unwrap();
+            run_member_gpu(&ctx, &s, &all[k], vibrobed::backend::GpuChoice::default()).unwrap();
         assert!(
             e.particles == single.particles,
             "{}: the replica differs from its run alone by up to {:.3e} d",

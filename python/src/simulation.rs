@@ -88,15 +88,17 @@ impl PySimulation {
 impl PySimulation {
     /// Fills the scenario's container (as `vibrobed run` does) and puts the bed on `backend`
     /// ("auto", "gpu" or "cpu"); `adapter` picks a GPU by name, `gpu_step` its executor
-    /// ("auto", "fused" or "passes").
+    /// ("auto", "fused" or "passes"), `gpu_workgroup` the fused step's workgroup (64 to 1024;
+    /// None: 256).
     #[new]
-    #[pyo3(signature = (scenario, backend = "auto", adapter = None, gpu_step = "auto"))]
+    #[pyo3(signature = (scenario, backend = "auto", adapter = None, gpu_step = "auto", gpu_workgroup = None))]
     fn new(
         py: Python<'_>,
         scenario: &PyScenario,
         backend: &str,
         adapter: Option<String>,
         gpu_step: &str,
+        gpu_workgroup: Option<u32>,
     ) -> PyResult<PySimulation> {
         let backend: Backend = backend
             .parse()
@@ -111,6 +113,14 @@ impl PySimulation {
                 )))
             }
         };
+        let workgroup = gpu_workgroup
+            .map(|w| vibrobed::backend::parse_workgroup(&w.to_string()))
+            .transpose()
+            .map_err(|e| PyValueError::new_err(e.replace("--gpu-workgroup", "gpu_workgroup")))?;
+        let gpu = vibrobed::backend::GpuChoice {
+            step: gpu_step,
+            workgroup,
+        };
         let scenario = scenario.inner.clone();
         scenario.validate().map_err(value_error)?;
         let model = Model::new(&scenario);
@@ -121,7 +131,7 @@ impl PySimulation {
                 particles,
                 backend,
                 adapter.as_deref(),
-                gpu_step,
+                gpu,
             )?;
             let columns = vibrobed::output::series_columns(&model);
             let series_every = vibrobed::sim::Cadence::new(&model).series_every;

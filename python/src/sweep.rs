@@ -69,7 +69,7 @@ pub fn sweep<'py>(
                 base,
                 members,
                 threads,
-                GpuStepArg::Auto,
+                GpuStepArg::Auto.into(),
                 |_| {},
             );
             let _ = tx.send(r);

@@ -7,16 +7,12 @@ use vibrobed::gpu::fused::GpuStep;
 
 /// Times the settled and the shaken Mixture A bed at each size (or an ensemble), as
 /// `vibrobed bench` prints it.
-pub fn bench(
-    backend: Backend,
-    adapter: Option<String>,
-    sizes: Vec<u32>,
-    budget: f64,
-    ensemble: Option<u32>,
-    gpu_step: GpuStepArg,
-) -> Result<()> {
+pub fn bench(args: &super::BenchArgs) -> Result<()> {
+    let (backend, adapter, budget, workgroup) =
+        (args.backend, &args.adapter, args.budget, args.gpu_workgroup);
+    let sizes = args.sizes.clone();
     // the GPU executors to time: both side by side unless one is named
-    let steps: Vec<GpuStep> = match gpu_step {
+    let steps: Vec<GpuStep> = match args.gpu_step {
         GpuStepArg::Auto => vec![GpuStep::Fused, GpuStep::Passes],
         GpuStepArg::Fused => vec![GpuStep::Fused],
         GpuStepArg::Passes => vec![GpuStep::Passes],
@@ -26,11 +22,26 @@ pub fn bench(
         Backend::Gpu => Some(vibrobed::gpu::GpuContext::open(adapter.as_deref())?),
         Backend::Auto => vibrobed::gpu::GpuContext::open(adapter.as_deref()).ok(),
     };
-    if let Some(replicas) = ensemble {
+    if args.gpu_only && gpu.is_none() {
+        anyhow::bail!("--gpu-only: no GPU to time (--backend gpu, and see `vibrobed adapters`)");
+    }
+    let cpu = !args.gpu_only;
+    if let Some(replicas) = args.ensemble {
         if replicas == 0 {
             anyhow::bail!("--ensemble = 0: must be at least 1");
         }
-        bench::ensemble(gpu.as_ref(), replicas, 20_000, 2000, &steps);
+        if args.ensemble_steps == 0 {
+            anyhow::bail!("--ensemble-steps = 0: must be at least 1");
+        }
+        let cpu_steps = if cpu { 20_000 } else { 0 };
+        bench::ensemble(
+            gpu.as_ref(),
+            replicas,
+            cpu_steps,
+            args.ensemble_steps,
+            &steps,
+            workgroup,
+        );
         return Ok(());
     }
     check_beds(&sizes, budget)?;
@@ -49,7 +60,8 @@ pub fn bench(
     for &n in &sizes {
         for shaken in [false, true] {
             if backend != Backend::Cpu {
-                let results = bench::bench_gpu(adapter.as_deref(), n, shaken, budget, &steps);
+                let results =
+                    bench::bench_gpu(adapter.as_deref(), n, shaken, budget, &steps, workgroup);
                 for (r, step) in results.iter().zip(&steps) {
                     match r {
                         Ok(r) => vibrobed::say!("{}", bench::format_result(r)),
@@ -60,20 +72,25 @@ pub fn bench(
                 }
                 say_ratio(&results);
             }
-            vibrobed::say!(
-                "{}",
-                bench::format_result(&bench::bench_cpu(n, shaken, budget))
-            );
+            if cpu {
+                vibrobed::say!(
+                    "{}",
+                    bench::format_result(&bench::bench_cpu(n, shaken, budget))
+                );
+            }
         }
     }
+    if args.no_air {
+        return Ok(());
+    }
     vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
-    let mut on: Vec<Vec<GpuStep>> = vec![Vec::new()];
+    let mut on: Vec<Vec<GpuStep>> = if cpu { vec![Vec::new()] } else { Vec::new() };
     if backend != Backend::Cpu {
         on.insert(0, steps.clone());
     }
     for gpu in on {
         let n_steps = if gpu.is_empty() { 20_000 } else { 2000 };
-        let results = bench::bench_air(&gpu, adapter.as_deref(), n_steps);
+        let results = bench::bench_air(&gpu, adapter.as_deref(), n_steps, workgroup);
         for r in &results {
             match r {
                 Ok((air, vacuum, share)) => vibrobed::say!(

@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
-use vibrobed::backend::{Backend, GpuStepArg};
+use vibrobed::backend::{parse_workgroup, Backend, GpuChoice, GpuStepArg};
 use vibrobed::run::{positive_seconds, RunOptions};
 
 pub mod bench;
@@ -42,6 +42,9 @@ pub struct Going {
     /// GPU executor: fused (one workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the bed fits: at most 16384 particles).
     #[arg(long, value_enum, default_value = "auto")]
     pub gpu_step: GpuStepArg,
+    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256); the results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
+    pub gpu_workgroup: Option<u32>,
     /// Simulated seconds to run after settling (overrides time.duration; `resume` may lengthen a run).
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
@@ -66,7 +69,10 @@ impl Going {
             progress: !self.quiet,
             backend: self.backend,
             adapter: self.adapter,
-            gpu_step: self.gpu_step,
+            gpu: GpuChoice {
+                step: self.gpu_step,
+                workgroup: self.gpu_workgroup,
+            },
             checkpoint_every: self.checkpoint_every,
             stop_at: self.stop_at,
             overwrite: false,
@@ -180,35 +186,51 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  vibrobed bench --backend cpu --sizes 1000,10000\n  vibrobed bench --backend gpu   (GPU and CPU side by side, up to 1M particles)\n  vibrobed bench --backend gpu --ensemble 64   (64 beds in one ensemble against one after another)"
     )]
-    Bench {
-        /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
-        #[arg(long, value_enum, default_value = "cpu")]
-        backend: Backend,
-        /// GPU adapter (part of its name).
-        #[arg(long)]
-        adapter: Option<String>,
-        /// Bed sizes (particle counts, at least 50 each), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
-        #[arg(long, value_delimiter = ',')]
-        sizes: Vec<u32>,
-        /// Particle-steps to time per bed and repetition.
-        #[arg(long, default_value_t = 2e7, allow_hyphen_values = true)]
-        budget: f64,
-        /// Instead: REPLICAS Mixture A beds as one ensemble against the same one after another
-        /// (GPU: 2000 steps each, CPU: 20000), as `cargo bench --bench ensemble`.
-        #[arg(long, value_name = "REPLICAS")]
-        ensemble: Option<u32>,
-        /// GPU executor to time: auto times the fused step and the passes side by side.
-        #[arg(long, value_enum, default_value = "auto")]
-        gpu_step: GpuStepArg,
-        /// Instead: where the CPU's time goes: µs per pass per step on the settled, the shaken
-        /// and the shaken bed with air (--sizes, default 1000; --budget particle-steps each)
-        /// and on the bed a run shakes (the shipped Mixture A filled and settled as `run` does,
-        /// 0.1 s into its shaking), with, on a team of threads, the lead's and the other
-        /// threads' waits at each pass's barriers (µs per step); then a 0.05 s run of Mixture A
-        /// split into settling, stepping and records. Example: `vibrobed bench --profile`.
-        #[arg(long, conflicts_with = "ensemble")]
-        profile: bool,
-    },
+    Bench(BenchArgs),
+}
+
+/// `vibrobed bench`'s arguments.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// GPU adapter (part of its name).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// Bed sizes (particle counts, at least 50 each), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
+    #[arg(long, value_delimiter = ',')]
+    pub sizes: Vec<u32>,
+    /// Particle-steps to time per bed and repetition.
+    #[arg(long, default_value_t = 2e7, allow_hyphen_values = true)]
+    pub budget: f64,
+    /// Instead: REPLICAS Mixture A beds as one ensemble against the same one after another
+    /// (GPU: --ensemble-steps each, CPU: 20000), as `cargo bench --bench ensemble`.
+    #[arg(long, value_name = "REPLICAS")]
+    pub ensemble: Option<u32>,
+    /// Steps each bed of a GPU ensemble takes (with --ensemble).
+    #[arg(long, value_name = "STEPS", default_value_t = 2000)]
+    pub ensemble_steps: u64,
+    /// Time the GPU alone: no CPU rows, no CPU ensemble.
+    #[arg(long)]
+    pub gpu_only: bool,
+    /// Leave out the last comparison (1000 particles shaken with air against vacuum).
+    #[arg(long)]
+    pub no_air: bool,
+    /// GPU executor to time: auto times the fused step and the passes side by side.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub gpu_step: GpuStepArg,
+    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 (default 256).
+    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
+    pub gpu_workgroup: Option<u32>,
+    /// Instead: where the CPU's time goes: µs per pass per step on the settled, the shaken
+    /// and the shaken bed with air (--sizes, default 1000; --budget particle-steps each)
+    /// and on the bed a run shakes (the shipped Mixture A filled and settled as `run` does,
+    /// 0.1 s into its shaking), with, on a team of threads, the lead's and the other
+    /// threads' waits at each pass's barriers (µs per step); then a 0.05 s run of Mixture A
+    /// split into settling, stepping and records. Example: `vibrobed bench --profile`.
+    #[arg(long, conflicts_with = "ensemble")]
+    pub profile: bool,
 }
 
 /// `vibrobed sweep`'s arguments.
@@ -245,6 +267,9 @@ pub struct SweepArgs {
     /// GPU executor: fused (a workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the beds fit: at most 16384 particles each).
     #[arg(long, value_enum, default_value = "auto")]
     pub gpu_step: GpuStepArg,
+    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256).
+    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
+    pub gpu_workgroup: Option<u32>,
     /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
     #[arg(long, value_name = "DIR")]
     pub emit_jobs: Option<PathBuf>,

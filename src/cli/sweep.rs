@@ -109,7 +109,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .expect("a valid template"),
     );
     let start = std::time::Instant::now();
-    let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, a.gpu_step, |k| {
+    let choice = vibrobed::backend::GpuChoice {
+        step: a.gpu_step,
+        workgroup: a.gpu_workgroup,
+    };
+    let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, choice, |k| {
         bar.inc(k)
     });
     let on = match &gpu {

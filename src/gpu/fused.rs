@@ -9,14 +9,77 @@
 use super::shaders::{GAS_SHARED, SHADERS, SHARED};
 use crate::passes::{Gate, Pass, PLAN};
 
-/// Invocations of a fused workgroup (written into the kernel as FUSED_WG, and the gas solve's
-/// SOLVE_WG within it). The kernel is written for any size (the gas solve's sums are cut into
-/// 256 lanes whatever the size), but only 256 is trusted: on lavapipe (Mesa 22.3) smaller ones
-/// ran faster (128: 1.14× the passes with air, 256: 0.96×; 64: 1.8× in vacuum) and agreed with
-/// the passes over 3000 steps, yet gave other bits in longer runs (128: Mixture A with air over
-/// 0.05 s after settling; 64: one bed of an ensemble with air; 32: in vacuum). No race was
-/// found in the kernel; why is open.
+/// Invocations of a fused workgroup unless `--gpu-workgroup` says otherwise (written into the
+/// kernel as FUSED_WG, and the gas solve's SOLVE_WG within it). The kernel is written for any
+/// size: the gas solve's sums are cut into 256 lanes whatever the size, and every other pass is
+/// a loop over items, so the results do not depend on it (tests/fused.rs checks 32 to 256).
+/// On a software adapter a smaller workgroup gives each invocation more items, and so more loop
+/// trips a step, and shorter dispatches ([`super::budget`]).
 pub const FUSED_WG: u32 = 256;
+
+/// The workgroup sizes `--gpu-workgroup` takes (where the adapter allows them).
+pub const WORKGROUPS: [u32; 5] = [64, 128, 256, 512, 1024];
+
+/// Which item of each pass an invocation takes: `lid` as it comes (the kernel's own), or
+/// permuted (for the tests, which show that the results do not depend on it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mapping {
+    #[default]
+    Identity,
+    /// Invocation `lid` takes what `FUSED_WG - 1 - lid` would.
+    Reversed,
+    /// Invocation `lid` takes what `(lid + 13) % FUSED_WG` would.
+    Rotated,
+}
+
+impl Mapping {
+    fn expression(self) -> &'static str {
+        match self {
+            Mapping::Identity => "lid3.x",
+            Mapping::Reversed => "FUSED_WG - 1u - lid3.x",
+            Mapping::Rotated => "(lid3.x + 13u) % FUSED_WG",
+        }
+    }
+}
+
+/// How the GPU executors are built and dispatched: the fused kernel's workgroups, and
+/// whether a software adapter's loop budget holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepOptions {
+    /// Invocations of a workgroup (a bed).
+    pub workgroup: u32,
+    /// Which items an invocation takes (tests only; the identity otherwise).
+    pub mapping: Mapping,
+    /// Whether a software adapter's loop budget holds ([`super::budget`]): the fused step's
+    /// dispatches are cut to it, and a gas grid whose first solve cannot fit one dispatch of
+    /// the passes is refused. Only a test turns this off, to show that the completion check
+    /// then stops the run.
+    pub budget: bool,
+    /// The most steps a dispatch takes before any cut (None: [`FUSED_PARTICLE_STEPS`] over a
+    /// bed's particles, at most a batch); tests set it to measure the budget.
+    pub dispatch: Option<usize>,
+}
+
+impl Default for StepOptions {
+    fn default() -> StepOptions {
+        StepOptions {
+            workgroup: FUSED_WG,
+            mapping: Mapping::Identity,
+            budget: true,
+            dispatch: None,
+        }
+    }
+}
+
+impl StepOptions {
+    /// The options with `--gpu-workgroup` (None: [`FUSED_WG`]).
+    pub fn with_workgroup(workgroup: Option<u32>) -> StepOptions {
+        StepOptions {
+            workgroup: workgroup.unwrap_or(FUSED_WG),
+            ..StepOptions::default()
+        }
+    }
+}
 
 /// The largest bed (particles) the fused executor takes: a bed is one workgroup, whose
 /// invocations each carry about `n / 256` particles; beyond this the passes executor, which
@@ -110,9 +173,10 @@ fn condition(gate: Gate) -> Option<&'static str> {
     }
 }
 
-/// The fused kernel's WGSL: with the gas passes when `gas`. `drop_barrier_after` leaves out
-/// the barrier after that pass (for the test that shows a barrier is needed).
-pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
+/// The fused kernel's WGSL: with the gas passes when `gas`, for workgroups and mappings as
+/// `opts` says. `drop_barrier_after` leaves out the barrier after that pass (for the test that
+/// shows a barrier is needed).
+pub fn source_with(gas: bool, opts: &StepOptions, drop_barrier_after: Option<Pass>) -> String {
     let passes: Vec<(Pass, Gate)> = PLAN
         .iter()
         .copied()
@@ -201,8 +265,12 @@ pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
         .collect();
     let fused = item_code("fused", FUSED).replace(
         "const FUSED_WG: u32 = 256u;",
-        &format!("const FUSED_WG: u32 = {FUSED_WG}u;"),
+        &format!("const FUSED_WG: u32 = {}u;", opts.workgroup),
     ) + &FUSED[FUSED.find("// @entry\n").unwrap()..]
+        .replace(
+            "let lid = lid3.x; // @lid",
+            &format!("let lid = {};", opts.mapping.expression()),
+        )
         .replace("    // @ranges", &indent(ranges, "    "))
         .replace("        // @plan", &indent(&plan, "        "));
     let shared = if gas {
@@ -213,15 +281,20 @@ pub fn source_with(gas: bool, drop_barrier_after: Option<Pass>) -> String {
     format!("{shared}\n// ---- bindings\n{bindings}\n{items}// ---- fused\n{fused}")
 }
 
-/// The fused kernel's WGSL.
+/// The fused kernel's WGSL, as it runs by default.
 pub fn source(gas: bool) -> String {
-    source_with(gas, None)
+    source_with(gas, &StepOptions::default(), None)
 }
 
 /// Whether the fused executor takes a bed of `particles` particles, its kernel binding
-/// `needed` storage buffers ([`storage_buffers`]) where the adapter allows `storage_buffers`
-/// per shader stage: why not, if not.
-pub fn fits(particles: usize, needed: u32, storage_buffers: u32) -> Result<(), String> {
+/// `needed` storage buffers ([`storage_buffers`]) in workgroups of `workgroup`, on an adapter
+/// with `limits`: why not, if not.
+pub fn fits(
+    particles: usize,
+    needed: u32,
+    workgroup: u32,
+    limits: &wgpu::Limits,
+) -> Result<(), String> {
     if particles == 0 {
         return Err("the bed is empty".into());
     }
@@ -230,9 +303,18 @@ pub fn fits(particles: usize, needed: u32, storage_buffers: u32) -> Result<(), S
             "{particles} particles a bed is more than the fused step's {FUSED_MAX_PARTICLES}"
         ));
     }
-    if storage_buffers < needed {
+    let storage = limits.max_storage_buffers_per_shader_stage;
+    if storage < needed {
         return Err(format!(
-            "the adapter allows {storage_buffers} storage buffers per shader stage; the fused step binds {needed}"
+            "the adapter allows {storage} storage buffers per shader stage; the fused step binds {needed}"
+        ));
+    }
+    let most = limits
+        .max_compute_invocations_per_workgroup
+        .min(limits.max_compute_workgroup_size_x);
+    if workgroup > most {
+        return Err(format!(
+            "--gpu-workgroup {workgroup}: the adapter allows at most {most} invocations a workgroup"
         ));
     }
     Ok(())
@@ -285,8 +367,13 @@ pub struct FusedKernel {
     pub pipe: wgpu::ComputePipeline,
     pub group: wgpu::BindGroup,
     pub control: wgpu::Buffer,
+    /// Each bed's invocation-steps finished whole (the kernel's `fused_done`).
+    pub done: wgpu::Buffer,
+    pub opts: StepOptions,
     /// Steps a dispatch advances at most.
     pub steps: usize,
     /// Whether a dispatch has been timed (and `steps` cut to [`FUSED_BUDGET_S`]).
     pub timed: bool,
+    /// On a software adapter, the bound on a dispatch's loop trips that cuts its steps.
+    pub trips: Option<super::budget::Trips>,
 }

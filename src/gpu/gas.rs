@@ -15,7 +15,8 @@ pub struct GasControl {
     pub started: u32,
     pub sweeps: u32,
     pub residual: f32,
-    pub _pad: u32,
+    /// Solves that ran whole (the proof at the end of shaders/gas_solve.wgsl).
+    pub solved: u32,
 }
 
 /// The gas passes in plan order, with what one invocation covers. Each binds, to every
@@ -205,7 +206,7 @@ impl GpuGas {
                 started: s.started as u32,
                 sweeps: s.sweeps,
                 residual: s.residual,
-                _pad: 0,
+                solved: 0,
             })
             .collect();
         w(&self.control, bytemuck::cast_slice(&control));

@@ -3,6 +3,7 @@
 //! `--adapter NAME` or `WGPU_ADAPTER_NAME` picks an adapter by (part of) its name.
 
 pub mod bindings;
+pub mod budget;
 pub mod check;
 pub mod draw;
 pub mod engine;

@@ -39,8 +39,8 @@ pub struct RunOptions {
     pub backend: crate::backend::Backend,
     /// Part of the GPU adapter's name (else `WGPU_ADAPTER_NAME`, else the default adapter).
     pub adapter: Option<String>,
-    /// Which GPU executor advances the bed.
-    pub gpu_step: crate::backend::GpuStepArg,
+    /// Which GPU executor advances the bed, and its workgroup.
+    pub gpu: crate::backend::GpuChoice,
     /// Simulated seconds between checkpoints; None: only at a stop or an interrupt.
     pub checkpoint_every: Option<f64>,
     /// Stop at this simulated time as if interrupted (a checkpoint is written), s.
@@ -59,7 +59,7 @@ impl RunOptions {
             progress: false,
             backend: crate::backend::Backend::Auto,
             adapter: None,
-            gpu_step: crate::backend::GpuStepArg::Auto,
+            gpu: crate::backend::GpuChoice::default(),
             checkpoint_every: None,
             stop_at: None,
             overwrite: false,
@@ -146,7 +146,7 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         particles,
         opts.backend,
         opts.adapter.as_deref(),
-        opts.gpu_step,
+        opts.gpu,
     )?;
     let mut sim = Simulation::new(model, engine);
     let settling = crate::sim::Settling::new(&sim.model, &sim.engine.particles());
@@ -213,7 +213,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
         ck.state.particles.clone(),
         backend,
         opts.adapter.as_deref(),
-        opts.gpu_step,
+        opts.gpu,
     )?;
     let mut sim = Simulation::new(model, engine);
     sim.engine.restore(&ck.state);

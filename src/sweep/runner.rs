@@ -30,7 +30,7 @@ pub fn run_member_gpu(
     ctx: &crate::gpu::GpuContext,
     base: &Scenario,
     member: &Member,
-    gpu_step: crate::backend::GpuStepArg,
+    gpu: crate::backend::GpuChoice,
 ) -> Result<MemberResult> {
     let s = member.scenario(base);
     s.validate()
@@ -38,7 +38,7 @@ pub fn run_member_gpu(
     let model = Model::new(&s);
     let particles = crate::fill::fill(&model)?;
     let mut engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
-    crate::backend::choose_step(&mut engine, gpu_step)?;
+    crate::backend::choose_step(&mut engine, gpu)?;
     drive_member(Simulation::new(model, Box::new(engine)), member)
 }
 
@@ -188,11 +188,11 @@ pub fn run_members_on(
     base: &Scenario,
     members: &[Member],
     threads: usize,
-    gpu_step: crate::backend::GpuStepArg,
+    choice: crate::backend::GpuChoice,
     progress: impl Fn(u64) + Sync,
 ) -> Vec<Result<MemberResult>> {
     match gpu {
-        Some(ctx) => crate::ensemble::run_members(ctx, base, members, gpu_step, progress),
+        Some(ctx) => crate::ensemble::run_members(ctx, base, members, choice, progress),
         None => {
             let steps = Cadence::new(&Model::new(base)).total;
             run_ensemble(base, members, threads, || progress(steps))

@@ -3,7 +3,7 @@
 //! back only for snapshots, series rows and the health check.
 
 use super::bindings::{bind_group_of, pipeline, Named, Over, Recorded};
-pub use super::fused::GpuStep;
+pub use super::fused::{GpuStep, Mapping, StepOptions};
 use super::GpuContext;
 use crate::cpu::CpuState;
 use crate::layout::{
@@ -91,6 +91,28 @@ pub struct GpuEngine {
     step_kind: GpuStep,
     /// The gas passes, when the gas is on.
     pub gas: Option<super::gas::GpuGas>,
+    /// What the dispatches since the last check must have finished ([`GpuEngine::incomplete`]).
+    dispatched: Dispatched,
+    /// Whether the gas grid has had its first update (which takes ten times the sweeps).
+    gas_started: bool,
+}
+
+/// What the device must have finished since the last completion check: every step of every
+/// bed (the fused kernel's count) and every gas solve. The counts on the device wrap at 2³²;
+/// so do these.
+#[derive(Debug, Clone, Copy, Default)]
+struct Dispatched {
+    /// Invocation-steps each bed's fused workgroup must have finished, in all.
+    invocation_steps: u32,
+    /// Pressure solves each bed's grid must have finished, in all.
+    solves: u32,
+    /// Dispatches of the fused kernel since the last check, the most steps one took and the
+    /// invocation-steps of a bed they held.
+    fused: u32,
+    longest: usize,
+    since: u64,
+    /// Steps since the last check.
+    steps: u64,
 }
 
 pub(crate) fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
@@ -199,6 +221,8 @@ impl GpuEngine {
             kernels: Vec::new(),
             fused: None,
             step_kind: GpuStep::Passes,
+            dispatched: Dispatched::default(),
+            gas_started: false,
             ctx,
         };
         let gas = model.gas.map(|g| {
@@ -361,6 +385,7 @@ impl GpuEngine {
     }
 }
 
+mod complete;
 mod readback;
 mod replicas;
 mod steps;

@@ -66,6 +66,11 @@ impl Engine for GpuEngine {
     fn executor(&self) -> Option<&'static str> {
         Some(self.step_kind.name())
     }
+    fn workgroup(&self) -> Option<u32> {
+        (self.step_kind == GpuStep::Fused)
+            .then(|| self.fused_options().map(|o| o.workgroup))
+            .flatten()
+    }
     /// One step per frame; an ensemble takes `replicas` frames per step (step-major:
     /// `frames[step * replicas + r]`).
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
@@ -109,8 +114,13 @@ impl Engine for GpuEngine {
     fn restore(&mut self, s: &CpuState) {
         self.upload(s);
     }
+    /// Also whether every dispatch since the last call finished ([`GpuEngine::incomplete`]):
+    /// one read-back for both.
     fn failure(&mut self) -> Option<SimError> {
-        let c = self.control();
+        let (c, incomplete) = self.control_and_completion();
+        if incomplete.is_some() {
+            return incomplete;
+        }
         if c.list_particle > 0 {
             return Some(SimError::NeighbourOverflow {
                 needed: c.list_needed,

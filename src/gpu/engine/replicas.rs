@@ -115,6 +115,9 @@ impl GpuEngine {
                 states.iter().filter_map(|s| s.gas.as_ref()).collect();
             if gas.len() == states.len() {
                 g.upload(&self.ctx.queue, &gas);
+                // the upload's solve counts start again from zero
+                self.dispatched.solves = 0;
+                self.gas_started = gas.iter().all(|s| s.started);
             }
         }
     }

@@ -28,20 +28,65 @@ impl GpuEngine {
         }
     }
 
-    /// Chooses the executor that advances the beds. The fused kernel is built on first use;
-    /// the error says why a bed does not fit it (then the passes executor stays).
+    /// Chooses the executor that advances the beds, with the fused kernel as it runs by
+    /// default ([`GpuEngine::set_step_with`]).
     pub fn set_step(&mut self, kind: GpuStep) -> Result<(), String> {
-        if kind == GpuStep::Fused && self.fused.is_none() {
-            use crate::gpu::{bindings, fused};
+        self.set_step_with(kind, StepOptions::default())
+    }
+
+    /// Chooses the executor that advances the beds. The fused kernel is built on first use
+    /// (again when `opts` differ); the error says why a bed does not fit the executor (then
+    /// the one before stays). On a software adapter both executors are held to its loop
+    /// budget ([`crate::gpu::budget`]): the fused step's dispatches are cut to it, and a bed
+    /// that cannot fit one step (or a gas grid whose first solve cannot fit one dispatch of
+    /// the passes) is refused.
+    pub fn set_step_with(&mut self, kind: GpuStep, opts: StepOptions) -> Result<(), String> {
+        use crate::gpu::{bindings, budget, fused};
+        let software = self.ctx.info.device_type == wgpu::DeviceType::Cpu;
+        let shape = budget::BedShape::of(&self.params, self.gas.as_ref().map(|g| &g.g));
+        let adapter = &self.ctx.info.name;
+        if kind == GpuStep::Passes && software && opts.budget {
+            if let Some(g) = &shape.gas {
+                let trips = budget::solve_trips(g.cells, 10 * g.max_sweeps, 256);
+                if trips > budget::allowed() {
+                    return Err(format!(
+                        "the first gas solve of a grid of {} cells ({} sweeps) needs up to {trips} loop trips \
+                         in one dispatch, more than the {} a software adapter ({adapter}) runs whole \
+                         (with a margin of {}); --backend cpu runs it",
+                        g.cells,
+                        10 * g.max_sweeps,
+                        budget::SOFTWARE_LOOP_BUDGET,
+                        budget::SAFETY
+                    ));
+                }
+            }
+        }
+        if kind == GpuStep::Fused && self.fused.as_ref().is_none_or(|f| f.opts != opts) {
             let device = &self.ctx.device;
             let per_bed = self.n / self.replicas;
-            let src = fused::source(self.gas.is_some());
+            let src = fused::source_with(self.gas.is_some(), &opts, None);
             let binds = bindings::bindings_in("fused", &src, "main");
             fused::fits(
                 per_bed,
                 fused::storage_buffers(&src, &binds),
-                device.limits().max_storage_buffers_per_shader_stage,
+                opts.workgroup,
+                &device.limits(),
             )?;
+            let trips =
+                (software && opts.budget).then(|| budget::Trips::fused(&shape, opts.workgroup));
+            if let Some(t) = &trips {
+                if t.steps_within(1, shape.gas.as_ref(), false) == 0 {
+                    return Err(format!(
+                        "a fused step of this bed ({per_bed} particles, workgroups of {}) needs up to {} loop \
+                         trips in its first dispatch, more than the {} a software adapter ({adapter}) runs \
+                         whole (with a margin of {})",
+                        opts.workgroup,
+                        t.of_steps(1, shape.gas.as_ref(), false),
+                        budget::SOFTWARE_LOOP_BUDGET,
+                        budget::SAFETY
+                    ));
+                }
+            }
             let pipe = bindings::pipeline_of(device, "fused", &src, "main");
             let control = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("vibrobed.fused_control"),
@@ -49,23 +94,54 @@ impl GpuEngine {
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
+            let done = storage(device, "vibrobed.fused_done", 4 * self.replicas);
             let named = self.named().with(&[
                 ("fused", &control),
                 ("slots_a", &self.slots[0]),
                 ("slots_b", &self.slots[1]),
+                ("fused_done", &done),
             ]);
             let group = bindings::bind_group_of(device, &pipe, "fused", &binds, "main", &named);
-            let steps = (fused::FUSED_PARTICLE_STEPS / per_bed.max(1)).clamp(1, BATCH);
+            let steps = opts
+                .dispatch
+                .unwrap_or(fused::FUSED_PARTICLE_STEPS / per_bed.max(1))
+                .clamp(1, BATCH);
+            // a new kernel counts from zero
+            self.dispatched.invocation_steps = 0;
             self.fused = Some(fused::FusedKernel {
                 pipe,
                 group,
                 control,
+                done,
+                opts,
                 steps,
                 timed: false,
+                trips,
             });
         }
         self.step_kind = kind;
         Ok(())
+    }
+
+    /// The fused kernel's options, once it is built.
+    pub fn fused_options(&self) -> Option<StepOptions> {
+        self.fused.as_ref().map(|f| f.opts)
+    }
+
+    /// The most steps the next fused dispatch may take (its loop budget on a software
+    /// adapter, else [`crate::gpu::fused::FusedKernel::steps`]); None before the fused kernel
+    /// is built.
+    pub fn fused_dispatch_steps(&self) -> Option<usize> {
+        let f = self.fused.as_ref()?;
+        Some(match &f.trips {
+            None => f.steps,
+            Some(t) => {
+                let gas =
+                    crate::gpu::budget::BedShape::of(&self.params, self.gas.as_ref().map(|g| &g.g))
+                        .gas;
+                t.steps_within(f.steps as u64, gas.as_ref(), self.gas_started) as usize
+            }
+        })
     }
 
     /// The executor that advances the beds.
@@ -76,8 +152,8 @@ impl GpuEngine {
     /// Dispatches (and command submissions) per step of the executor in use, on average over
     /// a batch of `steps` steps with or without gas.
     pub fn dispatches_per_step(&self, steps: usize) -> f64 {
-        match (&self.fused, self.step_kind) {
-            (Some(f), GpuStep::Fused) => steps.div_ceil(f.steps) as f64 / steps as f64,
+        match (self.fused_dispatch_steps(), self.step_kind) {
+            (Some(k), GpuStep::Fused) => steps.div_ceil(k.max(1)) as f64 / steps as f64,
             _ => {
                 let gas = self.gas.as_ref();
                 let per = |pass: Pass| match pass {
@@ -101,14 +177,16 @@ impl GpuEngine {
     }
 
     /// The fused executor's batch: each dispatch advances every bed (a workgroup each) by
-    /// as many steps as [`crate::gpu::fused::FusedKernel::steps`] allows.
+    /// as many steps as [`GpuEngine::fused_dispatch_steps`] allows.
     fn submit_fused(&mut self, frames: &[Frame]) {
-        let k = self
-            .fused
-            .as_ref()
-            .expect("the fused kernel is built")
-            .steps;
-        for chunk in frames.chunks(k * self.replicas) {
+        let mut at = 0;
+        while at < frames.len() {
+            let k = self
+                .fused_dispatch_steps()
+                .expect("the fused kernel is built")
+                .max(1);
+            let chunk = &frames[at..(at + k * self.replicas).min(frames.len())];
+            at += chunk.len();
             let steps = chunk.len() / self.replicas;
             self.write(&self.frames, chunk);
             let control = crate::gpu::fused::FusedControl {
@@ -139,6 +217,7 @@ impl GpuEngine {
             // the first dispatch is timed (the device is waited for once): the later ones take
             // as many steps as fit the wall-time budget (the results do not depend on it)
             let time_it = !f.timed && steps >= crate::gpu::fused::FUSED_MIN_STEPS;
+            let wg = f.opts.workgroup;
             let t0 = std::time::Instant::now();
             self.ctx.queue.submit([enc.finish()]);
             if time_it {
@@ -152,9 +231,31 @@ impl GpuEngine {
                 f.timed = true;
                 f.steps = ((FUSED_BUDGET_S / per_step) as usize).clamp(FUSED_MIN_STEPS, f.steps);
             }
-            self.total += steps as u64;
+            let d = &mut self.dispatched;
+            d.invocation_steps = d
+                .invocation_steps
+                .wrapping_add(wg.wrapping_mul(steps as u32));
+            d.fused += 1;
+            d.longest = d.longest.max(steps);
+            d.since += wg as u64 * steps as u64;
+            self.count_steps(steps as u64);
             self.parity ^= steps % 2;
         }
+    }
+
+    /// Counts `steps` steps from `self.total` as dispatched: the host's step count, and the
+    /// gas updates among them, whose solves the device must prove.
+    fn count_steps(&mut self, steps: u64) {
+        if let Some(g) = &self.gas {
+            let every = g.g.every;
+            let updates = (self.total..self.total + steps)
+                .filter(|&t| crate::passes::gas_update_due(t, every))
+                .count() as u32;
+            self.dispatched.solves = self.dispatched.solves.wrapping_add(updates);
+            self.gas_started |= updates > 0;
+        }
+        self.dispatched.steps += steps;
+        self.total += steps;
     }
 
     /// Records and submits one step per `replicas` frames (at most [`BATCH`] steps); no
@@ -205,7 +306,7 @@ impl GpuEngine {
                         .as_ref()
                         .is_some_and(|g| crate::passes::gas_update_due(self.total, g.g.every)),
                 };
-                self.total += 1;
+                self.count_steps(1);
                 for p in crate::passes::plan(step) {
                     self.record(&mut pass, p, parity);
                 }

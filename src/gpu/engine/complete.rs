@@ -1,0 +1,116 @@
+//! Every dispatch proves it finished: the fused kernel counts each bed's invocation-steps
+//! finished whole, the gas solve each bed's solves finished whole (both with the proof of
+//! shaders/shared.wgsl `budget_left`), and the host checks the counts against what it
+//! dispatched, at the read-back of the control record it makes at each record of a run.
+
+use super::*;
+use crate::gpu::gas::GasControl;
+
+impl GpuEngine {
+    /// Reads `parts` (buffer, first byte, bytes) back in one submission.
+    fn read_parts(&self, parts: &[(&wgpu::Buffer, u64, u64)]) -> Vec<Vec<u8>> {
+        let total: u64 = parts.iter().map(|p| p.2).sum();
+        let device = &self.ctx.device;
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("vibrobed.checks"),
+            size: total.max(4),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("vibrobed.checks"),
+        });
+        let mut at = 0;
+        for &(b, from, size) in parts {
+            enc.copy_buffer_to_buffer(b, from, &staging, at, size);
+            at += size;
+        }
+        let bytes = crate::gpu::submit_and_map(&self.ctx, enc, &staging, "check buffer");
+        let mut out = Vec::new();
+        let mut at = 0;
+        for &(_, _, size) in parts {
+            out.push(bytes[at..at + size as usize].to_vec());
+            at += size as usize;
+        }
+        out
+    }
+
+    /// The control record, and whether every dispatch since the last check finished: the
+    /// error names the bed, what it finished of what was dispatched, the dispatch length and
+    /// the adapter. One read-back for all of it; the counts go on from there.
+    pub(crate) fn control_and_completion(&mut self) -> (Control, Option<SimError>) {
+        let r = self.replicas as u64;
+        let mut parts = vec![(&self.control, 0, std::mem::size_of::<Control>() as u64)];
+        if let Some(f) = &self.fused {
+            parts.push((&f.done, 0, 4 * r));
+        }
+        if let Some(g) = &self.gas {
+            parts.push((&g.control, 0, 16 * r));
+        }
+        let read = self.read_parts(&parts);
+        let control: Control = bytemuck::pod_read_unaligned(&read[0]);
+        let mut next = 1;
+        let done: Option<Vec<u32>> = self.fused.as_ref().map(|_| {
+            next += 1;
+            bytemuck::pod_collect_to_vec(&read[next - 1])
+        });
+        let gas: Option<Vec<GasControl>> = self
+            .gas
+            .as_ref()
+            .map(|_| bytemuck::pod_collect_to_vec(&read[next]));
+        let failure = self.incomplete(done.as_deref(), gas.as_deref());
+        (control, failure)
+    }
+
+    /// The first bed whose counts fall short of what was dispatched, as an error.
+    fn incomplete(&mut self, done: Option<&[u32]>, gas: Option<&[GasControl]>) -> Option<SimError> {
+        let d = self.dispatched;
+        self.dispatched = Dispatched {
+            invocation_steps: d.invocation_steps,
+            solves: d.solves,
+            ..Dispatched::default()
+        };
+        let n = (self.n / self.replicas) as u32;
+        let adapter = crate::gpu::describe(&self.ctx.info);
+        let why = if self.ctx.info.device_type == wgpu::DeviceType::Cpu {
+            "a software adapter's loop budget ran out (README: the GPU's dispatch lengths)"
+        } else {
+            "the driver ended it early (a timeout?)"
+        };
+        if let Some(done) = done {
+            let wg = self.fused.as_ref().map_or(0, |f| f.opts.workgroup);
+            if let Some(bed) = done.iter().position(|&x| x != d.invocation_steps) {
+                let short = d.invocation_steps.wrapping_sub(done[bed]);
+                return Some(SimError::Incomplete {
+                    message: format!(
+                        "the GPU's fused step stopped short: bed {bed} finished {short} invocation-steps fewer \
+                         than the {} of its last {} dispatches (of at most {} steps each, in workgroups of {wg}) \
+                         on {adapter}; {why}. Its state is not trusted and the run stops; \
+                         --gpu-step passes or --backend cpu runs this bed",
+                        d.since,
+                        d.fused,
+                        d.longest,
+                    ),
+                    particle: bed as u32 * n,
+                    t: 0.0,
+                });
+            }
+        }
+        if let Some(gas) = gas {
+            if let Some(bed) = gas.iter().position(|g| g.solved != d.solves) {
+                let short = d.solves.wrapping_sub(gas[bed].solved);
+                return Some(SimError::Incomplete {
+                    message: format!(
+                        "the GPU's gas solve stopped short: bed {bed} finished {short} of its solves fewer than \
+                         were dispatched over the last {} steps on {adapter}; {why}. Its state is not trusted \
+                         and the run stops; --backend cpu runs this bed",
+                        d.steps
+                    ),
+                    particle: bed as u32 * n,
+                    t: 0.0,
+                });
+            }
+        }
+        None
+    }
+}
