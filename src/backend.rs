@@ -1,13 +1,13 @@
 //! Choosing where the passes run.
 
+use crate::engine::{CpuEngine, Engine};
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::{GpuContext, GpuError};
 use crate::layout::Particle;
 use crate::model::Model;
-use crate::sim::{CpuEngine, Engine};
 
 /// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Backend {
     /// A GPU adapter when there is one, else the CPU (with a notice).
     #[default]
@@ -31,7 +31,7 @@ impl std::str::FromStr for Backend {
 }
 
 /// `--gpu-step`: which GPU executor advances the beds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GpuStepArg {
     /// The fused step where a bed fits it (at most 16384 particles a bed and the storage
     /// buffers it binds within the adapter's limit), else the passes.

@@ -86,7 +86,7 @@ pub const REPEATS: usize = 3;
 pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
+    let engine = Box::new(crate::engine::CpuEngine::new(&model, particles));
     bench_engine(model, engine, n, shaken, budget)
 }
 
@@ -155,11 +155,11 @@ fn gpu_engines(
 
 /// An engine to time: the engine, its GPU executor's name ("" on the CPU) and its
 /// dispatches per step.
-type Timed = (Box<dyn crate::sim::Engine>, &'static str, Option<f64>);
+type Timed = (Box<dyn crate::engine::Engine>, &'static str, Option<f64>);
 
 fn bench_engine(
     model: Model,
-    engine: Box<dyn crate::sim::Engine>,
+    engine: Box<dyn crate::engine::Engine>,
     n: u32,
     shaken: bool,
     budget: f64,
@@ -234,7 +234,7 @@ pub fn bench_air(
         let model = Model::new(&model.scenario);
         let particles = packed_fill(&model);
         if gpu.is_empty() {
-            let engine = Box::new(crate::sim::CpuEngine::new(&model, particles));
+            let engine = Box::new(crate::engine::CpuEngine::new(&model, particles));
             vec![Ok(bench_engine(model, engine, n, true, budget))]
         } else {
             let opts = crate::gpu::fused::StepOptions::with_workgroup(workgroup);
@@ -315,7 +315,7 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
         sim.advance(k).map_err(|e| e.to_string())?;
         let p = sim.engine.particles();
         let gas = sim.engine.gas();
-        if let Some(f) = crate::health::check_simulation(&sim, &p, gas.as_ref()) {
+        if let Some(f) = sim.health(&p, gas.as_ref()) {
             return Err(format!("step {}: {f}", sim.step));
         }
         let frame = sim.frame_at(sim.step);

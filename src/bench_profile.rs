@@ -4,8 +4,8 @@
 
 use crate::bench::{mixture_a, packed_fill};
 use crate::cpu::profile::Profile;
+use crate::engine::{CpuEngine, Engine};
 use crate::model::Model;
-use crate::sim::{CpuEngine, Engine};
 use std::time::Instant;
 
 /// One bed of the profile.

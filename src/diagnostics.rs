@@ -100,22 +100,6 @@ impl SeriesRow {
     }
 }
 
-/// The series row of a simulation now, from its particles and gas as just read back.
-pub fn series_row_now(
-    sim: &mut crate::sim::Simulation,
-    particles: &[Particle],
-    gas: Option<&(Vec<crate::gas::GasCell>, f32)>,
-) -> SeriesRow {
-    let base_z = sim.frame_at(sim.step).base_z as f64;
-    let f = sim.engine.forces();
-    let mut r = series_row(&sim.model, sim.time(), base_z, particles, &f);
-    if let (Some((cells, residual)), Some(g)) = (gas, sim.model.gas) {
-        r.pressure_under_bed = pressure_under_bed(cells, g.nx as usize);
-        r.gas_residual = *residual as f64;
-    }
-    r
-}
-
 pub fn series_row(
     model: &Model,
     t: f64,
@@ -315,7 +299,36 @@ impl Settled {
     pub fn of(model: &Model, particles: &[Particle], base_z: f64) -> Settled {
         Settled {
             segregation_index: series_row(model, 0.0, base_z, particles, &[]).segregation_index,
-            enrichment: crate::sweep::enrichment(model, particles, base_z),
+            enrichment: enrichment(model, particles, base_z),
         }
     }
+}
+
+/// The heavy species' enrichment in the bed's [bottom, middle, top] thirds (each third's heavy fraction over
+/// the whole bed's: 1 is even, above 1 rich); `base_z` is the base's height, m.
+pub fn enrichment(model: &Model, particles: &[Particle], base_z: f64) -> [f64; 3] {
+    let heavy = model.scenario.densest_species() as u32;
+    if particles.is_empty() {
+        return [1.0; 3];
+    }
+    let zs: Vec<f64> = particles.iter().map(|p| p.centre()[1] - base_z).collect();
+    let h = 2.0 * zs.iter().sum::<f64>() / zs.len() as f64;
+    let (mut n, mut nh) = ([0usize; 3], [0usize; 3]);
+    for (p, z) in particles.iter().zip(&zs) {
+        let k = if h > 0.0 {
+            ((3.0 * z / h).floor().max(0.0) as usize).min(2)
+        } else {
+            0
+        };
+        n[k] += 1;
+        nh[k] += (p.species == heavy) as usize;
+    }
+    let all = nh.iter().sum::<usize>() as f64 / particles.len() as f64;
+    let mut e = [1.0; 3];
+    for k in 0..3 {
+        if n[k] > 0 && all > 0.0 {
+            e[k] = (nh[k] as f64 / n[k] as f64) / all;
+        }
+    }
+    e
 }

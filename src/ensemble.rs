@@ -12,12 +12,13 @@
 //!
 //! [`Simulation::settle`]: crate::sim::Simulation::settle
 
+use crate::engine::Engine;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
 use crate::layout::{Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::model::Model;
 use crate::scenario::Scenario;
-use crate::sim::{Engine, Settling};
+use crate::sim::Settling;
 use crate::sweep::{Member, MemberResult, Recorder};
 use anyhow::{anyhow, Result};
 
@@ -86,8 +87,8 @@ pub fn run_members(
     let per = capacity(ctx, &Model::new(base));
     let mut out = Vec::with_capacity(members.len());
     for group in members.chunks(per) {
-        if crate::run::interrupted() {
-            out.extend(group.iter().map(|_| Err(anyhow!(crate::run::Interrupted))));
+        if crate::stop::interrupted() {
+            out.extend(group.iter().map(|_| Err(anyhow!(crate::stop::Interrupted))));
             continue;
         }
         out.extend(run_group(ctx, base, group, gpu, &progress));
@@ -149,7 +150,7 @@ fn run_group(
     }
     slots
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::run::Interrupted))))
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::stop::Interrupted))))
         .collect()
 }
 
@@ -250,7 +251,7 @@ fn advance_group(
             .unwrap_or(step + 1)
             // at most about a million frames (16 MB) on the host per advance
             .min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
-        if crate::run::interrupted() {
+        if crate::stop::interrupted() {
             return Ok(()); // the unfinished members have no result: interrupted
         }
         let frames: Vec<Frame> = (step..next)

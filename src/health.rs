@@ -1,7 +1,7 @@
 //! Runtime health checks, run on the state read back at each series row and before every
 //! checkpoint, on either backend: a non-finite number, a particle outside the container, an
 //! overlap above [`MAX_OVERLAP`] of a diameter, and a diverging gas solve. The contact-slot and
-//! neighbour-list overflows are flagged by the passes themselves ([`crate::sim::SimError`]).
+//! neighbour-list overflows are flagged by the passes themselves ([`crate::error::SimError`]).
 
 use crate::gas::GasCell;
 use crate::layout::Particle;
@@ -169,22 +169,6 @@ pub fn inside(model: &Model, base_z: f64, p: &Particle) -> bool {
     let c = &model.scenario.container;
     let [x, z] = p.centre();
     (0.0..=c.width).contains(&x) && (0.0..=c.height).contains(&(z - base_z))
-}
-
-/// [`check`] on a simulation's current state: `particles` and `gas` as just read back from
-/// its engine, the base where the simulation's clock puts it.
-pub fn check_simulation(
-    sim: &crate::sim::Simulation,
-    particles: &[Particle],
-    gas: Option<&(Vec<GasCell>, f32)>,
-) -> Option<Fault> {
-    let frame = sim.frame_at(sim.step);
-    check(
-        &sim.model,
-        frame.base_z as f64 + frame.base_z_lo as f64,
-        particles,
-        gas.map(|(c, r)| (c.as_slice(), *r)),
-    )
 }
 
 fn check_gas(g: &crate::gas::GasParams, cells: &[GasCell], residual: f32) -> Option<Fault> {

@@ -13,8 +13,8 @@ fn main() -> ExitCode {
     install_signal_handler();
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if vibrobed::run::is_interrupted(&e) => {
-            eprintln!("interrupted; kept: {}", vibrobed::run::kept_text());
+        Err(e) if vibrobed::stop::is_interrupted(&e) => {
+            eprintln!("interrupted; kept: {}", vibrobed::stop::kept_text());
             ExitCode::from(130)
         }
         Err(e) => {
@@ -29,10 +29,10 @@ fn main() -> ExitCode {
 fn install_signal_handler() {
     use std::sync::atomic::Ordering;
     let _ = ctrlc::set_handler(|| {
-        if vibrobed::run::INTERRUPT.swap(true, Ordering::SeqCst) {
+        if vibrobed::stop::INTERRUPT.swap(true, Ordering::SeqCst) {
             eprintln!(
                 "second signal: stopping at once; kept: {}",
-                vibrobed::run::kept_text()
+                vibrobed::stop::kept_text()
             );
             std::process::exit(130);
         }
@@ -134,7 +134,7 @@ fn real_main(cli: Cli) -> Result<()> {
                     arrows,
                     trail,
                     average,
-                    gpu: backend != Backend::Cpu,
+                    gpu: Backend::from(backend) != Backend::Cpu,
                 },
             )?;
             vibrobed::say!(
@@ -212,7 +212,7 @@ fn real_main(cli: Cli) -> Result<()> {
         }
         Command::Bench(args) => {
             if args.profile {
-                cli::bench::profile(args.backend, args.sizes, args.budget)
+                cli::bench::profile(args.backend.into(), args.sizes, args.budget)
             } else {
                 cli::bench::bench(&args)
             }

@@ -98,7 +98,7 @@ impl Canvas {
     pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, c: Rgb) {
         let size = (self.w, self.h);
         let at = (x.round() as i32, y.round() as i32);
-        let _ = crate::export::plots::text_on_rgb(self.px.as_flattened_mut(), size, at, s, px, c);
+        let _ = crate::text::text_on_rgb(self.px.as_flattened_mut(), size, at, s, px, c);
     }
     pub fn write_png(&self, path: &Path) -> std::io::Result<()> {
         let img = image::RgbImage::from_fn(self.w, self.h, |x, y| image::Rgb(self.get(x, y)));

@@ -1,212 +1,13 @@
 //! A simulation: a model, an engine that runs the pass list, and the clock.
 
-use crate::cpu::CpuState;
-use crate::layout::{Force, Frame, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::diagnostics::{pressure_under_bed, series_row, SeriesRow};
+use crate::engine::{CpuEngine, Engine};
+use crate::error::SimError;
+use crate::gas::GasCell;
+use crate::health::{self, Fault};
+use crate::layout::{Frame, Particle};
 use crate::model::Model;
 use std::fmt;
-
-/// Why a run stopped.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SimError {
-    /// More simultaneous contacts than history slots: a contact would have been dropped.
-    SlotOverflow { needed: u32, particle: u32, t: f64 },
-    /// More particles within the skin than a neighbour list holds.
-    NeighbourOverflow { needed: u32, particle: u32, t: f64 },
-    /// A GPU dispatch did not finish what it was given (the message says which bed, what it
-    /// finished, the dispatch and the adapter); `particle` is the bed's first.
-    Incomplete {
-        message: String,
-        particle: u32,
-        t: f64,
-    },
-}
-
-impl fmt::Display for SimError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            SimError::SlotOverflow { needed, particle, t } => write!(
-                f,
-                "contact history overflow at t = {t:.6} s: particle {particle} had {needed} simultaneous contacts \
-                 but there are {MAX_SLOTS} history slots per particle; the run stops rather than drop a contact \
-                 (such a pile-up usually means overlapping particles: check Δt and the stiffness)"
-            ),
-            SimError::NeighbourOverflow { needed, particle, t } => write!(
-                f,
-                "neighbour list overflow at t = {t:.6} s: particle {particle} had {needed} particles within the \
-                 contact distance plus the skin but a list holds {MAX_NEIGHBOURS}; the run stops rather than miss a \
-                 contact (a species much smaller than the largest can crowd a list)"
-            ),
-            SimError::Incomplete { message, t, .. } => {
-                write!(f, "at t = {t:.6} s (the last check's step or later): {message}")
-            }
-        }
-    }
-}
-
-impl std::error::Error for SimError {}
-
-impl SimError {
-    /// The particle that overflowed.
-    pub fn particle(&self) -> u32 {
-        match self {
-            SimError::SlotOverflow { particle, .. }
-            | SimError::NeighbourOverflow { particle, .. }
-            | SimError::Incomplete { particle, .. } => *particle,
-        }
-    }
-
-    /// The time of the error, s.
-    pub fn t(&self) -> f64 {
-        match self {
-            SimError::SlotOverflow { t, .. }
-            | SimError::NeighbourOverflow { t, .. }
-            | SimError::Incomplete { t, .. } => *t,
-        }
-    }
-
-    /// The same error at time `t`, s.
-    pub fn at(self, t: f64) -> SimError {
-        match self {
-            SimError::SlotOverflow {
-                needed, particle, ..
-            } => SimError::SlotOverflow {
-                needed,
-                particle,
-                t,
-            },
-            SimError::NeighbourOverflow {
-                needed, particle, ..
-            } => SimError::NeighbourOverflow {
-                needed,
-                particle,
-                t,
-            },
-            SimError::Incomplete {
-                message, particle, ..
-            } => SimError::Incomplete {
-                message,
-                particle,
-                t,
-            },
-        }
-    }
-}
-
-/// What runs the passes: the CPU reference or a GPU.
-pub trait Engine: Send {
-    /// "cpu" or "gpu".
-    fn backend(&self) -> &'static str;
-    /// The device in words: CPU threads, or the GPU adapter.
-    fn device(&self) -> String;
-    /// The GPU executor that advances the bed ("fused" or "passes"); None on the CPU.
-    fn executor(&self) -> Option<&'static str> {
-        None
-    }
-    /// Invocations of the fused GPU step's workgroup; None on the CPU and the GPU's passes.
-    fn workgroup(&self) -> Option<u32> {
-        None
-    }
-    /// Runs one step per frame, each frame the base state at the start of its step.
-    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)>;
-    fn particles(&mut self) -> Vec<Particle>;
-    fn forces(&mut self) -> Vec<Force>;
-    fn slots(&mut self) -> Vec<Slot>;
-    /// The overflow that stopped the run, if any (its time is filled in by the caller). The
-    /// GPU reads its flags back here, so callers ask at each dump, not at each step.
-    fn failure(&mut self) -> Option<SimError>;
-    /// Waits until every submitted step has run (for timing).
-    fn sync(&mut self) {}
-    /// The gas grid's cells (row by row from the base) and the last update's continuity
-    /// residual, 1/s; None in vacuum.
-    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
-        None
-    }
-    /// Every buffer of the bed as a CPU state, for a checkpoint (the GPU reads its buffers
-    /// back; the walls and parameters stay with the model).
-    fn state(&mut self) -> CpuState;
-    /// Puts a checkpoint's buffers in place of the engine's.
-    fn restore(&mut self, s: &CpuState);
-}
-
-/// The CPU reference engine.
-pub struct CpuEngine {
-    pub state: CpuState,
-}
-
-impl CpuEngine {
-    pub fn new(model: &Model, particles: Vec<Particle>) -> CpuEngine {
-        let mut params = model.params;
-        params.n_particles = particles.len() as u32;
-        let mut state = CpuState::new(params, model.walls.clone(), particles);
-        if let Some(g) = model.gas {
-            state.gas = Some(crate::cpu::gas::GasState::new(g));
-        }
-        CpuEngine { state }
-    }
-}
-
-impl Engine for CpuEngine {
-    fn backend(&self) -> &'static str {
-        "cpu"
-    }
-    fn device(&self) -> String {
-        format!("CPU, {} threads", rayon::current_num_threads())
-    }
-    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
-        let threads = rayon::current_num_threads();
-        if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
-            return match crate::cpu::team::advance(&mut self.state, frames, threads) {
-                None => Ok(()),
-                Some(k) => Err((
-                    self.state
-                        .failure()
-                        .expect("a team stops only on an overflow"),
-                    k,
-                )),
-            };
-        }
-        for (k, frame) in frames.iter().enumerate() {
-            self.state.frame = *frame;
-            self.state.step();
-            if let Some(e) = self.state.failure() {
-                return Err((e, k));
-            }
-        }
-        Ok(())
-    }
-    fn particles(&mut self) -> Vec<Particle> {
-        self.state.particles.clone()
-    }
-    fn forces(&mut self) -> Vec<Force> {
-        self.state.forces.clone()
-    }
-    fn slots(&mut self) -> Vec<Slot> {
-        self.state.slots.clone()
-    }
-    fn failure(&mut self) -> Option<SimError> {
-        self.state.failure()
-    }
-    fn state(&mut self) -> CpuState {
-        self.state.duplicate()
-    }
-    fn restore(&mut self, s: &CpuState) {
-        // the model's constants stay (a resume may have changed some: `resume --set`)
-        let (params, walls) = (self.state.params, std::mem::take(&mut self.state.walls));
-        let gas_params = self.state.gas.as_ref().map(|g| g.g);
-        self.state = s.duplicate();
-        self.state.params = params;
-        self.state.walls = walls;
-        if let (Some(g), Some(p)) = (self.state.gas.as_mut(), gas_params) {
-            g.g = p;
-        }
-    }
-    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
-        self.state
-            .gas
-            .as_ref()
-            .map(|g| (g.cells.clone(), g.residual))
-    }
-}
 
 /// A run in progress.
 pub struct Simulation {
@@ -245,6 +46,38 @@ impl Simulation {
             return Frame::default();
         }
         self.model.frame(step)
+    }
+
+    /// The series row now, from the particles and gas as just read back.
+    pub fn series_row_now(
+        &mut self,
+        particles: &[Particle],
+        gas: Option<&(Vec<GasCell>, f32)>,
+    ) -> SeriesRow {
+        let base_z = self.frame_at(self.step).base_z as f64;
+        let f = self.engine.forces();
+        let mut r = series_row(&self.model, self.time(), base_z, particles, &f);
+        if let (Some((cells, residual)), Some(g)) = (gas, self.model.gas) {
+            r.pressure_under_bed = pressure_under_bed(cells, g.nx as usize);
+            r.gas_residual = *residual as f64;
+        }
+        r
+    }
+
+    /// The health checks ([`health::check`]) on the state now: `particles` and `gas` as just
+    /// read back from the engine, the base where the clock puts it.
+    pub fn health(
+        &self,
+        particles: &[Particle],
+        gas: Option<&(Vec<GasCell>, f32)>,
+    ) -> Option<Fault> {
+        let frame = self.frame_at(self.step);
+        health::check(
+            &self.model,
+            frame.base_z as f64 + frame.base_z_lo as f64,
+            particles,
+            gas.map(|(c, r)| (c.as_slice(), *r)),
+        )
     }
 
     /// Runs `n` steps.
@@ -406,43 +239,5 @@ impl Settling {
         self.time += self.chunk_time;
         let rms = crate::diagnostics::rms_speed(particles);
         (self.time >= self.t_min && rms < self.speed) || self.time >= self.max_time
-    }
-}
-
-/// When a run records (the CPU's record cadence, in one place: `vibrobed run`, a sweep's
-/// members and a GPU ensemble's replicas follow it): a series row every
-/// `output.series_interval`, a snapshot every `output.snapshot_interval` (both rounded to
-/// whole steps, at least one), both at step 0 and at the last step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cadence {
-    /// Steps of the run after settling.
-    pub total: u64,
-    pub series_every: u64,
-    pub snap_every: u64,
-}
-
-impl Cadence {
-    pub fn new(model: &Model) -> Cadence {
-        let (s, dt) = (&model.scenario, model.delta_t);
-        Cadence {
-            total: (s.time.duration / dt).ceil() as u64,
-            series_every: ((s.output.series_interval / dt).round() as u64).max(1),
-            snap_every: ((s.output.snapshot_interval / dt).round() as u64).max(1),
-        }
-    }
-
-    /// Whether step `step` (after settling) takes a series row, a snapshot.
-    pub fn wants(&self, step: u64) -> (bool, bool) {
-        (
-            step.is_multiple_of(self.series_every) || step == self.total,
-            step.is_multiple_of(self.snap_every) || step == self.total,
-        )
-    }
-
-    /// The next step after `step` that records something.
-    pub fn next(&self, step: u64) -> u64 {
-        ((step / self.series_every + 1) * self.series_every)
-            .min((step / self.snap_every + 1) * self.snap_every)
-            .min(self.total)
     }
 }

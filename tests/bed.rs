@@ -94,7 +94,7 @@ fn elastic_energy(m: &Model, p: &[Particle], slots: &[Slot]) -> f64 {
             }
         }
         for w in &m.walls {
-            let q = vibrobed::cpu::contacts::closest_on_segment(p[i].pos, w.a, w.b);
+            let q = vibrobed::cpu::law::closest_on_segment(p[i].pos, w.a, w.b);
             let o = p[i].radius as f64
                 - ((p[i].pos[0] - q[0]) as f64).hypot((p[i].pos[1] - q[1]) as f64);
             if o > 0.0 {
@@ -304,7 +304,7 @@ fn slot_overflow_stops_the_run_and_says_how_many_were_needed() {
     let msg = err.to_string();
     println!("{msg}");
     match err {
-        vibrobed::sim::SimError::SlotOverflow { needed, .. } => assert_eq!(needed, 13, "{msg}"),
+        vibrobed::error::SimError::SlotOverflow { needed, .. } => assert_eq!(needed, 13, "{msg}"),
         other => panic!("expected a slot overflow, got {other}"),
     }
     assert!(
@@ -328,7 +328,7 @@ fn neighbour_list_overflow_stops_the_run_and_says_how_many() {
     let msg = err.to_string();
     println!("{msg}");
     match err {
-        vibrobed::sim::SimError::NeighbourOverflow { needed, .. } => {
+        vibrobed::error::SimError::NeighbourOverflow { needed, .. } => {
             assert_eq!(needed, 25, "{msg}")
         }
         other => panic!("expected a neighbour-list overflow, got {other}"),

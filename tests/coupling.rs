@@ -2,14 +2,15 @@
 //! particles in it (each particle deposits its own drag coefficient, the one it feels), on
 //! both backends; and a face's solid velocity is not halved by an empty neighbour.
 
+mod check;
 mod common;
 use common::*;
 use vibrobed::cpu::gas::{drag_on_gas, drag_on_particles, face_drag, GasState};
 use vibrobed::cpu::CpuState;
+use vibrobed::engine::{CpuEngine, Engine};
 use vibrobed::layout::Frame;
 use vibrobed::model::Model;
 use vibrobed::passes::{Pass, GAS};
-use vibrobed::sim::{CpuEngine, Engine};
 
 /// A bed of 250 µm and 500 µm glass with air flowing in through the base, after a few gas
 /// updates (the gas moving, the particles moving through it), at a step that updates the gas.
@@ -89,7 +90,7 @@ fn drag_on_the_gas_is_minus_the_drag_on_the_particles_on_the_gpu() {
     let mut gpu = vibrobed::gpu::engine::GpuEngine::new(ctx, &m, &s.particles);
     gpu.upload_begun(&s);
     gpu.run_passes(&GAS[..UPDATE]);
-    let mut g = vibrobed::gpu::check::clone_state(&s);
+    let mut g = check::clone_state(&s);
     gpu.download(&mut g);
     let (gas, particles) = sums(&g);
     check("gpu", gas, particles);

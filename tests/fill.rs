@@ -161,7 +161,7 @@ fn dense_fill_is_valid_for_every_shipped_scenario() {
         assert_eq!(counts, m.counts, "{}: species counts", path.display());
         for q in &p {
             for wall in &m.walls {
-                let c = vibrobed::cpu::contacts::closest_on_segment(q.pos, wall.a, wall.b);
+                let c = vibrobed::cpu::law::closest_on_segment(q.pos, wall.a, wall.b);
                 let d = ((q.pos[0] - c[0]).powi(2) + (q.pos[1] - c[1]).powi(2)).sqrt();
                 assert!(
                     d >= q.radius,

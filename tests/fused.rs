@@ -13,11 +13,13 @@
 
 use vibrobed::bench::{mixture_a, packed_fill};
 use vibrobed::cpu::CpuState;
+use vibrobed::engine::Engine;
+use vibrobed::error::SimError;
 use vibrobed::gpu::engine::{GpuEngine, GpuStep, Mapping, StepOptions};
 use vibrobed::gpu::test_context;
 use vibrobed::layout::Particle;
 use vibrobed::model::Model;
-use vibrobed::sim::{Engine, SimError, Simulation};
+use vibrobed::sim::Simulation;
 
 /// Mixture A shaken, `n` particles a bed (the seed's cell, its extra particles dropped; for
 /// more than 1000 a cell as many times wider), with or without air.
@@ -56,7 +58,7 @@ fn advance(
     }
     let clock = Simulation::new(
         m.clone(),
-        Box::new(vibrobed::sim::CpuEngine::new(m, vec![])),
+        Box::new(vibrobed::engine::CpuEngine::new(m, vec![])),
     );
     let (mut rebuilds, mut longest) = (0, 0);
     let mut built = Vec::new();

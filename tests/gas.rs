@@ -5,9 +5,10 @@ mod common;
 use common::*;
 use vibrobed::cpu::gas::{gas_update, GasState};
 use vibrobed::diagnostics::pressure_under_bed;
+use vibrobed::engine::{CpuEngine, Engine};
 use vibrobed::gas::terminal_velocity;
 use vibrobed::layout::{Frame, Particle};
-use vibrobed::sim::{CpuEngine, Engine, Simulation};
+use vibrobed::sim::Simulation;
 
 /// A square lattice of 500 µm glass, `rows` rows from the base, in a 10 mm wide cell.
 fn lattice(m: &vibrobed::model::Model, rows: usize) -> Vec<Particle> {

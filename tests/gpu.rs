@@ -1,15 +1,17 @@
 //! The shaders against their CPU mirrors on a real adapter (lavapipe in CI). Without an
 //! adapter these tests print why and pass, unless VIBROBED_REQUIRE_GPU=1.
 
+mod check;
+use check::{clone_state, each_pass, first_disagreeing_pass};
 use std::sync::atomic::Ordering::Relaxed;
 use vibrobed::bench::{mixture_a, packed_fill};
 use vibrobed::cpu::CpuState;
 use vibrobed::diagnostics::kinetic_energy;
-use vibrobed::gpu::check::{clone_state, each_pass, first_disagreeing_pass};
+use vibrobed::engine::{CpuEngine, Engine};
 use vibrobed::gpu::engine::{GpuEngine, GpuStep};
 use vibrobed::gpu::test_context;
 use vibrobed::passes::{plan, Pass, Step, DEM};
-use vibrobed::sim::{CpuEngine, Engine, Simulation};
+use vibrobed::sim::Simulation;
 
 /// A shaken Mixture A bed of `n` particles after `steps` CPU steps, at a step that rebuilds
 /// the lists (so every pass has work).
@@ -140,12 +142,12 @@ fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
     println!("cpu: {a}\ngpu ({}): {b}", step.name());
     match (&a, &b) {
         (
-            vibrobed::sim::SimError::SlotOverflow {
+            vibrobed::error::SimError::SlotOverflow {
                 needed: na,
                 particle: pa,
                 ..
             },
-            vibrobed::sim::SimError::SlotOverflow {
+            vibrobed::error::SimError::SlotOverflow {
                 needed: nb,
                 particle: pb,
                 ..
@@ -404,7 +406,7 @@ fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
     passes.push(Pass::Contacts);
     passes.extend(GAS);
     passes.push(Pass::Integrate);
-    if let Err(e) = vibrobed::gpu::check::each_pass_replicas(&mut gpu, &mut cpus, &passes) {
+    if let Err(e) = check::each_pass_replicas(&mut gpu, &mut cpus, &passes) {
         panic!("{e}");
     }
     for (r, s) in cpus.iter().enumerate() {

@@ -5,12 +5,13 @@
 
 use proptest::prelude::*;
 use vibrobed::bench::{mixture_a, packed_fill};
-use vibrobed::cpu::contacts::{self, min_quotient, wall_boxes, ContactInputs};
+use vibrobed::cpu::contacts;
+use vibrobed::cpu::law::{min_quotient, wall_boxes, ContactInputs};
 use vibrobed::cpu::{pairs, CpuState};
+use vibrobed::engine::CpuEngine;
 use vibrobed::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
 use vibrobed::model::Model;
 use vibrobed::passes::plan;
-use vibrobed::sim::CpuEngine;
 
 /// Mixture A of 1000 particles (settled or shaken, in vacuum or with air) after `steps` steps.
 fn bed(shaken: bool, air: bool, steps: u64) -> (Model, CpuState) {

@@ -4,9 +4,10 @@
 //! when the replicas settle for different times) and within the cross-check's 1e-3 d of the
 //! CPU run over a short horizon.
 
+use vibrobed::diagnostics::enrichment;
 use vibrobed::layout::Particle;
 use vibrobed::scenario::Scenario;
-use vibrobed::sweep::{classify, enrichment, State};
+use vibrobed::sweep::{classify, State};
 
 mod common;
 

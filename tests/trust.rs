@@ -402,7 +402,7 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
         p.vel = [-speed * c, -speed * s];
     }
     let (tx, rx) = std::sync::mpsc::channel();
-    let state0 = vibrobed::sim::CpuEngine::new(&model, particles).state;
+    let state0 = vibrobed::engine::CpuEngine::new(&model, particles).state;
     let trials = 300;
     std::thread::spawn(move || {
         for _ in 0..trials {
@@ -429,7 +429,7 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
         assert!(
             matches!(
                 failure,
-                Some(vibrobed::sim::SimError::SlotOverflow {
+                Some(vibrobed::error::SimError::SlotOverflow {
                     needed: 13,
                     particle: 0,
                     ..

@@ -50,7 +50,7 @@ impl PySimulation {
                     st.settle_time = Some(0.0);
                     return Ok(Some(0.0));
                 };
-                let piece = vibrobed::run::piece(st.sim.model.scenario.particles.count as u64);
+                let piece = vibrobed::stop::piece(st.sim.model.scenario.particles.count as u64);
                 // one piece, then back to Python
                 let asked = Cell::new(0u32);
                 let stop = || {
@@ -78,7 +78,7 @@ impl PySimulation {
         if let Some(fault) = vibrobed::run::health_fault(&st.sim, &particles, gas.as_ref()) {
             anyhow::bail!(fault);
         }
-        let row = vibrobed::diagnostics::series_row_now(&mut st.sim, &particles, gas.as_ref());
+        let row = st.sim.series_row_now(&particles, gas.as_ref());
         st.rows.push(row.values());
         Ok(())
     }
@@ -134,7 +134,7 @@ impl PySimulation {
                 gpu,
             )?;
             let columns = vibrobed::output::series_columns(&model);
-            let series_every = vibrobed::sim::Cadence::new(&model).series_every;
+            let series_every = vibrobed::cadence::Cadence::new(&model).series_every;
             let mut sim = Simulation::new(model, engine);
             let settling = Settling::new(&sim.model, &sim.engine.particles());
             Ok(State {
@@ -186,7 +186,7 @@ impl PySimulation {
                 if step >= target {
                     return Ok(false);
                 }
-                let piece = vibrobed::run::piece(st.sim.model.scenario.particles.count as u64);
+                let piece = vibrobed::stop::piece(st.sim.model.scenario.particles.count as u64);
                 let next_row = (step / st.series_every + 1) * st.series_every;
                 let k = (target - step).min(piece).min(next_row - step);
                 st.sim.advance(k).map_err(|e| anyhow::anyhow!("{e}"))?;

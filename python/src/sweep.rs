@@ -82,7 +82,7 @@ pub fn sweep<'py>(
             });
             match got {
                 Ok(r) => {
-                    vibrobed::run::INTERRUPT.store(false, Ordering::SeqCst);
+                    vibrobed::stop::INTERRUPT.store(false, Ordering::SeqCst);
                     return match signal {
                         Some(e) => {
                             // keep the members that finished
@@ -99,7 +99,7 @@ pub fn sweep<'py>(
                 Err(_) => {
                     if let Err(e) = py.check_signals() {
                         // the members stop at their next look at the flag
-                        vibrobed::run::INTERRUPT.store(true, Ordering::SeqCst);
+                        vibrobed::stop::INTERRUPT.store(true, Ordering::SeqCst);
                         signal = Some(e);
                     }
                 }

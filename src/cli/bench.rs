@@ -8,11 +8,15 @@ use vibrobed::gpu::fused::GpuStep;
 /// Times the settled and the shaken Mixture A bed at each size (or an ensemble), as
 /// `vibrobed bench` prints it.
 pub fn bench(args: &super::BenchArgs) -> Result<()> {
-    let (backend, adapter, budget, workgroup) =
-        (args.backend, &args.adapter, args.budget, args.gpu_workgroup);
+    let (backend, adapter, budget, workgroup) = (
+        Backend::from(args.backend),
+        &args.adapter,
+        args.budget,
+        args.gpu_workgroup,
+    );
     let sizes = args.sizes.clone();
     // the GPU executors to time: both side by side unless one is named
-    let steps: Vec<GpuStep> = match args.gpu_step {
+    let steps: Vec<GpuStep> = match GpuStepArg::from(args.gpu_step) {
         GpuStepArg::Auto => vec![GpuStep::Fused, GpuStep::Passes],
         GpuStepArg::Fused => vec![GpuStep::Fused],
         GpuStepArg::Passes => vec![GpuStep::Passes],

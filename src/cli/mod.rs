@@ -4,6 +4,49 @@ use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use vibrobed::backend::{parse_workgroup, Backend, GpuChoice, GpuStepArg};
+
+/// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// A GPU adapter when there is one, else the CPU (with a notice).
+    Auto,
+    /// A GPU adapter, or an error saying what to install.
+    Gpu,
+    /// The CPU reference path.
+    Cpu,
+}
+
+impl From<BackendArg> for Backend {
+    fn from(b: BackendArg) -> Backend {
+        match b {
+            BackendArg::Auto => Backend::Auto,
+            BackendArg::Gpu => Backend::Gpu,
+            BackendArg::Cpu => Backend::Cpu,
+        }
+    }
+}
+
+/// `--gpu-step`: which GPU executor advances the beds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StepArg {
+    /// The fused step where a bed fits it (at most 16384 particles a bed and the storage
+    /// buffers it binds within the adapter's limit), else the passes.
+    Auto,
+    /// One workgroup a bed, many steps a dispatch; an error where a bed does not fit.
+    Fused,
+    /// A dispatch a pass, several a step (any bed size).
+    Passes,
+}
+
+impl From<StepArg> for GpuStepArg {
+    fn from(s: StepArg) -> GpuStepArg {
+        match s {
+            StepArg::Auto => GpuStepArg::Auto,
+            StepArg::Fused => GpuStepArg::Fused,
+            StepArg::Passes => GpuStepArg::Passes,
+        }
+    }
+}
 use vibrobed::run::{positive_seconds, RunOptions};
 
 pub mod bench;
@@ -35,13 +78,13 @@ pub enum OverlayArg {
 pub struct Going {
     /// Compute backend (for `resume`, auto takes the checkpoint's).
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: Backend,
+    pub backend: BackendArg,
     /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
     #[arg(long)]
     pub adapter: Option<String>,
     /// GPU executor: fused (one workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the bed fits: at most 16384 particles).
     #[arg(long, value_enum, default_value = "auto")]
-    pub gpu_step: GpuStepArg,
+    pub gpu_step: StepArg,
     /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256); the results do not depend on it.
     #[arg(long, value_name = "N", value_parser = parse_workgroup)]
     pub gpu_workgroup: Option<u32>,
@@ -67,10 +110,10 @@ impl Going {
             out,
             duration: self.duration,
             progress: !self.quiet,
-            backend: self.backend,
+            backend: self.backend.into(),
             adapter: self.adapter,
             gpu: GpuChoice {
-                step: self.gpu_step,
+                step: self.gpu_step.into(),
                 workgroup: self.gpu_workgroup,
             },
             checkpoint_every: self.checkpoint_every,
@@ -158,7 +201,7 @@ pub enum Command {
         average: usize,
         /// Draw with a wgpu render pass (auto: when there is an adapter) or the CPU rasteriser.
         #[arg(long, value_enum, default_value = "auto")]
-        backend: Backend,
+        backend: BackendArg,
     },
     /// Write a run's snapshots for ParaView (vtk/*.vtp, *.vti, *.pvd) and OVITO (dump.lammpstrj).
     #[command(after_help = "Example:\n  vibrobed export runs/latest")]
@@ -194,7 +237,7 @@ pub enum Command {
 pub struct BenchArgs {
     /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
     #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: Backend,
+    pub backend: BackendArg,
     /// GPU adapter (part of its name).
     #[arg(long)]
     pub adapter: Option<String>,
@@ -219,7 +262,7 @@ pub struct BenchArgs {
     pub no_air: bool,
     /// GPU executor to time: auto times the fused step and the passes side by side.
     #[arg(long, value_enum, default_value = "auto")]
-    pub gpu_step: GpuStepArg,
+    pub gpu_step: StepArg,
     /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 (default 256).
     #[arg(long, value_name = "N", value_parser = parse_workgroup)]
     pub gpu_workgroup: Option<u32>,
@@ -259,14 +302,14 @@ pub struct SweepArgs {
     /// gpu: every member of the sweep in ensembles on one GPU (replicas advance in the same
     /// dispatches); cpu: members in parallel, one per thread; auto: the GPU when there is a
     /// hardware adapter.
-    #[arg(long, value_enum, default_value_t = Backend::Auto)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
     /// GPU adapter (a part of its name; see `vibrobed adapters`).
     #[arg(long)]
     pub adapter: Option<String>,
     /// GPU executor: fused (a workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the beds fit: at most 16384 particles each).
     #[arg(long, value_enum, default_value = "auto")]
-    pub gpu_step: GpuStepArg,
+    pub gpu_step: StepArg,
     /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256).
     #[arg(long, value_name = "N", value_parser = parse_workgroup)]
     pub gpu_workgroup: Option<u32>,

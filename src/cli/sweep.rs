@@ -58,7 +58,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     sweep::validate_members(&base, members)?;
     if let Some(dir) = a.emit_jobs {
         // each job runs one bed: on the CPU unless the sweep asks for the GPU
-        let backend = if a.backend == Backend::Gpu {
+        let backend = if Backend::from(a.backend) == Backend::Gpu {
             "gpu"
         } else {
             "cpu"
@@ -88,7 +88,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             all.len()
         );
     }
-    let gpu = vibrobed::backend::context(a.backend, a.adapter.as_deref())?;
+    let gpu = vibrobed::backend::context(a.backend.into(), a.adapter.as_deref())?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -110,7 +110,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     );
     let start = std::time::Instant::now();
     let choice = vibrobed::backend::GpuChoice {
-        step: a.gpu_step,
+        step: a.gpu_step.into(),
         workgroup: a.gpu_workgroup,
     };
     let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, choice, |k| {
@@ -135,7 +135,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     for r in results.drain(..) {
         match r {
             Ok(r) => finished.push(r),
-            Err(e) if vibrobed::run::is_interrupted(&e) => interrupted += 1,
+            Err(e) if vibrobed::stop::is_interrupted(&e) => interrupted += 1,
             Err(e) => return Err(e),
         }
     }
@@ -144,13 +144,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let results = finished;
     sweep::finish(&a.out, &results)?;
     if interrupted > 0 {
-        vibrobed::run::kept(format!(
+        vibrobed::stop::kept(format!(
             "{} of {} members in {}; run the same command again to go on",
             results.len(),
             all.len(),
             a.out.join("sweep.csv").display()
         ));
-        anyhow::bail!(vibrobed::run::Interrupted);
+        anyhow::bail!(vibrobed::stop::Interrupted);
     }
     vibrobed::say!(
         "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",

@@ -8,6 +8,7 @@ pub mod contacts;
 pub mod count;
 pub mod gas;
 pub mod integrate;
+pub mod law;
 pub mod neighbours;
 pub mod pairs;
 pub mod profile;
@@ -192,11 +193,11 @@ impl CpuState {
                 self.max_moved.store(0, Ordering::Relaxed);
             }
             Pass::Contacts => {
-                let inputs = contacts::ContactInputs {
+                let inputs = law::ContactInputs {
                     p: &self.params,
                     frame: &self.frame,
                     walls: &self.walls,
-                    wall_boxes: &contacts::wall_boxes(&self.walls),
+                    wall_boxes: &law::wall_boxes(&self.walls),
                     particles: &self.particles,
                     neighbours: &self.neighbours,
                     neighbour_count: &self.neighbour_count,
@@ -304,10 +305,10 @@ impl CpuState {
     /// integration in one sweep, then the slots swap as after the contact pass.
     fn tail(&mut self) {
         use shared::Shared;
-        let wall_boxes = contacts::wall_boxes(&self.walls);
+        let wall_boxes = law::wall_boxes(&self.walls);
         let gas_reads = self.gas.as_ref().map(|g| &g.at_particles[..]);
         let inputs = tail::TailInputs {
-            contacts: contacts::ContactInputs {
+            contacts: law::ContactInputs {
                 p: &self.params,
                 frame: &self.frame,
                 walls: &self.walls,
@@ -359,8 +360,8 @@ impl CpuState {
     }
 
     /// The overflow that stops the run, if any (time filled in by the caller).
-    pub fn failure(&self) -> Option<crate::sim::SimError> {
-        use crate::sim::SimError;
+    pub fn failure(&self) -> Option<crate::error::SimError> {
+        use crate::error::SimError;
         if let Some((needed, particle)) = self.neighbour_overflow() {
             return Some(SimError::NeighbourOverflow {
                 needed,

@@ -6,17 +6,15 @@
 //! contact ([`pp_contact`]) is symmetric in the two particles or exactly negated, and the two
 //! sides' tangential springs start together at zero and evolve alike, so the other side's
 //! force is the negated one bit for bit: the forces, torques and slots are the bytes the
-//! per-side pass ([`super::contacts::contacts`]) gives, which `tests/pairs.rs` checks. A
+//! per-side pass ([`crate::cpu::contacts::contacts`]) gives, which `tests/pairs.rs` checks. A
 //! list entry whose partner's list lacks it (a truncated list, on the step that stops the
 //! run) is computed from its own side, as the shader does.
 //!
 //! The constants a contact needs of its pair, R_i R_j/(R_i + R_j) and I_i I_j/(I_i + I_j),
 //! are computed once per build (the same operations, so the same bits).
 
-use super::contacts::{for_each_wall_contact, history, pp_contact, ContactForce, ContactInputs};
-use crate::layout::{
-    Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES, WALL_ID,
-};
+use super::law::{for_each_wall_contact, gather_all, history, pp_contact, ContactInputs, Gathered};
+use crate::layout::{Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES};
 use std::cell::UnsafeCell;
 use std::ops::Range;
 
@@ -279,7 +277,7 @@ impl Pairs {
     }
 
     /// The pair kernel over every pair, in parallel (chunks of pairs) from
-    /// [`super::contacts::CONTACTS_PAR_THRESHOLD`] particles on.
+    /// [`crate::cpu::law::CONTACTS_PAR_THRESHOLD`] particles on.
     ///
     /// # Safety
     /// No other thread reads or writes any pair's results until it returns.
@@ -287,7 +285,7 @@ impl Pairs {
         use rayon::prelude::*;
         const CHUNK: usize = 1024;
         let total = self.ij.len();
-        if particles.len() < super::contacts::CONTACTS_PAR_THRESHOLD {
+        if particles.len() < crate::cpu::law::CONTACTS_PAR_THRESHOLD {
             // SAFETY: one thread
             unsafe { self.compute(p, particles, slots_in, 0..total) };
         } else {
@@ -306,7 +304,7 @@ impl Pairs {
     }
 
     /// Everything acting on particle `i` (`me`) from its pairs (in list order) and the walls,
-    /// with its slots; the same as [`super::contacts::contacts_one`]. Only a list entry
+    /// with its slots; the same as [`crate::cpu::contacts::contacts_one`]. Only a list entry
     /// without a pair reads `inputs.particles` (never when `!self.cut_short`).
     ///
     /// # Safety
@@ -362,58 +360,6 @@ impl Pairs {
     }
 }
 
-/// One particle's sums over its contacts, in order, and its slots.
-pub struct Gathered<'a> {
-    radius: f32,
-    force: Force,
-    n: usize,
-    out: &'a mut [Slot],
-}
-
-impl<'a> Gathered<'a> {
-    pub fn new(radius: f32, out: &'a mut [Slot]) -> Gathered<'a> {
-        Gathered {
-            radius,
-            force: Force::default(),
-            n: 0,
-            out,
-        }
-    }
-
-    /// A contact with `partner`: force `f` (f_N n + f_T t), rolling torque `roll`,
-    /// tangential force `f_t` and spring `delta_t`.
-    #[inline(always)]
-    pub fn add(&mut self, partner: u32, f: [f32; 2], roll: f32, f_t: f32, delta_t: f32) {
-        self.force.force[0] += f[0];
-        self.force.force[1] += f[1];
-        self.force.torque += -self.radius * f_t + roll;
-        if self.n < MAX_SLOTS {
-            self.out[self.n] = Slot { partner, delta_t };
-        }
-        self.n += 1;
-    }
-
-    /// A contact with `partner` along the unit normal `n` (from it to this particle).
-    #[inline(always)]
-    pub fn contact(&mut self, partner: u32, n: [f32; 2], c: &ContactForce) {
-        let t = [n[1], -n[0]];
-        let f = [c.f_n * n[0] + c.f_t * t[0], c.f_n * n[1] + c.f_t * t[1]];
-        self.add(partner, f, c.torque_roll, c.f_t, c.delta_t);
-        if partner == WALL_ID {
-            self.force.base_fz += c.f_n * n[1] - c.f_t * n[0];
-        }
-    }
-
-    /// The force and the number of contacts (which may exceed [`MAX_SLOTS`]: only the first
-    /// `MAX_SLOTS` are kept); the slot list ends at the first empty slot.
-    pub fn finish(self) -> (Force, u32) {
-        if self.n < MAX_SLOTS {
-            self.out[self.n] = Slot::default();
-        }
-        (self.force, self.n as u32)
-    }
-}
-
 /// The contact pass on all of a bed: the pair kernel over every pair, then the gather of
 /// every particle into `forces` and `slots_out`, with the overflow flags raised as the
 /// per-side pass raises them. Builds the pairs first when they are not those of the lists.
@@ -435,7 +381,7 @@ pub fn contacts(
     let pairs = &*pairs;
     // SAFETY: this function holds the pairs alone (`&mut`) until it returns
     unsafe { pairs.compute_all(inputs.p, inputs.particles, inputs.slots_in) };
-    super::contacts::gather_all(slots_out, forces, overflow, |i, out| {
+    gather_all(slots_out, forces, overflow, |i, out| {
         // SAFETY: the pair kernel has returned
         unsafe { pairs.gather(inputs, i, &inputs.particles[i], out) }
     });

@@ -6,11 +6,11 @@
 //! after another. A bed with a cut-short list (whose gather reads a partner's position) runs
 //! the gather for all its particles before it integrates any.
 
-use super::contacts::{raise_overflow, ContactInputs};
 use super::gas::gas_force_one;
 use super::integrate::{integrate_one, WG_SIZE};
 use super::pairs::Pairs;
 use super::shared::Shared;
+use crate::cpu::law::{raise_overflow, ContactInputs};
 use crate::layout::{Force, Particle, Slot, MAX_SLOTS};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};

@@ -7,7 +7,6 @@
 //! atomics claimed), so the results are the same bytes as on one thread.
 
 use super::barrier::SpinBarrier;
-use super::contacts::{raise_overflow, ContactInputs};
 use super::count::cell_coords;
 use super::gas::{
     gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_start, grid_pass,
@@ -20,6 +19,7 @@ use super::shared::Shared;
 use super::sort_cells::insertion_sort;
 use super::tail::{tail, TailInputs};
 use super::CpuState;
+use crate::cpu::law::{raise_overflow, ContactInputs};
 use crate::gas::DRAG_WORDS;
 use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::passes::{gas_update_due, plan, Pass, Step, PLAN};
@@ -95,7 +95,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     let pairs = Shared::new(std::slice::from_mut(&mut state.pairs));
     let p = state.params;
     let walls = state.walls.clone();
-    let wall_boxes = super::contacts::wall_boxes(&walls);
+    let wall_boxes = crate::cpu::law::wall_boxes(&walls);
     let particles = Shared::new(&mut state.particles);
     let forces = Shared::new(&mut state.forces);
     let cell_of = Shared::new(&mut state.cell_of);

@@ -2,8 +2,9 @@
 //! about two diameters, one panel per species with axes in mm and the container's walls, and
 //! a colour bar; as PNG and SVG.
 
-use super::plots::{centred, font, png_and_svg, FAMILY};
+use super::plots::png_and_svg;
 use crate::layout::Wall;
+use crate::text::{centred, font, FAMILY};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -231,13 +231,13 @@ pub fn export(dir: &Path) -> Result<usize> {
     let bar = super::progress(files.len(), "snapshots exported");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
-        if crate::run::interrupted() {
+        if crate::stop::interrupted() {
             bar.finish_and_clear();
-            crate::run::kept(format!(
+            crate::stop::kept(format!(
                 "{k} snapshots in {} (no .pvd collections, no dump.lammpstrj)",
                 vtk.display()
             ));
-            bail!(crate::run::Interrupted);
+            bail!(crate::stop::Interrupted);
         }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         let name = format!("particles-{k:06}.vtp");

@@ -123,10 +123,10 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     let bar = super::progress(files.len(), "frames");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
-        if crate::run::interrupted() {
+        if crate::stop::interrupted() {
             bar.finish_and_clear();
-            crate::run::kept(format!("{k} frames in {}", frames_dir.display()));
-            bail!(crate::run::Interrupted);
+            crate::stop::kept(format!("{k} frames in {}", frames_dir.display()));
+            bail!(crate::stop::Interrupted);
         }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         if let Some(q) = snap.particles.first() {
@@ -212,10 +212,10 @@ pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
     let bar = super::progress(windows, "time-averaged maps");
     for (k, chunk) in files.chunks(window.max(1)).enumerate() {
         bar.set_position(k as u64);
-        if crate::run::interrupted() {
+        if crate::stop::interrupted() {
             bar.finish_and_clear();
-            crate::run::kept(format!("{k} averaged pictures in {}", out.display()));
-            bail!(crate::run::Interrupted);
+            crate::stop::kept(format!("{k} averaged pictures in {}", out.display()));
+            bail!(crate::stop::Interrupted);
         }
         let mut area = vec![0.0f64; ns * nx * nz];
         let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);

@@ -173,3 +173,17 @@ impl Recorded {
         pass.dispatch_workgroups(self.workgroups, 1, 1);
     }
 }
+
+/// A storage buffer of `bytes` (at least 256: a binding may not be empty) that can be
+/// written and read back.
+pub(crate) fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        // a binding may not be empty
+        size: bytes.max(256) as u64,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    })
+}

@@ -23,7 +23,7 @@ fn thirds(dir: &Path, model: &crate::model::Model) -> Result<[f64; 3]> {
     let mut n = 0.0;
     for (p, _) in second.iter().step_by(stride) {
         let snap = Snapshot::read(p).map_err(anyhow::Error::msg)?;
-        let x = crate::sweep::enrichment(model, &snap.particles, snap.base_z);
+        let x = crate::diagnostics::enrichment(model, &snap.particles, snap.base_z);
         for k in 0..3 {
             e[k] += x[k];
         }

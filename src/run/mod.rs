@@ -11,13 +11,11 @@
 mod folder;
 mod records;
 mod set;
-mod signal;
 
 pub use folder::*;
 pub use records::health_fault;
 use records::*;
 pub use set::*;
-pub use signal::*;
 
 use crate::checkpoint::{self, Checkpoint};
 use crate::fill::fill;
@@ -25,6 +23,7 @@ use crate::model::Model;
 use crate::output::SeriesWriter;
 use crate::scenario::Scenario;
 use crate::sim::Simulation;
+use crate::stop::{interrupted, kept, piece, Interrupted};
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -347,7 +346,7 @@ fn go(
     let s = sim.model.scenario.clone();
     let dt = sim.model.delta_t;
     let piece = piece(sim.model.params.n_particles as u64);
-    let cadence = crate::sim::Cadence::new(&sim.model);
+    let cadence = crate::cadence::Cadence::new(&sim.model);
     let total = cadence.total;
     let ck_every = place
         .checkpoint_every

@@ -1,11 +1,11 @@
 //! What a run writes as it goes: series rows, snapshots and gas grids, checkpoints,
 //! run.json; the health checks before each; the messages of a failed run.
 
-use super::{kept, Place, RunSummary, Stop};
+use super::{Place, RunSummary, Stop};
 use crate::checkpoint::{self, Checkpoint, RunPoint};
-use crate::diagnostics::series_row_now;
 use crate::output::{snapshot_path, write_atomic, SeriesWriter, Snapshot};
 use crate::sim::Simulation;
+use crate::stop::kept;
 use anyhow::{anyhow, Context, Result};
 use std::path::Path;
 
@@ -36,7 +36,7 @@ pub fn health_fault(
     particles: &[crate::layout::Particle],
     gas: Option<&(Vec<crate::gas::GasCell>, f32)>,
 ) -> Option<String> {
-    crate::health::check_simulation(sim, particles, gas).map(|f| {
+    sim.health(particles, gas).map(|f| {
         format!(
             "health check failed at t = {:.6} s (step {}): {f}",
             sim.time(),
@@ -77,7 +77,7 @@ pub(super) fn write_records(
     health(sim, &particles, gas.as_ref(), dir, place.last_checkpoint)?;
     if row {
         if let Some(w) = series.as_mut() {
-            let r = series_row_now(sim, &particles, gas.as_ref());
+            let r = sim.series_row_now(&particles, gas.as_ref());
             w.write(&r)
                 .with_context(|| format!("cannot write {}", dir.join("series.csv").display()))?;
         }

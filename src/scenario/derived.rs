@@ -288,7 +288,7 @@ impl Scenario {
         let m = crate::model::Model::new(self);
         let o = &self.output;
         // the records of sim::Cadence: every so many steps from the first, and at the last
-        let c = crate::sim::Cadence::new(&m);
+        let c = crate::cadence::Cadence::new(&m);
         let snaps = if o.snapshots {
             c.total.div_ceil(c.snap_every) + 1
         } else {

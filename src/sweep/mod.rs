@@ -17,6 +17,7 @@
 //! and the top are depleted (below 1); else *heavy-on-top* when the top third is richer than the
 //! bottom one, and *heavy-at-bottom* otherwise.
 
+use crate::diagnostics::enrichment;
 use crate::model::Model;
 use crate::output::Snapshot;
 use crate::scenario::Scenario;
@@ -28,10 +29,12 @@ use std::path::Path;
 
 mod diagram;
 mod files;
+mod recorder;
 mod runner;
 
 pub use diagram::*;
 pub use files::*;
+pub(crate) use recorder::Recorder;
 pub use runner::*;
 
 /// An enrichment within this of 1 counts as no enrichment.
@@ -91,35 +94,6 @@ pub fn classify(enrichment: [f64; 3]) -> State {
     } else {
         State::HeavyAtBottom
     }
-}
-
-/// The heavy species' enrichment in the bed's [bottom, middle, top] thirds (see the module's
-/// documentation); `base_z` is the base's height, m.
-pub fn enrichment(model: &Model, particles: &[crate::layout::Particle], base_z: f64) -> [f64; 3] {
-    let heavy = model.scenario.densest_species() as u32;
-    if particles.is_empty() {
-        return [1.0; 3];
-    }
-    let zs: Vec<f64> = particles.iter().map(|p| p.centre()[1] - base_z).collect();
-    let h = 2.0 * zs.iter().sum::<f64>() / zs.len() as f64;
-    let (mut n, mut nh) = ([0usize; 3], [0usize; 3]);
-    for (p, z) in particles.iter().zip(&zs) {
-        let k = if h > 0.0 {
-            ((3.0 * z / h).floor().max(0.0) as usize).min(2)
-        } else {
-            0
-        };
-        n[k] += 1;
-        nh[k] += (p.species == heavy) as usize;
-    }
-    let all = nh.iter().sum::<usize>() as f64 / particles.len() as f64;
-    let mut e = [1.0; 3];
-    for k in 0..3 {
-        if n[k] > 0 && all > 0.0 {
-            e[k] = (nh[k] as f64 / n[k] as f64) / all;
-        }
-    }
-    e
 }
 
 /// An inclusive range `start:stop:step` of values.

@@ -1,7 +1,7 @@
 //! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
 
 use super::*;
-use crate::sim::Cadence;
+use crate::cadence::Cadence;
 
 /// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
 /// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
@@ -43,16 +43,16 @@ pub fn run_member_gpu(
 }
 
 /// Settles, shakes and records one member's simulation; a signal stops it with
-/// [`crate::run::Interrupted`].
+/// [`crate::stop::Interrupted`].
 pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
     {
-        let piece = crate::run::piece(sim.model.params.n_particles as u64);
+        let piece = crate::stop::piece(sim.model.params.n_particles as u64);
         let settle_time = match crate::sim::Settling::new(&sim.model, &sim.engine.particles()) {
             None => 0.0,
             Some(mut settling) => sim
-                .settle_from(&mut settling, piece, &crate::run::interrupted)
+                .settle_from(&mut settling, piece, &crate::stop::interrupted)
                 .map_err(|e| anyhow!("{}: {e}", member.name()))?
-                .ok_or(crate::run::Interrupted)?,
+                .ok_or(crate::stop::Interrupted)?,
         };
         let mut rec = Recorder::new(&sim.model);
         loop {
@@ -66,71 +66,14 @@ pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<Membe
             if step >= rec.cadence.total {
                 break;
             }
-            if crate::run::interrupted() {
-                bail!(crate::run::Interrupted);
+            if crate::stop::interrupted() {
+                bail!(crate::stop::Interrupted);
             }
             sim.advance(rec.next(step).min(step + piece) - step)
                 .map_err(|e| anyhow!("{}: {e}", member.name()))?;
         }
         let p = sim.engine.particles();
         Ok(rec.finish(member.clone(), settle_time, p))
-    }
-}
-
-/// A member's records, taken at the steps `vibrobed run` writes them ([`Cadence`]).
-pub(crate) struct Recorder {
-    pub cadence: Cadence,
-    deltas: Vec<f64>,
-    profiles: Vec<[f64; 3]>,
-}
-
-impl Recorder {
-    pub fn new(model: &Model) -> Recorder {
-        let cadence = Cadence::new(model);
-        Recorder {
-            cadence,
-            deltas: Vec::new(),
-            profiles: Vec::new(),
-        }
-    }
-
-    /// Whether step `step` (after settling) takes a series row, a snapshot.
-    pub fn wants(&self, step: u64) -> (bool, bool) {
-        self.cadence.wants(step)
-    }
-
-    /// The next step after `step` that records something.
-    pub fn next(&self, step: u64) -> u64 {
-        self.cadence.next(step)
-    }
-
-    /// Records step `step`: a series row when `forces` are given, a profile when `snap`.
-    pub fn record(
-        &mut self,
-        model: &Model,
-        step: u64,
-        particles: &[crate::layout::Particle],
-        forces: Option<&[crate::layout::Force]>,
-        snap: bool,
-    ) {
-        let base_z = model.frame(step).base_z as f64;
-        if let Some(f) = forces {
-            let t = step as f64 * model.delta_t;
-            let r = crate::diagnostics::series_row(model, t, base_z, particles, f);
-            self.deltas.push(as_printed(r.segregation_index));
-        }
-        if snap {
-            self.profiles.push(enrichment(model, particles, base_z));
-        }
-    }
-
-    pub fn finish(
-        self,
-        member: Member,
-        settle_time: f64,
-        particles: Vec<crate::layout::Particle>,
-    ) -> MemberResult {
-        summarise(member, settle_time, &self.deltas, &self.profiles, particles)
     }
 }
 
@@ -150,7 +93,7 @@ pub fn run_ensemble(
     std::thread::scope(|sc| {
         for _ in 0..threads.max(1).min(members.len().max(1)) {
             sc.spawn(|| loop {
-                if crate::run::interrupted() {
+                if crate::stop::interrupted() {
                     break;
                 }
                 let k = next.fetch_add(1, Ordering::Relaxed);
@@ -166,7 +109,7 @@ pub fn run_ensemble(
     out.into_inner()
         .expect("no member panics")
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::run::Interrupted))))
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::stop::Interrupted))))
         .collect()
 }
 

@@ -2,16 +2,17 @@
 //! writes a batch of base frames, records many steps into one submission and reads buffers
 //! back only for snapshots, series rows and the health check.
 
-use super::bindings::{bind_group_of, pipeline, Named, Over, Recorded};
+use super::bindings::{bind_group_of, pipeline, storage, Named, Over, Recorded};
 pub use super::fused::{GpuStep, Mapping, StepOptions};
 use super::GpuContext;
 use crate::cpu::CpuState;
+use crate::engine::Engine;
+use crate::error::SimError;
 use crate::layout::{
     Control, Force, Frame, Params, Particle, ReplicaControl, Slot, MAX_NEIGHBOURS, MAX_SLOTS,
 };
 use crate::model::Model;
 use crate::passes::Pass;
-use crate::sim::{Engine, SimError};
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
 
@@ -113,18 +114,6 @@ struct Dispatched {
     since: u64,
     /// Steps since the last check.
     steps: u64,
-}
-
-pub(crate) fn storage(device: &wgpu::Device, label: &str, bytes: usize) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        // a binding may not be empty
-        size: bytes.max(256) as u64,
-        usage: wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_DST
-            | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    })
 }
 
 fn groups(n: usize, wg: u32) -> u32 {

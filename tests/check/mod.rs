@@ -1,14 +1,16 @@
-//! Cross-checking the shaders against their CPU mirrors, pass by pass: the same input state
+//! (For the tests: tests/gpu.rs and tests/coupling.rs.) Cross-checking the shaders against their CPU mirrors, pass by pass: the same input state
 //! goes to both, each runs one pass, and the outputs are compared — exactly for the integer
 //! passes, within stated float tolerances for the others. [`hybrid`] runs the CPU up to a
 //! pass and the GPU from it on, which finds the first pass that disagrees.
+#![allow(dead_code)]
 
-use super::engine::GpuEngine;
-use crate::cpu::contacts::{for_each_contact, ContactInputs};
-use crate::cpu::CpuState;
-use crate::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::passes::{Pass, DEM};
 use std::sync::atomic::Ordering::Relaxed;
+use vibrobed::cpu::contacts::for_each_contact;
+use vibrobed::cpu::law::ContactInputs;
+use vibrobed::cpu::CpuState;
+use vibrobed::gpu::engine::GpuEngine;
+use vibrobed::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
+use vibrobed::passes::{Pass, DEM};
 
 /// Relative tolerance for float outputs.
 pub const REL: f64 = 1e-5;
@@ -246,13 +248,13 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
         Pass::GasBeta => {
             // each term keeps its f32 precision in the (hi, lo) sums; the GPU's products and
             // divisions need not be correctly rounded
-            let drag = |s: &crate::cpu::gas::GasState| {
+            let drag = |s: &vibrobed::cpu::gas::GasState| {
                 (0..s.g.n_cells())
                     .flat_map(|c| s.cell_drag(c))
                     .collect::<Vec<f32>>()
             };
             close_field("drag", name, &drag(a), &drag(b), 1e-5)?;
-            let beta = |s: &crate::cpu::gas::GasState| {
+            let beta = |s: &vibrobed::cpu::gas::GasState| {
                 s.at_particles.iter().map(|x| x[4]).collect::<Vec<f32>>()
             };
             close_field("beta", name, &beta(a), &beta(b), 1e-5)?;
@@ -264,7 +266,7 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
             close_field("kz", name, &a.kz, &b.kz, GAS_REL)?;
         }
         Pass::GasRhs => {
-            let coef = |s: &crate::cpu::gas::GasState| {
+            let coef = |s: &vibrobed::cpu::gas::GasState| {
                 s.coef
                     .iter()
                     .flat_map(|x| x.iter().copied())
@@ -287,7 +289,7 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
             close_field("uz", name, &a.uz, &b.uz, GAS_REL)?;
         }
         Pass::GasCells => {
-            let cells = |s: &crate::cpu::gas::GasState| {
+            let cells = |s: &vibrobed::cpu::gas::GasState| {
                 s.cells
                     .iter()
                     .flat_map(|x| {
@@ -306,7 +308,7 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
             close_field("cells", name, &cells(a), &cells(b), GAS_REL)?;
         }
         Pass::GasDrag => {
-            let reads = |s: &crate::cpu::gas::GasState| {
+            let reads = |s: &vibrobed::cpu::gas::GasState| {
                 s.at_particles
                     .iter()
                     .flat_map(|x| x.iter().copied())
@@ -339,14 +341,14 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
         p: &c.params,
         frame: &c.frame,
         walls: &c.walls,
-        wall_boxes: &crate::cpu::contacts::wall_boxes(&c.walls),
+        wall_boxes: &vibrobed::cpu::law::wall_boxes(&c.walls),
         particles: &c.particles,
         neighbours: &c.neighbours,
         neighbour_count: &c.neighbour_count,
         slots_in: &c.slots_next,
     };
     for_each_contact(&inputs, i, |partner, _, k| {
-        let (law, c_t, v_rel, spin) = if partner >= crate::layout::WALL_ID {
+        let (law, c_t, v_rel, spin) = if partner >= vibrobed::layout::WALL_ID {
             (
                 &c.params.wall,
                 c.params.c_t_pw[sp],
@@ -357,7 +359,7 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
             let o = c.particles[partner as usize];
             (
                 &c.params.particle,
-                c.params.c_t_pp[sp * crate::layout::MAX_SPECIES + o.species as usize],
+                c.params.c_t_pp[sp * vibrobed::layout::MAX_SPECIES + o.species as usize],
                 [me.vel[0] - o.vel[0], me.vel[1] - o.vel[1]],
                 me.radius * me.omega + o.radius * o.omega,
             )
@@ -381,7 +383,7 @@ pub fn clone_state(s: &CpuState) -> CpuState {
 }
 
 /// A copy of a gas state (the atomics by value).
-pub fn clone_gas(s: &crate::cpu::gas::GasState) -> crate::cpu::gas::GasState {
+pub fn clone_gas(s: &vibrobed::cpu::gas::GasState) -> vibrobed::cpu::gas::GasState {
     s.duplicate()
 }
 
@@ -411,7 +413,7 @@ pub fn each_pass_replicas(
 ) -> Result<(), String> {
     let stale: Vec<bool> = cpus.iter().map(|c| c.lists_stale()).collect();
     for &pass in passes {
-        let build = crate::passes::BUILD.contains(&pass);
+        let build = vibrobed::passes::BUILD.contains(&pass);
         gpu.upload_replicas(cpus, true);
         gpu.run_passes(&[pass]);
         for (c, &st) in cpus.iter_mut().zip(&stale) {

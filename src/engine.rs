@@ -1,0 +1,122 @@
+//! What runs the passes: the engine a simulation drives, and the CPU reference engine.
+
+use crate::cpu::CpuState;
+use crate::error::SimError;
+use crate::layout::{Force, Frame, Particle, Slot};
+use crate::model::Model;
+
+/// What runs the passes: the CPU reference or a GPU.
+pub trait Engine: Send {
+    /// "cpu" or "gpu".
+    fn backend(&self) -> &'static str;
+    /// The device in words: CPU threads, or the GPU adapter.
+    fn device(&self) -> String;
+    /// The GPU executor that advances the bed ("fused" or "passes"); None on the CPU.
+    fn executor(&self) -> Option<&'static str> {
+        None
+    }
+    /// Invocations of the fused GPU step's workgroup; None on the CPU and the GPU's passes.
+    fn workgroup(&self) -> Option<u32> {
+        None
+    }
+    /// Runs one step per frame, each frame the base state at the start of its step.
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)>;
+    fn particles(&mut self) -> Vec<Particle>;
+    fn forces(&mut self) -> Vec<Force>;
+    fn slots(&mut self) -> Vec<Slot>;
+    /// The overflow that stopped the run, if any (its time is filled in by the caller). The
+    /// GPU reads its flags back here, so callers ask at each dump, not at each step.
+    fn failure(&mut self) -> Option<SimError>;
+    /// Waits until every submitted step has run (for timing).
+    fn sync(&mut self) {}
+    /// The gas grid's cells (row by row from the base) and the last update's continuity
+    /// residual, 1/s; None in vacuum.
+    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+        None
+    }
+    /// Every buffer of the bed as a CPU state, for a checkpoint (the GPU reads its buffers
+    /// back; the walls and parameters stay with the model).
+    fn state(&mut self) -> CpuState;
+    /// Puts a checkpoint's buffers in place of the engine's.
+    fn restore(&mut self, s: &CpuState);
+}
+
+/// The CPU reference engine.
+pub struct CpuEngine {
+    pub state: CpuState,
+}
+
+impl CpuEngine {
+    pub fn new(model: &Model, particles: Vec<Particle>) -> CpuEngine {
+        let mut params = model.params;
+        params.n_particles = particles.len() as u32;
+        let mut state = CpuState::new(params, model.walls.clone(), particles);
+        if let Some(g) = model.gas {
+            state.gas = Some(crate::cpu::gas::GasState::new(g));
+        }
+        CpuEngine { state }
+    }
+}
+
+impl Engine for CpuEngine {
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn device(&self) -> String {
+        format!("CPU, {} threads", rayon::current_num_threads())
+    }
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        let threads = rayon::current_num_threads();
+        if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
+            return match crate::cpu::team::advance(&mut self.state, frames, threads) {
+                None => Ok(()),
+                Some(k) => Err((
+                    self.state
+                        .failure()
+                        .expect("a team stops only on an overflow"),
+                    k,
+                )),
+            };
+        }
+        for (k, frame) in frames.iter().enumerate() {
+            self.state.frame = *frame;
+            self.state.step();
+            if let Some(e) = self.state.failure() {
+                return Err((e, k));
+            }
+        }
+        Ok(())
+    }
+    fn particles(&mut self) -> Vec<Particle> {
+        self.state.particles.clone()
+    }
+    fn forces(&mut self) -> Vec<Force> {
+        self.state.forces.clone()
+    }
+    fn slots(&mut self) -> Vec<Slot> {
+        self.state.slots.clone()
+    }
+    fn failure(&mut self) -> Option<SimError> {
+        self.state.failure()
+    }
+    fn state(&mut self) -> CpuState {
+        self.state.duplicate()
+    }
+    fn restore(&mut self, s: &CpuState) {
+        // the model's constants stay (a resume may have changed some: `resume --set`)
+        let (params, walls) = (self.state.params, std::mem::take(&mut self.state.walls));
+        let gas_params = self.state.gas.as_ref().map(|g| g.g);
+        self.state = s.duplicate();
+        self.state.params = params;
+        self.state.walls = walls;
+        if let (Some(g), Some(p)) = (self.state.gas.as_mut(), gas_params) {
+            g.g = p;
+        }
+    }
+    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+        self.state
+            .gas
+            .as_ref()
+            .map(|g| (g.cells.clone(), g.residual))
+    }
+}
