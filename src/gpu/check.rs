@@ -212,7 +212,9 @@ fn close_field(name: &str, pass: &str, a: &[f32], b: &[f32], rel: f64) -> Result
     }
     let scale = a.iter().map(|x| x.abs() as f64).fold(0.0, f64::max);
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
-        if ((x - y) as f64).abs() > rel * scale + 1e-30 {
+        // written so that a NaN on either side fails (unless both hold the same bits)
+        let agree = x.to_bits() == y.to_bits() || ((x - y) as f64).abs() <= rel * scale + 1e-30;
+        if !agree {
             return Err(format!("{pass}: {name}[{k}]: cpu {x:e} gpu {y:e} (tolerance {rel} of max |{name}| = {scale:.3e})"));
         }
     }
