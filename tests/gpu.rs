@@ -5,7 +5,9 @@ use std::sync::atomic::Ordering::Relaxed;
 use vibrobed::bench::{mixture_a, packed_fill};
 use vibrobed::cpu::CpuState;
 use vibrobed::diagnostics::kinetic_energy;
-use vibrobed::gpu::check::{clone_state, each_pass, first_disagreeing_pass};
+use vibrobed::gpu::check::{
+    cell_fields, clone_state, each_pass, field_error, first_disagreeing_pass, read_fields, GAS_REL,
+};
 use vibrobed::gpu::engine::{GpuEngine, GpuStep};
 use vibrobed::gpu::test_context;
 use vibrobed::passes::{plan, Pass, Step, DEM};
@@ -197,6 +199,31 @@ fn pass_matches_its_shader(pass: Pass) {
     let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
     if let Err(e) = each_pass(&mut gpu, &mut cpu, &[pass]) {
         panic!("{e}");
+    }
+    // the cell summaries and the particles' reads, field by field: each within GAS_REL of its
+    // own largest magnitude (mutation-checked: gas_cells writing ε = 1 fails with "cells.eps[0]:
+    // cpu 5.611799e-1 gpu 1e0", gas_drag writing u = 0 with "reads.u[0]: cpu 2.1934707e-2
+    // gpu 0e0"; under the one scale of all fields, β's 1.6e4, both had passed)
+    let fields = match pass {
+        Pass::GasCells | Pass::GasDrag => {
+            let mut g = clone_state(&cpu);
+            gpu.download(&mut g);
+            let (a, b) = (cpu.gas.as_ref().unwrap(), g.gas.as_ref().unwrap());
+            if pass == Pass::GasCells {
+                cell_fields(a).into_iter().zip(cell_fields(b)).collect()
+            } else {
+                read_fields(a).into_iter().zip(read_fields(b)).collect()
+            }
+        }
+        _ => Vec::new(),
+    };
+    for ((field, x), (_, y)) in fields {
+        let (err, scale) = field_error(&x, &y);
+        println!(
+            "{field}: largest |gpu − cpu| {err:.3e} of max |{field}| = {scale:.3e} (tolerance {GAS_REL:e})"
+        );
+        assert!(scale > 0.0, "{field} is zero everywhere: nothing compared");
+        assert!(err <= GAS_REL, "{field}: {err:e} of its largest magnitude");
     }
     println!(
         "{}: the shader agrees with its CPU kernel ({} particles, after {} CPU passes{})",

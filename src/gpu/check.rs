@@ -221,6 +221,48 @@ fn close_field(name: &str, pass: &str, a: &[f32], b: &[f32], rel: f64) -> Result
     Ok(())
 }
 
+/// The fields gas_cells writes, each on its own: u (both components), ∇p (both), ε, p and
+/// β/(1 − ε). Each is compared at [`GAS_REL`] of its own largest magnitude: one scale for all
+/// would be β's (~1.4e4 in a packed bed), under which any u (≤ 0.3 m/s), ε (≤ 1) or p (to
+/// ±1.4 Pa) passes whatever the shader writes.
+pub fn cell_fields(s: &crate::cpu::gas::GasState) -> [(&'static str, Vec<f32>); 5] {
+    let c = &s.cells;
+    [
+        ("cells.u", c.iter().flat_map(|x| x.u).collect()),
+        ("cells.grad_p", c.iter().flat_map(|x| x.grad_p).collect()),
+        ("cells.eps", c.iter().map(|x| x.eps).collect()),
+        ("cells.p", c.iter().map(|x| x.p).collect()),
+        ("cells.beta_s", c.iter().map(|x| x.beta_s).collect()),
+    ]
+}
+
+/// What gas_drag leaves each particle reading, each field on its own (as [`cell_fields`]): u,
+/// ∇p and β/(1 − ε).
+pub fn read_fields(s: &crate::cpu::gas::GasState) -> [(&'static str, Vec<f32>); 3] {
+    let r = &s.at_particles;
+    [
+        ("reads.u", r.iter().flat_map(|x| [x[0], x[1]]).collect()),
+        (
+            "reads.grad_p",
+            r.iter().flat_map(|x| [x[2], x[3]]).collect(),
+        ),
+        ("reads.beta_s", r.iter().map(|x| x[4]).collect()),
+    ]
+}
+
+/// The largest |b − a| of a field over its largest |a| (what [`close_field`] holds to its
+/// `rel`), and that largest |a|.
+pub fn field_error(a: &[f32], b: &[f32]) -> (f64, f64) {
+    let scale = a.iter().map(|x| x.abs() as f64).fold(0.0, f64::max);
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y) as f64).abs())
+        .map(|d| if d.is_nan() { f64::INFINITY } else { d })
+        .fold(0.0, f64::max);
+    (worst / scale.max(1e-30), scale)
+}
+
 fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
     let (Some(a), Some(b)) = (&c.gas, &g.gas) else {
         return Ok(());
@@ -289,32 +331,14 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
             close_field("uz", name, &a.uz, &b.uz, GAS_REL)?;
         }
         Pass::GasCells => {
-            let cells = |s: &crate::cpu::gas::GasState| {
-                s.cells
-                    .iter()
-                    .flat_map(|x| {
-                        [
-                            x.u[0],
-                            x.u[1],
-                            x.grad_p[0],
-                            x.grad_p[1],
-                            x.eps,
-                            x.p,
-                            x.beta_s,
-                        ]
-                    })
-                    .collect::<Vec<f32>>()
-            };
-            close_field("cells", name, &cells(a), &cells(b), GAS_REL)?;
+            for ((field, x), (_, y)) in cell_fields(a).into_iter().zip(cell_fields(b)) {
+                close_field(field, name, &x, &y, GAS_REL)?;
+            }
         }
         Pass::GasDrag => {
-            let reads = |s: &crate::cpu::gas::GasState| {
-                s.at_particles
-                    .iter()
-                    .flat_map(|x| x.iter().copied())
-                    .collect::<Vec<f32>>()
-            };
-            close_field("reads", name, &reads(a), &reads(b), GAS_REL)?;
+            for ((field, x), (_, y)) in read_fields(a).into_iter().zip(read_fields(b)) {
+                close_field(field, name, &x, &y, GAS_REL)?;
+            }
         }
         Pass::GasForce => {
             let f = |s: &CpuState| s.forces.iter().flat_map(|x| x.force).collect::<Vec<f32>>();
