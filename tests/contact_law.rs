@@ -102,6 +102,50 @@ fn restitution_contact_time_and_overlap_match_analytic_particle_particle() {
     }
 }
 
+/// A glass–bronze collision (500 µm each, 2500 and 8900 kg/m³): the damping of a mixed pair
+/// is looked up for the pair, C = 2γ√(m_ij K) with m_ij = m₁m₂/(m₁ + m₂) = 0.78 m_glass, and
+/// gives e, t_c and δ_max of that reduced mass. A lookup of one particle's species twice
+/// gives C of m_glass/2 (0.80 of the pair's) or m_bronze/2 (1.51 of it): at e = 0.3 that is
+/// e ≈ 0.39 or ≈ 0.17, far beyond the 1 % tolerance (the equal-species tests measure e to
+/// 0.5 %). Mutation-checked: `sp * MAX_SPECIES + sp` in the CPU pair law fails with
+/// "measured e = 0.39189" (e = 0.3).
+#[test]
+fn a_glass_bronze_collision_has_the_restitution_and_contact_time_of_its_reduced_mass() {
+    for e in [0.3, 0.5, 0.9] {
+        let mut s = scenario();
+        s.species[0].fraction = 0.5;
+        let mut bronze = s.species[0].clone();
+        bronze.name = "bronze".into();
+        bronze.density = 8900.0;
+        s.species.push(bronze);
+        s.particles.count = 2;
+        s.contact.particle.damping_ratio = None;
+        s.contact.particle.restitution = Some(e);
+        s.time.c = Some(0.02);
+        let m = model(&s);
+        let r = m.scenario.species[0].diameter as f32 / 2.0;
+        // the masses from the densities, not from the model
+        let volume = std::f64::consts::PI / 6.0 * m.scenario.species[0].diameter.powi(3);
+        let (m1, m2) = (2500.0 * volume, 8900.0 * volume);
+        assert!(rel(m.masses[1], m2) < 1e-12 && rel(m.masses[0], m1) < 1e-12);
+        let m_ij = m1 * m2 / (m1 + m2);
+        // equal and opposite momenta: the centre of mass at rest
+        let v = 0.1f32;
+        let (v1, v2) = (v * (m2 / (m1 + m2)) as f32, -v * (m1 / (m1 + m2)) as f32);
+        let (xc, zc) = (0.0125f32, 0.025f32);
+        let mut heavy = particle(xc + r + 2e-6, zc, v2, 0.0, &m);
+        heavy.species = 1;
+        let ps = vec![particle(xc - r - 2e-6, zc, v1, 0.0, &m), heavy];
+        let (t_c, d_max) = analytic(e, 250.0, m_ij, (v1 - v2) as f64);
+        let c = collide(
+            sim(m, ps, false),
+            |p| 2.0 * r as f64 - (p[1].pos[0] as f64 - p[0].pos[0] as f64),
+            |p| p[0].vel[0] as f64 - p[1].vel[0] as f64,
+        );
+        check("glass–bronze", e, c, t_c, d_max);
+    }
+}
+
 #[test]
 fn restitution_contact_time_and_overlap_match_analytic_particle_wall() {
     for e in [0.3, 0.5, 0.9] {
