@@ -26,6 +26,18 @@ fn lattice(m: &vibrobed::model::Model, rows: usize) -> Vec<Particle> {
         .collect()
 }
 
+/// Air forced up through a square lattice of 500 µm glass at rest: −dp/dz in the bed is
+/// Ergun's at the lattice's own void fraction 1 − π/6 (a sphere in a cube of its diameter,
+/// the slab one diameter thick), plus the gas's weight ρ_g g = 11.76 Pa/m, which is all there
+/// is in still air. The void fraction the grid deposits must be 1 − π/6 to 1e-3 (1 % in
+/// Ergun, whose slope d ln(Δp)/dε is about −10 here): Ergun is taken from the lattice, not from
+/// the grid, so a deposition error shows in full (against the grid's own ε most of it cancels:
+/// a volume 3 % short, ε 0.476 → 0.492, showed only as the 3.1 % the particles' own volumes
+/// put back into the drag they deposit). The still-air case checks the weight
+/// term on its own (without it −dp/dz would be 0, and at U = 0.02 m/s the weight is only 2.1 %
+/// of Ergun). Mutation-checked: the deposited volume 3 % short (`frac * 0.97` in the CPU
+/// deposition) fails with "ε = 0.49210935831069946 in the bed, the lattice's 0.4764..."; the
+/// predictor's body force dropped fails at U = 0 with "pressure drop 0 Pa/m vs ... 11.76".
 #[test]
 fn packed_bed_pressure_drop_matches_ergun() {
     let mut s = scenario();
@@ -38,7 +50,8 @@ fn packed_bed_pressure_drop_matches_ergun() {
     s.gas.sweeps = 400;
     s.gas.tolerance = 1e-4;
     let (mu, rho, d) = (1.8e-5f64, 1.2f64, 500e-6f64);
-    for inflow in [0.02, 0.1, 0.3] {
+    let lattice_eps = 1.0 - std::f64::consts::PI / 6.0;
+    for inflow in [0.0, 0.02, 0.1, 0.3] {
         s.gas.inflow = inflow;
         let m = model(&s);
         let g = m.gas.unwrap();
@@ -55,16 +68,30 @@ fn packed_bed_pressure_drop_matches_ergun() {
         }
         let nx = g.nx as usize;
         let row_p = |j: usize| (0..nx).map(|i| gas.p[j * nx + i] as f64).sum::<f64>() / nx as f64;
-        let eps: f64 = (2 * nx..8 * nx).map(|c| gas.eps[c] as f64).sum::<f64>() / (6 * nx) as f64;
-        // −dp/dz = β u/ε + ρ_g g in a steady bed: the gas's own weight (11.8 Pa/m) left out
+        // every cell of rows 1..9 lies wholly in the bed (row 0 meets the base, row 9 the top)
+        let eps_worst = (nx..9 * nx)
+            .map(|c| gas.eps[c] as f64)
+            .max_by(|a, b| (a - lattice_eps).abs().total_cmp(&(b - lattice_eps).abs()))
+            .unwrap();
+        let measured = (row_p(2) - row_p(7)) / (5.0 * g.h[1] as f64);
         let weight = rho * g.gravity as f64;
-        let measured = (row_p(2) - row_p(7)) / (5.0 * g.h[1] as f64) - weight;
-        let ergun = 150.0 * mu * (1.0 - eps).powi(2) * inflow / (eps.powi(3) * d * d)
-            + 1.75 * rho * (1.0 - eps) * inflow * inflow / (eps.powi(3) * d);
-        println!("U = {inflow} m/s: ε = {eps:.4}, −dp/dz = {measured:.5e} Pa/m, Ergun {ergun:.5e} Pa/m ({:+.3} %)", 100.0 * (measured / ergun - 1.0));
+        let ergun = 150.0 * mu * (1.0 - lattice_eps).powi(2) * inflow
+            / (lattice_eps.powi(3) * d * d)
+            + 1.75 * rho * (1.0 - lattice_eps) * inflow * inflow / (lattice_eps.powi(3) * d);
+        let expected = ergun + weight;
+        println!(
+            "U = {inflow} m/s: ε − (1 − π/6) = {:+.2e} in the farthest cell (tolerance 1e-3), \
+             −dp/dz = {measured:.5e} Pa/m, Ergun + ρ_g g = {ergun:.5e} + {weight:.3} Pa/m ({:+.3} %, tolerance 1 %)",
+            eps_worst - lattice_eps,
+            100.0 * (measured / expected - 1.0)
+        );
         assert!(
-            rel(measured, ergun) < 0.01,
-            "pressure drop {measured} Pa/m vs Ergun {ergun} Pa/m (tolerance 1 %)"
+            (eps_worst - lattice_eps).abs() < 1e-3,
+            "ε = {eps_worst} in the bed, the lattice's {lattice_eps} (tolerance 1e-3)"
+        );
+        assert!(
+            rel(measured, expected) < 0.01,
+            "pressure drop {measured} Pa/m vs Ergun + ρ_g g = {expected} Pa/m (tolerance 1 %)"
         );
     }
 }
@@ -148,6 +175,15 @@ fn every_gas_update_leaves_continuity_within_tolerance() {
     );
 }
 
+/// Mixture A with air (30 Hz, Γ = 3.5): while the bed flies, the gap under it grows and the
+/// air drawn in through the bed leaves the pressure under it below ambient. Darcy's estimate:
+/// Δp ≈ 150 μ_g (1 − ε)²/(ε³ d²) · H · v_gap = 4.1e4 Pa·s/m² × 9 mm × ~0.1 m/s (about Aω/2,
+/// Aω = 0.18 m/s) ≈ 37 Pa, a fifth of the bed's weight per area W/A = 194 Pa. Most flights are
+/// long (0.75–0.8 period); now and then one is a short hop (0.35 period, its gap opening slower).
+/// Asserted: the longest flight's dip below −0.1 W/A, half the estimate, and every flight's
+/// below −0.05 W/A. A drag 10× too weak leaves a tenth of the dip. Mutation-checked: β × 0.1
+/// (beta_over_solid) fails with "flight 0: pressure under the bed -3.70 Pa" (all four flights
+/// −3.7 to −4.9 Pa, where the sound drag gives −21.5 to −46.3 Pa).
 #[test]
 fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
     let s = vibrobed::scenario::Scenario::load(std::path::Path::new(concat!(
@@ -161,35 +197,66 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
     let nx = g.nx as usize;
     let mut sim = Simulation::cpu(m.clone(), vibrobed::fill::fill(&m).unwrap());
     sim.settle().unwrap();
+    let weight: f64 = sim
+        .engine
+        .particles()
+        .iter()
+        .map(|p| m.masses[p.species as usize] * g.gravity as f64)
+        .sum();
+    let w_area = weight / (s.container.width * g.slab as f64);
+    let (longest_below, each_below) = (-0.1 * w_area, -0.05 * w_area);
     let period = 1.0 / s.vibration.frequency;
     let per_sample = ((period / 40.0) / m.delta_t) as u64;
-    // three periods after one to get going; the lowest pressure under the bed while it is off the base
-    sim.advance((period / m.delta_t) as u64).unwrap();
-    for k in 0..3 {
-        let (mut lowest, mut flight_samples) = (f64::INFINITY, 0);
-        let (rho, hz, nz) = (g.density as f64, g.h[1] as f64, g.nz as f64);
-        for _ in 0..40 {
-            sim.advance(per_sample).unwrap();
-            let on_base: f64 = sim.engine.forces().iter().map(|f| f.base_fz as f64).sum();
-            // the air column alone: ρ_g (g + a) Δz between the bottom and the top row
-            let a = sim.frame_at(sim.step).base_az as f64;
-            let column = rho * (g.gravity as f64 + a) * (nz - 1.0) * hz;
-            let p = pressure_under_bed(&sim.engine.gas().unwrap().0, nx) - column;
-            if on_base == 0.0 {
-                flight_samples += 1;
-                lowest = lowest.min(p);
+    // four periods after two to get going, sampled 40 times a period: each flight's lowest
+    // pressure under the bed (those under way at the first sample or the last left out)
+    sim.advance((2.0 * period / m.delta_t) as u64).unwrap();
+    let (rho, hz, nz) = (g.density as f64, g.h[1] as f64, g.nz as f64);
+    let mut flights = Vec::new();
+    let mut flight: Option<(usize, f64)> = None;
+    for k in 0..160 {
+        sim.advance(per_sample).unwrap();
+        let on_base: f64 = sim.engine.forces().iter().map(|f| f.base_fz as f64).sum();
+        // the air column alone: ρ_g (g + a) Δz between the bottom and the top row
+        let a = sim.frame_at(sim.step).base_az as f64;
+        let column = rho * (g.gravity as f64 + a) * (nz - 1.0) * hz;
+        let p = pressure_under_bed(&sim.engine.gas().unwrap().0, nx) - column;
+        flight = match (flight, on_base == 0.0) {
+            (None, true) => Some((if k == 0 { usize::MAX } else { 0 }, p)),
+            (Some((n, low)), true) => Some((n.saturating_add(1), low.min(p))),
+            (Some((n, low)), false) => {
+                if n != usize::MAX {
+                    flights.push((n + 1, low));
+                }
+                None
             }
-        }
-        println!("period {k}: {flight_samples}/40 samples in flight, lowest pressure under the bed {lowest:.2} Pa beside the air column's");
-        assert!(
-            flight_samples > 0,
-            "the bed never left the base in period {k}"
-        );
-        assert!(
-            lowest < -1.0,
-            "pressure under the bed {lowest} Pa in flight beside the air column's (expected below by > 1 Pa, well beyond the solver noise of ~0.01 Pa)"
+            (None, false) => None,
+        };
+    }
+    for (k, &(samples, lowest)) in flights.iter().enumerate() {
+        println!(
+            "flight {k}: {samples} samples ({:.2} periods), lowest pressure under the bed {lowest:.2} Pa beside the air \
+             column's ({:.3} W/A, W/A = {w_area:.1} Pa; asserted below {each_below:.1} Pa = -0.05 W/A, and the longest \
+             flight's below {longest_below:.1} Pa = -0.1 W/A)",
+            samples as f64 / 40.0,
+            lowest / w_area
         );
     }
+    assert!(
+        flights.len() >= 2,
+        "{} flights in four periods",
+        flights.len()
+    );
+    for (k, &(_, lowest)) in flights.iter().enumerate() {
+        assert!(
+            lowest < each_below,
+            "flight {k}: pressure under the bed {lowest:.2} Pa beside the air column's (expected below -0.05 W/A = {each_below:.1} Pa)"
+        );
+    }
+    let (samples, lowest) = flights.iter().copied().max_by_key(|f| f.0).unwrap();
+    assert!(
+        lowest < longest_below,
+        "the longest flight ({samples} samples): pressure under the bed {lowest:.2} Pa (expected below -0.1 W/A = {longest_below:.1} Pa)"
+    );
 }
 
 #[test]
@@ -246,6 +313,21 @@ fn minimum_fluidisation(eps: f64, d: f64, rho_s: f64) -> f64 {
     (-a + (a * a + 4.0 * b * weight).sqrt()) / (2.0 * b)
 }
 
+/// Air forced up through a settled bed of 400 glass particles. Ergun at the bed's mean void
+/// fraction puts minimum fluidisation at U_mf,E; the bed's own U_mf lies above it (its loose
+/// surface layer weighs on the bed but feels little drag, and the wall columns are looser), so
+/// it is found from the bed itself: the gas's pressure drop across the fixed bed at 0.5 U_mf,E,
+/// scaled by Ergun's form in U, reaches the bed's buoyant weight per area W/A at U_mf. The
+/// drag itself is held to Ergun in the fixed bed's interior (cells wholly in the bed, each
+/// row pair at its own ε) within 10 %, the spread its columns' ε (0.41–0.47) allows: Darcy
+/// through the columns side by side is 11 % below Ergun at their mean. At 0.9 U_mf the bed
+/// stays put (height within 0.5 %; just above U_mf it expands ~2 %), the base carrying what
+/// the gas does not (Ergun: ≈ 11 % of W; asserted > 5 %), the two together its weight within
+/// 2 % of W (a drag on the particles 10 % off leaves 9 % over or missing); at 1.1 U_mf it
+/// lifts, rising by > 5 % in 0.05 s. Mutation-checked: the gas's force on the particles ×1.4
+/// (gas_force_one) fails with "at 0.9 U_mf the bed height changed 3.11 %"; ×0.6 with "at 1.1
+/// U_mf the bed rose only -0.07 %"; ×1.1 with "0.969 in all"; ×0.9 with "1.041 in all"; β ×1.4
+/// (beta_over_solid) with "the fixed bed's pressure drop 52.2 Pa against Ergun's 38.3 Pa".
 #[test]
 fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     let mut s = scenario();
@@ -263,35 +345,121 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     let height =
         |p: &[Particle]| 2.0 * p.iter().map(|q| q.pos[1] as f64).sum::<f64>() / p.len() as f64;
     let h0 = height(&start);
-    // the bed's void fraction: gas cells wholly inside it
+    let (rho_s, rho, g_acc, d) = (2500.0, 1.2, 9.8, 500e-6);
+    // the buoyant weight per area of the slab
+    let volume: f64 = start
+        .iter()
+        .map(|q| 4.0 / 3.0 * std::f64::consts::PI * (q.radius as f64).powi(3))
+        .sum();
+    let gp = m.gas.unwrap();
+    let (nx, nz, hz) = (gp.nx as usize, gp.nz as usize, gp.h[1] as f64);
+    let weight = volume * (rho_s - rho) * g_acc;
+    let w_area = weight / (s.container.width * gp.slab as f64);
+    // rows of cells wholly inside the bed (below its top layer)
+    let rows = ((h0 - d) / hz) as usize;
+    // Ergun's −dp/dz at void fraction e and superficial speed u, Pa/m
+    let ergun = |e: f64, u: f64| {
+        150.0 * 1.8e-5 * (1.0 - e).powi(2) * u / (e.powi(3) * d * d)
+            + 1.75 * rho * (1.0 - e) * u * u / (e.powi(3) * d)
+    };
+    // runs at superficial speed u for t seconds: (the engine at the end, the base's force
+    // over W and the pressure drop across the bed over W/A, each averaged over the second half)
+    let run = |u: f64, t: f64| {
+        let mut engine = CpuEngine::new(&m, start.clone());
+        engine.state.gas.as_mut().unwrap().g.inflow = u as f32;
+        let steps = (t / m.delta_t) as u64;
+        let frames: Vec<Frame> = (0..steps).map(|k| clock.frame_at(k)).collect();
+        let chunks = frames.len().div_ceil(256);
+        let (mut base, mut dp, mut n) = (0.0, 0.0, 0);
+        for (k, chunk) in frames.chunks(256).enumerate() {
+            engine.advance(chunk).unwrap();
+            if 2 * k >= chunks {
+                let g = engine.state.gas.as_ref().unwrap();
+                let row =
+                    |j: usize| (0..nx).map(|i| g.p[j * nx + i] as f64).sum::<f64>() / nx as f64;
+                // the base's pressure from the bottom two rows; the top row's less the air
+                // column between them
+                let column = rho * g_acc * (nz - 1) as f64 * hz;
+                dp += (1.5 * row(0) - 0.5 * row(1) - row(nz - 1) - column) / w_area;
+                base += engine
+                    .state
+                    .forces
+                    .iter()
+                    .map(|f| f.base_fz as f64)
+                    .sum::<f64>()
+                    / weight;
+                n += 1;
+            }
+        }
+        (engine, base / n as f64, dp / n as f64)
+    };
+    // the fixed bed at half Ergun's minimum fluidisation
     let mut probe = CpuEngine::new(&m, start.clone());
     probe.advance(&[Frame::default()]).unwrap();
     let g = probe.state.gas.as_ref().unwrap();
-    let nx = g.g.nx as usize;
-    let rows = ((0.6 * h0) / g.g.h[1] as f64) as usize;
-    let eps: f64 = (nx..rows * nx).map(|c| g.eps[c] as f64).sum::<f64>() / ((rows - 1) * nx) as f64;
-    let u_mf = minimum_fluidisation(eps, 500e-6, 2500.0);
-    for (factor, lifts) in [(0.5, false), (1.5, true)] {
-        let mut engine = CpuEngine::new(&m, start.clone());
-        engine.state.gas.as_mut().unwrap().g.inflow = (factor * u_mf) as f32;
-        let steps = (0.05 / m.delta_t) as u64;
-        let frames: Vec<Frame> = (0..steps).map(|k| clock.frame_at(k)).collect();
-        for chunk in frames.chunks(256) {
-            engine.advance(chunk).unwrap();
-        }
+    let eps: f64 = (0..rows * nx).map(|c| g.eps[c] as f64).sum::<f64>() / (rows * nx) as f64;
+    let u_e = minimum_fluidisation(eps, d, rho_s);
+    let u_a = 0.5 * u_e;
+    let (fixed, _, dp_a) = run(u_a, 0.01);
+    let g = fixed.state.gas.as_ref().unwrap();
+    let row_p = |j: usize| (0..nx).map(|i| g.p[j * nx + i] as f64).sum::<f64>() / nx as f64;
+    let row_eps = |j: usize| (0..nx).map(|i| g.eps[j * nx + i] as f64).sum::<f64>() / nx as f64;
+    let measured = row_p(0) - row_p(rows - 1);
+    let expected: f64 = (0..rows - 1)
+        .map(|j| (ergun(0.5 * (row_eps(j) + row_eps(j + 1)), u_a) + rho * g_acc) * hz)
+        .sum();
+    println!(
+        "ε = {eps:.3} in rows 0..{rows}, U_mf,E = {u_e:.4} m/s; fixed bed at {u_a:.4} m/s: \
+         Δp over rows 0..{} {measured:.3} Pa, Ergun at their ε {expected:.3} Pa ({:+.2} %, tolerance 10 %)",
+        rows - 1,
+        100.0 * (measured / expected - 1.0)
+    );
+    assert!(
+        rel(measured, expected) < 0.10,
+        "the fixed bed's pressure drop {measured} Pa against Ergun's {expected} Pa (tolerance 10 %)"
+    );
+    // the bed's own minimum fluidisation: Ergun's form a U + b U² scaled to the bed's Δp
+    let (a, b) = (
+        150.0 * 1.8e-5 * (1.0 - eps).powi(2) / (eps.powi(3) * d * d),
+        1.75 * rho * (1.0 - eps) / (eps.powi(3) * d),
+    );
+    let target = (a * u_a + b * u_a * u_a) / dp_a;
+    let u_mf = (-a + (a * a + 4.0 * b * target).sqrt()) / (2.0 * b);
+    println!(
+        "the fixed bed's Δp at {u_a:.4} m/s is {dp_a:.3} of W/A = {w_area:.1} Pa: the bed's U_mf = {u_mf:.4} m/s ({:.3} U_mf,E)",
+        u_mf / u_e
+    );
+    for factor in [0.9, 1.1] {
+        let (engine, base, dp) = run(factor * u_mf, 0.05);
         let h = height(&engine.state.particles);
-        println!("ε = {eps:.3}, U_mf = {u_mf:.4} m/s; at {factor} U_mf the bed height goes {h0:.5e} → {h:.5e} m ({:+.2} %)", 100.0 * (h / h0 - 1.0));
-        if lifts {
+        let rise = h / h0 - 1.0;
+        println!(
+            "at {factor} U_mf: the bed's height {h0:.5e} → {h:.5e} m ({:+.2} %), the base carries {base:.3} of W, \
+             the gas's Δp {dp:.3} of W/A ({:.3} in all)",
+            100.0 * rise,
+            base + dp
+        );
+        if factor < 1.0 {
             assert!(
-                h > 1.05 * h0,
-                "at {factor} U_mf the bed rose only {:.2} %",
-                100.0 * (h / h0 - 1.0)
+                rise.abs() < 0.005,
+                "at {factor} U_mf the bed height changed {:.2} % (tolerance 0.5 %)",
+                100.0 * rise
+            );
+            assert!(
+                base > 0.05,
+                "at {factor} U_mf the base carries {base:.3} of W (Ergun: about 0.11, asserted > 0.05)"
+            );
+            // the bed at rest: what the gas loses to it and the base carry its weight
+            assert!(
+                (base + dp - 1.0).abs() < 0.02,
+                "at {factor} U_mf the base carries {base:.3} of W and the gas {dp:.3}: {:.3} in all (tolerance 0.02)",
+                base + dp
             );
         } else {
             assert!(
-                (h / h0 - 1.0).abs() < 0.01,
-                "at {factor} U_mf the bed height changed {:.2} %",
-                100.0 * (h / h0 - 1.0)
+                rise > 0.05,
+                "at {factor} U_mf the bed rose only {:.2} % (asserted > 5 %)",
+                100.0 * rise
             );
         }
     }
