@@ -6,6 +6,30 @@ use vibrobed::diagnostics::{kinetic_energy, max_overlap};
 use vibrobed::scenario::Scenario;
 use vibrobed::sim::Simulation;
 
+/// Distance from `q` to the segment `a`–`b`, m.
+fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
+    let (ax, az) = (a[0] as f64, a[1] as f64);
+    let (dx, dz) = (b[0] as f64 - ax, b[1] as f64 - az);
+    let len2 = dx * dx + dz * dz;
+    let s = if len2 > 0.0 {
+        (((q[0] - ax) * dx + (q[1] - az) * dz) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((q[0] - ax - s * dx).powi(2) + (q[1] - az - s * dz).powi(2)).sqrt()
+}
+
+/// Each shipped scenario, after a short settling (0.02 s), shaken for one base period (at
+/// least 0.02 s): no particle lost, every centre inside the container, no particle into a wall
+/// (base, sides, lid, partitions) by 0.05 of its diameter (r − its distance to each wall
+/// segment; sound runs stay near 1–2 %), no pair overlapping by 0.05 d_min, and the kinetic
+/// energy (translation and spin) below what the bed had as the shaking started, plus what it
+/// lost in height, plus ½ M (2Aω)², the whole bed moving at twice the base's peak speed
+/// (sound runs: 0.03–0.52 of that bound). Mutation-checked: the wall contact seen only within
+/// 0.85 of the radius (`let r = me.radius * 0.85` in for_each_wall_contact) fails with
+/// "particle 0 ... overlaps wall 0 by 7.7 % of its diameter" (the old 0.05 r margin on the
+/// centres, and the health check's 10 %, let it pass); velocities gaining 1e-4 a step in the
+/// integrator fail with "kinetic energy 1.97e-5 J = 1.626 of the bound".
 #[test]
 fn every_scenario_runs_briefly_and_stays_physical() {
     let files = common::shipped_scenarios();
@@ -20,8 +44,21 @@ fn every_scenario_runs_briefly_and_stays_physical() {
         let model = vibrobed::model::Model::new(&s);
         let mut sim = Simulation::cpu(model.clone(), vibrobed::fill::fill(&model).unwrap());
         sim.settle().unwrap();
-        sim.advance((0.02 / model.delta_t) as u64)
+        // the bed's energy as the shaking starts: kinetic and potential (above the base)
+        let energy = |sim: &mut Simulation| {
+            let p = sim.engine.particles();
+            let base = sim.frame_at(sim.step).base_z as f64;
+            let potential: f64 = p
+                .iter()
+                .map(|q| model.masses[q.species as usize] * 9.8 * (q.centre()[1] - base))
+                .sum();
+            (kinetic_energy(&model, &p), potential)
+        };
+        let (ke0, pe0) = energy(&mut sim);
+        let shaken = (1.0 / s.vibration.frequency).max(0.02);
+        sim.advance((shaken / model.delta_t).ceil() as u64)
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let p = sim.engine.particles();
         let base = sim.frame_at(sim.step).base_z as f64;
         let (w, h) = (s.container.width, s.container.height);
@@ -33,35 +70,50 @@ fn every_scenario_runs_briefly_and_stays_physical() {
         assert_eq!(
             p.len(),
             s.particles.count as usize,
-            "{}: particles lost",
-            path.display()
+            "{name}: particles lost"
         );
+        let mut wall_overlap = 0.0f64;
         for (i, q) in p.iter().enumerate() {
             let c = q.centre();
             let r = q.radius as f64;
-            let inside = c[0] > -0.05 * r
-                && c[0] < w + 0.05 * r
-                && c[1] - base > -0.05 * r
-                && c[1] - base < h + 0.05 * r;
+            let at = [c[0], c[1] - base];
+            let inside = (0.0..=w).contains(&at[0]) && (0.0..=h).contains(&at[1]);
             assert!(
                 inside,
-                "{}: particle {i} at {c:?} is outside the container",
-                path.display()
+                "{name}: particle {i} at {c:?} is outside the container"
             );
+            for (k, wall) in model.walls.iter().enumerate() {
+                let overlap = (r - segment_distance(at, wall.a, wall.b)) / (2.0 * r);
+                wall_overlap = wall_overlap.max(overlap);
+                assert!(
+                    overlap < 0.05,
+                    "{name}: particle {i} at {at:?} overlaps wall {k} by {:.1} % of its diameter (limit 5 %)",
+                    100.0 * overlap
+                );
+            }
         }
         let overlap = max_overlap(&p) / d_min;
-        let ke = kinetic_energy(&model, &p);
+        let (ke, pe) = energy(&mut sim);
+        // what it brought from settling and gained falling, and a base period's driving: the
+        // whole bed moving at twice the base's peak speed
+        let mass: f64 = p.iter().map(|q| model.masses[q.species as usize]).sum();
+        let drive = 0.5 * mass * (2.0 * model.amplitude * model.omega).powi(2);
+        let bound = ke0 + (pe0 - pe).max(0.0) + drive;
         println!(
-            "{}: {} particles, max overlap {:.3} % of d, kinetic energy {ke:.3e} J",
-            path.file_name().unwrap().to_string_lossy(),
+            "{name}: {} particles, {:.3} s shaken, max overlap {:.3} % of d, into a wall {:.3} % of d (limits 5 %), \
+             kinetic energy {ke:.3e} J = {:.3} of the bound {bound:.3e} J ({ke0:.2e} + {:.2e} fallen + {drive:.2e} driven)",
             p.len(),
-            100.0 * overlap
+            shaken,
+            100.0 * overlap,
+            100.0 * wall_overlap,
+            ke / bound,
+            (pe0 - pe).max(0.0)
         );
+        assert!(overlap < 0.05, "{name}: overlap {overlap} d (limit 0.05 d)");
         assert!(
-            overlap < 0.05,
-            "{}: overlap {overlap} d (limit 0.05 d)",
-            path.display()
+            ke.is_finite() && ke < bound,
+            "{name}: kinetic energy {ke:e} J = {:.3} of the bound {bound:e} J",
+            ke / bound
         );
-        assert!(ke.is_finite(), "{}: kinetic energy {ke}", path.display());
     }
 }
