@@ -235,6 +235,81 @@ fn the_checks_pass_a_sound_bed_and_flag_each_fault_directly() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The overlap limit is a tenth of a diameter, no more and no less: 0.09 d passes and 0.11 d
+/// is flagged, between two particles (particle 3 put on top of the bed's top particle) and
+/// against a wall (particle 9 put into the left wall, wall 1, above the bed); and a gas residual
+/// above 10³ times the tolerance is a divergence although every field is finite: 2·10³ × the
+/// tolerance is flagged (the cell of largest |p| named), 0.5·10³ × passes. The limits are the
+/// documented ones, written out, not read from the constants.
+/// Mutation-checked: MAX_OVERLAP = 0.25 fails with "0.11 d between particles 3 and 197: None";
+/// RESIDUAL_FACTOR = 1e4 fails with "a residual of 2e3 × the tolerance: None".
+#[test]
+fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances() {
+    use vibrobed::health::{check, Fault};
+    let dir = stopped_run("limits", "cpu");
+    let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
+    let base_z = model.base(ck.run.t).0;
+    let ps = ck.state.particles.clone();
+    let top = top_particle(&ck);
+    for x in [0.09, 0.11] {
+        let mut bad = ps.clone();
+        let p = bad[top];
+        let q = &mut bad[3];
+        q.pos = [p.pos[0], p.pos[1] + (2.0 - 2.0 * x as f32) * p.radius];
+        q.pos_lo = p.pos_lo;
+        q.radius = p.radius;
+        let f = check(&model, base_z, &bad, None);
+        println!("{x} d between particles 3 and {top} (limit 0.1 d): {f:?}");
+        if x < 0.1 {
+            assert_eq!(f, None, "{x} d between particles 3 and {top}");
+        } else {
+            assert!(
+                matches!(f, Some(Fault::Overlap { overlap, .. }) if (overlap - x).abs() < 1e-4),
+                "{x} d between particles 3 and {top}: {f:?}"
+            );
+        }
+        // particle 9 into the left wall by x d, above the bed
+        let mut bad = ps.clone();
+        let r = bad[9].radius;
+        bad[9].pos = [r * (1.0 - 2.0 * x as f32), p.pos[1] + 6.0 * r];
+        bad[9].pos_lo = [0.0; 2];
+        let f = check(&model, base_z, &bad, None);
+        println!("{x} d into the left wall (limit 0.1 d): {f:?}");
+        if x < 0.1 {
+            assert_eq!(f, None, "{x} d into the left wall");
+        } else {
+            assert!(
+                matches!(f, Some(Fault::WallOverlap { particle: 9, wall: 1, overlap, .. }) if (overlap - x).abs() < 1e-4),
+                "{x} d into the left wall: {f:?}"
+            );
+        }
+    }
+    let g = ck.state.gas.as_ref().expect("the scenario has air");
+    let tolerance = g.g.tolerance as f64;
+    for factor in [0.5e3, 2e3] {
+        let residual = (factor * tolerance) as f32;
+        let f = check(&model, base_z, &ps, Some((&g.cells, residual)));
+        println!(
+            "a residual of {factor:e} × the tolerance ({residual:e} 1/s; limit 1e3 ×): {}",
+            f.as_ref().map_or("no fault".into(), |f| f.to_string())
+        );
+        if factor < 1e3 {
+            assert_eq!(f, None, "a residual of {factor:e} × the tolerance");
+        } else {
+            let largest = (0..g.cells.len())
+                .max_by(|&a, &b| g.cells[a].p.abs().total_cmp(&g.cells[b].p.abs()))
+                .unwrap();
+            let nx = g.g.nx as usize;
+            assert!(
+                matches!(&f, Some(Fault::GasDiverged { cell, field: "pressure p, Pa", residual: r, .. })
+                    if *cell == [largest % nx, largest / nx] && *r == residual as f64),
+                "a residual of {factor:e} × the tolerance: {f:?}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A diverged gas cell is reported with the field that went bad (not the pressure alone).
 #[test]
 fn a_diverged_gas_cell_names_its_bad_field() {
