@@ -269,6 +269,41 @@ fn resume_set_changes_a_parameter_and_refuses_what_a_run_cannot_change() {
         assert_eq!(code, 1, "{err}");
         assert!(err.contains(want), "--set {set}: {err}");
     }
+    // the engine itself takes the change: the checkpoint's last gas update took more sweeps
+    // than 22 (48: it stops on the residual); resumed with at most 22, to a checkpoint at 3 ms,
+    // the last update took exactly 22 (mutation-checked: CpuEngine::restore keeping the
+    // checkpoint's gas parameters fails with "the engine's last gas update took 56 sweeps (the
+    // scenario says 22)"; run.json alone had shown 300 with it)
+    let ck = out.join("checkpoint.bin");
+    let sweeps = |ck: &Path| {
+        let (c, _) = vibrobed::checkpoint::Checkpoint::read(ck).unwrap();
+        (
+            c.state.gas.as_ref().expect("the run has air").sweeps,
+            c.run.scenario.gas.sweeps,
+            c.run.t,
+        )
+    };
+    let (before, _, t0) = sweeps(&ck);
+    run_ok(&[
+        "resume",
+        o,
+        "--set",
+        "gas.sweeps=22",
+        "--stop-at",
+        "0.003",
+        "--quiet",
+    ]);
+    let (after, scenario, t1) = sweeps(&ck);
+    println!(
+        "the last gas update took {before} sweeps at t = {t0} s; resumed with gas.sweeps=22, {after} at t = {t1} s (the scenario's gas.sweeps {scenario})"
+    );
+    assert!(before > 22, "the run's own updates take {before} sweeps");
+    assert!(t1 > t0, "the resumed run wrote a checkpoint at {t1} s");
+    assert_eq!(
+        (after, scenario),
+        (22, 22),
+        "the engine's last gas update took {after} sweeps (the scenario says {scenario})"
+    );
     run_ok(&["resume", o, "--set", "gas.sweeps=300", "--quiet"]);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
