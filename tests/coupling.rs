@@ -1,6 +1,7 @@
 //! Momentum between the phases: the drag the gas feels is minus the sum of the drags on the
 //! particles in it (each particle deposits its own drag coefficient, the one it feels), on
-//! both backends; and a face's solid velocity is not halved by an empty neighbour.
+//! both backends; and a face's solid velocity is not halved by an empty neighbour, in the
+//! drag term and in the predictor's flux.
 
 mod common;
 use common::*;
@@ -97,9 +98,17 @@ fn drag_on_the_gas_is_minus_the_drag_on_the_particles_on_the_gpu() {
 
 /// The drag-weighted particle velocity on the face between a cell of a moving bed and an
 /// empty cell above it is the bed's velocity (the plain mean of the two cells' velocities
-/// would halve it).
+/// would halve it), and the predictor moves the gas on that face with it: from rest, its flux
+/// is ε_f û with ρ_g ε_f (û − 0)/Δt_g = β_f (0.1 m/s − û) − ε_f ρ_g g, β_f the face's drag
+/// coefficient (half the bed cell's), asserted to 1e-5 on every face of the row. There the
+/// drag's push, β_f × 0.1 m/s = 16.1 N/m³, beats the gas's weight, 11.0 N/m³ (û = +2.3e-4 m/s);
+/// with v̄ halved it would not (û = −1.3e-4 m/s). Mutation-checked: gas_predict taking the
+/// z-faces' drag term along x (`face_drag(d(b), Some(d(t)), 0)`) fails with "predicted flux
+/// -4.65e-4 m/s, ε_f û with the bed's 0.1 m/s = 2.18e-4 m/s"; the face_drag check alone
+/// passed it.
 #[test]
 fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
+    use vibrobed::cpu::gas::update_pass;
     let mut s = scenario();
     s.container.width = 0.004;
     s.container.height = 0.008;
@@ -109,11 +118,17 @@ fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
     let m = model(&s);
     let g = m.gas.unwrap();
     // one row of particles across the bottom cells, rising at 0.1 m/s
+    let v_bed = 0.1;
     let particles: Vec<_> = (0..8)
-        .map(|k| particle(0.00025 + 0.0005 * k as f32, 0.0005, 0.0, 0.1, &m))
+        .map(|k| particle(0.00025 + 0.0005 * k as f32, 0.0005, 0.0, v_bed as f32, &m))
         .collect();
+    // the update's passes up to the predictor, from rest
     let mut gas = GasState::new(g);
-    vibrobed::cpu::gas::gas_update(&mut gas, &Frame::default(), &particles, 200, 1e-2);
+    let frame = Frame::default();
+    for &pass in &GAS[..4] {
+        update_pass(pass, &mut gas, &frame, &particles);
+    }
+    assert_eq!(GAS[3], Pass::GasPredict);
     let nx = g.nx as usize;
     let d = |c: usize| gas.cell_drag(c);
     // the bed sits in row 0 of cells; row 1 is empty
@@ -129,7 +144,24 @@ fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
         "face between the bed's cell and the empty one above: solid velocity {v_face:.6} m/s (the bed's 0.1 m/s; a plain mean of the cells would give {plain:.3})"
     );
     assert!(
-        rel(v_face as f64, 0.1) < 1e-5,
+        rel(v_face as f64, v_bed) < 1e-5,
         "face solid velocity {v_face} m/s, the bed moves at 0.1 m/s"
     );
+    let (rho, dt_g, grav) = (g.density as f64, g.delta_t as f64, g.gravity as f64);
+    for i in 0..nx {
+        let (b, t) = (i, nx + i);
+        let eps_f = 0.5 * (gas.eps[b] as f64 + gas.eps[t] as f64);
+        let beta_f = 0.5 * (d(b)[0] as f64 + d(t)[0] as f64);
+        let uhat = (beta_f * v_bed - eps_f * rho * grav) / (rho * eps_f / dt_g + beta_f);
+        let expected = eps_f * uhat;
+        let flux = gas.fz[nx + i] as f64;
+        println!(
+            "face {i} above the bed: predicted flux {flux:.6e} m/s, ε_f û = {expected:.6e} m/s (û = {uhat:.4e} m/s, β_f = {beta_f:.4e} kg/(m³·s), ρ_g ε_f/Δt_g = {:.4e}; tolerance 1e-5)",
+            rho * eps_f / dt_g
+        );
+        assert!(
+            rel(flux, expected) < 1e-5,
+            "face {i} above the bed: predicted flux {flux:e} m/s, ε_f û with the bed's 0.1 m/s = {expected:e} m/s"
+        );
+    }
 }
