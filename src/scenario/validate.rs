@@ -262,6 +262,8 @@ impl Scenario {
         }
         if !g.wen_yu_exponent.is_finite() {
             v.fail("gas.wen_yu_exponent", g.wen_yu_exponent, "must be finite");
+        } else {
+            v.in_f32("gas.wen_yu_exponent", g.wen_yu_exponent, "");
         }
         if g.every == 0 {
             v.fail("gas.every", 0, "must be at least 1");
@@ -272,12 +274,15 @@ impl Scenario {
         v.positive("gas.tolerance", g.tolerance, "1/s");
         if !g.inflow.is_finite() {
             v.fail("gas.inflow", g.inflow, "must be finite");
-        } else if g.enabled && g.inflow != 0.0 && c.lid {
-            v.fail(
-                "gas.inflow",
-                g.inflow,
-                "gas fed through the base needs an open top: set container.lid = false",
-            );
+        } else {
+            v.in_f32("gas.inflow", g.inflow, "m/s");
+            if g.enabled && g.inflow != 0.0 && c.lid {
+                v.fail(
+                    "gas.inflow",
+                    g.inflow,
+                    "gas fed through the base needs an open top: set container.lid = false",
+                );
+            }
         }
 
         let t = &self.time;
