@@ -329,7 +329,10 @@ impl Scenario {
                     v.fail(
                         "tracer.species",
                         format!("{name:?}"),
-                        &format!("no such species (have {})", names.join(", ")),
+                        &format!(
+                            "no such species: no species[].name is {name:?} (have {})",
+                            names.join(", ")
+                        ),
                     );
                 }
             }
