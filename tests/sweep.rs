@@ -385,6 +385,26 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
     }
 }
 
+/// Each checked bed's rebuild steps over `steps`, on the CPU: its fill, its frames (no
+/// settling: it shakes from step 0), the lists rebuilt when the step begins stale.
+fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::sweep::Member, steps: u64) -> Vec<u64> {
+    use vibrobed::sim::Engine;
+    let model = vibrobed::model::Model::new(&m.scenario(s));
+    let mut engine = vibrobed::sim::CpuEngine::new(&model, vibrobed::fill::fill(&model).unwrap());
+    let mut rebuilds = Vec::new();
+    for k in 0..steps {
+        if engine.state.lists_stale() {
+            rebuilds.push(k);
+        }
+        engine.advance(&[model.frame(k)]).unwrap();
+    }
+    rebuilds
+}
+
+/// The premise is asserted: each checked bed rebuilds its lists several times (26–32 after its
+/// first step), beds 0–3 on steps of their own (111 steps on which some do and some do not).
+/// Mutation-checked: the neighbour-list skin ×100 (SKIN = 10 in model.rs: no bed moves half a
+/// skin) fails with "f40-g2.5-r0 rebuilds its lists 0 times after its first step".
 #[test]
 fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     use vibrobed::sweep::{members, run_member_gpu};
@@ -400,6 +420,37 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     s.particles.count = 20;
     s.container.width = 2.5e-3;
     let all = members(&s, &[40.0], &[2.5], 70);
+    let checked = [0usize, 1, 2, 3, 4, 33, 69];
+    // the premise, on the CPU runs of the same beds (the GPU's follow them within the
+    // cross-check's tolerance over such horizons): at least 3 rebuilds each after the first
+    // step, and beds 0–3, one integrate workgroup, not rebuilding in step with each other
+    let rebuilds: Vec<Vec<u64>> = checked
+        .iter()
+        .map(|&k| cpu_rebuild_steps(&s, &all[k], 3000))
+        .collect();
+    for (&k, r) in checked.iter().zip(&rebuilds) {
+        let later: Vec<u64> = r.iter().copied().filter(|&t| t > 0).collect();
+        println!(
+            "{}: rebuilds its lists {} times after its first step (asserted ≥ 3), first at steps {:?}",
+            all[k].name(),
+            later.len(),
+            &later[..later.len().min(5)]
+        );
+        assert!(
+            later.len() >= 3,
+            "{} rebuilds its lists {} times after its first step",
+            all[k].name(),
+            later.len()
+        );
+    }
+    let own: usize = (1..3000u64)
+        .filter(|t| {
+            let n = rebuilds[..4].iter().filter(|r| r.contains(t)).count();
+            n > 0 && n < 4
+        })
+        .count();
+    println!("steps on which some of beds 0–3 rebuild and others do not: {own} (asserted > 0)");
+    assert!(own > 0, "beds 0–3 rebuild on the same steps");
     let ens = vibrobed::ensemble::run_members(
         &ctx,
         &s,
@@ -407,7 +458,7 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
         vibrobed::backend::GpuStepArg::Auto,
         |_| {},
     );
-    for k in [0usize, 1, 2, 3, 4, 33, 69] {
+    for k in checked {
         let e = ens[k].as_ref().unwrap();
         let single =
             run_member_gpu(&ctx, &s, &all[k], vibrobed::backend::GpuStepArg::Auto).unwrap();
