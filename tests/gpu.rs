@@ -2,7 +2,9 @@
 //! adapter these tests print why and pass, unless VIBROBED_REQUIRE_GPU=1.
 
 mod check;
-use check::{clone_state, each_pass, first_disagreeing_pass};
+use check::{
+    cell_fields, clone_state, each_pass, field_error, first_disagreeing_pass, read_fields, GAS_REL,
+};
 use std::sync::atomic::Ordering::Relaxed;
 use vibrobed::bench::{mixture_a, packed_fill};
 use vibrobed::cpu::CpuState;
@@ -179,7 +181,7 @@ fn airy_state(steps: u64) -> (vibrobed::model::Model, CpuState) {
 /// lists (15 071 particles: a two-level scan, a last workgroup part full) for the DEM passes,
 /// or Mixture A with air at a gas update for the gas passes, the CPU runs the plan's passes
 /// before this one, then both run it and their outputs are compared (integers exactly, floats
-/// within `vibrobed::gpu::check`'s stated tolerances).
+/// within the stated tolerances of `check`).
 fn pass_matches_its_shader(pass: Pass) {
     let Some(ctx) = test_context() else { return };
     let (model, mut cpu) = if pass.is_gas() {
@@ -199,6 +201,31 @@ fn pass_matches_its_shader(pass: Pass) {
     let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
     if let Err(e) = each_pass(&mut gpu, &mut cpu, &[pass]) {
         panic!("{e}");
+    }
+    // the cell summaries and the particles' reads, field by field: each within GAS_REL of its
+    // own largest magnitude (mutation-checked: gas_cells writing ε = 1 fails with "cells.eps[0]:
+    // cpu 5.611799e-1 gpu 1e0", gas_drag writing u = 0 with "reads.u[0]: cpu 2.1934707e-2
+    // gpu 0e0"; under the one scale of all fields, β's 1.6e4, both had passed)
+    let fields = match pass {
+        Pass::GasCells | Pass::GasDrag => {
+            let mut g = clone_state(&cpu);
+            gpu.download(&mut g);
+            let (a, b) = (cpu.gas.as_ref().unwrap(), g.gas.as_ref().unwrap());
+            if pass == Pass::GasCells {
+                cell_fields(a).into_iter().zip(cell_fields(b)).collect()
+            } else {
+                read_fields(a).into_iter().zip(read_fields(b)).collect()
+            }
+        }
+        _ => Vec::new(),
+    };
+    for ((field, x), (_, y)) in fields {
+        let (err, scale) = field_error(&x, &y);
+        println!(
+            "{field}: largest |gpu − cpu| {err:.3e} of max |{field}| = {scale:.3e} (tolerance {GAS_REL:e})"
+        );
+        assert!(scale > 0.0, "{field} is zero everywhere: nothing compared");
+        assert!(err <= GAS_REL, "{field}: {err:e} of its largest magnitude");
     }
     println!(
         "{}: the shader agrees with its CPU kernel ({} particles, after {} CPU passes{})",
