@@ -21,7 +21,9 @@ fn main() {
         for shaken in [false, true] {
             println!(
                 "{}",
-                vibrobed::bench::format_result(&vibrobed::bench::bench_cpu(n, shaken, 2e7))
+                vibrobed::app::bench::format_result(&vibrobed::app::bench::bench_cpu(
+                    n, shaken, 2e7
+                ))
             );
         }
     }

@@ -2,7 +2,7 @@
 //! Mixture A beds of 1000 particles (air on, 30 Hz, Γ 3.5, seeds 1…), each shaken from its
 //! fill, as one ensemble against the same beds one after another: on the GPU when there is an
 //! adapter (GPU_STEPS steps each, default 2000), then on the CPU backend (STEPS each, default
-//! 20000). `vibrobed bench --ensemble REPLICAS` runs the same. See `vibrobed::bench::ensemble`.
+//! 20000). `vibrobed bench --ensemble REPLICAS` runs the same. See `vibrobed::app::bench::ensemble`.
 
 fn main() {
     let args: Vec<u64> = std::env::args()
@@ -20,7 +20,7 @@ fn main() {
         }
     };
     use vibrobed::gpu::fused::GpuStep;
-    vibrobed::bench::ensemble(
+    vibrobed::app::bench::ensemble(
         ctx.as_ref(),
         replicas,
         steps,

@@ -23,15 +23,17 @@ fn main() {
         for shaken in [false, true] {
             use vibrobed::gpu::fused::GpuStep;
             let steps = [GpuStep::Fused, GpuStep::Passes];
-            for r in vibrobed::bench::bench_gpu(None, n, shaken, 2e7, &steps, None)
+            for r in vibrobed::app::bench::bench_gpu(None, n, shaken, 2e7, &steps, None)
                 .iter()
                 .flatten()
             {
-                println!("{}", vibrobed::bench::format_result(r));
+                println!("{}", vibrobed::app::bench::format_result(r));
             }
             println!(
                 "{}",
-                vibrobed::bench::format_result(&vibrobed::bench::bench_cpu(n, shaken, 2e7))
+                vibrobed::app::bench::format_result(&vibrobed::app::bench::bench_cpu(
+                    n, shaken, 2e7
+                ))
             );
         }
     }

@@ -13,7 +13,7 @@ fn main() {
         "soak: {steps} steps of scenarios/mixture-a.toml (air on), CPU backend, {} threads",
         rayon::current_num_threads()
     );
-    let samples = match vibrobed::bench::soak(steps, 100) {
+    let samples = match vibrobed::app::bench::soak(steps, 100) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("soak failed: {e}");

@@ -1,9 +1,9 @@
 //! What runs the passes: the engine a simulation drives, and the CPU reference engine.
 
+use crate::base::error::SimError;
+use crate::base::layout::{Force, Frame, Particle, Slot};
+use crate::base::model::Model;
 use crate::cpu::CpuState;
-use crate::error::SimError;
-use crate::layout::{Force, Frame, Particle, Slot};
-use crate::model::Model;
 
 /// What runs the passes: the CPU reference or a GPU.
 pub trait Engine: Send {
@@ -31,7 +31,7 @@ pub trait Engine: Send {
     fn sync(&mut self) {}
     /// The gas grid's cells (row by row from the base) and the last update's continuity
     /// residual, 1/s; None in vacuum.
-    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+    fn gas(&mut self) -> Option<(Vec<crate::base::gas::GasCell>, f32)> {
         None
     }
     /// Every buffer of the bed as a CPU state, for a checkpoint (the GPU reads its buffers
@@ -113,7 +113,7 @@ impl Engine for CpuEngine {
             g.g = p;
         }
     }
-    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+    fn gas(&mut self) -> Option<(Vec<crate::base::gas::GasCell>, f32)> {
         self.state
             .gas
             .as_ref()

@@ -1,33 +1,20 @@
 //! vibrobed: a DEM simulator of vertically vibrated particle beds (after Habib et al. 2014).
 //!
-//! The step is a list of passes ([`passes::PLAN`]); the CPU reference path ([`cpu`]) runs
-//! each pass in the shape its WGSL shader takes.
+//! The crate reads bottom to top, each layer importing only from those below it (tests/layers.rs
+//! keeps it so; docs/architecture.md draws it):
+//! [`base`] (the scenario, the model, the record layouts, the step plan, the gas law, the errors,
+//! the stop flag) → [`measure`] (what a bed's state says: diagnostics, health) → [`cpu`] (the
+//! passes' CPU kernels and the CPU team) → [`engine`] (what runs the passes: the engine trait and
+//! the CPU engine) → [`gpu`] (the same passes as WGSL through wgpu) → [`sim`] (a simulation:
+//! fill, settling, the choice of engine) → [`io`] (files: outputs, checkpoints, pictures,
+//! exports) → [`app`] (run, resume, sweep, report, bench, and the driver they share); the binary's
+//! command line and the Python package sit on top.
 
-pub mod backend;
-pub mod bench;
-pub mod bench_profile;
-pub mod cadence;
-pub mod checkpoint;
+pub mod app;
+pub mod base;
 pub mod cpu;
-pub mod diagnostics;
 pub mod engine;
-pub mod ensemble;
-pub mod error;
-pub mod export;
-pub mod fill;
-pub mod gas;
 pub mod gpu;
-pub mod health;
-pub mod layout;
-pub mod model;
-pub mod output;
-pub mod passes;
-pub mod render;
-pub mod report;
-pub mod rng;
-pub mod run;
-pub mod scenario;
+pub mod io;
+pub mod measure;
 pub mod sim;
-pub mod stop;
-pub mod sweep;
-pub mod text;

@@ -4,17 +4,17 @@ use cli::{Cli, Command, OverlayArg};
 use std::process::ExitCode;
 
 mod cli;
-use vibrobed::backend::Backend;
-use vibrobed::run::{prepare, run};
-use vibrobed::scenario::Scenario;
+use vibrobed::app::run::{prepare, run};
+use vibrobed::base::scenario::Scenario;
+use vibrobed::sim::backend::Backend;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     install_signal_handler();
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if vibrobed::stop::is_interrupted(&e) => {
-            eprintln!("interrupted; kept: {}", vibrobed::stop::kept_text());
+        Err(e) if vibrobed::base::stop::is_interrupted(&e) => {
+            eprintln!("interrupted; kept: {}", vibrobed::base::stop::kept_text());
             ExitCode::from(130)
         }
         Err(e) => {
@@ -29,10 +29,10 @@ fn main() -> ExitCode {
 fn install_signal_handler() {
     use std::sync::atomic::Ordering;
     let _ = ctrlc::set_handler(|| {
-        if vibrobed::stop::INTERRUPT.swap(true, Ordering::SeqCst) {
+        if vibrobed::base::stop::INTERRUPT.swap(true, Ordering::SeqCst) {
             eprintln!(
                 "second signal: stopping at once; kept: {}",
-                vibrobed::stop::kept_text()
+                vibrobed::base::stop::kept_text()
             );
             std::process::exit(130);
         }
@@ -41,8 +41,12 @@ fn install_signal_handler() {
 }
 
 /// What a run or a resume prints at its end; exits with 130 after an interrupt.
-fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bool) -> Result<()> {
-    use vibrobed::run::Stop;
+fn finish(
+    summary: &vibrobed::app::run::RunSummary,
+    out: &std::path::Path,
+    frames: bool,
+) -> Result<()> {
+    use vibrobed::app::run::Stop;
     if let Some(why) = &summary.stopped {
         let what = match why {
             Stop::StopAt => "stopped",
@@ -57,7 +61,7 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
         };
         vibrobed::say!(
             "{what} {at}; checkpoint in {}; go on with `vibrobed resume {}`",
-            vibrobed::checkpoint::path(out).display(),
+            vibrobed::io::checkpoint::path(out).display(),
             out.display()
         );
         if *why == Stop::Signal {
@@ -76,15 +80,15 @@ fn finish(summary: &vibrobed::run::RunSummary, out: &std::path::Path, frames: bo
         out.display()
     );
     if frames {
-        let opts = vibrobed::export::RenderOptions {
+        let opts = vibrobed::io::export::RenderOptions {
             scale: 0.0,
-            overlay: vibrobed::render::Overlay::None,
+            overlay: vibrobed::io::render::Overlay::None,
             arrows: false,
             trail: 20,
             average: 10,
             gpu: true,
         };
-        let k = vibrobed::export::render(out, &opts)?;
+        let k = vibrobed::io::export::render(out, &opts)?;
         vibrobed::say!("{k} frames in {}", out.join("frames").display());
     }
     Ok(())
@@ -94,20 +98,20 @@ fn real_main(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Check { file } => {
             let scenario = Scenario::load(&file)?;
-            let model = vibrobed::model::Model::new(&scenario);
+            let model = vibrobed::base::model::Model::new(&scenario);
             vibrobed::say!("{}: valid", file.display());
             vibrobed::say_part!("{}", model.report());
             let (bytes, snaps, rows) = scenario.projected_output();
             vibrobed::say!(
                 "{:<34} about {} ({snaps} snapshots of {} particles, {rows} series rows)",
                 "projected output",
-                vibrobed::output::human_bytes(bytes),
+                vibrobed::io::output::human_bytes(bytes),
                 scenario.particles.count
             );
-            if bytes > vibrobed::scenario::OUTPUT_WARN_BYTES {
+            if bytes > vibrobed::base::scenario::OUTPUT_WARN_BYTES {
                 eprintln!(
                     "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
-                    vibrobed::output::human_bytes(bytes)
+                    vibrobed::io::output::human_bytes(bytes)
                 );
             }
             Ok(())
@@ -122,13 +126,13 @@ fn real_main(cli: Cli) -> Result<()> {
             backend,
         } => {
             let overlay = match overlay {
-                OverlayArg::None => vibrobed::render::Overlay::None,
-                OverlayArg::Eps => vibrobed::render::Overlay::VoidFraction,
-                OverlayArg::Pressure => vibrobed::render::Overlay::Pressure,
+                OverlayArg::None => vibrobed::io::render::Overlay::None,
+                OverlayArg::Eps => vibrobed::io::render::Overlay::VoidFraction,
+                OverlayArg::Pressure => vibrobed::io::render::Overlay::Pressure,
             };
-            let n = vibrobed::export::render(
+            let n = vibrobed::io::export::render(
                 &dir,
-                &vibrobed::export::RenderOptions {
+                &vibrobed::io::export::RenderOptions {
                     scale,
                     overlay,
                     arrows,
@@ -145,12 +149,12 @@ fn real_main(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Report { cases, out } => {
-            let n = vibrobed::report::report(&cases, &out)?;
+            let n = vibrobed::app::report::report(&cases, &out)?;
             vibrobed::say!("{n} cases in {}", out.display());
             Ok(())
         }
         Command::Export { dir } => {
-            let n = vibrobed::export::export(&dir)?;
+            let n = vibrobed::io::export::export(&dir)?;
             vibrobed::say!(
                 "{n} snapshots to {} and {}",
                 dir.join("vtk").display(),
@@ -169,17 +173,17 @@ fn real_main(cli: Cli) -> Result<()> {
             opts.overwrite = overwrite;
             let model = prepare(&file, opts.duration)?;
             let (bytes, _, _) = model.scenario.projected_output();
-            if bytes > vibrobed::scenario::OUTPUT_WARN_BYTES {
+            if bytes > vibrobed::base::scenario::OUTPUT_WARN_BYTES {
                 eprintln!(
                     "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
-                    vibrobed::output::human_bytes(bytes)
+                    vibrobed::io::output::human_bytes(bytes)
                 );
             }
             let out = match out {
                 Some(out) => out,
                 None => {
                     let (dir, note) =
-                        vibrobed::run::fresh_out(std::path::Path::new("runs"), &file)?;
+                        vibrobed::app::run::fresh_out(std::path::Path::new("runs"), &file)?;
                     if let Some(note) = note {
                         eprintln!("note: {note}");
                     }
@@ -192,7 +196,7 @@ fn real_main(cli: Cli) -> Result<()> {
         }
         Command::Resume { dir, set, go } => {
             let opts = go.options(dir.clone())?;
-            let summary = vibrobed::run::resume_with(&dir, &opts, &set)?;
+            let summary = vibrobed::app::run::resume_with(&dir, &opts, &set)?;
             finish(&summary, &dir, false)
         }
         Command::Sweep(a) => cli::sweep::sweep(a),

@@ -3,10 +3,10 @@
 
 mod common;
 use common::*;
+use vibrobed::base::gas::beta_over_solid;
+use vibrobed::base::layout::Frame;
+use vibrobed::base::scenario::{damping_ratio_from_restitution, Integrator, Segment};
 use vibrobed::cpu::gas::{gas_update, GasState};
-use vibrobed::gas::beta_over_solid;
-use vibrobed::layout::Frame;
-use vibrobed::scenario::{damping_ratio_from_restitution, Integrator, Segment};
 
 /// A sphere rolling on the base with rolling friction μ_r decelerates at (5/7) μ_r g
 /// (the torque μ_r R F_N slows the rolling of a body with I = (2/5) m R²) and stops after
@@ -125,7 +125,7 @@ fn explicit_euler_has_its_first_order_error_in_free_fall() {
     );
 }
 
-fn scenario_model() -> vibrobed::model::Model {
+fn scenario_model() -> vibrobed::base::model::Model {
     model(&scenario())
 }
 

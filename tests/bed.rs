@@ -2,12 +2,12 @@
 
 mod common;
 use common::*;
-use vibrobed::bench::{mixture_a, packed_fill};
-use vibrobed::diagnostics::{area_fraction, kinetic_energy, max_overlap, series_row};
-use vibrobed::fill::fill;
-use vibrobed::layout::{Particle, Slot, EMPTY, MAX_SLOTS, WALL_ID};
-use vibrobed::model::Model;
-use vibrobed::rng::Rng;
+use vibrobed::app::bench::{mixture_a, packed_fill};
+use vibrobed::base::layout::{Particle, Slot, EMPTY, MAX_SLOTS, WALL_ID};
+use vibrobed::base::model::Model;
+use vibrobed::base::rng::Rng;
+use vibrobed::measure::diagnostics::{area_fraction, kinetic_energy, max_overlap, series_row};
+use vibrobed::sim::fill::fill;
 use vibrobed::sim::Simulation;
 
 /// Settles `model`'s bed and averages the base force over 20 ms, sampled every step.
@@ -251,14 +251,14 @@ fn same_seed_gives_bit_identical_snapshots() {
             .build()
             .unwrap();
         pool.install(|| {
-            let mut model = vibrobed::run::prepare(&path, Some(0.004)).unwrap();
+            let mut model = vibrobed::app::run::prepare(&path, Some(0.004)).unwrap();
             model.scenario.settle.max_time = 0.02;
             model.scenario.output.snapshot_interval = 1e-3;
-            let opts = vibrobed::run::RunOptions {
-                backend: vibrobed::backend::Backend::Cpu,
-                ..vibrobed::run::RunOptions::new(out.clone())
+            let opts = vibrobed::app::run::RunOptions {
+                backend: vibrobed::sim::backend::Backend::Cpu,
+                ..vibrobed::app::run::RunOptions::new(out.clone())
             };
-            vibrobed::run::run(model, &opts).unwrap();
+            vibrobed::app::run::run(model, &opts).unwrap();
         });
         let mut snaps: Vec<_> = std::fs::read_dir(out.join("snapshots"))
             .unwrap()
@@ -285,7 +285,8 @@ fn same_seed_gives_bit_identical_snapshots() {
         );
     }
     let back =
-        vibrobed::output::Snapshot::read(&dir.join("run0/snapshots/snapshot-000001.csv")).unwrap();
+        vibrobed::io::output::Snapshot::read(&dir.join("run0/snapshots/snapshot-000001.csv"))
+            .unwrap();
     assert_eq!(back.particles.len(), 1000);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -304,7 +305,9 @@ fn slot_overflow_stops_the_run_and_says_how_many_were_needed() {
     let msg = err.to_string();
     println!("{msg}");
     match err {
-        vibrobed::error::SimError::SlotOverflow { needed, .. } => assert_eq!(needed, 13, "{msg}"),
+        vibrobed::base::error::SimError::SlotOverflow { needed, .. } => {
+            assert_eq!(needed, 13, "{msg}")
+        }
         other => panic!("expected a slot overflow, got {other}"),
     }
     assert!(
@@ -328,7 +331,7 @@ fn neighbour_list_overflow_stops_the_run_and_says_how_many() {
     let msg = err.to_string();
     println!("{msg}");
     match err {
-        vibrobed::error::SimError::NeighbourOverflow { needed, .. } => {
+        vibrobed::base::error::SimError::NeighbourOverflow { needed, .. } => {
             assert_eq!(needed, 25, "{msg}")
         }
         other => panic!("expected a neighbour-list overflow, got {other}"),

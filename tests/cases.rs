@@ -2,8 +2,8 @@
 
 mod common;
 
-use vibrobed::diagnostics::{kinetic_energy, max_overlap};
-use vibrobed::scenario::Scenario;
+use vibrobed::base::scenario::Scenario;
+use vibrobed::measure::diagnostics::{kinetic_energy, max_overlap};
 use vibrobed::sim::Simulation;
 
 /// Distance from `q` to the segment `a`–`b`, m.
@@ -41,8 +41,8 @@ fn every_scenario_runs_briefly_and_stays_physical() {
     for path in files {
         let mut s = Scenario::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         s.settle.max_time = 0.02;
-        let model = vibrobed::model::Model::new(&s);
-        let mut sim = Simulation::cpu(model.clone(), vibrobed::fill::fill(&model).unwrap());
+        let model = vibrobed::base::model::Model::new(&s);
+        let mut sim = Simulation::cpu(model.clone(), vibrobed::sim::fill::fill(&model).unwrap());
         sim.settle().unwrap();
         // the bed's energy as the shaking starts: kinetic and potential (above the base)
         let energy = |sim: &mut Simulation| {

@@ -231,7 +231,7 @@ fn run_writes_run_json_series_and_snapshots() {
         series.lines().count()
     );
     let snap =
-        vibrobed::output::Snapshot::read(&out.join("snapshots/snapshot-000000.csv")).unwrap();
+        vibrobed::io::output::Snapshot::read(&out.join("snapshots/snapshot-000000.csv")).unwrap();
     assert_eq!(snap.particles.len(), 1000);
     let _ = std::fs::remove_dir_all(out);
 }

@@ -6,12 +6,12 @@
 mod check;
 mod common;
 use common::*;
+use vibrobed::base::layout::Frame;
+use vibrobed::base::model::Model;
+use vibrobed::base::passes::{Pass, GAS};
 use vibrobed::cpu::gas::{drag_on_gas, drag_on_particles, face_drag, GasState};
 use vibrobed::cpu::CpuState;
 use vibrobed::engine::{CpuEngine, Engine};
-use vibrobed::layout::Frame;
-use vibrobed::model::Model;
-use vibrobed::passes::{Pass, GAS};
 
 /// A bed of 250 µm and 500 µm glass with air flowing in through the base, after a few gas
 /// updates (the gas moving, the particles moving through it), at a step that updates the gas.
@@ -27,7 +27,7 @@ fn two_size_bed() -> (Model, CpuState) {
     s.gas.enabled = true;
     s.gas.inflow = 0.3;
     let m = model(&s);
-    let mut particles = vibrobed::fill::fill(&m).unwrap();
+    let mut particles = vibrobed::sim::fill::fill(&m).unwrap();
     // every particle moving: the drags do not cancel
     for (k, p) in particles.iter_mut().enumerate() {
         p.vel = [0.05 * ((k % 7) as f32 - 3.0), -0.1 + 0.02 * (k % 5) as f32];

@@ -6,10 +6,10 @@
 //! acceptance figures of the README) and prints them.
 
 mod common;
-use vibrobed::diagnostics::Settled;
-use vibrobed::fill::fill;
-use vibrobed::model::Model;
-use vibrobed::scenario::{Mix, Packing, Scenario};
+use vibrobed::base::model::Model;
+use vibrobed::base::scenario::{Mix, Packing, Scenario};
+use vibrobed::measure::diagnostics::Settled;
+use vibrobed::sim::fill::fill;
 use vibrobed::sim::Simulation;
 
 fn scenario(file: &str) -> Scenario {
@@ -132,7 +132,7 @@ fn dense_fill_is_valid_for_every_shipped_scenario() {
         let m: Model = common::model(&s);
         let p = fill(&m).unwrap();
         assert_eq!(p.len(), s.particles.count as usize);
-        let overlap = vibrobed::diagnostics::max_overlap(&p) / (2.0 * m.d_max() / 2.0);
+        let overlap = vibrobed::measure::diagnostics::max_overlap(&p) / (2.0 * m.d_max() / 2.0);
         let mut counts = vec![0u32; s.species.len()];
         for q in &p {
             counts[q.species as usize] += 1;

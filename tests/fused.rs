@@ -11,14 +11,14 @@
 //! the cut too. Before the cut, a 4000-particle bed with air differed from the passes within
 //! its first 256-step dispatch (llvmpipe ended its loops early without a word).
 
-use vibrobed::bench::{mixture_a, packed_fill};
+use vibrobed::app::bench::{mixture_a, packed_fill};
+use vibrobed::base::error::SimError;
+use vibrobed::base::layout::Particle;
+use vibrobed::base::model::Model;
 use vibrobed::cpu::CpuState;
 use vibrobed::engine::Engine;
-use vibrobed::error::SimError;
 use vibrobed::gpu::engine::{GpuEngine, GpuStep, Mapping, StepOptions};
 use vibrobed::gpu::test_context;
-use vibrobed::layout::Particle;
-use vibrobed::model::Model;
 use vibrobed::sim::Simulation;
 
 /// Mixture A shaken, `n` particles a bed (the seed's cell, its extra particles dropped; for
@@ -360,10 +360,10 @@ fn fused_equals_passes_in_the_partition_cell_under_its_lid() {
         "scenarios/partition-cell-45hz-g2.25.toml",
         "scenarios/partition-cell-45hz-g2.25-vacuum.toml",
     ] {
-        let s = vibrobed::scenario::Scenario::load(std::path::Path::new(file)).unwrap();
+        let s = vibrobed::base::scenario::Scenario::load(std::path::Path::new(file)).unwrap();
         assert!(s.container.lid, "the partition cell has a lid");
         let m = Model::new(&s);
-        let fill = vibrobed::fill::fill(&m).unwrap();
+        let fill = vibrobed::sim::fill::fill(&m).unwrap();
         let walls = m.walls.len();
         let Some(mut r) = Reference::new(m, fill, 1, 3000) else {
             return;
@@ -485,7 +485,8 @@ fn a_bed_too_large_for_the_fused_step_is_refused_and_auto_takes_the_passes() {
     println!("fused, {n} particles: {e}");
     assert!(e.contains(&n.to_string()) && e.contains("16384"), "{e}");
     let how =
-        vibrobed::backend::choose_step(&mut gpu, vibrobed::backend::GpuChoice::default()).unwrap();
+        vibrobed::sim::backend::choose_step(&mut gpu, vibrobed::sim::backend::GpuChoice::default())
+            .unwrap();
     println!("auto: {how}");
     assert_eq!(gpu.step_kind(), GpuStep::Passes);
 }

@@ -3,15 +3,15 @@
 
 mod common;
 use common::*;
+use vibrobed::base::gas::terminal_velocity;
+use vibrobed::base::layout::{Frame, Particle};
 use vibrobed::cpu::gas::{gas_update, GasState};
-use vibrobed::diagnostics::pressure_under_bed;
 use vibrobed::engine::{CpuEngine, Engine};
-use vibrobed::gas::terminal_velocity;
-use vibrobed::layout::{Frame, Particle};
+use vibrobed::measure::diagnostics::pressure_under_bed;
 use vibrobed::sim::Simulation;
 
 /// A square lattice of 500 µm glass, `rows` rows from the base, in a 10 mm wide cell.
-fn lattice(m: &vibrobed::model::Model, rows: usize) -> Vec<Particle> {
+fn lattice(m: &vibrobed::base::model::Model, rows: usize) -> Vec<Particle> {
     let d = m.scenario.species[0].diameter as f32;
     let per_row = (m.scenario.container.width as f32 / d).round() as usize;
     (0..rows * per_row)
@@ -149,11 +149,11 @@ fn falling_particle_reaches_schiller_naumann_terminal_velocity() {
 
 #[test]
 fn every_gas_update_leaves_continuity_within_tolerance() {
-    let mut m = vibrobed::bench::mixture_a(1000, true);
+    let mut m = vibrobed::app::bench::mixture_a(1000, true);
     m.scenario.gas.enabled = true;
     let m = model(&m.scenario);
     let tol = m.scenario.gas.tolerance as f32;
-    let mut engine = CpuEngine::new(&m, vibrobed::bench::packed_fill(&m));
+    let mut engine = CpuEngine::new(&m, vibrobed::app::bench::packed_fill(&m));
     let sim = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![])));
     let (mut worst, mut worst_flux, mut updates) = (0.0f32, 0.0f32, 0);
     for k in 0..6000u64 {
@@ -187,7 +187,7 @@ fn every_gas_update_leaves_continuity_within_tolerance() {
 /// −3.7 to −4.9 Pa, where the sound drag gives −21.5 to −46.3 Pa).
 #[test]
 fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
-    let s = vibrobed::scenario::Scenario::load(std::path::Path::new(concat!(
+    let s = vibrobed::base::scenario::Scenario::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scenarios/mixture-a.toml"
     )))
@@ -196,7 +196,7 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
     let m = model(&s);
     let g = m.gas.unwrap();
     let nx = g.nx as usize;
-    let mut sim = Simulation::cpu(m.clone(), vibrobed::fill::fill(&m).unwrap());
+    let mut sim = Simulation::cpu(m.clone(), vibrobed::sim::fill::fill(&m).unwrap());
     sim.settle().unwrap();
     let weight: f64 = sim
         .engine
@@ -263,7 +263,7 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
 #[test]
 fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     let load = |f: &str| {
-        vibrobed::scenario::Scenario::load(
+        vibrobed::base::scenario::Scenario::load(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f),
         )
         .unwrap()
@@ -276,9 +276,9 @@ fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     assert!(air_off.gas.enabled);
     air_off.gas.viscosity = 1e-15;
     air_off.gas.density = 1e-15;
-    let run = |s: &vibrobed::scenario::Scenario| {
+    let run = |s: &vibrobed::base::scenario::Scenario| {
         let m = model(s);
-        let mut sim = Simulation::cpu(m.clone(), vibrobed::bench::packed_fill(&m));
+        let mut sim = Simulation::cpu(m.clone(), vibrobed::app::bench::packed_fill(&m));
         sim.advance(3000).unwrap();
         let gas = sim.engine.gas().map(|(cells, _)| {
             cells
@@ -340,7 +340,7 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     s.gas.cell_size = Some(0.002);
     let m = model(&s);
     let clock = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![])));
-    let mut settle = Simulation::cpu(m.clone(), vibrobed::fill::fill(&m).unwrap());
+    let mut settle = Simulation::cpu(m.clone(), vibrobed::sim::fill::fill(&m).unwrap());
     settle.settle().unwrap();
     let start = settle.engine.particles();
     let height =
@@ -472,8 +472,8 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
 /// clamp.
 #[test]
 fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
-    use vibrobed::gas::{split_fixed, split_fixed_12, DRAG_SPLIT};
-    let mut rng = vibrobed::rng::Rng::new(7);
+    use vibrobed::base::gas::{split_fixed, split_fixed_12, DRAG_SPLIT};
+    let mut rng = vibrobed::base::rng::Rng::new(7);
     let mut next = || (rng.next_u64() >> 32) as u32;
     let scales = [1.0f32, 3.0e7, 1.0e-3, DRAG_SPLIT];
     let mut values = vec![
@@ -532,9 +532,9 @@ fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
 /// and a NaN or infinite pressure.
 #[test]
 fn the_colour_split_sweeps_are_the_reference_sweeps_bit_for_bit() {
+    use vibrobed::base::gas::{GasParams, OMEGA_SOR};
     use vibrobed::cpu::gas::{gas_residual, gas_sweep, ColourGrid};
-    use vibrobed::gas::{GasParams, OMEGA_SOR};
-    let mut rng = vibrobed::rng::Rng::new(11);
+    let mut rng = vibrobed::base::rng::Rng::new(11);
     let mut uniform = || rng.uniform() as f32;
     let shapes = [
         (13, 25),

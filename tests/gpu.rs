@@ -6,18 +6,18 @@ use check::{
     cell_fields, clone_state, each_pass, field_error, first_disagreeing_pass, read_fields, GAS_REL,
 };
 use std::sync::atomic::Ordering::Relaxed;
-use vibrobed::bench::{mixture_a, packed_fill};
+use vibrobed::app::bench::{mixture_a, packed_fill};
+use vibrobed::base::passes::{plan, Pass, Step, DEM};
 use vibrobed::cpu::CpuState;
-use vibrobed::diagnostics::kinetic_energy;
 use vibrobed::engine::{CpuEngine, Engine};
 use vibrobed::gpu::engine::{GpuEngine, GpuStep};
 use vibrobed::gpu::test_context;
-use vibrobed::passes::{plan, Pass, Step, DEM};
+use vibrobed::measure::diagnostics::kinetic_energy;
 use vibrobed::sim::Simulation;
 
 /// A shaken Mixture A bed of `n` particles after `steps` CPU steps, at a step that rebuilds
 /// the lists (so every pass has work).
-fn shaken_state(n: u32, steps: u64) -> (vibrobed::model::Model, CpuState) {
+fn shaken_state(n: u32, steps: u64) -> (vibrobed::base::model::Model, CpuState) {
     // small beds keep the seed's cell; the extra particles are dropped
     let model = mixture_a(n.max(1000), true);
     let mut particles = packed_fill(&model);
@@ -56,10 +56,10 @@ fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
         }
         let contacts: usize = cpu
             .slots
-            .chunks(vibrobed::layout::MAX_SLOTS)
+            .chunks(vibrobed::base::layout::MAX_SLOTS)
             .map(|s| {
                 s.iter()
-                    .take_while(|x| x.partner != vibrobed::layout::EMPTY)
+                    .take_while(|x| x.partner != vibrobed::base::layout::EMPTY)
                     .count()
             })
             .sum();
@@ -144,12 +144,12 @@ fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
     println!("cpu: {a}\ngpu ({}): {b}", step.name());
     match (&a, &b) {
         (
-            vibrobed::error::SimError::SlotOverflow {
+            vibrobed::base::error::SimError::SlotOverflow {
                 needed: na,
                 particle: pa,
                 ..
             },
-            vibrobed::error::SimError::SlotOverflow {
+            vibrobed::base::error::SimError::SlotOverflow {
                 needed: nb,
                 particle: pb,
                 ..
@@ -160,10 +160,10 @@ fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
 }
 
 /// Mixture A with air after `steps` CPU steps, at a step that updates the gas.
-fn airy_state(steps: u64) -> (vibrobed::model::Model, CpuState) {
+fn airy_state(steps: u64) -> (vibrobed::base::model::Model, CpuState) {
     let mut s = mixture_a(1000, true).scenario;
     s.gas.enabled = true;
-    let model = vibrobed::model::Model::new(&s);
+    let model = vibrobed::base::model::Model::new(&s);
     let sim = Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, vec![])));
     let mut engine = CpuEngine::new(&model, packed_fill(&model));
     let every = s.gas.every as u64;
@@ -255,10 +255,10 @@ macro_rules! each_pass_has_a_test {
         #[test]
         fn every_pass_of_the_plan_has_a_test() {
             let tested = [$(Pass::$pass),*];
-            for (p, _) in vibrobed::passes::PLAN {
+            for (p, _) in vibrobed::base::passes::PLAN {
                 assert!(tested.contains(&p), "{} has no test", p.name());
             }
-            println!("{} passes, {} tests", vibrobed::passes::PLAN.len(), tested.len());
+            println!("{} passes, {} tests", vibrobed::base::passes::PLAN.len(), tested.len());
         }
     };
 }
@@ -333,7 +333,7 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
     let mut sim = Simulation::cpu(model.clone(), packed_fill(&model));
     sim.advance(3000).unwrap();
     let p = sim.engine.particles();
-    let snap = vibrobed::output::Snapshot {
+    let snap = vibrobed::io::output::Snapshot {
         t: sim.time(),
         step: sim.step,
         base_z: sim.frame_at(sim.step).base_z as f64,
@@ -347,11 +347,11 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
             ]
         })
         .collect();
-    let sc = vibrobed::export::scene(&model, 24_000.0);
+    let sc = vibrobed::io::export::scene(&model, 24_000.0);
     // a gas grid to overlay: made-up fields with structure in both directions
     let mut s = model.scenario.clone();
     s.gas.enabled = true;
-    let g = vibrobed::model::Model::new(&s).gas.unwrap();
+    let g = vibrobed::base::model::Model::new(&s).gas.unwrap();
     let cells: Vec<[f32; 4]> = (0..g.n_cells())
         .map(|k| {
             let (i, j) = ((k % g.nx as usize) as f32, (k / g.nx as usize) as f32);
@@ -363,7 +363,7 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
             ]
         })
         .collect();
-    let gf = vibrobed::render::GasFrame {
+    let gf = vibrobed::io::render::GasFrame {
         g: &g,
         cells: &cells,
     };
@@ -371,15 +371,15 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
         ("plain", None),
         (
             "pressure and arrows",
-            Some((&gf, vibrobed::render::Overlay::Pressure, true)),
+            Some((&gf, vibrobed::io::render::Overlay::Pressure, true)),
         ),
         (
             "void fraction",
-            Some((&gf, vibrobed::render::Overlay::VoidFraction, false)),
+            Some((&gf, vibrobed::io::render::Overlay::VoidFraction, false)),
         ),
     ] {
         let cpu = sc.frame(&snap, &trail, gas);
-        let gpu = vibrobed::gpu::draw::frame(&ctx, &sc, &snap, &trail, gas);
+        let gpu = vibrobed::io::draw::frame(&ctx, &sc, &snap, &trail, gas);
         assert_eq!((cpu.w, cpu.h), (gpu.w, gpu.h));
         let diff: f64 = cpu
             .px
@@ -409,7 +409,7 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
 
 #[test]
 fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
-    use vibrobed::passes::{BUILD, GAS};
+    use vibrobed::base::passes::{BUILD, GAS};
     let Some(ctx) = test_context() else { return };
     // three beds with air at different instants (their own frames), sharing one step count at
     // a gas update; replicas 0 and 2 rebuild their lists this step, replica 1 does not. 1000
@@ -426,7 +426,7 @@ fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
         s.max_moved.store(moved.to_bits(), Relaxed);
     }
     assert!(cpus[0].lists_stale() && !cpus[1].lists_stale() && cpus[2].lists_stale());
-    let all: Vec<vibrobed::layout::Particle> =
+    let all: Vec<vibrobed::base::layout::Particle> =
         cpus.iter().flat_map(|s| s.particles.clone()).collect();
     let mut gpu = GpuEngine::ensemble(ctx, &model, &all, cpus.len());
     let mut passes: Vec<Pass> = BUILD.to_vec();

@@ -4,7 +4,7 @@
 
 use common::vibrobed;
 use std::path::{Path, PathBuf};
-use vibrobed::checkpoint::Checkpoint;
+use vibrobed::io::checkpoint::Checkpoint;
 
 mod common;
 
@@ -197,7 +197,7 @@ fn a_diverging_gas_solve_stops_the_run_naming_the_cell() {
 
 #[test]
 fn the_checks_pass_a_sound_bed_and_flag_each_fault_directly() {
-    use vibrobed::health::{check, Fault};
+    use vibrobed::measure::health::{check, Fault};
     let dir = stopped_run("direct", "cpu");
     let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
     let base_z = model.base(ck.run.t).0;
@@ -245,7 +245,7 @@ fn the_checks_pass_a_sound_bed_and_flag_each_fault_directly() {
 /// RESIDUAL_FACTOR = 1e4 fails with "a residual of 2e3 × the tolerance: None".
 #[test]
 fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances() {
-    use vibrobed::health::{check, Fault};
+    use vibrobed::measure::health::{check, Fault};
     let dir = stopped_run("limits", "cpu");
     let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
     let base_z = model.base(ck.run.t).0;
@@ -313,7 +313,7 @@ fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances
 /// A diverged gas cell is reported with the field that went bad (not the pressure alone).
 #[test]
 fn a_diverged_gas_cell_names_its_bad_field() {
-    use vibrobed::health::{check, Fault};
+    use vibrobed::measure::health::{check, Fault};
     let dir = stopped_run("gas-field", "cpu");
     let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
     let base_z = model.base(ck.run.t).0;

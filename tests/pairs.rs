@@ -4,14 +4,14 @@
 //! one after another.
 
 use proptest::prelude::*;
-use vibrobed::bench::{mixture_a, packed_fill};
+use vibrobed::app::bench::{mixture_a, packed_fill};
+use vibrobed::base::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use vibrobed::base::model::Model;
+use vibrobed::base::passes::plan;
 use vibrobed::cpu::contacts;
 use vibrobed::cpu::law::{min_quotient, wall_boxes, ContactInputs};
 use vibrobed::cpu::{pairs, CpuState};
 use vibrobed::engine::CpuEngine;
-use vibrobed::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
-use vibrobed::model::Model;
-use vibrobed::passes::plan;
 
 /// Mixture A of 1000 particles (settled or shaken, in vacuum or with air) after `steps` steps.
 fn bed(shaken: bool, air: bool, steps: u64) -> (Model, CpuState) {

@@ -1,8 +1,8 @@
 //! `bench --profile`'s figures on a team of two threads: each pass's time on the lead, and the
 //! waits of every thread at the pass's barriers.
 
-use vibrobed::bench_profile::profile_bed;
-use vibrobed::passes::Pass;
+use vibrobed::app::bench_profile::profile_bed;
+use vibrobed::base::passes::Pass;
 
 /// On a gas update the lead runs the grid's passes (predict to cells) alone while the other
 /// thread waits at the barrier after them: that wait holds the lead's time in those passes.

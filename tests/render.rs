@@ -3,10 +3,10 @@
 
 mod common;
 
-use vibrobed::export::{lammps_frame, pvd, read_lammps};
-use vibrobed::layout::{Particle, Wall};
-use vibrobed::output::Snapshot;
-use vibrobed::render::{Scene, BLACK, TRACER, WHITE};
+use vibrobed::base::layout::{Particle, Wall};
+use vibrobed::io::export::{lammps_frame, pvd, read_lammps};
+use vibrobed::io::output::Snapshot;
+use vibrobed::io::render::{Scene, BLACK, TRACER, WHITE};
 
 fn scene() -> Scene {
     let (w, h) = (0.01f32, 0.01f32);
@@ -168,15 +168,15 @@ fn the_tracer_path_is_drawn_in_the_container_frame() {
 #[test]
 fn default_frames_draw_the_smallest_particle_ten_pixels_across() {
     for path in common::shipped_scenarios() {
-        let model = vibrobed::run::prepare(&path, None).unwrap();
-        let scale = vibrobed::export::frame_scale(&model);
+        let model = vibrobed::app::run::prepare(&path, None).unwrap();
+        let scale = vibrobed::io::export::frame_scale(&model);
         let d_min = model
             .scenario
             .species
             .iter()
             .map(|s| s.diameter)
             .fold(f64::INFINITY, f64::min);
-        let sc = vibrobed::export::scene(&model, scale);
+        let sc = vibrobed::io::export::scene(&model, scale);
         let (w, h) = sc.size();
         println!(
             "{}: {:.1} px/mm, smallest particle {:.1} px, frame {w} × {h} px",
@@ -198,7 +198,7 @@ fn default_frames_draw_the_smallest_particle_ten_pixels_across() {
 /// centres (f64), radii, species, velocities, connectivity, and the gas grid's fields.
 #[test]
 fn vtk_files_read_back_with_vtkio() {
-    use vibrobed::export::{vti, vtp};
+    use vibrobed::io::export::{vti, vtp};
     use vtkio::model::{Attribute, DataSet, Piece};
     let snap = snapshot();
     let dir = std::env::temp_dir().join(format!("vibrobed-vtk-{}", std::process::id()));
@@ -246,7 +246,7 @@ fn vtk_files_read_back_with_vtkio() {
         bytes.len()
     );
 
-    let mut g = vibrobed::gas::GasParams {
+    let mut g = vibrobed::base::gas::GasParams {
         nx: 3,
         nz: 2,
         h: [1e-3, 2e-3],
@@ -317,27 +317,28 @@ fn lammps_dump_round_trips() {
 fn a_run_renders_frames_animation_plot_and_exports() {
     let dir = std::env::temp_dir().join(format!("vibrobed-render-{}", std::process::id()));
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
-    let mut model = vibrobed::run::prepare(&path, Some(0.004)).unwrap();
+    let mut model = vibrobed::app::run::prepare(&path, Some(0.004)).unwrap();
     model.scenario.settle.max_time = 0.01;
     model.scenario.output.snapshot_interval = 2e-3;
-    let opts = vibrobed::run::RunOptions {
-        backend: vibrobed::backend::Backend::Cpu,
-        ..vibrobed::run::RunOptions::new(dir.clone())
+    let opts = vibrobed::app::run::RunOptions {
+        backend: vibrobed::sim::backend::Backend::Cpu,
+        ..vibrobed::app::run::RunOptions::new(dir.clone())
     };
-    vibrobed::run::run(model, &opts).unwrap();
-    let render = vibrobed::export::RenderOptions {
+    vibrobed::app::run::run(model, &opts).unwrap();
+    let render = vibrobed::io::export::RenderOptions {
         scale: 0.0,
-        overlay: vibrobed::render::Overlay::Pressure,
+        overlay: vibrobed::io::render::Overlay::Pressure,
         arrows: true,
         trail: 5,
         average: 2,
         gpu: false,
     };
-    let n = vibrobed::export::render(&dir, &render).unwrap();
+    let n = vibrobed::io::export::render(&dir, &render).unwrap();
     assert_eq!(n, 3, "snapshots at 0, 2 and 4 ms");
     let frame = image::open(dir.join("frames/frame-000002.png")).unwrap();
-    let model = vibrobed::export::run_model(&dir).unwrap();
-    let want = vibrobed::export::scene(&model, vibrobed::export::frame_scale(&model)).size();
+    let model = vibrobed::io::export::run_model(&dir).unwrap();
+    let want =
+        vibrobed::io::export::scene(&model, vibrobed::io::export::frame_scale(&model)).size();
     assert_eq!(
         (frame.width(), frame.height()),
         want,
@@ -352,7 +353,7 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     // the series plot: its stated size (three panels with air), not blank, and its SVG twin
     // with the axes' labels as text
     let plot = image::open(dir.join("series.png")).unwrap().to_rgb8();
-    let (w, h) = vibrobed::export::plots::SERIES_SIZE;
+    let (w, h) = vibrobed::io::export::plots::SERIES_SIZE;
     assert_eq!((plot.width(), plot.height()), (w, 3 * h));
     // each panel holds its curve (the series' red)
     for k in 0..3 {
@@ -390,7 +391,7 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     let avg = image::open(dir.join("averaged/average-000000.png"))
         .unwrap()
         .to_rgb8();
-    let (aw, ah) = vibrobed::export::averages::size(2, 0.025, 0.05);
+    let (aw, ah) = vibrobed::io::export::averages::size(2, 0.025, 0.05);
     assert_eq!((avg.width(), avg.height()), (aw, ah));
     let bar = 150;
     for k in 0..2u32 {
@@ -420,7 +421,7 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     ] {
         assert!(svg.contains(label), "average-000000.svg lacks {label:?}");
     }
-    assert_eq!(vibrobed::export::export(&dir).unwrap(), 3);
+    assert_eq!(vibrobed::io::export::export(&dir).unwrap(), 3);
     for f in [
         "vtk/particles.pvd",
         "vtk/gas.pvd",
@@ -445,16 +446,16 @@ fn report_tables_a_case_with_its_vacuum_twin() {
     ] {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
-        let mut model = vibrobed::run::prepare(&path, Some(0.02)).unwrap();
+        let mut model = vibrobed::app::run::prepare(&path, Some(0.02)).unwrap();
         model.scenario.settle.max_time = 0.01;
-        let opts = vibrobed::run::RunOptions {
-            backend: vibrobed::backend::Backend::Cpu,
-            ..vibrobed::run::RunOptions::new(cases.join(name))
+        let opts = vibrobed::app::run::RunOptions {
+            backend: vibrobed::sim::backend::Backend::Cpu,
+            ..vibrobed::app::run::RunOptions::new(cases.join(name))
         };
-        vibrobed::run::run(model, &opts).unwrap();
+        vibrobed::app::run::run(model, &opts).unwrap();
     }
     let out = cases.join("doc/results.md");
-    assert_eq!(vibrobed::report::report(&cases, &out).unwrap(), 1);
+    assert_eq!(vibrobed::app::report::report(&cases, &out).unwrap(), 1);
     let md = std::fs::read_to_string(&out).unwrap();
     assert!(
         md.contains("| [mixture-c-200-45hz-g2.25]") && md.contains("bronze clearly on top"),

@@ -258,7 +258,7 @@ fn a_run_killed_with_sigkill_leaves_readable_outputs_and_resumes_from_its_last_c
         let path = e.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         if name.starts_with("snapshot-") && name.ends_with(".csv") {
-            vibrobed::output::Snapshot::read(&path)
+            vibrobed::io::output::Snapshot::read(&path)
                 .unwrap_or_else(|e| panic!("{name} unreadable after SIGKILL: {e}"));
             snaps += 1;
         }

@@ -2,8 +2,8 @@
 //! records they share have the Rust layout byte for byte.
 
 use std::mem::{offset_of, size_of};
+use vibrobed::base::layout::*;
 use vibrobed::gpu::shaders::{source, struct_layout, validate, SHADERS};
-use vibrobed::layout::*;
 
 #[test]
 fn every_shader_parses_and_validates() {
@@ -186,7 +186,7 @@ fn shader_constants_match_the_rust_ones() {
 
 #[test]
 fn gas_structs_match_the_rust_layout() {
-    use vibrobed::gas::{GasCell, GasParams};
+    use vibrobed::base::gas::{GasCell, GasParams};
     let module = validate("gas_solve", &source("gas_solve")).unwrap();
     check(
         &module,

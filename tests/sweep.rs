@@ -4,10 +4,10 @@
 //! when the replicas settle for different times) and within the cross-check's 1e-3 d of the
 //! CPU run over a short horizon.
 
-use vibrobed::diagnostics::enrichment;
-use vibrobed::layout::Particle;
-use vibrobed::scenario::Scenario;
-use vibrobed::sweep::{classify, State};
+use vibrobed::app::sweep::{classify, State};
+use vibrobed::base::layout::Particle;
+use vibrobed::base::scenario::Scenario;
+use vibrobed::measure::diagnostics::enrichment;
 
 mod common;
 
@@ -48,7 +48,7 @@ fn the_classifier_names_hand_made_profiles() {
 #[test]
 fn the_enrichment_of_hand_made_beds_gives_their_state() {
     let s = Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
-    let model = vibrobed::model::Model::new(&s);
+    let model = vibrobed::base::model::Model::new(&s);
     let heavy = s.densest_species() as u32;
     let light = s.lightest_species() as u32;
     // 30 columns × 9 rows; the heavy species fills the rows `rows`
@@ -143,7 +143,7 @@ fn phase_diagram_is_drawn(dir: &std::path::Path) {
         .to_rgb8();
     assert_eq!(
         (png.width(), png.height()),
-        vibrobed::export::plots::MAP_SIZE
+        vibrobed::io::export::plots::MAP_SIZE
     );
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let svg = std::fs::read_to_string(dir.join("phase-diagram.svg")).unwrap();
@@ -190,7 +190,7 @@ fn a_two_by_two_sweep_on_the_gpu_runs_as_one_ensemble() {
 
 #[test]
 fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
-    use vibrobed::sweep::{emit_jobs, member_from_run, members, run_ensemble};
+    use vibrobed::app::sweep::{emit_jobs, member_from_run, members, run_ensemble};
     let dir = scratch("member");
     let mut s =
         Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
@@ -214,7 +214,7 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
         ],
         &dir,
     );
-    let model = vibrobed::model::Model::new(&m.scenario(&s));
+    let model = vibrobed::base::model::Model::new(&m.scenario(&s));
     let single = member_from_run(&dir.join("runs").join(&name), m, &model).unwrap();
     let ens = results[3].as_ref().unwrap();
     assert_eq!(ens.member, *m);
@@ -240,7 +240,7 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
 fn short(settle: f64, steps: u64) -> Scenario {
     let mut s =
         Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
-    let dt = vibrobed::model::Model::new(&s).delta_t;
+    let dt = vibrobed::base::model::Model::new(&s).delta_t;
     s.settle.max_time = settle;
     s.time.duration = steps as f64 * dt;
     s.output.series_interval = 100.0 * dt;
@@ -262,7 +262,7 @@ fn worst_distance(a: &[Particle], b: &[Particle], d: f64) -> f64 {
 
 #[test]
 fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
-    use vibrobed::sweep::{members, run_member_gpu};
+    use vibrobed::app::sweep::{members, run_member_gpu};
     let Some(ctx) = vibrobed::gpu::test_context() else {
         return;
     };
@@ -270,17 +270,18 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
     // points and two seeds in one ensemble
     let s = short(0.004, 800);
     let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 2);
-    let ens = vibrobed::ensemble::run_members(
+    let ens = vibrobed::app::sweep::ensemble::run_members(
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuChoice::default(),
+        vibrobed::sim::backend::GpuChoice::default(),
         |_| {},
     );
     assert_eq!(ens.len(), all.len());
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuChoice::default()).unwrap();
+        let single =
+            run_member_gpu(&ctx, &s, m, vibrobed::sim::backend::GpuChoice::default()).unwrap();
         let worst = worst_distance(&e.particles, &single.particles, 5e-4);
         let identical = e.particles == single.particles;
         println!(
@@ -302,7 +303,7 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
 
 #[test]
 fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
-    use vibrobed::sweep::{members, run_member};
+    use vibrobed::app::sweep::{members, run_member};
     let Some(ctx) = vibrobed::gpu::test_context() else {
         return;
     };
@@ -310,11 +311,11 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
     // compared over a short horizon, with the cross-check's tolerance of 1e-3 d)
     let s = short(0.0, 500);
     let all = members(&s, &[30.0, 45.0], &[2.0, 3.0], 1);
-    let ens = vibrobed::ensemble::run_members(
+    let ens = vibrobed::app::sweep::ensemble::run_members(
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuChoice::default(),
+        vibrobed::sim::backend::GpuChoice::default(),
         |_| {},
     );
     for (m, e) in all.iter().zip(&ens) {
@@ -344,7 +345,7 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
 
 #[test]
 fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
-    use vibrobed::sweep::{members, run_member_gpu};
+    use vibrobed::app::sweep::{members, run_member_gpu};
     let Some(ctx) = vibrobed::gpu::test_context() else {
         return;
     };
@@ -355,11 +356,11 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
         .unwrap()
         .settle;
     let all = members(&s, &[45.0], &[2.5], 3);
-    let ens = vibrobed::ensemble::run_members(
+    let ens = vibrobed::app::sweep::ensemble::run_members(
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuChoice::default(),
+        vibrobed::sim::backend::GpuChoice::default(),
         |_| {},
     );
     let mut times: Vec<f64> = ens
@@ -373,7 +374,8 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
     );
     for (m, e) in all.iter().zip(&ens) {
         let e = e.as_ref().unwrap();
-        let single = run_member_gpu(&ctx, &s, m, vibrobed::backend::GpuChoice::default()).unwrap();
+        let single =
+            run_member_gpu(&ctx, &s, m, vibrobed::sim::backend::GpuChoice::default()).unwrap();
         println!(
             "{}: settled {:.4} s in the ensemble, {:.4} s alone; bit-identical: {}",
             m.name(),
@@ -388,11 +390,11 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
 
 /// Each checked bed's rebuild steps over `steps`, on the CPU: its fill, its frames (no
 /// settling: it shakes from step 0), the lists rebuilt when the step begins stale.
-fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::sweep::Member, steps: u64) -> Vec<u64> {
+fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::app::sweep::Member, steps: u64) -> Vec<u64> {
     use vibrobed::engine::Engine;
-    let model = vibrobed::model::Model::new(&m.scenario(s));
+    let model = vibrobed::base::model::Model::new(&m.scenario(s));
     let mut engine =
-        vibrobed::engine::CpuEngine::new(&model, vibrobed::fill::fill(&model).unwrap());
+        vibrobed::engine::CpuEngine::new(&model, vibrobed::sim::fill::fill(&model).unwrap());
     let mut rebuilds = Vec::new();
     for k in 0..steps {
         if engine.state.lists_stale() {
@@ -409,7 +411,7 @@ fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::sweep::Member, steps: u64) -> V
 /// skin) fails with "f40-g2.5-r0 rebuilds its lists 0 times after its first step".
 #[test]
 fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
-    use vibrobed::sweep::{members, run_member_gpu};
+    use vibrobed::app::sweep::{members, run_member_gpu};
     let Some(ctx) = vibrobed::gpu::test_context() else {
         return;
     };
@@ -453,17 +455,22 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
         .count();
     println!("steps on which some of beds 0–3 rebuild and others do not: {own} (asserted > 0)");
     assert!(own > 0, "beds 0–3 rebuild on the same steps");
-    let ens = vibrobed::ensemble::run_members(
+    let ens = vibrobed::app::sweep::ensemble::run_members(
         &ctx,
         &s,
         &all,
-        vibrobed::backend::GpuChoice::default(),
+        vibrobed::sim::backend::GpuChoice::default(),
         |_| {},
     );
     for k in checked {
         let e = ens[k].as_ref().unwrap();
-        let single =
-            run_member_gpu(&ctx, &s, &all[k], vibrobed::backend::GpuChoice::default()).unwrap();
+        let single = run_member_gpu(
+            &ctx,
+            &s,
+            &all[k],
+            vibrobed::sim::backend::GpuChoice::default(),
+        )
+        .unwrap();
         assert!(
             e.particles == single.particles,
             "{}: the replica differs from its run alone by up to {:.3e} d",

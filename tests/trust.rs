@@ -276,7 +276,7 @@ fn resume_set_changes_a_parameter_and_refuses_what_a_run_cannot_change() {
     // scenario says 22)"; run.json alone had shown 300 with it)
     let ck = out.join("checkpoint.bin");
     let sweeps = |ck: &Path| {
-        let (c, _) = vibrobed::checkpoint::Checkpoint::read(ck).unwrap();
+        let (c, _) = vibrobed::io::checkpoint::Checkpoint::read(ck).unwrap();
         (
             c.state.gas.as_ref().expect("the run has air").sweeps,
             c.run.scenario.gas.sweeps,
@@ -396,7 +396,7 @@ fn an_interrupted_sweep_keeps_its_finished_members_and_goes_on() {
 fn a_failed_write_leaves_no_temporary_file() {
     let d = scratch("tmp");
     let path = d.join("out.csv");
-    let r = vibrobed::output::atomic(&path, |out| {
+    let r = vibrobed::io::output::atomic(&path, |out| {
         use std::io::Write;
         out.write_all(b"half a file")?;
         Err(std::io::Error::other("the disk is full"))
@@ -408,7 +408,7 @@ fn a_failed_write_leaves_no_temporary_file() {
     println!("failed write: {r:?}; left in the folder: {left:?}");
     assert!(r.is_err());
     assert!(left.is_empty(), "left behind: {left:?}");
-    vibrobed::output::write_atomic(&path, "whole").unwrap();
+    vibrobed::io::output::write_atomic(&path, "whole").unwrap();
     assert_eq!(std::fs::read_to_string(&path).unwrap(), "whole");
 }
 
@@ -418,7 +418,7 @@ fn a_failed_write_leaves_no_temporary_file() {
 /// others waiting). Many threads on few cores, many times, each under a watchdog.
 #[test]
 fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
-    use vibrobed::bench::{mixture_a, packed_fill};
+    use vibrobed::app::bench::{mixture_a, packed_fill};
     let model = mixture_a(1000, false);
     let d = model.d_max() as f32;
     let dt = model.delta_t as f32;
@@ -442,7 +442,7 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
     std::thread::spawn(move || {
         for _ in 0..trials {
             let mut state = state0.duplicate();
-            let frames = vec![vibrobed::layout::Frame::default(); 4];
+            let frames = vec![vibrobed::base::layout::Frame::default(); 4];
             let stopped = vibrobed::cpu::team::advance(&mut state, &frames, 8);
             if tx.send((stopped, state.failure())).is_err() {
                 return;
@@ -464,7 +464,7 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
         assert!(
             matches!(
                 failure,
-                Some(vibrobed::error::SimError::SlotOverflow {
+                Some(vibrobed::base::error::SimError::SlotOverflow {
                     needed: 13,
                     particle: 0,
                     ..

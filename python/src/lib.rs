@@ -12,7 +12,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
-use vibrobed::scenario::Scenario;
+use vibrobed::base::scenario::Scenario;
 
 mod simulation;
 mod sweep;
@@ -81,7 +81,7 @@ impl PyScenario {
     /// changed scenario is validated, and refused with a ValueError naming the field.
     fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
         let v = to_toml(value, key)?;
-        self.inner = vibrobed::run::with_fields(&self.inner, &[(key.to_string(), v)], "")
+        self.inner = vibrobed::app::run::with_fields(&self.inner, &[(key.to_string(), v)], "")
             .map_err(value_error)?;
         Ok(())
     }
@@ -100,14 +100,14 @@ impl PyScenario {
 
     /// The derived quantities (as run.json's "derived") as JSON text.
     fn check_json(&self) -> String {
-        vibrobed::model::Model::new(&self.inner)
+        vibrobed::base::model::Model::new(&self.inner)
             .derived_json()
             .to_string()
     }
 
     /// `vibrobed check`'s report of the derived quantities, as text.
     fn report(&self) -> String {
-        vibrobed::model::Model::new(&self.inner).report()
+        vibrobed::base::model::Model::new(&self.inner).report()
     }
 
     /// The scenario as TOML text (what `load` reads back).
@@ -142,10 +142,10 @@ pub(crate) fn columns<'py>(
 /// (rad), omega (rad/s), radius (m), species (index).
 pub(crate) fn particle_arrays<'py>(
     py: Python<'py>,
-    particles: &[vibrobed::layout::Particle],
+    particles: &[vibrobed::base::layout::Particle],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&vibrobed::layout::Particle) -> f64| -> Vec<f64> {
+    let col = |f: &dyn Fn(&vibrobed::base::layout::Particle) -> f64| -> Vec<f64> {
         particles.iter().map(f).collect()
     };
     d.set_item("x", col(&|p| p.centre()[0]).into_pyarray(py))?;
@@ -179,7 +179,7 @@ pub(crate) fn gas_arrays<'py>(
 /// `DIR/series.csv` as (column names, dict of arrays).
 #[pyfunction]
 fn read_series<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let table = vibrobed::output::SeriesTable::read(&dir).map_err(|e| {
+    let table = vibrobed::io::output::SeriesTable::read(&dir).map_err(|e| {
         PyValueError::new_err(format!(
             "cannot read {}: {e}",
             dir.join("series.csv").display()
@@ -194,7 +194,7 @@ fn read_snapshot<'py>(
     py: Python<'py>,
     path: PathBuf,
 ) -> PyResult<(f64, u64, f64, Bound<'py, PyDict>)> {
-    let s = vibrobed::output::Snapshot::read(&path)
+    let s = vibrobed::io::output::Snapshot::read(&path)
         .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
     Ok((s.t, s.step, s.base_z, particle_arrays(py, &s.particles)?))
 }
@@ -206,13 +206,13 @@ fn snapshot_files(dir: PathBuf) -> PyResult<Vec<(PathBuf, Option<PathBuf>)>> {
     if !dir.join("snapshots").is_dir() {
         return Ok(Vec::new());
     }
-    vibrobed::export::snapshot_files(&dir).map_err(value_error)
+    vibrobed::io::export::snapshot_files(&dir).map_err(value_error)
 }
 
 /// A run folder's gas grid shape (nx, nz), None in vacuum.
 #[pyfunction]
 fn run_gas_shape(dir: PathBuf) -> PyResult<Option<(usize, usize)>> {
-    let model = vibrobed::export::run_model(&dir).map_err(value_error)?;
+    let model = vibrobed::io::export::run_model(&dir).map_err(value_error)?;
     Ok(model.gas.map(|g| (g.nx as usize, g.nz as usize)))
 }
 
@@ -224,7 +224,7 @@ fn read_gas<'py>(
     nx: usize,
     nz: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cells = vibrobed::export::read_gas_grid(&path).map_err(value_error)?;
+    let cells = vibrobed::io::export::read_gas_grid(&path).map_err(value_error)?;
     if cells.len() != nx * nz {
         return Err(PyValueError::new_err(format!(
             "{}: {} cells, the run's grid has {nx} × {nz}",
@@ -238,7 +238,7 @@ fn read_gas<'py>(
 /// The scenario of a run folder (from its run.json, else its checkpoint).
 #[pyfunction]
 fn run_scenario(dir: PathBuf) -> PyResult<PyScenario> {
-    let model = vibrobed::export::run_model(&dir).map_err(value_error)?;
+    let model = vibrobed::io::export::run_model(&dir).map_err(value_error)?;
     Ok(PyScenario {
         inner: model.scenario,
     })
@@ -248,7 +248,7 @@ fn run_scenario(dir: PathBuf) -> PyResult<PyScenario> {
 /// CLI's message (naming `flag`).
 #[pyfunction]
 fn parse_range(flag: &str, text: &str) -> PyResult<Vec<f64>> {
-    vibrobed::sweep::parse_range(flag, text).map_err(value_error)
+    vibrobed::app::sweep::parse_range(flag, text).map_err(value_error)
 }
 
 #[pymodule]

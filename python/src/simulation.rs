@@ -6,8 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::cell::Cell;
 use std::sync::Mutex;
-use vibrobed::backend::{Backend, GpuStepArg};
-use vibrobed::model::Model;
+use vibrobed::sim::backend::{Backend, GpuStepArg};
+use vibrobed::base::model::Model;
 use vibrobed::sim::{SettleError, Settling, Simulation};
 
 /// What a simulation holds besides its engine.
@@ -50,7 +50,7 @@ impl PySimulation {
                     st.settle_time = Some(0.0);
                     return Ok(Some(0.0));
                 };
-                let piece = vibrobed::stop::piece(st.sim.model.scenario.particles.count as u64);
+                let piece = vibrobed::base::stop::piece(st.sim.model.scenario.particles.count as u64);
                 // one piece, then back to Python
                 let asked = Cell::new(0u32);
                 let stop = || {
@@ -75,7 +75,7 @@ impl PySimulation {
     fn record(st: &mut State) -> anyhow::Result<()> {
         let particles = st.sim.engine.particles();
         let gas = st.sim.engine.gas();
-        if let Some(fault) = vibrobed::run::health_fault(&st.sim, &particles, gas.as_ref()) {
+        if let Some(fault) = vibrobed::app::run::health_fault(&st.sim, &particles, gas.as_ref()) {
             anyhow::bail!(fault);
         }
         let row = st.sim.series_row_now(&particles, gas.as_ref());
@@ -114,10 +114,10 @@ impl PySimulation {
             }
         };
         let workgroup = gpu_workgroup
-            .map(|w| vibrobed::backend::parse_workgroup(&w.to_string()))
+            .map(|w| vibrobed::sim::backend::parse_workgroup(&w.to_string()))
             .transpose()
             .map_err(|e| PyValueError::new_err(e.replace("--gpu-workgroup", "gpu_workgroup")))?;
-        let gpu = vibrobed::backend::GpuChoice {
+        let gpu = vibrobed::sim::backend::GpuChoice {
             step: gpu_step,
             workgroup,
         };
@@ -125,16 +125,16 @@ impl PySimulation {
         scenario.validate().map_err(value_error)?;
         let model = Model::new(&scenario);
         let state = py.detach(move || -> anyhow::Result<State> {
-            let particles = vibrobed::fill::fill(&model)?;
-            let engine = vibrobed::backend::engine(
+            let particles = vibrobed::sim::fill::fill(&model)?;
+            let engine = vibrobed::sim::backend::engine(
                 &model,
                 particles,
                 backend,
                 adapter.as_deref(),
                 gpu,
             )?;
-            let columns = vibrobed::output::series_columns(&model);
-            let series_every = vibrobed::cadence::Cadence::new(&model).series_every;
+            let columns = vibrobed::io::output::series_columns(&model);
+            let series_every = vibrobed::base::cadence::Cadence::new(&model).series_every;
             let mut sim = Simulation::new(model, engine);
             let settling = Settling::new(&sim.model, &sim.engine.particles());
             Ok(State {
@@ -186,7 +186,7 @@ impl PySimulation {
                 if step >= target {
                     return Ok(false);
                 }
-                let piece = vibrobed::stop::piece(st.sim.model.scenario.particles.count as u64);
+                let piece = vibrobed::base::stop::piece(st.sim.model.scenario.particles.count as u64);
                 let next_row = (step / st.series_every + 1) * st.series_every;
                 let k = (target - step).min(piece).min(next_row - step);
                 st.sim.advance(k).map_err(|e| anyhow::anyhow!("{e}"))?;

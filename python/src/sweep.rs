@@ -6,8 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
-use vibrobed::backend::{Backend, GpuStepArg};
-use vibrobed::sweep::{self as plan, MemberResult};
+use vibrobed::sim::backend::{Backend, GpuStepArg};
+use vibrobed::app::sweep::{self as plan, MemberResult};
 
 /// Runs every (frequency, Γ) point `replicas` times (seeds base, base + 1, …), on CPU threads
 /// or as GPU ensembles; writes sweep.csv and the phase diagram into `out` when given; returns
@@ -43,7 +43,7 @@ pub fn sweep<'py>(
             )));
         }
     }
-    vibrobed::run::positive_seconds("duration", duration).map_err(value_error)?;
+    vibrobed::app::run::positive_seconds("duration", duration).map_err(value_error)?;
     let mut base = scenario.inner.clone();
     if let Some(d) = duration {
         base.time.duration = d;
@@ -56,7 +56,7 @@ pub fn sweep<'py>(
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let gpu = vibrobed::backend::context(backend, None).map_err(runtime_error)?;
+    let gpu = vibrobed::sim::backend::context(backend, None).map_err(runtime_error)?;
     // the sweep on a thread of its own; this one waits with the GIL released and looks at
     // Python's signals ten times a second
     let (tx, rx) = std::sync::mpsc::channel();
@@ -82,7 +82,7 @@ pub fn sweep<'py>(
             });
             match got {
                 Ok(r) => {
-                    vibrobed::stop::INTERRUPT.store(false, Ordering::SeqCst);
+                    vibrobed::base::stop::INTERRUPT.store(false, Ordering::SeqCst);
                     return match signal {
                         Some(e) => {
                             // keep the members that finished
@@ -99,7 +99,7 @@ pub fn sweep<'py>(
                 Err(_) => {
                     if let Err(e) = py.check_signals() {
                         // the members stop at their next look at the flag
-                        vibrobed::stop::INTERRUPT.store(true, Ordering::SeqCst);
+                        vibrobed::base::stop::INTERRUPT.store(true, Ordering::SeqCst);
                         signal = Some(e);
                     }
                 }

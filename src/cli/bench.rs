@@ -1,9 +1,9 @@
 //! `vibrobed bench`: particle-steps per second of the CPU and the GPU, side by side.
 
 use anyhow::Result;
-use vibrobed::backend::{Backend, GpuStepArg};
-use vibrobed::bench;
+use vibrobed::app::bench;
 use vibrobed::gpu::fused::GpuStep;
+use vibrobed::sim::backend::{Backend, GpuStepArg};
 
 /// Times the settled and the shaken Mixture A bed at each size (or an ensemble), as
 /// `vibrobed bench` prints it.
@@ -170,7 +170,7 @@ pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
     check_beds(&sizes, budget)?;
     let sizes = if sizes.is_empty() { vec![1000] } else { sizes };
     say_machine();
-    use vibrobed::bench_profile::{format_profile, profile_bed};
+    use vibrobed::app::bench_profile::{format_profile, profile_bed};
     for &n in &sizes {
         let steps = ((budget / n as f64) as u64).max(20);
         for (shaken, air) in [(false, false), (true, false), (true, true)] {
@@ -178,19 +178,19 @@ pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
         }
     }
     // the bed a run shakes (settled, then 0.1 s of shaking), at the cadence of a run
-    match vibrobed::bench_profile::profile_run_bed(0.1, 20_000) {
+    match vibrobed::app::bench_profile::profile_run_bed(0.1, 20_000) {
         Ok(b) => vibrobed::say!("{}", format_profile(&b)),
         Err(e) => vibrobed::say!("the bed as a run has it: not run: {e}"),
     }
     // a whole run: where the wall time goes besides the steps
     let dir = std::env::temp_dir().join(format!("vibrobed-profile-{}", std::process::id()));
-    let mut scenario = vibrobed::scenario::Scenario::from_toml(bench::MIXTURE_A)?;
+    let mut scenario = vibrobed::base::scenario::Scenario::from_toml(bench::MIXTURE_A)?;
     scenario.time.duration = 0.05;
     scenario.validate()?;
-    let model = vibrobed::model::Model::new(&scenario);
-    let mut opts = vibrobed::run::RunOptions::new(&dir);
+    let model = vibrobed::base::model::Model::new(&scenario);
+    let mut opts = vibrobed::app::run::RunOptions::new(&dir);
     opts.backend = Backend::Cpu;
-    let summary = vibrobed::run::run(model, &opts);
+    let summary = vibrobed::app::run::run(model, &opts);
     let _ = std::fs::remove_dir_all(&dir);
     let s = summary?;
     let stepping = s.shake_wall_seconds - s.records_seconds;

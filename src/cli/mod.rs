@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
-use vibrobed::backend::{parse_workgroup, Backend, GpuChoice, GpuStepArg};
+use vibrobed::sim::backend::{parse_workgroup, Backend, GpuChoice, GpuStepArg};
 
 /// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -47,7 +47,7 @@ impl From<StepArg> for GpuStepArg {
         }
     }
 }
-use vibrobed::run::{positive_seconds, RunOptions};
+use vibrobed::app::run::{positive_seconds, RunOptions};
 
 pub mod bench;
 pub mod sweep;

@@ -3,14 +3,14 @@
 
 use super::SweepArgs;
 use anyhow::Result;
-use vibrobed::backend::Backend;
-use vibrobed::run::prepare;
+use vibrobed::app::run::prepare;
+use vibrobed::sim::backend::Backend;
 
 /// Most members of one sweep.
 const MAX_MEMBERS: usize = 100_000;
 
 pub fn sweep(a: SweepArgs) -> Result<()> {
-    use vibrobed::sweep;
+    use vibrobed::app::sweep;
     if let Some(dir) = a.collect {
         let results = sweep::collect(&dir)?;
         vibrobed::say!(
@@ -88,14 +88,15 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             all.len()
         );
     }
-    let gpu = vibrobed::backend::context(a.backend.into(), a.adapter.as_deref())?;
+    let gpu = vibrobed::sim::backend::context(a.backend.into(), a.adapter.as_deref())?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
             .unwrap_or(1)
     });
     // the bar counts member-steps of shaking (settling has no known length)
-    let steps = (base.time.duration / vibrobed::model::Model::new(&base).delta_t).ceil() as u64;
+    let steps =
+        (base.time.duration / vibrobed::base::model::Model::new(&base).delta_t).ceil() as u64;
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -109,7 +110,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .expect("a valid template"),
     );
     let start = std::time::Instant::now();
-    let choice = vibrobed::backend::GpuChoice {
+    let choice = vibrobed::sim::backend::GpuChoice {
         step: a.gpu_step.into(),
         workgroup: a.gpu_workgroup,
     };
@@ -118,7 +119,10 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     });
     let on = match &gpu {
         Some(ctx) => {
-            let per = vibrobed::ensemble::capacity(ctx, &vibrobed::model::Model::new(&base));
+            let per = vibrobed::app::sweep::ensemble::capacity(
+                ctx,
+                &vibrobed::base::model::Model::new(&base),
+            );
             let groups = members.len().div_ceil(per);
             format!(
                 "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
@@ -135,7 +139,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     for r in results.drain(..) {
         match r {
             Ok(r) => finished.push(r),
-            Err(e) if vibrobed::stop::is_interrupted(&e) => interrupted += 1,
+            Err(e) if vibrobed::base::stop::is_interrupted(&e) => interrupted += 1,
             Err(e) => return Err(e),
         }
     }
@@ -144,13 +148,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let results = finished;
     sweep::finish(&a.out, &results)?;
     if interrupted > 0 {
-        vibrobed::stop::kept(format!(
+        vibrobed::base::stop::kept(format!(
             "{} of {} members in {}; run the same command again to go on",
             results.len(),
             all.len(),
             a.out.join("sweep.csv").display()
         ));
-        anyhow::bail!(vibrobed::stop::Interrupted);
+        anyhow::bail!(vibrobed::base::stop::Interrupted);
     }
     vibrobed::say!(
         "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",

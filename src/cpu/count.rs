@@ -2,7 +2,7 @@
 //! Mirror of `shaders/count.wgsl`.
 
 use super::for_each_mut;
-use crate::layout::{Frame, Params, Particle};
+use crate::base::layout::{Frame, Params, Particle};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Cell of a lab-frame position in the grid fixed to the container; positions outside the

@@ -2,7 +2,7 @@
 //! Mirror of `shaders/integrate.wgsl`.
 
 use super::PAR_THRESHOLD;
-use crate::layout::{two_sum, Force, Params, Particle};
+use crate::base::layout::{two_sum, Force, Params, Particle};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 

@@ -9,7 +9,7 @@
 //! of a damped contact (no clipping): that keeps the restitution at the analytic
 //! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
 
-use crate::layout::{
+use crate::base::layout::{
     Force, Frame, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
 };
 use rayon::prelude::*;

@@ -19,8 +19,8 @@ pub mod sort_cells;
 pub mod tail;
 pub mod team;
 
-use crate::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::passes::Pass;
+use crate::base::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::base::passes::Pass;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -232,25 +232,25 @@ impl CpuState {
 
     /// The gates of the next step: the lists are stale, the scenario has a gas, the gas is
     /// due an update.
-    pub fn next_step(&self) -> crate::passes::Step {
-        crate::passes::Step {
+    pub fn next_step(&self) -> crate::base::passes::Step {
+        crate::base::passes::Step {
             rebuild: self.lists_stale(),
             gas: self.gas.is_some(),
             gas_update: self
                 .gas
                 .as_ref()
-                .is_some_and(|g| crate::passes::gas_update_due(self.steps, g.g.every)),
+                .is_some_and(|g| crate::base::passes::gas_update_due(self.steps, g.g.every)),
         }
     }
 
-    /// One step: every pass of [`crate::passes::PLAN`] its gates open, in order.
+    /// One step: every pass of [`crate::base::passes::PLAN`] its gates open, in order.
     pub fn step(&mut self) {
         let step = self.next_step();
         let mut gas_seconds = 0.0;
         let mut profile = self.profile.take();
         let mut lap = std::time::Instant::now();
         let mut fused = false;
-        for pass in crate::passes::plan(step) {
+        for pass in crate::base::passes::plan(step) {
             // only the gas update is timed (the bench's share of the gas)
             let start = pass.updates_gas().then(std::time::Instant::now);
             match pass {
@@ -360,8 +360,8 @@ impl CpuState {
     }
 
     /// The overflow that stops the run, if any (time filled in by the caller).
-    pub fn failure(&self) -> Option<crate::error::SimError> {
-        use crate::error::SimError;
+    pub fn failure(&self) -> Option<crate::base::error::SimError> {
+        use crate::base::error::SimError;
         if let Some((needed, particle)) = self.neighbour_overflow() {
             return Some(SimError::NeighbourOverflow {
                 needed,

@@ -4,7 +4,7 @@
 
 use super::count::cell_coords;
 use super::PAR_THRESHOLD;
-use crate::layout::{Frame, Params, Particle, MAX_NEIGHBOURS};
+use crate::base::layout::{Frame, Params, Particle, MAX_NEIGHBOURS};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 

@@ -19,10 +19,10 @@ use super::shared::Shared;
 use super::sort_cells::insertion_sort;
 use super::tail::{tail, TailInputs};
 use super::CpuState;
+use crate::base::gas::DRAG_WORDS;
+use crate::base::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::base::passes::{gas_update_due, plan, Pass, Step, PLAN};
 use crate::cpu::law::{raise_overflow, ContactInputs};
-use crate::gas::DRAG_WORDS;
-use crate::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::passes::{gas_update_due, plan, Pass, Step, PLAN};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 

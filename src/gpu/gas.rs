@@ -1,9 +1,9 @@
 //! The gas passes on the GPU: their buffers, pipelines and bind groups, beside the DEM's.
 
 use super::bindings::{storage, Named, Over, Recorded};
+use crate::base::gas::{GasCell, GasParams, DRAG_WORDS};
+use crate::base::passes::Pass;
 use crate::cpu::gas::GasState;
-use crate::gas::{GasCell, GasParams, DRAG_WORDS};
-use crate::passes::Pass;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 

@@ -4,7 +4,6 @@
 
 pub mod bindings;
 pub mod budget;
-pub mod draw;
 pub mod engine;
 pub mod fused;
 pub mod gas;

@@ -1,9 +1,9 @@
 //! Shared helpers for the physics tests.
 #![allow(dead_code)]
 
-use vibrobed::layout::Particle;
-use vibrobed::model::Model;
-use vibrobed::scenario::Scenario;
+use vibrobed::base::layout::Particle;
+use vibrobed::base::model::Model;
+use vibrobed::base::scenario::Scenario;
 use vibrobed::sim::Simulation;
 
 /// The shipped scenario files (scenarios/*.toml), in name order.

@@ -2,10 +2,10 @@
 //! particles, cells or faces. Deposition scatters with i32 fixed-point atomics (exact and
 //! order-independent); everything else gathers.
 
-use crate::gas::{
+use crate::base::gas::{
     beta_over_solid, cell_drag, split_fixed_12, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
 };
-use crate::layout::{Force, Frame, Particle};
+use crate::base::layout::{Force, Frame, Particle};
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
 /// The gas grid's buffers.
@@ -14,7 +14,7 @@ pub struct GasState {
     /// Deposited volume fraction per cell, fixed point ([`VOLUME_SCALE`]).
     pub vol: Vec<AtomicI32>,
     /// The particles' drag coefficients deposited per cell ([`DRAG_WORDS`] i32 each: hi and
-    /// lo of D, D·v_x, D·v_z; see [`crate::gas::cell_drag`]), what the gas predictor feels.
+    /// lo of D, D·v_x, D·v_z; see [`crate::base::gas::cell_drag`]), what the gas predictor feels.
     pub drag: Vec<AtomicI32>,
     pub eps: Vec<f32>,
     pub eps_old: Vec<f32>,
@@ -86,7 +86,7 @@ impl GasState {
         c
     }
 
-    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::gas::cell_drag`]).
+    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::base::gas::cell_drag`]).
     pub fn cell_drag(&self, c: usize) -> [f32; 3] {
         drag_of(&self.g, &self.drag, c)
     }
@@ -188,12 +188,12 @@ pub fn gas_start(s: &mut GasState) {
 
 /// One pass of a gas update (every pass but the force) on a gas state, for `particles`.
 pub fn update_pass(
-    pass: crate::passes::Pass,
+    pass: crate::base::passes::Pass,
     s: &mut GasState,
     frame: &Frame,
     particles: &[Particle],
 ) {
-    use crate::passes::Pass;
+    use crate::base::passes::Pass;
     let g = s.g;
     match pass {
         Pass::GasDeposit => gas_deposit(&g, frame, particles, &s.vol),
@@ -228,7 +228,7 @@ pub fn gas_update(
     let start = std::time::Instant::now();
     let own = (s.g.max_sweeps, s.g.tolerance);
     (s.g.max_sweeps, s.g.tolerance) = (max_sweeps, tolerance);
-    for pass in crate::passes::gated(crate::passes::Gate::GasUpdate) {
+    for pass in crate::base::passes::gated(crate::base::passes::Gate::GasUpdate) {
         update_pass(pass, s, frame, particles);
     }
     (s.g.max_sweeps, s.g.tolerance) = own;
@@ -240,8 +240,8 @@ pub fn gas_update(
 /// `gas.tolerance`, checked every 8 sweeps, or `gas.sweeps`; the first update starts from
 /// rest and may take ten times the sweeps), correct (and the update's continuity residual),
 /// cells.
-pub fn grid_pass(pass: crate::passes::Pass, s: &mut GasState, frame: &Frame) {
-    use crate::passes::Pass;
+pub fn grid_pass(pass: crate::base::passes::Pass, s: &mut GasState, frame: &Frame) {
+    use crate::base::passes::Pass;
     let g = s.g;
     match pass {
         Pass::GasPredict => gas_predict(&g, frame, s),

@@ -5,14 +5,14 @@
 use super::bindings::{bind_group_of, pipeline, storage, Named, Over, Recorded};
 pub use super::fused::{GpuStep, Mapping, StepOptions};
 use super::GpuContext;
-use crate::cpu::CpuState;
-use crate::engine::Engine;
-use crate::error::SimError;
-use crate::layout::{
+use crate::base::error::SimError;
+use crate::base::layout::{
     Control, Force, Frame, Params, Particle, ReplicaControl, Slot, MAX_NEIGHBOURS, MAX_SLOTS,
 };
-use crate::model::Model;
-use crate::passes::Pass;
+use crate::base::model::Model;
+use crate::base::passes::Pass;
+use crate::cpu::CpuState;
+use crate::engine::Engine;
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
 

@@ -94,7 +94,7 @@ impl Engine for GpuEngine {
             .poll(wgpu::PollType::wait_indefinitely())
             .expect("the device answers");
     }
-    fn gas(&mut self) -> Option<(Vec<crate::gas::GasCell>, f32)> {
+    fn gas(&mut self) -> Option<(Vec<crate::base::gas::GasCell>, f32)> {
         let g = self.gas.as_ref()?;
         let cells = self.read(&g.cells, g.g.n_cells());
         let control = self.read::<crate::gpu::gas::GasControl>(&g.control, 1)[0];

@@ -2,14 +2,14 @@
 //! partners moved into and out of the ensemble's numbering).
 
 use super::*;
+use crate::base::gas::{GasCell, DRAG_WORDS};
 use crate::cpu::gas::GasState;
-use crate::gas::{GasCell, DRAG_WORDS};
 use crate::gpu::gas::GasControl;
 
 /// A history slot's partner moved into (`into`) or out of the ensemble's numbering by `id`
 /// (walls and empty slots keep theirs).
 fn renumber(mut s: Slot, id: u32, into: bool) -> Slot {
-    if s.partner != crate::layout::EMPTY && s.partner < crate::layout::WALL_ID {
+    if s.partner != crate::base::layout::EMPTY && s.partner < crate::base::layout::WALL_ID {
         s.partner = if into {
             s.partner.wrapping_add(id)
         } else {

@@ -162,14 +162,14 @@ impl GpuEngine {
                 };
                 let mut total = 0.0;
                 for k in 0..steps as u64 {
-                    let step = crate::passes::Step {
+                    let step = crate::base::passes::Step {
                         rebuild: true,
                         gas: gas.is_some(),
                         gas_update: gas.is_some_and(|g| {
-                            crate::passes::gas_update_due(self.total + k, g.g.every)
+                            crate::base::passes::gas_update_due(self.total + k, g.g.every)
                         }),
                     };
-                    total += 1.0 + crate::passes::plan(step).map(per).sum::<f64>();
+                    total += 1.0 + crate::base::passes::plan(step).map(per).sum::<f64>();
                 }
                 total / steps.max(1) as f64
             }
@@ -249,7 +249,7 @@ impl GpuEngine {
         if let Some(g) = &self.gas {
             let every = g.g.every;
             let updates = (self.total..self.total + steps)
-                .filter(|&t| crate::passes::gas_update_due(t, every))
+                .filter(|&t| crate::base::passes::gas_update_due(t, every))
                 .count() as u32;
             self.dispatched.solves = self.dispatched.solves.wrapping_add(updates);
             self.gas_started |= updates > 0;
@@ -298,16 +298,15 @@ impl GpuEngine {
                 // the plan's passes: the rebuild is decided on the device (the begin-step
                 // pass), so the list build is recorded and skips there; the gas update is due
                 // on steps the host knows (the passes check it themselves too)
-                let step = crate::passes::Step {
+                let step = crate::base::passes::Step {
                     rebuild: true,
                     gas: self.gas.is_some(),
-                    gas_update: self
-                        .gas
-                        .as_ref()
-                        .is_some_and(|g| crate::passes::gas_update_due(self.total, g.g.every)),
+                    gas_update: self.gas.as_ref().is_some_and(|g| {
+                        crate::base::passes::gas_update_due(self.total, g.g.every)
+                    }),
                 };
                 self.count_steps(1);
-                for p in crate::passes::plan(step) {
+                for p in crate::base::passes::plan(step) {
                     self.record(&mut pass, p, parity);
                 }
                 parity = 1 - parity;

@@ -1,0 +1,101 @@
+//! `vibrobed resume --set KEY=VALUE`: a parameter of the checkpoint's scenario changed
+//! before going on.
+
+use crate::base::model::Model;
+use crate::base::scenario::Scenario;
+use anyhow::{anyhow, bail, Context, Result};
+
+/// The scenario keys `resume --set` may change: none that changes the bed (species,
+/// particles, container, fill, seed, tracer) or the gas grid.
+const SETTABLE: [&str; 6] = [
+    "contact.",
+    "vibration.",
+    "settle.",
+    "output.",
+    "time.",
+    "gas.",
+];
+const FIXED_GAS: [&str; 4] = [
+    "gas.enabled",
+    "gas.cell_size",
+    "gas.slab_thickness",
+    "gas.inflow",
+];
+
+/// `scenario` with each `KEY=VALUE` of `sets` applied (VALUE in TOML: 0.4, true, "text").
+pub fn apply_sets(scenario: &Scenario, sets: &[String]) -> Result<Scenario> {
+    let mut fields = Vec::new();
+    for set in sets {
+        let (key, value) = set
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set {set:?}: give KEY=VALUE, e.g. gas.sweeps=400"))?;
+        let key = key.trim();
+        if !SETTABLE.iter().any(|p| key.starts_with(p)) || FIXED_GAS.contains(&key) {
+            bail!(
+                "--set {key}: a resumed run keeps its bed and gas grid; the keys it may change start with {} \
+                 (not {}); to change anything else, edit the scenario and run again",
+                SETTABLE.join(", "),
+                FIXED_GAS.join(", ")
+            );
+        }
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .ok_or_else(|| anyhow!("--set {key}: {value:?} is not a TOML value (a number, true/false, or \"text\")"))?;
+        fields.push((key.to_string(), value));
+    }
+    with_fields(scenario, &fields, "--set ")
+}
+
+/// `scenario` with each field `key` (dotted: `vibration.frequency`) set to its value, read
+/// and validated as a scenario file is; errors name the key, after `prefix`.
+pub fn with_fields(
+    scenario: &Scenario,
+    fields: &[(String, toml::Value)],
+    prefix: &str,
+) -> Result<Scenario> {
+    let mut doc: toml::Value =
+        toml::from_str(&scenario.to_toml()).context("the scenario as TOML")?;
+    for (key, value) in fields {
+        let mut at = &mut doc;
+        let parts: Vec<&str> = key.split('.').collect();
+        for part in &parts[..parts.len() - 1] {
+            at = at
+                .as_table_mut()
+                .and_then(|t| t.get_mut(*part))
+                .ok_or_else(|| anyhow!("{prefix}{key}: the scenario has no table {part:?}"))?;
+        }
+        let table = at
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("{prefix}{key}: not a field of a table"))?;
+        table.insert(parts[parts.len() - 1].to_string(), value.clone());
+    }
+    let text = toml::to_string(&doc).context("the changed scenario as TOML")?;
+    let named = |e: crate::base::scenario::ScenarioError| match prefix.trim_end() {
+        "" => anyhow!("{e}"),
+        p => anyhow!("{p}: {e}"),
+    };
+    let s = Scenario::from_toml(&text).map_err(named)?;
+    s.validate().map_err(named)?;
+    Ok(s)
+}
+
+/// The model of a checkpoint's scenario changed by `sets` ([`apply_sets`]); the time step
+/// must stay (a run's times are step × Δt).
+pub fn with_sets(model: &Model, sets: &[String]) -> Result<Model> {
+    let changed = Model::new(&apply_sets(&model.scenario, sets)?);
+    if changed.delta_t != model.delta_t {
+        bail!(
+            "--set: the change makes Δt {:.6e} s instead of {:.6e} s, and a run keeps its step (its \
+             times are step × Δt); give time.delta_t = {:e} with it, or edit the scenario and run again",
+            changed.delta_t,
+            model.delta_t,
+            model.delta_t
+        );
+    }
+    eprintln!(
+        "note: {} changed in the checkpoint's scenario",
+        sets.join(", ")
+    );
+    Ok(changed)
+}

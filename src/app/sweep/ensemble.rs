@@ -1,0 +1,290 @@
+//! Sweep members on the GPU as ensembles: up to [`capacity`] beds of the same scenario (its
+//! points differ only in frequency, Γ and seed) advance together in the same dispatches, each
+//! in its own block of cells with its own gas grid, rebuild decisions and base frames
+//! ([`GpuEngine::ensemble`]).
+//!
+//! Each replica follows the single run of its point step for step: it fills from its own
+//! seed, settles by its own rule (checked every settling chunk, as [`Simulation::settle`]
+//! does; while it settles its base is at rest), then shakes from phase zero from the step it
+//! settled on, and records at its own steps (as the sweep's recorder does). A replica that has
+//! finished goes on shaking until the ensemble's last member is done; what it does then is
+//! not recorded.
+//!
+//! [`Simulation::settle`]: crate::sim::Simulation::settle
+
+use crate::app::sweep::{Member, MemberResult, Recorder};
+use crate::base::layout::{Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::base::model::Model;
+use crate::base::scenario::Scenario;
+use crate::engine::Engine;
+use crate::gpu::engine::GpuEngine;
+use crate::gpu::GpuContext;
+use crate::sim::Settling;
+use anyhow::{anyhow, Result};
+
+/// Most particles one ensemble holds (all replicas together).
+pub const MAX_PARTICLES: usize = 1 << 20;
+
+/// How many beds of `model` one ensemble on this device holds: as many as keep every buffer
+/// within the device's largest storage binding and every dispatch within its most workgroups
+/// (64 threads each: one per particle, cell or gas face), and at most [`MAX_PARTICLES`] in all.
+pub fn capacity(ctx: &GpuContext, model: &Model) -> usize {
+    let limits = ctx.device.limits();
+    let binding = limits.max_storage_buffer_binding_size as usize;
+    let threads = limits.max_compute_workgroups_per_dimension as usize * 64;
+    let n = (model.scenario.particles.count as usize).max(1);
+    let cells = model.params.n_cells().max(1);
+    let faces = model
+        .gas
+        .map(|g| g.n_xfaces() + g.n_zfaces())
+        .unwrap_or(1)
+        .max(1);
+    // the largest per-particle buffers: the neighbour lists and each history-slot buffer
+    let per_particle = (MAX_NEIGHBOURS * 4).max(MAX_SLOTS * 8);
+    let beds = [
+        binding / per_particle / n,
+        MAX_PARTICLES / n,
+        threads / n,
+        threads / cells,
+        binding / (4 * cells),
+        threads / faces,
+    ];
+    beds.into_iter().min().unwrap_or(1).max(1)
+}
+
+/// One bed of the ensemble.
+struct Replica {
+    member: Member,
+    model: Model,
+    rec: Recorder,
+    /// The ensemble step its shaking began on, once it has settled.
+    shaking_from: Option<u64>,
+    /// Its settling (None when the scenario does not settle).
+    settling: Option<Settling>,
+    result: Option<MemberResult>,
+}
+
+impl Replica {
+    fn frame(&self, step: u64) -> Frame {
+        match self.shaking_from {
+            Some(s0) if step >= s0 => self.model.frame(step - s0),
+            _ => Frame::default(),
+        }
+    }
+}
+
+/// Runs `members` of the sweep of `base` on the GPU, [`capacity`] at a time in one ensemble;
+/// `progress(k)` is called as the shaking members advance, k member-steps at a time (a
+/// member counts `time.duration / Δt` of them in all). A member whose point does not validate
+/// gets its error; an overflow stops its ensemble (every member of it gets the error).
+pub fn run_members(
+    ctx: &GpuContext,
+    base: &Scenario,
+    members: &[Member],
+    gpu: crate::sim::backend::GpuChoice,
+    progress: impl Fn(u64),
+) -> Vec<Result<MemberResult>> {
+    let per = capacity(ctx, &Model::new(base));
+    let mut out = Vec::with_capacity(members.len());
+    for group in members.chunks(per) {
+        if crate::base::stop::interrupted() {
+            out.extend(
+                group
+                    .iter()
+                    .map(|_| Err(anyhow!(crate::base::stop::Interrupted))),
+            );
+            continue;
+        }
+        out.extend(run_group(ctx, base, group, gpu, &progress));
+    }
+    out
+}
+
+fn run_group(
+    ctx: &GpuContext,
+    base: &Scenario,
+    members: &[Member],
+    gpu: crate::sim::backend::GpuChoice,
+    progress: &impl Fn(u64),
+) -> Vec<Result<MemberResult>> {
+    let mut slots: Vec<Option<Result<MemberResult>>> = (0..members.len()).map(|_| None).collect();
+    let mut reps = Vec::new();
+    let mut index = Vec::new();
+    let mut particles: Vec<Particle> = Vec::new();
+    for (k, m) in members.iter().enumerate() {
+        let s = m.scenario(base);
+        if let Err(e) = s.validate() {
+            slots[k] = Some(Err(anyhow!("sweep point {}: {e}", m.name())));
+            continue;
+        }
+        let model = Model::new(&s);
+        let fill = match crate::sim::fill::fill(&model) {
+            Ok(p) => p,
+            Err(e) => {
+                slots[k] = Some(Err(anyhow!("{}: {e}", m.name())));
+                continue;
+            }
+        };
+        let settling = Settling::new(&model, &fill);
+        let rep = Replica {
+            member: m.clone(),
+            rec: Recorder::new(&model),
+            shaking_from: settling.is_none().then_some(0),
+            settling,
+            model,
+            result: None,
+        };
+        particles.extend_from_slice(&fill);
+        reps.push(rep);
+        index.push(k);
+    }
+    if !reps.is_empty() {
+        match advance_group(ctx, &mut reps, &particles, gpu, progress) {
+            Ok(()) => {
+                for (rep, &k) in reps.iter_mut().zip(&index) {
+                    slots[k] = rep.result.take().map(Ok);
+                }
+            }
+            Err(e) => {
+                for &k in &index {
+                    slots[k] = Some(Err(anyhow!("{e}")));
+                }
+            }
+        }
+    }
+    slots
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::base::stop::Interrupted))))
+        .collect()
+}
+
+/// Advances the replicas together until each has recorded its run.
+fn advance_group(
+    ctx: &GpuContext,
+    reps: &mut [Replica],
+    particles: &[Particle],
+    gpu: crate::sim::backend::GpuChoice,
+    progress: &impl Fn(u64),
+) -> Result<()> {
+    let first = &reps[0].model;
+    for r in reps.iter() {
+        // the points of a sweep share every constant but the base motion
+        let same = bytemuck::bytes_of(&r.model.params) == bytemuck::bytes_of(&first.params)
+            && r.model.walls == first.walls
+            && r.model.gas == first.gas;
+        if !same {
+            return Err(anyhow!(
+                "{}: its constants differ from {}'s, so it cannot join its ensemble",
+                r.member.name(),
+                reps[0].member.name()
+            ));
+        }
+    }
+    let n = particles.len() / reps.len();
+    let mut engine = GpuEngine::ensemble(ctx.clone(), first, particles, reps.len());
+    crate::sim::backend::choose_step(&mut engine, gpu)?;
+    let dt = first.delta_t;
+    // the replicas share Δt, so their settling chunks line up
+    let chunk = reps
+        .iter()
+        .find_map(|r| r.settling.as_ref().map(|s| s.chunk))
+        .unwrap_or(1);
+    let mut step = 0u64;
+    loop {
+        // settling: the rule of Simulation::settle, at every chunk's end
+        if step > 0 && step.is_multiple_of(chunk) && reps.iter().any(|r| r.shaking_from.is_none()) {
+            let all = engine.read::<Particle>(&engine.particles, particles.len());
+            for (k, r) in reps.iter_mut().enumerate() {
+                if r.shaking_from.is_some() {
+                    continue;
+                }
+                let settling = r
+                    .settling
+                    .as_mut()
+                    .expect("a settling replica has its rule");
+                let mine = &all[k * n..(k + 1) * n];
+                let settled = settling.settled_after_chunk(mine);
+                if let Some(fault) = crate::measure::health::check(&r.model, 0.0, mine, None) {
+                    return Err(anyhow!(
+                        "{}: health check failed while settling, t = {:.6} s of settling: {fault}; \
+                         the members run with it are stopped too",
+                        r.member.name(),
+                        settling.time
+                    ));
+                }
+                if settled {
+                    r.shaking_from = Some(step);
+                }
+            }
+        }
+        // records of the shaking replicas
+        for (k, r) in reps.iter_mut().enumerate() {
+            let (Some(s0), None) = (r.shaking_from, &r.result) else {
+                continue;
+            };
+            let local = step - s0;
+            let (row, snap) = r.rec.wants(local);
+            if row || snap {
+                let p = engine.read_range::<Particle>(&engine.particles, k * n, n);
+                let f = if row {
+                    engine.read_range(&engine.forces, k * n, n)
+                } else {
+                    Vec::new()
+                };
+                r.rec
+                    .record(&r.model, local, &p, row.then_some(&f[..]), snap);
+                if local >= r.rec.cadence.total {
+                    let rec = std::mem::replace(&mut r.rec, Recorder::new(&r.model));
+                    let settled = r.settling.as_ref().map_or(0.0, |s| s.time);
+                    r.result = Some(rec.finish(r.member.clone(), settled, p));
+                }
+            }
+        }
+        if reps.iter().all(|r| r.result.is_some()) {
+            return Ok(());
+        }
+        // on to the next step at which some replica settles or records
+        let next = reps
+            .iter()
+            .filter(|r| r.result.is_none())
+            .map(|r| match r.shaking_from {
+                None => (step / chunk + 1) * chunk,
+                Some(s0) => s0 + r.rec.next(step - s0),
+            })
+            .min()
+            .unwrap_or(step + 1)
+            // at most about a million frames (16 MB) on the host per advance
+            .min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
+        if crate::base::stop::interrupted() {
+            return Ok(()); // the unfinished members have no result: interrupted
+        }
+        let frames: Vec<Frame> = (step..next)
+            .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
+            .collect();
+        engine.advance(&frames).map_err(|(e, _)| anyhow!("{e}"))?;
+        // the shaking steps this advance took off the members' runs
+        let done: u64 = reps
+            .iter()
+            .filter(|r| r.result.is_none())
+            .filter_map(|r| r.shaking_from.map(|s0| (r.rec.cadence.total, s0)))
+            .map(|(total, s0)| (next - s0).min(total) - (step.max(s0) - s0).min(total))
+            .sum();
+        progress(done);
+        step = next;
+        if let Some(e) = engine.failure() {
+            let id = e.particle() as usize;
+            let r = &reps[(id / n).min(reps.len() - 1)];
+            let t = match r.shaking_from {
+                Some(s0) => (step - s0) as f64 * dt,
+                None => 0.0,
+            };
+            return Err(anyhow!(
+                "{} (particle {} of the ensemble, in its member {}): {}; the members run with it are stopped too",
+                r.member.name(),
+                id,
+                id % n,
+                e.at(t)
+            ));
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! The sweep's files: sweep.csv, the plan a sweep goes on from, the jobs of `--emit-jobs`
+//! and what `--collect` merges.
+
+use super::*;
+
+/// The rows of a `sweep.csv` ([`write_csv`]) as results (without the final particles).
+pub fn read_csv(path: &Path) -> Result<Vec<MemberResult>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let bad = || anyhow!("{} line {}: not a sweep.csv row", path.display(), k + 1);
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 11 {
+            return Err(bad());
+        }
+        let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
+        out.push(MemberResult {
+            member: Member {
+                frequency: num(0)?,
+                gamma: num(1)?,
+                replica: f[2].parse().map_err(|_| bad())?,
+                seed: f[3].parse().map_err(|_| bad())?,
+            },
+            settle_time: num(4)?,
+            final_delta: num(5)?,
+            mean_delta: num(6)?,
+            enrichment: [num(7)?, num(8)?, num(9)?],
+            state: State::parse(f[10]).ok_or_else(bad)?,
+            particles: Vec::new(),
+        });
+    }
+    Ok(out)
+}
+
+/// The members of `members` already in `DIR/sweep.csv` from an earlier, interrupted run of
+/// the same sweep (`DIR/sweep-plan.json` holds its plan), and writes the plan for this one.
+/// A folder holding another sweep is refused unless `overwrite`.
+pub fn continue_from(
+    dir: &Path,
+    base: &Scenario,
+    members: &[Member],
+    overwrite: bool,
+) -> Result<Vec<MemberResult>> {
+    let plan = serde_json::to_value(Plan {
+        scenario: base.clone(),
+        members: members.to_vec(),
+    })?;
+    let plan_path = dir.join("sweep-plan.json");
+    let csv = dir.join("sweep.csv");
+    let mut done = Vec::new();
+    if csv.exists() && !overwrite {
+        let old: Option<serde_json::Value> = std::fs::read_to_string(&plan_path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        if old.as_ref() != Some(&plan) {
+            bail!(
+                "{} holds another sweep (its sweep-plan.json differs from this one's): give --overwrite \
+                 to replace it, or another --out",
+                dir.display()
+            );
+        }
+        done = read_csv(&csv)?
+            .into_iter()
+            .filter(|r| members.contains(&r.member))
+            .collect();
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    crate::io::output::write_atomic(&plan_path, &serde_json::to_string_pretty(&plan)?)
+        .with_context(|| format!("cannot write {}", plan_path.display()))?;
+    Ok(done)
+}
+
+/// `sweep.csv`: one row per member.
+pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
+    let mut t = String::from(
+        "frequency,gamma,replica,seed,settle_time,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n",
+    );
+    for r in results {
+        let m = &r.member;
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{:.6e},{:.6e},{:.6e},{:.4},{:.4},{:.4},{}",
+            m.frequency,
+            m.gamma,
+            m.replica,
+            m.seed,
+            r.settle_time,
+            r.final_delta,
+            r.mean_delta,
+            r.enrichment[0],
+            r.enrichment[1],
+            r.enrichment[2],
+            r.state.name()
+        );
+    }
+    crate::io::output::write_atomic(path, &t)?;
+    Ok(())
+}
+
+/// The member list of an emitted or finished sweep (`sweep.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Plan {
+    pub scenario: Scenario,
+    pub members: Vec<Member>,
+}
+
+/// `--emit-jobs DIR`: `DIR/points/NAME.toml` per member, `DIR/jobs.txt` (one `vibrobed run
+/// … --backend BACKEND` per line, for GNU parallel; `$VIBROBED` names the binary when it is
+/// not `vibrobed` on the PATH), `DIR/sweep.slurm` (a Slurm job array over those lines) and
+/// `DIR/sweep.json` for `--collect`.
+pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str) -> Result<()> {
+    let points = dir.join("points");
+    std::fs::create_dir_all(&points)
+        .with_context(|| format!("cannot create {}", points.display()))?;
+    let mut jobs = String::new();
+    for m in members {
+        let mut s = m.scenario(base);
+        s.output.snapshots = true;
+        s.output.series = true;
+        let file = points.join(format!("{}.toml", m.name()));
+        crate::io::output::write_atomic(&file, &s.to_toml())?;
+        let _ = writeln!(
+            jobs,
+            "${{VIBROBED:-vibrobed}} run points/{name}.toml --out runs/{name} --backend {backend} --quiet",
+            name = m.name()
+        );
+    }
+    crate::io::output::write_atomic(&dir.join("jobs.txt"), &jobs)?;
+    let slurm = format!(
+        "#!/bin/bash\n# A Slurm job array: one sweep member per task. Submit from this folder:\n#   sbatch sweep.slurm\n# then merge with: vibrobed sweep --collect .\n#SBATCH --job-name=vibrobed-sweep\n#SBATCH --array=0-{}\n#SBATCH --cpus-per-task=1\n#SBATCH --time=24:00:00\n#SBATCH --output=runs/slurm-%A_%a.out\ncd \"${{SLURM_SUBMIT_DIR:-.}}\"\nmkdir -p runs\nexport RAYON_NUM_THREADS=${{SLURM_CPUS_PER_TASK:-1}}\nline=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" jobs.txt)\neval \"$line\"\n",
+        members.len().saturating_sub(1)
+    );
+    crate::io::output::write_atomic(&dir.join("sweep.slurm"), &slurm)?;
+    let plan = Plan {
+        scenario: base.clone(),
+        members: members.to_vec(),
+    };
+    crate::io::output::write_atomic(
+        &dir.join("sweep.json"),
+        &serde_json::to_string_pretty(&plan)?,
+    )?;
+    Ok(())
+}
+
+/// The result of a member from its `vibrobed run` folder: the series' segregation index and
+/// the profiles of its snapshots.
+pub fn member_from_run(run: &Path, member: &Member, model: &Model) -> Result<MemberResult> {
+    let deltas = crate::io::output::SeriesTable::read(run)
+        .with_context(|| format!("{}: no series.csv (has the job run?)", run.display()))?
+        .column("segregation_index")
+        .with_context(|| format!("{}: no segregation_index column", run.display()))?;
+    let files = crate::io::export::snapshot_files(run)?;
+    let mut profiles = Vec::new();
+    let mut last = Vec::new();
+    for (p, _) in &files {
+        let snap = Snapshot::read(p).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+        profiles.push(enrichment(model, &snap.particles, snap.base_z));
+        last = snap.particles;
+    }
+    let settle_time = std::fs::read_to_string(run.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["settle_time_s"].as_f64())
+        .with_context(|| format!("{}: no settle_time_s in run.json", run.display()))?;
+    Ok(summarise(
+        member.clone(),
+        settle_time,
+        &deltas,
+        &profiles,
+        last,
+    ))
+}
+
+/// `--collect DIR`: every member's run folder to `sweep.csv` and `phase-diagram.png`.
+pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
+    let plan: Plan = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("sweep.json"))
+            .with_context(|| format!("{}: no sweep.json (made by --emit-jobs)", dir.display()))?,
+    )?;
+    let mut results = Vec::new();
+    let mut missing = Vec::new();
+    for m in &plan.members {
+        let run = dir.join("runs").join(m.name());
+        if !run.join("run.json").exists() {
+            missing.push(m.name());
+            continue;
+        }
+        let model = Model::new(&m.scenario(&plan.scenario));
+        results.push(member_from_run(&run, m, &model)?);
+    }
+    if !missing.is_empty() {
+        bail!(
+            "{} of {} members have not finished (no runs/NAME/run.json): {}",
+            missing.len(),
+            plan.members.len(),
+            missing.join(", ")
+        );
+    }
+    finish(dir, &results)?;
+    Ok(results)
+}
+
+/// Writes `sweep.csv` and `phase-diagram.png`.
+pub fn finish(dir: &Path, results: &[MemberResult]) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    write_csv(&dir.join("sweep.csv"), results)?;
+    let title = format!(
+        "phase diagram: {} points, {} members",
+        point_states(results).len(),
+        results.len()
+    );
+    phase_diagram(&dir.join("phase-diagram.png"), results, &title)
+}

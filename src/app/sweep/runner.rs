@@ -1,0 +1,144 @@
+//! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
+
+use super::*;
+use crate::base::cadence::Cadence;
+
+/// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
+/// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
+/// both at the last step.
+pub fn run_member(base: &Scenario, member: &Member) -> Result<MemberResult> {
+    run_member_on(base, member, 1)
+}
+
+/// [`run_member`] with `threads` CPU threads for the one member (the one-after-another
+/// baseline of the ensemble benchmark).
+pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result<MemberResult> {
+    let s = member.scenario(base);
+    s.validate()
+        .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
+    let model = Model::new(&s);
+    let particles = crate::sim::fill::fill(&model)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .context("a thread pool")?;
+    pool.install(|| drive_member(Simulation::cpu(model, particles), member))
+}
+
+/// One member alone on a GPU (what a replica of a GPU ensemble is compared against).
+pub fn run_member_gpu(
+    ctx: &crate::gpu::GpuContext,
+    base: &Scenario,
+    member: &Member,
+    gpu: crate::sim::backend::GpuChoice,
+) -> Result<MemberResult> {
+    let s = member.scenario(base);
+    s.validate()
+        .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
+    let model = Model::new(&s);
+    let particles = crate::sim::fill::fill(&model)?;
+    let mut engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
+    crate::sim::backend::choose_step(&mut engine, gpu)?;
+    drive_member(Simulation::new(model, Box::new(engine)), member)
+}
+
+/// Settles, shakes and records one member's simulation; a signal stops it with
+/// [`crate::base::stop::Interrupted`].
+pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
+    {
+        let piece = crate::base::stop::piece(sim.model.params.n_particles as u64);
+        let settle_time = match crate::sim::Settling::new(&sim.model, &sim.engine.particles()) {
+            None => 0.0,
+            Some(mut settling) => sim
+                .settle_from(&mut settling, piece, &crate::base::stop::interrupted)
+                .map_err(|e| anyhow!("{}: {e}", member.name()))?
+                .ok_or(crate::base::stop::Interrupted)?,
+        };
+        let mut rec = Recorder::new(&sim.model);
+        loop {
+            let step = sim.step;
+            let (row, snap) = rec.wants(step);
+            if row || snap {
+                let p = sim.engine.particles();
+                let f = if row { sim.engine.forces() } else { Vec::new() };
+                rec.record(&sim.model, step, &p, row.then_some(&f[..]), snap);
+            }
+            if step >= rec.cadence.total {
+                break;
+            }
+            if crate::base::stop::interrupted() {
+                bail!(crate::base::stop::Interrupted);
+            }
+            sim.advance(rec.next(step).min(step + piece) - step)
+                .map_err(|e| anyhow!("{}: {e}", member.name()))?;
+        }
+        let p = sim.engine.particles();
+        Ok(rec.finish(member.clone(), settle_time, p))
+    }
+}
+
+/// Runs the members on `threads` threads at once (each member on one), in order of the list;
+/// `progress` is called after each member.
+pub fn run_ensemble(
+    base: &Scenario,
+    members: &[Member],
+    threads: usize,
+    progress: impl Fn() + Sync,
+) -> Vec<Result<MemberResult>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let next = AtomicUsize::new(0);
+    let out: Mutex<Vec<Option<Result<MemberResult>>>> =
+        Mutex::new((0..members.len()).map(|_| None).collect());
+    std::thread::scope(|sc| {
+        for _ in 0..threads.max(1).min(members.len().max(1)) {
+            sc.spawn(|| loop {
+                if crate::base::stop::interrupted() {
+                    break;
+                }
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                if k >= members.len() {
+                    break;
+                }
+                let r = run_member(base, &members[k]);
+                out.lock().expect("no member panics")[k] = Some(r);
+                progress();
+            });
+        }
+    });
+    out.into_inner()
+        .expect("no member panics")
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::base::stop::Interrupted))))
+        .collect()
+}
+
+/// Every member's scenario must be valid (a high f with a large Γ may not be): the first that
+/// is not, named by its point.
+pub fn validate_members(base: &Scenario, members: &[Member]) -> Result<()> {
+    for m in members {
+        m.scenario(base)
+            .validate()
+            .map_err(|e| anyhow!("sweep point f = {} Hz, Γ = {}: {e}", m.frequency, m.gamma))?;
+    }
+    Ok(())
+}
+
+/// Runs the members on the GPU `gpu` as ensembles when there is one, else on `threads` CPU
+/// threads; `progress(k)` is told of k more member-steps of shaking as they finish.
+pub fn run_members_on(
+    gpu: Option<&crate::gpu::GpuContext>,
+    base: &Scenario,
+    members: &[Member],
+    threads: usize,
+    choice: crate::sim::backend::GpuChoice,
+    progress: impl Fn(u64) + Sync,
+) -> Vec<Result<MemberResult>> {
+    match gpu {
+        Some(ctx) => crate::app::sweep::ensemble::run_members(ctx, base, members, choice, progress),
+        None => {
+            let steps = Cadence::new(&Model::new(base)).total;
+            run_ensemble(base, members, threads, || progress(steps))
+        }
+    }
+}

@@ -1,0 +1,457 @@
+//! Validation: every field on its own ([`Scenario::validate`]), the errors it reports, the
+//! limits it applies; the checks that need the derived model are in `derived.rs`.
+
+use super::*;
+
+/// One problem with a scenario: the field, its value and why it is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    pub field: String,
+    pub value: String,
+    pub reason: String,
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} = {}: {}", self.field, self.value, self.reason)
+    }
+}
+
+/// Everything wrong with a scenario, or why it could not be read.
+#[derive(Debug)]
+pub enum ScenarioError {
+    Io(String, std::io::Error),
+    Parse(String),
+    Invalid(Vec<FieldError>),
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ScenarioError::Io(path, e) => write!(f, "cannot read scenario {path}: {e}"),
+            ScenarioError::Parse(msg) => {
+                write!(f, "scenario is not valid TOML of the expected form:\n{msg}")
+            }
+            ScenarioError::Invalid(errors) => {
+                writeln!(f, "scenario has {} invalid field(s):", errors.len())?;
+                for e in errors {
+                    writeln!(f, "  {e}")?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// Largest allowed factor c in Δt = c·√(m_min/K_max). Above it a contact is resolved in fewer
+/// than ~10 steps and dense packs (several contacts per particle) go unstable.
+pub const C_MAX: f64 = 0.3;
+/// Smallest allowed c: a step below it is ~300× shorter than accuracy needs.
+pub const C_MIN: f64 = 1e-3;
+/// Most steps one run may take.
+pub const MAX_STEPS: f64 = 1e12;
+/// Most cells of one largest diameter the container may span (the neighbour grid), 2²⁴: a
+/// step visits every cell when it rebuilds the lists, so an emptier grid only burns time.
+pub const MAX_GRID_CELLS: f64 = 16_777_216.0;
+/// Below this many neighbour-grid cells any container is allowed; above it at most
+/// [`GRID_CELLS_PER_PARTICLE`] per particle.
+pub const GRID_CELLS_FREE: f64 = 1_048_576.0;
+pub const GRID_CELLS_PER_PARTICLE: f64 = 256.0;
+/// Most gas cells (and, above 2¹⁸, at most 64 per particle).
+pub const MAX_GAS_CELLS: f64 = 4e6;
+/// Largest magnitude of an input the engine's f32 arithmetic takes (f32 holds 3.4e38; the
+/// passes multiply inputs together, so a margin is kept), and the smallest nonzero one.
+pub const F32_LIMIT: f64 = 1e30;
+pub const F32_FLOOR: f64 = 1e-30;
+/// Fewest steps per base period: a coarser step misses the base's motion.
+pub const MIN_STEPS_PER_PERIOD: f64 = 50.0;
+/// Fewest steps between two snapshots.
+pub const MIN_SNAPSHOT_STEPS: f64 = 10.0;
+/// Longest settling, s.
+pub const MAX_SETTLE_TIME: f64 = 10.0;
+/// f32 resolves a continuity residual down to about this fraction of its scale U/h (its
+/// relative precision is 1.2e-7).
+pub const RESIDUAL_RESOLUTION: f64 = 1e-7;
+/// `check` warns above this projected output size, bytes.
+pub const OUTPUT_WARN_BYTES: f64 = 10e9;
+/// Area fraction at which the container is taken as full ("loose packing").
+pub const LOOSE_PACKING: f64 = 0.55;
+
+impl Scenario {
+    /// Checks every value; reports all problems at once.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let mut v = Checker::default();
+        let c = &self.container;
+        v.positive("container.width", c.width, "m");
+        v.positive("container.height", c.height, "m");
+        for (i, s) in c.segments.iter().enumerate() {
+            for (name, val, lim) in [
+                ("x0", s.x0, c.width),
+                ("x1", s.x1, c.width),
+                ("z0", s.z0, c.height),
+                ("z1", s.z1, c.height),
+            ] {
+                let field = format!("container.segments[{i}].{name}");
+                if !val.is_finite() || val < 0.0 || val > lim {
+                    v.fail(
+                        &field,
+                        val,
+                        &format!("wall lies outside the container (0 to {lim} m)"),
+                    );
+                }
+            }
+            if s.x0 == s.x1 && s.z0 == s.z1 {
+                v.fail(
+                    &format!("container.segments[{i}]"),
+                    "(zero length)",
+                    "a segment needs two distinct end points",
+                );
+            }
+        }
+
+        if self.species.is_empty() {
+            v.fail("species", "[]", "give at least one [[species]]");
+        }
+        if self.species.len() > crate::base::layout::MAX_SPECIES {
+            v.fail(
+                "species",
+                format!("{} entries", self.species.len()),
+                &format!(
+                    "at most {} species are supported",
+                    crate::base::layout::MAX_SPECIES
+                ),
+            );
+        }
+        let mut sum = 0.0;
+        for (i, s) in self.species.iter().enumerate() {
+            let f = |n: &str| format!("species[{i}].{n}");
+            if s.name.is_empty()
+                || !s
+                    .name
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '-' || ch == '_')
+            {
+                v.fail(
+                    &f("name"),
+                    format!("{:?}", s.name),
+                    "use letters, digits, '-' and '_' only",
+                );
+            }
+            if self.species[..i].iter().any(|o| o.name == s.name) {
+                v.fail(
+                    &f("name"),
+                    format!("{:?}", s.name),
+                    "species names must be unique",
+                );
+            }
+            v.positive(&f("diameter"), s.diameter, "m");
+            v.positive(&f("density"), s.density, "kg/m³");
+            if !(s.fraction.is_finite() && (0.0..=1.0).contains(&s.fraction)) {
+                v.fail(&f("fraction"), s.fraction, "must lie in 0..1");
+            }
+            sum += s.fraction;
+            if parse_colour(&s.colour).is_none() {
+                v.fail(&f("colour"), format!("{:?}", s.colour), "use \"#rrggbb\"");
+            }
+        }
+        if !self.species.is_empty() && (sum - 1.0).abs() > 1e-6 {
+            v.fail(
+                "species[].fraction",
+                format!("sum {sum}"),
+                "fractions must sum to 1",
+            );
+        }
+        if self.particles.count == 0 {
+            v.fail("particles.count", 0, "must be at least 1");
+        }
+        let (x_min, x_max) = (self.particles.x_min, self.particles.x_max);
+        if !(x_min.is_finite() && (0.0..1.0).contains(&x_min)) {
+            v.fail(
+                "particles.x_min",
+                x_min,
+                "must lie in [0, 1) (fraction of the width)",
+            );
+        }
+        if !(x_max.is_finite() && x_max > x_min && x_max <= 1.0) {
+            v.fail(
+                "particles.x_max",
+                x_max,
+                "must lie in (x_min, 1] (fraction of the width)",
+            );
+        }
+
+        for (name, law) in [
+            ("contact.particle", &self.contact.particle),
+            ("contact.wall", &self.contact.wall),
+        ] {
+            v.positive(&format!("{name}.k_n"), law.k_n, "N/m");
+            v.positive(&format!("{name}.k_t"), law.k_t, "N/m");
+            match (law.restitution, law.damping_ratio) {
+                (Some(e), None) => {
+                    if !(e > 0.0 && e <= 1.0) {
+                        v.fail(&format!("{name}.restitution"), e, "must lie in (0, 1]");
+                    }
+                }
+                (None, Some(g)) => {
+                    if !(g.is_finite() && (0.0..1.0).contains(&g)) {
+                        v.fail(&format!("{name}.damping_ratio"), g, "must lie in [0, 1)");
+                    }
+                }
+                (Some(e), Some(g)) => v.fail(
+                    &format!("{name}.restitution"),
+                    format!("{e} (and damping_ratio = {g})"),
+                    "give exactly one of restitution and damping_ratio",
+                ),
+                (None, None) => v.fail(
+                    &format!("{name}.restitution"),
+                    "(missing)",
+                    "give exactly one of restitution and damping_ratio",
+                ),
+            }
+            v.non_negative(&format!("{name}.friction"), law.friction, "");
+            v.non_negative(
+                &format!("{name}.rolling_friction"),
+                law.rolling_friction,
+                "",
+            );
+            v.non_negative(&format!("{name}.cohesion"), law.cohesion, "N");
+            match (law.delta_r, law.poisson_ratio) {
+                (Some(d), None) => v.non_negative(&format!("{name}.delta_r"), d, ""),
+                (None, Some(nu)) => {
+                    if !(nu.is_finite() && (0.0..=0.5).contains(&nu)) {
+                        v.fail(&format!("{name}.poisson_ratio"), nu, "must lie in [0, 0.5]");
+                    }
+                }
+                (Some(d), Some(nu)) => v.fail(
+                    &format!("{name}.delta_r"),
+                    format!("{d} (and poisson_ratio = {nu})"),
+                    "give at most one of delta_r and poisson_ratio",
+                ),
+                (None, None) => {}
+            }
+        }
+
+        let vib = &self.vibration;
+        v.positive("vibration.frequency", vib.frequency, "Hz");
+        match (vib.gamma, vib.amplitude) {
+            (Some(g), None) => v.non_negative("vibration.gamma", g, ""),
+            (None, Some(a)) => v.non_negative("vibration.amplitude", a, "m"),
+            (Some(g), Some(a)) => v.fail(
+                "vibration.gamma",
+                format!("{g} (and amplitude = {a})"),
+                "give exactly one of gamma and amplitude",
+            ),
+            (None, None) => v.fail(
+                "vibration.gamma",
+                "(missing)",
+                "give exactly one of gamma and amplitude",
+            ),
+        }
+        v.non_negative("vibration.start", vib.start, "s");
+
+        let g = &self.gas;
+        v.positive("gas.viscosity", g.viscosity, "Pa·s");
+        v.positive("gas.density", g.density, "kg/m³");
+        if let Some(x) = g.cell_size {
+            v.positive("gas.cell_size", x, "m");
+        }
+        if let Some(x) = g.slab_thickness {
+            v.positive("gas.slab_thickness", x, "m");
+        }
+        if !g.wen_yu_exponent.is_finite() {
+            v.fail("gas.wen_yu_exponent", g.wen_yu_exponent, "must be finite");
+        } else {
+            v.in_f32("gas.wen_yu_exponent", g.wen_yu_exponent, "");
+        }
+        if g.every == 0 {
+            v.fail("gas.every", 0, "must be at least 1");
+        }
+        if g.sweeps == 0 {
+            v.fail("gas.sweeps", 0, "must be at least 1");
+        }
+        v.positive("gas.tolerance", g.tolerance, "1/s");
+        if !g.inflow.is_finite() {
+            v.fail("gas.inflow", g.inflow, "must be finite");
+        } else {
+            v.in_f32("gas.inflow", g.inflow, "m/s");
+            if g.enabled && g.inflow != 0.0 && c.lid {
+                v.fail(
+                    "gas.inflow",
+                    g.inflow,
+                    "gas fed through the base needs an open top: set container.lid = false",
+                );
+            }
+        }
+
+        let t = &self.time;
+        v.positive("time.duration", t.duration, "s");
+        if let Some(c) = t.c {
+            v.positive("time.c", c, "");
+            if c > C_MAX {
+                v.fail(
+                    "time.c",
+                    c,
+                    &format!("above the stability limit c = {C_MAX}"),
+                );
+            }
+        }
+        if let Some(dt) = t.delta_t {
+            v.positive("time.delta_t", dt, "s");
+            if t.c.is_some() {
+                v.fail("time.delta_t", dt, "give at most one of delta_t and c");
+            }
+        }
+        v.non_negative("settle.max_time", self.settle.max_time, "s");
+        if self.settle.max_time > MAX_SETTLE_TIME {
+            v.fail(
+                "settle.max_time",
+                self.settle.max_time,
+                &format!(
+                    "at most {MAX_SETTLE_TIME} s (a bed settles in well under a second; a longer \
+                     settling only hides a bed that does not come to rest)"
+                ),
+            );
+        }
+        v.positive("settle.speed", self.settle.speed, "m/s");
+        v.positive("output.series_interval", self.output.series_interval, "s");
+        v.positive(
+            "output.snapshot_interval",
+            self.output.snapshot_interval,
+            "s",
+        );
+
+        if let Some(tr) = &self.tracer {
+            if let Some(name) = &tr.species {
+                if !self.species.iter().any(|s| &s.name == name) {
+                    let names: Vec<_> = self.species.iter().map(|s| s.name.as_str()).collect();
+                    v.fail(
+                        "tracer.species",
+                        format!("{name:?}"),
+                        &format!(
+                            "no such species: no species[].name is {name:?} (have {})",
+                            names.join(", ")
+                        ),
+                    );
+                }
+            }
+            if !(tr.x.is_finite() && (0.0..=1.0).contains(&tr.x)) {
+                v.fail("tracer.x", tr.x, "must lie in 0..1 (fraction of the width)");
+            }
+        }
+
+        self.check_model(&mut v);
+        if v.errors.is_empty() {
+            Ok(())
+        } else {
+            Err(ScenarioError::Invalid(v.errors))
+        }
+    }
+}
+
+/// `text` with every line cut to at most `max` characters (a parse error quotes the line it
+/// is about, and a one-line file of megabytes must not be echoed whole).
+pub(super) fn shorten_lines(text: &str, max: usize) -> String {
+    text.lines()
+        .map(|l| {
+            if l.chars().count() > max {
+                let cut: String = l.chars().take(max).collect();
+                format!("{cut}… ({} characters in all)", l.chars().count())
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A number as a message prints it: plainly in 1e-4..1e7, else in e-notation (1e300 is not
+/// three hundred digits).
+pub(super) struct Num(pub(super) f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e7).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
+#[derive(Default)]
+pub(super) struct Checker {
+    pub(super) errors: Vec<FieldError>,
+}
+
+impl Checker {
+    pub(super) fn fail(&mut self, field: &str, value: impl fmt::Display, reason: &str) {
+        self.errors.push(FieldError {
+            field: field.to_string(),
+            value: value.to_string(),
+            reason: reason.to_string(),
+        });
+    }
+    pub(super) fn positive(&mut self, field: &str, x: f64, unit: &str) {
+        if !(x.is_finite() && x > 0.0) {
+            self.fail(
+                field,
+                Num(x),
+                &format!("must be positive{}", unit_suffix(unit)),
+            );
+        } else {
+            self.in_f32(field, x, unit);
+        }
+    }
+    pub(super) fn non_negative(&mut self, field: &str, x: f64, unit: &str) {
+        if !(x.is_finite() && x >= 0.0) {
+            self.fail(
+                field,
+                Num(x),
+                &format!("must be zero or positive{}", unit_suffix(unit)),
+            );
+        } else {
+            self.in_f32(field, x, unit);
+        }
+    }
+    /// A finite value must also be one the engine's f32 arithmetic holds.
+    pub(super) fn in_f32(&mut self, field: &str, x: f64, unit: &str) {
+        if x.abs() > F32_LIMIT || (x != 0.0 && x.abs() < F32_FLOOR) {
+            self.fail(
+                field,
+                Num(x),
+                &format!(
+                    "outside what the engine's f32 arithmetic holds: give a magnitude between \
+                     {F32_FLOOR:e} and {F32_LIMIT:e}{}",
+                    unit_suffix(unit)
+                ),
+            );
+        }
+    }
+    /// A quantity derived from `field` must be a normal f32 (the passes compute with it).
+    pub(super) fn derived(&mut self, field: &str, value: f64, what: &str, x: f64, zero_ok: bool) {
+        let ok = x.is_finite()
+            && x.abs() <= F32_LIMIT
+            && (x.abs() >= F32_FLOOR || (zero_ok && x == 0.0));
+        if !ok {
+            self.fail(
+                field,
+                Num(value),
+                &format!(
+                    "gives {what} = {x:.4e}, outside what the engine's f32 arithmetic holds \
+                     ({F32_FLOOR:e} to {F32_LIMIT:e})"
+                ),
+            );
+        }
+    }
+}
+
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" ({unit})")
+    }
+}

@@ -1,0 +1,141 @@
+//! `vibrobed render` and `vibrobed export`: pictures, an animation, a plot, and files for
+//! ParaView (VTK PolyData and ImageData with `.pvd` collections) and OVITO (LAMMPS dump text),
+//! all from the files a run wrote.
+
+use crate::base::gas::GasParams;
+use crate::base::layout::Particle;
+use crate::base::model::Model;
+use crate::base::scenario::{parse_colour, Scenario};
+use crate::io::output::{write_atomic, write_atomic_bytes, Snapshot};
+use crate::io::render::{GasFrame, Overlay, Scene};
+use anyhow::{bail, Context, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The model a run was made with, from its `run.json`; a run that failed, or stopped early,
+/// is read with a note saying so. A run with no `run.json` (killed, or still running) is read
+/// from the scenario in its checkpoint, with a note.
+pub fn run_model(dir: &Path) -> Result<Model> {
+    static NOTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let note = |text: String| {
+        if !NOTED.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            eprintln!("{text}");
+        }
+    };
+    if !dir.is_dir() {
+        bail!(
+            "{}: no such folder (give a run's output folder)",
+            dir.display()
+        );
+    }
+    let path = dir.join("run.json");
+    if !path.exists() {
+        let ck = crate::io::checkpoint::path(dir);
+        if ck.exists() {
+            let (_, model) = crate::io::checkpoint::Checkpoint::read(&ck).with_context(|| {
+                format!("{} has no run.json, and its checkpoint", dir.display())
+            })?;
+            note(format!(
+                "note: {} has no run.json (the run has not ended, or was killed): reading its snapshots \
+                 with the scenario of {}",
+                dir.display(),
+                ck.display()
+            ));
+            return Ok(model);
+        }
+    }
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "cannot read {} (is {} a run folder?)",
+            path.display(),
+            dir.display()
+        )
+    })?;
+    let json: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))?;
+    let scenario: Scenario = serde_json::from_value(json["scenario"].clone())
+        .with_context(|| format!("{}: no scenario in it", path.display()))?;
+    match json["status"].as_str() {
+        Some("failed") => note(format!(
+            "note: the run in {} failed after {:.6} s of shaking ({}); reading the outputs it wrote before",
+            dir.display(),
+            json["simulated_seconds"].as_f64().unwrap_or(0.0),
+            json["reason"].as_str().unwrap_or("no reason recorded").lines().next().unwrap_or("")
+        )),
+        Some(s @ ("stopped" | "interrupted")) => note(format!(
+            "note: the run in {} was {s} at t = {:.6} s; reading the outputs it wrote so far",
+            dir.display(),
+            json["simulated_seconds"].as_f64().unwrap_or(0.0)
+        )),
+        _ => {}
+    }
+    Ok(Model::new(&scenario))
+}
+
+/// The run's snapshot files in order, with their gas grids where they exist.
+pub fn snapshot_files(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>> {
+    let snaps = dir.join("snapshots");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&snaps)
+        .with_context(|| format!("cannot list {}", snaps.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("snapshot-") && n.ends_with(".csv"))
+        })
+        .collect();
+    files.sort();
+    Ok(files
+        .into_iter()
+        .map(|p| {
+            let gas = p.with_file_name(
+                p.file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace("snapshot-", "gas-"),
+            );
+            let gas = gas.exists().then_some(gas);
+            (p, gas)
+        })
+        .collect())
+}
+
+/// Per cell (eps, p, ux, uz) from a `gas-NNNNNN.csv`.
+pub fn read_gas_grid(path: &Path) -> Result<Vec<[f32; 4]>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut out = Vec::new();
+    for (k, line) in text.lines().skip(2).enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 9 {
+            bail!("{}: row {k}: expected 9 fields", path.display());
+        }
+        let num = |i: usize| {
+            f[i].parse::<f32>()
+                .with_context(|| format!("{}: row {k}: bad number {:?}", path.display(), f[i]))
+        };
+        out.push([num(4)?, num(5)?, num(6)?, num(7)?]);
+    }
+    Ok(out)
+}
+
+pub mod averages;
+/// A progress bar over `n` items of work (`what`, e.g. "frames") on standard error; drawn only
+/// where standard error is a terminal.
+pub(crate) fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(n as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {what} | ETA {{eta}}"
+        ))
+        .expect("a valid template"),
+    );
+    bar
+}
+
+mod files;
+mod pictures;
+pub mod plots;
+
+pub use files::*;
+pub use pictures::*;

@@ -1,0 +1,391 @@
+//! Output files: `run.json`, `series.csv` and `snapshots/` (format in README.md).
+
+use crate::base::layout::Particle;
+use crate::base::model::Model;
+use crate::measure::diagnostics::SeriesRow;
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// `series.csv`, appended a whole row at a time (one write per row, no buffering), so that a
+/// run killed at any moment leaves the file readable up to its last row.
+pub struct SeriesWriter {
+    out: File,
+    bytes: u64,
+}
+
+impl SeriesWriter {
+    /// Opens an existing series and cuts it to its first `bytes` bytes (a resumed run's
+    /// length at its checkpoint), to append from there.
+    pub fn append(path: &Path, bytes: u64) -> std::io::Result<SeriesWriter> {
+        let out = std::fs::OpenOptions::new().write(true).open(path)?;
+        let len = out.metadata()?.len();
+        if len < bytes {
+            return Err(std::io::Error::other(format!(
+                "{} is {len} bytes long, shorter than the {bytes} bytes it had at the checkpoint",
+                path.display()
+            )));
+        }
+        out.set_len(bytes)?;
+        let mut w = SeriesWriter { out, bytes };
+        use std::io::Seek;
+        w.out.seek(std::io::SeekFrom::End(0))?;
+        Ok(w)
+    }
+
+    /// Bytes written so far.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    pub fn create(path: &Path, model: &Model) -> std::io::Result<SeriesWriter> {
+        let mut out = File::create(path)?;
+        let header = series_columns(model).join(",") + "\n";
+        out.write_all(header.as_bytes())?;
+        Ok(SeriesWriter {
+            out,
+            bytes: header.len() as u64,
+        })
+    }
+
+    pub fn write(&mut self, r: &SeriesRow) -> std::io::Result<()> {
+        let mut line = format!(
+            "{:.7e},{:.7e},{:.7e},{:.7e}",
+            r.t, r.base_z, r.kinetic_energy, r.bed_height
+        );
+        for z in &r.species_z {
+            line.push_str(&format!(",{z:.7e}"));
+        }
+        line.push_str(&format!(
+            ",{:.7e},{:.7e},{:.7e},{:.7e},{:.7e},{:.7e}",
+            r.segregation_index,
+            r.base_force,
+            r.tracer[0],
+            r.tracer[1],
+            r.pressure_under_bed,
+            r.gas_residual
+        ));
+        for chamber in &r.chambers {
+            for n in chamber {
+                line.push_str(&format!(",{n}"));
+            }
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes())?;
+        self.bytes += line.len() as u64;
+        Ok(())
+    }
+}
+
+/// The columns of `series.csv` (and of [`SeriesRow::values`]) for a model.
+pub fn series_columns(model: &Model) -> Vec<String> {
+    let mut c: Vec<String> = ["t", "base_z", "kinetic_energy", "bed_height"]
+        .map(String::from)
+        .into();
+    for s in &model.scenario.species {
+        c.push(format!("z_mean_{}", s.name));
+    }
+    for name in [
+        "segregation_index",
+        "base_force",
+        "tracer_x",
+        "tracer_z",
+        "pressure_under_bed",
+        "gas_residual",
+    ] {
+        c.push(name.into());
+    }
+    let partitions = crate::measure::diagnostics::partitions(model).len();
+    if partitions > 0 {
+        for k in 1..=partitions + 1 {
+            for s in &model.scenario.species {
+                c.push(format!("n_{}_chamber{k}", s.name));
+            }
+        }
+    }
+    c
+}
+
+/// `series.csv` read back: its header and every row as numbers (NaN where a field does not
+/// parse).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeriesTable {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl SeriesTable {
+    /// Reads `DIR/series.csv`.
+    pub fn read(dir: &Path) -> std::io::Result<SeriesTable> {
+        let path = dir.join("series.csv");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            std::io::Error::new(e.kind(), format!("cannot read {}: {e}", path.display()))
+        })?;
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(String::from)
+            .collect();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        Ok(SeriesTable { header, rows })
+    }
+
+    /// The index of column `name`.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Column `name`, top to bottom; None when there is no such column.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.index(name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+
+    /// The last row (empty when there is none).
+    pub fn last(&self) -> &[f64] {
+        self.rows.last().map_or(&[], |r| r.as_slice())
+    }
+}
+
+/// One snapshot: every particle's state at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Time since the end of settling, s.
+    pub t: f64,
+    /// Step number since the end of settling.
+    pub step: u64,
+    /// Base displacement, m.
+    pub base_z: f64,
+    /// Particles in id order (id 0 is the tracer when there is one).
+    pub particles: Vec<Particle>,
+}
+
+pub const SNAPSHOT_HEADER: &str = "id,species,x,z,vx,vz,angle,omega,radius,x_lo,z_lo";
+
+/// File name of snapshot number k.
+pub fn snapshot_path(dir: &Path, k: usize) -> PathBuf {
+    dir.join(format!("snapshot-{k:06}.csv"))
+}
+
+impl Snapshot {
+    /// Writes the snapshot as CSV: two `#` lines (format version; t, step, base_z), a header
+    /// and one row per particle. Floats are printed in their shortest form that reads back
+    /// to the same f32, so a snapshot round-trips bit for bit. Written to a temporary file
+    /// and renamed, so a reader never sees half a snapshot.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        atomic(path, |out| {
+            writeln!(out, "# vibrobed snapshot v1")?;
+            writeln!(
+                out,
+                "# t={:e} step={} base_z={:e}",
+                self.t, self.step, self.base_z
+            )?;
+            writeln!(out, "{SNAPSHOT_HEADER}")?;
+            for (i, p) in self.particles.iter().enumerate() {
+                writeln!(
+                    out,
+                    "{i},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                    p.species,
+                    p.pos[0],
+                    p.pos[1],
+                    p.vel[0],
+                    p.vel[1],
+                    p.angle,
+                    p.omega,
+                    p.radius,
+                    p.pos_lo[0],
+                    p.pos_lo[1]
+                )?;
+            }
+            Ok(())
+        })
+    }
+
+    pub fn read(path: &Path) -> Result<Snapshot, String> {
+        let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = BufReader::new(f).lines();
+        let mut next = || -> Result<String, String> {
+            lines
+                .next()
+                .ok_or_else(|| format!("{}: file ends early", path.display()))?
+                .map_err(|e| format!("{}: {e}", path.display()))
+        };
+        let bad = |what: &str| format!("{}: {what}", path.display());
+        if next()?.trim() != "# vibrobed snapshot v1" {
+            return Err(bad("not a vibrobed snapshot v1"));
+        }
+        let meta = next()?;
+        let (mut t, mut step, mut base_z) = (None, None, None);
+        for kv in meta.trim_start_matches('#').split_whitespace() {
+            match kv.split_once('=') {
+                Some(("t", v)) => t = v.parse::<f64>().ok(),
+                Some(("step", v)) => step = v.parse::<u64>().ok(),
+                Some(("base_z", v)) => base_z = v.parse::<f64>().ok(),
+                _ => {}
+            }
+        }
+        if next()?.trim() != SNAPSHOT_HEADER {
+            return Err(bad("unexpected column header"));
+        }
+        let mut particles = Vec::new();
+        for (k, line) in lines.enumerate() {
+            let line = line.map_err(|e| bad(&e.to_string()))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let f: Vec<&str> = line.split(',').collect();
+            if f.len() != 11 {
+                return Err(bad(&format!(
+                    "row {k}: expected 11 fields, found {}",
+                    f.len()
+                )));
+            }
+            let num = |i: usize| {
+                f[i].parse::<f32>()
+                    .map_err(|_| bad(&format!("row {k}: bad number {:?}", f[i])))
+            };
+            particles.push(Particle {
+                species: f[1]
+                    .parse()
+                    .map_err(|_| bad(&format!("row {k}: bad species")))?,
+                pos: [num(2)?, num(3)?],
+                vel: [num(4)?, num(5)?],
+                angle: num(6)?,
+                omega: num(7)?,
+                radius: num(8)?,
+                pos_lo: [num(9)?, num(10)?],
+            });
+        }
+        Ok(Snapshot {
+            t: t.ok_or_else(|| bad("missing t"))?,
+            step: step.ok_or_else(|| bad("missing step"))?,
+            base_z: base_z.ok_or_else(|| bad("missing base_z"))?,
+            particles,
+        })
+    }
+}
+
+/// A byte count in words: 512 B, 3.4 kB, 12.0 MB, 1.2 GB.
+pub fn human_bytes(b: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB"];
+    let mut x = b;
+    let mut k = 0;
+    while x >= 1000.0 && k + 1 < units.len() {
+        x /= 1000.0;
+        k += 1;
+    }
+    if k == 0 {
+        format!("{x:.0} B")
+    } else {
+        format!("{x:.1} {}", units[k])
+    }
+}
+
+/// Writes `path` atomically: `write` fills a temporary file beside it (PATH.EXT where `ext`
+/// is the file's extension followed by `.tmp`), which is then renamed over `path`. A write
+/// that fails removes the temporary file, so none is left behind.
+pub fn atomic(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".tmp");
+    let tmp = PathBuf::from(name);
+    let result = (|| {
+        let mut out = BufWriter::new(File::create(&tmp)?);
+        write(&mut out)?;
+        out.flush()?;
+        drop(out);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes `text` to `path` atomically ([`atomic`]).
+pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+    atomic(path, |out| out.write_all(text.as_bytes()))
+}
+
+/// [`write_atomic`] of bytes.
+pub fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    atomic(path, |out| out.write_all(bytes))
+}
+
+/// The gas grid at one time, as CSV: a `#` line (t), the header `i,j,x,z,eps,p,ux,uz,beta_s`,
+/// then one row per cell from the base up (x, z: the cell centre in container coordinates, m;
+/// eps: void fraction; p: gauge pressure, Pa; ux, uz: gas velocity in the container's frame,
+/// m/s; beta_s: β/(1 − ε), kg/(m³·s)). Written atomically.
+pub fn write_gas_grid(
+    path: &Path,
+    g: &crate::base::gas::GasParams,
+    t: f64,
+    cells: &[crate::base::gas::GasCell],
+) -> std::io::Result<()> {
+    let mut text = format!("# vibrobed gas grid v1 t={t:e}\ni,j,x,z,eps,p,ux,uz,beta_s\n");
+    for (k, c) in cells.iter().enumerate() {
+        let (i, j) = (k % g.nx as usize, k / g.nx as usize);
+        text.push_str(&format!(
+            "{i},{j},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            (i as f32 + 0.5) * g.h[0],
+            (j as f32 + 0.5) * g.h[1],
+            c.eps,
+            c.p,
+            c.u[0],
+            c.u[1],
+            c.beta_s
+        ));
+    }
+    write_atomic(path, &text)
+}
+
+/// Writes `args` to standard output (with a newline when `line`). A closed pipe (`vibrobed
+/// check F | head -1`) ends the program quietly with status 0: the reader wants no more, and
+/// everything the command writes to files is written before it prints. Any other failure
+/// (`> /dev/full`) ends it with a message and status 1. `println!` would panic instead.
+pub fn say_fmt(args: std::fmt::Arguments, line: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let written = out
+        .write_fmt(args)
+        .and_then(|_| if line { out.write_all(b"\n") } else { Ok(()) })
+        .and_then(|_| out.flush());
+    if let Err(e) = written {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// `println!` through [`say_fmt`].
+#[macro_export]
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::io::output::say_fmt(format_args!($($t)*), true)
+    };
+}
+
+/// `print!` through [`say_fmt`].
+#[macro_export]
+macro_rules! say_part {
+    ($($t:tt)*) => {
+        $crate::io::output::say_fmt(format_args!($($t)*), false)
+    };
+}

@@ -1,0 +1,160 @@
+//! Choosing where the passes run.
+
+use crate::base::layout::Particle;
+use crate::base::model::Model;
+use crate::engine::{CpuEngine, Engine};
+use crate::gpu::engine::GpuEngine;
+use crate::gpu::{GpuContext, GpuError};
+
+/// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// A GPU adapter when there is one, else the CPU (with a notice).
+    #[default]
+    Auto,
+    /// A GPU adapter, or an error saying what to install.
+    Gpu,
+    /// The CPU reference path.
+    Cpu,
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Backend, String> {
+        match s {
+            "auto" => Ok(Backend::Auto),
+            "gpu" => Ok(Backend::Gpu),
+            "cpu" => Ok(Backend::Cpu),
+            other => Err(format!("--backend = {other:?}: use auto, gpu or cpu")),
+        }
+    }
+}
+
+/// `--gpu-step`: which GPU executor advances the beds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GpuStepArg {
+    /// The fused step where a bed fits it (at most 16384 particles a bed and the storage
+    /// buffers it binds within the adapter's limit), else the passes.
+    #[default]
+    Auto,
+    /// One workgroup a bed, many steps a dispatch; an error where a bed does not fit.
+    Fused,
+    /// A dispatch a pass, several a step (any bed size).
+    Passes,
+}
+
+/// The GPU executor and the fused step's workgroup: `--gpu-step` and `--gpu-workgroup`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GpuChoice {
+    pub step: GpuStepArg,
+    /// Invocations of a fused workgroup (None: [`crate::gpu::fused::FUSED_WG`]).
+    pub workgroup: Option<u32>,
+}
+
+impl From<GpuStepArg> for GpuChoice {
+    fn from(step: GpuStepArg) -> GpuChoice {
+        GpuChoice {
+            step,
+            workgroup: None,
+        }
+    }
+}
+
+/// `--gpu-workgroup N`: one of [`crate::gpu::fused::WORKGROUPS`].
+pub fn parse_workgroup(s: &str) -> Result<u32, String> {
+    let allowed = crate::gpu::fused::WORKGROUPS;
+    s.trim()
+        .parse::<u32>()
+        .ok()
+        .filter(|w| allowed.contains(w))
+        .ok_or_else(|| {
+            let list: Vec<String> = allowed.iter().map(u32::to_string).collect();
+            format!(
+                "--gpu-workgroup {s:?}: use one of {} (invocations of a fused workgroup)",
+                list.join(", ")
+            )
+        })
+}
+
+/// Puts `engine` on the executor `choice` asks for: auto takes the fused step where the bed
+/// fits it and the passes otherwise; fused fails with the reason where the bed does not fit.
+/// Returns the choice in words ("fused step", or "passes step" and why not fused).
+pub fn choose_step(engine: &mut GpuEngine, choice: GpuChoice) -> Result<String, GpuError> {
+    use crate::gpu::fused::{GpuStep, StepOptions};
+    let opts = StepOptions::with_workgroup(choice.workgroup);
+    let wg = opts.workgroup;
+    match choice.step {
+        GpuStepArg::Passes => {
+            engine
+                .set_step_with(GpuStep::Passes, opts)
+                .map_err(|e| GpuError::Executor(format!("--gpu-step passes: {e}")))?;
+            Ok("passes step".into())
+        }
+        GpuStepArg::Fused => {
+            engine.set_step_with(GpuStep::Fused, opts).map_err(|e| {
+                GpuError::Executor(format!(
+                    "--gpu-step fused: {e} (--gpu-step passes or auto takes the passes)"
+                ))
+            })?;
+            Ok(format!("fused step, workgroups of {wg}"))
+        }
+        GpuStepArg::Auto => match engine.set_step_with(GpuStep::Fused, opts) {
+            Ok(()) => Ok(format!("fused step, workgroups of {wg}")),
+            Err(why) => {
+                engine
+                    .set_step_with(GpuStep::Passes, opts)
+                    .map_err(|e| GpuError::Executor(format!("{why}; and the passes: {e}")))?;
+                Ok(format!("passes step ({why})"))
+            }
+        },
+    }
+}
+
+/// The GPU the chosen backend runs on, or None for the CPU. With `auto` and no hardware
+/// adapter (none, or only a software one, unless named) it prints a one-line notice and
+/// takes the CPU.
+pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuContext>, GpuError> {
+    match backend {
+        Backend::Cpu => Ok(None),
+        Backend::Gpu => Ok(Some(GpuContext::open(adapter)?)),
+        Backend::Auto => match GpuContext::open(adapter) {
+            // a software rasteriser (lavapipe) is slower than the CPU backend on the same cores
+            Ok(ctx) if ctx.info.device_type == wgpu::DeviceType::Cpu && adapter.is_none() => {
+                eprintln!(
+                    "note: running on the CPU backend; the only adapter is the software one ({}), \
+                     which is slower (--backend gpu uses it anyway)",
+                    ctx.info.name
+                );
+                Ok(None)
+            }
+            Ok(ctx) => Ok(Some(ctx)),
+            Err(e) => {
+                eprintln!("note: running on the CPU backend ({e})");
+                Ok(None)
+            }
+        },
+    }
+}
+
+/// An engine for `particles` on the chosen backend (see [`context`]), on the GPU with the
+/// executor `gpu` asks for ([`choose_step`]).
+pub fn engine(
+    model: &Model,
+    particles: Vec<Particle>,
+    backend: Backend,
+    adapter: Option<&str>,
+    gpu: GpuChoice,
+) -> Result<Box<dyn Engine>, GpuError> {
+    Ok(match context(backend, adapter)? {
+        None => Box::new(CpuEngine::new(model, particles)),
+        Some(ctx) => {
+            let name = ctx.info.name.clone();
+            let mut engine = GpuEngine::new(ctx, model, &particles);
+            let how = choose_step(&mut engine, gpu)?;
+            if backend == Backend::Auto {
+                eprintln!("note: running on the GPU ({name}), {how}; --backend cpu takes the CPU");
+            }
+            Box::new(engine)
+        }
+    })
+}

@@ -1,0 +1,508 @@
+//! The crate's layers (src/lib.rs, docs/architecture.md): each file imports only from its own
+//! layer and those below it, no two files import each other (no circle of imports), no
+//! module re-exports another's items by a glob, and every import stands at the top of its
+//! file (no `crate::` path in code). Read from the source text: comments and strings are left
+//! out, `use` trees are expanded, and `super::` paths are resolved to the module they name.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The layers, bottom first: a file's layer is its first folder (or file) under src/.
+const LAYERS: [&str; 8] = ["base", "measure", "cpu", "engine", "gpu", "sim", "io", "app"];
+
+/// A source file of the library: its path under src/ and its module path.
+struct File {
+    rel: String,
+    module: Vec<String>,
+    /// The code without comments and strings.
+    code: String,
+}
+
+fn library_files(src: &Path) -> Vec<File> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut paths = Vec::new();
+    walk(src, &mut paths);
+    paths.sort();
+    paths
+        .into_iter()
+        .filter_map(|p| {
+            let rel = p.strip_prefix(src).unwrap().to_string_lossy().replace('\\', "/");
+            // the binary (main.rs, cli/) sits on top of the library
+            if rel == "main.rs" || rel.starts_with("cli/") {
+                return None;
+            }
+            let mut module: Vec<String> = rel
+                .trim_end_matches(".rs")
+                .split('/')
+                .map(String::from)
+                .collect();
+            if module.last().is_some_and(|m| m == "mod" || m == "lib") {
+                module.pop();
+            }
+            let code = strip(&std::fs::read_to_string(&p).unwrap());
+            Some(File { rel, module, code })
+        })
+        .collect()
+}
+
+/// The text without comments, string and character literals (each replaced by a space, so
+/// that no path runs across one).
+fn strip(src: &str) -> String {
+    let b: Vec<char> = src.chars().collect();
+    let mut out = String::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        let next = b.get(i + 1).copied();
+        if c == '/' && next == Some('/') {
+            while i < b.len() && b[i] != '\n' {
+                i += 1;
+            }
+        } else if c == '/' && next == Some('*') {
+            let mut depth = 0;
+            while i < b.len() {
+                if b[i] == '/' && b.get(i + 1) == Some(&'*') {
+                    depth += 1;
+                    i += 2;
+                } else if b[i] == '*' && b.get(i + 1) == Some(&'/') {
+                    depth -= 1;
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            out.push(' ');
+        } else if c == 'r' && (next == Some('"') || next == Some('#')) && !ident(b.get(i.wrapping_sub(1)))
+        {
+            // a raw string r"…" or r#"…"#
+            let mut j = i + 1;
+            let mut hashes = 0;
+            while b.get(j) == Some(&'#') {
+                hashes += 1;
+                j += 1;
+            }
+            if b.get(j) != Some(&'"') {
+                out.push(c);
+                i += 1;
+                continue;
+            }
+            j += 1;
+            loop {
+                if j >= b.len() {
+                    break;
+                }
+                if b[j] == '"' && (0..hashes).all(|k| b.get(j + 1 + k) == Some(&'#')) {
+                    j += 1 + hashes;
+                    break;
+                }
+                j += 1;
+            }
+            i = j;
+            out.push(' ');
+        } else if c == '"' {
+            i += 1;
+            while i < b.len() && b[i] != '"' {
+                if b[i] == '\\' {
+                    i += 1;
+                }
+                i += 1;
+            }
+            i += 1;
+            out.push(' ');
+        } else if c == '\'' {
+            // a character literal ('x', '\n', '\u{..}'), or a lifetime ('a) left as it is
+            if next == Some('\\') {
+                let mut j = i + 2;
+                while j < b.len() && b[j] != '\'' {
+                    j += 1;
+                }
+                i = j + 1;
+                out.push(' ');
+            } else if b.get(i + 2) == Some(&'\'') {
+                i += 3;
+                out.push(' ');
+            } else {
+                out.push(c);
+                i += 1;
+            }
+        } else {
+            out.push(c);
+            i += 1;
+        }
+    }
+    out
+}
+
+fn ident(c: Option<&char>) -> bool {
+    c.is_some_and(|c| c.is_alphanumeric() || *c == '_')
+}
+
+/// The `use` declarations of a file's code, each as (its text, where it starts and ends).
+fn uses(code: &str) -> Vec<(String, usize, usize)> {
+    let mut out = Vec::new();
+    let bytes = code.as_bytes();
+    let mut at = 0;
+    while let Some(k) = code[at..].find("use ") {
+        let start = at + k;
+        at = start + 4;
+        // a `use` keyword: at a line's start, or after `pub`/`pub(…)`
+        let before = code[..start].trim_end_matches([' ', '\t']);
+        let ok = before.is_empty()
+            || before.ends_with('\n')
+            || before.ends_with('{')
+            || before.ends_with(';')
+            || before.ends_with("pub")
+            || before.ends_with(')');
+        if !ok || (start > 0 && ident(Some(&(bytes[start - 1] as char)))) {
+            continue;
+        }
+        let end = start + code[start..].find(';').expect("a use ends with ;");
+        out.push((code[start + 4..end].trim().to_string(), start, end));
+        at = end;
+    }
+    out
+}
+
+/// The full paths of a use tree (`a::{b, c::{d, e as f}}` → a::b, a::c::d, a::c::e).
+fn expand(tree: &str) -> Vec<String> {
+    let tree: String = tree.split_whitespace().collect::<Vec<_>>().join(" ");
+    fn go(prefix: &str, t: &str, out: &mut Vec<String>) {
+        let t = t.trim();
+        if let Some(open) = t.find('{') {
+            let head = t[..open].trim_end_matches("::").trim();
+            let inner = &t[open + 1..t.rfind('}').unwrap()];
+            let base = join(prefix, head);
+            let mut depth = 0;
+            let mut cur = String::new();
+            for ch in inner.chars() {
+                match ch {
+                    '{' => depth += 1,
+                    '}' => depth -= 1,
+                    _ => {}
+                }
+                if ch == ',' && depth == 0 {
+                    go(&base, &cur, out);
+                    cur.clear();
+                } else {
+                    cur.push(ch);
+                }
+            }
+            if !cur.trim().is_empty() {
+                go(&base, &cur, out);
+            }
+        } else {
+            let name = t.split(" as ").next().unwrap().trim();
+            if name == "self" {
+                out.push(prefix.to_string());
+            } else if !name.is_empty() {
+                out.push(join(prefix, name));
+            }
+        }
+    }
+    fn join(a: &str, b: &str) -> String {
+        match (a.is_empty(), b.is_empty()) {
+            (true, _) => b.to_string(),
+            (_, true) => a.to_string(),
+            _ => format!("{a}::{b}"),
+        }
+    }
+    let mut out = Vec::new();
+    go("", &tree, &mut out);
+    out
+}
+
+/// A path as written in `file` (crate::…, super::…, self::…) as a module path from the crate
+/// root, or None for a path outside the crate.
+fn resolve(file: &File, path: &str) -> Option<Vec<String>> {
+    let mut parts = path.split("::").map(str::trim);
+    let first = parts.next()?;
+    let mut at: Vec<String> = match first {
+        "crate" => Vec::new(),
+        "self" => file.module.clone(),
+        "super" => {
+            let mut m = file.module.clone();
+            m.pop();
+            m
+        }
+        _ => return None,
+    };
+    for p in parts {
+        if p == "super" {
+            at.pop();
+        } else {
+            at.push(p.to_string());
+        }
+    }
+    Some(at)
+}
+
+/// The file a module path lands in: the longest prefix that is a file of the library.
+fn file_of<'a>(files: &'a [File], path: &[String]) -> Option<&'a File> {
+    (1..=path.len())
+        .rev()
+        .find_map(|k| files.iter().find(|f| f.module == path[..k]))
+}
+
+fn layer(module: &[String]) -> Option<usize> {
+    let top = module.first()?;
+    LAYERS.iter().position(|l| l == top)
+}
+
+/// Every path a file's code names inside the crate: those of its `use` trees and those
+/// written in its code (with the byte where each stands, and whether it is a `use`).
+fn paths(file: &File) -> Vec<(String, bool)> {
+    let mut out = Vec::new();
+    let decls = uses(&file.code);
+    for (tree, _, _) in &decls {
+        for p in expand(tree) {
+            out.push((p, true));
+        }
+    }
+    let mut rest = file.code.clone();
+    for (_, a, b) in decls.iter().rev() {
+        rest.replace_range(*a..=*b, &" ".repeat(b - a + 1));
+    }
+    let mut i = 0;
+    let chars: Vec<char> = rest.chars().collect();
+    while i < chars.len() {
+        let at_word = i == 0 || !ident(chars.get(i - 1));
+        let word: String = chars[i..].iter().take(7).collect();
+        if at_word
+            && (word.starts_with("crate::")
+                || word.starts_with("super::")
+                || word.starts_with("self::"))
+        {
+            let mut j = i;
+            while j < chars.len() && (ident(chars.get(j)) || chars[j] == ':') {
+                j += 1;
+            }
+            let p: String = chars[i..j].iter().collect();
+            out.push((p.trim_end_matches(':').to_string(), false));
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+struct Verdict {
+    upward: Vec<String>,
+    globs: Vec<String>,
+    inline: Vec<String>,
+    circles: Vec<Vec<String>>,
+    layers: BTreeMap<String, usize>,
+}
+
+fn judge(files: &[File]) -> Verdict {
+    let mut upward = Vec::new();
+    let mut globs = Vec::new();
+    let mut inline = Vec::new();
+    let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let mut layers = BTreeMap::new();
+    for f in files {
+        let own = layer(&f.module);
+        if let Some(l) = own {
+            *layers.entry(LAYERS[l].to_string()).or_insert(0) += 1;
+        } else if f.rel != "lib.rs" {
+            upward.push(format!("{} is in no layer (src/{{{}}}/)", f.rel, LAYERS.join(",")));
+        }
+        for (tree, _, _) in uses(&f.code) {
+            let public = f.code.contains(&format!("pub use {tree}"))
+                || f.code.contains(&format!("pub(crate) use {tree}"))
+                || f.code.contains(&format!("pub(super) use {tree}"));
+            if public && tree.trim_end().ends_with('*') {
+                globs.push(format!("{}: pub use {tree}", f.rel));
+            }
+        }
+        for (p, is_use) in paths(f) {
+            let Some(target) = resolve(f, &p) else {
+                continue;
+            };
+            if !is_use && p.starts_with("crate::") {
+                inline.push(format!("{}: {p}", f.rel));
+            }
+            if let (Some(a), Some(b)) = (own, layer(&target)) {
+                if b > a {
+                    upward.push(format!(
+                        "{} ({}) imports {p} ({})",
+                        f.rel, LAYERS[a], LAYERS[b]
+                    ));
+                }
+            }
+            if let Some(g) = file_of(files, &target) {
+                // a file's own children are below it; what it names of itself is no arrow
+                if g.rel != f.rel && !g.module.starts_with(&f.module) {
+                    edges.entry(f.rel.clone()).or_default().insert(g.rel.clone());
+                }
+            }
+        }
+    }
+    Verdict {
+        upward,
+        globs,
+        inline,
+        circles: circles(&edges),
+        layers,
+    }
+}
+
+/// The strongly connected groups of more than one file (Tarjan).
+fn circles(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    struct T<'a> {
+        edges: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        on: BTreeSet<&'a str>,
+        out: Vec<Vec<String>>,
+    }
+    fn visit<'a>(t: &mut T<'a>, v: &'a str) {
+        let k = t.index.len();
+        t.index.insert(v, k);
+        t.low.insert(v, k);
+        t.stack.push(v);
+        t.on.insert(v);
+        if let Some(ws) = t.edges.get(v) {
+            for w in ws {
+                let w = w.as_str();
+                if !t.index.contains_key(w) {
+                    visit(t, w);
+                    let lw = t.low[w];
+                    let lv = t.low[v];
+                    t.low.insert(v, lv.min(lw));
+                } else if t.on.contains(w) {
+                    let iw = t.index[w];
+                    let lv = t.low[v];
+                    t.low.insert(v, lv.min(iw));
+                }
+            }
+        }
+        if t.low[v] == t.index[v] {
+            let mut group = Vec::new();
+            loop {
+                let w = t.stack.pop().unwrap();
+                t.on.remove(w);
+                group.push(w.to_string());
+                if w == v {
+                    break;
+                }
+            }
+            if group.len() > 1 {
+                group.sort();
+                t.out.push(group);
+            }
+        }
+    }
+    let mut t = T {
+        edges,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on: BTreeSet::new(),
+        out: Vec::new(),
+    };
+    let nodes: Vec<&str> = edges.keys().map(String::as_str).collect();
+    for v in nodes {
+        if !t.index.contains_key(v) {
+            visit(&mut t, v);
+        }
+    }
+    t.out
+}
+
+fn src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+#[test]
+fn every_file_imports_only_from_its_layer_and_below_and_no_circle_is_left() {
+    let files = library_files(&src());
+    let v = judge(&files);
+    println!("layers (files): {:?}", v.layers);
+    println!(
+        "{} files; imports into a higher layer: {}; circles: {}; glob re-exports: {}; crate:: paths in code: {}",
+        files.len(),
+        v.upward.len(),
+        v.circles.len(),
+        v.globs.len(),
+        v.inline.len()
+    );
+    let mut problems = Vec::new();
+    problems.extend(v.upward.iter().map(|u| format!("upward: {u}")));
+    problems.extend(
+        v.circles
+            .iter()
+            .map(|c| format!("circle: {}", c.join(" -> "))),
+    );
+    problems.extend(v.globs.iter().map(|g| format!("glob re-export: {g}")));
+    problems.extend(
+        v.inline
+            .iter()
+            .map(|i| format!("import in code (not at the top): {i}")),
+    );
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    assert_eq!(v.layers.len(), LAYERS.len(), "every layer holds files");
+}
+
+/// The check itself: an import into a higher layer, a circle, a glob re-export and an inline
+/// path, each written into a copy of a file, are found.
+#[test]
+fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
+    let mut files = library_files(&src());
+    let at = |files: &[File], rel: &str| files.iter().position(|f| f.rel == rel).unwrap();
+    let layout = at(&files, "base/layout.rs");
+    let model = at(&files, "base/model.rs");
+    files[layout].code = format!("use crate::app::run::RunOptions;\n{}", files[layout].code);
+    // model imports layout already: layout importing model closes a circle
+    files[layout].code = format!("use crate::base::model::Model;\n{}", files[layout].code);
+    files[model].code = format!("pub use crate::base::rng::*;\n{}", files[model].code);
+    files[model].code += "\nfn stray() -> f64 { crate::base::model::G }\n";
+    let v = judge(&files);
+    println!(
+        "found: {:?}; {:?}; {:?}; {:?}",
+        v.upward, v.circles, v.globs, v.inline
+    );
+    assert!(v.upward.iter().any(|u| u.contains("app::run::RunOptions")));
+    assert!(v
+        .circles
+        .iter()
+        .any(|c| c.contains(&"base/layout.rs".to_string())
+            && c.contains(&"base/model.rs".to_string())));
+    assert!(v.globs.iter().any(|g| g.contains("base::rng::*")));
+    assert!(v.inline.iter().any(|i| i.contains("crate::base::model::G")));
+}
+
+#[test]
+fn use_trees_expand_and_super_resolves() {
+    assert_eq!(
+        expand("crate::a::{b, c::{d, e as f}, self}"),
+        ["crate::a::b", "crate::a::c::d", "crate::a::c::e", "crate::a"]
+    );
+    let f = File {
+        rel: "app/run/records.rs".into(),
+        module: vec!["app".into(), "run".into(), "records".into()],
+        code: String::new(),
+    };
+    assert_eq!(resolve(&f, "super::Place").unwrap(), ["app", "run", "Place"]);
+    assert_eq!(
+        resolve(&f, "super::super::sweep::Member").unwrap(),
+        ["app", "sweep", "Member"]
+    );
+    assert_eq!(
+        strip("let s = \"crate::x\"; // crate::y\nlet c = 'a'; fn f<'a>() {}"),
+        "let s =  ; \nlet c =  ; fn f<'a>() {}"
+    );
+}
