@@ -1,8 +1,12 @@
 //! What runs the passes: the engine a simulation drives, and the CPU reference engine.
 
 use crate::base::error::SimError;
+use crate::base::gas::GasCell;
 use crate::base::layout::{Force, Frame, Particle, Slot};
 use crate::base::model::Model;
+use crate::cpu::gas::GasState;
+use crate::cpu::team;
+use crate::cpu::team::TEAM_THRESHOLD;
 use crate::cpu::CpuState;
 
 /// What runs the passes: the CPU reference or a GPU.
@@ -31,7 +35,7 @@ pub trait Engine: Send {
     fn sync(&mut self) {}
     /// The gas grid's cells (row by row from the base) and the last update's continuity
     /// residual, 1/s; None in vacuum.
-    fn gas(&mut self) -> Option<(Vec<crate::base::gas::GasCell>, f32)> {
+    fn gas(&mut self) -> Option<(Vec<GasCell>, f32)> {
         None
     }
     /// Every buffer of the bed as a CPU state, for a checkpoint (the GPU reads its buffers
@@ -52,7 +56,7 @@ impl CpuEngine {
         params.n_particles = particles.len() as u32;
         let mut state = CpuState::new(params, model.walls.clone(), particles);
         if let Some(g) = model.gas {
-            state.gas = Some(crate::cpu::gas::GasState::new(g));
+            state.gas = Some(GasState::new(g));
         }
         CpuEngine { state }
     }
@@ -67,8 +71,8 @@ impl Engine for CpuEngine {
     }
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
         let threads = rayon::current_num_threads();
-        if threads > 1 && self.state.particles.len() >= crate::cpu::team::TEAM_THRESHOLD {
-            return match crate::cpu::team::advance(&mut self.state, frames, threads) {
+        if threads > 1 && self.state.particles.len() >= TEAM_THRESHOLD {
+            return match team::advance(&mut self.state, frames, threads) {
                 None => Ok(()),
                 Some(k) => Err((
                     self.state
@@ -113,7 +117,7 @@ impl Engine for CpuEngine {
             g.g = p;
         }
     }
-    fn gas(&mut self) -> Option<(Vec<crate::base::gas::GasCell>, f32)> {
+    fn gas(&mut self) -> Option<(Vec<GasCell>, f32)> {
         self.state
             .gas
             .as_ref()

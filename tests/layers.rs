@@ -8,7 +8,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The layers, bottom first: a file's layer is its first folder (or file) under src/.
-const LAYERS: [&str; 8] = ["base", "measure", "cpu", "engine", "gpu", "sim", "io", "app"];
+const LAYERS: [&str; 8] = [
+    "base", "measure", "cpu", "engine", "gpu", "sim", "io", "app",
+];
 
 /// A source file of the library: its path under src/ and its module path.
 struct File {
@@ -35,7 +37,11 @@ fn library_files(src: &Path) -> Vec<File> {
     paths
         .into_iter()
         .filter_map(|p| {
-            let rel = p.strip_prefix(src).unwrap().to_string_lossy().replace('\\', "/");
+            let rel = p
+                .strip_prefix(src)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/");
             // the binary (main.rs, cli/) sits on top of the library
             if rel == "main.rs" || rel.starts_with("cli/") {
                 return None;
@@ -84,7 +90,9 @@ fn strip(src: &str) -> String {
                 }
             }
             out.push(' ');
-        } else if c == 'r' && (next == Some('"') || next == Some('#')) && !ident(b.get(i.wrapping_sub(1)))
+        } else if c == 'r'
+            && (next == Some('"') || next == Some('#'))
+            && !ident(b.get(i.wrapping_sub(1)))
         {
             // a raw string r"…" or r#"…"#
             let mut j = i + 1;
@@ -277,7 +285,7 @@ fn paths(file: &File) -> Vec<(String, bool)> {
     let mut i = 0;
     let chars: Vec<char> = rest.chars().collect();
     while i < chars.len() {
-        let at_word = i == 0 || !ident(chars.get(i - 1));
+        let at_word = i == 0 || !(ident(chars.get(i - 1)) || chars[i - 1] == '$');
         let word: String = chars[i..].iter().take(7).collect();
         if at_word
             && (word.starts_with("crate::")
@@ -317,7 +325,11 @@ fn judge(files: &[File]) -> Verdict {
         if let Some(l) = own {
             *layers.entry(LAYERS[l].to_string()).or_insert(0) += 1;
         } else if f.rel != "lib.rs" {
-            upward.push(format!("{} is in no layer (src/{{{}}}/)", f.rel, LAYERS.join(",")));
+            upward.push(format!(
+                "{} is in no layer (src/{{{}}}/)",
+                f.rel,
+                LAYERS.join(",")
+            ));
         }
         for (tree, _, _) in uses(&f.code) {
             let public = f.code.contains(&format!("pub use {tree}"))
@@ -345,7 +357,10 @@ fn judge(files: &[File]) -> Verdict {
             if let Some(g) = file_of(files, &target) {
                 // a file's own children are below it; what it names of itself is no arrow
                 if g.rel != f.rel && !g.module.starts_with(&f.module) {
-                    edges.entry(f.rel.clone()).or_default().insert(g.rel.clone());
+                    edges
+                        .entry(f.rel.clone())
+                        .or_default()
+                        .insert(g.rel.clone());
                 }
             }
         }
@@ -489,14 +504,22 @@ fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
 fn use_trees_expand_and_super_resolves() {
     assert_eq!(
         expand("crate::a::{b, c::{d, e as f}, self}"),
-        ["crate::a::b", "crate::a::c::d", "crate::a::c::e", "crate::a"]
+        [
+            "crate::a::b",
+            "crate::a::c::d",
+            "crate::a::c::e",
+            "crate::a"
+        ]
     );
     let f = File {
         rel: "app/run/records.rs".into(),
         module: vec!["app".into(), "run".into(), "records".into()],
         code: String::new(),
     };
-    assert_eq!(resolve(&f, "super::Place").unwrap(), ["app", "run", "Place"]);
+    assert_eq!(
+        resolve(&f, "super::Place").unwrap(),
+        ["app", "run", "Place"]
+    );
     assert_eq!(
         resolve(&f, "super::super::sweep::Member").unwrap(),
         ["app", "sweep", "Member"]

@@ -2,11 +2,25 @@
 //! (no gas) at several sizes. A bed of N particles is Mixture A in a container N/1000 times
 //! as wide, so its depth and physics stay those of the paper's case.
 
+use crate::app::sweep::ensemble::run_members;
 use crate::base::layout::Particle;
 use crate::base::model::Model;
 use crate::base::rng::Rng;
 use crate::base::scenario::Scenario;
+use crate::engine::CpuEngine;
+use crate::engine::Engine;
+use crate::gpu::describe;
+use crate::gpu::engine::GpuEngine;
+use crate::gpu::engine::BATCH;
 use crate::gpu::fused::GpuStep;
+use crate::gpu::fused::StepOptions;
+use crate::gpu::GpuContext;
+use crate::measure::diagnostics;
+use crate::measure::health::inside;
+use crate::say;
+use crate::sim::backend::GpuChoice;
+use crate::sim::backend::GpuStepArg;
+use crate::sim::fill::fill;
 use crate::sim::Simulation;
 use std::time::Instant;
 
@@ -86,7 +100,7 @@ pub const REPEATS: usize = 3;
 pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    let engine = Box::new(crate::engine::CpuEngine::new(&model, particles));
+    let engine = Box::new(CpuEngine::new(&model, particles));
     bench_engine(model, engine, n, shaken, budget)
 }
 
@@ -108,7 +122,7 @@ pub fn bench_gpu(
 ) -> Vec<Result<BenchResult, String>> {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    let opts = crate::gpu::fused::StepOptions::with_workgroup(workgroup);
+    let opts = StepOptions::with_workgroup(workgroup);
     gpu_engines(adapter, &model, &particles, steps, opts, shaken, budget)
 }
 
@@ -118,7 +132,7 @@ fn gpu_engines(
     model: &Model,
     particles: &[Particle],
     steps: &[GpuStep],
-    opts: crate::gpu::fused::StepOptions,
+    opts: StepOptions,
     shaken: bool,
     budget: f64,
 ) -> Vec<Result<BenchResult, String>> {
@@ -128,16 +142,16 @@ fn gpu_engines(
     let mut engines: Vec<Timed> = Vec::new();
     let mut slot = Vec::new();
     for &step in steps {
-        let made = crate::gpu::GpuContext::open(adapter)
+        let made = GpuContext::open(adapter)
             .map_err(|e| e.to_string())
             .and_then(|ctx| {
-                let mut e = crate::gpu::engine::GpuEngine::new(ctx, model, particles);
+                let mut e = GpuEngine::new(ctx, model, particles);
                 e.set_step_with(step, opts)?;
                 Ok(e)
             });
         match made {
             Ok(e) => {
-                let batch = timed_steps.min(crate::gpu::engine::BATCH as u64) as usize;
+                let batch = timed_steps.min(BATCH as u64) as usize;
                 let d = e.dispatches_per_step(batch);
                 slot.push(out.len());
                 out.push(Err(String::new()));
@@ -155,11 +169,11 @@ fn gpu_engines(
 
 /// An engine to time: the engine, its GPU executor's name ("" on the CPU) and its
 /// dispatches per step.
-type Timed = (Box<dyn crate::engine::Engine>, &'static str, Option<f64>);
+type Timed = (Box<dyn Engine>, &'static str, Option<f64>);
 
 fn bench_engine(
     model: Model,
-    engine: Box<dyn crate::engine::Engine>,
+    engine: Box<dyn Engine>,
     n: u32,
     shaken: bool,
     budget: f64,
@@ -234,10 +248,10 @@ pub fn bench_air(
         let model = Model::new(&model.scenario);
         let particles = packed_fill(&model);
         if gpu.is_empty() {
-            let engine = Box::new(crate::engine::CpuEngine::new(&model, particles));
+            let engine = Box::new(CpuEngine::new(&model, particles));
             vec![Ok(bench_engine(model, engine, n, true, budget))]
         } else {
-            let opts = crate::gpu::fused::StepOptions::with_workgroup(workgroup);
+            let opts = StepOptions::with_workgroup(workgroup);
             gpu_engines(adapter, &model, &particles, gpu, opts, true, budget)
         }
     };
@@ -304,7 +318,7 @@ pub fn rss_kb() -> u64 {
 pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
     let s = Scenario::from_toml(MIXTURE_A).expect("the bundled scenario parses");
     let model = Model::new(&s);
-    let particles = crate::sim::fill::fill(&model).map_err(|e| e.to_string())?;
+    let particles = fill(&model).map_err(|e| e.to_string())?;
     let mut sim = Simulation::cpu(model, particles);
     sim.settle().map_err(|e| e.to_string())?;
     let chunk = (steps / samples.max(1)).max(1);
@@ -323,11 +337,8 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
         out.push(SoakSample {
             step: sim.step,
             t: sim.time(),
-            kinetic_energy: crate::measure::diagnostics::kinetic_energy(&sim.model, &p),
-            particles: p
-                .iter()
-                .filter(|q| crate::measure::health::inside(&sim.model, base_z, q))
-                .count(),
+            kinetic_energy: diagnostics::kinetic_energy(&sim.model, &p),
+            particles: p.iter().filter(|q| inside(&sim.model, base_z, q)).count(),
             rss_kb: rss_kb(),
             wall_seconds: start.elapsed().as_secs_f64(),
         });
@@ -338,9 +349,8 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
 /// The ensemble benchmark's scenario: Mixture A with air at 30 Hz, Γ 3.5, `steps` steps of
 /// shaking from the fill (no settling: the fill falls while the base shakes; the throughput
 /// is what is measured), four records.
-pub fn ensemble_scenario(steps: u64) -> crate::base::scenario::Scenario {
-    let mut s =
-        crate::base::scenario::Scenario::from_toml(MIXTURE_A).expect("the shipped scenario");
+pub fn ensemble_scenario(steps: u64) -> Scenario {
+    let mut s = Scenario::from_toml(MIXTURE_A).expect("the shipped scenario");
     let dt = Model::new(&s).delta_t;
     s.time.duration = steps as f64 * dt;
     s.settle.max_time = 0.0;
@@ -355,7 +365,7 @@ pub fn ensemble_scenario(steps: u64) -> crate::base::scenario::Scenario {
 /// backend (`steps` each, none when 0: the ensemble runs a member per core, one after another
 /// each member uses every core). Prints a line per backend.
 pub fn ensemble(
-    ctx: Option<&crate::gpu::GpuContext>,
+    ctx: Option<&GpuContext>,
     replicas: u32,
     steps: u64,
     gpu_steps: u64,
@@ -365,7 +375,7 @@ pub fn ensemble(
     use crate::app::sweep::{members, run_ensemble, run_member_gpu, run_member_on};
     let report = |what: &str, steps: u64, together: f64, apart: f64| {
         let n = 1000.0 * replicas as f64 * steps as f64;
-        crate::say!(
+        say!(
             "{what}: as one ensemble {together:.1} s ({:.3e} particle-steps/s); one after another {apart:.1} s ({:.3e}); ensemble {:.2}× faster",
             n / together,
             n / apart,
@@ -376,25 +386,25 @@ pub fn ensemble(
         .iter()
         .flat_map(|c| executors.iter().map(move |s| (c, s)))
     {
-        let choice = crate::sim::backend::GpuChoice {
+        let choice = GpuChoice {
             step: match step {
-                GpuStep::Fused => crate::sim::backend::GpuStepArg::Fused,
-                GpuStep::Passes => crate::sim::backend::GpuStepArg::Passes,
+                GpuStep::Fused => GpuStepArg::Fused,
+                GpuStep::Passes => GpuStepArg::Passes,
             },
             workgroup,
         };
         let s = ensemble_scenario(gpu_steps);
         let ms = members(&s, &[30.0], &[3.5], replicas);
-        crate::say!(
+        say!(
             "ensemble on the GPU ({}), {} step: {replicas} replicas × 1000 particles × {gpu_steps} steps",
-            crate::gpu::describe(&ctx.info),
+            describe(&ctx.info),
             step.name()
         );
         let t0 = Instant::now();
-        let together = crate::app::sweep::ensemble::run_members(ctx, &s, &ms, choice, |_| {});
+        let together = run_members(ctx, &s, &ms, choice, |_| {});
         let t_ens = t0.elapsed().as_secs_f64();
         if let Some(Err(e)) = together.iter().find(|r| r.is_err()) {
-            crate::say!("  not run: {e}");
+            say!("  not run: {e}");
             continue;
         }
         let t0 = Instant::now();
@@ -412,7 +422,7 @@ pub fn ensemble(
         .unwrap_or(1);
     let s = ensemble_scenario(steps);
     let ms = members(&s, &[30.0], &[3.5], replicas);
-    crate::say!(
+    say!(
         "ensemble on the CPU backend ({cores} cores): {replicas} replicas × 1000 particles × {steps} steps"
     );
     let t0 = Instant::now();

@@ -2,10 +2,14 @@
 //! settled and the shaken bed, in vacuum and with air), and where a whole run's goes
 //! (settling, stepping, records and output).
 
+use crate::app::bench::MIXTURE_A;
 use crate::app::bench::{mixture_a, packed_fill};
 use crate::base::model::Model;
+use crate::base::scenario::Scenario;
 use crate::cpu::profile::Profile;
 use crate::engine::{CpuEngine, Engine};
+use crate::sim::fill::fill;
+use crate::sim::Simulation;
 use std::time::Instant;
 
 /// One bed of the profile.
@@ -83,12 +87,10 @@ pub fn profile_bed(n: u32, shaken: bool, air: bool, steps: u64) -> BedProfile {
 /// The shipped Mixture A with air as `vibrobed run` has it: filled and settled as a run does,
 /// shaken `shaken_for` s, then `steps` steps timed pass by pass.
 pub fn profile_run_bed(shaken_for: f64, steps: u64) -> Result<BedProfile, String> {
-    let s = crate::base::scenario::Scenario::from_toml(crate::app::bench::MIXTURE_A)
-        .map_err(|e| e.to_string())?;
+    let s = Scenario::from_toml(MIXTURE_A).map_err(|e| e.to_string())?;
     let model = Model::new(&s);
-    let particles = crate::sim::fill::fill(&model).map_err(|e| e.to_string())?;
-    let mut sim =
-        crate::sim::Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, particles)));
+    let particles = fill(&model).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, particles)));
     sim.settle().map_err(|e| e.to_string())?;
     let warm = (shaken_for / model.delta_t).round() as u64;
     sim.advance(warm).map_err(|e| e.to_string())?;

@@ -1,5 +1,9 @@
 //! Derived parameters: everything a run computes from its scenario before the first step.
 
+use crate::base::gas::GasParams;
+use crate::base::gas::EPS_MIN;
+use crate::base::gas::OMEGA_SOR;
+use crate::base::layout::Frame;
 use crate::base::layout::{Law, Params, SpeciesConst, Wall, MAX_SPECIES};
 use crate::base::scenario::{ContactLaw, Integrator, Scenario, C_MAX};
 use std::f64::consts::PI;
@@ -32,7 +36,7 @@ pub struct Model {
     pub walls: Vec<Wall>,
     pub params: Params,
     /// The gas grid's constants; None in vacuum.
-    pub gas: Option<crate::base::gas::GasParams>,
+    pub gas: Option<GasParams>,
 }
 
 impl Model {
@@ -141,7 +145,7 @@ impl Model {
             let h = s.gas.cell_size.unwrap_or(4.0 * d_max);
             let nx = ((s.container.width / h).round() as u32).max(1);
             let nz = ((s.container.height / h).round() as u32).max(1);
-            crate::base::gas::GasParams {
+            GasParams {
                 nx,
                 nz,
                 lid: s.container.lid as u32,
@@ -167,8 +171,8 @@ impl Model {
                     (1073741824.0 / beta_ref) as f32
                 },
                 gravity: G as f32,
-                omega_sor: crate::base::gas::OMEGA_SOR,
-                eps_min: crate::base::gas::EPS_MIN,
+                omega_sor: OMEGA_SOR,
+                eps_min: EPS_MIN,
                 every: s.gas.every,
                 max_sweeps: s.gas.sweeps,
                 tolerance: s.gas.tolerance as f32,
@@ -205,11 +209,11 @@ impl Model {
     }
 
     /// The base state at the start of step `step` after settling.
-    pub fn frame(&self, step: u64) -> crate::base::layout::Frame {
+    pub fn frame(&self, step: u64) -> Frame {
         let t = step as f64 * self.delta_t;
         let (z, vz) = self.base(t);
         let hi = z as f32;
-        crate::base::layout::Frame {
+        Frame {
             base_z: hi,
             base_vz: vz as f32,
             base_z_lo: (z - hi as f64) as f32,

@@ -19,8 +19,12 @@ pub mod sort_cells;
 pub mod tail;
 pub mod team;
 
+use crate::base::error::SimError;
 use crate::base::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::base::passes::gas_update_due;
+use crate::base::passes::plan;
 use crate::base::passes::Pass;
+use crate::base::passes::Step;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -232,14 +236,14 @@ impl CpuState {
 
     /// The gates of the next step: the lists are stale, the scenario has a gas, the gas is
     /// due an update.
-    pub fn next_step(&self) -> crate::base::passes::Step {
-        crate::base::passes::Step {
+    pub fn next_step(&self) -> Step {
+        Step {
             rebuild: self.lists_stale(),
             gas: self.gas.is_some(),
             gas_update: self
                 .gas
                 .as_ref()
-                .is_some_and(|g| crate::base::passes::gas_update_due(self.steps, g.g.every)),
+                .is_some_and(|g| gas_update_due(self.steps, g.g.every)),
         }
     }
 
@@ -250,7 +254,7 @@ impl CpuState {
         let mut profile = self.profile.take();
         let mut lap = std::time::Instant::now();
         let mut fused = false;
-        for pass in crate::base::passes::plan(step) {
+        for pass in plan(step) {
             // only the gas update is timed (the bench's share of the gas)
             let start = pass.updates_gas().then(std::time::Instant::now);
             match pass {
@@ -360,8 +364,7 @@ impl CpuState {
     }
 
     /// The overflow that stops the run, if any (time filled in by the caller).
-    pub fn failure(&self) -> Option<crate::base::error::SimError> {
-        use crate::base::error::SimError;
+    pub fn failure(&self) -> Option<SimError> {
         if let Some((needed, particle)) = self.neighbour_overflow() {
             return Some(SimError::NeighbourOverflow {
                 needed,

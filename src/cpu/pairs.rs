@@ -15,6 +15,7 @@
 
 use super::law::{for_each_wall_contact, gather_all, history, pp_contact, ContactInputs, Gathered};
 use crate::base::layout::{Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES};
+use crate::cpu::law::CONTACTS_PAR_THRESHOLD;
 use std::cell::UnsafeCell;
 use std::ops::Range;
 
@@ -285,7 +286,7 @@ impl Pairs {
         use rayon::prelude::*;
         const CHUNK: usize = 1024;
         let total = self.ij.len();
-        if particles.len() < crate::cpu::law::CONTACTS_PAR_THRESHOLD {
+        if particles.len() < CONTACTS_PAR_THRESHOLD {
             // SAFETY: one thread
             unsafe { self.compute(p, particles, slots_in, 0..total) };
         } else {

@@ -22,7 +22,7 @@ use super::CpuState;
 use crate::base::gas::DRAG_WORDS;
 use crate::base::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::base::passes::{gas_update_due, plan, Pass, Step, PLAN};
-use crate::cpu::law::{raise_overflow, ContactInputs};
+use crate::cpu::law::{self, raise_overflow, ContactInputs};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -95,7 +95,7 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
     let pairs = Shared::new(std::slice::from_mut(&mut state.pairs));
     let p = state.params;
     let walls = state.walls.clone();
-    let wall_boxes = crate::cpu::law::wall_boxes(&walls);
+    let wall_boxes = law::wall_boxes(&walls);
     let particles = Shared::new(&mut state.particles);
     let forces = Shared::new(&mut state.forces);
     let cell_of = Shared::new(&mut state.cell_of);

@@ -8,10 +8,17 @@
 //! buffers exactly as [`CpuState`] holds them, and last a u64 FNV-1a hash of everything before
 //! it, so that a damaged or truncated file is refused with a message instead of resumed.
 
+use crate::base::gas::DRAG_WORDS;
+use crate::base::layout::MAX_NEIGHBOURS;
+use crate::base::layout::MAX_SLOTS;
 use crate::base::layout::{Force, Frame, Params, Particle, Slot};
+use crate::base::model::Model;
 use crate::base::scenario::Scenario;
 use crate::cpu::gas::GasState;
 use crate::cpu::CpuState;
+use crate::io::output;
+use crate::measure::diagnostics::Settled;
+use crate::sim::Settling;
 use bytemuck::Pod;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -39,7 +46,7 @@ pub struct RunPoint {
     pub settle_time: f64,
     /// The settled bed's segregation index and enrichments.
     #[serde(default)]
-    pub settled: crate::measure::diagnostics::Settled,
+    pub settled: Settled,
     /// Snapshots written so far.
     pub snapshots: usize,
     /// Length of `series.csv` at the checkpoint, bytes (a resumed run cuts it there).
@@ -51,7 +58,7 @@ pub struct RunPoint {
     /// Where the settling stood when the run stopped while settling (`step` and `t` are 0
     /// then, and there is no series yet); None once the bed shakes.
     #[serde(default)]
-    pub settling: Option<crate::sim::Settling>,
+    pub settling: Option<Settling>,
 }
 
 /// A checkpoint: the run's place and the engine's buffers.
@@ -210,10 +217,7 @@ impl Checkpoint {
 
     /// Reads a checkpoint back; `model` gives the walls and the gas grid's parameters, and
     /// must be the model of the checkpoint's own scenario ([`RunPoint::scenario`]).
-    pub fn from_bytes(
-        bytes: &[u8],
-        model: &crate::base::model::Model,
-    ) -> Result<Checkpoint, String> {
+    pub fn from_bytes(bytes: &[u8], model: &Model) -> Result<Checkpoint, String> {
         let (run, mut r) = Self::header(bytes)?;
         let params: Params = r.one("params")?;
         let mut expected = model.params;
@@ -240,7 +244,7 @@ impl Checkpoint {
         s.cell_start = r.section("cell_start", Some(cells + 1))?;
         s.cell_cursor = atomics(r.section("cell_cursor", Some(cells))?);
         s.sorted = r.section("sorted", Some(n))?;
-        s.neighbours = r.section("neighbours", Some(n * crate::base::layout::MAX_NEIGHBOURS))?;
+        s.neighbours = r.section("neighbours", Some(n * MAX_NEIGHBOURS))?;
         s.neighbour_count = r.section("neighbour_count", Some(n))?;
         s.built_at = r.section("built_at", Some(n))?;
         let flags: Vec<u32> = r.section("flags", Some(5))?;
@@ -249,8 +253,8 @@ impl Checkpoint {
         s.neighbour_overflow[1].store(flags[2], Relaxed);
         s.overflow[0].store(flags[3], Relaxed);
         s.overflow[1].store(flags[4], Relaxed);
-        s.slots = r.section::<Slot>("slots", Some(n * crate::base::layout::MAX_SLOTS))?;
-        s.slots_next = r.section::<Slot>("slots_next", Some(n * crate::base::layout::MAX_SLOTS))?;
+        s.slots = r.section::<Slot>("slots", Some(n * MAX_SLOTS))?;
+        s.slots_next = r.section::<Slot>("slots_next", Some(n * MAX_SLOTS))?;
         let has_gas = r.one::<u32>("gas")? != 0;
         if has_gas != model.gas.is_some() {
             return Err(
@@ -262,7 +266,7 @@ impl Checkpoint {
             let (c, fx, fz) = (gp.n_cells(), gp.n_xfaces(), gp.n_zfaces());
             let ints = |v: Vec<i32>| v.into_iter().map(AtomicI32::new).collect::<Vec<_>>();
             g.vol = ints(r.section("gas.vol", Some(c))?);
-            g.drag = ints(r.section("gas.drag", Some(crate::base::gas::DRAG_WORDS * c))?);
+            g.drag = ints(r.section("gas.drag", Some(DRAG_WORDS * c))?);
             g.eps = r.section("gas.eps", Some(c))?;
             g.eps_old = r.section("gas.eps_old", Some(c))?;
             g.ux = r.section("gas.ux", Some(fx))?;
@@ -326,7 +330,7 @@ impl Checkpoint {
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
         use std::io::Write;
         let bytes = self.to_bytes();
-        crate::io::output::atomic(path, |f| {
+        output::atomic(path, |f| {
             f.write_all(&bytes)?;
             f.flush()?;
             f.get_ref().sync_all()
@@ -335,7 +339,7 @@ impl Checkpoint {
 
     /// Reads `RUN_DIR/checkpoint.bin` and builds its model. Errors name the file and what is
     /// wrong with it.
-    pub fn read(path: &Path) -> anyhow::Result<(Checkpoint, crate::base::model::Model)> {
+    pub fn read(path: &Path) -> anyhow::Result<(Checkpoint, Model)> {
         use anyhow::Context;
         let bytes = std::fs::read(path)
             .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
@@ -344,7 +348,7 @@ impl Checkpoint {
         run.scenario
             .validate()
             .map_err(|e| bad(format!("its scenario is not valid: {e}")))?;
-        let model = crate::base::model::Model::new(&run.scenario);
+        let model = Model::new(&run.scenario);
         let ck = Self::from_bytes(&bytes, &model).map_err(bad)?;
         Ok((ck, model))
     }

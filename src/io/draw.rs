@@ -2,8 +2,10 @@
 //! ([`crate::io::render::Scene::frame`]), as instanced capsules and rectangles
 //! (`shaders/draw.wgsl`); the label is added on the CPU.
 
+use crate::gpu::submit_and_map;
 use crate::gpu::GpuContext;
 use crate::io::output::Snapshot;
+use crate::io::render::ARROW;
 use crate::io::render::{Canvas, GasFrame, GasShape, Overlay, Rgb, Scene, BLACK, TRACER};
 use wgpu::util::DeviceExt;
 
@@ -53,13 +55,9 @@ fn shapes(
                     s.radii[2] = 1.0;
                     out.push(s);
                 }
-                GasShape::Arrow { x0, y0, x1, y1 } => out.push(shape(
-                    (x0, y0),
-                    (x1, y1),
-                    0.5,
-                    0.0,
-                    crate::io::render::ARROW,
-                )),
+                GasShape::Arrow { x0, y0, x1, y1 } => {
+                    out.push(shape((x0, y0), (x1, y1), 0.5, 0.0, ARROW))
+                }
             }
         }
     }
@@ -243,7 +241,7 @@ pub fn frame(
             depth_or_array_layers: 1,
         },
     );
-    let data = crate::gpu::submit_and_map(ctx, enc, &readback, "frame");
+    let data = submit_and_map(ctx, enc, &readback, "frame");
     let mut c = Canvas::new(w, h, [255; 3]);
     for y in 0..h {
         for x in 0..w {

@@ -1,7 +1,10 @@
 //! Output files: `run.json`, `series.csv` and `snapshots/` (format in README.md).
 
+use crate::base::gas::GasCell;
+use crate::base::gas::GasParams;
 use crate::base::layout::Particle;
 use crate::base::model::Model;
+use crate::measure::diagnostics;
 use crate::measure::diagnostics::SeriesRow;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};
@@ -95,7 +98,7 @@ pub fn series_columns(model: &Model) -> Vec<String> {
     ] {
         c.push(name.into());
     }
-    let partitions = crate::measure::diagnostics::partitions(model).len();
+    let partitions = diagnostics::partitions(model).len();
     if partitions > 0 {
         for k in 1..=partitions + 1 {
             for s in &model.scenario.species {
@@ -333,9 +336,9 @@ pub fn write_atomic_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// m/s; beta_s: β/(1 − ε), kg/(m³·s)). Written atomically.
 pub fn write_gas_grid(
     path: &Path,
-    g: &crate::base::gas::GasParams,
+    g: &GasParams,
     t: f64,
-    cells: &[crate::base::gas::GasCell],
+    cells: &[GasCell],
 ) -> std::io::Result<()> {
     let mut text = format!("# vibrobed gas grid v1 t={t:e}\ni,j,x,z,eps,p,ux,uz,beta_s\n");
     for (k, c) in cells.iter().enumerate() {

@@ -4,7 +4,9 @@
 
 use crate::base::gas::GasParams;
 use crate::base::layout::Wall;
+use crate::io::output::atomic;
 use crate::io::output::Snapshot;
+use crate::io::text::text_on_rgb;
 use std::path::Path;
 
 pub type Rgb = [u8; 3];
@@ -98,11 +100,11 @@ impl Canvas {
     pub fn text(&mut self, x: f64, y: f64, s: &str, px: f64, c: Rgb) {
         let size = (self.w, self.h);
         let at = (x.round() as i32, y.round() as i32);
-        let _ = crate::io::text::text_on_rgb(self.px.as_flattened_mut(), size, at, s, px, c);
+        let _ = text_on_rgb(self.px.as_flattened_mut(), size, at, s, px, c);
     }
     pub fn write_png(&self, path: &Path) -> std::io::Result<()> {
         let img = image::RgbImage::from_fn(self.w, self.h, |x, y| image::Rgb(self.get(x, y)));
-        crate::io::output::atomic(path, |out| {
+        atomic(path, |out| {
             img.write_to(out, image::ImageFormat::Png)
                 .map_err(std::io::Error::other)
         })

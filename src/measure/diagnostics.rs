@@ -1,6 +1,7 @@
 //! Figures measured on a state: energies, bed height, species heights, segregation index.
 //! All sums run in particle order in f64, so they are the same for any thread count.
 
+use crate::base::gas::GasCell;
 use crate::base::layout::{Force, Particle};
 use crate::base::model::Model;
 
@@ -72,13 +73,11 @@ pub fn partitions(model: &Model) -> Vec<f64> {
 }
 
 /// Bottom-row minus top-row mean pressure of a gas grid `nx` cells wide, Pa.
-pub fn pressure_under_bed(cells: &[crate::base::gas::GasCell], nx: usize) -> f64 {
+pub fn pressure_under_bed(cells: &[GasCell], nx: usize) -> f64 {
     if cells.is_empty() || nx == 0 {
         return 0.0;
     }
-    let mean = |row: &[crate::base::gas::GasCell]| {
-        row.iter().map(|c| c.p as f64).sum::<f64>() / row.len() as f64
-    };
+    let mean = |row: &[GasCell]| row.iter().map(|c| c.p as f64).sum::<f64>() / row.len() as f64;
     mean(&cells[..nx]) - mean(&cells[cells.len() - nx..])
 }
 

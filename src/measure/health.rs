@@ -4,8 +4,10 @@
 //! neighbour-list overflows are flagged by the passes themselves ([`crate::base::error::SimError`]).
 
 use crate::base::gas::GasCell;
+use crate::base::gas::GasParams;
 use crate::base::layout::Particle;
 use crate::base::model::Model;
+use crate::measure::diagnostics::for_each_near_pair;
 use std::fmt;
 
 /// Largest overlap a healthy run shows, as a fraction of the smaller diameter of the pair (or
@@ -171,7 +173,7 @@ pub fn inside(model: &Model, base_z: f64, p: &Particle) -> bool {
     (0.0..=c.width).contains(&x) && (0.0..=c.height).contains(&(z - base_z))
 }
 
-fn check_gas(g: &crate::base::gas::GasParams, cells: &[GasCell], residual: f32) -> Option<Fault> {
+fn check_gas(g: &GasParams, cells: &[GasCell], residual: f32) -> Option<Fault> {
     let nx = g.nx as usize;
     let at = |k: usize| {
         [
@@ -257,7 +259,7 @@ fn check_walls(model: &Model, base_z: f64, particles: &[Particle]) -> Option<Fau
 fn check_pairs(base_z: f64, particles: &[Particle]) -> Option<Fault> {
     let mut worst: Option<Fault> = None;
     let mut worst_overlap = MAX_OVERLAP;
-    crate::measure::diagnostics::for_each_near_pair(particles, |i, j, d| {
+    for_each_near_pair(particles, |i, j, d| {
         let (p, q) = (&particles[i], &particles[j]);
         let overlap =
             (p.radius as f64 + q.radius as f64 - d) / (2.0 * p.radius.min(q.radius) as f64);

@@ -4,6 +4,7 @@ use crate::base::layout::Particle;
 use crate::base::model::Model;
 use crate::engine::{CpuEngine, Engine};
 use crate::gpu::engine::GpuEngine;
+use crate::gpu::fused::WORKGROUPS;
 use crate::gpu::{GpuContext, GpuError};
 
 /// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
@@ -62,7 +63,7 @@ impl From<GpuStepArg> for GpuChoice {
 
 /// `--gpu-workgroup N`: one of [`crate::gpu::fused::WORKGROUPS`].
 pub fn parse_workgroup(s: &str) -> Result<u32, String> {
-    let allowed = crate::gpu::fused::WORKGROUPS;
+    let allowed = WORKGROUPS;
     s.trim()
         .parse::<u32>()
         .ok()

@@ -12,6 +12,8 @@ use crate::base::layout::{Particle, Wall};
 use crate::base::model::Model;
 use crate::base::rng::Rng;
 use crate::base::scenario::{Mix, Packing};
+use crate::base::stop::interrupted;
+use crate::cpu::law::closest_on_segment;
 
 /// Area fraction the random placement aims for; it stops getting places near 0.55.
 pub const PLACEMENT_FRACTION: f64 = 0.35;
@@ -136,7 +138,7 @@ fn dense(model: &Model) -> Result<Vec<Particle>, FillError> {
     let mut next = 0;
     let mut row = 0usize;
     while next < order.len() {
-        if crate::base::stop::interrupted() {
+        if interrupted() {
             return Err(FillError("interrupted while filling".into()));
         }
         // march the row: (place in `order`, x); a new segment starts past the obstacle
@@ -295,7 +297,7 @@ fn particle(x: f64, z: f64, r: f64, k: usize) -> Particle {
 
 fn clear_of_walls(walls: &[Wall], x: f64, z: f64, r: f64) -> bool {
     walls.iter().all(|wall| {
-        let q = crate::cpu::law::closest_on_segment([x as f32, z as f32], wall.a, wall.b);
+        let q = closest_on_segment([x as f32, z as f32], wall.a, wall.b);
         let d2 = (x - q[0] as f64).powi(2) + (z - q[1] as f64).powi(2);
         d2 > (r * 1.001).powi(2)
     })

@@ -7,7 +7,9 @@ use crate::base::error::SimError;
 use crate::base::gas::GasCell;
 use crate::base::layout::{Frame, Particle};
 use crate::base::model::Model;
+use crate::base::model::G;
 use crate::engine::{CpuEngine, Engine};
+use crate::measure::diagnostics::rms_speed;
 use crate::measure::diagnostics::{pressure_under_bed, series_row, SeriesRow};
 use crate::measure::health::{self, Fault};
 use std::fmt;
@@ -161,7 +163,7 @@ impl Simulation {
             let settled = settling.settled_after_chunk(&particles);
             let gas = self.engine.gas();
             let gas = gas.as_ref().map(|(c, r)| (c.as_slice(), *r));
-            if let Some(fault) = crate::measure::health::check(&self.model, 0.0, &particles, gas) {
+            if let Some(fault) = health::check(&self.model, 0.0, &particles, gas) {
                 return Err(SettleError::Health {
                     fault,
                     t: settling.time,
@@ -180,10 +182,7 @@ pub enum SettleError {
     /// A pass overflowed (its time is the settling time).
     Sim(SimError),
     /// A health check failed at the end of a chunk, at settling time `t`, s.
-    Health {
-        fault: crate::measure::health::Fault,
-        t: f64,
-    },
+    Health { fault: Fault, t: f64 },
 }
 
 impl fmt::Display for SettleError {
@@ -233,7 +232,7 @@ impl Settling {
             done: 0,
             time: 0.0,
             chunk_time: chunk as f64 * model.delta_t,
-            t_min: (2.0 * top / crate::base::model::G).sqrt(),
+            t_min: (2.0 * top / G).sqrt(),
             speed: rule.speed,
             max_time: rule.max_time,
         })
@@ -243,7 +242,7 @@ impl Settling {
     /// whether the bed has now settled.
     pub fn settled_after_chunk(&mut self, particles: &[Particle]) -> bool {
         self.time += self.chunk_time;
-        let rms = crate::measure::diagnostics::rms_speed(particles);
+        let rms = rms_speed(particles);
         (self.time >= self.t_min && rms < self.speed) || self.time >= self.max_time
     }
 }

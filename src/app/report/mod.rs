@@ -3,19 +3,24 @@
 //! second half, the series plot, and a table of the seed's finding against what the run shows
 //! with air and in vacuum.
 
+use crate::app::sweep::ENRICHMENT_TOLERANCE;
+use crate::base::model::Model;
+use crate::io::export::plot_series;
 use crate::io::export::{frame_scale, render_averages, run_model, scene, snapshot_files};
 use crate::io::output::{SeriesTable, Snapshot};
+use crate::measure::diagnostics::enrichment;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
 mod seed;
 
-pub use seed::*;
+pub(crate) use seed::{expectation, seed_duration, Expect};
+pub use seed::{seed_finding, seed_times};
 
 /// The heavy species' enrichment in the bed's thirds, averaged over (at most 40 of) the
 /// snapshots of the second half.
-fn thirds(dir: &Path, model: &crate::base::model::Model) -> Result<[f64; 3]> {
+fn thirds(dir: &Path, model: &Model) -> Result<[f64; 3]> {
     let files = snapshot_files(dir)?;
     let second = &files[files.len() / 2..];
     let stride = second.len().div_ceil(40).max(1);
@@ -23,7 +28,7 @@ fn thirds(dir: &Path, model: &crate::base::model::Model) -> Result<[f64; 3]> {
     let mut n = 0.0;
     for (p, _) in second.iter().step_by(stride) {
         let snap = Snapshot::read(p).map_err(anyhow::Error::msg)?;
-        let x = crate::measure::diagnostics::enrichment(model, &snap.particles, snap.base_z);
+        let x = enrichment(model, &snap.particles, snap.base_z);
         for k in 0..3 {
             e[k] += x[k];
         }
@@ -41,7 +46,7 @@ fn compare(
     sim: f64,
 ) -> (&'static str, String) {
     let (ma, e) = air;
-    let tol = crate::app::sweep::ENRICHMENT_TOLERANCE;
+    let tol = ENRICHMENT_TOLERANCE;
     let agrees = match expectation(case) {
         Expect::Mixed => ma.abs() <= 0.05,
         Expect::HeavyOnTop => ma > 0.05,
@@ -346,7 +351,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         if avg.exists() {
             std::fs::copy(&avg, pictures.join(&avg_file))?;
         }
-        crate::io::export::plot_series(&air)?;
+        plot_series(&air)?;
         let series_file = format!("{name}-series.png");
         std::fs::copy(air.join("series.png"), pictures.join(&series_file))?;
 

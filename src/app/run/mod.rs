@@ -12,17 +12,23 @@ mod folder;
 mod records;
 mod set;
 
-pub use folder::*;
+pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
 pub use records::health_fault;
 use records::*;
-pub use set::*;
+pub use set::{apply_sets, with_fields, with_sets};
 
+use crate::base::cadence::Cadence;
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
 use crate::base::stop::{interrupted, kept, piece, Interrupted};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::output::SeriesWriter;
+use crate::measure::diagnostics::Settled;
+use crate::sim::backend;
+use crate::sim::backend::Backend;
+use crate::sim::backend::GpuChoice;
 use crate::sim::fill::fill;
+use crate::sim::Settling;
 use crate::sim::Simulation;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -35,11 +41,11 @@ pub struct RunOptions {
     /// Overrides `time.duration`, s.
     pub duration: Option<f64>,
     pub progress: bool,
-    pub backend: crate::sim::backend::Backend,
+    pub backend: Backend,
     /// Part of the GPU adapter's name (else `WGPU_ADAPTER_NAME`, else the default adapter).
     pub adapter: Option<String>,
     /// Which GPU executor advances the bed, and its workgroup.
-    pub gpu: crate::sim::backend::GpuChoice,
+    pub gpu: GpuChoice,
     /// Simulated seconds between checkpoints; None: only at a stop or an interrupt.
     pub checkpoint_every: Option<f64>,
     /// Stop at this simulated time as if interrupted (a checkpoint is written), s.
@@ -56,9 +62,9 @@ impl RunOptions {
             out: out.into(),
             duration: None,
             progress: false,
-            backend: crate::sim::backend::Backend::Auto,
+            backend: Backend::Auto,
             adapter: None,
-            gpu: crate::sim::backend::GpuChoice::default(),
+            gpu: GpuChoice::default(),
             checkpoint_every: None,
             stop_at: None,
             overwrite: false,
@@ -83,7 +89,7 @@ pub struct RunSummary {
     pub steps: u64,
     pub settle_time: f64,
     /// The bed as it started shaking.
-    pub settled: crate::measure::diagnostics::Settled,
+    pub settled: Settled,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
     /// The device the run used, in words.
@@ -140,7 +146,7 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         bail!(Interrupted);
     }
     let particles = particles?;
-    let engine = crate::sim::backend::engine(
+    let engine = backend::engine(
         &model,
         particles,
         opts.backend,
@@ -148,7 +154,7 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         opts.gpu,
     )?;
     let mut sim = Simulation::new(model, engine);
-    let settling = crate::sim::Settling::new(&sim.model, &sim.engine.particles());
+    let settling = Settling::new(&sim.model, &sim.engine.particles());
     let place = Place {
         n_snap: 0,
         settle_time: 0.0,
@@ -204,12 +210,10 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
         model.scenario.time.duration = d;
     }
     let backend = match opts.backend {
-        crate::sim::backend::Backend::Auto => {
-            run.backend.parse().map_err(|e: String| anyhow!(e))?
-        }
+        Backend::Auto => run.backend.parse().map_err(|e: String| anyhow!(e))?,
         b => b,
     };
-    let engine = crate::sim::backend::engine(
+    let engine = backend::engine(
         &model,
         ck.state.particles.clone(),
         backend,
@@ -268,14 +272,14 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
 pub(super) struct Place {
     pub(super) n_snap: usize,
     pub(super) settle_time: f64,
-    pub(super) settled: crate::measure::diagnostics::Settled,
+    pub(super) settled: Settled,
     /// Wall time of earlier segments (before a resume), s.
     pub(super) wall_before: f64,
     /// Time of the last checkpoint written, s.
     pub(super) last_checkpoint: Option<f64>,
     pub(super) checkpoint_every: Option<f64>,
     /// Where settling stands while the bed settles; None once it shakes.
-    pub(super) settling: Option<crate::sim::Settling>,
+    pub(super) settling: Option<Settling>,
     /// Wall time of this segment's shaking, s.
     pub(super) shake_wall: f64,
     /// Wall time of this segment's settling, s.
@@ -348,7 +352,7 @@ fn go(
     let s = sim.model.scenario.clone();
     let dt = sim.model.delta_t;
     let piece = piece(sim.model.params.n_particles as u64);
-    let cadence = crate::base::cadence::Cadence::new(&sim.model);
+    let cadence = Cadence::new(&sim.model);
     let total = cadence.total;
     let ck_every = place
         .checkpoint_every
@@ -394,11 +398,8 @@ fn go(
                 // a checkpoint written while settling is no place to go on from once shaking
                 place.last_checkpoint = None;
                 place.settle_time = t;
-                place.settled = crate::measure::diagnostics::Settled::of(
-                    &sim.model,
-                    &sim.engine.particles(),
-                    sim.model.base(0.0).0,
-                );
+                place.settled =
+                    Settled::of(&sim.model, &sim.engine.particles(), sim.model.base(0.0).0);
             }
         }
         if s.output.series {

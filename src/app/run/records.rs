@@ -2,8 +2,11 @@
 //! run.json; the health checks before each; the messages of a failed run.
 
 use super::{Place, RunSummary, Stop};
+use crate::base::gas::GasCell;
+use crate::base::layout::Particle;
 use crate::base::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
+use crate::io::output::write_gas_grid;
 use crate::io::output::{snapshot_path, write_atomic, SeriesWriter, Snapshot};
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context, Result};
@@ -33,8 +36,8 @@ pub(super) fn with_checkpoint(
 /// it happened, if there is one.
 pub fn health_fault(
     sim: &Simulation,
-    particles: &[crate::base::layout::Particle],
-    gas: Option<&(Vec<crate::base::gas::GasCell>, f32)>,
+    particles: &[Particle],
+    gas: Option<&(Vec<GasCell>, f32)>,
 ) -> Option<String> {
     sim.health(particles, gas).map(|f| {
         format!(
@@ -48,8 +51,8 @@ pub fn health_fault(
 /// Runs the health checks on the state just read back; a fault stops the run.
 pub(super) fn health(
     sim: &Simulation,
-    particles: &[crate::base::layout::Particle],
-    gas: Option<&(Vec<crate::base::gas::GasCell>, f32)>,
+    particles: &[Particle],
+    gas: Option<&(Vec<GasCell>, f32)>,
     dir: &Path,
     last: Option<f64>,
 ) -> Result<()> {
@@ -86,7 +89,7 @@ pub(super) fn write_records(
         let k = place.n_snap;
         if let (Some((cells, _)), Some(g)) = (&gas, sim.model.gas) {
             let p = snap_dir.join(format!("gas-{k:06}.csv"));
-            crate::io::output::write_gas_grid(&p, &g, t, cells)
+            write_gas_grid(&p, &g, t, cells)
                 .with_context(|| format!("cannot write {}", p.display()))?;
         }
         let snapshot = Snapshot {

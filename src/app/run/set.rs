@@ -3,6 +3,7 @@
 
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
+use crate::base::scenario::ScenarioError;
 use anyhow::{anyhow, bail, Context, Result};
 
 /// The scenario keys `resume --set` may change: none that changes the bed (species,
@@ -71,7 +72,7 @@ pub fn with_fields(
         table.insert(parts[parts.len() - 1].to_string(), value.clone());
     }
     let text = toml::to_string(&doc).context("the changed scenario as TOML")?;
-    let named = |e: crate::base::scenario::ScenarioError| match prefix.trim_end() {
+    let named = |e: ScenarioError| match prefix.trim_end() {
         "" => anyhow!("{e}"),
         p => anyhow!("{p}: {e}"),
     };

@@ -16,9 +16,15 @@ use crate::app::sweep::{Member, MemberResult, Recorder};
 use crate::base::layout::{Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
+use crate::base::stop::interrupted;
+use crate::base::stop::Interrupted;
 use crate::engine::Engine;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
+use crate::measure::health::check;
+use crate::sim::backend::choose_step;
+use crate::sim::backend::GpuChoice;
+use crate::sim::fill;
 use crate::sim::Settling;
 use anyhow::{anyhow, Result};
 
@@ -81,18 +87,14 @@ pub fn run_members(
     ctx: &GpuContext,
     base: &Scenario,
     members: &[Member],
-    gpu: crate::sim::backend::GpuChoice,
+    gpu: GpuChoice,
     progress: impl Fn(u64),
 ) -> Vec<Result<MemberResult>> {
     let per = capacity(ctx, &Model::new(base));
     let mut out = Vec::with_capacity(members.len());
     for group in members.chunks(per) {
-        if crate::base::stop::interrupted() {
-            out.extend(
-                group
-                    .iter()
-                    .map(|_| Err(anyhow!(crate::base::stop::Interrupted))),
-            );
+        if interrupted() {
+            out.extend(group.iter().map(|_| Err(anyhow!(Interrupted))));
             continue;
         }
         out.extend(run_group(ctx, base, group, gpu, &progress));
@@ -104,7 +106,7 @@ fn run_group(
     ctx: &GpuContext,
     base: &Scenario,
     members: &[Member],
-    gpu: crate::sim::backend::GpuChoice,
+    gpu: GpuChoice,
     progress: &impl Fn(u64),
 ) -> Vec<Result<MemberResult>> {
     let mut slots: Vec<Option<Result<MemberResult>>> = (0..members.len()).map(|_| None).collect();
@@ -118,7 +120,7 @@ fn run_group(
             continue;
         }
         let model = Model::new(&s);
-        let fill = match crate::sim::fill::fill(&model) {
+        let fill = match fill::fill(&model) {
             Ok(p) => p,
             Err(e) => {
                 slots[k] = Some(Err(anyhow!("{}: {e}", m.name())));
@@ -154,7 +156,7 @@ fn run_group(
     }
     slots
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::base::stop::Interrupted))))
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(Interrupted))))
         .collect()
 }
 
@@ -163,7 +165,7 @@ fn advance_group(
     ctx: &GpuContext,
     reps: &mut [Replica],
     particles: &[Particle],
-    gpu: crate::sim::backend::GpuChoice,
+    gpu: GpuChoice,
     progress: &impl Fn(u64),
 ) -> Result<()> {
     let first = &reps[0].model;
@@ -182,7 +184,7 @@ fn advance_group(
     }
     let n = particles.len() / reps.len();
     let mut engine = GpuEngine::ensemble(ctx.clone(), first, particles, reps.len());
-    crate::sim::backend::choose_step(&mut engine, gpu)?;
+    choose_step(&mut engine, gpu)?;
     let dt = first.delta_t;
     // the replicas share Δt, so their settling chunks line up
     let chunk = reps
@@ -204,7 +206,7 @@ fn advance_group(
                     .expect("a settling replica has its rule");
                 let mine = &all[k * n..(k + 1) * n];
                 let settled = settling.settled_after_chunk(mine);
-                if let Some(fault) = crate::measure::health::check(&r.model, 0.0, mine, None) {
+                if let Some(fault) = check(&r.model, 0.0, mine, None) {
                     return Err(anyhow!(
                         "{}: health check failed while settling, t = {:.6} s of settling: {fault}; \
                          the members run with it are stopped too",
@@ -255,7 +257,7 @@ fn advance_group(
             .unwrap_or(step + 1)
             // at most about a million frames (16 MB) on the host per advance
             .min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
-        if crate::base::stop::interrupted() {
+        if interrupted() {
             return Ok(()); // the unfinished members have no result: interrupted
         }
         let frames: Vec<Frame> = (step..next)

@@ -2,6 +2,9 @@
 //! and what `--collect` merges.
 
 use super::*;
+use crate::io::export::snapshot_files;
+use crate::io::output::write_atomic;
+use crate::io::output::SeriesTable;
 
 /// The rows of a `sweep.csv` ([`write_csv`]) as results (without the final particles).
 pub fn read_csv(path: &Path) -> Result<Vec<MemberResult>> {
@@ -66,7 +69,7 @@ pub fn continue_from(
             .collect();
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    crate::io::output::write_atomic(&plan_path, &serde_json::to_string_pretty(&plan)?)
+    write_atomic(&plan_path, &serde_json::to_string_pretty(&plan)?)
         .with_context(|| format!("cannot write {}", plan_path.display()))?;
     Ok(done)
 }
@@ -94,7 +97,7 @@ pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
             r.state.name()
         );
     }
-    crate::io::output::write_atomic(path, &t)?;
+    write_atomic(path, &t)?;
     Ok(())
 }
 
@@ -119,24 +122,24 @@ pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str)
         s.output.snapshots = true;
         s.output.series = true;
         let file = points.join(format!("{}.toml", m.name()));
-        crate::io::output::write_atomic(&file, &s.to_toml())?;
+        write_atomic(&file, &s.to_toml())?;
         let _ = writeln!(
             jobs,
             "${{VIBROBED:-vibrobed}} run points/{name}.toml --out runs/{name} --backend {backend} --quiet",
             name = m.name()
         );
     }
-    crate::io::output::write_atomic(&dir.join("jobs.txt"), &jobs)?;
+    write_atomic(&dir.join("jobs.txt"), &jobs)?;
     let slurm = format!(
         "#!/bin/bash\n# A Slurm job array: one sweep member per task. Submit from this folder:\n#   sbatch sweep.slurm\n# then merge with: vibrobed sweep --collect .\n#SBATCH --job-name=vibrobed-sweep\n#SBATCH --array=0-{}\n#SBATCH --cpus-per-task=1\n#SBATCH --time=24:00:00\n#SBATCH --output=runs/slurm-%A_%a.out\ncd \"${{SLURM_SUBMIT_DIR:-.}}\"\nmkdir -p runs\nexport RAYON_NUM_THREADS=${{SLURM_CPUS_PER_TASK:-1}}\nline=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" jobs.txt)\neval \"$line\"\n",
         members.len().saturating_sub(1)
     );
-    crate::io::output::write_atomic(&dir.join("sweep.slurm"), &slurm)?;
+    write_atomic(&dir.join("sweep.slurm"), &slurm)?;
     let plan = Plan {
         scenario: base.clone(),
         members: members.to_vec(),
     };
-    crate::io::output::write_atomic(
+    write_atomic(
         &dir.join("sweep.json"),
         &serde_json::to_string_pretty(&plan)?,
     )?;
@@ -146,11 +149,11 @@ pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str)
 /// The result of a member from its `vibrobed run` folder: the series' segregation index and
 /// the profiles of its snapshots.
 pub fn member_from_run(run: &Path, member: &Member, model: &Model) -> Result<MemberResult> {
-    let deltas = crate::io::output::SeriesTable::read(run)
+    let deltas = SeriesTable::read(run)
         .with_context(|| format!("{}: no series.csv (has the job run?)", run.display()))?
         .column("segregation_index")
         .with_context(|| format!("{}: no segregation_index column", run.display()))?;
-    let files = crate::io::export::snapshot_files(run)?;
+    let files = snapshot_files(run)?;
     let mut profiles = Vec::new();
     let mut last = Vec::new();
     for (p, _) in &files {

@@ -17,9 +17,11 @@
 //! and the top are depleted (below 1); else *heavy-on-top* when the top third is richer than the
 //! bottom one, and *heavy-at-bottom* otherwise.
 
+use crate::base::layout::Particle;
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
 use crate::io::output::Snapshot;
+use crate::io::render::Rgb;
 use crate::measure::diagnostics::enrichment;
 use crate::sim::Simulation;
 use anyhow::{anyhow, bail, Context, Result};
@@ -33,10 +35,14 @@ mod files;
 mod recorder;
 mod runner;
 
-pub use diagram::*;
-pub use files::*;
+pub use diagram::{phase_diagram, point_states};
+pub use files::{
+    collect, continue_from, emit_jobs, finish, member_from_run, read_csv, write_csv, Plan,
+};
 pub(crate) use recorder::Recorder;
-pub use runner::*;
+pub use runner::{
+    run_ensemble, run_member, run_member_gpu, run_member_on, run_members_on, validate_members,
+};
 
 /// An enrichment within this of 1 counts as no enrichment.
 pub const ENRICHMENT_TOLERANCE: f64 = 0.2;
@@ -70,7 +76,7 @@ impl State {
         .find(|x| x.name() == s)
     }
     /// The state's colour in the phase diagram.
-    pub fn colour(self) -> crate::io::render::Rgb {
+    pub fn colour(self) -> Rgb {
         match self {
             State::Mixed => [200, 200, 200],
             State::HeavyOnTop => [210, 60, 40],
@@ -185,7 +191,7 @@ pub struct MemberResult {
     pub enrichment: [f64; 3],
     pub state: State,
     /// The particles at the end (for the equality test against a single run).
-    pub particles: Vec<crate::base::layout::Particle>,
+    pub particles: Vec<Particle>,
 }
 
 /// The Δ as `series.csv` prints it.
@@ -199,7 +205,7 @@ pub(crate) fn summarise(
     settle_time: f64,
     deltas: &[f64],
     profiles: &[[f64; 3]],
-    particles: Vec<crate::base::layout::Particle>,
+    particles: Vec<Particle>,
 ) -> MemberResult {
     let half = &deltas[deltas.len() / 2..];
     let mean_delta = half.iter().sum::<f64>() / half.len().max(1) as f64;

@@ -3,8 +3,11 @@
 
 use super::{as_printed, summarise, Member, MemberResult};
 use crate::base::cadence::Cadence;
+use crate::base::layout::Force;
+use crate::base::layout::Particle;
 use crate::base::model::Model;
 use crate::measure::diagnostics::enrichment;
+use crate::measure::diagnostics::series_row;
 
 /// A member's records, taken at the steps `vibrobed run` writes them ([`Cadence`]).
 pub(crate) struct Recorder {
@@ -38,14 +41,14 @@ impl Recorder {
         &mut self,
         model: &Model,
         step: u64,
-        particles: &[crate::base::layout::Particle],
-        forces: Option<&[crate::base::layout::Force]>,
+        particles: &[Particle],
+        forces: Option<&[Force]>,
         snap: bool,
     ) {
         let base_z = model.frame(step).base_z as f64;
         if let Some(f) = forces {
             let t = step as f64 * model.delta_t;
-            let r = crate::measure::diagnostics::series_row(model, t, base_z, particles, f);
+            let r = series_row(model, t, base_z, particles, f);
             self.deltas.push(as_printed(r.segregation_index));
         }
         if snap {
@@ -57,7 +60,7 @@ impl Recorder {
         self,
         member: Member,
         settle_time: f64,
-        particles: Vec<crate::base::layout::Particle>,
+        particles: Vec<Particle>,
     ) -> MemberResult {
         summarise(member, settle_time, &self.deltas, &self.profiles, particles)
     }

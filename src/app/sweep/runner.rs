@@ -1,7 +1,17 @@
 //! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
 
 use super::*;
+use crate::app::sweep::ensemble::run_members;
 use crate::base::cadence::Cadence;
+use crate::base::stop;
+use crate::base::stop::interrupted;
+use crate::base::stop::Interrupted;
+use crate::gpu::engine::GpuEngine;
+use crate::gpu::GpuContext;
+use crate::sim::backend::choose_step;
+use crate::sim::backend::GpuChoice;
+use crate::sim::fill::fill;
+use crate::sim::Settling;
 
 /// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
 /// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
@@ -17,7 +27,7 @@ pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result
     s.validate()
         .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
     let model = Model::new(&s);
-    let particles = crate::sim::fill::fill(&model)?;
+    let particles = fill(&model)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
@@ -27,18 +37,18 @@ pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result
 
 /// One member alone on a GPU (what a replica of a GPU ensemble is compared against).
 pub fn run_member_gpu(
-    ctx: &crate::gpu::GpuContext,
+    ctx: &GpuContext,
     base: &Scenario,
     member: &Member,
-    gpu: crate::sim::backend::GpuChoice,
+    gpu: GpuChoice,
 ) -> Result<MemberResult> {
     let s = member.scenario(base);
     s.validate()
         .map_err(|e| anyhow!("sweep point {}: {e}", member.name()))?;
     let model = Model::new(&s);
-    let particles = crate::sim::fill::fill(&model)?;
-    let mut engine = crate::gpu::engine::GpuEngine::new(ctx.clone(), &model, &particles);
-    crate::sim::backend::choose_step(&mut engine, gpu)?;
+    let particles = fill(&model)?;
+    let mut engine = GpuEngine::new(ctx.clone(), &model, &particles);
+    choose_step(&mut engine, gpu)?;
     drive_member(Simulation::new(model, Box::new(engine)), member)
 }
 
@@ -46,13 +56,13 @@ pub fn run_member_gpu(
 /// [`crate::base::stop::Interrupted`].
 pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
     {
-        let piece = crate::base::stop::piece(sim.model.params.n_particles as u64);
-        let settle_time = match crate::sim::Settling::new(&sim.model, &sim.engine.particles()) {
+        let piece = stop::piece(sim.model.params.n_particles as u64);
+        let settle_time = match Settling::new(&sim.model, &sim.engine.particles()) {
             None => 0.0,
             Some(mut settling) => sim
-                .settle_from(&mut settling, piece, &crate::base::stop::interrupted)
+                .settle_from(&mut settling, piece, &interrupted)
                 .map_err(|e| anyhow!("{}: {e}", member.name()))?
-                .ok_or(crate::base::stop::Interrupted)?,
+                .ok_or(Interrupted)?,
         };
         let mut rec = Recorder::new(&sim.model);
         loop {
@@ -66,8 +76,8 @@ pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<Membe
             if step >= rec.cadence.total {
                 break;
             }
-            if crate::base::stop::interrupted() {
-                bail!(crate::base::stop::Interrupted);
+            if interrupted() {
+                bail!(Interrupted);
             }
             sim.advance(rec.next(step).min(step + piece) - step)
                 .map_err(|e| anyhow!("{}: {e}", member.name()))?;
@@ -93,7 +103,7 @@ pub fn run_ensemble(
     std::thread::scope(|sc| {
         for _ in 0..threads.max(1).min(members.len().max(1)) {
             sc.spawn(|| loop {
-                if crate::base::stop::interrupted() {
+                if interrupted() {
                     break;
                 }
                 let k = next.fetch_add(1, Ordering::Relaxed);
@@ -109,7 +119,7 @@ pub fn run_ensemble(
     out.into_inner()
         .expect("no member panics")
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(anyhow!(crate::base::stop::Interrupted))))
+        .map(|r| r.unwrap_or_else(|| Err(anyhow!(Interrupted))))
         .collect()
 }
 
@@ -127,15 +137,15 @@ pub fn validate_members(base: &Scenario, members: &[Member]) -> Result<()> {
 /// Runs the members on the GPU `gpu` as ensembles when there is one, else on `threads` CPU
 /// threads; `progress(k)` is told of k more member-steps of shaking as they finish.
 pub fn run_members_on(
-    gpu: Option<&crate::gpu::GpuContext>,
+    gpu: Option<&GpuContext>,
     base: &Scenario,
     members: &[Member],
     threads: usize,
-    choice: crate::sim::backend::GpuChoice,
+    choice: GpuChoice,
     progress: impl Fn(u64) + Sync,
 ) -> Vec<Result<MemberResult>> {
     match gpu {
-        Some(ctx) => crate::app::sweep::ensemble::run_members(ctx, base, members, choice, progress),
+        Some(ctx) => run_members(ctx, base, members, choice, progress),
         None => {
             let steps = Cadence::new(&Model::new(base)).total;
             run_ensemble(base, members, threads, || progress(steps))

@@ -3,6 +3,10 @@
 
 use super::validate::{Checker, Num};
 use super::*;
+use crate::base::cadence::Cadence;
+use crate::base::model::Model;
+use crate::base::model::C_DEFAULT;
+use crate::base::model::G;
 
 impl Scenario {
     /// The checks of [`Scenario::validate`] that need the derived model (once every field is
@@ -103,15 +107,13 @@ impl Scenario {
         if v.errors.is_empty() {
             // a step far below the contact time only burns time (and a tiny one underflows)
             let scale = self.time_scale();
-            let dt = t
-                .delta_t
-                .unwrap_or(t.c.unwrap_or(crate::base::model::C_DEFAULT) * scale);
+            let dt = t.delta_t.unwrap_or(t.c.unwrap_or(C_DEFAULT) * scale);
             let field = if t.delta_t.is_some() {
                 "time.delta_t"
             } else {
                 "time.c"
             };
-            let value = t.delta_t.or(t.c).unwrap_or(crate::base::model::C_DEFAULT);
+            let value = t.delta_t.or(t.c).unwrap_or(C_DEFAULT);
             if !(dt > 0.0 && dt >= C_MIN * scale) {
                 v.fail(
                     field,
@@ -147,7 +149,7 @@ impl Scenario {
     /// sane on its own): what the engine computes in f32, the step against the base's period,
     /// the snapshot cadence, the gas solve's tolerance.
     fn check_derived(&self, v: &mut Checker) {
-        let m = crate::base::model::Model::new(self);
+        let m = Model::new(self);
         for (k, sp) in self.species.iter().enumerate() {
             let field = format!("species[{k}].density");
             let r = sp.diameter / 2.0;
@@ -248,7 +250,7 @@ impl Scenario {
         }
         if self.gas.enabled {
             let h = m.gas.map_or(1.0, |g| g.h[0].min(g.h[1]) as f64);
-            let u = m.amplitude * m.omega + (crate::base::model::G * h).sqrt();
+            let u = m.amplitude * m.omega + (G * h).sqrt();
             let floor = RESIDUAL_RESOLUTION * u / h;
             if self.gas.tolerance < floor {
                 v.fail(
@@ -285,10 +287,10 @@ impl Scenario {
     /// About how many bytes a run's outputs take: snapshots (and their gas grids), series
     /// rows; with the counts of each.
     pub fn projected_output(&self) -> (f64, u64, u64) {
-        let m = crate::base::model::Model::new(self);
+        let m = Model::new(self);
         let o = &self.output;
         // the records of sim::Cadence: every so many steps from the first, and at the last
-        let c = crate::base::cadence::Cadence::new(&m);
+        let c = Cadence::new(&m);
         let snaps = if o.snapshots {
             c.total.div_ceil(c.snap_every) + 1
         } else {

@@ -329,7 +329,12 @@ mod defaults;
 mod derived;
 mod validate;
 
-pub use validate::*;
+use validate::shorten_lines;
+pub use validate::{
+    FieldError, ScenarioError, C_MAX, C_MIN, F32_FLOOR, F32_LIMIT, GRID_CELLS_FREE,
+    GRID_CELLS_PER_PARTICLE, LOOSE_PACKING, MAX_GAS_CELLS, MAX_GRID_CELLS, MAX_SETTLE_TIME,
+    MAX_STEPS, MIN_SNAPSHOT_STEPS, MIN_STEPS_PER_PERIOD, OUTPUT_WARN_BYTES, RESIDUAL_RESOLUTION,
+};
 
 impl Scenario {
     /// Reads and validates a scenario file.

@@ -2,6 +2,7 @@
 //! limits it applies; the checks that need the derived model are in `derived.rs`.
 
 use super::*;
+use crate::base::layout::MAX_SPECIES;
 
 /// One problem with a scenario: the field, its value and why it is wrong.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,14 +115,11 @@ impl Scenario {
         if self.species.is_empty() {
             v.fail("species", "[]", "give at least one [[species]]");
         }
-        if self.species.len() > crate::base::layout::MAX_SPECIES {
+        if self.species.len() > MAX_SPECIES {
             v.fail(
                 "species",
                 format!("{} entries", self.species.len()),
-                &format!(
-                    "at most {} species are supported",
-                    crate::base::layout::MAX_SPECIES
-                ),
+                &format!("at most {} species are supported", MAX_SPECIES),
             );
         }
         let mut sum = 0.0;

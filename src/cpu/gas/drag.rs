@@ -1,6 +1,7 @@
 //! The CPU mirror of gas_drag: what each particle reads of the gas (velocity, pressure gradient, drag coefficient).
 
 use super::*;
+use crate::cpu::for_each_mut;
 
 /// The gas fields at a particle: (u, ∇p), bilinear from the cell centres.
 #[inline]
@@ -33,7 +34,7 @@ pub fn gas_drag(
     cells: &[GasCell],
     out: &mut [[f32; 5]],
 ) {
-    crate::cpu::for_each_mut(out, |i, o| {
+    for_each_mut(out, |i, o| {
         let (u, gp) = at_particle(g, frame, &particles[i], cells);
         *o = [u[0], u[1], gp[0], gp[1], o[4]];
     });

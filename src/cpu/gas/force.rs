@@ -1,11 +1,12 @@
 //! The CPU mirror of gas_force: the gas's force on each particle, every step.
 
 use super::*;
+use crate::cpu::for_each_mut;
 
 /// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p to the contact force, with the
 /// particle's current velocity and what it read of the gas at the last update.
 pub fn gas_force(frame: &Frame, particles: &[Particle], at: &[[f32; 5]], forces: &mut [Force]) {
-    crate::cpu::for_each_mut(forces, |i, f| {
+    for_each_mut(forces, |i, f| {
         gas_force_one(frame, &particles[i], &at[i], f)
     });
 }

@@ -6,6 +6,9 @@ use crate::base::gas::{
     beta_over_solid, cell_drag, split_fixed_12, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
 };
 use crate::base::layout::{Force, Frame, Particle};
+use crate::base::passes::gated;
+use crate::base::passes::Gate;
+use crate::base::passes::Pass;
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
 /// The gas grid's buffers.
@@ -165,16 +168,16 @@ mod predict;
 mod rhs;
 mod solve;
 
-pub use beta::*;
-pub use cells::*;
-pub use correct::*;
-pub use deposit::*;
-pub use drag::*;
-pub use fields::*;
-pub use force::*;
-pub use predict::*;
-pub use rhs::*;
-pub use solve::*;
+pub use beta::{beta_one, beta_solid, gas_beta, gas_beta_private};
+pub use cells::gas_cells;
+pub use correct::{continuity_residual, gas_correct};
+pub use deposit::{gas_deposit, gas_deposit_private};
+pub use drag::gas_drag;
+pub use fields::gas_fields;
+pub use force::{gas_force, gas_force_one};
+pub use predict::{face_drag, gas_predict};
+pub use rhs::{gas_coefficients, gas_rhs};
+pub use solve::{gas_gauge, gas_residual, gas_solve, gas_sweep, ColourGrid};
 
 /// The fields of an update (after the deposit): ε, the drag accumulators cleared for
 /// gas_beta, and on the first update ε_old = ε.
@@ -187,13 +190,7 @@ pub fn gas_start(s: &mut GasState) {
 }
 
 /// One pass of a gas update (every pass but the force) on a gas state, for `particles`.
-pub fn update_pass(
-    pass: crate::base::passes::Pass,
-    s: &mut GasState,
-    frame: &Frame,
-    particles: &[Particle],
-) {
-    use crate::base::passes::Pass;
+pub fn update_pass(pass: Pass, s: &mut GasState, frame: &Frame, particles: &[Particle]) {
     let g = s.g;
     match pass {
         Pass::GasDeposit => gas_deposit(&g, frame, particles, &s.vol),
@@ -228,7 +225,7 @@ pub fn gas_update(
     let start = std::time::Instant::now();
     let own = (s.g.max_sweeps, s.g.tolerance);
     (s.g.max_sweeps, s.g.tolerance) = (max_sweeps, tolerance);
-    for pass in crate::base::passes::gated(crate::base::passes::Gate::GasUpdate) {
+    for pass in gated(Gate::GasUpdate) {
         update_pass(pass, s, frame, particles);
     }
     (s.g.max_sweeps, s.g.tolerance) = own;
@@ -240,8 +237,7 @@ pub fn gas_update(
 /// `gas.tolerance`, checked every 8 sweeps, or `gas.sweeps`; the first update starts from
 /// rest and may take ten times the sweeps), correct (and the update's continuity residual),
 /// cells.
-pub fn grid_pass(pass: crate::base::passes::Pass, s: &mut GasState, frame: &Frame) {
-    use crate::base::passes::Pass;
+pub fn grid_pass(pass: Pass, s: &mut GasState, frame: &Frame) {
     let g = s.g;
     match pass {
         Pass::GasPredict => gas_predict(&g, frame, s),

@@ -4,7 +4,9 @@
 //! dispatched, at the read-back of the control record it makes at each record of a run.
 
 use super::*;
+use crate::gpu::describe;
 use crate::gpu::gas::GasControl;
+use crate::gpu::submit_and_map;
 
 impl GpuEngine {
     /// Reads `parts` (buffer, first byte, bytes) back in one submission.
@@ -25,7 +27,7 @@ impl GpuEngine {
             enc.copy_buffer_to_buffer(b, from, &staging, at, size);
             at += size;
         }
-        let bytes = crate::gpu::submit_and_map(&self.ctx, enc, &staging, "check buffer");
+        let bytes = submit_and_map(&self.ctx, enc, &staging, "check buffer");
         let mut out = Vec::new();
         let mut at = 0;
         for &(_, _, size) in parts {
@@ -71,7 +73,7 @@ impl GpuEngine {
             ..Dispatched::default()
         };
         let n = (self.n / self.replicas) as u32;
-        let adapter = crate::gpu::describe(&self.ctx.info);
+        let adapter = describe(&self.ctx.info);
         let why = if self.ctx.info.device_type == wgpu::DeviceType::Cpu {
             "a software adapter's loop budget ran out (README: the GPU's dispatch lengths)"
         } else {

@@ -1,6 +1,11 @@
 //! Writing to and reading back from the device's buffers, and the engine as [`Engine`].
 
 use super::*;
+use crate::base::gas::GasCell;
+use crate::cpu::gas::GasState;
+use crate::gpu::describe;
+use crate::gpu::gas::GasControl;
+use crate::gpu::submit_and_map;
 
 impl GpuEngine {
     /// The device's step count for the host's `total`: its remainder modulo gas.every (a
@@ -47,7 +52,7 @@ impl GpuEngine {
             label: Some("vibrobed.readback"),
         });
         enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
-        let bytes = crate::gpu::submit_and_map(&self.ctx, enc, &staging, "readback buffer");
+        let bytes = submit_and_map(&self.ctx, enc, &staging, "readback buffer");
         bytemuck::pod_collect_to_vec(&bytes)
     }
 
@@ -61,7 +66,7 @@ impl Engine for GpuEngine {
         "gpu"
     }
     fn device(&self) -> String {
-        crate::gpu::describe(&self.ctx.info)
+        describe(&self.ctx.info)
     }
     fn executor(&self) -> Option<&'static str> {
         Some(self.step_kind.name())
@@ -94,19 +99,16 @@ impl Engine for GpuEngine {
             .poll(wgpu::PollType::wait_indefinitely())
             .expect("the device answers");
     }
-    fn gas(&mut self) -> Option<(Vec<crate::base::gas::GasCell>, f32)> {
+    fn gas(&mut self) -> Option<(Vec<GasCell>, f32)> {
         let g = self.gas.as_ref()?;
         let cells = self.read(&g.cells, g.g.n_cells());
-        let control = self.read::<crate::gpu::gas::GasControl>(&g.control, 1)[0];
+        let control = self.read::<GasControl>(&g.control, 1)[0];
         Some((cells, control.residual))
     }
     fn state(&mut self) -> CpuState {
         let mut s = CpuState::new(self.params, Vec::new(), Vec::new());
         // download fills the gas state too
-        s.gas = self
-            .gas
-            .as_ref()
-            .map(|g| crate::cpu::gas::GasState::new(g.g));
+        s.gas = self.gas.as_ref().map(|g| GasState::new(g.g));
         self.download(&mut s);
         s.steps = self.total;
         s

@@ -3,13 +3,15 @@
 
 use super::*;
 use crate::base::gas::{GasCell, DRAG_WORDS};
+use crate::base::layout::EMPTY;
+use crate::base::layout::WALL_ID;
 use crate::cpu::gas::GasState;
 use crate::gpu::gas::GasControl;
 
 /// A history slot's partner moved into (`into`) or out of the ensemble's numbering by `id`
 /// (walls and empty slots keep theirs).
 fn renumber(mut s: Slot, id: u32, into: bool) -> Slot {
-    if s.partner != crate::base::layout::EMPTY && s.partner < crate::base::layout::WALL_ID {
+    if s.partner != EMPTY && s.partner < WALL_ID {
         s.partner = if into {
             s.partner.wrapping_add(id)
         } else {
@@ -114,8 +116,7 @@ impl GpuEngine {
         self.write(&self.slots[1], &slots_next);
         self.write_control(&control, &replicas);
         if let Some(g) = &self.gas {
-            let gas: Vec<&crate::cpu::gas::GasState> =
-                states.iter().filter_map(|s| s.gas.as_ref()).collect();
+            let gas: Vec<&GasState> = states.iter().filter_map(|s| s.gas.as_ref()).collect();
             if gas.len() == states.len() {
                 g.upload(&self.ctx.queue, &gas);
                 // the upload's solve counts start again from zero
@@ -205,7 +206,7 @@ impl GpuEngine {
             s.overflow[0].store(if sp > 0 { c.slot_needed } else { 0 }, Relaxed);
             s.overflow[1].store(sp, Relaxed);
         }
-        let mut gas: Vec<&mut crate::cpu::gas::GasState> =
+        let mut gas: Vec<&mut GasState> =
             states.iter_mut().filter_map(|s| s.gas.as_mut()).collect();
         if self.gas.is_some() && gas.len() == self.replicas {
             self.download_gas_replicas(&mut gas);

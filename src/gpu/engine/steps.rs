@@ -1,6 +1,10 @@
 //! Recording the steps: the plan's passes with their pipelines and bind groups.
 
 use super::*;
+use crate::base::passes::gas_update_due;
+use crate::base::passes::plan;
+use crate::base::passes::Step;
+use crate::gpu::{bindings, budget, fused};
 
 impl GpuEngine {
     pub(crate) fn record(&self, pass: &mut wgpu::ComputePass, which: Pass, parity: usize) {
@@ -41,7 +45,6 @@ impl GpuEngine {
     /// that cannot fit one step (or a gas grid whose first solve cannot fit one dispatch of
     /// the passes) is refused.
     pub fn set_step_with(&mut self, kind: GpuStep, opts: StepOptions) -> Result<(), String> {
-        use crate::gpu::{bindings, budget, fused};
         let software = self.ctx.info.device_type == wgpu::DeviceType::Cpu;
         let shape = budget::BedShape::of(&self.params, self.gas.as_ref().map(|g| &g.g));
         let adapter = &self.ctx.info.name;
@@ -136,9 +139,7 @@ impl GpuEngine {
         Some(match &f.trips {
             None => f.steps,
             Some(t) => {
-                let gas =
-                    crate::gpu::budget::BedShape::of(&self.params, self.gas.as_ref().map(|g| &g.g))
-                        .gas;
+                let gas = budget::BedShape::of(&self.params, self.gas.as_ref().map(|g| &g.g)).gas;
                 t.steps_within(f.steps as u64, gas.as_ref(), self.gas_started) as usize
             }
         })
@@ -162,14 +163,12 @@ impl GpuEngine {
                 };
                 let mut total = 0.0;
                 for k in 0..steps as u64 {
-                    let step = crate::base::passes::Step {
+                    let step = Step {
                         rebuild: true,
                         gas: gas.is_some(),
-                        gas_update: gas.is_some_and(|g| {
-                            crate::base::passes::gas_update_due(self.total + k, g.g.every)
-                        }),
+                        gas_update: gas.is_some_and(|g| gas_update_due(self.total + k, g.g.every)),
                     };
-                    total += 1.0 + crate::base::passes::plan(step).map(per).sum::<f64>();
+                    total += 1.0 + plan(step).map(per).sum::<f64>();
                 }
                 total / steps.max(1) as f64
             }
@@ -189,7 +188,7 @@ impl GpuEngine {
             at += chunk.len();
             let steps = chunk.len() / self.replicas;
             self.write(&self.frames, chunk);
-            let control = crate::gpu::fused::FusedControl {
+            let control = fused::FusedControl {
                 steps: steps as u32,
                 parity: self.parity as u32,
                 total: self.device_total(self.total),
@@ -216,7 +215,7 @@ impl GpuEngine {
             }
             // the first dispatch is timed (the device is waited for once): the later ones take
             // as many steps as fit the wall-time budget (the results do not depend on it)
-            let time_it = !f.timed && steps >= crate::gpu::fused::FUSED_MIN_STEPS;
+            let time_it = !f.timed && steps >= fused::FUSED_MIN_STEPS;
             let wg = f.opts.workgroup;
             let t0 = std::time::Instant::now();
             self.ctx.queue.submit([enc.finish()]);
@@ -249,7 +248,7 @@ impl GpuEngine {
         if let Some(g) = &self.gas {
             let every = g.g.every;
             let updates = (self.total..self.total + steps)
-                .filter(|&t| crate::base::passes::gas_update_due(t, every))
+                .filter(|&t| gas_update_due(t, every))
                 .count() as u32;
             self.dispatched.solves = self.dispatched.solves.wrapping_add(updates);
             self.gas_started |= updates > 0;
@@ -298,15 +297,16 @@ impl GpuEngine {
                 // the plan's passes: the rebuild is decided on the device (the begin-step
                 // pass), so the list build is recorded and skips there; the gas update is due
                 // on steps the host knows (the passes check it themselves too)
-                let step = crate::base::passes::Step {
+                let step = Step {
                     rebuild: true,
                     gas: self.gas.is_some(),
-                    gas_update: self.gas.as_ref().is_some_and(|g| {
-                        crate::base::passes::gas_update_due(self.total, g.g.every)
-                    }),
+                    gas_update: self
+                        .gas
+                        .as_ref()
+                        .is_some_and(|g| gas_update_due(self.total, g.g.every)),
                 };
                 self.count_steps(1);
-                for p in crate::base::passes::plan(step) {
+                for p in plan(step) {
                     self.record(&mut pass, p, parity);
                 }
                 parity = 1 - parity;

@@ -4,6 +4,7 @@
 
 use super::plots::png_and_svg;
 use crate::base::layout::Wall;
+use crate::io::render::ramp;
 use crate::io::text::{centred, font, FAMILY};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
@@ -58,7 +59,7 @@ pub fn draw(a: &Averages, png: &Path, svg: &Path) -> Result<()> {
 }
 
 fn colour(f: f64) -> RGBColor {
-    let [r, g, b] = crate::io::render::ramp(f / AREA_FRACTION_MAX);
+    let [r, g, b] = ramp(f / AREA_FRACTION_MAX);
     RGBColor(r, g, b)
 }
 

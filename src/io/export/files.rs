@@ -2,6 +2,9 @@
 //! dump (OVITO).
 
 use super::*;
+use crate::base::stop::interrupted;
+use crate::base::stop::kept;
+use crate::base::stop::Interrupted;
 
 /// An XML VTK file's arrays with their bytes appended raw after the XML (`format="appended"`,
 /// `<AppendedData encoding="raw">`), each block a UInt64 byte count and the little-endian
@@ -231,13 +234,13 @@ pub fn export(dir: &Path) -> Result<usize> {
     let bar = super::progress(files.len(), "snapshots exported");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
-        if crate::base::stop::interrupted() {
+        if interrupted() {
             bar.finish_and_clear();
-            crate::base::stop::kept(format!(
+            kept(format!(
                 "{k} snapshots in {} (no .pvd collections, no dump.lammpstrj)",
                 vtk.display()
             ));
-            bail!(crate::base::stop::Interrupted);
+            bail!(Interrupted);
         }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         let name = format!("particles-{k:06}.vtp");

@@ -6,6 +6,8 @@ use crate::base::gas::GasParams;
 use crate::base::layout::Particle;
 use crate::base::model::Model;
 use crate::base::scenario::{parse_colour, Scenario};
+use crate::io::checkpoint;
+use crate::io::checkpoint::Checkpoint;
 use crate::io::output::{write_atomic, write_atomic_bytes, Snapshot};
 use crate::io::render::{GasFrame, Overlay, Scene};
 use anyhow::{bail, Context, Result};
@@ -30,9 +32,9 @@ pub fn run_model(dir: &Path) -> Result<Model> {
     }
     let path = dir.join("run.json");
     if !path.exists() {
-        let ck = crate::io::checkpoint::path(dir);
+        let ck = checkpoint::path(dir);
         if ck.exists() {
-            let (_, model) = crate::io::checkpoint::Checkpoint::read(&ck).with_context(|| {
+            let (_, model) = Checkpoint::read(&ck).with_context(|| {
                 format!("{} has no run.json, and its checkpoint", dir.display())
             })?;
             note(format!(
@@ -137,5 +139,7 @@ mod files;
 mod pictures;
 pub mod plots;
 
-pub use files::*;
-pub use pictures::*;
+pub use files::{export, lammps_frame, pvd, read_lammps, vti, vtp};
+pub use pictures::{
+    frame_scale, plot_series, render, render_averages, scene, RenderOptions, MIN_PARTICLE_PX,
+};

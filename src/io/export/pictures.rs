@@ -1,6 +1,12 @@
 //! `vibrobed render`: frames, the animation, the time-averaged pictures, series.png.
 
 use super::*;
+use crate::base::stop::interrupted;
+use crate::base::stop::kept;
+use crate::base::stop::Interrupted;
+use crate::gpu::GpuContext;
+use crate::io::draw;
+use crate::io::output::SeriesTable;
 
 /// The scene of a run's frames, `scale` pixels per metre.
 pub fn scene(model: &Model, scale: f64) -> Scene {
@@ -116,17 +122,17 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     let mut trail: Vec<[f64; 2]> = Vec::new();
     let mut gif_frames = Vec::new();
     let ctx = if opts.gpu {
-        crate::gpu::GpuContext::open(None).ok()
+        GpuContext::open(None).ok()
     } else {
         None
     };
     let bar = super::progress(files.len(), "frames");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
-        if crate::base::stop::interrupted() {
+        if interrupted() {
             bar.finish_and_clear();
-            crate::base::stop::kept(format!("{k} frames in {}", frames_dir.display()));
-            bail!(crate::base::stop::Interrupted);
+            kept(format!("{k} frames in {}", frames_dir.display()));
+            bail!(Interrupted);
         }
         let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
         if let Some(q) = snap.particles.first() {
@@ -149,7 +155,7 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             _ => None,
         };
         let canvas = match &ctx {
-            Some(ctx) => crate::io::draw::frame(
+            Some(ctx) => draw::frame(
                 ctx,
                 &sc,
                 &snap,
@@ -212,10 +218,10 @@ pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
     let bar = super::progress(windows, "time-averaged maps");
     for (k, chunk) in files.chunks(window.max(1)).enumerate() {
         bar.set_position(k as u64);
-        if crate::base::stop::interrupted() {
+        if interrupted() {
             bar.finish_and_clear();
-            crate::base::stop::kept(format!("{k} averaged pictures in {}", out.display()));
-            bail!(crate::base::stop::Interrupted);
+            kept(format!("{k} averaged pictures in {}", out.display()));
+            bail!(Interrupted);
         }
         let mut area = vec![0.0f64; ns * nx * nz];
         let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -301,7 +307,7 @@ pub fn plot_series(dir: &Path) -> Result<()> {
         );
         return Ok(());
     }
-    let table = crate::io::output::SeriesTable::read(dir)
+    let table = SeriesTable::read(dir)
         .with_context(|| format!("cannot read {}", dir.join("series.csv").display()))?;
     let series = |name: &str| -> Vec<f64> { table.column(name).unwrap_or_default() };
     let t = series("t");
