@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Byte-identity of a refactor: runs shipped scenarios for 0.05 s on the CPU backend with 1 and
 # 2 threads and on the GPU backend (lavapipe or any adapter) and keeps, per run, the md5 of
-# series.csv and of every snapshot and gas grid in order.
+# series.csv and of every snapshot and gas grid in order; and a small sweep (sweep.csv) and a
+# run stopped and resumed, on each executor.
 #   scripts/identity.sh record [BINARY] [EXECUTOR...]   every scenario with each executor
 #       (cpu-1 cpu-2 gpu by default) into scripts/identity.md5, before a change
 #   scripts/identity.sh check [BINARY] [PATTERN]    runs every (scenario, executor) the file
@@ -16,21 +17,43 @@ export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# one run: prints "SCENARIO EXECUTOR MD5"
+# one run: prints "SCENARIO EXECUTOR MD5". A name "sweep:SCENARIO" runs a small sweep of it
+# (2 x 2 points of 0.02 s) and sums sweep.csv; "resume:SCENARIO" runs it to 0.02 s with
+# --stop-at, resumes it to 0.05 s and sums series.csv and the snapshots.
 one() {
-    local name=$1 exec=$2 backend threads dir sum
+    local name=$1 exec=$2 backend threads dir sum kind scenario
     case $exec in
         cpu-1) backend=cpu threads=1 ;;
         cpu-2) backend=cpu threads=2 ;;
         gpu) backend=gpu threads=2 ;;
         *) echo "unknown executor $exec" >&2; exit 2 ;;
     esac
-    dir=$work/$name-$exec
-    RAYON_NUM_THREADS=$threads "$bin" run "scenarios/$name.toml" --out "$dir" --duration 0.05 \
-        --quiet --backend $backend > /dev/null 2> "$work/err" \
-        || { echo "$name $exec failed:" >&2; cat "$work/err" >&2; exit 1; }
-    sum=$(cd "$dir" && { echo series.csv; ls snapshots | sort | sed 's|^|snapshots/|'; } \
-        | xargs cat | md5sum | cut -d' ' -f1)
+    kind=run scenario=$name
+    case $name in
+        sweep:*) kind=sweep scenario=${name#sweep:} ;;
+        resume:*) kind=resume scenario=${name#resume:} ;;
+    esac
+    dir=$work/${scenario}-$kind-$exec
+    fail() { echo "$name $exec failed:" >&2; cat "$work/err" >&2; exit 1; }
+    case $kind in
+        run)
+            RAYON_NUM_THREADS=$threads "$bin" run "scenarios/$scenario.toml" --out "$dir" --duration 0.05 \
+                --quiet --backend $backend > /dev/null 2> "$work/err" || fail ;;
+        resume)
+            RAYON_NUM_THREADS=$threads "$bin" run "scenarios/$scenario.toml" --out "$dir" --duration 0.05 \
+                --stop-at 0.02 --quiet --backend $backend > /dev/null 2> "$work/err" || fail
+            RAYON_NUM_THREADS=$threads "$bin" resume "$dir" --quiet > /dev/null 2> "$work/err" || fail ;;
+        sweep)
+            RAYON_NUM_THREADS=$threads "$bin" sweep "scenarios/$scenario.toml" --frequency 30:45:15 \
+                --gamma 2:3:1 --duration 0.02 --threads $threads --backend $backend --out "$dir" --quiet \
+                > /dev/null 2> "$work/err" || fail ;;
+    esac
+    if [ $kind = sweep ]; then
+        sum=$(md5sum < "$dir/sweep.csv" | cut -d' ' -f1)
+    else
+        sum=$(cd "$dir" && { echo series.csv; ls snapshots | sort | sed 's|^|snapshots/|'; } \
+            | xargs cat | md5sum | cut -d' ' -f1)
+    fi
     rm -rf "$dir"
     echo "$name $exec $sum"
 }
@@ -43,6 +66,11 @@ case $mode in
         for f in scenarios/*.toml; do
             for exec in $executors; do
                 one "$(basename "$f" .toml)" "$exec" | tee -a "$work/identity.md5"
+            done
+        done
+        for extra in sweep:mixture-c-200-45hz-g2.25 resume:mixture-a; do
+            for exec in $executors; do
+                one "$extra" "$exec" | tee -a "$work/identity.md5"
             done
         done
         cp "$work/identity.md5" scripts/identity.md5
