@@ -480,3 +480,86 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     }
     println!("replicas 0, 1, 2, 3, 4, 33 and 69 of 70: bit-identical to their runs alone");
 }
+
+/// Mixture C's 200 particles in vacuum on springs of 6 N/m (not 250): shaken at Γ = 1 the bed
+/// stays healthy, at Γ = 9 the base drives particles into it by 22 % of a diameter within the
+/// first millisecond of shaking, above the health check's 10 %.
+fn soft_bed() -> Scenario {
+    let mut s = Scenario::load(std::path::Path::new(
+        "scenarios/mixture-c-200-45hz-g2.25-vacuum.toml",
+    ))
+    .unwrap();
+    for law in [&mut s.contact.particle, &mut s.contact.wall] {
+        law.k_n = 6.0;
+        law.k_t = 6.0;
+    }
+    s.time.duration = 0.05;
+    s.validate().unwrap();
+    s
+}
+
+/// A member whose bed fails a health check while it shakes is reported as failed, with the
+/// reason, and never recorded as a result; the member beside it has its result. On CPU
+/// threads (through the command, sweep.csv and its exit status) and in a GPU ensemble.
+/// Mutation-checked: the driver's health check at records taken out (Drive::healthy returning
+/// the bed as it is) gives the Γ = 9 member a result ("mixed" with finite figures) and fails
+/// this test.
+#[test]
+fn a_member_whose_bed_fails_its_health_check_is_reported_as_failed_with_the_reason() {
+    let d = scratch("failing");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("soft.toml");
+    std::fs::write(&file, soft_bed().to_toml()).unwrap();
+    let out = d.join("out");
+    let (code, _, err) = common::vibrobed(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--frequency",
+        "30",
+        "--gamma",
+        "1:9:8",
+        "--backend",
+        "cpu",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    println!("exit {code}\n{err}\n{csv}");
+    assert_eq!(code, 1, "a sweep with a failed member exits 1: {err}");
+    assert!(err.contains("1 of 2 members failed"), "{err}");
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert!(
+        rows[0].starts_with("30,1,0,") && rows[0].ends_with(",mixed") && !rows[0].contains("nan"),
+        "the healthy member has its result: {}",
+        rows[0]
+    );
+    assert!(
+        rows[1].starts_with("30,9,0,1,nan,nan,nan,nan,nan,nan,\"failed: f30-g9-r0: health check failed at t = ")
+            && rows[1].contains("overlaps wall"),
+        "the failed member says why: {}",
+        rows[1]
+    );
+    let back = vibrobed::app::sweep::read_csv(&out.join("sweep.csv")).unwrap();
+    assert_eq!(back[1].state, State::Failed);
+    assert!(back[1].reason.as_ref().unwrap().contains("health check failed"));
+
+    // the same two members as one GPU ensemble
+    let Some(ctx) = vibrobed::gpu::test_context() else {
+        return;
+    };
+    let base = soft_bed();
+    let members = vibrobed::app::sweep::members(&base, &[30.0], &[1.0, 9.0], 1);
+    let got = vibrobed::app::sweep::ensemble::run_members(
+        &ctx,
+        &base,
+        &members,
+        vibrobed::sim::backend::GpuChoice::default(),
+        |_| {},
+    );
+    let ok = got[0].as_ref().expect("the Γ = 1 member runs");
+    let e = got[1].as_ref().expect_err("the Γ = 9 member fails");
+    println!("GPU ensemble: Γ = 1 {:?}; Γ = 9: {e:#}", ok.state);
+    assert!(format!("{e:#}").contains("f30-g9-r0: health check failed at t = "), "{e:#}");
+}

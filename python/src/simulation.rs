@@ -1,33 +1,66 @@
-//! `Simulation`: a bed filled, settled and shaken from Python, in pieces with the GIL released.
+//! `Simulation`: a bed filled, settled and shaken from Python, in pieces with the GIL released,
+//! by the driver every run uses (vibrobed::app::drive): the same settling, records and health
+//! checks as `vibrobed run`.
 
 use crate::{columns, gas_arrays, particle_arrays, runtime_error, value_error, PyScenario};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
-use vibrobed::sim::backend::{Backend, GpuStepArg};
+use vibrobed::app::drive::{Bed, Drive, Failure, Now, Records};
 use vibrobed::base::model::Model;
-use vibrobed::sim::{SettleError, Settling, Simulation};
+use vibrobed::measure::diagnostics::series_row_now;
+use vibrobed::sim::backend::{Backend, GpuStepArg};
+use vibrobed::sim::Simulation;
+
+/// The most steps one `advance` takes (about 3·10⁹ simulated seconds of Mixture A).
+const MOST_STEPS: u64 = 1 << 50;
+
+/// The series rows a simulation takes: the driver's records for Python.
+struct Rows {
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Records for Rows {
+    fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> anyhow::Result<()> {
+        let forces = bed.forces();
+        let r = series_row_now(bed.model(), bed.time(), now.base_z, now.particles, &forces, now.gas);
+        self.rows.push(r.values());
+        Ok(())
+    }
+    fn snapshot(&mut self, _bed: &mut dyn Bed, _now: &Now) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
 
 /// What a simulation holds besides its engine.
 struct State {
     sim: Simulation,
-    /// Where settling stands; None once settled (or for a fill with nothing to settle).
-    settling: Option<Settling>,
-    settle_time: Option<f64>,
-    series_every: u64,
-    columns: Vec<String>,
-    rows: Vec<Vec<f64>>,
+    drive: Drive,
+    rows: Rows,
 }
 
 /// A bed on the CPU or a GPU: `settle()`, `advance(seconds)`, and its state as arrays.
 #[pyclass(name = "Simulation", module = "vibrobed._native")]
 pub struct PySimulation {
     state: Mutex<State>,
+    /// Held by the call that settles or advances the bed: a second thread's call waits for it,
+    /// so that two calls never interleave their pieces.
+    busy: AtomicBool,
 }
 
-fn settle_error(e: SettleError) -> PyErr {
+/// Holds [`PySimulation::busy`] until dropped.
+struct Busy<'a>(&'a AtomicBool);
+
+impl Drop for Busy<'_> {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::Release);
+    }
+}
+
+fn failure(e: Failure) -> PyErr {
     runtime_error(anyhow::anyhow!("{e}"))
 }
 
@@ -37,50 +70,41 @@ impl PySimulation {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// Settles in pieces, the GIL released for each; Ok(settling time).
-    fn settle_pieces(&self, py: Python<'_>) -> PyResult<f64> {
-        loop {
-            let done = py.detach(|| -> Result<Option<f64>, SettleError> {
-                let mut g = self.lock();
-                let st = &mut *g;
-                if let Some(t) = st.settle_time {
-                    return Ok(Some(t));
-                }
-                let Some(settling) = st.settling.as_mut() else {
-                    st.settle_time = Some(0.0);
-                    return Ok(Some(0.0));
-                };
-                let piece = vibrobed::base::stop::piece(st.sim.model.scenario.particles.count as u64);
-                // one piece, then back to Python
-                let asked = Cell::new(0u32);
-                let stop = || {
-                    asked.set(asked.get() + 1);
-                    asked.get() > 1
-                };
-                let r = st.sim.settle_from(settling, piece, &stop)?;
-                if let Some(t) = r {
-                    st.settle_time = Some(t);
-                    st.settling = None;
-                }
-                Ok(r)
-            });
-            match done.map_err(settle_error)? {
-                Some(t) => return Ok(t),
-                None => py.check_signals()?,
+    /// Waits (the GIL released) until no other call settles or advances the bed.
+    fn hold(&self, py: Python<'_>) -> Busy<'_> {
+        py.detach(|| {
+            while self
+                .busy
+                .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+                .is_err()
+            {
+                std::thread::sleep(std::time::Duration::from_millis(1));
             }
-        }
+        });
+        Busy(&self.busy)
     }
 
-    /// Takes a series row now (and checks the bed's health).
-    fn record(st: &mut State) -> anyhow::Result<()> {
-        let particles = st.sim.engine.particles();
-        let gas = st.sim.engine.gas();
-        if let Some(fault) = vibrobed::app::run::health_fault(&st.sim, &particles, gas.as_ref()) {
-            anyhow::bail!(fault);
+    /// Drives the bed on to step `until` after settling (settling first), a piece at a time
+    /// with the GIL released for each, Python's signals looked at between pieces.
+    fn drive_to(&self, py: Python<'_>, until: Option<u64>) -> PyResult<()> {
+        let _busy = self.hold(py);
+        loop {
+            let more = py.detach(|| -> Result<bool, Failure> {
+                let mut g = self.lock();
+                let st = &mut *g;
+                // one piece, then back to Python
+                let mut first = true;
+                let mut pause = || !std::mem::take(&mut first);
+                let until = until.unwrap_or(st.sim.step);
+                st.drive
+                    .run(&mut st.sim, &mut st.rows, &|| false, &mut pause, Some(until))?;
+                Ok(st.drive.settles() || st.sim.step < until)
+            });
+            if !more.map_err(failure)? {
+                return Ok(());
+            }
+            py.check_signals()?;
         }
-        let row = st.sim.series_row_now(&particles, gas.as_ref());
-        st.rows.push(row.values());
-        Ok(())
     }
 }
 
@@ -134,72 +158,68 @@ impl PySimulation {
                 gpu,
             )?;
             let columns = vibrobed::io::output::series_columns(&model);
-            let series_every = vibrobed::base::cadence::Cadence::new(&model).series_every;
             let mut sim = Simulation::new(model, engine);
-            let settling = Settling::new(&sim.model, &sim.engine.particles());
+            let mut drive = Drive::new(&sim.model, &sim.engine.particles());
+            // a bed shaken from Python goes on as long as it is asked to
+            drive.cadence.total = u64::MAX;
             Ok(State {
                 sim,
-                settling,
-                settle_time: None,
-                series_every,
-                columns,
-                rows: Vec::new(),
+                drive,
+                rows: Rows {
+                    columns,
+                    rows: Vec::new(),
+                },
             })
         });
         Ok(PySimulation {
             state: Mutex::new(state.map_err(runtime_error)?),
+            busy: AtomicBool::new(false),
         })
     }
 
     /// Settles the fill with the base at rest (as `vibrobed run` does before shaking);
     /// returns the settling time, s. Settling again returns the same time.
     fn settle(&self, py: Python<'_>) -> PyResult<f64> {
-        self.settle_pieces(py)
+        self.drive_to(py, None)?;
+        Ok(self.lock().drive.settle_time)
     }
 
-    /// Shakes the bed for `seconds` (or `steps` steps), settling it first if `settle()` has
-    /// not; takes a series row every `output.series_interval`. Returns the time since the
-    /// shaking began, s.
+    /// Shakes the bed for `seconds` (rounded up to whole steps, as `vibrobed run --duration`
+    /// does) or `steps` steps, settling it first if `settle()` has not; takes a series row every
+    /// `output.series_interval`. Returns the time since the shaking began, s. Calls from two
+    /// threads take their turns: neither loses a step.
     #[pyo3(signature = (seconds = None, steps = None))]
-    fn advance(&self, py: Python<'_>, seconds: Option<f64>, steps: Option<u64>) -> PyResult<f64> {
+    fn advance(
+        &self,
+        py: Python<'_>,
+        seconds: Option<f64>,
+        steps: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
         let dt = self.lock().sim.model.delta_t;
         let n = match (seconds, steps) {
-            (Some(s), None) if s.is_finite() && s >= 0.0 => (s / dt).round() as u64,
+            (Some(s), None) if s.is_finite() && s >= 0.0 && s / dt <= MOST_STEPS as f64 => {
+                (s / dt).ceil() as u64
+            }
             (Some(s), None) => {
                 return Err(PyValueError::new_err(format!(
-                    "seconds = {s}: give a duration of 0 s or more"
+                    "seconds = {s}: give a duration from 0 s to {:.3e} s ({MOST_STEPS} steps of {dt:.4e} s)",
+                    MOST_STEPS as f64 * dt
                 )))
             }
-            (None, Some(n)) => n,
+            (None, Some(k)) => match k.extract::<i128>() {
+                Ok(k) if (0..=MOST_STEPS as i128).contains(&k) => k as u64,
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "steps = {}: give a whole number of steps from 0 to {MOST_STEPS}",
+                        k.repr()?
+                    )))
+                }
+            },
             _ => return Err(PyValueError::new_err("give seconds or steps (one of them)")),
         };
-        self.settle_pieces(py)?;
+        self.drive_to(py, None)?;
         let target = self.lock().sim.step + n;
-        loop {
-            let more = py.detach(|| -> anyhow::Result<bool> {
-                let mut g = self.lock();
-                let st = &mut *g;
-                if st.rows.is_empty() {
-                    Self::record(st)?;
-                }
-                let step = st.sim.step;
-                if step >= target {
-                    return Ok(false);
-                }
-                let piece = vibrobed::base::stop::piece(st.sim.model.scenario.particles.count as u64);
-                let next_row = (step / st.series_every + 1) * st.series_every;
-                let k = (target - step).min(piece).min(next_row - step);
-                st.sim.advance(k).map_err(|e| anyhow::anyhow!("{e}"))?;
-                if st.sim.step.is_multiple_of(st.series_every) {
-                    Self::record(st)?;
-                }
-                Ok(st.sim.step < target)
-            });
-            if !more.map_err(runtime_error)? {
-                break;
-            }
-            py.check_signals()?;
-        }
+        self.drive_to(py, Some(target))?;
         Ok(self.lock().sim.time())
     }
 
@@ -224,7 +244,8 @@ impl PySimulation {
     /// The settling time, s (None before settling).
     #[getter]
     fn settle_time(&self) -> Option<f64> {
-        self.lock().settle_time
+        let g = self.lock();
+        (!g.drive.settles()).then_some(g.drive.settle_time)
     }
 
     /// Where the bed runs: "cpu" or "gpu", the device in words, and the GPU executor.
@@ -279,6 +300,6 @@ impl PySimulation {
     /// The series rows taken so far, as a dict of arrays named as series.csv's columns.
     fn series<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let g = self.lock();
-        columns(py, &g.columns, &g.rows)
+        columns(py, &g.rows.columns, &g.rows.rows)
     }
 }

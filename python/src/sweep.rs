@@ -106,10 +106,13 @@ pub fn sweep<'py>(
             }
         }
     })?;
-    let mut finished = Vec::new();
-    for r in results {
-        finished.push(r.map_err(runtime_error)?);
-    }
+    // a member whose bed failed is a row of its own, state "failed" with the reason, as
+    // `vibrobed sweep` writes it
+    let finished: Vec<MemberResult> = members
+        .iter()
+        .zip(results)
+        .map(|(m, r)| r.unwrap_or_else(|e| MemberResult::failed(m.clone(), format!("{e:#}"))))
+        .collect();
     write_out(out.as_deref(), &finished)?;
     table(py, &finished)
 }
@@ -147,6 +150,10 @@ fn table<'py>(py: Python<'py>, results: &[MemberResult]) -> PyResult<Bound<'py, 
     d.set_item(
         "state",
         results.iter().map(|r| r.state.name()).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "reason",
+        results.iter().map(|r| r.reason.clone()).collect::<Vec<_>>(),
     )?;
     Ok(d)
 }

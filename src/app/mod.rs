@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod bench_profile;
+pub mod drive;
 pub mod report;
 pub mod run;
 pub mod sweep;

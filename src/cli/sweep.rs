@@ -4,6 +4,7 @@
 use super::SweepArgs;
 use anyhow::Result;
 use vibrobed::app::run::prepare;
+use vibrobed::app::sweep::MemberResult;
 use vibrobed::sim::backend::Backend;
 
 /// Most members of one sweep.
@@ -133,14 +134,18 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         None => format!("{threads} CPU threads"),
     };
     bar.finish_and_clear();
-    let mut results = results;
     let mut finished = done;
-    let mut interrupted = 0;
-    for r in results.drain(..) {
+    let (mut interrupted, mut failed) = (0, Vec::new());
+    for (m, r) in members.iter().zip(results) {
         match r {
             Ok(r) => finished.push(r),
             Err(e) if vibrobed::base::stop::is_interrupted(&e) => interrupted += 1,
-            Err(e) => return Err(e),
+            // a member whose bed failed is reported as failed, with why
+            Err(e) => {
+                let reason = format!("{e:#}");
+                failed.push(reason.clone());
+                finished.push(MemberResult::failed(m.clone(), reason));
+            }
         }
     }
     // sweep.csv in the order of the plan
@@ -172,5 +177,16 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         a.out.join("sweep.csv").display(),
         a.out.join("phase-diagram.png").display()
     );
+    if !failed.is_empty() {
+        for f in &failed {
+            eprintln!("failed: {f}");
+        }
+        anyhow::bail!(
+            "{} of {} members failed (state \"failed\" in {}, with the reason)",
+            failed.len(),
+            results.len(),
+            a.out.join("sweep.csv").display()
+        );
+    }
     Ok(())
 }

@@ -99,6 +99,24 @@ impl SeriesRow {
     }
 }
 
+/// The series row at time `t` (s) of a bed whose base is at `base_z` (m), from its particles,
+/// forces and gas (cells and residual) as read back.
+pub fn series_row_now(
+    model: &Model,
+    t: f64,
+    base_z: f64,
+    particles: &[Particle],
+    forces: &[Force],
+    gas: Option<&(Vec<GasCell>, f32)>,
+) -> SeriesRow {
+    let mut r = series_row(model, t, base_z, particles, forces);
+    if let (Some((cells, residual)), Some(g)) = (gas, model.gas) {
+        r.pressure_under_bed = pressure_under_bed(cells, g.nx as usize);
+        r.gas_residual = *residual as f64;
+    }
+    r
+}
+
 pub fn series_row(
     model: &Model,
     t: f64,

@@ -10,7 +10,7 @@ use crate::base::model::Model;
 use crate::base::model::G;
 use crate::engine::{CpuEngine, Engine};
 use crate::measure::diagnostics::rms_speed;
-use crate::measure::diagnostics::{pressure_under_bed, series_row, SeriesRow};
+use crate::measure::diagnostics::{series_row_now, SeriesRow};
 use crate::measure::health::{self, Fault};
 use std::fmt;
 
@@ -61,12 +61,7 @@ impl Simulation {
     ) -> SeriesRow {
         let base_z = self.frame_at(self.step).base_z as f64;
         let f = self.engine.forces();
-        let mut r = series_row(&self.model, self.time(), base_z, particles, &f);
-        if let (Some((cells, residual)), Some(g)) = (gas, self.model.gas) {
-            r.pressure_under_bed = pressure_under_bed(cells, g.nx as usize);
-            r.gas_residual = *residual as f64;
-        }
-        r
+        series_row_now(&self.model, self.time(), base_z, particles, &f, gas)
     }
 
     /// The health checks ([`health::check`]) on the state now: `particles` and `gas` as just
@@ -160,16 +155,8 @@ impl Simulation {
             }
             settling.done = 0;
             let particles = self.engine.particles();
-            let settled = settling.settled_after_chunk(&particles);
             let gas = self.engine.gas();
-            let gas = gas.as_ref().map(|(c, r)| (c.as_slice(), *r));
-            if let Some(fault) = health::check(&self.model, 0.0, &particles, gas) {
-                return Err(SettleError::Health {
-                    fault,
-                    t: settling.time,
-                });
-            }
-            if settled {
+            if settling.after_chunk(&self.model, &particles, gas.as_ref())? {
                 return Ok(Some(settling.time));
             }
         }
@@ -244,5 +231,25 @@ impl Settling {
         self.time += self.chunk_time;
         let rms = rms_speed(particles);
         (self.time >= self.t_min && rms < self.speed) || self.time >= self.max_time
+    }
+
+    /// The end of a chunk of settling of a bed of `model` that left it as `particles` and
+    /// `gas` (as read back, the base at rest): whether it has settled, or the health fault that
+    /// stops it.
+    pub fn after_chunk(
+        &mut self,
+        model: &Model,
+        particles: &[Particle],
+        gas: Option<&(Vec<GasCell>, f32)>,
+    ) -> Result<bool, SettleError> {
+        let settled = self.settled_after_chunk(particles);
+        let gas = gas.map(|(c, r)| (c.as_slice(), *r));
+        match health::check(model, 0.0, particles, gas) {
+            Some(fault) => Err(SettleError::Health {
+                fault,
+                t: self.time,
+            }),
+            None => Ok(settled),
+        }
     }
 }

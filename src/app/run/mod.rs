@@ -12,15 +12,14 @@ mod folder;
 mod records;
 mod set;
 
+pub use crate::app::drive::Stop;
 pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
-pub use records::health_fault;
-use records::*;
 pub use set::{apply_sets, with_fields, with_sets};
 
-use crate::base::cadence::Cadence;
+use crate::app::drive::{Drive, Failure, Flow};
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
-use crate::base::stop::{interrupted, kept, piece, Interrupted};
+use crate::base::stop::{interrupted, kept, Interrupted};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::output::SeriesWriter;
 use crate::measure::diagnostics::Settled;
@@ -28,10 +27,9 @@ use crate::sim::backend;
 use crate::sim::backend::Backend;
 use crate::sim::backend::GpuChoice;
 use crate::sim::fill::fill;
-use crate::sim::Settling;
 use crate::sim::Simulation;
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
+use records::{with_checkpoint, write_run_json, Files};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -70,15 +68,6 @@ impl RunOptions {
             overwrite: false,
         }
     }
-}
-
-/// Why a run ended before its duration.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Stop {
-    /// `--stop-at` was reached.
-    StopAt,
-    /// SIGINT or SIGTERM.
-    Signal,
 }
 
 /// What a finished run reports.
@@ -154,20 +143,9 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
         opts.gpu,
     )?;
     let mut sim = Simulation::new(model, engine);
-    let settling = Settling::new(&sim.model, &sim.engine.particles());
-    let place = Place {
-        n_snap: 0,
-        settle_time: 0.0,
-        settled: Default::default(),
-        wall_before: 0.0,
-        last_checkpoint: None,
-        checkpoint_every: opts.checkpoint_every,
-        settling,
-        shake_wall: 0.0,
-        settle_wall: 0.0,
-        records_wall: 0.0,
-    };
-    drive(sim, None, place, false, opts)
+    let drive = Drive::new(&sim.model, &sim.engine.particles());
+    let files = Files::new(dir, None, Settled::default(), 0.0, opts.checkpoint_every);
+    go(sim, drive, files, opts)
 }
 
 /// `vibrobed resume`: goes on from `RUN_DIR/checkpoint.bin`. `opts.duration` may lengthen the
@@ -251,236 +229,91 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
     let snaps = dir.join("snapshots");
     std::fs::create_dir_all(&snaps)
         .with_context(|| format!("cannot create {}", snaps.display()))?;
-    let place = Place {
-        n_snap: run.snapshots,
-        settle_time: run.settle_time,
-        settled: run.settled,
-        wall_before: run.wall_seconds,
-        last_checkpoint: Some(run.t),
-        checkpoint_every: opts.checkpoint_every.or(run.checkpoint_every),
-        settling: run.settling.clone(),
-        shake_wall: 0.0,
-        settle_wall: 0.0,
-        records_wall: 0.0,
-    };
+    let drive = Drive::resumed(&sim.model, run.settling.clone(), run.settle_time, run.t);
+    let every = opts.checkpoint_every.or(run.checkpoint_every);
+    let mut files = Files::new(dir, series, run.settled, run.wall_seconds, every);
+    files.n_snap = run.snapshots;
+    files.last_checkpoint = Some(run.t);
     let mut opts = opts.clone();
     opts.out = dir.to_path_buf();
-    drive(sim, series, place, true, &opts)
+    go(sim, drive, files, &opts)
 }
 
-/// Where a run stands, besides the engine.
-pub(super) struct Place {
-    pub(super) n_snap: usize,
-    pub(super) settle_time: f64,
-    pub(super) settled: Settled,
-    /// Wall time of earlier segments (before a resume), s.
-    pub(super) wall_before: f64,
-    /// Time of the last checkpoint written, s.
-    pub(super) last_checkpoint: Option<f64>,
-    pub(super) checkpoint_every: Option<f64>,
-    /// Where settling stands while the bed settles; None once it shakes.
-    pub(super) settling: Option<Settling>,
-    /// Wall time of this segment's shaking, s.
-    pub(super) shake_wall: f64,
-    /// Wall time of this segment's settling, s.
-    pub(super) settle_wall: f64,
-    /// Of this segment's shaking, the wall time spent writing records, s.
-    pub(super) records_wall: f64,
-}
-
-/// The run from where `place` stands: the rest of the settling (when the bed still settles),
-/// then the shaking, record by record. A run that fails writes `run.json` with status
-/// "failed" and the reason before the error goes up.
-fn drive(
+/// The run from where `drive` stands: the rest of the settling (when the bed still settles),
+/// then the shaking, record by record ([`Drive::run`]). A run that fails writes `run.json`
+/// with status "failed" and the reason before the error goes up.
+fn go(
     mut sim: Simulation,
-    mut series: Option<SeriesWriter>,
-    mut place: Place,
-    resumed: bool,
+    mut drive: Drive,
+    mut files: Files,
     opts: &RunOptions,
 ) -> Result<RunSummary> {
+    let dir = opts.out.clone();
     let start = Instant::now();
     let start_step = sim.step;
     let n = sim.model.params.n_particles as u64;
-    let outcome = go(&mut sim, &mut series, &mut place, resumed, opts, start);
+    let dt = sim.model.delta_t;
+    drive.checkpoint_every = files
+        .checkpoint_every
+        .map(|c| ((c / dt).round() as u64).max(1));
+    drive.stop_at = opts.stop_at.map(|t| ((t / dt).round() as u64).max(1));
+    let outcome = match drive.stop_at {
+        Some(k) if k <= sim.step => Err(anyhow!(
+            "--stop-at = {}: the run is already at t = {} s",
+            opts.stop_at.unwrap_or(0.0),
+            sim.time()
+        )),
+        _ => {
+            if drive.settles() && drive.last_checkpoint.is_none() {
+                kept(format!(
+                    "nothing yet in {} (the bed was settling)",
+                    dir.display()
+                ));
+            }
+            files.start(&sim, &drive, opts.progress, start);
+            let flow = drive.run(&mut sim, &mut files, &interrupted, &mut || false, None);
+            files.finish();
+            flow.map_err(|e| match e {
+                // a file that cannot be written says so itself
+                Failure::Records(e) => e,
+                Failure::Health { .. } => {
+                    with_checkpoint(format!("{e}; the run stops"), &dir, drive.last_checkpoint)
+                }
+                e => with_checkpoint(e, &dir, drive.last_checkpoint),
+            })
+        }
+    };
     let segment = start.elapsed().as_secs_f64();
+    let walls = drive.walls;
     let summary = RunSummary {
         particles: n,
         steps: sim.step,
-        settle_time: place.settle_time,
-        settled: place.settled,
-        wall_seconds: place.wall_before + segment,
-        particle_steps_per_second: (n * (sim.step - start_step)) as f64
-            / place.shake_wall.max(1e-9),
+        settle_time: drive.settle_time,
+        settled: files.settled,
+        wall_seconds: files.wall_before + segment,
+        particle_steps_per_second: (n * (sim.step - start_step)) as f64 / walls.shake.max(1e-9),
         device: sim.engine.device(),
         stopped_at: sim.time(),
-        stopped: outcome.as_ref().ok().cloned().flatten(),
-        stopped_settling: place.settling.as_ref().map(|s| s.time),
-        settle_wall_seconds: place.settle_wall,
-        shake_wall_seconds: place.shake_wall,
-        records_seconds: place.records_wall,
+        stopped: match &outcome {
+            Ok(Flow::Stopped(why)) => Some(*why),
+            _ => None,
+        },
+        stopped_settling: drive.settling.as_ref().map(|s| s.time),
+        settle_wall_seconds: walls.settle,
+        shake_wall_seconds: walls.shake,
+        records_seconds: walls.records,
     };
     match outcome {
         Ok(_) => {
-            write_run_json(&mut sim, &opts.out, &summary, place.n_snap, None)?;
+            write_run_json(&mut sim, &dir, &summary, files.n_snap, None)?;
             Ok(summary)
         }
         Err(e) => {
             let reason = format!("{e:#}");
-            if let Err(w) =
-                write_run_json(&mut sim, &opts.out, &summary, place.n_snap, Some(&reason))
-            {
+            if let Err(w) = write_run_json(&mut sim, &dir, &summary, files.n_snap, Some(&reason)) {
                 return Err(e.context(format!("(and run.json could not be written: {w:#})")));
             }
             Err(e)
         }
     }
-}
-
-/// The settling and the shaking of [`drive`]: advance from record to record, writing series
-/// rows, snapshots and checkpoints, checking the state's health at each row. `resumed`: the
-/// records of the current step are already on disk. Returns why the run stopped early.
-fn go(
-    sim: &mut Simulation,
-    series: &mut Option<SeriesWriter>,
-    place: &mut Place,
-    resumed: bool,
-    opts: &RunOptions,
-    start: Instant,
-) -> Result<Option<Stop>> {
-    let dir = opts.out.clone();
-    let snap_dir = dir.join("snapshots");
-    let s = sim.model.scenario.clone();
-    let dt = sim.model.delta_t;
-    let piece = piece(sim.model.params.n_particles as u64);
-    let cadence = Cadence::new(&sim.model);
-    let total = cadence.total;
-    let ck_every = place
-        .checkpoint_every
-        .map(|c| ((c / dt).round() as u64).max(1));
-    let stop_step = opts.stop_at.map(|t| ((t / dt).round() as u64).max(1));
-    if let Some(k) = stop_step {
-        if k <= sim.step {
-            bail!(
-                "--stop-at = {}: the run is already at t = {} s",
-                opts.stop_at.unwrap_or(0.0),
-                sim.time()
-            );
-        }
-    }
-    let mut records_done = resumed;
-
-    if let Some(mut settling) = place.settling.take() {
-        let spinner = if opts.progress {
-            ProgressBar::new_spinner()
-        } else {
-            ProgressBar::hidden()
-        };
-        spinner.set_message("settling under gravity");
-        spinner.enable_steady_tick(std::time::Duration::from_millis(200));
-        if place.last_checkpoint.is_none() {
-            kept(format!(
-                "nothing yet in {} (the bed was settling)",
-                dir.display()
-            ));
-        }
-        let settle_start = Instant::now();
-        let r = sim.settle_from(&mut settling, piece, &interrupted);
-        place.settle_wall = settle_start.elapsed().as_secs_f64();
-        spinner.finish_and_clear();
-        match r {
-            Err(e) => return Err(with_checkpoint(e, &dir, place.last_checkpoint)),
-            Ok(None) => {
-                place.settling = Some(settling);
-                write_checkpoint(sim, series, place, &dir, 0.0)?;
-                return Ok(Some(Stop::Signal));
-            }
-            Ok(Some(t)) => {
-                // a checkpoint written while settling is no place to go on from once shaking
-                place.last_checkpoint = None;
-                place.settle_time = t;
-                place.settled =
-                    Settled::of(&sim.model, &sim.engine.particles(), sim.model.base(0.0).0);
-            }
-        }
-        if s.output.series {
-            let p = dir.join("series.csv");
-            *series = Some(
-                SeriesWriter::create(&p, &sim.model)
-                    .with_context(|| format!("cannot write {}", p.display()))?,
-            );
-        }
-        records_done = false;
-    }
-
-    let bar = if opts.progress {
-        ProgressBar::new(total)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} | ETA {eta}")
-            .expect("a valid template"),
-    );
-    bar.set_position(sim.step);
-    let start_step = sim.step;
-    let shaking_start = Instant::now();
-    let stopped = loop {
-        let step = sim.step;
-        let (row, snap) = cadence.wants(step);
-        let snap = snap && s.output.snapshots;
-        let ck_due = ck_every.is_some_and(|k| step > 0 && step.is_multiple_of(k) && step < total);
-        if !records_done && (row || snap || ck_due) {
-            let t_records = Instant::now();
-            write_records(
-                sim,
-                series,
-                place,
-                &dir,
-                &snap_dir,
-                [row, snap, ck_due],
-                start.elapsed().as_secs_f64(),
-            )?;
-            place.records_wall += t_records.elapsed().as_secs_f64();
-        }
-        records_done = false;
-        if step >= total {
-            break None;
-        }
-        let stop = if interrupted() {
-            Some(Stop::Signal)
-        } else if stop_step == Some(step) {
-            Some(Stop::StopAt)
-        } else {
-            None
-        };
-        if let Some(why) = stop {
-            if place.last_checkpoint != Some(sim.time()) {
-                let particles = sim.engine.particles();
-                let gas = sim.engine.gas();
-                health(sim, &particles, gas.as_ref(), &dir, place.last_checkpoint)?;
-                write_checkpoint(sim, series, place, &dir, start.elapsed().as_secs_f64())?;
-            }
-            break Some(why);
-        }
-        let mut next = cadence.next(step).min(step + piece);
-        if let Some(k) = ck_every {
-            next = next.min((step / k + 1) * k);
-        }
-        if let Some(k) = stop_step.filter(|&k| k > step) {
-            next = next.min(k);
-        }
-        sim.advance(next - step)
-            .map_err(|e| with_checkpoint(e, &dir, place.last_checkpoint))?;
-        bar.set_position(sim.step);
-        let rate = (sim.step - start_step) as f64 / shaking_start.elapsed().as_secs_f64().max(1e-9);
-        bar.set_message(format!(
-            "t = {:.4} s of {:.4} s | {:.0} steps/s",
-            sim.time(),
-            s.time.duration,
-            rate
-        ));
-    };
-    bar.finish_and_clear();
-    place.shake_wall = shaking_start.elapsed().as_secs_f64();
-    Ok(stopped)
 }

@@ -1,16 +1,19 @@
 //! What a run writes as it goes: series rows, snapshots and gas grids, checkpoints,
-//! run.json; the health checks before each; the messages of a failed run.
+//! run.json ([`Files`], the run's [`Records`] for the driver); the messages of a failed run.
 
-use super::{Place, RunSummary, Stop};
-use crate::base::gas::GasCell;
-use crate::base::layout::Particle;
+use super::{RunSummary, Stop};
+use crate::app::drive::{Bed, Drive, Now, Records};
+use crate::base::cadence::Cadence;
 use crate::base::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
 use crate::io::output::write_gas_grid;
 use crate::io::output::{snapshot_path, write_atomic, SeriesWriter, Snapshot};
+use crate::measure::diagnostics::{series_row_now, Settled};
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context, Result};
-use std::path::Path;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// The run's error with where its last good checkpoint is.
 pub(super) fn with_checkpoint(
@@ -32,130 +35,207 @@ pub(super) fn with_checkpoint(
     }
 }
 
-/// The health checks on the state just read back: the fault, in words with where and when
-/// it happened, if there is one.
-pub fn health_fault(
-    sim: &Simulation,
-    particles: &[Particle],
-    gas: Option<&(Vec<GasCell>, f32)>,
-) -> Option<String> {
-    sim.health(particles, gas).map(|f| {
-        format!(
-            "health check failed at t = {:.6} s (step {}): {f}",
-            sim.time(),
-            sim.step
-        )
-    })
+/// A run's folder as the driver fills it: series.csv, the snapshots and gas grids, the
+/// checkpoint; and the progress shown while it goes.
+pub(super) struct Files {
+    dir: PathBuf,
+    snaps: PathBuf,
+    series: Option<SeriesWriter>,
+    pub(super) n_snap: usize,
+    /// The bed as it started shaking.
+    pub(super) settled: Settled,
+    /// Wall time of earlier segments (before a resume), s.
+    pub(super) wall_before: f64,
+    /// Simulated seconds between checkpoints, as the checkpoint carries it.
+    pub(super) checkpoint_every: Option<f64>,
+    /// The time of the last checkpoint written, s (for the message of a second signal).
+    pub(super) last_checkpoint: Option<f64>,
+    start: Instant,
+    spinner: ProgressBar,
+    bar: ProgressBar,
+    shaking_from: Option<(u64, Instant)>,
+    progress: bool,
 }
 
-/// Runs the health checks on the state just read back; a fault stops the run.
-pub(super) fn health(
-    sim: &Simulation,
-    particles: &[Particle],
-    gas: Option<&(Vec<GasCell>, f32)>,
-    dir: &Path,
-    last: Option<f64>,
-) -> Result<()> {
-    match health_fault(sim, particles, gas) {
-        None => Ok(()),
-        Some(f) => Err(with_checkpoint(format!("{f}; the run stops"), dir, last)),
-    }
-}
-
-/// The records due at this step: a series row, a snapshot (and its gas grid), a checkpoint.
-pub(super) fn write_records(
-    sim: &mut Simulation,
-    series: &mut Option<SeriesWriter>,
-    place: &mut Place,
-    dir: &Path,
-    snap_dir: &Path,
-    [row, snap, ck]: [bool; 3],
-    segment_wall: f64,
-) -> Result<()> {
-    let step = sim.step;
-    let t = sim.time();
-    let base_z = sim.frame_at(step).base_z as f64;
-    let particles = sim.engine.particles();
-    let gas = sim.engine.gas();
-    health(sim, &particles, gas.as_ref(), dir, place.last_checkpoint)?;
-    if row {
-        if let Some(w) = series.as_mut() {
-            let r = sim.series_row_now(&particles, gas.as_ref());
-            w.write(&r)
-                .with_context(|| format!("cannot write {}", dir.join("series.csv").display()))?;
+impl Files {
+    pub(super) fn new(
+        dir: &Path,
+        series: Option<SeriesWriter>,
+        settled: Settled,
+        wall_before: f64,
+        checkpoint_every: Option<f64>,
+    ) -> Files {
+        Files {
+            dir: dir.to_path_buf(),
+            snaps: dir.join("snapshots"),
+            series,
+            n_snap: 0,
+            settled,
+            wall_before,
+            checkpoint_every,
+            last_checkpoint: None,
+            start: Instant::now(),
+            spinner: ProgressBar::hidden(),
+            bar: ProgressBar::hidden(),
+            shaking_from: None,
+            progress: false,
         }
     }
-    if snap {
-        let k = place.n_snap;
-        if let (Some((cells, _)), Some(g)) = (&gas, sim.model.gas) {
-            let p = snap_dir.join(format!("gas-{k:06}.csv"));
+
+    /// The progress shown from here: a spinner while the bed settles, then a bar.
+    pub(super) fn start(
+        &mut self,
+        sim: &Simulation,
+        drive: &Drive,
+        progress: bool,
+        start: Instant,
+    ) {
+        self.start = start;
+        self.progress = progress;
+        if drive.settles() && progress {
+            self.spinner = ProgressBar::new_spinner();
+            self.spinner.set_message("settling under gravity");
+            self.spinner
+                .enable_steady_tick(std::time::Duration::from_millis(200));
+        } else {
+            self.shaking(sim.step, drive.cadence.total);
+        }
+    }
+
+    fn shaking(&mut self, step: u64, total: u64) {
+        self.spinner.finish_and_clear();
+        if self.progress {
+            self.bar = ProgressBar::new(total);
+            self.bar.set_style(
+                ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} | ETA {eta}")
+                    .expect("a valid template"),
+            );
+            self.bar.set_position(step);
+        }
+        self.shaking_from = Some((step, Instant::now()));
+    }
+
+    pub(super) fn finish(&mut self) {
+        self.spinner.finish_and_clear();
+        self.bar.finish_and_clear();
+    }
+
+    /// What the run has on disk, for the message of a second signal.
+    fn describe_kept(&self, drive_settling: Option<f64>, last: Option<f64>, t: f64) -> String {
+        let ck = match (last, drive_settling) {
+            (Some(_), Some(s)) => format!("the checkpoint at about {s:.4} s of settling"),
+            (Some(c), None) => format!("the checkpoint at t = {c:.6} s"),
+            (None, _) => "no checkpoint".into(),
+        };
+        format!(
+            "{} snapshots and series.csv up to t = {t:.6} s, {ck}, in {} (no run.json: `vibrobed render` \
+             and `export` read the snapshots with a note)",
+            self.n_snap,
+            self.dir.display()
+        )
+    }
+}
+
+impl Records for Files {
+    fn settled(&mut self, bed: &mut dyn Bed, _settle_time: f64) -> Result<()> {
+        let particles = bed.particles();
+        let model = bed.model();
+        self.settled = Settled::of(model, &particles, model.base(0.0).0);
+        if model.scenario.output.series {
+            let p = self.dir.join("series.csv");
+            self.series = Some(
+                SeriesWriter::create(&p, model)
+                    .with_context(|| format!("cannot write {}", p.display()))?,
+            );
+        }
+        // a checkpoint written while settling is no place to go on from
+        self.last_checkpoint = None;
+        let total = Cadence::new(model).total;
+        self.shaking(bed.step(), total);
+        Ok(())
+    }
+
+    fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> Result<()> {
+        if self.series.is_some() {
+            let forces = bed.forces();
+            let r = series_row_now(
+                bed.model(),
+                bed.time(),
+                now.base_z,
+                now.particles,
+                &forces,
+                now.gas,
+            );
+            let w = self.series.as_mut().unwrap();
+            w.write(&r).with_context(|| {
+                format!("cannot write {}", self.dir.join("series.csv").display())
+            })?;
+        }
+        Ok(())
+    }
+
+    fn snapshot(&mut self, bed: &mut dyn Bed, now: &Now) -> Result<()> {
+        let (k, t) = (self.n_snap, bed.time());
+        if let (Some((cells, _)), Some(g)) = (now.gas, bed.model().gas) {
+            let p = self.snaps.join(format!("gas-{k:06}.csv"));
             write_gas_grid(&p, &g, t, cells)
                 .with_context(|| format!("cannot write {}", p.display()))?;
         }
         let snapshot = Snapshot {
             t,
-            step,
-            base_z,
-            particles,
+            step: bed.step(),
+            base_z: now.base_z,
+            particles: now.particles.to_vec(),
         };
-        let p = snapshot_path(snap_dir, k);
+        let p = snapshot_path(&self.snaps, k);
         snapshot
             .write(&p)
             .with_context(|| format!("cannot write {}", p.display()))?;
-        place.n_snap += 1;
-        kept(describe_kept(dir, place, t));
+        self.n_snap += 1;
+        kept(self.describe_kept(None, self.last_checkpoint, t));
+        Ok(())
     }
-    if ck {
-        write_checkpoint(sim, series, place, dir, segment_wall)?;
+
+    fn checkpoint(&mut self, bed: &mut dyn Bed, drive: &Drive) -> Result<()> {
+        let sim = bed.simulation().expect("a run checkpoints a simulation");
+        let path = checkpoint::path(&self.dir);
+        let ck = Checkpoint {
+            run: RunPoint {
+                scenario: sim.model.scenario.clone(),
+                backend: sim.engine.backend().to_string(),
+                device: sim.engine.device(),
+                step: sim.step,
+                t: sim.time(),
+                settle_time: drive.settle_time,
+                settled: self.settled,
+                snapshots: self.n_snap,
+                series_bytes: self.series.as_ref().map_or(0, |w| w.bytes()),
+                wall_seconds: self.wall_before + self.start.elapsed().as_secs_f64(),
+                checkpoint_every: self.checkpoint_every,
+                settling: drive.settling.clone(),
+            },
+            state: sim.engine.state(),
+        };
+        ck.write(&path)
+            .with_context(|| format!("cannot write checkpoint {}", path.display()))?;
+        let t = sim.time();
+        self.last_checkpoint = Some(t);
+        kept(self.describe_kept(drive.settling.as_ref().map(|s| s.time), Some(t), t));
+        Ok(())
     }
-    Ok(())
-}
 
-pub(super) fn write_checkpoint(
-    sim: &mut Simulation,
-    series: &Option<SeriesWriter>,
-    place: &mut Place,
-    dir: &Path,
-    segment_wall: f64,
-) -> Result<()> {
-    let path = checkpoint::path(dir);
-    let ck = Checkpoint {
-        run: RunPoint {
-            scenario: sim.model.scenario.clone(),
-            backend: sim.engine.backend().to_string(),
-            device: sim.engine.device(),
-            step: sim.step,
-            t: sim.time(),
-            settle_time: place.settle_time,
-            settled: place.settled,
-            snapshots: place.n_snap,
-            series_bytes: series.as_ref().map_or(0, |w| w.bytes()),
-            wall_seconds: place.wall_before + segment_wall,
-            checkpoint_every: place.checkpoint_every,
-            settling: place.settling.clone(),
-        },
-        state: sim.engine.state(),
-    };
-    ck.write(&path)
-        .with_context(|| format!("cannot write checkpoint {}", path.display()))?;
-    place.last_checkpoint = Some(sim.time());
-    kept(describe_kept(dir, place, sim.time()));
-    Ok(())
-}
-
-/// What a run has on disk, for the message of a second signal.
-pub(super) fn describe_kept(dir: &Path, place: &Place, t: f64) -> String {
-    let ck = match (place.last_checkpoint, &place.settling) {
-        (Some(_), Some(s)) => format!("the checkpoint at about {:.4} s of settling", s.time),
-        (Some(c), None) => format!("the checkpoint at t = {c:.6} s"),
-        (None, _) => "no checkpoint".into(),
-    };
-    format!(
-        "{} snapshots and series.csv up to t = {t:.6} s, {ck}, in {} (no run.json: `vibrobed render` \
-         and `export` read the snapshots with a note)",
-        place.n_snap,
-        dir.display()
-    )
+    fn advanced(&mut self, bed: &dyn Bed) {
+        if let Some((from, at)) = self.shaking_from {
+            self.bar.set_position(bed.step());
+            let rate = (bed.step() - from) as f64 / at.elapsed().as_secs_f64().max(1e-9);
+            self.bar.set_message(format!(
+                "t = {:.4} s of {:.4} s | {:.0} steps/s",
+                bed.time(),
+                bed.model().scenario.time.duration,
+                rate
+            ));
+        }
+    }
 }
 
 pub(super) fn write_run_json(

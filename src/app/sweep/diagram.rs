@@ -3,7 +3,7 @@
 use super::*;
 
 /// The majority state of each point (ties go to the earlier state in the order mixed,
-/// heavy-on-top, sandwich, heavy-at-bottom).
+/// heavy-on-top, sandwich, heavy-at-bottom, failed).
 pub fn point_states(results: &[MemberResult]) -> Vec<(f64, f64, State, usize, usize)> {
     let mut points: Vec<(f64, f64)> = Vec::new();
     for r in results {
@@ -25,6 +25,7 @@ pub fn point_states(results: &[MemberResult]) -> Vec<(f64, f64, State, usize, us
                 State::HeavyOnTop,
                 State::Sandwich,
                 State::HeavyAtBottom,
+                State::Failed,
             ];
             let (best, n) = order
                 .iter()
@@ -48,12 +49,16 @@ pub fn phase_diagram(path: &Path, results: &[MemberResult], title: &str) -> Resu
             text: format!("{n}/{of}"),
         })
         .collect();
-    let states = [
+    let mut states = vec![
         State::Mixed,
         State::HeavyOnTop,
         State::Sandwich,
         State::HeavyAtBottom,
     ];
+    // failed members in the legend only where there are some
+    if results.iter().any(|r| r.state == State::Failed) {
+        states.push(State::Failed);
+    }
     let legend: Vec<(&str, [u8; 3])> = states.iter().map(|s| (s.name(), s.colour())).collect();
     phase_map(&points, &legend, title, path, &path.with_extension("svg"))
 }

@@ -4,16 +4,16 @@
 //! ([`GpuEngine::ensemble`]).
 //!
 //! Each replica follows the single run of its point step for step: it fills from its own
-//! seed, settles by its own rule (checked every settling chunk, as [`Simulation::settle`]
-//! does; while it settles its base is at rest), then shakes from phase zero from the step it
-//! settled on, and records at its own steps (as the sweep's recorder does). A replica that has
-//! finished goes on shaking until the ensemble's last member is done; what it does then is
-//! not recorded.
-//!
-//! [`Simulation::settle`]: crate::sim::Simulation::settle
+//! seed, settles by its own rule (checked every settling chunk by its [`Drive`], as a single
+//! run's is; while it settles its base is at rest), then shakes from phase zero from the step
+//! it settled on, and records at its own steps with a run's health checks. A replica that has
+//! finished (or failed) goes on shaking until the ensemble's last member is done; what it does
+//! then is not recorded.
 
+use crate::app::drive::{Bed, Drive, Failure, Gas};
 use crate::app::sweep::{Member, MemberResult, Recorder};
-use crate::base::layout::{Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::base::error::SimError;
+use crate::base::layout::{Force, Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
 use crate::base::stop::interrupted;
@@ -21,11 +21,9 @@ use crate::base::stop::Interrupted;
 use crate::engine::Engine;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
-use crate::measure::health::check;
 use crate::sim::backend::choose_step;
 use crate::sim::backend::GpuChoice;
 use crate::sim::fill;
-use crate::sim::Settling;
 use anyhow::{anyhow, Result};
 
 /// Most particles one ensemble holds (all replicas together).
@@ -58,16 +56,16 @@ pub fn capacity(ctx: &GpuContext, model: &Model) -> usize {
     beds.into_iter().min().unwrap_or(1).max(1)
 }
 
-/// One bed of the ensemble.
+/// One bed of the ensemble, driven by its own [`Drive`].
 struct Replica {
     member: Member,
     model: Model,
+    drive: Drive,
     rec: Recorder,
     /// The ensemble step its shaking began on, once it has settled.
     shaking_from: Option<u64>,
-    /// Its settling (None when the scenario does not settle).
-    settling: Option<Settling>,
-    result: Option<MemberResult>,
+    /// Its result once it has finished, or why it failed.
+    result: Option<Result<MemberResult>>,
 }
 
 impl Replica {
@@ -77,12 +75,48 @@ impl Replica {
             _ => Frame::default(),
         }
     }
+
+    fn live(&self) -> bool {
+        self.result.is_none()
+    }
+}
+
+/// Replica `k` of an ensemble as the driver reads it: its slice of the particles, forces and
+/// gas, its own clock.
+struct ReplicaBed<'a> {
+    engine: &'a GpuEngine,
+    model: &'a Model,
+    k: usize,
+    n: usize,
+    step: u64,
+}
+
+impl Bed for ReplicaBed<'_> {
+    fn model(&self) -> &Model {
+        self.model
+    }
+    fn step(&self) -> u64 {
+        self.step
+    }
+    fn particles(&mut self) -> Vec<Particle> {
+        self.engine
+            .read_range(&self.engine.particles, self.k * self.n, self.n)
+    }
+    fn forces(&mut self) -> Vec<Force> {
+        self.engine
+            .read_range(&self.engine.forces, self.k * self.n, self.n)
+    }
+    fn gas(&mut self) -> Option<Gas> {
+        self.engine.replica_gas(self.k)
+    }
 }
 
 /// Runs `members` of the sweep of `base` on the GPU, [`capacity`] at a time in one ensemble;
 /// `progress(k)` is called as the shaking members advance, k member-steps at a time (a
 /// member counts `time.duration / Δt` of them in all). A member whose point does not validate
-/// gets its error; an overflow stops its ensemble (every member of it gets the error).
+/// gets its error, and so does a member whose bed fails (a health check, an overflow of its
+/// own); the others go on. A dispatch that stops short stops its ensemble (every member of it
+/// gets the error).
 pub fn run_members(
     ctx: &GpuContext,
     base: &Scenario,
@@ -127,12 +161,12 @@ fn run_group(
                 continue;
             }
         };
-        let settling = Settling::new(&model, &fill);
+        let drive = Drive::new(&model, &fill);
         let rep = Replica {
             member: m.clone(),
-            rec: Recorder::new(&model),
-            shaking_from: settling.is_none().then_some(0),
-            settling,
+            rec: Recorder::default(),
+            shaking_from: (!drive.settles()).then_some(0),
+            drive,
             model,
             result: None,
         };
@@ -144,7 +178,7 @@ fn run_group(
         match advance_group(ctx, &mut reps, &particles, gpu, progress) {
             Ok(()) => {
                 for (rep, &k) in reps.iter_mut().zip(&index) {
-                    slots[k] = rep.result.take().map(Ok);
+                    slots[k] = rep.result.take();
                 }
             }
             Err(e) => {
@@ -160,7 +194,9 @@ fn run_group(
         .collect()
 }
 
-/// Advances the replicas together until each has recorded its run.
+/// Advances the replicas together until each has recorded its run (or failed); each
+/// replica's [`Drive`] sees to it at its own steps: the end of each settling chunk, its
+/// records with their health checks.
 fn advance_group(
     ctx: &GpuContext,
     reps: &mut [Replica],
@@ -189,69 +225,68 @@ fn advance_group(
     // the replicas share Δt, so their settling chunks line up
     let chunk = reps
         .iter()
-        .find_map(|r| r.settling.as_ref().map(|s| s.chunk))
+        .find_map(|r| r.drive.settling.as_ref().map(|s| s.chunk))
         .unwrap_or(1);
     let mut step = 0u64;
     loop {
-        // settling: the rule of Simulation::settle, at every chunk's end
-        if step > 0 && step.is_multiple_of(chunk) && reps.iter().any(|r| r.shaking_from.is_none()) {
-            let all = engine.read::<Particle>(&engine.particles, particles.len());
-            for (k, r) in reps.iter_mut().enumerate() {
-                if r.shaking_from.is_some() {
-                    continue;
-                }
-                let settling = r
-                    .settling
-                    .as_mut()
-                    .expect("a settling replica has its rule");
-                let mine = &all[k * n..(k + 1) * n];
-                let settled = settling.settled_after_chunk(mine);
-                if let Some(fault) = check(&r.model, 0.0, mine, None) {
-                    return Err(anyhow!(
-                        "{}: health check failed while settling, t = {:.6} s of settling: {fault}; \
-                         the members run with it are stopped too",
-                        r.member.name(),
-                        settling.time
-                    ));
-                }
-                if settled {
-                    r.shaking_from = Some(step);
-                }
-            }
-        }
-        // records of the shaking replicas
         for (k, r) in reps.iter_mut().enumerate() {
-            let (Some(s0), None) = (r.shaking_from, &r.result) else {
+            if !r.live() {
                 continue;
-            };
-            let local = step - s0;
-            let (row, snap) = r.rec.wants(local);
-            if row || snap {
-                let p = engine.read_range::<Particle>(&engine.particles, k * n, n);
-                let f = if row {
-                    engine.read_range(&engine.forces, k * n, n)
-                } else {
-                    Vec::new()
-                };
-                r.rec
-                    .record(&r.model, local, &p, row.then_some(&f[..]), snap);
-                if local >= r.rec.cadence.total {
-                    let rec = std::mem::replace(&mut r.rec, Recorder::new(&r.model));
-                    let settled = r.settling.as_ref().map_or(0.0, |s| s.time);
-                    r.result = Some(rec.finish(r.member.clone(), settled, p));
+            }
+            let name = r.member.name();
+            let outcome: Result<(), Failure> = match r.shaking_from {
+                // settling: the rule and health of Drive::settle_chunk at every chunk's end
+                None if step > 0 && step.is_multiple_of(chunk) => {
+                    let mut bed = ReplicaBed {
+                        engine: &engine,
+                        model: &r.model,
+                        k,
+                        n,
+                        step: 0,
+                    };
+                    r.drive.settle_chunk(&mut bed, &mut r.rec).map(|settled| {
+                        if settled {
+                            r.shaking_from = Some(step);
+                        }
+                    })
                 }
+                None => Ok(()),
+                Some(_) => Ok(()),
+            };
+            if let Err(e) = outcome {
+                r.result = Some(Err(anyhow!("{name}: {e}")));
+                continue;
+            }
+            // the records of a shaking replica at its own steps
+            let Some(s0) = r.shaking_from else { continue };
+            let local = step - s0;
+            let mut bed = ReplicaBed {
+                engine: &engine,
+                model: &r.model,
+                k,
+                n,
+                step: local,
+            };
+            match r.drive.records(&mut bed, &mut r.rec) {
+                Err(e) => r.result = Some(Err(anyhow!("{name}: {e}"))),
+                Ok(true) => {
+                    let rec = std::mem::replace(&mut r.rec, Recorder::default());
+                    let mine = bed.particles();
+                    r.result = Some(Ok(rec.finish(r.member.clone(), r.drive.settle_time, mine)));
+                }
+                Ok(false) => {}
             }
         }
-        if reps.iter().all(|r| r.result.is_some()) {
+        if reps.iter().all(|r| !r.live()) {
             return Ok(());
         }
         // on to the next step at which some replica settles or records
         let next = reps
             .iter()
-            .filter(|r| r.result.is_none())
+            .filter(|r| r.live())
             .map(|r| match r.shaking_from {
                 None => (step / chunk + 1) * chunk,
-                Some(s0) => s0 + r.rec.next(step - s0),
+                Some(s0) => s0 + r.drive.next(step - s0),
             })
             .min()
             .unwrap_or(step + 1)
@@ -267,26 +302,36 @@ fn advance_group(
         // the shaking steps this advance took off the members' runs
         let done: u64 = reps
             .iter()
-            .filter(|r| r.result.is_none())
-            .filter_map(|r| r.shaking_from.map(|s0| (r.rec.cadence.total, s0)))
+            .filter(|r| r.live())
+            .filter_map(|r| r.shaking_from.map(|s0| (r.drive.cadence.total, s0)))
             .map(|(total, s0)| (next - s0).min(total) - (step.max(s0) - s0).min(total))
             .sum();
         progress(done);
         step = next;
-        if let Some(e) = engine.failure() {
+        while let Some(e) = engine.failure() {
             let id = e.particle() as usize;
-            let r = &reps[(id / n).min(reps.len() - 1)];
+            let k = (id / n).min(reps.len() - 1);
+            let r = &mut reps[k];
             let t = match r.shaking_from {
                 Some(s0) => (step - s0) as f64 * dt,
                 None => 0.0,
             };
-            return Err(anyhow!(
-                "{} (particle {} of the ensemble, in its member {}): {}; the members run with it are stopped too",
+            let what = format!(
+                "{} (particle {} of the ensemble, in its member {}): {}",
                 r.member.name(),
                 id,
                 id % n,
-                e.at(t)
-            ));
+                e.clone().at(t)
+            );
+            if matches!(e, SimError::Incomplete { .. }) {
+                // a dispatch that stopped short leaves no bed of it trusted
+                return Err(anyhow!("{what}; the members run with it are stopped too"));
+            }
+            // an overflow is its own bed's: that member fails, the others go on
+            if r.live() {
+                r.result = Some(Err(anyhow!("{what}")));
+            }
+            engine.clear_overflow();
         }
     }
 }

@@ -13,27 +13,52 @@ pub fn read_csv(path: &Path) -> Result<Vec<MemberResult>> {
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate().skip(1) {
         let bad = || anyhow!("{} line {}: not a sweep.csv row", path.display(), k + 1);
-        let f: Vec<&str> = line.split(',').collect();
+        // ten numbers, then the state (a failed member's quoted with its reason)
+        let f: Vec<&str> = line.splitn(11, ',').collect();
         if f.len() != 11 {
             return Err(bad());
         }
         let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad());
+        let member = Member {
+            frequency: num(0)?,
+            gamma: num(1)?,
+            replica: f[2].parse().map_err(|_| bad())?,
+            seed: f[3].parse().map_err(|_| bad())?,
+        };
+        if let Some(reason) = failure_reason(f[10]) {
+            out.push(MemberResult::failed(member, reason));
+            continue;
+        }
+        if f[10].contains(',') {
+            return Err(bad());
+        }
         out.push(MemberResult {
-            member: Member {
-                frequency: num(0)?,
-                gamma: num(1)?,
-                replica: f[2].parse().map_err(|_| bad())?,
-                seed: f[3].parse().map_err(|_| bad())?,
-            },
+            member,
             settle_time: num(4)?,
             final_delta: num(5)?,
             mean_delta: num(6)?,
             enrichment: [num(7)?, num(8)?, num(9)?],
             state: State::parse(f[10]).ok_or_else(bad)?,
+            reason: None,
             particles: Vec::new(),
         });
     }
     Ok(out)
+}
+
+/// The state field of a failed member: `"failed: REASON"`, quoted as CSV quotes it.
+fn failure_field(reason: &str) -> String {
+    format!(
+        "\"failed: {}\"",
+        reason.replace('"', "\"\"").replace('\n', " ")
+    )
+}
+
+/// The reason in a failed member's state field, if it is one.
+fn failure_reason(field: &str) -> Option<String> {
+    let inner = field.strip_prefix('"')?.strip_suffix('"')?;
+    let reason = inner.strip_prefix("failed: ")?;
+    Some(reason.replace("\"\"", "\""))
 }
 
 /// The members of `members` already in `DIR/sweep.csv` from an earlier, interrupted run of
@@ -74,13 +99,26 @@ pub fn continue_from(
     Ok(done)
 }
 
-/// `sweep.csv`: one row per member.
+/// `sweep.csv`: one row per member; a member that failed has NaN figures and the state
+/// `"failed: REASON"`.
 pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
     let mut t = String::from(
         "frequency,gamma,replica,seed,settle_time,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n",
     );
     for r in results {
         let m = &r.member;
+        if let Some(reason) = &r.reason {
+            let _ = writeln!(
+                t,
+                "{},{},{},{},nan,nan,nan,nan,nan,nan,{}",
+                m.frequency,
+                m.gamma,
+                m.replica,
+                m.seed,
+                failure_field(reason)
+            );
+            continue;
+        }
         let _ = writeln!(
             t,
             "{},{},{},{},{:.6e},{:.6e},{:.6e},{:.4},{:.4},{:.4},{}",

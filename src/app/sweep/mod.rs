@@ -47,13 +47,15 @@ pub use runner::{
 /// An enrichment within this of 1 counts as no enrichment.
 pub const ENRICHMENT_TOLERANCE: f64 = 0.2;
 
-/// A segregation state.
+/// A segregation state (or a member that failed, which has none).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum State {
     Mixed,
     HeavyOnTop,
     Sandwich,
     HeavyAtBottom,
+    /// The member's bed failed (a health check, an overflow): sweep.csv says why.
+    Failed,
 }
 
 impl State {
@@ -63,6 +65,7 @@ impl State {
             State::HeavyOnTop => "heavy-on-top",
             State::Sandwich => "sandwich",
             State::HeavyAtBottom => "heavy-at-bottom",
+            State::Failed => "failed",
         }
     }
     pub fn parse(s: &str) -> Option<State> {
@@ -71,6 +74,7 @@ impl State {
             State::HeavyOnTop,
             State::Sandwich,
             State::HeavyAtBottom,
+            State::Failed,
         ]
         .into_iter()
         .find(|x| x.name() == s)
@@ -82,6 +86,7 @@ impl State {
             State::HeavyOnTop => [210, 60, 40],
             State::Sandwich => [240, 180, 40],
             State::HeavyAtBottom => [50, 90, 200],
+            State::Failed => [60, 60, 60],
         }
     }
 }
@@ -190,8 +195,26 @@ pub struct MemberResult {
     pub mean_delta: f64,
     pub enrichment: [f64; 3],
     pub state: State,
+    /// Why the member failed (state `failed`; its figures are NaN).
+    pub reason: Option<String>,
     /// The particles at the end (for the equality test against a single run).
     pub particles: Vec<Particle>,
+}
+
+impl MemberResult {
+    /// A member that failed, for `reason`: no figures, state `failed`.
+    pub fn failed(member: Member, reason: String) -> MemberResult {
+        MemberResult {
+            member,
+            settle_time: f64::NAN,
+            final_delta: f64::NAN,
+            mean_delta: f64::NAN,
+            enrichment: [f64::NAN; 3],
+            state: State::Failed,
+            reason: Some(reason),
+            particles: Vec::new(),
+        }
+    }
 }
 
 /// The Δ as `series.csv` prints it.
@@ -226,6 +249,7 @@ pub(crate) fn summarise(
         mean_delta,
         enrichment: e,
         state: classify(e),
+        reason: None,
         particles,
     }
 }

@@ -1,9 +1,9 @@
 //! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
 
 use super::*;
+use crate::app::drive::{Drive, Flow};
 use crate::app::sweep::ensemble::run_members;
 use crate::base::cadence::Cadence;
-use crate::base::stop;
 use crate::base::stop::interrupted;
 use crate::base::stop::Interrupted;
 use crate::gpu::engine::GpuEngine;
@@ -11,7 +11,6 @@ use crate::gpu::GpuContext;
 use crate::sim::backend::choose_step;
 use crate::sim::backend::GpuChoice;
 use crate::sim::fill::fill;
-use crate::sim::Settling;
 
 /// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
 /// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
@@ -52,39 +51,19 @@ pub fn run_member_gpu(
     drive_member(Simulation::new(model, Box::new(engine)), member)
 }
 
-/// Settles, shakes and records one member's simulation; a signal stops it with
-/// [`crate::base::stop::Interrupted`].
+/// Settles, shakes and records one member's simulation ([`Drive::run`]: with the health
+/// checks of a run at every record); a signal stops it with [`Interrupted`], a failure with
+/// its reason, named by the member.
 pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
-    {
-        let piece = stop::piece(sim.model.params.n_particles as u64);
-        let settle_time = match Settling::new(&sim.model, &sim.engine.particles()) {
-            None => 0.0,
-            Some(mut settling) => sim
-                .settle_from(&mut settling, piece, &interrupted)
-                .map_err(|e| anyhow!("{}: {e}", member.name()))?
-                .ok_or(Interrupted)?,
-        };
-        let mut rec = Recorder::new(&sim.model);
-        loop {
-            let step = sim.step;
-            let (row, snap) = rec.wants(step);
-            if row || snap {
-                let p = sim.engine.particles();
-                let f = if row { sim.engine.forces() } else { Vec::new() };
-                rec.record(&sim.model, step, &p, row.then_some(&f[..]), snap);
-            }
-            if step >= rec.cadence.total {
-                break;
-            }
-            if interrupted() {
-                bail!(Interrupted);
-            }
-            sim.advance(rec.next(step).min(step + piece) - step)
-                .map_err(|e| anyhow!("{}: {e}", member.name()))?;
-        }
-        let p = sim.engine.particles();
-        Ok(rec.finish(member.clone(), settle_time, p))
+    let mut drive = Drive::new(&sim.model, &sim.engine.particles());
+    let mut rec = Recorder::default();
+    match drive.run(&mut sim, &mut rec, &interrupted, &mut || false, None) {
+        Ok(Flow::Done) => {}
+        Ok(_) => bail!(Interrupted),
+        Err(e) => bail!("{}: {e}", member.name()),
     }
+    let particles = sim.engine.particles();
+    Ok(rec.finish(member.clone(), drive.settle_time, particles))
 }
 
 /// Runs the members on `threads` threads at once (each member on one), in order of the list;

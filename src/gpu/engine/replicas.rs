@@ -264,3 +264,22 @@ impl GpuEngine {
         }
     }
 }
+
+impl GpuEngine {
+    /// Replica `k`'s gas grid (as [`Engine::gas`] reads a single bed's): its cells and the last
+    /// update's residual, 1/s; None in vacuum.
+    pub fn replica_gas(&self, k: usize) -> Option<(Vec<GasCell>, f32)> {
+        let g = self.gas.as_ref()?;
+        let c = g.g.n_cells();
+        let cells = self.read_range(&g.cells, k * c, c);
+        let control = self.read_range::<GasControl>(&g.control, k, 1)[0];
+        Some((cells, control.residual))
+    }
+
+    /// Clears the overflow flags (an ensemble's member whose bed overflowed has failed; the
+    /// others go on, and a later overflow is theirs).
+    pub fn clear_overflow(&self) {
+        let at = std::mem::offset_of!(Control, list_needed) as u64;
+        self.ctx.queue.write_buffer(&self.control, at, &[0u8; 16]);
+    }
+}
