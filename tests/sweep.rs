@@ -536,14 +536,19 @@ fn a_member_whose_bed_fails_its_health_check_is_reported_as_failed_with_the_reas
         rows[0]
     );
     assert!(
-        rows[1].starts_with("30,9,0,1,nan,nan,nan,nan,nan,nan,\"failed: f30-g9-r0: health check failed at t = ")
-            && rows[1].contains("overlaps wall"),
+        rows[1].starts_with(
+            "30,9,0,1,nan,nan,nan,nan,nan,nan,\"failed: f30-g9-r0: health check failed at t = "
+        ) && rows[1].contains("overlaps wall"),
         "the failed member says why: {}",
         rows[1]
     );
     let back = vibrobed::app::sweep::read_csv(&out.join("sweep.csv")).unwrap();
     assert_eq!(back[1].state, State::Failed);
-    assert!(back[1].reason.as_ref().unwrap().contains("health check failed"));
+    assert!(back[1]
+        .reason
+        .as_ref()
+        .unwrap()
+        .contains("health check failed"));
 
     // the same two members as one GPU ensemble
     let Some(ctx) = vibrobed::gpu::test_context() else {
@@ -561,5 +566,8 @@ fn a_member_whose_bed_fails_its_health_check_is_reported_as_failed_with_the_reas
     let ok = got[0].as_ref().expect("the Γ = 1 member runs");
     let e = got[1].as_ref().expect_err("the Γ = 9 member fails");
     println!("GPU ensemble: Γ = 1 {:?}; Γ = 9: {e:#}", ok.state);
-    assert!(format!("{e:#}").contains("f30-g9-r0: health check failed at t = "), "{e:#}");
+    assert!(
+        format!("{e:#}").contains("f30-g9-r0: health check failed at t = "),
+        "{e:#}"
+    );
 }

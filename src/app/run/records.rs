@@ -156,7 +156,7 @@ impl Records for Files {
     }
 
     fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> Result<()> {
-        if self.series.is_some() {
+        if let Some(w) = self.series.as_mut() {
             let forces = bed.forces();
             let r = series_row_now(
                 bed.model(),
@@ -166,7 +166,6 @@ impl Records for Files {
                 &forces,
                 now.gas,
             );
-            let w = self.series.as_mut().unwrap();
             w.write(&r).with_context(|| {
                 format!("cannot write {}", self.dir.join("series.csv").display())
             })?;

@@ -270,7 +270,7 @@ fn advance_group(
             match r.drive.records(&mut bed, &mut r.rec) {
                 Err(e) => r.result = Some(Err(anyhow!("{name}: {e}"))),
                 Ok(true) => {
-                    let rec = std::mem::replace(&mut r.rec, Recorder::default());
+                    let rec = std::mem::take(&mut r.rec);
                     let mine = bed.particles();
                     r.result = Some(Ok(rec.finish(r.member.clone(), r.drive.settle_time, mine)));
                 }
