@@ -637,3 +637,39 @@ fn gas_overlays_on_a_vacuum_run_are_refused() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A first run on a headless machine with no XDG_RUNTIME_DIR prints no `error:` line: the
+/// binary gives the Vulkan loader and Mesa a private runtime folder before they look for one
+/// (mutation-checked: without gpu::give_loader_a_runtime_dir lavapipe prints "error:
+/// XDG_RUNTIME_DIR is invalid or not set in the environment." twice, and this fails).
+#[test]
+fn a_successful_first_run_without_a_runtime_dir_prints_no_error_line() {
+    let out = std::env::temp_dir().join(format!("vibrobed-cli-clean-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    for args in [
+        vec!["adapters"],
+        vec![
+            "run",
+            "scenarios/mixture-c-200-45hz-g2.25-vacuum.toml",
+            "--duration",
+            "0.001",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    ] {
+        let o = common::command()
+            .env_remove("XDG_RUNTIME_DIR")
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        println!("vibrobed {}: exit {:?}\n{err}", args.join(" "), o.status.code());
+        assert!(o.status.success(), "{err}");
+        assert!(
+            !err.lines().any(|l| l.starts_with("error")),
+            "an error line on a successful run: {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

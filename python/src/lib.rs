@@ -253,6 +253,7 @@ fn parse_range(flag: &str, text: &str) -> PyResult<Vec<f64>> {
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    vibrobed::gpu::give_loader_a_runtime_dir();
     m.add_class::<PyScenario>()?;
     m.add_class::<simulation::PySimulation>()?;
     m.add_function(wrap_pyfunction!(read_series, m)?)?;

@@ -60,6 +60,29 @@ impl fmt::Display for GpuError {
 
 impl std::error::Error for GpuError {}
 
+/// Gives the Vulkan loader and Mesa's drivers a runtime folder when the environment has none
+/// (a headless machine, a container): without one they print `error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment.` on a run that succeeds. The folder is made private
+/// (0700) in the temporary folder. Call it before any thread starts (it sets the environment).
+pub fn give_loader_a_runtime_dir() {
+    let valid = std::env::var_os("XDG_RUNTIME_DIR")
+        .map(std::path::PathBuf::from)
+        .is_some_and(|d| d.is_absolute() && d.is_dir());
+    if valid {
+        return;
+    }
+    let user = std::env::var("USER").unwrap_or_else(|_| "user".into());
+    let dir = std::env::temp_dir().join(format!("vibrobed-runtime-{user}"));
+    if std::fs::create_dir_all(&dir).is_ok() {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+        }
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
 /// The backends to search: `WGPU_BACKEND` when set, else Vulkan.
 pub fn backends() -> wgpu::Backends {
     wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN)
