@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the pictures in docs/ with the commands the README names:
+# Regenerates the pictures in docs/ with the commands README.md and docs/commands.md name:
 #   docs/mixture-a-frame.png, docs/mixture-a-series.png and .svg, docs/mixture-a-average.png
 #     and .svg
 #     from `vibrobed run scenarios/mixture-a.toml --duration 0.25 --frames` (CPU backend);

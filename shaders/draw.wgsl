@@ -2,7 +2,7 @@
 // within [r_in, r_out] of a segment a–b, in pixels — drawn as one instanced quad. Disks have
 // a = b and r_in = 0; rings a = b and r_in > 0; lines a ≠ b. With radii.z = 1 the shape is the
 // axis-aligned rectangle with corners a and b instead (gas overlay cells). Mirror:
-// src/render.rs (Canvas).
+// src/io/render.rs (Canvas).
 
 struct Shape {
     @location(0) ab: vec4<f32>,

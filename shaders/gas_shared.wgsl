@@ -1,8 +1,8 @@
-// Records and helpers of the gas passes. Keep in sync with src/gas.rs (a test compares
+// Records and helpers of the gas passes. Keep in sync with src/base/gas.rs (a test compares
 // the offsets naga computes with the Rust ones).
 
 const VOLUME_SCALE: f32 = 536870912.0;
-// drag sums in two i32 each: x·scale = hi·DRAG_SPLIT + lo (src/gas.rs split_fixed)
+// drag sums in two i32 each: x·scale = hi·DRAG_SPLIT + lo (src/base/gas.rs split_fixed)
 const DRAG_SPLIT: f32 = 4096.0;
 const DRAG_WORDS: u32 = 6u;
 

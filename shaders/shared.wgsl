@@ -1,4 +1,4 @@
-// Records shared by every pass. Keep in sync with src/layout.rs (a test compares the
+// Records shared by every pass. Keep in sync with src/base/layout.rs (a test compares the
 // offsets naga computes for these structs with the Rust ones).
 
 const MAX_SLOTS: u32 = 12u;

@@ -3,7 +3,7 @@
 //! holds the heavy species' fraction; the `random` mix leans neither way on average.
 //!
 //! `cargo test --release --test fill -- --ignored` runs seeds 1–16 of both scenarios (the
-//! acceptance figures of the README) and prints them.
+//! figures of docs/validation.md) and prints them.
 
 mod common;
 use vibrobed::base::model::Model;

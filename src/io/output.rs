@@ -1,4 +1,4 @@
-//! Output files: `run.json`, `series.csv` and `snapshots/` (format in README.md).
+//! Output files: `run.json`, `series.csv` and `snapshots/` (formats in docs/outputs.md).
 
 use crate::base::gas::GasCell;
 use crate::base::gas::GasParams;

@@ -96,7 +96,7 @@ pub struct Particles {
     pub x_max: f64,
 }
 
-/// The initial fill (src/fill.rs).
+/// The initial fill (src/sim/fill.rs).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Fill {

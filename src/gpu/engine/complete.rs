@@ -75,7 +75,7 @@ impl GpuEngine {
         let n = (self.n / self.replicas) as u32;
         let adapter = describe(&self.ctx.info);
         let why = if self.ctx.info.device_type == wgpu::DeviceType::Cpu {
-            "a software adapter's loop budget ran out (README: the GPU's dispatch lengths)"
+            "a software adapter's loop budget ran out (docs/architecture.md: every dispatch proves it finished)"
         } else {
             "the driver ended it early (a timeout?)"
         };
