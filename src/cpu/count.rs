@@ -1,7 +1,7 @@
 //! Count pass: the cell of each particle, and how many particles each cell holds.
 //! Mirror of `shaders/count.wgsl`.
 
-use super::for_each_mut;
+use super::for_each_run_mut;
 use crate::base::layout::{Frame, Params, Particle};
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -16,6 +16,9 @@ pub fn cell_coords(p: &Params, frame: &Frame, pos: [f32; 2]) -> (u32, u32) {
     (cx, cz)
 }
 
+/// Particles per run when the serial step splits the pass over threads.
+const RUN: usize = 512;
+
 /// Counts are zero on entry: sort_cells leaves them so for the next build.
 pub fn count(
     p: &Params,
@@ -24,9 +27,26 @@ pub fn count(
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
 ) {
-    for_each_mut(cell_of, |i, cell| {
-        let (cx, cz) = cell_coords(p, frame, particles[i].pos);
+    for_each_run_mut(cell_of, RUN, |first, run| {
+        count_range(p, frame, particles, first, run, cell_count)
+    });
+}
+
+/// The pass's kernel over particles `first..first + cell_of.len()`: each one's cell into
+/// `cell_of`, and one more in that cell's count (an atomic: any split of the particles gives
+/// the same counts).
+#[inline]
+pub fn count_range(
+    p: &Params,
+    frame: &Frame,
+    particles: &[Particle],
+    first: usize,
+    cell_of: &mut [u32],
+    cell_count: &[AtomicU32],
+) {
+    for (q, cell) in particles[first..].iter().zip(cell_of) {
+        let (cx, cz) = cell_coords(p, frame, q.pos);
         *cell = cz * p.grid_nx + cx;
         cell_count[*cell as usize].fetch_add(1, Ordering::Relaxed);
-    });
+    }
 }

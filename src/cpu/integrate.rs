@@ -1,9 +1,8 @@
 //! Integrate pass: Newton for translation and rotation (seed eqs 29–33), with gravity along −z.
 //! Mirror of `shaders/integrate.wgsl`.
 
-use super::PAR_THRESHOLD;
+use super::for_each_run_mut;
 use crate::base::layout::{two_sum, Force, Params, Particle};
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per workgroup: each reduces its largest displacement locally, then one atomic.
@@ -21,14 +20,9 @@ pub fn integrate(
     built_at: &[[f32; 2]],
     max_moved: &AtomicU32,
 ) {
-    if particles.len() < PAR_THRESHOLD {
-        integrate_range(p, forces, particles, 0, built_at, max_moved);
-    } else {
-        particles
-            .par_chunks_mut(WG_SIZE)
-            .enumerate()
-            .for_each(|(wg, c)| integrate_range(p, forces, c, wg * WG_SIZE, built_at, max_moved));
-    }
+    for_each_run_mut(particles, WG_SIZE, |first, run| {
+        integrate_range(p, forces, run, first, built_at, max_moved)
+    });
 }
 
 /// The particles `first..first + particles.len()`, in workgroups of [`WG_SIZE`], each

@@ -289,26 +289,38 @@ pub fn gather_all(
     overflow: &[AtomicU32; 2],
     one: impl Fn(usize, &mut [Slot]) -> (Force, u32) + Sync,
 ) {
-    let each = |i: usize, f: &mut Force, out: &mut [Slot]| {
+    /// Particles per run when the pass is split over threads.
+    const RUN: usize = 64;
+    if forces.len() < CONTACTS_PAR_THRESHOLD {
+        gather_range(0, forces, slots_out, overflow, &one);
+    } else {
+        forces
+            .par_chunks_mut(RUN)
+            .zip(slots_out.par_chunks_mut(RUN * MAX_SLOTS))
+            .enumerate()
+            .for_each(|(r, (f, out))| gather_range(r * RUN, f, out, overflow, &one));
+    }
+}
+
+/// The gathers' kernel over particles `first..first + forces.len()` (`slots_out` theirs):
+/// each one's force and slots from `one(i, slots)`, raising the overflow flags.
+#[inline]
+pub fn gather_range(
+    first: usize,
+    forces: &mut [Force],
+    slots_out: &mut [Slot],
+    overflow: &[AtomicU32; 2],
+    one: impl Fn(usize, &mut [Slot]) -> (Force, u32),
+) {
+    for (k, (f, out)) in forces
+        .iter_mut()
+        .zip(slots_out.chunks_mut(MAX_SLOTS))
+        .enumerate()
+    {
+        let i = first + k;
         let (force, n) = one(i, out);
         *f = force;
         raise_overflow(overflow, n, i);
-    };
-    if forces.len() < CONTACTS_PAR_THRESHOLD {
-        for (i, (f, out)) in forces
-            .iter_mut()
-            .zip(slots_out.chunks_mut(MAX_SLOTS))
-            .enumerate()
-        {
-            each(i, f, out);
-        }
-    } else {
-        forces
-            .par_iter_mut()
-            .zip(slots_out.par_chunks_mut(MAX_SLOTS))
-            .with_min_len(64)
-            .enumerate()
-            .for_each(|(i, (f, out))| each(i, f, out));
     }
 }
 

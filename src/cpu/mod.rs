@@ -26,31 +26,39 @@ use crate::base::passes::plan;
 use crate::base::passes::Pass;
 use crate::base::passes::Step;
 use rayon::prelude::*;
+use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Below this many items a pass runs on the calling thread: the work is smaller than the
 /// cost of waking the pool.
 pub const PAR_THRESHOLD: usize = 2048;
-const MIN_CHUNK: usize = 512;
 
-/// Applies `f(i, &mut out[i])` for every index, in parallel when it pays.
-pub fn for_each_mut<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) + Sync + Send) {
-    if out.len() < PAR_THRESHOLD {
-        out.iter_mut().enumerate().for_each(|(i, x)| f(i, x));
+/// Calls `f(range)` once for all of 0..n, or from [`PAR_THRESHOLD`] on in parallel for runs
+/// of `len` indices (the last may be shorter): a pass's kernel over an index range, the
+/// serial step's way (the team gives each thread its own range instead).
+pub fn for_each_run(n: usize, len: usize, f: impl Fn(Range<usize>) + Sync + Send) {
+    if n < PAR_THRESHOLD {
+        f(0..n);
     } else {
-        out.par_iter_mut()
-            .with_min_len(MIN_CHUNK)
-            .enumerate()
-            .for_each(|(i, x)| f(i, x));
+        (0..n.div_ceil(len))
+            .into_par_iter()
+            .for_each(|r| f(r * len..((r + 1) * len).min(n)));
     }
 }
 
-/// Calls `f(i)` for every index in 0..n, in parallel when it pays.
-pub fn for_each_index(n: usize, f: impl Fn(usize) + Sync + Send) {
-    if n < PAR_THRESHOLD {
-        (0..n).for_each(f);
+/// [`for_each_run`] over the items of `out`: `f(first, run)`, `first` the index of the run's
+/// first item.
+pub fn for_each_run_mut<T: Send>(
+    out: &mut [T],
+    len: usize,
+    f: impl Fn(usize, &mut [T]) + Sync + Send,
+) {
+    if out.len() < PAR_THRESHOLD {
+        f(0, out);
     } else {
-        (0..n).into_par_iter().with_min_len(MIN_CHUNK).for_each(f);
+        out.par_chunks_mut(len)
+            .enumerate()
+            .for_each(|(r, run)| f(r * len, run));
     }
 }
 
@@ -333,21 +341,11 @@ impl CpuState {
         let forces = Shared::new(&mut self.forces);
         let slots_out = Shared::new(&mut self.slots_next);
         const WG: usize = integrate::WG_SIZE;
-        // SAFETY: the pair kernel has returned, no list is cut short, and each workgroup of
-        // particles is one task's
-        if n < PAR_THRESHOLD {
-            unsafe { tail::tail(&inputs, &particles, &forces, &slots_out, 0..n) };
-        } else {
-            (0..n.div_ceil(WG)).into_par_iter().for_each(|w| unsafe {
-                tail::tail(
-                    &inputs,
-                    &particles,
-                    &forces,
-                    &slots_out,
-                    w * WG..((w + 1) * WG).min(n),
-                )
-            });
-        }
+        // SAFETY: the pair kernel has returned, no list is cut short, and each run of
+        // workgroups of particles is one task's
+        for_each_run(n, WG, |run| unsafe {
+            tail::tail(&inputs, &particles, &forces, &slots_out, run)
+        });
         std::mem::swap(&mut self.slots, &mut self.slots_next);
     }
 

@@ -8,17 +8,31 @@ use crate::base::layout::{Frame, Params, Particle, MAX_NEIGHBOURS};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
+/// Particles per run when the serial step splits the pass over threads.
+const RUN: usize = 256;
+
+/// What the list build reads, and the flags it raises.
+#[derive(Clone, Copy)]
+pub struct ListInputs<'a> {
+    pub p: &'a Params,
+    pub frame: &'a Frame,
+    pub particles: &'a [Particle],
+    pub cell_start: &'a [u32],
+    pub sorted: &'a [u32],
+    /// [most neighbours any particle had, 1 + id of the highest overflowing particle].
+    pub overflow: &'a [AtomicU32; 2],
+}
+
 /// Fills one particle's list; returns how many neighbours it has (which may exceed the list).
-#[allow(clippy::too_many_arguments)]
-pub fn neighbours_one(
-    p: &Params,
-    frame: &Frame,
-    particles: &[Particle],
-    cell_start: &[u32],
-    sorted: &[u32],
-    i: usize,
-    list: &mut [u32],
-) -> u32 {
+fn list_one(inputs: &ListInputs, i: usize, list: &mut [u32]) -> u32 {
+    let ListInputs {
+        p,
+        frame,
+        particles,
+        cell_start,
+        sorted,
+        ..
+    } = *inputs;
     let me = particles[i];
     let (cx, cz) = cell_coords(p, frame, me.pos);
     let x0 = cx.saturating_sub(1);
@@ -50,8 +64,7 @@ pub fn neighbours_one(
     n
 }
 
-/// The pass. `overflow` takes [most neighbours any particle had, 1 + id of the highest
-/// overflowing particle].
+/// The pass on every particle.
 #[allow(clippy::too_many_arguments)]
 pub fn neighbours(
     p: &Params,
@@ -64,31 +77,48 @@ pub fn neighbours(
     built_at: &mut [[f32; 2]],
     overflow: &[AtomicU32; 2],
 ) {
-    let one = |i: usize, list: &mut [u32], count: &mut u32, at: &mut [f32; 2]| {
-        let n = neighbours_one(p, frame, particles, cell_start, sorted, i, list);
-        *count = n.min(MAX_NEIGHBOURS as u32);
-        *at = particles[i].pos;
-        if n as usize > MAX_NEIGHBOURS {
-            overflow[0].fetch_max(n, Ordering::Relaxed);
-            overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-        }
+    let inputs = ListInputs {
+        p,
+        frame,
+        particles,
+        cell_start,
+        sorted,
+        overflow,
     };
     if counts.len() < PAR_THRESHOLD {
-        for (i, ((list, count), at)) in lists
-            .chunks_mut(MAX_NEIGHBOURS)
-            .zip(counts.iter_mut())
-            .zip(built_at.iter_mut())
-            .enumerate()
-        {
-            one(i, list, count, at);
-        }
+        neighbours_range(&inputs, 0, lists, counts, built_at);
     } else {
         lists
-            .par_chunks_mut(MAX_NEIGHBOURS)
-            .zip(counts.par_iter_mut())
-            .zip(built_at.par_iter_mut())
-            .with_min_len(256)
+            .par_chunks_mut(RUN * MAX_NEIGHBOURS)
+            .zip(counts.par_chunks_mut(RUN))
+            .zip(built_at.par_chunks_mut(RUN))
             .enumerate()
-            .for_each(|(i, ((list, count), at))| one(i, list, count, at));
+            .for_each(|(r, ((lists, counts), at))| {
+                neighbours_range(&inputs, r * RUN, lists, counts, at)
+            });
+    }
+}
+
+/// The pass's kernel over particles `first..first + counts.len()` (`lists` and `built_at`
+/// theirs): each one's list, its length (at most [`MAX_NEIGHBOURS`]) and where it was built,
+/// raising the overflow flags for a list that did not hold every neighbour.
+#[inline]
+pub fn neighbours_range(
+    inputs: &ListInputs,
+    first: usize,
+    lists: &mut [u32],
+    counts: &mut [u32],
+    built_at: &mut [[f32; 2]],
+) {
+    let each = lists.chunks_mut(MAX_NEIGHBOURS).zip(counts).zip(built_at);
+    for (k, ((list, count), at)) in each.enumerate() {
+        let i = first + k;
+        let n = list_one(inputs, i, list);
+        *count = n.min(MAX_NEIGHBOURS as u32);
+        *at = inputs.particles[i].pos;
+        if n as usize > MAX_NEIGHBOURS {
+            inputs.overflow[0].fetch_max(n, Ordering::Relaxed);
+            inputs.overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
+        }
     }
 }

@@ -31,6 +31,15 @@ pub fn upper(list: &[u32], i: usize) -> u32 {
     list.iter().filter(|&&j| j as usize > i).count() as u32
 }
 
+/// The build's first kernel over particles `first..first + out.len()` (`lists` and `counts`
+/// theirs): how many pairs each has, [`upper`] of its list.
+#[inline]
+pub fn upper_range(lists: &[u32], counts: &[u32], first: usize, out: &mut [u32]) {
+    for (k, u) in out.iter_mut().enumerate() {
+        *u = upper(list(lists, counts, k), first + k);
+    }
+}
+
 /// A list entry whose partner's list lacks it.
 pub const NO_PAIR: u32 = u32::MAX;
 /// Set in a list entry's pair when the particle is the pair's higher id (its force negated).
@@ -145,12 +154,11 @@ impl Default for Fill {
 }
 
 impl Pairs {
-    /// The pairs of `lists` (the lists of `particles`): [`upper`], [`Pairs::lay_out`] and
-    /// [`Pairs::fill`] on one thread.
+    /// The pairs of `lists` (the lists of `particles`): [`upper_range`], [`Pairs::lay_out`]
+    /// and [`Pairs::fill`] on one thread.
     pub fn build(&mut self, p: &Params, particles: &[Particle], lists: &[u32], counts: &[u32]) {
-        let upper: Vec<u32> = (0..counts.len())
-            .map(|i| upper(list(lists, counts, i), i))
-            .collect();
+        let mut upper = vec![0; counts.len()];
+        upper_range(lists, counts, 0, &mut upper);
         let to = self.lay_out(p, &upper, counts);
         // SAFETY: `&mut self`: this thread alone fills every range
         self.cut_short = unsafe { self.fill(to, particles, lists, counts, 0..counts.len()) };

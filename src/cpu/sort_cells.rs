@@ -5,7 +5,11 @@
 
 use super::PAR_THRESHOLD;
 use rayon::prelude::*;
+use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Cells per run when the serial step splits the pass over threads.
+const RUN: usize = 256;
 
 pub fn sort_cells(
     cell_start: &[u32],
@@ -13,29 +17,45 @@ pub fn sort_cells(
     cell_count: &[AtomicU32],
     cursor: &[AtomicU32],
 ) {
-    for (c, k) in cell_count.iter().zip(cursor) {
-        c.store(0, Ordering::Relaxed);
-        k.store(0, Ordering::Relaxed);
-    }
+    let n_cells = cell_count.len();
     if sorted.len() < PAR_THRESHOLD {
-        for w in cell_start.windows(2) {
-            insertion_sort(&mut sorted[w[0] as usize..w[1] as usize]);
-        }
+        sort_cells_range(cell_start, 0..n_cells, sorted, cell_count, cursor);
         return;
     }
-    let mut runs = Vec::with_capacity(cell_start.len() - 1);
+    // runs of cells, each with its particles' ids (cells hold their ids side by side)
+    let mut runs = Vec::with_capacity(n_cells.div_ceil(RUN));
     let mut rest = sorted;
-    for w in cell_start.windows(2) {
-        let (head, tail) = rest.split_at_mut((w[1] - w[0]) as usize);
-        runs.push(head);
+    for first in (0..n_cells).step_by(RUN) {
+        let cells = first..(first + RUN).min(n_cells);
+        let len = cell_start[cells.end] - cell_start[cells.start];
+        let (head, tail) = rest.split_at_mut(len as usize);
+        runs.push((cells, head));
         rest = tail;
     }
-    runs.par_iter_mut()
-        .with_min_len(256)
-        .for_each(|run| insertion_sort(run));
+    runs.into_par_iter()
+        .for_each(|(cells, ids)| sort_cells_range(cell_start, cells, ids, cell_count, cursor));
 }
 
-pub fn insertion_sort(run: &mut [u32]) {
+/// The pass's kernel over `cells`, whose ids are `ids` (`sorted` from the first cell's start
+/// to the end of the last): each cell's ids sorted, its count and cursor zeroed.
+#[inline]
+pub fn sort_cells_range(
+    cell_start: &[u32],
+    cells: Range<usize>,
+    ids: &mut [u32],
+    cell_count: &[AtomicU32],
+    cursor: &[AtomicU32],
+) {
+    let base = cell_start[cells.start];
+    for c in cells {
+        let run = (cell_start[c] - base) as usize..(cell_start[c + 1] - base) as usize;
+        insertion_sort(&mut ids[run]);
+        cell_count[c].store(0, Ordering::Relaxed);
+        cursor[c].store(0, Ordering::Relaxed);
+    }
+}
+
+fn insertion_sort(run: &mut [u32]) {
     for k in 1..run.len() {
         let x = run[k];
         let mut m = k;

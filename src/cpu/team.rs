@@ -7,24 +7,30 @@
 //! atomics claimed), so the results are the same bytes as on one thread.
 
 use super::barrier::SpinBarrier;
-use super::count::cell_coords;
+use super::begin_step::begin_step;
+use super::count::count_range;
 use super::gas::{
-    gas_beta_private, gas_deposit_private, gas_drag, gas_force_one, gas_start, grid_pass,
+    gas_beta_private, gas_deposit_private, gas_drag_range, gas_force_range, gas_start, grid_pass,
+    GasState,
 };
 use super::integrate::integrate_range;
-use super::neighbours::neighbours_one;
-use super::profile::Profile;
+use super::law::{gather_range, wall_boxes, ContactInputs};
+use super::neighbours::{neighbours_range, ListInputs};
+use super::pairs::{upper_range, Fill, Pairs};
+use super::profile::{slot, Profile};
 use super::scan::scan;
+use super::scatter::scatter_range;
 use super::shared::Shared;
-use super::sort_cells::insertion_sort;
+use super::sort_cells::sort_cells_range;
 use super::tail::{tail, TailInputs};
 use super::CpuState;
 use crate::base::gas::DRAG_WORDS;
-use crate::base::layout::{Frame, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::base::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::base::passes::{gas_update_due, plan, Pass, Step, PLAN};
-use crate::cpu::law::{self, raise_overflow, ContactInputs};
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
+use std::sync::{Mutex, RwLock};
+use std::time::Instant;
 
 /// Beds at least this large run on a team when there is more than one thread.
 pub const TEAM_THRESHOLD: usize = 512;
@@ -68,7 +74,7 @@ unsafe fn sum_shares(
     at: usize,
     words: usize,
     cells: Range<usize>,
-    dest: &[std::sync::atomic::AtomicI32],
+    dest: &[AtomicI32],
 ) {
     let words = words * cells.start..words * cells.end;
     for (w, out) in words.clone().zip(&dest[words]) {
@@ -86,371 +92,28 @@ unsafe fn sum_shares(
 /// list or the slots overflowed, if one did.
 pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
     let n = state.particles.len();
-    let n_cells = state.params.n_cells();
     if !state.pairs.fresh {
         let s = &mut *state;
         s.pairs
             .build(&s.params, &s.particles, &s.neighbours, &s.neighbour_count);
     }
-    let pairs = Shared::new(std::slice::from_mut(&mut state.pairs));
-    let p = state.params;
-    let walls = state.walls.clone();
-    let wall_boxes = law::wall_boxes(&walls);
-    let particles = Shared::new(&mut state.particles);
-    let forces = Shared::new(&mut state.forces);
-    let cell_of = Shared::new(&mut state.cell_of);
-    let cell_start = Shared::new(&mut state.cell_start);
-    let sorted = Shared::new(&mut state.sorted);
-    let lists = Shared::new(&mut state.neighbours);
-    let list_count = Shared::new(&mut state.neighbour_count);
-    let built_at = Shared::new(&mut state.built_at);
-    // each particle's pairs (list entries of higher id), counted as its list is built
-    let mut upper = vec![0u32; n];
-    let upper = Shared::new(&mut upper);
-    // whether a list was cut short: the pairs' flag, kept here while the fills set it
-    let cut_short = AtomicBool::new(state.pairs.cut_short);
-    // where the pairs' fills write, as the lead lays them out
-    let mut fill_to = [super::pairs::Fill::default()];
-    let fill_to = Shared::new(&mut fill_to);
-    let slots = [
-        Shared::new(&mut state.slots),
-        Shared::new(&mut state.slots_next),
-    ];
-    let (cell_count, cursor) = (&state.cell_count, &state.cell_cursor);
-    // the gas: thread 0 updates it every `gas.every` steps; every thread then reads it
-    let gas_every = state.gas.as_ref().map_or(1, |g| g.g.every);
-    let steps0 = state.steps;
-    // what particles read of the gas, shared out by range: held apart from the grid for the
-    // batch, so that writing a range never aliases the grid another thread reads
-    let mut reads = state
-        .gas
-        .as_mut()
-        .map(|g| std::mem::take(&mut g.at_particles))
-        .unwrap_or_default();
-    reads.resize(n, [0.0; 5]);
-    let gas_reads = Shared::new(&mut reads);
-    // each thread's own deposition accumulators (the volume, then the drag: 1 + DRAG_WORDS
-    // per gas cell), summed per cell afterwards
-    let gas_cells_n = state.gas.as_ref().map(|g| g.g.n_cells()).unwrap_or(0);
-    const WORDS: usize = 1 + DRAG_WORDS;
-    let mut private: Vec<Vec<i32>> = (0..threads).map(|_| vec![0; WORDS * gas_cells_n]).collect();
-    let private: Vec<Shared<i32>> = private.iter_mut().map(|v| Shared::new(v)).collect();
-    let gas_seconds = std::sync::Mutex::new(0.0f64);
-    let has_gas = state.gas.is_some();
-    let gas = std::sync::RwLock::new(state.gas.as_mut());
-    let (max_moved, overflow, list_overflow) =
-        (&state.max_moved, &state.overflow, &state.neighbour_overflow);
-    let barrier = SpinBarrier::new(threads);
-
-    let ranges = balanced(&state.neighbour_count, threads);
-    let profiling = state.profile.is_some();
-    // what a thread of the team returns: the steps done, the step that overflowed, the lead's
-    // profile and, when profiling, the thread's waits at each pass's barriers
-    type Outcome = (
-        usize,
-        Option<usize>,
-        Option<Profile>,
-        Option<[f64; PLAN.len()]>,
-    );
-    let member = |t: usize| -> Outcome {
-        let mine = ranges[t].clone();
-        let mut done = 0;
-        // the lead's clock: a pass's time includes its wait at the barrier
-        let mut prof = (t == 0 && profiling).then(Profile::default);
-        let mut lap = std::time::Instant::now();
-        // this thread's waits at each pass's barriers, and the current pass's so far
-        let mut waits = profiling.then_some([0.0f64; PLAN.len()]);
-        let mut waited = 0.0f64;
-        let wait = |waited: &mut f64| barrier.wait_timed(profiling.then_some(waited));
-        for (k, frame) in frames.iter().enumerate() {
-            let stale = super::begin_step::begin_step(&p, max_moved.load(Ordering::Relaxed));
-            // SAFETY (every block below): each thread writes only its own range, or cells and
-            // places claimed by atomics, and the barriers order the passes.
-            let step = Step {
-                rebuild: stale,
-                gas: has_gas,
-                gas_update: has_gas && gas_update_due(steps0 + k as u64, gas_every),
-            };
-            let mut failed = false;
-            let mut t_gas = std::time::Instant::now();
-            // SAFETY (every block below): each thread writes only its own range, or cells and
-            // places claimed by atomics, or (the lead) what no other thread touches until the
-            // next barrier; the barriers order the passes.
-            for pass in plan(step) {
-                unsafe {
-                    match pass {
-                        Pass::Count => {
-                            let all = particles.all();
-                            for (i, c) in mine.clone().zip(cell_of.part(mine.clone())) {
-                                let (cx, cz) = cell_coords(&p, frame, all[i].pos);
-                                *c = cz * p.grid_nx + cx;
-                                cell_count[*c as usize].fetch_add(1, Ordering::Relaxed);
-                            }
-                            wait(&mut waited);
-                        }
-                        Pass::Scan => {
-                            if t == 0 {
-                                scan(cell_count, cell_start.part(0..n_cells + 1));
-                            }
-                            wait(&mut waited);
-                        }
-                        Pass::Scatter => {
-                            let (starts, cells) = (cell_start.all(), cell_of.all());
-                            for i in mine.clone() {
-                                let c = cells[i] as usize;
-                                let at = (starts[c] + cursor[c].fetch_add(1, Ordering::Relaxed))
-                                    as usize;
-                                sorted.part(at..at + 1)[0] = i as u32;
-                            }
-                            wait(&mut waited);
-                        }
-                        Pass::SortCells => {
-                            let starts = cell_start.all();
-                            for c in split(n_cells, threads, t) {
-                                insertion_sort(
-                                    sorted.part(starts[c] as usize..starts[c + 1] as usize),
-                                );
-                                cell_count[c].store(0, Ordering::Relaxed);
-                                cursor[c].store(0, Ordering::Relaxed);
-                            }
-                            wait(&mut waited);
-                        }
-                        // each thread builds its particles' lists and counts their pairs;
-                        // the lead lays the pairs out; each fills its particles' pairs and
-                        // links (Pairs::build, range by range)
-                        Pass::Neighbours => {
-                            let (all, starts, order) =
-                                (particles.all(), cell_start.all(), sorted.all());
-                            for i in mine.clone() {
-                                let list = lists.part(i * MAX_NEIGHBOURS..(i + 1) * MAX_NEIGHBOURS);
-                                let m = neighbours_one(&p, frame, all, starts, order, i, list);
-                                let count = m.min(MAX_NEIGHBOURS as u32);
-                                list_count.part(i..i + 1)[0] = count;
-                                upper.part(i..i + 1)[0] =
-                                    super::pairs::upper(&list[..count as usize], i);
-                                built_at.part(i..i + 1)[0] = all[i].pos;
-                                if m as usize > MAX_NEIGHBOURS {
-                                    list_overflow[0].fetch_max(m, Ordering::Relaxed);
-                                    list_overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);
-                                }
-                            }
-                            wait(&mut waited);
-                            if t == 0 {
-                                max_moved.store(0, Ordering::Relaxed);
-                                fill_to.part(0..1)[0] =
-                                    pairs.part(0..1)[0].lay_out(&p, upper.all(), list_count.all());
-                                cut_short.store(false, Ordering::Relaxed);
-                            }
-                            wait(&mut waited);
-                            if pairs.all()[0].fill(
-                                fill_to.all()[0],
-                                particles.all(),
-                                lists.all(),
-                                list_count.all(),
-                                mine.clone(),
-                            ) {
-                                cut_short.store(true, Ordering::Relaxed);
-                            }
-                            wait(&mut waited);
-                        }
-                        Pass::Contacts => {
-                            let (from, to) = (&slots[k % 2], &slots[(k + 1) % 2]);
-                            let inputs = ContactInputs {
-                                p: &p,
-                                frame,
-                                walls: &walls,
-                                wall_boxes: &wall_boxes,
-                                particles: particles.all(),
-                                neighbours: lists.all(),
-                                neighbour_count: list_count.all(),
-                                slots_in: from.all(),
-                            };
-                            // each pair once, from its lower id (the pairs cut evenly over
-                            // the threads), then each particle gathers its pairs
-                            let pr = &pairs.all()[0];
-                            let share = split(pr.ij.len(), threads, t);
-                            pr.compute(&p, inputs.particles, inputs.slots_in, share);
-                            wait(&mut waited);
-                            // the gathers join the tail (the integration) unless a list was
-                            // cut short: then a gather reads its partner's position, and all
-                            // gather here, before a barrier
-                            if cut_short.load(Ordering::Relaxed) {
-                                for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
-                                    let out = to.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
-                                    let (force, m) =
-                                        pr.gather(&inputs, i, &inputs.particles[i], out);
-                                    *f = force;
-                                    raise_overflow(overflow, m, i);
-                                }
-                                wait(&mut waited);
-                            }
-                        }
-                        // each thread deposits its particles' volumes into its own grid,
-                        // then each sums its share of the cells over the threads' grids
-                        Pass::GasDeposit => {
-                            t_gas = std::time::Instant::now();
-                            if let Some(g) = gas.read().unwrap().as_ref() {
-                                let vol = private[t].part(0..gas_cells_n);
-                                gas_deposit_private(
-                                    &g.g,
-                                    frame,
-                                    &particles.all()[mine.clone()],
-                                    vol,
-                                );
-                            }
-                            wait(&mut waited);
-                            if let Some(g) = gas.read().unwrap().as_ref() {
-                                sum_shares(&private, 0, 1, split(gas_cells_n, threads, t), &g.vol);
-                            }
-                            wait(&mut waited);
-                        }
-                        Pass::GasFields => {
-                            if t == 0 {
-                                if let Some(g) = gas.write().unwrap().as_mut() {
-                                    gas_start(g);
-                                }
-                            }
-                            wait(&mut waited);
-                        }
-                        Pass::GasBeta => {
-                            if let Some(g) = gas.read().unwrap().as_ref() {
-                                let drag = private[t].part(gas_cells_n..WORDS * gas_cells_n);
-                                gas_beta_private(
-                                    &g.g,
-                                    frame,
-                                    &particles.all()[mine.clone()],
-                                    &g.eps,
-                                    &g.cells,
-                                    drag,
-                                    gas_reads.part(mine.clone()),
-                                );
-                            }
-                            wait(&mut waited);
-                            if let Some(g) = gas.read().unwrap().as_ref() {
-                                let cells = split(gas_cells_n, threads, t);
-                                sum_shares(&private, gas_cells_n, DRAG_WORDS, cells, &g.drag);
-                            }
-                            wait(&mut waited);
-                        }
-                        // the grid's passes: the lead alone, one after another; the others
-                        // wait for them at the barrier after the last
-                        Pass::GasPredict
-                        | Pass::GasRhs
-                        | Pass::GasSolve
-                        | Pass::GasCorrect
-                        | Pass::GasCells => {
-                            if t == 0 {
-                                if let Some(g) = gas.write().unwrap().as_mut() {
-                                    grid_pass(pass, g, frame);
-                                }
-                            }
-                            if pass == Pass::GasCells {
-                                wait(&mut waited);
-                            }
-                        }
-                        Pass::GasDrag => {
-                            if let Some(g) = gas.read().unwrap().as_ref() {
-                                gas_drag(
-                                    &g.g,
-                                    frame,
-                                    &particles.all()[mine.clone()],
-                                    &g.cells,
-                                    gas_reads.part(mine.clone()),
-                                );
-                            }
-                            if t == 0 {
-                                *gas_seconds.lock().unwrap() += t_gas.elapsed().as_secs_f64();
-                            }
-                        }
-                        Pass::GasForce if !cut_short.load(Ordering::Relaxed) => {}
-                        Pass::GasForce => {
-                            let (all, reads) = (particles.all(), gas_reads.all());
-                            for (i, f) in mine.clone().zip(forces.part(mine.clone())) {
-                                gas_force_one(frame, &all[i], &reads[i], f);
-                            }
-                        }
-                        Pass::Integrate if !cut_short.load(Ordering::Relaxed) => {
-                            let inputs = TailInputs {
-                                contacts: ContactInputs {
-                                    p: &p,
-                                    frame,
-                                    walls: &walls,
-                                    wall_boxes: &wall_boxes,
-                                    particles: &[],
-                                    neighbours: lists.all(),
-                                    neighbour_count: list_count.all(),
-                                    slots_in: slots[k % 2].all(),
-                                },
-                                pairs: &pairs.all()[0],
-                                gas_reads: has_gas.then(|| gas_reads.all()),
-                                built_at: built_at.all(),
-                                max_moved,
-                                overflow,
-                            };
-                            tail(
-                                &inputs,
-                                &particles,
-                                &forces,
-                                &slots[(k + 1) % 2],
-                                mine.clone(),
-                            );
-                            wait(&mut waited);
-                            failed = overflow[1].load(Ordering::Relaxed) > 0
-                                || list_overflow[1].load(Ordering::Relaxed) > 0;
-                        }
-                        Pass::Integrate => {
-                            integrate_range(
-                                &p,
-                                forces.all(),
-                                particles.part(mine.clone()),
-                                mine.start,
-                                built_at.all(),
-                                max_moved,
-                            );
-                            wait(&mut waited);
-                            // every thread reads the overflow flags right after the
-                            // end-of-step barrier: all were set before it (in the gathers and
-                            // the list build), and none of the next step's can be set yet (a
-                            // fast thread meets the next step's first barrier, the pair
-                            // kernel's or the count's, before it can set one), so the threads
-                            // agree on whether to stop
-                            failed = overflow[1].load(Ordering::Relaxed) > 0
-                                || list_overflow[1].load(Ordering::Relaxed) > 0;
-                        }
-                    }
-                }
-                if let Some(p) = prof.as_mut() {
-                    lap = p.lap(pass, lap);
-                }
-                if let Some(w) = waits.as_mut() {
-                    w[super::profile::slot(pass)] += waited;
-                }
-                waited = 0.0;
-            }
-            if let Some(p) = prof.as_mut() {
-                p.steps += 1;
-            }
-            done = k + 1;
-            if failed {
-                return (done, Some(k), prof, waits);
-            }
-        }
-        (done, None, prof, waits)
+    let gas_cells = state.gas.as_ref().map_or(0, |g| g.g.n_cells());
+    let mut scratch = Scratch {
+        upper: vec![0; n],
+        fill_to: [Fill::default()],
+        reads: (state.gas.as_mut())
+            .map(|g| std::mem::take(&mut g.at_particles))
+            .unwrap_or_default(),
+        private: (0..threads).map(|_| vec![0; WORDS * gas_cells]).collect(),
     };
-
-    let ((done, failed, prof, lead_waits), other_waits) = std::thread::scope(|s| {
-        let helpers: Vec<_> = (1..threads).map(|t| s.spawn(move || member(t))).collect();
-        let lead = member(0);
-        let mut others = [0.0f64; PLAN.len()];
-        for h in helpers {
-            let (.., waits) = h.join().expect("a team thread panicked");
-            for (sum, w) in others.iter_mut().zip(waits.unwrap_or_default()) {
-                *sum += w;
-            }
-        }
-        (lead, others)
-    });
-    state.pairs.cut_short = cut_short.into_inner();
+    scratch.reads.resize(n, [0.0; 5]);
+    let (((done, failed, prof, lead_waits), other_waits), cut_short, gas_seconds) = {
+        let team = Team::new(state, &mut scratch, threads);
+        let outcome = team.run(frames);
+        let gas_seconds = team.gas_seconds.into_inner().unwrap();
+        (outcome, team.cut_short.into_inner(), gas_seconds)
+    };
+    state.pairs.cut_short = cut_short;
     if let (Some(total), Some(mut p)) = (state.profile.as_mut(), prof) {
         p.lead_waits = lead_waits.unwrap_or_default();
         p.other_waits = other_waits;
@@ -458,8 +121,8 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         total.add(&p);
     }
     if let Some(g) = state.gas.as_mut() {
-        g.seconds += *gas_seconds.lock().unwrap();
-        g.at_particles = reads;
+        g.seconds += gas_seconds;
+        g.at_particles = scratch.reads;
     }
     state.steps += done as u64;
     if done % 2 == 1 {
@@ -469,4 +132,492 @@ pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option
         state.frame = *last;
     }
     failed
+}
+
+/// Words of a thread's private gas accumulators per gas cell: the volume, then the drag.
+const WORDS: usize = 1 + DRAG_WORDS;
+
+/// The team's own buffers for a batch of steps, besides the bed's.
+struct Scratch {
+    /// Each particle's pairs (list entries of higher id), counted as its list is built.
+    upper: Vec<u32>,
+    /// Where the pairs' fills write, as the lead lays them out.
+    fill_to: [Fill; 1],
+    /// What particles read of the gas, shared out by range: held apart from the grid for the
+    /// batch, so that writing a range never aliases the grid another thread reads.
+    reads: Vec<[f32; 5]>,
+    /// Each thread's own deposition accumulators ([`WORDS`] per gas cell: the volumes, then
+    /// the drag), summed per cell afterwards.
+    private: Vec<Vec<i32>>,
+}
+
+/// What a thread of the team returns: the steps done, the step that overflowed, the lead's
+/// profile and, when profiling, the thread's waits at each pass's barriers.
+type Outcome = (
+    usize,
+    Option<usize>,
+    Option<Profile>,
+    Option<[f64; PLAN.len()]>,
+);
+
+/// A bed's buffers as the threads of the team share them for a batch of steps, and the
+/// barrier between the passes.
+struct Team<'a> {
+    threads: usize,
+    /// Each thread's particles.
+    ranges: Vec<Range<usize>>,
+    p: Params,
+    walls: &'a [Wall],
+    wall_boxes: Vec<[f32; 4]>,
+    particles: Shared<Particle>,
+    forces: Shared<Force>,
+    cell_of: Shared<u32>,
+    cell_count: &'a [AtomicU32],
+    cell_start: Shared<u32>,
+    cursor: &'a [AtomicU32],
+    sorted: Shared<u32>,
+    lists: Shared<u32>,
+    list_count: Shared<u32>,
+    built_at: Shared<[f32; 2]>,
+    max_moved: &'a AtomicU32,
+    list_overflow: &'a [AtomicU32; 2],
+    /// The slots read and written in turn, step by step.
+    slots: [Shared<Slot>; 2],
+    overflow: &'a [AtomicU32; 2],
+    pairs: Shared<Pairs>,
+    upper: Shared<u32>,
+    /// Whether a list was cut short: the pairs' flag, kept here while the fills set it.
+    cut_short: AtomicBool,
+    fill_to: Shared<Fill>,
+    /// The gas: thread 0 updates it every `gas.every` steps; every thread then reads it.
+    gas: RwLock<Option<&'a mut GasState>>,
+    has_gas: bool,
+    gas_every: u32,
+    gas_cells: usize,
+    gas_reads: Shared<[f32; 5]>,
+    private: Vec<Shared<i32>>,
+    /// The lead's time in the gas updates.
+    gas_seconds: Mutex<f64>,
+    /// Steps taken before the batch.
+    steps0: u64,
+    profiling: bool,
+    barrier: SpinBarrier,
+}
+
+/// One thread of the team: its particles and its clocks.
+struct Member {
+    t: usize,
+    mine: Range<usize>,
+    /// The lead's profile: a pass's time includes its wait at the barrier.
+    prof: Option<Profile>,
+    lap: Instant,
+    /// This thread's waits at each pass's barriers, and the current pass's so far.
+    waits: Option<[f64; PLAN.len()]>,
+    waited: f64,
+    /// When the current gas update began.
+    t_gas: Instant,
+}
+
+impl Member {
+    fn new(t: usize, mine: Range<usize>, profiling: bool) -> Member {
+        Member {
+            t,
+            mine,
+            prof: (t == 0 && profiling).then(Profile::default),
+            lap: Instant::now(),
+            waits: profiling.then_some([0.0; PLAN.len()]),
+            waited: 0.0,
+            t_gas: Instant::now(),
+        }
+    }
+
+    /// The end of `pass`: its time on the lead's clock, and this thread's waits in it.
+    fn lap(&mut self, pass: Pass) {
+        if let Some(p) = self.prof.as_mut() {
+            self.lap = p.lap(pass, self.lap);
+        }
+        if let Some(w) = self.waits.as_mut() {
+            w[slot(pass)] += self.waited;
+        }
+        self.waited = 0.0;
+    }
+}
+
+impl<'a> Team<'a> {
+    fn new(state: &'a mut CpuState, scratch: &'a mut Scratch, threads: usize) -> Team<'a> {
+        let has_gas = state.gas.is_some();
+        let gas_every = state.gas.as_ref().map_or(1, |g| g.g.every);
+        Team {
+            threads,
+            ranges: balanced(&state.neighbour_count, threads),
+            p: state.params,
+            wall_boxes: wall_boxes(&state.walls),
+            walls: &state.walls,
+            particles: Shared::new(&mut state.particles),
+            forces: Shared::new(&mut state.forces),
+            cell_of: Shared::new(&mut state.cell_of),
+            cell_count: &state.cell_count,
+            cell_start: Shared::new(&mut state.cell_start),
+            cursor: &state.cell_cursor,
+            sorted: Shared::new(&mut state.sorted),
+            lists: Shared::new(&mut state.neighbours),
+            list_count: Shared::new(&mut state.neighbour_count),
+            built_at: Shared::new(&mut state.built_at),
+            max_moved: &state.max_moved,
+            list_overflow: &state.neighbour_overflow,
+            slots: [
+                Shared::new(&mut state.slots),
+                Shared::new(&mut state.slots_next),
+            ],
+            overflow: &state.overflow,
+            cut_short: AtomicBool::new(state.pairs.cut_short),
+            pairs: Shared::new(std::slice::from_mut(&mut state.pairs)),
+            upper: Shared::new(&mut scratch.upper),
+            fill_to: Shared::new(&mut scratch.fill_to),
+            has_gas,
+            gas_every,
+            gas_cells: state.gas.as_ref().map_or(0, |g| g.g.n_cells()),
+            gas: RwLock::new(state.gas.as_mut()),
+            gas_reads: Shared::new(&mut scratch.reads),
+            private: scratch.private.iter_mut().map(|v| Shared::new(v)).collect(),
+            gas_seconds: Mutex::new(0.0),
+            steps0: state.steps,
+            profiling: state.profile.is_some(),
+            barrier: SpinBarrier::new(threads),
+        }
+    }
+
+    /// The batch on the team: the helpers on threads of their own, the lead on this one.
+    /// Returns the lead's outcome and the helpers' waits, summed.
+    fn run(&self, frames: &[Frame]) -> (Outcome, [f64; PLAN.len()]) {
+        std::thread::scope(|s| {
+            let helpers: Vec<_> = (1..self.threads)
+                .map(|t| s.spawn(move || self.member(t, frames)))
+                .collect();
+            let lead = self.member(0, frames);
+            let mut others = [0.0f64; PLAN.len()];
+            for h in helpers {
+                let (.., waits) = h.join().expect("a team thread panicked");
+                for (sum, w) in others.iter_mut().zip(waits.unwrap_or_default()) {
+                    *sum += w;
+                }
+            }
+            (lead, others)
+        })
+    }
+
+    /// Thread `t`'s steps, one per frame, until one overflows.
+    fn member(&self, t: usize, frames: &[Frame]) -> Outcome {
+        let mut m = Member::new(t, self.ranges[t].clone(), self.profiling);
+        for (k, frame) in frames.iter().enumerate() {
+            let step = Step {
+                rebuild: begin_step(&self.p, self.max_moved.load(Ordering::Relaxed)),
+                gas: self.has_gas,
+                gas_update: self.has_gas && gas_update_due(self.steps0 + k as u64, self.gas_every),
+            };
+            let mut failed = false;
+            for pass in plan(step) {
+                // SAFETY: every thread runs the same passes in the same order
+                failed |= unsafe { self.pass(&mut m, pass, k, frame) };
+                m.lap(pass);
+            }
+            if let Some(p) = m.prof.as_mut() {
+                p.steps += 1;
+            }
+            if failed {
+                return (k + 1, Some(k), m.prof, m.waits);
+            }
+        }
+        (frames.len(), None, m.prof, m.waits)
+    }
+
+    /// Waits at the barrier, on the profile's clock when profiling.
+    fn wait(&self, m: &mut Member) {
+        self.barrier
+            .wait_timed(self.profiling.then_some(&mut m.waited));
+    }
+
+    /// Thread `m`'s part of `pass` in step `k`: the pass's kernel over its range (the lead's
+    /// alone for a pass of the whole grid), and the pass's barriers. Returns whether a list or
+    /// the slots overflowed in the step (known after the integration's barrier).
+    ///
+    /// # Safety
+    /// Every thread of the team runs the same passes in the same order. Each writes only its
+    /// own range, or cells and places claimed by atomics, or (the lead) what no other thread
+    /// touches until the next barrier; the barriers order the passes.
+    unsafe fn pass(&self, m: &mut Member, pass: Pass, k: usize, frame: &Frame) -> bool {
+        let (t, mine) = (m.t, m.mine.clone());
+        let n_cells = self.cell_count.len();
+        match pass {
+            Pass::Count => {
+                let cells = self.cell_of.part(mine.clone());
+                let all = self.particles.all();
+                count_range(&self.p, frame, all, mine.start, cells, self.cell_count);
+                self.wait(m);
+            }
+            Pass::Scan => {
+                if t == 0 {
+                    scan(self.cell_count, self.cell_start.part(0..n_cells + 1));
+                }
+                self.wait(m);
+            }
+            Pass::Scatter => {
+                let (cells, starts) = (self.cell_of.all(), self.cell_start.all());
+                let put = |at: usize, i: u32| self.sorted.part(at..at + 1)[0] = i;
+                scatter_range(cells, starts, self.cursor, mine, put);
+                self.wait(m);
+            }
+            Pass::SortCells => {
+                let (starts, cells) = (self.cell_start.all(), split(n_cells, self.threads, t));
+                let ids = starts[cells.start] as usize..starts[cells.end] as usize;
+                let ids = self.sorted.part(ids);
+                sort_cells_range(starts, cells, ids, self.cell_count, self.cursor);
+                self.wait(m);
+            }
+            Pass::Neighbours => self.neighbours(m, frame),
+            Pass::Contacts => self.contacts(m, k, frame),
+            Pass::Integrate => return self.integrate(m, k, frame),
+            gas => self.gas_pass(m, gas, frame),
+        }
+        false
+    }
+
+    /// Thread `m`'s part of a gas pass, and its barriers: the depositions into private
+    /// accumulators summed by cell, the grid's passes on the lead, the particles' reads and
+    /// forces by range.
+    ///
+    /// # Safety
+    /// As [`Team::pass`].
+    unsafe fn gas_pass(&self, m: &mut Member, pass: Pass, frame: &Frame) {
+        let (t, mine) = (m.t, m.mine.clone());
+        match pass {
+            Pass::GasDeposit => {
+                m.t_gas = Instant::now();
+                let kernel = |g: &GasState, acc: &mut [i32]| {
+                    let mine = &self.particles.all()[mine.clone()];
+                    gas_deposit_private(&g.g, frame, mine, acc);
+                };
+                self.deposit(m, 0, 1, kernel, |g| &g.vol[..]);
+            }
+            Pass::GasFields => {
+                if t == 0 {
+                    if let Some(g) = self.gas.write().unwrap().as_mut() {
+                        gas_start(g);
+                    }
+                }
+                self.wait(m);
+            }
+            Pass::GasBeta => {
+                let kernel = |g: &GasState, acc: &mut [i32]| {
+                    let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
+                    let mine = &all[mine.clone()];
+                    gas_beta_private(&g.g, frame, mine, &g.eps, &g.cells, acc, reads);
+                };
+                self.deposit(m, 1, DRAG_WORDS, kernel, |g| &g.drag[..]);
+            }
+            // the grid's passes: the lead alone, one after another; the others wait for them
+            // at the barrier after the last
+            Pass::GasPredict
+            | Pass::GasRhs
+            | Pass::GasSolve
+            | Pass::GasCorrect
+            | Pass::GasCells => {
+                if t == 0 {
+                    if let Some(g) = self.gas.write().unwrap().as_mut() {
+                        grid_pass(pass, g, frame);
+                    }
+                }
+                if pass == Pass::GasCells {
+                    self.wait(m);
+                }
+            }
+            // no barrier: what a particle reads of the gas is its own thread's until the next
+            // update
+            Pass::GasDrag => {
+                if let Some(g) = self.gas.read().unwrap().as_ref() {
+                    let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
+                    gas_drag_range(&g.g, frame, &all[mine], &g.cells, reads);
+                }
+                if t == 0 {
+                    *self.gas_seconds.lock().unwrap() += m.t_gas.elapsed().as_secs_f64();
+                }
+            }
+            // the tail adds the gas force unless a list was cut short
+            Pass::GasForce if !self.cut_short.load(Ordering::Relaxed) => {}
+            Pass::GasForce => {
+                let (all, reads) = (self.particles.all(), self.gas_reads.all());
+                let forces = self.forces.part(mine.clone());
+                gas_force_range(frame, &all[mine.clone()], &reads[mine], forces);
+            }
+            _ => unreachable!("{} is not a gas pass", pass.name()),
+        }
+    }
+
+    /// The list build: each thread builds its particles' lists and counts their pairs; the
+    /// lead lays the pairs out; each fills its particles' pairs and links ([`Pairs::build`],
+    /// range by range).
+    ///
+    /// # Safety
+    /// As [`Team::pass`].
+    unsafe fn neighbours(&self, m: &mut Member, frame: &Frame) {
+        let mine = m.mine.clone();
+        let inputs = ListInputs {
+            p: &self.p,
+            frame,
+            particles: self.particles.all(),
+            cell_start: self.cell_start.all(),
+            sorted: self.sorted.all(),
+            overflow: self.list_overflow,
+        };
+        let lists = self
+            .lists
+            .part(mine.start * MAX_NEIGHBOURS..mine.end * MAX_NEIGHBOURS);
+        let (counts, built_at) = (
+            self.list_count.part(mine.clone()),
+            self.built_at.part(mine.clone()),
+        );
+        neighbours_range(&inputs, mine.start, lists, counts, built_at);
+        upper_range(lists, counts, mine.start, self.upper.part(mine.clone()));
+        self.wait(m);
+        if m.t == 0 {
+            self.max_moved.store(0, Ordering::Relaxed);
+            let pairs = &mut self.pairs.part(0..1)[0];
+            self.fill_to.part(0..1)[0] =
+                pairs.lay_out(&self.p, self.upper.all(), self.list_count.all());
+            self.cut_short.store(false, Ordering::Relaxed);
+        }
+        self.wait(m);
+        let (all, lists, counts) = (
+            self.particles.all(),
+            self.lists.all(),
+            self.list_count.all(),
+        );
+        if self.pairs.all()[0].fill(self.fill_to.all()[0], all, lists, counts, mine) {
+            self.cut_short.store(true, Ordering::Relaxed);
+        }
+        self.wait(m);
+    }
+
+    /// What the contact law reads in step `k`, with `particles` (none for the tail's gathers).
+    ///
+    /// # Safety
+    /// No thread writes the lists or the step's slots until the next barrier.
+    unsafe fn contact_inputs<'b>(
+        &'b self,
+        k: usize,
+        frame: &'b Frame,
+        particles: &'b [Particle],
+    ) -> ContactInputs<'b> {
+        ContactInputs {
+            p: &self.p,
+            frame,
+            walls: self.walls,
+            wall_boxes: &self.wall_boxes,
+            particles,
+            neighbours: self.lists.all(),
+            neighbour_count: self.list_count.all(),
+            slots_in: self.slots[k % 2].all(),
+        }
+    }
+
+    /// The contact pass: each pair once, from its lower id (the pairs cut evenly over the
+    /// threads), then each particle gathers its pairs. The gathers join the tail (the
+    /// integration) unless a list was cut short: then a gather reads its partner's position,
+    /// and all gather here, before a barrier.
+    ///
+    /// # Safety
+    /// As [`Team::pass`].
+    unsafe fn contacts(&self, m: &mut Member, k: usize, frame: &Frame) {
+        let inputs = self.contact_inputs(k, frame, self.particles.all());
+        let pairs = &self.pairs.all()[0];
+        let share = split(pairs.ij.len(), self.threads, m.t);
+        pairs.compute(&self.p, inputs.particles, inputs.slots_in, share);
+        self.wait(m);
+        if self.cut_short.load(Ordering::Relaxed) {
+            let mine = m.mine.clone();
+            let out = self.slots[(k + 1) % 2].part(mine.start * MAX_SLOTS..mine.end * MAX_SLOTS);
+            let gather =
+                |i: usize, out: &mut [Slot]| pairs.gather(&inputs, i, &inputs.particles[i], out);
+            gather_range(
+                mine.start,
+                self.forces.part(mine),
+                out,
+                self.overflow,
+                gather,
+            );
+            self.wait(m);
+        }
+    }
+
+    /// The integration, each particle's gather and gas force first (the tail) unless a list
+    /// was cut short, then the end-of-step barrier. Returns whether a list or the slots
+    /// overflowed in the step.
+    ///
+    /// # Safety
+    /// As [`Team::pass`].
+    unsafe fn integrate(&self, m: &mut Member, k: usize, frame: &Frame) -> bool {
+        let mine = m.mine.clone();
+        if !self.cut_short.load(Ordering::Relaxed) {
+            let inputs = TailInputs {
+                contacts: self.contact_inputs(k, frame, &[]),
+                pairs: &self.pairs.all()[0],
+                gas_reads: self.has_gas.then(|| self.gas_reads.all()),
+                built_at: self.built_at.all(),
+                max_moved: self.max_moved,
+                overflow: self.overflow,
+            };
+            tail(
+                &inputs,
+                &self.particles,
+                &self.forces,
+                &self.slots[(k + 1) % 2],
+                mine,
+            );
+        } else {
+            let forces = self.forces.all();
+            let run = self.particles.part(mine.clone());
+            integrate_range(
+                &self.p,
+                forces,
+                run,
+                mine.start,
+                self.built_at.all(),
+                self.max_moved,
+            );
+        }
+        self.wait(m);
+        // every thread reads the overflow flags right after the end-of-step barrier: all were
+        // set before it (in the gathers and the list build), and none of the next step's can
+        // be set yet (a fast thread meets the next step's first barrier, the pair kernel's or
+        // the count's, before it can set one), so the threads agree on whether to stop
+        self.overflow[1].load(Ordering::Relaxed) > 0
+            || self.list_overflow[1].load(Ordering::Relaxed) > 0
+    }
+
+    /// A deposition into the gas grid: `kernel(gas, acc)` of this thread's particles into its
+    /// own accumulators (`words` per cell, from `at` cells' worth of words in), a barrier,
+    /// then this thread's share of the cells summed over every thread's into `dest(gas)`, and
+    /// a barrier.
+    ///
+    /// # Safety
+    /// As [`Team::pass`].
+    unsafe fn deposit(
+        &self,
+        m: &mut Member,
+        at: usize,
+        words: usize,
+        kernel: impl FnOnce(&GasState, &mut [i32]),
+        dest: impl FnOnce(&GasState) -> &[AtomicI32],
+    ) {
+        let cells = self.gas_cells;
+        if let Some(g) = self.gas.read().unwrap().as_ref() {
+            kernel(g, self.private[m.t].part(at * cells..(at + words) * cells));
+        }
+        self.wait(m);
+        if let Some(g) = self.gas.read().unwrap().as_ref() {
+            let share = split(cells, self.threads, m.t);
+            sum_shares(&self.private, at * cells, words, share, dest(g));
+        }
+        self.wait(m);
+    }
 }

@@ -64,13 +64,11 @@ pub fn gas_beta(
     drag: &[AtomicI32],
     reads: &mut [[f32; 5]],
 ) {
-    for (q, r) in particles.iter().zip(reads.iter_mut()) {
-        r[4] = beta_one(g, frame, q, eps, cells, |c, words| {
-            for (a, &x) in drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)].iter().zip(words) {
-                add(a, x)
-            }
-        });
-    }
+    beta_range(g, frame, particles, eps, cells, reads, |c, words| {
+        for (a, &x) in drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)].iter().zip(words) {
+            add(a, x)
+        }
+    });
 }
 
 /// gas_beta for one thread's share of the particles, into that thread's own accumulators
@@ -84,15 +82,30 @@ pub fn gas_beta_private(
     acc: &mut [i32],
     reads: &mut [[f32; 5]],
 ) {
+    beta_range(g, frame, particles, eps, cells, reads, |c, words| {
+        for (a, &x) in acc[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]
+            .iter_mut()
+            .zip(words)
+        {
+            *a = a.wrapping_add(x)
+        }
+    });
+}
+
+/// The pass's kernel over `particles` (`reads` theirs): [`beta_one`] of each into its
+/// `reads[4]`, its shares into `add(cell, words)`.
+#[inline(always)]
+fn beta_range(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    eps: &[f32],
+    cells: &[GasCell],
+    reads: &mut [[f32; 5]],
+    mut add: impl FnMut(usize, &[i32]),
+) {
     for (q, r) in particles.iter().zip(reads.iter_mut()) {
-        r[4] = beta_one(g, frame, q, eps, cells, |c, words| {
-            for (a, &x) in acc[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]
-                .iter_mut()
-                .zip(words)
-            {
-                *a = a.wrapping_add(x)
-            }
-        });
+        r[4] = beta_one(g, frame, q, eps, cells, &mut add);
     }
 }
 

@@ -1,7 +1,7 @@
 //! The CPU mirror of gas_drag: what each particle reads of the gas (velocity, pressure gradient, drag coefficient).
 
 use super::*;
-use crate::cpu::for_each_mut;
+use crate::cpu::for_each_run_mut;
 
 /// The gas fields at a particle: (u, ∇p), bilinear from the cell centres.
 #[inline]
@@ -24,6 +24,9 @@ pub(crate) fn at_particle(
     (u, gp)
 }
 
+/// Particles per run when the serial step splits the pass over threads.
+const RUN: usize = 512;
+
 /// gas_drag (at each gas update, last): what each particle reads of the gas until the next
 /// update — u and ∇p at the particle, beside the β/(1 − ε) gas_beta gave it. (Between updates
 /// a particle moves a few µm; the cells are mm.)
@@ -34,8 +37,22 @@ pub fn gas_drag(
     cells: &[GasCell],
     out: &mut [[f32; 5]],
 ) {
-    for_each_mut(out, |i, o| {
-        let (u, gp) = at_particle(g, frame, &particles[i], cells);
-        *o = [u[0], u[1], gp[0], gp[1], o[4]];
+    for_each_run_mut(out, RUN, |first, run| {
+        gas_drag_range(g, frame, &particles[first..], cells, run)
     });
+}
+
+/// The pass's kernel over `particles` (`out` theirs, as many or fewer).
+#[inline]
+pub fn gas_drag_range(
+    g: &GasParams,
+    frame: &Frame,
+    particles: &[Particle],
+    cells: &[GasCell],
+    out: &mut [[f32; 5]],
+) {
+    for (q, o) in particles.iter().zip(out) {
+        let (u, gp) = at_particle(g, frame, q, cells);
+        *o = [u[0], u[1], gp[0], gp[1], o[4]];
+    }
 }

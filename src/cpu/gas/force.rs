@@ -1,14 +1,30 @@
 //! The CPU mirror of gas_force: the gas's force on each particle, every step.
 
 use super::*;
-use crate::cpu::for_each_mut;
+use crate::cpu::for_each_run_mut;
+
+/// Particles per run when the serial step splits the pass over threads.
+const RUN: usize = 512;
 
 /// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p to the contact force, with the
 /// particle's current velocity and what it read of the gas at the last update.
 pub fn gas_force(frame: &Frame, particles: &[Particle], at: &[[f32; 5]], forces: &mut [Force]) {
-    for_each_mut(forces, |i, f| {
-        gas_force_one(frame, &particles[i], &at[i], f)
+    for_each_run_mut(forces, RUN, |first, run| {
+        gas_force_range(frame, &particles[first..], &at[first..], run)
     });
+}
+
+/// The pass's kernel over `forces` (`particles` and `at` from the same particle on).
+#[inline]
+pub fn gas_force_range(
+    frame: &Frame,
+    particles: &[Particle],
+    at: &[[f32; 5]],
+    forces: &mut [Force],
+) {
+    for ((q, a), f) in particles.iter().zip(at).zip(forces) {
+        gas_force_one(frame, q, a, f);
+    }
 }
 
 #[inline]
