@@ -294,14 +294,20 @@ impl CpuState {
         self.steps += 1;
     }
 
-    /// The contact pass's pair kernel (building the pairs when they are not the lists').
-    /// Returns whether the tail may take the gathers (no list was cut short).
-    fn pair_kernel(&mut self) -> bool {
+    /// Builds the pairs when they are not the lists' (the serial step and the team, before
+    /// their pair kernels).
+    fn refresh_pairs(&mut self) {
         if !self.pairs.fresh {
             let s = &mut *self;
             s.pairs
                 .build(&s.params, &s.particles, &s.neighbours, &s.neighbour_count);
         }
+    }
+
+    /// The contact pass's pair kernel (building the pairs when they are not the lists').
+    /// Returns whether the tail may take the gathers (no list was cut short).
+    fn pair_kernel(&mut self) -> bool {
+        self.refresh_pairs();
         if self.pairs.cut_short {
             return false;
         }

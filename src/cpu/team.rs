@@ -92,11 +92,7 @@ unsafe fn sum_shares(
 /// list or the slots overflowed, if one did.
 pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
     let n = state.particles.len();
-    if !state.pairs.fresh {
-        let s = &mut *state;
-        s.pairs
-            .build(&s.params, &s.particles, &s.neighbours, &s.neighbour_count);
-    }
+    state.refresh_pairs();
     let gas_cells = state.gas.as_ref().map_or(0, |g| g.g.n_cells());
     let mut scratch = Scratch {
         upper: vec![0; n],
