@@ -1,6 +1,9 @@
 //! The CPU reference path: one module per pass, each a loop over particles or cells in the
-//! shape its shader takes (gather, no shared mutable state but integer atomics), run in
-//! parallel with rayon. Every pass gives the same bytes for any thread count.
+//! shape its shader takes (gather, no shared mutable state but integer atomics). Each pass's
+//! kernel runs over an index range, so that both executors run the same code: the serial
+//! step ([`CpuState::step`]) over all of a bed, or over runs of it on rayon's pool, and the
+//! team ([`team`]) over each thread's range. Every pass gives the same bytes for any thread
+//! count.
 
 pub mod barrier;
 pub mod begin_step;

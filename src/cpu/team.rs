@@ -5,6 +5,12 @@
 //! thread — the way a dispatch splits into workgroups — and separates the passes with a
 //! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
 //! atomics claimed), so the results are the same bytes as on one thread.
+//!
+//! A thread's part of a pass is the pass's own kernel over its range, the one the serial step
+//! calls (`count_range` in count.rs, `neighbours_range` in neighbours.rs, …): the team adds
+//! only the barriers, the split into ranges, each thread's private accumulators for the gas
+//! depositions (summed by cell after a barrier) and the passes the lead runs alone (the scan,
+//! the pairs' layout, the gas grid).
 
 use super::barrier::SpinBarrier;
 use super::begin_step::begin_step;
