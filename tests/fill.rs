@@ -185,3 +185,100 @@ fn dense_fill_is_valid_for_every_shipped_scenario() {
         );
     }
 }
+
+/// Fills `s` and checks what the shipped scenarios' test checks: every particle placed, no
+/// two overlapping, none into a wall, each species its count. (placed, seconds).
+fn valid_dense_fill(s: &Scenario, what: &str) -> (usize, f64) {
+    let m = common::model(s);
+    let t = std::time::Instant::now();
+    let p = match fill(&m) {
+        Ok(p) => p,
+        Err(e) => panic!("{what}: check accepts it, the fill fails: {e}"),
+    };
+    let seconds = t.elapsed().as_secs_f64();
+    assert_eq!(p.len(), s.particles.count as usize, "{what}");
+    let overlap = vibrobed::measure::diagnostics::max_overlap(&p);
+    assert!(overlap <= 0.0, "{what}: particles overlap by {overlap:e} m");
+    let mut counts = vec![0u32; s.species.len()];
+    for q in &p {
+        counts[q.species as usize] += 1;
+        for wall in &m.walls {
+            let c = vibrobed::cpu::law::closest_on_segment(q.pos, wall.a, wall.b);
+            let d = ((q.pos[0] - c[0]).powi(2) + (q.pos[1] - c[1]).powi(2)).sqrt();
+            assert!(d >= q.radius, "{what}: a particle crosses a wall");
+        }
+    }
+    assert_eq!(counts, m.counts, "{what}: species counts");
+    (p.len(), seconds)
+}
+
+/// The dense fill places every particle whenever `check` accepts the bed. Mixture A's 100 000
+/// particles in containers 0.65, 1.15, 1.16 and 1.3 m wide failed ("placed 4590 of 100000 …
+/// no free place left" at 1.15 m) while 0.6, 0.7 and 1.2 m worked: the rows are marched in f64
+/// up to the container's width, the walls are f32, and where the width rounds down in f32
+/// (1.15 m is 1.1499999762 as f32) a row ending within a rounding of the wall left its last
+/// particle no place at any height. Here: those widths and their neighbours at 1 000 to 100 000
+/// particles, each at the smallest height `check` accepts and twice that, and the widths from
+/// 0.5 to 1.5 m by 0.01 m with six rows; Mixture A and Mixture A with 250 µm glass.
+#[test]
+fn the_dense_fill_places_every_particle_check_accepts() {
+    let accepted_height = |s: &mut Scenario| {
+        // the loose-packing bound of check, with 1 % to spare, then what check says
+        let area: f64 = s
+            .species_counts()
+            .iter()
+            .zip(&s.species)
+            .map(|(&n, sp)| n as f64 * std::f64::consts::PI * sp.diameter.powi(2) / 4.0)
+            .sum();
+        let w = s.container.width * (s.particles.x_max - s.particles.x_min);
+        s.container.height = (area / (0.55 * w) * 1.01).max(0.01);
+        s.validate()
+            .unwrap_or_else(|e| panic!("check refuses the bed: {e}"));
+        s.container.height
+    };
+    let start = std::time::Instant::now();
+    let mut fills = 0;
+    // Mixture A, and Mixture A with 250 µm glass (two sizes)
+    for glass in [500e-6, 250e-6] {
+        let file = format!("mixture-a.toml with {:.0} µm glass", glass * 1e6);
+        let mixture = || {
+            let mut s = scenario("mixture-a.toml");
+            s.species[0].diameter = glass;
+            s
+        };
+        for width in [0.6, 0.65, 0.7, 1.15, 1.16, 1.2, 1.3] {
+            for count in [1_000, 10_000, 100_000] {
+                for stretch in [1.0, 2.0] {
+                    let mut s = mixture();
+                    s.container.width = width;
+                    s.particles.count = count;
+                    let h = accepted_height(&mut s) * stretch;
+                    s.container.height = h;
+                    let what = format!("{file} {width} m × {h:.4} m, {count} particles");
+                    let (n, t) = valid_dense_fill(&s, &what);
+                    if count == 100_000 {
+                        println!("{what}: placed {n} in {t:.2} s");
+                    }
+                    fills += 1;
+                }
+            }
+        }
+        // every centimetre from 0.5 to 1.5 m, six rows' worth of particles
+        for cm in 50..=150 {
+            let mut s = mixture();
+            s.container.width = cm as f64 / 100.0;
+            s.particles.count = (6.0 * s.container.width / 500e-6) as u32;
+            let h = accepted_height(&mut s);
+            let what = format!(
+                "{file} {} m × {h:.4} m, {} particles",
+                s.container.width, s.particles.count
+            );
+            valid_dense_fill(&s, &what);
+            fills += 1;
+        }
+    }
+    println!(
+        "{fills} fills, every particle placed, in {:.1} s",
+        start.elapsed().as_secs_f64()
+    );
+}

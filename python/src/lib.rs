@@ -179,24 +179,41 @@ pub(crate) fn gas_arrays<'py>(
 /// `DIR/series.csv` as (column names, dict of arrays).
 #[pyfunction]
 fn read_series<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let table = vibrobed::io::output::SeriesTable::read(&dir).map_err(|e| {
-        PyValueError::new_err(format!(
-            "cannot read {}: {e}",
-            dir.join("series.csv").display()
-        ))
-    })?;
+    let table = vibrobed::io::output::SeriesTable::read(&dir)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     columns(py, &table.header, &table.rows)
 }
 
-/// One snapshot file: (t, step, base_z, dict of particle arrays).
+/// One snapshot file: (t, step, base_z, dict of particle arrays). With `counts` (the run's
+/// particle and species counts, [`run_counts`]) the snapshot must be whole: a row for every
+/// particle, each of one of the species, with a finite positive radius.
 #[pyfunction]
+#[pyo3(signature = (path, counts=None))]
 fn read_snapshot<'py>(
     py: Python<'py>,
     path: PathBuf,
+    counts: Option<(usize, usize)>,
 ) -> PyResult<(f64, u64, f64, Bound<'py, PyDict>)> {
-    let s = vibrobed::io::output::Snapshot::read(&path)
-        .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+    let s = vibrobed::io::output::Snapshot::read(&path).map_err(PyValueError::new_err)?;
+    if let Some((particles, species)) = counts {
+        s.check(particles, species)
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+    }
     Ok((s.t, s.step, s.base_z, particle_arrays(py, &s.particles)?))
+}
+
+/// A run folder's (particle count, species count), from its run.json (a run.json that cannot
+/// be read is an error naming it), else its checkpoint; None when it has neither.
+#[pyfunction]
+fn run_counts(dir: PathBuf) -> PyResult<Option<(usize, usize)>> {
+    if !dir.join("run.json").exists() && !vibrobed::io::checkpoint::path(&dir).exists() {
+        return Ok(None);
+    }
+    let model = vibrobed::io::export::run_model(&dir).map_err(value_error)?;
+    Ok(Some((
+        model.params.n_particles as usize,
+        model.scenario.species.len(),
+    )))
 }
 
 /// A run folder's snapshot files in order, each with its gas grid where there is one (none
@@ -260,6 +277,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_gas, m)?)?;
     m.add_function(wrap_pyfunction!(run_gas_shape, m)?)?;
     m.add_function(wrap_pyfunction!(snapshot_files, m)?)?;
+    m.add_function(wrap_pyfunction!(run_counts, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(parse_range, m)?)?;

@@ -6,6 +6,7 @@ test command builds it) or $VIBROBED_BIN, and are skipped, saying why, without i
 
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -264,6 +265,58 @@ def test_read_run_reads_series_snapshots_and_gas_lazily(scratch):
     assert run.scenario.vibration.frequency == 30.0
     with pytest.raises(ValueError, match="no such folder"):
         vibrobed.read_run(scratch / "nowhere")
+
+
+@needs_cli
+def test_read_run_refuses_what_is_not_whole(scratch):
+    """read_run's readers take whole records or refuse by name: a run.json that is not JSON
+    raises ValueError naming it (was a bare JSONDecodeError); snapshots come in the order of
+    their steps (past snapshot 999 999 they came in name order, steps 782, 1173, 0, 391); a
+    snapshot with a species beyond the run's raises naming the file and line; a series row
+    that does not parse raises naming the file and line, and a torn last row is left out."""
+    small = scratch / "small.toml"
+    small.write_text(VACUUM.read_text().replace("count = 1000", "count = 100")
+                     .replace("max_time = 0.5", "max_time = 0.002")
+                     .replace("snapshot_interval = 1e-2", "snapshot_interval = 1e-3"))
+    out = scratch / "run"
+    code, err = cli("run", small, "--duration", "0.003", "--backend", "cpu", "--quiet",
+                    "--out", out)
+    assert code == 0, err
+    snaps = out / "snapshots"
+    for k, n in enumerate([999_998, 999_999, 1_000_000, 1_000_001]):
+        (snaps / f"snapshot-{k:06}.csv").rename(snaps / f"snapshot-{n}.csv")
+    run = vibrobed.read_run(out)
+    steps = [s["step"] for s in run.snapshots]
+    print(f"snapshot steps in order: {steps}")
+    assert steps == [0, 391, 782, 1173]
+
+    last = snaps / "snapshot-1000001.csv"
+    lines = last.read_text().splitlines(keepends=True)
+    fields = lines[10].split(",")
+    fields[1] = "9"
+    last.write_text("".join(lines[:10] + [",".join(fields)] + lines[11:]))
+    with pytest.raises(ValueError, match=re.escape(f"{last}: line 11: particle 7 is of species 9")) as e:
+        vibrobed.read_run(out).snapshots[3]
+    print(f"species 9: {e.value}")
+
+    series = out / "series.csv"
+    text = series.read_text()
+    whole = len(vibrobed.read_run(out).series["t"])
+    series.write_text(text[:-8])
+    torn = vibrobed.read_run(out).series["t"]
+    print(f"torn last row: {len(torn)} rows of {whole}")
+    assert len(torn) == whole - 1
+    rows = text.splitlines(keepends=True)
+    series.write_text("".join(rows[:2] + ["garbage" + rows[2]] + rows[3:]))
+    with pytest.raises(ValueError, match=re.escape(f"{series} line 3: t = ") + ".* is not a number") as e:
+        vibrobed.read_run(out).series
+    print(f"garbage row: {e.value}")
+
+    info = out / "run.json"
+    info.write_text(info.read_text()[:100])
+    with pytest.raises(ValueError, match=re.escape(f"{info}: not JSON")) as e:
+        vibrobed.read_run(out)
+    print(f"run.json cut short: {e.value}")
 
 
 def test_tables_are_dataframes_with_pandas_and_dicts_of_arrays_without(monkeypatch):

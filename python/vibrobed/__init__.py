@@ -227,17 +227,31 @@ class _Lazy:
         return list(self._files)
 
 
-def _read_snapshot(path):
+def _read_snapshot(path, counts=None):
     """A snapshot file as a dict of particle arrays (as Simulation.state()) with t, step and
-    base_z."""
-    t, step, base_z, arrays = _native.read_snapshot(path)
+    base_z; with `counts` (the run's particle and species counts) a snapshot that is not whole
+    (a row missing or extra, a species out of range, a radius not finite and positive) raises
+    ValueError naming the file."""
+    t, step, base_z, arrays = _native.read_snapshot(path, counts)
     arrays.update(t=t, step=step, base_z=base_z)
     return arrays
 
 
+def _read_info(path):
+    """run.json as a dict; one that is not a JSON object raises ValueError naming the file."""
+    try:
+        info = _json.loads(path.read_text())
+    except ValueError as e:  # a JSONDecodeError, or bytes that are not UTF-8
+        raise ValueError(f"{path}: not JSON ({e})") from None
+    if not isinstance(info, dict):
+        raise ValueError(f"{path}: not a run's run.json (a JSON {type(info).__name__}, not an object)")
+    return info
+
+
 class Run:
     """A run's output folder: `series` (a DataFrame with pandas, else a dict of arrays),
-    `snapshots` (dicts of particle arrays, as Simulation.state(), with t, step and base_z) and
+    `snapshots` (dicts of particle arrays, as Simulation.state(), with t, step and base_z, in
+    the order of their steps; a snapshot that is not whole raises ValueError naming it) and
     `gas` (dicts of (nz, nx) arrays, as Simulation.gas()), both read when asked for, `info` (run.json as a dict, None when absent) and
     `scenario`."""
 
@@ -246,9 +260,10 @@ class Run:
         if not self.path.is_dir():
             raise ValueError(f"{self.path}: no such folder (give a run's output folder)")
         info = self.path / "run.json"
-        self.info = _json.loads(info.read_text()) if info.exists() else None
+        self.info = _read_info(info) if info.exists() else None
+        counts = _native.run_counts(_os.fspath(self.path))
         files = _native.snapshot_files(_os.fspath(self.path))
-        self.snapshots = _Lazy([snap for snap, _ in files], _read_snapshot)
+        self.snapshots = _Lazy([snap for snap, _ in files], lambda path: _read_snapshot(path, counts))
         grids = [gas for _, gas in files if gas is not None]
         shape = _native.run_gas_shape(_os.fspath(self.path)) if grids else None
         if shape:

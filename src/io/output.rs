@@ -109,36 +109,94 @@ pub fn series_columns(model: &Model) -> Vec<String> {
     c
 }
 
-/// `series.csv` read back: its header and every row as numbers (NaN where a field does not
-/// parse).
+/// `series.csv` read back: its header and every row as numbers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SeriesTable {
     pub header: Vec<String>,
     pub rows: Vec<Vec<f64>>,
+    /// The line of a last row cut short (a run killed, or still writing, while it wrote
+    /// that row), left out of `rows`.
+    pub torn: Option<usize>,
 }
 
 impl SeriesTable {
-    /// Reads `DIR/series.csv`.
+    /// Reads `DIR/series.csv`. Every row must be whole: as many fields as the header, each a
+    /// number, else the error names the file and the line. A last row without its line end
+    /// (the run was writing it when it was killed, or is writing it now) is left out, with a
+    /// note on standard error, as a resumed run cuts it.
     pub fn read(dir: &Path) -> std::io::Result<SeriesTable> {
         let path = dir.join("series.csv");
         let text = std::fs::read_to_string(&path).map_err(|e| {
             std::io::Error::new(e.kind(), format!("cannot read {}: {e}", path.display()))
         })?;
-        let mut lines = text.lines();
-        let header = lines
+        let table = SeriesTable::parse(&path, &text)?;
+        if let Some(line) = table.torn {
+            eprintln!(
+                "note: {} line {line}: the last row is cut short (the run was writing it): left out",
+                path.display()
+            );
+        }
+        Ok(table)
+    }
+
+    /// The table in `text`, the contents of the series file `path` (named in errors).
+    pub fn parse(path: &Path, text: &str) -> std::io::Result<SeriesTable> {
+        let bad = |what: String| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("{}{what}", path.display()),
+            )
+        };
+        // a file whose last line has no line end was cut inside that line
+        let (whole, torn) = if text.ends_with('\n') {
+            (text, None)
+        } else if text.is_empty() {
+            return Err(bad(" is empty (no header line)".into()));
+        } else if let Some(end) = text.rfind('\n') {
+            (&text[..=end], Some(text[..end].lines().count() + 1))
+        } else {
+            return Err(bad(" line 1: the header is cut short".into()));
+        };
+        let mut lines = whole.lines();
+        let header: Vec<String> = lines
             .next()
             .unwrap_or("")
             .split(',')
             .map(String::from)
             .collect();
-        let rows = lines
-            .map(|l| {
-                l.split(',')
-                    .map(|v| v.parse().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        Ok(SeriesTable { header, rows })
+        if header.iter().any(|h| h.trim().is_empty()) {
+            return Err(bad(format!(
+                " line 1: not a series header (an empty column name): {:?}",
+                shorten(whole.lines().next().unwrap_or(""))
+            )));
+        }
+        let mut rows = Vec::new();
+        for (k, line) in lines.enumerate() {
+            let n = k + 2;
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != header.len() {
+                return Err(bad(format!(
+                    " line {n}: {} fields, the header has {}: {:?}",
+                    fields.len(),
+                    header.len(),
+                    shorten(line)
+                )));
+            }
+            let row = fields
+                .iter()
+                .zip(&header)
+                .map(|(v, name)| {
+                    v.trim().parse::<f64>().map_err(|_| {
+                        bad(format!(
+                            " line {n}: {name} = {:?} is not a number",
+                            shorten(v)
+                        ))
+                    })
+                })
+                .collect::<std::io::Result<Vec<f64>>>()?;
+            rows.push(row);
+        }
+        Ok(SeriesTable { header, rows, torn })
     }
 
     /// The index of column `name`.
@@ -217,6 +275,7 @@ impl Snapshot {
         })
     }
 
+    /// Reads a snapshot file; an error names the file and, for a bad row, its line.
     pub fn read(path: &Path) -> Result<Snapshot, String> {
         let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut lines = BufReader::new(f).lines();
@@ -230,21 +289,13 @@ impl Snapshot {
         if next()?.trim() != "# vibrobed snapshot v1" {
             return Err(bad("not a vibrobed snapshot v1"));
         }
-        let meta = next()?;
-        let (mut t, mut step, mut base_z) = (None, None, None);
-        for kv in meta.trim_start_matches('#').split_whitespace() {
-            match kv.split_once('=') {
-                Some(("t", v)) => t = v.parse::<f64>().ok(),
-                Some(("step", v)) => step = v.parse::<u64>().ok(),
-                Some(("base_z", v)) => base_z = v.parse::<f64>().ok(),
-                _ => {}
-            }
-        }
+        let (t, step, base_z) = snapshot_time(&next()?);
         if next()?.trim() != SNAPSHOT_HEADER {
             return Err(bad("unexpected column header"));
         }
         let mut particles = Vec::new();
         for (k, line) in lines.enumerate() {
+            let n = k + 4;
             let line = line.map_err(|e| bad(&e.to_string()))?;
             if line.trim().is_empty() {
                 continue;
@@ -252,18 +303,25 @@ impl Snapshot {
             let f: Vec<&str> = line.split(',').collect();
             if f.len() != 11 {
                 return Err(bad(&format!(
-                    "row {k}: expected 11 fields, found {}",
+                    "line {n}: expected 11 fields, found {}",
                     f.len()
                 )));
             }
             let num = |i: usize| {
                 f[i].parse::<f32>()
-                    .map_err(|_| bad(&format!("row {k}: bad number {:?}", f[i])))
+                    .map_err(|_| bad(&format!("line {n}: bad number {:?}", shorten(f[i]))))
             };
+            if f[0].parse::<usize>().ok() != Some(particles.len()) {
+                return Err(bad(&format!(
+                    "line {n}: id {:?} where particle {} belongs",
+                    shorten(f[0]),
+                    particles.len()
+                )));
+            }
             particles.push(Particle {
                 species: f[1]
                     .parse()
-                    .map_err(|_| bad(&format!("row {k}: bad species")))?,
+                    .map_err(|_| bad(&format!("line {n}: bad species {:?}", shorten(f[1]))))?,
                 pos: [num(2)?, num(3)?],
                 vel: [num(4)?, num(5)?],
                 angle: num(6)?,
@@ -278,6 +336,89 @@ impl Snapshot {
             base_z: base_z.ok_or_else(|| bad("missing base_z"))?,
             particles,
         })
+    }
+
+    /// [`Snapshot::read`] of a snapshot of a run of `model`, which must be whole: a row for
+    /// each of the run's particles, each of one of its species with a finite positive radius.
+    pub fn read_for(path: &Path, model: &Model) -> Result<Snapshot, String> {
+        let snap = Snapshot::read(path)?;
+        snap.check(
+            model.params.n_particles as usize,
+            model.scenario.species.len(),
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(snap)
+    }
+
+    /// Whether the snapshot holds `particles` particles, each of a species below `species`
+    /// with a finite positive radius; the first that is not, by its line in the file.
+    pub fn check(&self, particles: usize, species: usize) -> Result<(), String> {
+        if self.particles.len() != particles {
+            return Err(format!(
+                "{} particle rows, the run has {particles} particles",
+                self.particles.len()
+            ));
+        }
+        for (k, p) in self.particles.iter().enumerate() {
+            let line = k + 4;
+            if p.species as usize >= species {
+                return Err(format!(
+                    "line {line}: particle {k} is of species {}, the run has {species} (0 to {})",
+                    p.species,
+                    species - 1
+                ));
+            }
+            if !(p.radius.is_finite() && p.radius > 0.0) {
+                return Err(format!(
+                    "line {line}: particle {k} has radius {:e}, not a finite positive radius",
+                    p.radius
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The step of the snapshot in `path` (from its first two lines, without reading its
+    /// rows).
+    pub fn read_step(path: &Path) -> Result<u64, String> {
+        let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut lines = BufReader::new(f).lines();
+        let mut next = || -> Result<String, String> {
+            lines
+                .next()
+                .ok_or_else(|| format!("{}: file ends early", path.display()))?
+                .map_err(|e| format!("{}: {e}", path.display()))
+        };
+        if next()?.trim() != "# vibrobed snapshot v1" {
+            return Err(format!("{}: not a vibrobed snapshot v1", path.display()));
+        }
+        snapshot_time(&next()?)
+            .1
+            .ok_or_else(|| format!("{}: missing step", path.display()))
+    }
+}
+
+/// (t, step, base_z) of a snapshot's second line, `# t=… step=… base_z=…`.
+fn snapshot_time(meta: &str) -> (Option<f64>, Option<u64>, Option<f64>) {
+    let (mut t, mut step, mut base_z) = (None, None, None);
+    for kv in meta.trim_start_matches('#').split_whitespace() {
+        match kv.split_once('=') {
+            Some(("t", v)) => t = v.parse::<f64>().ok(),
+            Some(("step", v)) => step = v.parse::<u64>().ok(),
+            Some(("base_z", v)) => base_z = v.parse::<f64>().ok(),
+            _ => {}
+        }
+    }
+    (t, step, base_z)
+}
+
+/// `text` cut to 60 characters for a message.
+fn shorten(text: &str) -> String {
+    if text.chars().count() > 60 {
+        let cut: String = text.chars().take(60).collect();
+        format!("{cut}…")
+    } else {
+        text.to_string()
     }
 }
 

@@ -51,6 +51,8 @@ pub fn fill(model: &Model) -> Result<Vec<Particle>, FillError> {
 
 /// Clearance factor between placed particles and from the walls.
 const CLEAR: f64 = 1.001;
+/// Most f32 spacings a particle the walls' rounding leaves no place is moved inward.
+const NUDGES: usize = 64;
 
 /// The species of every particle but the tracer, in the order the dense fill places them
 /// (row after row from the base, left to right), and the tracer's species.
@@ -194,18 +196,33 @@ fn dense(model: &Model) -> Result<Vec<Particle>, FillError> {
         for &(k, cx) in &members {
             let sp = order[k] as usize;
             let r = radius(sp);
-            let mut z = grid.resting_height(&placed, cx, r, gap);
-            let mut tries = 0;
-            while !(grid.free(&placed, cx, z, r) && clear_of_walls(&model.walls, cx, z, r)) {
-                z += 0.05 * r;
-                tries += 1;
-                if tries > 10_000 || z + r * CLEAR > h {
-                    return Err(full(placed.len()));
+            // dropped at x: the lowest free height clear of the walls, if below the top
+            let drop = |placed: &[Particle], x: f64| -> Option<f64> {
+                let mut z = grid.resting_height(placed, x, r, gap);
+                let mut tries = 0;
+                while !(grid.free(placed, x, z, r) && clear_of_walls(&model.walls, x, z, r)) {
+                    z += 0.05 * r;
+                    tries += 1;
+                    if tries > 10_000 || z + r * CLEAR > h {
+                        return None;
+                    }
                 }
-            }
-            if z + r * CLEAR > h {
+                (z + r * CLEAR <= h).then_some(z)
+            };
+            // The row is marched within the fill's bounds in f64, the walls are f32: a wall
+            // the rounding brings closer than the bound (w = 1.15 m is 1.1499999762 as f32)
+            // takes a row's last particle's clearance, at every height. Such a particle is
+            // moved inward by whole f32 spacings until it finds a place.
+            let inward = if cx > 0.5 * (x_lo + x_hi) { -1.0 } else { 1.0 };
+            let ulp = (cx.abs() as f32 * f32::EPSILON).max(f32::MIN_POSITIVE) as f64;
+            let Some((cx, z)) = drop(&placed, cx).map(|z| (cx, z)).or_else(|| {
+                (1..=NUDGES).find_map(|t| {
+                    let x = cx + inward * t as f64 * ulp;
+                    drop(&placed, x).map(|z| (x, z))
+                })
+            }) else {
                 return Err(full(placed.len()));
-            }
+            };
             let q = particle(cx, z, r, sp);
             grid.insert(&q, placed.len());
             placed.push(q);

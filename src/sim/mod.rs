@@ -8,6 +8,7 @@ use crate::base::gas::GasCell;
 use crate::base::layout::{Frame, Particle};
 use crate::base::model::Model;
 use crate::base::model::G;
+use crate::base::scenario::SETTLE_CHUNK;
 use crate::engine::{CpuEngine, Engine};
 use crate::measure::diagnostics::rms_speed;
 use crate::measure::diagnostics::{pressure_under_bed, series_row, SeriesRow};
@@ -226,7 +227,7 @@ impl Settling {
             return None;
         }
         let top = fill.iter().map(|p| p.pos[1] as f64).fold(0.0, f64::max);
-        let chunk = ((2e-3 / model.delta_t).ceil() as u64).max(1);
+        let chunk = ((SETTLE_CHUNK / model.delta_t).ceil() as u64).max(1);
         Some(Settling {
             chunk,
             done: 0,

@@ -27,7 +27,7 @@ fn thirds(dir: &Path, model: &Model) -> Result<[f64; 3]> {
     let mut e = [0.0; 3];
     let mut n = 0.0;
     for (p, _) in second.iter().step_by(stride) {
-        let snap = Snapshot::read(p).map_err(anyhow::Error::msg)?;
+        let snap = Snapshot::read_for(p, model).map_err(anyhow::Error::msg)?;
         let x = enrichment(model, &snap.particles, snap.base_z);
         for k in 0..3 {
             e[k] += x[k];
@@ -118,7 +118,7 @@ fn segregation(series: &SeriesTable) -> Result<(f64, f64)> {
 
 /// A run's `series.csv`, with the folder named when it is missing.
 fn series_of(dir: &Path) -> Result<SeriesTable> {
-    SeriesTable::read(dir).with_context(|| format!("no series.csv in {}", dir.display()))
+    Ok(SeriesTable::read(dir)?)
 }
 
 fn state(delta: f64) -> &'static str {
@@ -268,9 +268,10 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         let vac = cases.join(format!("{name}-vacuum"));
         let has_vac = finished(&vac);
         let json = |d: &Path| -> Result<serde_json::Value> {
-            Ok(serde_json::from_str(&std::fs::read_to_string(
-                d.join("run.json"),
-            )?)?)
+            let path = d.join("run.json");
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))
         };
         let air_series = series_of(&air)?;
         let (ja, (_, fa)) = (json(&air)?, segregation(&air_series)?);
@@ -334,7 +335,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             .collect();
         for (k, idx) in wanted.into_iter().enumerate() {
             if let Some((p, _)) = files.get(idx) {
-                let snap = Snapshot::read(p).map_err(anyhow::Error::msg)?;
+                let snap = Snapshot::read_for(p, &model).map_err(anyhow::Error::msg)?;
                 let file = format!("{name}-{k}.png");
                 sc.frame(&snap, &[], None)
                     .write_png(&pictures.join(&file))?;

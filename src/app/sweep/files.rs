@@ -2,6 +2,7 @@
 //! and what `--collect` merges.
 
 use super::*;
+use crate::base::cadence::Cadence;
 use crate::io::export::snapshot_files;
 use crate::io::output::write_atomic;
 use crate::io::output::SeriesTable;
@@ -108,6 +109,14 @@ pub struct Plan {
     pub members: Vec<Member>,
 }
 
+/// The scenario of member `m`'s job: its point's, keeping every record.
+fn job_scenario(base: &Scenario, m: &Member) -> Scenario {
+    let mut s = m.scenario(base);
+    s.output.snapshots = true;
+    s.output.series = true;
+    s
+}
+
 /// `--emit-jobs DIR`: `DIR/points/NAME.toml` per member, `DIR/jobs.txt` (one `vibrobed run
 /// … --backend BACKEND` per line, for GNU parallel; `$VIBROBED` names the binary when it is
 /// not `vibrobed` on the PATH), `DIR/sweep.slurm` (a Slurm job array over those lines) and
@@ -118,9 +127,7 @@ pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str)
         .with_context(|| format!("cannot create {}", points.display()))?;
     let mut jobs = String::new();
     for m in members {
-        let mut s = m.scenario(base);
-        s.output.snapshots = true;
-        s.output.series = true;
+        let s = job_scenario(base, m);
         let file = points.join(format!("{}.toml", m.name()));
         write_atomic(&file, &s.to_toml())?;
         let _ = writeln!(
@@ -147,24 +154,28 @@ pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str)
 }
 
 /// The result of a member from its `vibrobed run` folder: the series' segregation index and
-/// the profiles of its snapshots.
+/// the profiles of its snapshots (each checked whole against `model`).
 pub fn member_from_run(run: &Path, member: &Member, model: &Model) -> Result<MemberResult> {
-    let deltas = SeriesTable::read(run)
-        .with_context(|| format!("{}: no series.csv (has the job run?)", run.display()))?
+    let series = SeriesTable::read(run).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            anyhow!("{}: no series.csv (has the job run?)", run.display())
+        } else {
+            anyhow!(e)
+        }
+    })?;
+    let deltas = series
         .column("segregation_index")
         .with_context(|| format!("{}: no segregation_index column", run.display()))?;
     let files = snapshot_files(run)?;
     let mut profiles = Vec::new();
     let mut last = Vec::new();
     for (p, _) in &files {
-        let snap = Snapshot::read(p).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+        let snap = Snapshot::read_for(p, model).map_err(anyhow::Error::msg)?;
         profiles.push(enrichment(model, &snap.particles, snap.base_z));
         last = snap.particles;
     }
-    let settle_time = std::fs::read_to_string(run.join("run.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["settle_time_s"].as_f64())
+    let settle_time = read_json(&run.join("run.json"))?["settle_time_s"]
+        .as_f64()
         .with_context(|| format!("{}: no settle_time_s in run.json", run.display()))?;
     Ok(summarise(
         member.clone(),
@@ -175,22 +186,176 @@ pub fn member_from_run(run: &Path, member: &Member, model: &Model) -> Result<Mem
     ))
 }
 
-/// `--collect DIR`: every member's run folder to `sweep.csv` and `phase-diagram.png`.
+/// The JSON file `path`; an error names it.
+fn read_json(path: &Path) -> Result<serde_json::Value> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))
+}
+
+/// A scenario's fingerprint: FNV-1a (64 bits) of its JSON with the keys in order.
+fn scenario_hash(s: &Scenario) -> u64 {
+    let text = serde_json::to_value(s).map_or(String::new(), |v| v.to_string());
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The fields where two JSON values differ (`a` the plan's, `b` the run's), each as `NAME =
+/// RUN'S (the plan's PLAN'S)`, dotted names below `at`.
+fn differing(a: &serde_json::Value, b: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            for k in keys {
+                let here = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                differing(
+                    x.get(k).unwrap_or(&Value::Null),
+                    y.get(k).unwrap_or(&Value::Null),
+                    &here,
+                    out,
+                );
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+            for (k, (p, q)) in x.iter().zip(y).enumerate() {
+                differing(p, q, &format!("{at}[{k}]"), out);
+            }
+        }
+        _ if a != b => out.push(format!("{at} = {b} (the plan's {a})")),
+        _ => {}
+    }
+}
+
+/// What is wrong with the run of `member` in `run` against the plan's scenario `base`: its
+/// run.json must say it finished, and hold the member's point and seed, the planned duration
+/// and steps, and otherwise the plan's scenario (the same hash). None when it belongs.
+fn mismatch(run: &Path, base: &Scenario, member: &Member) -> Result<Option<String>> {
+    let path = run.join("run.json");
+    let json = read_json(&path)?;
+    let status = json["status"].as_str().unwrap_or("(none)");
+    if status != "finished" {
+        let why = json["reason"]
+            .as_str()
+            .and_then(|r| r.lines().next())
+            .map_or(String::new(), |r| format!(" ({r})"));
+        return Ok(Some(format!(
+            "its run.json says status {status:?}, not \"finished\"{why}: run it again to its end"
+        )));
+    }
+    let had: Scenario = serde_json::from_value(json["scenario"].clone())
+        .with_context(|| format!("{}: no scenario in it", path.display()))?;
+    let want = job_scenario(base, member);
+    let (f, g) = (had.vibration.frequency, had.vibration.gamma);
+    if f != member.frequency || g != Some(member.gamma) {
+        let point = match (g, had.vibration.amplitude) {
+            (Some(g), _) => format!("f = {f} Hz, Γ = {g}"),
+            (None, Some(a)) => format!("f = {f} Hz, amplitude {a} m"),
+            (None, None) => format!("f = {f} Hz"),
+        };
+        return Ok(Some(format!(
+            "it ran the point {point}, not this member's f = {} Hz, Γ = {}",
+            member.frequency, member.gamma
+        )));
+    }
+    if had.seed != member.seed {
+        return Ok(Some(format!(
+            "it ran seed {}, not this member's seed {}",
+            had.seed, member.seed
+        )));
+    }
+    if had.time.duration != want.time.duration {
+        return Ok(Some(format!(
+            "it ran for time.duration = {} s, not the planned {} s",
+            had.time.duration, want.time.duration
+        )));
+    }
+    let (hash, planned) = (scenario_hash(&had), scenario_hash(&want));
+    if hash != planned {
+        let mut fields = Vec::new();
+        differing(
+            &serde_json::to_value(&want)?,
+            &serde_json::to_value(&had)?,
+            "",
+            &mut fields,
+        );
+        let more = fields.len().saturating_sub(3);
+        fields.truncate(3);
+        return Ok(Some(format!(
+            "it ran another scenario than the plan's (hash {hash:016x}, the plan's {planned:016x}): {}{}",
+            fields.join(", "),
+            if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            }
+        )));
+    }
+    let steps = Cadence::new(&Model::new(&want)).total;
+    match json["steps"].as_u64() {
+        Some(s) if s == steps => Ok(None),
+        s => Ok(Some(format!(
+            "its run.json says {} steps of shaking, the plan's duration takes {steps}",
+            s.map_or("no".to_string(), |s| s.to_string())
+        ))),
+    }
+}
+
+/// `--collect DIR`: every member's run folder to `sweep.csv` and `phase-diagram.png`. Each
+/// member's run must belong to the plan in `DIR/sweep.json` ([`mismatch`]); a plan with no
+/// members, or one listing a member (a run folder) twice, is refused.
 pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
-    let plan: Plan = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("sweep.json"))
-            .with_context(|| format!("{}: no sweep.json (made by --emit-jobs)", dir.display()))?,
-    )?;
+    let path = dir.join("sweep.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("{}: no sweep.json (made by --emit-jobs)", dir.display()))?;
+    let plan: Plan = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{} is not a sweep plan (made by --emit-jobs)",
+            path.display()
+        )
+    })?;
+    if plan.members.is_empty() {
+        bail!("{}: the plan lists no members", path.display());
+    }
+    for (k, m) in plan.members.iter().enumerate() {
+        if let Some(j) = plan.members[..k].iter().position(|o| o.name() == m.name()) {
+            bail!(
+                "{}: members {j} and {k} are both {} (one run folder, runs/{}): each member once",
+                path.display(),
+                m.name(),
+                m.name()
+            );
+        }
+    }
     let mut results = Vec::new();
     let mut missing = Vec::new();
+    let mut wrong = Vec::new();
     for m in &plan.members {
         let run = dir.join("runs").join(m.name());
         if !run.join("run.json").exists() {
             missing.push(m.name());
             continue;
         }
+        if let Some(why) = mismatch(&run, &plan.scenario, m)? {
+            wrong.push(format!("{}: {why}", run.display()));
+            continue;
+        }
         let model = Model::new(&m.scenario(&plan.scenario));
         results.push(member_from_run(&run, m, &model)?);
+    }
+    if !wrong.is_empty() {
+        bail!(
+            "{} of {} members' runs do not belong to the plan in {}:\n  {}",
+            wrong.len(),
+            plan.members.len(),
+            path.display(),
+            wrong.join("\n  ")
+        );
     }
     if !missing.is_empty() {
         bail!(

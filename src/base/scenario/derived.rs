@@ -89,6 +89,28 @@ impl Scenario {
             }
             if self.gas.enabled {
                 let h = self.gas.cell_size.unwrap_or(4.0 * d_max);
+                let largest = (c.width * c.height / MIN_GAS_CELLS).sqrt();
+                if h > largest {
+                    let given = if self.gas.cell_size.is_some() {
+                        String::new()
+                    } else {
+                        " (unset: 4 × the largest diameter)".to_string()
+                    };
+                    v.fail(
+                        "gas.cell_size",
+                        format!("{}{given}", Num(h)),
+                        &format!(
+                            "a gas cell larger than a quarter of the container ({} m × {} m): the \
+                             grid would be {} × {} cells; at most {:.4e} m (a cell of at most \
+                             1/{MIN_GAS_CELLS} of the container's area)",
+                            Num(c.width),
+                            Num(c.height),
+                            (c.width / h).round().max(1.0),
+                            (c.height / h).round().max(1.0),
+                            largest
+                        ),
+                    );
+                }
                 let gas_cells = (c.width / h).round().max(1.0) * (c.height / h).round().max(1.0);
                 let budget = MAX_GAS_CELLS.min(262_144f64.max(64.0 * n));
                 if gas_cells > budget {

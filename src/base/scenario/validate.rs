@@ -72,6 +72,12 @@ pub const MIN_STEPS_PER_PERIOD: f64 = 50.0;
 pub const MIN_SNAPSHOT_STEPS: f64 = 10.0;
 /// Longest settling, s.
 pub const MAX_SETTLE_TIME: f64 = 10.0;
+/// The settling's chunk, s: the bed is checked for rest every chunk (rounded up to whole
+/// steps), so it settles for at least one chunk.
+pub const SETTLE_CHUNK: f64 = 2e-3;
+/// A gas cell (h × h) may cover at most 1/MIN_GAS_CELLS of the container: a coarser grid
+/// carries no pressure field worth the name (one cell's gauge pressure is always 0).
+pub const MIN_GAS_CELLS: f64 = 4.0;
 /// f32 resolves a continuity residual down to about this fraction of its scale U/h (its
 /// relative precision is 1.2e-7).
 pub const RESIDUAL_RESOLUTION: f64 = 1e-7;
@@ -111,6 +117,8 @@ impl Scenario {
                 );
             }
         }
+
+        self.check_segment_overlaps(&mut v);
 
         if self.species.is_empty() {
             v.fail("species", "[]", "give at least one [[species]]");
@@ -302,6 +310,18 @@ impl Scenario {
             }
         }
         v.non_negative("settle.max_time", self.settle.max_time, "s");
+        if self.settle.max_time > 0.0 && self.settle.max_time < SETTLE_CHUNK {
+            v.fail(
+                "settle.max_time",
+                Num(self.settle.max_time),
+                &format!(
+                    "below the settling's chunk of {} s (the bed is checked for rest every \
+                     chunk, so it would settle for a whole chunk): give at least {SETTLE_CHUNK} s, \
+                     or 0 for no settling",
+                    SETTLE_CHUNK
+                ),
+            );
+        }
         if self.settle.max_time > MAX_SETTLE_TIME {
             v.fail(
                 "settle.max_time",
@@ -346,6 +366,70 @@ impl Scenario {
             Err(ScenarioError::Invalid(v.errors))
         }
     }
+}
+
+impl Scenario {
+    /// Two wall segments on one line that overlap are one wall counted twice (its contacts
+    /// twice as stiff), and two partitions (vertical segments) at one x bound an empty
+    /// chamber that renumbers the real ones in series.csv: both are refused.
+    fn check_segment_overlaps(&self, v: &mut Checker) {
+        let segs = &self.container.segments;
+        let finite = |s: &Segment| [s.x0, s.z0, s.x1, s.z1].iter().all(|x| x.is_finite());
+        for (j, b) in segs.iter().enumerate() {
+            for (i, a) in segs[..j].iter().enumerate() {
+                if !(finite(a) && finite(b)) {
+                    continue;
+                }
+                let field = format!("container.segments[{j}]");
+                let value = format!(
+                    "({}, {}) to ({}, {}) m",
+                    Num(b.x0),
+                    Num(b.z0),
+                    Num(b.x1),
+                    Num(b.z1)
+                );
+                if a.x0 == a.x1 && b.x0 == b.x1 && a.x0 == b.x0 {
+                    v.fail(
+                        &field,
+                        value,
+                        &format!(
+                            "a second partition at x = {} m (container.segments[{i}] is one): \
+                             chambers lie between partitions at distinct x; make them one segment",
+                            Num(a.x0)
+                        ),
+                    );
+                } else if collinear_overlap(a, b) {
+                    v.fail(
+                        &field,
+                        value,
+                        &format!(
+                            "lies along container.segments[{i}] and overlaps it: one wall \
+                             counted twice; make them one segment"
+                        ),
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Whether segments `a` and `b` lie on one line and share more than an end point.
+fn collinear_overlap(a: &Segment, b: &Segment) -> bool {
+    let (dx, dz) = (a.x1 - a.x0, a.z1 - a.z0);
+    let len2 = dx * dx + dz * dz;
+    if len2 == 0.0 {
+        return false;
+    }
+    let len = len2.sqrt();
+    // distance of b's ends from a's line, and their places along it
+    let off = |x: f64, z: f64| ((x - a.x0) * dz - (z - a.z0) * dx).abs() / len;
+    let along = |x: f64, z: f64| ((x - a.x0) * dx + (z - a.z0) * dz) / len;
+    let tol = 1e-9 * (len + (b.x1 - b.x0).hypot(b.z1 - b.z0));
+    if off(b.x0, b.z0) > tol || off(b.x1, b.z1) > tol {
+        return false;
+    }
+    let (p, q) = (along(b.x0, b.z0), along(b.x1, b.z1));
+    p.max(q).min(len) - p.min(q).max(0.0) > tol
 }
 
 /// `text` with every line cut to at most `max` characters (a parse error quotes the line it

@@ -242,7 +242,7 @@ pub fn export(dir: &Path) -> Result<usize> {
             ));
             bail!(Interrupted);
         }
-        let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
+        let snap = Snapshot::read_for(snap_path, &model).map_err(anyhow::Error::msg)?;
         let name = format!("particles-{k:06}.vtp");
         write_atomic_bytes(&vtk.join(&name), &vtp(&snap))?;
         parts.push((snap.t, name));

@@ -74,10 +74,11 @@ pub fn run_model(dir: &Path) -> Result<Model> {
     Ok(Model::new(&scenario))
 }
 
-/// The run's snapshot files in order, with their gas grids where they exist.
+/// The run's snapshot files in the order of their steps (not of their names: past snapshot
+/// 999 999 the numbers take a seventh digit), with their gas grids where they exist.
 pub fn snapshot_files(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>> {
     let snaps = dir.join("snapshots");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&snaps)
+    let files: Vec<PathBuf> = std::fs::read_dir(&snaps)
         .with_context(|| format!("cannot list {}", snaps.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
@@ -86,10 +87,14 @@ pub fn snapshot_files(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>> {
                 .is_some_and(|n| n.starts_with("snapshot-") && n.ends_with(".csv"))
         })
         .collect();
-    files.sort();
-    Ok(files
+    let mut stepped = files
         .into_iter()
-        .map(|p| {
+        .map(|p| Ok((Snapshot::read_step(&p).map_err(anyhow::Error::msg)?, p)))
+        .collect::<Result<Vec<(u64, PathBuf)>>>()?;
+    stepped.sort();
+    Ok(stepped
+        .into_iter()
+        .map(|(_, p)| {
             let gas = p.with_file_name(
                 p.file_name()
                     .unwrap()

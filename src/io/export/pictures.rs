@@ -134,7 +134,7 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             kept(format!("{k} frames in {}", frames_dir.display()));
             bail!(Interrupted);
         }
-        let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
+        let snap = Snapshot::read_for(snap_path, &model).map_err(anyhow::Error::msg)?;
         if let Some(q) = snap.particles.first() {
             // the trail in the container's frame: the path relative to the walls
             let c = q.centre();
@@ -226,7 +226,7 @@ pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
         let mut area = vec![0.0f64; ns * nx * nz];
         let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
         for (snap_path, _) in chunk {
-            let snap = Snapshot::read(snap_path).map_err(anyhow::Error::msg)?;
+            let snap = Snapshot::read_for(snap_path, &model).map_err(anyhow::Error::msg)?;
             (t0, t1) = (t0.min(snap.t), t1.max(snap.t));
             for q in &snap.particles {
                 let c = q.centre();
@@ -307,8 +307,7 @@ pub fn plot_series(dir: &Path) -> Result<()> {
         );
         return Ok(());
     }
-    let table = SeriesTable::read(dir)
-        .with_context(|| format!("cannot read {}", dir.join("series.csv").display()))?;
+    let table = SeriesTable::read(dir)?;
     let series = |name: &str| -> Vec<f64> { table.column(name).unwrap_or_default() };
     let t = series("t");
     let delta = series("segregation_index");
