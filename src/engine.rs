@@ -67,7 +67,10 @@ impl Engine for CpuEngine {
         "cpu"
     }
     fn device(&self) -> String {
-        format!("CPU, {} threads", rayon::current_num_threads())
+        match rayon::current_num_threads() {
+            1 => "CPU, 1 thread".to_string(),
+            n => format!("CPU, {n} threads"),
+        }
     }
     fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
         let threads = rayon::current_num_threads();

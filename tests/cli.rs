@@ -664,7 +664,11 @@ fn a_successful_first_run_without_a_runtime_dir_prints_no_error_line() {
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        println!("vibrobed {}: exit {:?}\n{err}", args.join(" "), o.status.code());
+        println!(
+            "vibrobed {}: exit {:?}\n{err}",
+            args.join(" "),
+            o.status.code()
+        );
         assert!(o.status.success(), "{err}");
         assert!(
             !err.lines().any(|l| l.starts_with("error")),
@@ -672,4 +676,101 @@ fn a_successful_first_run_without_a_runtime_dir_prints_no_error_line() {
         );
     }
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--threads N` runs `run` and `resume` on N CPU threads and run.json records it; the series
+/// and snapshots are the same bytes on 1 and 2 threads (Mixture A's 1000 particles run on the
+/// team with 2); 0 threads is refused by name. Mutation-checked: `run` ignoring opts.threads
+/// records the process's count (2 on a 2-CPU machine, whatever RAYON_NUM_THREADS says) for
+/// `--threads 1`.
+#[test]
+fn threads_runs_on_that_many_cpu_threads_and_records_them() {
+    let path = write(
+        "threads.toml",
+        &GOOD.replace("max_time = 0.5", "max_time = 0.01"),
+    );
+    let dir = std::env::temp_dir().join(format!("vibrobed-cli-threads-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut outs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("t{threads}"));
+        let (code, _, err) = vibrobed(&[
+            "run",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            "0.002",
+            "--stop-at",
+            "0.001",
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        println!(
+            "run --threads {threads}: run.json threads {}",
+            json["threads"]
+        );
+        assert_eq!(json["threads"].to_string(), threads);
+        let (code, _, err) = vibrobed(&[
+            "resume",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        println!(
+            "resume --threads {threads}: run.json threads {}, device {}",
+            json["threads"], json["device"]
+        );
+        assert_eq!(json["threads"].to_string(), threads);
+        let plural = if threads == "1" { "" } else { "s" };
+        assert_eq!(json["device"], format!("CPU, {threads} thread{plural}"));
+        outs.push(out);
+    }
+    let read = |out: &PathBuf, f: &str| std::fs::read(out.join(f)).unwrap();
+    assert_eq!(read(&outs[0], "series.csv"), read(&outs[1], "series.csv"));
+    let mut snaps: Vec<_> = std::fs::read_dir(outs[0].join("snapshots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    snaps.sort();
+    assert!(!snaps.is_empty());
+    for f in &snaps {
+        let f = std::path::Path::new("snapshots").join(f);
+        let f = f.to_str().unwrap();
+        assert_eq!(read(&outs[0], f), read(&outs[1], f), "{f}");
+    }
+    println!(
+        "series.csv and {} snapshots identical on 1 and 2 threads",
+        snaps.len()
+    );
+    for bad in ["0", "5000"] {
+        let (code, _, err) = vibrobed(&[
+            "run",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            dir.join("bad").to_str().unwrap(),
+            "--threads",
+            bad,
+            "--quiet",
+        ]);
+        println!("--threads {bad}: {err}");
+        assert_ne!(code, 0);
+        assert!(
+            err.contains(&format!("--threads = {bad}: give a whole number from 1")),
+            "{err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }

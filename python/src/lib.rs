@@ -52,8 +52,25 @@ fn to_toml(value: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
         let items: PyResult<Vec<_>> = list.iter().map(|v| to_toml(&v, key)).collect();
         return Ok(toml::Value::Array(items?));
     }
+    if let Ok(dict) = value.cast::<PyDict>() {
+        let mut table = toml::Table::new();
+        for (k, v) in dict.iter() {
+            if v.is_none() {
+                continue; // a field left unset, as get() gives it
+            }
+            let name: String = k.extract().map_err(|_| {
+                PyValueError::new_err(format!(
+                    "{key}: the key {} is not a string",
+                    k.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            })?;
+            let item = to_toml(&v, &format!("{key}.{name}"))?;
+            table.insert(name, item);
+        }
+        return Ok(toml::Value::Table(table));
+    }
     Err(PyValueError::new_err(format!(
-        "{key}: {} is not a scenario value (give a number, true/false, a string or a list)",
+        "{key}: {} is not a scenario value (give a number, true/false, a string, a list or a dict)",
         value.repr()?
     )))
 }
@@ -90,8 +107,13 @@ impl PyScenario {
     fn get_json(&self, key: &str) -> PyResult<String> {
         let mut v = serde_json::to_value(&self.inner).map_err(runtime_error)?;
         for part in key.split('.') {
-            v = v
-                .get(part)
+            let item = match &v {
+                serde_json::Value::Array(items) => {
+                    part.parse::<usize>().ok().and_then(|k| items.get(k))
+                }
+                _ => v.get(part),
+            };
+            v = item
                 .cloned()
                 .ok_or_else(|| pyo3::exceptions::PyKeyError::new_err(key.to_string()))?;
         }

@@ -12,6 +12,7 @@ use vibrobed::app::drive::{Bed, Drive, Failure, Now, Records};
 use vibrobed::base::model::Model;
 use vibrobed::measure::diagnostics::series_row_now;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
+use vibrobed::sim::threads::Threads;
 use vibrobed::sim::Simulation;
 
 /// The most steps one `advance` takes (about 3·10⁹ simulated seconds of Mixture A).
@@ -26,7 +27,14 @@ struct Rows {
 impl Records for Rows {
     fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> anyhow::Result<()> {
         let forces = bed.forces();
-        let r = series_row_now(bed.model(), bed.time(), now.base_z, now.particles, &forces, now.gas);
+        let r = series_row_now(
+            bed.model(),
+            bed.time(),
+            now.base_z,
+            now.particles,
+            &forces,
+            now.gas,
+        );
         self.rows.push(r.values());
         Ok(())
     }
@@ -49,6 +57,8 @@ pub struct PySimulation {
     /// Held by the call that settles or advances the bed: a second thread's call waits for it,
     /// so that two calls never interleave their pieces.
     busy: AtomicBool,
+    /// The CPU threads it runs on.
+    threads: Threads,
 }
 
 /// Holds [`PySimulation::busy`] until dropped.
@@ -96,8 +106,15 @@ impl PySimulation {
                 let mut first = true;
                 let mut pause = || !std::mem::take(&mut first);
                 let until = until.unwrap_or(st.sim.step);
-                st.drive
-                    .run(&mut st.sim, &mut st.rows, &|| false, &mut pause, Some(until))?;
+                self.threads.run(|| {
+                    st.drive.run(
+                        &mut st.sim,
+                        &mut st.rows,
+                        &|| false,
+                        &mut pause,
+                        Some(until),
+                    )
+                })?;
                 Ok(st.drive.settles() || st.sim.step < until)
             });
             if !more.map_err(failure)? {
@@ -113,9 +130,10 @@ impl PySimulation {
     /// Fills the scenario's container (as `vibrobed run` does) and puts the bed on `backend`
     /// ("auto", "gpu" or "cpu"); `adapter` picks a GPU by name, `gpu_step` its executor
     /// ("auto", "fused" or "passes"), `gpu_workgroup` the fused step's workgroup (64 to 1024;
-    /// None: 256).
+    /// None: 256), `threads` the CPU threads it runs on (None: one per logical CPU, or
+    /// RAYON_NUM_THREADS; the results do not depend on it).
     #[new]
-    #[pyo3(signature = (scenario, backend = "auto", adapter = None, gpu_step = "auto", gpu_workgroup = None))]
+    #[pyo3(signature = (scenario, backend = "auto", adapter = None, gpu_step = "auto", gpu_workgroup = None, threads = None))]
     fn new(
         py: Python<'_>,
         scenario: &PyScenario,
@@ -123,7 +141,17 @@ impl PySimulation {
         adapter: Option<String>,
         gpu_step: &str,
         gpu_workgroup: Option<u32>,
+        threads: Option<i64>,
     ) -> PyResult<PySimulation> {
+        let threads = match threads {
+            Some(t) if t < 1 => {
+                return Err(PyValueError::new_err(format!(
+                    "threads = {t}: give a whole number from 1 to {}",
+                    vibrobed::sim::threads::MOST_THREADS
+                )))
+            }
+            t => Threads::new(t.map(|t| t as usize), "threads").map_err(value_error)?,
+        };
         let backend: Backend = backend
             .parse()
             .map_err(|e: String| PyValueError::new_err(e.replace("--backend", "backend")))?;
@@ -148,32 +176,35 @@ impl PySimulation {
         let scenario = scenario.inner.clone();
         scenario.validate().map_err(value_error)?;
         let model = Model::new(&scenario);
-        let state = py.detach(move || -> anyhow::Result<State> {
-            let particles = vibrobed::sim::fill::fill(&model)?;
-            let engine = vibrobed::sim::backend::engine(
-                &model,
-                particles,
-                backend,
-                adapter.as_deref(),
-                gpu,
-            )?;
-            let columns = vibrobed::io::output::series_columns(&model);
-            let mut sim = Simulation::new(model, engine);
-            let mut drive = Drive::new(&sim.model, &sim.engine.particles());
-            // a bed shaken from Python goes on as long as it is asked to
-            drive.cadence.total = u64::MAX;
-            Ok(State {
-                sim,
-                drive,
-                rows: Rows {
-                    columns,
-                    rows: Vec::new(),
-                },
+        let state = py.detach(|| {
+            threads.run(move || -> anyhow::Result<State> {
+                let particles = vibrobed::sim::fill::fill(&model)?;
+                let engine = vibrobed::sim::backend::engine(
+                    &model,
+                    particles,
+                    backend,
+                    adapter.as_deref(),
+                    gpu,
+                )?;
+                let columns = vibrobed::io::output::series_columns(&model);
+                let mut sim = Simulation::new(model, engine);
+                let mut drive = Drive::new(&sim.model, &sim.engine.particles());
+                // a bed shaken from Python goes on as long as it is asked to
+                drive.cadence.total = u64::MAX;
+                Ok(State {
+                    sim,
+                    drive,
+                    rows: Rows {
+                        columns,
+                        rows: Vec::new(),
+                    },
+                })
             })
         });
         Ok(PySimulation {
             state: Mutex::new(state.map_err(runtime_error)?),
             busy: AtomicBool::new(false),
+            threads,
         })
     }
 
@@ -229,6 +260,12 @@ impl PySimulation {
         self.lock().sim.time()
     }
 
+    /// The CPU threads the simulation runs on.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads.count()
+    }
+
     /// Steps since the shaking began.
     #[getter]
     fn step(&self) -> u64 {
@@ -252,10 +289,14 @@ impl PySimulation {
     #[getter]
     fn device(&self) -> (String, String, Option<String>) {
         let mut g = self.lock();
-        let e = &mut g.sim.engine;
+        let device = {
+            let e = &mut g.sim.engine;
+            self.threads.run(move || e.device())
+        };
+        let e = &g.sim.engine;
         (
             e.backend().to_string(),
-            e.device(),
+            device,
             e.executor().map(String::from),
         )
     }

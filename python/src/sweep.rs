@@ -6,36 +6,37 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
-use vibrobed::sim::backend::{Backend, GpuStepArg};
 use vibrobed::app::sweep::{self as plan, MemberResult};
+use vibrobed::sim::backend::{Backend, GpuStepArg};
 
 /// Runs every (frequency, Γ) point `replicas` times (seeds base, base + 1, …), on CPU threads
 /// or as GPU ensembles; writes sweep.csv and the phase diagram into `out` when given; returns
 /// the sweep table as a dict of lists. Ctrl-C stops the members running, keeps the finished
-/// ones in `out` and raises KeyboardInterrupt.
+/// ones in `out` and raises KeyboardInterrupt. `out` follows `vibrobed sweep --out`'s rules: a
+/// folder holding the same sweep goes on from its sweep.csv, one holding another sweep is
+/// refused unless `overwrite`.
 #[pyfunction]
-#[pyo3(signature = (scenario, frequencies, gammas, replicas = 1, duration = None, backend = "cpu", threads = None, out = None))]
+#[pyo3(signature = (scenario, frequencies, gammas, replicas = 1, duration = None, backend = "cpu", threads = None, out = None, overwrite = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     frequencies: Vec<f64>,
     gammas: Vec<f64>,
-    replicas: u32,
+    replicas: i64,
     duration: Option<f64>,
     backend: &str,
-    threads: Option<usize>,
+    threads: Option<i64>,
     out: Option<PathBuf>,
+    overwrite: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let backend: Backend = backend
         .parse()
         .map_err(|e: String| PyValueError::new_err(e.replace("--backend", "backend")))?;
-    if replicas == 0 {
-        return Err(PyValueError::new_err("replicas = 0: must be at least 1"));
-    }
-    if threads == Some(0) {
-        return Err(PyValueError::new_err("threads = 0: give at least 1"));
-    }
+    let replicas = count_argument("replicas", replicas, plan::MAX_MEMBERS)? as u32;
+    let threads = threads
+        .map(|t| count_argument("threads", t, 4096))
+        .transpose()?;
     for (name, v) in [("frequencies", &frequencies), ("gammas", &gammas)] {
         if v.is_empty() {
             return Err(PyValueError::new_err(format!(
@@ -49,8 +50,34 @@ pub fn sweep<'py>(
         base.time.duration = d;
     }
     base.validate().map_err(value_error)?;
-    let members = plan::members(&base, &frequencies, &gammas, replicas);
-    plan::validate_members(&base, &members).map_err(value_error)?;
+    let count = (frequencies.len() * gammas.len()).saturating_mul(replicas as usize);
+    if count > plan::MAX_MEMBERS {
+        return Err(PyValueError::new_err(format!(
+            "{count} members ({} frequencies × {} gammas × replicas {replicas}): at most {} in one sweep",
+            frequencies.len(),
+            gammas.len(),
+            plan::MAX_MEMBERS
+        )));
+    }
+    let all = plan::members(&base, &frequencies, &gammas, replicas);
+    plan::validate_members(&base, &all).map_err(value_error)?;
+    // as `vibrobed sweep --out`: the same sweep goes on, another one is refused unless
+    // `overwrite`
+    let done = match &out {
+        Some(dir) => plan::continue_from(dir, &base, &all, overwrite).map_err(|e| {
+            PyValueError::new_err(
+                format!("{e:#}")
+                    .replace("--overwrite", "overwrite=True")
+                    .replace("another --out", "another out"),
+            )
+        })?,
+        None => Vec::new(),
+    };
+    let members: Vec<_> = all
+        .iter()
+        .filter(|m| !done.iter().any(|r| r.member == **m))
+        .cloned()
+        .collect();
     let threads = threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -86,7 +113,8 @@ pub fn sweep<'py>(
                     return match signal {
                         Some(e) => {
                             // keep the members that finished
-                            let finished: Vec<_> = r.into_iter().filter_map(Result::ok).collect();
+                            let mut finished = done.clone();
+                            finished.extend(r.into_iter().filter_map(Result::ok));
                             if !finished.is_empty() {
                                 write_out(out.as_deref(), &finished)?;
                             }
@@ -108,13 +136,27 @@ pub fn sweep<'py>(
     })?;
     // a member whose bed failed is a row of its own, state "failed" with the reason, as
     // `vibrobed sweep` writes it
-    let finished: Vec<MemberResult> = members
-        .iter()
-        .zip(results)
-        .map(|(m, r)| r.unwrap_or_else(|e| MemberResult::failed(m.clone(), format!("{e:#}"))))
-        .collect();
+    let mut finished = done;
+    finished.extend(
+        members
+            .iter()
+            .zip(results)
+            .map(|(m, r)| r.unwrap_or_else(|e| MemberResult::failed(m.clone(), format!("{e:#}")))),
+    );
+    // in the plan's order, as sweep.csv has them
+    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
     write_out(out.as_deref(), &finished)?;
     table(py, &finished)
+}
+
+/// `value` of the argument `name` as a count from 1 to `most`, else a ValueError naming it.
+fn count_argument(name: &str, value: i64, most: usize) -> PyResult<usize> {
+    if value < 1 || value as u64 > most as u64 {
+        return Err(PyValueError::new_err(format!(
+            "{name} = {value}: give a whole number from 1 to {most}"
+        )));
+    }
+    Ok(value as usize)
 }
 
 /// Writes sweep.csv and the phase diagram of `finished` into `out`, when given.

@@ -350,3 +350,76 @@ def test_sweep_gives_the_table_vibrobed_sweep_writes(scratch):
     assert ours == theirs, "the same sweep, another table"
     with pytest.raises(ValueError, match="--gamma|gamma"):
         vibrobed.sweep(VACUUM, frequency=30.0, gamma="3:2:1")
+
+
+def test_species_fields_are_settable_by_index_and_a_table_round_trips():
+    """`species.N.field` reads and sets one species' field; a list of tables (as get gives
+    it) sets the whole list; a bad index raises ValueError naming the key."""
+    s = vibrobed.Scenario.load(AIR)
+    before = s.to_dict()
+    s.set("species", s.get("species"))
+    assert s.to_dict() == before, "set(get()) changed the scenario"
+    s.set("species.1.density", 9000.0)
+    print(f"species.1.density = {s.get('species.1.density')}, masses {s.check()['species_masses_kg']}")
+    assert s.get("species.1.density") == 9000.0
+    assert s.get("species")[1]["density"] == 9000.0
+    assert s.get("species.0.density") == before["species"][0]["density"]
+    species = s.get("species")
+    species[0]["diameter"] = 4.5e-4
+    s.set("species", species)
+    assert s.get("species.0.diameter") == 4.5e-4
+    with pytest.raises(ValueError, match=re.escape('species.5.density: "5" is not an index of a list of 2')):
+        s.set("species.5.density", 1.0)
+    with pytest.raises(ValueError, match=re.escape("species[0].density = -1: must be positive")):
+        s.set("species.0.density", -1.0)
+    assert s.get("species.0.diameter") == 4.5e-4, "a refused change leaves the scenario as it was"
+
+
+def test_simulation_threads_give_the_same_bed():
+    """Simulation(threads=N) runs on N CPU threads (its device says so) and gives the same
+    bytes for 1 and 2; threads below 1 raise ValueError naming the argument."""
+    small = vibrobed.Scenario.load(AIR).set("settle.max_time", 0.01)
+    beds = []
+    for n in (1, 2):
+        sim = vibrobed.Simulation(small, backend="cpu", threads=n)
+        sim.advance(0.002)
+        print(f"threads={n}: {sim.threads} threads, device {sim.device[1]!r}")
+        assert sim.threads == n
+        assert sim.device[1] == f"CPU, {n} thread" + ("s" if n > 1 else "")
+        beds.append(sim.state())
+    for k in ("x", "z", "vx", "vz", "omega"):
+        assert np.array_equal(beds[0][k], beds[1][k]), f"{k} differs on 1 and 2 threads"
+    for bad in (0, -1):
+        with pytest.raises(ValueError, match=f"threads = {bad}: give a whole number from 1"):
+            vibrobed.Simulation(small, backend="cpu", threads=bad)
+
+
+def test_sweep_arguments_and_out_follow_the_clis_rules(scratch):
+    """replicas and threads below 1 raise ValueError naming them (were OverflowError); an
+    `out` holding the same sweep goes on from its sweep.csv, one holding another sweep is
+    refused unless overwrite=True, as `vibrobed sweep --out` does."""
+    small = vibrobed.Scenario.load(SCENARIOS / "mixture-c-200-45hz-g2.25.toml")
+    small.set("settle.max_time", 0.01)
+    args = dict(frequency=[30.0], duration=0.004, backend="cpu")
+    for name, bad in [("replicas", -1), ("replicas", 0), ("threads", -1), ("threads", 0)]:
+        with pytest.raises(ValueError, match=f"{name} = {bad}: give a whole number from 1") as e:
+            vibrobed.sweep(small, gamma=[2.0], **{name: bad}, **args)
+        print(f"{name}={bad}: {e.value}")
+    out = scratch / "sweep"
+    first = vibrobed.sweep(small, gamma=[2.0], out=out, **args)
+    csv = (out / "sweep.csv").read_text()
+    again = vibrobed.sweep(small, gamma=[2.0], out=out, **args)
+    # the members come back from sweep.csv, as the CLI's do when it goes on
+    assert list(again["mean_delta"]) == pytest.approx(list(first["mean_delta"]), abs=1e-8)
+    assert (out / "sweep.csv").read_text() == csv
+    with pytest.raises(ValueError, match="holds another sweep.*overwrite=True") as e:
+        vibrobed.sweep(small, gamma=[3.0], out=out, **args)
+    print(f"another sweep: {e.value}")
+    assert (out / "sweep.csv").read_text() == csv, "a refused sweep left the folder as it was"
+    other = vibrobed.sweep(small, gamma=[3.0], out=out, overwrite=True, **args)
+    assert list(other["gamma"]) == [3.0]
+    code, err = cli("sweep", SCENARIOS / "mixture-c-200-45hz-g2.25.toml", "--frequency",
+                    "30:30:1", "--gamma", "2:2:1", "--duration", "0.004", "--backend", "cpu",
+                    "--quiet", "--out", out)
+    print(f"the CLI on the same folder: exit {code}: {err.strip()}")
+    assert code != 0 and "holds another sweep" in err

@@ -137,13 +137,22 @@ class Scenario:
 class Simulation:
     """A bed filled as `vibrobed run` fills it, on `backend` ("auto": a GPU when there is
     one, "gpu", "cpu"); `adapter` picks a GPU by name, `gpu_step` its executor ("auto",
-    "fused", "passes")."""
+    "fused", "passes") and `gpu_workgroup` the fused step's workgroup (64 to 1024; None: 256);
+    `threads` the CPU threads it runs on (None: one per logical CPU, or RAYON_NUM_THREADS).
+    The results do not depend on the workgroup or the threads."""
 
-    def __init__(self, scenario, backend="auto", adapter=None, gpu_step="auto"):
+    def __init__(self, scenario, backend="auto", adapter=None, gpu_step="auto",
+                 gpu_workgroup=None, threads=None):
         if not isinstance(scenario, Scenario):
             scenario = Scenario.load(scenario)
         self.scenario = scenario.copy()
-        self._native = _native.Simulation(scenario._native, backend, adapter, gpu_step)
+        self._native = _native.Simulation(scenario._native, backend, adapter, gpu_step,
+                                          gpu_workgroup, threads)
+
+    @property
+    def threads(self):
+        """The CPU threads the simulation runs on."""
+        return self._native.threads
 
     def settle(self):
         """Settles the fill with the base at rest; returns the settling time, s."""
@@ -304,11 +313,14 @@ def _values(name, v):
 
 
 def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
-          threads=None, out=None):
+          threads=None, out=None, overwrite=False):
     """A phase diagram, as `vibrobed sweep` runs it: every (frequency in Hz, Γ) point
     `replicas` times. `frequency` and `gamma` are lists, numbers or "START:STOP:STEP";
     `duration` (s) replaces the scenario's; `out` (a folder) receives sweep.csv and
-    phase-diagram.png/.svg. Returns the table (a DataFrame with pandas, else a dict of
+    phase-diagram.png/.svg, as `vibrobed sweep --out` does: a folder holding the same sweep
+    goes on from the members in its sweep.csv, one holding another sweep raises ValueError
+    unless `overwrite`. `replicas` and `threads` (members run at once on the CPU; default one
+    per logical CPU) are whole numbers from 1. Returns the table (a DataFrame with pandas, else a dict of
     arrays): frequency, gamma, replica, seed, settle_time, final_delta, mean_delta,
     enrichment_bottom/middle/top, state."""
     if not isinstance(scenario, Scenario):
@@ -322,5 +334,6 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
         backend,
         threads,
         None if out is None else _os.fspath(out),
+        overwrite,
     )
     return _table(cols)

@@ -94,6 +94,9 @@ pub struct Going {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// CPU threads of the run (default: RAYON_NUM_THREADS, else one per logical CPU); the results do not depend on it; run.json records it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
     /// Write a checkpoint (OUT/checkpoint.bin) every this many simulated seconds (for `resume`, default: the run's own); Ctrl-C always writes one.
     #[arg(long, allow_hyphen_values = true, value_name = "SECONDS")]
     pub checkpoint_every: Option<f64>,
@@ -119,6 +122,7 @@ impl Going {
             checkpoint_every: self.checkpoint_every,
             stop_at: self.stop_at,
             overwrite: false,
+            threads: self.threads,
         })
     }
 }

@@ -5,10 +5,8 @@ use super::SweepArgs;
 use anyhow::Result;
 use vibrobed::app::run::prepare;
 use vibrobed::app::sweep::MemberResult;
+use vibrobed::app::sweep::MAX_MEMBERS;
 use vibrobed::sim::backend::Backend;
-
-/// Most members of one sweep.
-const MAX_MEMBERS: usize = 100_000;
 
 pub fn sweep(a: SweepArgs) -> Result<()> {
     use vibrobed::app::sweep;

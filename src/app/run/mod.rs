@@ -27,6 +27,7 @@ use crate::sim::backend;
 use crate::sim::backend::Backend;
 use crate::sim::backend::GpuChoice;
 use crate::sim::fill::fill;
+use crate::sim::threads::Threads;
 use crate::sim::Simulation;
 use anyhow::{anyhow, bail, Context, Result};
 use records::{with_checkpoint, write_run_json, Files};
@@ -50,6 +51,9 @@ pub struct RunOptions {
     pub stop_at: Option<f64>,
     /// Replace a run already in `out` (else a folder holding a run is refused).
     pub overwrite: bool,
+    /// CPU threads of the run (None: the process's, RAYON_NUM_THREADS or one per logical
+    /// CPU); run.json records the count.
+    pub threads: Option<usize>,
 }
 
 impl RunOptions {
@@ -66,6 +70,7 @@ impl RunOptions {
             checkpoint_every: None,
             stop_at: None,
             overwrite: false,
+            threads: None,
         }
     }
 }
@@ -121,8 +126,12 @@ pub fn prepare(path: &Path, duration: Option<f64>) -> Result<Model> {
     Ok(Model::new(&scenario))
 }
 
-/// A fresh run: fill, settle, shake.
+/// A fresh run: fill, settle, shake, on `opts.threads`.
 pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
+    Threads::new(opts.threads, "--threads")?.run(|| run_here(model, opts))
+}
+
+fn run_here(model: Model, opts: &RunOptions) -> Result<RunSummary> {
     let dir = &opts.out;
     prepare_out(dir, opts.overwrite)?;
     kept(format!(
@@ -158,6 +167,10 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<RunSummary> {
 /// [`resume`] with the checkpoint's scenario changed by `sets` ([`with_sets`]: `resume --set`);
 /// the checkpoints written from here on carry the change.
 pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSummary> {
+    Threads::new(opts.threads, "--threads")?.run(|| resume_here(dir, opts, sets))
+}
+
+fn resume_here(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSummary> {
     let path = checkpoint::path(dir);
     if !dir.is_dir() {
         bail!(

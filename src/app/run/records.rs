@@ -259,6 +259,7 @@ pub(super) fn write_run_json(
         "device": sim.engine.device(),
         "gpu_step": sim.engine.executor(),
         "gpu_workgroup": sim.engine.workgroup(),
+        "threads": rayon::current_num_threads(),
         "scenario": serde_json::to_value(&m.scenario)?,
         "derived": m.derived_json(),
         "settle_time_s": summary.settle_time,

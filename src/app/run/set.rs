@@ -48,8 +48,9 @@ pub fn apply_sets(scenario: &Scenario, sets: &[String]) -> Result<Scenario> {
     with_fields(scenario, &fields, "--set ")
 }
 
-/// `scenario` with each field `key` (dotted: `vibration.frequency`) set to its value, read
-/// and validated as a scenario file is; errors name the key, after `prefix`.
+/// `scenario` with each field `key` (dotted: `vibration.frequency`; an item of a list by its
+/// index from 0: `species.1.density`) set to its value, read and validated as a scenario file
+/// is; errors name the key, after `prefix`.
 pub fn with_fields(
     scenario: &Scenario,
     fields: &[(String, toml::Value)],
@@ -61,15 +62,30 @@ pub fn with_fields(
         let mut at = &mut doc;
         let parts: Vec<&str> = key.split('.').collect();
         for part in &parts[..parts.len() - 1] {
-            at = at
-                .as_table_mut()
-                .and_then(|t| t.get_mut(*part))
-                .ok_or_else(|| anyhow!("{prefix}{key}: the scenario has no table {part:?}"))?;
+            let list = at.as_array().map(Vec::len);
+            at = step_into(at, part).ok_or_else(|| match list {
+                Some(n) => anyhow!("{prefix}{key}: {part:?} is not an index of a list of {n}"),
+                None => anyhow!("{prefix}{key}: the scenario has no table {part:?}"),
+            })?;
         }
-        let table = at
-            .as_table_mut()
-            .ok_or_else(|| anyhow!("{prefix}{key}: not a field of a table"))?;
-        table.insert(parts[parts.len() - 1].to_string(), value.clone());
+        let last = parts[parts.len() - 1];
+        match at {
+            toml::Value::Table(table) => {
+                table.insert(last.to_string(), value.clone());
+            }
+            toml::Value::Array(items) => {
+                let n = items.len();
+                let slot = last
+                    .parse::<usize>()
+                    .ok()
+                    .and_then(|k| items.get_mut(k))
+                    .ok_or_else(|| {
+                        anyhow!("{prefix}{key}: {last:?} is not an index of a list of {n}")
+                    })?;
+                *slot = value.clone();
+            }
+            _ => bail!("{prefix}{key}: not a field of a table"),
+        }
     }
     let text = toml::to_string(&doc).context("the changed scenario as TOML")?;
     let named = |e: ScenarioError| match prefix.trim_end() {
@@ -79,6 +95,16 @@ pub fn with_fields(
     let s = Scenario::from_toml(&text).map_err(named)?;
     s.validate().map_err(named)?;
     Ok(s)
+}
+
+/// The value under `part` of a table, or the item at index `part` of a list of tables
+/// (`species.0.density`).
+fn step_into<'a>(at: &'a mut toml::Value, part: &str) -> Option<&'a mut toml::Value> {
+    match at {
+        toml::Value::Table(t) => t.get_mut(part),
+        toml::Value::Array(items) => items.get_mut(part.parse::<usize>().ok()?),
+        _ => None,
+    }
 }
 
 /// The model of a checkpoint's scenario changed by `sets` ([`apply_sets`]); the time step

@@ -40,6 +40,9 @@ pub use files::{
     collect, continue_from, emit_jobs, finish, member_from_run, read_csv, write_csv, Plan,
 };
 pub(crate) use recorder::Recorder;
+
+/// Most members of one sweep.
+pub const MAX_MEMBERS: usize = 100_000;
 pub use runner::{
     run_ensemble, run_member, run_member_gpu, run_member_on, run_members_on, validate_members,
 };
