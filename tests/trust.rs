@@ -352,12 +352,21 @@ fn an_interrupted_sweep_keeps_its_finished_members_and_goes_on() {
     let part = d.join("part");
     let a: Vec<String> = args(&part);
     let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
-    // the signal lands while the second member runs
-    let (code, err, latency) = interrupted(&a, &[("-INT", 1.5 * per_member)]);
-    println!(
-        "sweep interrupted after {:.2} s: exit {code}, {latency:.3} s later\n{err}",
-        1.5 * per_member
-    );
+    // the signal is to land while the second member runs: on a busy machine a member's time
+    // varies, so a signal that landed before the first member finished, or after the sweep,
+    // is sent again sooner or later
+    let (mut at, mut tries) = (1.5 * per_member, 0);
+    let (code, err, latency) = loop {
+        tries += 1;
+        let _ = std::fs::remove_dir_all(&part);
+        let (code, err, latency) = interrupted(&a, &[("-INT", at)]);
+        println!("sweep interrupted after {at:.2} s: exit {code}, {latency:.3} s later\n{err}");
+        match code {
+            0 if tries < 6 => at *= 0.7,
+            130 if tries < 6 && err.contains("0 of 2 members") => at *= 1.3,
+            _ => break (code, err, latency),
+        }
+    };
     assert_eq!(code, 130, "{err}");
     assert!(latency < 1.0, "the sweep took {latency} s to stop");
     assert!(err.contains("1 of 2 members in"), "{err}");
