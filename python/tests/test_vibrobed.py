@@ -423,3 +423,21 @@ def test_sweep_arguments_and_out_follow_the_clis_rules(scratch):
                     "--quiet", "--out", out)
     print(f"the CLI on the same folder: exit {code}: {err.strip()}")
     assert code != 0 and "holds another sweep" in err
+
+
+def test_a_first_simulation_without_a_runtime_dir_prints_no_error_line():
+    """With no XDG_RUNTIME_DIR (a headless machine, a container), importing the package and
+    looking for a GPU prints no `error:` line (the Vulkan loader's `XDG_RUNTIME_DIR is invalid
+    or not set` was printed on every successful run)."""
+    env = {k: v for k, v in os.environ.items() if k != "XDG_RUNTIME_DIR"}
+    code = textwrap.dedent(f"""
+        import vibrobed
+        s = vibrobed.Scenario.load({str(VACUUM)!r}).set("settle.max_time", 0.002)
+        sim = vibrobed.Simulation(s, backend="auto")
+        sim.advance(steps=10)
+        print(sim.device)
+    """)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    print(f"exit {p.returncode}; stdout {p.stdout.strip()!r}; stderr {p.stderr.strip()!r}")
+    assert p.returncode == 0, p.stderr
+    assert "error" not in p.stderr.lower(), p.stderr
