@@ -49,6 +49,12 @@ pub fn sweep<'py>(
         base.time.duration = d;
     }
     base.validate().map_err(value_error)?;
+    // one writer in `out` at a time (a CLI sweep or another Python one is refused by name)
+    let _lock = out
+        .as_deref()
+        .map(|d| vibrobed::io::lock::lock(d, "the sweep"))
+        .transpose()
+        .map_err(runtime_error)?;
     let members = plan::members(&base, &frequencies, &gammas, replicas);
     plan::validate_members(&base, &members).map_err(value_error)?;
     let threads = threads.unwrap_or_else(|| {

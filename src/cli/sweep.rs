@@ -75,6 +75,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
+    // one sweep in a folder at a time: held until sweep.csv is written
+    let _lock = vibrobed::io::lock::lock(&a.out, "the sweep")?;
     let done = sweep::continue_from(&a.out, &base, &all, a.overwrite)?;
     let members: Vec<_> = all
         .iter()

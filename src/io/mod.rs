@@ -1,9 +1,11 @@
 //! Files: a run's outputs (series, snapshots, gas grids), its checkpoint, the pictures
-//! (frames on the CPU or a GPU, plots, maps) and the exports for ParaView and OVITO.
+//! (frames on the CPU or a GPU, plots, maps), the exports for ParaView and OVITO, and the lock
+//! that keeps one writer per folder.
 
 pub mod checkpoint;
 pub mod draw;
 pub mod export;
+pub mod lock;
 pub mod output;
 pub mod render;
 pub mod text;

@@ -1,9 +1,11 @@
 //! The sweep's files: sweep.csv, the plan a sweep goes on from, the jobs of `--emit-jobs`
-//! and what `--collect` merges.
+//! and what `--collect` merges. Each writer holds the folder's lock ([`lock`]): one sweep,
+//! `--emit-jobs` or `--collect` at a time in a folder.
 
 use super::*;
 use crate::base::cadence::Cadence;
 use crate::io::export::snapshot_files;
+use crate::io::lock::lock;
 use crate::io::output::write_atomic;
 use crate::io::output::SeriesTable;
 
@@ -75,6 +77,7 @@ pub fn continue_from(
         scenario: base.clone(),
         members: members.to_vec(),
     })?;
+    let _lock = lock(dir, "the sweep")?;
     let plan_path = dir.join("sweep-plan.json");
     let csv = dir.join("sweep.csv");
     let mut done = Vec::new();
@@ -160,6 +163,7 @@ fn job_scenario(base: &Scenario, m: &Member) -> Scenario {
 /// not `vibrobed` on the PATH), `DIR/sweep.slurm` (a Slurm job array over those lines) and
 /// `DIR/sweep.json` for `--collect`.
 pub fn emit_jobs(dir: &Path, base: &Scenario, members: &[Member], backend: &str) -> Result<()> {
+    let _lock = lock(dir, "the sweep's jobs")?;
     let points = dir.join("points");
     std::fs::create_dir_all(&points)
         .with_context(|| format!("cannot create {}", points.display()))?;
@@ -349,6 +353,10 @@ fn mismatch(run: &Path, base: &Scenario, member: &Member) -> Result<Option<Strin
 /// members, or one listing a member (a run folder) twice, is refused.
 pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
     let path = dir.join("sweep.json");
+    if !path.exists() {
+        bail!("{}: no sweep.json (made by --emit-jobs)", dir.display());
+    }
+    let _lock = lock(dir, "the collect")?;
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("{}: no sweep.json (made by --emit-jobs)", dir.display()))?;
     let plan: Plan = serde_json::from_str(&text).with_context(|| {
@@ -407,9 +415,10 @@ pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
     Ok(results)
 }
 
-/// Writes `sweep.csv` and `phase-diagram.png`.
+/// Writes `sweep.csv` and `phase-diagram.png`, holding the folder's lock (a sweep that holds
+/// it already, on this thread, goes on; another writer is refused naming it).
 pub fn finish(dir: &Path, results: &[MemberResult]) -> Result<()> {
-    std::fs::create_dir_all(dir)?;
+    let _lock = lock(dir, "the sweep")?;
     write_csv(&dir.join("sweep.csv"), results)?;
     let title = format!(
         "phase diagram: {} points, {} members",
