@@ -109,6 +109,32 @@ fn real_main(cli: Cli) -> Result<()> {
                 vibrobed::io::output::human_bytes(bytes),
                 scenario.particles.count
             );
+            use vibrobed::sim::resources::{
+                cpu_host_bytes, device_bytes, gpu_host_bytes, host_available, mib,
+            };
+            let host = cpu_host_bytes(&model);
+            let (device, (largest, largest_bytes)) = device_bytes(&model);
+            vibrobed::say!(
+                "{:<34} about {} of host memory",
+                "memory on the CPU backend",
+                mib(host)
+            );
+            vibrobed::say!(
+                "{:<34} about {} of device memory (largest buffer: {largest}, {}) and {} of host memory",
+                "memory on a GPU",
+                mib(device),
+                mib(largest_bytes),
+                mib(gpu_host_bytes(&model))
+            );
+            if let Some((have, from)) = host_available().map_err(anyhow::Error::msg)? {
+                if host > have {
+                    eprintln!(
+                        "warning: the CPU backend would need about {}, more than the {} available ({from}): `run` will refuse it",
+                        mib(host),
+                        mib(have)
+                    );
+                }
+            }
             if bytes > vibrobed::base::scenario::OUTPUT_WARN_BYTES {
                 eprintln!(
                     "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",

@@ -559,8 +559,12 @@ fn small_bed(dir: &Path) -> PathBuf {
 /// Runs `args` expecting a refusal: exit 1, no panic, and every one of `wants` in stderr.
 fn refused(what: &str, args: &[&str], wants: &[&str]) {
     let (code, out, err) = vibrobed(args);
-    println!("SURVEY {what}: exit {code}, out {} err {}", out.trim(), err.trim());
-    let _ = wants;
+    println!("{what}: exit {code}, out {} err {}", out.trim(), err.trim());
+    assert_eq!(code, 1, "{what}: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    for w in wants {
+        assert!(err.contains(w), "{what}: no {w:?} in {err}");
+    }
 }
 
 /// `sweep --collect` merges only the runs that belong to the plan in sweep.json, each
@@ -1083,4 +1087,508 @@ fn scenarios_that_would_misbehave_are_refused_by_check() {
         println!("{what}: exit {code}");
         assert_eq!(code, 0, "{what}: {err}");
     }
+}
+
+/// Runs the binary with `env` set, killed after `limit` s: (exit code, stdout, stderr); one
+/// killed says so in its stderr, with code -1.
+fn vibrobed_env(env: &[(&str, &str)], args: &[&str], limit: f64) -> (i32, String, String) {
+    use std::io::Read;
+    let child = command()
+        .envs(env.iter().copied())
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut child = Writer(child);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.0.try_wait().unwrap() {
+            break Some(s);
+        }
+        if start.elapsed().as_secs_f64() > limit {
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let text = |r: Option<&mut dyn Read>| {
+        let mut t = String::new();
+        if let Some(r) = r {
+            let _ = r.read_to_string(&mut t);
+        }
+        t
+    };
+    match status {
+        Some(s) => {
+            let out = text(child.0.stdout.as_mut().map(|r| r as &mut dyn Read));
+            let err = text(child.0.stderr.as_mut().map(|r| r as &mut dyn Read));
+            (s.code().unwrap_or(-1), out, err)
+        }
+        None => (
+            -1,
+            String::new(),
+            format!("killed after {limit} s: {args:?}"),
+        ),
+    }
+}
+
+/// A child process that is killed (SIGKILL) and waited for when dropped, so that a test that
+/// fails leaves no process behind.
+struct Writer(std::process::Child);
+
+impl Drop for Writer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Starts `vibrobed args` (one CPU thread, output discarded) and waits until it holds the
+/// lock of `dir` (its pid in `dir/.lock`).
+fn writer(args: &[&str], dir: &Path) -> Writer {
+    let child = command()
+        .env("RAYON_NUM_THREADS", "1")
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let child = Writer(child);
+    let want = format!("pid {}\n", child.0.id());
+    let start = Instant::now();
+    while !std::fs::read_to_string(dir.join(".lock")).is_ok_and(|t| t.starts_with(&want)) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{args:?} took no lock on {} within 60 s",
+            dir.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child
+}
+
+/// Kills `child` with SIGKILL and waits for it (no zombie is left).
+fn kill_hard(mut child: Writer) {
+    signal(child.0.id(), "-KILL");
+    child.0.wait().unwrap();
+}
+
+/// A second writer of a run folder is refused at once, naming the first's pid and command:
+/// `run --out SAME --overwrite` and `resume SAME` while a run goes on. Readers do not take the
+/// lock: `export` reads the folder meanwhile. The run killed by SIGKILL leaves a run.json that
+/// parses and says "running" (written before the fill), which `export` and `render` read with
+/// a note; the next run takes over the lock the dead one left, saying so, and empties the lock
+/// file when it ends. Before (the probes), the second run and the resume both exited 0
+/// into the same folder, and a run killed before its end left no run.json. Mutation-checked:
+/// with a held lock taken as free, `run --overwrite` is accepted (exit 0) while the first
+/// runs; without the run.json written at the start, `export` cannot read the folder while the
+/// run writes.
+#[test]
+fn a_second_writer_of_a_run_folder_is_refused_and_a_dead_writers_lock_taken_over() {
+    let d = scratch("one-writer");
+    let file = small_bed(&d);
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("snapshot_interval = 1e-2", "snapshot_interval = 0.2");
+    std::fs::write(&file, text).unwrap();
+    let (f, out) = (file.to_str().unwrap(), d.join("run"));
+    let o = out.to_str().unwrap();
+    let long = [
+        "run",
+        f,
+        "--out",
+        o,
+        "--duration",
+        "1000",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ];
+    let child = writer(&long, &out);
+    let pid = child.0.id();
+    let holder = format!("is being written by pid {pid} (`");
+    let cases: [(&str, Vec<&str>); 2] = [
+        (
+            "run --overwrite",
+            vec![
+                "run",
+                f,
+                "--out",
+                o,
+                "--overwrite",
+                "--quiet",
+                "--backend",
+                "cpu",
+            ],
+        ),
+        ("resume", vec!["resume", o, "--quiet"]),
+    ];
+    for (what, args) in &cases {
+        let t0 = Instant::now();
+        let (code, _, err) = vibrobed(args);
+        println!(
+            "{what} while pid {pid} runs: exit {code} in {:.2} s: {}",
+            t0.elapsed().as_secs_f64(),
+            err.trim()
+        );
+        assert_eq!(code, 1, "{what}: {err}");
+        assert!(err.contains(&holder), "{what}: {err}");
+        assert!(
+            err.contains("--duration 1000"),
+            "{what} names no command: {err}"
+        );
+        assert!(err.contains("one writer per folder"), "{what}: {err}");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+    }
+    // a reader goes on while the run writes, once the run has a snapshot
+    let start = Instant::now();
+    while std::fs::read_dir(out.join("snapshots")).map_or(0, |d| d.count()) == 0 {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no snapshot in 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let (code, _, err) = vibrobed(&["export", o]);
+    println!("export while the run writes: exit {code}, {}", err.trim());
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("is running, or was killed"), "{err}");
+    kill_hard(child);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    println!("killed run's run.json: status {}", json["status"]);
+    assert_eq!(json["status"], "running");
+    assert!(json["scenario"].is_object());
+    for args in [vec!["export", o], vec!["render", o, "--backend", "cpu"]] {
+        let (code, _, err) = vibrobed(&args);
+        println!("{} after the kill: exit {code}, {}", args[0], err.trim());
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("is running, or was killed"), "{err}");
+    }
+    let lock = std::fs::read_to_string(out.join(".lock")).unwrap();
+    assert!(lock.starts_with(&format!("pid {pid}\n")), "{lock}");
+    let (code, _, err) = vibrobed(&[
+        "run",
+        f,
+        "--out",
+        o,
+        "--overwrite",
+        "--duration",
+        "0.01",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    println!("the next run: exit {code}, {}", err.trim());
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains(&format!("took over the lock on {o} left by pid {pid}"))
+            && err.contains("no longer running"),
+        "{err}"
+    );
+    let left = std::fs::read_to_string(out.join(".lock")).unwrap();
+    println!("lock file after the run ended: {} bytes", left.len());
+    assert!(left.is_empty(), "{left}");
+}
+
+/// A sweep folder has one writer too: while `sweep --out DIR` runs, another sweep into DIR,
+/// `--emit-jobs DIR` and `--collect DIR` are refused naming its pid and command; once it is
+/// killed, `--collect` takes over its lock with a note (and then says the members have not
+/// run). Before (the probes), two sweeps into one folder both exited 0, the second's
+/// points missing. Mutation-checked: with a held lock taken as free, the second sweep runs
+/// (exit 0); with the take-over note silenced, `--collect` after the kill does not say it.
+#[test]
+fn a_second_writer_of_a_sweep_folder_is_refused_naming_the_first() {
+    let d = scratch("one-sweeper");
+    let file = small_bed(&d);
+    let (f, dir) = (file.to_str().unwrap(), d.join("sweep"));
+    let s = dir.to_str().unwrap();
+    let (code, _, err) = vibrobed(&[
+        "sweep",
+        f,
+        "--frequency",
+        "30",
+        "--gamma",
+        "2:3:1",
+        "--duration",
+        "0.01",
+        "--emit-jobs",
+        s,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let sweep = |dur: &'static str| {
+        vec![
+            "sweep",
+            f,
+            "--frequency",
+            "30",
+            "--gamma",
+            "2:3:1",
+            "--duration",
+            dur,
+            "--out",
+            s,
+            "--threads",
+            "1",
+            "--quiet",
+            "--backend",
+            "cpu",
+        ]
+    };
+    let child = writer(&sweep("1000"), &dir);
+    let pid = child.0.id();
+    let holder = format!("is being written by pid {pid} (`");
+    let emit = [
+        "sweep",
+        f,
+        "--frequency",
+        "30",
+        "--gamma",
+        "2:3:1",
+        "--duration",
+        "0.01",
+        "--emit-jobs",
+        s,
+    ];
+    let cases: [(&str, Vec<&str>); 3] = [
+        ("another sweep", {
+            let mut v = sweep("0.01");
+            v.push("--overwrite");
+            v
+        }),
+        ("--emit-jobs", emit.to_vec()),
+        ("--collect", vec!["sweep", "--collect", s]),
+    ];
+    for (what, args) in &cases {
+        let (code, _, err) = vibrobed(args);
+        println!("{what} while pid {pid} sweeps: exit {code}: {}", err.trim());
+        assert_eq!(code, 1, "{what}: {err}");
+        assert!(err.contains(&holder), "{what}: {err}");
+        assert!(err.contains("--duration 1000"), "{what}: {err}");
+    }
+    kill_hard(child);
+    let (code, _, err) = vibrobed(&["sweep", "--collect", s]);
+    println!("--collect after the kill: exit {code}: {}", err.trim());
+    assert!(
+        err.contains(&format!("took over the lock on {s} left by pid {pid}")),
+        "{err}"
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("have not finished"), "{err}");
+}
+
+/// `settle.max_time = 0` skips the settling and writes the series as any run: a row every
+/// `output.series_interval` from t = 0 to the end, and run.json says it settled for 0 s.
+/// Before (the probes), such a run wrote no series.csv. Mutation-checked: with the
+/// driver's unsettled start (`Drive::new`) turned off, series.csv is missing.
+#[test]
+fn no_settling_writes_the_series_at_its_cadence() {
+    let d = scratch("no-settling");
+    let file = small_bed(&d);
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("max_time = 0.002", "max_time = 0");
+    std::fs::write(&file, text).unwrap();
+    let out = d.join("run");
+    run_ok(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.02",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let t: Vec<f64> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    println!(
+        "no settling: {} series rows, t from {} to {}",
+        t.len(),
+        t[0],
+        t[t.len() - 1]
+    );
+    assert_eq!(t.len(), 21, "rows every 1 ms over 0.02 s, both ends");
+    for (k, &x) in t.iter().enumerate() {
+        assert!((x - k as f64 * 1e-3).abs() < 1e-5, "row {k} at t = {x}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    println!("settle_time_s {}", json["settle_time_s"]);
+    assert_eq!(json["settle_time_s"].as_f64(), Some(0.0));
+    assert_eq!(json["status"], "finished");
+}
+
+/// A bed the machine cannot hold is refused before the fill, naming the figure and the limit:
+/// on the CPU backend its host memory against the available (here the limit of
+/// `VIBROBED_HOST_MEMORY_LIMIT_MIB`), on a GPU its largest buffer against the adapter's
+/// `max_storage_buffer_binding_size`; each leaves run.json with status failed and the reason,
+/// and `check` prints the memory the bed needs. The device figure is checked against a count
+/// by hand of the per-particle buffers (364 bytes a particle). Before (the probes), such a
+/// bed filled for seconds and then panicked inside wgpu (exit 101) or aborted on the CPU
+/// (exit 134), leaving no run.json. Mutation-checked: with the host check never refusing, the
+/// CPU run goes on into its fill (killed by the test after 60 s).
+#[test]
+fn a_bed_too_large_for_the_machine_is_refused_before_the_fill_by_name() {
+    let d = scratch("too-large");
+    let n = 1_500_000u64;
+    let text = std::fs::read_to_string(VACUUM)
+        .unwrap()
+        .replace("count = 1000", &format!("count = {n}"))
+        .replace("width = 0.025 ", "width = 0.6 ")
+        .replace("height = 0.05 ", "height = 1.2 ");
+    let file = d.join("large.toml");
+    std::fs::write(&file, text).unwrap();
+    let f = file.to_str().unwrap();
+    let (code, out, err) = vibrobed(&["check", f]);
+    println!("check: exit {code}\n{out}");
+    assert_eq!(code, 0, "{err}");
+    let figure = |label: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(label))
+            .unwrap_or_else(|| panic!("no line {label:?} in {out}"));
+        let after = line.split("about ").nth(1).unwrap();
+        after.split(" MiB").next().unwrap().parse().unwrap()
+    };
+    let (host, device) = (
+        figure("memory on the CPU backend"),
+        figure("memory on a GPU"),
+    );
+    // 364 bytes a particle (position and velocity 40, force 16, cell 4, sorted id 4, list
+    // 24 × 4, its count 4, where it was built 8, two slot arrays of 12 × 8) and 12 bytes a
+    // neighbour cell (count, start, cursor)
+    let grid: Vec<u64> = out
+        .lines()
+        .find(|l| l.starts_with("cell grid"))
+        .unwrap()
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let cells = grid[0] * grid[1];
+    let by_hand =
+        (n * (40 + 16 + 4 + 4 + 24 * 4 + 4 + 8 + 2 * 12 * 8) + cells * 12) as f64 / 1048576.0;
+    println!("device {device} MiB, by hand {by_hand:.2} MiB ({cells} cells); host {host} MiB");
+    assert!(
+        (device / by_hand - 1.0).abs() < 0.05,
+        "{device} vs {by_hand}"
+    );
+    assert!(host > device, "the CPU holds the same arrays and its pairs");
+    let limit = [("VIBROBED_HOST_MEMORY_LIMIT_MIB", "64")];
+    let refusals = [
+        (
+            "cpu",
+            vec![
+                "needs about",
+                "MiB of host memory",
+                "more than the 64.0 MiB available (VIBROBED_HOST_MEMORY_LIMIT_MIB)",
+            ],
+        ),
+        (
+            "gpu",
+            vec![
+                "needs a storage buffer of 144000000 bytes",
+                "its slots_b buffer",
+                "max_storage_buffer_binding_size of",
+            ],
+        ),
+    ];
+    for (backend, wants) in &refusals {
+        let out = d.join(backend);
+        let o = out.to_str().unwrap();
+        let t0 = Instant::now();
+        let (code, _, err) = vibrobed_env(
+            &limit,
+            &["run", f, "--out", o, "--backend", backend, "--quiet"],
+            60.0,
+        );
+        println!(
+            "run --backend {backend}: exit {code} in {:.2} s: {}",
+            t0.elapsed().as_secs_f64(),
+            err.trim()
+        );
+        if *backend == "gpu" && err.contains("no GPU adapter") {
+            assert!(
+                std::env::var("VIBROBED_REQUIRE_GPU").as_deref() != Ok("1"),
+                "VIBROBED_REQUIRE_GPU=1 but {err}"
+            );
+            println!("skipping the GPU refusal: {err}");
+            continue;
+        }
+        assert_eq!(code, 1, "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+        for w in wants {
+            assert!(err.contains(w), "{backend}: no {w:?} in {err}");
+        }
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        assert_eq!(json["status"], "failed");
+        assert!(
+            json["reason"].as_str().unwrap().contains(wants[0]),
+            "{json}"
+        );
+        let snaps = std::fs::read_dir(out.join("snapshots")).unwrap().count();
+        assert_eq!(snaps, 0);
+    }
+    let (code, _, err) = vibrobed_env(
+        &[("VIBROBED_HOST_MEMORY_LIMIT_MIB", "lots")],
+        &[
+            "run",
+            f,
+            "--out",
+            d.join("bad").to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--quiet",
+        ],
+        60.0,
+    );
+    println!("a limit that is no number: exit {code}: {}", err.trim());
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("VIBROBED_HOST_MEMORY_LIMIT_MIB = \"lots\""),
+        "{err}"
+    );
+}
+
+/// An error the device raises while it takes a bed (here a binding past the adapter's
+/// `max_storage_buffer_binding_size`, the limit check passed by) comes back as an error
+/// naming the adapter, not as wgpu's panic. Mutation-checked: without the error scopes in
+/// `engine_on` the test panics inside wgpu.
+#[test]
+fn a_device_error_while_taking_a_bed_is_an_error_not_a_panic() {
+    use vibrobed::base::layout::Particle;
+    use vibrobed::base::model::Model;
+    use vibrobed::base::scenario::Scenario;
+    use vibrobed::sim::backend::{engine_on, Backend, GpuChoice};
+    let Some(ctx) = vibrobed::gpu::test_context() else {
+        return;
+    };
+    let max = ctx.device.limits().max_storage_buffer_binding_size;
+    // a bed whose slot buffers (96 bytes a particle) pass the binding limit
+    let n = (max / 96 + 1024).min(u32::MAX as u64 / 2) as usize;
+    let text = std::fs::read_to_string(VACUUM)
+        .unwrap()
+        .replace("count = 1000", &format!("count = {n}"));
+    let model = Model::new(&Scenario::from_toml(&text).unwrap());
+    let particles = vec![Particle::default(); n];
+    let name = ctx.info.name.clone();
+    let r = engine_on(
+        Some(ctx),
+        &model,
+        particles,
+        Backend::Gpu,
+        GpuChoice::default(),
+    );
+    let err = r.err().map(|e| e.to_string()).unwrap_or_default();
+    println!("{n} particles, binding limit {max} bytes: {err}");
+    assert!(
+        err.contains(&format!("{name} could not take the bed of {n} particles")),
+        "{err}"
+    );
 }

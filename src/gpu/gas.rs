@@ -56,6 +56,31 @@ pub struct GpuGas {
     passes: Vec<(Pass, Recorded)>,
 }
 
+/// The gas grid's storage buffers as [`GpuGas::new`] allocates them, bytes, by their names:
+/// every replica's grid of `g`, and `n` particles in all.
+pub fn gas_buffers(g: &GasParams, n: usize) -> Vec<(&'static str, usize)> {
+    let r = g.replicas.max(1) as usize;
+    let (c, nfx, nfz) = (g.n_cells() * r, g.n_xfaces() * r, g.n_zfaces() * r);
+    vec![
+        ("gas_control", 16 * r),
+        ("gas_vol", c * 4),
+        ("gas_drag", DRAG_WORDS * c * 4),
+        ("gas_eps", c * 4),
+        ("gas_eps_old", c * 4),
+        ("gas_ux", nfx * 4),
+        ("gas_uz", nfz * 4),
+        ("gas_fx", nfx * 4),
+        ("gas_fz", nfz * 4),
+        ("gas_kx", nfx * 4),
+        ("gas_kz", nfz * 4),
+        ("gas_p", c * 4),
+        ("gas_rhs", c * 4),
+        ("gas_coef", c * 20),
+        ("gas_cells", c * 32),
+        ("gas_reads", n * 20),
+    ]
+}
+
 impl GpuGas {
     pub fn new(
         device: &wgpu::Device,
@@ -72,26 +97,33 @@ impl GpuGas {
             contents: bytemuck::bytes_of(&g),
             usage: wgpu::BufferUsages::UNIFORM,
         });
-        let b = |label: &str, bytes: usize| storage(device, label, bytes);
+        let sizes = gas_buffers(&g, n);
+        let b = |name: &str| {
+            let bytes = sizes
+                .iter()
+                .find(|(k, _)| *k == name)
+                .map_or(0, |(_, b)| *b);
+            storage(device, &format!("vibrobed.{name}"), bytes)
+        };
         let gas = GpuGas {
             g,
             params,
-            control: b("vibrobed.gas_control", 16 * r),
-            vol: b("vibrobed.gas_vol", c * 4),
-            drag: b("vibrobed.gas_drag", DRAG_WORDS * c * 4),
-            eps: b("vibrobed.gas_eps", c * 4),
-            eps_old: b("vibrobed.gas_eps_old", c * 4),
-            ux: b("vibrobed.gas_ux", nfx * 4),
-            uz: b("vibrobed.gas_uz", nfz * 4),
-            fx: b("vibrobed.gas_fx", nfx * 4),
-            fz: b("vibrobed.gas_fz", nfz * 4),
-            kx: b("vibrobed.gas_kx", nfx * 4),
-            kz: b("vibrobed.gas_kz", nfz * 4),
-            p: b("vibrobed.gas_p", c * 4),
-            rhs: b("vibrobed.gas_rhs", c * 4),
-            coef: b("vibrobed.gas_coef", c * 20),
-            cells: b("vibrobed.gas_cells", c * 32),
-            reads: b("vibrobed.gas_reads", n * 20),
+            control: b("gas_control"),
+            vol: b("gas_vol"),
+            drag: b("gas_drag"),
+            eps: b("gas_eps"),
+            eps_old: b("gas_eps_old"),
+            ux: b("gas_ux"),
+            uz: b("gas_uz"),
+            fx: b("gas_fx"),
+            fz: b("gas_fz"),
+            kx: b("gas_kx"),
+            kz: b("gas_kz"),
+            p: b("gas_p"),
+            rhs: b("gas_rhs"),
+            coef: b("gas_coef"),
+            cells: b("gas_cells"),
+            reads: b("gas_reads"),
             passes: Vec::new(),
         };
         queue.write_buffer(&gas.eps, 0, bytemuck::cast_slice(&vec![1.0f32; c]));

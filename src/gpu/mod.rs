@@ -32,6 +32,9 @@ pub enum GpuError {
     Device(String),
     /// The bed does not fit the GPU executor asked for (the reason).
     Executor(String),
+    /// The device could not hold the bed: a limit it exceeds, or an error creating its
+    /// buffers (the reason).
+    Memory(String),
 }
 
 impl fmt::Display for GpuError {
@@ -54,6 +57,7 @@ impl fmt::Display for GpuError {
             ),
             GpuError::Device(e) => write!(f, "the GPU adapter gave no device: {e}"),
             GpuError::Executor(e) => write!(f, "{e}"),
+            GpuError::Memory(e) => write!(f, "{e}"),
         }
     }
 }

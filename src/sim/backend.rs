@@ -6,6 +6,7 @@ use crate::engine::{CpuEngine, Engine};
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::fused::WORKGROUPS;
 use crate::gpu::{GpuContext, GpuError};
+use crate::sim::resources;
 
 /// `--backend`: a GPU adapter when there is one (auto), a GPU or fail (gpu), the CPU (cpu).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -146,12 +147,62 @@ pub fn engine(
     adapter: Option<&str>,
     gpu: GpuChoice,
 ) -> Result<Box<dyn Engine>, GpuError> {
-    Ok(match context(backend, adapter)? {
+    let ctx = context(backend, adapter)?;
+    fits(model, ctx.as_ref()).map_err(GpuError::Memory)?;
+    engine_on(ctx, model, particles, backend, gpu)
+}
+
+/// Refuses a bed of `model` the machine cannot hold on `ctx` (the CPU when None): the host's
+/// available memory, and on a GPU the adapter's buffer limits ([`resources`]).
+pub fn fits(model: &Model, ctx: Option<&GpuContext>) -> Result<(), String> {
+    match ctx {
+        None => resources::check_host(
+            model,
+            resources::cpu_host_bytes(model),
+            "the CPU backend's arrays and a record's copies",
+        ),
+        Some(ctx) => {
+            resources::check_device(model, &ctx.device.limits(), &ctx.info.name)?;
+            resources::check_host(
+                model,
+                resources::gpu_host_bytes(model),
+                "the fill and a record's copies",
+            )
+        }
+    }
+}
+
+/// An engine for `particles` on `ctx` (the CPU when None) with the GPU executor `gpu` asks
+/// for; `backend` is the one asked for (auto prints where the bed runs). An error the device
+/// raises while it takes the bed (its buffers, their bindings) comes back as
+/// [`GpuError::Memory`], not as wgpu's panic.
+pub fn engine_on(
+    ctx: Option<GpuContext>,
+    model: &Model,
+    particles: Vec<Particle>,
+    backend: Backend,
+    gpu: GpuChoice,
+) -> Result<Box<dyn Engine>, GpuError> {
+    Ok(match ctx {
         None => Box::new(CpuEngine::new(model, particles)),
         Some(ctx) => {
             let name = ctx.info.name.clone();
+            let device = ctx.device.clone();
+            let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
             let mut engine = GpuEngine::new(ctx, model, &particles);
-            let how = choose_step(&mut engine, gpu)?;
+            let how = choose_step(&mut engine, gpu);
+            let raised = [
+                pollster::block_on(memory.pop()),
+                pollster::block_on(validation.pop()),
+            ];
+            if let Some(e) = raised.into_iter().flatten().next() {
+                return Err(GpuError::Memory(format!(
+                    "{name} could not take the bed of {} particles: {e}",
+                    particles.len()
+                )));
+            }
+            let how = how?;
             if backend == Backend::Auto {
                 eprintln!("note: running on the GPU ({name}), {how}; --backend cpu takes the CPU");
             }

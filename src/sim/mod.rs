@@ -2,6 +2,7 @@
 
 pub mod backend;
 pub mod fill;
+pub mod resources;
 
 use crate::base::error::SimError;
 use crate::base::gas::GasCell;

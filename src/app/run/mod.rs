@@ -7,6 +7,13 @@
 //! simulated seconds, at `--stop-at`, and when SIGINT or SIGTERM arrives ([`INTERRUPT`]); a
 //! resumed run cuts `series.csv` back to the checkpoint and continues bit for bit as the
 //! uninterrupted run would have (same backend, same adapter).
+//!
+//! One writer at a time: a run and a resume hold the folder's lock ([`lock`]) while they
+//! write, and a second writer is refused naming the first's pid and command. `run.json` is
+//! written when a run starts (status "running", before the fill) and again when it ends
+//! (finished, stopped, interrupted or failed with the reason), so a folder killed at any
+//! moment has one to read. A bed the machine cannot hold (host memory, the adapter's buffer
+//! limits) is refused before the fill ([`backend::fits`]).
 
 mod folder;
 mod records;
@@ -19,8 +26,9 @@ pub use set::{apply_sets, with_fields, with_sets};
 use crate::app::drive::{Drive, Failure, Flow};
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
-use crate::base::stop::{interrupted, kept, Interrupted};
+use crate::base::stop::{interrupted, is_interrupted, kept, Interrupted};
 use crate::io::checkpoint::{self, Checkpoint};
+use crate::io::lock::lock;
 use crate::io::output::SeriesWriter;
 use crate::measure::diagnostics::Settled;
 use crate::sim::backend;
@@ -29,7 +37,7 @@ use crate::sim::backend::GpuChoice;
 use crate::sim::fill::fill;
 use crate::sim::Simulation;
 use anyhow::{anyhow, bail, Context, Result};
-use records::{with_checkpoint, write_run_json, Files};
+use records::{with_checkpoint, write_run_json, write_start_json, Files, Start};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -121,31 +129,61 @@ pub fn prepare(path: &Path, duration: Option<f64>) -> Result<Model> {
     Ok(Model::new(&scenario))
 }
 
-/// A fresh run: fill, settle, shake.
+/// A fresh run: fill, settle, shake. It holds the folder's lock ([`lock`]) throughout and
+/// writes `run.json` with status "running" before it fills; a run that fails at any point
+/// leaves `run.json` with status "failed" and the reason.
 pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
     let dir = &opts.out;
+    let _lock = lock(dir, "the run")?;
     prepare_out(dir, opts.overwrite)?;
+    let requested = backend_name(opts.backend);
+    write_start_json(dir, &model, requested, Start::Running)?;
     kept(format!(
-        "nothing yet in {} (the run was filling its container)",
+        "only run.json (status \"running\") in {} (the run was filling its container)",
         dir.display()
     ));
+    let begun = begin(model.clone(), opts);
+    let mut sim = match begun {
+        Ok(sim) => sim,
+        Err(e) => {
+            let start = if is_interrupted(&e) {
+                Start::Interrupted
+            } else {
+                Start::Failed(format!("{e:#}"))
+            };
+            if let Err(w) = write_start_json(dir, &model, requested, start) {
+                return Err(e.context(format!("(and run.json could not be written: {w:#})")));
+            }
+            return Err(e);
+        }
+    };
+    let drive = Drive::new(&sim.model, &sim.engine.particles());
+    let files = Files::new(dir, None, Settled::default(), 0.0, opts.checkpoint_every);
+    go(sim, drive, files, opts)
+}
+
+/// The backend asked for, in run.json's words.
+fn backend_name(b: Backend) -> &'static str {
+    match b {
+        Backend::Auto => "auto",
+        Backend::Gpu => "gpu",
+        Backend::Cpu => "cpu",
+    }
+}
+
+/// A run's bed before it settles: the device, the refusal of a bed the machine cannot hold
+/// (before the fill), the fill, the engine.
+fn begin(model: Model, opts: &RunOptions) -> Result<Simulation> {
+    let ctx = backend::context(opts.backend, opts.adapter.as_deref())?;
+    backend::fits(&model, ctx.as_ref()).map_err(anyhow::Error::msg)?;
     // an interrupted fill ends early with an error: the signal is the reason
     let particles = fill(&model);
     if interrupted() {
         bail!(Interrupted);
     }
     let particles = particles?;
-    let engine = backend::engine(
-        &model,
-        particles,
-        opts.backend,
-        opts.adapter.as_deref(),
-        opts.gpu,
-    )?;
-    let mut sim = Simulation::new(model, engine);
-    let drive = Drive::new(&sim.model, &sim.engine.particles());
-    let files = Files::new(dir, None, Settled::default(), 0.0, opts.checkpoint_every);
-    go(sim, drive, files, opts)
+    let engine = backend::engine_on(ctx, &model, particles, opts.backend, opts.gpu)?;
+    Ok(Simulation::new(model, engine))
 }
 
 /// `vibrobed resume`: goes on from `RUN_DIR/checkpoint.bin`. `opts.duration` may lengthen the
@@ -165,6 +203,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
             dir.display()
         );
     }
+    let _lock = lock(dir, "the resume")?;
     if !path.exists() {
         bail!(
             "{} has no checkpoint ({}): run with --checkpoint-every, or stop a run with Ctrl-C, to have one",
@@ -198,6 +237,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
         opts.adapter.as_deref(),
         opts.gpu,
     )?;
+    write_start_json(dir, &model, backend_name(backend), Start::Running)?;
     let mut sim = Simulation::new(model, engine);
     sim.engine.restore(&ck.state);
     sim.step = run.step;

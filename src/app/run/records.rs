@@ -4,6 +4,7 @@
 use super::{RunSummary, Stop};
 use crate::app::drive::{Bed, Drive, Now, Records};
 use crate::base::cadence::Cadence;
+use crate::base::model::Model;
 use crate::base::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
 use crate::io::output::write_gas_grid;
@@ -128,8 +129,8 @@ impl Files {
             (None, _) => "no checkpoint".into(),
         };
         format!(
-            "{} snapshots and series.csv up to t = {t:.6} s, {ck}, in {} (no run.json: `vibrobed render` \
-             and `export` read the snapshots with a note)",
+            "{} snapshots and series.csv up to t = {t:.6} s, {ck}, in {} (its run.json says \"running\": \
+             `vibrobed render` and `export` read the snapshots with a note)",
             self.n_snap,
             self.dir.display()
         )
@@ -280,6 +281,49 @@ pub(super) fn write_run_json(
     }
     if let Some(t) = summary.stopped_settling {
         json["stopped_while_settling_s"] = serde_json::Value::from(t);
+    }
+    let p = dir.join("run.json");
+    write_atomic(&p, &serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("cannot write {}", p.display()))?;
+    Ok(())
+}
+
+/// How a run stands before its bed settles, for [`write_start_json`].
+pub(super) enum Start {
+    /// It has begun (written before the fill).
+    Running,
+    /// A signal stopped it before the bed settled.
+    Interrupted,
+    /// It failed before its bed settled (the device, the machine's memory, the fill): why.
+    Failed(String),
+}
+
+/// `run.json` of a run before its bed shakes: the scenario and its derived quantities, the
+/// backend asked for, no steps yet, and the status (with the reason of a failure). Readers
+/// take the scenario from it while the run goes on, or after it was killed.
+pub(super) fn write_start_json(
+    dir: &Path,
+    model: &Model,
+    backend: &str,
+    start: Start,
+) -> Result<()> {
+    let status = match &start {
+        Start::Running => "running",
+        Start::Interrupted => "interrupted",
+        Start::Failed(_) => "failed",
+    };
+    let mut json = serde_json::json!({
+        "vibrobed_version": env!("CARGO_PKG_VERSION"),
+        "status": status,
+        "backend": backend,
+        "scenario": serde_json::to_value(&model.scenario)?,
+        "derived": model.derived_json(),
+        "steps": 0,
+        "simulated_seconds": 0.0,
+        "snapshots": 0,
+    });
+    if let Start::Failed(reason) = start {
+        json["reason"] = serde_json::Value::from(reason);
     }
     let p = dir.join("run.json");
     write_atomic(&p, &serde_json::to_string_pretty(&json)?)

@@ -120,6 +120,34 @@ fn groups(n: usize, wg: u32) -> u32 {
     (n as u32).div_ceil(wg).max(1)
 }
 
+/// The bed's storage buffers as [`GpuEngine::ensemble`] allocates them, bytes, by the names
+/// the shaders give them: `replicas` beds of `n` particles in all, with `n_cells` neighbour
+/// cells in all and `walls` walls (the gas grid's are [`super::gas::gas_buffers`]).
+pub fn dem_buffers(
+    walls: usize,
+    n: usize,
+    n_cells: usize,
+    replicas: usize,
+) -> Vec<(&'static str, usize)> {
+    vec![
+        ("walls", walls * 16),
+        ("frames", BATCH * replicas * 16),
+        ("control", 32 + 8 * replicas),
+        ("particles", n * 40),
+        ("forces", n * 16),
+        ("cell_of", n * 4),
+        ("cell_count", n_cells * 4),
+        ("cell_start", (n_cells + 1) * 4),
+        ("cursor", n_cells * 4),
+        ("sorted", n * 4),
+        ("lists", n * MAX_NEIGHBOURS * 4),
+        ("list_count", n * 4),
+        ("built_at", n * 8),
+        ("slots_a", n * MAX_SLOTS * 8),
+        ("slots_b", n * MAX_SLOTS * 8),
+    ]
+}
+
 impl GpuEngine {
     /// Puts a bed on the device. Lists start stale (built on the first step), slots empty.
     pub fn new(ctx: GpuContext, model: &Model, particles: &[Particle]) -> GpuEngine {
@@ -161,25 +189,30 @@ impl GpuEngine {
             contents: bytemuck::bytes_of(&params),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let walls = storage(device, "vibrobed.walls", model.walls.len() * 16);
+        let sizes = dem_buffers(model.walls.len(), n, n_cells, replicas);
+        let buf = |name: &str| {
+            let bytes = sizes
+                .iter()
+                .find(|(k, _)| *k == name)
+                .map_or(0, |(_, b)| *b);
+            storage(device, &format!("vibrobed.{name}"), bytes)
+        };
+        let walls = buf("walls");
         ctx.queue
             .write_buffer(&walls, 0, bytemuck::cast_slice(&model.walls));
-        let frames = storage(device, "vibrobed.frames", BATCH * replicas * 16);
-        let control = storage(device, "vibrobed.control", 32 + 8 * replicas);
-        let particles_buf = storage(device, "vibrobed.particles", n * 40);
-        let forces = storage(device, "vibrobed.forces", n * 16);
-        let cell_of = storage(device, "vibrobed.cell_of", n * 4);
-        let cell_count = storage(device, "vibrobed.cell_count", n_cells * 4);
-        let cell_start = storage(device, "vibrobed.cell_start", (n_cells + 1) * 4);
-        let cursor = storage(device, "vibrobed.cursor", n_cells * 4);
-        let sorted = storage(device, "vibrobed.sorted", n * 4);
-        let lists = storage(device, "vibrobed.lists", n * MAX_NEIGHBOURS * 4);
-        let list_count = storage(device, "vibrobed.list_count", n * 4);
-        let built_at = storage(device, "vibrobed.built_at", n * 8);
-        let slots = [
-            storage(device, "vibrobed.slots_a", n * MAX_SLOTS * 8),
-            storage(device, "vibrobed.slots_b", n * MAX_SLOTS * 8),
-        ];
+        let frames = buf("frames");
+        let control = buf("control");
+        let particles_buf = buf("particles");
+        let forces = buf("forces");
+        let cell_of = buf("cell_of");
+        let cell_count = buf("cell_count");
+        let cell_start = buf("cell_start");
+        let cursor = buf("cursor");
+        let sorted = buf("sorted");
+        let lists = buf("lists");
+        let list_count = buf("list_count");
+        let built_at = buf("built_at");
+        let slots = [buf("slots_a"), buf("slots_b")];
 
         let mut engine = GpuEngine {
             gas: None,

@@ -64,6 +64,11 @@ pub fn run_model(dir: &Path) -> Result<Model> {
             json["simulated_seconds"].as_f64().unwrap_or(0.0),
             json["reason"].as_str().unwrap_or("no reason recorded").lines().next().unwrap_or("")
         )),
+        Some("running") => note(format!(
+            "note: the run in {} is running, or was killed (its run.json says \"running\"); reading \
+             the outputs it wrote so far",
+            dir.display()
+        )),
         Some(s @ ("stopped" | "interrupted")) => note(format!(
             "note: the run in {} was {s} at t = {:.6} s; reading the outputs it wrote so far",
             dir.display(),
