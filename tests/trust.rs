@@ -235,6 +235,35 @@ fn health_checks_run_while_settling_and_a_failed_run_writes_run_json() {
             cmd[0]
         );
     }
+    // a run that fails before its bed settles (here: no such adapter) leaves run.json too,
+    // failed with the reason (mutation-checked: without that write it says "running")
+    let early = d.join("early");
+    let e = early.to_str().unwrap();
+    let (code, _, err) = vibrobed(&[
+        "run",
+        VACUUM,
+        "--out",
+        e,
+        "--quiet",
+        "--backend",
+        "gpu",
+        "--adapter",
+        "no-such-adapter-anywhere",
+    ]);
+    println!("no such adapter: exit {code}, {}", err.trim());
+    assert_eq!(code, 1, "{err}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(early.join("run.json")).unwrap()).unwrap();
+    println!(
+        "its run.json: status {} reason {}",
+        json["status"], json["reason"]
+    );
+    assert_eq!(json["status"], "failed");
+    assert!(
+        json["reason"].as_str().unwrap().contains("no GPU adapter"),
+        "{json}"
+    );
+    assert!(json["scenario"].is_object());
 }
 
 /// `resume --set` changes a parameter the health advice names and goes on; a change of the
@@ -1480,6 +1509,26 @@ fn a_bed_too_large_for_the_machine_is_refused_before_the_fill_by_name() {
     );
     assert!(host > device, "the CPU holds the same arrays and its pairs");
     let limit = [("VIBROBED_HOST_MEMORY_LIMIT_MIB", "64")];
+    // the slots buffer, 96 bytes a particle, passes llvmpipe's binding limit (128 MiB); an
+    // adapter with larger limits takes it, and the bed's host share (the fill and a record's
+    // copies) is refused instead
+    let binding = vibrobed::gpu::GpuContext::open(None).ok().map(|c| {
+        let l = c.device.limits();
+        l.max_storage_buffer_binding_size.min(l.max_buffer_size)
+    });
+    let gpu_wants = match binding {
+        Some(b) if b >= 144_000_000 => vec![
+            "needs about",
+            "MiB of host memory (the fill and a record's copies)",
+            "more than the 64.0 MiB available",
+        ],
+        _ => vec![
+            "needs a storage buffer of 144000000 bytes",
+            "its slots_b buffer",
+            "max_storage_buffer_binding_size of",
+        ],
+    };
+    println!("the adapter's binding limit: {binding:?} bytes");
     let refusals = [
         (
             "cpu",
@@ -1489,14 +1538,7 @@ fn a_bed_too_large_for_the_machine_is_refused_before_the_fill_by_name() {
                 "more than the 64.0 MiB available (VIBROBED_HOST_MEMORY_LIMIT_MIB)",
             ],
         ),
-        (
-            "gpu",
-            vec![
-                "needs a storage buffer of 144000000 bytes",
-                "its slots_b buffer",
-                "max_storage_buffer_binding_size of",
-            ],
-        ),
+        ("gpu", gpu_wants),
     ];
     for (backend, wants) in &refusals {
         let out = d.join(backend);
@@ -1556,9 +1598,9 @@ fn a_bed_too_large_for_the_machine_is_refused_before_the_fill_by_name() {
     );
 }
 
-/// An error the device raises while it takes a bed (here a binding past the adapter's
-/// `max_storage_buffer_binding_size`, the limit check passed by) comes back as an error
-/// naming the adapter, not as wgpu's panic. Mutation-checked: without the error scopes in
+/// An error the device raises while it takes a bed (here a binding past the
+/// `max_storage_buffer_binding_size` of a device held to 128 MiB, the limit check passed by)
+/// comes back as an error naming the adapter, not as wgpu's panic. Mutation-checked: without the error scopes in
 /// `engine_on` the test panics inside wgpu.
 #[test]
 fn a_device_error_while_taking_a_bed_is_an_error_not_a_panic() {
@@ -1566,12 +1608,25 @@ fn a_device_error_while_taking_a_bed_is_an_error_not_a_panic() {
     use vibrobed::base::model::Model;
     use vibrobed::base::scenario::Scenario;
     use vibrobed::sim::backend::{engine_on, Backend, GpuChoice};
-    let Some(ctx) = vibrobed::gpu::test_context() else {
-        return;
+    // a device held to a binding limit of 128 MiB, whatever the adapter allows
+    let max = 128 << 20;
+    let opened = vibrobed::gpu::GpuContext::open_with(None, |l| wgpu::Limits {
+        max_storage_buffer_binding_size: max,
+        ..l
+    });
+    let ctx = match opened {
+        Ok(ctx) => ctx,
+        Err(e) => {
+            assert!(
+                std::env::var("VIBROBED_REQUIRE_GPU").as_deref() != Ok("1"),
+                "VIBROBED_REQUIRE_GPU=1 but {e}"
+            );
+            println!("skipping: {e}");
+            return;
+        }
     };
-    let max = ctx.device.limits().max_storage_buffer_binding_size;
     // a bed whose slot buffers (96 bytes a particle) pass the binding limit
-    let n = (max / 96 + 1024).min(u32::MAX as u64 / 2) as usize;
+    let n = (max / 96 + 1024) as usize;
     let text = std::fs::read_to_string(VACUUM)
         .unwrap()
         .replace("count = 1000", &format!("count = {n}"));

@@ -128,6 +128,15 @@ impl GpuContext {
     /// `WGPU_ADAPTER_NAME`'s, else the default one. The device gets the adapter's own limits
     /// (the contact pass binds more storage buffers than the portable default of 8).
     pub fn open(name: Option<&str>) -> Result<GpuContext, GpuError> {
+        GpuContext::open_with(name, |limits| limits)
+    }
+
+    /// [`GpuContext::open`] with the device's limits as `adjust` makes them of the adapter's
+    /// (lower ones, e.g. to see a bed refused at a limit whatever the adapter).
+    pub fn open_with(
+        name: Option<&str>,
+        adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits,
+    ) -> Result<GpuContext, GpuError> {
         let instance = instance();
         let wanted = name
             .map(str::to_string)
@@ -173,7 +182,7 @@ impl GpuContext {
         }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vibrobed.device"),
-            required_limits: adapter.limits(),
+            required_limits: adjust(adapter.limits()),
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device(e.to_string()))?;
