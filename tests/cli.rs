@@ -239,7 +239,9 @@ fn run_writes_run_json_series_and_snapshots() {
 #[test]
 fn gpu_backend_without_an_adapter_says_what_to_install() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/mixture-a.toml");
-    // no adapter on a backend this platform lacks
+    // no adapter on a backend this platform lacks; the failed run leaves run.json (failed)
+    let never = std::env::temp_dir().join(format!("vibrobed-never-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&never);
     let out = common::command()
         .args([
             "run",
@@ -247,7 +249,7 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
             "--backend",
             "gpu",
             "--out",
-            "/tmp/vibrobed-never",
+            never.to_str().unwrap(),
             "--quiet",
         ])
         .env("WGPU_BACKEND", "metal")
@@ -259,6 +261,12 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
         err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"),
         "{err}"
     );
+    let info = std::fs::read_to_string(never.join("run.json")).unwrap();
+    assert!(
+        info.contains("\"failed\"") && info.contains("no GPU adapter"),
+        "{info}"
+    );
+    let _ = std::fs::remove_dir_all(&never);
     // and auto falls back to the CPU with a one-line notice
     let out = common::command()
         .args([

@@ -50,6 +50,12 @@ pub fn sweep<'py>(
         base.time.duration = d;
     }
     base.validate().map_err(value_error)?;
+    // one writer in `out` at a time (a CLI sweep or another Python one is refused by name)
+    let _lock = out
+        .as_deref()
+        .map(|d| vibrobed::io::lock::lock(d, "the sweep"))
+        .transpose()
+        .map_err(runtime_error)?;
     let count = (frequencies.len() * gammas.len()).saturating_mul(replicas as usize);
     if count > plan::MAX_MEMBERS {
         return Err(PyValueError::new_err(format!(

@@ -32,6 +32,9 @@ pub enum GpuError {
     Device(String),
     /// The bed does not fit the GPU executor asked for (the reason).
     Executor(String),
+    /// The device could not hold the bed: a limit it exceeds, or an error creating its
+    /// buffers (the reason).
+    Memory(String),
 }
 
 impl fmt::Display for GpuError {
@@ -54,6 +57,7 @@ impl fmt::Display for GpuError {
             ),
             GpuError::Device(e) => write!(f, "the GPU adapter gave no device: {e}"),
             GpuError::Executor(e) => write!(f, "{e}"),
+            GpuError::Memory(e) => write!(f, "{e}"),
         }
     }
 }
@@ -124,6 +128,15 @@ impl GpuContext {
     /// `WGPU_ADAPTER_NAME`'s, else the default one. The device gets the adapter's own limits
     /// (the contact pass binds more storage buffers than the portable default of 8).
     pub fn open(name: Option<&str>) -> Result<GpuContext, GpuError> {
+        GpuContext::open_with(name, |limits| limits)
+    }
+
+    /// [`GpuContext::open`] with the device's limits as `adjust` makes them of the adapter's
+    /// (lower ones, e.g. to see a bed refused at a limit whatever the adapter).
+    pub fn open_with(
+        name: Option<&str>,
+        adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits,
+    ) -> Result<GpuContext, GpuError> {
         let instance = instance();
         let wanted = name
             .map(str::to_string)
@@ -169,7 +182,7 @@ impl GpuContext {
         }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("vibrobed.device"),
-            required_limits: adapter.limits(),
+            required_limits: adjust(adapter.limits()),
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device(e.to_string()))?;
