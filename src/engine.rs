@@ -4,10 +4,12 @@ use crate::base::error::SimError;
 use crate::base::gas::GasCell;
 use crate::base::layout::{Force, Frame, Particle, Slot};
 use crate::base::model::Model;
+use crate::cpu::adapt::{Adapt, Executor};
 use crate::cpu::gas::GasState;
 use crate::cpu::team;
 use crate::cpu::team::TEAM_THRESHOLD;
 use crate::cpu::CpuState;
+use std::time::Instant;
 
 /// What runs the passes: the CPU reference or a GPU.
 pub trait Engine: Send {
@@ -48,6 +50,8 @@ pub trait Engine: Send {
 /// The CPU reference engine.
 pub struct CpuEngine {
     pub state: CpuState,
+    /// Whether a batch runs on the team or the serial step, by their measured speed.
+    pub adapt: Adapt,
 }
 
 impl CpuEngine {
@@ -58,20 +62,21 @@ impl CpuEngine {
         if let Some(g) = model.gas {
             state.gas = Some(GasState::new(g));
         }
-        CpuEngine { state }
+        CpuEngine::from_state(state)
     }
-}
 
-impl Engine for CpuEngine {
-    fn backend(&self) -> &'static str {
-        "cpu"
+    /// An engine for a state as it stands.
+    pub fn from_state(state: CpuState) -> CpuEngine {
+        CpuEngine {
+            state,
+            adapt: Adapt::default(),
+        }
     }
-    fn device(&self) -> String {
-        format!("CPU, {} threads", rayon::current_num_threads())
-    }
-    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
-        let threads = rayon::current_num_threads();
-        if threads > 1 && self.state.particles.len() >= TEAM_THRESHOLD {
+
+    /// `frames` on `e`: one step each.
+    fn advance_on(&mut self, e: Executor, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        if e == Executor::Team {
+            let threads = rayon::current_num_threads();
             return match team::advance(&mut self.state, frames, threads) {
                 None => Ok(()),
                 Some(k) => Err((
@@ -90,6 +95,33 @@ impl Engine for CpuEngine {
             }
         }
         Ok(())
+    }
+}
+
+impl Engine for CpuEngine {
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn device(&self) -> String {
+        format!("CPU, {} threads", rayon::current_num_threads())
+    }
+    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+        let threads = rayon::current_num_threads();
+        if threads == 1 || self.state.particles.len() < TEAM_THRESHOLD {
+            return self.advance_on(Executor::Step, frames);
+        }
+        // a profile is the team's
+        if self.state.profile.is_some() {
+            return self.advance_on(Executor::Team, frames);
+        }
+        let e = self.adapt.next();
+        let t0 = Instant::now();
+        let done = self.advance_on(e, frames);
+        if done.is_ok() {
+            self.adapt
+                .record(e, frames.len(), t0.elapsed().as_secs_f64());
+        }
+        done
     }
     fn particles(&mut self) -> Vec<Particle> {
         self.state.particles.clone()

@@ -239,6 +239,59 @@ fn same_seed_gives_bit_identical_state_on_one_and_two_threads() {
     assert!(s1 == s2, "history slots differ between 1 and 2 threads");
 }
 
+/// The CPU engine may move a run between the team and the serial step from one batch to the
+/// next (cpu/adapt.rs): batches alternating between them, on two threads, give the bytes of
+/// the serial step on one thread.
+#[test]
+fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            // Mixture A with air, shaken
+            let path =
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
+            let model = vibrobed::app::run::prepare(&path, Some(0.004)).unwrap();
+            assert!(model.gas.is_some());
+            let frames = Simulation::cpu(model.clone(), vec![]);
+            let mut state = vibrobed::engine::CpuEngine::new(&model, packed_fill(&model)).state;
+            let (mut step, mut batches) = (0u64, 0);
+            // batches of uneven lengths (odd ones swap the slots), past several list rebuilds
+            // and gas updates
+            for len in [37u64, 50, 1, 64, 101, 7, 90, 50] {
+                let batch: Vec<_> = (step..step + len).map(|s| frames.frame_at(s)).collect();
+                if threads > 1 && batches % 2 == 0 {
+                    assert!(vibrobed::cpu::team::advance(&mut state, &batch, threads).is_none());
+                } else {
+                    for f in &batch {
+                        state.frame = *f;
+                        state.step();
+                    }
+                }
+                step += len;
+                batches += 1;
+            }
+            assert!(state.failure().is_none());
+            (
+                bytes(&state.particles),
+                bytemuck::cast_slice::<Slot, u8>(&state.slots).to_vec(),
+            )
+        })
+    };
+    let (p1, s1) = run(1);
+    let (p2, s2) = run(2);
+    assert!(
+        p1 == p2,
+        "particle states differ when the executors alternate"
+    );
+    assert!(
+        s1 == s2,
+        "history slots differ when the executors alternate"
+    );
+}
+
 #[test]
 fn same_seed_gives_bit_identical_snapshots() {
     let dir = std::env::temp_dir().join(format!("vibrobed-det-{}", std::process::id()));

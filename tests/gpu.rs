@@ -84,9 +84,7 @@ fn shaken_bed_follows_the_cpu_for_500_steps() {
     let d = model.d_max();
     let mut cpu = Simulation::new(
         model.clone(),
-        Box::new(CpuEngine {
-            state: clone_state(&start),
-        }),
+        Box::new(CpuEngine::from_state(clone_state(&start))),
     );
     let mut engine = GpuEngine::new(ctx, &model, &start.particles);
     engine.upload(&start);
@@ -291,9 +289,7 @@ fn bed_with_air_follows_the_cpu_for_500_steps() {
     let steps0 = start.steps;
     let mut cpu = Simulation::new(
         model.clone(),
-        Box::new(CpuEngine {
-            state: clone_state(&start),
-        }),
+        Box::new(CpuEngine::from_state(clone_state(&start))),
     );
     let mut engine = GpuEngine::new(ctx, &model, &start.particles);
     engine.upload(&start);

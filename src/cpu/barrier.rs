@@ -1,12 +1,32 @@
-//! The barrier between the passes of a CPU team ([`super::team`]): it spins (then yields)
-//! instead of sleeping, since a pass of a small bed lasts microseconds.
+//! The barrier between the passes of a CPU team ([`super::team`]). A pass of a small bed
+//! lasts microseconds, so a thread that arrives first spins for a while (the others are
+//! usually microseconds behind); past that it yields a few times, then sleeps on a condition
+//! variable until the last thread arrives and wakes it. On a quiet machine the spin almost
+//! always suffices; on a busy one (another process holding a core) a thread whose partner
+//! was descheduled stops burning the core that partner needs, instead of spinning through
+//! its whole time slice.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
 
-/// A barrier for `n` threads that spins (then yields) instead of sleeping.
+/// How long a thread spins at the barrier before it yields: several times a quiet machine's
+/// usual wait, well under a time slice.
+const SPIN: Duration = Duration::from_micros(20);
+/// Spins between two looks at the clock.
+const SPINS_PER_LOOK: u32 = 64;
+/// Yields after the spin, before sleeping.
+const YIELDS: u32 = 8;
+
+/// A barrier for `n` threads that spins, then yields, then sleeps.
 pub struct SpinBarrier {
     waiting: AtomicUsize,
-    generation: AtomicUsize,
+    generation: AtomicU32,
+    /// Threads asleep (or about to sleep) on `wake`: the last arrival takes the lock and
+    /// wakes them only when there are some.
+    sleepers: AtomicUsize,
+    lock: Mutex<()>,
+    wake: Condvar,
     n: usize,
 }
 
@@ -14,7 +34,10 @@ impl SpinBarrier {
     pub fn new(n: usize) -> SpinBarrier {
         SpinBarrier {
             waiting: AtomicUsize::new(0),
-            generation: AtomicUsize::new(0),
+            generation: AtomicU32::new(0),
+            sleepers: AtomicUsize::new(0),
+            lock: Mutex::new(()),
+            wake: Condvar::new(),
             n,
         }
     }
@@ -24,18 +47,42 @@ impl SpinBarrier {
         let generation = self.generation.load(Ordering::Acquire);
         if self.waiting.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
             self.waiting.store(0, Ordering::Relaxed);
-            self.generation.fetch_add(1, Ordering::Release);
-        } else {
-            let mut spins = 0u32;
-            while self.generation.load(Ordering::Acquire) == generation {
-                spins += 1;
-                if spins < 4096 {
-                    std::hint::spin_loop();
-                } else {
-                    std::thread::yield_now();
+            // SeqCst with the sleepers' count: either this load sees a sleeper, or that
+            // sleeper's look at the generation (after its count) sees the new one
+            self.generation.fetch_add(1, Ordering::SeqCst);
+            if self.sleepers.load(Ordering::SeqCst) > 0 {
+                let _held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+                self.wake.notify_all();
+            }
+            return;
+        }
+        let passed = || self.generation.load(Ordering::Acquire) != generation;
+        let start = Instant::now();
+        'spin: loop {
+            for _ in 0..SPINS_PER_LOOK {
+                if passed() {
+                    return;
                 }
+                std::hint::spin_loop();
+            }
+            if start.elapsed() >= SPIN {
+                break 'spin;
             }
         }
+        for _ in 0..YIELDS {
+            if passed() {
+                return;
+            }
+            std::thread::yield_now();
+        }
+        let mut held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+        self.sleepers.fetch_add(1, Ordering::SeqCst);
+        // the last arrival wakes the sleepers holding the lock, so none is missed between
+        // this look and the wait (which gives the lock up as it starts sleeping)
+        while self.generation.load(Ordering::SeqCst) == generation {
+            held = self.wake.wait(held).unwrap_or_else(|e| e.into_inner());
+        }
+        self.sleepers.fetch_sub(1, Ordering::SeqCst);
     }
 
     /// [`SpinBarrier::wait`], adding the seconds waited to `waited` when there is one (the
@@ -49,5 +96,42 @@ impl SpinBarrier {
             }
             None => self.wait(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SpinBarrier;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// Rounds through the barrier where one thread always arrives late (past the spin, so the
+    /// others sleep): no thread may leave a round before every thread has entered it.
+    #[test]
+    fn no_thread_passes_before_all_arrive_even_when_they_sleep() {
+        let threads = 4;
+        let rounds = 200;
+        let barrier = SpinBarrier::new(threads);
+        let arrived = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for t in 0..threads {
+                let (barrier, arrived) = (&barrier, &arrived);
+                s.spawn(move || {
+                    for r in 0..rounds {
+                        if t == r % threads && r % 10 == 0 {
+                            std::thread::sleep(std::time::Duration::from_millis(1));
+                        }
+                        arrived.fetch_add(1, Ordering::SeqCst);
+                        barrier.wait();
+                        let seen = arrived.load(Ordering::SeqCst);
+                        assert!(
+                            seen >= (r + 1) * threads,
+                            "round {r}: thread {t} left after {seen} arrivals"
+                        );
+                        barrier.wait();
+                    }
+                });
+            }
+        });
+        assert_eq!(arrived.load(Ordering::SeqCst), rounds * threads);
     }
 }

@@ -5,6 +5,7 @@
 //! team ([`team`]) over each thread's range. Every pass gives the same bytes for any thread
 //! count.
 
+pub mod adapt;
 pub mod barrier;
 pub mod begin_step;
 pub mod contacts;

@@ -3,8 +3,9 @@
 //! A bed of a thousand particles does ~50 µs of work per step; waking a thread pool for each
 //! pass costs as much as the pass. A team splits every pass into one contiguous range per
 //! thread — the way a dispatch splits into workgroups — and separates the passes with a
-//! spinning barrier. Each pass writes only its own range (or, for the scatter, the places its
-//! atomics claimed), so the results are the same bytes as on one thread.
+//! barrier that spins, then sleeps (barrier.rs). Each pass writes only its own range (or, for
+//! the scatter, the places its atomics claimed), so the results are the same bytes as on one
+//! thread. Whether a batch runs on the team at all is the engine's choice (adapt.rs).
 //!
 //! A thread's part of a pass is the pass's own kernel over its range, the one the serial step
 //! calls (`count_range` in count.rs, `neighbours_range` in neighbours.rs, …): the team adds
