@@ -6,8 +6,8 @@
 //! barrier and one thread is faster. So the engine runs the faster of the two by their
 //! latest seconds per step, and now and then runs one batch on the other to see whether
 //! that has changed: after a look that confirms the choice the next look comes twice as late
-//! (up to [`LOOK_MAX`] batches), and a batch much slower than the choice's estimate calls one
-//! at once.
+//! (up to [`LOOK_MAX`] batches), and the choice's estimate rising past the other's last look
+//! calls one at once (a machine that became busy, or a look that was lucky).
 
 /// Who runs a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,8 +22,8 @@ pub enum Executor {
 pub const LOOK_MIN: u32 = 8;
 /// The most batches between two looks.
 pub const LOOK_MAX: u32 = 128;
-/// A batch this much slower per step than its executor's estimate calls a look.
-const SLOWER: f64 = 1.3;
+/// The choice's estimate this much above the other's last look calls a look.
+const SLOWER: f64 = 1.1;
 /// Batches shorter than this are run on the choice and not timed (too short to say).
 pub const MIN_STEPS: usize = 32;
 
@@ -37,6 +37,10 @@ pub struct Adapt {
     /// Batches on the choice since the last look, and how many until the next.
     since: u32,
     every: u32,
+    /// Batches on the choice since it became the choice.
+    held: u32,
+    /// The choice before, and its interval between looks then.
+    left: Option<(Executor, u32)>,
 }
 
 impl Default for Adapt {
@@ -46,6 +50,8 @@ impl Default for Adapt {
             choice: Executor::Team,
             since: 0,
             every: LOOK_MIN,
+            held: 0,
+            left: None,
         }
     }
 }
@@ -99,7 +105,9 @@ impl Adapt {
         });
         if e == self.choice {
             self.since += 1;
-            if before.is_some_and(|b| per_step > SLOWER * b) {
+            self.held += 1;
+            let now = self.estimate[slot(e)].unwrap_or(0.0);
+            if self.estimate[slot(other(e))].is_some_and(|o| now > SLOWER * o) {
                 self.since = self.every;
             }
             return;
@@ -114,10 +122,20 @@ impl Adapt {
         };
         if faster == self.choice {
             self.every = (2 * self.every).min(LOOK_MAX);
-        } else {
-            self.choice = faster;
-            self.every = LOOK_MIN;
+            return;
         }
+        // back to the one just left within a few batches: that change was a lucky look, and
+        // the old choice goes on as if the look had confirmed it
+        let was = self.every;
+        self.every = match self.left {
+            Some((back, every)) if back == faster && self.held < LOOK_MIN => {
+                (2 * every).min(LOOK_MAX)
+            }
+            _ => LOOK_MIN,
+        };
+        self.left = Some((self.choice, was));
+        self.choice = faster;
+        self.held = 0;
     }
 }
 
@@ -166,6 +184,31 @@ mod tests {
             on_team >= LOOK_MAX as usize,
             "{on_team} quiet batches on the team"
         );
+    }
+
+    /// On a busy machine the team's batches vary: now and then one runs fast. A look that
+    /// happens on such a batch must not keep the team for long.
+    #[test]
+    fn a_lucky_look_at_the_team_is_undone_within_a_few_batches() {
+        let mut a = Adapt::default();
+        let mut on_team = 0;
+        let mut team_batches = 0;
+        for _ in 0..2000 {
+            let e = a.next();
+            let per = if e == Executor::Team {
+                team_batches += 1;
+                if team_batches % 3 == 0 {
+                    0.9e-5
+                } else {
+                    3.6e-5
+                }
+            } else {
+                1.2e-5
+            };
+            on_team += (e == Executor::Team) as usize;
+            a.record(e, 100, 100.0 * per);
+        }
+        assert!(on_team <= 100, "{on_team} of 2000 busy batches on the team");
     }
 
     #[test]
