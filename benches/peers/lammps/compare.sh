@@ -2,9 +2,11 @@
 # vibrobed against LAMMPS on the seed's Mixture A in vacuum (scenarios/mixture-a-vacuum.toml
 # with rolling friction 0): for seeds 1..N both start from vibrobed's fill of that seed,
 # settle it with the base at rest for as long as vibrobed's settling rule took, and shake it
-# for 1 s. Prints, per seed and as means, the time-averaged kinetic energy and centre height
-# of each species above the base over the shaking, the settled segregation index and each
-# code's particle-steps per second.
+# for 1 s. LAMMPS runs twice: with `pair_style granular` (in.mixture-a-vacuum) and with its
+# fastest style of the same law, `gran/hooke/history` (in.mixture-a-vacuum-hooke). Prints, per
+# seed and as means, the time-averaged kinetic energy and centre height of each species above
+# the base over the shaking, the settled segregation index and each run's particle-steps per
+# second, and whether the two LAMMPS runs agree within the seed-to-seed spread.
 #
 # usage: benches/peers/lammps/compare.sh [N_SEEDS (default 3)]
 # needs: lmp (LAMMPS with GRANULAR: apt-get install lammps) and python3; $VIBROBED names the
@@ -38,8 +40,11 @@ for seed in $(seq 1 "$n"); do
   "$vb" run "$work/fill$seed.toml" --duration 1e-5 --backend cpu --out "$work/fill$seed" >/dev/null
   "$vb" run "$work/s$seed.toml" --duration "$duration" --backend cpu --out "$work/vb$seed" >/dev/null
   python3 "$here/peer.py" prepare "$work" "$seed"
-  echo "seed $seed: LAMMPS ..." >&2
+  echo "seed $seed: LAMMPS, pair_style granular ..." >&2
   (cd "$work" && lmp -in "$here/in.mixture-a-vacuum" -log "lmp$seed.log" -screen none \
+    $(cat "vars$seed.txt"))
+  echo "seed $seed: LAMMPS, pair_style gran/hooke/history ..." >&2
+  (cd "$work" && lmp -in "$here/in.mixture-a-vacuum-hooke" -log "lmph$seed.log" -screen none \
     $(cat "vars$seed.txt"))
 done
 python3 "$here/peer.py" table "$work" "$n"
