@@ -81,6 +81,11 @@ pub trait Records {
     fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> anyhow::Result<()>;
     /// A snapshot is due.
     fn snapshot(&mut self, bed: &mut dyn Bed, now: &Now) -> anyhow::Result<()>;
+    /// The strobe snapshot of base cycle `cycle` is due (`output.strobe`; only a run writes
+    /// one).
+    fn strobe(&mut self, _bed: &mut dyn Bed, _now: &Now, _cycle: u64) -> anyhow::Result<()> {
+        Ok(())
+    }
     /// A checkpoint is due: every so often, at a stop, or at a signal while settling
     /// (`drive` says where the bed stands). Only a run writes one.
     fn checkpoint(&mut self, _bed: &mut dyn Bed, _drive: &Drive) -> anyhow::Result<()> {
@@ -269,11 +274,12 @@ impl Drive {
         let step = bed.step();
         let (row, snap) = self.cadence.wants(step);
         let snap = snap && bed.model().scenario.output.snapshots;
+        let strobe = self.cadence.strobe_at(step);
         let total = self.cadence.total;
         let ck = self
             .checkpoint_every
             .is_some_and(|k| step > 0 && step.is_multiple_of(k) && step < total);
-        if !self.records_done && (row || snap || ck) {
+        if !self.records_done && (row || snap || strobe.is_some() || ck) {
             let (particles, gas, base_z) = self.healthy(bed)?;
             let now = Now {
                 particles: &particles,
@@ -285,6 +291,9 @@ impl Drive {
             }
             if snap {
                 records.snapshot(bed, &now).map_err(Failure::Records)?;
+            }
+            if let Some(cycle) = strobe {
+                records.strobe(bed, &now, cycle).map_err(Failure::Records)?;
             }
             if ck {
                 self.checkpoint(bed, records)?;

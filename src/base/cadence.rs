@@ -5,13 +5,60 @@ use crate::base::model::Model;
 /// When a run records (the CPU's record cadence, in one place: `vibrobed run`, a sweep's
 /// members and a GPU ensemble's replicas follow it): a series row every
 /// `output.series_interval`, a snapshot every `output.snapshot_interval` (both rounded to
-/// whole steps, at least one), both at step 0 and at the last step.
+/// whole steps, at least one), both at step 0 and at the last step; with `output.strobe`, a
+/// strobe snapshot once a base cycle ([`Strobe`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cadence {
     /// Steps of the run after settling.
     pub total: u64,
     pub series_every: u64,
     pub snap_every: u64,
+    /// The strobe's steps; None without `output.strobe`.
+    pub strobe: Option<Strobe>,
+}
+
+/// The strobe's steps: cycle k's snapshot is taken at the step nearest
+/// t = t0 + (k + φ)/f (t0: `vibration.start`, s; φ: `output.strobe_phase`, a fraction of a
+/// cycle; f: `vibration.frequency`, Hz), so within half a step of the stated phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strobe {
+    /// The base's start, s.
+    pub start: f64,
+    /// The base's period 1/f, s.
+    pub period: f64,
+    /// φ, a fraction of a cycle.
+    pub phase: f64,
+    /// Δt, s.
+    pub delta_t: f64,
+}
+
+impl Strobe {
+    /// The step of cycle `k`'s strobe snapshot.
+    pub fn step(&self, k: u64) -> u64 {
+        let t = self.start + (k as f64 + self.phase) * self.period;
+        (t / self.delta_t).round() as u64
+    }
+
+    /// The cycle whose strobe snapshot falls at `step`, if one does.
+    pub fn cycle_at(&self, step: u64) -> Option<u64> {
+        let k = self.cycles(step).round();
+        let k0 = (k as i64 - 1).max(0) as u64;
+        (k0..k0 + 3).find(|&c| self.step(c) == step)
+    }
+
+    /// The first step after `step` that takes a strobe snapshot.
+    pub fn next(&self, step: u64) -> u64 {
+        let mut k = (self.cycles(step).floor() as i64 - 1).max(0) as u64;
+        while self.step(k) <= step {
+            k += 1;
+        }
+        self.step(k)
+    }
+
+    /// Cycles since the base started, minus φ, at `step` (may be negative).
+    fn cycles(&self, step: u64) -> f64 {
+        (step as f64 * self.delta_t - self.start) / self.period - self.phase
+    }
 }
 
 impl Cadence {
@@ -21,6 +68,12 @@ impl Cadence {
             total: (s.time.duration / dt).ceil() as u64,
             series_every: ((s.output.series_interval / dt).round() as u64).max(1),
             snap_every: ((s.output.snapshot_interval / dt).round() as u64).max(1),
+            strobe: s.output.strobe.then(|| Strobe {
+                start: s.vibration.start,
+                period: 1.0 / s.vibration.frequency,
+                phase: s.output.strobe_phase,
+                delta_t: dt,
+            }),
         }
     }
 
@@ -32,10 +85,21 @@ impl Cadence {
         )
     }
 
+    /// The cycle whose strobe snapshot step `step` takes, if any (within the run).
+    pub fn strobe_at(&self, step: u64) -> Option<u64> {
+        self.strobe
+            .filter(|_| step <= self.total)
+            .and_then(|s| s.cycle_at(step))
+    }
+
     /// The next step after `step` that records something.
     pub fn next(&self, step: u64) -> u64 {
-        ((step / self.series_every + 1) * self.series_every)
+        let next = ((step / self.series_every + 1) * self.series_every)
             .min((step / self.snap_every + 1) * self.snap_every)
-            .min(self.total)
+            .min(self.total);
+        match self.strobe {
+            Some(s) => next.min(s.next(step)),
+            None => next,
+        }
     }
 }

@@ -49,6 +49,9 @@ pub struct RunPoint {
     pub settled: Settled,
     /// Snapshots written so far.
     pub snapshots: usize,
+    /// Strobe snapshots written so far (`output.strobe`; 0 in a checkpoint from before it).
+    #[serde(default)]
+    pub strobes: usize,
     /// Length of `series.csv` at the checkpoint, bytes (a resumed run cuts it there).
     pub series_bytes: u64,
     /// Wall time spent on the shaking so far, s.

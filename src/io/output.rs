@@ -241,6 +241,25 @@ pub fn snapshot_path(dir: &Path, k: usize) -> PathBuf {
     dir.join(format!("snapshot-{k:06}.csv"))
 }
 
+/// File name of the strobe snapshot of base cycle k (in a run's `strobe/`).
+pub fn strobe_path(dir: &Path, k: u64) -> PathBuf {
+    dir.join(format!("strobe-{k:06}.csv"))
+}
+
+/// Writes the strobe snapshot of base cycle `cycle` into `dir` (created when missing), in
+/// the snapshot format ([`Snapshot::write`]): the same bytes a snapshot of the same state
+/// has. Returns its path.
+pub fn write_strobe(dir: &Path, cycle: u64, snapshot: &Snapshot) -> std::io::Result<PathBuf> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        std::io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))
+    })?;
+    let p = strobe_path(dir, cycle);
+    snapshot
+        .write(&p)
+        .map_err(|e| std::io::Error::new(e.kind(), format!("cannot write {}: {e}", p.display())))?;
+    Ok(p)
+}
+
 impl Snapshot {
     /// Writes the snapshot as CSV: two `#` lines (format version; t, step, base_z), a header
     /// and one row per particle. Floats are printed in their shortest form that reads back

@@ -6,12 +6,15 @@ use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// The files and folders a run writes into its folder (what `--overwrite` clears).
-pub const OUTPUTS: [&str; 11] = [
+pub const OUTPUTS: [&str; 14] = [
     "run.json",
     checkpoint::FILE,
     "series.csv",
     "series.png",
     "snapshots",
+    "strobe",
+    "analysis.json",
+    "analysis",
     "frames",
     "averaged",
     "vtk",

@@ -233,6 +233,7 @@ pub fn resume_with(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<Run
     let every = opts.checkpoint_every.or(run.checkpoint_every);
     let mut files = Files::new(dir, series, run.settled, run.wall_seconds, every);
     files.n_snap = run.snapshots;
+    files.n_strobe = run.strobes;
     files.last_checkpoint = Some(run.t);
     let mut opts = opts.clone();
     opts.out = dir.to_path_buf();
@@ -305,12 +306,24 @@ fn go(
     };
     match outcome {
         Ok(_) => {
-            write_run_json(&mut sim, &dir, &summary, files.n_snap, None)?;
+            write_run_json(
+                &mut sim,
+                &dir,
+                &summary,
+                (files.n_snap, files.n_strobe),
+                None,
+            )?;
             Ok(summary)
         }
         Err(e) => {
             let reason = format!("{e:#}");
-            if let Err(w) = write_run_json(&mut sim, &dir, &summary, files.n_snap, Some(&reason)) {
+            if let Err(w) = write_run_json(
+                &mut sim,
+                &dir,
+                &summary,
+                (files.n_snap, files.n_strobe),
+                Some(&reason),
+            ) {
                 return Err(e.context(format!("(and run.json could not be written: {w:#})")));
             }
             Err(e)

@@ -7,7 +7,7 @@ use crate::base::cadence::Cadence;
 use crate::base::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
 use crate::io::output::write_gas_grid;
-use crate::io::output::{snapshot_path, write_atomic, SeriesWriter, Snapshot};
+use crate::io::output::{snapshot_path, write_atomic, write_strobe, SeriesWriter, Snapshot};
 use crate::measure::diagnostics::{series_row_now, Settled};
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context, Result};
@@ -42,6 +42,8 @@ pub(super) struct Files {
     snaps: PathBuf,
     series: Option<SeriesWriter>,
     pub(super) n_snap: usize,
+    /// Strobe snapshots written so far.
+    pub(super) n_strobe: usize,
     /// The bed as it started shaking.
     pub(super) settled: Settled,
     /// Wall time of earlier segments (before a resume), s.
@@ -70,6 +72,7 @@ impl Files {
             snaps: dir.join("snapshots"),
             series,
             n_snap: 0,
+            n_strobe: 0,
             settled,
             wall_before,
             checkpoint_every,
@@ -195,6 +198,19 @@ impl Records for Files {
         Ok(())
     }
 
+    fn strobe(&mut self, bed: &mut dyn Bed, now: &Now, cycle: u64) -> Result<()> {
+        // the snapshot's own readout and format: the same bytes as a snapshot at this step
+        let snapshot = Snapshot {
+            t: bed.time(),
+            step: bed.step(),
+            base_z: now.base_z,
+            particles: now.particles.to_vec(),
+        };
+        write_strobe(&self.dir.join("strobe"), cycle, &snapshot)?;
+        self.n_strobe += 1;
+        Ok(())
+    }
+
     fn checkpoint(&mut self, bed: &mut dyn Bed, drive: &Drive) -> Result<()> {
         let sim = bed.simulation().expect("a run checkpoints a simulation");
         let path = checkpoint::path(&self.dir);
@@ -208,6 +224,7 @@ impl Records for Files {
                 settle_time: drive.settle_time,
                 settled: self.settled,
                 snapshots: self.n_snap,
+                strobes: self.n_strobe,
                 series_bytes: self.series.as_ref().map_or(0, |w| w.bytes()),
                 wall_seconds: self.wall_before + self.start.elapsed().as_secs_f64(),
                 checkpoint_every: self.checkpoint_every,
@@ -241,7 +258,7 @@ pub(super) fn write_run_json(
     sim: &mut Simulation,
     dir: &Path,
     summary: &RunSummary,
-    n_snap: usize,
+    (n_snap, n_strobe): (usize, usize),
     failed: Option<&str>,
 ) -> Result<()> {
     let m = &sim.model;
@@ -271,6 +288,7 @@ pub(super) fn write_run_json(
         "steps": summary.steps,
         "simulated_seconds": summary.steps as f64 * dt,
         "snapshots": n_snap,
+        "strobes": n_strobe,
         "wall_seconds": summary.wall_seconds,
         "particle_steps_per_second": summary.particle_steps_per_second,
     });

@@ -300,6 +300,15 @@ pub struct Output {
     /// Write `snapshots/`.
     #[serde(default = "defaults::yes")]
     pub snapshots: bool,
+    /// Write `strobe/`: one snapshot a base cycle, at `strobe_phase` (default false).
+    #[serde(default)]
+    pub strobe: bool,
+    /// The phase of the base cycle the strobe snapshots are taken at, as a fraction of a
+    /// cycle, 0 ≤ φ < 1 (dimensionless): the base is at z = A sin(2π(f(t − t0))), so 0 is its
+    /// rest height moving up, 0.25 its top, 0.5 its rest height moving down, 0.75 its bottom.
+    /// Default 0.
+    #[serde(default)]
+    pub strobe_phase: f64,
 }
 
 impl Default for Output {
@@ -309,6 +318,8 @@ impl Default for Output {
             snapshot_interval: defaults::snapshot_interval(),
             series: true,
             snapshots: true,
+            strobe: false,
+            strobe_phase: 0.0,
         }
     }
 }

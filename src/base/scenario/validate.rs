@@ -339,6 +339,14 @@ impl Scenario {
             self.output.snapshot_interval,
             "s",
         );
+        let phase = self.output.strobe_phase;
+        if !(phase.is_finite() && (0.0..1.0).contains(&phase)) {
+            v.fail(
+                "output.strobe_phase",
+                phase,
+                "must lie in 0 ≤ φ < 1 (a fraction of the base cycle: 0.25 is the base's top)",
+            );
+        }
 
         if let Some(tr) = &self.tracer {
             if let Some(name) = &tr.species {
