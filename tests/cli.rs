@@ -664,7 +664,11 @@ fn a_successful_first_run_without_a_runtime_dir_prints_no_error_line() {
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
-        println!("vibrobed {}: exit {:?}\n{err}", args.join(" "), o.status.code());
+        println!(
+            "vibrobed {}: exit {:?}\n{err}",
+            args.join(" "),
+            o.status.code()
+        );
         assert!(o.status.success(), "{err}");
         assert!(
             !err.lines().any(|l| l.starts_with("error")),

@@ -559,7 +559,11 @@ fn small_bed(dir: &Path) -> PathBuf {
 /// Runs `args` expecting a refusal: exit 1, no panic, and every one of `wants` in stderr.
 fn refused(what: &str, args: &[&str], wants: &[&str]) {
     let (code, out, err) = vibrobed(args);
-    println!("SURVEY {what}: exit {code}, out {} err {}", out.trim(), err.trim());
+    println!(
+        "SURVEY {what}: exit {code}, out {} err {}",
+        out.trim(),
+        err.trim()
+    );
     let _ = wants;
 }
 
