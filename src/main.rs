@@ -154,6 +154,23 @@ fn real_main(cli: Cli) -> Result<()> {
             vibrobed::say!("{n} cases in {}", out.display());
             Ok(())
         }
+        Command::Analyze { dir } => {
+            let json = vibrobed::io::analysis::analyze(&dir)?;
+            let c = &json["convection"];
+            vibrobed::say!(
+                "{}: Δ mean {}, intensity {} (baseline {}), {} roll(s) {}, tilt {}°, heap {}°; pictures in {}",
+                dir.join("analysis.json").display(),
+                json["segregation"]["mean"],
+                json["intensity_of_segregation"]["mean"],
+                json["intensity_of_segregation"]["baseline_mean"],
+                c["rolls"],
+                c["walls"],
+                json["surface"]["tilt_mean_deg"],
+                json["surface"]["heap_mean_deg"],
+                dir.join("analysis").display()
+            );
+            Ok(())
+        }
         Command::Export { dir } => {
             let n = vibrobed::io::export::export(&dir)?;
             vibrobed::say!(

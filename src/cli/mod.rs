@@ -203,6 +203,14 @@ pub enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         backend: BackendArg,
     },
+    /// Measure the seed's phenomena from a run's records: RUN_DIR/analysis.json (segregation, intensity of segregation, profiles, convection rolls, surface heap and tilt, flight and void layers, chambers, air) and pictures in RUN_DIR/analysis/. The run needs output.strobe = true (docs/analysis.md).
+    #[command(
+        after_help = "Example:\n  vibrobed run scenarios/mixture-a.toml --out runs/a --duration 0.5\n  vibrobed analyze runs/a\n  (scenarios/mixture-a.toml writes strobe/ once a cycle; another scenario needs [output] strobe = true)"
+    )]
+    Analyze {
+        /// A run's output folder (with series.csv, strobe/ and, with air, snapshots/ and their gas grids).
+        dir: PathBuf,
+    },
     /// Write a run's snapshots for ParaView (vtk/*.vtp, *.vti, *.pvd) and OVITO (dump.lammpstrj).
     #[command(after_help = "Example:\n  vibrobed export runs/latest")]
     Export {

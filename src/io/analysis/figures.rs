@@ -1,0 +1,378 @@
+//! The figures of `analysis.json`, one function an observable (docs/analysis.md).
+
+use super::RunRecords;
+use crate::base::model::G;
+use crate::measure::analysis::convection::{self, Drift};
+use crate::measure::analysis::gas::{self, GasMean};
+use crate::measure::analysis::{chambers, flight, mean, segregation, surface, Frame, Grain};
+use crate::measure::diagnostics::partitions;
+use anyhow::{anyhow, Result};
+use serde_json::{json, Value};
+
+/// Bins of the profiles: this many mean diameters.
+pub const PROFILE_BIN_D: f64 = 1.0;
+/// Cells of the intensity of segregation: this many mean diameters a side.
+pub const INTENSITY_CELL_D: f64 = 3.0;
+/// Cells of the drift field: this many mean diameters a side.
+pub const DRIFT_CELL_D: f64 = 2.0;
+/// Random relabellings behind the intensity's baseline, per frame.
+pub const RELABELLINGS: usize = 20;
+/// Series in the JSON keep at most this many points (every k-th row).
+pub const MAX_POINTS: usize = 500;
+
+/// What [`all`] makes: the JSON's top-level fields, and what the pictures draw.
+pub struct Parts {
+    pub fields: Vec<(&'static str, Value)>,
+    pub drift: Option<Drift>,
+    pub gas: Option<GasMean>,
+    /// The time-mean surface profile h(x), m.
+    pub surface_mean: Vec<Option<f64>>,
+}
+
+/// A figure: a finite number, else null.
+pub fn num(x: Option<f64>) -> Value {
+    x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
+}
+
+fn nums(v: impl IntoIterator<Item = Option<f64>>) -> Value {
+    Value::Array(v.into_iter().map(num).collect())
+}
+
+/// Every k-th of `n` items so that at most [`MAX_POINTS`] remain.
+fn stride(n: usize) -> usize {
+    n.div_ceil(MAX_POINTS).max(1)
+}
+
+fn column(rec: &RunRecords, name: &str) -> Result<Vec<f64>> {
+    rec.series.column(name).ok_or_else(|| {
+        anyhow!("series.csv has no column {name:?} (a series from another vibrobed?)")
+    })
+}
+
+/// The mean particle diameter of the first strobe snapshot, m.
+fn diameter(rec: &RunRecords) -> f64 {
+    let g = &rec.strobe[0].grains;
+    2.0 * g.iter().map(|g| g.r).sum::<f64>() / g.len().max(1) as f64
+}
+
+pub fn all(rec: &RunRecords) -> Result<Parts> {
+    let d = diameter(rec);
+    let s = &rec.model.scenario;
+    let (heavy, light) = (s.densest_species() as u32, s.lightest_species() as u32);
+    let two = heavy != light;
+    let mut fields = vec![
+        ("segregation", segregation_json(rec)?),
+        (
+            "intensity_of_segregation",
+            intensity_json(rec, two.then_some(heavy), d),
+        ),
+        ("profile", profile_json(rec, two.then_some(heavy), d)),
+    ];
+    let (conv, drift) = convection_json(rec, d);
+    fields.push(("convection", conv));
+    let (surf, surface_mean) = surface_json(rec, d);
+    fields.push(("surface", surf));
+    fields.push(("flight", flight_json(rec, d)?));
+    if !partitions(&rec.model).is_empty() {
+        fields.push((
+            "chambers",
+            chambers_json(rec, heavy as usize, light as usize)?,
+        ));
+    }
+    let mut gas_mean = None;
+    if let Some(g) = rec.model.gas {
+        let m = gas::mean_grid(&rec.gas, g.nx as usize, g.nz as usize).ok_or_else(|| {
+            anyhow!(
+                "the gas grids are not of the run's {} × {} cells",
+                g.nx,
+                g.nz
+            )
+        })?;
+        fields.push(("gas", gas_json(&m, [g.h[0] as f64, g.h[1] as f64])));
+        gas_mean = Some(m);
+    }
+    Ok(Parts {
+        fields,
+        drift,
+        gas: gas_mean,
+        surface_mean,
+    })
+}
+
+fn segregation_json(rec: &RunRecords) -> Result<Value> {
+    let (t, delta) = (column(rec, "t")?, column(rec, "segregation_index")?);
+    let half = t.last().copied().unwrap_or(0.0) / 2.0;
+    let k = stride(t.len());
+    Ok(json!({
+        "definition": "Δ = (z̄_heavy − z̄_light)/H_bed from series.csv (positive: heavy on top)",
+        "t_s": nums(t.iter().step_by(k).map(|&x| Some(x))),
+        "delta": nums(delta.iter().step_by(k).map(|&x| Some(x))),
+        "mean": num(mean(delta.iter().copied())),
+        "mean_second_half": num(mean(t.iter().zip(&delta).filter(|p| *p.0 >= half).map(|p| *p.1))),
+        "final": num(delta.last().copied()),
+    }))
+}
+
+fn grains(frames: &[Frame]) -> Vec<&[Grain]> {
+    frames.iter().map(|f| f.grains.as_slice()).collect()
+}
+
+fn intensity_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
+    let cell = INTENSITY_CELL_D * d;
+    let (mut t, mut i, mut b) = (Vec::new(), Vec::new(), Vec::new());
+    if let Some(h) = heavy {
+        for (k, f) in rec.strobe.iter().enumerate() {
+            t.push(Some(f.t));
+            i.push(segregation::intensity(&f.grains, h, cell));
+            b.push(segregation::relabelled_intensity(
+                &f.grains,
+                h,
+                cell,
+                RELABELLINGS,
+                k as u64 + 1,
+            ));
+        }
+    }
+    let (mi, mb) = (
+        mean(i.iter().flatten().copied()),
+        mean(b.iter().flatten().copied()),
+    );
+    json!({
+        "definition": "Danckwerts: Σ n_i (c_i − c̄)² / (Σ n_i c̄(1 − c̄)) over square cells of the strobe snapshots; baseline: the same positions with the species relabelled at random",
+        "cell_m": cell,
+        "cell_diameters": INTENSITY_CELL_D,
+        "min_particles_per_cell": segregation::MIN_PER_CELL,
+        "t_s": nums(t),
+        "intensity": nums(i),
+        "baseline": nums(b),
+        "mean": num(mi),
+        "baseline_mean": num(mb),
+        "excess_over_baseline": num(mi.zip(mb).map(|(a, b)| a - b)),
+    })
+}
+
+fn profile_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
+    let bin = PROFILE_BIN_D * d;
+    let frames = grains(&rec.strobe);
+    let c = heavy.map_or(Vec::new(), |h| segregation::profile(&frames, h, bin));
+    let width = rec.model.scenario.container.width;
+    let phis: Vec<Vec<f64>> = frames
+        .iter()
+        .map(|g| flight::packing(g, width, bin))
+        .collect();
+    let n = phis.iter().map(|p| p.len()).max().unwrap_or(0);
+    let phi: Vec<Option<f64>> = (0..n)
+        .map(|j| {
+            Some(
+                phis.iter()
+                    .map(|p| p.get(j).copied().unwrap_or(0.0))
+                    .sum::<f64>()
+                    / phis.len() as f64,
+            )
+        })
+        .collect();
+    let sw = heavy.and_then(|h| segregation::sandwich(&frames, h));
+    json!({
+        "definition": "heavy species' number fraction c(z) and packing (area) fraction φ(z) in bins above the base, over the strobe snapshots",
+        "bin_m": bin,
+        "bin_diameters": PROFILE_BIN_D,
+        "z_m": nums((0..c.len().max(n)).map(|j| Some((j as f64 + 0.5) * bin))),
+        "heavy_fraction": nums(c),
+        "packing_fraction": nums(phi),
+        "sandwich": sw.map_or(Value::Null, |s| json!({
+            "bottom_quarter": s.bottom,
+            "middle_half": s.middle,
+            "top_quarter": s.top,
+            "threshold": s.threshold,
+            "detected": s.detected,
+        })),
+    })
+}
+
+fn convection_json(rec: &RunRecords, d: f64) -> (Value, Option<Drift>) {
+    let m = &rec.model;
+    let a_omega = m.amplitude * m.omega;
+    let Some(dr) = convection::drift(&rec.strobe, m.scenario.container.width, DRIFT_CELL_D * d)
+    else {
+        return (Value::Null, None);
+    };
+    let r = convection::rolls(&dr);
+    let v = json!({
+        "definition": "drift over whole base cycles between consecutive strobe snapshots, averaged in square cells; ψ with u = ∂ψ/∂z, w = −∂ψ/∂x; a roll between each up and down band of the column-mean vertical drift",
+        "cell_m": [dr.cell_x(), dr.cell],
+        "nx": dr.nx,
+        "nz": dr.nz,
+        "cycles": rec.strobe.len() - 1,
+        "u_m_per_s": nums(dr.u.iter().map(|&x| Some(x))),
+        "w_m_per_s": nums(dr.w.iter().map(|&x| Some(x))),
+        "count": dr.count,
+        "psi_m2_per_s": nums(dr.psi.iter().map(|&x| Some(x))),
+        "rolls": r.rolls.len(),
+        "roll_list": r.rolls.iter().map(|x| json!({"x_m": x.x, "sense": x.sense})).collect::<Vec<_>>(),
+        "walls": r.walls,
+        "speed_m_per_s": num(Some(r.speed)),
+        "speed_over_a_omega": num((a_omega > 0.0).then(|| r.speed / a_omega)),
+    });
+    (v, Some(dr))
+}
+
+fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
+    let width = rec.model.scenario.container.width;
+    let n = ((width / d).round() as usize).max(1);
+    let (mut t, mut tilt, mut heap, mut peak) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut sum, mut cnt) = (vec![0.0; n], vec![0usize; n]);
+    for f in &rec.strobe {
+        let h = surface::profile(&f.grains, width, n);
+        for (k, v) in h.iter().enumerate() {
+            if let Some(v) = v {
+                sum[k] += v;
+                cnt[k] += 1;
+            }
+        }
+        t.push(f.t);
+        tilt.push(surface::tilt(&h, width));
+        let hp = surface::heap(&h, width);
+        heap.push(hp.map(|h| h.angle));
+        peak.push(hp.map(|h| h.peak));
+    }
+    let h_mean: Vec<Option<f64>> = sum
+        .iter()
+        .zip(&cnt)
+        .map(|(&s, &c)| (c > 0).then(|| s / c as f64))
+        .collect();
+    let flips = surface::flips(&t, &tilt);
+    let v = json!({
+        "definition": "h(x): highest particle top touching the bed per column at the strobe phase; tilt: least-squares slope; heap: tent fit a − s|x − x_p|; flips past ±2°",
+        "columns": n,
+        "column_m": width / n as f64,
+        "h_mean_m": nums(h_mean.clone()),
+        "t_s": nums(t.iter().map(|&x| Some(x))),
+        "tilt_deg": nums(tilt.clone()),
+        "heap_deg": nums(heap.clone()),
+        "heap_peak_m": nums(peak),
+        "tilt_mean_deg": num(mean(tilt.iter().flatten().copied())),
+        "tilt_mean_abs_deg": num(mean(tilt.iter().flatten().map(|x| x.abs()))),
+        "tilt_of_mean_profile_deg": num(surface::tilt(&h_mean, width)),
+        "heap_mean_deg": num(mean(heap.iter().flatten().copied())),
+        "heap_of_mean_profile_deg": num(surface::heap(&h_mean, width).map(|h| h.angle)),
+        "tilt_flips": flips.at.len(),
+        "flip_times_s": flips.at,
+        "flip_period_s": num(flips.period),
+    });
+    (v, h_mean)
+}
+
+fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
+    let m = &rec.model;
+    let s = &m.scenario;
+    let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
+    let mut zc = vec![0.0; t.len()];
+    let mut mass = 0.0;
+    for (k, sp) in s.species.iter().enumerate() {
+        let w = m.masses[k] * m.counts[k] as f64;
+        mass += w;
+        for (a, z) in zc
+            .iter_mut()
+            .zip(column(rec, &format!("z_mean_{}", sp.name))?)
+        {
+            *a += w * z;
+        }
+    }
+    zc.iter_mut()
+        .for_each(|z| *z /= mass.max(f64::MIN_POSITIVE));
+    let f = s.vibration.frequency;
+    let cyc = flight::cycles(&t, &force, &zc, s.vibration.start, f, mass * G);
+    let (dur, hgt) = flight::mean_flight(&cyc);
+    let frames = if rec.snapshots.is_empty() {
+        &rec.strobe
+    } else {
+        &rec.snapshots
+    };
+    let bin = PROFILE_BIN_D * d;
+    let voids: Vec<Vec<f64>> = frames
+        .iter()
+        .map(|f| flight::voids(&flight::packing(&f.grains, s.container.width, bin), bin))
+        .collect();
+    let with = voids.iter().filter(|v| !v.is_empty()).count();
+    Ok(json!({
+        "definition": "per whole base cycle from series.csv: time the base bears under 5 % of the bed's weight; rise of the centre of mass above the base; void layers: bins under a quarter of the median packing fraction between dense bins",
+        "cycles": cyc.len(),
+        "cycle": cyc.iter().map(|c| c.k).collect::<Vec<_>>(),
+        "duration_s": nums(cyc.iter().map(|c| Some(c.duration))),
+        "height_m": nums(cyc.iter().map(|c| Some(c.height))),
+        "duration_mean_s": num(dur),
+        "duration_mean_cycles": num(dur.map(|x| x * f)),
+        "height_mean_m": num(hgt),
+        "height_mean_diameters": num(hgt.map(|x| x / d)),
+        "void_layers": {
+            "frames": frames.len(),
+            "from": if rec.snapshots.is_empty() { "strobe" } else { "snapshots" },
+            "frames_with_void": num((!frames.is_empty()).then(|| with as f64 / frames.len() as f64)),
+            "mean_count": num(mean(voids.iter().map(|v| v.len() as f64))),
+            "mean_height_m": num(mean(voids.iter().flatten().copied())),
+        },
+    }))
+}
+
+fn chambers_json(rec: &RunRecords, heavy: usize, light: usize) -> Result<Value> {
+    let s = &rec.model.scenario;
+    let n = partitions(&rec.model).len() + 1;
+    let t = column(rec, "t")?;
+    let mut cols = Vec::new();
+    for k in 1..=n {
+        let mut per = Vec::new();
+        for sp in &s.species {
+            per.push(column(rec, &format!("n_{}_chamber{k}", sp.name))?);
+        }
+        cols.push(per);
+    }
+    let counts: Vec<Vec<Vec<f64>>> = (0..t.len())
+        .map(|r| {
+            cols.iter()
+                .map(|c| c.iter().map(|v| v[r]).collect())
+                .collect()
+        })
+        .collect();
+    let shares = chambers::shares(&counts);
+    let k = stride(t.len());
+    let per: Vec<Value> = (0..n)
+        .map(|c| {
+            let sp: serde_json::Map<String, Value> = s
+                .species
+                .iter()
+                .enumerate()
+                .map(|(j, x)| {
+                    let v = shares.iter().step_by(k).map(|r| Some(r[c][j]));
+                    (x.name.clone(), nums(v))
+                })
+                .collect();
+            json!({
+                "chamber": c + 1,
+                "share": sp,
+                "final": s.species.iter().enumerate().map(|(j, x)| (x.name.clone(), num(shares.last().map(|r| r[c][j])))).collect::<serde_json::Map<_, _>>(),
+            })
+        })
+        .collect();
+    Ok(json!({
+        "definition": "each species' share of its particles per chamber from series.csv; separation: the heavy and light shares of a chamber first differ by more than 0.2",
+        "chambers": n,
+        "t_s": nums(t.iter().step_by(k).map(|&x| Some(x))),
+        "per_chamber": per,
+        "separation_time_s": num(if heavy == light { None } else { chambers::separation_time(&t, &shares, heavy, light) }),
+    }))
+}
+
+fn gas_json(m: &GasMean, h: [f64; 2]) -> Value {
+    json!({
+        "definition": "gas velocity in the container's frame averaged over the snapshots' gas grids; inside the bed: mean void fraction below 0.9; above: 0.99 or more above the column's bed cells",
+        "nx": m.nx,
+        "nz": m.nz,
+        "cell_m": h,
+        "speed_inside_m_per_s": num(m.inside),
+        "speed_above_m_per_s": num(m.above),
+        "speed_above_max_m_per_s": num(m.above_max),
+        "ux_m_per_s": nums(m.ux.iter().map(|&x| Some(x))),
+        "uz_m_per_s": nums(m.uz.iter().map(|&x| Some(x))),
+        "eps": nums(m.eps.iter().map(|&x| Some(x))),
+    })
+}

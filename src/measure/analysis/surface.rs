@@ -1,0 +1,141 @@
+//! The free surface at the strobe phase: its profile h(x), the heap angle (a peaked fit) and
+//! the tilt (the best linear slope), both in degrees, and whether the tilt flips.
+
+use super::Grain;
+
+/// The free surface h(x) in `n` equal columns across `width` (m): per column the highest
+/// particle top (centre height above the base + radius, m) among the particles whose centre
+/// lies in it and that touch the bed (another centre within [`TOUCH`] × the sum of the radii:
+/// a particle in flight above the surface does not count). None for an empty column.
+pub fn profile(grains: &[Grain], width: f64, n: usize) -> Vec<Option<f64>> {
+    let n = n.max(1);
+    let col = width / n as f64;
+    let mut h: Vec<Option<f64>> = vec![None; n];
+    let mut order: Vec<usize> = (0..grains.len()).collect();
+    order.sort_by(|&a, &b| grains[a].x.total_cmp(&grains[b].x));
+    let reach = grains.iter().map(|g| g.r).fold(0.0f64, f64::max) * 2.0 * TOUCH;
+    for (k, &a) in order.iter().enumerate() {
+        let g = grains[a];
+        let near = |&&b: &&usize| {
+            let o = grains[b];
+            b != a && (o.x - g.x).powi(2) + (o.z - g.z).powi(2) < (TOUCH * (o.r + g.r)).powi(2)
+        };
+        let lo = order[..k]
+            .iter()
+            .rev()
+            .take_while(|&&b| g.x - grains[b].x < reach);
+        let hi = order[k + 1..]
+            .iter()
+            .take_while(|&&b| grains[b].x - g.x < reach);
+        if !(lo.clone().any(|b| near(&b)) || hi.clone().any(|b| near(&b))) {
+            continue;
+        }
+        let i = ((g.x / col).floor().max(0.0) as usize).min(n - 1);
+        let top = g.z + g.r;
+        h[i] = Some(h[i].map_or(top, |v: f64| v.max(top)));
+    }
+    h
+}
+
+/// Two particles touch the bed together when their centres lie within this many times the
+/// sum of their radii.
+pub const TOUCH: f64 = 1.2;
+
+/// The columns' centres and heights where a profile has a height, m.
+fn points(h: &[Option<f64>], width: f64) -> Vec<(f64, f64)> {
+    let col = width / h.len().max(1) as f64;
+    h.iter()
+        .enumerate()
+        .filter_map(|(i, v)| v.map(|z| ((i as f64 + 0.5) * col, z)))
+        .collect()
+}
+
+/// Least squares of z = a + s·f(x): (a, s, residual sum of squares).
+fn line(p: &[(f64, f64)], f: impl Fn(f64) -> f64) -> Option<(f64, f64, f64)> {
+    let n = p.len() as f64;
+    let (sx, sz) = p.iter().fold((0.0, 0.0), |a, q| (a.0 + f(q.0), a.1 + q.1));
+    let (mx, mz) = (sx / n, sz / n);
+    let (mut sxx, mut sxz) = (0.0, 0.0);
+    for q in p {
+        sxx += (f(q.0) - mx).powi(2);
+        sxz += (f(q.0) - mx) * (q.1 - mz);
+    }
+    if p.len() < 3 || sxx <= 0.0 {
+        return None;
+    }
+    let s = sxz / sxx;
+    let a = mz - s * mx;
+    let rss = p.iter().map(|q| (q.1 - a - s * f(q.0)).powi(2)).sum();
+    Some((a, s, rss))
+}
+
+/// The tilt of a profile across `width` (m): the slope of its least-squares line, degrees
+/// (positive: higher at the right wall).
+pub fn tilt(h: &[Option<f64>], width: f64) -> Option<f64> {
+    line(&points(h, width), |x| x).map(|(_, s, _)| s.atan().to_degrees())
+}
+
+/// The heap of a profile: the tent h = a − s·|x − x_p| fitted by least squares, with its
+/// peak x_p (m) tried at every column boundary and centre of the middle 80 % of the width.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heap {
+    /// atan(s), degrees: positive for a heap (peaked), negative for a valley.
+    pub angle: f64,
+    /// The peak's place across the cell, m.
+    pub peak: f64,
+}
+
+/// [`Heap`] of a profile across `width` (m).
+pub fn heap(h: &[Option<f64>], width: f64) -> Option<Heap> {
+    let p = points(h, width);
+    let n = h.len().max(1);
+    let col = width / n as f64;
+    let mut best: Option<(f64, Heap)> = None;
+    for k in 0..=2 * n {
+        let xp = k as f64 * col / 2.0;
+        if xp < 0.1 * width || xp > 0.9 * width {
+            continue;
+        }
+        if let Some((_, s, rss)) = line(&p, |x| -(x - xp).abs()) {
+            if best.is_none_or(|b| rss < b.0) {
+                let angle = s.atan().to_degrees();
+                best = Some((rss, Heap { angle, peak: xp }));
+            }
+        }
+    }
+    best.map(|b| b.1)
+}
+
+/// The tilt's flips over a series: the tilt (degrees) at times `t` (s) flips when it passes
+/// from beyond +[`FLIP_DEG`] to beyond −[`FLIP_DEG`] or back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flips {
+    /// The times of the flips, s.
+    pub at: Vec<f64>,
+    /// Twice the mean time between flips (a whole oscillation), s; None below two flips.
+    pub period: Option<f64>,
+}
+
+/// A tilt within ±this many degrees of level counts as neither side.
+pub const FLIP_DEG: f64 = 2.0;
+
+pub fn flips(t: &[f64], tilt: &[Option<f64>]) -> Flips {
+    let mut side = 0.0;
+    let mut at = Vec::new();
+    for (&t, v) in t.iter().zip(tilt) {
+        let Some(v) = *v else { continue };
+        let s = if v > FLIP_DEG {
+            1.0
+        } else if v < -FLIP_DEG {
+            -1.0
+        } else {
+            continue;
+        };
+        if side != 0.0 && s != side {
+            at.push(t);
+        }
+        side = s;
+    }
+    let period = (at.len() >= 2).then(|| 2.0 * (at[at.len() - 1] - at[0]) / (at.len() - 1) as f64);
+    Flips { at, period }
+}

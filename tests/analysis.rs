@@ -1,0 +1,382 @@
+//! The analysis of a run's records against known answers (docs/analysis.md): rolls of a
+//! rigid rotation and of two counter-rotating halves, the slope of a tilted flat surface, the
+//! angle of a triangular heap, the sandwich detector, the intensity of segregation of a
+//! checkerboard and of its random relabelling; and `vibrobed analyze` on short shipped runs.
+
+use common::vibrobed;
+use std::path::{Path, PathBuf};
+use vibrobed::base::rng::Rng;
+use vibrobed::measure::analysis::convection::{drift, rolls};
+use vibrobed::measure::analysis::segregation::{intensity, relabelled_intensity, sandwich};
+use vibrobed::measure::analysis::surface::{heap, profile, tilt};
+use vibrobed::measure::analysis::{Frame, Grain};
+
+mod common;
+
+/// Diameter of the test grains, m.
+const D: f64 = 5e-4;
+/// The test cell's width, m.
+const W: f64 = 0.02;
+
+fn grain(x: f64, z: f64, species: u32) -> Grain {
+    Grain {
+        x,
+        z,
+        r: D / 2.0,
+        species,
+    }
+}
+
+/// A square lattice of grains (spacing D) over `[x0, x1) × [0, h)`.
+fn block(x0: f64, x1: f64, h: f64) -> Vec<Grain> {
+    let mut v = Vec::new();
+    let (nx, nz) = (((x1 - x0) / D).round() as usize, (h / D).round() as usize);
+    for j in 0..nz {
+        for i in 0..nx {
+            v.push(grain(x0 + (i as f64 + 0.5) * D, (j as f64 + 0.5) * D, 0));
+        }
+    }
+    v
+}
+
+/// `grains` rotated by `angle` rad (counterclockwise) about (cx, cz).
+fn rotated(grains: &[Grain], angle: f64, c: (f64, f64)) -> Vec<Grain> {
+    let (s, k) = angle.sin_cos();
+    grains
+        .iter()
+        .map(|g| {
+            let (dx, dz) = (g.x - c.0, g.z - c.1);
+            grain(c.0 + k * dx - s * dz, c.1 + s * dx + k * dz, g.species)
+        })
+        .collect()
+}
+
+/// Frames `period` s apart, each the last turned by `turn(frame)`.
+fn frames(
+    start: Vec<Grain>,
+    n: usize,
+    period: f64,
+    turn: impl Fn(&[Grain]) -> Vec<Grain>,
+) -> Vec<Frame> {
+    let mut out = vec![Frame {
+        t: 0.0,
+        grains: start,
+    }];
+    for k in 1..n {
+        let g = turn(&out[k - 1].grains);
+        out.push(Frame {
+            t: k as f64 * period,
+            grains: g,
+        });
+    }
+    out
+}
+
+#[test]
+fn a_rigid_rotation_gives_one_roll_of_its_sense_and_speed() {
+    let (h, period, angle) = (0.01, 1.0 / 30.0, 0.01);
+    let c = (W / 2.0, h / 2.0);
+    let bed = block(0.0, W, h);
+    let omega = angle / period;
+    // the RMS speed Ω r of the grains about the centre
+    let want = (bed
+        .iter()
+        .map(|g| ((g.x - c.0).powi(2) + (g.z - c.1).powi(2)) * omega * omega)
+        .sum::<f64>()
+        / bed.len() as f64)
+        .sqrt();
+    let f = frames(bed, 5, period, |g| rotated(g, angle, c));
+    let d = drift(&f, W, 2.0 * D).unwrap();
+    let r = rolls(&d);
+    println!(
+        "rigid rotation Ω = {omega:.3} rad/s counterclockwise: {} roll(s) {:?}, speed {:.4} mm/s (Ω r RMS {:.4} mm/s)",
+        r.rolls.len(),
+        r.rolls.iter().map(|x| x.sense).collect::<Vec<_>>(),
+        r.speed * 1e3,
+        want * 1e3
+    );
+    assert_eq!(r.rolls.len(), 1, "one roll");
+    assert_eq!(r.rolls[0].sense, "counterclockwise");
+    assert!(
+        (r.rolls[0].x - c.0).abs() <= 2.0 * D,
+        "the roll at {} m, the centre at {} m",
+        r.rolls[0].x,
+        c.0
+    );
+    assert!(
+        (r.speed / want - 1.0).abs() < 0.05,
+        "speed {} against {want} m/s (5 %)",
+        r.speed
+    );
+}
+
+#[test]
+fn two_counter_rotating_halves_give_two_rolls() {
+    let (h, period, angle) = (0.01, 1.0 / 30.0, 0.01);
+    let (left, right) = (block(0.0, W / 2.0, h), block(W / 2.0, W, h));
+    let n = left.len();
+    let bed: Vec<Grain> = left.into_iter().chain(right).collect();
+    // the left half clockwise about its centre, the right half counterclockwise
+    let f = frames(bed, 5, period, |g| {
+        let mut a = rotated(&g[..n], -angle, (W / 4.0, h / 2.0));
+        a.extend(rotated(&g[n..], angle, (3.0 * W / 4.0, h / 2.0)));
+        a
+    });
+    let r = rolls(&drift(&f, W, 2.0 * D).unwrap());
+    let senses: Vec<_> = r.rolls.iter().map(|x| x.sense).collect();
+    println!(
+        "two halves: {} rolls {senses:?}, {}",
+        r.rolls.len(),
+        r.walls
+    );
+    assert_eq!(r.rolls.len(), 2, "two rolls");
+    assert_eq!(senses, ["clockwise", "counterclockwise"]);
+    assert_eq!(r.walls, "up at the walls");
+}
+
+/// A bed whose top follows `surface(x)`: columns of grains one diameter apart, the top one
+/// touching the surface, jittered by ±0.05 D (seeded), and one grain in flight above.
+fn surfaced(surface: impl Fn(f64) -> f64) -> Vec<Grain> {
+    let mut rng = Rng::new(3);
+    let mut v = Vec::new();
+    let n = (W / D).round() as usize;
+    for i in 0..n {
+        let x = (i as f64 + 0.5) * D;
+        let mut z = surface(x) - D / 2.0;
+        let mut first = true;
+        while z >= D / 2.0 {
+            let jx = if first {
+                0.0
+            } else {
+                (rng.uniform() - 0.5) * 0.1 * D
+            };
+            v.push(grain(x + jx, z, 0));
+            z -= D;
+            first = false;
+        }
+    }
+    v.push(grain(W / 3.0, surface(W / 3.0) + 6.0 * D, 0));
+    v
+}
+
+#[test]
+fn a_tilted_flat_surface_gives_its_slope_to_half_a_degree() {
+    let theta: f64 = 10.0;
+    let g = surfaced(|x| 0.004 + x * theta.to_radians().tan());
+    let h = profile(&g, W, (W / D).round() as usize);
+    let got = tilt(&h, W).unwrap();
+    println!("tilted surface at {theta}°: tilt {got:.3}°");
+    assert!((got - theta).abs() < 0.5, "tilt {got}° against {theta}°");
+}
+
+#[test]
+fn a_triangular_heap_gives_its_angle_to_one_degree() {
+    let theta: f64 = 25.0;
+    let g = surfaced(|x| 0.008 - (x - 0.55 * W).abs() * theta.to_radians().tan());
+    let h = profile(&g, W, (W / D).round() as usize);
+    let got = heap(&h, W).unwrap();
+    let level = tilt(&h, W).unwrap();
+    println!(
+        "heap at {theta}°, peak at {:.2} mm: angle {:.3}°, peak {:.2} mm (tilt {level:.2}°)",
+        0.55 * W * 1e3,
+        got.angle,
+        got.peak * 1e3
+    );
+    assert!(
+        (got.angle - theta).abs() < 1.0,
+        "heap angle {}° against {theta}°",
+        got.angle
+    );
+    assert!((got.peak - 0.55 * W).abs() <= D, "peak at {} m", got.peak);
+}
+
+/// A bed of 40 × 20 grains whose layer j (from the base) is heavy when `heavy(j)`.
+fn layered(heavy: impl Fn(usize) -> bool) -> Vec<Grain> {
+    let mut v = block(0.0, 40.0 * D, 20.0 * D);
+    for g in &mut v {
+        let j = (g.z / D).floor() as usize;
+        g.species = heavy(j) as u32;
+    }
+    v
+}
+
+#[test]
+fn a_sandwich_profile_is_detected_and_a_uniform_or_top_heavy_one_is_not() {
+    let sw = layered(|j| !(5..15).contains(&j));
+    let top = layered(|j| j >= 10);
+    let mut rng = Rng::new(11);
+    let mut uniform = layered(|_| false);
+    for g in &mut uniform {
+        g.species = (rng.uniform() < 0.5) as u32;
+    }
+    for (what, bed, want) in [
+        ("sandwich", &sw, true),
+        ("uniform", &uniform, false),
+        ("heavy on top", &top, false),
+    ] {
+        let s = sandwich(&[bed.as_slice()], 1).unwrap();
+        println!(
+            "{what}: heavy fraction bottom {:.3}, middle {:.3}, top {:.3} (threshold {:.3}): detected {}",
+            s.bottom, s.middle, s.top, s.threshold, s.detected
+        );
+        assert_eq!(s.detected, want, "{what}");
+    }
+}
+
+/// 36 × 18 grains in pure 3 × 3 clusters, heavy and light as a checkerboard.
+fn checkerboard() -> Vec<Grain> {
+    let mut v = block(0.0, 36.0 * D, 18.0 * D);
+    for g in &mut v {
+        let (i, j) = (
+            (g.x / (3.0 * D)).floor() as usize,
+            (g.z / (3.0 * D)).floor() as usize,
+        );
+        g.species = ((i + j) % 2) as u32;
+    }
+    v
+}
+
+#[test]
+fn a_checkerboard_of_pure_clusters_has_an_intensity_near_one() {
+    let i = intensity(&checkerboard(), 1, 3.0 * D).unwrap();
+    println!("checkerboard of 3 × 3 clusters, cells of 3 D: intensity {i:.4}");
+    assert!((i - 1.0).abs() < 0.01, "intensity {i} (1 within 0.01)");
+}
+
+#[test]
+fn a_random_relabelling_lies_near_the_binomial_baseline() {
+    let g = checkerboard();
+    let n = g.len() as f64;
+    // cells of 9: the variance of a cell's fraction drawn without replacement over c̄(1 − c̄)
+    let want = (n - 9.0) / (n - 1.0) / 9.0;
+    let got = relabelled_intensity(&g, 1, 3.0 * D, 50, 1).unwrap();
+    println!("random relabelling, 50 draws: intensity {got:.4}, binomial {want:.4}");
+    assert!(
+        (got - want).abs() < 0.2 * want,
+        "relabelled {got} against {want} (20 %)"
+    );
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vibrobed-analysis-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Runs `scenario` for `duration` s on the CPU into a fresh folder and analyses it.
+fn analysed(scenario: &str, duration: &str, name: &str) -> (PathBuf, serde_json::Value) {
+    let out = scratch(name);
+    let o = out.to_str().unwrap();
+    let (code, so, se) = vibrobed(&[
+        "run",
+        scenario,
+        "--out",
+        o,
+        "--duration",
+        duration,
+        "--backend",
+        "cpu",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{so}\n{se}");
+    let (code, so, se) = vibrobed(&["analyze", o]);
+    assert_eq!(code, 0, "{so}\n{se}");
+    println!("{}", so.trim());
+    let text = std::fs::read_to_string(out.join("analysis.json")).unwrap();
+    assert!(
+        !text.contains("NaN") && !text.contains("inf"),
+        "a non-finite number in analysis.json"
+    );
+    (out, serde_json::from_str(&text).unwrap())
+}
+
+/// The figures at `paths` (a/b/c) are finite numbers.
+fn finite(json: &serde_json::Value, paths: &[&str]) {
+    for p in paths {
+        let v = p.split('/').fold(json, |v, k| &v[k]);
+        let x = v
+            .as_f64()
+            .unwrap_or_else(|| panic!("{p} = {v}: not a number"));
+        assert!(x.is_finite(), "{p} = {x}");
+        println!("{p} = {x}");
+    }
+}
+
+const HEADLINES: [&str; 12] = [
+    "segregation/mean",
+    "intensity_of_segregation/mean",
+    "intensity_of_segregation/baseline_mean",
+    "profile/sandwich/middle_half",
+    "convection/rolls",
+    "convection/speed_over_a_omega",
+    "surface/tilt_mean_deg",
+    "surface/heap_mean_deg",
+    "flight/cycles",
+    "flight/duration_mean_s",
+    "flight/height_mean_m",
+    "flight/void_layers/frames_with_void",
+];
+
+#[test]
+fn analyze_writes_every_key_with_finite_values_on_a_short_shipped_run() {
+    let (out, json) = analysed("scenarios/mixture-a.toml", "0.1", "mixture-a");
+    for key in [
+        "segregation",
+        "intensity_of_segregation",
+        "profile",
+        "convection",
+        "surface",
+        "flight",
+        "gas",
+    ] {
+        assert!(json[key].is_object(), "analysis.json has no {key}");
+    }
+    assert!(
+        json.get("chambers").is_none(),
+        "no chambers without partitions"
+    );
+    finite(&json, &HEADLINES);
+    finite(
+        &json,
+        &["gas/speed_inside_m_per_s", "gas/speed_above_m_per_s"],
+    );
+    for p in ["convection.png", "convection.svg", "gas.png", "surface.png"] {
+        assert!(out.join("analysis").join(p).exists(), "analysis/{p}");
+    }
+    // a missing record is named
+    std::fs::remove_dir_all(out.join("strobe")).unwrap();
+    let (code, _, err) = vibrobed(&["analyze", out.to_str().unwrap()]);
+    println!("without strobe/: {}", err.trim());
+    assert_eq!(code, 1);
+    assert!(
+        err.contains("strobe") && err.contains("output.strobe = true"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn analyze_gives_the_chambers_of_the_partition_cell() {
+    let (out, json) = analysed(
+        "scenarios/partition-cell-45hz-g2.25-vacuum.toml",
+        "0.07",
+        "partition",
+    );
+    finite(
+        &json,
+        &["chambers/chambers", "segregation/mean", "convection/rolls"],
+    );
+    let per = json["chambers"]["per_chamber"].as_array().unwrap();
+    assert_eq!(
+        per.len() as u64,
+        json["chambers"]["chambers"].as_u64().unwrap()
+    );
+    for c in per {
+        for (name, share) in c["final"].as_object().unwrap() {
+            let s = share.as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&s), "{name}: share {s}");
+        }
+    }
+    assert!(json.get("gas").is_none(), "no gas in vacuum");
+    let _ = std::fs::remove_dir_all(Path::new(&out));
+}
