@@ -261,6 +261,17 @@ fn run_scenario(dir: PathBuf) -> PyResult<PyScenario> {
     })
 }
 
+/// `vibrobed analyze DIR`: the run's analysis, written to DIR/analysis.json and DIR/analysis/
+/// as the CLI writes them, returned as that JSON's text; a missing record raises
+/// `ValueError` naming it.
+#[pyfunction]
+fn analyze(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
+    let json = py
+        .detach(|| vibrobed::io::analysis::analyze(&dir))
+        .map_err(value_error)?;
+    serde_json::to_string(&json).map_err(value_error)
+}
+
 /// A range as the CLI's `--frequency`/`--gamma` take it ("START:STOP:STEP"), refused with the
 /// CLI's message (naming `flag`).
 #[pyfunction]
@@ -282,6 +293,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(parse_range, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

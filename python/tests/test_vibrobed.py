@@ -268,6 +268,29 @@ def test_read_run_reads_series_snapshots_and_gas_lazily(scratch):
 
 
 @needs_cli
+def test_analysis_returns_what_vibrobed_analyze_writes(scratch):
+    out = scratch / "strobed"
+    code, err = cli("run", VACUUM, "--duration", "0.1", "--backend", "cpu", "--quiet",
+                    "--out", out)
+    assert code == 0, err
+    a = vibrobed.read_run(out).analysis()
+    for key in ["segregation", "intensity_of_segregation", "profile", "convection",
+                "surface", "flight"]:
+        assert isinstance(a[key], dict), key
+    assert "gas" not in a and "chambers" not in a
+    import json
+    assert a == json.loads((out / "analysis.json").read_text())
+    code, err = cli("analyze", out)
+    assert code == 0, err
+    b = json.loads((out / "analysis.json").read_text())
+    assert a == b, "the CLI and Python give the same analysis"
+    print("rolls", a["convection"]["rolls"], "intensity", a["intensity_of_segregation"]["mean"])
+    shutil.rmtree(out / "strobe")
+    with pytest.raises(ValueError, match="strobe"):
+        vibrobed.read_run(out).analysis()
+
+
+@needs_cli
 def test_read_run_refuses_what_is_not_whole(scratch):
     """read_run's readers take whole records or refuse by name: a run.json that is not JSON
     raises ValueError naming it (was a bare JSONDecodeError); snapshots come in the order of

@@ -283,6 +283,16 @@ class Run:
     def scenario(self):
         return Scenario(_native.run_scenario(_os.fspath(self.path)))
 
+    def analysis(self):
+        """The seed's phenomena measured from the run's records, as `vibrobed analyze` does:
+        writes analysis.json and analysis/ (pictures) into the run's folder and returns the
+        same dict (keys segregation, intensity_of_segregation, profile, convection, surface,
+        flight, and chambers with partitions, gas with air; docs/analysis.md). The run needs
+        output.strobe = true; a missing record raises ValueError naming it."""
+        import json as _json
+
+        return _json.loads(_native.analyze(_os.fspath(self.path)))
+
     def __repr__(self):
         status = self.info.get("status") if self.info else "no run.json"
         return f"<vibrobed.Run {self.path} ({status}, {len(self.snapshots)} snapshots)>"

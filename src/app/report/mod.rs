@@ -5,6 +5,7 @@
 
 use crate::app::sweep::ENRICHMENT_TOLERANCE;
 use crate::base::model::Model;
+use crate::io::analysis;
 use crate::io::export::plot_series;
 use crate::io::export::{frame_scale, render_averages, run_model, scene, snapshot_files};
 use crate::io::output::{SeriesTable, Snapshot};
@@ -17,6 +18,12 @@ mod seed;
 
 pub(crate) use seed::{expectation, seed_duration, Expect};
 pub use seed::{seed_finding, seed_times};
+
+/// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
+/// it into the folder: for a report judged per phenomenon.
+pub fn analyse_case(dir: &Path) -> Result<serde_json::Value> {
+    analysis::analyze(dir).with_context(|| format!("analysing the case in {}", dir.display()))
+}
 
 /// The heavy species' enrichment in the bed's thirds, averaged over (at most 40 of) the
 /// snapshots of the second half.
