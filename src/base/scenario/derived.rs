@@ -306,8 +306,8 @@ impl Scenario {
         best
     }
 
-    /// About how many bytes a run's outputs take: snapshots (and their gas grids), series
-    /// rows; with the counts of each.
+    /// About how many bytes a run's outputs take: snapshots (and their gas grids), strobe
+    /// snapshots, series rows; with the counts of snapshots and rows.
     pub fn projected_output(&self) -> (f64, u64, u64) {
         let m = Model::new(self);
         let o = &self.output;
@@ -326,6 +326,21 @@ impl Scenario {
         let per_snap = 140.0 * self.particles.count as f64
             + m.gas.map_or(0.0, |g| 110.0 * (g.nx * g.nz) as f64);
         let per_row = 14.0 * (12 + 3 * self.species.len()) as f64;
-        (snaps as f64 * per_snap + rows as f64 * per_row, snaps, rows)
+        // one strobe snapshot (particles only) a base cycle whose phase point lies in the run
+        let strobes = if o.strobe {
+            ((self.time.duration - self.vibration.start) * self.vibration.frequency
+                - o.strobe_phase)
+                .floor()
+                .max(-1.0)
+                + 1.0
+        } else {
+            0.0
+        };
+        let per_strobe = 140.0 * self.particles.count as f64;
+        (
+            snaps as f64 * per_snap + strobes * per_strobe + rows as f64 * per_row,
+            snaps,
+            rows,
+        )
     }
 }

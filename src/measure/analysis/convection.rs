@@ -28,7 +28,7 @@ pub struct Drift {
 /// over the time between them, a velocity, put in the cell of its mid-point. The grid spans
 /// `width` (m) across and the highest centre up.
 pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
-    if frames.len() < 2 || !(cell > 0.0) {
+    if frames.len() < 2 || cell.is_nan() || cell <= 0.0 {
         return None;
     }
     let top = frames
@@ -42,7 +42,7 @@ pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
     let (mut u, mut w, mut count) = (vec![0.0; nx * nz], vec![0.0; nx * nz], vec![0u32; nx * nz]);
     for pair in frames.windows(2) {
         let dt = pair[1].t - pair[0].t;
-        if !(dt > 0.0) || pair[0].grains.len() != pair[1].grains.len() {
+        if dt.is_nan() || dt <= 0.0 || pair[0].grains.len() != pair[1].grains.len() {
             continue;
         }
         for (a, b) in pair[0].grains.iter().zip(&pair[1].grains) {
