@@ -17,6 +17,8 @@ pub struct Drift {
     pub u: Vec<f64>,
     /// Mean vertical drift velocity per cell, m/s (0 where no particle passed).
     pub w: Vec<f64>,
+    /// Mean square of the vertical drift velocities per cell, m²/s² (for the spread).
+    pub w2: Vec<f64>,
     /// Displacements averaged per cell.
     pub count: Vec<u32>,
     /// Stream function ψ per cell, m²/s ([`stream_function`]).
@@ -40,6 +42,7 @@ pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
     let nz = ((top / cell).floor() as usize + 1).max(1);
     let cell_x = width / nx as f64;
     let (mut u, mut w, mut count) = (vec![0.0; nx * nz], vec![0.0; nx * nz], vec![0u32; nx * nz]);
+    let mut w2 = vec![0.0; nx * nz];
     for pair in frames.windows(2) {
         let dt = pair[1].t - pair[0].t;
         if dt.is_nan() || dt <= 0.0 || pair[0].grains.len() != pair[1].grains.len() {
@@ -52,6 +55,7 @@ pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
             let k = i + nx * j;
             u[k] += (b.x - a.x) / dt;
             w[k] += (b.z - a.z) / dt;
+            w2[k] += ((b.z - a.z) / dt).powi(2);
             count[k] += 1;
         }
     }
@@ -59,6 +63,7 @@ pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
         if count[k] > 0 {
             u[k] /= count[k] as f64;
             w[k] /= count[k] as f64;
+            w2[k] /= count[k] as f64;
         }
     }
     let psi = stream_function(nx, nz, cell_x, cell, &u, &w);
@@ -69,6 +74,7 @@ pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
         cell,
         u,
         w,
+        w2,
         count,
         psi,
     })
@@ -124,19 +130,34 @@ pub struct Rolls {
 /// into their neighbours (noise, not flow).
 pub const BAND_FLOOR: f64 = 0.15;
 
-/// The rolls of `d`: each column's count-weighted mean vertical drift w̄(x); columns with
-/// |w̄| ≥ [`BAND_FLOOR`]·max|w̄| form up and down bands; a roll sits at each boundary between
-/// an up band and a down band.
+/// A column's mean vertical drift counts only when it exceeds this many standard errors of
+/// the mean (its displacements' spread over their number's root): noise makes no band.
+pub const BAND_SIGMAS: f64 = 2.0;
+
+/// The rolls of `d`: each column's mean vertical drift w̄(x) over its displacements; columns
+/// with |w̄| ≥ [`BAND_FLOOR`]·max|w̄| and beyond [`BAND_SIGMAS`] standard errors form up and
+/// down bands; a roll sits at each boundary between an up band and a down band.
 pub fn rolls(d: &Drift) -> Rolls {
     let mut cols = vec![0.0; d.nx];
     for (i, c) in cols.iter_mut().enumerate() {
-        let (mut s, mut n) = (0.0, 0.0);
+        let (mut s, mut s2, mut n) = (0.0, 0.0, 0.0);
         for j in 0..d.nz {
             let k = i + d.nx * j;
             s += d.w[k] * d.count[k] as f64;
+            s2 += d.w2[k] * d.count[k] as f64;
             n += d.count[k] as f64;
         }
-        *c = if n > 0.0 { s / n } else { 0.0 };
+        let mean = if n > 0.0 { s / n } else { 0.0 };
+        let se = if n > 1.0 {
+            ((s2 / n - mean * mean).max(0.0) / (n - 1.0)).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        *c = if mean.abs() > BAND_SIGMAS * se {
+            mean
+        } else {
+            0.0
+        };
     }
     let top = cols.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     // (sign, first column, last column) of each band
