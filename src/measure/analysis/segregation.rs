@@ -4,6 +4,7 @@
 
 use super::{mean, Grain};
 use crate::base::rng::Rng;
+use std::collections::BTreeMap;
 
 /// The heavy species' number fraction c(z) in horizontal bins of height `bin` (m) from the
 /// base up, over all `frames`: per bin, heavy centres / all centres; None for an empty bin.
@@ -85,7 +86,8 @@ pub fn intensity(grains: &[Grain], heavy: u32, cell: f64) -> Option<f64> {
 pub const MIN_PER_CELL: u32 = 3;
 
 fn intensity_of(grains: &[Grain], heavy: &[bool], cell: f64) -> Option<f64> {
-    let mut cells: std::collections::HashMap<(i64, i64), (u32, u32)> = Default::default();
+    // in key order: the same sums, to the last bit, on every call
+    let mut cells: BTreeMap<(i64, i64), (u32, u32)> = BTreeMap::new();
     for (g, &h) in grains.iter().zip(heavy) {
         let key = ((g.x / cell).floor() as i64, (g.z / cell).floor() as i64);
         let e = cells.entry(key).or_default();
