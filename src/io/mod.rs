@@ -1,7 +1,8 @@
-//! Files: a run's outputs (series, snapshots, gas grids), its checkpoint, the pictures
-//! (frames on the CPU or a GPU, plots, maps), the exports for ParaView and OVITO, and the lock
-//! that keeps one writer per folder.
+//! Files: a run's outputs (series, snapshots, strobe snapshots, gas grids) and their
+//! analysis, its checkpoint, the pictures (frames on the CPU or a GPU, plots, maps), the exports
+//! for ParaView and OVITO, and the lock that keeps one writer per folder.
 
+pub mod analysis;
 pub mod checkpoint;
 pub mod draw;
 pub mod export;
