@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The CPU team on a quiet and on a busy machine, this build against a baseline build, side by
-# side: a whole run of scenarios/mixture-a.toml (with air) for --duration 0.3 s, and
+# side: a whole run of scenarios/mixture-a.toml (with air; as the baseline commit has it) for --duration 0.3 s, and
 # `vibrobed bench --backend cpu --sizes 1000 --no-air` (the shaken bed's particle-steps/s), on
 # 1 and 2 threads (RAYON_NUM_THREADS), each N times, the two builds in turn; "busy" is one
 # other process spinning at normal priority (`sh -c 'while :; do :; done'`), started before
@@ -46,13 +46,15 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
+# the scenario as the baseline has it, which both builds read (later builds added fields)
+git -C "$root" show "$base:scenarios/mixture-a.toml" >"$work/mixture-a.toml"
 
 # seconds of wall time of one whole run
 run_s() {
   local bin=$1 threads=$2
   local t0 t1
   t0=$(date +%s.%N)
-  RAYON_NUM_THREADS=$threads "$bin" run "$root/scenarios/mixture-a.toml" --duration "$duration" \
+  RAYON_NUM_THREADS=$threads "$bin" run "$work/mixture-a.toml" --duration "$duration" \
     --backend cpu --out "$work/run" --overwrite >/dev/null 2>&1
   t1=$(date +%s.%N)
   awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }'
