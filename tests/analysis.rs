@@ -357,11 +357,16 @@ fn analyze_writes_every_key_with_finite_values_on_a_short_shipped_run() {
 
 #[test]
 fn analyze_gives_the_chambers_of_the_partition_cell() {
-    let (out, json) = analysed(
-        "scenarios/partition-cell-45hz-g2.25-vacuum.toml",
-        "0.07",
-        "partition",
-    );
+    // settling cut to 0.05 s (its 0.5 s took minutes): the shares need no settled bed
+    let file = std::env::temp_dir().join(format!(
+        "vibrobed-analysis-{}-partition.toml",
+        std::process::id()
+    ));
+    let text = std::fs::read_to_string("scenarios/partition-cell-45hz-g2.25-vacuum.toml").unwrap();
+    assert!(text.contains("max_time = 0.5 "));
+    std::fs::write(&file, text.replace("max_time = 0.5 ", "max_time = 0.05 ")).unwrap();
+    let (out, json) = analysed(file.to_str().unwrap(), "0.07", "partition");
+    let _ = std::fs::remove_file(&file);
     finite(
         &json,
         &["chambers/chambers", "segregation/mean", "convection/rolls"],
