@@ -10,7 +10,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use vibrobed::app::drive::{Bed, Drive, Failure, Now, Records};
 use vibrobed::base::model::Model;
-use vibrobed::measure::diagnostics::series_row_now;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
 use vibrobed::sim::threads::Threads;
 use vibrobed::sim::Simulation;
@@ -26,16 +25,7 @@ struct Rows {
 
 impl Records for Rows {
     fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> anyhow::Result<()> {
-        let forces = bed.forces();
-        let r = series_row_now(
-            bed.model(),
-            bed.time(),
-            now.base_z,
-            now.particles,
-            &forces,
-            now.gas,
-        );
-        self.rows.push(r.values());
+        self.rows.push(now.series_row(bed).values());
         Ok(())
     }
     fn snapshot(&mut self, _bed: &mut dyn Bed, _now: &Now) -> anyhow::Result<()> {

@@ -15,6 +15,7 @@ use crate::base::gas::GasCell;
 use crate::base::layout::{Force, Particle};
 use crate::base::model::Model;
 use crate::base::stop::piece;
+use crate::measure::diagnostics::{series_row_now, SeriesRow};
 use crate::measure::health::{self, Fault};
 use crate::sim::{SettleError, Settling, Simulation};
 use std::fmt;
@@ -68,6 +69,21 @@ pub struct Now<'a> {
     pub gas: Option<&'a Gas>,
     /// The base's height, m.
     pub base_z: f64,
+}
+
+impl Now<'_> {
+    /// The series row of `bed` at this record (its forces read back for the base's force).
+    pub fn series_row(&self, bed: &mut dyn Bed) -> SeriesRow {
+        let forces = bed.forces();
+        series_row_now(
+            bed.model(),
+            bed.time(),
+            self.base_z,
+            self.particles,
+            &forces,
+            self.gas,
+        )
+    }
 }
 
 /// What a caller does with a bed's records. Each is called after the bed passed its health

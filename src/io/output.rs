@@ -7,7 +7,7 @@ use crate::base::model::Model;
 use crate::measure::diagnostics;
 use crate::measure::diagnostics::SeriesRow;
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, BufWriter, Lines, Write};
 use std::path::{Path, PathBuf};
 
 /// `series.csv`, appended a whole row at a time (one write per row, no buffering), so that a
@@ -296,20 +296,9 @@ impl Snapshot {
 
     /// Reads a snapshot file; an error names the file and, for a bad row, its line.
     pub fn read(path: &Path) -> Result<Snapshot, String> {
-        let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut lines = BufReader::new(f).lines();
-        let mut next = || -> Result<String, String> {
-            lines
-                .next()
-                .ok_or_else(|| format!("{}: file ends early", path.display()))?
-                .map_err(|e| format!("{}: {e}", path.display()))
-        };
+        let (mut lines, (t, step, base_z)) = open_snapshot(path)?;
         let bad = |what: &str| format!("{}: {what}", path.display());
-        if next()?.trim() != "# vibrobed snapshot v1" {
-            return Err(bad("not a vibrobed snapshot v1"));
-        }
-        let (t, step, base_z) = snapshot_time(&next()?);
-        if next()?.trim() != SNAPSHOT_HEADER {
+        if next_line(&mut lines, path)?.trim() != SNAPSHOT_HEADER {
             return Err(bad("unexpected column header"));
         }
         let mut particles = Vec::new();
@@ -400,25 +389,38 @@ impl Snapshot {
     /// The step of the snapshot in `path` (from its first two lines, without reading its
     /// rows).
     pub fn read_step(path: &Path) -> Result<u64, String> {
-        let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut lines = BufReader::new(f).lines();
-        let mut next = || -> Result<String, String> {
-            lines
-                .next()
-                .ok_or_else(|| format!("{}: file ends early", path.display()))?
-                .map_err(|e| format!("{}: {e}", path.display()))
-        };
-        if next()?.trim() != "# vibrobed snapshot v1" {
-            return Err(format!("{}: not a vibrobed snapshot v1", path.display()));
-        }
-        snapshot_time(&next()?)
+        open_snapshot(path)?
             .1
+             .1
             .ok_or_else(|| format!("{}: missing step", path.display()))
     }
 }
 
+/// A snapshot file's lines after its first two: the format line checked, and (t, step,
+/// base_z) from the second; an error names the file.
+fn open_snapshot(path: &Path) -> Result<(Lines<BufReader<File>>, SnapshotTime), String> {
+    let f = File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = BufReader::new(f).lines();
+    if next_line(&mut lines, path)?.trim() != "# vibrobed snapshot v1" {
+        return Err(format!("{}: not a vibrobed snapshot v1", path.display()));
+    }
+    let time = snapshot_time(&next_line(&mut lines, path)?);
+    Ok((lines, time))
+}
+
+/// The next of `path`'s `lines`; its end or a read error is an error naming the file.
+fn next_line(lines: &mut Lines<BufReader<File>>, path: &Path) -> Result<String, String> {
+    lines
+        .next()
+        .ok_or_else(|| format!("{}: file ends early", path.display()))?
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// (t, step, base_z) of a snapshot's second line, when there.
+type SnapshotTime = (Option<f64>, Option<u64>, Option<f64>);
+
 /// (t, step, base_z) of a snapshot's second line, `# t=… step=… base_z=…`.
-fn snapshot_time(meta: &str) -> (Option<f64>, Option<u64>, Option<f64>) {
+fn snapshot_time(meta: &str) -> SnapshotTime {
     let (mut t, mut step, mut base_z) = (None, None, None);
     for kv in meta.trim_start_matches('#').split_whitespace() {
         match kv.split_once('=') {

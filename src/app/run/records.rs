@@ -9,7 +9,7 @@ use crate::base::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
 use crate::io::output::write_gas_grid;
 use crate::io::output::{snapshot_path, write_atomic, write_strobe, SeriesWriter, Snapshot};
-use crate::measure::diagnostics::{series_row_now, Settled};
+use crate::measure::diagnostics::Settled;
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -161,15 +161,7 @@ impl Records for Files {
 
     fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> Result<()> {
         if let Some(w) = self.series.as_mut() {
-            let forces = bed.forces();
-            let r = series_row_now(
-                bed.model(),
-                bed.time(),
-                now.base_z,
-                now.particles,
-                &forces,
-                now.gas,
-            );
+            let r = now.series_row(bed);
             w.write(&r).with_context(|| {
                 format!("cannot write {}", self.dir.join("series.csv").display())
             })?;
