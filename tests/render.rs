@@ -438,49 +438,85 @@ fn a_run_renders_frames_animation_plot_and_exports() {
 }
 
 #[test]
-fn report_tables_a_case_with_its_vacuum_twin() {
+fn report_judges_each_phenomenon_of_a_case_with_its_vacuum_twin() {
     let cases = std::env::temp_dir().join(format!("vibrobed-report-{}", std::process::id()));
-    for name in [
-        "mixture-c-200-45hz-g2.25",
-        "mixture-c-200-45hz-g2.25-vacuum",
+    // two seeds with air (the scenario's and seed 2), one in vacuum; 0.07 s is three base
+    // cycles at 45 Hz, the least the analysis needs
+    for (name, folder, seed) in [
+        ("mixture-c-200-45hz-g2.25", "mixture-c-200-45hz-g2.25", None),
+        (
+            "mixture-c-200-45hz-g2.25",
+            "mixture-c-200-45hz-g2.25.seed2",
+            Some(2),
+        ),
+        (
+            "mixture-c-200-45hz-g2.25-vacuum",
+            "mixture-c-200-45hz-g2.25-vacuum",
+            None,
+        ),
     ] {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
-        let mut model = vibrobed::app::run::prepare(&path, Some(0.02)).unwrap();
+        let mut model = vibrobed::app::run::prepare(&path, Some(0.07)).unwrap();
         model.scenario.settle.max_time = 0.01;
+        if let Some(k) = seed {
+            model.scenario.seed = k;
+        }
         let opts = vibrobed::app::run::RunOptions {
             backend: vibrobed::sim::backend::Backend::Cpu,
-            ..vibrobed::app::run::RunOptions::new(cases.join(name))
+            ..vibrobed::app::run::RunOptions::new(cases.join(folder))
         };
         vibrobed::app::run::run(model, &opts).unwrap();
     }
     let out = cases.join("doc/results.md");
     assert_eq!(vibrobed::app::report::report(&cases, &out).unwrap(), 1);
     let md = std::fs::read_to_string(&out).unwrap();
+    println!("{md}");
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| [mixture-c-200-45hz-g2.25]"))
+        .expect("the case's row");
+    // the seed's one phenomenon here, its figure over two seeds with air and one in vacuum
     assert!(
-        md.contains("| [mixture-c-200-45hz-g2.25]") && md.contains("bronze clearly on top"),
-        "{md}"
+        row.contains("| 2, 1 | 0.07 s | heavy on top | bronze clearly on top |")
+            && row.contains("| > 0.05 |")
+            && row.contains("(2) | **"),
+        "{row}"
     );
-    assert!(
-        md.contains("0.02 s"),
-        "simulated duration in the table:\n{md}"
+    // the verdict follows from the two seeds' Δ̄ as the rule states
+    let delta = |dir: &str| -> f64 {
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(cases.join(dir).join("analysis.json")).unwrap(),
+        )
+        .unwrap();
+        j["segregation"]["mean_second_half"].as_f64().unwrap()
+    };
+    let v = [
+        delta("mixture-c-200-45hz-g2.25"),
+        delta("mixture-c-200-45hz-g2.25.seed2"),
+    ];
+    let st = vibrobed::app::report::judge::Stats::of(&v.map(Some)).unwrap();
+    let want = vibrobed::app::report::judge::verdict(
+        Some(&st),
+        vibrobed::app::report::judge::Side::Above(0.05),
     );
-    // the seed shows this case at 0 and 4 s: a 0.02 s run has the first, and says so
-    assert!(cases
-        .join("doc/results/mixture-c-200-45hz-g2.25-0.png")
-        .exists());
+    println!("Δ̄ of the two seeds {v:?}: {} → {want}", st.cell(3));
+    assert!(row.contains(&format!("**{want}**")), "{row}");
+    assert!(row.contains(&st.cell(3)), "{row}");
+    assert!(md.contains("## The thresholds and why"), "{md}");
+    // the seed shows this case at 0 and 4 s: a 0.07 s run has the first, and says so
+    let pics = cases.join("doc/results");
+    assert!(pics.join("mixture-c-200-45hz-g2.25-0.png").exists());
     assert!(
         md.contains("the seed's frames at 4 s lie beyond this run"),
         "{md}"
     );
-    assert!(
-        md.contains("| with air: Δ(0) → Δ̄ (final) |")
-            && md.contains("| agrees? | where they differ and why |")
-            && md.contains("heavy-species enrichment bottom/middle/top"),
-        "{md}"
-    );
-    assert!(cases
-        .join("doc/results/mixture-c-200-45hz-g2.25-series.png")
-        .exists());
+    for p in ["series", "convection", "surface", "gas"] {
+        assert!(
+            pics.join(format!("mixture-c-200-45hz-g2.25-{p}.png"))
+                .exists(),
+            "{p} picture"
+        );
+    }
     let _ = std::fs::remove_dir_all(&cases);
 }

@@ -1,205 +1,47 @@
-//! `vibrobed report CASES_DIR`: `docs/results.md` from real runs of the paper's cases — for
-//! each case, frames at the seed's instants, the time-averaged picture of the
-//! second half, the series plot, and a table of the seed's finding against what the run shows
-//! with air and in vacuum.
+//! `vibrobed report CASES_DIR`: `docs/results.md` from real runs of the paper's cases, judged
+//! phenomenon by phenomenon. Each case's runs are `<case>` (its scenario's seed) and
+//! `<case>.seedK` beside it, with and without air (`<case>-vacuum…`); every run is analysed
+//! (docs/analysis.md) and each phenomenon the seed states for the case is judged by one figure
+//! of the analysis over the seeds: mean ± standard error and a verdict from its 95 % interval
+//! against the stated threshold (judge.rs). Pictures of the first seed follow per case.
 
-use crate::app::sweep::ENRICHMENT_TOLERANCE;
-use crate::base::model::Model;
 use crate::io::analysis;
-use crate::io::export::plot_series;
-use crate::io::export::{frame_scale, render_averages, run_model, scene, snapshot_files};
-use crate::io::output::{SeriesTable, Snapshot};
-use crate::measure::diagnostics::enrichment;
+use crate::io::export::run_model;
+use crate::io::output::SeriesTable;
 use anyhow::{Context, Result};
+use serde_json::Value;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+pub mod judge;
+mod pictures;
 mod seed;
 
-pub(crate) use seed::{expectation, seed_duration, Expect};
-pub use seed::{seed_finding, seed_times};
+use judge::{air_change, miss, verdict, Stats, Verdict};
+pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
 /// it into the folder: for a report judged per phenomenon.
-pub fn analyse_case(dir: &Path) -> Result<serde_json::Value> {
+pub fn analyse_case(dir: &Path) -> Result<Value> {
     analysis::analyze(dir).with_context(|| format!("analysing the case in {}", dir.display()))
-}
-
-/// The heavy species' enrichment in the bed's thirds, averaged over (at most 40 of) the
-/// snapshots of the second half.
-fn thirds(dir: &Path, model: &Model) -> Result<[f64; 3]> {
-    let files = snapshot_files(dir)?;
-    let second = &files[files.len() / 2..];
-    let stride = second.len().div_ceil(40).max(1);
-    let mut e = [0.0; 3];
-    let mut n = 0.0;
-    for (p, _) in second.iter().step_by(stride) {
-        let snap = Snapshot::read_for(p, model).map_err(anyhow::Error::msg)?;
-        let x = enrichment(model, &snap.particles, snap.base_z);
-        for k in 0..3 {
-            e[k] += x[k];
-        }
-        n += 1.0;
-    }
-    Ok(if n > 0.0 { e.map(|v| v / n) } else { [1.0; 3] })
-}
-
-/// Whether a run shows what the seed found, and where it differs, why (what the runs say).
-fn compare(
-    case: &str,
-    air: (f64, [f64; 3]),
-    vacuum: Option<f64>,
-    chambers: Option<f64>,
-    sim: f64,
-) -> (&'static str, String) {
-    let (ma, e) = air;
-    let tol = ENRICHMENT_TOLERANCE;
-    let agrees = match expectation(case) {
-        Expect::Mixed => ma.abs() <= 0.05,
-        Expect::HeavyOnTop => ma > 0.05,
-        Expect::Segregated => ma.abs() > 0.05,
-        Expect::TopAndBottom => e[0] > 1.0 + tol / 2.0 && e[2] > 1.0 + tol / 2.0,
-        // one species' share in the far chambers exceeds the other's by over 0.2
-        Expect::Chambers => chambers.is_some_and(|s| s > 0.2),
-    };
-    let mut why = Vec::new();
-    if let Some(mv) = vacuum {
-        let d = ma - mv;
-        if d.abs() > 0.03 {
-            why.push(format!(
-                "the air moves the heavy species {} (Δ̄ {d:+.3} against vacuum)",
-                if d > 0.0 { "up" } else { "down" }
-            ));
-        } else {
-            why.push(format!("the air changes Δ̄ by only {d:+.3}"));
-        }
-    }
-    if let Some(sep) = chambers {
-        why.push(format!(
-            "the species' shares outside chamber 1 differ by {sep:.2}"
-        ));
-    }
-    why.push(format!(
-        "heavy-species enrichment bottom/middle/top {:.2}/{:.2}/{:.2}",
-        e[0], e[1], e[2]
-    ));
-    let seed_t = seed_duration(case);
-    if sim + 1e-6 < seed_t {
-        why.push(format!(
-            "this run is {sim:.1} s, the seed's about {seed_t} s"
-        ));
-    }
-    if !agrees {
-        let miss = match expectation(case) {
-            Expect::Mixed if ma > 0.05 => {
-                "not reproduced: the bed layers with the heavy species risen, where the seed saw only local concentrates".to_string()
-            }
-            Expect::Mixed => {
-                "not reproduced: the heavy species sinks, where the seed saw only local concentrates".to_string()
-            }
-            Expect::HeavyOnTop | Expect::TopAndBottom if ma > 0.05 => {
-                "not reproduced: the heavy species rises, but not into the seed's layers".to_string()
-            }
-            Expect::HeavyOnTop | Expect::TopAndBottom => {
-                "not reproduced: the air does not lift the heavy species far enough".to_string()
-            }
-            Expect::Segregated => "not reproduced: Δ̄ stays within ±0.05".to_string(),
-            Expect::Chambers => {
-                "not reproduced: the species leave chamber 1 in nearly equal shares".to_string()
-            }
-        };
-        why.push(format!("{miss} (see the note under the table)"));
-    }
-    (if agrees { "yes" } else { "no" }, why.join("; "))
-}
-
-/// Mean of the segregation index over the second half of a run, and its last value.
-fn segregation(series: &SeriesTable) -> Result<(f64, f64)> {
-    let delta = series
-        .column("segregation_index")
-        .context("no segregation_index column")?;
-    let half = &delta[delta.len() / 2..];
-    let mean = half.iter().sum::<f64>() / half.len().max(1) as f64;
-    Ok((mean, *delta.last().unwrap_or(&f64::NAN)))
-}
-
-/// A run's `series.csv`, with the folder named when it is missing.
-fn series_of(dir: &Path) -> Result<SeriesTable> {
-    Ok(SeriesTable::read(dir)?)
-}
-
-fn state(delta: f64) -> &'static str {
-    if delta > 0.05 {
-        "heavy on top"
-    } else if delta < -0.05 {
-        "heavy at the bottom"
-    } else {
-        "mixed"
-    }
-}
-
-/// How far the species have separated between the chambers at the end: the difference of
-/// the shares of the first two species found outside chamber 1 (0: none, 1: complete).
-fn chamber_separation(series: &SeriesTable) -> Option<f64> {
-    let last = series.last();
-    let mut per: Vec<(String, f64, f64)> = Vec::new(); // species, total, outside chamber 1
-    for (k, h) in series.header.iter().enumerate() {
-        let Some(rest) = h.strip_prefix("n_") else {
-            continue;
-        };
-        let (sp, ch) = rest.rsplit_once("_chamber")?;
-        let n = *last.get(k)?;
-        let at = match per.iter().position(|p| p.0 == sp) {
-            Some(i) => i,
-            None => {
-                per.push((sp.to_string(), 0.0, 0.0));
-                per.len() - 1
-            }
-        };
-        per[at].1 += n;
-        if ch != "1" {
-            per[at].2 += n;
-        }
-    }
-    if per.len() < 2 || per[0].1 <= 0.0 || per[1].1 <= 0.0 {
-        return None;
-    }
-    Some((per[0].2 / per[0].1 - per[1].2 / per[1].1).abs())
-}
-
-/// The last row's chamber counts ("chamber 1: 333 glass, 494 bronze; …"), if any.
-fn chambers(series: &SeriesTable) -> Option<String> {
-    let last = series.last();
-    let cols: Vec<(usize, &str)> = series
-        .header
-        .iter()
-        .enumerate()
-        .filter(|(_, h)| h.starts_with("n_"))
-        .map(|(k, h)| (k, h.as_str()))
-        .collect();
-    if cols.is_empty() {
-        return None;
-    }
-    Some(
-        cols.iter()
-            .map(|(k, h)| format!("{} {}", last.get(*k).copied().unwrap_or(f64::NAN), &h[2..]))
-            .collect::<Vec<_>>()
-            .join(", "),
-    )
 }
 
 /// Whether `dir` holds a run that ran to its end (a run stopped at a checkpoint is left out).
 fn finished(dir: &Path) -> bool {
-    std::fs::read_to_string(dir.join("run.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|j| j["status"].as_str().is_none_or(|s| s == "finished"))
+    read_json(&dir.join("run.json"))
+        .is_ok_and(|j| j["status"].as_str().is_none_or(|s| s == "finished"))
+}
+
+fn read_json(path: &Path) -> Result<Value> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))
 }
 
 /// A case's runs: `<name>` (its scenario's seed) and any `<name>.seedK` beside it (the same
 /// scenario with seed K), the finished ones, in order.
-fn seed_runs(cases: &Path, name: &str) -> Vec<std::path::PathBuf> {
-    let mut extra: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(cases)
+fn seed_runs(cases: &Path, name: &str) -> Vec<PathBuf> {
+    let mut extra: Vec<(u64, PathBuf)> = std::fs::read_dir(cases)
         .into_iter()
         .flatten()
         .filter_map(|e| e.ok())
@@ -216,45 +58,170 @@ fn seed_runs(cases: &Path, name: &str) -> Vec<std::path::PathBuf> {
     runs
 }
 
-/// The settled Δ(0) a run recorded (NaN where its run.json predates it).
-fn start_delta(dir: &Path) -> f64 {
-    std::fs::read_to_string(dir.join("run.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|j| j["settled"]["segregation_index"].as_f64())
-        .unwrap_or(f64::NAN)
+/// One run of a case, analysed.
+struct Analysed {
+    run: Value,
+    analysis: Result<Value, String>,
+    a_omega: f64,
 }
 
-/// Over a case's seeds: (Δ(0) of each, Δ̄ of each).
-fn over_seeds(runs: &[std::path::PathBuf]) -> Result<(Vec<f64>, Vec<f64>)> {
-    let mut d0 = Vec::new();
-    let mut mean = Vec::new();
-    for r in runs {
-        d0.push(start_delta(r));
-        mean.push(segregation(&series_of(r)?)?.0);
-    }
-    Ok((d0, mean))
+/// A case's runs with or without air, analysed (each analysis also written into its folder).
+fn analyse_all(runs: &[PathBuf]) -> Result<Vec<Analysed>> {
+    runs.iter()
+        .map(|dir| {
+            crate::say!("analysing {}", dir.display());
+            let m = run_model(dir)?;
+            Ok(Analysed {
+                run: read_json(&dir.join("run.json"))?,
+                analysis: analyse_case(dir).map_err(|e| format!("{e:#}")),
+                a_omega: m.amplitude * m.omega,
+            })
+        })
+        .collect()
 }
 
-/// "Δ(0) → Δ̄ (final)" for one seed, and with more, the mean and spread of each over them.
-fn delta_cell(d0: &[f64], means: &[f64], last: f64) -> String {
-    let one = format!("{:+.3} → {:+.3} ({last:+.3})", d0[0], means[0]);
-    if means.len() < 2 {
-        return one;
-    }
-    let stats = |v: &[f64]| {
-        let m = v.iter().sum::<f64>() / v.len() as f64;
-        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0)).sqrt();
-        (m, sd)
+/// The statistics of a claim's figure over analysed runs (None: no run gave it).
+fn stats_of(c: &Claim, runs: &[Analysed]) -> Option<Stats> {
+    let v: Vec<Option<f64>> = runs
+        .iter()
+        .map(|r| {
+            r.analysis
+                .as_ref()
+                .ok()
+                .and_then(|a| c.measure.value(a, r.a_omega))
+        })
+        .collect();
+    Stats::of(&v)
+}
+
+/// The statistics of a figure of run.json over runs.
+fn run_figure(runs: &[Analysed], f: impl Fn(&Value) -> Option<f64>) -> Option<Stats> {
+    Stats::of(&runs.iter().map(|r| f(&r.run)).collect::<Vec<_>>())
+}
+
+/// One phenomenon of one case, judged.
+struct Judged {
+    claim: Claim,
+    air: Option<Stats>,
+    vacuum: Option<Stats>,
+    verdict: Verdict,
+    vacuum_verdict: Option<Verdict>,
+}
+
+fn cell(s: &Option<Stats>, digits: usize) -> String {
+    s.as_ref().map_or("—".into(), |s| s.cell(digits))
+}
+
+/// "air − vacuum" for the table: the difference, its s.e., and whether the air changes it.
+fn change_cell(j: &Judged) -> String {
+    let (Some(a), Some(v)) = (&j.air, &j.vacuum) else {
+        return "—".into();
     };
-    let ((m0, s0), (m, s)) = (stats(d0), stats(means));
-    format!(
-        "{one}; {} seeds: Δ(0) {m0:+.3} ± {s0:.3}, Δ̄ {m:+.3} ± {s:.3}",
-        means.len()
-    )
+    let d = j.claim.measure.digits();
+    match air_change(a, v) {
+        (x, Some((se, true))) => format!("{x:+.d$} ± {se:.d$}: changes"),
+        (x, Some((se, false))) => format!("{x:+.d$} ± {se:.d$}: within 2 s.e."),
+        (x, None) => format!("{x:+.d$}"),
+    }
 }
 
-/// Writes `out` (Markdown) and its pictures beside it in `<out stem>/`.
+/// The sentence of a phenomenon that does not agree: which side the figure is on, by how much.
+fn why_not(j: &Judged) -> Option<String> {
+    let s = j.air.as_ref()?;
+    let d = j.claim.measure.digits();
+    let m = miss(s.mean, j.claim.side);
+    let (lo, hi) = s.interval();
+    let ci = if hi.is_finite() {
+        format!("95 % interval {lo:+.d$} to {hi:+.d$}")
+    } else {
+        "one seed, no interval".to_string()
+    };
+    match j.verdict {
+        Verdict::Agrees | Verdict::NotMeasured => None,
+        Verdict::Differs => Some(format!(
+            "**{}** differs: {} {:+.d$} with air ({ci}), the seed's side {}; it misses by {m:.d$}",
+            j.claim.phenomenon,
+            j.claim.measure.figure(),
+            s.mean,
+            j.claim.side
+        )),
+        Verdict::Undecided => Some(format!(
+            "**{}** undecided: {} {:+.d$} with air ({ci}) straddles {}",
+            j.claim.phenomenon,
+            j.claim.measure.figure(),
+            s.mean,
+            j.claim.side
+        )),
+    }
+}
+
+/// The last row's chamber counts ("333 n_glass_chamber1, …"), if any.
+fn chamber_counts(dir: &Path) -> Option<String> {
+    let series = SeriesTable::read(dir).ok()?;
+    let last = series.last();
+    let cols: Vec<String> = series
+        .header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| h.starts_with("n_"))
+        .map(|(k, h)| format!("{} {}", last.get(k).copied().unwrap_or(f64::NAN), &h[2..]))
+        .collect();
+    (!cols.is_empty()).then(|| cols.join(", "))
+}
+
+const HEADER: &str = "# The paper's cases, phenomenon by phenomenon
+
+Made by `vibrobed report` from real runs: each case (`vibrobed run scenarios/<case>.toml
+--backend cpu --duration T`, T the seed's duration) and its `-vacuum` twin, with the scenario's
+seed and `--set seed=K` for the others (folders `<case>.seedK`), each run analysed by
+`vibrobed analyze` (docs/analysis.md). For each phenomenon the seed states for a case, one
+figure of the analysis judges it: the table gives its mean ± standard error over the seeds (the
+count in brackets) with air and in vacuum, and the verdict with air — **agrees** only where
+the 95 % interval of the mean (Student's t over the seeds) lies wholly on the seed's side of
+the threshold, **undecided** where it straddles it (one seed gives no interval), **differs**
+where it lies wholly on the other side. *air − vacuum* is the difference of the means with
+its standard error; the air changes a figure where the difference exceeds twice that.
+
+";
+
+const THRESHOLDS: &str = "
+## The thresholds and why
+
+- **Δ̄ (layering), ±0.05.** Δ = (z̄_heavy − z̄_light)/H_bed over the second half of the run. The
+  settled start is even to |Δ(0)| < 0.005 over seeds 1–16 (tests/cases.rs), so 0.05 is ten
+  times the start's largest offset and about a tenth of full separation (Δ ≈ 0.5): a bed
+  within ±0.05 shows no clear-cut layers; one above +0.05 has the heavy species on top.
+- **Local concentrates, 0.05 above the baseline.** Danckwerts' intensity over 3 d cells beside
+  the same positions relabelled at random (the finite-size value of a perfect mixture, about
+  1/n for n particles a cell): an excess of 0.05 is 5 % of the way from a random mixture to
+  pure cells, five times the spread of the excess over a mixed bed's strobe snapshots.
+- **Convection, 0.5 rolls.** The drift field's rolls are counted only where the columns'
+  mean vertical drift lies beyond two standard errors (noise makes no roll); a mean over
+  the seeds above half a roll means most seeds show one.
+- **Heaping or tilting, 2°.** The surface of a flat bed at the strobe phase scatters by about
+  0.5° from snapshot to snapshot (one particle's height over the 50 d width is 1.1°): 2° is
+  a slope the particles' size cannot make. The tilt is that of the time-mean surface, so a
+  tilt that flips averages away and only a stable one counts.
+- **Layer separation, a void layer in 10 % of the snapshots.** A void layer is a run of
+  bins under a quarter of the median packing fraction between dense bins (docs/analysis.md).
+- **Air near the surface, 1 % of Aω.** The mean gas speed in the cells above the bed, over
+  the base's peak speed Aω; the gas is at rest in a still container.
+- **Top and bottom, 0.1.** The heavy number fraction of the top and of the bottom quarter
+  of the particles each exceed the middle half's by 0.1 (three binomial spreads of a
+  quarter's fraction for 600 particles is 0.11).
+- **Chamber separation, 0.2.** The species' final shares of one chamber differ by more
+  than 0.2 (the separation the seed shows by 4 s leaves most of one species in the other
+  chamber).
+
+Where a case is not reproduced, what we can say of the cause: the seed's container
+dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only
+sketched (4-diameter cells assumed here); how far the air lifts the heavy species depends on the
+drag between air and bed, and so on the bed's depth, its permeability and the cell, which we
+could not match to the seed's. Whether a 3D slab or another gas cell changes the outcome we
+have not measured.
+";
+
+/// Writes `out` (Markdown) and its pictures beside it in `<out stem>/`; returns the cases.
 pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     let pictures = out.with_extension("");
     std::fs::create_dir_all(&pictures)?;
@@ -266,157 +233,71 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         .filter(|n| !n.ends_with("-vacuum") && !n.contains(".seed"))
         .collect();
     names.sort();
-    let mut md = String::from("# The paper's cases\n\nMade by `vibrobed report` from real runs (`vibrobed run scenarios/<case>.toml --backend cpu`,\nand its `-vacuum` twin) on the CPU backend of a 2-core machine. Δ is the segregation index\n(z̄_heavy − z̄_light)/H_bed: positive means the heavy species sits higher; \"mixed\" is |Δ| ≤ 0.05.\nΔ(0) is its value when the shaking starts (after settling), Δ̄ its mean over the second half of\nthe run; where a case ran with several seeds (the scenario's, then `<case>.seedK`), the mean\nand the spread (sample standard deviation) over them follow, and *agrees?* judges the mean.\n\n");
-    md.push_str("| case | seed's finding | with air: Δ(0) → Δ̄ (final) | in vacuum: Δ(0) → Δ̄ (final) | agrees? | where they differ and why | simulated | wall (air, vacuum) |\n|---|---|---|---|---|---|---|---|\n");
+    let mut md = String::from(HEADER);
+    md.push_str("| case | seeds (air, vacuum) | simulated | phenomenon | seed says | figure | seed's side | with air | verdict | in vacuum | verdict in vacuum | air − vacuum |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut sections = String::new();
-    let (mut up, mut pairs) = (0, 0);
+    let mut tally = [0usize; 4];
     for name in &names {
-        let air = cases.join(name);
-        let vac = cases.join(format!("{name}-vacuum"));
-        let has_vac = finished(&vac);
-        let json = |d: &Path| -> Result<serde_json::Value> {
-            let path = d.join("run.json");
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))
-        };
-        let air_series = series_of(&air)?;
-        let (ja, (_, fa)) = (json(&air)?, segregation(&air_series)?);
-        let (air_d0, air_means) = over_seeds(&seed_runs(cases, name))?;
-        let ma = air_means.iter().sum::<f64>() / air_means.len() as f64;
-        let air_cell = delta_cell(&air_d0, &air_means, fa);
-        let vacuum = if has_vac {
-            let (d0, means) = over_seeds(&seed_runs(cases, &format!("{name}-vacuum")))?;
-            let fv = segregation(&series_of(&vac)?)?.1;
-            let mv = means.iter().sum::<f64>() / means.len() as f64;
-            Some((json(&vac)?, (mv, delta_cell(&d0, &means, fv))))
+        let air = analyse_all(&seed_runs(cases, name))?;
+        let vac_dir = format!("{name}-vacuum");
+        let vac = if finished(&cases.join(&vac_dir)) {
+            analyse_all(&seed_runs(cases, &vac_dir))?
         } else {
-            None
+            Vec::new()
         };
-        let sim = ja["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
-        let wall_a = ja["wall_seconds"].as_f64().unwrap_or(f64::NAN);
-        let (vac_cell, wall_v, vac_state) = match &vacuum {
-            Some((jv, (mv, cell))) => (
-                format!("{cell}, {}", state(*mv)),
-                format!("{:.0} s", jv["wall_seconds"].as_f64().unwrap_or(f64::NAN)),
-                Some(state(*mv)),
-            ),
-            None => ("not run".into(), "—".into(), None),
-        };
-        if let Some((_, (mv, _))) = &vacuum {
-            pairs += 1;
-            up += (ma > *mv) as usize;
-        }
-        let model = run_model(&air)?;
-        let e = thirds(&air, &model)?;
-        let (agrees, why) = compare(
-            name,
-            (ma, e),
-            vacuum.as_ref().map(|(_, (mv, _))| *mv),
-            chamber_separation(&air_series),
-            sim,
-        );
-        let _ = writeln!(md, "| [{name}](#{name}) | {} | {air_cell}, {} | {vac_cell} | {agrees} | {why} | {sim:.2} s | {wall_a:.0} s, {wall_v} |", seed_finding(name), state(ma));
-
-        // pictures at the seed's instants; the average of the second half; the series
-        let sc = scene(&model, frame_scale(&model));
-        let files = snapshot_files(&air)?;
-        let mut imgs = Vec::new();
-        // the snapshot nearest each of the seed's instants within the run, else start/middle/end
-        let wanted: Vec<usize> = match seed_times(name) {
-            Some(times) => times
-                .iter()
-                .filter(|&&t| t <= sim + 1e-6)
-                .map(|&t| {
-                    let every = model.scenario.output.snapshot_interval;
-                    ((t / every).round() as usize).min(files.len().saturating_sub(1))
-                })
-                .collect(),
-            None => vec![0, files.len() / 2, files.len().saturating_sub(1)],
-        };
-        let beyond: Vec<f64> = seed_times(name)
-            .unwrap_or(&[])
-            .iter()
-            .copied()
-            .filter(|&t| t > sim + 1e-6)
+        let sim = air[0].run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
+        let judged: Vec<Judged> = claims(name)
+            .into_iter()
+            .map(|c| {
+                let a = stats_of(&c, &air);
+                let v = (!c.air_only && !vac.is_empty())
+                    .then(|| stats_of(&c, &vac))
+                    .flatten();
+                Judged {
+                    verdict: verdict(a.as_ref(), c.side),
+                    vacuum_verdict: (!c.air_only && !vac.is_empty())
+                        .then(|| verdict(v.as_ref(), c.side)),
+                    claim: c,
+                    air: a,
+                    vacuum: v,
+                }
+            })
             .collect();
-        for (k, idx) in wanted.into_iter().enumerate() {
-            if let Some((p, _)) = files.get(idx) {
-                let snap = Snapshot::read_for(p, &model).map_err(anyhow::Error::msg)?;
-                let file = format!("{name}-{k}.png");
-                sc.frame(&snap, &[], None)
-                    .write_png(&pictures.join(&file))?;
-                imgs.push((snap.t, file));
-            }
-        }
-        let half = files.len().div_ceil(2).max(1);
-        render_averages(&air, half)?;
-        let avg = air.join("averaged").join(format!(
-            "average-{:06}.png",
-            (files.len().saturating_sub(1)) / half
-        ));
-        let avg_file = format!("{name}-average.png");
-        if avg.exists() {
-            std::fs::copy(&avg, pictures.join(&avg_file))?;
-        }
-        plot_series(&air)?;
-        let series_file = format!("{name}-series.png");
-        std::fs::copy(air.join("series.png"), pictures.join(&series_file))?;
-
-        let _ = writeln!(sections, "\n## {name}\n\n{}\n", model.scenario.description);
-        let _ = writeln!(sections, "Seed: {}.\n", seed_finding(name));
-        let air_state = state(ma);
-        let verdict = match vac_state {
-            Some(v) if v == air_state => format!("With air and in vacuum the bed ends {air_state} (Δ̄ = {ma:+.3} with air)."),
-            Some(v) => format!("With air the bed is {air_state} (Δ̄ = {ma:+.3}); in vacuum {v}: the air changes the outcome."),
-            None => format!("With air the bed is {air_state} (Δ̄ = {ma:+.3})."),
-        };
-        let _ = writeln!(
-            sections,
-            "{verdict} Simulated {sim:.2} s after settling, {wall_a:.0} s of wall time with air ({}).\n",
-            ja["device"].as_str().unwrap_or("device not recorded")
-        );
-        if let Some(c) = chambers(&air_series) {
+        for (k, j) in judged.iter().enumerate() {
+            tally[j.verdict as usize] += 1;
+            let d = j.claim.measure.digits();
+            let (case, seeds, simulated) = if k == 0 {
+                (
+                    format!("[{name}](#{name})"),
+                    format!("{}, {}", air.len(), vac.len()),
+                    format!("{sim:.2} s"),
+                )
+            } else {
+                Default::default()
+            };
             let _ = writeln!(
-                sections,
-                "Particles per chamber at the end (with air): {c}.\n"
+                md,
+                "| {case} | {seeds} | {simulated} | {} | {} | {} | {} | {} | **{}** | {} | {} | {} |",
+                j.claim.phenomenon,
+                j.claim.seed_says,
+                j.claim.measure.figure(),
+                j.claim.side,
+                cell(&j.air, d),
+                j.verdict,
+                cell(&j.vacuum, d),
+                j.vacuum_verdict.map_or("—".into(), |v| v.to_string()),
+                change_cell(j),
             );
         }
-        for (t, f) in &imgs {
-            let _ = write!(sections, "![{name} at t = {t:.2} s]({rel}/{f}) ");
-        }
-        let which = if seed_times(name).is_some() {
-            "the seed's instants"
-        } else {
-            "the start, middle and end (the seed gives no instants)"
-        };
-        let missing = if beyond.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; the seed's frames at {} s lie beyond this run",
-                beyond
-                    .iter()
-                    .map(|t| format!("{t}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        };
-        let _ = writeln!(
-            sections,
-            "\n\n*Frames at {which}: t = {}{missing}; glass blue, bronze red, the tracer green.*\n",
-            imgs.iter()
-                .map(|(t, _)| format!("{t:.2} s"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        if pictures.join(&avg_file).exists() {
-            let _ = writeln!(sections, "![time-averaged, second half]({rel}/{avg_file})\n\n*Area fraction of each species, averaged over the second half (blue low, red dense).*\n");
-        }
-        let _ = writeln!(sections, "![series]({rel}/{series_file})\n");
+        sections.push_str(&section(name, cases, &air, &vac, &judged, &pictures, &rel)?);
     }
-    md.push_str(&format!("\n*Agrees?* compares the run with air to the seed's finding: \"nothing happens\" and \"local concentrates\" mean |Δ̄| ≤ 0.05; \"bronze on top\" Δ̄ > 0.05; \"segregation\" |Δ̄| > 0.05 either way; \"top and bottom\" the heavy species enriched (above 1.1) in both the top and the bottom third; \"separate between the chambers\" the two species' shares outside chamber 1 differing by more than 0.2. Where a case is not reproduced, what we can say of the cause: the seed's container dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only sketched (4-diameter cells assumed here); how far the air lifts the heavy species depends on the drag between air and bed, and so on the bed's depth, its permeability and the cell, which we could not match to the seed's; the runs show the air moving the heavy species up in {up} of {pairs} cases (Δ̄ with air above Δ̄ in vacuum), and each row says which way the case misses the seed. Whether a longer run, a 3D slab or another gas cell changes the outcome we have not measured.\n"));
-    md.push_str("\nHow far these runs reproduce the seed: the table says it case by case, and where our\nfinding differs from the seed's it is reported as such. Each run's simulated duration is in the\ntable; the seed's pictures come after about 4 s (Mixture C), 5 s (Table 2 with 600 particles,\nMixture B), 10 s (Mixture A) and up to 19 s (Table 2 with 1000), the partition cell's at 0.6, 1\nand 4 s, so in shorter runs the slow processes (convection rolls, heaping, the separation\nbetween the chambers) may not have developed yet.\n");
+    let [agrees, undecided, differs, unmeasured] = tally;
+    let _ = writeln!(
+        md,
+        "\nOver the {} cases: {agrees} phenomena agree, {undecided} undecided, {differs} differ, {unmeasured} not measured.",
+        names.len()
+    );
+    md.push_str(THRESHOLDS);
     let mut unfinished: Vec<String> = std::fs::read_dir(cases)?
         .filter_map(|e| e.ok())
         .filter(|e| e.path().is_dir() && !finished(&e.path()))
@@ -424,17 +305,81 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         .collect();
     unfinished.sort();
     if !unfinished.is_empty() {
+        let list: Vec<String> = unfinished.iter().map(|n| format!("`{n}`")).collect();
         let _ = writeln!(
             md,
-            "\nRuns that did not finish (no `run.json` with status finished; a run stopped by a health check writes none), left out of the table above: {}.",
-            unfinished
-                .iter()
-                .map(|n| format!("`{n}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
+            "\nRuns that did not finish (no `run.json` with status finished), left out: {}.",
+            list.join(", ")
         );
     }
     md.push_str(&sections);
     std::fs::write(out, md)?;
     Ok(names.len())
+}
+
+/// One case's section: what the seed says, how each phenomenon that does not agree misses,
+/// the settled start over the seeds, the wall time, the pictures of the first seed.
+fn section(
+    name: &str,
+    cases: &Path,
+    air: &[Analysed],
+    vac: &[Analysed],
+    judged: &[Judged],
+    pictures: &Path,
+    rel: &str,
+) -> Result<String> {
+    let first = cases.join(name);
+    let model = run_model(&first)?;
+    let sim = air[0].run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
+    let mut s = String::new();
+    let _ = writeln!(s, "\n## {name}\n\n{}\n", model.scenario.description);
+    let _ = writeln!(s, "Seed: {}.\n", seed_finding(name));
+    let notes: Vec<String> = judged.iter().filter_map(why_not).collect();
+    if notes.is_empty() && !judged.is_empty() {
+        let _ = writeln!(s, "Every phenomenon the seed states here agrees.\n");
+    }
+    for n in notes {
+        let _ = writeln!(s, "- {n}.");
+    }
+    for (what, runs) in [("with air", air), ("in vacuum", vac)] {
+        for r in runs.iter() {
+            if let Err(e) = &r.analysis {
+                let _ = writeln!(s, "- a run {what} could not be analysed: {e}.");
+            }
+        }
+    }
+    let d0 = |runs: &[Analysed]| {
+        cell(
+            &run_figure(runs, |j| j["settled"]["segregation_index"].as_f64()),
+            4,
+        )
+    };
+    let wall = |runs: &[Analysed]| {
+        run_figure(runs, |j| j["wall_seconds"].as_f64())
+            .map_or("—".into(), |w| format!("{:.0}", w.mean))
+    };
+    let _ = writeln!(
+        s,
+        "\nSettled start Δ(0): {} with air, {} in vacuum. Simulated {sim:.2} s after settling; mean wall time a run {} s with air, {} s in vacuum ({}).\n",
+        d0(air),
+        d0(vac),
+        wall(air),
+        wall(vac),
+        air[0].run["device"].as_str().unwrap_or("device not recorded")
+    );
+    if sim + 1e-6 < seed_duration(name) {
+        let _ = writeln!(
+            s,
+            "This run is {sim:.2} s, the seed's about {} s: slow processes (rolls, heaping, the chambers' separation) may not have developed.\n",
+            seed_duration(name)
+        );
+    }
+    if let Some(c) = chamber_counts(&first) {
+        let _ = writeln!(
+            s,
+            "Particles per chamber at the end (first seed, with air): {c}.\n"
+        );
+    }
+    s.push_str(&pictures::draw(name, &first, &model, sim, pictures, rel)?);
+    Ok(s)
 }

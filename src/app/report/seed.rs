@@ -1,6 +1,9 @@
 //! What the seed paper found for each case: its finding, the times of its figures, what the
 //! report compares against.
 
+use super::judge::Side;
+use serde_json::Value;
+
 /// What the seed reports for each case (SPEC §6), by the scenario file's name.
 pub fn seed_finding(case: &str) -> &'static str {
     match case {
@@ -41,34 +44,302 @@ pub fn seed_times(case: &str) -> Option<&'static [f64]> {
     }
 }
 
-/// What the seed's finding means in terms the runs measure.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Expect {
-    /// No layering (local concentrates at most): Δ̄ within ±0.05.
-    Mixed,
-    /// The heavy species on top: Δ̄ > 0.05.
-    HeavyOnTop,
-    /// Density segregation, either way: |Δ̄| > 0.05.
-    Segregated,
-    /// Heavy in the top and the bottom thirds (enrichment above 1 in both).
-    TopAndBottom,
-    /// The species in different chambers.
-    Chambers,
-}
-
-pub(crate) fn expectation(case: &str) -> Expect {
-    match case {
-        c if c.starts_with("table2") => Expect::Segregated,
-        "mixture-c-200-45hz-g2.25" => Expect::HeavyOnTop,
-        "mixture-c-600-9hz-g2.0" => Expect::TopAndBottom,
-        c if c.starts_with("partition") => Expect::Chambers,
-        _ => Expect::Mixed,
-    }
-}
-
 /// The duration of the seed's run of each case, s.
-pub(crate) fn seed_duration(case: &str) -> f64 {
+pub fn seed_duration(case: &str) -> f64 {
     seed_times(case)
         .and_then(|t| t.last().copied())
         .unwrap_or(10.0)
+}
+
+/// A figure of a run's analysis (docs/analysis.md) that one of the seed's phenomena is judged by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Measure {
+    /// `segregation.mean_second_half`: Δ̄ over the second half of the run.
+    Delta,
+    /// `intensity_of_segregation.excess_over_baseline`: Danckwerts' intensity above its
+    /// random-relabelling baseline.
+    Concentrates,
+    /// `convection.rolls`: the number of rolls in the drift field.
+    Rolls,
+    /// The larger of `surface.heap_mean_deg` and `surface.tilt_mean_abs_deg`, degrees.
+    HeapOrTilt,
+    /// |`surface.tilt_of_mean_profile_deg`|: the tilt that survives averaging, degrees.
+    Tilt,
+    /// `flight.void_layers.frames_with_void`: the share of snapshots with a void layer.
+    VoidLayers,
+    /// `gas.speed_above_m_per_s` over Aω, the base's peak speed.
+    AirAbove,
+    /// The smaller of top − middle and bottom − middle of `profile.sandwich`'s heavy fractions.
+    Sandwich,
+    /// The largest difference between the species' final shares of one chamber.
+    Chambers,
+}
+
+impl Measure {
+    /// The figure in `analysis` (a run's analysis.json); `a_omega` the base's peak speed, m/s.
+    pub fn value(self, a: &Value, a_omega: f64) -> Option<f64> {
+        let f = |v: &Value| v.as_f64();
+        match self {
+            Measure::Delta => f(&a["segregation"]["mean_second_half"]),
+            Measure::Concentrates => f(&a["intensity_of_segregation"]["excess_over_baseline"]),
+            Measure::Rolls => f(&a["convection"]["rolls"]),
+            Measure::HeapOrTilt => {
+                let s = &a["surface"];
+                Some(f(&s["heap_mean_deg"])?.max(f(&s["tilt_mean_abs_deg"])?))
+            }
+            Measure::Tilt => f(&a["surface"]["tilt_of_mean_profile_deg"]).map(f64::abs),
+            Measure::VoidLayers => f(&a["flight"]["void_layers"]["frames_with_void"]),
+            Measure::AirAbove => f(&a["gas"]["speed_above_m_per_s"])
+                .map(|v| v / a_omega)
+                .filter(|v| v.is_finite()),
+            Measure::Sandwich => {
+                let s = &a["profile"]["sandwich"];
+                let mid = f(&s["middle_half"])?;
+                Some((f(&s["top_quarter"])? - mid).min(f(&s["bottom_quarter"])? - mid))
+            }
+            Measure::Chambers => a["chambers"]["per_chamber"]
+                .as_array()?
+                .iter()
+                .filter_map(|c| {
+                    let v: Vec<f64> = c["final"].as_object()?.values().filter_map(f).collect();
+                    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+                    (v.len() >= 2).then_some(hi - lo)
+                })
+                .reduce(f64::max),
+        }
+    }
+
+    /// What the figure is, with its unit.
+    pub fn figure(self) -> &'static str {
+        match self {
+            Measure::Delta => "Δ̄, the segregation index over the second half",
+            Measure::Concentrates => "intensity of segregation above its random-label baseline",
+            Measure::Rolls => "convection rolls in the cycle drift field",
+            Measure::HeapOrTilt => {
+                "heap angle or mean |tilt| of the surface, whichever is larger (°)"
+            }
+            Measure::Tilt => "|tilt| of the time-mean surface (°)",
+            Measure::VoidLayers => "share of snapshots with a void layer inside the bed",
+            Measure::AirAbove => "mean gas speed above the bed over Aω",
+            Measure::Sandwich => "heavy fraction: min(top − middle, bottom − middle)",
+            Measure::Chambers => "largest gap between the species' final shares of a chamber",
+        }
+    }
+
+    /// Decimals to show the figure with.
+    pub fn digits(self) -> usize {
+        match self {
+            Measure::Rolls | Measure::HeapOrTilt | Measure::Tilt => 2,
+            _ => 3,
+        }
+    }
+}
+
+/// One phenomenon the seed states for a case: its name, the seed's words, the figure that
+/// judges it and the side of its threshold the seed puts it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Claim {
+    pub phenomenon: &'static str,
+    pub seed_says: &'static str,
+    pub measure: Measure,
+    pub side: Side,
+    /// Judged with air only (the gas near the surface).
+    pub air_only: bool,
+}
+
+const fn claim(
+    phenomenon: &'static str,
+    seed_says: &'static str,
+    measure: Measure,
+    side: Side,
+) -> Claim {
+    Claim {
+        phenomenon,
+        seed_says,
+        measure,
+        side,
+        air_only: false,
+    }
+}
+
+/// The thresholds (docs/results.md says why): Δ̄ of ±0.05 for layering; an intensity 0.05
+/// above its baseline for local concentrates; half a roll on average for convection; 2° for a
+/// heap or a tilt; a void layer in a tenth of the snapshots; a gas speed above the bed of 1 %
+/// of Aω; a heavy fraction 0.1 above the middle's in both the top and the bottom quarter; a
+/// gap of 0.2 between the species' shares of a chamber.
+pub const DELTA: f64 = 0.05;
+pub const CONCENTRATES: f64 = 0.05;
+pub const ROLLS: f64 = 0.5;
+pub const ANGLE_DEG: f64 = 2.0;
+pub const VOIDS: f64 = 0.1;
+pub const AIR_ABOVE: f64 = 0.01;
+pub const SANDWICH: f64 = 0.1;
+pub const CHAMBERS: f64 = 0.2;
+
+/// The phenomena the seed states for `case` (SPEC §6 and the seed's abstract, which places
+/// convection at 30/3.5, 40/4 and 30/3 and layer separation at 7 Hz, Γ 2), with the figure and
+/// threshold that judge each.
+pub fn claims(case: &str) -> Vec<Claim> {
+    let no_layers = claim(
+        "no layering",
+        "no clear-cut layers",
+        Measure::Delta,
+        Side::Within(DELTA),
+    );
+    let concentrates = claim(
+        "local concentrates",
+        "local bronze concentrates",
+        Measure::Concentrates,
+        Side::Above(CONCENTRATES),
+    );
+    let convection = claim(
+        "convection",
+        "convection currents",
+        Measure::Rolls,
+        Side::Above(ROLLS),
+    );
+    let air = Claim {
+        air_only: true,
+        ..claim(
+            "air near the surface",
+            "air currents near the surface",
+            Measure::AirAbove,
+            Side::Above(AIR_ABOVE),
+        )
+    };
+    let heavy_on_top = |says| claim("heavy on top", says, Measure::Delta, Side::Above(DELTA));
+    match case {
+        c if c.starts_with("table2") => {
+            let mut v = vec![
+                heavy_on_top("high density particles on top"),
+                claim(
+                    "convection",
+                    "convective particle motions",
+                    Measure::Rolls,
+                    Side::Above(ROLLS),
+                ),
+                claim(
+                    "heaping or tilting",
+                    "slight heaping and/or tilting",
+                    Measure::HeapOrTilt,
+                    Side::Above(ANGLE_DEG),
+                ),
+            ];
+            if c.starts_with("table2-1000") {
+                v.push(claim(
+                    "tilt",
+                    "a tilt that remains stable",
+                    Measure::Tilt,
+                    Side::Above(ANGLE_DEG),
+                ));
+            }
+            if c.contains("7.0hz-g2.0") {
+                v.push(claim(
+                    "layer separation",
+                    "layer separation",
+                    Measure::VoidLayers,
+                    Side::Above(VOIDS),
+                ));
+            }
+            v
+        }
+        "mixture-a" | "mixture-a-40hz-g4.0" => vec![no_layers, concentrates, convection, air],
+        "mixture-a-20hz-g2.0" | "mixture-a-30hz-g3.0" => vec![
+            claim(
+                "no layering",
+                "nothing happens",
+                Measure::Delta,
+                Side::Within(DELTA),
+            ),
+            claim(
+                "no local concentrates",
+                "nothing happens",
+                Measure::Concentrates,
+                Side::Below(CONCENTRATES),
+            ),
+        ],
+        c if c.starts_with("mixture-b") => vec![no_layers, concentrates, convection],
+        "mixture-c-200-45hz-g2.25" => vec![heavy_on_top("bronze clearly on top")],
+        "mixture-c-600-45hz-g2.25" => vec![claim(
+            "no layering",
+            "no appreciable segregation",
+            Measure::Delta,
+            Side::Within(DELTA),
+        )],
+        c if c.starts_with("mixture-c-600") => vec![claim(
+            "top and bottom",
+            "bronze on top and at the bottom",
+            Measure::Sandwich,
+            Side::Above(SANDWICH),
+        )],
+        c if c.starts_with("partition") => vec![claim(
+            "chamber separation",
+            "the species separate between the chambers within 4 s",
+            Measure::Chambers,
+            Side::Above(CHAMBERS),
+        )],
+        _ => Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn the_figures_are_read_from_an_analysis_as_defined() {
+        let a = json!({
+            "segregation": {"mean_second_half": 0.12},
+            "profile": {"sandwich": {"top_quarter": 0.5, "middle_half": 0.2, "bottom_quarter": 0.35}},
+            "surface": {"heap_mean_deg": 1.5, "tilt_mean_abs_deg": 3.0, "tilt_of_mean_profile_deg": -2.5},
+            "gas": {"speed_above_m_per_s": 0.002},
+            "chambers": {"per_chamber": [
+                {"chamber": 1, "final": {"glass": 0.7, "bronze": 0.2}},
+                {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.8}}
+            ]}
+        });
+        let v = |m: Measure| m.value(&a, 0.1).unwrap();
+        println!(
+            "sandwich {} chambers {} heap/tilt {} tilt {} air {}",
+            v(Measure::Sandwich),
+            v(Measure::Chambers),
+            v(Measure::HeapOrTilt),
+            v(Measure::Tilt),
+            v(Measure::AirAbove)
+        );
+        assert!((v(Measure::Delta) - 0.12).abs() < 1e-12);
+        // min(0.5 − 0.2, 0.35 − 0.2)
+        assert!((v(Measure::Sandwich) - 0.15).abs() < 1e-12);
+        // chamber 2: 0.8 − 0.3
+        assert!((v(Measure::Chambers) - 0.5).abs() < 1e-12);
+        assert!((v(Measure::HeapOrTilt) - 3.0).abs() < 1e-12);
+        assert!((v(Measure::Tilt) - 2.5).abs() < 1e-12);
+        assert!((v(Measure::AirAbove) - 0.02).abs() < 1e-12);
+        assert_eq!(Measure::Rolls.value(&a, 0.1), None, "absent: not measured");
+    }
+
+    #[test]
+    fn every_case_states_at_least_one_phenomenon() {
+        for case in [
+            "mixture-a",
+            "mixture-a-20hz-g2.0",
+            "mixture-a-30hz-g3.0",
+            "mixture-a-40hz-g4.0",
+            "mixture-b-30hz-g3.0",
+            "mixture-c-200-45hz-g2.25",
+            "mixture-c-600-45hz-g2.25",
+            "mixture-c-600-9hz-g2.0",
+            "partition-cell-45hz-g2.25",
+            "table2-1000-6.3hz-g1.6",
+            "table2-1000-7.0hz-g2.0",
+            "table2-600-6.3hz-g1.6",
+            "table2-600-7.0hz-g2.0",
+        ] {
+            assert!(!claims(case).is_empty(), "{case}");
+        }
+        assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 5);
+        assert_eq!(claims("table2-600-6.3hz-g1.6").len(), 3);
+    }
 }

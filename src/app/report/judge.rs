@@ -1,0 +1,236 @@
+//! The report's judgement of one phenomenon over a case's seeds: the figure's mean and
+//! standard error, its 95 % interval (Student's t over the seeds), and whether that interval
+//! lies on the seed's side of the stated threshold.
+
+use std::fmt;
+
+/// Where the seed puts a figure, against its threshold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Side {
+    /// The figure exceeds the threshold.
+    Above(f64),
+    /// The figure stays under the threshold.
+    Below(f64),
+    /// The figure's magnitude stays within the threshold: −t ≤ x ≤ t.
+    Within(f64),
+}
+
+impl fmt::Display for Side {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Side::Above(t) => write!(f, "> {}", short(t)),
+            Side::Below(t) => write!(f, "< {}", short(t)),
+            Side::Within(t) => write!(f, "within ±{}", short(t)),
+        }
+    }
+}
+
+/// A threshold as written in the report: as few digits as it needs.
+fn short(t: f64) -> String {
+    let s = format!("{t:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The verdict on one phenomenon.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The whole 95 % interval lies on the seed's side of the threshold.
+    Agrees,
+    /// The interval straddles the threshold (or one seed gives no interval).
+    Undecided,
+    /// The whole interval lies on the other side.
+    Differs,
+    /// No seed gave the figure.
+    NotMeasured,
+}
+
+impl fmt::Display for Verdict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Verdict::Agrees => "agrees",
+            Verdict::Undecided => "undecided",
+            Verdict::Differs => "differs",
+            Verdict::NotMeasured => "not measured",
+        })
+    }
+}
+
+/// A figure over seeds: its values (the finite ones), mean, standard error of the mean and
+/// the half-width of its 95 % interval.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stats {
+    pub values: Vec<f64>,
+    pub mean: f64,
+    pub se: f64,
+    pub half_width: f64,
+}
+
+/// Student's t at 97.5 % for `dof` degrees of freedom (the two-sided 95 % interval).
+pub fn t975(dof: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match dof {
+        0 => f64::INFINITY,
+        d if d <= 30 => T[d - 1],
+        _ => 1.96,
+    }
+}
+
+impl Stats {
+    /// The statistics of the finite values among `values`; None when there are none.
+    pub fn of(values: &[Option<f64>]) -> Option<Stats> {
+        let v: Vec<f64> = values
+            .iter()
+            .flatten()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect();
+        if v.is_empty() {
+            return None;
+        }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let (se, half_width) = if v.len() < 2 {
+            (f64::NAN, f64::INFINITY)
+        } else {
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let se = (var / n).sqrt();
+            (se, t975(v.len() - 1) * se)
+        };
+        Some(Stats {
+            values: v,
+            mean,
+            se,
+            half_width,
+        })
+    }
+
+    /// The 95 % interval, (low, high).
+    pub fn interval(&self) -> (f64, f64) {
+        (self.mean - self.half_width, self.mean + self.half_width)
+    }
+
+    /// "mean ± s.e. (n)", in `digits` decimals ("mean (1 seed)" for one).
+    pub fn cell(&self, digits: usize) -> String {
+        let n = self.values.len();
+        if n < 2 {
+            format!("{:+.*} (1 seed)", digits, self.mean)
+        } else {
+            format!("{:+.*} ± {:.*} ({n})", digits, self.mean, digits, self.se)
+        }
+    }
+}
+
+/// The verdict of `stats` against `side`: "agrees" only where the whole 95 % interval lies on
+/// the seed's side of the threshold, "differs" where it lies wholly on the other side,
+/// "undecided" where it straddles it (as one seed's unbounded interval always does).
+pub fn verdict(stats: Option<&Stats>, side: Side) -> Verdict {
+    let Some(s) = stats else {
+        return Verdict::NotMeasured;
+    };
+    let (lo, hi) = s.interval();
+    let (yes, no) = match side {
+        Side::Above(t) => (lo > t, hi <= t),
+        Side::Below(t) => (hi < t, lo >= t),
+        Side::Within(t) => (lo >= -t && hi <= t, lo > t || hi < -t),
+    };
+    if yes {
+        Verdict::Agrees
+    } else if no {
+        Verdict::Differs
+    } else {
+        Verdict::Undecided
+    }
+}
+
+/// How far a mean misses the seed's side of its threshold (positive: by how much it misses;
+/// the figure's own units).
+pub fn miss(mean: f64, side: Side) -> f64 {
+    match side {
+        Side::Above(t) => t - mean,
+        Side::Below(t) => mean - t,
+        Side::Within(t) => mean.abs() - t,
+    }
+}
+
+/// What the air changes in a figure: air − vacuum, with the standard error of the difference
+/// and whether it exceeds twice that (None where either side lacks two seeds).
+pub fn air_change(air: &Stats, vacuum: &Stats) -> (f64, Option<(f64, bool)>) {
+    let d = air.mean - vacuum.mean;
+    if air.values.len() < 2 || vacuum.values.len() < 2 {
+        return (d, None);
+    }
+    let se = (air.se.powi(2) + vacuum.se.powi(2)).sqrt();
+    (d, Some((se, d.abs() > 2.0 * se)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(v: &[f64]) -> Stats {
+        Stats::of(&v.iter().map(|&x| Some(x)).collect::<Vec<_>>()).unwrap()
+    }
+
+    #[test]
+    fn the_interval_uses_students_t_over_the_seeds() {
+        // five seeds 1..5: mean 3, s.d. √2.5, s.e. √0.5, t(4) = 2.776
+        let st = s(&[1.0, 2.0, 3.0, 4.0, 5.0]);
+        let want = 2.776 * 0.5f64.sqrt();
+        println!(
+            "mean {} s.e. {} half width {} (want {want})",
+            st.mean, st.se, st.half_width
+        );
+        assert!((st.mean - 3.0).abs() < 1e-12);
+        assert!((st.half_width - want).abs() < 1e-9);
+        assert_eq!(st.cell(2), "+3.00 ± 0.71 (5)");
+    }
+
+    #[test]
+    fn agrees_only_where_the_whole_interval_is_on_the_seeds_side() {
+        let tight = s(&[0.10, 0.11, 0.09, 0.10, 0.10]); // 0.10 ± 0.009 (95 %)
+        let wide = s(&[0.0, 0.2, 0.05, 0.15, 0.1]); // 0.10 ± 0.10
+        let low = s(&[0.0, 0.01, -0.01, 0.0, 0.0]);
+        assert_eq!(verdict(Some(&tight), Side::Above(0.05)), Verdict::Agrees);
+        assert_eq!(verdict(Some(&wide), Side::Above(0.05)), Verdict::Undecided);
+        assert_eq!(verdict(Some(&low), Side::Above(0.05)), Verdict::Differs);
+        assert_eq!(verdict(Some(&low), Side::Within(0.05)), Verdict::Agrees);
+        assert_eq!(verdict(Some(&tight), Side::Within(0.05)), Verdict::Differs);
+        assert_eq!(verdict(Some(&wide), Side::Within(0.05)), Verdict::Undecided);
+        assert_eq!(verdict(Some(&low), Side::Below(0.05)), Verdict::Agrees);
+        assert_eq!(verdict(Some(&tight), Side::Below(0.05)), Verdict::Differs);
+        // a negative mean far below −t is outside "within" too
+        assert_eq!(
+            verdict(Some(&s(&[-0.2, -0.21, -0.19])), Side::Within(0.05)),
+            Verdict::Differs
+        );
+        // one seed gives no interval: never agrees, never differs
+        assert_eq!(
+            verdict(Some(&s(&[0.3])), Side::Above(0.05)),
+            Verdict::Undecided
+        );
+        assert_eq!(verdict(None, Side::Above(0.05)), Verdict::NotMeasured);
+        assert_eq!(
+            Stats::of(&[None, Some(f64::NAN)]),
+            None,
+            "no finite value: not measured"
+        );
+    }
+
+    #[test]
+    fn the_air_changes_a_figure_when_the_difference_exceeds_two_standard_errors() {
+        let a = s(&[0.10, 0.11, 0.09]);
+        let v = s(&[0.00, 0.01, -0.01]);
+        let (d, e) = air_change(&a, &v);
+        let (se, changes) = e.unwrap();
+        println!("air − vacuum {d} ± {se}");
+        assert!((d - 0.1).abs() < 1e-12 && changes);
+        assert!(!air_change(&a, &s(&[0.09, 0.12, 0.10])).1.unwrap().1);
+        assert!(air_change(&a, &s(&[0.0])).1.is_none());
+        assert!((miss(0.02, Side::Above(0.05)) - 0.03).abs() < 1e-12);
+        assert!((miss(-0.12, Side::Within(0.05)) - 0.07).abs() < 1e-12);
+    }
+}
