@@ -4,7 +4,7 @@ use crate::base::error::SimError;
 use crate::base::gas::GasCell;
 use crate::base::layout::{Force, Frame, Particle, Slot};
 use crate::base::model::Model;
-use crate::cpu::adapt::{Adapt, Executor};
+use crate::cpu::adapt::{Adapt, Executor, LOOK_STEPS, MIN_STEPS};
 use crate::cpu::gas::GasState;
 use crate::cpu::team;
 use crate::cpu::team::TEAM_THRESHOLD;
@@ -118,13 +118,24 @@ impl Engine for CpuEngine {
             return self.advance_on(Executor::Team, frames);
         }
         let e = self.adapt.next();
+        // a look at the other executor takes the batch's first LOOK_STEPS steps only (the
+        // rest runs on the choice): on a busy machine a look at the team costs a few times
+        // its steps, so a short one keeps the looks' cost under 1 % of a run
+        let look = e != self.adapt.choice() && frames.len() >= LOOK_STEPS + MIN_STEPS;
+        let split = if look { LOOK_STEPS } else { frames.len() };
         let t0 = Instant::now();
-        let done = self.advance_on(e, frames);
-        if done.is_ok() {
+        self.advance_on(e, &frames[..split])?;
+        self.adapt.record(e, split, t0.elapsed().as_secs_f64());
+        if split < frames.len() {
+            // the choice after the look (which the look may have changed)
+            let c = self.adapt.choice();
+            let t1 = Instant::now();
+            self.advance_on(c, &frames[split..])
+                .map_err(|(err, k)| (err, k + split))?;
             self.adapt
-                .record(e, frames.len(), t0.elapsed().as_secs_f64());
+                .record(c, frames.len() - split, t1.elapsed().as_secs_f64());
         }
-        done
+        Ok(())
     }
     fn particles(&mut self) -> Vec<Particle> {
         self.state.particles.clone()

@@ -183,16 +183,23 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Analyze { dir } => {
             let json = vibrobed::io::analysis::analyze(&dir)?;
             let c = &json["convection"];
+            let num = |v: &serde_json::Value, digits: usize| {
+                v.as_f64()
+                    .map_or("not measured".to_string(), |x| format!("{x:.digits$}"))
+            };
+            let rolls = match c["rolls"].as_u64() {
+                Some(0) | None => "no convection rolls".to_string(),
+                Some(1) => format!("1 roll ({})", c["walls"].as_str().unwrap_or("?")),
+                Some(n) => format!("{n} rolls ({})", c["walls"].as_str().unwrap_or("?")),
+            };
             vibrobed::say!(
-                "{}: Δ mean {}, intensity {} (baseline {}), {} roll(s) {}, tilt {}°, heap {}°; pictures in {}",
+                "{}: Δ mean {}, intensity of segregation {} (random-label baseline {}), {rolls}, tilt {}°, heap {}°; pictures in {}",
                 dir.join("analysis.json").display(),
-                json["segregation"]["mean"],
-                json["intensity_of_segregation"]["mean"],
-                json["intensity_of_segregation"]["baseline_mean"],
-                c["rolls"],
-                c["walls"],
-                json["surface"]["tilt_mean_deg"],
-                json["surface"]["heap_mean_deg"],
+                num(&json["segregation"]["mean"], 3),
+                num(&json["intensity_of_segregation"]["mean"], 3),
+                num(&json["intensity_of_segregation"]["baseline_mean"], 3),
+                num(&json["surface"]["tilt_mean_deg"], 2),
+                num(&json["surface"]["heap_mean_deg"], 2),
                 dir.join("analysis").display()
             );
             Ok(())

@@ -292,6 +292,42 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
     );
 }
 
+/// The engine's own batches on two threads, where a look at the other executor runs a
+/// batch's first steps and the choice the rest (cpu/adapt.rs, engine.rs), give the bytes of
+/// one thread.
+#[test]
+fn engine_batches_with_split_looks_give_the_bytes_of_one_thread() {
+    use vibrobed::engine::Engine;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let path =
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
+            let model = vibrobed::app::run::prepare(&path, Some(0.004)).unwrap();
+            let frames = Simulation::cpu(model.clone(), vec![]);
+            let mut engine = vibrobed::engine::CpuEngine::new(&model, packed_fill(&model));
+            // batches long enough to split (64 + 32 steps at least), and one that is not
+            let mut step = 0u64;
+            for len in [200u64, 200, 97, 200, 95, 200, 200, 200] {
+                let batch: Vec<_> = (step..step + len).map(|s| frames.frame_at(s)).collect();
+                engine.advance(&batch).unwrap();
+                step += len;
+            }
+            (
+                bytes(&engine.particles()),
+                bytemuck::cast_slice::<Slot, u8>(&engine.slots()).to_vec(),
+            )
+        })
+    };
+    let (p1, s1) = run(1);
+    let (p2, s2) = run(2);
+    assert!(p1 == p2, "particle states differ between 1 and 2 threads");
+    assert!(s1 == s2, "history slots differ between 1 and 2 threads");
+}
+
 #[test]
 fn same_seed_gives_bit_identical_snapshots() {
     let dir = std::env::temp_dir().join(format!("vibrobed-det-{}", std::process::id()));

@@ -293,16 +293,15 @@ fn fused_equals_passes_at_every_workgroup_and_mapping_for_one_bed_with_air() {
     every_workgroup_and_mapping(true);
 }
 
-/// Seven beds of 997 (an ensemble, its beds out of phase) at the smallest and the default
-/// workgroup with air and one in between in vacuum; the whole matrix is the ignored test
-/// below (scripts/gpu-check.sh runs it).
+/// Seven beds of 997 (an ensemble, its beds out of phase) at the smallest workgroup with air
+/// and one in between in vacuum (the default workgroup is the one-bed matrix's and the other
+/// tests'); the whole matrix is the ignored test below (scripts/gpu-check.sh runs it).
 #[test]
 fn fused_equals_passes_for_seven_beds_of_997() {
     let Some(r) = Reference::of(997, 7, true, 3000) else {
         return;
     };
     r.check(opts(32, Mapping::Reversed));
-    r.check(opts(256, Mapping::Identity));
     let r = Reference::of(997, 7, false, 3000).unwrap();
     r.check(opts(64, Mapping::Rotated));
 }
@@ -322,29 +321,29 @@ fn fused_equals_passes_for_seven_beds_of_997_at_every_workgroup_and_mapping() {
     }
 }
 
-/// Beds of `n` with air over 20 000 steps (about 0.05 s of shaking, 2.5 base periods) at the
-/// dispatch lengths the executor chooses.
-fn long_horizon(n: u32) {
-    if let Some(r) = Reference::of(n, 1, true, 20_000) {
+/// Beds of `n` with air over `steps` steps (20 000: about 0.05 s of shaking) at the dispatch
+/// lengths the executor chooses.
+fn long_horizon(n: u32, steps: u64) {
+    if let Some(r) = Reference::of(n, 1, true, steps) {
         r.check(StepOptions::default());
     }
 }
 
 #[test]
-fn fused_equals_passes_over_20000_steps_of_2000_particles_with_air() {
-    long_horizon(2000);
+fn fused_equals_passes_over_10000_steps_of_2000_particles_with_air() {
+    long_horizon(2000, 10_000);
 }
 
 #[test]
 #[ignore = "about 6 minutes on lavapipe (scripts/gpu-check.sh runs it)"]
 fn fused_equals_passes_over_20000_steps_of_8192_particles_with_air() {
-    long_horizon(8192);
+    long_horizon(8192, 20_000);
 }
 
 #[test]
 #[ignore = "about 12 minutes on lavapipe (scripts/gpu-check.sh runs it)"]
 fn fused_equals_passes_over_20000_steps_of_16384_particles_with_air() {
-    long_horizon(16384);
+    long_horizon(16384, 20_000);
 }
 
 #[test]

@@ -7,7 +7,8 @@
 //! latest seconds per step, and now and then runs one batch on the other to see whether
 //! that has changed: after a look that confirms the choice the next look comes twice as late
 //! (up to [`LOOK_MAX`] batches), and the choice's estimate rising past the other's last look
-//! calls one at once (a machine that became busy, or a look that was lucky).
+//! calls one at once (a machine that became busy, or a look that was lucky). A look is the
+//! first [`LOOK_STEPS`] steps of a batch, so that looking at a slow team costs little.
 
 /// Who runs a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +27,9 @@ pub const LOOK_MAX: u32 = 128;
 const SLOWER: f64 = 1.1;
 /// Batches shorter than this are run on the choice and not timed (too short to say).
 pub const MIN_STEPS: usize = 32;
+/// The steps of a look: a batch's first this many run on the other executor, the rest on the
+/// choice (the engine, where a batch has room for both).
+pub const LOOK_STEPS: usize = 64;
 
 /// The choice between the two executors, and the figures it rests on.
 #[derive(Clone, Debug)]
