@@ -7,6 +7,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=${1:-$(mktemp -d)/venv}
+# the extension builds in the simulator's target folder: what `cargo build --release` compiled
+# beneath it (wgpu, naga, the simulator itself) is taken as it is where python/Cargo.lock
+# pins the same versions
+export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$PWD/target}
 python3 -m venv "$venv"
 "$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest pandas
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
