@@ -173,7 +173,8 @@ const HEADER: &str = "# The paper's cases, phenomenon by phenomenon
 
 Made by `vibrobed report` from real runs: each case (`vibrobed run scenarios/<case>.toml
 --backend cpu --duration T`, T the seed's duration) and its `-vacuum` twin, with the scenario's
-seed and `--set seed=K` for the others (folders `<case>.seedK`), each run analysed by
+seed and, for the others, a copy of the scenario with `seed = K` (folders `<case>.seedK`), each
+run analysed by
 `vibrobed analyze` (docs/analysis.md). For each phenomenon the seed states for a case, one
 figure of the analysis judges it: the table gives its mean ± standard error over the seeds (the
 count in brackets) with air and in vacuum, and the verdict with air — **agrees** only where
@@ -188,9 +189,10 @@ const THRESHOLDS: &str = "
 ## The thresholds and why
 
 - **Δ̄ (layering), ±0.05.** Δ = (z̄_heavy − z̄_light)/H_bed over the second half of the run. The
-  settled start is even to |Δ(0)| < 0.005 over seeds 1–16 (tests/cases.rs), so 0.05 is ten
-  times the start's largest offset and about a tenth of full separation (Δ ≈ 0.5): a bed
-  within ±0.05 shows no clear-cut layers; one above +0.05 has the heavy species on top.
+  settled start of Mixture A is even to |Δ(0)| < 0.005 over seeds 1–16 (tests/fill.rs; the
+  beds of two sizes start further off, each case's section gives its Δ(0)), so 0.05 is ten
+  times that offset and about a tenth of full separation (Δ ≈ 0.5): a bed within ±0.05 shows
+  no clear-cut layers; one above +0.05 has the heavy species on top.
 - **Local concentrates, 0.05 above the baseline.** Danckwerts' intensity over 3 d cells beside
   the same positions relabelled at random (the finite-size value of a perfect mixture, about
   1/n for n particles a cell): an excess of 0.05 is 5 % of the way from a random mixture to
