@@ -8,6 +8,7 @@
 use crate::io::analysis;
 use crate::io::export::run_model;
 use crate::io::output::SeriesTable;
+use crate::say;
 use anyhow::{Context, Result};
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -69,7 +70,7 @@ struct Analysed {
 fn analyse_all(runs: &[PathBuf]) -> Result<Vec<Analysed>> {
     runs.iter()
         .map(|dir| {
-            crate::say!("analysing {}", dir.display());
+            say!("analysing {}", dir.display());
             let m = run_model(dir)?;
             Ok(Analysed {
                 run: read_json(&dir.join("run.json"))?,
