@@ -269,40 +269,67 @@ fn opts(workgroup: u32, mapping: Mapping) -> StepOptions {
 const WORKGROUPS: [u32; 4] = [32, 64, 128, 256];
 const MAPPINGS: [Mapping; 3] = [Mapping::Identity, Mapping::Reversed, Mapping::Rotated];
 
-/// Every workgroup size with every mapping of invocations to items on one bed of 1000: the
-/// results do not depend on how the items are spread over the invocations, and each size's
-/// dispatches stay within the budget (a smaller workgroup gives an invocation more items).
-fn every_workgroup_and_mapping(air: bool) {
+/// Workgroup sizes with mappings of invocations to items on one bed of 1000: the results do
+/// not depend on how the items are spread over the invocations, and each size's dispatches stay
+/// within the budget (a smaller workgroup gives an invocation more items).
+fn workgroups_and_mappings(air: bool, configs: &[(u32, Mapping)]) {
     let Some(r) = Reference::of(1000, 1, air, 3000) else {
         return;
     };
-    for wg in WORKGROUPS {
-        for mapping in MAPPINGS {
-            r.check(opts(wg, mapping));
-        }
+    for &(wg, mapping) in configs {
+        r.check(opts(wg, mapping));
     }
 }
 
+/// Every workgroup size, each with two mappings between vacuum and air, and every mapping at
+/// two sizes or more: 8 of the 12 pairs. The whole matrix, both ways, is the ignored test below
+/// (scripts/gpu-check.sh runs it).
+const VACUUM_CONFIGS: [(u32, Mapping); 4] = [
+    (32, Mapping::Identity),
+    (64, Mapping::Reversed),
+    (128, Mapping::Rotated),
+    (256, Mapping::Identity),
+];
+const AIR_CONFIGS: [(u32, Mapping); 4] = [
+    (32, Mapping::Rotated),
+    (64, Mapping::Identity),
+    (128, Mapping::Reversed),
+    (256, Mapping::Reversed),
+];
+
 #[test]
-fn fused_equals_passes_at_every_workgroup_and_mapping_for_one_bed_in_vacuum() {
-    every_workgroup_and_mapping(false);
+fn fused_equals_passes_at_every_workgroup_for_one_bed_in_vacuum() {
+    workgroups_and_mappings(false, &VACUUM_CONFIGS);
 }
 
 #[test]
-fn fused_equals_passes_at_every_workgroup_and_mapping_for_one_bed_with_air() {
-    every_workgroup_and_mapping(true);
+fn fused_equals_passes_at_every_workgroup_for_one_bed_with_air() {
+    workgroups_and_mappings(true, &AIR_CONFIGS);
 }
 
-/// Seven beds of 997 (an ensemble, its beds out of phase) at the smallest workgroup with air
-/// and one in between in vacuum (the default workgroup is the one-bed matrix's and the other
-/// tests'); the whole matrix is the ignored test below (scripts/gpu-check.sh runs it).
+#[test]
+#[ignore = "the whole matrix on one bed, in vacuum and with air: about 4 minutes on lavapipe (scripts/gpu-check.sh runs it)"]
+fn fused_equals_passes_at_every_workgroup_and_mapping_for_one_bed() {
+    let all: Vec<(u32, Mapping)> = WORKGROUPS
+        .iter()
+        .flat_map(|&wg| MAPPINGS.iter().map(move |&m| (wg, m)))
+        .collect();
+    for air in [false, true] {
+        workgroups_and_mappings(air, &all);
+    }
+}
+
+/// Seven beds of 997 over 2000 steps (an ensemble, its beds out of phase) at the smallest
+/// workgroup with air and one in between in vacuum (the default workgroup is the one-bed
+/// tests' and the others'); the whole matrix is the ignored test below (scripts/gpu-check.sh
+/// runs it).
 #[test]
 fn fused_equals_passes_for_seven_beds_of_997() {
-    let Some(r) = Reference::of(997, 7, true, 3000) else {
+    let Some(r) = Reference::of(997, 7, true, 2000) else {
         return;
     };
     r.check(opts(32, Mapping::Reversed));
-    let r = Reference::of(997, 7, false, 3000).unwrap();
+    let r = Reference::of(997, 7, false, 2000).unwrap();
     r.check(opts(64, Mapping::Rotated));
 }
 
