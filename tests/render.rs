@@ -518,5 +518,20 @@ fn report_judges_each_phenomenon_of_a_case_with_its_vacuum_twin() {
             "{p} picture"
         );
     }
+    // made again with the run folders gone, the report is the same from what it kept of them
+    for run in [
+        "mixture-c-200-45hz-g2.25",
+        "mixture-c-200-45hz-g2.25.seed2",
+        "mixture-c-200-45hz-g2.25-vacuum",
+    ] {
+        assert!(
+            pics.join(format!("runs/{run}.json")).is_file(),
+            "{run} kept"
+        );
+        std::fs::remove_dir_all(cases.join(run)).unwrap();
+    }
+    assert_eq!(vibrobed::app::report::report(&cases, &out).unwrap(), 1);
+    let again = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(again, md, "the report from its kept records");
     let _ = std::fs::remove_dir_all(&cases);
 }

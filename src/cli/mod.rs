@@ -221,7 +221,9 @@ pub enum Command {
         /// A run's output folder.
         dir: PathBuf,
     },
-    /// docs/results.md from runs of the paper's cases (one folder per case and its -vacuum twin).
+    /// docs/results.md from runs of the paper's cases (one folder per case and its -vacuum twin,
+    /// `<case>.seedK` for seed K), judged phenomenon by phenomenon; the runs kept by an earlier
+    /// report (`<out stem>/runs/`) are judged with them.
     #[command(
         after_help = "Example:\n  for f in scenarios/*.toml; do vibrobed run $f --out cases/$(basename $f .toml) --duration 1; done\n  vibrobed report cases --out docs/results.md"
     )]

@@ -4,6 +4,10 @@
 //! (docs/analysis.md) and each phenomenon the seed states for the case is judged by one figure
 //! of the analysis over the seeds: mean ± standard error and a verdict from its 95 % interval
 //! against the stated threshold (judge.rs). Pictures of the first seed follow per case.
+//!
+//! Each run's figures are kept beside the report (`<pictures>/runs/<run>.json`: its run.json and
+//! the part of its analysis the claims read), so a later report takes the earlier runs from
+//! there and new seeds from the cases folder; a run folder there replaces its record.
 
 use crate::io::analysis;
 use crate::io::export::run_model;
@@ -39,44 +43,122 @@ fn read_json(path: &Path) -> Result<Value> {
     serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))
 }
 
-/// A case's runs: `<name>` (its scenario's seed) and any `<name>.seedK` beside it (the same
-/// scenario with seed K), the finished ones, in order.
-fn seed_runs(cases: &Path, name: &str) -> Vec<PathBuf> {
-    let mut extra: Vec<(u64, PathBuf)> = std::fs::read_dir(cases)
+/// Where a run of a case is: its folder in the cases folder (finished), else the record a
+/// previous report kept of it.
+enum Source {
+    Folder(PathBuf),
+    Kept(PathBuf),
+}
+
+/// The record a report keeps of run `run` in `kept`.
+fn kept_path(kept: &Path, run: &str) -> PathBuf {
+    kept.join(format!("{run}.json"))
+}
+
+/// The run `run` (a folder name): its folder where it finished, else its kept record.
+fn source(cases: &Path, kept: &Path, run: &str) -> Option<Source> {
+    let dir = cases.join(run);
+    if finished(&dir) {
+        Some(Source::Folder(dir))
+    } else {
+        let k = kept_path(kept, run);
+        k.is_file().then_some(Source::Kept(k))
+    }
+}
+
+/// The run names (folder names) of the cases folder's finished runs and of the kept records.
+fn run_names(cases: &Path, kept: &Path) -> Vec<String> {
+    let folders = std::fs::read_dir(cases)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok())
+        .filter(|e| finished(&e.path()))
+        .map(|e| e.file_name().to_string_lossy().to_string());
+    let records = std::fs::read_dir(kept)
         .into_iter()
         .flatten()
         .filter_map(|e| e.ok())
         .filter_map(|e| {
             let n = e.file_name().to_string_lossy().to_string();
-            let k = n.strip_prefix(&format!("{name}.seed"))?.parse().ok()?;
-            finished(&e.path()).then_some((k, e.path()))
-        })
-        .collect();
-    extra.sort();
-    let mut runs = vec![cases.join(name)];
-    runs.extend(extra.into_iter().map(|(_, p)| p));
-    runs.retain(|p| finished(p));
-    runs
+            n.strip_suffix(".json").map(str::to_string)
+        });
+    let mut names: Vec<String> = folders.chain(records).collect();
+    names.sort();
+    names.dedup();
+    names
 }
 
-/// One run of a case, analysed.
+/// A case's runs: `<name>` (its scenario's seed) and any `<name>.seedK` (the same scenario with
+/// seed K), from their folders or their kept records, in order of K.
+fn seed_runs(cases: &Path, kept: &Path, all: &[String], name: &str) -> Vec<Source> {
+    let mut extra: Vec<(u64, &String)> = all
+        .iter()
+        .filter_map(|n| Some((n.strip_prefix(&format!("{name}.seed"))?.parse().ok()?, n)))
+        .collect();
+    extra.sort();
+    std::iter::once(name)
+        .chain(extra.into_iter().map(|(_, n)| n.as_str()))
+        .filter_map(|run| source(cases, kept, run))
+        .collect()
+}
+
+/// One run of a case, analysed (or as a previous report kept it).
 struct Analysed {
+    /// The run's folder, where its records are in the cases folder.
+    dir: Option<PathBuf>,
     run: Value,
     analysis: Result<Value, String>,
     a_omega: f64,
+    /// The last series row's chamber counts ("333 n_glass_chamber1, …"), if any.
+    chambers: Option<String>,
 }
 
-/// A case's runs with or without air, analysed (each analysis also written into its folder).
-fn analyse_all(runs: &[PathBuf]) -> Result<Vec<Analysed>> {
+/// A case's runs with or without air, analysed (each analysis also written into its folder,
+/// and what the report reads of it kept in `kept`), or read from their kept records.
+fn analyse_all(runs: &[Source], kept: &Path) -> Result<Vec<Analysed>> {
     runs.iter()
-        .map(|dir| {
-            say!("analysing {}", dir.display());
-            let m = run_model(dir)?;
-            Ok(Analysed {
-                run: read_json(&dir.join("run.json"))?,
-                analysis: analyse_case(dir).map_err(|e| format!("{e:#}")),
-                a_omega: m.amplitude * m.omega,
-            })
+        .map(|src| match src {
+            Source::Folder(dir) => {
+                say!("analysing {}", dir.display());
+                let m = run_model(dir)?;
+                let a = Analysed {
+                    dir: Some(dir.clone()),
+                    run: read_json(&dir.join("run.json"))?,
+                    analysis: analyse_case(dir).map_err(|e| format!("{e:#}")),
+                    a_omega: m.amplitude * m.omega,
+                    chambers: chamber_counts(dir),
+                };
+                let record = serde_json::json!({
+                    "run": a.run,
+                    "a_omega_m_per_s": a.a_omega,
+                    "figures": a.analysis.as_ref().map(Measure::kept).ok(),
+                    "error": a.analysis.as_ref().err(),
+                    "chambers_at_end": a.chambers,
+                });
+                let name = dir.file_name().unwrap().to_string_lossy();
+                let path = kept_path(kept, &name);
+                std::fs::create_dir_all(kept)?;
+                std::fs::write(&path, serde_json::to_string_pretty(&record)? + "\n")
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+                Ok(a)
+            }
+            Source::Kept(path) => {
+                let j = read_json(path)?;
+                let figures = j["figures"].clone();
+                Ok(Analysed {
+                    dir: None,
+                    run: j["run"].clone(),
+                    analysis: if figures.is_object() {
+                        Ok(figures)
+                    } else {
+                        Err(j["error"].as_str().unwrap_or("no figures kept").to_string())
+                    },
+                    a_omega: j["a_omega_m_per_s"]
+                        .as_f64()
+                        .with_context(|| format!("{}: no a_omega_m_per_s", path.display()))?,
+                    chambers: j["chambers_at_end"].as_str().map(str::to_string),
+                })
+            }
         })
         .collect()
 }
@@ -182,7 +264,10 @@ count in brackets) with air and in vacuum, and the verdict with air — **agrees
 the 95 % interval of the mean (Student's t over the seeds) lies wholly on the seed's side of
 the threshold, **undecided** where it straddles it (one seed gives no interval), **differs**
 where it lies wholly on the other side. *air − vacuum* is the difference of the means with
-its standard error; the air changes a figure where the difference exceeds twice that.
+its standard error; the air changes a figure where the difference exceeds twice that. Each
+run's figures are kept in `results/runs/<run>.json` (its run.json and the figures the verdicts
+read) and the first seed's pictures in `results/`, so a report made later takes these runs
+from there beside its new seeds.
 
 ";
 
@@ -229,25 +314,23 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     let pictures = out.with_extension("");
     std::fs::create_dir_all(&pictures)?;
     let rel = pictures.file_name().unwrap().to_string_lossy().to_string();
-    let mut names: Vec<String> = std::fs::read_dir(cases)?
-        .filter_map(|e| e.ok())
-        .filter(|e| finished(&e.path()))
-        .map(|e| e.file_name().to_string_lossy().to_string())
+    let kept = pictures.join("runs");
+    let all = run_names(cases, &kept);
+    let names: Vec<String> = all
+        .iter()
         .filter(|n| !n.ends_with("-vacuum") && !n.contains(".seed"))
+        .cloned()
         .collect();
-    names.sort();
     let mut md = String::from(HEADER);
     md.push_str("| case | seeds (air, vacuum) | simulated | phenomenon | seed says | figure | seed's side | with air | verdict | in vacuum | verdict in vacuum | air − vacuum |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut sections = String::new();
     let mut tally = [0usize; 4];
     for name in &names {
-        let air = analyse_all(&seed_runs(cases, name))?;
-        let vac_dir = format!("{name}-vacuum");
-        let vac = if finished(&cases.join(&vac_dir)) {
-            analyse_all(&seed_runs(cases, &vac_dir))?
-        } else {
-            Vec::new()
-        };
+        let air = analyse_all(&seed_runs(cases, &kept, &all, name), &kept)?;
+        let vac = analyse_all(
+            &seed_runs(cases, &kept, &all, &format!("{name}-vacuum")),
+            &kept,
+        )?;
         let sim = air[0].run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
         let judged: Vec<Judged> = claims(name)
             .into_iter()
@@ -292,7 +375,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                 change_cell(j),
             );
         }
-        sections.push_str(&section(name, cases, &air, &vac, &judged, &pictures, &rel)?);
+        sections.push_str(&section(name, &air, &vac, &judged, &pictures, &rel)?);
     }
     let [agrees, undecided, differs, unmeasured] = tally;
     let _ = writeln!(
@@ -324,18 +407,17 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
 /// the settled start over the seeds, the wall time, the pictures of the first seed.
 fn section(
     name: &str,
-    cases: &Path,
     air: &[Analysed],
     vac: &[Analysed],
     judged: &[Judged],
     pictures: &Path,
     rel: &str,
 ) -> Result<String> {
-    let first = cases.join(name);
-    let model = run_model(&first)?;
-    let sim = air[0].run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
+    let first = &air[0];
+    let sim = first.run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
+    let description = first.run["scenario"]["description"].as_str().unwrap_or("");
     let mut s = String::new();
-    let _ = writeln!(s, "\n## {name}\n\n{}\n", model.scenario.description);
+    let _ = writeln!(s, "\n## {name}\n\n{description}\n");
     let _ = writeln!(s, "Seed: {}.\n", seed_finding(name));
     let notes: Vec<String> = judged.iter().filter_map(why_not).collect();
     if notes.is_empty() && !judged.is_empty() {
@@ -377,12 +459,27 @@ fn section(
             seed_duration(name)
         );
     }
-    if let Some(c) = chamber_counts(&first) {
+    if let Some(c) = &first.chambers {
         let _ = writeln!(
             s,
             "Particles per chamber at the end (first seed, with air): {c}.\n"
         );
     }
-    s.push_str(&pictures::draw(name, &first, &model, sim, pictures, rel)?);
+    // the pictures of the first seed: drawn from its records, or those an earlier report drew
+    let kept_md = pictures.join("runs").join(format!("{name}.pictures.md"));
+    match &first.dir {
+        Some(dir) => {
+            let md = pictures::draw(name, dir, &run_model(dir)?, sim, pictures, rel)?;
+            std::fs::write(&kept_md, &md)
+                .with_context(|| format!("cannot write {}", kept_md.display()))?;
+            s.push_str(&md);
+        }
+        None => match std::fs::read_to_string(&kept_md) {
+            Ok(md) => s.push_str(&md),
+            Err(_) => s.push_str(
+                "*No pictures: the first seed's records were not at hand for this report or an earlier one.*\n",
+            ),
+        },
+    }
     Ok(s)
 }

@@ -110,6 +110,46 @@ impl Measure {
         }
     }
 
+    /// The part of an analysis that `value` reads, for every measure: what a report keeps of a
+    /// run (`<pictures>/runs/<run>.json`) so that a later report judges it without its records.
+    pub fn kept(a: &Value) -> Value {
+        const FIGURES: [&str; 11] = [
+            "/segregation/mean_second_half",
+            "/intensity_of_segregation/excess_over_baseline",
+            "/convection/rolls",
+            "/surface/heap_mean_deg",
+            "/surface/tilt_mean_abs_deg",
+            "/surface/tilt_of_mean_profile_deg",
+            "/flight/void_layers/frames_with_void",
+            "/gas/speed_above_m_per_s",
+            "/profile/sandwich/top_quarter",
+            "/profile/sandwich/middle_half",
+            "/profile/sandwich/bottom_quarter",
+        ];
+        let mut out = Value::Object(Default::default());
+        for path in FIGURES {
+            if let Some(v) = a.pointer(path) {
+                let mut at = &mut out;
+                for key in path[1..].split('/') {
+                    at = at
+                        .as_object_mut()
+                        .expect("an object")
+                        .entry(key)
+                        .or_insert_with(|| Value::Object(Default::default()));
+                }
+                *at = v.clone();
+            }
+        }
+        if let Some(chambers) = a["chambers"]["per_chamber"].as_array() {
+            let finals: Vec<Value> = chambers
+                .iter()
+                .map(|c| serde_json::json!({ "final": c["final"].clone() }))
+                .collect();
+            out["chambers"] = serde_json::json!({ "per_chamber": finals });
+        }
+        out
+    }
+
     /// What the figure is, with its unit.
     pub fn figure(self) -> &'static str {
         match self {
@@ -318,6 +358,52 @@ mod tests {
         assert!((v(Measure::Tilt) - 2.5).abs() < 1e-12);
         assert!((v(Measure::AirAbove) - 0.02).abs() < 1e-12);
         assert_eq!(Measure::Rolls.value(&a, 0.1), None, "absent: not measured");
+    }
+
+    #[test]
+    fn what_a_report_keeps_of_an_analysis_gives_every_figure() {
+        let a = json!({
+            "segregation": {"mean_second_half": 0.12, "t_s": [0.0, 0.1], "delta": [0.0, 0.2]},
+            "intensity_of_segregation": {"excess_over_baseline": 0.03, "mean": 0.2},
+            "convection": {"rolls": 2, "u_m_per_s": [0.1, 0.2, 0.3]},
+            "flight": {"void_layers": {"frames_with_void": 0.25, "mean_count": 1.0}},
+            "profile": {"sandwich": {"top_quarter": 0.5, "middle_half": 0.2, "bottom_quarter": 0.35},
+                        "heavy_fraction": [0.1, 0.2]},
+            "surface": {"heap_mean_deg": 1.5, "tilt_mean_abs_deg": 3.0, "tilt_of_mean_profile_deg": -2.5,
+                        "h_mean_m": [0.01, 0.02]},
+            "gas": {"speed_above_m_per_s": 0.002, "eps": [0.4, 0.9]},
+            "chambers": {"per_chamber": [
+                {"chamber": 1, "final": {"glass": 0.7, "bronze": 0.2}, "t_s": [0.0]},
+                {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.8}, "t_s": [0.0]}
+            ]}
+        });
+        let k = Measure::kept(&a);
+        println!("kept {k}");
+        for m in [
+            Measure::Delta,
+            Measure::Concentrates,
+            Measure::Rolls,
+            Measure::HeapOrTilt,
+            Measure::Tilt,
+            Measure::VoidLayers,
+            Measure::AirAbove,
+            Measure::Sandwich,
+            Measure::Chambers,
+        ] {
+            assert!(m.value(&a, 0.1).is_some(), "{m:?} in the analysis");
+            assert_eq!(m.value(&k, 0.1), m.value(&a, 0.1), "{m:?} kept");
+        }
+        for (key, field) in [
+            ("convection", "u_m_per_s"),
+            ("segregation", "delta"),
+            ("gas", "eps"),
+        ] {
+            assert!(k[key].get(field).is_none(), "{key}.{field} stays behind");
+        }
+        // a figure the analysis lacks is not made up
+        let k = Measure::kept(&json!({"segregation": {"mean_second_half": 0.1}}));
+        assert_eq!(Measure::Rolls.value(&k, 0.1), None);
+        assert_eq!(Measure::Chambers.value(&k, 0.1), None);
     }
 
     #[test]
