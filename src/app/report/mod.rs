@@ -23,7 +23,7 @@ mod pictures;
 mod seed;
 
 use judge::{air_change, miss, verdict, Stats, Verdict};
-pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure};
+pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure, CASES};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
 /// it into the folder: for a report judged per phenomenon.
@@ -383,6 +383,18 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         "\nOver the {} cases: {agrees} phenomena agree, {undecided} undecided, {differs} differ, {unmeasured} not measured.",
         names.len()
     );
+    let missing: Vec<String> = CASES
+        .iter()
+        .filter(|c| !names.iter().any(|n| n == *c))
+        .map(|c| format!("`{c}`"))
+        .collect();
+    if !missing.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nThe paper's cases with no run in this report: {}.",
+            missing.join(", ")
+        );
+    }
     md.push_str(THRESHOLDS);
     let mut unfinished: Vec<String> = std::fs::read_dir(cases)?
         .filter_map(|e| e.ok())

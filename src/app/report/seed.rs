@@ -4,6 +4,23 @@
 use super::judge::Side;
 use serde_json::Value;
 
+/// The paper's cases, as the scenarios name them (each has a `-vacuum` twin).
+pub const CASES: [&str; 13] = [
+    "mixture-a",
+    "mixture-a-20hz-g2.0",
+    "mixture-a-30hz-g3.0",
+    "mixture-a-40hz-g4.0",
+    "mixture-b-30hz-g3.0",
+    "mixture-c-200-45hz-g2.25",
+    "mixture-c-600-45hz-g2.25",
+    "mixture-c-600-9hz-g2.0",
+    "partition-cell-45hz-g2.25",
+    "table2-1000-6.3hz-g1.6",
+    "table2-1000-7.0hz-g2.0",
+    "table2-600-6.3hz-g1.6",
+    "table2-600-7.0hz-g2.0",
+];
+
 /// What the seed reports for each case (SPEC §6), by the scenario file's name.
 pub fn seed_finding(case: &str) -> &'static str {
     match case {
@@ -408,23 +425,20 @@ mod tests {
 
     #[test]
     fn every_case_states_at_least_one_phenomenon() {
-        for case in [
-            "mixture-a",
-            "mixture-a-20hz-g2.0",
-            "mixture-a-30hz-g3.0",
-            "mixture-a-40hz-g4.0",
-            "mixture-b-30hz-g3.0",
-            "mixture-c-200-45hz-g2.25",
-            "mixture-c-600-45hz-g2.25",
-            "mixture-c-600-9hz-g2.0",
-            "partition-cell-45hz-g2.25",
-            "table2-1000-6.3hz-g1.6",
-            "table2-1000-7.0hz-g2.0",
-            "table2-600-6.3hz-g1.6",
-            "table2-600-7.0hz-g2.0",
-        ] {
+        for case in CASES {
             assert!(!claims(case).is_empty(), "{case}");
         }
+        let mut shipped: Vec<String> =
+            std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios"))
+                .unwrap()
+                .filter_map(|e| {
+                    let n = e.unwrap().file_name().to_string_lossy().to_string();
+                    let n = n.strip_suffix(".toml")?.to_string();
+                    (!n.ends_with("-vacuum")).then_some(n)
+                })
+                .collect();
+        shipped.sort();
+        assert_eq!(shipped, CASES, "the cases are the shipped scenarios");
         assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 5);
         assert_eq!(claims("table2-600-6.3hz-g1.6").len(), 3);
     }
