@@ -191,6 +191,11 @@ struct Judged {
     vacuum_verdict: Option<Verdict>,
 }
 
+/// Text for a Markdown table cell: a `|` in it would end the cell, so it is escaped.
+fn md_cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
 fn cell(s: &Option<Stats>, digits: usize) -> String {
     s.as_ref().map_or("—".into(), |s| s.cell(digits))
 }
@@ -282,14 +287,22 @@ const THRESHOLDS: &str = "
 - **Local concentrates, 0.05 above the baseline.** Danckwerts' intensity over 3 d cells beside
   the same positions relabelled at random (the finite-size value of a perfect mixture, about
   1/n for n particles a cell): an excess of 0.05 is 5 % of the way from a random mixture to
-  pure cells, five times the spread of the excess over a mixed bed's strobe snapshots.
+  pure cells. A run's excess is its mean over the strobe snapshots, whose excess scatters by
+  0.01–0.04 (s.d.) from snapshot to snapshot in the first runs of this report, so a run's
+  figure is good to about 0.005; its mixed beds (|Δ̄| ≤ 0.05) show excesses of −0.005 to
+  +0.045, so the threshold lies just above what a bed without concentrates gives here.
 - **Convection, 0.5 rolls.** The drift field's rolls are counted only where the columns'
   mean vertical drift lies beyond two standard errors (noise makes no roll); a mean over
   the seeds above half a roll means most seeds show one.
-- **Heaping or tilting, 2°.** The surface of a flat bed at the strobe phase scatters by about
-  0.5° from snapshot to snapshot (one particle's height over the 50 d width is 1.1°): 2° is
-  a slope the particles' size cannot make. The tilt is that of the time-mean surface, so a
-  tilt that flips averages away and only a stable one counts.
+- **Heaping or tilting, 2°.** The larger of the mean heap angle and the mean |tilt| of the
+  surface at the strobe phase, snapshot by snapshot. One particle's height over the 50 d
+  width is 1.1°, but the surface's tilt scatters from snapshot to snapshot by 0.3° (s.d.) at
+  45 Hz and by 2–6° at 6.3–9 Hz or Γ = 3 in the first runs of this report, where the surface
+  at the strobe phase is rough or the bed rocks: there a mean |tilt| above 2° says the
+  surface is seldom level at that phase, not that it holds a slope. The stable tilt below is
+  free of that scatter.
+- **A stable tilt, 2°.** The tilt of the time-mean surface: a tilt that flips, and the
+  snapshots' scatter, average away, and only a slope the bed keeps counts.
 - **Layer separation, a void layer in 10 % of the snapshots.** A void layer is a run of
   bins under a quarter of the median packing fraction between dense bins (docs/analysis.md).
 - **Air near the surface, 1 % of Aω.** The mean gas speed in the cells above the bed, over
@@ -366,7 +379,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                 "| {case} | {seeds} | {simulated} | {} | {} | {} | {} | {} | **{}** | {} | {} | {} |",
                 j.claim.phenomenon,
                 j.claim.seed_says,
-                j.claim.measure.figure(),
+                md_cell(j.claim.measure.figure()),
                 j.claim.side,
                 cell(&j.air, d),
                 j.verdict,
@@ -494,4 +507,20 @@ fn section(
         },
     }
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_figure_fits_one_table_cell() {
+        for case in CASES {
+            for c in claims(case) {
+                let row = format!("| {} |", md_cell(c.measure.figure()));
+                let bars = row.matches('|').count() - row.matches("\\|").count();
+                assert_eq!(bars, 2, "{case}: {row}");
+            }
+        }
+    }
 }
