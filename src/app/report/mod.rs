@@ -288,19 +288,20 @@ const THRESHOLDS: &str = "
   the same positions relabelled at random (the finite-size value of a perfect mixture, about
   1/n for n particles a cell): an excess of 0.05 is 5 % of the way from a random mixture to
   pure cells. A run's excess is its mean over the strobe snapshots, whose excess scatters by
-  0.01–0.04 (s.d.) from snapshot to snapshot in the first runs of this report, so a run's
-  figure is good to about 0.005; its mixed beds (|Δ̄| ≤ 0.05) show excesses of −0.005 to
-  +0.045, so the threshold lies just above what a bed without concentrates gives here.
+  0.01–0.04 (s.d.; 0.006–0.07 at the extremes) from snapshot to snapshot in the first runs of
+  this report, so a run's figure is good to about 0.005; their mixed beds (|Δ̄| ≤ 0.05) show
+  excesses of −0.005 to +0.045 (Mixture A with air, +0.062, aside), so the threshold lies just
+  above what a bed without clear concentrates gives here.
 - **Convection, 0.5 rolls.** The drift field's rolls are counted only where the columns'
   mean vertical drift lies beyond two standard errors (noise makes no roll); a mean over
   the seeds above half a roll means most seeds show one.
 - **Heaping or tilting, 2°.** The larger of the mean heap angle and the mean |tilt| of the
   surface at the strobe phase, snapshot by snapshot. One particle's height over the 50 d
-  width is 1.1°, but the surface's tilt scatters from snapshot to snapshot by 0.3° (s.d.) at
-  45 Hz and by 2–6° at 6.3–9 Hz or Γ = 3 in the first runs of this report, where the surface
-  at the strobe phase is rough or the bed rocks: there a mean |tilt| above 2° says the
-  surface is seldom level at that phase, not that it holds a slope. The stable tilt below is
-  free of that scatter.
+  width is 1.1°, but in the first runs of this report the surface's tilt scatters from
+  snapshot to snapshot by 0.3–0.5° (s.d.) for Mixture C of 200 and 1° for Mixture C of 600 at
+  45 Hz, and by 1–7° at 6.3–30 Hz, where the surface at the strobe phase is rough or the bed
+  rocks: there a mean |tilt| above 2° says the surface is seldom level at that phase, not that
+  it holds a slope. The stable tilt below is free of that scatter.
 - **A stable tilt, 2°.** The tilt of the time-mean surface: a tilt that flips, and the
   snapshots' scatter, average away, and only a slope the bed keeps counts.
 - **Layer separation, a void layer in 10 % of the snapshots.** A void layer is a run of
