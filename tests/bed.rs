@@ -239,21 +239,26 @@ fn same_seed_gives_bit_identical_state_on_one_and_two_threads() {
     assert!(s1 == s2, "history slots differ between 1 and 2 threads");
 }
 
+/// `f` of Mixture A with air, prepared for 0.004 s of shaking, on a pool of `threads` threads.
+fn mixture_a_on<R: Send>(threads: usize, f: impl FnOnce(Model) -> R + Send) -> R {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
+        f(vibrobed::app::run::prepare(&path, Some(0.004)).unwrap())
+    })
+}
+
 /// The CPU engine may move a run between the team and the serial step from one batch to the
 /// next (cpu/adapt.rs): batches alternating between them, on two threads, give the bytes of
 /// the serial step on one thread.
 #[test]
 fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            // Mixture A with air, shaken
-            let path =
-                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
-            let model = vibrobed::app::run::prepare(&path, Some(0.004)).unwrap();
+        mixture_a_on(threads, |model| {
             assert!(model.gas.is_some());
             let frames = Simulation::cpu(model.clone(), vec![]);
             let mut state = vibrobed::engine::CpuEngine::new(&model, packed_fill(&model)).state;
@@ -299,14 +304,7 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
 fn engine_batches_with_split_looks_give_the_bytes_of_one_thread() {
     use vibrobed::engine::Engine;
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let path =
-                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
-            let model = vibrobed::app::run::prepare(&path, Some(0.004)).unwrap();
+        mixture_a_on(threads, |model| {
             let frames = Simulation::cpu(model.clone(), vec![]);
             let mut engine = vibrobed::engine::CpuEngine::new(&model, packed_fill(&model));
             // batches long enough to split (64 + 32 steps at least), and one that is not
