@@ -83,6 +83,8 @@ fn grid_sum(lid: u32, which: u32) -> f32 {
 var<workgroup> worst_bits: atomic<u32>;
 // invocations of this solve that still had loop budget at its end
 var<workgroup> solve_whole: atomic<u32>;
+// gas_control.started of the grid being solved, as every invocation sees it
+var<workgroup> solve_started: u32;
 
 fn reduce_max(lid: u32, x: f32) -> f32 {
     atomicMax(&worst_bits, bitcast<u32>(x));
@@ -115,8 +117,14 @@ fn gas_solve_item(rep: u32, lid: u32) {
         }
         workgroupBarrier();
     }
+    // whether the grid has had its first solve, read once and shared: the sweeps' loop holds
+    // barriers, so its bound must be uniform, and a read_write buffer's value is not (a
+    // browser's compiler checks it)
+    if (lid == 0u) {
+        solve_started = gas_control[rep].started;
+    }
     var max_sweeps = gas.max_sweeps;
-    if (gas_control[rep].started == 0u) {
+    if (workgroupUniformLoad(&solve_started) == 0u) {
         max_sweeps = 10u * gas.max_sweeps;
     }
     var sweeps = 0u;

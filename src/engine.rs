@@ -11,8 +11,9 @@ use crate::cpu::team::TEAM_THRESHOLD;
 use crate::cpu::CpuState;
 use std::time::Instant;
 
-/// What runs the passes: the CPU reference or a GPU.
-pub trait Engine: Send {
+/// What runs the passes: the CPU reference or a GPU. Natively an engine can go to another
+/// thread; in a browser wgpu's handles cannot, and there is one thread ([`wgpu::WasmNotSend`]).
+pub trait Engine: wgpu::WasmNotSend {
     /// "cpu" or "gpu".
     fn backend(&self) -> &'static str;
     /// The device in words: CPU threads, or the GPU adapter.

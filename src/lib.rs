@@ -9,12 +9,19 @@
 //! fill, settling, the choice of engine) → [`io`] (files: outputs, checkpoints, pictures,
 //! exports) → [`app`] (run, resume, sweep, report, bench, and the driver they share); the binary's
 //! command line and the Python package sit on top.
+//!
+//! The feature `native` (on by default) holds what needs an operating system: [`io`], [`app`],
+//! the blocking waits on the GPU. Without it the crate builds for a browser (web/ takes it so):
+//! the scenarios, the model, the passes, the fill, settling and the GPU executor, with the
+//! GPU's read-backs awaited ([`gpu::engine::PendingRead`]).
 
+#[cfg(feature = "native")]
 pub mod app;
 pub mod base;
 pub mod cpu;
 pub mod engine;
 pub mod gpu;
+#[cfg(feature = "native")]
 pub mod io;
 pub mod measure;
 pub mod sim;

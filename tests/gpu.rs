@@ -485,3 +485,66 @@ fn the_gpu_step_count_goes_on_past_two_to_the_32() {
     assert!(a == b, "the particles differ after crossing 2^32 steps");
     assert!(ga == gb, "the gas grids differ after crossing 2^32 steps");
 }
+
+/// The browser's read-back (`begin_read`, awaited, then `finish_read`) gives what the blocking
+/// ones give — the particles, forces and gas grid, byte for byte — and stops with the same
+/// error as `failure()` where a slot overflows, on both executors.
+#[test]
+fn an_awaited_read_back_gives_what_the_blocking_ones_give() {
+    for step in [GpuStep::Passes, GpuStep::Fused] {
+        let Some(ctx) = test_context() else { return };
+        let (model, start) = airy_state(3000);
+        let mut engine = GpuEngine::new(ctx.clone(), &model, &start.particles);
+        engine.upload(&start);
+        engine.set_step(step).unwrap();
+        let frames: Vec<_> = (0..300).map(|k| model.frame(start.steps + k)).collect();
+        engine.advance(&frames).unwrap();
+        let read = pollster::block_on(engine.begin_read()).unwrap();
+        let got = engine.finish_read(read).unwrap();
+        let (p, f, g) = (engine.particles(), engine.forces(), engine.gas().unwrap());
+        let same = bytemuck::cast_slice::<_, u8>(&got.particles)
+            == bytemuck::cast_slice::<_, u8>(&p)
+            && bytemuck::cast_slice::<_, u8>(&got.forces) == bytemuck::cast_slice::<_, u8>(&f)
+            && bytemuck::cast_slice::<_, u8>(&got.gas.as_ref().unwrap().0)
+                == bytemuck::cast_slice::<_, u8>(&g.0)
+            && got.gas.as_ref().unwrap().1 == g.1;
+        println!(
+            "{}: {} particles, {} gas cells, residual {:.3e}: awaited = blocking: {same}",
+            step.name(),
+            got.particles.len(),
+            g.0.len(),
+            g.1
+        );
+        assert!(same, "{}: the awaited read-back differs", step.name());
+        assert!(engine.failure().is_none());
+
+        // 14 particles on one spot: the awaited read-back says what failure() says
+        let model = mixture_a(1000, false);
+        let mut particles = packed_fill(&model);
+        for (k, p) in particles.iter_mut().take(14).enumerate() {
+            p.pos = [0.0125 + k as f32 * 1e-6, 0.025];
+        }
+        let run = |awaited: bool| {
+            let mut e = GpuEngine::new(ctx.clone(), &model, &particles);
+            e.set_step(step).unwrap();
+            let frames: Vec<_> = (0..5).map(|k| model.frame(k)).collect();
+            e.advance(&frames).unwrap();
+            if awaited {
+                let read = pollster::block_on(e.begin_read()).unwrap();
+                e.finish_read(read).err()
+            } else {
+                e.failure()
+            }
+        };
+        let (a, b) = (run(true), run(false));
+        println!("{}: awaited: {a:?}\n  blocking: {b:?}", step.name());
+        assert!(
+            matches!(
+                a,
+                Some(vibrobed::base::error::SimError::SlotOverflow { .. })
+            ),
+            "{a:?}"
+        );
+        assert_eq!(a, b);
+    }
+}

@@ -210,7 +210,11 @@ impl Model {
 
     /// The base state at the start of step `step` after settling.
     pub fn frame(&self, step: u64) -> Frame {
-        let t = step as f64 * self.delta_t;
+        self.frame_at_time(step as f64 * self.delta_t)
+    }
+
+    /// The base state at simulated time `t` after settling, s.
+    pub fn frame_at_time(&self, t: f64) -> Frame {
         let (z, vz) = self.base(t);
         let hi = z as f32;
         Frame {

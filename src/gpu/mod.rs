@@ -87,8 +87,11 @@ pub fn give_loader_a_runtime_dir() {
     }
 }
 
-/// The backends to search: `WGPU_BACKEND` when set, else Vulkan.
+/// The backends to search: `WGPU_BACKEND` when set, else Vulkan; in a browser, its WebGPU.
 pub fn backends() -> wgpu::Backends {
+    if cfg!(target_arch = "wasm32") {
+        return wgpu::Backends::BROWSER_WEBGPU;
+    }
     wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN)
 }
 
@@ -108,6 +111,7 @@ pub fn describe(info: &wgpu::AdapterInfo) -> String {
 }
 
 /// Every adapter wgpu sees on the searched backends.
+#[cfg(feature = "native")]
 pub fn adapters() -> Vec<wgpu::AdapterInfo> {
     pollster::block_on(instance().enumerate_adapters(backends()))
         .iter()
@@ -127,23 +131,34 @@ impl GpuContext {
     /// Opens an adapter: the first whose name contains `name` (case-insensitive), else
     /// `WGPU_ADAPTER_NAME`'s, else the default one. The device gets the adapter's own limits
     /// (the contact pass binds more storage buffers than the portable default of 8).
+    #[cfg(feature = "native")]
     pub fn open(name: Option<&str>) -> Result<GpuContext, GpuError> {
         GpuContext::open_with(name, |limits| limits)
     }
 
     /// [`GpuContext::open`] with the device's limits as `adjust` makes them of the adapter's
     /// (lower ones, e.g. to see a bed refused at a limit whatever the adapter).
+    #[cfg(feature = "native")]
     pub fn open_with(
         name: Option<&str>,
         adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits,
     ) -> Result<GpuContext, GpuError> {
-        let instance = instance();
         let wanted = name
             .map(str::to_string)
             .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
-        let adapter = match &wanted {
+        pollster::block_on(GpuContext::open_async(wanted.as_deref(), adjust))
+    }
+
+    /// [`GpuContext::open_with`] awaited (a browser cannot block): the adapter named like
+    /// `wanted`, else the default one.
+    pub async fn open_async(
+        wanted: Option<&str>,
+        adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits,
+    ) -> Result<GpuContext, GpuError> {
+        let instance = instance();
+        let adapter = match wanted {
             Some(w) => {
-                let all = pollster::block_on(instance.enumerate_adapters(backends()));
+                let all = instance.enumerate_adapters(backends()).await;
                 let lw = w.to_lowercase();
                 let names: Vec<String> = all.iter().map(|a| describe(&a.get_info())).collect();
                 match all
@@ -158,19 +173,21 @@ impl GpuContext {
                     }
                     None => {
                         return Err(GpuError::NoSuchAdapter {
-                            wanted: w.clone(),
+                            wanted: w.to_string(),
                             available: names,
                         })
                     }
                 }
             }
-            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                ..Default::default()
-            }))
-            .map_err(|_| GpuError::NoAdapter {
-                backends: format!("{:?}", backends()),
-            })?,
+            None => instance
+                .request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    ..Default::default()
+                })
+                .await
+                .map_err(|_| GpuError::NoAdapter {
+                    backends: format!("{:?}", backends()),
+                })?,
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
@@ -180,12 +197,14 @@ impl GpuContext {
                 info.name, limits.max_storage_buffers_per_shader_stage
             )));
         }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("vibrobed.device"),
-            required_limits: adjust(adapter.limits()),
-            ..Default::default()
-        }))
-        .map_err(|e| GpuError::Device(e.to_string()))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("vibrobed.device"),
+                required_limits: adjust(adapter.limits()),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| GpuError::Device(e.to_string()))?;
         Ok(GpuContext {
             device,
             queue,
@@ -202,6 +221,12 @@ pub(crate) fn submit_and_map(
     staging: &wgpu::Buffer,
     what: &str,
 ) -> Vec<u8> {
+    if cfg!(target_arch = "wasm32") {
+        panic!(
+            "the {what} was read back by waiting, which a browser cannot do; \
+             the web build awaits GpuEngine::begin_read instead"
+        );
+    }
     ctx.queue.submit([enc.finish()]);
     let (tx, rx) = std::sync::mpsc::channel();
     staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
@@ -225,6 +250,7 @@ pub(crate) fn submit_and_map(
 
 /// For tests: a context, or None with a printed reason — unless `VIBROBED_REQUIRE_GPU=1`,
 /// under which a missing adapter is a failure.
+#[cfg(feature = "native")]
 pub fn test_context() -> Option<GpuContext> {
     match GpuContext::open(None) {
         Ok(c) => Some(c),

@@ -2,6 +2,7 @@
 
 use crate::base::layout::Particle;
 use crate::base::model::Model;
+#[cfg(feature = "native")]
 use crate::engine::{CpuEngine, Engine};
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::fused::WORKGROUPS;
@@ -115,6 +116,7 @@ pub fn choose_step(engine: &mut GpuEngine, choice: GpuChoice) -> Result<String, 
 /// The GPU the chosen backend runs on, or None for the CPU. With `auto` and no hardware
 /// adapter (none, or only a software one, unless named) it prints a one-line notice and
 /// takes the CPU.
+#[cfg(feature = "native")]
 pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuContext>, GpuError> {
     match backend {
         Backend::Cpu => Ok(None),
@@ -140,6 +142,7 @@ pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuCont
 
 /// An engine for `particles` on the chosen backend (see [`context`]), on the GPU with the
 /// executor `gpu` asks for ([`choose_step`]).
+#[cfg(feature = "native")]
 pub fn engine(
     model: &Model,
     particles: Vec<Particle>,
@@ -176,6 +179,7 @@ pub fn fits(model: &Model, ctx: Option<&GpuContext>) -> Result<(), String> {
 /// for; `backend` is the one asked for (auto prints where the bed runs). An error the device
 /// raises while it takes the bed (its buffers, their bindings) comes back as
 /// [`GpuError::Memory`], not as wgpu's panic.
+#[cfg(feature = "native")]
 pub fn engine_on(
     ctx: Option<GpuContext>,
     model: &Model,
@@ -187,26 +191,37 @@ pub fn engine_on(
         None => Box::new(CpuEngine::new(model, particles)),
         Some(ctx) => {
             let name = ctx.info.name.clone();
-            let device = ctx.device.clone();
-            let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-            let mut engine = GpuEngine::new(ctx, model, &particles);
-            let how = choose_step(&mut engine, gpu);
-            let raised = [
-                pollster::block_on(memory.pop()),
-                pollster::block_on(validation.pop()),
-            ];
-            if let Some(e) = raised.into_iter().flatten().next() {
-                return Err(GpuError::Memory(format!(
-                    "{name} could not take the bed of {} particles: {e}",
-                    particles.len()
-                )));
-            }
-            let how = how?;
+            let (engine, how) = pollster::block_on(gpu_engine(ctx, model, &particles, gpu))?;
             if backend == Backend::Auto {
                 eprintln!("note: running on the GPU ({name}), {how}; --backend cpu takes the CPU");
             }
             Box::new(engine)
         }
     })
+}
+
+/// A GPU engine for `particles` on `ctx` with the executor `gpu` asks for, and that choice in
+/// words ([`choose_step`]); awaited, for a browser. An error the device raises while it takes
+/// the bed (its buffers, their bindings) comes back as [`GpuError::Memory`], not as wgpu's
+/// panic.
+pub async fn gpu_engine(
+    ctx: GpuContext,
+    model: &Model,
+    particles: &[Particle],
+    gpu: GpuChoice,
+) -> Result<(GpuEngine, String), GpuError> {
+    let name = ctx.info.name.clone();
+    let device = ctx.device.clone();
+    let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let memory = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let mut engine = GpuEngine::new(ctx, model, particles);
+    let how = choose_step(&mut engine, gpu);
+    let raised = [memory.pop().await, validation.pop().await];
+    if let Some(e) = raised.into_iter().flatten().next() {
+        return Err(GpuError::Memory(format!(
+            "{name} could not take the bed of {} particles: {e}",
+            particles.len()
+        )));
+    }
+    Ok((engine, how?))
 }

@@ -3,6 +3,7 @@
 //! shaders/shared.wgsl `budget_left`), and the host checks the counts against what it
 //! dispatched, at the read-back of the control record it makes at each record of a run.
 
+use super::pending::{copy_parts, split};
 use super::*;
 use crate::gpu::describe;
 use crate::gpu::gas::GasControl;
@@ -11,36 +12,15 @@ use crate::gpu::submit_and_map;
 impl GpuEngine {
     /// Reads `parts` (buffer, first byte, bytes) back in one submission.
     fn read_parts(&self, parts: &[(&wgpu::Buffer, u64, u64)]) -> Vec<Vec<u8>> {
-        let total: u64 = parts.iter().map(|p| p.2).sum();
-        let device = &self.ctx.device;
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vibrobed.checks"),
-            size: total.max(4),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("vibrobed.checks"),
-        });
-        let mut at = 0;
-        for &(b, from, size) in parts {
-            enc.copy_buffer_to_buffer(b, from, &staging, at, size);
-            at += size;
-        }
+        let (staging, enc) = copy_parts(&self.ctx.device, parts, "vibrobed.checks");
         let bytes = submit_and_map(&self.ctx, enc, &staging, "check buffer");
-        let mut out = Vec::new();
-        let mut at = 0;
-        for &(_, _, size) in parts {
-            out.push(bytes[at..at + size as usize].to_vec());
-            at += size as usize;
-        }
-        out
+        let sizes: Vec<u64> = parts.iter().map(|p| p.2).collect();
+        split(&bytes, &sizes)
     }
 
-    /// The control record, and whether every dispatch since the last check finished: the
-    /// error names the bed, what it finished of what was dispatched, the dispatch length and
-    /// the adapter. One read-back for all of it; the counts go on from there.
-    pub(crate) fn control_and_completion(&mut self) -> (Control, Option<SimError>) {
+    /// What the checks read: the control record, the fused kernel's counts and the gas
+    /// solve's, as (buffer, first byte, bytes).
+    pub(crate) fn checks_parts(&self) -> Vec<(&wgpu::Buffer, u64, u64)> {
         let r = self.replicas as u64;
         let mut parts = vec![(&self.control, 0, std::mem::size_of::<Control>() as u64)];
         if let Some(f) = &self.fused {
@@ -49,7 +29,20 @@ impl GpuEngine {
         if let Some(g) = &self.gas {
             parts.push((&g.control, 0, 16 * r));
         }
-        let read = self.read_parts(&parts);
+        parts
+    }
+
+    /// The control record, and whether every dispatch since the last check finished: the
+    /// error names the bed, what it finished of what was dispatched, the dispatch length and
+    /// the adapter. One read-back for all of it; the counts go on from there.
+    pub(crate) fn control_and_completion(&mut self) -> (Control, Option<SimError>) {
+        let read = self.read_parts(&self.checks_parts());
+        self.judge_checks(&read)
+    }
+
+    /// [`GpuEngine::control_and_completion`] of the bytes the parts of
+    /// [`GpuEngine::checks_parts`] read.
+    pub(crate) fn judge_checks(&mut self, read: &[Vec<u8>]) -> (Control, Option<SimError>) {
         let control: Control = bytemuck::pod_read_unaligned(&read[0]);
         let mut next = 1;
         let done: Option<Vec<u32>> = self.fused.as_ref().map(|_| {

@@ -408,6 +408,9 @@ impl GpuEngine {
 }
 
 mod complete;
+mod pending;
 mod readback;
+pub use pending::{FrameRead, PendingRead};
+use readback::failure_of;
 mod replicas;
 mod steps;

@@ -120,20 +120,26 @@ impl Engine for GpuEngine {
     /// one read-back for both.
     fn failure(&mut self) -> Option<SimError> {
         let (c, incomplete) = self.control_and_completion();
-        if incomplete.is_some() {
-            return incomplete;
-        }
-        if c.list_particle > 0 {
-            return Some(SimError::NeighbourOverflow {
-                needed: c.list_needed,
-                particle: c.list_particle - 1,
-                t: 0.0,
-            });
-        }
-        (c.slot_particle > 0).then(|| SimError::SlotOverflow {
-            needed: c.slot_needed,
-            particle: c.slot_particle - 1,
-            t: 0.0,
-        })
+        failure_of(c, incomplete)
     }
+}
+
+/// The error of a check's read-back: a dispatch that stopped short first, then an overflow
+/// the control record flags.
+pub(crate) fn failure_of(c: Control, incomplete: Option<SimError>) -> Option<SimError> {
+    if incomplete.is_some() {
+        return incomplete;
+    }
+    if c.list_particle > 0 {
+        return Some(SimError::NeighbourOverflow {
+            needed: c.list_needed,
+            particle: c.list_particle - 1,
+            t: 0.0,
+        });
+    }
+    (c.slot_particle > 0).then(|| SimError::SlotOverflow {
+        needed: c.slot_needed,
+        particle: c.slot_particle - 1,
+        t: 0.0,
+    })
 }

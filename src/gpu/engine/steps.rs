@@ -215,11 +215,14 @@ impl GpuEngine {
             }
             // the first dispatch is timed (the device is waited for once): the later ones take
             // as many steps as fit the wall-time budget (the results do not depend on it)
-            let time_it = !f.timed && steps >= fused::FUSED_MIN_STEPS;
+            // (a browser neither waits for its device nor has a clock here: its page chooses
+            // the steps a frame, which the budget's bound caps)
+            let time_it =
+                !f.timed && steps >= fused::FUSED_MIN_STEPS && cfg!(not(target_arch = "wasm32"));
             let wg = f.opts.workgroup;
-            let t0 = std::time::Instant::now();
+            let t0 = time_it.then(std::time::Instant::now);
             self.ctx.queue.submit([enc.finish()]);
-            if time_it {
+            if let Some(t0) = t0 {
                 use crate::gpu::fused::{FUSED_BUDGET_S, FUSED_MIN_STEPS};
                 self.ctx
                     .device
