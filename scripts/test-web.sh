@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# The browser build, tested in a real browser: serves web/dist/ (scripts/web.sh builds it),
+# loads the page's test mode in headless chromium on SwiftShader's WebGPU and compares its
+# console line with `vibrobed run` of the same scenario, seed and steps on the CPU backend
+# (scripts/web_check.py compare states the tolerances), for Mixture A with air and in vacuum
+# and the partition cell; then takes a screenshot of the live page and counts each species'
+# pixels against what the particle count predicts (within 20 %).
+# usage: scripts/test-web.sh            (STEPS=2000 SEED=3 by default; VIBROBED=path/to/vibrobed)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+vb=${VIBROBED:-target/release/vibrobed}
+steps=${STEPS:-2000}
+seed=${SEED:-3}
+[ -f web/dist/vibrobed_web_bg.wasm ] || { echo "error: web/dist/ is not built (scripts/web.sh)" >&2; exit 1; }
+[ -x "$vb" ] || { echo "error: $vb is not built (cargo build --release)" >&2; exit 1; }
+tmp=$(mktemp -d -t vibrobed-web-XXXXXX)
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+python3 -m http.server "$port" --bind 127.0.0.1 --directory web/dist > "$tmp/server.log" 2>&1 &
+server=$!
+trap 'kill $server 2>/dev/null; rm -rf "$tmp"' EXIT
+sleep 0.5
+url="http://127.0.0.1:$port/index.html"
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+failed=0
+echo "== every WGSL module through the browser's own compiler"
+python3 scripts/web_browser.py "$url?shaders=1" --wait vibrobed-web-shaders --timeout 120 > "$tmp/shaders.txt" || true
+python3 scripts/web_check.py shaders "$tmp/shaders.txt" || { echo "FAIL: the shaders"; failed=1; }
+echo "== a bed the adapter cannot hold: a message, not a hang"
+python3 scripts/web_browser.py "$url?test=mixture-a&steps=1&buffer_limit=65536" --wait vibrobed-web --timeout 120 > "$tmp/big.txt" || true
+python3 scripts/web_check.py refused "$tmp/big.txt" || { echo "FAIL: the large bed"; failed=1; }
+# Mixture A with air settles as the run does (24 000 steps, most of the test's time); the
+# other two start shaking from the fill (settle.max_time = 0 on both sides)
+for case in ${WEB_CASES:-mixture-c-200-45hz-g2.25-vacuum:settle mixture-a:fill mixture-a-vacuum:fill partition-cell-45hz-g2.25:fill}; do
+    scen=${case%%:*}; how=${case##*:}
+    echo "== $scen, seed $seed, $steps steps after $( [ "$how" = settle ] && echo settling || echo "the fill, unsettled")"
+    query="test=$scen&steps=$steps&seed=$seed"
+    sed "s/^seed = 1\b/seed = $seed/" "scenarios/$scen.toml" > "$tmp/$scen.toml"
+    if [ "$how" = fill ]; then
+        query="$query&settle=0"
+        sed -i "s/^max_time = .*/max_time = 0.0/" "$tmp/$scen.toml"
+    fi
+    start=$(date +%s)
+    if ! python3 scripts/web_browser.py "$url?$query" --wait vibrobed-web --timeout 600 > "$tmp/$scen.web"; then
+        cat "$tmp/$scen.web"; echo "FAIL: the page's test mode gave no result"; failed=1; continue
+    fi
+    echo "browser: $(( $(date +%s) - start )) s"
+    dt=$(python3 -c 'import json,sys; l=[x for x in open(sys.argv[1]) if x.startswith("vibrobed-web ")][0]; print(json.loads(l[13:])["dt"])' "$tmp/$scen.web")
+    duration=$(python3 -c "print(($steps - 0.5) * $dt)")
+    "$vb" run "$tmp/$scen.toml" --backend cpu --duration "$duration" --out "$tmp/$scen" --quiet > "$tmp/$scen.native" 2>&1 \
+        || { cat "$tmp/$scen.native"; echo "FAIL: the native run"; failed=1; continue; }
+    python3 scripts/web_check.py compare "$tmp/$scen.web" "$tmp/$scen" || { echo "FAIL: $scen"; failed=1; }
+done
+echo "== the live page's screenshot (mixture-a)"
+if python3 scripts/web_browser.py "$url?scenario=mixture-a&spf=512" --wait vibrobed-web-drawn \
+    --screenshot "$tmp/live.png" --after vibrobed-web-drawn --settle 0.2 --timeout 600 > "$tmp/live.txt"; then
+    python3 scripts/web_check.py pixels "$tmp/live.txt" "$tmp/live.png" || { echo "FAIL: the screenshot"; failed=1; }
+    [ -n "${SHOT:-}" ] && cp "$tmp/live.png" "$SHOT"
+else
+    cat "$tmp/live.txt"; echo "FAIL: the live page drew nothing"; failed=1
+fi
+[ $failed = 0 ] && echo "web: every check passed" || { echo "web: some checks FAILED"; exit 1; }

@@ -1,0 +1,389 @@
+//! vibrobed in the browser: the library's scenarios, fill, settling and GPU executor (the fused
+//! step where a bed fits it, else the passes) on the page's WebGPU, with every read-back
+//! awaited. Nothing of the physics is here: this module chooses the base's motion for the
+//! page's sliders, settles and shakes the bed as `vibrobed run` does, and hands the page what
+//! it draws. See web/README.md.
+
+use js_sys::{Float32Array, Object, Reflect};
+use std::cell::RefCell;
+use std::rc::Rc;
+use vibrobed::base::layout::Frame;
+use vibrobed::base::model::Model;
+use vibrobed::base::scenario::Scenario;
+use vibrobed::engine::Engine;
+use vibrobed::gpu::engine::{FrameRead, GpuEngine};
+use vibrobed::gpu::{describe, GpuContext};
+use vibrobed::measure::diagnostics::series_row_now;
+use vibrobed::sim::backend::{gpu_engine, GpuChoice};
+use vibrobed::sim::fill::fill;
+use vibrobed::sim::resources;
+use vibrobed::sim::Settling;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen_futures::future_to_promise;
+
+include!(concat!(env!("OUT_DIR"), "/scenarios.rs"));
+
+/// A panic (a bug) is said on the console in the page's error line, which the test reads:
+/// a wasm trap alone would leave the page waiting on a promise that never settles.
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| {
+        let text = serde_json::json!({ "error": format!("panic: {info}") });
+        web_sys::console::log_1(&format!("vibrobed-web-error {text}").into());
+    }));
+}
+
+/// The names of the shipped scenarios, as the page lists them.
+#[wasm_bindgen]
+pub fn scenario_names() -> Vec<String> {
+    SCENARIOS.iter().map(|(n, _)| n.to_string()).collect()
+}
+
+/// Every WGSL module the GPU executor can build, as (name, source) pairs: the passes' and the
+/// fused kernel's with and without air (the page's `?shaders` mode compiles each with the
+/// browser's own compiler, whose uniformity analysis is stricter than naga's).
+#[wasm_bindgen]
+pub fn shader_sources() -> js_sys::Array {
+    use vibrobed::gpu::{fused, shaders};
+    let out = js_sys::Array::new();
+    let push = |name: String, src: String| {
+        out.push(&js_sys::Array::of2(&name.into(), &src.into()));
+    };
+    for (name, _) in shaders::SHADERS {
+        push(name.to_string(), shaders::source(name));
+    }
+    for wg in fused::WORKGROUPS {
+        for gas in [false, true] {
+            let opts = fused::StepOptions::with_workgroup(Some(wg));
+            push(
+                format!("fused wg {wg} gas {gas}"),
+                fused::source_with(gas, &opts, None),
+            );
+        }
+    }
+    out
+}
+
+/// The shipped scenario `name` as it stands: whether it has air, its f (Hz) and Γ.
+#[wasm_bindgen]
+pub fn shipped(name: &str) -> Result<JsValue, JsValue> {
+    let s = scenario(name, 1, None).map_err(js)?;
+    let m = Model::new(&s);
+    let o = Object::new();
+    Reflect::set(&o, &"air".into(), &s.gas.enabled.into())?;
+    Reflect::set(&o, &"frequency".into(), &s.vibration.frequency.into())?;
+    Reflect::set(&o, &"gamma".into(), &m.gamma.into())?;
+    Ok(o.into())
+}
+
+/// The shipped scenario `name` with `seed` and the air on or off (`air` None: as shipped),
+/// validated.
+pub fn scenario(name: &str, seed: u64, air: Option<bool>) -> Result<Scenario, String> {
+    let (_, text) = SCENARIOS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| format!("no shipped scenario named {name:?}"))?;
+    let mut s = Scenario::from_toml(text).map_err(|e| format!("{name}: {e}"))?;
+    s.seed = seed;
+    if let Some(air) = air {
+        s.gas.enabled = air;
+    }
+    s.validate().map_err(|e| format!("{name}: {e}"))?;
+    Ok(s)
+}
+
+/// The base's motion for frequency `f`, Hz, and Γ, from `s` (validated: a bad value is named).
+pub fn drive(s: &Scenario, f: f64, gamma: f64) -> Result<Model, String> {
+    let mut s = s.clone();
+    s.vibration.frequency = f;
+    s.vibration.gamma = Some(gamma);
+    s.vibration.amplitude = None;
+    s.vibration.start = 0.0;
+    s.validate().map_err(|e| e.to_string())?;
+    Ok(Model::new(&s))
+}
+
+struct Inner {
+    model: Model,
+    engine: GpuEngine,
+    /// The base's motion now: the scenario's, or f and Γ from the sliders.
+    drive: Model,
+    /// Time after settling at which `drive` is at its time 0, s.
+    drive_t0: f64,
+    /// A motion the sliders asked for: it takes over where the current one ends a cycle.
+    pending: Option<Model>,
+    /// The settling rule while the bed settles.
+    settling: Option<Settling>,
+    settle_time: f64,
+    /// Steps since the end of settling.
+    step: u64,
+    adapter: String,
+    executor: String,
+}
+
+impl Inner {
+    /// Base frames for the next `k` steps: at rest while settling, else the drive's.
+    fn frames(&mut self, k: u64) -> Vec<Frame> {
+        if self.settling.is_some() {
+            return vec![Frame::default(); k as usize];
+        }
+        let dt = self.model.delta_t;
+        let mut out = Vec::with_capacity(k as usize);
+        for s in self.step..self.step + k {
+            let t = s as f64 * dt;
+            if self.pending.is_some() {
+                let d = &self.drive;
+                let cycles = |t: f64| (t - self.drive_t0 - d.scenario.vibration.start) * d.omega;
+                let turn = 2.0 * std::f64::consts::PI;
+                if s == 0 || (cycles(t) / turn).floor() > (cycles(t - dt) / turn).floor() {
+                    self.drive = self.pending.take().unwrap();
+                    self.drive_t0 = t;
+                }
+            }
+            out.push(self.drive.frame_at_time(t - self.drive_t0));
+        }
+        out
+    }
+
+    /// Dispatches up to `k` steps (none: the read-back shows the bed as it stands): while
+    /// settling, at most to the end of the settling chunk.
+    fn submit(&mut self, k: u64) -> u64 {
+        let k = match &self.settling {
+            Some(s) => (s.chunk - s.done).min(k),
+            None => k,
+        };
+        let frames = self.frames(k);
+        // the GPU engine only records and submits here; failures come with the read-back
+        let _ = self.engine.advance(&frames);
+        match &mut self.settling {
+            Some(s) => s.done += k,
+            None => self.step += k,
+        }
+        k
+    }
+
+    /// What a read-back says: settling goes on or ends at a chunk's end; the page's frame.
+    fn after_read(&mut self, read: FrameRead, advanced: u64) -> Result<JsValue, String> {
+        if let Some(s) = &mut self.settling {
+            if s.done == s.chunk {
+                s.done = 0;
+                let settled = s
+                    .after_chunk(&self.model, &read.particles, read.gas.as_ref())
+                    .map_err(|e| e.to_string())?;
+                if settled {
+                    self.settle_time = s.time;
+                    self.settling = None;
+                }
+            }
+        }
+        let settling = self.settling.as_ref();
+        let t = self.step as f64 * self.model.delta_t;
+        let base_z = if settling.is_some() {
+            0.0
+        } else {
+            let f = self.drive.frame_at_time(t - self.drive_t0);
+            f.base_z as f64 + f.base_z_lo as f64
+        };
+        let row = series_row_now(
+            &self.model,
+            t,
+            base_z,
+            &read.particles,
+            &read.forces,
+            read.gas.as_ref(),
+        );
+        let mut xs = Vec::with_capacity(4 * read.particles.len());
+        for p in &read.particles {
+            let c = p.centre();
+            xs.extend([c[0] as f32, c[1] as f32, p.radius, p.species as f32]);
+        }
+        let o = Object::new();
+        let set = |k: &str, v: JsValue| {
+            Reflect::set(&o, &k.into(), &v).expect("an object takes a field");
+        };
+        set("settling", settling.is_some().into());
+        set("advanced", (advanced as f64).into());
+        set(
+            "settle_time",
+            settling.map_or(self.settle_time, |s| s.time).into(),
+        );
+        set("t", t.into());
+        set("steps", (self.step as f64).into());
+        set("delta", row.segregation_index.into());
+        set("kinetic_energy", row.kinetic_energy.into());
+        set("bed_height", row.bed_height.into());
+        set("base_z", base_z.into());
+        set("frequency", self.drive.scenario.vibration.frequency.into());
+        set("gamma", self.drive.gamma.into());
+        set("xs", Float32Array::from(xs.as_slice()).into());
+        Ok(o.into())
+    }
+}
+
+/// One bed on the page's GPU.
+#[wasm_bindgen]
+pub struct Bed {
+    inner: Rc<RefCell<Inner>>,
+}
+
+fn js(e: impl std::fmt::Display) -> JsValue {
+    JsValue::from_str(&e.to_string())
+}
+
+#[wasm_bindgen]
+impl Bed {
+    /// Fills the shipped scenario `name` with `seed` (air on or off; absent: as shipped) on the
+    /// page's GPU: the error says why not (no WebGPU, a bed the adapter cannot hold). For the
+    /// test mode: `settle` false starts shaking from the fill (`settle.max_time = 0`), and
+    /// `buffer_limit` (bytes) lowers the largest storage buffer binding the bed is checked
+    /// against, to see a bed refused at a limit whatever the adapter.
+    pub async fn create(
+        name: String,
+        seed: u32,
+        air: Option<bool>,
+        settle: Option<bool>,
+        buffer_limit: Option<u32>,
+    ) -> Result<Bed, JsValue> {
+        let mut s = scenario(&name, seed as u64, air).map_err(js)?;
+        if settle == Some(false) {
+            s.settle.max_time = 0.0;
+        }
+        let model = Model::new(&s);
+        let ctx = GpuContext::open_async(None, |l| l).await.map_err(js)?;
+        // (a browser gives no device a limit below WebGPU's default, so the lower one is the
+        // check's alone)
+        let mut limits = ctx.device.limits();
+        if let Some(b) = buffer_limit {
+            let b = b as u64;
+            limits.max_storage_buffer_binding_size = limits.max_storage_buffer_binding_size.min(b);
+        }
+        let adapter = describe(&ctx.info);
+        let name = match ctx.info.name.as_str() {
+            "" => "the browser's adapter",
+            n => n,
+        };
+        resources::check_device(&model, &limits, name).map_err(js)?;
+        let particles = fill(&model).map_err(js)?;
+        let settling = Settling::new(&model, &particles);
+        let (engine, executor) = gpu_engine(ctx, &model, &particles, GpuChoice::default())
+            .await
+            .map_err(js)?;
+        let drive = model.clone();
+        Ok(Bed {
+            inner: Rc::new(RefCell::new(Inner {
+                model,
+                engine,
+                drive,
+                drive_t0: 0.0,
+                pending: None,
+                settling,
+                settle_time: 0.0,
+                step: 0,
+                adapter,
+                executor,
+            })),
+        })
+    }
+
+    /// What the page draws around the bed and says of it: the adapter, the executor, the
+    /// container's walls (m, in the base's frame), the species' colours, Δt, the particles.
+    pub fn info(&self) -> JsValue {
+        let b = self.inner.borrow();
+        let s = &b.model.scenario;
+        let walls: Vec<f32> = b
+            .model
+            .walls
+            .iter()
+            .flat_map(|w| [w.a[0], w.a[1], w.b[0], w.b[1]])
+            .collect();
+        let colours = js_sys::Array::new();
+        for sp in &s.species {
+            colours.push(&sp.colour.clone().into());
+        }
+        let o = Object::new();
+        let set = |k: &str, v: JsValue| {
+            Reflect::set(&o, &k.into(), &v).expect("an object takes a field");
+        };
+        set("adapter", b.adapter.clone().into());
+        set("executor", b.executor.clone().into());
+        set("description", s.description.clone().into());
+        set("particles", s.particles.count.into());
+        set("width", s.container.width.into());
+        set("height", s.container.height.into());
+        set("walls", Float32Array::from(walls.as_slice()).into());
+        set("colours", colours.into());
+        let counts: Vec<f32> = s.species_counts().iter().map(|&c| c as f32).collect();
+        let diameters: Vec<f32> = s.species.iter().map(|sp| sp.diameter as f32).collect();
+        set("counts", Float32Array::from(counts.as_slice()).into());
+        set("diameters", Float32Array::from(diameters.as_slice()).into());
+        set("tracer", s.tracer.is_some().into());
+        set("air", s.gas.enabled.into());
+        set("dt", b.model.delta_t.into());
+        set("frequency", s.vibration.frequency.into());
+        set("gamma", b.model.gamma.into());
+        set("seed", (s.seed as f64).into());
+        o.into()
+    }
+
+    /// Advances up to `k` steps (while settling, to the end of the settling chunk at most),
+    /// then reads the bed back: resolves to the frame (settling, t, steps, Δ, kinetic energy,
+    /// bed height, base_z, `xs` = x, z, radius, species of every particle), or rejects with
+    /// the error that stops the run (a dispatch that stopped short, an overflow, a health check).
+    pub fn step(&self, k: u32) -> js_sys::Promise {
+        let inner = self.inner.clone();
+        future_to_promise(async move {
+            let (pending, advanced) = {
+                let mut b = inner.borrow_mut();
+                let advanced = b.submit(k as u64);
+                (b.engine.begin_read(), advanced)
+            };
+            let bytes = pending.await.map_err(js)?;
+            let mut b = inner.borrow_mut();
+            let read = b.engine.finish_read(bytes).map_err(js)?;
+            b.after_read(read, advanced).map_err(js)
+        })
+    }
+
+    /// Shakes at frequency `f`, Hz, and Γ from the end of the base's current cycle on (the
+    /// base at its rest height there, so it does not jump).
+    pub fn set_drive(&self, f: f64, gamma: f64) -> Result<(), JsValue> {
+        let mut b = self.inner.borrow_mut();
+        let m = drive(&b.model.scenario, f, gamma).map_err(js)?;
+        b.pending = Some(m);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_scenario_is_embedded_and_valid() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let on_disk = std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == "toml")
+            })
+            .count();
+        println!("{} embedded, {on_disk} in scenarios/", SCENARIOS.len());
+        assert_eq!(SCENARIOS.len(), on_disk);
+        for (n, _) in SCENARIOS {
+            scenario(n, 7, Some(false)).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_bad_gamma_is_named() {
+        let s = scenario("mixture-a", 1, None).unwrap();
+        let e = drive(&s, 30.0, -1.0).unwrap_err();
+        println!("{e}");
+        assert!(e.contains("gamma"), "{e}");
+        assert!(drive(&s, 30.0, 2.0).is_ok());
+    }
+}
