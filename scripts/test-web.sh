@@ -2,9 +2,12 @@
 # The browser build, tested in a real browser: serves web/dist/ (scripts/web.sh builds it),
 # loads the page's test mode in headless chromium on SwiftShader's WebGPU and compares its
 # console line with `vibrobed run` of the same scenario, seed and steps on the CPU backend
-# (scripts/web_check.py compare states the tolerances), for Mixture A with air and in vacuum
-# and the partition cell; then takes a screenshot of the live page and counts each species'
-# pixels against what the particle count predicts (within 20 %).
+# (scripts/web_check.py compare states the tolerances): Mixture C of 200 in vacuum after its
+# whole settling, and Mixture A with air, in vacuum and the partition cell from the fill (with
+# air, GPU and CPU round the gas solve differently, and a whole settling ends a chunk apart).
+# Before that: every WGSL module through the browser's own compiler, and a bed over a limit
+# refused with a message; after: a screenshot of the live page, each species' pixels against
+# what the particle count predicts (within 20 %). About 2 minutes on 2 cores.
 # usage: scripts/test-web.sh            (STEPS=2000 SEED=3 by default; VIBROBED=path/to/vibrobed)
 set -euo pipefail
 cd "$(dirname "$0")/.."
