@@ -9,6 +9,7 @@ use super::*;
 use crate::base::gas::GasCell;
 use crate::gpu::gas::GasControl;
 use std::future::Future;
+use std::mem::size_of;
 use std::pin::Pin;
 use std::sync::{Arc, Mutex};
 use std::task::{Context, Poll, Waker};
@@ -166,5 +167,3 @@ impl GpuEngine {
         })
     }
 }
-
-use std::mem::size_of;

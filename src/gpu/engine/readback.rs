@@ -1,5 +1,6 @@
 //! Writing to and reading back from the device's buffers, and the engine as [`Engine`].
 
+use super::pending::copy_parts;
 use super::*;
 use crate::base::gas::GasCell;
 use crate::cpu::gas::GasState;
@@ -41,17 +42,8 @@ impl GpuEngine {
         if size == 0 {
             return Vec::new();
         }
-        let device = &self.ctx.device;
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("vibrobed.readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("vibrobed.readback"),
-        });
-        enc.copy_buffer_to_buffer(buffer, offset, &staging, 0, size);
+        let parts = [(buffer, offset, size)];
+        let (staging, enc) = copy_parts(&self.ctx.device, &parts, "vibrobed.readback");
         let bytes = submit_and_map(&self.ctx, enc, &staging, "readback buffer");
         bytemuck::pod_collect_to_vec(&bytes)
     }
