@@ -408,7 +408,12 @@ fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::app::sweep::Member, steps: u64)
 /// The premise is asserted: each checked bed rebuilds its lists several times (26–32 after its
 /// first step), beds 0–3 on steps of their own (111 steps on which some do and some do not).
 /// Mutation-checked: the neighbour-list skin ×100 (SKIN = 10 in model.rs: no bed moves half a
-/// skin) fails with "f40-g2.5-r0 rebuilds its lists 0 times after its first step".
+/// skin) fails with "f40-g2.5-r0 rebuilds its lists 0 times after its first step". The
+/// ensemble and the runs alone take the passes, the executor whose workgroups span beds (auto
+/// would take the fused step, one workgroup a bed, which never runs integrate.wgsl): the
+/// displacement record of a workgroup's third replica dropped (the `else` of integrate.wgsl's
+/// main) fails it: replica r2 of the ensemble, its lists never rebuilt, stops at step 700 with
+/// "particles 2 and 3 overlap by 12.2 % of a diameter".
 #[test]
 fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     use vibrobed::app::sweep::{members, run_member_gpu};
@@ -424,6 +429,8 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     s.particles.count = 20;
     s.container.width = 2.5e-3;
     let all = members(&s, &[40.0], &[2.5], 70);
+    let passes =
+        vibrobed::sim::backend::GpuChoice::from(vibrobed::sim::backend::GpuStepArg::Passes);
     let checked = [0usize, 1, 2, 3, 4, 33, 69];
     // the premise, on the CPU runs of the same beds (the GPU's follow them within the
     // cross-check's tolerance over such horizons): at least 3 rebuilds each after the first
@@ -455,22 +462,10 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
         .count();
     println!("steps on which some of beds 0–3 rebuild and others do not: {own} (asserted > 0)");
     assert!(own > 0, "beds 0–3 rebuild on the same steps");
-    let ens = vibrobed::app::sweep::ensemble::run_members(
-        &ctx,
-        &s,
-        &all,
-        vibrobed::sim::backend::GpuChoice::default(),
-        |_| {},
-    );
+    let ens = vibrobed::app::sweep::ensemble::run_members(&ctx, &s, &all, passes, |_| {});
     for k in checked {
         let e = ens[k].as_ref().unwrap();
-        let single = run_member_gpu(
-            &ctx,
-            &s,
-            &all[k],
-            vibrobed::sim::backend::GpuChoice::default(),
-        )
-        .unwrap();
+        let single = run_member_gpu(&ctx, &s, &all[k], passes).unwrap();
         assert!(
             e.particles == single.particles,
             "{}: the replica differs from its run alone by up to {:.3e} d",
