@@ -5,21 +5,23 @@
 # of 10^4 to 10^6 particles), one simulated second of Mixture A with air, and a 4000-particle
 # bed with air run by both executors (series.csv byte-identical). Writes gpu-check.md.
 #
-#   scripts/gpu-check.sh [--quick] [--adapter NAME] [--out FILE]
+#   scripts/gpu-check.sh [--quick] [--skip-tests] [--adapter NAME] [--out FILE]
 #
 # Without --adapter it takes the first hardware adapter `vibrobed adapters` lists (with
 # --quick, the first adapter of any kind: lavapipe where there is no GPU). --quick runs the
-# same steps scaled down (about 4 minutes on lavapipe on 2 cores; CI runs it); the full check
-# takes about 8 minutes on a current datacenter GPU.
+# same steps scaled down (about 3 minutes on lavapipe on 2 cores; CI runs it); the full check
+# takes about 8 minutes on a current datacenter GPU. --skip-tests leaves out step 1 (CI, whose
+# `cargo test --release` has just run the tests --quick would run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-quick=0 adapter="" out=gpu-check.md
+quick=0 skip_tests=0 adapter="" out=gpu-check.md
 while [ $# -gt 0 ]; do
     case $1 in
         --quick) quick=1 ;;
+        --skip-tests) skip_tests=1 ;;
         --adapter) adapter=${2:?--adapter needs a name}; shift ;;
         --out) out=${2:?--out needs a file}; shift ;;
-        -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "gpu-check: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -71,13 +73,18 @@ if [ $quick = 1 ]; then
 else
     tests=(--test fused --test gpu -- --include-ignored)
 fi
-if cargo test --release "${tests[@]}" 2>&1 | tee "$work/tests.log" | grep -E '^test |test result'; then
-    verdict=passed
+if [ $skip_tests = 1 ]; then
+    echo "skipped (--skip-tests)"
+    row "GPU tests (${tests[*]})" "skipped (--skip-tests)" "all pass" ""
 else
-    verdict=FAILED
+    if cargo test --release "${tests[@]}" 2>&1 | tee "$work/tests.log" | grep -E '^test |test result'; then
+        verdict=passed
+    else
+        verdict=FAILED
+    fi
+    passed=$(awk '/^test result/ { p += $4; f += $6 } END { printf "%d passed, %d failed", p, f }' "$work/tests.log")
+    row "GPU tests (${tests[*]})" "$verdict: $passed in $(elapsed "$t0") s" "all pass" "$([ $verdict = passed ] && echo yes || echo no)"
 fi
-passed=$(awk '/^test result/ { p += $4; f += $6 } END { printf "%d passed, %d failed", p, f }' "$work/tests.log")
-row "GPU tests (${tests[*]})" "$verdict: $passed in $(elapsed "$t0") s" "all pass" "$([ $verdict = passed ] && echo yes || echo no)"
 
 # 2. one 1000-particle bed: both executors side by side, with their dispatches per step
 section "one bed of 1000 particles"
@@ -130,12 +137,15 @@ row "Mixture A with air, $duration s shaken: whole run (s, fill and settling inc
 row "the same, its shaking (s)" "$shake" "≤ $(awk -v d=$duration 'BEGIN { print 2 * d }')" "$(meets "$shake" le "$(awk -v d=$duration 'BEGIN { print 2 * d }')")"
 
 # 6. a 4000-particle bed with air in a 100 mm wide cell, by both executors: the same bytes
+#    (--quick: 2 ms of settling and 4 ms of shaking, about 2300 steps, 5 series rows; else 4 and 10 ms)
 section "4000 particles with air, fused against passes"
-sed -e 's/^width = .*/width = 0.1/' -e 's/^count = .*/count = 4000/' -e 's/^max_time = .*/max_time = 0.004/' \
+settle4=0.004 shake4=0.01
+[ $quick = 1 ] && settle4=0.002 shake4=0.004
+sed -e 's/^width = .*/width = 0.1/' -e 's/^count = .*/count = 4000/' -e "s/^max_time = .*/max_time = $settle4/" \
     scenarios/mixture-a.toml > "$work/mixture-a-4000.toml"
 for step in fused passes; do
     "$bin" run "$work/mixture-a-4000.toml" --backend gpu --adapter "$name" --gpu-step $step \
-        --duration 0.01 --quiet --out "$work/a4000-$step" 2>&1 | grep -v '^note:' || true
+        --duration $shake4 --quiet --out "$work/a4000-$step" 2>&1 | grep -v '^note:' || true
 done
 if cmp -s "$work/a4000-fused/series.csv" "$work/a4000-passes/series.csv" \
     && diff -rq "$work/a4000-fused/snapshots" "$work/a4000-passes/snapshots" > /dev/null; then
@@ -144,7 +154,7 @@ else
     same=DIFFER
 fi
 rows=$(($(wc -l < "$work/a4000-fused/series.csv") - 1))
-row "4000 particles with air, 0.01 s: series.csv ($rows rows) and snapshots, fused against passes" "$same" "identical" "$([ $same = identical ] && echo yes || echo no)"
+row "4000 particles with air, $shake4 s: series.csv ($rows rows) and snapshots, fused against passes" "$same" "identical" "$([ $same = identical ] && echo yes || echo no)"
 
 # the report
 {
