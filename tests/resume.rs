@@ -85,6 +85,10 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one_on_the_cpu() {
     let _ = std::fs::remove_dir_all(&part);
 }
 
+/// On both GPU executors, Mixture C of 200 with air; its settling cut to 4 ms (from the 32 ms
+/// its rule takes: a software adapter's fused step runs it on one thread), the stop and resume
+/// fall in the shaking as before. Mutation-checked: the GPU's upload of a state dropping the
+/// particles' spin fails it with "series.csv differs … first difference at byte Some(947)".
 #[test]
 fn a_resumed_gpu_run_is_bit_identical_on_the_same_adapter() {
     if vibrobed::gpu::test_context().is_none() {
@@ -111,11 +115,19 @@ fn resumed_gpu_run_is_bit_identical(step: &str) {
         "--checkpoint-every",
         "0.003",
     ];
+    let mut s = vibrobed::base::scenario::Scenario::load(Path::new(SMALL)).unwrap();
+    s.settle.max_time = 0.004;
+    let file = std::env::temp_dir().join(format!(
+        "vibrobed-resume-{}-gpu-{step}.toml",
+        std::process::id()
+    ));
+    std::fs::write(&file, s.to_toml()).unwrap();
+    let small = file.to_str().unwrap();
     let f = full.to_str().unwrap();
     let p = part.to_str().unwrap();
-    ok(&[&["run", SMALL, "--out", f], &common[..]].concat());
+    ok(&[&["run", small, "--out", f], &common[..]].concat());
     ok(&[
-        &["run", SMALL, "--out", p, "--stop-at", "0.0047"],
+        &["run", small, "--out", p, "--stop-at", "0.0047"],
         &common[..],
     ]
     .concat());
@@ -131,6 +143,7 @@ fn resumed_gpu_run_is_bit_identical(step: &str) {
     );
     let _ = std::fs::remove_dir_all(&full);
     let _ = std::fs::remove_dir_all(&part);
+    let _ = std::fs::remove_file(&file);
 }
 
 /// Starts a 200-particle run into `dir` and waits until `ready(dir)` holds.
