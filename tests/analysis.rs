@@ -4,7 +4,6 @@
 //! checkerboard and of its random relabelling; and `vibrobed analyze` on short shipped runs.
 
 use common::vibrobed;
-use std::path::{Path, PathBuf};
 use vibrobed::base::rng::Rng;
 use vibrobed::measure::analysis::convection::{drift, rolls};
 use vibrobed::measure::analysis::segregation::{intensity, relabelled_intensity, sandwich};
@@ -257,14 +256,12 @@ fn a_random_relabelling_lies_near_the_binomial_baseline() {
     );
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vibrobed-analysis-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn scratch(name: &str) -> common::Scratch {
+    common::Scratch::path(&format!("analysis-{name}"))
 }
 
 /// Runs `scenario` for `duration` s on the CPU into a fresh folder and analyses it.
-fn analysed(scenario: &str, duration: &str, name: &str) -> (PathBuf, serde_json::Value) {
+fn analysed(scenario: &str, duration: &str, name: &str) -> (common::Scratch, serde_json::Value) {
     let out = scratch(name);
     let o = out.to_str().unwrap();
     let (code, so, se) = vibrobed(&[
@@ -383,5 +380,5 @@ fn analyze_gives_the_chambers_of_the_partition_cell() {
         }
     }
     assert!(json.get("gas").is_none(), "no gas in vacuum");
-    let _ = std::fs::remove_dir_all(Path::new(&out));
+    drop(out);
 }

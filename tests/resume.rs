@@ -3,7 +3,7 @@
 //! with SIGKILL leaves readable outputs and resumes from its last checkpoint.
 
 use common::vibrobed;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -21,10 +21,8 @@ fn ok(args: &[&str]) -> String {
     out
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vibrobed-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn scratch(name: &str) -> common::Scratch {
+    common::Scratch::path(&format!("resume-{name}"))
 }
 
 /// Every output of run `b` equals run `a`'s, byte for byte (run.json aside: it holds the

@@ -12,11 +12,8 @@ mod common;
 
 const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vibrobed-strobe-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn scratch(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("strobe-{name}"))
 }
 
 /// The small shipped scenario with the strobe on at `phase`, written into `dir`.

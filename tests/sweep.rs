@@ -13,10 +13,8 @@ mod common;
 
 const SMALL: &str = "scenarios/mixture-c-200-45hz-g2.25.toml";
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("vibrobed-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn scratch(name: &str) -> common::Scratch {
+    common::Scratch::path(&format!("sweep-{name}"))
 }
 
 /// Runs the binary in `dir`; it must succeed. Returns its stdout.

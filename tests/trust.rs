@@ -12,12 +12,9 @@ const VACUUM: &str = concat!(
     "/scenarios/mixture-a-vacuum.toml"
 );
 
-/// A fresh empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vibrobed-trust-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh empty folder for one test, removed when it passes.
+fn scratch(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("trust-{name}"))
 }
 
 fn run_ok(args: &[&str]) -> String {

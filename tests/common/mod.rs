@@ -6,6 +6,50 @@ use vibrobed::base::model::Model;
 use vibrobed::base::scenario::Scenario;
 use vibrobed::sim::Simulation;
 
+/// A test's own folder under the system's temporary one, removed when the test ends well; a
+/// failing test (a panic) keeps it and names it on stderr, to be looked into. Derefs to its
+/// path.
+pub struct Scratch(std::path::PathBuf);
+
+impl Scratch {
+    /// A fresh empty folder `vibrobed-NAME-PID` (what a previous run left there cleared).
+    pub fn new(name: &str) -> Scratch {
+        let s = Scratch::path(name);
+        std::fs::create_dir_all(&s.0).unwrap();
+        s
+    }
+
+    /// The path alone, cleared and not created (for a command that must create it).
+    pub fn path(name: &str) -> Scratch {
+        let d = std::env::temp_dir().join(format!("vibrobed-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        Scratch(d)
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::path::Path> for Scratch {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("the failed test's files are kept in {}", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
 /// The shipped scenario files (scenarios/*.toml), in name order.
 pub fn shipped_scenarios() -> Vec<std::path::PathBuf> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
