@@ -349,7 +349,6 @@ fn analyze_writes_every_key_with_finite_values_on_a_short_shipped_run() {
         err.contains("strobe") && err.contains("output.strobe = true"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -362,7 +361,7 @@ fn analyze_gives_the_chambers_of_the_partition_cell() {
     let text = std::fs::read_to_string("scenarios/partition-cell-45hz-g2.25-vacuum.toml").unwrap();
     assert!(text.contains("max_time = 0.5 "));
     std::fs::write(&file, text.replace("max_time = 0.5 ", "max_time = 0.05 ")).unwrap();
-    let (out, json) = analysed(file.to_str().unwrap(), "0.07", "partition");
+    let (_out, json) = analysed(file.to_str().unwrap(), "0.07", "partition");
     let _ = std::fs::remove_file(&file);
     finite(
         &json,
@@ -380,5 +379,4 @@ fn analyze_gives_the_chambers_of_the_partition_cell() {
         }
     }
     assert!(json.get("gas").is_none(), "no gas in vacuum");
-    drop(out);
 }

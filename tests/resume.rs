@@ -79,8 +79,6 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one_on_the_cpu() {
     // a run that has finished can be lengthened
     let out = ok(&["resume", p, "--quiet", "--duration", "0.021"]);
     assert!(out.contains("outputs in"), "{out}");
-    let _ = std::fs::remove_dir_all(&full);
-    let _ = std::fs::remove_dir_all(&part);
 }
 
 /// On both GPU executors, Mixture C of 200 with air; its settling cut to 4 ms (from the 32 ms
@@ -115,10 +113,8 @@ fn resumed_gpu_run_is_bit_identical(step: &str) {
     ];
     let mut s = vibrobed::base::scenario::Scenario::load(Path::new(SMALL)).unwrap();
     s.settle.max_time = 0.004;
-    let file = std::env::temp_dir().join(format!(
-        "vibrobed-resume-{}-gpu-{step}.toml",
-        std::process::id()
-    ));
+    let dir = common::Scratch::new(&format!("resume-gpu-{step}-scenario"));
+    let file = dir.join("small.toml");
     std::fs::write(&file, s.to_toml()).unwrap();
     let small = file.to_str().unwrap();
     let f = full.to_str().unwrap();
@@ -139,9 +135,6 @@ fn resumed_gpu_run_is_bit_identical(step: &str) {
     println!(
         "GPU, {step} step: {n} files equal byte for byte after a stop at 0.0047 s and a resume"
     );
-    let _ = std::fs::remove_dir_all(&full);
-    let _ = std::fs::remove_dir_all(&part);
-    let _ = std::fs::remove_file(&file);
 }
 
 /// Starts a 200-particle run into `dir` and waits until `ready(dir)` holds.
@@ -221,8 +214,6 @@ fn interrupted_by(signal: &str) {
     ok(&["resume", part.to_str().unwrap(), "--quiet"]);
     let n = same_outputs(&full, &part);
     println!("SIG{signal} after {rows} series rows ({stdout}); {n} files equal after the resume");
-    let _ = std::fs::remove_dir_all(&full);
-    let _ = std::fs::remove_dir_all(&part);
 }
 
 #[test]
@@ -280,8 +271,6 @@ fn a_run_killed_with_sigkill_leaves_readable_outputs_and_resumes_from_its_last_c
     println!(
         "SIGKILL after {rows} series rows and {snaps} snapshots, all readable; {n} files equal after the resume"
     );
-    let _ = std::fs::remove_dir_all(&full);
-    let _ = std::fs::remove_dir_all(&part);
 }
 
 #[test]
@@ -337,5 +326,4 @@ fn a_damaged_or_missing_checkpoint_is_refused_with_a_message() {
         assert!(!err.contains("panicked"), "{what}: {err}");
         println!("{what}: {}", err.trim());
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -109,7 +109,6 @@ fn strobe_snapshots_land_at_the_stated_phase_within_one_step() {
     );
     let json = std::fs::read_to_string(out.join("run.json")).unwrap();
     assert!(json.contains(&format!("\"strobes\": {want}")), "{json}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -156,7 +155,6 @@ fn a_resumed_run_writes_the_strobe_files_of_an_uninterrupted_one() {
         "{} strobe files equal byte for byte, {before} written before the stop at 0.0431 s",
         a.len()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Strobe snapshots written through the driver into a folder, as a run writes them.
@@ -222,5 +220,4 @@ fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
         "cycle 2 at step {step}: {} bytes, the same on the CPU and the GPU",
         seen[0].len()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -167,7 +167,6 @@ fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL);
     let out = two_by_two(&dir, &file, &["--duration", "0.03", "--backend", "cpu"]);
     assert!(out.contains("CPU threads"), "{out}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -183,7 +182,6 @@ fn a_two_by_two_sweep_on_the_gpu_runs_as_one_ensemble() {
     std::fs::write(&file, s.to_toml()).unwrap();
     let out = two_by_two(&dir, &file, &["--backend", "gpu"]);
     assert!(out.contains("as 1 ensemble of up to"), "{out}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -230,7 +228,6 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
         ens.enrichment,
         ens.state.name()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// The small scenario cut to a GPU test's length: `settle` s of settling at most, then
