@@ -5,8 +5,9 @@
 # (scripts/web_check.py compare states the tolerances): Mixture C of 200 in vacuum after its
 # whole settling, and Mixture A with air, in vacuum and the partition cell from the fill (with
 # air, GPU and CPU round the gas solve differently, and a whole settling ends a chunk apart).
-# Before that: every WGSL module through the browser's own compiler, and a bed over a limit
-# refused with a message; after: a screenshot of the live page, each species' pixels against
+# Before that: the DevTools client's framing (scripts/web_browser_test.py), every WGSL
+# module through the browser's own compiler, and a bed over a limit refused with a message;
+# after: a screenshot of the live page, each species' pixels against
 # what the particle count predicts (within 20 %). About 2 minutes on 2 cores.
 # usage: scripts/test-web.sh            (STEPS=2000 SEED=3 by default; VIBROBED=path/to/vibrobed)
 set -euo pipefail
@@ -21,18 +22,24 @@ port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); p
 python3 -m http.server "$port" --bind 127.0.0.1 --directory web/dist > "$tmp/server.log" 2>&1 &
 server=$!
 trap 'kill $server 2>/dev/null; rm -rf "$tmp"' EXIT
-sleep 0.5
 url="http://127.0.0.1:$port/index.html"
+# wait for the server (up to 10 s): a first navigation to a port not yet open fails the check
+for _ in $(seq 50); do
+    python3 -c 'import sys, urllib.request as u; u.urlopen(sys.argv[1], timeout=1)' "$url" 2>/dev/null && break
+    sleep 0.2
+done
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 failed=0
+echo "== the DevTools client's framing"
+python3 scripts/web_browser_test.py || { echo "FAIL: web_browser.py's framing"; failed=1; }
 echo "== every WGSL module through the browser's own compiler"
 python3 scripts/web_browser.py "$url?shaders=1" --wait vibrobed-web-shaders --timeout 120 > "$tmp/shaders.txt" || true
 python3 scripts/web_check.py shaders "$tmp/shaders.txt" || { echo "FAIL: the shaders"; failed=1; }
 echo "== a bed the adapter cannot hold: a message, not a hang"
 python3 scripts/web_browser.py "$url?test=mixture-a&steps=1&buffer_limit=65536" --wait vibrobed-web --timeout 120 > "$tmp/big.txt" || true
 python3 scripts/web_check.py refused "$tmp/big.txt" || { echo "FAIL: the large bed"; failed=1; }
-# Mixture A with air settles as the run does (24 000 steps, most of the test's time); the
-# other two start shaking from the fill (settle.max_time = 0 on both sides)
+# Mixture C of 200 in vacuum settles as the run does; Mixture A with air, Mixture A in vacuum
+# and the partition cell start shaking from the fill (settle.max_time = 0 on both sides)
 for case in ${WEB_CASES:-mixture-c-200-45hz-g2.25-vacuum:settle mixture-a:fill mixture-a-vacuum:fill partition-cell-45hz-g2.25:fill}; do
     scen=${case%%:*}; how=${case##*:}
     echo "== $scen, seed $seed, $steps steps after $( [ "$how" = settle ] && echo settling || echo "the fill, unsettled")"

@@ -38,17 +38,21 @@ class Socket:
         assert url.startswith("ws://")
         host, _, path = url[5:].partition("/")
         h, _, p = host.partition(":")
-        self.s = socket.create_connection((h, int(p or 80)))
+        self.s = socket.create_connection((h, int(p or 80)), timeout=10)
         key = base64.b64encode(os.urandom(16)).decode()
         self.s.sendall((f"GET /{path} HTTP/1.1\r\nHost: {host}\r\nUpgrade: websocket\r\n"
                         f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
                         "Sec-WebSocket-Version: 13\r\n\r\n").encode())
         head = b""
         while b"\r\n\r\n" not in head:
-            head += self.s.recv(1)
+            c = self.s.recv(1)
+            if not c:
+                raise EOFError("the browser closed the connection during the handshake")
+            head += c
         if b" 101 " not in head.split(b"\r\n")[0]:
             raise RuntimeError(f"no websocket: {head[:200]!r}")
         self.buf = b""
+        self.message = b""
 
     def send(self, text):
         data = text.encode()
@@ -63,29 +67,42 @@ class Socket:
         mask = os.urandom(4)
         self.s.sendall(head + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(data)))
 
-    def _take(self, n):
-        while len(self.buf) < n:
-            chunk = self.s.recv(1 << 16)
-            if not chunk:
-                raise EOFError("the browser closed the connection")
-            self.buf += chunk
-        out, self.buf = self.buf[:n], self.buf[n:]
-        return out
+    def _frame(self):
+        """One whole frame from the buffer (consumed), or None while it is incomplete."""
+        b = self.buf
+        if len(b) < 2:
+            return None
+        n, at = b[1] & 0x7F, 2
+        if n == 126:
+            if len(b) < 4:
+                return None
+            n, at = struct.unpack(">H", b[2:4])[0], 4
+        elif n == 127:
+            if len(b) < 10:
+                return None
+            n, at = struct.unpack(">Q", b[2:10])[0], 10
+        if len(b) < at + n:
+            return None
+        self.buf = b[at + n:]
+        return b[0], b[at:at + n]
 
     def recv(self):
-        message = b""
+        """The next whole message. A socket timeout leaves what was read in the buffer, so the
+        next call goes on where this one stopped."""
         while True:
-            b0, b1 = self._take(2)
-            n = b1 & 0x7F
-            if n == 126:
-                n = struct.unpack(">H", self._take(2))[0]
-            elif n == 127:
-                n = struct.unpack(">Q", self._take(8))[0]
-            payload = self._take(n)
+            frame = self._frame()
+            if frame is None:
+                chunk = self.s.recv(1 << 16)
+                if not chunk:
+                    raise EOFError("the browser closed the connection")
+                self.buf += chunk
+                continue
+            b0, payload = frame
             if b0 & 0x0F == 8:
                 raise EOFError("the browser closed the websocket")
-            message += payload
+            self.message += payload
             if b0 & 0x80:
+                message, self.message = self.message, b""
                 return message.decode()
 
 
@@ -119,6 +136,8 @@ def main():
         deadline = time.time() + a.timeout
         targets = None
         while time.time() < deadline:
+            if proc.poll() is not None:
+                sys.exit(f"error: chromium exited (status {proc.returncode}) before it opened its DevTools port")
             try:
                 with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=2) as r:
                     targets = [t for t in json.load(r) if t.get("type") == "page"]
@@ -140,6 +159,7 @@ def main():
 
         call("Runtime.enable")
         call("Page.enable")
+        call("Inspector.enable")
         # one layout whatever the window: 1000 x 1000 CSS pixels, one device pixel each
         call("Emulation.setDeviceMetricsOverride", width=1000, height=1000, deviceScaleFactor=1,
              mobile=False)
@@ -149,10 +169,17 @@ def main():
         while time.time() < deadline:
             if shot_at is not None and shot_id is None and time.time() >= shot_at:
                 shot_id = call("Page.captureScreenshot", format="png")
+            if proc.poll() is not None:
+                print(f"error: chromium exited (status {proc.returncode}) before the page was done",
+                      file=sys.stderr)
+                return 1
             try:
                 m = json.loads(ws.recv())
             except socket.timeout:
                 continue
+            except EOFError as e:
+                print(f"error: {e}", file=sys.stderr)
+                return 1
             if m.get("method") == "Runtime.consoleAPICalled":
                 args = m["params"].get("args", [])
                 line = " ".join(str(x.get("value", "")) for x in args)
@@ -167,6 +194,9 @@ def main():
             elif m.get("method") == "Runtime.exceptionThrown":
                 d = m["params"]["exceptionDetails"]
                 print("page exception:", d.get("exception", {}).get("description", d.get("text")), flush=True)
+                return 1
+            elif m.get("method") == "Inspector.targetCrashed":
+                print("error: the page's renderer crashed", file=sys.stderr)
                 return 1
             elif shot_id is not None and m.get("id") == shot_id:
                 with open(a.screenshot, "wb") as f:
