@@ -7,6 +7,7 @@
 use js_sys::{Float32Array, Object, Reflect};
 use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::{Arc, Mutex};
 use vibrobed::base::layout::Frame;
 use vibrobed::base::model::Model;
 use vibrobed::base::scenario::Scenario;
@@ -14,6 +15,7 @@ use vibrobed::engine::Engine;
 use vibrobed::gpu::engine::{FrameRead, GpuEngine};
 use vibrobed::gpu::{describe, GpuContext};
 use vibrobed::measure::diagnostics::series_row_now;
+use vibrobed::measure::health;
 use vibrobed::sim::backend::{gpu_engine, GpuChoice};
 use vibrobed::sim::fill::fill;
 use vibrobed::sim::resources;
@@ -119,6 +121,17 @@ struct Inner {
     step: u64,
     adapter: String,
     executor: String,
+    /// The first error the device raised that no call returned (a browser only logs those
+    /// on its console): the next step rejects with it.
+    device_error: Arc<Mutex<Option<String>>>,
+}
+
+/// A bed the page lets go of gives its device back at once: in a browser a dropped device
+/// is only freed when the garbage collector comes to it.
+impl Drop for Inner {
+    fn drop(&mut self) {
+        self.engine.ctx.device.destroy();
+    }
 }
 
 impl Inner {
@@ -184,6 +197,14 @@ impl Inner {
             let f = self.drive.frame_at_time(t - self.drive_t0);
             f.base_z as f64 + f.base_z_lo as f64
         };
+        // the checks `vibrobed run` makes at its records, on every frame the page reads
+        // (settling's chunks have made them in after_chunk)
+        if settling.is_none() {
+            let gas = read.gas.as_ref().map(|(c, r)| (c.as_slice(), *r));
+            if let Some(f) = health::check(&self.model, base_z, &read.particles, gas) {
+                return Err(format!("health check failed at t = {t:.6} s: {f}"));
+            }
+        }
         let row = series_row_now(
             &self.model,
             t,
@@ -265,6 +286,13 @@ impl Bed {
         resources::check_device(&model, &limits, name).map_err(js)?;
         let particles = fill(&model).map_err(js)?;
         let settling = Settling::new(&model, &particles);
+        let device_error = Arc::new(Mutex::new(None::<String>));
+        let first = device_error.clone();
+        ctx.device
+            .on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                let mut slot = first.lock().unwrap_or_else(|p| p.into_inner());
+                slot.get_or_insert_with(|| format!("the GPU device raised an error: {e}"));
+            }));
         let (engine, executor) = gpu_engine(ctx, &model, &particles, GpuChoice::default())
             .await
             .map_err(js)?;
@@ -281,6 +309,7 @@ impl Bed {
                 step: 0,
                 adapter,
                 executor,
+                device_error,
             })),
         })
     }
@@ -339,6 +368,10 @@ impl Bed {
             };
             let bytes = pending.await.map_err(js)?;
             let mut b = inner.borrow_mut();
+            let raised = b.device_error.lock().map(|e| e.clone()).unwrap_or(None);
+            if let Some(e) = raised {
+                return Err(js(e));
+            }
             let read = b.engine.finish_read(bytes).map_err(js)?;
             b.after_read(read, advanced).map_err(js)
         })

@@ -53,7 +53,8 @@ async function shaders() {
 // ---- test mode ----
 async function test() {
   const name = q.get('test');
-  const steps = Number(q.get('steps') ?? 1000);
+  // whole steps: a fraction would end in a step(0) that never reaches the count
+  const steps = Math.max(0, Math.floor(Number(q.get('steps') ?? 1000)));
   const seed = Number(q.get('seed') ?? 1);
   const air = q.has('air') ? q.get('air') === '1' : undefined;
   const settle = q.has('settle') ? q.get('settle') === '1' : undefined;
@@ -180,12 +181,14 @@ async function start(seed) {
   const generation = ++state.generation;
   $('message').textContent = '';
   state.hist = [];
+  // the bed let go of gives its GPU device back now (a step in flight holds its own share)
+  if (state.bed) state.bed.free();
   state.bed = null;
   $('seed_v').textContent = seed;
   try {
     const settle = q.get('settle') === '0' ? false : undefined;
     const bed = await Bed.create($('scenario').value, seed, $('air').checked, settle, undefined);
-    if (generation !== state.generation) return;
+    if (generation !== state.generation) { bed.free(); return; }
     state.bed = bed;
     state.info = bed.info();
     state.info.adapter = await adapterName();
@@ -199,9 +202,8 @@ async function start(seed) {
   const bench = { s: Number(q.get('bench') ?? 0), t0: null, frames: 0, steps: 0 };
   const loop = async () => {
     if (generation !== state.generation) return;
-    if (!state.paused) {
-      let fr;
-      try { fr = await state.bed.step(+$('spf').value); } catch (e) { fail(e); return; }
+    if (!state.paused) try {
+      const fr = await state.bed.step(+$('spf').value);
       if (generation !== state.generation) return;
       draw(fr);
       steps += fr.advanced;
@@ -245,6 +247,10 @@ async function start(seed) {
         frames = 0; steps = 0; since = now;
       }
       stats(fr, fps, psps);
+    } catch (e) {
+      // a failed step, or a fault in drawing: the message says it, the loop stops
+      if (generation === state.generation) fail(e);
+      return;
     }
     requestAnimationFrame(loop);
   };

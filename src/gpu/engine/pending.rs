@@ -106,6 +106,8 @@ impl Future for PendingRead {
                     let out = split(&view, &this.sizes);
                     drop(view);
                     this.staging.unmap();
+                    // a browser frees a dropped buffer only when its garbage collector runs
+                    this.staging.destroy();
                     return Poll::Ready(Ok(out));
                 }
                 m.waker = Some(cx.waker().clone());
