@@ -8,12 +8,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 want=$(sed -n 's/^wasm-bindgen = "=\(.*\)"/\1/p' web/Cargo.toml)
 if ! command -v wasm-bindgen >/dev/null; then
-    echo "error: wasm-bindgen is not installed; cargo install wasm-bindgen-cli --version $want" >&2
+    echo "error: wasm-bindgen is not installed; cargo install wasm-bindgen-cli --version $want --no-default-features" >&2
     exit 1
 fi
 have=$(wasm-bindgen --version | awk '{print $2}')
 if [ "$have" != "$want" ]; then
-    echo "error: wasm-bindgen $have is installed; web/Cargo.toml pins $want: cargo install wasm-bindgen-cli --version $want" >&2
+    echo "error: wasm-bindgen $have is installed; web/Cargo.toml pins $want: cargo install wasm-bindgen-cli --version $want --no-default-features" >&2
     exit 1
 fi
 (cd web && cargo build --release --target wasm32-unknown-unknown)
