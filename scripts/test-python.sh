@@ -3,10 +3,17 @@
 # (pip fetches maturin, numpy, pytest and pandas), then runs pytest on python/tests. The tests that
 # compare with the command-line tool use target/release/vibrobed (cargo build --release).
 # About 3 minutes from a clean checkout on 2 cores (the extension's release build).
-# usage: scripts/test-python.sh [VENV]   (default: a temporary folder)
+# usage: scripts/test-python.sh [VENV]   (default: a temporary folder, removed at the end)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-venv=${1:-$(mktemp -d)/venv}
+if [ $# -ge 1 ]; then
+    venv=$1
+else
+    # about 210 MB each run: not left behind
+    scratch=$(mktemp -d -t vibrobed-python-XXXXXX)
+    trap 'rm -rf "$scratch"' EXIT
+    venv=$scratch/venv
+fi
 # the extension builds in the simulator's target folder: what `cargo build --release` compiled
 # beneath it (wgpu, naga, the simulator itself) is taken as it is where python/Cargo.lock
 # pins the same versions
