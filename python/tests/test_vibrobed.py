@@ -210,14 +210,19 @@ SCRIPT = textwrap.dedent("""
     import vibrobed
     path, n = sys.argv[1], int(sys.argv[2])
     whole = vibrobed.Simulation(path, backend="cpu")
+    whole.settle()
+    t0 = time.perf_counter()
     whole.advance(steps=n)
+    took = time.perf_counter() - t0
+    print(f"whole {took:.3f}")
     sim = vibrobed.Simulation(path, backend="cpu")
     sim.settle()
     sent = []
     def ctrl_c():
         sent.append(time.perf_counter())
         os.kill(os.getpid(), signal.SIGINT)
-    threading.Timer(0.4, ctrl_c).start()
+    # a third of the way through the same advance, however fast the machine
+    threading.Timer(took / 3, ctrl_c).start()
     try:
         sim.advance(steps=n)
         print("not interrupted")
