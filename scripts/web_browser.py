@@ -51,6 +51,18 @@ class Socket:
             head += c
         if b" 101 " not in head.split(b"\r\n")[0]:
             raise RuntimeError(f"no websocket: {head[:200]!r}")
+        self._reset()
+
+    @classmethod
+    def over(cls, s):
+        """A client on socket `s`, already past its handshake (web_browser_test.py's pair)."""
+        ws = cls.__new__(cls)
+        ws.s = s
+        ws._reset()
+        return ws
+
+    def _reset(self):
+        # what has come of the next frame, and of the message its frames make up
         self.buf = b""
         self.message = b""
 

@@ -29,8 +29,7 @@ def frame(opcode_fin, payload):
 
 def main():
     a, b = socket.socketpair()
-    ws = wb.Socket.__new__(wb.Socket)
-    ws.s, ws.buf, ws.message = a, b"", b""
+    ws = wb.Socket.over(a)
     a.settimeout(0.2)
     first, second = b"x" * 70000, b"y" * 300
     # a text message in two fragments (the first not final, the second a continuation), then
