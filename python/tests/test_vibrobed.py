@@ -209,6 +209,9 @@ SCRIPT = textwrap.dedent("""
     import numpy as np
     import vibrobed
     path, n = sys.argv[1], int(sys.argv[2])
+    # Python raises KeyboardInterrupt only where SIGINT was not ignored when it started, and a
+    # shell's background job starts with it ignored: handled as at a terminal, wherever run
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     whole = vibrobed.Simulation(path, backend="cpu")
     whole.settle()
     t0 = time.perf_counter()
