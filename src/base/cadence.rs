@@ -15,11 +15,16 @@ pub struct Cadence {
     pub snap_every: u64,
     /// The strobe's steps; None without `output.strobe`.
     pub strobe: Option<Strobe>,
+    /// The strobe of the earlier motion the base still follows where the run stands, and the
+    /// step from which the scenario's own motion takes over (a resume that changed the
+    /// vibration, [`Model::earlier`]).
+    pub strobe_before: Option<(Strobe, u64)>,
 }
 
 /// The strobe's steps: cycle k's snapshot is taken at the step nearest
-/// t = t0 + (k + φ)/f (t0: `vibration.start`, s; φ: `output.strobe_phase`, a fraction of a
-/// cycle; f: `vibration.frequency`, Hz), so within half a step of the stated phase.
+/// t = t0 + (k − k0 + φ)/f (t0: `vibration.start`, s; φ: `output.strobe_phase`, a fraction of
+/// a cycle; f: `vibration.frequency`, Hz; k0: the cycles of the base's earlier motions, 0
+/// unless a resume changed the vibration), so within half a step of the stated phase.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Strobe {
     /// The base's start, s.
@@ -30,32 +35,35 @@ pub struct Strobe {
     pub phase: f64,
     /// Δt, s.
     pub delta_t: f64,
+    /// The run's cycle number of this motion's first cycle, k0.
+    pub first: u64,
 }
 
 impl Strobe {
     /// The step of cycle `k`'s strobe snapshot.
+    /// The step of cycle `k`'s strobe snapshot (`k` ≥ k0).
     pub fn step(&self, k: u64) -> u64 {
-        let t = self.start + (k as f64 + self.phase) * self.period;
+        let t = self.start + ((k - self.first) as f64 + self.phase) * self.period;
         (t / self.delta_t).round() as u64
     }
 
     /// The cycle whose strobe snapshot falls at `step`, if one does.
     pub fn cycle_at(&self, step: u64) -> Option<u64> {
         let k = self.cycles(step).round();
-        let k0 = (k as i64 - 1).max(0) as u64;
+        let k0 = (k as i64 - 1).max(0) as u64 + self.first;
         (k0..k0 + 3).find(|&c| self.step(c) == step)
     }
 
     /// The first step after `step` that takes a strobe snapshot.
     pub fn next(&self, step: u64) -> u64 {
-        let mut k = (self.cycles(step).floor() as i64 - 1).max(0) as u64;
+        let mut k = (self.cycles(step).floor() as i64 - 1).max(0) as u64 + self.first;
         while self.step(k) <= step {
             k += 1;
         }
         self.step(k)
     }
 
-    /// Cycles since the base started, minus φ, at `step` (may be negative).
+    /// Cycles since this motion started, minus φ, at `step` (may be negative).
     fn cycles(&self, step: u64) -> f64 {
         (step as f64 * self.delta_t - self.start) / self.period - self.phase
     }
@@ -73,7 +81,21 @@ impl Cadence {
                 period: 1.0 / s.vibration.frequency,
                 phase: s.output.strobe_phase,
                 delta_t: dt,
+                first: model.first_cycle(),
             }),
+            strobe_before: match model.earlier.last() {
+                Some(m) if s.output.strobe => Some((
+                    Strobe {
+                        start: m.start_s,
+                        period: 1.0 / m.frequency_hz,
+                        phase: s.output.strobe_phase,
+                        delta_t: dt,
+                        first: m.first_cycle,
+                    },
+                    (m.until_s / dt).round() as u64,
+                )),
+                _ => None,
+            },
         }
     }
 
@@ -87,9 +109,13 @@ impl Cadence {
 
     /// The cycle whose strobe snapshot step `step` takes, if any (within the run).
     pub fn strobe_at(&self, step: u64) -> Option<u64> {
-        self.strobe
-            .filter(|_| step <= self.total)
-            .and_then(|s| s.cycle_at(step))
+        if step > self.total {
+            return None;
+        }
+        match self.strobe_before {
+            Some((b, until)) if step < until => b.cycle_at(step).filter(|&k| b.step(k) < until),
+            _ => self.strobe.and_then(|s| s.cycle_at(step)),
+        }
     }
 
     /// The next step after `step` that records something.
@@ -97,9 +123,20 @@ impl Cadence {
         let next = ((step / self.series_every + 1) * self.series_every)
             .min((step / self.snap_every + 1) * self.snap_every)
             .min(self.total);
-        match self.strobe {
+        let next = match self.strobe {
             Some(s) => next.min(s.next(step)),
             None => next,
+        };
+        match self.strobe_before {
+            Some((b, until)) if step < until => {
+                let k = b.next(step);
+                if k < until {
+                    next.min(k)
+                } else {
+                    next
+                }
+            }
+            _ => next,
         }
     }
 }

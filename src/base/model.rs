@@ -37,6 +37,58 @@ pub struct Model {
     pub params: Params,
     /// The gas grid's constants; None in vacuum.
     pub gas: Option<GasParams>,
+    /// The base's earlier motions, oldest first, each until the next one starts (a resume
+    /// that changed the vibration, [`Motion`]); empty for a run that kept its scenario's.
+    /// The scenario's own motion starts where the last of them ends.
+    pub earlier: Vec<Motion>,
+}
+
+/// A motion the base followed before a resume changed the vibration: z = A sin(2πf(t − t0))
+/// for t0 ≤ t < `until` (at rest before t0). A change takes over at the end of a cycle of the
+/// motion it replaces, where the base is back at its rest height, so the base does not jump.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Motion {
+    /// f, Hz.
+    pub frequency_hz: f64,
+    /// A, m.
+    pub amplitude_m: f64,
+    /// t0, s after settling.
+    pub start_s: f64,
+    /// The time the next motion takes over, s (the end of one of this motion's cycles).
+    pub until_s: f64,
+    /// The run's count of base cycles at t0 (the strobe's cycle numbers go on from it).
+    pub first_cycle: u64,
+}
+
+impl Motion {
+    /// Whole cycles of this motion, from its start to its end.
+    pub fn cycles(&self) -> u64 {
+        ((self.until_s - self.start_s) * self.frequency_hz)
+            .round()
+            .max(0.0) as u64
+    }
+
+    /// Displacement, velocity and acceleration of the base at `t` (s).
+    fn at(&self, t: f64) -> (f64, f64, f64) {
+        sine(
+            self.amplitude_m,
+            2.0 * PI * self.frequency_hz,
+            t - self.start_s,
+        )
+    }
+}
+
+/// z = A sin(ωτ), its velocity and acceleration; at rest for τ < 0.
+fn sine(a: f64, omega: f64, tau: f64) -> (f64, f64, f64) {
+    if tau < 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let phase = omega * tau;
+    (
+        a * phase.sin(),
+        a * omega * phase.cos(),
+        -a * omega * omega * phase.sin(),
+    )
 }
 
 impl Model {
@@ -191,20 +243,53 @@ impl Model {
             delta_t_limit,
             walls,
             params,
+            earlier: Vec::new(),
         }
+    }
+
+    /// The earlier motion the base follows at `t`, if `t` is before the scenario's own.
+    fn earlier_at(&self, t: f64) -> Option<&Motion> {
+        self.earlier.iter().find(|m| t < m.until_s)
+    }
+
+    /// The run's count of base cycles when the scenario's own motion starts (0 unless a
+    /// resume changed the vibration).
+    pub fn first_cycle(&self) -> u64 {
+        self.earlier
+            .last()
+            .map_or(0, |m| m.first_cycle + m.cycles())
+    }
+
+    /// Every motion of the run, the scenario's own last (until infinity).
+    pub fn motions(&self) -> Vec<Motion> {
+        let v = &self.scenario.vibration;
+        let mut all = self.earlier.clone();
+        all.push(Motion {
+            frequency_hz: v.frequency,
+            amplitude_m: self.amplitude,
+            start_s: v.start,
+            until_s: f64::INFINITY,
+            first_cycle: self.first_cycle(),
+        });
+        all
     }
 
     /// Base displacement and velocity at simulated time t (s) after settling.
     pub fn base(&self, t: f64) -> (f64, f64) {
-        let t0 = self.scenario.vibration.start;
-        // from t0 on (t0 included) the base moves: z = A sin(ω(t − t0)), v = Aω cos(ω(t − t0))
-        if t < t0 {
-            return (0.0, 0.0);
+        let (z, v, _) = self.base_motion(t);
+        (z, v)
+    }
+
+    /// Base displacement, velocity and acceleration at simulated time t (s) after settling:
+    /// from t0 on (t0 included) z = A sin(ω(t − t0)), or an earlier motion's before its end.
+    fn base_motion(&self, t: f64) -> (f64, f64, f64) {
+        if let Some(m) = self.earlier_at(t) {
+            return m.at(t);
         }
-        let phase = self.omega * (t - t0);
-        (
-            self.amplitude * phase.sin(),
-            self.amplitude * self.omega * phase.cos(),
+        sine(
+            self.amplitude,
+            self.omega,
+            t - self.scenario.vibration.start,
         )
     }
 
@@ -227,11 +312,7 @@ impl Model {
 
     /// Base vertical acceleration at time t, m/s².
     pub fn base_accel(&self, t: f64) -> f64 {
-        let t0 = self.scenario.vibration.start;
-        if t < t0 {
-            return 0.0;
-        }
-        -self.amplitude * self.omega * self.omega * (self.omega * (t - t0)).sin()
+        self.base_motion(t).2
     }
 
     /// Steps per simulated second.

@@ -12,7 +12,7 @@ use crate::base::gas::DRAG_WORDS;
 use crate::base::layout::MAX_NEIGHBOURS;
 use crate::base::layout::MAX_SLOTS;
 use crate::base::layout::{Force, Frame, Params, Particle, Slot};
-use crate::base::model::Model;
+use crate::base::model::{Model, Motion};
 use crate::base::scenario::Scenario;
 use crate::cpu::gas::GasState;
 use crate::cpu::CpuState;
@@ -62,6 +62,9 @@ pub struct RunPoint {
     /// then, and there is no series yet); None once the bed shakes.
     #[serde(default)]
     pub settling: Option<Settling>,
+    /// The base's earlier motions (a resume changed the vibration; [`Model::earlier`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub earlier: Vec<Motion>,
 }
 
 /// A checkpoint: the run's place and the engine's buffers.
@@ -343,15 +346,28 @@ impl Checkpoint {
     /// Reads `RUN_DIR/checkpoint.bin` and builds its model. Errors name the file and what is
     /// wrong with it.
     pub fn read(path: &Path) -> anyhow::Result<(Checkpoint, Model)> {
+        Self::read_with(path, |_| Ok(()))
+    }
+
+    /// [`Checkpoint::read`] with the checkpoint's scenario changed by `change` before it is
+    /// validated (`resume --duration` and `--set`: a change can mend a scenario that no
+    /// longer validates). The checkpoint's `run.scenario` stays as it was written.
+    pub fn read_with(
+        path: &Path,
+        change: impl FnOnce(&mut Scenario) -> anyhow::Result<()>,
+    ) -> anyhow::Result<(Checkpoint, Model)> {
         use anyhow::Context;
         let bytes = std::fs::read(path)
             .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
         let bad = |e: String| anyhow::anyhow!("checkpoint {}: {e}", path.display());
         let run = Self::run_point(&bytes).map_err(bad)?;
-        run.scenario
+        let mut scenario = run.scenario.clone();
+        change(&mut scenario)?;
+        scenario
             .validate()
             .map_err(|e| bad(format!("its scenario is not valid: {e}")))?;
-        let model = Model::new(&run.scenario);
+        let mut model = Model::new(&scenario);
+        model.earlier = run.earlier.clone();
         let ck = Self::from_bytes(&bytes, &model).map_err(bad)?;
         Ok((ck, model))
     }

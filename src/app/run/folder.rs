@@ -5,22 +5,26 @@ use crate::io::checkpoint;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
-/// The files and folders a run writes into its folder (what `--overwrite` clears).
-pub const OUTPUTS: [&str; 14] = [
+/// The files and folders a run writes into its folder (what `--overwrite` clears): the run's
+/// own (run.json, the checkpoint, series.csv, snapshots/ with the gas grids, strobe/), and what
+/// `render` (frames/, animation.gif and .mp4, series.png and .svg, averaged/), `export` (vtk/,
+/// dump.lammpstrj) and `analyze` (analysis.json, analysis/) write beside them.
+pub const OUTPUTS: [&str; 15] = [
     "run.json",
     checkpoint::FILE,
     "series.csv",
-    "series.png",
     "snapshots",
     "strobe",
-    "analysis.json",
-    "analysis",
     "frames",
-    "averaged",
-    "vtk",
     "animation.gif",
     "animation.mp4",
+    "series.png",
+    "series.svg",
+    "averaged",
+    "vtk",
     "dump.lammpstrj",
+    "analysis.json",
+    "analysis",
 ];
 
 /// What of a run a folder holds, in words; None when it holds none of a run's outputs.

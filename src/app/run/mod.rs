@@ -21,11 +21,11 @@ mod set;
 
 pub use crate::app::drive::Stop;
 pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
-pub use set::{apply_sets, with_fields, with_sets};
+pub use set::{apply_sets, with_fields, with_motion_kept, with_sets};
 
 use crate::app::drive::{Drive, Failure, Flow};
 use crate::base::model::Model;
-use crate::base::scenario::Scenario;
+use crate::base::scenario::{Num, Scenario};
 use crate::base::stop::{interrupted, is_interrupted, kept, Interrupted};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::lock::lock;
@@ -120,6 +120,47 @@ pub fn positive_seconds(flag: &str, v: Option<f64>) -> Result<()> {
     }
 }
 
+/// `--checkpoint-every` and `--stop-at` against the run of `model`: a checkpoint (a copy of the
+/// whole bed) at most once a series row, as one below `output.series_interval` would be written
+/// every few steps (every step at 1e-9 s, a run many times slower); a stop before the run's
+/// end, as at or past it the run finishes there without stopping and writes no checkpoint.
+/// `every` names where the cadence comes from, for the message.
+pub fn check_cadence(
+    model: &Model,
+    checkpoint_every: Option<f64>,
+    every: &str,
+    stop_at: Option<f64>,
+) -> Result<()> {
+    let cadence = crate::base::cadence::Cadence::new(model);
+    let dt = model.delta_t;
+    let steps = |t: f64| ((t / dt).round() as u64).max(1);
+    if let Some(c) = checkpoint_every {
+        if steps(c) < cadence.series_every {
+            let interval = model.scenario.output.series_interval;
+            let n = steps(c);
+            bail!(
+                "{every} = {c} s is below the scenario's series interval (output.series_interval \
+                 = {interval} s): a checkpoint is a copy of the whole bed, and one every {n} \
+                 step{} (a series row every {}) would slow the run many times over; give \
+                 --checkpoint-every {interval} or more",
+                if n == 1 { "" } else { "s" },
+                cadence.series_every
+            );
+        }
+    }
+    if let Some(t) = stop_at {
+        if steps(t) >= cadence.total {
+            let end = model.scenario.time.duration;
+            bail!(
+                "--stop-at = {t} s is not before the run's end (t = {end} s, its time.duration or \
+                 --duration): the run would finish there without stopping, and write no \
+                 checkpoint; give a --stop-at below {end} s, or a longer --duration"
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Applies command-line overrides and validates.
 pub fn prepare(path: &Path, duration: Option<f64>) -> Result<Model> {
     let mut scenario = Scenario::from_toml(
@@ -143,6 +184,13 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<RunSummary> {
 
 fn run_here(model: Model, opts: &RunOptions) -> Result<RunSummary> {
     let dir = &opts.out;
+    // before the folder is touched: a refused option loses nothing
+    check_cadence(
+        &model,
+        opts.checkpoint_every,
+        "--checkpoint-every",
+        opts.stop_at,
+    )?;
     let _lock = lock(dir, "the run")?;
     prepare_out(dir, opts.overwrite)?;
     let requested = backend_name(opts.backend);
@@ -224,20 +272,62 @@ fn resume_here(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSumm
             checkpoint::FILE
         );
     }
-    let (ck, mut model) = Checkpoint::read(&path)?;
-    if !sets.is_empty() {
-        model = with_sets(&model, sets)?;
-    }
-    let run = ck.run.clone();
     positive_seconds("--duration", opts.duration)?;
-    if let Some(d) = opts.duration {
+    // what the folder holds already: a resume must not end before it (it would cut it)
+    let recorded = recorded_end(dir);
+    // a duration given now replaces the checkpoint's before it is validated, so a checkpoint
+    // whose duration no longer validates can still be continued
+    let duration = opts.duration.map(|d| ("--duration", d)).or_else(|| {
+        sets.iter().rev().find_map(|s| {
+            let (k, v) = s.split_once('=')?;
+            (k.trim() == "time.duration")
+                .then(|| v.trim().parse::<f64>().ok())
+                .flatten()
+                .map(|d| ("--set time.duration", d))
+        })
+    });
+    let (ck, mut model) = Checkpoint::read_with(&path, |s| {
+        if let Some((flag, d)) = duration {
+            s.time.duration = d;
+            s.validate()
+                .map_err(|e| anyhow!("{flag} = {}: {e}", Num(d)))?;
+        }
+        Ok(())
+    })
+    .map_err(|e| {
+        if duration.is_none() && format!("{e:#}").contains("time.duration") {
+            e.context("give the resume a --duration (or --set time.duration=…) that validates")
+        } else {
+            e
+        }
+    })?;
+    let run = ck.run.clone();
+    if let Some((flag, d)) = duration {
         if d < run.t {
             bail!(
-                "--duration = {d}: the checkpoint is already at t = {} s; give a longer duration",
+                "{flag} = {}: the checkpoint is already at t = {:.6} s; give a longer duration",
+                Num(d),
                 run.t
             );
         }
-        model.scenario.time.duration = d;
+    }
+    if !sets.is_empty() {
+        let before = model.clone();
+        model = with_sets(&model, sets)?;
+        if run.settling.is_none() {
+            model = with_motion_kept(&before, model, run.t)?;
+        }
+    }
+    if let Some((end, what)) = recorded {
+        let d = model.scenario.time.duration;
+        if d + 0.5 * model.delta_t < end {
+            bail!(
+                "{}: {what} reaches t = {end:.6} s, and this resume would end at t = {} s, cutting the \
+                 run's records short; give --duration {end:.6} or more (or run again into a new folder)",
+                dir.display(),
+                Num(d)
+            );
+        }
     }
     let backend = match opts.backend {
         Backend::Auto => run.backend.parse().map_err(|e: String| anyhow!(e))?,
@@ -293,6 +383,42 @@ fn resume_here(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSumm
     go(sim, drive, files, &opts)
 }
 
+/// How far a folder's records reach, s after settling, and which record says so: run.json's
+/// simulated time, or the last snapshot or strobe snapshot on disk; None when it holds none.
+fn recorded_end(dir: &Path) -> Option<(f64, String)> {
+    let mut best: Option<(f64, String)> = None;
+    let mut take = |t: f64, what: String| {
+        if t.is_finite() && best.as_ref().is_none_or(|b| t > b.0) {
+            best = Some((t, what));
+        }
+    };
+    if let Ok(text) = std::fs::read_to_string(dir.join("run.json")) {
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) {
+            if let Some(t) = v["simulated_seconds"].as_f64() {
+                take(t, "its run.json".into());
+            }
+        }
+    }
+    for sub in ["snapshots", "strobe"] {
+        let last = std::fs::read_dir(dir.join(sub))
+            .into_iter()
+            .flatten()
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .filter(|p| {
+                let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                (n.starts_with("snapshot-") || n.starts_with("strobe-")) && n.ends_with(".csv")
+            })
+            .max();
+        if let Some(p) = last {
+            if let Ok(snap) = crate::io::output::Snapshot::read(&p) {
+                take(snap.t, p.display().to_string());
+            }
+        }
+    }
+    best
+}
+
 /// The run from where `drive` stands: the rest of the settling (when the bed still settles),
 /// then the shaking, record by record ([`Drive::run`]). A run that fails writes `run.json`
 /// with status "failed" and the reason before the error goes up.
@@ -311,12 +437,20 @@ fn go(
         .checkpoint_every
         .map(|c| ((c / dt).round() as u64).max(1));
     drive.stop_at = opts.stop_at.map(|t| ((t / dt).round() as u64).max(1));
-    let outcome = match drive.stop_at {
-        Some(k) if k <= sim.step => Err(anyhow!(
+    // a resume's cadence may be its checkpoint's (a fresh run's was checked before it began)
+    let every = if opts.checkpoint_every.is_some() {
+        "--checkpoint-every"
+    } else {
+        "the checkpoint's --checkpoint-every (give --checkpoint-every to change it)"
+    };
+    let refused = check_cadence(&sim.model, files.checkpoint_every, every, opts.stop_at).err();
+    let outcome = match (drive.stop_at, refused) {
+        (Some(k), _) if k <= sim.step => Err(anyhow!(
             "--stop-at = {}: the run is already at t = {} s",
             opts.stop_at.unwrap_or(0.0),
             sim.time()
         )),
+        (_, Some(e)) => Err(e),
         _ => {
             if drive.settles() && drive.last_checkpoint.is_none() {
                 kept(format!(

@@ -222,6 +222,7 @@ impl Records for Files {
                 wall_seconds: self.wall_before + self.start.elapsed().as_secs_f64(),
                 checkpoint_every: self.checkpoint_every,
                 settling: drive.settling.clone(),
+                earlier: sim.model.earlier.clone(),
             },
             state: sim.engine.state(),
         };
@@ -287,6 +288,9 @@ pub(super) fn write_run_json(
         "particle_steps_per_second": summary.particle_steps_per_second,
     });
     let mut json = json;
+    if !m.earlier.is_empty() {
+        json["earlier_motions"] = serde_json::to_value(&m.earlier)?;
+    }
     if let Some(reason) = failed {
         json["reason"] = serde_json::Value::from(reason);
     }
@@ -333,6 +337,9 @@ pub(super) fn write_start_json(
         "simulated_seconds": 0.0,
         "snapshots": 0,
     });
+    if !model.earlier.is_empty() {
+        json["earlier_motions"] = serde_json::to_value(&model.earlier)?;
+    }
     if let Start::Failed(reason) = start {
         json["reason"] = serde_json::Value::from(reason);
     }

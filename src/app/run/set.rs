@@ -1,7 +1,7 @@
 //! `vibrobed resume --set KEY=VALUE`: a parameter of the checkpoint's scenario changed
 //! before going on.
 
-use crate::base::model::Model;
+use crate::base::model::{Model, Motion};
 use crate::base::scenario::Scenario;
 use crate::base::scenario::ScenarioError;
 use anyhow::{anyhow, bail, Context, Result};
@@ -110,7 +110,8 @@ fn step_into<'a>(at: &'a mut toml::Value, part: &str) -> Option<&'a mut toml::Va
 /// The model of a checkpoint's scenario changed by `sets` ([`apply_sets`]); the time step
 /// must stay (a run's times are step × Δt).
 pub fn with_sets(model: &Model, sets: &[String]) -> Result<Model> {
-    let changed = Model::new(&apply_sets(&model.scenario, sets)?);
+    let mut changed = Model::new(&apply_sets(&model.scenario, sets)?);
+    changed.earlier = model.earlier.clone();
     if changed.delta_t != model.delta_t {
         bail!(
             "--set: the change makes Δt {:.6e} s instead of {:.6e} s, and a run keeps its step (its \
@@ -125,4 +126,67 @@ pub fn with_sets(model: &Model, sets: &[String]) -> Result<Model> {
         sets.join(", ")
     );
     Ok(changed)
+}
+
+/// The model a resume at `t` (s after settling) goes on with when `sets` changed the base's
+/// motion (`vibration.frequency`, `gamma`, `amplitude`): the base keeps its motion to the
+/// end of the cycle it is in, where it is back at its rest height, and the new motion starts
+/// there (its `vibration.start`), so the base does not jump; the motion it leaves is kept in
+/// [`Model::earlier`] (the checkpoints and run.json carry it), and the strobe's cycle numbers
+/// go on from it. A change of `vibration.start` itself is taken only while the base has not
+/// started, and not before `t`.
+pub fn with_motion_kept(old: &Model, changed: Model, t: f64) -> Result<Model> {
+    let (a, b) = (&old.scenario.vibration, &changed.scenario.vibration);
+    let same_motion = a.frequency == b.frequency && old.amplitude == changed.amplitude;
+    if same_motion && a.start == b.start {
+        return Ok(changed);
+    }
+    let moving = t >= a.start || !old.earlier.is_empty();
+    if !moving {
+        if b.start < t {
+            bail!(
+                "--set vibration.start = {}: the run is at t = {t} s already; give a start at or after it",
+                b.start
+            );
+        }
+        return Ok(changed);
+    }
+    if t < a.start {
+        bail!(
+            "--set: the base's motion changes at t = {} s (a change made by an earlier resume) and \
+             the checkpoint is at t = {t} s; resume past that time first, then change it again",
+            a.start
+        );
+    }
+    if a.start != b.start {
+        bail!(
+            "--set vibration.start = {}: the base has moved since t = {} s; a resumed run cannot \
+             move its start (change vibration.frequency or vibration.gamma, or run again)",
+            b.start,
+            a.start
+        );
+    }
+    // the end of the cycle the base is in (where it is now, when that is a cycle's end)
+    let cycles = ((t - a.start) * a.frequency).ceil().max(0.0);
+    let until = a.start + cycles / a.frequency;
+    let mut earlier = old.earlier.clone();
+    earlier.push(Motion {
+        frequency_hz: a.frequency,
+        amplitude_m: old.amplitude,
+        start_s: a.start,
+        until_s: until,
+        first_cycle: old.first_cycle(),
+    });
+    let mut s = changed.scenario.clone();
+    s.vibration.start = until;
+    s.validate()
+        .map_err(|e| anyhow!("--set: the new motion from t = {until} s: {e}"))?;
+    let mut model = Model::new(&s);
+    model.earlier = earlier;
+    eprintln!(
+        "note: the base keeps f = {} Hz, A = {:.4e} m to the end of its cycle at t = {until:.6} s, \
+         then shakes at f = {} Hz, A = {:.4e} m (Γ = {:.3}); run.json lists the motions",
+        a.frequency, old.amplitude, b.frequency, model.amplitude, model.gamma
+    );
+    Ok(model)
 }

@@ -458,7 +458,7 @@ pub(super) fn shorten_lines(text: &str, max: usize) -> String {
 
 /// A number as a message prints it: plainly in 1e-4..1e7, else in e-notation (1e300 is not
 /// three hundred digits).
-pub(super) struct Num(pub(super) f64);
+pub struct Num(pub f64);
 
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

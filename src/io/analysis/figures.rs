@@ -1,6 +1,6 @@
 //! The figures of `analysis.json`, one function an observable (docs/analysis.md).
 
-use super::RunRecords;
+use super::{stop_if_asked, RunRecords};
 use crate::base::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
@@ -60,19 +60,40 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
     let s = &rec.model.scenario;
     let (heavy, light) = (s.densest_species() as u32, s.lightest_species() as u32);
     let two = heavy != light;
-    let mut fields = vec![
-        ("segregation", segregation_json(rec)?),
-        (
-            "intensity_of_segregation",
-            intensity_json(rec, two.then_some(heavy), d),
-        ),
-        ("profile", profile_json(rec, two.then_some(heavy), d)),
-    ];
+    let mut fields = vec![("segregation", segregation_json(rec)?)];
+    stop_if_asked()?;
+    fields.push((
+        "intensity_of_segregation",
+        intensity_json(rec, two.then_some(heavy), d)?,
+    ));
+    stop_if_asked()?;
+    fields.push(("profile", profile_json(rec, two.then_some(heavy), d)));
+    stop_if_asked()?;
+    if !rec.model.earlier.is_empty() {
+        // a resume changed the vibration: the flight and the drift are taken per motion
+        fields.push((
+            "motions",
+            json!({
+                "definition": "the base's motions, each from its start to the end of a cycle where the next takes over (resume --set); flight cycles and strobe pairs are taken within one motion each, cycle numbers run on",
+                "list": rec.model.motions().iter().map(|mo| json!({
+                    "frequency_hz": mo.frequency_hz,
+                    "amplitude_m": mo.amplitude_m,
+                    "gamma": mo.amplitude_m * (2.0 * std::f64::consts::PI * mo.frequency_hz).powi(2) / G,
+                    "start_s": mo.start_s,
+                    "until_s": num(Some(mo.until_s)),
+                    "first_cycle": mo.first_cycle,
+                })).collect::<Vec<_>>(),
+            }),
+        ));
+    }
     let (conv, drift) = convection_json(rec, d);
     fields.push(("convection", conv));
+    stop_if_asked()?;
     let (surf, surface_mean) = surface_json(rec, d);
     fields.push(("surface", surf));
+    stop_if_asked()?;
     fields.push(("flight", flight_json(rec, d)?));
+    stop_if_asked()?;
     if !partitions(&rec.model).is_empty() {
         fields.push((
             "chambers",
@@ -117,11 +138,12 @@ fn grains(frames: &[Frame]) -> Vec<&[Grain]> {
     frames.iter().map(|f| f.grains.as_slice()).collect()
 }
 
-fn intensity_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
+fn intensity_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Result<Value> {
     let cell = INTENSITY_CELL_D * d;
     let (mut t, mut i, mut b) = (Vec::new(), Vec::new(), Vec::new());
     if let Some(h) = heavy {
         for (k, f) in rec.strobe.iter().enumerate() {
+            stop_if_asked()?;
             t.push(Some(f.t));
             i.push(segregation::intensity(&f.grains, h, cell));
             b.push(segregation::relabelled_intensity(
@@ -137,7 +159,7 @@ fn intensity_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
         mean(i.iter().flatten().copied()),
         mean(b.iter().flatten().copied()),
     );
-    json!({
+    Ok(json!({
         "definition": "Danckwerts: Σ n_i (c_i − c̄)² / (Σ n_i c̄(1 − c̄)) over square cells of the strobe snapshots; baseline: the same positions with the species relabelled at random",
         "cell_m": cell,
         "cell_diameters": INTENSITY_CELL_D,
@@ -148,7 +170,7 @@ fn intensity_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
         "mean": num(mi),
         "baseline_mean": num(mb),
         "excess_over_baseline": num(mi.zip(mb).map(|(a, b)| a - b)),
-    })
+    }))
 }
 
 fn profile_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
@@ -192,7 +214,20 @@ fn profile_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
 fn convection_json(rec: &RunRecords, d: f64) -> (Value, Option<Drift>) {
     let m = &rec.model;
     let a_omega = m.amplitude * m.omega;
-    let Some(dr) = convection::drift(&rec.strobe, m.scenario.container.width, DRIFT_CELL_D * d)
+    // consecutive strobe snapshots of one motion of the base each (a resume that changed the
+    // vibration leaves more than one)
+    let groups: Vec<&[Frame]> = m
+        .motions()
+        .iter()
+        .map(|mo| {
+            // within half a step: a strobe's time is its step's
+            let half = 0.5 * m.delta_t;
+            let a = rec.strobe.partition_point(|f| f.t < mo.start_s - half);
+            let b = rec.strobe.partition_point(|f| f.t < mo.until_s - half);
+            &rec.strobe[a..b.max(a)]
+        })
+        .collect();
+    let Some(dr) = convection::drift_groups(&groups, m.scenario.container.width, DRIFT_CELL_D * d)
     else {
         return (Value::Null, None);
     };
@@ -202,7 +237,7 @@ fn convection_json(rec: &RunRecords, d: f64) -> (Value, Option<Drift>) {
         "cell_m": [dr.cell_x(), dr.cell],
         "nx": dr.nx,
         "nz": dr.nz,
-        "cycles": rec.strobe.len() - 1,
+        "cycles": groups.iter().map(|g| g.len().saturating_sub(1)).sum::<usize>(),
         "u_m_per_s": nums(dr.u.iter().map(|&x| Some(x))),
         "w_m_per_s": nums(dr.w.iter().map(|&x| Some(x))),
         "count": dr.count,
@@ -211,7 +246,7 @@ fn convection_json(rec: &RunRecords, d: f64) -> (Value, Option<Drift>) {
         "roll_list": r.rolls.iter().map(|x| json!({"x_m": x.x, "sense": x.sense})).collect::<Vec<_>>(),
         "walls": r.walls,
         "speed_m_per_s": num(Some(r.speed)),
-        "speed_over_a_omega": num((a_omega > 0.0).then(|| r.speed / a_omega)),
+        "speed_over_a_omega": num((a_omega > 0.0 && m.earlier.is_empty()).then(|| r.speed / a_omega)),
     });
     (v, Some(dr))
 }
@@ -280,8 +315,22 @@ fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
     }
     zc.iter_mut()
         .for_each(|z| *z /= mass.max(f64::MIN_POSITIVE));
-    let f = s.vibration.frequency;
-    let cyc = flight::cycles(&t, &force, &zc, s.vibration.start, f, mass * G);
+    // each of the base's motions over its own rows, with its own start and frequency (a
+    // resume that changed the vibration leaves more than one; cycles are numbered on)
+    let mut cyc = Vec::new();
+    let mut in_cycles = Vec::new();
+    for mo in m.motions() {
+        let rows: Vec<usize> = (0..t.len())
+            .filter(|&i| t[i] >= mo.start_s && t[i] < mo.until_s)
+            .collect();
+        let pick = |v: &[f64]| rows.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        let (tt, ff, zz) = (pick(&t), pick(&force), pick(&zc));
+        for mut c in flight::cycles(&tt, &ff, &zz, mo.start_s, mo.frequency_hz, mass * G) {
+            c.k += mo.first_cycle;
+            in_cycles.push(c.duration * mo.frequency_hz);
+            cyc.push(c);
+        }
+    }
     let (dur, hgt) = flight::mean_flight(&cyc);
     let frames = if rec.snapshots.is_empty() {
         &rec.strobe
@@ -301,7 +350,7 @@ fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
         "duration_s": nums(cyc.iter().map(|c| Some(c.duration))),
         "height_m": nums(cyc.iter().map(|c| Some(c.height))),
         "duration_mean_s": num(dur),
-        "duration_mean_cycles": num(dur.map(|x| x * f)),
+        "duration_mean_cycles": num(mean(in_cycles.iter().copied())),
         "height_mean_m": num(hgt),
         "height_mean_diameters": num(hgt.map(|x| x / d)),
         "void_layers": {

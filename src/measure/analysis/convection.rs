@@ -30,20 +30,29 @@ pub struct Drift {
 /// over the time between them, a velocity, put in the cell of its mid-point. The grid spans
 /// `width` (m) across and the highest centre up.
 pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
-    if frames.len() < 2 || cell.is_nan() || cell <= 0.0 {
+    drift_groups(&[frames], width, cell)
+}
+
+/// [`drift`] over several runs of consecutive frames (one a motion of the base): the pairs
+/// are taken within each group, never across two.
+pub fn drift_groups(groups: &[&[Frame]], width: f64, cell: f64) -> Option<Drift> {
+    if groups.iter().all(|g| g.len() < 2) || cell.is_nan() || cell <= 0.0 {
         return None;
     }
-    let top = frames
+    let top = groups
         .iter()
+        .flat_map(|g| g.iter())
         .flat_map(|f| f.grains.iter())
         .map(|g| g.z)
+        .filter(|z| z.is_finite())
         .fold(0.0f64, f64::max);
     let nx = ((width / cell).round() as usize).max(1);
-    let nz = ((top / cell).floor() as usize + 1).max(1);
+    // at most flight::MAX_BINS rows (a damaged height does not size the grid)
+    let nz = ((top / cell).floor().min(super::flight::MAX_BINS as f64) as usize + 1).max(1);
     let cell_x = width / nx as f64;
     let (mut u, mut w, mut count) = (vec![0.0; nx * nz], vec![0.0; nx * nz], vec![0u32; nx * nz]);
     let mut w2 = vec![0.0; nx * nz];
-    for pair in frames.windows(2) {
+    for pair in groups.iter().flat_map(|g| g.windows(2)) {
         let dt = pair[1].t - pair[0].t;
         if dt.is_nan() || dt <= 0.0 || pair[0].grains.len() != pair[1].grains.len() {
             continue;
