@@ -5,7 +5,9 @@
 //! at once, naming the holder. The operating system releases the lock of a process that ends
 //! however it ends (a SIGKILL too); the file then still holds the dead writer's pid, and the
 //! next writer takes the lock over with a note saying so. A writer that ends normally empties
-//! the file. Readers (render, export, read_run) never look at the lock.
+//! the file. Readers (render, export, read_run) never look at the lock. The lock file must be
+//! a regular file: a symbolic link is not followed and a FIFO or other special file is refused,
+//! naming what it is.
 //!
 //! Within one process a thread that holds a folder's lock may take it again (a sweep holds
 //! its folder and writes sweep.csv through the same call that Python's sweep uses); another
@@ -82,6 +84,83 @@ fn command_line() -> String {
         .replace('\n', " ")
 }
 
+/// What a file that is not a regular file is, in words ("a symbolic link to ../x", "a FIFO
+/// (named pipe)", …); None for a regular file or one that does not exist.
+fn not_regular(path: &Path) -> Option<String> {
+    let m = std::fs::symlink_metadata(path).ok()?;
+    let t = m.file_type();
+    if t.is_file() {
+        return None;
+    }
+    if t.is_symlink() {
+        return Some(match std::fs::read_link(path) {
+            Ok(to) => format!("a symbolic link to {}", to.display()),
+            Err(_) => "a symbolic link".to_string(),
+        });
+    }
+    if t.is_dir() {
+        return Some("a folder".to_string());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a FIFO (named pipe)".to_string());
+        }
+        if t.is_socket() {
+            return Some("a socket".to_string());
+        }
+        if t.is_char_device() {
+            return Some("a character device".to_string());
+        }
+        if t.is_block_device() {
+            return Some("a block device".to_string());
+        }
+    }
+    Some("not a regular file".to_string())
+}
+
+/// The refusal of a lock file that is `what` (not a regular file).
+fn refused(path: &Path, what: &str) -> anyhow::Error {
+    anyhow!(
+        "the lock file {} is {what}, not a regular file: refused (a lock is never taken through a \
+         link or on a special file); remove it and try again",
+        path.display()
+    )
+}
+
+/// Opens (or creates) the lock file `path`, which must be a regular file: a symbolic link is
+/// not followed (it could point at any file, which the lock would then empty) and a special
+/// file (a FIFO would block the open or the read for ever) is refused, naming what it is.
+fn open(path: &Path) -> Result<File> {
+    if let Some(what) = not_regular(path) {
+        return Err(refused(path, &what));
+    }
+    let mut options = OpenOptions::new();
+    options.read(true).write(true).create(true).truncate(false);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // checked again by the open itself: a link made since is not followed, a FIFO made
+        // since does not block it
+        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(|e| match not_regular(path) {
+        Some(what) => refused(path, &what),
+        None => anyhow!(e).context(format!("cannot open the lock file {}", path.display())),
+    })?;
+    let m = file
+        .metadata()
+        .with_context(|| format!("cannot read the lock file {}", path.display()))?;
+    if !m.is_file() {
+        return Err(refused(
+            path,
+            &not_regular(path).unwrap_or_else(|| "not a regular file".to_string()),
+        ));
+    }
+    Ok(file)
+}
+
 /// Takes `dir`'s lock (creating the folder when it does not exist) for `what` (e.g. "a run",
 /// "a sweep", in the messages). Refused at once when another writer holds it, naming its pid
 /// and command line; a lock left by a process that ended is taken over, with a note.
@@ -103,13 +182,7 @@ pub fn lock(dir: &Path, what: &str) -> Result<FolderLock> {
         }
     }
     let path = dir.join(FILE);
-    let mut file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .with_context(|| format!("cannot open the lock file {}", path.display()))?;
+    let mut file = open(&path)?;
     match file.try_lock() {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => {

@@ -170,7 +170,8 @@ impl SeriesTable {
                 shorten(whole.lines().next().unwrap_or(""))
             )));
         }
-        let mut rows = Vec::new();
+        let t_col = header.iter().position(|h| h == "t");
+        let mut rows: Vec<Vec<f64>> = Vec::new();
         for (k, line) in lines.enumerate() {
             let n = k + 2;
             let fields: Vec<&str> = line.split(',').collect();
@@ -194,6 +195,25 @@ impl SeriesTable {
                     })
                 })
                 .collect::<std::io::Result<Vec<f64>>>()?;
+            for (v, name) in row.iter().zip(&header) {
+                // NaN is written only where there is nothing to measure: no tracer, or a
+                // species without particles
+                let may_be_nan = name.starts_with("tracer_") || name.starts_with("z_mean_");
+                if v.is_infinite() || (v.is_nan() && !may_be_nan) {
+                    return Err(bad(format!(
+                        " line {n}: {name} = {v}: not a finite number (the file is damaged)"
+                    )));
+                }
+            }
+            if let (Some(k), Some(prev)) = (t_col, rows.last()) {
+                let (a, b): (f64, f64) = (prev[k], row[k]);
+                if b <= a {
+                    return Err(bad(format!(
+                        " line {n}: t = {b:e} s does not follow the previous row's t = {a:e} s \
+                         (rows out of order or repeated: the file is damaged)"
+                    )));
+                }
+            }
             rows.push(row);
         }
         Ok(SeriesTable { header, rows, torn })
@@ -316,8 +336,17 @@ impl Snapshot {
                 )));
             }
             let num = |i: usize| {
-                f[i].parse::<f32>()
-                    .map_err(|_| bad(&format!("line {n}: bad number {:?}", shorten(f[i]))))
+                let v = f[i]
+                    .parse::<f32>()
+                    .map_err(|_| bad(&format!("line {n}: bad number {:?}", shorten(f[i]))))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(bad(&format!(
+                        "line {n}: {} = {v}: not a finite number (the file is damaged)",
+                        SNAPSHOT_HEADER.split(',').nth(i).unwrap_or("a field")
+                    )))
+                }
             };
             if f[0].parse::<usize>().ok() != Some(particles.len()) {
                 return Err(bad(&format!(
@@ -338,10 +367,17 @@ impl Snapshot {
                 pos_lo: [num(9)?, num(10)?],
             });
         }
+        let finite = |v: Option<f64>, name: &str| match v {
+            Some(x) if x.is_finite() => Ok(x),
+            Some(x) => Err(bad(&format!(
+                "line 2: {name}={x}: not a finite number (the file is damaged)"
+            ))),
+            None => Err(bad(&format!("line 2: missing {name}"))),
+        };
         Ok(Snapshot {
-            t: t.ok_or_else(|| bad("missing t"))?,
-            step: step.ok_or_else(|| bad("missing step"))?,
-            base_z: base_z.ok_or_else(|| bad("missing base_z"))?,
+            t: finite(t, "t")?,
+            step: step.ok_or_else(|| bad("line 2: missing step"))?,
+            base_z: finite(base_z, "base_z")?,
             particles,
         })
     }
@@ -354,8 +390,29 @@ impl Snapshot {
             model.params.n_particles as usize,
             model.scenario.species.len(),
         )
+        .and_then(|()| snap.check_inside(model))
         .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(snap)
+    }
+
+    /// Whether every particle's centre is inside the run's container, within its radius (a
+    /// run checks it at every record it writes: one outside is a damaged file).
+    pub fn check_inside(&self, model: &Model) -> Result<(), String> {
+        let c = &model.scenario.container;
+        for (k, p) in self.particles.iter().enumerate() {
+            let [x, z] = p.centre();
+            let (r, z) = (p.radius as f64, z - self.base_z);
+            if !(x >= -r && x <= c.width + r && z >= -r && z <= c.height + r) {
+                return Err(format!(
+                    "line {}: particle {k} at x = {x:e} m, z = {z:e} m above the base is outside \
+                     the container ({} m × {} m): the file is damaged",
+                    k + 4,
+                    c.width,
+                    c.height
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Whether the snapshot holds `particles` particles, each of a species below `species`

@@ -227,10 +227,16 @@ pub fn read_lammps(text: &str) -> Result<Vec<(u64, Vec<Particle>)>> {
 /// `vtk/gas-NNNNNN.vti` with `vtk/gas.pvd`, and `dump.lammpstrj`. Returns the frame count.
 pub fn export(dir: &Path) -> Result<usize> {
     let model = run_model(dir)?;
-    let vtk = dir.join("vtk");
-    std::fs::create_dir_all(&vtk)?;
-    let (mut parts, mut gases, mut dump) = (Vec::new(), Vec::new(), String::new());
     let files = snapshot_files(dir)?;
+    if files.is_empty() {
+        bail!("{}", no_snapshots(dir, &model, "export"));
+    }
+    let vtk = dir.join("vtk");
+    std::fs::create_dir_all(&vtk).with_context(|| format!("cannot create {}", vtk.display()))?;
+    let write = |path: &Path, bytes: &[u8]| {
+        write_atomic_bytes(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+    };
+    let (mut parts, mut gases, mut dump) = (Vec::new(), Vec::new(), String::new());
     let bar = super::progress(files.len(), "snapshots exported");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
@@ -244,11 +250,14 @@ pub fn export(dir: &Path) -> Result<usize> {
         }
         let snap = Snapshot::read_for(snap_path, &model).map_err(anyhow::Error::msg)?;
         let name = format!("particles-{k:06}.vtp");
-        write_atomic_bytes(&vtk.join(&name), &vtp(&snap))?;
+        write(&vtk.join(&name), &vtp(&snap))?;
         parts.push((snap.t, name));
         if let (Some(p), Some(g)) = (gas_path, &model.gas) {
             let name = format!("gas-{k:06}.vti");
-            write_atomic_bytes(&vtk.join(&name), &vti(g, snap.base_z, &read_gas_grid(p)?))?;
+            write(
+                &vtk.join(&name),
+                &vti(g, snap.base_z, &read_gas_grid_for(p, g)?),
+            )?;
             gases.push((snap.t, name));
         }
         dump.push_str(&lammps_frame(
@@ -258,10 +267,10 @@ pub fn export(dir: &Path) -> Result<usize> {
         ));
     }
     bar.finish_and_clear();
-    write_atomic(&vtk.join("particles.pvd"), &pvd(&parts))?;
+    write(&vtk.join("particles.pvd"), pvd(&parts).as_bytes())?;
     if !gases.is_empty() {
-        write_atomic(&vtk.join("gas.pvd"), &pvd(&gases))?;
+        write(&vtk.join("gas.pvd"), pvd(&gases).as_bytes())?;
     }
-    write_atomic(&dir.join("dump.lammpstrj"), &dump)?;
+    write(&dir.join("dump.lammpstrj"), dump.as_bytes())?;
     Ok(files.len())
 }

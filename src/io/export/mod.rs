@@ -8,9 +8,9 @@ use crate::base::model::Model;
 use crate::base::scenario::{parse_colour, Scenario};
 use crate::io::checkpoint;
 use crate::io::checkpoint::Checkpoint;
-use crate::io::output::{write_atomic, write_atomic_bytes, Snapshot};
+use crate::io::output::{write_atomic_bytes, Snapshot};
 use crate::io::render::{GasFrame, Overlay, Scene};
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -24,6 +24,21 @@ pub fn run_model(dir: &Path) -> Result<Model> {
             eprintln!("{text}");
         }
     };
+    if dir.is_file() {
+        let scenario = if dir.extension().is_some_and(|e| e == "toml") {
+            format!(
+                " (a scenario? `vibrobed run {} --out DIR` makes a run's folder)",
+                dir.display()
+            )
+        } else {
+            String::new()
+        };
+        bail!(
+            "{} is a file, not a folder: render, export and analyze take a run's output folder \
+             (the --out of `vibrobed run`){scenario}",
+            dir.display()
+        );
+    }
     if !dir.is_dir() {
         bail!(
             "{}: no such folder (give a run's output folder)",
@@ -76,7 +91,26 @@ pub fn run_model(dir: &Path) -> Result<Model> {
         )),
         _ => {}
     }
-    Ok(Model::new(&scenario))
+    let mut model = Model::new(&scenario);
+    if let Some(m) = json.get("earlier_motions") {
+        model.earlier = serde_json::from_value(m.clone())
+            .with_context(|| format!("{}: earlier_motions does not parse", path.display()))?;
+    }
+    Ok(model)
+}
+
+/// The refusal of `command` (render, export) for a run that wrote no snapshots: what it reads.
+pub(crate) fn no_snapshots(dir: &Path, model: &Model, command: &str) -> String {
+    let why = if model.scenario.output.snapshots {
+        "the run wrote none yet"
+    } else {
+        "its scenario has output.snapshots = false"
+    };
+    format!(
+        "no snapshots in {} ({why}): {command} reads a run's snapshots, so there is nothing to \
+         {command}; run with output.snapshots = true",
+        dir.join("snapshots").display()
+    )
 }
 
 /// The run's snapshot files in the order of their steps (not of their names: past snapshot
@@ -112,23 +146,104 @@ pub fn snapshot_files(dir: &Path) -> Result<Vec<(PathBuf, Option<PathBuf>)>> {
         .collect())
 }
 
-/// Per cell (eps, p, ux, uz) from a `gas-NNNNNN.csv`.
+/// Per cell (eps, p, ux, uz) from a `gas-NNNNNN.csv`. The file must be whole, or the error
+/// names it and its line: its two header lines, a line end after its last row (a file cut
+/// inside a row is refused), the cells in the writer's order (i across, then j up: row k is
+/// cell (k mod nx, k div nx), nx the cells of row j = 0) and whole rows of cells (the last
+/// cell is at i = nx − 1). A file cut between two rows of cells passes these; [`read_gas_grid_for`]
+/// checks the count against the run's grid.
 pub fn read_gas_grid(path: &Path) -> Result<Vec<[f32; 4]>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let cut = |what: &str| {
+        anyhow!(
+            "{}: {what}: the gas grid is cut short or damaged (a run killed while it wrote it?)",
+            path.display()
+        )
+    };
+    let mut lines = text.lines();
+    if !lines
+        .next()
+        .is_some_and(|l| l.starts_with("# vibrobed gas grid"))
+    {
+        return Err(cut("line 1 is not `# vibrobed gas grid …`"));
+    }
+    if !lines.next().is_some_and(|l| l.starts_with("i,j,")) {
+        return Err(cut("line 2 is not the header `i,j,x,z,eps,p,ux,uz,beta_s`"));
+    }
+    if !text.ends_with('\n') {
+        return Err(cut(&format!(
+            "line {}: the last row has no line end",
+            text.lines().count()
+        )));
+    }
     let mut out = Vec::new();
-    for (k, line) in text.lines().skip(2).enumerate() {
+    let mut nx: Option<usize> = None;
+    let mut last = (0, 0);
+    for (k, line) in lines.enumerate() {
+        let n = k + 3;
         let f: Vec<&str> = line.split(',').collect();
         if f.len() != 9 {
-            bail!("{}: row {k}: expected 9 fields", path.display());
+            bail!(
+                "{}: line {n}: {} fields, expected 9 (i,j,x,z,eps,p,ux,uz,beta_s)",
+                path.display(),
+                f.len()
+            );
+        }
+        let index = |i: usize| {
+            f[i].parse::<usize>()
+                .with_context(|| format!("{}: line {n}: bad cell index {:?}", path.display(), f[i]))
+        };
+        let (i, j) = (index(0)?, index(1)?);
+        if j > 0 && nx.is_none() {
+            nx = Some(k);
+        }
+        let want = match nx {
+            Some(w) if w > 0 => (k % w, k / w),
+            _ => (k, 0),
+        };
+        if (i, j) != want {
+            return Err(cut(&format!(
+                "line {n}: cell ({i}, {j}) where ({}, {}) comes next",
+                want.0, want.1
+            )));
         }
         let num = |i: usize| {
             f[i].parse::<f32>()
-                .with_context(|| format!("{}: row {k}: bad number {:?}", path.display(), f[i]))
+                .with_context(|| format!("{}: line {n}: bad number {:?}", path.display(), f[i]))
         };
         out.push([num(4)?, num(5)?, num(6)?, num(7)?]);
+        last = (i, n);
+    }
+    if out.is_empty() {
+        return Err(cut("no cells"));
+    }
+    if let Some(w) = nx {
+        if last.0 + 1 != w {
+            return Err(cut(&format!(
+                "line {}: the last row of cells ends at i = {}, of {w} cells a row",
+                last.1, last.0
+            )));
+        }
     }
     Ok(out)
+}
+
+/// [`read_gas_grid`] of a run whose gas grid is `g`: the file must hold its nx × nz cells.
+pub fn read_gas_grid_for(path: &Path, g: &GasParams) -> Result<Vec<[f32; 4]>> {
+    let cells = read_gas_grid(path)?;
+    let want = g.nx as usize * g.nz as usize;
+    if cells.len() != want {
+        bail!(
+            "{}: {} cells, where the run's gas grid has {} × {} = {want}: the gas grid is cut \
+             short or damaged (a run killed while it wrote it?)",
+            path.display(),
+            cells.len(),
+            g.nx,
+            g.nz
+        );
+    }
+    Ok(cells)
 }
 
 pub mod averages;

@@ -116,9 +116,13 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             largest_fitting(&model, scale) / 1e3
         );
     }
-    let frames_dir = dir.join("frames");
-    std::fs::create_dir_all(&frames_dir)?;
     let files = snapshot_files(dir)?;
+    if files.is_empty() {
+        bail!("{}", no_snapshots(dir, &model, "render"));
+    }
+    let frames_dir = dir.join("frames");
+    std::fs::create_dir_all(&frames_dir)
+        .with_context(|| format!("cannot create {}", frames_dir.display()))?;
     let mut trail: Vec<[f64; 2]> = Vec::new();
     let mut gif_frames = Vec::new();
     let ctx = if opts.gpu {
@@ -143,8 +147,8 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
                 trail.remove(0);
             }
         }
-        let cells = match (gas_path, model.gas) {
-            (Some(p), Some(_)) => Some(read_gas_grid(p)?),
+        let cells = match (gas_path, &model.gas) {
+            (Some(p), Some(g)) => Some(read_gas_grid_for(p, g)?),
             _ => None,
         };
         let g: Option<GasParams> = model.gas;
@@ -168,7 +172,10 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
                 gas.as_ref().map(|gf| (gf, opts.overlay, opts.arrows)),
             ),
         };
-        canvas.write_png(&frames_dir.join(format!("frame-{k:06}.png")))?;
+        let png = frames_dir.join(format!("frame-{k:06}.png"));
+        canvas
+            .write_png(&png)
+            .with_context(|| format!("cannot write {}", png.display()))?;
         gif_frames.push(canvas.to_rgba());
     }
     bar.finish_and_clear();
@@ -211,7 +218,7 @@ pub fn render_averages(dir: &Path, window: usize) -> Result<usize> {
     let (cw, ch) = (w / nx as f64, h / nz as f64);
     let ns = s.species.len();
     let out = dir.join("averaged");
-    std::fs::create_dir_all(&out)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let files = snapshot_files(dir)?;
     let mut pictures = 0;
     let windows = files.len().div_ceil(window.max(1));

@@ -9,6 +9,9 @@ use std::f64::consts::PI;
 /// weight.
 pub const FREE: f64 = 0.05;
 
+/// The most bins [`packing`] makes (a bed 10⁵ diameters high at one diameter a bin).
+pub const MAX_BINS: usize = 100_000;
+
 /// One base cycle's flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cycle {
@@ -36,14 +39,15 @@ pub fn cycles(
     let mut k0 = 0usize;
     while k0 < t.len() {
         let c = ((t[k0] - start) * f).floor();
-        let mut k1 = k0;
+        // at least the row itself: a NaN time (c NaN) is a cycle of one row, never whole
+        let mut k1 = k0 + 1;
         while k1 < t.len() && ((t[k1] - start) * f).floor() == c {
             k1 += 1;
         }
         // a whole cycle: rows from its first tenth to its last (the series' ends cut cycles)
         let first = (t[k0] - start) * f - c;
         let last = (t[k1 - 1] - start) * f - c;
-        if c >= 0.0 && k1 - k0 >= 4 && first < 0.1 && last > 0.9 {
+        if c >= 0.0 && c.is_finite() && k1 - k0 >= 4 && first < 0.1 && last > 0.9 {
             let free = (k0..k1).filter(|&i| force[i] < FREE * weight).count();
             let (lo, hi) = z_cm[k0..k1]
                 .iter()
@@ -65,10 +69,19 @@ pub fn cycles(
 /// highest particle top, across `width` (m): each disk's area split between the bins by its
 /// chords.
 pub fn packing(grains: &[Grain], width: f64, bin: f64) -> Vec<f64> {
-    let top = grains.iter().map(|g| g.z + g.r).fold(0.0f64, f64::max);
-    let n = ((top / bin).ceil() as usize).max(1);
+    if !(bin > 0.0 && bin.is_finite()) {
+        return Vec::new();
+    }
+    // a grain with a non-finite height is left out; the profile reaches at most MAX_BINS bins
+    let ok = |g: &&Grain| (g.z + g.r).is_finite() && g.x.is_finite();
+    let top = grains
+        .iter()
+        .filter(ok)
+        .map(|g| g.z + g.r)
+        .fold(0.0f64, f64::max);
+    let n = ((top / bin).ceil().min(MAX_BINS as f64) as usize).max(1);
     let mut area = vec![0.0; n];
-    for g in grains {
+    for g in grains.iter().filter(ok) {
         let (lo, hi) = (g.z - g.r, g.z + g.r);
         let j0 = ((lo / bin).floor().max(0.0) as usize).min(n - 1);
         let j1 = ((hi / bin).floor().max(0.0) as usize).min(n - 1);

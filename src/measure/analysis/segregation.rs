@@ -15,7 +15,8 @@ pub fn profile(frames: &[&[Grain]], heavy: u32, bin: f64) -> Vec<Option<f64>> {
         .flat_map(|g| g.iter())
         .map(|g| g.z)
         .fold(0.0f64, f64::max);
-    let n = ((top / bin).floor() as usize + 1).max(1);
+    // at most flight::MAX_BINS bins (a damaged height does not size the profile)
+    let n = ((top / bin).floor().min(super::flight::MAX_BINS as f64) as usize + 1).max(1);
     let (mut all, mut hv) = (vec![0u64; n], vec![0u64; n]);
     for g in frames.iter().flat_map(|g| g.iter()) {
         let k = ((g.z / bin).floor().max(0.0) as usize).min(n - 1);
