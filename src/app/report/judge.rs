@@ -92,7 +92,8 @@ impl Stats {
             return None;
         }
         let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
+        // each value over n, then the sum: values near f64::MAX average without overflowing
+        let mean = v.iter().map(|x| x / n).sum::<f64>();
         let (se, half_width) = if v.len() < 2 {
             (f64::NAN, f64::INFINITY)
         } else {
@@ -113,14 +114,43 @@ impl Stats {
         (self.mean - self.half_width, self.mean + self.half_width)
     }
 
-    /// "mean ± s.e. (n)", in `digits` decimals ("mean (1 seed)" for one).
+    /// "mean ± s.e. (n)", in `digits` decimals ("mean (1 seed)" for one), as [`number`]
+    /// writes them: a spread that overflows is "± undefined".
     pub fn cell(&self, digits: usize) -> String {
         let n = self.values.len();
         if n < 2 {
-            format!("{:+.*} (1 seed)", digits, self.mean)
+            format!("{} (1 seed)", signed(self.mean, digits))
         } else {
-            format!("{:+.*} ± {:.*} ({n})", digits, self.mean, digits, self.se)
+            format!(
+                "{} ± {} ({n})",
+                signed(self.mean, digits),
+                number(self.se, digits)
+            )
         }
+    }
+}
+
+/// A figure as the report writes it: `digits` decimals up to a million, else three
+/// significant decimals with an exponent (1e308 is "1.000e308", not 309 digits); a value that
+/// is not finite (a spread that overflowed) is "undefined".
+pub fn number(x: f64, digits: usize) -> String {
+    if !x.is_finite() {
+        "undefined".into()
+    } else if x.abs() >= 1e6 {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.digits$}")
+    }
+}
+
+/// [`number`] with its sign ("+0.120", "-1.000e308").
+pub fn signed(x: f64, digits: usize) -> String {
+    if !x.is_finite() {
+        "undefined".into()
+    } else if x.abs() >= 1e6 {
+        format!("{x:+.3e}")
+    } else {
+        format!("{x:+.digits$}")
     }
 }
 

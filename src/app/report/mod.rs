@@ -11,6 +11,7 @@
 
 use crate::io::analysis;
 use crate::io::export::run_model;
+use crate::say;
 use anyhow::{Context, Result};
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -21,8 +22,8 @@ mod pictures;
 mod runs;
 mod seed;
 
-use judge::{air_change, miss, verdict, Stats, Verdict};
-use runs::{analyse_all, finished, run_names, seed_runs, Analysed};
+use judge::{air_change, miss, number, signed, verdict, Stats, Verdict};
+use runs::{case_scenario, judged_runs, run_names, unfinished_folders, Analysed, LeftOut, Want};
 pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure, CASES};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
@@ -31,18 +32,24 @@ pub fn analyse_case(dir: &Path) -> Result<Value> {
     analysis::analyze(dir).with_context(|| format!("analysing the case in {}", dir.display()))
 }
 
-/// The statistics of a claim's figure over analysed runs (None: no run gave it).
-fn stats_of(c: &Claim, runs: &[Analysed]) -> Option<Stats> {
+/// The statistics of a claim's figure over analysed runs (None: no run gave it), and the
+/// runs that did not give it (null or absent in their analysis, or not finite), by name.
+fn stats_of(c: &Claim, runs: &[Analysed]) -> (Option<Stats>, Vec<String>) {
     let v: Vec<Option<f64>> = runs
         .iter()
         .map(|r| {
-            r.analysis
-                .as_ref()
-                .ok()
-                .and_then(|a| c.measure.value(a, r.a_omega))
+            c.measure
+                .value(&r.analysis, r.a_omega)
+                .filter(|x| x.is_finite())
         })
         .collect();
-    Stats::of(&v)
+    let missing = runs
+        .iter()
+        .zip(&v)
+        .filter(|(_, x)| x.is_none())
+        .map(|(r, _)| r.name.clone())
+        .collect();
+    (Stats::of(&v), missing)
 }
 
 /// The statistics of a figure of run.json over runs.
@@ -57,6 +64,8 @@ struct Judged {
     vacuum: Option<Stats>,
     verdict: Verdict,
     vacuum_verdict: Option<Verdict>,
+    /// The runs judged whose figure is not measured (left out of its statistics), by name.
+    unmeasured: Vec<String>,
 }
 
 /// Text for a Markdown table cell: a `|` in it would end the cell, so it is escaped.
@@ -75,9 +84,9 @@ fn change_cell(j: &Judged) -> String {
     };
     let d = j.claim.measure.digits();
     match air_change(a, v) {
-        (x, Some((se, true))) => format!("{x:+.d$} ± {se:.d$}: changes"),
-        (x, Some((se, false))) => format!("{x:+.d$} ± {se:.d$}: within 2 s.e."),
-        (x, None) => format!("{x:+.d$}"),
+        (x, Some((se, true))) => format!("{} ± {}: changes", signed(x, d), number(se, d)),
+        (x, Some((se, false))) => format!("{} ± {}: within 2 s.e.", signed(x, d), number(se, d)),
+        (x, None) => signed(x, d),
     }
 }
 
@@ -87,25 +96,28 @@ fn why_not(j: &Judged) -> Option<String> {
     let d = j.claim.measure.digits();
     let m = miss(s.mean, j.claim.side);
     let (lo, hi) = s.interval();
-    let ci = if hi.is_finite() {
-        format!("95 % interval {lo:+.d$} to {hi:+.d$}")
-    } else {
+    let ci = if s.values.len() < 2 {
         "one seed, no interval".to_string()
+    } else if lo.is_finite() && hi.is_finite() {
+        format!("95 % interval {} to {}", signed(lo, d), signed(hi, d))
+    } else {
+        "no interval: the seeds' spread is undefined".to_string()
     };
     match j.verdict {
         Verdict::Agrees | Verdict::NotMeasured => None,
         Verdict::Differs => Some(format!(
-            "**{}** differs: {} {:+.d$} with air ({ci}), the seed's side {}; it misses by {m:.d$}",
+            "**{}** differs: {} {} with air ({ci}), the seed's side {}; it misses by {}",
             j.claim.phenomenon,
             j.claim.measure.figure(),
-            s.mean,
-            j.claim.side
+            signed(s.mean, d),
+            j.claim.side,
+            number(m, d)
         )),
         Verdict::Undecided => Some(format!(
-            "**{}** undecided: {} {:+.d$} with air ({ci}) straddles {}",
+            "**{}** undecided: {} {} with air ({ci}) straddles {}",
             j.claim.phenomenon,
             j.claim.measure.figure(),
-            s.mean,
+            signed(s.mean, d),
             j.claim.side
         )),
     }
@@ -177,14 +189,59 @@ could not match to the seed's. Whether a 3D slab or another gas cell changes the
 have not measured.
 ";
 
+/// The report's arguments checked before any work, and before anything is created: the cases
+/// folder exists, `out` names a file (not a folder) with an extension, so that its pictures
+/// folder (`out` without it) is another path, and that path is not a file.
+fn check_arguments(cases: &Path, out: &Path) -> Result<()> {
+    if cases.is_file() {
+        anyhow::bail!(
+            "{} is a file, not a folder: give the folder of the cases' run folders (`vibrobed \
+             report CASES_DIR`)",
+            cases.display()
+        );
+    }
+    if !cases.is_dir() {
+        anyhow::bail!(
+            "{}: no such folder (give the folder of the cases' run folders, `vibrobed report \
+             CASES_DIR`)",
+            cases.display()
+        );
+    }
+    if out.is_dir() {
+        anyhow::bail!(
+            "--out {} is a folder: give the Markdown file to write, e.g. --out {}",
+            out.display(),
+            out.join("results.md").display()
+        );
+    }
+    if out.file_name().is_none() || out.extension().is_none() {
+        anyhow::bail!(
+            "--out {}: give a Markdown file with an extension (e.g. results.md): its pictures go \
+             beside it, in the folder of its name without the extension",
+            out.display()
+        );
+    }
+    let pictures = out.with_extension("");
+    if pictures.exists() && !pictures.is_dir() {
+        anyhow::bail!(
+            "{} is a file: the report of --out {} puts its pictures in a folder there",
+            pictures.display(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
 /// Writes `out` (Markdown) and its pictures beside it in `<out stem>/`; returns the cases.
 pub fn report(cases: &Path, out: &Path) -> Result<usize> {
+    check_arguments(cases, out)?;
     let pictures = out.with_extension("");
-    std::fs::create_dir_all(&pictures)?;
+    std::fs::create_dir_all(&pictures)
+        .with_context(|| format!("cannot create {}", pictures.display()))?;
     let rel = pictures.file_name().unwrap().to_string_lossy().to_string();
     let kept = pictures.join("runs");
     let all = run_names(cases, &kept);
-    let names: Vec<String> = all
+    let candidates: Vec<String> = all
         .iter()
         .filter(|n| !n.ends_with("-vacuum") && !n.contains(".seed"))
         .cloned()
@@ -193,27 +250,66 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     md.push_str("| case | seeds (air, vacuum) | simulated | phenomenon | seed says | figure | seed's side | with air | verdict | in vacuum | verdict in vacuum | air − vacuum |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut sections = String::new();
     let mut tally = [0usize; 4];
-    for name in &names {
-        let air = analyse_all(&seed_runs(cases, &kept, &all, name), &kept)?;
-        let vac = analyse_all(
-            &seed_runs(cases, &kept, &all, &format!("{name}-vacuum")),
+    // every run left out, by name, with why; and every run name a case took up
+    let mut left: Vec<LeftOut> = Vec::new();
+    let mut seen: Vec<String> = Vec::new();
+    let mut names: Vec<String> = Vec::new();
+    for name in &candidates {
+        let Some(scenario) = case_scenario(cases, &kept, name) else {
+            seen.push(name.clone());
+            left.push(LeftOut {
+                run: name.clone(),
+                why: "no scenario in its run.json or its kept record to judge the case's runs by"
+                    .into(),
+            });
+            continue;
+        };
+        let want = |vacuum| Want {
+            case: name,
+            scenario: &scenario,
+            vacuum,
+        };
+        let air = judged_runs(cases, &kept, &all, name, &want(false), &mut left, &mut seen)?;
+        let vac = judged_runs(
+            cases,
             &kept,
+            &all,
+            &format!("{name}-vacuum"),
+            &want(true),
+            &mut left,
+            &mut seen,
         )?;
+        if air.is_empty() {
+            // no run with air to judge: the case is not in the table; its runs are listed
+            for r in &vac {
+                left.push(LeftOut {
+                    run: r.name.clone(),
+                    why: format!("no run of `{name}` with air is judged to set it beside"),
+                });
+            }
+            continue;
+        }
+        names.push(name.clone());
         let sim = air[0].run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
         let judged: Vec<Judged> = claims(name)
             .into_iter()
             .map(|c| {
-                let a = stats_of(&c, &air);
-                let v = (!c.air_only && !vac.is_empty())
-                    .then(|| stats_of(&c, &vac))
-                    .flatten();
+                let (a, mut unmeasured) = stats_of(&c, &air);
+                let in_vacuum = !c.air_only && !vac.is_empty();
+                let v = if in_vacuum {
+                    let (v, missing) = stats_of(&c, &vac);
+                    unmeasured.extend(missing);
+                    v
+                } else {
+                    None
+                };
                 Judged {
                     verdict: verdict(a.as_ref(), c.side),
-                    vacuum_verdict: (!c.air_only && !vac.is_empty())
-                        .then(|| verdict(v.as_ref(), c.side)),
+                    vacuum_verdict: in_vacuum.then(|| verdict(v.as_ref(), c.side)),
                     claim: c,
                     air: a,
                     vacuum: v,
+                    unmeasured,
                 }
             })
             .collect();
@@ -224,7 +320,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                 (
                     format!("[{name}](#{name})"),
                     format!("{}, {}", air.len(), vac.len()),
-                    format!("{sim:.2} s"),
+                    format!("{} s", number(sim, 2)),
                 )
             } else {
                 Default::default()
@@ -263,21 +359,33 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             missing.join(", ")
         );
     }
-    md.push_str(THRESHOLDS);
-    let mut unfinished: Vec<String> = std::fs::read_dir(cases)?
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().is_dir() && !finished(&e.path()))
-        .map(|e| e.file_name().to_string_lossy().to_string())
-        .collect();
-    unfinished.sort();
-    if !unfinished.is_empty() {
-        let list: Vec<String> = unfinished.iter().map(|n| format!("`{n}`")).collect();
+    // the runs no case took up (a seed or a vacuum run without its case), and the folders that
+    // hold no finished run, beside those the cases left out
+    for run in all.iter().filter(|n| !seen.contains(n)) {
+        let base = run.split(".seed").next().unwrap_or(run);
+        let case = base.strip_suffix("-vacuum").unwrap_or(base);
+        left.push(LeftOut {
+            run: run.clone(),
+            why: format!("no case `{case}` (its run with air) in this report to judge it with"),
+        });
+    }
+    for u in unfinished_folders(cases) {
+        if !left.iter().any(|l| l.run == u.run) {
+            left.push(u);
+        }
+    }
+    left.sort_by(|a, b| a.run.cmp(&b.run));
+    if !left.is_empty() {
         let _ = writeln!(
             md,
-            "\nRuns that did not finish (no `run.json` with status finished), left out: {}.",
-            list.join(", ")
+            "\nRuns left out of this report, none of them judged (each run by its folder's name, and why):\n"
         );
+        for l in &left {
+            let _ = writeln!(md, "- `{}`: {}.", l.run, md_cell(&l.why));
+            say!("left out {}: {}", l.run, l.why);
+        }
     }
+    md.push_str(THRESHOLDS);
     md.push_str(&sections);
     std::fs::write(out, md)?;
     Ok(names.len())
@@ -306,11 +414,15 @@ fn section(
     for n in notes {
         let _ = writeln!(s, "- {n}.");
     }
-    for (what, runs) in [("with air", air), ("in vacuum", vac)] {
-        for r in runs.iter() {
-            if let Err(e) = &r.analysis {
-                let _ = writeln!(s, "- a run {what} could not be analysed: {e}.");
-            }
+    for j in judged {
+        if !j.unmeasured.is_empty() {
+            let runs: Vec<String> = j.unmeasured.iter().map(|n| format!("`{n}`")).collect();
+            let _ = writeln!(
+                s,
+                "- {} is not measured in {} (null or absent in the analysis): left out of its statistics.",
+                j.claim.measure.figure(),
+                runs.join(", ")
+            );
         }
     }
     let d0 = |runs: &[Analysed]| {
@@ -320,14 +432,14 @@ fn section(
         )
     };
     let wall = |runs: &[Analysed]| {
-        run_figure(runs, |j| j["wall_seconds"].as_f64())
-            .map_or("—".into(), |w| format!("{:.0}", w.mean))
+        run_figure(runs, |j| j["wall_seconds"].as_f64()).map_or("—".into(), |w| number(w.mean, 0))
     };
     let _ = writeln!(
         s,
-        "\nSettled start Δ(0): {} with air, {} in vacuum. Simulated {sim:.2} s after settling; mean wall time a run {} s with air, {} s in vacuum ({}).\n",
+        "\nSettled start Δ(0): {} with air, {} in vacuum. Simulated {} s after settling; mean wall time a run {} s with air, {} s in vacuum ({}).\n",
         d0(air),
         d0(vac),
+        number(sim, 2),
         wall(air),
         wall(vac),
         air[0].run["device"].as_str().unwrap_or("device not recorded")
@@ -335,7 +447,8 @@ fn section(
     if sim + 1e-6 < seed_duration(name) {
         let _ = writeln!(
             s,
-            "This run is {sim:.2} s, the seed's about {} s: slow processes (rolls, heaping, the chambers' separation) may not have developed.\n",
+            "This run is {} s, the seed's about {} s: slow processes (rolls, heaping, the chambers' separation) may not have developed.\n",
+            number(sim, 2),
             seed_duration(name)
         );
     }

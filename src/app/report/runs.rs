@@ -1,7 +1,15 @@
 //! The runs a report judges: each from its folder (analysed, and a record of it kept beside the
 //! report) or from the record an earlier report kept (`<pictures>/runs/<run>.json`).
+//!
+//! A run is judged only when it is what its name says: the case's scenario as run (that of
+//! `<case>`, all but the seed; in vacuum all but the seed, the description and `gas.enabled`,
+//! which is false), with the seed K of `.seedK` (the case's own seed for `<case>`), finished,
+//! written by this vibrobed, its figures numbers. Every other run is left out by name, with the
+//! reason ([`LeftOut`]). A run folder decides for its run: where it did not finish, the record
+//! an earlier report kept of it is not used either.
 
 use super::{analyse_case, Measure};
+use crate::io::analysis::analysis_staleness;
 use crate::io::export::run_model;
 use crate::io::output::SeriesTable;
 use crate::say;
@@ -9,10 +17,47 @@ use anyhow::{Context, Result};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-/// Whether `dir` holds a run that ran to its end (a run stopped at a checkpoint is left out).
+/// The vibrobed whose runs this report judges.
+const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// A run the report leaves out, by its name (its folder's), and why.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct LeftOut {
+    pub(super) run: String,
+    pub(super) why: String,
+}
+
+/// Why run.json `run` does not record a finished run (None: its status is "finished"; a
+/// run.json without a status is not known to have finished).
+fn not_finished(run: &Value) -> Option<String> {
+    match run.get("status") {
+        Some(Value::String(s)) if s == "finished" => None,
+        None | Some(Value::Null) => Some("its run.json records no status".into()),
+        Some(s) => {
+            let reason = run["reason"]
+                .as_str()
+                .map_or(String::new(), |r| format!(": {}", short(r)));
+            Some(format!("its status is {s}, not \"finished\"{reason}"))
+        }
+    }
+}
+
+/// Why `dir` does not hold a run that ran to its end (None: it does; a run stopped at a
+/// checkpoint, a run still going, a run.json without a status are left out).
+fn unfinished(dir: &Path) -> Option<String> {
+    let p = dir.join("run.json");
+    if !p.exists() {
+        return Some("no run.json (not a run's folder, or a run that never began)".into());
+    }
+    match read_json(&p) {
+        Err(e) => Some(format!("{e:#}")),
+        Ok(j) => not_finished(&j),
+    }
+}
+
+/// Whether `dir` holds a run that ran to its end ([`unfinished`]).
 pub(super) fn finished(dir: &Path) -> bool {
-    read_json(&dir.join("run.json"))
-        .is_ok_and(|j| j["status"].as_str().is_none_or(|s| s == "finished"))
+    unfinished(dir).is_none()
 }
 
 fn read_json(path: &Path) -> Result<Value> {
@@ -21,9 +66,19 @@ fn read_json(path: &Path) -> Result<Value> {
     serde_json::from_str(&text).with_context(|| format!("{} is not JSON", path.display()))
 }
 
+/// A text cut to its first line and 160 characters, for a reason in a list.
+fn short(text: &str) -> String {
+    let line = text.lines().next().unwrap_or("");
+    if line.chars().count() > 160 || text.lines().nth(1).is_some() {
+        format!("{}…", line.chars().take(160).collect::<String>())
+    } else {
+        line.to_string()
+    }
+}
+
 /// Where a run of a case is: its folder in the cases folder (finished), else the record a
 /// previous report kept of it.
-pub(super) enum Source {
+enum Source {
     Folder(PathBuf),
     Kept(PathBuf),
 }
@@ -31,17 +86,6 @@ pub(super) enum Source {
 /// The record a report keeps of run `run` in `kept`.
 fn kept_path(kept: &Path, run: &str) -> PathBuf {
     kept.join(format!("{run}.json"))
-}
-
-/// The run `run` (a folder name): its folder where it finished, else its kept record.
-fn source(cases: &Path, kept: &Path, run: &str) -> Option<Source> {
-    let dir = cases.join(run);
-    if finished(&dir) {
-        Some(Source::Folder(dir))
-    } else {
-        let k = kept_path(kept, run);
-        k.is_file().then_some(Source::Kept(k))
-    }
 }
 
 /// The run names (folder names) of the cases folder's finished runs and of the kept records.
@@ -66,79 +110,441 @@ pub(super) fn run_names(cases: &Path, kept: &Path) -> Vec<String> {
     names
 }
 
-/// A case's runs: `<name>` (its scenario's seed) and any `<name>.seedK` (the same scenario with
-/// seed K), from their folders or their kept records, in order of K.
-pub(super) fn seed_runs(cases: &Path, kept: &Path, all: &[String], name: &str) -> Vec<Source> {
-    let mut extra: Vec<(u64, &String)> = all
-        .iter()
-        .filter_map(|n| Some((n.strip_prefix(&format!("{name}.seed"))?.parse().ok()?, n)))
+/// The folders of the cases folder that hold no finished run, each with why.
+pub(super) fn unfinished_folders(cases: &Path) -> Vec<LeftOut> {
+    let mut v: Vec<LeftOut> = std::fs::read_dir(cases)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| {
+            Some(LeftOut {
+                why: format!("did not finish: {}", unfinished(&e.path())?),
+                run: e.file_name().to_string_lossy().to_string(),
+            })
+        })
         .collect();
-    extra.sort();
-    std::iter::once(name)
-        .chain(extra.into_iter().map(|(_, n)| n.as_str()))
-        .filter_map(|run| source(cases, kept, run))
-        .collect()
+    v.sort_by(|a, b| a.run.cmp(&b.run));
+    v
 }
 
-/// One run of a case, analysed (or as a previous report kept it).
+/// The scenario as run of `case` (its folder's run.json, else the record an earlier report
+/// kept of it, whatever its status): what every run of the case is compared with.
+pub(super) fn case_scenario(cases: &Path, kept: &Path, case: &str) -> Option<Value> {
+    let from_folder = read_json(&cases.join(case).join("run.json")).ok();
+    let from_record = || Some(read_json(&kept_path(kept, case)).ok()?["run"].clone());
+    let run = from_folder.or_else(from_record)?;
+    run["scenario"].is_object().then(|| run["scenario"].clone())
+}
+
+/// What the runs of one side of a case must be.
+pub(super) struct Want<'a> {
+    /// The case (`<case>`, the run with air).
+    pub(super) case: &'a str,
+    /// The scenario as run of `<case>` ([`case_scenario`]).
+    pub(super) scenario: &'a Value,
+    /// In vacuum: the runs are `<case>-vacuum…`, without air.
+    pub(super) vacuum: bool,
+}
+
+/// The paths (dotted) where `got` and `want` differ, leaf by leaf.
+fn differences(got: &Value, want: &Value, path: &str, out: &mut Vec<String>) {
+    let at = |k: &str| {
+        if path.is_empty() {
+            k.to_string()
+        } else {
+            format!("{path}.{k}")
+        }
+    };
+    match (got, want) {
+        (Value::Object(g), Value::Object(w)) => {
+            let mut keys: Vec<&String> = g.keys().chain(w.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                let null = Value::Null;
+                differences(
+                    g.get(k.as_str()).unwrap_or(&null),
+                    w.get(k.as_str()).unwrap_or(&null),
+                    &at(k),
+                    out,
+                );
+            }
+        }
+        (Value::Array(g), Value::Array(w)) if g.len() == w.len() => {
+            for (k, (a, b)) in g.iter().zip(w).enumerate() {
+                differences(a, b, &at(&k.to_string()), out);
+            }
+        }
+        (a, b) if a != b => out.push(path.to_string()),
+        _ => {}
+    }
+}
+
+/// Why the scenario as run `got` is not the case's (`want`) with seed `seed` (None: it is).
+fn scenario_fault(got: &Value, seed: Option<u64>, want: &Want) -> Option<String> {
+    if !got.is_object() {
+        return Some("its run.json records no scenario".into());
+    }
+    let case_seed = want.scenario["seed"].as_u64();
+    let (name, wanted) = match seed {
+        Some(k) => (format!("{}.seed{k}", side(want)), Some(k)),
+        None => (side(want), case_seed),
+    };
+    if got["seed"].as_u64() != wanted {
+        return Some(match seed {
+            Some(k) => format!(
+                "its seed is {}, not {k} as its name `{name}` says",
+                got["seed"]
+            ),
+            None => format!(
+                "its seed is {}, not the case's own seed {} (that of `{}`)",
+                got["seed"], want.scenario["seed"], want.case
+            ),
+        });
+    }
+    if seed.is_some() && seed == case_seed {
+        return Some(format!(
+            "seed {} is the case's own seed: a second run of `{}`, not another seed",
+            got["seed"],
+            side(want)
+        ));
+    }
+    let mut g = got.clone();
+    let mut w = want.scenario.clone();
+    for s in [&mut g, &mut w] {
+        if let Some(o) = s.as_object_mut() {
+            o.remove("seed");
+            if want.vacuum {
+                o.remove("description");
+            }
+        }
+    }
+    if want.vacuum {
+        w["gas"]["enabled"] = Value::Bool(false);
+    } else if got["gas"]["enabled"] != Value::Bool(true) {
+        return Some(format!(
+            "it runs without air (gas.enabled = {}): not a run of `{}` with air",
+            got["gas"]["enabled"], want.case
+        ));
+    }
+    let mut diff = Vec::new();
+    differences(&g, &w, "", &mut diff);
+    if diff.is_empty() {
+        return None;
+    }
+    let shown: Vec<String> = diff
+        .iter()
+        .take(4)
+        .map(|p| {
+            let pointer = format!("/{}", p.replace('.', "/"));
+            let value = |v: &Value| {
+                v.pointer(&pointer)
+                    .map_or("absent".to_string(), |x| short(&x.to_string()))
+            };
+            format!("{p} = {} (the case's {})", value(&g), value(&w))
+        })
+        .collect();
+    let more = if diff.len() > 4 {
+        format!(" and {} more", diff.len() - 4)
+    } else {
+        String::new()
+    };
+    let what = if want.vacuum {
+        format!(
+            "the vacuum twin of `{}`'s (all but the seed, the description and gas.enabled = false)",
+            want.case
+        )
+    } else {
+        format!("`{}`'s (all but the seed)", want.case)
+    };
+    Some(format!(
+        "its scenario is not {what}: {}{more}",
+        shown.join(", ")
+    ))
+}
+
+/// The run name of a side's first run: `<case>` or `<case>-vacuum`.
+fn side(want: &Want) -> String {
+    if want.vacuum {
+        format!("{}-vacuum", want.case)
+    } else {
+        want.case.to_string()
+    }
+}
+
+/// Why run.json `run` is not one this report judges as run `name` of a case (None: it is):
+/// not finished, another vibrobed's, not the case's scenario with the seed its name states, a
+/// figure the report reads not a number.
+fn run_fault(run: &Value, seed: Option<u64>, want: &Want) -> Option<String> {
+    if let Some(why) = not_finished(run) {
+        return Some(format!("did not finish: {why}"));
+    }
+    match run.get("vibrobed_version") {
+        Some(Value::String(v)) if v == VERSION => {}
+        None | Some(Value::Null) => {
+            return Some(format!(
+                "its run.json records no vibrobed_version (this report is vibrobed {VERSION}'s)"
+            ))
+        }
+        Some(v) => {
+            let v = v.as_str().map_or(v.to_string(), str::to_string);
+            return Some(format!(
+                "written by vibrobed {v}, not this report's vibrobed {VERSION}"
+            ));
+        }
+    }
+    if let Some(why) = scenario_fault(&run["scenario"], seed, want) {
+        return Some(why);
+    }
+    if !run["simulated_seconds"].is_number() {
+        return Some(format!(
+            "simulated_seconds is {}, not a number",
+            short(&run["simulated_seconds"].to_string())
+        ));
+    }
+    for p in ["/settled/segregation_index", "/wall_seconds"] {
+        if let Some(v) = run.pointer(p) {
+            if !(v.is_null() || v.is_number()) {
+                return Some(format!(
+                    "{} is {}, not a number",
+                    p[1..].replace('/', "."),
+                    short(&v.to_string())
+                ));
+            }
+        }
+    }
+    None
+}
+
+/// One run of a case, analysed (or as a previous report kept it), judged.
 pub(super) struct Analysed {
+    /// Its name (its folder's).
+    pub(super) name: String,
     /// The run's folder, where its records are in the cases folder.
     pub(super) dir: Option<PathBuf>,
     pub(super) run: Value,
-    pub(super) analysis: Result<Value, String>,
+    /// Its analysis (docs/analysis.md), or the part of it a report keeps.
+    pub(super) analysis: Value,
     pub(super) a_omega: f64,
     /// The last series row's chamber counts ("333 n_glass_chamber1, …"), if any.
     pub(super) chambers: Option<String>,
 }
 
-/// A case's runs with or without air, analysed (each analysis also written into its folder,
-/// and what the report reads of it kept in `kept`), or read from their kept records.
-pub(super) fn analyse_all(runs: &[Source], kept: &Path) -> Result<Vec<Analysed>> {
-    runs.iter()
-        .map(|src| match src {
-            Source::Folder(dir) => {
-                say!("analysing {}", dir.display());
-                let m = run_model(dir)?;
-                let a = Analysed {
-                    dir: Some(dir.clone()),
-                    run: read_json(&dir.join("run.json"))?,
-                    analysis: analyse_case(dir).map_err(|e| format!("{e:#}")),
-                    a_omega: m.amplitude * m.omega,
-                    chambers: chamber_counts(dir),
-                };
-                let record = serde_json::json!({
-                    "run": a.run,
-                    "a_omega_m_per_s": a.a_omega,
-                    "figures": a.analysis.as_ref().map(Measure::kept).ok(),
-                    "error": a.analysis.as_ref().err(),
-                    "chambers_at_end": a.chambers,
-                });
-                let name = dir.file_name().unwrap().to_string_lossy();
-                let path = kept_path(kept, &name);
-                std::fs::create_dir_all(kept)?;
-                std::fs::write(&path, serde_json::to_string_pretty(&record)? + "\n")
-                    .with_context(|| format!("cannot write {}", path.display()))?;
-                Ok(a)
+/// The runs of one side of a case, in order: `<name>` (the case's seed; `name` is `<case>` or
+/// `<case>-vacuum`) and each `<name>.seedK` among `all` in order of K, each with the seed its
+/// name states; a `<name>.seed…` whose K is not a number is left out.
+fn seed_names(all: &[String], name: &str, left: &mut Vec<LeftOut>) -> Vec<(String, Option<u64>)> {
+    let prefix = format!("{name}.seed");
+    let mut extra: Vec<(u64, String)> = Vec::new();
+    for n in all {
+        if let Some(k) = n.strip_prefix(&prefix) {
+            match k.parse::<u64>() {
+                Ok(k) => extra.push((k, n.clone())),
+                _ => left.push(LeftOut {
+                    run: n.clone(),
+                    why: format!(
+                        "not a seed of `{name}`: its name is not `{name}.seedK`, K a whole number"
+                    ),
+                }),
             }
-            Source::Kept(path) => {
-                let j = read_json(path)?;
-                let figures = j["figures"].clone();
-                Ok(Analysed {
-                    dir: None,
-                    run: j["run"].clone(),
-                    analysis: if figures.is_object() {
-                        Ok(figures)
-                    } else {
-                        Err(j["error"].as_str().unwrap_or("no figures kept").to_string())
-                    },
-                    a_omega: j["a_omega_m_per_s"]
-                        .as_f64()
-                        .with_context(|| format!("{}: no a_omega_m_per_s", path.display()))?,
-                    chambers: j["chambers_at_end"].as_str().map(str::to_string),
-                })
-            }
-        })
+        }
+    }
+    extra.sort();
+    std::iter::once((name.to_string(), None))
+        .chain(extra.into_iter().map(|(k, n)| (n, Some(k))))
         .collect()
+}
+
+/// A case's runs with or without air (`name`: `<case>` or `<case>-vacuum`), each from its
+/// folder (analysed unless its analysis.json is current, the analysis written into the folder
+/// and what the report reads of it kept in `kept`) or from its kept record where the folder is
+/// absent. Only the runs [`Want`] describes are returned; every other is pushed onto `left` by
+/// name. `seen` receives every run name taken up (judged or left out).
+pub(super) fn judged_runs(
+    cases: &Path,
+    kept: &Path,
+    all: &[String],
+    name: &str,
+    want: &Want,
+    left: &mut Vec<LeftOut>,
+    seen: &mut Vec<String>,
+) -> Result<Vec<Analysed>> {
+    let mut out = Vec::new();
+    for (run, seed) in seed_names(all, name, left) {
+        let dir = cases.join(&run);
+        let record = kept_path(kept, &run);
+        let mut leave = |why: String| {
+            left.push(LeftOut {
+                run: run.clone(),
+                why,
+            })
+        };
+        let (source, json) = if dir.is_dir() {
+            if let Some(why) = unfinished(&dir) {
+                seen.push(run.clone());
+                let old = if record.is_file() {
+                    "; the record an earlier report kept of it is not used in its place"
+                } else {
+                    ""
+                };
+                leave(format!("did not finish: {why}{old}"));
+                continue;
+            }
+            match read_json(&dir.join("run.json")) {
+                Ok(j) => (Source::Folder(dir), j),
+                Err(e) => {
+                    seen.push(run.clone());
+                    leave(format!("{e:#}"));
+                    continue;
+                }
+            }
+        } else if record.is_file() {
+            match read_json(&record) {
+                Ok(r) if r["run"].is_object() => {
+                    let run = r["run"].clone();
+                    (Source::Kept(record), run)
+                }
+                Ok(_) => {
+                    seen.push(run.clone());
+                    leave(format!(
+                        "its kept record {} holds no run.json (\"run\")",
+                        record.display()
+                    ));
+                    continue;
+                }
+                Err(e) => {
+                    seen.push(run.clone());
+                    leave(format!("{e:#}"));
+                    continue;
+                }
+            }
+        } else {
+            continue;
+        };
+        seen.push(run.clone());
+        let whence = match &source {
+            Source::Folder(_) => String::new(),
+            Source::Kept(p) => format!(" (its record kept by an earlier report, {})", p.display()),
+        };
+        if let Some(why) = run_fault(&json, seed, want) {
+            leave(format!("{why}{whence}"));
+            continue;
+        }
+        let a = match source {
+            Source::Folder(dir) => match from_folder(&dir, json, &run, kept)? {
+                Ok(a) => a,
+                Err(why) => {
+                    leave(why);
+                    continue;
+                }
+            },
+            Source::Kept(path) => match from_record(&path, json, &run) {
+                Ok(a) => a,
+                Err(why) => {
+                    leave(format!("{why}{whence}"));
+                    continue;
+                }
+            },
+        };
+        let faults = Measure::faults(&a.analysis);
+        if !faults.is_empty() {
+            leave(format!(
+                "a figure of its analysis is not a number: {}{whence}",
+                faults.join("; ")
+            ));
+            continue;
+        }
+        out.push(a);
+    }
+    Ok(out)
+}
+
+/// Run `run` from its folder: its analysis.json where current, else analysed anew, and the
+/// record of it kept in `kept`. Err inside: why the run is left out.
+fn from_folder(
+    dir: &Path,
+    run_json: Value,
+    run: &str,
+    kept: &Path,
+) -> Result<Result<Analysed, String>> {
+    let m = match run_model(dir) {
+        Ok(m) => m,
+        Err(e) => {
+            return Ok(Err(format!(
+                "cannot read its model: {}",
+                short(&format!("{e:#}"))
+            )))
+        }
+    };
+    let analysis = match analysis_staleness(dir) {
+        None => {
+            say!("{}: its analysis.json is current", dir.display());
+            read_json(&dir.join("analysis.json")).map_err(|e| format!("{e:#}"))
+        }
+        Some(why) => {
+            say!("analysing {} ({why})", dir.display());
+            analyse_case(dir).map_err(|e| format!("{e:#}"))
+        }
+    };
+    let a_omega = m.amplitude * m.omega;
+    let chambers = chamber_counts(dir);
+    let record = serde_json::json!({
+        "run": run_json,
+        "a_omega_m_per_s": a_omega,
+        "figures": analysis.as_ref().map(Measure::kept).ok(),
+        "error": analysis.as_ref().err(),
+        "chambers_at_end": chambers,
+    });
+    let path = kept_path(kept, run);
+    std::fs::create_dir_all(kept).with_context(|| format!("cannot create {}", kept.display()))?;
+    std::fs::write(&path, serde_json::to_string_pretty(&record)? + "\n")
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(match analysis {
+        Ok(analysis) => Ok(Analysed {
+            name: run.to_string(),
+            dir: Some(dir.to_path_buf()),
+            run: run_json_of(record),
+            analysis,
+            a_omega,
+            chambers,
+        }),
+        Err(e) => Err(format!("could not be analysed: {}", short(&e))),
+    })
+}
+
+/// The run.json a kept record holds.
+fn run_json_of(mut record: Value) -> Value {
+    record["run"].take()
+}
+
+/// Run `run` from the record an earlier report kept (`path`). Err: why it is left out.
+fn from_record(path: &Path, run_json: Value, run: &str) -> Result<Analysed, String> {
+    let j = read_json(path).map_err(|e| format!("{e:#}"))?;
+    let figures = j["figures"].clone();
+    if !figures.is_object() {
+        return Err(match j["error"].as_str() {
+            Some(e) => format!("could not be analysed: {}", short(e)),
+            None => "its record keeps no figures".into(),
+        });
+    }
+    let a_omega = j["a_omega_m_per_s"]
+        .as_f64()
+        .filter(|a| a.is_finite() && *a >= 0.0)
+        .ok_or_else(|| {
+            format!(
+                "its record's a_omega_m_per_s is {}, not a number",
+                short(&j["a_omega_m_per_s"].to_string())
+            )
+        })?;
+    Ok(Analysed {
+        name: run.to_string(),
+        dir: None,
+        run: run_json,
+        analysis: figures,
+        a_omega,
+        chambers: j["chambers_at_end"].as_str().map(str::to_string),
+    })
 }
 
 /// The last row's chamber counts ("333 n_glass_chamber1, …"), if any.

@@ -68,6 +68,22 @@ pub fn seed_duration(case: &str) -> f64 {
         .unwrap_or(10.0)
 }
 
+/// Where in an analysis (JSON pointers) the measures read their numbers (with the chambers'
+/// final shares, `chambers.per_chamber[k].final`).
+const FIGURES: [&str; 11] = [
+    "/segregation/mean_second_half",
+    "/intensity_of_segregation/excess_over_baseline",
+    "/convection/rolls",
+    "/surface/heap_mean_deg",
+    "/surface/tilt_mean_abs_deg",
+    "/surface/tilt_of_mean_profile_deg",
+    "/flight/void_layers/frames_with_void",
+    "/gas/speed_above_m_per_s",
+    "/profile/sandwich/top_quarter",
+    "/profile/sandwich/middle_half",
+    "/profile/sandwich/bottom_quarter",
+];
+
 /// A figure of a run's analysis (docs/analysis.md) that one of the seed's phenomena is judged by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Measure {
@@ -130,19 +146,6 @@ impl Measure {
     /// The part of an analysis that `value` reads, for every measure: what a report keeps of a
     /// run (`<pictures>/runs/<run>.json`) so that a later report judges it without its records.
     pub fn kept(a: &Value) -> Value {
-        const FIGURES: [&str; 11] = [
-            "/segregation/mean_second_half",
-            "/intensity_of_segregation/excess_over_baseline",
-            "/convection/rolls",
-            "/surface/heap_mean_deg",
-            "/surface/tilt_mean_abs_deg",
-            "/surface/tilt_of_mean_profile_deg",
-            "/flight/void_layers/frames_with_void",
-            "/gas/speed_above_m_per_s",
-            "/profile/sandwich/top_quarter",
-            "/profile/sandwich/middle_half",
-            "/profile/sandwich/bottom_quarter",
-        ];
         let mut out = Value::Object(Default::default());
         for path in FIGURES {
             if let Some(v) = a.pointer(path) {
@@ -164,6 +167,80 @@ impl Measure {
                 .collect();
             out["chambers"] = serde_json::json!({ "per_chamber": finals });
         }
+        out
+    }
+
+    /// What in an analysis (or the figures a report kept of it) is not a number where the
+    /// measures read one: each as "path is value, not a number" (an object on the way, a
+    /// string, a list, a boolean). An absent or null figure is not measured, not a fault.
+    pub fn faults(a: &Value) -> Vec<String> {
+        let mut out = Vec::new();
+        let shown = |v: &Value| {
+            let s = v.to_string();
+            if s.chars().count() > 40 {
+                format!("{}…", s.chars().take(40).collect::<String>())
+            } else {
+                s
+            }
+        };
+        for path in FIGURES {
+            let mut at = a;
+            let keys: Vec<&str> = path[1..].split('/').collect();
+            for (k, key) in keys.iter().enumerate() {
+                let here = if k == 0 {
+                    "the analysis".to_string()
+                } else {
+                    keys[..k].join(".")
+                };
+                match at {
+                    Value::Null => break,
+                    Value::Object(m) => match m.get(*key) {
+                        Some(v) => at = v,
+                        None => {
+                            at = &Value::Null;
+                            break;
+                        }
+                    },
+                    v => {
+                        out.push(format!("{here} is {}, not an object of figures", shown(v)));
+                        at = &Value::Null;
+                        break;
+                    }
+                }
+            }
+            if !(at.is_null() || at.is_number()) {
+                out.push(format!("{} is {}, not a number", keys.join("."), shown(at)));
+            }
+        }
+        match &a["chambers"]["per_chamber"] {
+            Value::Null => {}
+            Value::Array(list) => {
+                for (k, c) in list.iter().enumerate() {
+                    match &c["final"] {
+                        Value::Null => {}
+                        Value::Object(m) => {
+                            for (species, v) in m {
+                                if !(v.is_null() || v.is_number()) {
+                                    out.push(format!(
+                                        "chambers.per_chamber.{k}.final.{species} is {}, not a number",
+                                        shown(v)
+                                    ));
+                                }
+                            }
+                        }
+                        v => out.push(format!(
+                            "chambers.per_chamber.{k}.final is {}, not an object of shares",
+                            shown(v)
+                        )),
+                    }
+                }
+            }
+            v => out.push(format!(
+                "chambers.per_chamber is {}, not a list of chambers",
+                shown(v)
+            )),
+        }
+        out.dedup();
         out
     }
 

@@ -56,14 +56,14 @@ pub fn frame_of(s: &Snapshot) -> Frame {
 /// The files of `dir/strobe/` in step order.
 fn strobe_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let d = dir.join("strobe");
-    let missing = || {
+    let missing = |found: String| {
         anyhow!(
-            "{}: no strobe snapshots; the analysis needs at least {MIN_STROBES} (run with \
+            "{}: {found}; the analysis needs at least {MIN_STROBES} (run with \
              output.strobe = true in the scenario's [output], and at least {MIN_STROBES} base cycles)",
             d.display()
         )
     };
-    let list = std::fs::read_dir(&d).map_err(|_| missing())?;
+    let list = std::fs::read_dir(&d).map_err(|_| missing("no strobe snapshots".into()))?;
     let mut files: Vec<(u64, PathBuf)> = Vec::new();
     for e in list.filter_map(|e| e.ok()) {
         let p = e.path();
@@ -73,10 +73,34 @@ fn strobe_files(dir: &Path) -> Result<Vec<PathBuf>> {
         }
     }
     files.sort();
+    // one strobe snapshot a cycle: two of one step are a copy (a damaged folder)
+    if let Some(w) = files.windows(2).find(|w| w[0].0 == w[1].0) {
+        bail!(
+            "{} and {} are both of step {}: one strobe snapshot a base cycle (a copied file?)",
+            w[0].1.display(),
+            w[1].1.display(),
+            w[0].0
+        );
+    }
     if files.len() < MIN_STROBES {
-        return Err(missing().context(format!("{} strobe snapshots found", files.len())));
+        let found = match files.len() {
+            0 => "no strobe snapshots (strobe-NNNNNN.csv) in it".to_string(),
+            1 => "1 strobe snapshot found".to_string(),
+            n => format!("{n} strobe snapshots found"),
+        };
+        return Err(missing(found));
     }
     Ok(files.into_iter().map(|(_, p)| p).collect())
+}
+
+/// An [`Interrupted`](crate::base::stop::Interrupted) error once SIGINT or SIGTERM has
+/// arrived: the analysis looks between its files and its figures, so it stops within a
+/// moment, writing no analysis.json.
+pub(crate) fn stop_if_asked() -> Result<()> {
+    if crate::base::stop::interrupted() {
+        bail!(crate::base::stop::Interrupted);
+    }
+    Ok(())
 }
 
 /// Reads a run's records ([`RunRecords`]), with a progress bar over the files.
@@ -103,8 +127,10 @@ pub fn read_run(dir: &Path) -> Result<RunRecords> {
             dir.join("snapshots").display()
         );
     }
-    let bar = progress(strobes.len() + snaps.len(), "records");
+    let grids = snaps.iter().filter(|s| s.1.is_some()).count();
+    let bar = progress(strobes.len() + snaps.len() + grids, "records");
     let read = |p: &Path| -> Result<Frame> {
+        stop_if_asked()?;
         bar.inc(1);
         let s = Snapshot::read_for(p, &model).map_err(anyhow::Error::msg)?;
         Ok(frame_of(&s))
@@ -120,7 +146,11 @@ pub fn read_run(dir: &Path) -> Result<RunRecords> {
     let gas = snaps
         .iter()
         .filter_map(|(_, g)| g.as_ref())
-        .map(|g| read_gas_grid(g))
+        .map(|g| {
+            stop_if_asked()?;
+            bar.inc(1);
+            read_gas_grid(g)
+        })
         .collect::<Result<Vec<_>>>()?;
     bar.finish_and_clear();
     Ok(RunRecords {
@@ -137,6 +167,16 @@ pub fn read_run(dir: &Path) -> Result<RunRecords> {
 pub fn analysis(rec: &RunRecords, pictures: Option<&Path>) -> Result<Value> {
     let mut out = Map::new();
     out.insert("vibrobed_version".into(), env!("CARGO_PKG_VERSION").into());
+    // what was analysed: the records' counts (`analyze` adds the run's steps, t and status),
+    // so that an analysis of a shorter run, or of a run still writing, is known for stale
+    out.insert(
+        "analysed".into(),
+        serde_json::json!({
+            "series_rows": rec.series.rows.len(),
+            "strobe_snapshots": rec.strobe.len(),
+            "snapshots": rec.snapshots.len(),
+        }),
+    );
     let parts = figures::all(rec)?;
     for (key, value) in parts.fields {
         out.insert(key.into(), value);
@@ -161,10 +201,104 @@ pub fn analysis(rec: &RunRecords, pictures: Option<&Path>) -> Result<Value> {
 /// `vibrobed analyze RUN_DIR`: reads the run's records, writes `RUN_DIR/analysis.json` and
 /// the pictures in `RUN_DIR/analysis/`. Returns the JSON.
 pub fn analyze(dir: &Path) -> Result<Value> {
+    // run.json before the records: a run still writing has then written at least what it says
+    let run = run_stamp(dir);
     let rec = read_run(dir)?;
-    let json = analysis(&rec, Some(&dir.join("analysis")))?;
+    let mut json = analysis(&rec, Some(&dir.join("analysis")))?;
+    if let Some(a) = json["analysed"].as_object_mut() {
+        for (key, value) in run {
+            a.insert(key.into(), value);
+        }
+    }
     let p = dir.join("analysis.json");
     write_atomic(&p, &serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", p.display()))?;
     Ok(json)
+}
+
+/// What of `dir/run.json` an analysis records in its "analysed": the run's steps, simulated
+/// seconds and status (null where run.json lacks them, or is not there or not JSON).
+fn run_stamp(dir: &Path) -> [(&'static str, Value); 3] {
+    let run: Value = std::fs::read_to_string(dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
+    ["steps", "simulated_seconds", "status"]
+        .map(|k| (k, run.get(k).cloned().unwrap_or(Value::Null)))
+}
+
+/// The records in `dir` as an analysis counts them: series rows (whole lines after the
+/// header; a last line cut short is not a row), strobe snapshots and snapshots (their files).
+fn record_counts(dir: &Path) -> [(&'static str, Value); 3] {
+    let rows = std::fs::read(dir.join("series.csv")).map_or(0, |b| {
+        b.iter().filter(|&&c| c == b'\n').count().saturating_sub(1)
+    });
+    let files = |sub: &str, prefix: &str| {
+        std::fs::read_dir(dir.join(sub)).map_or(0, |list| {
+            list.filter_map(|e| e.ok())
+                .filter(|e| {
+                    let n = e.file_name();
+                    let n = n.to_string_lossy();
+                    n.starts_with(prefix) && n.ends_with(".csv")
+                })
+                .count()
+        })
+    };
+    [
+        ("series_rows", rows.into()),
+        ("strobe_snapshots", files("strobe", "strobe-").into()),
+        ("snapshots", files("snapshots", "snapshot-").into()),
+    ]
+}
+
+/// Why `dir/analysis.json` does not describe the run as it is now (None: it does): it is
+/// missing or not JSON, was written by another vibrobed, records no "analysed", or its steps,
+/// simulated seconds or status differ from run.json's (the run was resumed, or was still
+/// writing), or its counts of series rows, strobe snapshots or snapshots from the folder's, or
+/// a picture it names is gone.
+pub fn analysis_staleness(dir: &Path) -> Option<String> {
+    let p = dir.join("analysis.json");
+    let Ok(text) = std::fs::read_to_string(&p) else {
+        return Some(format!("no {}", p.display()));
+    };
+    let Ok(a) = serde_json::from_str::<Value>(&text) else {
+        return Some(format!("{} is not JSON", p.display()));
+    };
+    let version = env!("CARGO_PKG_VERSION");
+    if a["vibrobed_version"].as_str() != Some(version) {
+        return Some(format!(
+            "{} was written by vibrobed {}, not {version}",
+            p.display(),
+            a["vibrobed_version"]
+        ));
+    }
+    let Some(analysed) = a["analysed"].as_object() else {
+        return Some(format!(
+            "{} does not record what it analysed (no \"analysed\")",
+            p.display()
+        ));
+    };
+    for (key, now) in run_stamp(dir).into_iter().chain(record_counts(dir)) {
+        let then = analysed.get(key).unwrap_or(&Value::Null);
+        if *then != now {
+            return Some(format!(
+                "{} analysed {key} = {then}, the run has {now} now",
+                p.display()
+            ));
+        }
+    }
+    for part in ["convection", "gas", "surface"] {
+        if let Some(pic) = a[part]["picture"].as_str() {
+            if !dir.join(pic).is_file() {
+                return Some(format!("{} names {pic}, which is gone", p.display()));
+            }
+        }
+    }
+    None
+}
+
+/// Whether `dir/analysis.json` describes the run as it is now ([`analysis_staleness`]): a
+/// report, and Python, re-analyse a run whose analysis is not current.
+pub fn analysis_is_current(dir: &Path) -> bool {
+    analysis_staleness(dir).is_none()
 }
