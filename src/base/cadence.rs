@@ -5,7 +5,8 @@ use crate::base::model::Model;
 /// When a run records (the CPU's record cadence, in one place: `vibrobed run`, a sweep's
 /// members and a GPU ensemble's replicas follow it): a series row every
 /// `output.series_interval`, a snapshot every `output.snapshot_interval` (both rounded to
-/// whole steps, at least one), both at step 0 and at the last step; with `output.strobe`, a
+/// whole steps, at least one), both at step 0 and at the last step (the last taking the place
+/// of a regular snapshot a few steps before it, [`Cadence::snap_skipped`]); with `output.strobe`, a
 /// strobe snapshot once a base cycle ([`Strobe`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cadence {
@@ -13,6 +14,11 @@ pub struct Cadence {
     pub total: u64,
     pub series_every: u64,
     pub snap_every: u64,
+    /// The regular snapshot the last step's takes the place of: where the duration is a
+    /// whole number of snapshot intervals, the interval's rounding to whole steps may put
+    /// the last regular snapshot a few steps before the end (two snapshots a step apart);
+    /// the end's is then that snapshot.
+    pub snap_skipped: Option<u64>,
     /// The strobe's steps; None without `output.strobe`.
     pub strobe: Option<Strobe>,
     /// The strobe of the earlier motion the base still follows where the run stands, and the
@@ -72,10 +78,18 @@ impl Strobe {
 impl Cadence {
     pub fn new(model: &Model) -> Cadence {
         let (s, dt) = (&model.scenario, model.delta_t);
+        let total = (s.time.duration / dt).ceil() as u64;
+        let snap_every = ((s.output.snapshot_interval / dt).round() as u64).max(1);
+        let intervals = s.time.duration / s.output.snapshot_interval;
+        let k = intervals.round();
+        let snap_skipped = ((intervals - k).abs() < 1e-6 && k >= 1.0)
+            .then(|| k as u64 * snap_every)
+            .filter(|&last| last > 0 && last < total);
         Cadence {
-            total: (s.time.duration / dt).ceil() as u64,
+            total,
             series_every: ((s.output.series_interval / dt).round() as u64).max(1),
-            snap_every: ((s.output.snapshot_interval / dt).round() as u64).max(1),
+            snap_every,
+            snap_skipped,
             strobe: s.output.strobe.then(|| Strobe {
                 start: s.vibration.start,
                 period: 1.0 / s.vibration.frequency,
@@ -103,7 +117,8 @@ impl Cadence {
     pub fn wants(&self, step: u64) -> (bool, bool) {
         (
             step.is_multiple_of(self.series_every) || step == self.total,
-            step.is_multiple_of(self.snap_every) || step == self.total,
+            (step.is_multiple_of(self.snap_every) && Some(step) != self.snap_skipped)
+                || step == self.total,
         )
     }
 
@@ -120,8 +135,12 @@ impl Cadence {
 
     /// The next step after `step` that records something.
     pub fn next(&self, step: u64) -> u64 {
+        let mut snap = (step / self.snap_every + 1) * self.snap_every;
+        if Some(snap) == self.snap_skipped {
+            snap += self.snap_every;
+        }
         let next = ((step / self.series_every + 1) * self.series_every)
-            .min((step / self.snap_every + 1) * self.snap_every)
+            .min(snap)
             .min(self.total);
         let next = match self.strobe {
             Some(s) => next.min(s.next(step)),

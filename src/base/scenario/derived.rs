@@ -314,7 +314,7 @@ impl Scenario {
         // the records of sim::Cadence: every so many steps from the first, and at the last
         let c = Cadence::new(&m);
         let snaps = if o.snapshots {
-            c.total.div_ceil(c.snap_every) + 1
+            c.total.div_ceil(c.snap_every) + 1 - c.snap_skipped.is_some() as u64
         } else {
             0
         };
