@@ -299,6 +299,25 @@ def test_analysis_returns_what_vibrobed_analyze_writes(scratch):
 
 
 @needs_cli
+def test_analysis_after_a_resume_describes_the_lengthened_run(scratch):
+    # analysis() analyses the run as it is now: an analysis.json of the shorter run is not
+    # returned in its place (issue 45, item 7)
+    out = scratch / "lengthened"
+    code, err = cli("run", VACUUM, "--duration", "0.1", "--backend", "cpu", "--quiet",
+                    "--out", out)
+    assert code == 0, err
+    first = vibrobed.read_run(out).analysis()["analysed"]
+    code, err = cli("resume", out, "--duration", "0.15", "--quiet")
+    assert code == 0, err
+    run = vibrobed.read_run(out)
+    now = run.analysis()["analysed"]
+    print("analysed before", first, "after", now)
+    assert now["simulated_seconds"] == run.info["simulated_seconds"] > first["simulated_seconds"]
+    assert now["steps"] == run.info["steps"]
+    assert now["strobe_snapshots"] == run.info["strobes"]
+
+
+@needs_cli
 def test_read_run_refuses_what_is_not_whole(scratch):
     """read_run's readers take whole records or refuse by name: a run.json that is not JSON
     raises ValueError naming it (was a bare JSONDecodeError); snapshots come in the order of

@@ -376,7 +376,7 @@ impl Snapshot {
         };
         Ok(Snapshot {
             t: finite(t, "t")?,
-            step: step.ok_or_else(|| bad("line 2: missing step"))?,
+            step: step.ok_or_else(|| bad("line 2: no step=N (a whole number of steps)"))?,
             base_z: finite(base_z, "base_z")?,
             particles,
         })
@@ -391,6 +391,18 @@ impl Snapshot {
             model.scenario.species.len(),
         )
         .and_then(|()| snap.check_inside(model))
+        .and_then(|()| {
+            // a record of the run lies within it: from the end of settling to its duration
+            let end = model.scenario.time.duration;
+            if snap.t >= 0.0 && snap.t <= end + 2.0 * model.delta_t {
+                Ok(())
+            } else {
+                Err(format!(
+                    "line 2: t={:e}: not within the run, 0 to {end} s (the file is damaged)",
+                    snap.t
+                ))
+            }
+        })
         .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(snap)
     }
@@ -446,10 +458,12 @@ impl Snapshot {
     /// The step of the snapshot in `path` (from its first two lines, without reading its
     /// rows).
     pub fn read_step(path: &Path) -> Result<u64, String> {
-        open_snapshot(path)?
-            .1
-             .1
-            .ok_or_else(|| format!("{}: missing step", path.display()))
+        open_snapshot(path)?.1 .1.ok_or_else(|| {
+            format!(
+                "{}: line 2: no step=N (a whole number of steps): the file is damaged",
+                path.display()
+            )
+        })
     }
 }
 

@@ -155,3 +155,38 @@ pub fn vibrobed_in(dir: Option<&std::path::Path>, args: &[&str]) -> (i32, String
 pub fn vibrobed(args: &[&str]) -> (i32, String, String) {
     vibrobed_in(None, args)
 }
+
+/// `vibrobed args`, killed after `limit` (a guard against a hang, far above the seconds the
+/// command takes): Some((exit code, its stdout and stderr)), or None when it had to be killed.
+pub fn bounded(args: &[&str], limit: std::time::Duration) -> Option<(i32, String)> {
+    use std::io::Read;
+    let mut child = command()
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // read both beside the wait, so that a command that writes much cannot block on them
+    let read = |mut pipe: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = pipe.read_to_string(&mut text);
+            text
+        })
+    };
+    let out = read(Box::new(child.stdout.take().unwrap()));
+    let err = read(Box::new(child.stderr.take().unwrap()));
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let text = out.join().unwrap() + &err.join().unwrap();
+            return Some((status.code().unwrap_or(-1), text));
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}

@@ -76,6 +76,17 @@ fn short(text: &str) -> String {
     }
 }
 
+/// An error about the run in `dir` with the run's folder left out of its paths (the reason is
+/// listed under the run's name): "strobe/strobe-000002.csv: line 9: …", short enough to keep
+/// the file's name within [`short`]'s cut.
+fn within_run(error: &str, dir: &Path) -> String {
+    let d = dir.display().to_string();
+    error
+        .strip_prefix(&format!("analysing the case in {d}: "))
+        .unwrap_or(error)
+        .replace(&format!("{d}/"), "")
+}
+
 /// Where a run of a case is: its folder in the cases folder (finished), else the record a
 /// previous report kept of it.
 enum Source {
@@ -473,7 +484,7 @@ fn from_folder(
         Err(e) => {
             return Ok(Err(format!(
                 "cannot read its model: {}",
-                short(&format!("{e:#}"))
+                short(&within_run(&format!("{e:#}"), dir))
             )))
         }
     };
@@ -484,7 +495,7 @@ fn from_folder(
         }
         Some(why) => {
             say!("analysing {} ({why})", dir.display());
-            analyse_case(dir).map_err(|e| format!("{e:#}"))
+            analyse_case(dir).map_err(|e| within_run(&format!("{e:#}"), dir))
         }
     };
     let a_omega = m.amplitude * m.omega;

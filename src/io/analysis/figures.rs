@@ -121,7 +121,12 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
 }
 
 fn segregation_json(rec: &RunRecords) -> Result<Value> {
-    let (t, delta) = (column(rec, "t")?, column(rec, "segregation_index")?);
+    let (t, mut delta) = (column(rec, "t")?, column(rec, "segregation_index")?);
+    // Δ of one species cannot be formed (series.csv holds 0 there): null, as docs/analysis.md
+    let s = &rec.model.scenario;
+    if s.densest_species() == s.lightest_species() {
+        delta.iter_mut().for_each(|d| *d = f64::NAN);
+    }
     let half = t.last().copied().unwrap_or(0.0) / 2.0;
     let k = stride(t.len());
     Ok(json!({

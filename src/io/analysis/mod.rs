@@ -127,6 +127,7 @@ pub fn read_run(dir: &Path) -> Result<RunRecords> {
             dir.join("snapshots").display()
         );
     }
+    check_whole(dir, &series, strobes.len(), snaps.len())?;
     let grids = snaps.iter().filter(|s| s.1.is_some()).count();
     let bar = progress(strobes.len() + snaps.len() + grids, "records");
     let read = |p: &Path| -> Result<Frame> {
@@ -162,6 +163,65 @@ pub fn read_run(dir: &Path) -> Result<RunRecords> {
     })
 }
 
+/// A finished run's records are whole: its series reaches the end run.json states (its last
+/// row is the run's last step), and its folders hold the strobe snapshots and snapshots
+/// run.json counts. A run still writing, stopped or failed is not held to it (its records
+/// may run ahead of run.json); a folder without run.json neither.
+fn check_whole(dir: &Path, series: &SeriesTable, strobes: usize, snaps: usize) -> Result<()> {
+    let Some(run) = std::fs::read_to_string(dir.join("run.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+    else {
+        return Ok(());
+    };
+    if run["status"].as_str() != Some("finished") {
+        return Ok(());
+    }
+    let j = dir.join("run.json");
+    if series.rows.is_empty() {
+        bail!(
+            "{}: no rows, and {} says the run finished: the series is cut short (the file is \
+             damaged)",
+            dir.join("series.csv").display(),
+            j.display()
+        );
+    }
+    if let (Some(end), Some(last)) = (
+        run["simulated_seconds"].as_f64(),
+        series.column("t").and_then(|t| t.last().copied()),
+    ) {
+        // rows are written with 8 digits: the last row's t is the end's within that
+        if last < end * (1.0 - 1e-6) - 1e-12 {
+            bail!(
+                "{}: its last row (line {}) is at t = {last:e} s, and {} says the run finished at                  t = {end:e} s: the series is cut short (the file is damaged)",
+                dir.join("series.csv").display(),
+                series.rows.len() + 1,
+                j.display()
+            );
+        }
+    }
+    for (key, found, sub) in [
+        ("strobes", strobes, "strobe"),
+        ("snapshots", snaps, "snapshots"),
+    ] {
+        match run[key].as_u64() {
+            Some(n) if n != found as u64 && !(sub == "snapshots" && found == 0) => bail!(
+                "{}: holds {found} {}, and {} counts {n}: files are missing or copied (the \
+                 folder is damaged)",
+                dir.join(sub).display(),
+                if sub == "strobe" {
+                    "strobe snapshots"
+                } else {
+                    "snapshots"
+                },
+                j.display()
+            ),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// The analysis of a run's records: the JSON object of `analysis.json`, and the pictures
 /// into `pictures` when given (their names go into the JSON, relative to the run).
 pub fn analysis(rec: &RunRecords, pictures: Option<&Path>) -> Result<Value> {
@@ -192,6 +252,7 @@ pub fn analysis(rec: &RunRecords, pictures: Option<&Path>) -> Result<Value> {
             pictures::gas(rec, g, dir)?;
             out["gas"]["picture"] = name("gas.png").into();
         }
+        stop_if_asked()?;
         pictures::surface(rec, &parts.surface_mean, dir)?;
         out["surface"]["picture"] = name("surface.png").into();
     }
@@ -210,6 +271,8 @@ pub fn analyze(dir: &Path) -> Result<Value> {
             a.insert(key.into(), value);
         }
     }
+    // the last moment to stop: past it the analysis is written whole
+    stop_if_asked()?;
     let p = dir.join("analysis.json");
     write_atomic(&p, &serde_json::to_string_pretty(&json)?)
         .with_context(|| format!("cannot write {}", p.display()))?;
