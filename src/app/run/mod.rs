@@ -24,12 +24,13 @@ pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
 pub use set::{apply_sets, with_fields, with_motion_kept, with_sets};
 
 use crate::app::drive::{Drive, Failure, Flow};
+use crate::base::cadence::Cadence;
 use crate::base::model::Model;
 use crate::base::scenario::{Num, Scenario};
 use crate::base::stop::{interrupted, is_interrupted, kept, Interrupted};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::lock::lock;
-use crate::io::output::SeriesWriter;
+use crate::io::output::{SeriesWriter, Snapshot};
 use crate::measure::diagnostics::Settled;
 use crate::sim::backend;
 use crate::sim::backend::Backend;
@@ -131,7 +132,7 @@ pub fn check_cadence(
     every: &str,
     stop_at: Option<f64>,
 ) -> Result<()> {
-    let cadence = crate::base::cadence::Cadence::new(model);
+    let cadence = Cadence::new(model);
     let dt = model.delta_t;
     let steps = |t: f64| ((t / dt).round() as u64).max(1);
     if let Some(c) = checkpoint_every {
@@ -411,7 +412,7 @@ fn recorded_end(dir: &Path) -> Option<(f64, String)> {
             })
             .max();
         if let Some(p) = last {
-            if let Ok(snap) = crate::io::output::Snapshot::read(&p) {
+            if let Ok(snap) = Snapshot::read(&p) {
                 take(snap.t, p.display().to_string());
             }
         }

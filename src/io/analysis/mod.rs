@@ -11,6 +11,7 @@ mod figures;
 mod pictures;
 
 use crate::base::model::Model;
+use crate::base::stop::{interrupted, Interrupted};
 use crate::io::export::{progress, read_gas_grid, run_model, snapshot_files};
 use crate::io::output::{write_atomic, SeriesTable, Snapshot};
 use crate::measure::analysis::{Frame, Grain};
@@ -97,8 +98,8 @@ fn strobe_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// arrived: the analysis looks between its files and its figures, so it stops within a
 /// moment, writing no analysis.json.
 pub(crate) fn stop_if_asked() -> Result<()> {
-    if crate::base::stop::interrupted() {
-        bail!(crate::base::stop::Interrupted);
+    if interrupted() {
+        bail!(Interrupted);
     }
     Ok(())
 }
