@@ -133,6 +133,81 @@ fn two_counter_rotating_halves_give_two_rolls() {
     assert_eq!(r.walls, "up at the walls");
 }
 
+/// Strobe frames of a bed at rest but for noise: each frame every grain sits at its place in
+/// `bed` moved by `jitter(cycle, grain)` (m, across and up); nothing drifts.
+fn noisy(
+    bed: &[Grain],
+    n: usize,
+    period: f64,
+    mut jitter: impl FnMut(usize, &Grain) -> (f64, f64),
+) -> Vec<Frame> {
+    (0..n)
+        .map(|k| Frame {
+            t: k as f64 * period,
+            grains: bed
+                .iter()
+                .map(|g| {
+                    let (dx, dz) = jitter(k, g);
+                    Grain {
+                        x: g.x + dx,
+                        z: g.z + dz,
+                        ..*g
+                    }
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+#[test]
+fn a_noise_field_gives_no_roll() {
+    // every grain jittered by up to ±0.2 d each cycle, independently: no drift anywhere
+    let bed = block(0.0, W, 0.01);
+    let mut rng = Rng::new(11);
+    let f = noisy(&bed, 30, 1.0 / 30.0, |_, _| {
+        (
+            0.4 * D * (rng.uniform() - 0.5),
+            0.4 * D * (rng.uniform() - 0.5),
+        )
+    });
+    let r = rolls(&drift(&f, W, 2.0 * D).unwrap());
+    println!(
+        "noise: {} rolls, {}, speed {:.3} mm/s",
+        r.rolls.len(),
+        r.walls,
+        r.speed * 1e3
+    );
+    assert_eq!(r.rolls.len(), 0, "noise makes no roll");
+}
+
+#[test]
+fn noise_shared_by_a_cycle_s_displacements_gives_no_roll() {
+    // each cycle each column of 2 d moves up or down as one by up to ±0.2 d (the bed breathes
+    // unevenly), and every grain by ±0.02 d more: the displacements of one cycle are not
+    // independent, and a spread taken over them as if they were sees bands that are not there
+    let bed = block(0.0, W, 0.01);
+    let mut rng = Rng::new(5);
+    let columns = (W / (2.0 * D)).round() as usize;
+    let shared: Vec<Vec<f64>> = (0..30)
+        .map(|_| {
+            (0..columns)
+                .map(|_| 0.4 * D * (rng.uniform() - 0.5))
+                .collect()
+        })
+        .collect();
+    let f = noisy(&bed, 30, 1.0 / 30.0, |k, g| {
+        let c = ((g.x / (2.0 * D)) as usize).min(columns - 1);
+        (0.0, shared[k][c] + 0.04 * D * (rng.uniform() - 0.5))
+    });
+    let r = rolls(&drift(&f, W, 2.0 * D).unwrap());
+    println!("shared noise: {} rolls, {}", r.rolls.len(), r.walls);
+    assert_eq!(
+        r.rolls.len(),
+        0,
+        "noise shared within a cycle makes no roll"
+    );
+}
+
 /// A bed whose top follows `surface(x)`: columns of grains one diameter apart, the top one
 /// touching the surface, jittered by ±0.05 D (seeded), and one grain in flight above.
 fn surfaced(surface: impl Fn(f64) -> f64) -> Vec<Grain> {

@@ -4,7 +4,9 @@ use super::{stop_if_asked, RunRecords};
 use crate::base::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
-use crate::measure::analysis::{chambers, flight, mean, segregation, surface, Frame, Grain};
+use crate::measure::analysis::{
+    chambers, concentrates, flight, mean, segregation, surface, Frame, Grain,
+};
 use crate::measure::diagnostics::partitions;
 use anyhow::{anyhow, Result};
 use serde_json::{json, Value};
@@ -65,6 +67,11 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
     fields.push((
         "intensity_of_segregation",
         intensity_json(rec, two.then_some(heavy), d)?,
+    ));
+    stop_if_asked()?;
+    fields.push((
+        "local_concentrates",
+        concentrates_json(rec, two.then_some(heavy), d),
     ));
     stop_if_asked()?;
     fields.push(("profile", profile_json(rec, two.then_some(heavy), d)));
@@ -141,6 +148,33 @@ fn segregation_json(rec: &RunRecords) -> Result<Value> {
 
 fn grains(frames: &[Frame]) -> Vec<&[Grain]> {
     frames.iter().map(|f| f.grains.as_slice()).collect()
+}
+
+fn concentrates_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
+    let cell = INTENSITY_CELL_D * d;
+    let frames = grains(&rec.strobe);
+    let c = heavy.and_then(|h| concentrates::local_concentrates(&frames, h, cell, RELABELLINGS, 1));
+    let n = rec.strobe.len();
+    // strobe snapshots are one a base cycle: the lifetime in seconds by their mean spacing
+    let spacing = (n > 1).then(|| (rec.strobe[n - 1].t - rec.strobe[0].t) / (n - 1) as f64);
+    let c = c.as_ref();
+    json!({
+        "definition": "Danckwerts' intensity I of the time-averaged heavy fraction over square cells of the strobe snapshots, less I_strata, the same with the species relabelled at random within each cell row of each snapshot: excess = I − I_strata, 0 for a mixed or a layered bed, near 1 for pure clusters side by side (Danckwerts 1952, Appl. Sci. Res. A3, 279); clusters: 4-connected cells whose heavy fraction is more than halfway from their row's to pure; lifetime: the lag at which the autocorrelation of the cells' deviations from their row falls below 1/e",
+        "cell_m": cell,
+        "cell_diameters": INTENSITY_CELL_D,
+        "min_mean_particles_per_cell": concentrates::MIN_PER_CELL,
+        "frames": n,
+        "relabellings": RELABELLINGS,
+        "intensity": num(c.map(|c| c.intensity)),
+        "strata_baseline": num(c.map(|c| c.strata_baseline)),
+        "excess": num(c.map(|c| c.excess)),
+        "cells": c.map(|c| c.cells),
+        "clusters": c.map(|c| c.clusters),
+        "mean_cluster_cells": num(c.map(|c| c.mean_cluster_cells)),
+        "lifetime_cycles": num(c.and_then(|c| c.lifetime_frames)),
+        "lifetime_s": num(c.and_then(|c| c.lifetime_frames).zip(spacing).map(|(l, s)| l * s)),
+        "lifetime_longer_than_half_the_run": c.map(|c| c.lifetime_frames.is_none()),
+    })
 }
 
 fn intensity_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Result<Value> {
@@ -238,7 +272,8 @@ fn convection_json(rec: &RunRecords, d: f64) -> (Value, Option<Drift>) {
     };
     let r = convection::rolls(&dr);
     let v = json!({
-        "definition": "drift over whole base cycles between consecutive strobe snapshots, averaged in square cells; ψ with u = ∂ψ/∂z, w = −∂ψ/∂x; a roll between each up and down band of the column-mean vertical drift",
+        "definition": "drift over whole base cycles between consecutive strobe snapshots, averaged in square cells; ψ with u = ∂ψ/∂z, w = −∂ψ/∂x; a roll between each up and down band of the column-mean vertical drift, a band where the mean over cycles of a column's cycle mean exceeds 2 standard errors of those cycle means (each cycle one sample)",
+        "band_sigmas": convection::BAND_SIGMAS,
         "cell_m": [dr.cell_x(), dr.cell],
         "nx": dr.nx,
         "nz": dr.nz,
@@ -281,6 +316,12 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
         .map(|(&s, &c)| (c > 0).then(|| s / c as f64))
         .collect();
     let flips = surface::flips(&t, &tilt);
+    let persistence = surface::persistence(&tilt);
+    let span = t
+        .last()
+        .zip(t.first())
+        .map(|(b, a)| b - a)
+        .filter(|&s| s > 0.0);
     let v = json!({
         "definition": "h(x): highest particle top touching the bed per column at the strobe phase; tilt: least-squares slope; heap: tent fit a − s|x − x_p|; flips past ±2°",
         "columns": n,
@@ -298,6 +339,8 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
         "tilt_flips": flips.at.len(),
         "flip_times_s": flips.at,
         "flip_period_s": num(flips.period),
+        "tilt_persistence": num(persistence),
+        "tilt_flips_per_s": num(span.map(|s| flips.at.len() as f64 / s)),
     });
     (v, h_mean)
 }

@@ -17,10 +17,12 @@ pub struct Drift {
     pub u: Vec<f64>,
     /// Mean vertical drift velocity per cell, m/s (0 where no particle passed).
     pub w: Vec<f64>,
-    /// Mean square of the vertical drift velocities per cell, m²/s² (for the spread).
-    pub w2: Vec<f64>,
     /// Displacements averaged per cell.
     pub count: Vec<u32>,
+    /// Per pair of consecutive frames (one base cycle), each column's mean vertical drift
+    /// velocity, m/s (NaN where no displacement fell in it): the cycle-block samples of
+    /// [`rolls`], as the displacements of one cycle are not independent of one another.
+    pub cycles: Vec<Vec<f64>>,
     /// Stream function ψ per cell, m²/s ([`stream_function`]).
     pub psi: Vec<f64>,
 }
@@ -51,12 +53,13 @@ pub fn drift_groups(groups: &[&[Frame]], width: f64, cell: f64) -> Option<Drift>
     let nz = ((top / cell).floor().min(super::flight::MAX_BINS as f64) as usize + 1).max(1);
     let cell_x = width / nx as f64;
     let (mut u, mut w, mut count) = (vec![0.0; nx * nz], vec![0.0; nx * nz], vec![0u32; nx * nz]);
-    let mut w2 = vec![0.0; nx * nz];
+    let mut cycles = Vec::new();
     for pair in groups.iter().flat_map(|g| g.windows(2)) {
         let dt = pair[1].t - pair[0].t;
         if dt.is_nan() || dt <= 0.0 || pair[0].grains.len() != pair[1].grains.len() {
             continue;
         }
+        let (mut cs, mut cn) = (vec![0.0; nx], vec![0u32; nx]);
         for (a, b) in pair[0].grains.iter().zip(&pair[1].grains) {
             let (mx, mz) = (0.5 * (a.x + b.x), 0.5 * (a.z + b.z));
             let i = ((mx / cell_x).floor().max(0.0) as usize).min(nx - 1);
@@ -64,15 +67,21 @@ pub fn drift_groups(groups: &[&[Frame]], width: f64, cell: f64) -> Option<Drift>
             let k = i + nx * j;
             u[k] += (b.x - a.x) / dt;
             w[k] += (b.z - a.z) / dt;
-            w2[k] += ((b.z - a.z) / dt).powi(2);
             count[k] += 1;
+            cs[i] += (b.z - a.z) / dt;
+            cn[i] += 1;
         }
+        cycles.push(
+            cs.iter()
+                .zip(&cn)
+                .map(|(&s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
+                .collect(),
+        );
     }
     for k in 0..nx * nz {
         if count[k] > 0 {
             u[k] /= count[k] as f64;
             w[k] /= count[k] as f64;
-            w2[k] /= count[k] as f64;
         }
     }
     let psi = stream_function(nx, nz, cell_x, cell, &u, &w);
@@ -83,8 +92,8 @@ pub fn drift_groups(groups: &[&[Frame]], width: f64, cell: f64) -> Option<Drift>
         cell,
         u,
         w,
-        w2,
         count,
+        cycles,
         psi,
     })
 }
@@ -140,28 +149,31 @@ pub struct Rolls {
 pub const BAND_FLOOR: f64 = 0.15;
 
 /// A column's mean vertical drift counts only when it exceeds this many standard errors of
-/// the mean (its displacements' spread over their number's root): noise makes no band.
+/// the mean over cycles (each base cycle one sample: the spread of the cycles' column means
+/// over the root of their number): noise makes no band.
 pub const BAND_SIGMAS: f64 = 2.0;
 
-/// The rolls of `d`: each column's mean vertical drift w̄(x) over its displacements; columns
-/// with |w̄| ≥ [`BAND_FLOOR`]·max|w̄| and beyond [`BAND_SIGMAS`] standard errors form up and
-/// down bands; a roll sits at each boundary between an up band and a down band.
+/// The rolls of `d`: each column's mean vertical drift w̄(x), the mean over cycles of the
+/// cycle's column mean ([`Drift::cycles`]); columns with |w̄| ≥ [`BAND_FLOOR`]·max|w̄| and
+/// beyond [`BAND_SIGMAS`] standard errors (over at least 3 cycles) form up and down bands; a
+/// roll sits at each boundary between an up band and a down band.
 pub fn rolls(d: &Drift) -> Rolls {
     let mut cols = vec![0.0; d.nx];
     for (i, c) in cols.iter_mut().enumerate() {
-        let (mut s, mut s2, mut n) = (0.0, 0.0, 0.0);
-        for j in 0..d.nz {
-            let k = i + d.nx * j;
-            s += d.w[k] * d.count[k] as f64;
-            s2 += d.w2[k] * d.count[k] as f64;
-            n += d.count[k] as f64;
+        let samples: Vec<f64> = d
+            .cycles
+            .iter()
+            .map(|cycle| cycle[i])
+            .filter(|w| w.is_finite())
+            .collect();
+        let m = samples.len() as f64;
+        if m < 3.0 {
+            *c = 0.0;
+            continue;
         }
-        let mean = if n > 0.0 { s / n } else { 0.0 };
-        let se = if n > 1.0 {
-            ((s2 / n - mean * mean).max(0.0) / (n - 1.0)).sqrt()
-        } else {
-            f64::INFINITY
-        };
+        let mean = samples.iter().sum::<f64>() / m;
+        let var = samples.iter().map(|w| (w - mean).powi(2)).sum::<f64>() / (m - 1.0);
+        let se = (var / m).sqrt();
         *c = if mean.abs() > BAND_SIGMAS * se {
             mean
         } else {

@@ -10,6 +10,7 @@
 //! never NaN.
 
 pub mod chambers;
+pub mod concentrates;
 pub mod convection;
 pub mod flight;
 pub mod gas;

@@ -139,3 +139,36 @@ pub fn flips(t: &[f64], tilt: &[Option<f64>]) -> Flips {
     let period = (at.len() >= 2).then(|| 2.0 * (at[at.len() - 1] - at[0]) / (at.len() - 1) as f64);
     Flips { at, period }
 }
+
+/// The share of the tilts (degrees, None left out) whose sign is the one most of them have: 1
+/// for a tilt held one way all along, about 0.5 for a level surface whose tilt is noise either
+/// way. None without tilts.
+pub fn persistence(tilt: &[Option<f64>]) -> Option<f64> {
+    let signs: Vec<f64> = tilt.iter().flatten().map(|x| x.signum()).collect();
+    let up = signs.iter().filter(|&&x| x > 0.0).count();
+    (!signs.is_empty()).then(|| up.max(signs.len() - up) as f64 / signs.len() as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::base::rng::Rng;
+
+    #[test]
+    fn a_held_tilt_persists_and_noise_does_not() {
+        let mut rng = Rng::new(9);
+        // ±1° of noise about 3°: held one way; about 0°: either way
+        let held: Vec<Option<f64>> = (0..200)
+            .map(|_| Some(3.0 + 2.0 * (rng.uniform() - 0.5)))
+            .collect();
+        let level: Vec<Option<f64>> = (0..200)
+            .map(|_| Some(2.0 * (rng.uniform() - 0.5)))
+            .collect();
+        let (p_held, p_level) = (persistence(&held).unwrap(), persistence(&level).unwrap());
+        println!("persistence: held {p_held}, level {p_level}");
+        assert_eq!(p_held, 1.0);
+        // 200 signs at random: 0.5 within 3 binomial standard errors (0.106)
+        assert!(p_level < 0.5 + 0.106, "{p_level}");
+        assert_eq!(persistence(&[None, None]), None);
+    }
+}
