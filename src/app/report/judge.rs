@@ -186,15 +186,27 @@ pub fn miss(mean: f64, side: Side) -> f64 {
     }
 }
 
-/// What the air changes in a figure: air − vacuum, with the standard error of the difference
-/// and whether it exceeds twice that (None where either side lacks two seeds).
-pub fn air_change(air: &Stats, vacuum: &Stats) -> (f64, Option<(f64, bool)>) {
-    let d = air.mean - vacuum.mean;
-    if air.values.len() < 2 || vacuum.values.len() < 2 {
-        return (d, None);
-    }
-    let se = (air.se.powi(2) + vacuum.se.powi(2)).sqrt();
-    (d, Some((se, d.abs() > 2.0 * se)))
+/// What the air changes in a figure, seed by seed: the paired differences air − vacuum over
+/// the seeds run both ways (a seed fills the same bed with and without air, so each pair
+/// differs by the air alone), their [`Stats`], and whether the 95 % interval of their mean
+/// (Student's t over the pairs) excludes 0 (None below two pairs). Seeds run one way only are
+/// left out of it.
+pub fn paired_change(air: &[(u64, f64)], vacuum: &[(u64, f64)]) -> Option<(Stats, Option<bool>)> {
+    let d: Vec<Option<f64>> = air
+        .iter()
+        .filter_map(|&(seed, a)| {
+            vacuum
+                .iter()
+                .find(|v| v.0 == seed)
+                .map(|&(_, v)| Some(a - v))
+        })
+        .collect();
+    let s = Stats::of(&d)?;
+    let changes = (s.values.len() >= 2).then(|| {
+        let (lo, hi) = s.interval();
+        lo > 0.0 || hi < 0.0
+    });
+    Some((s, changes))
 }
 
 #[cfg(test)]
@@ -251,15 +263,30 @@ mod tests {
     }
 
     #[test]
-    fn the_air_changes_a_figure_when_the_difference_exceeds_two_standard_errors() {
-        let a = s(&[0.10, 0.11, 0.09]);
-        let v = s(&[0.00, 0.01, -0.01]);
-        let (d, e) = air_change(&a, &v);
-        let (se, changes) = e.unwrap();
-        println!("air − vacuum {d} ± {se}");
-        assert!((d - 0.1).abs() < 1e-12 && changes);
-        assert!(!air_change(&a, &s(&[0.09, 0.12, 0.10])).1.unwrap().1);
-        assert!(air_change(&a, &s(&[0.0])).1.is_none());
+    fn the_air_changes_a_figure_where_the_paired_interval_excludes_zero() {
+        // seeds 1-3 with air 0.10, 0.11, 0.09 and in vacuum 0.00, 0.01, -0.01: each pair
+        // differs by 0.10 exactly, so the interval is 0.10 ± 0 however the seeds scatter
+        let a = [(1, 0.10), (2, 0.11), (3, 0.09)];
+        let v = [(1, 0.00), (2, 0.01), (3, -0.01)];
+        let (d, changes) = paired_change(&a, &v).unwrap();
+        println!(
+            "air − vacuum {} ± {} over {} pairs",
+            d.mean,
+            d.se,
+            d.values.len()
+        );
+        assert!((d.mean - 0.1).abs() < 1e-12 && d.se < 1e-12 && changes == Some(true));
+        // the same values paired otherwise: the seeds' own scatter is no longer cancelled
+        let shuffled = [(1, 0.01), (2, -0.01), (3, 0.00)];
+        let (d2, _) = paired_change(&a, &shuffled).unwrap();
+        assert!((d2.mean - 0.1).abs() < 1e-12 && d2.se > 0.005, "{d2:?}");
+        // a difference within the pairs' scatter does not change the figure
+        let close = [(1, 0.12), (2, 0.08), (3, 0.10)];
+        assert_eq!(paired_change(&a, &close).unwrap().1, Some(false));
+        // a seed run one way only is left out; one pair gives no interval
+        let (one, c) = paired_change(&a, &[(2, 0.0), (7, 0.5)]).unwrap();
+        assert_eq!((one.values.len(), c), (1, None));
+        assert!(paired_change(&a, &[(9, 0.0)]).is_none());
         assert!((miss(0.02, Side::Above(0.05)) - 0.03).abs() < 1e-12);
         assert!((miss(-0.12, Side::Within(0.05)) - 0.07).abs() < 1e-12);
     }

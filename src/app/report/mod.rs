@@ -22,7 +22,7 @@ mod pictures;
 mod runs;
 mod seed;
 
-use judge::{air_change, miss, number, signed, verdict, Stats, Verdict};
+use judge::{miss, number, paired_change, signed, verdict, Stats, Verdict};
 use runs::{case_scenario, judged_runs, run_names, unfinished_folders, Analysed, LeftOut, Want};
 pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure, CASES};
 
@@ -52,6 +52,17 @@ fn stats_of(c: &Claim, runs: &[Analysed]) -> (Option<Stats>, Vec<String>) {
     (Stats::of(&v), missing)
 }
 
+/// A claim's figure run by run, with the run's seed (the runs whose figure is measured).
+fn seeded(c: &Claim, runs: &[Analysed]) -> Vec<(u64, f64)> {
+    runs.iter()
+        .filter_map(|r| {
+            let seed = r.run["scenario"]["seed"].as_u64()?;
+            let x = c.measure.value(&r.analysis, r.a_omega)?;
+            x.is_finite().then_some((seed, x))
+        })
+        .collect()
+}
+
 /// The statistics of a figure of run.json over runs.
 fn run_figure(runs: &[Analysed], f: impl Fn(&Value) -> Option<f64>) -> Option<Stats> {
     Stats::of(&runs.iter().map(|r| f(&r.run)).collect::<Vec<_>>())
@@ -64,6 +75,8 @@ struct Judged {
     vacuum: Option<Stats>,
     verdict: Verdict,
     vacuum_verdict: Option<Verdict>,
+    /// air − vacuum seed by seed ([`paired_change`]).
+    change: Option<(Stats, Option<bool>)>,
     /// The runs judged whose figure is not measured (left out of its statistics), by name.
     unmeasured: Vec<String>,
 }
@@ -79,14 +92,24 @@ fn cell(s: &Option<Stats>, digits: usize) -> String {
 
 /// "air − vacuum" for the table: the difference, its s.e., and whether the air changes it.
 fn change_cell(j: &Judged) -> String {
-    let (Some(a), Some(v)) = (&j.air, &j.vacuum) else {
+    let Some((s, changes)) = &j.change else {
         return "—".into();
     };
     let d = j.claim.measure.digits();
-    match air_change(a, v) {
-        (x, Some((se, true))) => format!("{} ± {}: changes", signed(x, d), number(se, d)),
-        (x, Some((se, false))) => format!("{} ± {}: within 2 s.e.", signed(x, d), number(se, d)),
-        (x, None) => signed(x, d),
+    let n = s.values.len();
+    let pairs = if n == 1 { "1 pair" } else { "pairs" };
+    match changes {
+        Some(true) => format!(
+            "{} ± {} ({n} {pairs}): changes",
+            signed(s.mean, d),
+            number(s.se, d)
+        ),
+        Some(false) => format!(
+            "{} ± {} ({n} {pairs}): 95 % interval holds 0",
+            signed(s.mean, d),
+            number(s.se, d)
+        ),
+        None => format!("{} ({pairs})", signed(s.mean, d)),
     }
 }
 
@@ -134,8 +157,11 @@ figure of the analysis judges it: the table gives its mean ± standard error ove
 count in brackets) with air and in vacuum, and the verdict with air — **agrees** only where
 the 95 % interval of the mean (Student's t over the seeds) lies wholly on the seed's side of
 the threshold, **undecided** where it straddles it (one seed gives no interval), **differs**
-where it lies wholly on the other side. *air − vacuum* is the difference of the means with
-its standard error; the air changes a figure where the difference exceeds twice that. Each
+where it lies wholly on the other side. *air − vacuum* is the mean of the paired
+differences, seed by seed (a seed fills the same bed with and without air, so each pair differs
+by the air alone), with its standard error and the number of pairs; the air changes a figure
+where the 95 % interval of that mean (Student's t over the pairs) excludes 0. A seed run one
+way only is in the means but not in the pairs. Each
 run's figures are kept in `results/runs/<run>.json` (its run.json and the figures the verdicts
 read) and the first seed's pictures in `results/`, so a report made later takes these runs
 from there beside its new seeds.
@@ -303,9 +329,13 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                 } else {
                     None
                 };
+                let change = in_vacuum
+                    .then(|| paired_change(&seeded(&c, &air), &seeded(&c, &vac)))
+                    .flatten();
                 Judged {
                     verdict: verdict(a.as_ref(), c.side),
                     vacuum_verdict: in_vacuum.then(|| verdict(v.as_ref(), c.side)),
+                    change,
                     claim: c,
                     air: a,
                     vacuum: v,
