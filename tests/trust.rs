@@ -223,14 +223,17 @@ fn health_checks_run_while_settling_and_a_failed_run_writes_run_json() {
     assert_eq!(json["status"], "failed");
     assert!(json["reason"].as_str().unwrap().contains("while settling"));
     for cmd in [vec!["render", o, "--backend", "cpu"], vec!["export", o]] {
+        // it failed before its first snapshot: the note says so, and there is nothing to
+        // render or export (refused, not an empty animation or dump: issue 45, item 13)
         let (code, _, err) = vibrobed(&cmd);
         println!("{}: exit {code}, {}", cmd[0], err.trim());
-        assert_eq!(code, 0, "{err}");
+        assert_eq!(code, 1, "{err}");
         assert!(
             err.contains("failed after"),
             "{} gives no note: {err}",
             cmd[0]
         );
+        assert!(err.contains("no snapshots in"), "{err}");
     }
     // a run that fails before its bed settles (here: no such adapter) leaves run.json too,
     // failed with the reason (mutation-checked: without that write it says "running")
@@ -931,7 +934,7 @@ fn a_snapshot_that_is_not_whole_is_refused_by_name() {
             ]
             .concat()
             .concat(),
-            format!("{name}: line 11: particle 7 has radius NaN"),
+            format!("{name}: line 11: radius = NaN: not a finite number"),
         ),
     ];
     for (what, text, want) in &cases {
