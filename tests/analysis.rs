@@ -244,6 +244,23 @@ fn a_tilted_flat_surface_gives_its_slope_to_half_a_degree() {
 }
 
 #[test]
+fn a_particle_in_flight_does_not_move_a_level_surface_s_tilt() {
+    // a level bed (every column's top at 4 mm exactly) with one grain in flight 6 d above
+    // the column at W/3: it touches nothing, so the surface and its tilt are the bed's, 0°
+    // (counted, it would raise one column of 40 by 3 mm)
+    let g = surfaced(|_| 0.004);
+    let h = profile(&g, W, (W / D).round() as usize);
+    let got = tilt(&h, W).unwrap();
+    let top = h.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
+    println!("level surface with a grain in flight: tilt {got:.2e}°, highest column {top:.6} m");
+    assert!(got.abs() < 1e-6, "tilt {got}°");
+    assert!(
+        (top - 0.004).abs() < 1e-12,
+        "the grain in flight is not the surface: {top}"
+    );
+}
+
+#[test]
 fn a_triangular_heap_gives_its_angle_to_one_degree() {
     let theta: f64 = 25.0;
     let g = surfaced(|x| 0.008 - (x - 0.55 * W).abs() * theta.to_radians().tan());
