@@ -304,7 +304,7 @@ def test_analysis_after_a_resume_describes_the_lengthened_run(scratch):
     # returned in its place (issue 45, item 7)
     out = scratch / "lengthened"
     code, err = cli("run", VACUUM, "--duration", "0.1", "--backend", "cpu", "--quiet",
-                    "--out", out)
+                    "--checkpoint-every", "0.05", "--out", out)
     assert code == 0, err
     first = vibrobed.read_run(out).analysis()["analysed"]
     code, err = cli("resume", out, "--duration", "0.15", "--quiet")
