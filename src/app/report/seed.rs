@@ -378,8 +378,44 @@ pub fn claims(case: &str) -> Vec<Claim> {
             }
             v
         }
-        "mixture-a" | "mixture-a-40hz-g4.0" => vec![no_layers, concentrates, convection, air],
-        "mixture-a-20hz-g2.0" | "mixture-a-30hz-g3.0" => vec![
+        "mixture-a" => vec![no_layers, concentrates, convection, air],
+        // the seed's Figure 8: "a stable tilt formation and clear-cut particle layer
+        // segregation was never observed"
+        "mixture-a-40hz-g4.0" => vec![
+            no_layers,
+            concentrates,
+            convection,
+            air,
+            claim(
+                "no stable tilt",
+                "a stable tilt was never observed",
+                Measure::Tilt,
+                Side::Below(ANGLE_DEG),
+            ),
+        ],
+        // SPEC §6 has nothing happen at 30 Hz, Γ 3; the seed's abstract places convection
+        // there: both are judged
+        "mixture-a-30hz-g3.0" => vec![
+            claim(
+                "no layering",
+                "nothing happens",
+                Measure::Delta,
+                Side::Within(DELTA),
+            ),
+            claim(
+                "no local concentrates",
+                "nothing happens",
+                Measure::Concentrates,
+                Side::Below(CONCENTRATES),
+            ),
+            claim(
+                "convection",
+                "convection currents (the abstract)",
+                Measure::Rolls,
+                Side::Above(ROLLS),
+            ),
+        ],
+        "mixture-a-20hz-g2.0" => vec![
             claim(
                 "no layering",
                 "nothing happens",
@@ -518,5 +554,14 @@ mod tests {
         assert_eq!(shipped, CASES, "the cases are the shipped scenarios");
         assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 5);
         assert_eq!(claims("table2-600-6.3hz-g1.6").len(), 3);
+        // the seed's Figure 8 (no stable tilt at 40 Hz) and its abstract (convection at
+        // 30 Hz, Γ 3) are judged too
+        let has = |case: &str, phenomenon: &str, m: Measure| {
+            claims(case)
+                .iter()
+                .any(|c| c.phenomenon == phenomenon && c.measure == m)
+        };
+        assert!(has("mixture-a-40hz-g4.0", "no stable tilt", Measure::Tilt));
+        assert!(has("mixture-a-30hz-g3.0", "convection", Measure::Rolls));
     }
 }
