@@ -70,7 +70,19 @@ pub fn seed_duration(case: &str) -> f64 {
 
 /// Where in an analysis (JSON pointers) the measures read their numbers (with the chambers'
 /// final shares, `chambers.per_chamber[k].final`).
-const FIGURES: [&str; 11] = [
+/// Beside the figures the claims read today, those the next verdicts are to read (issue 41),
+/// so that runs kept now serve them: local concentrates, the time-mean surface's heap and the
+/// tilt's persistence, the rolls' speed, the chambers' separation time (and, in words,
+/// [`KEPT_TEXT`]).
+const FIGURES: [&str; 19] = [
+    "/local_concentrates/excess",
+    "/local_concentrates/clusters",
+    "/local_concentrates/lifetime_cycles",
+    "/surface/heap_of_mean_profile_deg",
+    "/surface/tilt_persistence",
+    "/surface/tilt_flips_per_s",
+    "/convection/speed_over_a_omega",
+    "/chambers/separation_time_s",
     "/segregation/mean_second_half",
     "/intensity_of_segregation/excess_over_baseline",
     "/convection/rolls",
@@ -83,6 +95,10 @@ const FIGURES: [&str; 11] = [
     "/profile/sandwich/middle_half",
     "/profile/sandwich/bottom_quarter",
 ];
+
+/// What a report keeps of an analysis beside [`FIGURES`] that is words, not a number: the
+/// rolls' sense at the walls.
+const KEPT_TEXT: [&str; 1] = ["/convection/walls"];
 
 /// A figure of a run's analysis (docs/analysis.md) that one of the seed's phenomena is judged by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -147,7 +163,7 @@ impl Measure {
     /// run (`<pictures>/runs/<run>.json`) so that a later report judges it without its records.
     pub fn kept(a: &Value) -> Value {
         let mut out = Value::Object(Default::default());
-        for path in FIGURES {
+        for path in FIGURES.iter().chain(&KEPT_TEXT) {
             if let Some(v) = a.pointer(path) {
                 let mut at = &mut out;
                 for key in path[1..].split('/') {
@@ -165,7 +181,7 @@ impl Measure {
                 .iter()
                 .map(|c| serde_json::json!({ "final": c["final"].clone() }))
                 .collect();
-            out["chambers"] = serde_json::json!({ "per_chamber": finals });
+            out["chambers"]["per_chamber"] = Value::Array(finals);
         }
         out
     }
@@ -505,9 +521,34 @@ mod tests {
             "chambers": {"per_chamber": [
                 {"chamber": 1, "final": {"glass": 0.7, "bronze": 0.2}, "t_s": [0.0]},
                 {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.8}, "t_s": [0.0]}
-            ]}
+            ], "separation_time_s": 0.8},
+            "local_concentrates": {"excess": 0.4, "clusters": 3, "lifetime_cycles": null, "cells": 12}
         });
         let k = Measure::kept(&a);
+        // what the next verdicts are to read is kept too, the wall sense in words among it
+        let mut b = a.clone();
+        b["surface"]["heap_of_mean_profile_deg"] = json!(-1.2);
+        b["surface"]["tilt_persistence"] = json!(0.9);
+        b["convection"]["walls"] = json!("down at the walls");
+        b["convection"]["speed_over_a_omega"] = json!(0.02);
+        let kb = Measure::kept(&b);
+        for p in [
+            "/local_concentrates/excess",
+            "/local_concentrates/clusters",
+            "/surface/heap_of_mean_profile_deg",
+            "/surface/tilt_persistence",
+            "/convection/walls",
+            "/convection/speed_over_a_omega",
+            "/chambers/separation_time_s",
+        ] {
+            assert_eq!(kb.pointer(p), b.pointer(p), "{p} kept");
+        }
+        assert!(kb["local_concentrates"].get("cells").is_none());
+        assert!(
+            Measure::faults(&kb).is_empty(),
+            "{:?}",
+            Measure::faults(&kb)
+        );
         println!("kept {k}");
         for m in [
             Measure::Delta,
