@@ -5,7 +5,7 @@ use crate::base::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
 use crate::measure::analysis::{
-    chambers, concentrates, flight, mean, segregation, surface, Frame, Grain,
+    chambers, concentrates, flight, mean, segregation, strobe, surface, Frame, Grain,
 };
 use crate::measure::diagnostics::partitions;
 use anyhow::{anyhow, Result};
@@ -345,7 +345,10 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
     (v, h_mean)
 }
 
-fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
+/// The bed's flight over each whole base cycle from the series, every motion with its own
+/// start and frequency (a resume that changed the vibration leaves more than one; cycles are
+/// numbered on), and each cycle's flight in cycles.
+fn bed_flight(rec: &RunRecords) -> Result<(Vec<flight::Cycle>, Vec<f64>)> {
     let m = &rec.model;
     let s = &m.scenario;
     let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
@@ -363,8 +366,6 @@ fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
     }
     zc.iter_mut()
         .for_each(|z| *z /= mass.max(f64::MIN_POSITIVE));
-    // each of the base's motions over its own rows, with its own start and frequency (a
-    // resume that changed the vibration leaves more than one; cycles are numbered on)
     let mut cyc = Vec::new();
     let mut in_cycles = Vec::new();
     for mo in m.motions() {
@@ -379,6 +380,72 @@ fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
             cyc.push(c);
         }
     }
+    Ok((cyc, in_cycles))
+}
+
+/// Which strobe snapshots the figures read ([`strobe::choose`]) and the analysis's record of
+/// it. A run whose vibration changed on resume keeps every snapshot.
+pub fn strobe_choice(rec: &RunRecords) -> Result<(strobe::Choice, Value)> {
+    let m = &rec.model;
+    let n = rec.strobe.len();
+    let keep_all = |why: &str| {
+        let c = strobe::Choice {
+            period_cycles: 1,
+            first_cycle: 0,
+            used: (0..n).collect(),
+            applied: false,
+        };
+        (c, why.to_string())
+    };
+    let (choice, note) = if !m.earlier.is_empty() {
+        keep_all("the vibration changed on resume: every strobe snapshot is used")
+    } else {
+        let v = &m.scenario.vibration;
+        let phase = m.scenario.output.strobe_phase;
+        // each snapshot's cycle, as its file is numbered
+        let cycle: Vec<u64> = rec
+            .strobe
+            .iter()
+            .map(|f| ((f.t - v.start) * v.frequency - phase).round().max(0.0) as u64)
+            .collect();
+        // the lowest tenth of the particles: how high the bed sits above the base
+        let low: Vec<f64> = rec
+            .strobe
+            .iter()
+            .map(|f| {
+                let mut z: Vec<f64> = f.grains.iter().map(|g| g.z - g.r).collect();
+                z.sort_by(f64::total_cmp);
+                let k = (z.len() / 10).max(1).min(z.len());
+                z[..k].iter().sum::<f64>() / k.max(1) as f64
+            })
+            .collect();
+        let (flights, _) = bed_flight(rec)?;
+        let row = m.scenario.output.series_interval;
+        let c = strobe::choose(&cycle, &low, &flights, row);
+        let note = if c.applied {
+            "the start-up transient left out, one snapshot a period of the bed's motion"
+        } else {
+            "too few cycles to tell a transient or a period: every strobe snapshot is used"
+        };
+        (c, note.to_string())
+    };
+    let t_first = choice.used.first().map(|&i| rec.strobe[i].t);
+    let v = json!({
+        "definition": "the strobe snapshots the figures read: from the first cycle k0 ≥ 1 from which 3 cycles running each fly within a fifth (or two series rows) of their parity's median flight over the second half; one a period, 2 cycles where the even and odd cycles' median flights differ by more than a fifth, then those of the parity where the bed's lowest tenth sits lower",
+        "snapshots": n,
+        "used": choice.used.len(),
+        "period_cycles": choice.period_cycles,
+        "first_cycle": choice.first_cycle,
+        "first_used_t_s": num(t_first),
+        "applied": choice.applied,
+        "note": note,
+    });
+    Ok((choice, v))
+}
+
+fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
+    let s = &rec.model.scenario;
+    let (cyc, in_cycles) = bed_flight(rec)?;
     let (dur, hgt) = flight::mean_flight(&cyc);
     let frames = if rec.snapshots.is_empty() {
         &rec.strobe

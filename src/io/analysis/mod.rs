@@ -225,7 +225,7 @@ fn check_whole(dir: &Path, series: &SeriesTable, strobes: usize, snaps: usize) -
 
 /// The analysis of a run's records: the JSON object of `analysis.json`, and the pictures
 /// into `pictures` when given (their names go into the JSON, relative to the run).
-pub fn analysis(rec: &RunRecords, pictures: Option<&Path>) -> Result<Value> {
+pub fn analysis(mut rec: RunRecords, pictures: Option<&Path>) -> Result<Value> {
     let mut out = Map::new();
     out.insert("vibrobed_version".into(), env!("CARGO_PKG_VERSION").into());
     // what was analysed: the records' counts (`analyze` adds the run's steps, t and status),
@@ -238,6 +238,21 @@ pub fn analysis(rec: &RunRecords, pictures: Option<&Path>) -> Result<Value> {
             "snapshots": rec.snapshots.len(),
         }),
     );
+    // one state of the bed: the start-up transient left out, one snapshot a period of the
+    // bed's motion (docs/analysis.md, the strobe)
+    let (choice, strobe_json) = figures::strobe_choice(&rec)?;
+    out.insert("strobe".into(), strobe_json);
+    if choice.applied {
+        let mut all = std::mem::take(&mut rec.strobe);
+        let keep: std::collections::BTreeSet<usize> = choice.used.iter().copied().collect();
+        rec.strobe = all
+            .drain(..)
+            .enumerate()
+            .filter(|(i, _)| keep.contains(i))
+            .map(|(_, f)| f)
+            .collect();
+    }
+    let rec = &rec;
     let parts = figures::all(rec)?;
     for (key, value) in parts.fields {
         out.insert(key.into(), value);
@@ -266,7 +281,7 @@ pub fn analyze(dir: &Path) -> Result<Value> {
     // run.json before the records: a run still writing has then written at least what it says
     let run = run_stamp(dir);
     let rec = read_run(dir)?;
-    let mut json = analysis(&rec, Some(&dir.join("analysis")))?;
+    let mut json = analysis(rec, Some(&dir.join("analysis")))?;
     if let Some(a) = json["analysed"].as_object_mut() {
         for (key, value) in run {
             a.insert(key.into(), value);

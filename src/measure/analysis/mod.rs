@@ -15,6 +15,7 @@ pub mod convection;
 pub mod flight;
 pub mod gas;
 pub mod segregation;
+pub mod strobe;
 pub mod surface;
 
 /// A particle as the analysis reads it.
