@@ -110,6 +110,31 @@ fn a_rigid_rotation_gives_one_roll_of_its_sense_and_speed() {
 }
 
 #[test]
+fn a_rotation_in_a_bed_that_rises_and_falls_as_a_whole_still_gives_one_roll() {
+    // the rigid rotation's bed, and at each strobe the whole bed up to ±2 d higher or lower
+    // than at the last (its flight varies from cycle to cycle): every column moves alike, which
+    // is no convection, and would swamp the rotation's drift in the cycles' spread
+    let (h, period, angle) = (0.01, 1.0 / 30.0, 0.01);
+    let c = (W / 2.0, h / 2.0);
+    let mut rng = Rng::new(21);
+    let offsets: Vec<f64> = (0..30).map(|_| 4.0 * D * (rng.uniform() - 0.5)).collect();
+    let mut f = frames(block(0.0, W, h), 30, period, |g| rotated(g, angle, c));
+    for (k, fr) in f.iter_mut().enumerate() {
+        for g in fr.grains.iter_mut() {
+            g.z += offsets[k];
+        }
+    }
+    let r = rolls(&drift(&f, W, 2.0 * D).unwrap());
+    println!(
+        "rotation in a breathing bed: {} roll(s) {:?}",
+        r.rolls.len(),
+        r.rolls.iter().map(|x| x.sense).collect::<Vec<_>>()
+    );
+    assert_eq!(r.rolls.len(), 1, "one roll");
+    assert_eq!(r.rolls[0].sense, "counterclockwise");
+}
+
+#[test]
 fn two_counter_rotating_halves_give_two_rolls() {
     let (h, period, angle) = (0.01, 1.0 / 30.0, 0.01);
     let (left, right) = (block(0.0, W / 2.0, h), block(W / 2.0, W, h));

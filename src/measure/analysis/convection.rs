@@ -20,7 +20,8 @@ pub struct Drift {
     /// Displacements averaged per cell.
     pub count: Vec<u32>,
     /// Per pair of consecutive frames (one base cycle), each column's mean vertical drift
-    /// velocity, m/s (NaN where no displacement fell in it): the cycle-block samples of
+    /// velocity less the whole bed's in that cycle, m/s (NaN where no displacement fell in
+    /// it): the cycle-block samples of
     /// [`rolls`], as the displacements of one cycle are not independent of one another.
     pub cycles: Vec<Vec<f64>>,
     /// Stream function ψ per cell, m²/s ([`stream_function`]).
@@ -71,10 +72,21 @@ pub fn drift_groups(groups: &[&[Frame]], width: f64, cell: f64) -> Option<Drift>
             cs[i] += (b.z - a.z) / dt;
             cn[i] += 1;
         }
+        // less the whole bed's mean vertical drift over the cycle: in a closed box convection
+        // carries no net flux up, and a bed sitting higher at one strobe than at the last
+        // (its flight varies from cycle to cycle) moves every column alike
+        let (all_s, all_n) = (cs.iter().sum::<f64>(), cn.iter().sum::<u32>());
+        let common = if all_n > 0 { all_s / all_n as f64 } else { 0.0 };
         cycles.push(
             cs.iter()
                 .zip(&cn)
-                .map(|(&s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
+                .map(|(&s, &n)| {
+                    if n > 0 {
+                        s / n as f64 - common
+                    } else {
+                        f64::NAN
+                    }
+                })
                 .collect(),
         );
     }
