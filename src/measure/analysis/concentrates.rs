@@ -67,19 +67,13 @@ fn field(frames: &[&[Grain]], labels: &[Vec<bool>], cell: f64) -> BTreeMap<Key, 
 /// Danckwerts' intensity of a field of (count, heavy) over the cells with at least `min`
 /// particles: Σ n_i (c_i − c̄)² / (Σ n_i · c̄(1 − c̄)); None if none counts or c̄ is 0 or 1.
 fn intensity(cells: &BTreeMap<Key, (f64, f64)>, min: f64) -> Option<f64> {
-    let used: Vec<(f64, f64)> = cells
-        .values()
-        .filter(|c| c.0 >= min)
-        .map(|&(n, h)| (n, h / n))
-        .collect();
-    let total: f64 = used.iter().map(|c| c.0).sum();
-    if total == 0.0 {
-        return None;
-    }
-    let cbar = used.iter().map(|c| c.0 * c.1).sum::<f64>() / total;
-    let var = used.iter().map(|c| c.0 * (c.1 - cbar).powi(2)).sum::<f64>() / total;
-    let norm = cbar * (1.0 - cbar);
-    (norm > 0.0).then(|| var / norm)
+    super::segregation::danckwerts(
+        cells
+            .values()
+            .filter(|c| c.0 >= min)
+            .map(|&(n, h)| (n, h / n))
+            .collect(),
+    )
 }
 
 /// The heavy fraction of each cell row (z index) of a field, over its counting cells.

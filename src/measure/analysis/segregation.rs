@@ -95,11 +95,18 @@ fn intensity_of(grains: &[Grain], heavy: &[bool], cell: f64) -> Option<f64> {
         e.0 += 1;
         e.1 += h as u32;
     }
-    let used: Vec<(f64, f64)> = cells
-        .values()
-        .filter(|c| c.0 >= MIN_PER_CELL)
-        .map(|&(n, h)| (n as f64, h as f64 / n as f64))
-        .collect();
+    danckwerts(
+        cells
+            .values()
+            .filter(|c| c.0 >= MIN_PER_CELL)
+            .map(|&(n, h)| (n as f64, h as f64 / n as f64))
+            .collect(),
+    )
+}
+
+/// Danckwerts' intensity of cells given as (particles n_i, heavy fraction c_i):
+/// Σ n_i (c_i − c̄)² / (Σ n_i · c̄(1 − c̄)); None without particles or with c̄ 0 or 1.
+pub(super) fn danckwerts(used: Vec<(f64, f64)>) -> Option<f64> {
     let total: f64 = used.iter().map(|c| c.0).sum();
     if total == 0.0 {
         return None;
