@@ -469,3 +469,70 @@ fn a_resumed_lengthened_runs_analysis_is_stale_and_the_report_analyses_it_again(
     println!("without analysed: {:?}", analysis_staleness(&dir));
     assert!(!analysis_is_current(&dir));
 }
+
+/// A run the health check stopped while it shook is judged with its figures up to the stop and
+/// counted as stopped (issue 41: leaving it out keeps the calmer runs only); one that failed
+/// while settling never shook and is left out. Mutation-checked: `stopped_by_health_check`
+/// returning None leaves the stopped run out and this fails.
+#[test]
+fn a_run_the_health_check_stopped_is_judged_up_to_its_stop_and_marked() {
+    let d = scratch("stopped");
+    let cases = cases_with(&d, &[2, 3]);
+    let (seed2, seed3) = (format!("{CASE}.seed2"), format!("{CASE}.seed3"));
+    edit(&cases.join(&seed2).join("run.json"), |j| {
+        j["status"] = "failed".into();
+        j["reason"] = "health check failed at t = 0.050000 s (step 19541): particle 3 overlaps \
+                       wall 0 by 12.7 % of its diameter (limit 10 %)\nno checkpoint was written"
+            .into();
+    });
+    edit(&cases.join(&seed3).join("run.json"), |j| {
+        j["status"] = "failed".into();
+        j["reason"] = "health check failed while settling, t = 0.01 s: particle 3 overlaps".into();
+    });
+    let (terminal, md) = report(&d, &cases);
+    let r = row(&md);
+    println!("{r}");
+    assert_eq!(seeds(&r), "2 (1 stopped), 0", "{r}");
+    let line = md
+        .lines()
+        .find(|l| l.starts_with(&format!("- `{seed2}`, stopped: ")))
+        .unwrap_or_else(|| panic!("{seed2} not listed as stopped:\n{md}"));
+    println!("{line}");
+    assert!(
+        line.contains("health check failed at t = 0.050000 s") && !line.contains("no checkpoint")
+    );
+    assert!(left_out(&md, &seed2).is_none(), "judged, not left out");
+    assert_left_out(
+        &terminal,
+        &md,
+        &seed3,
+        &["did not finish", "while settling"],
+    );
+}
+
+/// A case is judged from one analysis version: a kept record of an older analysis (no
+/// `analysis_version`: version 1) beside runs of today's is left out by name, with both
+/// versions, and its figures are not averaged in. Mutation-checked: the version filter
+/// taken out judges it and this fails.
+#[test]
+fn a_record_of_an_older_analysis_is_not_judged_beside_todays() {
+    let d = scratch("version-of-analysis");
+    let cases = cases_with(&d, &[2]);
+    report(&d, &cases);
+    let seed2 = format!("{CASE}.seed2");
+    std::fs::remove_dir_all(cases.join(&seed2)).unwrap();
+    edit(&kept(&d, &seed2), |j| {
+        let figures = j["figures"].as_object_mut().unwrap();
+        assert!(figures.remove("analysis_version").is_some(), "kept: {j}");
+    });
+    let (terminal, md) = report(&d, &cases);
+    let r = row(&md);
+    println!("{r}");
+    assert_eq!(seeds(&r), "1, 0", "{r}");
+    assert_left_out(
+        &terminal,
+        &md,
+        &seed2,
+        &["analysis version 1", "of version 2"],
+    );
+}

@@ -1,6 +1,8 @@
 //! The report's judgement of one phenomenon over a case's seeds: the figure's mean and
-//! standard error, its 95 % interval (Student's t over the seeds), and whether that interval
-//! lies on the seed's side of the stated threshold.
+//! standard error, its 95 % interval (Student's t over the seeds; for the rolls, the share of
+//! seeds that show one, with the exact interval of Clopper & Pearson 1934), and whether that interval lies on the
+//! seed's side of the stated threshold. What the air changes is judged pair by pair: Student's
+//! t over the paired differences, or for counts the exact sign test.
 
 use std::fmt;
 
@@ -63,6 +65,61 @@ pub struct Stats {
     pub mean: f64,
     pub se: f64,
     pub half_width: f64,
+    /// For a share of seeds (those showing a phenomenon): its exact 95 % interval
+    /// ([`clopper_pearson`]), which takes the place of mean ± half_width.
+    pub exact: Option<(f64, f64)>,
+}
+
+/// P(X ≤ k) for X binomial(n, p).
+fn binomial_cdf(k: usize, n: usize, p: f64) -> f64 {
+    let mut c = 1.0f64; // n choose i
+    let mut sum = 0.0;
+    for i in 0..=k.min(n) {
+        if i > 0 {
+            c *= (n - i + 1) as f64 / i as f64;
+        }
+        sum += c * p.powi(i as i32) * (1.0 - p).powi((n - i) as i32);
+    }
+    sum.min(1.0)
+}
+
+/// The exact (Clopper & Pearson 1934, Biometrika 26, 404) two-sided 95 % interval of a
+/// share from `k` of `n` trials: the shares under which k or more, or k or fewer, has a
+/// chance of 2.5 %. (0.292, 1) for 3 of 3; (0, 0.522) for 0 of 5; (0.541, 1) for 6 of 6.
+pub fn clopper_pearson(k: usize, n: usize) -> (f64, f64) {
+    // the p at which P(X ≤ j) falls to `level`, by bisection (P falls as p grows)
+    let solve = |j: usize, level: f64| {
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if binomial_cdf(j, n, mid) > level {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let lower = if k == 0 { 0.0 } else { solve(k - 1, 0.975) };
+    let upper = if k >= n { 1.0 } else { solve(k, 0.025) };
+    (lower, upper)
+}
+
+/// The two-sided p-value of the exact sign test: `plus` of the pairs went one way and `minus`
+/// the other (ties left out); 1 with no pair that differs.
+pub fn sign_test(plus: usize, minus: usize) -> f64 {
+    let n = plus + minus;
+    let k = plus.min(minus);
+    // P(X ≤ k) for X binomial(n, 1/2), doubled
+    let mut c = 1.0f64;
+    let mut tail = 0.0;
+    for i in 0..=k {
+        if i > 0 {
+            c *= (n - i + 1) as f64 / i as f64;
+        }
+        tail += c;
+    }
+    (2.0 * tail / 2f64.powi(n as i32)).min(1.0)
 }
 
 /// Student's t at 97.5 % for `dof` degrees of freedom (the two-sided 95 % interval).
@@ -106,18 +163,47 @@ impl Stats {
             mean,
             se,
             half_width,
+            exact: None,
         })
+    }
+
+    /// The share of the seeds whose count (rolls, whole numbers ≥ 0) is at least one, with
+    /// its exact interval ([`clopper_pearson`]): a count that a box bounds to a few, and that
+    /// is 1 in every seed, has no spread for Student's t to work with, and is better read as
+    /// "how many seeds show it". None when no value is a finite count ≥ 0.
+    pub fn of_presence(values: &[Option<f64>]) -> Option<Stats> {
+        let shown: Vec<Option<f64>> = values
+            .iter()
+            .map(|v| {
+                v.filter(|x| x.is_finite() && *x >= 0.0 && x.fract() == 0.0)
+                    .map(|x| if x >= 1.0 { 1.0 } else { 0.0 })
+            })
+            .collect();
+        let mut s = Stats::of(&shown)?;
+        let n = s.values.len();
+        let k = s.values.iter().filter(|&&x| x > 0.0).count();
+        s.exact = Some(clopper_pearson(k, n));
+        Some(s)
     }
 
     /// The 95 % interval, (low, high).
     pub fn interval(&self) -> (f64, f64) {
-        (self.mean - self.half_width, self.mean + self.half_width)
+        self.exact
+            .unwrap_or((self.mean - self.half_width, self.mean + self.half_width))
     }
 
     /// "mean ± s.e. (n)", in `digits` decimals ("mean (1 seed)" for one), as [`number`]
     /// writes them: a spread that overflows is "± undefined".
     pub fn cell(&self, digits: usize) -> String {
         let n = self.values.len();
+        if let Some((lo, hi)) = self.exact {
+            let k = self.values.iter().filter(|&&x| x > 0.0).count();
+            return format!(
+                "{k} of {n} seeds (95 % {}–{})",
+                number(lo, digits),
+                number(hi, digits)
+            );
+        }
         if n < 2 {
             format!("{} (1 seed)", signed(self.mean, digits))
         } else {
@@ -156,7 +242,8 @@ pub fn signed(x: f64, digits: usize) -> String {
 
 /// The verdict of `stats` against `side`: "agrees" only where the whole 95 % interval lies on
 /// the seed's side of the threshold, "differs" where it lies wholly on the other side,
-/// "undecided" where it straddles it (as one seed's unbounded interval always does).
+/// "undecided" where it straddles it (as one seed's unbounded interval always does; a share's
+/// exact interval is bounded from one seed on).
 pub fn verdict(stats: Option<&Stats>, side: Side) -> Verdict {
     let Some(s) = stats else {
         return Verdict::NotMeasured;
@@ -176,6 +263,36 @@ pub fn verdict(stats: Option<&Stats>, side: Side) -> Verdict {
     }
 }
 
+/// The seeds the 95 % interval would need to clear `side`'s threshold if the figure kept its
+/// mean and its seeds' spread (for a share of seeds, that share): None where it already
+/// decides, where the mean sits on the threshold, or past 100 seeds.
+pub fn seeds_to_decide(s: &Stats, side: Side) -> Option<usize> {
+    let t = match side {
+        Side::Above(t) | Side::Below(t) => t,
+        Side::Within(t) => t,
+    };
+    let decided = |lo: f64, hi: f64| match side {
+        Side::Above(t) | Side::Below(t) => lo > t || hi < t,
+        Side::Within(t) => (lo >= -t && hi <= t) || lo > t || hi < -t,
+    };
+    let n0 = s.values.len();
+    if n0 == 0 || decided(s.interval().0, s.interval().1) || s.mean == t {
+        return None;
+    }
+    (n0.max(2)..=100).find(|&n| {
+        let (lo, hi) = if s.exact.is_some() {
+            clopper_pearson((s.mean * n as f64).round() as usize, n)
+        } else if n0 < 2 {
+            return false;
+        } else {
+            let sd = s.se * (n0 as f64).sqrt();
+            let h = t975(n - 1) * sd / (n as f64).sqrt();
+            (s.mean - h, s.mean + h)
+        };
+        decided(lo, hi)
+    })
+}
+
 /// How far a mean misses the seed's side of its threshold (positive: by how much it misses;
 /// the figure's own units).
 pub fn miss(mean: f64, side: Side) -> f64 {
@@ -189,9 +306,15 @@ pub fn miss(mean: f64, side: Side) -> f64 {
 /// What the air changes in a figure, seed by seed: the paired differences air − vacuum over
 /// the seeds run both ways (a seed fills the same bed with and without air, so each pair
 /// differs by the air alone), their [`Stats`], and whether the 95 % interval of their mean
-/// (Student's t over the pairs) excludes 0 (None below two pairs). Seeds run one way only are
-/// left out of it.
-pub fn paired_change(air: &[(u64, f64)], vacuum: &[(u64, f64)]) -> Option<(Stats, Option<bool>)> {
+/// (Student's t over the pairs) excludes 0 (None below two pairs). For a count the
+/// differences are whole numbers that Student's t fits badly: the air changes it where the
+/// exact sign test over the pairs that differ gives p < 0.05 (six pairs all one way at least).
+/// Seeds run one way only are left out of it.
+pub fn paired_change(
+    air: &[(u64, f64)],
+    vacuum: &[(u64, f64)],
+    count: bool,
+) -> Option<(Stats, Option<bool>)> {
     let d: Vec<Option<f64>> = air
         .iter()
         .filter_map(|&(seed, a)| {
@@ -203,8 +326,14 @@ pub fn paired_change(air: &[(u64, f64)], vacuum: &[(u64, f64)]) -> Option<(Stats
         .collect();
     let s = Stats::of(&d)?;
     let changes = (s.values.len() >= 2).then(|| {
-        let (lo, hi) = s.interval();
-        lo > 0.0 || hi < 0.0
+        if count {
+            let plus = s.values.iter().filter(|&&x| x > 0.0).count();
+            let minus = s.values.iter().filter(|&&x| x < 0.0).count();
+            sign_test(plus, minus) < 0.05
+        } else {
+            let (lo, hi) = s.interval();
+            lo > 0.0 || hi < 0.0
+        }
     });
     Some((s, changes))
 }
@@ -268,7 +397,7 @@ mod tests {
         // differs by 0.10 exactly, so the interval is 0.10 ± 0 however the seeds scatter
         let a = [(1, 0.10), (2, 0.11), (3, 0.09)];
         let v = [(1, 0.00), (2, 0.01), (3, -0.01)];
-        let (d, changes) = paired_change(&a, &v).unwrap();
+        let (d, changes) = paired_change(&a, &v, false).unwrap();
         println!(
             "air − vacuum {} ± {} over {} pairs",
             d.mean,
@@ -278,16 +407,103 @@ mod tests {
         assert!((d.mean - 0.1).abs() < 1e-12 && d.se < 1e-12 && changes == Some(true));
         // the same values paired otherwise: the seeds' own scatter is no longer cancelled
         let shuffled = [(1, 0.01), (2, -0.01), (3, 0.00)];
-        let (d2, _) = paired_change(&a, &shuffled).unwrap();
+        let (d2, _) = paired_change(&a, &shuffled, false).unwrap();
         assert!((d2.mean - 0.1).abs() < 1e-12 && d2.se > 0.005, "{d2:?}");
         // a difference within the pairs' scatter does not change the figure
         let close = [(1, 0.12), (2, 0.08), (3, 0.10)];
-        assert_eq!(paired_change(&a, &close).unwrap().1, Some(false));
+        assert_eq!(paired_change(&a, &close, false).unwrap().1, Some(false));
         // a seed run one way only is left out; one pair gives no interval
-        let (one, c) = paired_change(&a, &[(2, 0.0), (7, 0.5)]).unwrap();
+        let (one, c) = paired_change(&a, &[(2, 0.0), (7, 0.5)], false).unwrap();
         assert_eq!((one.values.len(), c), (1, None));
-        assert!(paired_change(&a, &[(9, 0.0)]).is_none());
+        assert!(paired_change(&a, &[(9, 0.0)], false).is_none());
         assert!((miss(0.02, Side::Above(0.05)) - 0.03).abs() < 1e-12);
         assert!((miss(-0.12, Side::Within(0.05)) - 0.07).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rolls_are_judged_by_the_share_of_seeds_that_show_one() {
+        // Clopper-Pearson against the beta quantiles: 3 of 3 (0.2924, 1), 0 of 5 (0, 0.5218),
+        // 6 of 6 (0.5407, 1), 2 of 5 (0.0527, 0.8534)
+        for (k, n, lo, hi) in [
+            (3, 3, 0.2924, 1.0),
+            (0, 5, 0.0, 0.5218),
+            (6, 6, 0.5407, 1.0),
+            (2, 5, 0.0527, 0.8534),
+        ] {
+            let (l, h) = clopper_pearson(k, n);
+            println!("{k} of {n}: ({l:.4}, {h:.4}), want ({lo}, {hi})");
+            assert!((l - lo).abs() < 2e-4 && (h - hi).abs() < 2e-4);
+        }
+        let c = |v: &[f64]| Stats::of_presence(&v.iter().map(|&x| Some(x)).collect::<Vec<_>>());
+        // a roll in each of 3 seeds: Student's t says 1 ± 0 and agrees; 3 of 3 seeds is
+        // (0.29, 1), which straddles half
+        let three = c(&[1.0, 3.0, 2.0]).unwrap();
+        println!("{}", three.cell(2));
+        assert!((three.mean - 1.0).abs() < 1e-12);
+        assert_eq!(verdict(Some(&three), Side::Above(0.5)), Verdict::Undecided);
+        // 6 of 6 agrees; no roll in 5 seeds is undecided, in 6 it differs
+        assert_eq!(
+            verdict(
+                c(&[1.0, 2.0, 1.0, 1.0, 3.0, 1.0]).as_ref(),
+                Side::Above(0.5)
+            ),
+            Verdict::Agrees
+        );
+        assert_eq!(
+            verdict(c(&[0.0; 5]).as_ref(), Side::Above(0.5)),
+            Verdict::Undecided
+        );
+        assert_eq!(
+            verdict(c(&[0.0; 6]).as_ref(), Side::Above(0.5)),
+            Verdict::Differs
+        );
+        assert_eq!(
+            c(&[2.0, 0.0, 1.0]).unwrap().cell(2),
+            "2 of 3 seeds (95 % 0.09–0.99)"
+        );
+        // what is not a count is not counted
+        assert_eq!(c(&[0.5, -1.0]), None);
+        assert_eq!(c(&[2.0, 0.5]).unwrap().values, vec![1.0]);
+    }
+
+    #[test]
+    fn the_seeds_a_verdict_needs_follow_from_its_spread() {
+        // mean 0.10, s.d. 0.05 over 3 seeds against > 0.05: t(n−1)·0.05/√n < 0.05 first at
+        // n = 7 (2.447 · 0.05/√7 = 0.046; n = 6: 2.571 · 0.05/√6 = 0.052)
+        let st = s(&[0.05, 0.10, 0.15]);
+        assert_eq!(verdict(Some(&st), Side::Above(0.05)), Verdict::Undecided);
+        assert_eq!(seeds_to_decide(&st, Side::Above(0.05)), Some(7));
+        // decided already: none needed
+        assert_eq!(
+            seeds_to_decide(&s(&[0.5, 0.51, 0.49]), Side::Above(0.05)),
+            None
+        );
+        // rolls in 3 seeds of 3: undecided; 6 of 6 decides
+        let c = Stats::of_presence(&[Some(1.0), Some(2.0), Some(1.0)]).unwrap();
+        assert_eq!(seeds_to_decide(&c, Side::Above(0.5)), Some(6));
+    }
+
+    #[test]
+    fn count_changes_are_judged_by_the_sign_test() {
+        // p = 2 · 0.5^n with every pair one way: 0.0625 for 5, 0.03125 for 6
+        assert!((sign_test(5, 0) - 0.0625).abs() < 1e-12);
+        assert!((sign_test(0, 6) - 0.03125).abs() < 1e-12);
+        // 7 one way, 1 the other: 2 · 9/256
+        assert!((sign_test(7, 1) - 18.0 / 256.0).abs() < 1e-12);
+        assert_eq!(sign_test(0, 0), 1.0);
+        type Seeded = Vec<(u64, f64)>;
+        let pairs = |a: &[f64], v: &[f64]| -> (Seeded, Seeded) {
+            (
+                a.iter().enumerate().map(|(k, &x)| (k as u64, x)).collect(),
+                v.iter().enumerate().map(|(k, &x)| (k as u64, x)).collect(),
+            )
+        };
+        // one roll more with air in each of 3 seeds: Student's t over the pairs says 1 ± 0
+        // and "changes"; the sign test over 3 pairs cannot (p = 0.25)
+        let (a, v) = pairs(&[2.0, 2.0, 2.0], &[1.0, 1.0, 1.0]);
+        assert_eq!(paired_change(&a, &v, false).unwrap().1, Some(true));
+        assert_eq!(paired_change(&a, &v, true).unwrap().1, Some(false));
+        let (a, v) = pairs(&[2.0; 6], &[1.0, 0.0, 1.0, 1.0, 0.0, 1.0]);
+        assert_eq!(paired_change(&a, &v, true).unwrap().1, Some(true));
     }
 }

@@ -22,8 +22,13 @@ mod pictures;
 mod runs;
 mod seed;
 
-use judge::{miss, number, paired_change, signed, verdict, Stats, Verdict};
-use runs::{case_scenario, judged_runs, run_names, unfinished_folders, Analysed, LeftOut, Want};
+use judge::{
+    miss, number, paired_change, seeds_to_decide, sign_test, signed, verdict, Stats, Verdict,
+};
+use runs::{
+    case_scenario, judged_runs, run_names, stopped_by_health_check, unfinished_folders, Analysed,
+    LeftOut, Want,
+};
 pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure, CASES};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
@@ -35,6 +40,11 @@ pub fn analyse_case(dir: &Path) -> Result<Value> {
 /// The statistics of a claim's figure over analysed runs (None: no run gave it), and the
 /// runs that did not give it (null or absent in their analysis, or not finite), by name.
 fn stats_of(c: &Claim, runs: &[Analysed]) -> (Option<Stats>, Vec<String>) {
+    let of = if c.measure.is_count() {
+        Stats::of_presence
+    } else {
+        Stats::of
+    };
     let v: Vec<Option<f64>> = runs
         .iter()
         .map(|r| {
@@ -49,7 +59,7 @@ fn stats_of(c: &Claim, runs: &[Analysed]) -> (Option<Stats>, Vec<String>) {
         .filter(|(_, x)| x.is_none())
         .map(|(r, _)| r.name.clone())
         .collect();
-    (Stats::of(&v), missing)
+    (of(&v), missing)
 }
 
 /// A claim's figure run by run, with the run's seed (the runs whose figure is measured).
@@ -98,6 +108,19 @@ fn change_cell(j: &Judged) -> String {
     let d = j.claim.measure.digits();
     let n = s.values.len();
     let pairs = if n == 1 { "1 pair" } else { "pairs" };
+    if j.claim.measure.is_count() && n >= 2 {
+        let plus = s.values.iter().filter(|&&x| x > 0.0).count();
+        let minus = s.values.iter().filter(|&&x| x < 0.0).count();
+        return format!(
+            "{} ({n} pairs; {plus} up, {minus} down): {}",
+            signed(s.mean, d),
+            if *changes == Some(true) {
+                format!("changes, sign test p = {:.3}", sign_test(plus, minus))
+            } else {
+                format!("sign test p = {:.3}", sign_test(plus, minus))
+            }
+        );
+    }
     match changes {
         Some(true) => format!(
             "{} ± {} ({n} {pairs}): changes",
@@ -151,61 +174,84 @@ const HEADER: &str = "# The paper's cases, phenomenon by phenomenon
 Made by `vibrobed report` from real runs: each case (`vibrobed run scenarios/<case>.toml
 --backend cpu --duration T`, T the seed's duration) and its `-vacuum` twin, with the scenario's
 seed and, for the others, a copy of the scenario with `seed = K` (folders `<case>.seedK`), each
-run analysed by
-`vibrobed analyze` (docs/analysis.md). For each phenomenon the seed states for a case, one
-figure of the analysis judges it: the table gives its mean ± standard error over the seeds (the
-count in brackets) with air and in vacuum, and the verdict with air — **agrees** only where
-the 95 % interval of the mean (Student's t over the seeds) lies wholly on the seed's side of
-the threshold, **undecided** where it straddles it (one seed gives no interval), **differs**
-where it lies wholly on the other side. *air − vacuum* is the mean of the paired
+run analysed by `vibrobed analyze` (docs/analysis.md). For each phenomenon the seed states for
+a case, one figure of the analysis judges it: the table gives its mean ± standard error over
+the seeds (the count in brackets) with air and in vacuum, and the verdict with air —
+**agrees** only where the 95 % interval of the mean (Student's t over the seeds) lies wholly on
+the seed's side of the threshold, **undecided** where it straddles it (one seed gives no
+interval), **differs** where it lies wholly on the other side. The rolls, a small count that a
+box bounds (one or two in most seeds, with no spread for Student's t), are judged by the share
+of the seeds that show at least one, with its exact interval (Clopper & Pearson 1934): six
+seeds of six are needed to agree that most seeds show one. *air − vacuum* is the mean of the paired
 differences, seed by seed (a seed fills the same bed with and without air, so each pair differs
 by the air alone), with its standard error and the number of pairs; the air changes a figure
-where the 95 % interval of that mean (Student's t over the pairs) excludes 0. A seed run one
-way only is in the means but not in the pairs. Each
-run's figures are kept in `results/runs/<run>.json` (its run.json and the figures the verdicts
-read) and the first seed's pictures in `results/`, so a report made later takes these runs
-from there beside its new seeds.
+where the 95 % interval of that mean (Student's t over the pairs) excludes 0, for a count where
+the exact sign test over the pairs gives p < 0.05 (which takes six pairs all one way). A seed
+run one way only is in the means but not in the pairs. A run the health check stopped is
+judged with its figures up to the stop and counted as stopped; no run is replaced by another
+seed. A case is judged from runs of one analysis version (analysis.json `analysis_version`),
+its runs with air's newest; a run analysed otherwise is listed as left out.
+
+Each verdict is a 95 % statement on its own: over the 40-odd verdicts here one in twenty
+could fall on the wrong side by chance alone, so a single verdict that rests on an interval
+just clearing its threshold is weaker evidence than the count of them suggests (no correction
+for the many comparisons is applied; the seeds a verdict would need, listed below the table,
+say how close each undecided one is). Each run's figures are kept in
+`results/runs/<run>.json` (its run.json and the figures the verdicts read) and the first seed's
+pictures in `results/`, so a report made later takes these runs from there beside its new
+seeds.
 
 ";
 
 const THRESHOLDS: &str = "
 ## The thresholds and why
 
+Each was fixed, with its reason, before the runs it judges were analysed.
+
 - **Δ̄ (layering), ±0.05.** Δ = (z̄_heavy − z̄_light)/H_bed over the second half of the run. The
   settled start of Mixture A is even to |Δ(0)| < 0.005 over seeds 1–16 (tests/fill.rs; the
   beds of two sizes start further off, each case's section gives its Δ(0)), so 0.05 is ten
   times that offset and about a tenth of full separation (Δ ≈ 0.5): a bed within ±0.05 shows
   no clear-cut layers; one above +0.05 has the heavy species on top.
-- **Local concentrates, 0.05 above the baseline.** Danckwerts' intensity over 3 d cells beside
-  the same positions relabelled at random (the finite-size value of a perfect mixture, about
-  1/n for n particles a cell): an excess of 0.05 is 5 % of the way from a random mixture to
-  pure cells. A run's excess is its mean over the strobe snapshots, whose excess scatters by
-  0.01–0.04 (s.d.; 0.006–0.07 at the extremes) from snapshot to snapshot in the first runs of
-  this report, so a run's figure is good to about 0.005; their mixed beds (|Δ̄| ≤ 0.05) show
-  excesses of −0.005 to +0.045 (Mixture A with air, +0.062, aside), so the threshold lies just
-  above what a bed without clear concentrates gives here.
-- **Convection, 0.5 rolls.** The drift field's rolls are counted only where the columns'
-  mean vertical drift lies beyond two standard errors (noise makes no roll); a mean over
-  the seeds above half a roll means most seeds show one.
-- **Heaping or tilting, 2°.** The larger of the mean heap angle and the mean |tilt| of the
-  surface at the strobe phase, snapshot by snapshot. One particle's height over the 50 d
-  width is 1.1°, but in the first runs of this report the surface's tilt scatters from
-  snapshot to snapshot by 0.3–0.5° (s.d.) for Mixture C of 200 and 1° for Mixture C of 600 at
-  45 Hz, and by 1–7° at 6.3–30 Hz, where the surface at the strobe phase is rough or the bed
-  rocks: there a mean |tilt| above 2° says the surface is seldom level at that phase, not that
-  it holds a slope. The stable tilt below is free of that scatter.
-- **A stable tilt, 2°.** The tilt of the time-mean surface: a tilt that flips, and the
-  snapshots' scatter, average away, and only a slope the bed keeps counts.
+- **Local concentrates, 0.05.** Danckwerts' intensity of segregation (1952) of the time-mean
+  heavy fraction over 3 d cells (the strobe snapshots averaged, as the seed's pictures are),
+  less the same with the species relabelled at random within each row of cells of each
+  snapshot: a bed in flat layers, or a random mix, scores 0, pure clusters side by side near 1
+  (tests/analysis.rs: layered −0.002, clusters 0.98, mixed −0.0001). 0.05 is 5 % of the way
+  from no concentrates to pure ones.
+- **Concentrates steadier later, 0.** The same excess over the second half of the snapshots
+  less over the first: concentrates that come and go average away in a half's mean field, and
+  those that hold stand out, so a positive difference (its whole interval above 0) is the
+  seed's \"less stable … in the initial stages\", \"stable … as the simulation time progressed\".
+- **Convection, most seeds.** The drift field's rolls, counted where a column's mean
+  vertical drift over the cycles lies beyond two standard errors of the cycle-to-cycle
+  scatter (each cycle one sample, the whole bed's drift in that cycle taken out: a noise field
+  gives none, tests/analysis.rs); the seed's convection is there where more than half of the
+  seeds show at least one roll.
+- **Heaping or tilting, 2°.** The larger of |heap| and |tilt| of the time-mean surface
+  profile (the seed's pictures are time averages; a snapshot's rough surface and a tilt that
+  flips average away, and a valley counts as a heap of the other sign). One particle's height
+  over the 50 d width is 1.1°.
+- **A stable tilt, 2°, held 80 % of the time.** |tilt| of the time-mean surface above 2°,
+  and the tilt the same way in more than 80 % of the strobe snapshots (a level surface gives
+  about 0.5; 0.8 is a tilt kept four snapshots in five). \"Never a stable tilt\" (40 Hz) is
+  the latter below 0.8.
 - **Layer separation, a void layer in 10 % of the snapshots.** A void layer is a run of
   bins under a quarter of the median packing fraction between dense bins (docs/analysis.md).
 - **Air near the surface, 1 % of Aω.** The mean gas speed in the cells above the bed, over
-  the base's peak speed Aω; the gas is at rest in a still container.
+  the base's peak speed Aω; the gas is at rest in a still container. **Air stronger at 40
+  Hz**: the same speed in m/s at 40 Hz, Γ 4 less at 30 Hz, Γ 3.5, seed by seed, above 0.
+- **The tracer near the walls, 0.5.** The share of the strobe snapshots with the tracer's
+  centre within 5 d of a side wall (the seed: \"the majority of the green tracer particle
+  movements … very close to the container boundaries\"); a particle that goes wherever the bed
+  goes is there about a fifth of the time (analysis.json `tracer.baseline`).
 - **Top and bottom, 0.1.** The heavy number fraction of the top and of the bottom quarter
   of the particles each exceed the middle half's by 0.1 (three binomial spreads of a
   quarter's fraction for 600 particles is 0.11).
-- **Chamber separation, 0.2.** The species' final shares of one chamber differ by more
-  than 0.2 (the separation the seed shows by 4 s leaves most of one species in the other
-  chamber).
+- **Chamber separation, 0.2; by 1 s.** The species' final shares of one chamber differ by
+  more than 0.2 (the separation the seed shows by 4 s leaves most of one species in the other
+  chamber); and the first time they do so is before 1 s (the seed's Fig. 11b–c, at 0.6 and 1.0
+  s; a run whose chambers never separate counts its whole length).
 
 Where a case is not reproduced, what we can say of the cause: the seed's container
 dimensions were in a lost figure (25 mm × 50 mm assumed, SPEC §6) and its gas grid is only
@@ -280,6 +326,12 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     let mut left: Vec<LeftOut> = Vec::new();
     let mut seen: Vec<String> = Vec::new();
     let mut names: Vec<String> = Vec::new();
+    // the runs the health check stopped (judged up to the stop), and why
+    let mut stopped: Vec<(String, String)> = Vec::new();
+    // what would decide each undecided verdict
+    let mut to_decide: Vec<String> = Vec::new();
+    // each case's gas speed above the bed with air, m/s, seed by seed (for [`between`])
+    let mut gas_by_case: Vec<(String, Vec<(u64, f64)>)> = Vec::new();
     for name in &candidates {
         let Some(scenario) = case_scenario(cases, &kept, name) else {
             seen.push(name.clone());
@@ -295,8 +347,8 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             scenario: &scenario,
             vacuum,
         };
-        let air = judged_runs(cases, &kept, &all, name, &want(false), &mut left, &mut seen)?;
-        let vac = judged_runs(
+        let mut air = judged_runs(cases, &kept, &all, name, &want(false), &mut left, &mut seen)?;
+        let mut vac = judged_runs(
             cases,
             &kept,
             &all,
@@ -305,6 +357,24 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             &mut left,
             &mut seen,
         )?;
+        // one analysis version a case: that of its newest run with air
+        let version = |r: &Analysed| r.analysis["analysis_version"].as_u64().unwrap_or(1);
+        if let Some(v) = air.iter().map(version).max() {
+            for side in [&mut air, &mut vac] {
+                side.retain(|r| {
+                    let of = version(r);
+                    if of != v {
+                        left.push(LeftOut {
+                            run: r.name.clone(),
+                            why: format!(
+                                "its figures are of analysis version {of}, the case's runs with air of version {v} (figures of two definitions are not set side by side): run the case again, or analyse its folders, with this vibrobed"
+                            ),
+                        });
+                    }
+                    of == v
+                });
+            }
+        }
         if air.is_empty() {
             // no run with air to judge: the case is not in the table; its runs are listed
             for r in &vac {
@@ -316,7 +386,26 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             continue;
         }
         names.push(name.clone());
-        let sim = air[0].run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
+        // the case's length: its longest run (a run the health check stopped is shorter)
+        let sim = air
+            .iter()
+            .chain(&vac)
+            .filter_map(|r| r.run["simulated_seconds"].as_f64())
+            .fold(f64::NAN, f64::max);
+        for r in air.iter().chain(&vac) {
+            if let Some(why) = stopped_by_health_check(&r.run) {
+                stopped.push((r.name.clone(), why));
+            }
+        }
+        let gas_speed: Vec<(u64, f64)> = air
+            .iter()
+            .filter_map(|r| {
+                let v = Measure::AirAbove.value(&r.analysis, r.a_omega)? * r.a_omega;
+                Some((r.run["scenario"]["seed"].as_u64()?, v))
+            })
+            .filter(|(_, v)| v.is_finite())
+            .collect();
+        gas_by_case.push((name.clone(), gas_speed));
         let judged: Vec<Judged> = claims(name)
             .into_iter()
             .map(|c| {
@@ -330,7 +419,9 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                     None
                 };
                 let change = in_vacuum
-                    .then(|| paired_change(&seeded(&c, &air), &seeded(&c, &vac)))
+                    .then(|| {
+                        paired_change(&seeded(&c, &air), &seeded(&c, &vac), c.measure.is_count())
+                    })
                     .flatten();
                 Judged {
                     verdict: verdict(a.as_ref(), c.side),
@@ -343,13 +434,40 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
                 }
             })
             .collect();
+        let halted = |runs: &[Analysed]| match runs
+            .iter()
+            .filter(|r| stopped_by_health_check(&r.run).is_some())
+            .count()
+        {
+            0 => String::new(),
+            k => format!(" ({k} stopped)"),
+        };
         for (k, j) in judged.iter().enumerate() {
             tally[j.verdict as usize] += 1;
+            if let (Verdict::Undecided, Some(a)) = (j.verdict, &j.air) {
+                let n = a.values.len();
+                to_decide.push(match seeds_to_decide(a, j.claim.side) {
+                    Some(m) if m <= 10 => format!(
+                        "{name}, {}: {m} seeds at today's mean and spread (has {n})",
+                        j.claim.phenomenon
+                    ),
+                    _ => format!(
+                        "{name}, {}: more than 10 seeds at today's mean and spread (has {n}): the mean lies near the threshold",
+                        j.claim.phenomenon
+                    ),
+                });
+            }
             let d = j.claim.measure.digits();
             let (case, seeds, simulated) = if k == 0 {
                 (
                     format!("[{name}](#{name})"),
-                    format!("{}, {}", air.len(), vac.len()),
+                    format!(
+                        "{}{}, {}{}",
+                        air.len(),
+                        halted(&air),
+                        vac.len(),
+                        halted(&vac)
+                    ),
                     format!("{} s", number(sim, 2)),
                 )
             } else {
@@ -371,6 +489,9 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
         }
         sections.push_str(&section(name, &air, &vac, &judged, &pictures, &rel)?);
     }
+    // the claims that set one case beside another
+    let between_md = between(&gas_by_case, &mut tally);
+    md.push_str(&between_md);
     let [agrees, undecided, differs, unmeasured] = tally;
     let _ = writeln!(
         md,
@@ -388,6 +509,24 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             "\nThe paper's cases with no run in this report: {}.",
             missing.join(", ")
         );
+    }
+    if !stopped.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nRuns the health check stopped, judged with their figures up to the stop (leaving them out would keep only the calmer runs, and break their pairs):\n"
+        );
+        for (run, why) in &stopped {
+            let _ = writeln!(md, "- `{run}`, stopped: {}.", md_cell(why));
+        }
+    }
+    if !to_decide.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nWhat would decide the undecided verdicts: the seeds (with air) at which the 95 % interval would clear the threshold if the mean and the seeds' spread stayed as they are (an estimate to plan runs by, not a promise; each case is to be run to a decision or to 10 seeds):\n"
+        );
+        for t in &to_decide {
+            let _ = writeln!(md, "- {t}.");
+        }
     }
     // the runs no case took up (a seed or a vacuum run without its case), and the folders that
     // hold no finished run, beside those the cases left out
@@ -419,6 +558,40 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
     md.push_str(&sections);
     std::fs::write(out, md)?;
     Ok(names.len())
+}
+
+/// The claims of the seed that set one case beside another, each judged on the paired
+/// differences seed by seed (the cases fill the same bed for a seed: only the vibration
+/// differs), as a table after the cases' ("" when neither case has runs); each verdict goes into
+/// `tally`.
+fn between(gas_by_case: &[(String, Vec<(u64, f64)>)], tally: &mut [usize; 4]) -> String {
+    let of = |case: &str| {
+        gas_by_case
+            .iter()
+            .find(|(n, _)| n == case)
+            .map(|(_, v)| v.as_slice())
+    };
+    let (a, b) = ("mixture-a-40hz-g4.0", "mixture-a");
+    let (Some(va), Some(vb)) = (of(a), of(b)) else {
+        return String::new();
+    };
+    let mut md = String::from(
+        "\nBetween cases (each figure paired seed by seed: for one seed the cases fill the same bed and differ in the vibration only; the verdict from the 95 % interval of the paired mean, Student's t):\n\n| cases | phenomenon | seed says | figure | seed's side | paired difference | verdict |\n|---|---|---|---|---|---|---|\n",
+    );
+    let side = judge::Side::Above(0.0);
+    let d = paired_change(va, vb, false);
+    let stats = d.as_ref().map(|d| &d.0);
+    let v = verdict(stats, side);
+    tally[v as usize] += 1;
+    let cell = stats.map_or("—".into(), |s| {
+        let c = s.cell(4);
+        c.replace(')', " pairs)")
+    });
+    let _ = writeln!(
+        md,
+        "| {a} − {b} | air stronger at 40 Hz | air currents somewhat stronger than at 30 Hz (Figs. 7, 8) | mean gas speed above the bed, m/s (40 Hz, Γ 4 less 30 Hz, Γ 3.5) | {side} | {cell} | **{v}** |"
+    );
+    md
 }
 
 /// One case's section: what the seed says, how each phenomenon that does not agree misses,

@@ -7,6 +7,10 @@
 //! written by this vibrobed, its figures numbers. Every other run is left out by name, with the
 //! reason ([`LeftOut`]). A run folder decides for its run: where it did not finish, the record
 //! an earlier report kept of it is not used either.
+//!
+//! A run the health check stopped while it shook (status "failed", reason "health check
+//! failed at t = …") is judged with its figures up to the stop, and marked: leaving it out
+//! would keep only the runs that survived, the calmest, and break the pairing with its twin.
 
 use super::{analyse_case, Measure};
 use crate::io::analysis::analysis_staleness;
@@ -27,9 +31,21 @@ pub(super) struct LeftOut {
     pub(super) why: String,
 }
 
-/// Why run.json `run` does not record a finished run (None: its status is "finished"; a
-/// run.json without a status is not known to have finished).
+/// The reason of a run the health check stopped while it shook (its figures are judged up to
+/// the stop); None for any other run, a run that failed while settling among them.
+pub(super) fn stopped_by_health_check(run: &Value) -> Option<String> {
+    let reason = run["reason"].as_str()?;
+    (run["status"].as_str() == Some("failed") && reason.starts_with("health check failed at t = "))
+        .then(|| short(reason.lines().next().unwrap_or(reason)))
+}
+
+/// Why run.json `run` does not record a run to judge (None: its status is "finished", or the
+/// health check stopped it while it shook, [`stopped_by_health_check`]; a run.json without a
+/// status is not known to have finished).
 fn not_finished(run: &Value) -> Option<String> {
+    if stopped_by_health_check(run).is_some() {
+        return None;
+    }
     match run.get("status") {
         Some(Value::String(s)) if s == "finished" => None,
         None | Some(Value::Null) => Some("its run.json records no status".into()),

@@ -74,7 +74,12 @@ pub fn seed_duration(case: &str) -> f64 {
 /// so that runs kept now serve them: local concentrates, the time-mean surface's heap and the
 /// tilt's persistence, the rolls' speed, the chambers' separation time (and, in words,
 /// [`KEPT_TEXT`]).
-const FIGURES: [&str; 19] = [
+const FIGURES: [&str; 24] = [
+    "/analysis_version",
+    "/local_concentrates/second_half_less_first",
+    "/tracer/near_walls",
+    "/tracer/baseline",
+    "/analysed/simulated_seconds",
     "/local_concentrates/excess",
     "/local_concentrates/clusters",
     "/local_concentrates/lifetime_cycles",
@@ -105,15 +110,22 @@ const KEPT_TEXT: [&str; 1] = ["/convection/walls"];
 pub enum Measure {
     /// `segregation.mean_second_half`: Δ̄ over the second half of the run.
     Delta,
-    /// `intensity_of_segregation.excess_over_baseline`: Danckwerts' intensity above its
-    /// random-relabelling baseline.
+    /// `local_concentrates.excess`: Danckwerts' intensity of the time-mean heavy fraction
+    /// above its relabelling within cell rows (0 for a mixed or a layered bed).
     Concentrates,
+    /// `local_concentrates.second_half_less_first`: the excess of the second half's
+    /// snapshots less the first half's (concentrates that hold stand out in a mean field).
+    ConcentratesLater,
     /// `convection.rolls`: the number of rolls in the drift field.
     Rolls,
-    /// The larger of `surface.heap_mean_deg` and `surface.tilt_mean_abs_deg`, degrees.
+    /// The larger of |`surface.heap_of_mean_profile_deg`| and
+    /// |`surface.tilt_of_mean_profile_deg`|: the time-mean surface's shape, degrees.
     HeapOrTilt,
     /// |`surface.tilt_of_mean_profile_deg`|: the tilt that survives averaging, degrees.
     Tilt,
+    /// `surface.tilt_persistence`: the share of the snapshots whose tilt has the sign most
+    /// of them have (0.5 for a level surface, 1 for a tilt held one way).
+    TiltHeld,
     /// `flight.void_layers.frames_with_void`: the share of snapshots with a void layer.
     VoidLayers,
     /// `gas.speed_above_m_per_s` over Aω, the base's peak speed.
@@ -122,6 +134,11 @@ pub enum Measure {
     Sandwich,
     /// The largest difference between the species' final shares of one chamber.
     Chambers,
+    /// `chambers.separation_time_s`, s; a partitioned run whose chambers never separate
+    /// gives its whole length (`analysed.simulated_seconds`): it separated later, if at all.
+    SeparationTime,
+    /// `tracer.near_walls`: the share of the snapshots with the tracer by a side wall.
+    TracerNearWalls,
 }
 
 impl Measure {
@@ -130,13 +147,25 @@ impl Measure {
         let f = |v: &Value| v.as_f64();
         match self {
             Measure::Delta => f(&a["segregation"]["mean_second_half"]),
-            Measure::Concentrates => f(&a["intensity_of_segregation"]["excess_over_baseline"]),
+            Measure::Concentrates => f(&a["local_concentrates"]["excess"]),
+            Measure::ConcentratesLater => f(&a["local_concentrates"]["second_half_less_first"]),
             Measure::Rolls => f(&a["convection"]["rolls"]),
             Measure::HeapOrTilt => {
                 let s = &a["surface"];
-                Some(f(&s["heap_mean_deg"])?.max(f(&s["tilt_mean_abs_deg"])?))
+                Some(
+                    f(&s["heap_of_mean_profile_deg"])?
+                        .abs()
+                        .max(f(&s["tilt_of_mean_profile_deg"])?.abs()),
+                )
             }
             Measure::Tilt => f(&a["surface"]["tilt_of_mean_profile_deg"]).map(f64::abs),
+            Measure::TiltHeld => f(&a["surface"]["tilt_persistence"]),
+            Measure::SeparationTime => {
+                a["chambers"]["per_chamber"].as_array()?;
+                f(&a["chambers"]["separation_time_s"])
+                    .or_else(|| f(&a["analysed"]["simulated_seconds"]))
+            }
+            Measure::TracerNearWalls => f(&a["tracer"]["near_walls"]),
             Measure::VoidLayers => f(&a["flight"]["void_layers"]["frames_with_void"]),
             Measure::AirAbove => f(&a["gas"]["speed_above_m_per_s"])
                 .map(|v| v / a_omega)
@@ -264,25 +293,39 @@ impl Measure {
     pub fn figure(self) -> &'static str {
         match self {
             Measure::Delta => "Δ̄, the segregation index over the second half",
-            Measure::Concentrates => "intensity of segregation above its random-label baseline",
-            Measure::Rolls => "convection rolls in the cycle drift field",
-            Measure::HeapOrTilt => {
-                "heap angle or mean |tilt| of the surface, whichever is larger (°)"
+            Measure::Concentrates => {
+                "Danckwerts' intensity of the time-mean heavy fraction above its within-row relabelling"
             }
+            Measure::ConcentratesLater => {
+                "that excess over the second half of the snapshots less over the first"
+            }
+            Measure::Rolls => "seeds with a convection roll in the cycle drift field",
+            Measure::HeapOrTilt => "|heap| or |tilt| of the time-mean surface, the larger (°)",
             Measure::Tilt => "|tilt| of the time-mean surface (°)",
+            Measure::TiltHeld => "share of the snapshots tilted the way most are",
             Measure::VoidLayers => "share of snapshots with a void layer inside the bed",
             Measure::AirAbove => "mean gas speed above the bed over Aω",
             Measure::Sandwich => "heavy fraction: min(top − middle, bottom − middle)",
             Measure::Chambers => "largest gap between the species' final shares of a chamber",
+            Measure::SeparationTime => {
+                "time the species' shares of a chamber first differ by 0.2 (s; the run's length if never)"
+            }
+            Measure::TracerNearWalls => "share of the snapshots with the tracer within 5 d of a side wall",
         }
     }
 
     /// Decimals to show the figure with.
     pub fn digits(self) -> usize {
         match self {
-            Measure::Rolls | Measure::HeapOrTilt | Measure::Tilt => 2,
+            Measure::Rolls | Measure::HeapOrTilt | Measure::Tilt | Measure::SeparationTime => 2,
             _ => 3,
         }
+    }
+
+    /// Whether the figure is a count a run (whole numbers: judged by the share of seeds with
+    /// at least one, its changes by the sign test, judge.rs).
+    pub fn is_count(self) -> bool {
+        self == Measure::Rolls
     }
 }
 
@@ -314,10 +357,12 @@ const fn claim(
 }
 
 /// The thresholds (docs/results.md says why): Δ̄ of ±0.05 for layering; an intensity 0.05
-/// above its baseline for local concentrates; half a roll on average for convection; 2° for a
+/// above its baseline for local concentrates; a roll in more than half the seeds for convection; 2° for a
 /// heap or a tilt; a void layer in a tenth of the snapshots; a gas speed above the bed of 1 %
 /// of Aω; a heavy fraction 0.1 above the middle's in both the top and the bottom quarter; a
-/// gap of 0.2 between the species' shares of a chamber.
+/// gap of 0.2 between the species' shares of a chamber; a tilt held one way in 80 % of the
+/// snapshots; concentrates that stand out more in the second half than in the first; the
+/// tracer by a wall in most snapshots; the chambers separated by 1 s.
 pub const DELTA: f64 = 0.05;
 pub const CONCENTRATES: f64 = 0.05;
 pub const ROLLS: f64 = 0.5;
@@ -326,6 +371,10 @@ pub const VOIDS: f64 = 0.1;
 pub const AIR_ABOVE: f64 = 0.01;
 pub const SANDWICH: f64 = 0.1;
 pub const CHAMBERS: f64 = 0.2;
+pub const HELD: f64 = 0.8;
+pub const LATER: f64 = 0.0;
+pub const NEAR_WALLS: f64 = 0.5;
+pub const SEPARATED_BY_S: f64 = 1.0;
 
 /// The phenomena the seed states for `case` (SPEC §6 and the seed's abstract, which places
 /// convection at 30/3.5, 40/4 and 30/3 and layer separation at 7 Hz, Γ 2), with the figure and
@@ -358,6 +407,12 @@ pub fn claims(case: &str) -> Vec<Claim> {
             Side::Above(AIR_ABOVE),
         )
     };
+    let tracer = claim(
+        "tracer near the walls",
+        "the tracer moves mostly close to the walls",
+        Measure::TracerNearWalls,
+        Side::Above(NEAR_WALLS),
+    );
     let heavy_on_top = |says| claim("heavy on top", says, Measure::Delta, Side::Above(DELTA));
     match case {
         c if c.starts_with("table2") => {
@@ -383,6 +438,13 @@ pub fn claims(case: &str) -> Vec<Claim> {
                     Measure::Tilt,
                     Side::Above(ANGLE_DEG),
                 ));
+                // Fig. 6c–f: the tilt the same way at 10, 13, 17 and 19 s
+                v.push(claim(
+                    "tilt held",
+                    "the tilt stays one way (10, 13, 17, 19 s)",
+                    Measure::TiltHeld,
+                    Side::Above(HELD),
+                ));
             }
             if c.contains("7.0hz-g2.0") {
                 v.push(claim(
@@ -394,9 +456,24 @@ pub fn claims(case: &str) -> Vec<Claim> {
             }
             v
         }
-        "mixture-a" => vec![no_layers, concentrates, convection, air],
+        // §5.3, Fig. 7: concentrates "less stable … in the initial simulation stages", "stable
+        // local bronze concentrates" later; the tracer's movements mostly "very close to the
+        // container boundaries"
+        "mixture-a" => vec![
+            no_layers,
+            concentrates,
+            claim(
+                "concentrates steadier later",
+                "unstable early, stable later",
+                Measure::ConcentratesLater,
+                Side::Above(LATER),
+            ),
+            convection,
+            air,
+            tracer,
+        ],
         // the seed's Figure 8: "a stable tilt formation and clear-cut particle layer
-        // segregation was never observed"
+        // segregation was never observed"; the tracer "mostly near to the container walls"
         "mixture-a-40hz-g4.0" => vec![
             no_layers,
             concentrates,
@@ -405,9 +482,10 @@ pub fn claims(case: &str) -> Vec<Claim> {
             claim(
                 "no stable tilt",
                 "a stable tilt was never observed",
-                Measure::Tilt,
-                Side::Below(ANGLE_DEG),
+                Measure::TiltHeld,
+                Side::Below(HELD),
             ),
+            tracer,
         ],
         // SPEC §6 has nothing happen at 30 Hz, Γ 3; the seed's abstract places convection
         // there: both are judged
@@ -459,12 +537,21 @@ pub fn claims(case: &str) -> Vec<Claim> {
             Measure::Sandwich,
             Side::Above(SANDWICH),
         )],
-        c if c.starts_with("partition") => vec![claim(
-            "chamber separation",
-            "the species separate between the chambers within 4 s",
-            Measure::Chambers,
-            Side::Above(CHAMBERS),
-        )],
+        c if c.starts_with("partition") => vec![
+            claim(
+                "chamber separation",
+                "the species separate between the chambers within 4 s",
+                Measure::Chambers,
+                Side::Above(CHAMBERS),
+            ),
+            // Fig. 11b–c: the separation under way at 0.6 s and clear at 1.0 s
+            claim(
+                "separated by 1 s",
+                "separation already at 0.6–1.0 s",
+                Measure::SeparationTime,
+                Side::Below(SEPARATED_BY_S),
+            ),
+        ],
         _ => Vec::new(),
     }
 }

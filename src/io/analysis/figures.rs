@@ -1,11 +1,11 @@
 //! The figures of `analysis.json`, one function an observable (docs/analysis.md).
 
-use super::{stop_if_asked, RunRecords};
+use super::{stop_if_asked, RunRecords, MIN_STROBES};
 use crate::base::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
 use crate::measure::analysis::{
-    chambers, concentrates, flight, mean, segregation, strobe, surface, Frame, Grain,
+    chambers, concentrates, flight, mean, segregation, strobe, surface, tracer, Frame, Grain,
 };
 use crate::measure::diagnostics::partitions;
 use anyhow::{anyhow, Result};
@@ -93,6 +93,9 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
             }),
         ));
     }
+    if s.tracer.is_some() {
+        fields.push(("tracer", tracer_json(rec, d)));
+    }
     let (conv, drift) = convection_json(rec, d);
     fields.push(("convection", conv));
     stop_if_asked()?;
@@ -157,8 +160,16 @@ fn concentrates_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
     let n = rec.strobe.len();
     // strobe snapshots are one a base cycle: the lifetime in seconds by their mean spacing
     let spacing = (n > 1).then(|| (rec.strobe[n - 1].t - rec.strobe[0].t) / (n - 1) as f64);
+    // the same over each half of the snapshots: concentrates that come and go early and hold
+    // later average away in the first half's mean field and stand out in the second's
+    let h =
+        heavy.and_then(|h| concentrates::halves(&frames, h, cell, RELABELLINGS, 1, MIN_STROBES));
+    let (first, second) = (h.map(|h| h.0), h.map(|h| h.1));
     let c = c.as_ref();
     json!({
+        "excess_first_half": num(first),
+        "excess_second_half": num(second),
+        "second_half_less_first": num(first.zip(second).map(|(a, b)| b - a)),
         "definition": "Danckwerts' intensity I of the time-averaged heavy fraction over square cells of the strobe snapshots, less I_strata, the same with the species relabelled at random within each cell row of each snapshot: excess = I − I_strata, 0 for a mixed or a layered bed, near 1 for pure clusters side by side (Danckwerts 1952, Appl. Sci. Res. A3, 279); clusters: 4-connected cells whose heavy fraction is more than halfway from their row's to pure; lifetime: the lag at which the autocorrelation of the cells' deviations from their row falls below 1/e",
         "cell_m": cell,
         "cell_diameters": INTENSITY_CELL_D,
@@ -174,6 +185,23 @@ fn concentrates_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
         "lifetime_cycles": num(c.and_then(|c| c.lifetime_frames)),
         "lifetime_s": num(c.and_then(|c| c.lifetime_frames).zip(spacing).map(|(l, s)| l * s)),
         "lifetime_longer_than_half_the_run": c.map(|c| c.lifetime_frames.is_none()),
+    })
+}
+
+fn tracer_json(rec: &RunRecords, d: f64) -> Value {
+    let band = tracer::NEAR_WALL_D * d;
+    let p = tracer::path(
+        &grains(&rec.strobe),
+        rec.model.scenario.container.width,
+        band,
+    );
+    json!({
+        "definition": "the share of the strobe snapshots with the tracer's centre (particle 0) within near_wall_m of a side wall; baseline: the same share for all the particles, what a tracer that goes wherever the bed goes shows",
+        "near_wall_m": band,
+        "near_wall_diameters": tracer::NEAR_WALL_D,
+        "near_walls": num(p.as_ref().map(|p| p.near_walls)),
+        "baseline": num(p.as_ref().map(|p| p.baseline)),
+        "frames": p.as_ref().map(|p| p.frames),
     })
 }
 

@@ -34,6 +34,14 @@ pub struct RunRecords {
 /// The strobe snapshots a run needs for the analysis.
 pub const MIN_STROBES: usize = 3;
 
+/// The analysis's own version, in analysis.json `analysis_version`: raised whenever a figure
+/// a verdict reads changes its definition, so that figures of two definitions are never set
+/// side by side (the report judges a case from one version; an analysis of an older one is
+/// stale). 2: the strobe's transient left out and one snapshot a period, rolls by cycle
+/// blocks with the bed's drift taken out, local concentrates of the time-mean field, the
+/// tracer's path. An analysis.json without it is of version 1.
+pub const ANALYSIS_VERSION: u64 = 2;
+
 /// A snapshot as the analysis reads it: heights above the base.
 pub fn frame_of(s: &Snapshot) -> Frame {
     Frame {
@@ -228,6 +236,7 @@ fn check_whole(dir: &Path, series: &SeriesTable, strobes: usize, snaps: usize) -
 pub fn analysis(mut rec: RunRecords, pictures: Option<&Path>) -> Result<Value> {
     let mut out = Map::new();
     out.insert("vibrobed_version".into(), env!("CARGO_PKG_VERSION").into());
+    out.insert("analysis_version".into(), ANALYSIS_VERSION.into());
     // what was analysed: the records' counts (`analyze` adds the run's steps, t and status),
     // so that an analysis of a shorter run, or of a run still writing, is known for stale
     out.insert(
@@ -331,7 +340,8 @@ fn record_counts(dir: &Path) -> [(&'static str, Value); 3] {
 }
 
 /// Why `dir/analysis.json` does not describe the run as it is now (None: it does): it is
-/// missing or not JSON, was written by another vibrobed, records no "analysed", or its steps,
+/// missing or not JSON, was written by another vibrobed or another analysis version
+/// ([`ANALYSIS_VERSION`]), records no "analysed", or its steps,
 /// simulated seconds or status differ from run.json's (the run was resumed, or was still
 /// writing), or its counts of series rows, strobe snapshots or snapshots from the folder's, or
 /// a picture it names is gone.
@@ -349,6 +359,13 @@ pub fn analysis_staleness(dir: &Path) -> Option<String> {
             "{} was written by vibrobed {}, not {version}",
             p.display(),
             a["vibrobed_version"]
+        ));
+    }
+    let of = a["analysis_version"].as_u64().unwrap_or(1);
+    if of != ANALYSIS_VERSION {
+        return Some(format!(
+            "{} is of analysis version {of}, this vibrobed's is {ANALYSIS_VERSION}",
+            p.display()
         ));
     }
     let Some(analysed) = a["analysed"].as_object() else {

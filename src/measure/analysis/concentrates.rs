@@ -149,6 +149,27 @@ pub fn local_concentrates(
 
 /// The heavy clusters of a time-averaged field: 4-connected counting cells whose heavy
 /// fraction c exceeds c_row + (1 − c_row)/2; their number and mean size in cells.
+/// The excess of [`local_concentrates`] over the first and over the second half of `frames`
+/// (each half its own time-mean field): concentrates that come and go average away in a half's
+/// mean, those that hold stand out, so (second − first) > 0 says they grew steadier. None
+/// below 2 × `min_frames` frames, or where a half gives no excess.
+pub fn halves(
+    frames: &[&[Grain]],
+    heavy: u32,
+    cell: f64,
+    draws: usize,
+    seed: u64,
+    min_frames: usize,
+) -> Option<(f64, f64)> {
+    let n = frames.len();
+    if n < 2 * min_frames.max(1) {
+        return None;
+    }
+    let first = local_concentrates(&frames[..n / 2], heavy, cell, draws, seed)?.excess;
+    let second = local_concentrates(&frames[n / 2..], heavy, cell, draws, seed)?.excess;
+    Some((first, second))
+}
+
 fn clusters_of(cells: &BTreeMap<Key, (f64, f64)>, min: f64) -> (usize, f64) {
     let row = rows(cells, min);
     let rich: BTreeSet<Key> = cells
@@ -317,6 +338,41 @@ mod tests {
             life < 1.0,
             "random frames decorrelate within one frame: {life}"
         );
+    }
+
+    #[test]
+    fn clusters_that_wander_early_and_hold_later_are_steadier_later() {
+        // the first 10 frames: the heavy blocks at a random place each frame (their mean field
+        // is a smear); the last 10: the same blocks held still
+        let mut rng = Rng::new(5);
+        let held = |oi: usize, oj: usize| {
+            lattice(48, 24, D, move |i, j| {
+                ((i + oi) / 6 + (j + oj) / 6).is_multiple_of(2)
+            })
+        };
+        let frames: Vec<Vec<Grain>> = (0..20)
+            .map(|t| {
+                if t < 10 {
+                    held(
+                        (rng.uniform() * 12.0) as usize,
+                        (rng.uniform() * 12.0) as usize,
+                    )
+                } else {
+                    held(0, 0)
+                }
+            })
+            .collect();
+        let f: Vec<&[Grain]> = frames.iter().map(|g| g.as_slice()).collect();
+        let (first, second) = halves(&f, 1, 3.0 * D, 20, 7, 3).unwrap();
+        println!("wandering then held: first half {first}, second half {second}");
+        assert!(second > 0.9 && second - first > 0.3, "{first} {second}");
+        // the other way round: steadier early
+        let mut back = f.clone();
+        back.reverse();
+        let (a, b) = halves(&back, 1, 3.0 * D, 20, 7, 3).unwrap();
+        assert!(b - a < -0.3, "{a} {b}");
+        // too few frames: no figure
+        assert_eq!(halves(&f[..5], 1, 3.0 * D, 20, 7, 3), None);
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! definition, unit and grid): segregation and its local concentrates ([`segregation`]),
 //! convection rolls from strobe snapshots ([`convection`]), the free surface's heap and tilt
 //! ([`surface`]), the bed's flight and void layers ([`flight`]), the chambers of a
-//! partitioned cell ([`chambers`]) and the air near the surface ([`gas`]).
+//! partitioned cell ([`chambers`]), the air near the surface ([`gas`]) and the tracer's path
+//! ([`tracer`]).
 //!
 //! Every function here works on plain numbers (positions above the base, series columns, gas
 //! cells), so the tests can give it known answers; src/io/analysis reads a run's files into
@@ -17,6 +18,7 @@ pub mod gas;
 pub mod segregation;
 pub mod strobe;
 pub mod surface;
+pub mod tracer;
 
 /// A particle as the analysis reads it.
 #[derive(Debug, Clone, Copy, PartialEq)]
