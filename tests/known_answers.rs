@@ -5,7 +5,7 @@
 //! so, and the tolerance says why where it is not.
 
 use vibrobed::measure::analysis::chambers::{separation_time, shares, SEPARATED};
-use vibrobed::measure::analysis::flight::{cycles, mean_flight, packing, voids};
+use vibrobed::measure::analysis::flight::{cycles, heavy_lifted, mean_flight, packing, voids};
 use vibrobed::measure::analysis::gas::mean_grid;
 use vibrobed::measure::analysis::Grain;
 
@@ -116,6 +116,42 @@ fn a_void_layer_of_known_height_and_none_without_it() {
     // the same bed without the gap, and a bed whose empty rows are above it all: no void
     assert!(voids(&packing(&rows_of(20, 0..12, d), 20.0 * d, d), d).is_empty());
     assert!(voids(&packing(&rows_of(20, 0..5, d), 20.0 * d, 12.0 * d), d).is_empty());
+}
+
+/// The second reading of layer separation: a void with heavy above and light below lifts the
+/// heavy band; the same gap with light above, or with the species mixed, does not.
+/// Mutation-checked: `>= LIFTED` turned to `>= -LIFTED` passes the light-over-heavy bed and
+/// this fails.
+#[test]
+fn a_heavy_band_lifted_off_a_light_one_and_not_the_other_way() {
+    let d = 1e-3;
+    let species = |rows: &[Grain], heavy_above: Option<bool>| -> Vec<Grain> {
+        rows.iter()
+            .enumerate()
+            .map(|(k, g)| Grain {
+                species: match heavy_above {
+                    Some(up) => ((g.z > 6e-3) == up) as u32,
+                    None => (k % 2) as u32,
+                },
+                ..*g
+            })
+            .collect()
+    };
+    let gap = rows_of(20, (0..5).chain(7..12), d);
+    let v = voids(&packing(&gap, 20.0 * d, d), d);
+    assert_eq!(v.len(), 1);
+    let lifted = heavy_lifted(&species(&gap, Some(true)), &v, 1);
+    let sunk = heavy_lifted(&species(&gap, Some(false)), &v, 1);
+    let mixed = heavy_lifted(&species(&gap, None), &v, 1);
+    println!("heavy over light: {lifted}; light over heavy: {sunk}; mixed: {mixed}");
+    assert!(lifted && !sunk && !mixed);
+    // heavy over light without a gap: no void, nothing lifted
+    let whole = rows_of(20, 0..12, d);
+    assert!(!heavy_lifted(
+        &species(&whole, Some(true)),
+        &voids(&packing(&whole, 20.0 * d, d), d),
+        1
+    ));
 }
 
 #[test]

@@ -236,8 +236,12 @@ Each was fixed, with its reason, before the runs it judges were analysed.
   and the tilt the same way in more than 80 % of the strobe snapshots (a level surface gives
   about 0.5; 0.8 is a tilt kept four snapshots in five). \"Never a stable tilt\" (40 Hz) is
   the latter below 0.8.
-- **Layer separation, a void layer in 10 % of the snapshots.** A void layer is a run of
-  bins under a quarter of the median packing fraction between dense bins (docs/analysis.md).
+- **Layer separation, in 10 % of the snapshots, in two readings.** The abstract names it
+  without a picture: read as a void layer inside the bed (a run of bins under a quarter of
+  the median packing fraction between dense bins, docs/analysis.md), and as a heavy band
+  lifted off the light one (such a void with a heavy number fraction above it at least 0.2
+  over that below it). Each is judged; a void in a tenth of the snapshots is a layer the
+  bed shows again and again, not once.
 - **Air near the surface, 1 % of Aω.** The mean gas speed in the cells above the bed, over
   the base's peak speed Aω; the gas is at rest in a still container. **Air stronger at 40
   Hz**: the same speed in m/s at 40 Hz, Γ 4 less at 30 Hz, Γ 3.5, seed by seed, above 0.

@@ -74,7 +74,8 @@ pub fn seed_duration(case: &str) -> f64 {
 /// so that runs kept now serve them: local concentrates, the time-mean surface's heap and the
 /// tilt's persistence, the rolls' speed, the chambers' separation time (and, in words,
 /// [`KEPT_TEXT`]).
-const FIGURES: [&str; 24] = [
+const FIGURES: [&str; 25] = [
+    "/flight/void_layers/frames_with_heavy_lifted",
     "/analysis_version",
     "/local_concentrates/second_half_less_first",
     "/tracer/near_walls",
@@ -128,6 +129,9 @@ pub enum Measure {
     TiltHeld,
     /// `flight.void_layers.frames_with_void`: the share of snapshots with a void layer.
     VoidLayers,
+    /// `flight.void_layers.frames_with_heavy_lifted`: the share of snapshots with a void
+    /// layer under a heavy band and over a light one.
+    HeavyLifted,
     /// `gas.speed_above_m_per_s` over Aω, the base's peak speed.
     AirAbove,
     /// The smaller of top − middle and bottom − middle of `profile.sandwich`'s heavy fractions.
@@ -167,6 +171,7 @@ impl Measure {
             }
             Measure::TracerNearWalls => f(&a["tracer"]["near_walls"]),
             Measure::VoidLayers => f(&a["flight"]["void_layers"]["frames_with_void"]),
+            Measure::HeavyLifted => f(&a["flight"]["void_layers"]["frames_with_heavy_lifted"]),
             Measure::AirAbove => f(&a["gas"]["speed_above_m_per_s"])
                 .map(|v| v / a_omega)
                 .filter(|v| v.is_finite()),
@@ -304,6 +309,9 @@ impl Measure {
             Measure::Tilt => "|tilt| of the time-mean surface (°)",
             Measure::TiltHeld => "share of the snapshots tilted the way most are",
             Measure::VoidLayers => "share of snapshots with a void layer inside the bed",
+            Measure::HeavyLifted => {
+                "share of snapshots with a void layer under a heavy band and over a light one"
+            }
             Measure::AirAbove => "mean gas speed above the bed over Aω",
             Measure::Sandwich => "heavy fraction: min(top − middle, bottom − middle)",
             Measure::Chambers => "largest gap between the species' final shares of a chamber",
@@ -447,10 +455,18 @@ pub fn claims(case: &str) -> Vec<Claim> {
                 ));
             }
             if c.contains("7.0hz-g2.0") {
+                // the abstract's "layer separation", in its two readings: a void layer inside
+                // the bed, and a heavy band lifted off the light one by it
                 v.push(claim(
-                    "layer separation",
+                    "layer separation (a void)",
                     "layer separation",
                     Measure::VoidLayers,
+                    Side::Above(VOIDS),
+                ));
+                v.push(claim(
+                    "layer separation (heavy lifted)",
+                    "layer separation",
+                    Measure::HeavyLifted,
                     Side::Above(VOIDS),
                 ));
             }

@@ -486,6 +486,14 @@ fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
         .map(|f| flight::voids(&flight::packing(&f.grains, s.container.width, bin), bin))
         .collect();
     let with = voids.iter().filter(|v| !v.is_empty()).count();
+    let heavy = s.densest_species() as u32;
+    let lifted = (s.densest_species() != s.lightest_species()).then(|| {
+        frames
+            .iter()
+            .zip(&voids)
+            .filter(|(f, v)| flight::heavy_lifted(&f.grains, v, heavy))
+            .count()
+    });
     Ok(json!({
         "definition": "per whole base cycle from series.csv: time the base bears under 5 % of the bed's weight; rise of the centre of mass above the base; void layers: bins under a quarter of the median packing fraction between dense bins",
         "cycles": cyc.len(),
@@ -500,6 +508,8 @@ fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
             "frames": frames.len(),
             "from": if rec.snapshots.is_empty() { "strobe" } else { "snapshots" },
             "frames_with_void": num((!frames.is_empty()).then(|| with as f64 / frames.len() as f64)),
+            "frames_with_heavy_lifted": num(lifted.filter(|_| !frames.is_empty()).map(|k| k as f64 / frames.len() as f64)),
+            "heavy_lifted_definition": "a void layer whose particles above hold a heavy number fraction at least 0.2 above those below: a heavy band lifted off a light one",
             "mean_count": num(mean(voids.iter().map(|v| v.len() as f64))),
             "mean_height_m": num(mean(voids.iter().flatten().copied())),
         },

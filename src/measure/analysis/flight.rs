@@ -136,6 +136,31 @@ pub fn voids(phi: &[f64], bin: f64) -> Vec<f64> {
     out
 }
 
+/// A void's two sides differ in their heavy number fraction by at least this for the void to
+/// part a heavy band from a light one.
+pub const LIFTED: f64 = 0.2;
+
+/// Whether one of the void layers at heights `voids` (m, [`voids`]) parts a heavy band above
+/// from a light one below: the particles above it (centres higher) hold a heavy (`heavy`)
+/// number fraction at least [`LIFTED`] above those below it. The second reading of the
+/// seed's "layer separation" (the first: any void layer inside the bed).
+pub fn heavy_lifted(grains: &[Grain], voids: &[f64], heavy: u32) -> bool {
+    voids.iter().any(|&zv| {
+        let (mut up, mut up_h, mut down, mut down_h) = (0usize, 0usize, 0usize, 0usize);
+        for g in grains {
+            let h = (g.species == heavy) as usize;
+            if g.z > zv {
+                up += 1;
+                up_h += h;
+            } else {
+                down += 1;
+                down_h += h;
+            }
+        }
+        up > 0 && down > 0 && up_h as f64 / up as f64 - down_h as f64 / down as f64 >= LIFTED
+    })
+}
+
 /// The mean flight over cycles: (duration s, height m); None without cycles.
 pub fn mean_flight(c: &[Cycle]) -> (Option<f64>, Option<f64>) {
     (
