@@ -466,6 +466,12 @@ fn values_the_engine_cannot_hold_are_refused() {
         "max_time = 1000",
         &["settle.max_time = 1000", "at most 10"],
     );
+    rejects(
+        "max_overlap",
+        "[output]",
+        "[health]\nmax_overlap = 0.0\n[output]",
+        &["health.max_overlap = 0", "above 0 and at most 0.5"],
+    );
     // the message quotes a long line in part, not whole
     let long = format!("description = \"{}", "x".repeat(5_000_000));
     let path = write("long.toml", &long);

@@ -284,6 +284,28 @@ fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances
             );
         }
     }
+    // the scenario's health.max_overlap moves the limit: at 0.15 the 0.11 d pair passes, and
+    // the fault names the limit (mutation-checked: check_pairs given MAX_OVERLAP instead of
+    // the scenario's limit fails here)
+    let mut wide = model.clone();
+    wide.scenario.health.max_overlap = 0.15;
+    for (x, flagged) in [(0.11, false), (0.16, true)] {
+        let mut bad = ps.clone();
+        let p = bad[top];
+        let q = &mut bad[3];
+        q.pos = [p.pos[0], p.pos[1] + (2.0 - 2.0 * x as f32) * p.radius];
+        q.pos_lo = p.pos_lo;
+        q.radius = p.radius;
+        let f = check(&wide, base_z, &bad, None);
+        println!("{x} d between particles 3 and {top} (limit 0.15 d): {f:?}");
+        assert_eq!(f.is_some(), flagged, "{x} d at a limit of 0.15 d: {f:?}");
+        if let Some(f) = f {
+            assert!(
+                f.to_string().contains("(limit 15 %, health.max_overlap)"),
+                "{f}"
+            );
+        }
+    }
     let g = ck.state.gas.as_ref().expect("the scenario has air");
     let tolerance = g.g.tolerance as f64;
     for factor in [0.5e3, 2e3] {

@@ -1,6 +1,7 @@
 //! Runtime health checks, run on the state read back at each series row and before every
 //! checkpoint, on either backend: a non-finite number, a particle outside the container, an
-//! overlap above [`MAX_OVERLAP`] of a diameter, and a diverging gas solve. The contact-slot and
+//! overlap above the scenario's `health.max_overlap` of a diameter (default
+//! [`MAX_OVERLAP`]), and a diverging gas solve. The contact-slot and
 //! neighbour-list overflows are flagged by the passes themselves ([`crate::base::error::SimError`]).
 
 use crate::base::gas::GasCell;
@@ -10,8 +11,9 @@ use crate::base::model::Model;
 use crate::measure::diagnostics::for_each_near_pair;
 use std::fmt;
 
-/// Largest overlap a healthy run shows, as a fraction of the smaller diameter of the pair (or
-/// of the particle's diameter against a wall). Sound runs stay below 1 %.
+/// The default of the largest overlap a healthy run shows (`health.max_overlap`), as a fraction
+/// of the smaller diameter of the pair (or of the particle's diameter against a wall). Sound
+/// runs stay below 1 % most of the time.
 pub const MAX_OVERLAP: f64 = 0.10;
 /// The gas solve has diverged when its residual passes this many times its tolerance.
 pub const RESIDUAL_FACTOR: f64 = 1e3;
@@ -33,6 +35,7 @@ pub enum Fault {
         b: usize,
         at: [f64; 2],
         overlap: f64,
+        limit: f64,
     },
     /// A particle overlaps wall `wall` by `overlap` of its diameter.
     WallOverlap {
@@ -40,6 +43,7 @@ pub enum Fault {
         wall: usize,
         at: [f64; 2],
         overlap: f64,
+        limit: f64,
     },
     /// The gas solve diverged: a non-finite value in cell (i, j), or the residual far above
     /// the tolerance (the cell is then the one of largest |p|).
@@ -52,6 +56,12 @@ pub enum Fault {
         residual: f64,
         tolerance: f64,
     },
+}
+
+/// A limit as a percentage with the digits it needs: "10 %", "12.5 %".
+fn percent(limit: f64) -> String {
+    let s = format!("{:.2}", 100.0 * limit);
+    format!("{} %", s.trim_end_matches('0').trim_end_matches('.'))
 }
 
 impl fmt::Display for Fault {
@@ -71,11 +81,17 @@ impl fmt::Display for Fault {
                 "particle {particle} is outside the container, its centre at x = {:.6e} m, z = {:.6e} m above the base",
                 at[0], at[1]
             ),
-            Fault::Overlap { a, b, at, overlap } => write!(
+            Fault::Overlap {
+                a,
+                b,
+                at,
+                overlap,
+                limit,
+            } => write!(
                 f,
-                "particles {a} and {b} overlap by {:.1} % of a diameter (limit {:.0} %) at x = {:.6e} m, z = {:.6e} m above the base: the time step is too long for the stiffness, or the bed was compressed",
+                "particles {a} and {b} overlap by {:.1} % of a diameter (limit {}, health.max_overlap) at x = {:.6e} m, z = {:.6e} m above the base: the time step is too long for the stiffness, or the bed was compressed",
                 100.0 * overlap,
-                100.0 * MAX_OVERLAP,
+                percent(*limit),
                 at[0],
                 at[1]
             ),
@@ -84,11 +100,12 @@ impl fmt::Display for Fault {
                 wall,
                 at,
                 overlap,
+                limit,
             } => write!(
                 f,
-                "particle {particle} overlaps wall {wall} by {:.1} % of its diameter (limit {:.0} %) at x = {:.6e} m, z = {:.6e} m above the base",
+                "particle {particle} overlaps wall {wall} by {:.1} % of its diameter (limit {}, health.max_overlap) at x = {:.6e} m, z = {:.6e} m above the base",
                 100.0 * overlap,
-                100.0 * MAX_OVERLAP,
+                percent(*limit),
                 at[0],
                 at[1]
             ),
@@ -162,7 +179,8 @@ pub fn check(
             });
         }
     }
-    check_walls(model, base_z, particles).or_else(|| check_pairs(base_z, particles))
+    check_walls(model, base_z, particles)
+        .or_else(|| check_pairs(model.scenario.health.max_overlap, base_z, particles))
 }
 
 /// Whether a particle's centre lies inside the container (walls, base, top) when the base is
@@ -237,18 +255,20 @@ fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
 }
 
 fn check_walls(model: &Model, base_z: f64, particles: &[Particle]) -> Option<Fault> {
+    let limit = model.scenario.health.max_overlap;
     for (i, p) in particles.iter().enumerate() {
         let [x, z] = p.centre();
         let q = [x, z - base_z];
         let r = p.radius as f64;
         for (k, w) in model.walls.iter().enumerate() {
             let overlap = (r - segment_distance(q, w.a, w.b)) / (2.0 * r);
-            if overlap > MAX_OVERLAP {
+            if overlap > limit {
                 return Some(Fault::WallOverlap {
                     particle: i,
                     wall: k,
                     at: q,
                     overlap,
+                    limit,
                 });
             }
         }
@@ -256,9 +276,9 @@ fn check_walls(model: &Model, base_z: f64, particles: &[Particle]) -> Option<Fau
     None
 }
 
-fn check_pairs(base_z: f64, particles: &[Particle]) -> Option<Fault> {
+fn check_pairs(limit: f64, base_z: f64, particles: &[Particle]) -> Option<Fault> {
     let mut worst: Option<Fault> = None;
-    let mut worst_overlap = MAX_OVERLAP;
+    let mut worst_overlap = limit;
     for_each_near_pair(particles, |i, j, d| {
         let (p, q) = (&particles[i], &particles[j]);
         let overlap =
@@ -271,6 +291,7 @@ fn check_pairs(base_z: f64, particles: &[Particle]) -> Option<Fault> {
                 b: j,
                 at: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]) - base_z],
                 overlap,
+                limit,
             });
         }
     });

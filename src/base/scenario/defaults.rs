@@ -39,6 +39,9 @@ pub fn settle_time() -> f64 {
 pub fn settle_speed() -> f64 {
     1e-3
 }
+pub fn max_overlap() -> f64 {
+    0.10
+}
 pub fn series_interval() -> f64 {
     1e-3
 }

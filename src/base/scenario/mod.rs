@@ -32,6 +32,10 @@ pub struct Scenario {
     pub time: Time,
     #[serde(default)]
     pub settle: Settle,
+    /// The runtime health checks' limits; left out of the scenario as run where they are the
+    /// defaults.
+    #[serde(default, skip_serializing_if = "Health::is_default")]
+    pub health: Health,
     #[serde(default)]
     pub output: Output,
     /// The optional tracer particle; absent means none.
@@ -281,6 +285,36 @@ impl Default for Settle {
             max_time: defaults::settle_time(),
             speed: defaults::settle_speed(),
         }
+    }
+}
+
+/// The limits of the runtime health checks (src/measure/health.rs).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Health {
+    /// The largest overlap a run may show, as a fraction of the smaller diameter of a pair (of
+    /// the particle's diameter against a wall), 0 < max_overlap ≤ 0.5; default 0.1. A linear
+    /// spring of stiffness k_n stopping a mass m that meets it at speed v overlaps by
+    /// v·√(m/k_n) at most (v times the contact time over π): at the shipped k_n = 250 N/m a
+    /// 500 µm bronze particle landing at 0.3 m/s reaches 3 % of its diameter, a column of ten
+    /// landing on it together about 10 %. Past that the linear spring no longer stands for
+    /// the contact, and the run stops, saying so.
+    #[serde(default = "defaults::max_overlap")]
+    pub max_overlap: f64,
+}
+
+impl Default for Health {
+    fn default() -> Self {
+        Health {
+            max_overlap: defaults::max_overlap(),
+        }
+    }
+}
+
+impl Health {
+    /// Whether every limit is its default (the scenario as run then leaves the section out).
+    pub fn is_default(&self) -> bool {
+        *self == Health::default()
     }
 }
 

@@ -333,6 +333,15 @@ impl Scenario {
             );
         }
         v.positive("settle.speed", self.settle.speed, "m/s");
+        let o = self.health.max_overlap;
+        if !(o.is_finite() && o > 0.0 && o <= 0.5) {
+            v.fail(
+                "health.max_overlap",
+                Num(o),
+                "a fraction of a diameter above 0 and at most 0.5 (two disks overlapping by half \
+                 a diameter are no longer two contacts of a linear spring)",
+            );
+        }
         v.positive("output.series_interval", self.output.series_interval, "s");
         v.positive(
             "output.snapshot_interval",
