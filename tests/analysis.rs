@@ -134,6 +134,36 @@ fn a_rotation_in_a_bed_that_rises_and_falls_as_a_whole_still_gives_one_roll() {
     assert_eq!(r.rolls[0].sense, "counterclockwise");
 }
 
+/// Grains thrown above the bed (the splash layer: touching no other) are no part of its
+/// circulation: the rigid rotation's bed (counterclockwise: down on the left, up on the right),
+/// with three isolated grains above each side climbing 16 d a cycle on the left and falling 16 d
+/// a cycle on the right, against the rotation and faster, still gives its one counterclockwise
+/// roll.
+/// Mutation-checked: the drift keeping every displacement (the touch filter dropped) finds 7
+/// rolls and this fails.
+#[test]
+fn grains_thrown_above_the_bed_do_not_make_or_turn_a_roll() {
+    let (h, period, angle) = (0.01, 1.0 / 30.0, 0.01);
+    let c = (W / 2.0, h / 2.0);
+    let n = 30;
+    let mut f = frames(block(0.0, W, h), n, period, |g| rotated(g, angle, c));
+    for (k, fr) in f.iter_mut().enumerate() {
+        for s in 0..3 {
+            let x = (1.5 + 3.0 * s as f64) * D;
+            fr.grains.push(grain(x, h + (6.0 + 16.0 * k as f64) * D, 0));
+            fr.grains.push(grain(W - x, h + (6.0 + 16.0 * (n - k) as f64) * D, 0));
+        }
+    }
+    let r = rolls(&drift(&f, W, 2.0 * D).unwrap());
+    println!(
+        "rotation under a splash layer: {} roll(s) {:?}",
+        r.rolls.len(),
+        r.rolls.iter().map(|x| x.sense).collect::<Vec<_>>()
+    );
+    assert_eq!(r.rolls.len(), 1, "one roll");
+    assert_eq!(r.rolls[0].sense, "counterclockwise");
+}
+
 #[test]
 fn two_counter_rotating_halves_give_two_rolls() {
     let (h, period, angle) = (0.01, 1.0 / 30.0, 0.01);

@@ -1,6 +1,7 @@
 //! Convection: the cycle-averaged drift velocity on a grid from consecutive strobe snapshots,
 //! its stream function, and the rolls it makes (how many, their sense, their speed).
 
+use super::surface::touching;
 use super::Frame;
 
 /// The drift field on a grid of `nx` × `nz` square cells of side `cell` (m) from the left
@@ -30,7 +31,9 @@ pub struct Drift {
 
 /// The drift field from consecutive `frames` (strobe snapshots one base period apart, the
 /// particles in the same order): each particle's displacement from one frame to the next
-/// over the time between them, a velocity, put in the cell of its mid-point. The grid spans
+/// over the time between them, a velocity, put in the cell of its mid-point. A particle in
+/// the splash layer at either end (touching no other, [`touching`]: in flight above the
+/// surface) is left out: its path is a throw, not the bed's circulation. The grid spans
 /// `width` (m) across and the highest centre up.
 pub fn drift(frames: &[Frame], width: f64, cell: f64) -> Option<Drift> {
     drift_groups(&[frames], width, cell)
@@ -55,40 +58,50 @@ pub fn drift_groups(groups: &[&[Frame]], width: f64, cell: f64) -> Option<Drift>
     let cell_x = width / nx as f64;
     let (mut u, mut w, mut count) = (vec![0.0; nx * nz], vec![0.0; nx * nz], vec![0u32; nx * nz]);
     let mut cycles = Vec::new();
-    for pair in groups.iter().flat_map(|g| g.windows(2)) {
-        let dt = pair[1].t - pair[0].t;
-        if dt.is_nan() || dt <= 0.0 || pair[0].grains.len() != pair[1].grains.len() {
-            continue;
+    for group in groups {
+        let in_bed: Vec<Vec<bool>> = group.iter().map(|f| touching(&f.grains)).collect();
+        for (p, pair) in group.windows(2).enumerate() {
+            let dt = pair[1].t - pair[0].t;
+            if dt.is_nan() || dt <= 0.0 || pair[0].grains.len() != pair[1].grains.len() {
+                continue;
+            }
+            let (mut cs, mut cn) = (vec![0.0; nx], vec![0u32; nx]);
+            let both = in_bed[p].iter().zip(&in_bed[p + 1]).map(|(a, b)| *a && *b);
+            for ((a, b), _) in pair[0]
+                .grains
+                .iter()
+                .zip(&pair[1].grains)
+                .zip(both)
+                .filter(|(_, keep)| *keep)
+            {
+                let (mx, mz) = (0.5 * (a.x + b.x), 0.5 * (a.z + b.z));
+                let i = ((mx / cell_x).floor().max(0.0) as usize).min(nx - 1);
+                let j = ((mz / cell).floor().max(0.0) as usize).min(nz - 1);
+                let k = i + nx * j;
+                u[k] += (b.x - a.x) / dt;
+                w[k] += (b.z - a.z) / dt;
+                count[k] += 1;
+                cs[i] += (b.z - a.z) / dt;
+                cn[i] += 1;
+            }
+            // less the whole bed's mean vertical drift over the cycle: in a closed box convection
+            // carries no net flux up, and a bed sitting higher at one strobe than at the last
+            // (its flight varies from cycle to cycle) moves every column alike
+            let (all_s, all_n) = (cs.iter().sum::<f64>(), cn.iter().sum::<u32>());
+            let common = if all_n > 0 { all_s / all_n as f64 } else { 0.0 };
+            cycles.push(
+                cs.iter()
+                    .zip(&cn)
+                    .map(|(&s, &n)| {
+                        if n > 0 {
+                            s / n as f64 - common
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect(),
+            );
         }
-        let (mut cs, mut cn) = (vec![0.0; nx], vec![0u32; nx]);
-        for (a, b) in pair[0].grains.iter().zip(&pair[1].grains) {
-            let (mx, mz) = (0.5 * (a.x + b.x), 0.5 * (a.z + b.z));
-            let i = ((mx / cell_x).floor().max(0.0) as usize).min(nx - 1);
-            let j = ((mz / cell).floor().max(0.0) as usize).min(nz - 1);
-            let k = i + nx * j;
-            u[k] += (b.x - a.x) / dt;
-            w[k] += (b.z - a.z) / dt;
-            count[k] += 1;
-            cs[i] += (b.z - a.z) / dt;
-            cn[i] += 1;
-        }
-        // less the whole bed's mean vertical drift over the cycle: in a closed box convection
-        // carries no net flux up, and a bed sitting higher at one strobe than at the last
-        // (its flight varies from cycle to cycle) moves every column alike
-        let (all_s, all_n) = (cs.iter().sum::<f64>(), cn.iter().sum::<u32>());
-        let common = if all_n > 0 { all_s / all_n as f64 } else { 0.0 };
-        cycles.push(
-            cs.iter()
-                .zip(&cn)
-                .map(|(&s, &n)| {
-                    if n > 0 {
-                        s / n as f64 - common
-                    } else {
-                        f64::NAN
-                    }
-                })
-                .collect(),
-        );
     }
     for k in 0..nx * nz {
         if count[k] > 0 {

@@ -11,9 +11,21 @@ pub fn profile(grains: &[Grain], width: f64, n: usize) -> Vec<Option<f64>> {
     let n = n.max(1);
     let col = width / n as f64;
     let mut h: Vec<Option<f64>> = vec![None; n];
+    for (g, _) in grains.iter().zip(touching(grains)).filter(|(_, t)| *t) {
+        let i = ((g.x / col).floor().max(0.0) as usize).min(n - 1);
+        let top = g.z + g.r;
+        h[i] = Some(h[i].map_or(top, |v: f64| v.max(top)));
+    }
+    h
+}
+
+/// For each particle, whether it touches the bed: another centre lies within [`TOUCH`] × the
+/// sum of their radii. A particle in flight above the surface (the splash layer) does not.
+pub fn touching(grains: &[Grain]) -> Vec<bool> {
     let mut order: Vec<usize> = (0..grains.len()).collect();
     order.sort_by(|&a, &b| grains[a].x.total_cmp(&grains[b].x));
     let reach = grains.iter().map(|g| g.r).fold(0.0f64, f64::max) * 2.0 * TOUCH;
+    let mut out = vec![false; grains.len()];
     for (k, &a) in order.iter().enumerate() {
         let g = grains[a];
         let near = |&&b: &&usize| {
@@ -27,14 +39,9 @@ pub fn profile(grains: &[Grain], width: f64, n: usize) -> Vec<Option<f64>> {
         let hi = order[k + 1..]
             .iter()
             .take_while(|&&b| grains[b].x - g.x < reach);
-        if !(lo.clone().any(|b| near(&b)) || hi.clone().any(|b| near(&b))) {
-            continue;
-        }
-        let i = ((g.x / col).floor().max(0.0) as usize).min(n - 1);
-        let top = g.z + g.r;
-        h[i] = Some(h[i].map_or(top, |v: f64| v.max(top)));
+        out[a] = lo.clone().any(|b| near(&b)) || hi.clone().any(|b| near(&b));
     }
-    h
+    out
 }
 
 /// Two particles touch the bed together when their centres lie within this many times the
