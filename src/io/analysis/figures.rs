@@ -458,7 +458,32 @@ pub fn strobe_choice(rec: &RunRecords) -> Result<(strobe::Choice, Value)> {
         (c, note.to_string())
     };
     let t_first = choice.used.first().map(|&i| rec.strobe[i].t);
+    // whether the bed rests on the base at the strobe: the series row nearest each snapshot
+    // used has the base bearing at least 5 % of the bed's weight (flight's own rule)
+    let at_rest = {
+        let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
+        let weight: f64 = (0..m.counts.len())
+            .map(|k| m.masses[k] * m.counts[k] as f64)
+            .sum::<f64>()
+            * G;
+        let rests: Vec<bool> = choice
+            .used
+            .iter()
+            .filter_map(|&i| {
+                let ts = rec.strobe[i].t;
+                let k = t.partition_point(|&x| x < ts);
+                let near = [k.checked_sub(1), (k < t.len()).then_some(k)]
+                    .into_iter()
+                    .flatten()
+                    .min_by(|&a, &b| (t[a] - ts).abs().total_cmp(&(t[b] - ts).abs()))?;
+                Some(force[near] >= flight::FREE * weight)
+            })
+            .collect();
+        (!rests.is_empty())
+            .then(|| rests.iter().filter(|&&r| r).count() as f64 / rests.len() as f64)
+    };
     let v = json!({
+        "at_rest_share": num(at_rest),
         "definition": "the strobe snapshots the figures read: from the first cycle k0 ≥ 1 from which 3 cycles running each fly within a fifth (or two series rows) of their parity's median flight over the second half; one a period, 2 cycles where the even and odd cycles' median flights differ by more than a fifth, then those of the parity where the bed's lowest tenth sits lower",
         "snapshots": n,
         "used": choice.used.len(),
