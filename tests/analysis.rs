@@ -151,7 +151,8 @@ fn grains_thrown_above_the_bed_do_not_make_or_turn_a_roll() {
         for s in 0..3 {
             let x = (1.5 + 3.0 * s as f64) * D;
             fr.grains.push(grain(x, h + (6.0 + 16.0 * k as f64) * D, 0));
-            fr.grains.push(grain(W - x, h + (6.0 + 16.0 * (n - k) as f64) * D, 0));
+            fr.grains
+                .push(grain(W - x, h + (6.0 + 16.0 * (n - k) as f64) * D, 0));
         }
     }
     let r = rolls(&drift(&f, W, 2.0 * D).unwrap());

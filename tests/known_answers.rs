@@ -154,6 +154,46 @@ fn a_heavy_band_lifted_off_a_light_one_and_not_the_other_way() {
     ));
 }
 
+/// Where the air enters the bed from below: two rising columns apart along the bed's bottom are
+/// two channels; rising all across is one; a bed at rest (no gas faster than the floor) gives
+/// none. Mutation-checked: counting rising columns instead of runs of them gives 4 for the
+/// two-channel grid and this fails.
+#[test]
+fn the_air_enters_the_bed_by_its_channels() {
+    use vibrobed::measure::analysis::gas::inflow_channels;
+    let (nx, nz) = (8, 6);
+    // the bed in rows 1-3 (ε 0.5) over a gap at the base (row 0, ε 1), air above; along the
+    // bed's bottom (row 1) the gas velocity up of each column given
+    let grid = |uz: [f32; 8]| -> Vec<[f32; 4]> {
+        (0..nx * nz)
+            .map(|k| {
+                let (i, j) = (k % nx, k / nx);
+                let eps = if (1..4).contains(&j) { 0.5 } else { 1.0 };
+                [eps, 0.0, 0.0, if j == 1 { uz[i] } else { 0.0 }]
+            })
+            .collect()
+    };
+    let two = inflow_channels(
+        &grid([0.02, 0.03, -0.01, -0.01, 0.0, 0.04, 0.03, 0.0]),
+        nx,
+        nz,
+        1e-3,
+    );
+    let one = inflow_channels(&grid([0.02; 8]), nx, nz, 1e-3);
+    let rest = inflow_channels(&grid([1e-4; 8]), nx, nz, 1e-3);
+    // a faint rise under a quarter of the strongest is no channel
+    let faint = inflow_channels(
+        &grid([0.04, 0.0, 0.005, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        nx,
+        nz,
+        1e-3,
+    );
+    println!(
+        "two apart: {two:?}; all across: {one:?}; at rest: {rest:?}; a faint one beside: {faint:?}"
+    );
+    assert_eq!((two, one, rest, faint), (Some(2), Some(1), None, Some(1)));
+}
+
 #[test]
 fn the_air_s_speed_above_the_bed_of_a_known_grid() {
     // 4 × 10 cells: the bed below row 4 (ε 0.5, the air rising at 0.01 m/s through it), free

@@ -245,6 +245,11 @@ Each was fixed, with its reason, before the runs it judges were analysed.
 - **Air near the surface, 1 % of Aω.** The mean gas speed in the cells above the bed, over
   the base's peak speed Aω; the gas is at rest in a still container. **Air stronger at 40
   Hz**: the same speed in m/s at 40 Hz, Γ 4 less at 30 Hz, Γ 3.5, seed by seed, above 0.
+- **Air from various points, 1.5 channels.** In each gas grid where the air rises into the
+  bed faster than 1 % of Aω, the runs of neighbouring columns along the bed's bottom where it
+  rises at least a quarter of the row's fastest (docs/analysis.md, `gas.inflow`); the seed's
+  \"various locations\" is more than one: a mean above 1.5 channels a grid has two or more in
+  most of them.
 - **The tracer near the walls, 0.5.** The share of the strobe snapshots with the tracer's
   centre within 5 d of a side wall (the seed: \"the majority of the green tracer particle
   movements … very close to the container boundaries\"); a particle that goes wherever the bed

@@ -74,7 +74,8 @@ pub fn seed_duration(case: &str) -> f64 {
 /// so that runs kept now serve them: local concentrates, the time-mean surface's heap and the
 /// tilt's persistence, the rolls' speed, the chambers' separation time (and, in words,
 /// [`KEPT_TEXT`]).
-const FIGURES: [&str; 25] = [
+const FIGURES: [&str; 26] = [
+    "/gas/inflow/channels_mean",
     "/flight/void_layers/frames_with_heavy_lifted",
     "/analysis_version",
     "/local_concentrates/second_half_less_first",
@@ -134,6 +135,9 @@ pub enum Measure {
     HeavyLifted,
     /// `gas.speed_above_m_per_s` over Aω, the base's peak speed.
     AirAbove,
+    /// `gas.inflow.channels_mean`: the channels by which the air rises into the bed from
+    /// below, on average over the gas grids where it does.
+    AirInflow,
     /// The smaller of top − middle and bottom − middle of `profile.sandwich`'s heavy fractions.
     Sandwich,
     /// The largest difference between the species' final shares of one chamber.
@@ -172,6 +176,7 @@ impl Measure {
             Measure::TracerNearWalls => f(&a["tracer"]["near_walls"]),
             Measure::VoidLayers => f(&a["flight"]["void_layers"]["frames_with_void"]),
             Measure::HeavyLifted => f(&a["flight"]["void_layers"]["frames_with_heavy_lifted"]),
+            Measure::AirInflow => f(&a["gas"]["inflow"]["channels_mean"]),
             Measure::AirAbove => f(&a["gas"]["speed_above_m_per_s"])
                 .map(|v| v / a_omega)
                 .filter(|v| v.is_finite()),
@@ -313,6 +318,7 @@ impl Measure {
                 "share of snapshots with a void layer under a heavy band and over a light one"
             }
             Measure::AirAbove => "mean gas speed above the bed over Aω",
+            Measure::AirInflow => "channels by which the air rises into the bed from below, a gas grid",
             Measure::Sandwich => "heavy fraction: min(top − middle, bottom − middle)",
             Measure::Chambers => "largest gap between the species' final shares of a chamber",
             Measure::SeparationTime => {
@@ -325,7 +331,11 @@ impl Measure {
     /// Decimals to show the figure with.
     pub fn digits(self) -> usize {
         match self {
-            Measure::Rolls | Measure::HeapOrTilt | Measure::Tilt | Measure::SeparationTime => 2,
+            Measure::Rolls
+            | Measure::HeapOrTilt
+            | Measure::Tilt
+            | Measure::SeparationTime
+            | Measure::AirInflow => 2,
             _ => 3,
         }
     }
@@ -383,6 +393,7 @@ pub const HELD: f64 = 0.8;
 pub const LATER: f64 = 0.0;
 pub const NEAR_WALLS: f64 = 0.5;
 pub const SEPARATED_BY_S: f64 = 1.0;
+pub const CHANNELS: f64 = 1.5;
 
 /// The phenomena the seed states for `case` (SPEC §6 and the seed's abstract, which places
 /// convection at 30/3.5, 40/4 and 30/3 and layer separation at 7 Hz, Γ 2), with the figure and
@@ -486,6 +497,15 @@ pub fn claims(case: &str) -> Vec<Claim> {
             ),
             convection,
             air,
+            Claim {
+                air_only: true,
+                ..claim(
+                    "air from various points",
+                    "air introduced from various locations at the bottom",
+                    Measure::AirInflow,
+                    Side::Above(CHANNELS),
+                )
+            },
             tracer,
         ],
         // the seed's Figure 8: "a stable tilt formation and clear-cut particle layer
@@ -582,12 +602,17 @@ mod tests {
         let a = json!({
             "segregation": {"mean_second_half": 0.12},
             "profile": {"sandwich": {"top_quarter": 0.5, "middle_half": 0.2, "bottom_quarter": 0.35}},
-            "surface": {"heap_mean_deg": 1.5, "tilt_mean_abs_deg": 3.0, "tilt_of_mean_profile_deg": -2.5},
-            "gas": {"speed_above_m_per_s": 0.002},
+            "surface": {"heap_mean_deg": 1.5, "tilt_mean_abs_deg": 3.0, "tilt_of_mean_profile_deg": -2.5,
+                        "heap_of_mean_profile_deg": -3.5, "tilt_persistence": 0.85},
+            "gas": {"speed_above_m_per_s": 0.002, "inflow": {"channels_mean": 1.7}},
             "chambers": {"per_chamber": [
                 {"chamber": 1, "final": {"glass": 0.7, "bronze": 0.2}},
                 {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.8}}
-            ]}
+            ], "separation_time_s": null},
+            "analysed": {"simulated_seconds": 4.0},
+            "local_concentrates": {"excess": 0.07, "second_half_less_first": -0.01},
+            "tracer": {"near_walls": 0.6},
+            "flight": {"void_layers": {"frames_with_void": 0.3, "frames_with_heavy_lifted": 0.2}}
         });
         let v = |m: Measure| m.value(&a, 0.1).unwrap();
         println!(
@@ -603,9 +628,25 @@ mod tests {
         assert!((v(Measure::Sandwich) - 0.15).abs() < 1e-12);
         // chamber 2: 0.8 − 0.3
         assert!((v(Measure::Chambers) - 0.5).abs() < 1e-12);
-        assert!((v(Measure::HeapOrTilt) - 3.0).abs() < 1e-12);
+        // the time-mean surface's: max(|−3.5|, |−2.5|), a valley counted as a heap
+        assert!((v(Measure::HeapOrTilt) - 3.5).abs() < 1e-12);
         assert!((v(Measure::Tilt) - 2.5).abs() < 1e-12);
+        assert!((v(Measure::TiltHeld) - 0.85).abs() < 1e-12);
         assert!((v(Measure::AirAbove) - 0.02).abs() < 1e-12);
+        assert!((v(Measure::AirInflow) - 1.7).abs() < 1e-12);
+        assert!((v(Measure::Concentrates) - 0.07).abs() < 1e-12);
+        assert!((v(Measure::ConcentratesLater) + 0.01).abs() < 1e-12);
+        assert!((v(Measure::TracerNearWalls) - 0.6).abs() < 1e-12);
+        assert!((v(Measure::VoidLayers) - 0.3).abs() < 1e-12);
+        assert!((v(Measure::HeavyLifted) - 0.2).abs() < 1e-12);
+        // chambers that never separate: the run's whole length
+        assert!((v(Measure::SeparationTime) - 4.0).abs() < 1e-12);
+        let mut b = a.clone();
+        b["chambers"]["separation_time_s"] = json!(0.8);
+        assert_eq!(Measure::SeparationTime.value(&b, 0.1), Some(0.8));
+        // no chambers: not measured, whatever the run's length
+        b["chambers"] = json!(null);
+        assert_eq!(Measure::SeparationTime.value(&b, 0.1), None);
         assert_eq!(Measure::Rolls.value(&a, 0.1), None, "absent: not measured");
     }
 
@@ -625,8 +666,16 @@ mod tests {
                 {"chamber": 1, "final": {"glass": 0.7, "bronze": 0.2}, "t_s": [0.0]},
                 {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.8}, "t_s": [0.0]}
             ], "separation_time_s": 0.8},
-            "local_concentrates": {"excess": 0.4, "clusters": 3, "lifetime_cycles": null, "cells": 12}
+            "local_concentrates": {"excess": 0.4, "clusters": 3, "lifetime_cycles": null, "cells": 12,
+                                   "second_half_less_first": 0.05},
+            "tracer": {"near_walls": 0.3, "baseline": 0.2, "frames": 100},
+            "analysed": {"simulated_seconds": 4.0, "steps": 1000}
         });
+        let mut a = a;
+        a["surface"]["heap_of_mean_profile_deg"] = json!(-1.2);
+        a["surface"]["tilt_persistence"] = json!(0.9);
+        a["gas"]["inflow"] = json!({"channels_mean": 1.2, "grids": 10});
+        a["flight"]["void_layers"]["frames_with_heavy_lifted"] = json!(0.1);
         let k = Measure::kept(&a);
         // what the next verdicts are to read is kept too, the wall sense in words among it
         let mut b = a.clone();
@@ -656,13 +705,19 @@ mod tests {
         for m in [
             Measure::Delta,
             Measure::Concentrates,
+            Measure::ConcentratesLater,
             Measure::Rolls,
             Measure::HeapOrTilt,
             Measure::Tilt,
+            Measure::TiltHeld,
             Measure::VoidLayers,
+            Measure::HeavyLifted,
             Measure::AirAbove,
+            Measure::AirInflow,
             Measure::Sandwich,
             Measure::Chambers,
+            Measure::SeparationTime,
+            Measure::TracerNearWalls,
         ] {
             assert!(m.value(&a, 0.1).is_some(), "{m:?} in the analysis");
             assert_eq!(m.value(&k, 0.1), m.value(&a, 0.1), "{m:?} kept");
@@ -696,7 +751,7 @@ mod tests {
                 .collect();
         shipped.sort();
         assert_eq!(shipped, CASES, "the cases are the shipped scenarios");
-        assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 5);
+        assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 7);
         assert_eq!(claims("table2-600-6.3hz-g1.6").len(), 3);
         // the seed's Figure 8 (no stable tilt at 40 Hz) and its abstract (convection at
         // 30 Hz, Γ 3) are judged too
@@ -705,7 +760,7 @@ mod tests {
                 .iter()
                 .any(|c| c.phenomenon == phenomenon && c.measure == m)
         };
-        assert!(has("mixture-a-40hz-g4.0", "no stable tilt", Measure::Tilt));
+        assert!(has("mixture-a-40hz-g4.0", "no stable tilt", Measure::TiltHeld));
         assert!(has("mixture-a-30hz-g3.0", "convection", Measure::Rolls));
     }
 }

@@ -119,7 +119,22 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
                 g.nz
             )
         })?;
-        fields.push(("gas", gas_json(&m, [g.h[0] as f64, g.h[1] as f64])));
+        let mut gj = gas_json(&m, [g.h[0] as f64, g.h[1] as f64]);
+        // where the air enters the bed from below, grid by grid: its rising channels along the
+        // bed's bottom, where the air rises faster than 1 % of Aω somewhere
+        let floor = 0.01 * rec.model.amplitude * rec.model.omega;
+        let channels: Vec<usize> = rec
+            .gas
+            .iter()
+            .filter_map(|grid| gas::inflow_channels(grid, g.nx as usize, g.nz as usize, floor))
+            .collect();
+        gj["inflow"] = json!({
+            "definition": "per gas grid, along the bed's bottom (each column's lowest cell of void fraction under 0.9), the runs of neighbouring columns where the gas rises at least a quarter of the row's largest |u_z|; over the grids where it rises faster than 1 % of Aω somewhere",
+            "grids": channels.len(),
+            "of_grids": rec.gas.len(),
+            "channels_mean": num(mean(channels.iter().map(|&c| c as f64))),
+        });
+        fields.push(("gas", gj));
         gas_mean = Some(m);
     }
     Ok(Parts {

@@ -23,6 +23,49 @@ pub struct GasMean {
     pub above_max: Option<f64>,
 }
 
+/// An up-flow counts towards a channel where it is at least this share of the row's largest
+/// |u_z|.
+pub const CHANNEL_SHARE: f64 = 0.25;
+
+/// Where the air enters the bed from below in one gas grid (cells (eps, p, ux, uz), `nx` × `nz`,
+/// from the base up): along the bed's bottom (in each column its lowest cell inside the bed,
+/// ε < [`BED_EPS`]), the runs of neighbouring columns whose gas rises there at least
+/// [`CHANNEL_SHARE`] of the row's largest |u_z|. None where no gas rises faster than `floor`
+/// (m/s) along the bed's bottom (the bed at rest on the base: nothing enters). The seed sees
+/// the air "introduced from various locations in the vertically vibrated rectangular cell
+/// bottom" (its §5.3).
+pub fn inflow_channels(grid: &[[f32; 4]], nx: usize, nz: usize, floor: f64) -> Option<usize> {
+    if grid.len() != nx * nz {
+        return None;
+    }
+    let uz: Vec<Option<f64>> = (0..nx)
+        .map(|i| {
+            (0..nz)
+                .map(|j| grid[i + nx * j])
+                .find(|c| (c[0] as f64) < BED_EPS)
+                .map(|c| c[3] as f64)
+        })
+        .collect();
+    let largest = uz.iter().flatten().fold(0.0f64, |a, &u| a.max(u.abs()));
+    if uz
+        .iter()
+        .flatten()
+        .fold(f64::NEG_INFINITY, |a, &u| a.max(u))
+        <= floor
+    {
+        return None;
+    }
+    let rising: Vec<bool> = uz
+        .iter()
+        .map(|u| u.is_some_and(|u| u > 0.0 && u >= CHANNEL_SHARE * largest))
+        .collect();
+    Some(
+        (0..nx)
+            .filter(|&i| rising[i] && (i == 0 || !rising[i - 1]))
+            .count(),
+    )
+}
+
 /// The mean of `grids` (each cell's (eps, p, ux, uz), as the gas grid files hold them) over
 /// a grid of `nx` × `nz` cells; None without grids or with a grid of another size.
 pub fn mean_grid(grids: &[Vec<[f32; 4]>], nx: usize, nz: usize) -> Option<GasMean> {
