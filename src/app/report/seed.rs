@@ -464,6 +464,14 @@ pub fn claims(case: &str) -> Vec<Claim> {
                     Measure::TiltHeld,
                     Side::Above(HELD),
                 ));
+                // §5.2: the tracer rises "very close to the boundary walls" (the shipped
+                // scenario has no tracer: not measured until it has one)
+                v.push(claim(
+                    "tracer near the walls",
+                    "the tracer rises close to the walls",
+                    Measure::TracerNearWalls,
+                    Side::Above(NEAR_WALLS),
+                ));
             }
             if c.contains("7.0hz-g2.0") {
                 // the abstract's "layer separation", in its two readings: a void layer inside
@@ -559,7 +567,19 @@ pub fn claims(case: &str) -> Vec<Claim> {
                 Side::Below(CONCENTRATES),
             ),
         ],
-        c if c.starts_with("mixture-b") => vec![no_layers, concentrates, convection],
+        // Fig. 9: the tracer "did not patrol in the outer particle bed trajectory close to the
+        // rectangular cell walls" (the shipped scenario has no tracer: not measured)
+        c if c.starts_with("mixture-b") => vec![
+            no_layers,
+            concentrates,
+            convection,
+            claim(
+                "tracer away from the walls",
+                "the tracer did not patrol close to the walls",
+                Measure::TracerNearWalls,
+                Side::Below(NEAR_WALLS),
+            ),
+        ],
         "mixture-c-200-45hz-g2.25" => vec![heavy_on_top("bronze clearly on top")],
         "mixture-c-600-45hz-g2.25" => vec![claim(
             "no layering",
@@ -751,7 +771,7 @@ mod tests {
                 .collect();
         shipped.sort();
         assert_eq!(shipped, CASES, "the cases are the shipped scenarios");
-        assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 7);
+        assert_eq!(claims("table2-1000-7.0hz-g2.0").len(), 8);
         assert_eq!(claims("table2-600-6.3hz-g1.6").len(), 3);
         // the seed's Figure 8 (no stable tilt at 40 Hz) and its abstract (convection at
         // 30 Hz, Γ 3) are judged too
