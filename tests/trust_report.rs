@@ -356,8 +356,15 @@ fn a_huge_figure_is_written_with_an_exponent_and_a_spread_that_overflows_as_unde
         .unwrap();
     println!("longest run of digits in the report: {longest_digits}");
     assert!(longest_digits < 20, "a number written out in full:\n{md}");
-    assert!(!md.contains("inf"), "an infinity written:\n{md}");
-    assert!(!md.contains("NaN"), "a NaN written:\n{md}");
+    // as words of their own ("inflow" is no infinity)
+    let words: Vec<&str> = md
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .collect();
+    assert!(
+        !words.iter().any(|w| ["inf", "Infinity", "infinity"].contains(w)),
+        "an infinity written:\n{md}"
+    );
+    assert!(!words.contains(&"NaN"), "a NaN written:\n{md}");
 }
 
 #[test]
