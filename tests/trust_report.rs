@@ -361,7 +361,9 @@ fn a_huge_figure_is_written_with_an_exponent_and_a_spread_that_overflows_as_unde
         .split(|c: char| !(c.is_alphanumeric() || c == '_'))
         .collect();
     assert!(
-        !words.iter().any(|w| ["inf", "Infinity", "infinity"].contains(w)),
+        !words
+            .iter()
+            .any(|w| ["inf", "Infinity", "infinity"].contains(w)),
         "an infinity written:\n{md}"
     );
     assert!(!words.contains(&"NaN"), "a NaN written:\n{md}");

@@ -215,10 +215,11 @@ Each was fixed, with its reason, before the runs it judges were analysed.
   no clear-cut layers; one above +0.05 has the heavy species on top.
 - **Local concentrates, 0.05.** Danckwerts' intensity of segregation (1952) of the time-mean
   heavy fraction over 3 d cells (the strobe snapshots averaged, as the seed's pictures are),
-  less the same with the species relabelled at random within each row of cells of each
-  snapshot: a bed in flat layers, or a random mix, scores 0, pure clusters side by side near 1
-  (tests/analysis.rs: layered −0.002, clusters 0.98, mixed −0.0001). 0.05 is 5 % of the way
-  from no concentrates to pure ones.
+  less the same with the species relabelled at random among the particles of one row of
+  cells (by their mean height), each keeping its new label all along: a bed in flat layers, a
+  mixing bed or a random one at rest scores 0, pure clusters side by side near 1
+  (src/measure/analysis/concentrates.rs: layered −0.013, mixing −0.0003, frozen random −0.010,
+  clusters 0.89). 0.05 is 5 % of the way from no concentrates to pure ones.
 - **Concentrates steadier later, 0.** The same excess over the second half of the snapshots
   less over the first: concentrates that come and go average away in a half's mean field, and
   those that hold stand out, so a positive difference (its whole interval above 0) is the

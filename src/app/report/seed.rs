@@ -780,7 +780,11 @@ mod tests {
                 .iter()
                 .any(|c| c.phenomenon == phenomenon && c.measure == m)
         };
-        assert!(has("mixture-a-40hz-g4.0", "no stable tilt", Measure::TiltHeld));
+        assert!(has(
+            "mixture-a-40hz-g4.0",
+            "no stable tilt",
+            Measure::TiltHeld
+        ));
         assert!(has("mixture-a-30hz-g3.0", "convection", Measure::Rolls));
     }
 }

@@ -3,9 +3,12 @@
 //!
 //! Danckwerts' intensity of segregation (Danckwerts 1952, *Appl. Sci. Res.* A3, 279) of the
 //! **time-averaged** heavy-fraction field over square cells, set against the same intensity
-//! with the species relabelled at random **within height strata** (each cell row of each
-//! frame keeps its own heavy count): a bed in horizontal layers keeps its intensity under
-//! that relabelling, so only what varies *across* a height stratum counts. The excess
+//! with the species relabelled at random **within height strata**, particle by particle (the
+//! particles whose mean height falls in one cell row share their species out, each keeping
+//! its new label in every frame: the same paths, the labels shuffled): a bed in horizontal
+//! layers keeps its intensity under that relabelling, and a frozen random mixture scores as
+//! its own relabelling does, so only what varies *across* a height stratum, beyond chance,
+//! counts. The excess
 //!
 //!   e = I − I_strata
 //!
@@ -107,30 +110,34 @@ pub fn local_concentrates(
         .collect();
     let cells = field(frames, &labels, cell);
     let i = intensity(&cells, min)?;
-    // relabelled within strata: each frame's particles of one cell row share their labels out
-    let strata: Vec<BTreeMap<i64, Vec<usize>>> = frames
-        .iter()
-        .map(|grains| {
-            let mut s: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-            for (k, g) in grains.iter().enumerate() {
-                s.entry(key(g, cell).1).or_default().push(k);
-            }
-            s
-        })
-        .collect();
+    // relabelled within strata, particle by particle: the particles whose mean height over the
+    // frames falls in one cell row share their species out at random, and each keeps its new
+    // label in every frame (the same paths, the labels shuffled): a frozen random mixture then
+    // scores as its own relabelling does, and a bed whose particles stay in their layers keeps
+    // its layers
+    let n = frames[0].len();
+    if frames.iter().any(|f| f.len() != n) {
+        return None;
+    }
+    let nf = frames.len() as f64;
+    let mut strata: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
+    for k in 0..n {
+        let z = frames.iter().map(|f| f[k].z).sum::<f64>() / nf;
+        strata.entry((z / cell).floor() as i64).or_default().push(k);
+    }
+    let species: Vec<bool> = labels[0].clone();
     let mut rng = Rng::new(seed);
     let mut base = Vec::with_capacity(draws);
     for _ in 0..draws {
-        let mut shuffled = labels.clone();
-        for (f, s) in strata.iter().enumerate() {
-            for members in s.values() {
-                let mut l: Vec<bool> = members.iter().map(|&k| labels[f][k]).collect();
-                rng.shuffle(&mut l);
-                for (&k, v) in members.iter().zip(l) {
-                    shuffled[f][k] = v;
-                }
+        let mut new = species.clone();
+        for members in strata.values() {
+            let mut l: Vec<bool> = members.iter().map(|&k| species[k]).collect();
+            rng.shuffle(&mut l);
+            for (&k, v) in members.iter().zip(l) {
+                new[k] = v;
             }
         }
+        let shuffled = vec![new; frames.len()];
         base.extend(intensity(&field(frames, &shuffled, cell), min));
     }
     let strata_baseline = super::mean(base)?;
@@ -277,6 +284,16 @@ mod tests {
 
     const D: f64 = 1e-3;
 
+    /// A frame of particles whose species never change: the sites of `pattern` (a lattice,
+    /// species per site) taken by particles in id order, the heavy ids 0..H on its heavy sites
+    /// and the light ids after them on the others, both in site order. Frames of patterns
+    /// with as many heavy sites are the same particles moved about.
+    fn moved(pattern: &[Grain]) -> Vec<Grain> {
+        let mut heavy: Vec<Grain> = pattern.iter().copied().filter(|g| g.species == 1).collect();
+        heavy.extend(pattern.iter().copied().filter(|g| g.species != 1));
+        heavy
+    }
+
     fn of(frames: &[Vec<Grain>]) -> Concentrates {
         let f: Vec<&[Grain]> = frames.iter().map(|g| g.as_slice()).collect();
         local_concentrates(&f, 1, 3.0 * D, 20, 7).unwrap()
@@ -304,7 +321,8 @@ mod tests {
         let frames = vec![lattice(48, 24, D, |i, j| (i / 6 + j / 6) % 2 == 0); 6];
         let c = of(&frames);
         println!("clusters: {c:?}");
-        assert!(c.excess > 0.9, "clusters: excess {}", c.excess);
+        // 1 less a relabelled row's finite-size intensity, about 1/9 for 9 particles a cell
+        assert!(c.excess > 0.85, "clusters: excess {}", c.excess);
         // 8 blocks a row band, 4 bands; each block 2 × 2 cells of 3 d
         assert_eq!(c.clusters, 16, "{c:?}");
         assert!((c.mean_cluster_cells - 4.0).abs() < 1e-9, "{c:?}");
@@ -316,18 +334,22 @@ mod tests {
 
     #[test]
     fn a_mixed_bed_has_no_concentrates_and_a_lifetime_under_one_frame() {
-        // labels at random in every frame: no concentrate, decorrelated from one frame to
-        // the next
+        // a third of the particles heavy, each frame every particle on a random site: a bed
+        // mixing as it goes. No concentrate; decorrelated from one frame to the next
         let mut rng = Rng::new(3);
+        let sites = lattice(48, 24, D, |_, _| false);
         let frames: Vec<Vec<Grain>> = (0..20)
             .map(|_| {
-                let mut g = lattice(48, 24, D, |_, _| false);
-                let mut l: Vec<bool> = (0..g.len()).map(|k| k % 3 == 0).collect();
-                rng.shuffle(&mut l);
-                for (g, h) in g.iter_mut().zip(l) {
-                    g.species = h as u32;
-                }
-                g
+                let mut order: Vec<usize> = (0..sites.len()).collect();
+                rng.shuffle(&mut order);
+                order
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &site)| Grain {
+                        species: (k % 3 == 0) as u32,
+                        ..sites[site]
+                    })
+                    .collect()
             })
             .collect();
         let c = of(&frames);
@@ -341,14 +363,42 @@ mod tests {
     }
 
     #[test]
+    fn a_frozen_random_mixture_has_no_concentrates() {
+        // one random placing of a third heavy, held still over 20 frames (a bed at rest): its
+        // time-mean field keeps a single placing's scatter, about 1/n a cell of n particles,
+        // and so does the same bed relabelled: no excess. Mutation-checked: relabelling each
+        // frame anew (the per-frame baseline of before) gives an excess near 0.1 and this fails
+        let mut rng = Rng::new(8);
+        let mut labels: Vec<bool> = (0..48 * 24).map(|k| k % 3 == 0).collect();
+        rng.shuffle(&mut labels);
+        let bed: Vec<Grain> = lattice(48, 24, D, |_, _| false)
+            .into_iter()
+            .zip(&labels)
+            .map(|(g, &h)| Grain {
+                species: h as u32,
+                ..g
+            })
+            .collect();
+        let c = of(&vec![bed; 20]);
+        println!("frozen random: {c:?}");
+        assert!(
+            c.intensity > 0.05,
+            "a single placing's scatter: {}",
+            c.intensity
+        );
+        assert!(c.excess.abs() < 0.03, "frozen random: excess {}", c.excess);
+    }
+
+    #[test]
     fn clusters_that_wander_early_and_hold_later_are_steadier_later() {
         // the first 10 frames: the heavy blocks at a random place each frame (their mean field
         // is a smear); the last 10: the same blocks held still
         let mut rng = Rng::new(5);
+        // the same particles moved about: blocks of a periodic pattern, shifted
         let held = |oi: usize, oj: usize| {
-            lattice(48, 24, D, move |i, j| {
-                ((i + oi) / 6 + (j + oj) / 6).is_multiple_of(2)
-            })
+            moved(&lattice(48, 24, D, move |i, j| {
+                ((i + oi) % 48 / 6 + (j + oj) % 24 / 6).is_multiple_of(2)
+            }))
         };
         let frames: Vec<Vec<Grain>> = (0..20)
             .map(|t| {
@@ -365,7 +415,7 @@ mod tests {
         let f: Vec<&[Grain]> = frames.iter().map(|g| g.as_slice()).collect();
         let (first, second) = halves(&f, 1, 3.0 * D, 20, 7, 3).unwrap();
         println!("wandering then held: first half {first}, second half {second}");
-        assert!(second > 0.9 && second - first > 0.3, "{first} {second}");
+        assert!(second > 0.85 && second - first > 0.3, "{first} {second}");
         // the other way round: steadier early
         let mut back = f.clone();
         back.reverse();
