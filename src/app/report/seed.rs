@@ -464,8 +464,7 @@ pub fn claims(case: &str) -> Vec<Claim> {
                     Measure::TiltHeld,
                     Side::Above(HELD),
                 ));
-                // §5.2: the tracer rises "very close to the boundary walls" (the shipped
-                // scenario has no tracer: not measured until it has one)
+                // §5.2: the tracer rises "very close to the boundary walls"
                 v.push(claim(
                     "tracer near the walls",
                     "the tracer rises close to the walls",
@@ -568,7 +567,7 @@ pub fn claims(case: &str) -> Vec<Claim> {
             ),
         ],
         // Fig. 9: the tracer "did not patrol in the outer particle bed trajectory close to the
-        // rectangular cell walls" (the shipped scenario has no tracer: not measured)
+        // rectangular cell walls"
         c if c.starts_with("mixture-b") => vec![
             no_layers,
             concentrates,
