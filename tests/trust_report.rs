@@ -542,6 +542,6 @@ fn a_record_of_an_older_analysis_is_not_judged_beside_todays() {
         &terminal,
         &md,
         &seed2,
-        &["analysis version 1", "of version 2"],
+        &["analysis version 1", "of version 3"],
     );
 }

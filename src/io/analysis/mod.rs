@@ -37,10 +37,12 @@ pub const MIN_STROBES: usize = 3;
 /// The analysis's own version, in analysis.json `analysis_version`: raised whenever a figure
 /// a verdict reads changes its definition, so that figures of two definitions are never set
 /// side by side (the report judges a case from one version; an analysis of an older one is
-/// stale). 2: the strobe's transient left out and one snapshot a period, rolls by cycle
-/// blocks with the bed's drift taken out, local concentrates of the time-mean field, the
-/// tracer's path. An analysis.json without it is of version 1.
-pub const ANALYSIS_VERSION: u64 = 2;
+/// stale). 3: the strobe's transient left out and one snapshot a period, rolls by cycle blocks
+/// with the bed's drift and the splash layer taken out, local concentrates of the time-mean
+/// field against a particle-by-particle relabelling, the tracer's path, the air's inflow, layer
+/// separation's second reading (2 was the same with the concentrates relabelled snapshot by
+/// snapshot, and without the last three). An analysis.json without it is of version 1.
+pub const ANALYSIS_VERSION: u64 = 3;
 
 /// A snapshot as the analysis reads it: heights above the base.
 pub fn frame_of(s: &Snapshot) -> Frame {
