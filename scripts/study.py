@@ -47,6 +47,14 @@ def run_json(folder):
         return json.load(f)
 
 
+def done(rj):
+    """Whether a run is to be read: finished, or stopped by the health check while it shook
+    (read up to the stop, as the report does)."""
+    reason = rj.get("reason") or ""
+    return rj.get("status") == "finished" or (
+        rj.get("status") == "failed" and reason.startswith("health check failed at t = "))
+
+
 def pointer(a, path):
     for k in path.strip("/").split("/"):
         if not isinstance(a, dict) or k not in a:
@@ -174,8 +182,11 @@ def per_value(args, values, folder_of, figures):
                     if k <= args.seeds:
                         missing.append(name)
                     continue
-                a = analysed(args.vibrobed, folder)
                 rj = run_json(folder)
+                if not done(rj):
+                    missing.append(f"{name} (status {rj.get('status')}: not finished)")
+                    continue
+                a = analysed(args.vibrobed, folder)
                 row = {"value": v, "air": "vacuum" if vacuum else "air", "seed": k, "run": name,
                        "status": rj.get("status"), "simulated_s": rj.get("simulated_seconds")}
                 for col, f in figures.items():
@@ -283,6 +294,9 @@ def c600_9hz(args):
                     missing.append(name)
                 continue
             rj = run_json(f)
+            if not done(rj):
+                missing.append(f"{name} (status {rj.get('status')}: not finished)")
+                continue
             heavy = max(range(len(rj["scenario"]["species"])), key=lambda s: rj["scenario"]["species"][s]["density"])
             for start, fig, top, bottom in sandwich_by_window(f, heavy, 4.0):
                 rows.append({"value": start, "air": "vacuum" if vacuum else "air", "seed": k, "run": name,
@@ -343,7 +357,7 @@ def main():
         summary(rows, plot["col"], values), log_x=plot["log_x"], hline=plot["hline"])
     print_table(rows, cols, values)
     for m in missing:
-        print(f"missing: {m} (not run, or not found under --runs)")
+        print(f"left out: {m}" if "(" in m else f"missing: {m} (not run, or not found under --runs)")
 
 
 if __name__ == "__main__":
