@@ -29,7 +29,7 @@ use runs::{
     case_scenario, judged_runs, run_names, stopped_by_health_check, unfinished_folders, Analysed,
     LeftOut, Want,
 };
-pub use seed::{claims, seed_duration, seed_finding, seed_times, Claim, Measure, CASES};
+pub use seed::{claims, seed_duration, seed_finding, seed_times, study, Claim, Measure, CASES};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
 /// it into the folder: for a report judged per phenomenon.
@@ -626,6 +626,12 @@ fn section(
     }
     for n in notes {
         let _ = writeln!(s, "- {n}.");
+    }
+    if let Some((what, name)) = study(name) {
+        let _ = writeln!(
+            s,
+            "- The study of its {what}: [docs/studies/{name}.md](studies/{name}.md).",
+        );
     }
     for j in judged {
         if !j.unmeasured.is_empty() {

@@ -61,6 +61,18 @@ pub fn seed_times(case: &str) -> Option<&'static [f64]> {
     }
 }
 
+/// The study of a case's miss (docs/studies/NAME.md), for the phenomenon it diagnoses: the
+/// experiment that set the case against what may explain it.
+pub fn study(case: &str) -> Option<(&'static str, &'static str)> {
+    match case {
+        "mixture-c-200-45hz-g2.25" => Some(("heavy on top", "c200-width")),
+        "mixture-c-600-9hz-g2.0" => Some(("top and bottom", "c600-9hz-20s")),
+        c if c.starts_with("partition") => Some(("chamber separation", "partition-geometry")),
+        c if c.contains("7.0hz-g2.0") => Some(("layer separation", "t600-kn")),
+        _ => None,
+    }
+}
+
 /// The duration of the seed's run of each case, s.
 pub fn seed_duration(case: &str) -> f64 {
     seed_times(case)
