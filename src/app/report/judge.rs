@@ -373,6 +373,9 @@ mod tests {
         assert_eq!(verdict(Some(&wide), Side::Within(0.05)), Verdict::Undecided);
         assert_eq!(verdict(Some(&low), Side::Below(0.05)), Verdict::Agrees);
         assert_eq!(verdict(Some(&tight), Side::Below(0.05)), Verdict::Differs);
+        // an interval across the threshold is undecided below it too (issue 44: `lo >= t`
+        // turned to `hi >= t` called it "differs")
+        assert_eq!(verdict(Some(&wide), Side::Below(0.05)), Verdict::Undecided);
         // a negative mean far below −t is outside "within" too
         assert_eq!(
             verdict(Some(&s(&[-0.2, -0.21, -0.19])), Side::Within(0.05)),

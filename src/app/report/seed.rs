@@ -637,8 +637,9 @@ mod tests {
                         "heap_of_mean_profile_deg": -3.5, "tilt_persistence": 0.85},
             "gas": {"speed_above_m_per_s": 0.002, "inflow": {"channels_mean": 1.7}},
             "chambers": {"per_chamber": [
-                {"chamber": 1, "final": {"glass": 0.7, "bronze": 0.2}},
-                {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.8}}
+                {"chamber": 1, "final": {"glass": 0.5, "bronze": 0.1}},
+                {"chamber": 2, "final": {"glass": 0.3, "bronze": 0.3}},
+                {"chamber": 3, "final": {"glass": 0.2, "bronze": 0.6}}
             ], "separation_time_s": null},
             "analysed": {"simulated_seconds": 4.0},
             "local_concentrates": {"excess": 0.07, "second_half_less_first": -0.01},
@@ -657,8 +658,9 @@ mod tests {
         assert!((v(Measure::Delta) - 0.12).abs() < 1e-12);
         // min(0.5 − 0.2, 0.35 − 0.2)
         assert!((v(Measure::Sandwich) - 0.15).abs() < 1e-12);
-        // chamber 2: 0.8 − 0.3
-        assert!((v(Measure::Chambers) - 0.5).abs() < 1e-12);
+        // the largest gap of three chambers, 0.4, 0 and 0.4 (issue 44: two chambers' gaps are
+        // always equal, so the smallest passed as well; the middle chamber's 0 tells them apart)
+        assert!((v(Measure::Chambers) - 0.4).abs() < 1e-12);
         // the time-mean surface's: max(|−3.5|, |−2.5|), a valley counted as a heap
         assert!((v(Measure::HeapOrTilt) - 3.5).abs() < 1e-12);
         assert!((v(Measure::Tilt) - 2.5).abs() < 1e-12);
