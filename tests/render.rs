@@ -496,11 +496,18 @@ fn report_judges_each_phenomenon_of_a_case_with_its_vacuum_twin() {
         delta("mixture-c-200-45hz-g2.25.seed2"),
     ];
     let st = vibrobed::app::report::judge::Stats::of(&v.map(Some)).unwrap();
-    let want = vibrobed::app::report::judge::verdict(
-        Some(&st),
-        vibrobed::app::report::judge::Side::Above(0.05),
-    );
-    println!("Δ̄ of the two seeds {v:?}: {} → {want}", st.cell(3));
+    // the rule written out here, not read from the code it checks (issue 44): two seeds'
+    // mean ± t(1) · s/√2, t(1) = 12.706, against > 0.05
+    let mean = 0.5 * (v[0] + v[1]);
+    let half = 12.706 * (v[0] - v[1]).abs() / 2f64.sqrt() / 2f64.sqrt();
+    let want = if mean - half > 0.05 {
+        "agrees"
+    } else if mean + half <= 0.05 {
+        "differs"
+    } else {
+        "undecided"
+    };
+    println!("Δ̄ of the two seeds {v:?}: {mean} ± {half} (95 %) → {want}");
     assert!(row.contains(&format!("**{want}**")), "{row}");
     assert!(row.contains(&st.cell(3)), "{row}");
     assert!(md.contains("## The thresholds and why"), "{md}");
