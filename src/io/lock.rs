@@ -230,3 +230,39 @@ pub fn lock(dir: &Path, what: &str) -> Result<FolderLock> {
         key,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Within one process: the thread holding a folder may take it again; another thread is
+    /// refused at once, naming this process, until the holder lets go (issue 44: the refusal
+    /// had no test; `Some(_) => bail!` turned to an Ok now fails it: mutation-checked).
+    #[test]
+    fn another_thread_of_this_process_is_refused_the_folder_it_does_not_hold() {
+        let dir =
+            std::env::temp_dir().join(format!("vibrobed-lock-threads-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let held = lock(&dir, "a run").expect("the first lock");
+        let again = lock(&dir, "a run").expect("the holding thread takes it again");
+        drop(again);
+        let d = dir.clone();
+        let other = std::thread::spawn(move || lock(&d, "a run").map(|_| ()))
+            .join()
+            .unwrap();
+        let e = format!("{:#}", other.expect_err("another thread is refused"));
+        println!("another thread: {e}");
+        assert!(
+            e.contains("another thread of this process")
+                && e.contains(&format!("pid {}", std::process::id())),
+            "{e}"
+        );
+        drop(held);
+        let d = dir.clone();
+        let after = std::thread::spawn(move || lock(&d, "a run").map(|_| ()))
+            .join()
+            .unwrap();
+        assert!(after.is_ok(), "free once the holder let go: {after:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
