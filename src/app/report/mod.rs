@@ -506,9 +506,17 @@ fn section(
     for j in judged {
         if !j.unmeasured.is_empty() {
             let runs: Vec<String> = j.unmeasured.iter().map(|n| format!("`{n}`")).collect();
+            let v = first.analysis["analysis_version"].as_u64().unwrap_or(1);
+            let why = if v < analysis::ANALYSIS_VERSION {
+                format!(
+                    "the case's runs are of analysis version {v}, made before this figure: run the case again to measure it"
+                )
+            } else {
+                "null or absent in the analysis".to_string()
+            };
             let _ = writeln!(
                 s,
-                "- {} is not measured in {} (null or absent in the analysis): left out of its statistics.",
+                "- {} is not measured in {} ({why}): left out of its statistics.",
                 j.claim.measure.figure(),
                 runs.join(", ")
             );
