@@ -1,7 +1,7 @@
 //! The claims of the seed that set one case beside another (air stronger at 40 Hz than at
 //! 30 Hz), judged on differences paired seed by seed.
 
-use super::judge::{paired_change, verdict, Side};
+use super::judge::{number, paired_change, signed, verdict, Side};
 use std::fmt::Write as _;
 
 /// The claims of the seed that set one case beside another, each judged on the paired
@@ -27,9 +27,9 @@ pub(super) fn between(gas_by_case: &[(String, Vec<(u64, f64)>)], tally: &mut [us
     let stats = d.as_ref().map(|d| &d.0);
     let v = verdict(stats, side);
     tally[v as usize] += 1;
-    let cell = stats.map_or("—".into(), |s| {
-        let c = s.cell(4);
-        c.replace(')', " pairs)")
+    let cell = stats.map_or("—".into(), |s| match s.values.len() {
+        1 => format!("{} (1 pair)", signed(s.mean, 4)),
+        n => format!("{} ± {} ({n} pairs)", signed(s.mean, 4), number(s.se, 4)),
     });
     let _ = writeln!(
         md,
