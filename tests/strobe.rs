@@ -182,6 +182,8 @@ impl Records for Strobes {
 
 #[test]
 fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
+    // Mutation-checked: the CPU not given the GPU's state (the restore taken out) writes other
+    // bytes and this fails.
     let Some(ctx) = vibrobed::gpu::test_context() else {
         return;
     };
@@ -196,6 +198,12 @@ fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
     let mut engine = vibrobed::gpu::engine::GpuEngine::new(ctx, &model, &state.particles);
     engine.upload(&state);
     let mut gpu = vibrobed::sim::Simulation::new(model.clone(), Box::new(engine));
+    // the GPU steps on from there with its own passes (issue 44: an engine that never stepped
+    // only proved the upload and the read-back); the CPU then takes the state the GPU reached,
+    // so both write one state
+    gpu.advance(50).unwrap();
+    let reached = gpu.engine.state();
+    cpu.engine.restore(&reached);
     let dir = scratch("cpu-gpu");
     let mut drive = Drive::new(&model, &fill);
     let strobe = drive.cadence.strobe.unwrap();
