@@ -428,15 +428,10 @@ fn analysed(scenario: &str, duration: &str, name: &str) -> (common::Scratch, ser
     assert_eq!(code, 0, "{so}\n{se}");
     println!("{}", so.trim());
     let text = std::fs::read_to_string(out.join("analysis.json")).unwrap();
-    // a non-finite number as a word of its own (a key such as "inflow" is no infinity)
-    let words: Vec<&str> = text
-        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
-        .collect();
+    let bad = common::non_finite_words(&text);
     assert!(
-        !words
-            .iter()
-            .any(|w| ["NaN", "nan", "inf", "Infinity", "infinity"].contains(w)),
-        "a non-finite number in analysis.json"
+        bad.is_empty(),
+        "a non-finite number in analysis.json: {bad:?}"
     );
     (out, serde_json::from_str(&text).unwrap())
 }

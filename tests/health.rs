@@ -251,14 +251,18 @@ fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances
     let base_z = model.base(ck.run.t).0;
     let ps = ck.state.particles.clone();
     let top = top_particle(&ck);
-    for x in [0.09, 0.11] {
+    let p = ps[top];
+    // particle 3 put on top of the bed's top particle, overlapping it by x d
+    let pair_at = |x: f64| {
         let mut bad = ps.clone();
-        let p = bad[top];
         let q = &mut bad[3];
         q.pos = [p.pos[0], p.pos[1] + (2.0 - 2.0 * x as f32) * p.radius];
         q.pos_lo = p.pos_lo;
         q.radius = p.radius;
-        let f = check(&model, base_z, &bad, None);
+        bad
+    };
+    for x in [0.09, 0.11] {
+        let f = check(&model, base_z, &pair_at(x), None);
         println!("{x} d between particles 3 and {top} (limit 0.1 d): {f:?}");
         if x < 0.1 {
             assert_eq!(f, None, "{x} d between particles 3 and {top}");
@@ -290,13 +294,7 @@ fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances
     let mut wide = model.clone();
     wide.scenario.health.max_overlap = 0.15;
     for (x, flagged) in [(0.11, false), (0.16, true)] {
-        let mut bad = ps.clone();
-        let p = bad[top];
-        let q = &mut bad[3];
-        q.pos = [p.pos[0], p.pos[1] + (2.0 - 2.0 * x as f32) * p.radius];
-        q.pos_lo = p.pos_lo;
-        q.radius = p.radius;
-        let f = check(&wide, base_z, &bad, None);
+        let f = check(&wide, base_z, &pair_at(x), None);
         println!("{x} d between particles 3 and {top} (limit 0.15 d): {f:?}");
         assert_eq!(f.is_some(), flagged, "{x} d at a limit of 0.15 d: {f:?}");
         if let Some(f) = f {

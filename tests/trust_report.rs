@@ -128,6 +128,13 @@ fn kept(d: &Path, run: &str) -> PathBuf {
     d.join(format!("doc/results/runs/{run}.json"))
 }
 
+/// Run `run`'s folder removed, so the next report takes it from the record the last one kept,
+/// and that record edited by `f`.
+fn kept_only(d: &Path, cases: &Path, run: &str, f: impl FnOnce(&mut Value)) {
+    std::fs::remove_dir_all(cases.join(run)).unwrap();
+    edit(&kept(d, run), f);
+}
+
 fn read(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -251,8 +258,7 @@ fn a_kept_record_of_a_failed_run_is_left_out() {
     let cases = cases_with(&d, &[2]);
     report(&d, &cases);
     let seed2 = format!("{CASE}.seed2");
-    std::fs::remove_dir_all(cases.join(&seed2)).unwrap();
-    edit(&kept(&d, &seed2), |j| j["run"]["status"] = "failed".into());
+    kept_only(&d, &cases, &seed2, |j| j["run"]["status"] = "failed".into());
     let (terminal, md) = report(&d, &cases);
     let r = row(&md);
     println!("{r}");
@@ -274,8 +280,7 @@ fn runs_of_another_vibrobed_are_left_out_from_their_folder_or_their_kept_record(
     edit(&cases.join(&seed2).join("run.json"), |j| {
         j["vibrobed_version"] = "0.0.9".into()
     });
-    std::fs::remove_dir_all(cases.join(&seed3)).unwrap();
-    edit(&kept(&d, &seed3), |j| {
+    kept_only(&d, &cases, &seed3, |j| {
         j["run"]["vibrobed_version"] = "9.9.9".into()
     });
     let (terminal, md) = report(&d, &cases);
@@ -307,8 +312,7 @@ fn a_figure_that_is_not_a_number_is_left_out_by_name_and_the_seeds_are_the_value
     report(&d, &cases);
     let (seed2, seed3) = (format!("{CASE}.seed2"), format!("{CASE}.seed3"));
     // a kept record whose Δ̄ is a string, and a folder whose current analysis.json holds a list
-    std::fs::remove_dir_all(cases.join(&seed2)).unwrap();
-    edit(&kept(&d, &seed2), |j| {
+    kept_only(&d, &cases, &seed2, |j| {
         j["figures"]["segregation"]["mean_second_half"] = "0.2".into()
     });
     edit(&cases.join(&seed3).join("analysis.json"), |j| {
@@ -339,8 +343,7 @@ fn a_huge_figure_is_written_with_an_exponent_and_a_spread_that_overflows_as_unde
     let cases = cases_with(&d, &[2]);
     report(&d, &cases);
     let seed2 = format!("{CASE}.seed2");
-    std::fs::remove_dir_all(cases.join(&seed2)).unwrap();
-    edit(&kept(&d, &seed2), |j| {
+    kept_only(&d, &cases, &seed2, |j| {
         j["figures"]["segregation"]["mean_second_half"] = 1e308.into()
     });
     let (_, md) = report(&d, &cases);
@@ -356,17 +359,11 @@ fn a_huge_figure_is_written_with_an_exponent_and_a_spread_that_overflows_as_unde
         .unwrap();
     println!("longest run of digits in the report: {longest_digits}");
     assert!(longest_digits < 20, "a number written out in full:\n{md}");
-    // as words of their own ("inflow" is no infinity)
-    let words: Vec<&str> = md
-        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
-        .collect();
+    let bad = common::non_finite_words(&md);
     assert!(
-        !words
-            .iter()
-            .any(|w| ["inf", "Infinity", "infinity"].contains(w)),
-        "an infinity written:\n{md}"
+        bad.is_empty(),
+        "an infinity or a NaN written: {bad:?}\n{md}"
     );
-    assert!(!words.contains(&"NaN"), "a NaN written:\n{md}");
 }
 
 #[test]
@@ -529,8 +526,7 @@ fn a_record_of_an_older_analysis_is_not_judged_beside_todays() {
     let cases = cases_with(&d, &[2]);
     report(&d, &cases);
     let seed2 = format!("{CASE}.seed2");
-    std::fs::remove_dir_all(cases.join(&seed2)).unwrap();
-    edit(&kept(&d, &seed2), |j| {
+    kept_only(&d, &cases, &seed2, |j| {
         let figures = j["figures"].as_object_mut().unwrap();
         assert!(figures.remove("analysis_version").is_some(), "kept: {j}");
     });

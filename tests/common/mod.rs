@@ -124,6 +124,14 @@ pub fn sim(mut m: Model, particles: Vec<Particle>, gravity: bool) -> Simulation 
     Simulation::cpu(m, particles)
 }
 
+/// The words of `text` that spell a number that is not finite (NaN, inf, infinity), each a
+/// word of its own: a key such as "inflow" is no infinity.
+pub fn non_finite_words(text: &str) -> Vec<&str> {
+    text.split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .filter(|w| ["NaN", "nan", "inf", "Infinity", "infinity"].contains(w))
+        .collect()
+}
+
 /// Relative error |a − b|/|b|.
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
