@@ -166,11 +166,16 @@ def svg(path, title, xlabel, ylabel, series, log_x=False, hline=None):
         f.write("\n".join(o) + "\n")
 
 
-def per_value(args, values, folder_of, figures):
-    """For each value of the parameter, each side (air, vacuum) and each seed found: one row
-    with the run's figures. `folder_of(value, vacuum, seed)` names its folder; `figures`
-    {column: function of (analysis, folder)}. Returns the rows and the folders not found."""
-    rows, missing = [], []
+def case_run(case, vacuum, k):
+    """The report's name for seed k of `case` (its `-vacuum` twin): `<case>`, `<case>.seedK`."""
+    return case + ("-vacuum" if vacuum else "") + ("" if k == 1 else f".seed{k}")
+
+
+def found(args, values, folder_of, missing):
+    """Each run to read, for each value of the parameter, side (air, vacuum) and seed:
+    (value, vacuum, seed, name, folder, run.json). `folder_of(value, vacuum, seed)` names its
+    folder (None: no such run). A run not found among the first --seeds, or not finished, is
+    named in `missing`."""
     for v in values:
         for vacuum in (False, True):
             for k in SEEDS:
@@ -186,12 +191,22 @@ def per_value(args, values, folder_of, figures):
                 if not done(rj):
                     missing.append(f"{name} (status {rj.get('status')}: not finished)")
                     continue
-                a = analysed(args.vibrobed, folder)
-                row = {"value": v, "air": "vacuum" if vacuum else "air", "seed": k, "run": name,
-                       "status": rj.get("status"), "simulated_s": rj.get("simulated_seconds")}
-                for col, f in figures.items():
-                    row[col] = f(a, folder)
-                rows.append(row)
+                yield v, vacuum, k, name, folder, rj
+
+
+def row_of(value, vacuum, k, name, rj, **figures):
+    """One row of a study's table."""
+    return {"value": value, "air": "vacuum" if vacuum else "air", "seed": k, "run": name,
+            "status": rj.get("status"), "simulated_s": rj.get("simulated_seconds"), **figures}
+
+
+def per_value(args, values, folder_of, figures):
+    """One row a run ([`found`]) with its figures, `figures` {column: function of (analysis,
+    folder)}. Returns the rows and the runs not read."""
+    rows, missing = [], []
+    for v, vacuum, k, name, folder, rj in found(args, values, folder_of, missing):
+        a = analysed(args.vibrobed, folder)
+        rows.append(row_of(v, vacuum, k, name, rj, **{c: f(a, folder) for c, f in figures.items()}))
     return rows, missing
 
 
@@ -242,11 +257,9 @@ DELTA = lambda a, _: pointer(a, "/segregation/mean_second_half")
 
 def c200_width(args):
     widths = [0.00625, 0.0125, 0.025, 0.05]
-    case = "mixture-c-200-45hz-g2.25"
-
     def folder(w, vacuum, k):
         if w == 0.025:
-            return case + ("-vacuum" if vacuum else "") + ("" if k == 1 else f".seed{k}")
+            return case_run("mixture-c-200-45hz-g2.25", vacuum, k)
         return f"c200-w{w}" + ("-vacuum" if vacuum else "") + f".seed{k}"
 
     rows, missing = per_value(args, widths, folder, {"delta": DELTA})
@@ -258,11 +271,9 @@ def c200_width(args):
 
 def t600_kn(args):
     kns = [125.0, 250.0, 500.0]
-    case = "table2-600-7.0hz-g2.0"
-
     def folder(kn, vacuum, k):
         if kn == 250.0:
-            return case + ("-vacuum" if vacuum else "") + ("" if k == 1 else f".seed{k}")
+            return case_run("table2-600-7.0hz-g2.0", vacuum, k)
         return f"t600-kn{kn}" + ("-vacuum" if vacuum else "") + f".seed{k}"
 
     figs = {"void": lambda a, _: pointer(a, "/flight/void_layers/frames_with_void"),
@@ -277,31 +288,18 @@ def t600_kn(args):
 
 
 def c600_9hz(args):
-    case = "mixture-c-600-9hz-g2.0"
     windows = [0.0, 4.0, 8.0, 12.0, 16.0]
 
     def folder(_, vacuum, k):
         return "c600-9hz-20s" + ("-vacuum" if vacuum else "") + f".seed{k}"
 
-    rows = []
-    missing = []
-    for vacuum in (False, True):
-        for k in SEEDS:
-            name = folder(None, vacuum, k)
-            f = find(args.runs, name)
-            if f is None:
-                if k <= args.seeds:
-                    missing.append(name)
-                continue
-            rj = run_json(f)
-            if not done(rj):
-                missing.append(f"{name} (status {rj.get('status')}: not finished)")
-                continue
-            heavy = max(range(len(rj["scenario"]["species"])), key=lambda s: rj["scenario"]["species"][s]["density"])
-            for start, fig, top, bottom in sandwich_by_window(f, heavy, 4.0):
-                rows.append({"value": start, "air": "vacuum" if vacuum else "air", "seed": k, "run": name,
-                             "status": rj.get("status"), "simulated_s": rj.get("simulated_seconds"),
-                             "sandwich": fig, "top_less_middle": top, "bottom_less_middle": bottom})
+    rows, missing = [], []
+    for _, vacuum, k, name, f, rj in found(args, [None], folder, missing):
+        species = rj["scenario"]["species"]
+        heavy = max(range(len(species)), key=lambda s: species[s]["density"])
+        for start, fig, top, bottom in sandwich_by_window(f, heavy, 4.0):
+            rows.append(row_of(start, vacuum, k, name, rj, sandwich=fig,
+                               top_less_middle=top, bottom_less_middle=bottom))
     return rows, missing, windows, ["sandwich", "top_less_middle", "bottom_less_middle"], dict(
         title="Mixture C of 600 at 9 Hz, Γ 2 over 20 s: top and bottom, window by window",
         xlabel="start of the 4 s window, s", ylabel="min(top − middle, bottom − middle) heavy fraction",
@@ -311,13 +309,11 @@ def c600_9hz(args):
 def partition(args):
     # 0: the shipped cell (gap 1.2 mm, divider to 35 mm); gaps of 2.5 and 5 mm; a divider to 10 mm
     geometries = [1.2, 2.5, 5.0, 10.0]
-    case = "partition-cell-45hz-g2.25"
-
     def folder(g, vacuum, k):
         if vacuum:
             return None
         if g == 1.2:
-            return case + ("" if k == 1 else f".seed{k}")
+            return case_run("partition-cell-45hz-g2.25", False, k)
         if g == 10.0:
             return f"part-top0.010.seed{k}"
         return f"part-gap{g / 1000:g}.seed{k}"
