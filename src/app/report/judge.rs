@@ -265,31 +265,23 @@ pub fn verdict(stats: Option<&Stats>, side: Side) -> Verdict {
 
 /// The seeds the 95 % interval would need to clear `side`'s threshold if the figure kept its
 /// mean and its seeds' spread (for a share of seeds, that share): None where it already
-/// decides, where the mean sits on the threshold, or past 100 seeds.
+/// decides, or where 100 seeds would not (a mean on the threshold).
 pub fn seeds_to_decide(s: &Stats, side: Side) -> Option<usize> {
-    let t = match side {
-        Side::Above(t) | Side::Below(t) => t,
-        Side::Within(t) => t,
-    };
-    let decided = |lo: f64, hi: f64| match side {
-        Side::Above(t) | Side::Below(t) => lo > t || hi < t,
-        Side::Within(t) => (lo >= -t && hi <= t) || lo > t || hi < -t,
-    };
     let n0 = s.values.len();
-    if n0 == 0 || decided(s.interval().0, s.interval().1) || s.mean == t {
+    if n0 == 0 || verdict(Some(s), side) != Verdict::Undecided {
         return None;
     }
+    // the same figure over n seeds, judged by the one rule of [`verdict`]
     (n0.max(2)..=100).find(|&n| {
-        let (lo, hi) = if s.exact.is_some() {
-            clopper_pearson((s.mean * n as f64).round() as usize, n)
+        let mut at = s.clone();
+        if s.exact.is_some() {
+            at.exact = Some(clopper_pearson((s.mean * n as f64).round() as usize, n));
         } else if n0 < 2 {
             return false;
         } else {
-            let sd = s.se * (n0 as f64).sqrt();
-            let h = t975(n - 1) * sd / (n as f64).sqrt();
-            (s.mean - h, s.mean + h)
-        };
-        decided(lo, hi)
+            at.half_width = t975(n - 1) * s.se * (n0 as f64).sqrt() / (n as f64).sqrt();
+        }
+        verdict(Some(&at), side) != Verdict::Undecided
     })
 }
 
