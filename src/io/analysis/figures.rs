@@ -1,7 +1,7 @@
 //! The figures of `analysis.json`, one function an observable (docs/analysis.md).
 
 use super::{stop_if_asked, RunRecords, MIN_STROBES};
-use crate::base::model::G;
+use crate::base::model::{Model, G};
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
 use crate::measure::analysis::{
@@ -391,15 +391,21 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
 /// The bed's flight over each whole base cycle from the series, every motion with its own
 /// start and frequency (a resume that changed the vibration leaves more than one; cycles are
 /// numbered on), and each cycle's flight in cycles.
+/// The bed's mass, kg: each species' particle mass times its count.
+fn bed_mass(m: &Model) -> f64 {
+    (0..m.counts.len())
+        .map(|k| m.masses[k] * m.counts[k] as f64)
+        .sum()
+}
+
 fn bed_flight(rec: &RunRecords) -> Result<(Vec<flight::Cycle>, Vec<f64>)> {
     let m = &rec.model;
     let s = &m.scenario;
     let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
     let mut zc = vec![0.0; t.len()];
-    let mut mass = 0.0;
+    let mass = bed_mass(m);
     for (k, sp) in s.species.iter().enumerate() {
         let w = m.masses[k] * m.counts[k] as f64;
-        mass += w;
         for (a, z) in zc
             .iter_mut()
             .zip(column(rec, &format!("z_mean_{}", sp.name))?)
@@ -477,10 +483,7 @@ pub fn strobe_choice(rec: &RunRecords) -> Result<(strobe::Choice, Value)> {
     // used has the base bearing at least 5 % of the bed's weight (flight's own rule)
     let at_rest = {
         let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
-        let weight: f64 = (0..m.counts.len())
-            .map(|k| m.masses[k] * m.counts[k] as f64)
-            .sum::<f64>()
-            * G;
+        let weight = bed_mass(m) * G;
         let rests: Vec<bool> = choice
             .used
             .iter()
