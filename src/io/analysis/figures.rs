@@ -1,11 +1,12 @@
 //! The figures of `analysis.json`, one function an observable (docs/analysis.md).
 
-use super::{stop_if_asked, RunRecords, MIN_STROBES};
-use crate::base::model::{Model, G};
+use super::bed::bed_flight;
+use super::{column, num, stop_if_asked, RunRecords, MIN_STROBES};
+use crate::base::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
 use crate::measure::analysis::{
-    chambers, concentrates, flight, mean, segregation, strobe, surface, tracer, Frame, Grain,
+    chambers, concentrates, flight, mean, segregation, surface, tracer, Frame, Grain,
 };
 use crate::measure::diagnostics::partitions;
 use anyhow::{anyhow, Result};
@@ -31,11 +32,6 @@ pub struct Parts {
     pub surface_mean: Vec<Option<f64>>,
 }
 
-/// A figure: a finite number, else null.
-pub fn num(x: Option<f64>) -> Value {
-    x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
-}
-
 fn nums(v: impl IntoIterator<Item = Option<f64>>) -> Value {
     Value::Array(v.into_iter().map(num).collect())
 }
@@ -43,12 +39,6 @@ fn nums(v: impl IntoIterator<Item = Option<f64>>) -> Value {
 /// Every k-th of `n` items so that at most [`MAX_POINTS`] remain.
 fn stride(n: usize) -> usize {
     n.div_ceil(MAX_POINTS).max(1)
-}
-
-fn column(rec: &RunRecords, name: &str) -> Result<Vec<f64>> {
-    rec.series.column(name).ok_or_else(|| {
-        anyhow!("series.csv has no column {name:?} (a series from another vibrobed?)")
-    })
 }
 
 /// The mean particle diameter of the first strobe snapshot, m.
@@ -386,132 +376,6 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
         "tilt_flips_per_s": num(span.map(|s| flips.at.len() as f64 / s)),
     });
     (v, h_mean)
-}
-
-/// The bed's flight over each whole base cycle from the series, every motion with its own
-/// start and frequency (a resume that changed the vibration leaves more than one; cycles are
-/// numbered on), and each cycle's flight in cycles.
-/// The bed's mass, kg: each species' particle mass times its count.
-fn bed_mass(m: &Model) -> f64 {
-    (0..m.counts.len())
-        .map(|k| m.masses[k] * m.counts[k] as f64)
-        .sum()
-}
-
-fn bed_flight(rec: &RunRecords) -> Result<(Vec<flight::Cycle>, Vec<f64>)> {
-    let m = &rec.model;
-    let s = &m.scenario;
-    let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
-    let mut zc = vec![0.0; t.len()];
-    let mass = bed_mass(m);
-    for (k, sp) in s.species.iter().enumerate() {
-        let w = m.masses[k] * m.counts[k] as f64;
-        for (a, z) in zc
-            .iter_mut()
-            .zip(column(rec, &format!("z_mean_{}", sp.name))?)
-        {
-            *a += w * z;
-        }
-    }
-    zc.iter_mut()
-        .for_each(|z| *z /= mass.max(f64::MIN_POSITIVE));
-    let mut cyc = Vec::new();
-    let mut in_cycles = Vec::new();
-    for mo in m.motions() {
-        let rows: Vec<usize> = (0..t.len())
-            .filter(|&i| t[i] >= mo.start_s && t[i] < mo.until_s)
-            .collect();
-        let pick = |v: &[f64]| rows.iter().map(|&i| v[i]).collect::<Vec<f64>>();
-        let (tt, ff, zz) = (pick(&t), pick(&force), pick(&zc));
-        for mut c in flight::cycles(&tt, &ff, &zz, mo.start_s, mo.frequency_hz, mass * G) {
-            c.k += mo.first_cycle;
-            in_cycles.push(c.duration * mo.frequency_hz);
-            cyc.push(c);
-        }
-    }
-    Ok((cyc, in_cycles))
-}
-
-/// Which strobe snapshots the figures read ([`strobe::choose`]) and the analysis's record of
-/// it. A run whose vibration changed on resume keeps every snapshot.
-pub fn strobe_choice(rec: &RunRecords) -> Result<(strobe::Choice, Value)> {
-    let m = &rec.model;
-    let n = rec.strobe.len();
-    let keep_all = |why: &str| {
-        let c = strobe::Choice {
-            period_cycles: 1,
-            first_cycle: 0,
-            used: (0..n).collect(),
-            applied: false,
-        };
-        (c, why.to_string())
-    };
-    let (choice, note) = if !m.earlier.is_empty() {
-        keep_all("the vibration changed on resume: every strobe snapshot is used")
-    } else {
-        let v = &m.scenario.vibration;
-        let phase = m.scenario.output.strobe_phase;
-        // each snapshot's cycle, as its file is numbered
-        let cycle: Vec<u64> = rec
-            .strobe
-            .iter()
-            .map(|f| ((f.t - v.start) * v.frequency - phase).round().max(0.0) as u64)
-            .collect();
-        // the lowest tenth of the particles: how high the bed sits above the base
-        let low: Vec<f64> = rec
-            .strobe
-            .iter()
-            .map(|f| {
-                let mut z: Vec<f64> = f.grains.iter().map(|g| g.z - g.r).collect();
-                z.sort_by(f64::total_cmp);
-                let k = (z.len() / 10).max(1).min(z.len());
-                z[..k].iter().sum::<f64>() / k.max(1) as f64
-            })
-            .collect();
-        let (flights, _) = bed_flight(rec)?;
-        let row = m.scenario.output.series_interval;
-        let c = strobe::choose(&cycle, &low, &flights, row);
-        let note = if c.applied {
-            "the start-up transient left out, one snapshot a period of the bed's motion"
-        } else {
-            "too few cycles to tell a transient or a period: every strobe snapshot is used"
-        };
-        (c, note.to_string())
-    };
-    let t_first = choice.used.first().map(|&i| rec.strobe[i].t);
-    // whether the bed rests on the base at the strobe: the series row nearest each snapshot
-    // used has the base bearing at least 5 % of the bed's weight (flight's own rule)
-    let at_rest = {
-        let (t, force) = (column(rec, "t")?, column(rec, "base_force")?);
-        let weight = bed_mass(m) * G;
-        let rests: Vec<bool> = choice
-            .used
-            .iter()
-            .filter_map(|&i| {
-                let ts = rec.strobe[i].t;
-                let k = t.partition_point(|&x| x < ts);
-                let near = [k.checked_sub(1), (k < t.len()).then_some(k)]
-                    .into_iter()
-                    .flatten()
-                    .min_by(|&a, &b| (t[a] - ts).abs().total_cmp(&(t[b] - ts).abs()))?;
-                Some(force[near] >= flight::FREE * weight)
-            })
-            .collect();
-        (!rests.is_empty())
-            .then(|| rests.iter().filter(|&&r| r).count() as f64 / rests.len() as f64)
-    };
-    let v = json!({
-        "at_rest_share": num(at_rest),
-        "definition": "the strobe snapshots the figures read: from the first cycle k0 ≥ 1 from which 3 cycles running each fly within a fifth (or two series rows) of their parity's median flight over the second half; one a period, 2 cycles where the even and odd cycles' median flights differ by more than a fifth, then those of the parity where the bed's lowest tenth sits lower",
-        "snapshots": n,
-        "used": choice.used.len(),
-        "period_cycles": choice.period_cycles,
-        "first_cycle": choice.first_cycle,
-        "first_used_t_s": num(t_first),
-        "applied": choice.applied,
-        "note": note,
-    });
-    Ok((choice, v))
 }
 
 fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {

@@ -7,6 +7,7 @@
 //! grids (with air). A record it needs and cannot find is named in the error; a figure that
 //! cannot be formed is null, never NaN.
 
+mod bed;
 mod figures;
 mod pictures;
 
@@ -29,6 +30,18 @@ pub struct RunRecords {
     pub snapshots: Vec<Frame>,
     /// The snapshots' gas grids (eps, p, ux, uz per cell), with air.
     pub gas: Vec<Vec<[f32; 4]>>,
+}
+
+/// A figure: a finite number, else null.
+pub fn num(x: Option<f64>) -> Value {
+    x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
+}
+
+/// A column of the run's series.csv, by name.
+pub(super) fn column(rec: &RunRecords, name: &str) -> Result<Vec<f64>> {
+    rec.series.column(name).ok_or_else(|| {
+        anyhow!("series.csv has no column {name:?} (a series from another vibrobed?)")
+    })
 }
 
 /// The strobe snapshots a run needs for the analysis.
@@ -251,7 +264,7 @@ pub fn analysis(mut rec: RunRecords, pictures: Option<&Path>) -> Result<Value> {
     );
     // one state of the bed: the start-up transient left out, one snapshot a period of the
     // bed's motion (docs/analysis.md, the strobe)
-    let (choice, strobe_json) = figures::strobe_choice(&rec)?;
+    let (choice, strobe_json) = bed::strobe_choice(&rec)?;
     out.insert("strobe".into(), strobe_json);
     if choice.applied {
         let mut all = std::mem::take(&mut rec.strobe);
