@@ -172,7 +172,9 @@ fn uses(code: &str) -> Vec<(String, usize, usize)> {
             || before.ends_with('{')
             || before.ends_with(';')
             || before.ends_with("pub")
-            || before.ends_with(')');
+            || before.ends_with(')')
+            // after an attribute on the same line: `#[cfg(test)] use …;`
+            || before.ends_with(']');
         if !ok || (start > 0 && ident(Some(&(bytes[start - 1] as char)))) {
             continue;
         }
@@ -268,14 +270,25 @@ fn layer(module: &[String]) -> Option<usize> {
     LAYERS.iter().position(|l| l == top)
 }
 
-/// Every path a file's code names inside the crate: those of its `use` trees and those
-/// written in its code (with the byte where each stands, and whether it is a `use`).
-fn paths(file: &File) -> Vec<(String, bool)> {
+/// Where a path is written.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Written {
+    /// In a `use` tree.
+    Use,
+    /// In code (`crate::x::f()`).
+    Code,
+    /// In a macro's body as `$crate::…`, which a macro needs (it expands in other files).
+    Macro,
+}
+
+/// Every path a file's code names inside the crate: those of its `use` trees, those written
+/// in its code and those a macro's body names through `$crate::` (read as `crate::`).
+fn paths(file: &File) -> Vec<(String, Written)> {
     let mut out = Vec::new();
     let decls = uses(&file.code);
     for (tree, _, _) in &decls {
         for p in expand(tree) {
-            out.push((p, true));
+            out.push((p, Written::Use));
         }
     }
     let mut rest = file.code.clone();
@@ -285,19 +298,24 @@ fn paths(file: &File) -> Vec<(String, bool)> {
     let mut i = 0;
     let chars: Vec<char> = rest.chars().collect();
     while i < chars.len() {
-        let at_word = i == 0 || !(ident(chars.get(i - 1)) || chars[i - 1] == '$');
+        let dollar = i > 0 && chars[i - 1] == '$';
+        let at_word = i == 0 || dollar || !ident(chars.get(i - 1));
         let word: String = chars[i..].iter().take(7).collect();
         if at_word
             && (word.starts_with("crate::")
-                || word.starts_with("super::")
-                || word.starts_with("self::"))
+                || (!dollar && (word.starts_with("super::") || word.starts_with("self::"))))
         {
             let mut j = i;
             while j < chars.len() && (ident(chars.get(j)) || chars[j] == ':') {
                 j += 1;
             }
             let p: String = chars[i..j].iter().collect();
-            out.push((p.trim_end_matches(':').to_string(), false));
+            let how = if dollar {
+                Written::Macro
+            } else {
+                Written::Code
+            };
+            out.push((p.trim_end_matches(':').to_string(), how));
             i = j;
         } else {
             i += 1;
@@ -306,8 +324,33 @@ fn paths(file: &File) -> Vec<(String, bool)> {
     out
 }
 
+/// The macros a file exports (`#[macro_export] macro_rules! name`), which stand at the crate's
+/// root wherever they are written: each name with the module of the file that defines it.
+fn exported_macros(files: &[File]) -> BTreeMap<String, Vec<String>> {
+    let mut out = BTreeMap::new();
+    for f in files {
+        let mut rest = f.code.as_str();
+        while let Some(k) = rest.find("#[macro_export]") {
+            rest = &rest[k + "#[macro_export]".len()..];
+            let after = rest.trim_start();
+            if let Some(def) = after.strip_prefix("macro_rules!") {
+                let name: String = def
+                    .trim_start()
+                    .chars()
+                    .take_while(|c| ident(Some(c)))
+                    .collect();
+                out.insert(name, f.module.clone());
+            }
+        }
+    }
+    out
+}
+
 struct Verdict {
     upward: Vec<String>,
+    /// Paths into the crate that land in no layer (a crate-root name the check cannot place,
+    /// or a `#[path]` module), which would otherwise pass unjudged.
+    unplaced: Vec<String>,
     globs: Vec<String>,
     inline: Vec<String>,
     circles: Vec<Vec<String>>,
@@ -315,7 +358,9 @@ struct Verdict {
 }
 
 fn judge(files: &[File]) -> Verdict {
+    let macros = exported_macros(files);
     let mut upward = Vec::new();
+    let mut unplaced = Vec::new();
     let mut globs = Vec::new();
     let mut inline = Vec::new();
     let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -339,12 +384,27 @@ fn judge(files: &[File]) -> Verdict {
                 globs.push(format!("{}: pub use {tree}", f.rel));
             }
         }
-        for (p, is_use) in paths(f) {
-            let Some(target) = resolve(f, &p) else {
+        if f.code.contains("#[path") {
+            unplaced.push(format!(
+                "{}: a #[path] module (the check places a file by where it sits)",
+                f.rel
+            ));
+        }
+        for (p, how) in paths(f) {
+            let Some(mut target) = resolve(f, &p) else {
                 continue;
             };
-            if !is_use && p.starts_with("crate::") {
+            if how == Written::Code && p.starts_with("crate::") {
                 inline.push(format!("{}: {p}", f.rel));
+            }
+            // a crate-root macro is the layer of the file that defines it
+            if let [name] = target.as_slice() {
+                if let Some(m) = macros.get(name) {
+                    target = m.clone();
+                }
+            }
+            if own.is_some() && layer(&target).is_none() {
+                unplaced.push(format!("{}: {p} names no layer", f.rel));
             }
             if let (Some(a), Some(b)) = (own, layer(&target)) {
                 if b > a {
@@ -367,6 +427,7 @@ fn judge(files: &[File]) -> Verdict {
     }
     Verdict {
         upward,
+        unplaced,
         globs,
         inline,
         circles: circles(&edges),
@@ -448,15 +509,17 @@ fn every_file_imports_only_from_its_layer_and_below_and_no_circle_is_left() {
     let v = judge(&files);
     println!("layers (files): {:?}", v.layers);
     println!(
-        "{} files; imports into a higher layer: {}; circles: {}; glob re-exports: {}; crate:: paths in code: {}",
+        "{} files; imports into a higher layer: {}; paths that land in no layer: {}; circles: {}; glob re-exports: {}; crate:: paths in code: {}",
         files.len(),
         v.upward.len(),
+        v.unplaced.len(),
         v.circles.len(),
         v.globs.len(),
         v.inline.len()
     );
     let mut problems = Vec::new();
     problems.extend(v.upward.iter().map(|u| format!("upward: {u}")));
+    problems.extend(v.unplaced.iter().map(|u| format!("unplaced: {u}")));
     problems.extend(
         v.circles
             .iter()
@@ -498,6 +561,60 @@ fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
             && c.contains(&"base/model.rs".to_string())));
     assert!(v.globs.iter().any(|g| g.contains("base::rng::*")));
     assert!(v.inline.iter().any(|i| i.contains("crate::base::model::G")));
+}
+
+/// Four ways an earlier check was fooled, each written into a copy of a file of the lowest
+/// layer: a `#[path]` module (files are placed by where they sit), a crate-root macro of a
+/// higher layer (`use crate::say;`), a `use` after an attribute on the same line, and a
+/// macro's `$crate::` path into a higher layer. Each is found.
+#[test]
+fn the_check_is_not_fooled_by_path_modules_macros_attributes_or_dollar_crate() {
+    let files = library_files(&src());
+    let at = |rel: &str| files.iter().position(|f| f.rel == rel).unwrap();
+    let found = |rel: &str, line: &str| {
+        let mut copy = library_files(&src());
+        copy[at(rel)].code = format!("{line}\n{}", copy[at(rel)].code);
+        let v = judge(&copy);
+        let all: Vec<String> = v.upward.into_iter().chain(v.unplaced).collect();
+        println!("{line:?}: {all:?}");
+        all.into_iter()
+            .filter(|m| m.starts_with(rel))
+            .collect::<Vec<_>>()
+    };
+    let path_mod = found("base/layout.rs", "#[path =  ] mod elsewhere;");
+    assert!(
+        path_mod.iter().any(|m| m.contains("#[path]")),
+        "{path_mod:?}"
+    );
+    let macro_use = found("base/layout.rs", "use crate::say;");
+    assert!(
+        macro_use.iter().any(|m| m.contains("crate::say (io)")),
+        "{macro_use:?}"
+    );
+    let attributed = found(
+        "base/layout.rs",
+        "#[cfg(test)] use crate::{app::run::RunOptions};",
+    );
+    assert!(
+        attributed
+            .iter()
+            .any(|m| m.contains("app::run::RunOptions")),
+        "{attributed:?}"
+    );
+    let dollar = found(
+        "base/layout.rs",
+        "macro_rules! up { () => { $crate::app::run::RunOptions::default() }; }",
+    );
+    assert!(
+        dollar
+            .iter()
+            .any(|m| m.contains("crate::app::run::RunOptions")),
+        "{dollar:?}"
+    );
+    // and the real library has each of these only where it is sound: the io layer's macros
+    // name the io layer through $crate::
+    let v = judge(&files);
+    assert!(v.unplaced.is_empty(), "{:?}", v.unplaced);
 }
 
 #[test]
