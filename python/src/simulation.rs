@@ -85,9 +85,9 @@ impl PySimulation {
     }
 
     /// Drives the bed on to step `until` after settling (settling first), a piece at a time
-    /// with the GIL released for each, Python's signals looked at between pieces.
-    fn drive_to(&self, py: Python<'_>, until: Option<u64>) -> PyResult<()> {
-        let _busy = self.hold(py);
+    /// with the GIL released for each, Python's signals looked at between pieces. The caller
+    /// holds [`PySimulation::busy`] (`_busy`) for the whole of its call.
+    fn drive_to(&self, py: Python<'_>, _busy: &Busy<'_>, until: Option<u64>) -> PyResult<()> {
         loop {
             let more = py.detach(|| -> Result<bool, Failure> {
                 let mut g = self.lock();
@@ -201,7 +201,8 @@ impl PySimulation {
     /// Settles the fill with the base at rest (as `vibrobed run` does before shaking);
     /// returns the settling time, s. Settling again returns the same time.
     fn settle(&self, py: Python<'_>) -> PyResult<f64> {
-        self.drive_to(py, None)?;
+        let busy = self.hold(py);
+        self.drive_to(py, &busy, None)?;
         Ok(self.lock().drive.settle_time)
     }
 
@@ -238,9 +239,11 @@ impl PySimulation {
             },
             _ => return Err(PyValueError::new_err("give seconds or steps (one of them)")),
         };
-        self.drive_to(py, None)?;
+        // one hold for the whole call: a second thread's advance starts where this one ends
+        let busy = self.hold(py);
+        self.drive_to(py, &busy, None)?;
         let target = self.lock().sim.step + n;
-        self.drive_to(py, Some(target))?;
+        self.drive_to(py, &busy, Some(target))?;
         Ok(self.lock().sim.time())
     }
 

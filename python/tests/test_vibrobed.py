@@ -174,34 +174,57 @@ def test_the_gas_grid_with_air_and_none_in_vacuum():
 
 
 def test_the_gil_is_released_while_the_engine_steps():
-    """A Python thread counts while another advances the bed: with the GIL released it
-    counts at nearly its own pace; held, it would stop for the whole advance."""
-    sim = vibrobed.Simulation(VACUUM, backend="cpu")
+    """Python runs while another thread advances the bed: the main thread, reading `sim.step`
+    over and over during an advance of 10 000 steps (pieces of about 10⁶ particle-steps,
+    after each of which the engine lets Python in), sees a step strictly between the advance's start and its end.
+    Were the GIL held for the whole advance, Python could run only before or after it and would
+    see only those two. An event, not a clock: the machine's speed and load do not enter."""
+    sim = vibrobed.Simulation(VACUUM, backend="cpu", threads=1)
     sim.settle()
-
-    def count(stop):
-        n = 0
-        while not stop.is_set():
-            n += 1
-        return n
-
-    # the same loop, alone for 0.3 s and then beside the advance
-    stop = threading.Event()
-    threading.Timer(0.3, stop.set).start()
-    start = time.perf_counter()
-    alone = count(stop) / (time.perf_counter() - start)
-    done = threading.Event()
-    worker = threading.Thread(target=lambda: (sim.advance(steps=8000), done.set()))
-    start = time.perf_counter()
+    start, k = sim.step, 10_000
+    worker = threading.Thread(target=sim.advance, kwargs=dict(steps=k))
+    seen = set()
     worker.start()
-    n = count(done)
-    took = time.perf_counter() - start
+    while worker.is_alive():
+        seen.add(sim.step)
     worker.join()
-    rate = n / took
-    print(f"counting alone {alone:.3e}/s, beside advance(steps=8000) ({took:.2f} s) "
-          f"{rate:.3e}/s: {rate / alone:.2f} of its pace")
-    assert took > 0.2, "the advance was too short to tell"
-    assert rate > 0.2 * alone, "the counting thread stalled: the GIL was held"
+    between = sorted(s - start for s in seen if start < s < start + k)
+    print(f"steps seen from Python during advance(steps={k}), from its start: {between}")
+    assert sim.step == start + k
+    assert between, "Python never ran during the advance: the GIL was held"
+
+
+def test_advance_calls_from_two_threads_take_turns():
+    """Two threads advance one bed at the same moment: each call runs whole, the second from
+    where the first ended, so the bed steps 2k, one call returns k steps' time and the other
+    2k steps', and the bed is the one a single thread's two calls give, byte for byte. Calls
+    that interleaved their pieces would both aim at the same end and lose k steps."""
+    k = 3000
+    one = vibrobed.Simulation(VACUUM, backend="cpu", threads=1)
+    one.settle()
+    expected = [one.advance(steps=k), one.advance(steps=k)]
+    two = vibrobed.Simulation(VACUUM, backend="cpu", threads=1)
+    two.settle()
+    start = two.step
+    barrier = threading.Barrier(2)
+    times = []
+
+    def go():
+        barrier.wait()
+        times.append(two.advance(steps=k))
+
+    threads = [threading.Thread(target=go) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    print(f"two threads' advance(steps={k}): returned {sorted(times)} s, one thread's "
+          f"{expected} s; {two.step - start} steps")
+    assert two.step - start == 2 * k, "a step was lost"
+    assert sorted(times) == expected, "the calls did not take turns"
+    a, b = one.state(), two.state()
+    for key in ["x", "z", "vx", "vz", "angle", "omega"]:
+        assert np.array_equal(a[key], b[key]), f"{key} differs from one thread's two calls"
 
 
 SCRIPT = textwrap.dedent("""
@@ -212,27 +235,28 @@ SCRIPT = textwrap.dedent("""
     # Python raises KeyboardInterrupt only where SIGINT was not ignored when it started, and a
     # shell's background job starts with it ignored: handled as at a terminal, wherever run
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    whole = vibrobed.Simulation(path, backend="cpu")
+    whole = vibrobed.Simulation(path, backend="cpu", threads=1)
     whole.settle()
-    t0 = time.perf_counter()
     whole.advance(steps=n)
-    took = time.perf_counter() - t0
-    print(f"whole {took:.3f}")
-    sim = vibrobed.Simulation(path, backend="cpu")
+    sim = vibrobed.Simulation(path, backend="cpu", threads=1)
     sim.settle()
+    start = sim.step
     sent = []
     def ctrl_c():
-        sent.append(time.perf_counter())
+        # once the advance is under way (its step has moved on), however fast the machine
+        while sim.step == start:
+            time.sleep(0.001)
+        sent.append((sim.step, time.perf_counter()))
         os.kill(os.getpid(), signal.SIGINT)
-    # a third of the way through the same advance, however fast the machine
-    threading.Timer(took / 3, ctrl_c).start()
+    threading.Thread(target=ctrl_c).start()
     try:
         sim.advance(steps=n)
         print("not interrupted")
     except KeyboardInterrupt:
-        print(f"latency {time.perf_counter() - sent[0]:.3f}")
-    print(f"step {sim.step} of {n}")
-    sim.advance(steps=n - sim.step)
+        print(f"after {sim.step - sent[0][0]} {time.perf_counter() - sent[0][1]:.3f}")
+    print(f"step {sim.step - start} of {n}")
+    print(f"particles {sim.state()['x'].size}")
+    sim.advance(steps=n - (sim.step - start))
     a, b = whole.state(), sim.state()
     same = all(np.array_equal(a[k], b[k]) for k in ["x", "z", "vx", "vz", "angle", "omega"])
     print(f"identical {same}")
@@ -240,6 +264,10 @@ SCRIPT = textwrap.dedent("""
 
 
 def test_ctrl_c_raises_keyboard_interrupt_and_the_bed_goes_on_bit_identical(scratch):
+    """A SIGINT sent once an advance is under way raises KeyboardInterrupt within three pieces
+    (the engine looks at Python's signals after each piece of about 10⁶ particle-steps; the
+    sender reads the step and then signals, and a loaded machine may let a piece or two through
+    between the two), and going on gives the bed of an uninterrupted advance."""
     script = scratch / "interrupt.py"
     script.write_text(SCRIPT)
     p = subprocess.run([sys.executable, str(script), str(VACUUM), "30000"],
@@ -247,8 +275,13 @@ def test_ctrl_c_raises_keyboard_interrupt_and_the_bed_goes_on_bit_identical(scra
     print(p.stdout, p.stderr[-2000:])
     assert p.returncode == 0
     lines = dict(l.split(" ", 1) for l in p.stdout.splitlines())
-    assert "latency" in lines, "advance was not interrupted"
-    assert float(lines["latency"]) < 1.0, "Ctrl-C took over a second"
+    assert "after" in lines, "advance was not interrupted"
+    steps_after, seconds_after = lines["after"].split()
+    # the engine's piece (base/stop.rs: piece): 10⁶ particle-steps, 1 to 4096 steps
+    piece = min(max(1_000_000 // int(lines["particles"]), 1), 4096)
+    print(f"KeyboardInterrupt {steps_after} steps ({seconds_after} s) after the signal; "
+          f"a piece is {piece} steps")
+    assert int(steps_after) <= 3 * piece, "Ctrl-C was not looked at between pieces"
     done, n = (int(x) for x in lines["step"].split(" of "))
     assert 0 < done < n, "stopped part way"
     assert lines["identical"] == "True", "going on after Ctrl-C changed the bed"
