@@ -267,7 +267,10 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
         "{info}"
     );
     let _ = std::fs::remove_dir_all(&never);
-    // and auto falls back to the CPU with a one-line notice
+    // and auto falls back to the CPU with a one-line notice (into a fresh folder of this
+    // test's own: a fixed name would hold an earlier crashed run and refuse this one)
+    let auto = common::Scratch::new("cli-auto-cpu");
+    let auto_out = auto.join("run");
     let out = common::command()
         .args([
             "run",
@@ -277,7 +280,7 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
             "--duration",
             "0.0005",
             "--out",
-            "/tmp/vibrobed-auto-cpu",
+            auto_out.to_str().unwrap(),
             "--quiet",
         ])
         .env("WGPU_BACKEND", "metal")
@@ -290,7 +293,6 @@ fn gpu_backend_without_an_adapter_says_what_to_install() {
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("note: running on the CPU backend"), "{err}");
     assert!(stdout.contains("on CPU"), "{stdout}");
-    let _ = std::fs::remove_dir_all("/tmp/vibrobed-auto-cpu");
 }
 
 #[test]

@@ -111,13 +111,26 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .expect("a valid template"),
     );
     let start = std::time::Instant::now();
+    // where no bar is drawn (a batch job's log, a pipe), a line as each member's shaking ends
+    let lines = !a.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let shaken = std::sync::atomic::AtomicU64::new(0);
+    let progress = |k: u64| {
+        bar.inc(k);
+        let before = shaken.fetch_add(k, std::sync::atomic::Ordering::Relaxed);
+        let (was, now) = (before / steps.max(1), (before + k) / steps.max(1));
+        if lines && now > was {
+            eprintln!(
+                "{now} of {} members shaken ({:.1} s)",
+                members.len(),
+                start.elapsed().as_secs_f64()
+            );
+        }
+    };
     let choice = vibrobed::sim::backend::GpuChoice {
         step: a.gpu_step.into(),
         workgroup: a.gpu_workgroup,
     };
-    let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, choice, |k| {
-        bar.inc(k)
-    });
+    let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, choice, progress);
     let on = match &gpu {
         Some(ctx) => {
             let per = vibrobed::app::sweep::ensemble::capacity(
