@@ -82,6 +82,8 @@ case $mode in
             runs=$((runs + 1))
             if [ "$got" = "$want" ]; then echo "$name $exec identical"; else echo "$name $exec DIFFERS"; differ=1; fi
         done < <(grep -E -- "${3:-.}" scripts/identity.md5)
+        # a pattern that matches no line checks nothing: an error, not a pass
+        [ $runs -gt 0 ] || { echo "no line of scripts/identity.md5 matches ${3:-.}" >&2; exit 1; }
         [ $differ = 0 ] && echo "all $runs runs byte-identical" || { echo "outputs differ"; exit 1; } ;;
     *) echo "usage: $0 record [BINARY] [EXECUTOR...] | check [BINARY] [PATTERN]"; exit 2 ;;
 esac
