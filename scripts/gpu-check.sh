@@ -3,7 +3,8 @@
 # the passes at every workgroup size, every dispatch proving it finished), then the bench
 # figures beside the targets (one 1000-particle bed, ensembles of 64, 256 and 1024 beds, beds
 # of 10^4 to 10^6 particles), one simulated second of Mixture A with air, and a 4000-particle
-# bed with air run by both executors (series.csv byte-identical). Writes gpu-check.md.
+# bed with air run by both executors (series.csv byte-identical), and the completion check
+# forced on the adapter (VIBROBED_TEST_FUSED_CUT). Writes gpu-check.md.
 #
 #   scripts/gpu-check.sh [--quick] [--skip-tests] [--adapter NAME] [--out FILE]
 #
@@ -156,6 +157,17 @@ fi
 rows=$(($(wc -l < "$work/a4000-fused/series.csv") - 1))
 row "4000 particles with air, $shake4 s: series.csv ($rows rows) and snapshots, fused against passes" "$same" "identical" "$([ $same = identical ] && echo yes || echo no)"
 
+# 7. the completion check on this adapter: VIBROBED_TEST_FUSED_CUT stops each fused dispatch
+#    after 5 steps, as a spent loop budget would on a software adapter; the run must stop
+#    with the completion error (exit 1), never finish with a silently short bed
+section "the completion check, forced by VIBROBED_TEST_FUSED_CUT=5"
+code=0
+VIBROBED_TEST_FUSED_CUT=5 "$bin" run scenarios/mixture-a-vacuum.toml --backend gpu --adapter "$name" \
+    --gpu-step fused --duration 0.002 --quiet --out "$work/cut" > "$work/cut.log" 2>&1 || code=$?
+grep -v '^note:' "$work/cut.log" | head -n 3
+if [ $code = 1 ] && grep -q 'fused step stopped short' "$work/cut.log"; then stopped=stopped; else stopped="not stopped (exit $code)"; fi
+row "a fused dispatch cut short by VIBROBED_TEST_FUSED_CUT=5: the run" "$stopped" "stopped" "$([ "$stopped" = stopped ] && echo yes || echo no)"
+
 # the report
 {
     echo "# GPU check ($mode)"
@@ -171,7 +183,7 @@ row "4000 particles with air, $shake4 s: series.csv ($rows rows) and snapshots, 
 section "report ($out)"
 cat "$out"
 # the checks must hold; the speed targets are reported beside their figures
-if grep -E '^\| (GPU tests|4000 particles)' "$out" | grep -q '| no |$'; then
+if grep -E '^\| (GPU tests|4000 particles|a fused dispatch cut)' "$out" | grep -q '| no |$'; then
     echo "gpu-check: FAILED" >&2
     exit 1
 fi

@@ -21,7 +21,10 @@ struct FusedControl {
     parity: u32,
     // steps begun before the first, as the device counts them (modulo gas.every)
     total: u32,
-    _pad: u32,
+    // the most steps a dispatch runs: all of them (0xffffffff) but under the test knob
+    // VIBROBED_TEST_FUSED_CUT, which stops a dispatch as a spent loop budget would, on any
+    // adapter, so that the completion check must fire
+    cut: u32,
 }
 
 const FUSED_WG: u32 = 256u;
@@ -121,7 +124,8 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wi
     let c1 = c0 + replica_cells(params);
     // @ranges
     var k = 0u;
-    for (; k < fused.steps; k = k + 1u) {
+    let last = min(fused.steps, fused.cut);
+    for (; k < last; k = k + 1u) {
         parity = (fused.parity + k) % 2u;
         let stale = begin_bed(r, lid);
         // @plan

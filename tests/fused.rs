@@ -458,6 +458,50 @@ fn without_the_budget_cut_a_short_dispatch_stops_the_run_by_name() {
     }
 }
 
+/// The completion check on any adapter, hardware included (where no loop budget runs out):
+/// the test knob `StepOptions::cut` (VIBROBED_TEST_FUSED_CUT) stops each dispatch of the
+/// fused kernel after 10 steps, as a spent budget would, and the run stops with the
+/// completion error naming the bed, the dispatch and the knob. A cut longer than every
+/// dispatch changes nothing: the same bytes as without it.
+#[test]
+fn a_dispatch_cut_short_by_the_test_knob_stops_the_run_on_any_adapter() {
+    let Some(ctx) = test_context() else { return };
+    let m = model(1000, false);
+    let fill = packed_fill(&m);
+    let cut = |c: u32| StepOptions {
+        cut: Some(c),
+        ..StepOptions::default()
+    };
+    let ran = advance(&m, &fill, 2, GpuStep::Fused, cut(10), 64, 64).unwrap();
+    println!(
+        "{}: 2 beds of 1000, dispatches of up to {} steps cut at 10: {:?}",
+        ctx.info.name,
+        ran.longest,
+        ran.failure.as_ref().map(|e| e.to_string())
+    );
+    assert!(ran.longest > 10, "the dispatch is longer than the cut");
+    match ran.failure {
+        Some(SimError::Incomplete {
+            message, particle, ..
+        }) => {
+            assert_eq!(particle, 0, "bed 0, the first short");
+            for part in [
+                "fused step stopped short",
+                "bed 0",
+                "VIBROBED_TEST_FUSED_CUT = 10",
+                &ctx.info.name,
+            ] {
+                assert!(message.contains(part), "{part:?} missing from: {message}");
+            }
+        }
+        other => panic!("expected the completion error, got {other:?}"),
+    }
+    let long = advance(&m, &fill, 2, GpuStep::Fused, cut(100_000), 64, 64).unwrap();
+    let plain = advance(&m, &fill, 2, GpuStep::Fused, StepOptions::default(), 64, 64).unwrap();
+    assert!(long.failure.is_none(), "{:?}", long.failure);
+    same(&long.states, &plain.states).unwrap();
+}
+
 /// The gas solve of the passes executor proves itself too: a grid whose first solve cannot
 /// fit one dispatch on a software adapter is refused by name; run anyway (the budget check
 /// off), the solve stops short and the completion check says so.

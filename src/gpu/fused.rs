@@ -58,6 +58,19 @@ pub struct StepOptions {
     /// The most steps a dispatch takes before any cut (None: [`FUSED_PARTICLE_STEPS`] over a
     /// bed's particles, at most a batch); tests set it to measure the budget.
     pub dispatch: Option<usize>,
+    /// A test knob: each dispatch of the fused kernel stops after this many steps, as a spent
+    /// loop budget stops it on a software adapter, on any adapter, so that the completion
+    /// check (`SimError::Incomplete`) must fire and stop the run. None unless a test sets it,
+    /// or the environment variable [`CUT_VARIABLE`] (a whole number of steps) is set.
+    pub cut: Option<u32>,
+}
+
+/// The environment variable of [`StepOptions::cut`], for tests and scripts/gpu-check.sh.
+pub const CUT_VARIABLE: &str = "VIBROBED_TEST_FUSED_CUT";
+
+/// [`CUT_VARIABLE`]'s steps, when it is set to a whole number.
+pub fn cut_from_env() -> Option<u32> {
+    std::env::var(CUT_VARIABLE).ok()?.trim().parse().ok()
 }
 
 impl Default for StepOptions {
@@ -67,6 +80,7 @@ impl Default for StepOptions {
             mapping: Mapping::Identity,
             budget: true,
             dispatch: None,
+            cut: cut_from_env(),
         }
     }
 }
@@ -359,7 +373,8 @@ pub struct FusedControl {
     pub steps: u32,
     pub parity: u32,
     pub total: u32,
-    pub _pad: u32,
+    /// The most steps the dispatch runs ([`StepOptions::cut`]; u32::MAX: every one).
+    pub cut: u32,
 }
 
 /// The fused kernel of one engine: its pipeline, bind group and control buffer.

@@ -6,6 +6,7 @@
 use super::pending::{copy_parts, split};
 use super::*;
 use crate::gpu::describe;
+use crate::gpu::fused::CUT_VARIABLE;
 use crate::gpu::gas::GasControl;
 use crate::gpu::submit_and_map;
 
@@ -67,10 +68,17 @@ impl GpuEngine {
         };
         let n = (self.n / self.replicas) as u32;
         let adapter = describe(&self.ctx.info);
-        let why = if self.ctx.info.device_type == wgpu::DeviceType::Cpu {
+        let cut = self.fused.as_ref().and_then(|f| f.opts.cut);
+        let why = if let Some(c) = cut.filter(|_| done.is_some()) {
+            format!(
+                "the test knob {} = {c} stopped each dispatch after {c} steps",
+                CUT_VARIABLE
+            )
+        } else if self.ctx.info.device_type == wgpu::DeviceType::Cpu {
             "a software adapter's loop budget ran out (docs/architecture.md: every dispatch proves it finished)"
+                .to_string()
         } else {
-            "the driver ended it early (a timeout?)"
+            "the driver ended it early (a timeout?)".to_string()
         };
         if let Some(done) = done {
             let wg = self.fused.as_ref().map_or(0, |f| f.opts.workgroup);

@@ -192,7 +192,7 @@ impl GpuEngine {
                 steps: steps as u32,
                 parity: self.parity as u32,
                 total: self.device_total(self.total),
-                _pad: 0,
+                cut: self.fused.as_ref().unwrap().opts.cut.unwrap_or(u32::MAX),
             };
             let f = self.fused.as_ref().unwrap();
             self.ctx
