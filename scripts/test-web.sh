@@ -7,8 +7,10 @@
 # air, GPU and CPU round the gas solve differently, and a whole settling ends a chunk apart).
 # Before that: the DevTools client's framing (scripts/web_browser_test.py), every WGSL
 # module through the browser's own compiler, and a bed over a limit refused with a message;
-# after: a screenshot of the live page, each species' pixels against
-# what the particle count predicts (within 20 %). About 2 minutes on 2 cores.
+# after: every particle's position and velocity against the native run's last snapshot, the
+# live page's controls driven over DevTools (scripts/web_controls.py: each control's effect), and
+# a screenshot of the live page, each species' pixels against what the particle count predicts
+# (within 20 %). About 3 minutes on 2 cores.
 # usage: scripts/test-web.sh            (STEPS=2000 SEED=3 by default; VIBROBED=path/to/vibrobed)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -58,8 +60,15 @@ for case in ${WEB_CASES:-mixture-c-200-45hz-g2.25-vacuum:settle mixture-a:fill m
     duration=$(python3 -c "print(($steps - 0.5) * $dt)")
     "$vb" run "$tmp/$scen.toml" --backend cpu --duration "$duration" --out "$tmp/$scen" --quiet > "$tmp/$scen.native" 2>&1 \
         || { cat "$tmp/$scen.native"; echo "FAIL: the native run"; failed=1; continue; }
-    python3 scripts/web_check.py compare "$tmp/$scen.web" "$tmp/$scen" || { echo "FAIL: $scen"; failed=1; }
+    # every particle at the page's early step (500): a native run of as many steps
+    early=$(python3 -c 'import json,sys; l=[x for x in open(sys.argv[1]) if x.startswith("vibrobed-web ")][0]; print(json.loads(l[13:])["early"]["steps"])' "$tmp/$scen.web")
+    "$vb" run "$tmp/$scen.toml" --backend cpu --duration "$(python3 -c "print(($early - 0.5) * $dt)")" \
+        --out "$tmp/$scen-early" --quiet > "$tmp/$scen.native-early" 2>&1 \
+        || { cat "$tmp/$scen.native-early"; echo "FAIL: the native run of $early steps"; failed=1; continue; }
+    python3 scripts/web_check.py compare "$tmp/$scen.web" "$tmp/$scen" "$tmp/$scen-early" || { echo "FAIL: $scen"; failed=1; }
 done
+echo "== the live page's controls: Γ and f sliders, pause, air, reset"
+python3 scripts/web_controls.py "$url" || { echo "FAIL: the controls"; failed=1; }
 echo "== the live page's screenshot (mixture-a)"
 if python3 scripts/web_browser.py "$url?scenario=mixture-a&spf=512" --wait vibrobed-web-drawn \
     --screenshot "$tmp/live.png" --after vibrobed-web-drawn --settle 0.2 --timeout 600 > "$tmp/live.txt"; then

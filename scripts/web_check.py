@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
 """The checks of scripts/test-web.sh (the standard library only).
 
-  web_check.py compare WEB_LINE RUN_DIR
+  web_check.py compare WEB_LINE RUN_DIR EARLY_DIR
       The page's test line (`vibrobed-web {json}`) against the last series row of
       `vibrobed run` of the same scenario, seed and steps on the CPU backend, within the
       tolerances of the GPU-against-CPU tests (tests/gpu.rs: positions within 1e-3 d, kinetic
       energy within 1 %): kinetic energy within 1 %, bed height within 1e-3 d, delta within
       2e-3 d / bed height (positions within 1e-3 d move each species' mean height by at most
-      that), the same step count, t and settling time.
+      that), the same step count, t and settling time; and every particle's position and
+      velocity at the page's early step against the last snapshot of EARLY_DIR, a native run
+      of that many steps (`particles` says the tolerances).
   web_check.py pixels DRAWN_LINE SCREENSHOT
       The live page's screenshot shows the bed: each species' pixels in the canvas (an edge
       pixel blended with the white background counts as the share of the colour it holds),
@@ -33,7 +35,7 @@ def line_json(text, prefix):
     sys.exit(f"error: no '{prefix}' line in the browser's output")
 
 
-def compare(web_text, run_dir):
+def compare(web_text, run_dir, early_dir):
     web = line_json(web_text, "vibrobed-web")
     run = json.load(open(f"{run_dir}/run.json"))
     with open(f"{run_dir}/series.csv") as f:
@@ -58,7 +60,61 @@ def compare(web_text, run_dir):
         good = diff <= tol
         ok &= good
         print(f"{name:18} {a:16.9g} {b:16.9g} {diff:10.3g} {tol:10.3g} ({how}){'' if good else '  FAILS'}")
-    return ok
+    return particles(web, early_dir, dmin) and ok
+
+
+def last_snapshot(run_dir):
+    """The run's last snapshot: its time, s, and each particle's x, z (m, the whole centre),
+    vx, vz (m/s), omega (rad/s) and radius (m), in the order of its ids."""
+    import glob
+    path = sorted(glob.glob(f"{run_dir}/snapshots/snapshot-*.csv"))[-1]
+    with open(path) as f:
+        lines = f.read().splitlines()
+    head = dict(kv.split("=") for kv in lines[1].lstrip("# ").split())
+    rows = sorted(csv.DictReader(lines[2:]), key=lambda r: int(r["id"]))
+    state = [(float(r["x"]) + float(r["x_lo"]), float(r["z"]) + float(r["z_lo"]),
+              float(r["vx"]), float(r["vz"]), float(r["omega"]), float(r["radius"])) for r in rows]
+    return float(head["t"]), state
+
+
+def particles(web, run_dir, dmin):
+    """Every particle's position and velocity at the page's `early` step (500 after the start of
+    shaking: the horizon of tests/gpu.rs's GPU-against-CPU test) against the last snapshot of a
+    native run of as many steps: positions within 1e-3 d (that test's tolerance; the bed is
+    chaotic, so a difference of rounding grows with the steps, which is why the comparison is
+    made at the test's horizon and the aggregates at the end); velocities, and ω times the
+    radius, within 5 % of the bed's rms speed (that test holds the bed's kinetic energy to 1 %;
+    one particle in a contact whose forces round differently carries more than the bed's mean:
+    with air, where the GPU's gas solve rounds otherwise, the largest measured is about 1 % of
+    the rms speed for Mixture A after 500 steps; in vacuum 10⁻⁸ of the tolerance)."""
+    t, native = last_snapshot(run_dir)
+    s = (web.get("early") or {}).get("state")
+    if s is None:
+        print("particles: the page's line has no state")
+        return False
+    page = [tuple(s[5 * i:5 * i + 5]) for i in range(len(s) // 5)]
+    v_rms = math.sqrt(sum(b[2] ** 2 + b[3] ** 2 for b in native) / max(len(native), 1))
+    v_tol = 0.05 * v_rms
+    worst = {"position": (0.0, -1), "velocity": (0.0, -1), "omega r": (0.0, -1)}
+    bad = 0
+    for i, (a, b) in enumerate(zip(page, native)):
+        dpos = math.hypot(a[0] - b[0], a[1] - b[1]) / dmin
+        dv = math.hypot(a[2] - b[2], a[3] - b[3]) / v_tol
+        dw = abs(a[4] - b[4]) * b[5] / v_tol
+        for k, x in (("position", dpos / 1e-3), ("velocity", dv), ("omega r", dw)):
+            if x > worst[k][0]:
+                worst[k] = (x, i)
+        bad += dpos > 1e-3 or dv > 1 or dw > 1
+    te = web["early"]["t"]
+    good = len(page) == len(native) and abs(t - te) <= 1e-9 + 1e-6 * abs(t) and bad == 0
+    print(f"particles at step {web['early']['steps']}: {len(page)} on the page (t = {te:.9g} s), "
+          f"{len(native)} in the native snapshot at t = {t:.9g} s; "
+          f"{bad} outside the tolerances")
+    for k, (x, i) in worst.items():
+        print(f"  largest {k} difference: {x:.3g} of its tolerance (particle {i})")
+    print(f"  (positions 1e-3 d = {1e-3 * dmin:.3g} m; velocities and ω r 5 % of the bed's rms "
+          f"speed {v_rms:.3g} m/s = {v_tol:.3g} m/s){'' if good else '  FAILS'}")
+    return good
 
 
 def png_rgb(path):
@@ -152,8 +208,8 @@ def refused(text):
 
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else ""
-    if what == "compare" and len(sys.argv) == 4:
-        sys.exit(0 if compare(open(sys.argv[2]).read(), sys.argv[3]) else 1)
+    if what == "compare" and len(sys.argv) == 5:
+        sys.exit(0 if compare(open(sys.argv[2]).read(), sys.argv[3], sys.argv[4]) else 1)
     if what == "pixels" and len(sys.argv) == 4:
         sys.exit(0 if pixels(open(sys.argv[2]).read(), sys.argv[3]) else 1)
     if what == "shaders" and len(sys.argv) == 3:

@@ -214,9 +214,11 @@ impl Inner {
             read.gas.as_ref(),
         );
         let mut xs = Vec::with_capacity(4 * read.particles.len());
+        let mut state = Vec::with_capacity(5 * read.particles.len());
         for p in &read.particles {
             let c = p.centre();
             xs.extend([c[0] as f32, c[1] as f32, p.radius, p.species as f32]);
+            state.extend([c[0], c[1], p.vel[0] as f64, p.vel[1] as f64, p.omega as f64]);
         }
         let o = Object::new();
         let set = |k: &str, v: JsValue| {
@@ -237,6 +239,7 @@ impl Inner {
         set("frequency", self.drive.scenario.vibration.frequency.into());
         set("gamma", self.drive.gamma.into());
         set("xs", Float32Array::from(xs.as_slice()).into());
+        set("state", js_sys::Float64Array::from(state.as_slice()).into());
         Ok(o.into())
     }
 }
@@ -356,7 +359,8 @@ impl Bed {
 
     /// Advances up to `k` steps (while settling, to the end of the settling chunk at most),
     /// then reads the bed back: resolves to the frame (settling, t, steps, Δ, kinetic energy,
-    /// bed height, base_z, `xs` = x, z, radius, species of every particle), or rejects with
+    /// bed height, base_z, `xs` = x, z, radius, species of every particle, `state` = x, z (m,
+    /// the whole centre), vx, vz (m/s), ω (rad/s) of every particle), or rejects with
     /// the error that stops the run (a dispatch that stopped short, an overflow, a health check).
     pub fn step(&self, k: u32) -> js_sys::Promise {
         let inner = self.inner.clone();

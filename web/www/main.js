@@ -1,7 +1,10 @@
 // The page: picks a shipped scenario, settles and shakes it on this browser's GPU through the
 // library's executor (vibrobed_web.js, built by scripts/web.sh), and draws it every frame.
-// ?test=SCENARIO&steps=N&seed=S[&air=0|1] runs N steps after settling without drawing and
-// prints one console line `vibrobed-web {json}` (scripts/test-web.sh reads it).
+// ?test=SCENARIO&steps=N&seed=S[&air=0|1][&check=K] runs N steps after settling without drawing
+// and prints one console line `vibrobed-web {json}`, every particle's state at step K (500)
+// included
+// (scripts/test-web.sh reads it). ?controls=1 on the live page prints a line
+// `vibrobed-web-controls {json}` each time a control has taken effect (the test drives them).
 import init, { Bed, scenario_names, shader_sources, shipped } from './vibrobed_web.js';
 
 const q = new URLSearchParams(location.search);
@@ -67,6 +70,11 @@ async function test() {
     let fr = await bed.step(0);
     while (fr.settling) fr = await bed.step(4096);
     const t1 = performance.now();
+    // every particle's state at `check` steps (the horizon of the GPU-against-CPU tests)
+    const check = Math.min(steps, Math.max(0, Math.floor(Number(q.get('check') ?? 500))));
+    while (fr.steps < check) fr = await bed.step(Math.min(4096, check - fr.steps));
+    const early = { steps: fr.steps, t: fr.t,
+      state: Array.from(fr.state, (v) => Number(v.toPrecision(9))) };
     while (fr.steps < steps) fr = await bed.step(Math.min(4096, steps - fr.steps));
     const t2 = performance.now();
     const shake = (t2 - t1) / 1000;
@@ -77,12 +85,28 @@ async function test() {
       adapter, executor: info.executor,
       settle_wall_s: (t1 - t0) / 1000, shake_wall_s: shake,
       particle_steps_per_second: shake > 0 ? info.particles * fr.steps / shake : null,
+      // every particle at `check` steps: x, z (m), vx, vz (m/s), ω (rad/s), as
+      // scripts/web_check.py compares them
+      early,
     }));
   } catch (e) { fail(e); }
 }
 
 // ---- the live page ----
-const state = { bed: null, info: null, paused: false, generation: 0, hist: [], scale: 1, pad: 0 };
+const state = { bed: null, info: null, paused: false, generation: 0, hist: [], scale: 1, pad: 0,
+  ticks: 0, last: null };
+
+// What the live page shows now, for a test that drives its controls over DevTools
+// (scripts/web_controls.py): the controls' values, and the last frame's drive, steps and bed.
+window.vibrobedLive = () => ({
+  controls: { f: +$('f').value, gamma: +$('gamma').value, air: $('air').checked,
+    paused: state.paused, seed: +$('seed_v').textContent, pause_label: $('pause').textContent },
+  generation: state.generation, ticks: state.ticks, air: state.info ? state.info.air : null,
+  seed: state.info ? state.info.seed : null, message: $('message').textContent,
+  frame: state.last && { settling: state.last.settling, steps: state.last.steps, t: state.last.t,
+    frequency: state.last.frequency, gamma: state.last.gamma, base_z: state.last.base_z,
+    kinetic_energy: state.last.kinetic_energy },
+});
 
 function amplitude(f, gamma) { return gamma * G / (2 * Math.PI * f) ** 2; }
 
@@ -181,6 +205,7 @@ async function start(seed) {
   const generation = ++state.generation;
   $('message').textContent = '';
   state.hist = [];
+  state.last = null;
   // the bed let go of gives its GPU device back now (a step in flight holds its own share)
   if (state.bed) state.bed.free();
   state.bed = null;
@@ -202,9 +227,11 @@ async function start(seed) {
   const bench = { s: Number(q.get('bench') ?? 0), t0: null, frames: 0, steps: 0 };
   const loop = async () => {
     if (generation !== state.generation) return;
+    state.ticks++;
     if (!state.paused) try {
       const fr = await state.bed.step(+$('spf').value);
       if (generation !== state.generation) return;
+      state.last = fr;
       draw(fr);
       steps += fr.advanced;
       if (!fr.settling) {
