@@ -70,8 +70,17 @@ fn finish(
         }
         return Ok(());
     }
+    // a resumed run's steps and wall time are the whole run's: say so, with this session's
+    let sessions = if summary.session_seconds < summary.wall_seconds - 1e-6 {
+        format!(
+            " (every session of the run; this one {:.2} s)",
+            summary.session_seconds
+        )
+    } else {
+        String::new()
+    };
     vibrobed::say!(
-        "{} particles on {}, settled {:.3} s, {} steps in {:.2} s ({:.3e} particle-steps/s); outputs in {}",
+        "{} particles on {}, settled {:.3} s, {} steps in {:.2} s{sessions} ({:.3e} particle-steps/s); outputs in {}",
         summary.particles,
         summary.device,
         summary.settle_time,

@@ -790,3 +790,46 @@ fn threads_runs_on_that_many_cpu_threads_and_records_them() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A resumed run's closing line gives the whole run's steps and wall time and says so, with
+/// this session's time beside them; a run of one session says nothing of sessions.
+#[test]
+fn a_resumed_runs_closing_line_says_its_time_is_every_sessions() {
+    let d = common::Scratch::new("cli-sessions");
+    let out = d.join("run");
+    let o = out.to_str().unwrap();
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/mixture-c-200-45hz-g2.25-vacuum.toml"
+    );
+    let args = [
+        "run",
+        scenario,
+        "--duration",
+        "0.004",
+        "--backend",
+        "cpu",
+        "--out",
+        o,
+    ];
+    let (code, stdout, err) = vibrobed(&[&args[..], &["--stop-at", "0.002"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let (code, resumed, err2) = vibrobed(&["resume", o]);
+    assert_eq!(code, 0, "{err2}");
+    let (code, whole, err3) = vibrobed(&[&args[..], &["--overwrite"]].concat());
+    assert_eq!(code, 0, "{err3}");
+    let closing = |text: &str, err: &str| -> String {
+        format!("{text}{err}")
+            .lines()
+            .find(|l| l.contains("steps in"))
+            .unwrap_or_default()
+            .to_string()
+    };
+    let (r, w) = (closing(&resumed, &err2), closing(&whole, &err3));
+    println!(
+        "stopped: {}\nresumed: {r}\none session: {w}",
+        (stdout + &err).trim()
+    );
+    assert!(r.contains("(every session of the run; this one "), "{r}");
+    assert!(!w.contains("every session"), "{w}");
+}

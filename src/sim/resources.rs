@@ -23,9 +23,15 @@ pub const HOST_LIMIT_VAR: &str = "VIBROBED_HOST_MEMORY_LIMIT_MIB";
 
 const MIB: f64 = 1024.0 * 1024.0;
 
-/// Bytes as MiB, one decimal.
+/// Bytes as MiB: one decimal from 1 MiB on, three below (so that 96 000 and 65 536 bytes read
+/// 0.092 and 0.062 MiB, not both 0.1).
 pub fn mib(bytes: u64) -> String {
-    format!("{:.1} MiB", bytes as f64 / MIB)
+    let m = bytes as f64 / MIB;
+    if m >= 1.0 || m == 0.0 {
+        format!("{m:.1} MiB")
+    } else {
+        format!("{m:.3} MiB")
+    }
 }
 
 /// The copies of a bed a record reads back: its particles and forces, and the snapshot's
@@ -150,4 +156,18 @@ pub fn check_device(model: &Model, limits: &wgpu::Limits, adapter: &str) -> Resu
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn small_sizes_read_apart_in_mib() {
+        let (a, b) = (super::mib(96_000), super::mib(65_536));
+        println!(
+            "96000 bytes: {a}, 65536 bytes: {b}, 128 MiB: {}",
+            super::mib(128 << 20)
+        );
+        assert_eq!((a.as_str(), b.as_str()), ("0.092 MiB", "0.062 MiB"));
+        assert_eq!(super::mib(128 << 20), "128.0 MiB");
+    }
 }

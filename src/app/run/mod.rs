@@ -93,7 +93,11 @@ pub struct RunSummary {
     pub settle_time: f64,
     /// The bed as it started shaking.
     pub settled: Settled,
+    /// Wall time of the whole run, every session of it (a resume adds its own), s.
     pub wall_seconds: f64,
+    /// Wall time of this session alone, s (less than `wall_seconds` after a resume).
+    pub session_seconds: f64,
+    /// This session's shaking speed.
     pub particle_steps_per_second: f64,
     /// The device the run used, in words.
     pub device: String,
@@ -480,6 +484,7 @@ fn go(
         settle_time: drive.settle_time,
         settled: files.settled,
         wall_seconds: files.wall_before + segment,
+        session_seconds: segment,
         particle_steps_per_second: (n * (sim.step - start_step)) as f64 / walls.shake.max(1e-9),
         device: sim.engine.device(),
         stopped_at: sim.time(),
