@@ -372,14 +372,18 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     }
     let svg = std::fs::read_to_string(dir.join("series.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    // each axis says its unit, Δ its sign, the pressure its reference, t its zero
     for label in [
-        "t, s",
-        "segregation index Δ",
+        "t, s (0: the shaking starts)",
+        "Δ (+: heavy above light)",
         "bed height, mm",
-        "pressure under the bed, Pa",
+        "bottom − top pressure, Pa",
         "mixed",
     ] {
         assert!(svg.contains(label), "series.svg lacks the label {label:?}");
+    }
+    for ascii in [" um ", "Gamma"] {
+        assert!(!svg.contains(ascii), "series.svg spells {ascii:?} (µm, Γ)");
     }
     // windows of two snapshots: 0–2 ms and 4 ms
     assert!(

@@ -241,10 +241,9 @@ fn scenario_fault(got: &Value, seed: Option<u64>, want: &Want) -> Option<String>
     let mut w = want.scenario.clone();
     for s in [&mut g, &mut w] {
         if let Some(o) = s.as_object_mut() {
+            // the description is prose (its units' spelling has changed): not the physics
             o.remove("seed");
-            if want.vacuum {
-                o.remove("description");
-            }
+            o.remove("description");
         }
     }
     if want.vacuum {
@@ -283,7 +282,7 @@ fn scenario_fault(got: &Value, seed: Option<u64>, want: &Want) -> Option<String>
             want.case
         )
     } else {
-        format!("`{}`'s (all but the seed)", want.case)
+        format!("`{}`'s (all but the seed and the description)", want.case)
     };
     Some(format!(
         "its scenario is not {what}: {}{more}",

@@ -324,7 +324,7 @@ pub fn plot_series(dir: &Path) -> Result<()> {
     let mixed = format!("mixed, |Δ| ≤ {band}");
     let mut panels = vec![
         super::plots::Panel {
-            label: "segregation index Δ",
+            label: "Δ (+: heavy above light)",
             values: &delta,
             zero_line: true,
             band: Some((-band, band, &mixed)),
@@ -339,7 +339,7 @@ pub fn plot_series(dir: &Path) -> Result<()> {
     // in vacuum the pressure column is empty or zero: no panel
     if pressure.iter().any(|p| p.is_finite() && *p != 0.0) {
         panels.push(super::plots::Panel {
-            label: "pressure under the bed, Pa",
+            label: "bottom − top pressure, Pa",
             values: &pressure,
             zero_line: true,
             band: None,

@@ -106,7 +106,11 @@ where
             .map_err(err)?;
         chart
             .configure_mesh()
-            .x_desc(if last { "t, s" } else { "" })
+            .x_desc(if last {
+                "t, s (0: the shaking starts)"
+            } else {
+                ""
+            })
             .y_desc(panel.label)
             .label_style(text(14))
             .axis_desc_style(text(16))
