@@ -145,7 +145,17 @@ fn phase_diagram_is_drawn(dir: &std::path::Path) {
     );
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let svg = std::fs::read_to_string(dir.join("phase-diagram.svg")).unwrap();
-    for label in ["frequency f, Hz", "Γ", "mixed", "heavy-at-bottom", "/2"] {
+    // the title names the scenario and the shaking; the legend its rule for a tie
+    for label in [
+        "frequency f, Hz",
+        "Γ",
+        "mixed",
+        "heavy-at-bottom",
+        "/2",
+        "phase diagram of ",
+        " s each",
+        "(a tie: the first listed)",
+    ] {
         assert!(svg.contains(label), "phase-diagram.svg lacks {label:?}");
     }
     for state in csv.lines().skip(1).filter_map(|l| l.rsplit(',').next()) {

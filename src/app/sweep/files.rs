@@ -420,8 +420,24 @@ pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
 pub fn finish(dir: &Path, results: &[MemberResult]) -> Result<()> {
     let _lock = lock(dir, "the sweep")?;
     write_csv(&dir.join("sweep.csv"), results)?;
+    // the scenario and its shaking from the plan, where the folder holds one
+    let plan: Option<serde_json::Value> = std::fs::read_to_string(dir.join("sweep-plan.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok());
+    let of = plan
+        .as_ref()
+        .and_then(|p| {
+            let s = &p["scenario"];
+            let d = s["description"].as_str()?;
+            let t = s["time"]["duration"].as_f64()?;
+            Some(format!(
+                " of {}, shaken {t} s each",
+                d.split(',').next().unwrap_or(d)
+            ))
+        })
+        .unwrap_or_default();
     let title = format!(
-        "phase diagram: {} points, {} members",
+        "phase diagram{of}: {} points, {} members",
         point_states(results).len(),
         results.len()
     );

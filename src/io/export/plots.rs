@@ -269,6 +269,8 @@ where
         .map_err(err)?;
     side.draw(&Text::new("majority state", (10, 60), text(16)))
         .map_err(err)?;
+    side.draw(&Text::new("(a tie: the first listed)", (10, 76), text(12)))
+        .map_err(err)?;
     for (k, (name, c)) in legend.iter().enumerate() {
         let y = 90 + 28 * k as i32;
         side.draw(&Rectangle::new(
