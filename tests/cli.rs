@@ -833,3 +833,53 @@ fn a_resumed_runs_closing_line_says_its_time_is_every_sessions() {
     assert!(r.contains("(every session of the run; this one "), "{r}");
     assert!(!w.contains("every session"), "{w}");
 }
+
+/// A finished run that keeps a checkpoint keeps it at its end: after a stop at 2 ms and a
+/// resume to 4 ms the checkpoint stands at 4 ms (it stood at 2 ms), and lengthening the run
+/// from it gives the bytes of a run straight to 6 ms.
+#[test]
+fn a_finished_resume_leaves_its_checkpoint_at_its_end() {
+    use vibrobed::io::checkpoint::{path, Checkpoint};
+    let d = common::Scratch::new("cli-final-checkpoint");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/mixture-c-200-45hz-g2.25-vacuum.toml"
+    );
+    let (part, whole) = (d.join("part"), d.join("whole"));
+    let (p, w) = (part.to_str().unwrap(), whole.to_str().unwrap());
+    let common = ["--backend", "cpu", "--quiet"];
+    let ok = |args: &[&str]| {
+        let (code, _, err) = vibrobed(&[args, &common[..]].concat());
+        assert_eq!(code, 0, "{args:?}: {err}");
+    };
+    ok(&[
+        "run",
+        scenario,
+        "--duration",
+        "0.004",
+        "--stop-at",
+        "0.002",
+        "--out",
+        p,
+    ]);
+    let at = |dir: &std::path::Path| Checkpoint::read(&path(dir)).unwrap().0.run.t;
+    let stopped = at(&part);
+    ok(&["resume", p]);
+    let finished = at(&part);
+    println!("checkpoint at t = {stopped:.6} s after the stop, {finished:.6} s after the resume");
+    assert!((stopped - 0.002).abs() < 1e-5, "{stopped}");
+    assert!(
+        (finished - 0.004).abs() < 1e-5,
+        "the checkpoint stayed at {finished} s"
+    );
+    ok(&["resume", p, "--duration", "0.006"]);
+    ok(&["run", scenario, "--duration", "0.006", "--out", w]);
+    let (a, b) = (
+        std::fs::read(part.join("series.csv")).unwrap(),
+        std::fs::read(whole.join("series.csv")).unwrap(),
+    );
+    assert!(
+        a == b,
+        "lengthened from the final checkpoint, series.csv differs"
+    );
+}

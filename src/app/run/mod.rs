@@ -23,7 +23,7 @@ pub use crate::app::drive::Stop;
 pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
 pub use set::{apply_sets, with_fields, with_motion_kept, with_sets};
 
-use crate::app::drive::{Drive, Failure, Flow};
+use crate::app::drive::{Drive, Failure, Flow, Records};
 use crate::base::cadence::Cadence;
 use crate::base::model::Model;
 use crate::base::scenario::{Num, Scenario};
@@ -464,7 +464,17 @@ fn go(
                 ));
             }
             files.start(&sim, &drive, opts.progress, start);
-            let flow = drive.run(&mut sim, &mut files, &interrupted, &mut || false, None);
+            let mut flow = drive.run(&mut sim, &mut files, &interrupted, &mut || false, None);
+            // a finished run that keeps a checkpoint keeps it at its end, not where an earlier
+            // session stopped: lengthening it (`resume --duration`) goes on from there
+            if matches!(flow, Ok(Flow::Done))
+                && checkpoint::path(&dir).exists()
+                && drive.last_checkpoint != Some(sim.time())
+            {
+                if let Err(e) = files.checkpoint(&mut sim, &drive) {
+                    flow = Err(Failure::Records(e));
+                }
+            }
             files.finish();
             flow.map_err(|e| match e {
                 // a file that cannot be written says so itself
