@@ -347,9 +347,10 @@ impl Drive {
         Ok(())
     }
 
-    /// A shaking bed stopped at its step: healthy, and with a checkpoint unless the last one
-    /// stands here.
-    fn stop(&mut self, bed: &mut dyn Bed, records: &mut dyn Records) -> Result<(), Failure> {
+    /// A shaking bed stopped, or finished, at its step: healthy, and with a checkpoint unless
+    /// the last one stands here (a finished run that keeps a checkpoint calls it too, so that
+    /// its checkpoint stands at its end).
+    pub fn stop(&mut self, bed: &mut dyn Bed, records: &mut dyn Records) -> Result<(), Failure> {
         if self.last_checkpoint != Some(bed.time()) {
             self.healthy(bed)?;
             self.checkpoint(bed, records)?;

@@ -23,7 +23,7 @@ pub use crate::app::drive::Stop;
 pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
 pub use set::{apply_sets, with_fields, with_motion_kept, with_sets};
 
-use crate::app::drive::{Drive, Failure, Flow, Records};
+use crate::app::drive::{Drive, Failure, Flow};
 use crate::base::cadence::Cadence;
 use crate::base::model::Model;
 use crate::base::scenario::{Num, Scenario};
@@ -467,12 +467,9 @@ fn go(
             let mut flow = drive.run(&mut sim, &mut files, &interrupted, &mut || false, None);
             // a finished run that keeps a checkpoint keeps it at its end, not where an earlier
             // session stopped: lengthening it (`resume --duration`) goes on from there
-            if matches!(flow, Ok(Flow::Done))
-                && checkpoint::path(&dir).exists()
-                && drive.last_checkpoint != Some(sim.time())
-            {
-                if let Err(e) = files.checkpoint(&mut sim, &drive) {
-                    flow = Err(Failure::Records(e));
+            if matches!(flow, Ok(Flow::Done)) && checkpoint::path(&dir).exists() {
+                if let Err(e) = drive.stop(&mut sim, &mut files) {
+                    flow = Err(e);
                 }
             }
             files.finish();
