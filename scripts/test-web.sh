@@ -32,6 +32,15 @@ for _ in $(seq 50); do
 done
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 failed=0
+# a field of the page's test line: field FILE KEY [KEY ...]
+field() {
+    python3 -c 'import json, sys
+l = [x for x in open(sys.argv[1]) if x.startswith("vibrobed-web ")][0]
+v = json.loads(l[len("vibrobed-web "):])
+for k in sys.argv[2:]:
+    v = v[k]
+print(v)' "$@"
+}
 echo "== the DevTools client's framing"
 python3 scripts/web_browser_test.py || { echo "FAIL: web_browser.py's framing"; failed=1; }
 echo "== every WGSL module through the browser's own compiler"
@@ -56,12 +65,12 @@ for case in ${WEB_CASES:-mixture-c-200-45hz-g2.25-vacuum:settle mixture-a:fill m
         cat "$tmp/$scen.web"; echo "FAIL: the page's test mode gave no result"; failed=1; continue
     fi
     echo "browser: $(( $(date +%s) - start )) s"
-    dt=$(python3 -c 'import json,sys; l=[x for x in open(sys.argv[1]) if x.startswith("vibrobed-web ")][0]; print(json.loads(l[13:])["dt"])' "$tmp/$scen.web")
+    dt=$(field "$tmp/$scen.web" dt)
     duration=$(python3 -c "print(($steps - 0.5) * $dt)")
     "$vb" run "$tmp/$scen.toml" --backend cpu --duration "$duration" --out "$tmp/$scen" --quiet > "$tmp/$scen.native" 2>&1 \
         || { cat "$tmp/$scen.native"; echo "FAIL: the native run"; failed=1; continue; }
     # every particle at the page's early step (500): a native run of as many steps
-    early=$(python3 -c 'import json,sys; l=[x for x in open(sys.argv[1]) if x.startswith("vibrobed-web ")][0]; print(json.loads(l[13:])["early"]["steps"])' "$tmp/$scen.web")
+    early=$(field "$tmp/$scen.web" early steps)
     "$vb" run "$tmp/$scen.toml" --backend cpu --duration "$(python3 -c "print(($early - 0.5) * $dt)")" \
         --out "$tmp/$scen-early" --quiet > "$tmp/$scen.native-early" 2>&1 \
         || { cat "$tmp/$scen.native-early"; echo "FAIL: the native run of $early steps"; failed=1; continue; }

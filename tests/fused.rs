@@ -440,17 +440,17 @@ fn without_the_budget_cut_a_short_dispatch_stops_the_run_by_name() {
         return;
     }
     assert_eq!(ran.longest, 256, "the dispatch is not cut");
-    match ran.failure {
+    fused_step_stopped_short(ran.failure, &["256 steps", &ctx.info.name]);
+}
+
+/// The completion error of the fused step for bed 0, its message naming `parts` too.
+fn fused_step_stopped_short(failure: Option<SimError>, parts: &[&str]) {
+    match failure {
         Some(SimError::Incomplete {
             message, particle, ..
         }) => {
-            assert_eq!(particle, 0, "bed 0");
-            for part in [
-                "fused step stopped short",
-                "bed 0",
-                "256 steps",
-                &ctx.info.name,
-            ] {
+            assert_eq!(particle, 0, "bed 0, the first short");
+            for part in ["fused step stopped short", "bed 0"].iter().chain(parts) {
                 assert!(message.contains(part), "{part:?} missing from: {message}");
             }
         }
@@ -480,22 +480,10 @@ fn a_dispatch_cut_short_by_the_test_knob_stops_the_run_on_any_adapter() {
         ran.failure.as_ref().map(|e| e.to_string())
     );
     assert!(ran.longest > 10, "the dispatch is longer than the cut");
-    match ran.failure {
-        Some(SimError::Incomplete {
-            message, particle, ..
-        }) => {
-            assert_eq!(particle, 0, "bed 0, the first short");
-            for part in [
-                "fused step stopped short",
-                "bed 0",
-                "VIBROBED_TEST_FUSED_CUT = 10",
-                &ctx.info.name,
-            ] {
-                assert!(message.contains(part), "{part:?} missing from: {message}");
-            }
-        }
-        other => panic!("expected the completion error, got {other:?}"),
-    }
+    fused_step_stopped_short(
+        ran.failure,
+        &["VIBROBED_TEST_FUSED_CUT = 10", &ctx.info.name],
+    );
     let long = advance(&m, &fill, 2, GpuStep::Fused, cut(100_000), 64, 64).unwrap();
     let plain = advance(&m, &fill, 2, GpuStep::Fused, StepOptions::default(), 64, 64).unwrap();
     assert!(long.failure.is_none(), "{:?}", long.failure);

@@ -581,36 +581,22 @@ fn the_check_is_not_fooled_by_path_modules_macros_attributes_or_dollar_crate() {
             .filter(|m| m.starts_with(rel))
             .collect::<Vec<_>>()
     };
-    let path_mod = found("base/layout.rs", "#[path =  ] mod elsewhere;");
-    assert!(
-        path_mod.iter().any(|m| m.contains("#[path]")),
-        "{path_mod:?}"
-    );
-    let macro_use = found("base/layout.rs", "use crate::say;");
-    assert!(
-        macro_use.iter().any(|m| m.contains("crate::say (io)")),
-        "{macro_use:?}"
-    );
-    let attributed = found(
-        "base/layout.rs",
-        "#[cfg(test)] use crate::{app::run::RunOptions};",
-    );
-    assert!(
-        attributed
-            .iter()
-            .any(|m| m.contains("app::run::RunOptions")),
-        "{attributed:?}"
-    );
-    let dollar = found(
-        "base/layout.rs",
-        "macro_rules! up { () => { $crate::app::run::RunOptions::default() }; }",
-    );
-    assert!(
-        dollar
-            .iter()
-            .any(|m| m.contains("crate::app::run::RunOptions")),
-        "{dollar:?}"
-    );
+    // each line written into base/layout.rs, and what the finding must name
+    for (line, named) in [
+        ("#[path =  ] mod elsewhere;", "#[path]"),
+        ("use crate::say;", "crate::say (io)"),
+        (
+            "#[cfg(test)] use crate::{app::run::RunOptions};",
+            "app::run::RunOptions",
+        ),
+        (
+            "macro_rules! up { () => { $crate::app::run::RunOptions::default() }; }",
+            "crate::app::run::RunOptions",
+        ),
+    ] {
+        let got = found("base/layout.rs", line);
+        assert!(got.iter().any(|m| m.contains(named)), "{line:?}: {got:?}");
+    }
     // and the real library has each of these only where it is sound: the io layer's macros
     // name the io layer through $crate::
     let v = judge(&files);

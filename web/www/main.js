@@ -2,9 +2,8 @@
 // library's executor (vibrobed_web.js, built by scripts/web.sh), and draws it every frame.
 // ?test=SCENARIO&steps=N&seed=S[&air=0|1][&check=K] runs N steps after settling without drawing
 // and prints one console line `vibrobed-web {json}`, every particle's state at step K (500)
-// included
-// (scripts/test-web.sh reads it). ?controls=1 on the live page prints a line
-// `vibrobed-web-controls {json}` each time a control has taken effect (the test drives them).
+// included (scripts/test-web.sh reads it). The live page's window.vibrobedLive() says what it
+// shows now, for scripts/web_controls.py, which drives its controls.
 import init, { Bed, scenario_names, shader_sources, shipped } from './vibrobed_web.js';
 
 const q = new URLSearchParams(location.search);

@@ -188,13 +188,13 @@ impl GpuEngine {
             at += chunk.len();
             let steps = chunk.len() / self.replicas;
             self.write(&self.frames, chunk);
+            let f = self.fused.as_ref().unwrap();
             let control = fused::FusedControl {
                 steps: steps as u32,
                 parity: self.parity as u32,
                 total: self.device_total(self.total),
-                cut: self.fused.as_ref().unwrap().opts.cut.unwrap_or(u32::MAX),
+                cut: f.opts.cut.unwrap_or(u32::MAX),
             };
-            let f = self.fused.as_ref().unwrap();
             self.ctx
                 .queue
                 .write_buffer(&f.control, 0, bytemuck::bytes_of(&control));
