@@ -489,6 +489,80 @@ fn analyze_writes_every_key_with_finite_values_on_a_short_shipped_run() {
     for p in ["convection.png", "convection.svg", "gas.png", "surface.png"] {
         assert!(out.join("analysis").join(p).exists(), "analysis/{p}");
     }
+    // each picture reads on its own: its colour bar or band named with its unit and sign,
+    // the samples it averages counted, the longest arrow to three significant digits
+    let svg = |name: &str| std::fs::read_to_string(out.join("analysis").join(name)).unwrap();
+    // the strobe snapshots the figures read (all of them where no choice was applied)
+    let strobes = if json["strobe"]["applied"].as_bool().unwrap() {
+        json["strobe"]["used"].as_u64().unwrap()
+    } else {
+        json["analysed"]["strobe_snapshots"].as_u64().unwrap()
+    };
+    for (name, labels) in [
+        (
+            "convection.svg",
+            vec![
+                "stream function ψ, mm²/s".to_string(),
+                "red anticlockwise, blue clockwise".into(),
+                format!("{} intervals of whole cycles", strobes - 1),
+                "grey arrows: &lt; 10 displacements".into(),
+            ],
+        ),
+        (
+            "gas.svg",
+            vec!["solid fraction 1 − ε".to_string(), "grids averaged".into()],
+        ),
+        (
+            "surface.svg",
+            vec![
+                format!("mean of {strobes} snapshots"),
+                "± 1 s.d.".into(),
+                "h above the base, mm".into(),
+            ],
+        ),
+    ] {
+        let text = svg(name);
+        for l in labels {
+            assert!(text.contains(&l), "{name} lacks {l:?}");
+        }
+        println!("{name}: its labels and counts are there");
+    }
+    for name in ["convection.svg", "gas.svg"] {
+        let text = svg(name);
+        let at = text
+            .find("longest arrow ")
+            .expect("the longest arrow's speed")
+            + 14;
+        let figure: String = text[at..].chars().take_while(|c| *c != ' ').collect();
+        let digits = figure.trim_start_matches(['0', '.']).replace('.', "");
+        println!("{name}: longest arrow {figure} mm/s");
+        assert!(
+            digits.len() <= 3,
+            "{name}: longest arrow {figure}: over 3 digits"
+        );
+    }
+    // the colour bar's panel right of the field holds both ends of ψ's map
+    let png = image::open(out.join("analysis/convection.png"))
+        .unwrap()
+        .to_rgb8();
+    let (pw, ph) = png.dimensions();
+    let side: Vec<[u8; 3]> = (pw - 110..pw)
+        .flat_map(|x| (0..ph).map(move |y| (x, y)))
+        .map(|(x, y)| png.get_pixel(x, y).0)
+        .collect();
+    let red = side
+        .iter()
+        .filter(|p| p[0] > 240 && p[1] < 110 && p[2] < 110)
+        .count();
+    let blue = side
+        .iter()
+        .filter(|p| p[2] > 240 && p[0] < 110 && p[1] < 110)
+        .count();
+    println!("convection.png {pw} × {ph} px: its bar has {red} red and {blue} blue px");
+    assert!(
+        red > 100 && blue > 100,
+        "no colour bar right of the drift field"
+    );
     // a missing record is named
     std::fs::remove_dir_all(out.join("strobe")).unwrap();
     let (code, _, err) = vibrobed(&["analyze", out.to_str().unwrap()]);

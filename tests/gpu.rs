@@ -363,17 +363,17 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
         g: &g,
         cells: &cells,
     };
-    for (name, gas) in [
-        ("plain", None),
-        (
-            "pressure and arrows",
-            Some((&gf, vibrobed::io::render::Overlay::Pressure, true)),
-        ),
-        (
-            "void fraction",
-            Some((&gf, vibrobed::io::render::Overlay::VoidFraction, false)),
-        ),
+    use vibrobed::io::render::{Overlay, Scene};
+    for (name, overlay, arrows, gas) in [
+        ("plain", Overlay::None, false, None),
+        ("pressure and arrows", Overlay::Pressure, true, Some(&gf)),
+        ("void fraction", Overlay::VoidFraction, false, Some(&gf)),
     ] {
+        let sc = Scene {
+            overlay,
+            arrows,
+            ..sc.clone()
+        };
         let cpu = sc.frame(&snap, &trail, gas);
         let gpu = vibrobed::io::draw::frame(&ctx, &sc, &snap, &trail, gas);
         assert_eq!((cpu.w, cpu.h), (gpu.w, gpu.h));

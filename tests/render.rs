@@ -32,6 +32,9 @@ fn scene() -> Scene {
             },
         ],
         colours: vec![[48, 96, 255], [224, 48, 32]],
+        names: vec!["glass".into(), "bronze".into()],
+        overlay: vibrobed::io::render::Overlay::None,
+        arrows: false,
         frequency: 30.0,
         gamma: 2.0,
         amplitude: 1e-3,
@@ -141,6 +144,140 @@ fn a_frame_has_a_scale_bar_in_mm_and_its_label_in_the_shipped_font() {
         ink > 150 && grey > 60,
         "the label strip has {ink} inked pixels, {grey} grey: no anti-aliased text"
     );
+}
+
+/// A frame reads on its own: under the scale bar a key with each species' colour (and the
+/// tracer's), and with an overlay a colour bar in the overlay's own map — greys for ε, white
+/// where there are no particles, teal to ochre for the pressure — with its name and ends
+/// written beside it, and a row for the arrows' scale. Neither map has a shade near a
+/// species' colour.
+#[test]
+fn a_frame_has_a_key_of_its_species_and_the_overlays_colour_bar() {
+    use vibrobed::io::render::{pressure_shade, void_shade, GasFrame, Overlay};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/mixture-a.toml");
+    let model = vibrobed::app::run::prepare(&path, None).unwrap();
+    let g = model.gas.unwrap();
+    // ε from 0.3 at the base to 1 at the top, p from −50 Pa on the left to +50 Pa on the right
+    let (nx, nz) = (g.nx as usize, g.nz as usize);
+    let cells: Vec<[f32; 4]> = (0..nx * nz)
+        .map(|k| {
+            let (i, j) = ((k % nx) as f32, (k / nx) as f32);
+            let eps = 0.3 + 0.7 * j / (nz - 1) as f32;
+            [eps, 100.0 * (i / (nx - 1) as f32 - 0.5), 0.1, 0.2]
+        })
+        .collect();
+    let gf = GasFrame {
+        g: &g,
+        cells: &cells,
+    };
+    let plain = vibrobed::io::export::scene(&model, 24_000.0);
+    let snap = snapshot();
+    // grey pixels of anti-aliased text within half a text height of the row's centre line
+    let ink = |c: &vibrobed::io::render::Canvas, y: f64, x0: f64, x1: f64| {
+        let half = (c.w as f64 / 34.0 / 2.0).round() as u32;
+        let yc = y.round() as u32;
+        (yc - half..yc + half)
+            .flat_map(|y| (x0.max(0.0) as u32..(x1 as u32).min(c.w)).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                let [r, g, b] = c.get(x, y);
+                r == g && g == b && (40..215).contains(&r)
+            })
+            .count()
+    };
+    for (overlay, arrows) in [(Overlay::VoidFraction, false), (Overlay::Pressure, true)] {
+        let sc = vibrobed::io::render::Scene {
+            overlay,
+            arrows,
+            ..plain.clone()
+        };
+        let c = sc.frame(&snap, &[], Some(&gf));
+        assert_eq!(sc.key_rows(), 2 + arrows as usize);
+        assert!(
+            sc.size().1 > plain.size().1,
+            "the overlay's rows add to the frame"
+        );
+        // the species' row: each colour, and the tracer's, only there below the container
+        let y0 = sc.key_row_y(0);
+        let (_, bottom) = sc.to_px(0.0, -sc.amplitude);
+        let below = |colour: [u8; 3]| {
+            (bottom.ceil() as u32 + 1..c.h)
+                .flat_map(|y| (0..c.w).map(move |x| (x, y)))
+                .filter(|&(x, y)| c.get(x, y) == colour)
+                .map(|(_, y)| y as f64)
+                .collect::<Vec<_>>()
+        };
+        for (name, colour) in [
+            ("glass", sc.colours[0]),
+            ("bronze", sc.colours[1]),
+            ("tracer", TRACER),
+        ] {
+            let at = below(colour);
+            println!("{overlay:?}: key of {name}: {} px of its colour", at.len());
+            assert!(at.len() > 30, "no {name} in the key ({} px)", at.len());
+            assert!(
+                at.iter()
+                    .all(|y| (y - y0).abs() < 0.6 * sc.size().0 as f64 / 34.0 + 2.0),
+                "{name}'s colour below the container outside the key's row"
+            );
+        }
+        // the colour bar: its ends in the map's end colours, each pixel of it the map's
+        let y1 = sc.key_row_y(1);
+        let (b0, b1) = sc.colour_bar_span(&gf, overlay);
+        let bar: Vec<[u8; 3]> = (b0.ceil() as u32 + 1..b1.floor() as u32 - 1)
+            .map(|x| c.get(x, y1.round() as u32))
+            .collect();
+        let (lo, hi) = match overlay {
+            Overlay::Pressure => (pressure_shade(-1.0), pressure_shade(1.0)),
+            _ => (void_shade(0.3), void_shade(1.0)),
+        };
+        // within the change of two of the bar's pixels (the map's 115–165 levels over ~190 px)
+        let close = |a: [u8; 3], b: [u8; 3]| (0..3).all(|k| a[k].abs_diff(b[k]) <= 6);
+        println!(
+            "{overlay:?}: colour bar {:.0}–{:.0} px: {:?} … {:?} (map ends {lo:?}, {hi:?})",
+            b0,
+            b1,
+            bar[0],
+            bar[bar.len() - 1]
+        );
+        assert!(bar.len() > 100, "the bar is {} px long", bar.len());
+        assert!(close(bar[0], lo) && close(bar[bar.len() - 1], hi));
+        if overlay == Overlay::VoidFraction {
+            assert!(
+                bar.iter().all(|[r, g, b]| r == g && g == b),
+                "ε's bar: greys"
+            );
+            assert!(bar.windows(2).all(|w| w[0][0] <= w[1][0]), "ε's bar rises");
+        }
+        // its name (left of it) and ends are written: anti-aliased text on the bar's row
+        let name_ink = ink(&c, y1, 0.0, b0);
+        let end_ink = ink(&c, y1, b1 + 2.0, c.w as f64);
+        println!("{overlay:?}: text left of the bar {name_ink} px, right {end_ink} px");
+        assert!(
+            name_ink > 20 && end_ink > 2,
+            "the bar's name or end unwritten"
+        );
+        if arrows {
+            let a = ink(&c, sc.key_row_y(2), 0.0, c.w as f64);
+            println!("arrows' row: {a} px of text");
+            assert!(a > 20, "the arrows' scale unwritten");
+        }
+    }
+    // the maps: ε = 1 (no particles) white, every ε a grey; the pressure's shades far from
+    // both species' colours
+    assert_eq!(void_shade(1.0), WHITE);
+    let far = |a: [u8; 3], b: [u8; 3]| (0..3).map(|k| a[k].abs_diff(b[k]) as u32).sum::<u32>();
+    for k in 0..=20 {
+        let s = k as f64 / 10.0 - 1.0;
+        let [r, g, b] = void_shade(0.3 + 0.35 * (s + 1.0));
+        assert!(r == g && g == b);
+        for sp in &plain.colours {
+            let d = far(pressure_shade(s), *sp).min(far([r, g, b], *sp));
+            assert!(
+                d > 150,
+                "a shade at {s} is {d} from a species colour {sp:?}"
+            );
+        }
+    }
 }
 
 /// The tracer's path is kept in the container's frame: points given relative to the base are
@@ -337,8 +474,12 @@ fn a_run_renders_frames_animation_plot_and_exports() {
     assert_eq!(n, 3, "snapshots at 0, 2 and 4 ms");
     let frame = image::open(dir.join("frames/frame-000002.png")).unwrap();
     let model = vibrobed::io::export::run_model(&dir).unwrap();
-    let want =
-        vibrobed::io::export::scene(&model, vibrobed::io::export::frame_scale(&model)).size();
+    let want = vibrobed::io::render::Scene {
+        overlay: vibrobed::io::render::Overlay::Pressure,
+        arrows: true,
+        ..vibrobed::io::export::scene(&model, vibrobed::io::export::frame_scale(&model))
+    }
+    .size();
     assert_eq!(
         (frame.width(), frame.height()),
         want,

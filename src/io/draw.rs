@@ -6,7 +6,7 @@ use crate::gpu::submit_and_map;
 use crate::gpu::GpuContext;
 use crate::io::output::Snapshot;
 use crate::io::render::ARROW;
-use crate::io::render::{Canvas, GasFrame, GasShape, Overlay, Rgb, Scene, BLACK, TRACER};
+use crate::io::render::{Canvas, GasFrame, GasShape, Rgb, Scene, BLACK, TRACER};
 use wgpu::util::DeviceExt;
 
 /// One capsule: segment a–b in pixels, radii [outer, inner], colour.
@@ -33,16 +33,11 @@ fn shape(a: (f64, f64), b: (f64, f64), r_out: f64, r_in: f64, c: Rgb) -> Shape {
 
 /// The shapes of a frame in drawing order: gas overlay and arrows, walls, particles, the
 /// tracer's trail, the tracer.
-fn shapes(
-    sc: &Scene,
-    snap: &Snapshot,
-    trail: &[[f64; 2]],
-    gas: Option<(&GasFrame, Overlay, bool)>,
-) -> Vec<Shape> {
+fn shapes(sc: &Scene, snap: &Snapshot, trail: &[[f64; 2]], gas: Option<&GasFrame>) -> Vec<Shape> {
     let base = snap.base_z;
     let mut out = Vec::new();
-    if let Some((gf, overlay, arrows)) = gas {
-        for cell in sc.gas_cells(gf, base, overlay, arrows) {
+    if let Some(gf) = gas {
+        for cell in sc.gas_cells(gf, base) {
             match cell {
                 GasShape::Rect {
                     x0,
@@ -110,7 +105,7 @@ pub fn frame(
     sc: &Scene,
     snap: &Snapshot,
     trail: &[[f64; 2]],
-    gas: Option<(&GasFrame, Overlay, bool)>,
+    gas: Option<&GasFrame>,
 ) -> Canvas {
     let (w, h) = sc.size();
     let device = &ctx.device;
@@ -249,6 +244,6 @@ pub fn frame(
             c.px[(y * w + x) as usize] = [data[k], data[k + 1], data[k + 2]];
         }
     }
-    sc.label(&mut c, snap);
+    sc.label(&mut c, snap, gas);
     c
 }

@@ -6,7 +6,7 @@ use crate::base::gas::GasParams;
 use crate::base::layout::Wall;
 use crate::io::output::atomic;
 use crate::io::output::Snapshot;
-use crate::io::text::text_on_rgb;
+use crate::io::text::{text_on_rgb, text_width};
 use std::path::Path;
 
 pub type Rgb = [u8; 3];
@@ -124,6 +124,12 @@ pub struct Scene {
     pub height: f64,
     pub walls: Vec<Wall>,
     pub colours: Vec<Rgb>,
+    /// The species' names, as the key writes them (in the order of `colours`).
+    pub names: Vec<String>,
+    /// The gas overlay drawn under the particles (its colour bar a row of the key).
+    pub overlay: Overlay,
+    /// Whether the gas velocity arrows are drawn (their scale a row of the key).
+    pub arrows: bool,
     pub frequency: f64,
     pub gamma: f64,
     pub amplitude: f64,
@@ -155,7 +161,8 @@ impl Scene {
         let h = (self.height + 2.0 * self.amplitude) * self.scale
             + 2.0 * Self::MARGIN
             + self.label_h()
-            + self.bar_h();
+            + self.bar_h()
+            + self.key_h();
         (w.ceil() as u32, h.ceil() as u32)
     }
     /// Pixel of a lab-frame point.
@@ -163,7 +170,11 @@ impl Scene {
         let (_, h) = self.size();
         (
             Self::MARGIN + x * self.scale,
-            h as f64 - Self::MARGIN - self.bar_h() - (z + self.amplitude) * self.scale,
+            h as f64
+                - Self::MARGIN
+                - self.key_h()
+                - self.bar_h()
+                - (z + self.amplitude) * self.scale,
         )
     }
     /// The scale bar: its length in mm (1, 2 or 5 times a power of ten, the longest within a
@@ -195,18 +206,22 @@ impl Scene {
     fn bar_h(&self) -> f64 {
         (1.6 * self.text_px()).ceil()
     }
+    /// The rows of the key under the scale bar: the species, the overlay's colour bar, the
+    /// arrows' scale.
+    pub fn key_rows(&self) -> usize {
+        1 + (self.overlay != Overlay::None) as usize + self.arrows as usize
+    }
+    /// The key's height, pixels.
+    fn key_h(&self) -> f64 {
+        self.key_rows() as f64 * self.bar_h()
+    }
 
     /// The overlay's shapes: every cell's colour, then the arrows.
-    pub fn gas_cells(
-        &self,
-        gf: &GasFrame,
-        base: f64,
-        overlay: Overlay,
-        arrows: bool,
-    ) -> Vec<GasShape> {
+    pub fn gas_cells(&self, gf: &GasFrame, base: f64) -> Vec<GasShape> {
+        let (overlay, arrows) = (self.overlay, self.arrows);
         let (nx, nz) = (gf.g.nx as usize, gf.g.nz as usize);
         let (hx, hz) = (gf.g.h[0] as f64, gf.g.h[1] as f64);
-        let pmax = gf.cells.iter().map(|v| v[1].abs()).fold(1e-9f32, f32::max) as f64;
+        let pmax = pressure_range(gf);
         let mut out = Vec::new();
         for (pass, want) in [(0, overlay != Overlay::None), (1, arrows)] {
             if !want {
@@ -219,10 +234,8 @@ impl Scene {
                     let (x1, y1) = self.to_px((i + 1) as f64 * hx, base + j as f64 * hz);
                     if pass == 0 {
                         let colour = match overlay {
-                            Overlay::VoidFraction => {
-                                ramp(((v[0] as f64 - 0.3) / 0.7).clamp(0.0, 1.0))
-                            }
-                            _ => diverging(v[1] as f64 / pmax),
+                            Overlay::VoidFraction => void_shade(v[0] as f64),
+                            _ => pressure_shade(v[1] as f64 / pmax),
                         };
                         out.push(GasShape::Rect {
                             x0,
@@ -252,17 +265,12 @@ impl Scene {
 
     /// One frame: overlay, walls at the base's position, particles, tracer with its trail
     /// (container-frame points, oldest first, drawn where the container is now), label.
-    pub fn frame(
-        &self,
-        snap: &Snapshot,
-        trail: &[[f64; 2]],
-        gas: Option<(&GasFrame, Overlay, bool)>,
-    ) -> Canvas {
+    pub fn frame(&self, snap: &Snapshot, trail: &[[f64; 2]], gas: Option<&GasFrame>) -> Canvas {
         let (w, h) = self.size();
         let mut c = Canvas::new(w, h, WHITE);
         let base = snap.base_z;
-        if let Some((gf, overlay, arrows)) = gas {
-            for cell in self.gas_cells(gf, base, overlay, arrows) {
+        if let Some(gf) = gas {
+            for cell in self.gas_cells(gf, base) {
                 match cell {
                     GasShape::Rect {
                         x0,
@@ -308,13 +316,15 @@ impl Scene {
                 c.ring(x, y, r + 1.5, 1.5, BLACK);
             }
         }
-        self.label(&mut c, snap);
+        self.label(&mut c, snap, gas);
         c
     }
 
-    /// The label (t, f and Γ, above the container) and the scale bar in mm (below it), in
-    /// the shipped font.
-    pub fn label(&self, c: &mut Canvas, snap: &Snapshot) {
+    /// The label (t, f and Γ, above the container), the scale bar in mm (below it) and the
+    /// key (below that: each species' colour and name, the tracer; with the gas the
+    /// overlay's colour bar with its quantity, unit and sign, and the arrows' scale), in the
+    /// shipped font.
+    pub fn label(&self, c: &mut Canvas, snap: &Snapshot, gas: Option<&GasFrame>) {
         let label = format!(
             "t = {:.3} s     f = {} Hz     Γ = {:.2}",
             snap.t, self.frequency, self.gamma
@@ -322,7 +332,7 @@ impl Scene {
         let px = self.text_px();
         c.text(Self::MARGIN, (self.label_h() - px) / 2.0, &label, px, BLACK);
         let (mm, len) = self.scale_bar();
-        let y = c.h as f64 - Self::MARGIN - self.bar_h() / 2.0;
+        let y = c.h as f64 - Self::MARGIN - self.key_h() - self.bar_h() / 2.0;
         let x0 = Self::MARGIN;
         // the bar and its end ticks, as thick as the text's strokes
         let t = (px / 8.0).round().max(2.0);
@@ -335,7 +345,130 @@ impl Scene {
             format!("{:.0} µm", mm * 1e3)
         };
         c.text(x0 + len + px / 2.0, y - px / 2.0 - 1.0, &text, px, BLACK);
+        self.key(c, gas);
     }
+
+    /// The centre line of the key's row `row` (0: the species), pixels from the top.
+    pub fn key_row_y(&self, row: usize) -> f64 {
+        let (_, h) = self.size();
+        h as f64 - Self::MARGIN - self.key_h() + (row as f64 + 0.5) * self.bar_h()
+    }
+
+    /// The overlay's colour bar: its left and right ends, pixels across (the key's second
+    /// row, [`Scene::key_row_y`] 1), after the quantity's name and the bar's low end.
+    pub fn colour_bar_span(&self, gf: &GasFrame, overlay: Overlay) -> (f64, f64) {
+        let px = self.text_px();
+        let (w, _) = self.size();
+        let (label, ends) = overlay_key(gf, overlay);
+        let left = Self::MARGIN + text_width(label, px) + 0.8 * px + text_width(&ends[0], px);
+        let left = left + 0.3 * px;
+        let room = w as f64 - Self::MARGIN - 0.3 * px - text_width(&ends[1], px) - left;
+        (left, left + room.min(0.3 * w as f64).max(3.0 * px))
+    }
+
+    fn key(&self, c: &mut Canvas, gas: Option<&GasFrame>) {
+        let px = self.text_px();
+        let y = self.key_row_y(0);
+        let r = 0.4 * px;
+        let mut x = Self::MARGIN;
+        let mut entry = |c: &mut Canvas, colour: Rgb, ring: bool, name: &str| {
+            c.disk(x + r, y, r, colour);
+            if ring {
+                c.ring(x + r, y, r + 1.0, 1.5, BLACK);
+            }
+            x += 2.0 * r + 0.4 * px;
+            c.text(x, y - px / 2.0 - 1.0, name, px, BLACK);
+            x += text_width(name, px) + 1.2 * px;
+        };
+        for (k, colour) in self.colours.iter().enumerate() {
+            let name = self.names.get(k).map_or("", String::as_str);
+            entry(c, *colour, false, name);
+        }
+        if self.tracer {
+            entry(c, TRACER, true, "tracer (its path: the green line)");
+        }
+        let Some(gf) = gas else {
+            return;
+        };
+        let mut row = 1;
+        let overlay = self.overlay;
+        if overlay != Overlay::None {
+            let y = self.key_row_y(row);
+            row += 1;
+            let x = Self::MARGIN;
+            let (label, ends) = overlay_key(gf, overlay);
+            c.text(x, y - px / 2.0 - 1.0, label, px, BLACK);
+            let (b0, b1) = self.colour_bar_span(gf, overlay);
+            let lw = text_width(&ends[0], px);
+            c.text(b0 - lw - 0.3 * px, y - px / 2.0 - 1.0, &ends[0], px, BLACK);
+            let steps = (b1 - b0).round().max(1.0) as i64;
+            for k in 0..steps {
+                let s = (k as f64 + 0.5) / steps as f64;
+                let colour = match overlay {
+                    Overlay::Pressure => pressure_shade(2.0 * s - 1.0),
+                    _ => void_shade(0.3 + 0.7 * s),
+                };
+                let xs = b0 + k as f64;
+                c.rect(xs, y - px / 2.5, xs + 1.0, y + px / 2.5, colour);
+            }
+            // the bar's frame, so that its white end reads as part of it
+            for (xa, xb, ya, yb) in [
+                (b0 - 1.0, b1 + 1.0, y - px / 2.5 - 1.0, y - px / 2.5),
+                (b0 - 1.0, b1 + 1.0, y + px / 2.5, y + px / 2.5 + 1.0),
+                (b0 - 1.0, b0, y - px / 2.5, y + px / 2.5),
+                (b1, b1 + 1.0, y - px / 2.5, y + px / 2.5),
+            ] {
+                c.rect(xa, ya, xb, yb, BLACK);
+            }
+            c.text(b1 + 0.3 * px, y - px / 2.0 - 1.0, &ends[1], px, BLACK);
+        }
+        if self.arrows {
+            let y = self.key_row_y(row);
+            let text = format!(
+                "arrows: gas velocity, {} mm long per m/s",
+                sig3(gf.g.h[0] as f64 * 1e3)
+            );
+            c.text(Self::MARGIN, y - px / 2.0 - 1.0, &text, px, BLACK);
+        }
+    }
+}
+
+/// The overlay's key: what its colour bar shows, with its unit and its zero, and the bar's
+/// two ends.
+pub fn overlay_key(gf: &GasFrame, overlay: Overlay) -> (&'static str, [String; 2]) {
+    let ends = match overlay {
+        Overlay::Pressure => {
+            let p = pressure_range(gf);
+            [format!("−{}", sig3(p)), format!("+{}", sig3(p))]
+        }
+        _ => ["≤ 0.3".to_string(), "1".to_string()],
+    };
+    (overlay_label(overlay, gf.g.lid), ends)
+}
+
+/// What the overlay's colour bar shows, with its unit and its zero (`lid`: the container
+/// is closed on top, the gauge is then the mean).
+pub fn overlay_label(overlay: Overlay, lid: u32) -> &'static str {
+    match (overlay, lid) {
+        (Overlay::VoidFraction, _) => "void fraction ε (1: no particles)",
+        (Overlay::Pressure, 0) => "gas pressure, Pa (0: open top)",
+        (Overlay::Pressure, _) => "gas pressure, Pa (0: mean under lid)",
+        (Overlay::None, _) => "",
+    }
+}
+
+/// The largest |p| of a gas frame, Pa: the pressure overlay's scale.
+pub fn pressure_range(gf: &GasFrame) -> f64 {
+    gf.cells.iter().map(|v| v[1].abs()).fold(1e-9f32, f32::max) as f64
+}
+
+/// Three significant digits, without an exponent in the range a key shows.
+pub fn sig3(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
 }
 
 /// Blue (0) to red (1).
@@ -348,14 +481,23 @@ pub fn ramp(s: f64) -> Rgb {
     ]
 }
 
-/// Blue (−1), white (0), red (+1), pale.
-pub fn diverging(s: f64) -> Rgb {
+/// The void-fraction overlay's greys: white at ε = 1 (particle-free gas) to mid grey at
+/// ε ≤ 0.3 (a packed bed), so that no shade can be taken for a species' colour.
+pub fn void_shade(eps: f64) -> Rgb {
+    let s = ((eps - 0.3) / 0.7).clamp(0.0, 1.0);
+    let v = (140.0 + 115.0 * s).round() as u8;
+    [v, v, v]
+}
+
+/// The pressure overlay's diverging map, pale: teal (−1), white (0), ochre (+1) — hues
+/// that no species' blue or red resembles.
+pub fn pressure_shade(s: f64) -> Rgb {
     let s = s.clamp(-1.0, 1.0);
-    if s < 0.0 {
-        let k = (-s * 150.0) as u8;
-        [255 - k, 255 - k, 255]
+    let end: [f64; 3] = if s < 0.0 {
+        [90.0, 180.0, 172.0]
     } else {
-        let k = (s * 150.0) as u8;
-        [255, 255 - k, 255 - k]
-    }
+        [216.0, 179.0, 101.0]
+    };
+    let a = s.abs();
+    end.map(|e| (255.0 + (e - 255.0) * a).round() as u8)
 }

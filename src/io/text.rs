@@ -41,6 +41,18 @@ pub(crate) fn text_on_rgb(
         .map_err(|e| anyhow!("drawing the text {text:?}: {e}"))
 }
 
+/// The width of `text` in the shipped font, `px` pixels high, in pixels (0 were the font
+/// unreadable, as [`text_on_rgb`] would then draw nothing).
+pub(crate) fn text_width(text: &str, px: f64) -> f64 {
+    if font().is_err() {
+        return 0.0;
+    }
+    (FAMILY, px)
+        .into_font()
+        .box_size(text)
+        .map_or(0.0, |(w, _)| w as f64)
+}
+
 /// A text anchor at the text's centre, across and up.
 pub(crate) fn centred() -> plotters::style::text_anchor::Pos {
     use plotters::style::text_anchor::{HPos, Pos, VPos};

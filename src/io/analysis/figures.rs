@@ -30,6 +30,9 @@ pub struct Parts {
     pub gas: Option<GasMean>,
     /// The time-mean surface profile h(x), m.
     pub surface_mean: Vec<Option<f64>>,
+    /// Its spread: the standard deviation of h(x) over the strobe snapshots, m (none where
+    /// fewer than two snapshots have the column).
+    pub surface_sd: Vec<Option<f64>>,
 }
 
 fn nums(v: impl IntoIterator<Item = Option<f64>>) -> Value {
@@ -89,7 +92,7 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
     let (conv, drift) = convection_json(rec, d);
     fields.push(("convection", conv));
     stop_if_asked()?;
-    let (surf, surface_mean) = surface_json(rec, d);
+    let (surf, surface_mean, surface_sd) = surface_json(rec, d);
     fields.push(("surface", surf));
     stop_if_asked()?;
     fields.push(("flight", flight_json(rec, d)?));
@@ -132,6 +135,7 @@ pub fn all(rec: &RunRecords) -> Result<Parts> {
         drift,
         gas: gas_mean,
         surface_mean,
+        surface_sd,
     })
 }
 
@@ -324,11 +328,15 @@ fn convection_json(rec: &RunRecords, d: f64) -> (Value, Option<Drift>) {
     (v, Some(dr))
 }
 
-fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
+/// The surface's JSON, and for the picture the time-mean profile and its spread.
+type Surface = (Value, Vec<Option<f64>>, Vec<Option<f64>>);
+
+fn surface_json(rec: &RunRecords, d: f64) -> Surface {
     let width = rec.model.scenario.container.width;
     let n = ((width / d).round() as usize).max(1);
     let (mut t, mut tilt, mut heap, mut peak) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut sum, mut cnt) = (vec![0.0; n], vec![0usize; n]);
+    let mut profiles = Vec::with_capacity(rec.strobe.len());
     for f in &rec.strobe {
         let h = surface::profile(&f.grains, width, n);
         for (k, v) in h.iter().enumerate() {
@@ -342,11 +350,25 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
         let hp = surface::heap(&h, width);
         heap.push(hp.map(|h| h.angle));
         peak.push(hp.map(|h| h.peak));
+        profiles.push(h);
     }
     let h_mean: Vec<Option<f64>> = sum
         .iter()
         .zip(&cnt)
         .map(|(&s, &c)| (c > 0).then(|| s / c as f64))
+        .collect();
+    // the spread about the mean, in a second pass (no cancellation of large squares)
+    let surface_sd: Vec<Option<f64>> = (0..n)
+        .map(|k| {
+            let m = h_mean[k]?;
+            let dev: Vec<f64> = profiles
+                .iter()
+                .filter_map(|h| h[k])
+                .map(|v| v - m)
+                .collect();
+            (dev.len() > 1)
+                .then(|| (dev.iter().map(|x| x * x).sum::<f64>() / (dev.len() - 1) as f64).sqrt())
+        })
         .collect();
     let flips = surface::flips(&t, &tilt);
     let persistence = surface::persistence(&tilt);
@@ -375,7 +397,7 @@ fn surface_json(rec: &RunRecords, d: f64) -> (Value, Vec<Option<f64>>) {
         "tilt_persistence": num(persistence),
         "tilt_flips_per_s": num(span.map(|s| flips.at.len() as f64 / s)),
     });
-    (v, h_mean)
+    (v, h_mean, surface_sd)
 }
 
 fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {

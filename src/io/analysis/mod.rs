@@ -285,7 +285,7 @@ pub fn analysis(mut rec: RunRecords, pictures: Option<&Path>) -> Result<Value> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let name = |n: &str| format!("analysis/{n}");
         if let Some(d) = &parts.drift {
-            pictures::convection(rec, d, dir)?;
+            pictures::convection(d, dir)?;
             out["convection"]["picture"] = name("convection.png").into();
         }
         if let Some(g) = &parts.gas {
@@ -293,7 +293,7 @@ pub fn analysis(mut rec: RunRecords, pictures: Option<&Path>) -> Result<Value> {
             out["gas"]["picture"] = name("gas.png").into();
         }
         stop_if_asked()?;
-        pictures::surface(rec, &parts.surface_mean, dir)?;
+        pictures::surface(rec, &parts.surface_mean, &parts.surface_sd, dir)?;
         out["surface"]["picture"] = name("surface.png").into();
     }
     Ok(Value::Object(out))

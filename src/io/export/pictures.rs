@@ -20,6 +20,9 @@ pub fn scene(model: &Model, scale: f64) -> Scene {
             .iter()
             .map(|sp| parse_colour(&sp.colour).unwrap_or([128, 128, 128]))
             .collect(),
+        names: s.species.iter().map(|sp| sp.name.clone()).collect(),
+        overlay: Overlay::None,
+        arrows: false,
         frequency: s.vibration.frequency,
         gamma: model.gamma,
         amplitude: model.amplitude,
@@ -46,10 +49,25 @@ pub fn frame_scale(model: &Model) -> f64 {
     largest_fitting(model, want)
 }
 
-/// Whether frames at `scale` pixels per metre are at most [`Scene::MAX_SIDE`] a side.
+/// Whether frames at `scale` pixels per metre are at most [`Scene::MAX_SIDE`] a side, with
+/// every row of the key the run can have (the overlay's colour bar and the arrows' scale
+/// where it has the gas).
 fn fits(model: &Model, scale: f64) -> bool {
-    let (w, h) = scene(model, scale).size();
+    let (w, h) = fullest(model, scale).size();
     w.max(h) <= Scene::MAX_SIDE
+}
+
+/// The run's scene with the most rows of key its frames can have.
+fn fullest(model: &Model, scale: f64) -> Scene {
+    let sc = scene(model, scale);
+    match model.gas {
+        Some(_) => Scene {
+            overlay: Overlay::Pressure,
+            arrows: true,
+            ..sc
+        },
+        None => sc,
+    }
 }
 
 /// `want` (pixels per metre) where its frames fit, else the largest scale in tenths of a
@@ -59,7 +77,7 @@ fn largest_fitting(model: &Model, want: f64) -> f64 {
     if fits(model, want) {
         return want;
     }
-    let (w, h) = scene(model, want).size();
+    let (w, h) = fullest(model, want).size();
     let mut tenths = (want / 100.0 * Scene::MAX_SIDE as f64 / w.max(h) as f64).floor();
     while tenths > 1.0 && !fits(model, tenths * 100.0) {
         tenths -= 1.0;
@@ -105,7 +123,11 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     } else {
         frame_scale(&model)
     };
-    let sc = scene(&model, scale);
+    let sc = Scene {
+        overlay: opts.overlay,
+        arrows: opts.arrows,
+        ..scene(&model, scale)
+    };
     if !fits(&model, scale) {
         let (w, h) = sc.size();
         bail!(
@@ -159,18 +181,8 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             _ => None,
         };
         let canvas = match &ctx {
-            Some(ctx) => draw::frame(
-                ctx,
-                &sc,
-                &snap,
-                &trail,
-                gas.as_ref().map(|gf| (gf, opts.overlay, opts.arrows)),
-            ),
-            None => sc.frame(
-                &snap,
-                &trail,
-                gas.as_ref().map(|gf| (gf, opts.overlay, opts.arrows)),
-            ),
+            Some(ctx) => draw::frame(ctx, &sc, &snap, &trail, gas.as_ref()),
+            None => sc.frame(&snap, &trail, gas.as_ref()),
         };
         let png = frames_dir.join(format!("frame-{k:06}.png"));
         canvas
