@@ -18,7 +18,27 @@ fi
 # beneath it (wgpu, naga, the simulator itself) is taken as it is where python/Cargo.lock
 # pins the same versions
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$PWD/target}
+say() { echo "test-python: $*"; }
+say "a virtual environment in $venv"
 python3 -m venv "$venv"
-"$venv/bin/pip" install --quiet --disable-pip-version-check ./python pytest pandas
+say "installing pytest and pandas (pip)"
+"$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas
+say "building the extension with maturin (cargo --release, in $CARGO_TARGET_DIR: what it already holds is reused; a first build takes minutes)"
+# pip's own output is silent while cargo builds: cargo's lines are shown as they come, the
+# whole log only where the install fails
+log=$(mktemp -t vibrobed-pip-XXXXXX)
+set +e
+"$venv/bin/pip" install -v --disable-pip-version-check ./python 2>&1 | tee "$log" |
+    { grep --line-buffered -E '^ *(Compiling|Finished|Successfully installed)' || true; }
+rc=${PIPESTATUS[0]}
+set -e
+if [ "$rc" -ne 0 ]; then
+    tail -n 60 "$log"
+    rm -f "$log"
+    say "pip install ./python failed (exit $rc)"
+    exit "$rc"
+fi
+rm -f "$log"
+say "running pytest on python/tests"
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
 "$venv/bin/python" -m pytest python/tests -q -rs

@@ -87,7 +87,14 @@ impl PySimulation {
     /// Drives the bed on to step `until` after settling (settling first), a piece at a time
     /// with the GIL released for each, Python's signals looked at between pieces. The caller
     /// holds [`PySimulation::busy`] (`_busy`) for the whole of its call.
-    fn drive_to(&self, py: Python<'_>, _busy: &Busy<'_>, until: Option<u64>) -> PyResult<()> {
+    /// `progress(step)` is called with the GIL after each piece (a bar's update).
+    fn drive_to(
+        &self,
+        py: Python<'_>,
+        _busy: &Busy<'_>,
+        until: Option<u64>,
+        progress: &dyn Fn(u64) -> PyResult<()>,
+    ) -> PyResult<()> {
         loop {
             let more = py.detach(|| -> Result<bool, Failure> {
                 let mut g = self.lock();
@@ -107,7 +114,9 @@ impl PySimulation {
                 })?;
                 Ok(st.drive.settles() || st.sim.step < until)
             });
-            if !more.map_err(failure)? {
+            let more = more.map_err(failure)?;
+            progress(self.lock().sim.step)?;
+            if !more {
                 return Ok(());
             }
             py.check_signals()?;
@@ -202,20 +211,22 @@ impl PySimulation {
     /// returns the settling time, s. Settling again returns the same time.
     fn settle(&self, py: Python<'_>) -> PyResult<f64> {
         let busy = self.hold(py);
-        self.drive_to(py, &busy, None)?;
+        self.drive_to(py, &busy, None, &|_| Ok(()))?;
         Ok(self.lock().drive.settle_time)
     }
 
     /// Shakes the bed for `seconds` (rounded up to whole steps, as `vibrobed run --duration`
     /// does) or `steps` steps, settling it first if `settle()` has not; takes a series row every
     /// `output.series_interval`. Returns the time since the shaking began, s. Calls from two
-    /// threads take their turns: neither loses a step.
-    #[pyo3(signature = (seconds = None, steps = None))]
+    /// threads take their turns: neither loses a step. `progress(done, total)`, when given, is
+    /// called with the steps shaken of this call's as the bed advances (a progress bar).
+    #[pyo3(signature = (seconds = None, steps = None, progress = None))]
     fn advance(
         &self,
         py: Python<'_>,
         seconds: Option<f64>,
         steps: Option<&Bound<'_, PyAny>>,
+        progress: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<f64> {
         let dt = self.lock().sim.model.delta_t;
         let n = match (seconds, steps) {
@@ -241,9 +252,17 @@ impl PySimulation {
         };
         // one hold for the whole call: a second thread's advance starts where this one ends
         let busy = self.hold(py);
-        self.drive_to(py, &busy, None)?;
-        let target = self.lock().sim.step + n;
-        self.drive_to(py, &busy, Some(target))?;
+        self.drive_to(py, &busy, None, &|_| Ok(()))?;
+        let start = self.lock().sim.step;
+        let target = start + n;
+        let tell = |step: u64| -> PyResult<()> {
+            match progress {
+                Some(f) => f.call1((step.saturating_sub(start).min(n), n)).map(|_| ()),
+                None => Ok(()),
+            }
+        };
+        tell(start)?;
+        self.drive_to(py, &busy, Some(target), &tell)?;
         Ok(self.lock().sim.time())
     }
 

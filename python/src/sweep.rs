@@ -16,7 +16,7 @@ use vibrobed::sim::backend::{Backend, GpuStepArg};
 /// folder holding the same sweep goes on from its sweep.csv, one holding another sweep is
 /// refused unless `overwrite`.
 #[pyfunction]
-#[pyo3(signature = (scenario, frequencies, gammas, replicas = 1, duration = None, backend = "cpu", threads = None, out = None, overwrite = false))]
+#[pyo3(signature = (scenario, frequencies, gammas, replicas = 1, duration = None, backend = "cpu", threads = None, out = None, overwrite = false, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
@@ -29,6 +29,7 @@ pub fn sweep<'py>(
     threads: Option<i64>,
     out: Option<PathBuf>,
     overwrite: bool,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let backend: Backend = backend
         .parse()
@@ -94,8 +95,20 @@ pub fn sweep<'py>(
     // Python's signals ten times a second
     let (tx, rx) = std::sync::mpsc::channel();
     let rx = std::sync::Mutex::new(rx);
+    // the members' shaking so far, in member-steps, for `progress(done, total)`
+    let per_member =
+        vibrobed::base::cadence::Cadence::new(&vibrobed::base::model::Model::new(&base)).total;
+    let total = per_member.saturating_mul(members.len() as u64);
+    let shaken = std::sync::atomic::AtomicU64::new(0);
+    let tell = |done: u64| -> PyResult<()> {
+        match progress {
+            Some(f) => f.call1((done.min(total), total)).map(|_| ()),
+            None => Ok(()),
+        }
+    };
+    tell(0)?;
     let results = std::thread::scope(|sc| -> PyResult<Vec<anyhow::Result<MemberResult>>> {
-        let (base, members, gpu) = (&base, &members, &gpu);
+        let (base, members, gpu, shaken) = (&base, &members, &gpu, &shaken);
         sc.spawn(move || {
             let r = plan::run_members_on(
                 gpu.as_ref(),
@@ -103,7 +116,9 @@ pub fn sweep<'py>(
                 members,
                 threads,
                 GpuStepArg::Auto.into(),
-                |_| {},
+                |k| {
+                    shaken.fetch_add(k, Ordering::Relaxed);
+                },
             );
             let _ = tx.send(r);
         });
@@ -113,6 +128,13 @@ pub fn sweep<'py>(
                 let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
                 rx.recv_timeout(std::time::Duration::from_millis(100))
             });
+            if signal.is_none() {
+                if let Err(e) = tell(shaken.load(Ordering::Relaxed)) {
+                    // a progress callback that raises stops the sweep as Ctrl-C does
+                    vibrobed::base::stop::INTERRUPT.store(true, Ordering::SeqCst);
+                    signal = Some(e);
+                }
+            }
             match got {
                 Ok(r) => {
                     vibrobed::base::stop::INTERRUPT.store(false, Ordering::SeqCst);

@@ -524,3 +524,32 @@ def test_a_first_simulation_without_a_runtime_dir_prints_no_error_line():
     print(f"exit {p.returncode}; stdout {p.stdout.strip()!r}; stderr {p.stderr.strip()!r}")
     assert p.returncode == 0, p.stderr
     assert "error" not in p.stderr.lower(), p.stderr
+
+
+def test_advance_and_sweep_draw_a_progress_bar_only_where_asked(capsys):
+    """`progress=True` draws a bar of the steps (or of the members' shaking) on sys.stderr,
+    ending at 100 % and a new line; the default draws none where sys.stderr is no terminal
+    (here pytest's capture), nor does False; the steps shaken are the same either way."""
+    small = vibrobed.Scenario.load(VACUUM).set("settle.max_time", 0.01)
+    sim = vibrobed.Simulation(small, backend="cpu", threads=1)
+    sim.settle()
+    capsys.readouterr()
+    sim.advance(steps=3000, progress=True)
+    err = capsys.readouterr().err
+    with capsys.disabled():
+        print(f"bar: {err.strip().split(chr(13))[-1]!r}")
+    assert "100.0 % of 3000 steps" in err and err.endswith("\n"), err
+    assert err.count("\r") >= 2, "drawn at the start and at the end"
+    for progress in (None, False):
+        sim.advance(steps=1000, progress=progress)
+        assert capsys.readouterr().err == "", f"progress={progress} drew on a captured stderr"
+    assert sim.step == 5000
+    table = vibrobed.sweep(small, frequency=30.0, gamma="2:3:1", duration=0.01, threads=1,
+                           progress=True)
+    err = capsys.readouterr().err
+    with capsys.disabled():
+        print(f"sweep's bar: {err.strip().split(chr(13))[-1]!r}")
+    assert re.search(r"100\.0 % of \d+ member-steps", err), err
+    assert len(table["gamma"]) == 2
+    vibrobed.sweep(small, frequency=30.0, gamma=2.0, duration=0.01, threads=1)
+    assert capsys.readouterr().err == ""

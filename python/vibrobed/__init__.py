@@ -37,6 +37,44 @@ def _table(columns):
     return pandas.DataFrame({k: _np.asarray(v) for k, v in columns.items()})
 
 
+class _Progress:
+    """A one-line progress bar on sys.stderr, tqdm-style, redrawn at most ten times a second
+    and always at the end: `enabled` None draws it where sys.stderr is a terminal."""
+
+    def __init__(self, what, enabled):
+        import sys
+        import time
+
+        self._out = sys.stderr
+        self._clock = time.monotonic
+        if enabled is None:
+            isatty = getattr(self._out, "isatty", None)
+            enabled = bool(isatty and isatty())
+        self.enabled = bool(enabled)
+        self._what = what
+        self._start = self._clock()
+        self._drawn = None
+
+    def __call__(self, done, total):
+        if not self.enabled:
+            return
+        now = self._clock()
+        if done < total and self._drawn is not None and now - self._drawn < 0.1:
+            return
+        self._drawn = now
+        share = done / total if total else 1.0
+        filled = int(round(30 * share))
+        spent = now - self._start
+        eta = f", ETA {spent / share - spent:.0f} s" if 0 < share < 1 else ""
+        self._out.write(
+            f"\r{'#' * filled}{'.' * (30 - filled)} {100 * share:5.1f} % of "
+            f"{total} {self._what} | {spent:.1f} s{eta}   "
+        )
+        if done >= total:
+            self._out.write("\n")
+        self._out.flush()
+
+
 class _Table:
     """Attribute access to a table of a scenario: `scenario.vibration.frequency`."""
 
@@ -158,11 +196,13 @@ class Simulation:
         """Settles the fill with the base at rest; returns the settling time, s."""
         return self._native.settle()
 
-    def advance(self, seconds=None, steps=None):
+    def advance(self, seconds=None, steps=None, progress=None):
         """Shakes the bed for `seconds` (or `steps` steps), settling it first if need be;
         returns the time since the shaking began, s. A series row is taken every
-        `output.series_interval`."""
-        return self._native.advance(seconds, steps)
+        `output.series_interval`. `progress`: a bar of the steps on sys.stderr (None, the
+        default: where it is a terminal; True: always; False: never)."""
+        bar = _Progress("steps", progress)
+        return self._native.advance(seconds, steps, bar if bar.enabled else None)
 
     @property
     def time(self):
@@ -323,7 +363,7 @@ def _values(name, v):
 
 
 def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
-          threads=None, out=None, overwrite=False):
+          threads=None, out=None, overwrite=False, progress=None):
     """A phase diagram, as `vibrobed sweep` runs it: every (frequency in Hz, Γ) point
     `replicas` times. `frequency` and `gamma` are lists, numbers or "START:STOP:STEP";
     `duration` (s) replaces the scenario's; `out` (a folder) receives sweep.csv and
@@ -332,9 +372,11 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
     unless `overwrite`. `replicas` and `threads` (members run at once on the CPU; default one
     per logical CPU) are whole numbers from 1. Returns the table (a DataFrame with pandas, else a dict of
     arrays): frequency, gamma, replica, seed, settle_time, final_delta, mean_delta,
-    enrichment_bottom/middle/top, state."""
+    enrichment_bottom/middle/top, state. `progress`: a bar of the members' shaking on
+    sys.stderr (None, the default: where it is a terminal; True: always; False: never)."""
     if not isinstance(scenario, Scenario):
         scenario = Scenario.load(scenario)
+    bar = _Progress("member-steps", progress)
     cols = _native.sweep(
         scenario._native,
         _values("frequency", frequency),
@@ -345,5 +387,6 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
         threads,
         None if out is None else _os.fspath(out),
         overwrite,
+        bar if bar.enabled else None,
     )
     return _table(cols)
