@@ -61,8 +61,9 @@ fn finish(
             ),
         };
         vibrobed::say!(
-            "{what} {at}; checkpoint in {}; go on with `vibrobed resume {}`",
+            "{what} {at}; checkpoint in {}; go on with `{} resume {}`",
             vibrobed::io::checkpoint::path(out).display(),
+            vibrobed::app::run::command_form(),
             out.display()
         );
         if *why == Stop::Signal {

@@ -138,7 +138,23 @@ fn a_folder_holding_a_run_is_refused_unless_overwrite_and_no_out_makes_a_new_fol
             && err.contains("--overwrite"),
         "{err}"
     );
-    assert!(err.contains(&format!("vibrobed resume {o}")), "{err}");
+    // the command to go on in the form the user started this one: cargo sets CARGO for
+    // what it runs (as for these tests), a binary started by hand has none
+    assert!(
+        err.contains("`cargo run") && err.contains(&format!("-- resume {o}`")),
+        "{err}"
+    );
+    let by_hand = common::command()
+        .env_remove("CARGO")
+        .args([&["run", VACUUM, "--out", o], &common[..]].concat())
+        .output()
+        .unwrap();
+    let by_hand = String::from_utf8_lossy(&by_hand.stderr);
+    println!("started by hand: {}", by_hand.trim());
+    assert!(
+        by_hand.contains(&format!("`vibrobed resume {o}`")),
+        "{by_hand}"
+    );
     assert!(
         out.join("run.json").exists() && stale.exists(),
         "a refused run touches nothing"

@@ -57,9 +57,10 @@ pub fn prepare_out(dir: &Path, overwrite: bool) -> Result<()> {
     if let Some(what) = holds_run(dir) {
         if !overwrite {
             bail!(
-                "{} holds a run ({what}): give --overwrite to replace it, `vibrobed resume {}` to go on \
+                "{} holds a run ({what}): give --overwrite to replace it, `{} resume {}` to go on \
                  with it, or another --out",
                 dir.display(),
+                super::command_form(),
                 dir.display()
             );
         }

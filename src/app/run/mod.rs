@@ -530,3 +530,22 @@ fn go(
         }
     }
 }
+
+/// How the user started this program, for the commands a message tells them to run next:
+/// `cargo run --release --` (or `cargo run --`) where cargo started it from its target folder
+/// (cargo sets CARGO for what it runs), else `vibrobed`.
+pub fn command_form() -> String {
+    let exe = std::env::current_exe().ok();
+    let profile = exe
+        .as_deref()
+        .and_then(|e| e.parent())
+        .filter(|d| d.parent().and_then(|t| t.file_name()) == Some("target".as_ref()))
+        .and_then(|d| d.file_name())
+        .map(|p| p.to_string_lossy().into_owned());
+    match (std::env::var_os("CARGO"), profile.as_deref()) {
+        (Some(_), Some("release")) => "cargo run --release --".into(),
+        (Some(_), Some("debug")) => "cargo run --".into(),
+        (Some(_), Some(p)) => format!("cargo run --profile {p} --"),
+        _ => "vibrobed".into(),
+    }
+}

@@ -25,9 +25,10 @@ pub(super) fn with_checkpoint(
     match last {
         Some(t) => anyhow!(
             "{e}\nthe last good checkpoint, at t = {t:.6} s, is kept in {}; resuming it as it is would meet \
-             the same fault: change the parameter the message names with `vibrobed resume {} --set KEY=VALUE` \
+             the same fault: change the parameter the message names with `{} resume {} --set KEY=VALUE` \
              (e.g. --set gas.sweeps=400), or edit the scenario and run again",
             checkpoint::path(dir).display(),
+            super::command_form(),
             dir.display()
         ),
         None => anyhow!(
