@@ -331,43 +331,112 @@ fn default_frames_draw_the_smallest_particle_ten_pixels_across() {
     }
 }
 
-/// The binary VTK files, read back by an independent reader (the vtkio crate): counts,
-/// centres (f64), radii, species, velocities, connectivity, and the gas grid's fields.
+/// A VTK XML file with its arrays appended raw, read as the format's specification lays it
+/// out (VTK file formats, "XML File Formats": `<AppendedData encoding="raw">`, an underscore,
+/// then per array a UInt64 byte count and its little-endian values at the array's `offset`),
+/// by code of this test's own and a strict XML parser (roxmltree), not the writer's: every
+/// `DataArray` found by the elements enclosing it (e.g. `Points`, `PointData/radius`), its
+/// values as f64, and the root's attributes. A block whose byte count disagrees with the
+/// array's size or runs past the file fails.
+struct VtkRead {
+    arrays: std::collections::BTreeMap<String, Vec<f64>>,
+    /// (element, attribute) → value, for every element of the XML.
+    attributes: std::collections::BTreeMap<(String, String), String>,
+}
+
+fn read_vtk_appended(bytes: &[u8]) -> VtkRead {
+    let marker = b"<AppendedData encoding=\"raw\">";
+    let at = bytes
+        .windows(marker.len())
+        .position(|w| w == marker)
+        .expect("an AppendedData block, raw");
+    let head = std::str::from_utf8(&bytes[..at]).expect("the XML part is UTF-8");
+    let rest = &bytes[at + marker.len()..];
+    let underscore = rest
+        .iter()
+        .position(|&b| b == b'_')
+        .expect("the '_' before the data");
+    let closing = b"\n</AppendedData>\n</VTKFile>\n";
+    let blob = rest[underscore + 1..]
+        .strip_suffix(closing)
+        .expect("the file ends with </AppendedData> and </VTKFile>");
+    let xml = format!("{head}</VTKFile>");
+    let doc = roxmltree::Document::parse(&xml).expect("the XML part parses");
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "VTKFile");
+    assert_eq!(root.attribute("byte_order"), Some("LittleEndian"));
+    assert_eq!(root.attribute("header_type"), Some("UInt64"));
+    let mut arrays = std::collections::BTreeMap::new();
+    let mut attributes = std::collections::BTreeMap::new();
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        for a in node.attributes() {
+            attributes.insert(
+                (node.tag_name().name().to_string(), a.name().to_string()),
+                a.value().to_string(),
+            );
+        }
+        if node.tag_name().name() != "DataArray" {
+            continue;
+        }
+        assert_eq!(node.attribute("format"), Some("appended"));
+        let offset: usize = node.attribute("offset").unwrap().parse().unwrap();
+        let components: usize = node
+            .attribute("NumberOfComponents")
+            .map_or(1, |c| c.parse().unwrap());
+        let (size, decode): (usize, fn(&[u8]) -> f64) = match node.attribute("type").unwrap() {
+            "Float32" => (4, |b| f32::from_le_bytes(b.try_into().unwrap()) as f64),
+            "Float64" => (8, |b| f64::from_le_bytes(b.try_into().unwrap())),
+            "Int32" => (4, |b| i32::from_le_bytes(b.try_into().unwrap()) as f64),
+            "Int64" => (8, |b| i64::from_le_bytes(b.try_into().unwrap()) as f64),
+            t => panic!("a DataArray of type {t}"),
+        };
+        let count = u64::from_le_bytes(blob[offset..offset + 8].try_into().unwrap()) as usize;
+        let data = blob
+            .get(offset + 8..offset + 8 + count)
+            .expect("the block lies within the file");
+        assert_eq!(count % (size * components), 0, "a block of whole items");
+        let path: Vec<&str> = node
+            .ancestors()
+            .skip(1)
+            .filter(|n| n.is_element())
+            .map(|n| n.tag_name().name())
+            .take_while(|&n| n != "Piece")
+            .collect();
+        let mut name: Vec<&str> = path.into_iter().rev().collect();
+        if let Some(n) = node.attribute("Name") {
+            name.push(n);
+        }
+        arrays.insert(name.join("/"), data.chunks(size).map(decode).collect());
+    }
+    VtkRead { arrays, attributes }
+}
+
+/// The binary VTK files, read back as the format's specification lays them out (by the
+/// test's reader above, not the writer's code): counts, centres (f64), radii, species,
+/// velocities, connectivity, and the gas grid's extent, spacing and fields.
 #[test]
-fn vtk_files_read_back_with_vtkio() {
+fn vtk_files_read_back_as_the_format_lays_them_out() {
     use vibrobed::io::export::{vti, vtp};
-    use vtkio::model::{Attribute, DataSet, Piece};
     let snap = snapshot();
-    let dir = std::env::temp_dir().join(format!("vibrobed-vtk-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("particles.vtp");
     let bytes = vtp(&snap);
-    std::fs::write(&path, &bytes).unwrap();
-    let vtk = vtkio::Vtk::import(&path).expect("vtkio reads the vtp");
-    let DataSet::PolyData { pieces, .. } = vtk.data else {
-        panic!("not PolyData")
-    };
-    let Piece::Inline(piece) = pieces.into_iter().next().unwrap() else {
-        panic!("not an inline piece")
-    };
-    let pts: Vec<f64> = piece.points.cast_into().unwrap();
-    assert_eq!(pts.len(), 9);
-    let c = snap.particles[1].centre();
-    assert_eq!((pts[3], pts[4], pts[5]), (c[0], 0.0, c[1]));
-    let array = |name: &str| -> Vec<f64> {
-        piece
-            .data
-            .point
-            .iter()
-            .find_map(|a| match a {
-                Attribute::DataArray(d) if d.name == name => d.data.clone().cast_into(),
-                _ => None,
-            })
+    let vtk = read_vtk_appended(&bytes);
+    println!("vtp arrays: {:?}", vtk.arrays.keys().collect::<Vec<_>>());
+    let n: usize = vtk.attributes[&("Piece".into(), "NumberOfPoints".into())]
+        .parse()
+        .unwrap();
+    assert_eq!(n, 3);
+    let array = |name: &str| -> &Vec<f64> {
+        vtk.arrays
+            .get(name)
             .unwrap_or_else(|| panic!("no {name} in the vtp"))
     };
-    assert_eq!(array("radius"), vec![5e-4f32 as f64; 3]);
-    assert_eq!(array("species"), vec![1.0, 0.0, 1.0]);
-    let v = array("velocity");
+    let pts = array("Points");
+    assert_eq!(pts.len(), 3 * n);
+    let c = snap.particles[1].centre();
+    assert_eq!((pts[3], pts[4], pts[5]), (c[0], 0.0, c[1]));
+    assert_eq!(array("PointData/radius"), &vec![5e-4f32 as f64; 3]);
+    assert_eq!(array("PointData/species"), &vec![1.0, 0.0, 1.0]);
+    let v = array("PointData/velocity");
     assert_eq!(v.len(), 9);
     assert_eq!(
         (v[3], v[5]),
@@ -376,11 +445,18 @@ fn vtk_files_read_back_with_vtkio() {
             snap.particles[1].vel[1] as f64
         )
     );
-    let verts = piece.verts.expect("the vertices");
-    assert_eq!(verts.num_cells(), 3);
-    println!(
-        "vtp of 3 particles: {} bytes, read back by vtkio",
-        bytes.len()
+    // one vertex a particle: connectivity 0..n, offsets 1..=n
+    assert_eq!(array("Verts/connectivity"), &vec![0.0, 1.0, 2.0]);
+    assert_eq!(array("Verts/offsets"), &vec![1.0, 2.0, 3.0]);
+    println!("vtp of 3 particles: {} bytes, read back", bytes.len());
+    // a torn block is caught: the last array's byte count past the file's end
+    let mut torn = bytes.clone();
+    let cut = torn.len() - 40;
+    torn.truncate(cut);
+    torn.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
+    assert!(
+        std::panic::catch_unwind(|| read_vtk_appended(&torn)).is_err(),
+        "a file cut short reads as whole"
     );
 
     let mut g = vibrobed::base::gas::GasParams {
@@ -394,34 +470,22 @@ fn vtk_files_read_back_with_vtkio() {
     let cells: Vec<[f32; 4]> = (0..6)
         .map(|k| [0.4 + 0.1 * k as f32, k as f32, 0.0, -1.0])
         .collect();
-    let path = dir.join("gas.vti");
-    std::fs::write(&path, vti(&g, 1e-4, &cells)).unwrap();
-    let vtk = vtkio::Vtk::import(&path).expect("vtkio reads the vti");
-    let DataSet::ImageData {
-        extent,
-        spacing,
-        pieces,
-        ..
-    } = vtk.data
-    else {
-        panic!("not ImageData")
-    };
-    println!("vti extent {extent:?}, spacing {spacing:?}");
-    assert_eq!(spacing, [1e-3, 5e-4, 2e-3]);
-    let Piece::Inline(piece) = pieces.into_iter().next().unwrap() else {
-        panic!("not an inline piece")
-    };
-    let eps: Vec<f32> = piece
-        .data
-        .cell
-        .iter()
-        .find_map(|a| match a {
-            Attribute::DataArray(d) if d.name == "eps" => d.data.clone().cast_into(),
-            _ => None,
-        })
-        .expect("eps");
-    assert_eq!(eps, cells.iter().map(|c| c[0]).collect::<Vec<_>>());
-    std::fs::remove_dir_all(&dir).ok();
+    let vtk = read_vtk_appended(&vti(&g, 1e-4, &cells));
+    let at = |e: &str, a: &str| vtk.attributes[&(e.to_string(), a.to_string())].clone();
+    println!(
+        "vti extent {:?}, spacing {:?}",
+        at("ImageData", "WholeExtent"),
+        at("ImageData", "Spacing")
+    );
+    assert_eq!(at("ImageData", "WholeExtent"), "0 3 0 1 0 2");
+    let spacing: Vec<f64> = at("ImageData", "Spacing")
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(spacing, vec![1e-3, 5e-4, 2e-3]);
+    let eps = &vtk.arrays["CellData/eps"];
+    assert_eq!(eps, &cells.iter().map(|c| c[0] as f64).collect::<Vec<_>>());
+    assert_eq!(vtk.arrays["CellData/velocity"].len(), 3 * 6);
 
     let collection = pvd(&[(0.0, "a.vtp".into()), (0.01, "b.vtp".into())]);
     assert_eq!(collection.matches("<DataSet").count(), 2);
