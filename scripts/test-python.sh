@@ -14,16 +14,14 @@ else
     trap 'rm -rf "$scratch"' EXIT
     venv=$scratch/venv
 fi
-# the extension builds in the simulator's target folder: what `cargo build --release` compiled
-# beneath it (wgpu, naga, the simulator itself) is taken as it is where python/Cargo.lock
-# pins the same versions
-export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$PWD/target}
+# the extension is a member of the simulator's workspace: it builds in target/ with the same
+# lock file and profile, taking what `cargo build --release` compiled there as it is
 say() { echo "test-python: $*"; }
 say "a virtual environment in $venv"
 python3 -m venv "$venv"
 say "installing pytest and pandas (pip)"
 "$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas
-say "building the extension with maturin (cargo --release, in $CARGO_TARGET_DIR: what it already holds is reused; a first build takes minutes)"
+say "building the extension with maturin (cargo --release in the workspace's target folder: what cargo build --release compiled there is reused)"
 # pip's own output is silent while cargo builds: cargo's lines are shown as they come, the
 # whole log only where the install fails
 log=$(mktemp -t vibrobed-pip-XXXXXX)
