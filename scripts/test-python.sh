@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The Python package's tests: builds and installs ./python into a fresh virtual environment
-# (pip fetches maturin, numpy, pytest and pandas), then runs pytest on python/tests. The tests that
+# (pip fetches maturin, numpy, pytest, pandas and dask[distributed]), then runs pytest on python/tests. The tests that
 # compare with the command-line tool use target/release/vibrobed (cargo build --release).
-# About 3 minutes from a clean checkout on 2 cores (the extension's release build).
+# After `cargo build --release`, about a minute to build the extension on 2 cores (its own
+# crates, pyo3 and numpy, and itself), then the tests.
 # usage: scripts/test-python.sh [VENV]   (default: a temporary folder, removed at the end)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,8 +20,8 @@ fi
 say() { echo "test-python: $*"; }
 say "a virtual environment in $venv"
 python3 -m venv "$venv"
-say "installing pytest and pandas (pip)"
-"$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas
+say "installing pytest, pandas and dask[distributed] (pip)"
+"$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas "dask[distributed]"
 say "building the extension with maturin (cargo --release in the workspace's target folder: what cargo build --release compiled there is reused)"
 # pip's own output is silent while cargo builds: cargo's lines are shown as they come, the
 # whole log only where the install fails

@@ -314,6 +314,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_counts, m)?)?;
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::run_member, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_table, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::cache_name, m)?)?;
     m.add_function(wrap_pyfunction!(parse_range, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -6,7 +6,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
-use vibrobed::app::sweep::{self as plan, MemberResult};
+use vibrobed::app::sweep::{self as plan, Member, MemberResult};
+use vibrobed::base::scenario::Scenario;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
 
 /// Runs every (frequency, Γ) point `replicas` times (seeds base, base + 1, …), on CPU threads
@@ -34,40 +35,16 @@ pub fn sweep<'py>(
     let backend: Backend = backend
         .parse()
         .map_err(|e: String| PyValueError::new_err(e.replace("--backend", "backend")))?;
-    let replicas = count_argument("replicas", replicas, plan::MAX_MEMBERS)? as u32;
     let threads = threads
         .map(|t| count_argument("threads", t, 4096))
         .transpose()?;
-    for (name, v) in [("frequencies", &frequencies), ("gammas", &gammas)] {
-        if v.is_empty() {
-            return Err(PyValueError::new_err(format!(
-                "{name}: give at least one value"
-            )));
-        }
-    }
-    vibrobed::app::run::positive_seconds("duration", duration).map_err(value_error)?;
-    let mut base = scenario.inner.clone();
-    if let Some(d) = duration {
-        base.time.duration = d;
-    }
-    base.validate().map_err(value_error)?;
+    let (base, all) = plan_of(scenario, &frequencies, &gammas, replicas, duration)?;
     // one writer in `out` at a time (a CLI sweep or another Python one is refused by name)
     let _lock = out
         .as_deref()
         .map(|d| vibrobed::io::lock::lock(d, "the sweep"))
         .transpose()
         .map_err(runtime_error)?;
-    let count = (frequencies.len() * gammas.len()).saturating_mul(replicas as usize);
-    if count > plan::MAX_MEMBERS {
-        return Err(PyValueError::new_err(format!(
-            "{count} members ({} frequencies × {} gammas × replicas {replicas}): at most {} in one sweep",
-            frequencies.len(),
-            gammas.len(),
-            plan::MAX_MEMBERS
-        )));
-    }
-    let all = plan::members(&base, &frequencies, &gammas, replicas);
-    plan::validate_members(&base, &all).map_err(value_error)?;
     // as `vibrobed sweep --out`: the same sweep goes on, another one is refused unless
     // `overwrite`
     let done = match &out {
@@ -175,6 +152,128 @@ pub fn sweep<'py>(
     finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
     write_out(out.as_deref(), &finished)?;
     table(py, &finished)
+}
+
+/// The sweep's base scenario (with `duration`) and its members, validated as `vibrobed sweep`
+/// validates them (a ValueError naming the argument).
+fn plan_of(
+    scenario: &PyScenario,
+    frequencies: &[f64],
+    gammas: &[f64],
+    replicas: i64,
+    duration: Option<f64>,
+) -> PyResult<(Scenario, Vec<Member>)> {
+    let replicas = count_argument("replicas", replicas, plan::MAX_MEMBERS)? as u32;
+    for (name, v) in [("frequencies", frequencies), ("gammas", gammas)] {
+        if v.is_empty() {
+            return Err(PyValueError::new_err(format!(
+                "{name}: give at least one value"
+            )));
+        }
+    }
+    vibrobed::app::run::positive_seconds("duration", duration).map_err(value_error)?;
+    let mut base = scenario.inner.clone();
+    if let Some(d) = duration {
+        base.time.duration = d;
+    }
+    base.validate().map_err(value_error)?;
+    let count = (frequencies.len() * gammas.len()).saturating_mul(replicas as usize);
+    if count > plan::MAX_MEMBERS {
+        return Err(PyValueError::new_err(format!(
+            "{count} members ({} frequencies × {} gammas × replicas {replicas}): at most {} in one sweep",
+            frequencies.len(),
+            gammas.len(),
+            plan::MAX_MEMBERS
+        )));
+    }
+    let all = plan::members(&base, frequencies, gammas, replicas);
+    plan::validate_members(&base, &all).map_err(value_error)?;
+    Ok((base, all))
+}
+
+/// A sweep planned for an executor: its base scenario (TOML, the duration applied) and its
+/// members (JSON, in sweep.csv's order), validated as `sweep` validates them. With `out`, the
+/// folder is claimed as `sweep(out=…)` claims it (its sweep-plan.json written; a folder
+/// holding another sweep refused unless `overwrite`).
+#[pyfunction]
+#[pyo3(signature = (scenario, frequencies, gammas, replicas = 1, duration = None, out = None, overwrite = false))]
+pub fn sweep_plan(
+    scenario: &PyScenario,
+    frequencies: Vec<f64>,
+    gammas: Vec<f64>,
+    replicas: i64,
+    duration: Option<f64>,
+    out: Option<PathBuf>,
+    overwrite: bool,
+) -> PyResult<(String, Vec<String>)> {
+    let (base, all) = plan_of(scenario, &frequencies, &gammas, replicas, duration)?;
+    if let Some(dir) = &out {
+        plan::continue_from(dir, &base, &all, overwrite).map_err(|e| {
+            PyValueError::new_err(
+                format!("{e:#}")
+                    .replace("--overwrite", "overwrite=True")
+                    .replace("another --out", "another out"),
+            )
+        })?;
+    }
+    let members = all
+        .iter()
+        .map(|m| serde_json::to_string(m).map_err(runtime_error))
+        .collect::<PyResult<_>>()?;
+    Ok((base.to_toml(), members))
+}
+
+/// One member of a planned sweep through the run cache `cache` (a `vibrobed run` folder per
+/// member, [`vibrobed::app::sweep::cache`]): its sweep.csv row and whether it ran (False:
+/// read from the cache). Runs on the CPU on `threads` threads, the GIL released.
+#[pyfunction]
+#[pyo3(signature = (base, member, cache, threads = 1))]
+pub fn run_member(
+    py: Python<'_>,
+    base: &str,
+    member: &str,
+    cache: PathBuf,
+    threads: i64,
+) -> PyResult<(String, bool)> {
+    let threads = count_argument("threads", threads, 4096)?;
+    let base = Scenario::from_toml(base).map_err(value_error)?;
+    let member: Member = serde_json::from_str(member).map_err(value_error)?;
+    let (result, ran) = py
+        .detach(|| plan::cache::run_member_cached(&cache, &base, &member, threads))
+        .map_err(runtime_error)?;
+    let text = plan::csv_text(&[result]);
+    Ok((text[plan::CSV_HEADER.len()..].to_string(), ran))
+}
+
+/// The name of a member's folder in the run cache (NAME-HASH).
+#[pyfunction]
+pub fn cache_name(base: &str, member: &str) -> PyResult<String> {
+    let base = Scenario::from_toml(base).map_err(value_error)?;
+    let member: Member = serde_json::from_str(member).map_err(value_error)?;
+    let dir = plan::cache::folder(std::path::Path::new(""), &base, &member);
+    Ok(dir.to_string_lossy().into_owned())
+}
+
+/// The sweep's table from its members' rows (any order; each as [`run_member`] gives it),
+/// in the plan's order; with `out`, sweep.csv and the phase diagram written there as `sweep`
+/// writes them.
+#[pyfunction]
+#[pyo3(signature = (members, rows, out = None))]
+pub fn sweep_table<'py>(
+    py: Python<'py>,
+    members: Vec<String>,
+    rows: Vec<String>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let all: Vec<Member> = members
+        .iter()
+        .map(|m| serde_json::from_str(m).map_err(value_error))
+        .collect::<PyResult<_>>()?;
+    let text = format!("{}{}", plan::CSV_HEADER, rows.concat());
+    let mut results = plan::parse_csv(&text, "a member's row").map_err(runtime_error)?;
+    results.sort_by_key(|r| all.iter().position(|m| *m == r.member));
+    write_out(out.as_deref(), &results)?;
+    table(py, &results)
 }
 
 /// `value` of the argument `name` as a count from 1 to `most`, else a ValueError naming it.

@@ -24,17 +24,20 @@ from . import _native
 
 __version__ = _native.__version__
 
-__all__ = ["Scenario", "Simulation", "Run", "read_run", "sweep", "__version__"]
+__all__ = ["Scenario", "Simulation", "Run", "read_run", "sweep", "run_many", "cache_folder",
+           "__version__"]
 
 
-def _table(columns):
-    """A dict of equal-length columns as a pandas DataFrame when pandas is installed, else
-    the dict of numpy arrays."""
+def _table(columns, **attrs):
+    """A dict of equal-length columns as a pandas DataFrame when pandas is installed (`attrs`
+    in its .attrs), else the dict of numpy arrays."""
     try:
         import pandas
     except ImportError:
         return {k: _np.asarray(v) for k, v in columns.items()}
-    return pandas.DataFrame({k: _np.asarray(v) for k, v in columns.items()})
+    frame = pandas.DataFrame({k: _np.asarray(v) for k, v in columns.items()})
+    frame.attrs.update(attrs)
+    return frame
 
 
 class _Progress:
@@ -363,7 +366,7 @@ def _values(name, v):
 
 
 def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
-          threads=None, out=None, overwrite=False, progress=None):
+          threads=None, out=None, overwrite=False, progress=None, executor=None, cache=None):
     """A phase diagram, as `vibrobed sweep` runs it: every (frequency in Hz, Γ) point
     `replicas` times. `frequency` and `gamma` are lists, numbers or "START:STOP:STEP";
     `duration` (s) replaces the scenario's; `out` (a folder) receives sweep.csv and
@@ -373,9 +376,32 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
     per logical CPU) are whole numbers from 1. Returns the table (a DataFrame with pandas, else a dict of
     arrays): frequency, gamma, replica, seed, settle_time, final_delta, mean_delta,
     enrichment_bottom/middle/top, state. `progress`: a bar of the members' shaking on
-    sys.stderr (None, the default: where it is a terminal; True: always; False: never)."""
+    sys.stderr (None, the default: where it is a terminal; True: always; False: never).
+
+    `executor` (any concurrent.futures.Executor: a ProcessPoolExecutor, Dask's
+    `Client.get_executor()`, submitit's for Slurm) runs each member as a task: a `vibrobed
+    run` on one CPU thread into its folder in the run cache (`cache`, default
+    `cache_folder()`), from which a finished member is read, not run again; giving `cache`
+    alone runs the members here, one after another, through the cache. The table is the
+    same, to the last digit, as the in-process sweep's; with pandas its `attrs["members_run"]`
+    counts the members that ran (the others came from the cache)."""
     if not isinstance(scenario, Scenario):
         scenario = Scenario.load(scenario)
+    if executor is not None or cache is not None:
+        base, members = _native.sweep_plan(
+            scenario._native,
+            _values("frequency", frequency),
+            _values("gamma", gamma),
+            replicas,
+            duration,
+            None if out is None else _os.fspath(out),
+            overwrite,
+        )
+        bar = _Progress("members", progress)
+        done = _through_cache([(base, m) for m in members], executor, cache, bar)
+        cols = _native.sweep_table(members, [row for row, _ in done],
+                                   None if out is None else _os.fspath(out))
+        return _table(cols, members_run=sum(ran for _, ran in done))
     bar = _Progress("member-steps", progress)
     cols = _native.sweep(
         scenario._native,
@@ -390,3 +416,80 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
         bar if bar.enabled else None,
     )
     return _table(cols)
+
+
+def cache_folder():
+    """Where the run cache of `sweep(executor=…)` and `run_many` lives unless told:
+    $VIBROBED_CACHE, else $XDG_CACHE_HOME/vibrobed/runs, else ~/.cache/vibrobed/runs. Each
+    member is a `vibrobed run` folder named NAME-HASH (the hash of its scenario as run and of
+    the engine's version); delete the folder, or any member's, to run them again."""
+    env = _os.environ.get("VIBROBED_CACHE")
+    if env:
+        return _Path(env)
+    base = _os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache"
+    return _Path(base) / "vibrobed" / "runs"
+
+
+def _run_member(base, member, cache, threads=1):
+    """One member through the run cache: (its sweep.csv row, whether it ran). What an
+    executor's task calls: importable by name in a worker process."""
+    from . import _native as native
+
+    return native.run_member(base, member, cache, threads)
+
+
+def _through_cache(tasks, executor, cache, bar):
+    """Every (base TOML, member JSON) of `tasks` through the cache, on `executor` (None:
+    here, one after another): [(row, ran)] in the tasks' order."""
+    cache = _os.fspath(cache_folder() if cache is None else cache)
+    n = len(tasks)
+    bar(0, n)
+    if executor is None:
+        out = []
+        for base, member in tasks:
+            out.append(_run_member(base, member, cache))
+            bar(len(out), n)
+        return out
+    futures = [executor.submit(_run_member, base, member, cache) for base, member in tasks]
+    out = []
+    for f in futures:
+        out.append(f.result())
+        bar(len(out), n)
+    return out
+
+
+def run_many(runs, executor=None, cache=None, progress=None):
+    """Runs each of `runs` — a Scenario (or a scenario file), or a tuple (scenario, seed,
+    duration) with either None for the scenario's own — as `vibrobed run` on one CPU thread
+    into its folder of the run cache (`cache`, default `cache_folder()`), on `executor` (any
+    concurrent.futures.Executor; None: here, one after another); a run the cache holds
+    finished is read, not run again. Returns the table of sweep.csv's columns, one row per
+    run in the order given, with `ran` (False: from the cache) and `folder` (the run's
+    folder, for `read_run`). The scenario must give its vibration by Γ."""
+    tasks, plans = [], []
+    for item in runs:
+        scen, seed, duration = (item if isinstance(item, tuple) else (item, None, None))
+        if not isinstance(scen, Scenario):
+            scen = Scenario.load(scen)
+        if seed is not None:
+            scen = scen.copy()
+            scen.set("seed", seed)
+        gamma = scen.get("vibration.gamma")
+        if gamma is None:
+            raise ValueError("run_many: give the scenario's vibration by gamma (Γ), not amplitude")
+        base, members = _native.sweep_plan(
+            scen._native, [scen.get("vibration.frequency")], [gamma], 1, duration)
+        tasks.append((base, members[0]))
+        plans.append(members[0])
+    bar = _Progress("runs", progress)
+    done = _through_cache(tasks, executor, cache, bar)
+    cache = cache_folder() if cache is None else _Path(cache)
+    columns = {}
+    for (base, member), (row, ran) in zip(tasks, done):
+        one = _native.sweep_table([member], [row])
+        for k, v in one.items():
+            columns.setdefault(k, []).extend(v)
+        columns.setdefault("ran", []).append(ran)
+        columns.setdefault("folder", []).append(
+            _os.fspath(cache / _native.cache_name(base, member)))
+    return _table(columns)

@@ -13,9 +13,14 @@ use crate::io::output::SeriesTable;
 pub fn read_csv(path: &Path) -> Result<Vec<MemberResult>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    parse_csv(&text, &path.display().to_string())
+}
+
+/// The rows of a sweep.csv's text (`origin` names it in an error), as [`read_csv`].
+pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<MemberResult>> {
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate().skip(1) {
-        let bad = || anyhow!("{} line {}: not a sweep.csv row", path.display(), k + 1);
+        let bad = || anyhow!("{origin} line {}: not a sweep.csv row", k + 1);
         // ten numbers, then the state (a failed member's quoted with its reason)
         let f: Vec<&str> = line.splitn(11, ',').collect();
         if f.len() != 11 {
@@ -106,9 +111,16 @@ pub fn continue_from(
 /// `sweep.csv`: one row per member; a member that failed has NaN figures and the state
 /// `"failed: REASON"`.
 pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
-    let mut t = String::from(
-        "frequency,gamma,replica,seed,settle_time,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n",
-    );
+    write_atomic(path, &csv_text(results))?;
+    Ok(())
+}
+
+/// The header of sweep.csv.
+pub const CSV_HEADER: &str = "frequency,gamma,replica,seed,settle_time,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n";
+
+/// sweep.csv's text: the header, then one row per member.
+pub fn csv_text(results: &[MemberResult]) -> String {
+    let mut t = String::from(CSV_HEADER);
     for r in results {
         let m = &r.member;
         if let Some(reason) = &r.reason {
@@ -139,8 +151,7 @@ pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
             r.state.name()
         );
     }
-    write_atomic(path, &t)?;
-    Ok(())
+    t
 }
 
 /// The member list of an emitted or finished sweep (`sweep.json`).
@@ -151,7 +162,7 @@ pub struct Plan {
 }
 
 /// The scenario of member `m`'s job: its point's, keeping every record.
-fn job_scenario(base: &Scenario, m: &Member) -> Scenario {
+pub(super) fn job_scenario(base: &Scenario, m: &Member) -> Scenario {
     let mut s = m.scenario(base);
     s.output.snapshots = true;
     s.output.series = true;
@@ -236,7 +247,7 @@ fn read_json(path: &Path) -> Result<serde_json::Value> {
 }
 
 /// A scenario's fingerprint: FNV-1a (64 bits) of its JSON with the keys in order.
-fn scenario_hash(s: &Scenario) -> u64 {
+pub(super) fn scenario_hash(s: &Scenario) -> u64 {
     let text = serde_json::to_value(s).map_or(String::new(), |v| v.to_string());
     text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
@@ -277,7 +288,7 @@ fn differing(a: &serde_json::Value, b: &serde_json::Value, at: &str, out: &mut V
 /// What is wrong with the run of `member` in `run` against the plan's scenario `base`: its
 /// run.json must say it finished, and hold the member's point and seed, the planned duration
 /// and steps, and otherwise the plan's scenario (the same hash). None when it belongs.
-fn mismatch(run: &Path, base: &Scenario, member: &Member) -> Result<Option<String>> {
+pub(super) fn mismatch(run: &Path, base: &Scenario, member: &Member) -> Result<Option<String>> {
     let path = run.join("run.json");
     let json = read_json(&path)?;
     let status = json["status"].as_str().unwrap_or("(none)");

@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 
+pub mod cache;
 mod diagram;
 pub mod ensemble;
 mod files;
@@ -37,7 +38,8 @@ mod runner;
 
 pub use diagram::{phase_diagram, point_states};
 pub use files::{
-    collect, continue_from, emit_jobs, finish, member_from_run, read_csv, write_csv, Plan,
+    collect, continue_from, csv_text, emit_jobs, finish, member_from_run, parse_csv, read_csv,
+    write_csv, Plan, CSV_HEADER,
 };
 pub(crate) use recorder::Recorder;
 

@@ -1,0 +1,125 @@
+"""Sweeps spread over other processes: a Dask LocalCluster, a process pool, the run cache.
+
+Each member runs as `vibrobed run` into its folder of the cache; the table must be the
+in-process sweep's to the last digit, a finished member is read from the cache and not run
+again, and a member whose worker is killed runs again on another."""
+
+import os
+import signal
+import threading
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import pytest
+
+import vibrobed
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = ROOT / "scenarios" / "mixture-c-200-45hz-g2.25.toml"
+ARGS = dict(frequency=[30.0], gamma="2:3:1", replicas=2, duration=0.05)
+
+
+def small():
+    return vibrobed.Scenario.load(SMALL).set("settle.max_time", 0.02)
+
+
+@pytest.fixture
+def scratch(tmp_path):
+    return tmp_path
+
+
+def in_process(scratch):
+    vibrobed.sweep(small(), out=scratch / "in", threads=1, **ARGS)
+    return (scratch / "in" / "sweep.csv").read_text()
+
+
+def test_a_sweep_on_a_dask_cluster_is_the_in_process_sweep_and_the_cache_runs_nothing_twice(
+        scratch):
+    distributed = pytest.importorskip("distributed")
+    want = in_process(scratch)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        ex = client.get_executor()
+        first = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", out=scratch / "d1",
+                               **ARGS)
+        again = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", out=scratch / "d2",
+                               **ARGS)
+    got = (scratch / "d1" / "sweep.csv").read_text()
+    print(f"in-process sweep.csv:\n{want}dask's:\n{got}"
+          f"members run: {first.attrs['members_run']}, then {again.attrs['members_run']}")
+    assert got == want, "the cluster's table differs from the in-process one"
+    assert (scratch / "d2" / "sweep.csv").read_text() == want
+    assert first.attrs["members_run"] == 4
+    assert again.attrs["members_run"] == 0, "a second call ran members the cache holds"
+    folders = sorted(p.name for p in (scratch / "cache").iterdir())
+    print(f"cache: {folders}")
+    assert len(folders) == 4 and all(f.startswith("f30-g") for f in folders)
+
+
+def test_a_process_pool_gives_the_same_table_and_a_torn_member_runs_again(scratch):
+    want = in_process(scratch)
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        t = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", out=scratch / "p",
+                           **ARGS)
+    assert (scratch / "p" / "sweep.csv").read_text() == want
+    assert t.attrs["members_run"] == 4
+    # a member's run torn (its run.json says running, as a killed job leaves it): run again
+    torn = sorted((scratch / "cache").iterdir())[1]
+    run_json = torn / "run.json"
+    run_json.write_text(run_json.read_text().replace('"finished"', '"running"'))
+    t = vibrobed.sweep(small(), cache=scratch / "cache", out=scratch / "p2", **ARGS)
+    print(f"after tearing {torn.name}: {t.attrs['members_run']} member(s) ran")
+    assert t.attrs["members_run"] == 1
+    assert (scratch / "p2" / "sweep.csv").read_text() == want
+
+
+def test_a_member_whose_dask_worker_is_killed_runs_again(scratch):
+    distributed = pytest.importorskip("distributed")
+    args = dict(ARGS, replicas=1, duration=0.3)
+    want_dir = scratch / "in"
+    vibrobed.sweep(small(), out=want_dir, threads=1, **args)
+    want = (want_dir / "sweep.csv").read_text()
+    cache = scratch / "cache"
+    cache.mkdir()
+    killed = {}
+
+    def kill_the_first_member_running():
+        # the event: a member's folder whose lock names its writer's pid (a run under way)
+        while not killed:
+            for lock in cache.glob("*/.lock"):
+                text = lock.read_text().split()
+                if len(text) > 1 and text[0] == "pid" and text[1].isdigit():
+                    pid = int(text[1])
+                    if pid != os.getpid():
+                        os.kill(pid, signal.SIGKILL)
+                        killed[lock.parent.name] = pid
+                        return
+            threading.Event().wait(0.01)
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        watcher = threading.Thread(target=kill_the_first_member_running, daemon=True)
+        watcher.start()
+        t = vibrobed.sweep(small(), executor=client.get_executor(), cache=cache,
+                           out=scratch / "d", **args)
+        watcher.join(timeout=1)
+    print(f"killed the worker {killed} mid-run; members run: {t.attrs['members_run']}")
+    assert killed, "no member was seen running"
+    assert (scratch / "d" / "sweep.csv").read_text() == want
+    name = next(iter(killed))
+    assert '"finished"' in (cache / name / "run.json").read_text()
+
+
+def test_run_many_reads_what_the_cache_holds(scratch):
+    runs = [(small(), 1, 0.03), (small(), 2, 0.03)]
+    first = vibrobed.run_many(runs, cache=scratch / "cache")
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        again = vibrobed.run_many(runs, executor=ex, cache=scratch / "cache")
+    print(first[["seed", "final_delta", "ran"]], again[["seed", "ran"]])
+    assert list(first["ran"]) == [True, True] and list(again["ran"]) == [False, False]
+    assert list(first["seed"]) == [1, 2]
+    assert list(first["final_delta"]) == list(again["final_delta"])
+    run = vibrobed.read_run(first["folder"][0])
+    assert len(run.series["t"]) > 0
