@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Python package's tests: builds and installs ./python into a fresh virtual environment
-# (pip fetches maturin, numpy, pytest, pandas and dask[distributed]), then runs pytest on python/tests. The tests that
+# (pip fetches maturin, numpy, pytest, pandas, dask[distributed], nbclient, ipykernel, matplotlib), then runs pytest on python/tests. The tests that
 # compare with the command-line tool use target/release/vibrobed (cargo build --release).
 # After `cargo build --release`, about a minute to build the extension on 2 cores (its own
 # crates, pyo3 and numpy, and itself), then the tests.
@@ -20,8 +20,10 @@ fi
 say() { echo "test-python: $*"; }
 say "a virtual environment in $venv"
 python3 -m venv "$venv"
-say "installing pytest, pandas and dask[distributed] (pip)"
-"$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas "dask[distributed]"
+say "installing pytest, pandas, dask[distributed] and the notebook's runner (pip)"
+# the tour notebook's runner pinned (docs/notebooks/tour.ipynb runs in python/tests)
+"$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas "dask[distributed]" \
+    nbclient==0.11.0 nbformat==5.10.4 ipykernel==7.4.0 matplotlib
 say "building the extension with maturin (cargo --release in the workspace's target folder: what cargo build --release compiled there is reused)"
 # pip's own output is silent while cargo builds: cargo's lines are shown as they come, the
 # whole log only where the install fails
