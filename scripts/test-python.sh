@@ -23,7 +23,7 @@ python3 -m venv "$venv"
 say "installing pytest, pandas, dask[distributed] and the notebook's runner (pip)"
 # the tour notebook's runner pinned (docs/notebooks/tour.ipynb runs in python/tests)
 "$venv/bin/pip" install --quiet --disable-pip-version-check pytest pandas "dask[distributed]" \
-    nbclient==0.11.0 nbformat==5.10.4 ipykernel==7.4.0 matplotlib
+    nbclient==0.11.0 nbformat==5.11.1 ipykernel==7.4.0 matplotlib
 say "building the extension with maturin (cargo --release in the workspace's target folder: what cargo build --release compiled there is reused)"
 # pip's own output is silent while cargo builds: cargo's lines are shown as they come, the
 # whole log only where the install fails
