@@ -185,7 +185,37 @@ fn real_main(cli: Cli) -> Result<()> {
             );
             Ok(())
         }
-        Command::Report { cases, out } => {
+        Command::Report {
+            emit_jobs: Some(dir),
+            cases,
+            seeds,
+            scenarios,
+            ..
+        } => {
+            let e = vibrobed::app::report::jobs::emit_jobs(
+                &cases,
+                &scenarios,
+                seeds.unwrap_or(1),
+                &dir,
+            )?;
+            vibrobed::say!(
+                "{} runs wanted ({} seeds of {} cases, with air and in vacuum): {} finished and {} failed kept; {} to resume and {} to start as jobs in {}/jobs.txt (`parallel -j 2 < {}/jobs.txt`, or `sbatch {}/report.slurm`), then `{} report {}`",
+                e.wanted,
+                seeds.unwrap_or(1),
+                vibrobed::app::report::CASES.len(),
+                e.finished,
+                e.failed,
+                e.resumes,
+                e.starts,
+                dir.display(),
+                dir.display(),
+                dir.display(),
+                vibrobed::app::run::command_form(),
+                cases.display()
+            );
+            Ok(())
+        }
+        Command::Report { cases, out, .. } => {
             let n = vibrobed::app::report::report(&cases, &out)?;
             vibrobed::say!("{n} cases in {}", out.display());
             Ok(())

@@ -541,3 +541,99 @@ fn a_record_of_an_older_analysis_is_not_judged_beside_todays() {
         &["analysis version 1", "of version 3"],
     );
 }
+
+/// `report CASES --seeds N --emit-jobs DIR` writes a job for each run the cases lack: a
+/// finished or a failed run is kept (a failed run is a result, never replaced), one stopped
+/// with its checkpoint is resumed, a missing one is started at the seed's duration with a
+/// scenario of its seed; the Slurm array spans the jobs.
+#[test]
+fn report_emits_the_runs_the_cases_lack_as_jobs_keeping_failed_runs() {
+    let d = scratch("emit");
+    let cases = d.join("cases");
+    let mk = |name: &str, status: &str, checkpoint: bool| {
+        let run = cases.join(name);
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::write(
+            run.join("run.json"),
+            format!("{{\"status\": \"{status}\"}}"),
+        )
+        .unwrap();
+        if checkpoint {
+            std::fs::write(run.join("checkpoint.bin"), b"x").unwrap();
+        }
+    };
+    mk("mixture-a", "finished", false);
+    mk("mixture-a-vacuum", "failed", false);
+    mk("mixture-a.seed2", "running", true);
+    mk("table2-600-7.0hz-g2.0.seed2", "running", false);
+    let jobs = d.join("jobs");
+    let (code, err, stderr) = vibrobed(&[
+        "report",
+        cases.to_str().unwrap(),
+        "--seeds",
+        "2",
+        "--emit-jobs",
+        jobs.to_str().unwrap(),
+    ]);
+    println!("{}", err.trim());
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        err.contains("52 runs wanted") && err.contains("1 finished and 1 failed kept"),
+        "{err}"
+    );
+    assert!(err.contains("1 to resume and 49 to start"), "{err}");
+    let text = std::fs::read_to_string(jobs.join("jobs.txt")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 50);
+    let out_of = |l: &str| {
+        l.rsplit(' ')
+            .next()
+            .unwrap()
+            .rsplit('/')
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    let outs: Vec<String> = lines
+        .iter()
+        .filter(|l| l.contains(" run "))
+        .map(|l| out_of(l))
+        .collect();
+    for kept in ["mixture-a", "mixture-a-vacuum"] {
+        assert!(
+            !lines.iter().any(|l| l.ends_with(&format!("/{kept}"))),
+            "{kept} is kept, not run again"
+        );
+    }
+    let resume: Vec<&&str> = lines.iter().filter(|l| l.contains(" resume ")).collect();
+    assert_eq!(resume.len(), 1);
+    assert!(resume[0].contains("/mixture-a.seed2 "), "{}", resume[0]);
+    // a torn run without a checkpoint starts again; its twin's seed 2 too
+    for name in [
+        "table2-600-7.0hz-g2.0.seed2",
+        "table2-600-7.0hz-g2.0-vacuum.seed2",
+    ] {
+        assert!(outs.contains(&name.to_string()), "no job for {name}");
+    }
+    let t600 = lines
+        .iter()
+        .find(|l| l.ends_with("/table2-600-7.0hz-g2.0.seed2"))
+        .unwrap();
+    assert!(t600.contains("--duration 5 "), "the seed's 5 s: {t600}");
+    let point =
+        std::fs::read_to_string(jobs.join("points/table2-600-7.0hz-g2.0-vacuum.seed2.toml"))
+            .unwrap();
+    assert!(point.lines().any(|l| l.trim() == "seed = 2"), "{point}");
+    let slurm = std::fs::read_to_string(jobs.join("report.slurm")).unwrap();
+    assert!(slurm.contains("#SBATCH --array=0-49"), "{slurm}");
+    let (code, _, err) = vibrobed(&[
+        "report",
+        cases.to_str().unwrap(),
+        "--seeds",
+        "0",
+        "--emit-jobs",
+        jobs.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--seeds = 0"), "{err}");
+}

@@ -225,7 +225,7 @@ pub enum Command {
     /// `<case>.seedK` for seed K), judged phenomenon by phenomenon; the runs kept by an earlier
     /// report (`<out stem>/runs/`) are judged with them.
     #[command(
-        after_help = "Example:\n  for f in scenarios/*.toml; do vibrobed run $f --out cases/$(basename $f .toml) --duration 1; done\n  vibrobed report cases --out docs/results.md"
+        after_help = "Examples:\n  for f in scenarios/*.toml; do vibrobed run $f --out cases/$(basename $f .toml) --duration 1; done\n  vibrobed report cases --out docs/results.md\n  vibrobed report cases --seeds 6 --emit-jobs jobs    (the runs still lacking, as jobs)\n  parallel -j 2 < jobs/jobs.txt   (or: sbatch jobs/report.slurm), then vibrobed report cases"
     )]
     Report {
         /// Folder of run folders named after the scenario files.
@@ -233,6 +233,17 @@ pub enum Command {
         /// The Markdown file to write; its pictures go beside it, in a folder of the same stem.
         #[arg(long, default_value = "docs/results.md")]
         out: PathBuf,
+        /// With --emit-jobs: the seeds each case and its vacuum twin are to have.
+        #[arg(long, requires = "emit_jobs")]
+        seeds: Option<u32>,
+        /// Write the runs CASES still lacks for --seeds (finished and failed runs kept, stopped
+        /// ones resumed) as jobs into this folder (jobs.txt for GNU parallel, report.slurm),
+        /// instead of the report.
+        #[arg(long, value_name = "DIR", requires = "seeds")]
+        emit_jobs: Option<PathBuf>,
+        /// The scenario files of the cases (with --emit-jobs).
+        #[arg(long, default_value = "scenarios")]
+        scenarios: PathBuf,
     },
     /// List the GPU adapters wgpu sees (WGPU_BACKEND chooses the backends; Vulkan by default).
     #[command(

@@ -18,6 +18,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 mod between;
+pub mod jobs;
 pub mod judge;
 mod measure;
 mod pictures;
