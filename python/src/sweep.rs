@@ -326,3 +326,58 @@ fn table<'py>(py: Python<'py>, results: &[MemberResult]) -> PyResult<Bound<'py, 
     )?;
     Ok(d)
 }
+
+/// The runs `vibrobed report CASES` lacks for `seeds` seeds of every case and its vacuum twin,
+/// written as `vibrobed report --emit-jobs JOBS` writes them (jobs.txt, report.slurm,
+/// points/), returned as dicts: resume (bool), point (the scenario file to start, or None),
+/// duration (s), out (the run's folder in CASES).
+#[pyfunction]
+#[pyo3(signature = (cases, seeds, jobs, scenarios))]
+pub fn report_jobs<'py>(
+    py: Python<'py>,
+    cases: PathBuf,
+    seeds: i64,
+    jobs: PathBuf,
+    scenarios: PathBuf,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let seeds = count_argument("seeds", seeds, 10_000)? as u32;
+    let e = vibrobed::app::report::jobs::emit_jobs(&cases, &scenarios, seeds, &jobs)
+        .map_err(value_error)?;
+    e.jobs
+        .iter()
+        .map(|j| {
+            let d = PyDict::new(py);
+            d.set_item("resume", j.resume)?;
+            d.set_item("point", j.point.as_ref().map(|p| p.display().to_string()))?;
+            d.set_item("duration", j.duration)?;
+            d.set_item("out", j.out.display().to_string())?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// Runs one of [`report_jobs`]'s jobs here (CPU, `threads` threads, the GIL released):
+/// "finished", or "failed: REASON" for a run the health checks stopped (a result the report
+/// keeps, not an error).
+#[pyfunction]
+#[pyo3(signature = (resume, point, duration, out, threads = 1))]
+pub fn run_report_job(
+    py: Python<'_>,
+    resume: bool,
+    point: Option<PathBuf>,
+    duration: f64,
+    out: PathBuf,
+    threads: i64,
+) -> PyResult<String> {
+    let threads = count_argument("threads", threads, 4096)?;
+    let job = vibrobed::app::report::jobs::Job {
+        resume,
+        point,
+        duration,
+        out,
+    };
+    Ok(match py.detach(|| job.run(threads)) {
+        Ok(_) => "finished".into(),
+        Err(e) => format!("failed: {}", format!("{e:#}").lines().next().unwrap_or("")),
+    })
+}

@@ -17,6 +17,12 @@ import vibrobed
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "scenarios" / "mixture-c-200-45hz-g2.25.toml"
 ARGS = dict(frequency=[30.0], gamma="2:3:1", replicas=2, duration=0.05)
+CASES_OF_THE_REPORT = [
+    "mixture-a", "mixture-a-20hz-g2.0", "mixture-a-30hz-g3.0", "mixture-a-40hz-g4.0",
+    "mixture-b-30hz-g3.0", "mixture-c-200-45hz-g2.25", "mixture-c-600-45hz-g2.25",
+    "mixture-c-600-9hz-g2.0", "partition-cell-45hz-g2.25", "table2-1000-6.3hz-g1.6",
+    "table2-1000-7.0hz-g2.0", "table2-600-6.3hz-g1.6", "table2-600-7.0hz-g2.0",
+]
 
 
 def small():
@@ -123,3 +129,35 @@ def test_run_many_reads_what_the_cache_holds(scratch):
     assert list(first["final_delta"]) == list(again["final_delta"])
     run = vibrobed.read_run(first["folder"][0])
     assert len(run.series["t"]) > 0
+
+
+def test_the_reports_missing_seeds_run_on_an_executor(scratch):
+    """`report_jobs` finds what the cases lack (finished and failed runs kept), and
+    `run_report_jobs` runs the jobs on a process pool into the cases' folders; asked again,
+    nothing is left. The jobs' durations are cut to 10 ms here (the seed's are seconds)."""
+    cases = scratch / "cases"
+    for case in CASES_OF_THE_REPORT:
+        for twin in (case, case + "-vacuum"):
+            for name in (twin, twin + ".seed2"):
+                (cases / name).mkdir(parents=True)
+                status = "failed" if name == "mixture-a-vacuum.seed2" else "finished"
+                (cases / name / "run.json").write_text(f'{{"status": "{status}"}}')
+    for name in ("table2-600-7.0hz-g2.0.seed2", "table2-600-7.0hz-g2.0-vacuum.seed2"):
+        (cases / name / "run.json").unlink()
+    jobs = vibrobed.report_jobs(cases, 2, scratch / "jobs", scenarios=ROOT / "scenarios")
+    print([(Path(j["out"]).name, j["duration"], j["resume"]) for j in jobs])
+    assert sorted(Path(j["out"]).name for j in jobs) == [
+        "table2-600-7.0hz-g2.0-vacuum.seed2", "table2-600-7.0hz-g2.0.seed2"]
+    assert all(j["duration"] == 5.0 and not j["resume"] for j in jobs)
+    assert (scratch / "jobs" / "report.slurm").exists()
+    for j in jobs:
+        j["duration"] = 0.01
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        outcomes = vibrobed.run_report_jobs(jobs, executor=ex)
+    print(outcomes)
+    assert outcomes == ["finished", "finished"]
+    for j in jobs:
+        run = vibrobed.read_run(j["out"])
+        assert run.scenario.get("seed") == 2
+        assert '"finished"' in (Path(j["out"]) / "run.json").read_text()
+    assert vibrobed.report_jobs(cases, 2, scratch / "jobs", scenarios=ROOT / "scenarios") == []

@@ -25,7 +25,7 @@ from . import _native
 __version__ = _native.__version__
 
 __all__ = ["Scenario", "Simulation", "Run", "read_run", "sweep", "run_many", "cache_folder",
-           "__version__"]
+           "report_jobs", "run_report_jobs", "__version__"]
 
 
 def _table(columns, **attrs):
@@ -493,3 +493,41 @@ def run_many(runs, executor=None, cache=None, progress=None):
         columns.setdefault("folder", []).append(
             _os.fspath(cache / _native.cache_name(base, member)))
     return _table(columns)
+
+
+def report_jobs(cases, seeds, jobs, scenarios="scenarios"):
+    """The runs `vibrobed report CASES` still lacks for `seeds` seeds of every paper case and
+    its vacuum twin, as `vibrobed report CASES --seeds N --emit-jobs JOBS` finds them (and
+    writes jobs.txt, report.slurm and points/ into `jobs`): a list of dicts, each `resume`
+    (go on from its checkpoint) or a scenario file `point` to start, its `duration` (s) and its
+    folder `out` in CASES. Finished and failed runs are kept as they are."""
+    return _native.report_jobs(_os.fspath(cases), seeds, _os.fspath(jobs), _os.fspath(scenarios))
+
+
+def _run_report_job(job):
+    """One job of `report_jobs`, here: "finished" or "failed: REASON". What an executor's
+    task calls."""
+    from . import _native as native
+
+    return native.run_report_job(job["resume"], job["point"], job["duration"], job["out"])
+
+
+def run_report_jobs(jobs, executor=None, progress=None):
+    """Runs `report_jobs`'s jobs, each on one CPU thread with a checkpoint every simulated
+    second, on `executor` (any concurrent.futures.Executor; None: here, one after another);
+    returns each job's outcome ("finished", or "failed: REASON" for a run the health checks
+    stopped, a result the report keeps). Then `vibrobed report CASES` judges them."""
+    bar = _Progress("runs", progress)
+    bar(0, len(jobs))
+    if executor is None:
+        out = []
+        for job in jobs:
+            out.append(_run_report_job(job))
+            bar(len(out), len(jobs))
+        return out
+    futures = [executor.submit(_run_report_job, dict(job)) for job in jobs]
+    out = []
+    for f in futures:
+        out.append(f.result())
+        bar(len(out), len(jobs))
+    return out

@@ -13,6 +13,35 @@ use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// One run the report lacks: to resume from its checkpoint, or to start from `point` (the
+/// case's scenario with its seed) for `duration` s; into `out` either way.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    pub resume: bool,
+    pub point: Option<PathBuf>,
+    pub duration: f64,
+    pub out: PathBuf,
+}
+
+impl Job {
+    /// Runs it here as `vibrobed run`/`resume` would (CPU, `threads` threads, a checkpoint
+    /// every simulated second).
+    pub fn run(&self, threads: usize) -> Result<crate::app::run::RunSummary> {
+        use crate::app::run::{prepare, resume, run, RunOptions};
+        let opts = RunOptions {
+            backend: crate::sim::backend::Backend::Cpu,
+            threads: Some(threads),
+            checkpoint_every: Some(1.0),
+            overwrite: !self.resume,
+            ..RunOptions::new(&self.out)
+        };
+        match &self.point {
+            Some(point) if !self.resume => run(prepare(point, Some(self.duration))?, &opts),
+            _ => resume(&self.out, &opts),
+        }
+    }
+}
+
 /// What [`emit_jobs`] found and wrote.
 #[derive(Debug, Default, PartialEq)]
 pub struct Emitted {
@@ -24,6 +53,8 @@ pub struct Emitted {
     /// Jobs written: runs to resume from their checkpoint, runs to start.
     pub resumes: usize,
     pub starts: usize,
+    /// The jobs, in jobs.txt's order.
+    pub jobs: Vec<Job>,
 }
 
 /// The status in a run folder's run.json, if it has one.
@@ -70,6 +101,12 @@ pub fn emit_jobs(cases: &Path, scenarios: &Path, seeds: u32, dir: &Path) -> Resu
                     Some("failed") => e.failed += 1,
                     Some(_) if run.join("checkpoint.bin").exists() => {
                         e.resumes += 1;
+                        e.jobs.push(Job {
+                            resume: true,
+                            point: None,
+                            duration,
+                            out: run.clone(),
+                        });
                         let _ = writeln!(
                             jobs,
                             "${{VIBROBED:-vibrobed}} resume {} --backend cpu --threads 1 --quiet",
@@ -82,6 +119,12 @@ pub fn emit_jobs(cases: &Path, scenarios: &Path, seeds: u32, dir: &Path) -> Resu
                         s.seed = k as u64;
                         let point = points.join(format!("{name}.toml"));
                         write_atomic(&point, &s.to_toml())?;
+                        e.jobs.push(Job {
+                            resume: false,
+                            point: Some(point.clone()),
+                            duration,
+                            out: run.clone(),
+                        });
                         let _ = writeln!(
                             jobs,
                             "${{VIBROBED:-vibrobed}} run {} --duration {duration} --backend cpu --threads 1 --quiet --checkpoint-every 1 --overwrite --out {}",
