@@ -7,8 +7,10 @@
 //! that `vibrobed report CASES` then judges them.
 
 use super::{seed_duration, CASES};
+use crate::app::run::{prepare, resume, run, RunOptions, RunSummary};
 use crate::base::scenario::Scenario;
 use crate::io::output::write_atomic;
+use crate::sim::backend::Backend;
 use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -26,10 +28,9 @@ pub struct Job {
 impl Job {
     /// Runs it here as `vibrobed run`/`resume` would (CPU, `threads` threads, a checkpoint
     /// every simulated second).
-    pub fn run(&self, threads: usize) -> Result<crate::app::run::RunSummary> {
-        use crate::app::run::{prepare, resume, run, RunOptions};
+    pub fn run(&self, threads: usize) -> Result<RunSummary> {
         let opts = RunOptions {
-            backend: crate::sim::backend::Backend::Cpu,
+            backend: Backend::Cpu,
             threads: Some(threads),
             checkpoint_every: Some(1.0),
             overwrite: !self.resume,

@@ -5,9 +5,11 @@
 use super::RunRecords;
 use crate::io::export::plots::png_and_svg;
 use crate::io::render::sig3;
+use crate::io::text::centred;
 use crate::io::text::{font, FAMILY};
 use crate::measure::analysis::convection::Drift;
 use crate::measure::analysis::gas::GasMean;
+use crate::measure::analysis::surface::{heap, tilt};
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -73,7 +75,7 @@ where
     let (all_w, _) = root.dim_in_pixel();
     let (head, body) = root.split_vertically(HEAD_PX);
     let mid = all_w as i32 / 2;
-    let centred = |size: u32| text(size).color(&BLACK).pos(crate::io::text::centred());
+    let centred = |size: u32| text(size).color(&BLACK).pos(centred());
     head.draw_text(&f.title, &centred(16), (mid, 16))
         .map_err(err)?;
     head.draw_text(&f.note, &centred(13), (mid, 38))
@@ -315,8 +317,8 @@ pub fn surface(rec: &RunRecords, h: &[Option<f64>], sd: &[Option<f64>], dir: &Pa
     let title = format!(
         "free surface h(x) at the strobe phase: mean of {} snapshots, band ± 1 s.d.; mean profile's tilt {}, heap {}",
         rec.strobe.len(),
-        deg(crate::measure::analysis::surface::tilt(h, width)),
-        deg(crate::measure::analysis::surface::heap(h, width).map(|x| x.angle)),
+        deg(tilt(h, width)),
+        deg(heap(h, width).map(|x| x.angle)),
     );
     png_and_svg!(&png, &svg, (WIDTH_PX, 400), |root| draw_surface(
         &root, w, &pts, &band, &title
