@@ -20,7 +20,7 @@ impl GpuEngine {
     }
 
     /// What the checks read: the control record, the fused kernel's counts and the gas
-    /// solve's, as (buffer, first byte, bytes).
+    /// solve's, as (buffer, first byte, bytes), in the order [`ChecksRead::parse`] reads them.
     pub(crate) fn checks_parts(&self) -> Vec<(&wgpu::Buffer, u64, u64)> {
         let r = self.replicas as u64;
         let mut parts = vec![(&self.control, 0, std::mem::size_of::<Control>() as u64)];
@@ -38,24 +38,15 @@ impl GpuEngine {
     /// the adapter. One read-back for all of it; the counts go on from there.
     pub(crate) fn control_and_completion(&mut self) -> (Control, Option<SimError>) {
         let read = self.read_parts(&self.checks_parts());
-        self.judge_checks(&read)
+        let checks = ChecksRead::parse(self, &read);
+        self.judge_checks(&checks)
     }
 
-    /// [`GpuEngine::control_and_completion`] of the bytes the parts of
-    /// [`GpuEngine::checks_parts`] read.
-    pub(crate) fn judge_checks(&mut self, read: &[Vec<u8>]) -> (Control, Option<SimError>) {
-        let control: Control = bytemuck::pod_read_unaligned(&read[0]);
-        let mut next = 1;
-        let done: Option<Vec<u32>> = self.fused.as_ref().map(|_| {
-            next += 1;
-            bytemuck::pod_collect_to_vec(&read[next - 1])
-        });
-        let gas: Option<Vec<GasControl>> = self
-            .gas
-            .as_ref()
-            .map(|_| bytemuck::pod_collect_to_vec(&read[next]));
-        let failure = self.incomplete(done.as_deref(), gas.as_deref());
-        (control, failure)
+    /// The control record of `checks` and whether every dispatch since the last check
+    /// finished (the counts go on from here).
+    pub(crate) fn judge_checks(&mut self, checks: &ChecksRead) -> (Control, Option<SimError>) {
+        let failure = self.incomplete(checks.done.as_deref(), checks.gas.as_deref());
+        (checks.control, failure)
     }
 
     /// The first bed whose counts fall short of what was dispatched, as an error.
@@ -115,5 +106,36 @@ impl GpuEngine {
             }
         }
         None
+    }
+}
+
+/// The checks' read-back by name: the parts of [`GpuEngine::checks_parts`] decoded.
+pub(crate) struct ChecksRead {
+    pub control: Control,
+    /// Each bed's invocation-steps finished whole (with the fused step).
+    pub done: Option<Vec<u32>>,
+    /// Each bed's gas control record: its solves finished whole and the last residual (with
+    /// air).
+    pub gas: Option<Vec<GasControl>>,
+}
+
+impl ChecksRead {
+    /// Decodes the first parts of `read` as [`GpuEngine::checks_parts`] laid them out; the
+    /// count of parts it took is [`ChecksRead::parts`].
+    pub(crate) fn parse(e: &GpuEngine, read: &[Vec<u8>]) -> ChecksRead {
+        let mut parts = read.iter();
+        let mut next = || parts.next().expect("a part of the checks' read-back");
+        let control: Control = bytemuck::pod_read_unaligned(&next()[..]);
+        let done = e
+            .fused
+            .as_ref()
+            .map(|_| bytemuck::pod_collect_to_vec(next()));
+        let gas = e.gas.as_ref().map(|_| bytemuck::pod_collect_to_vec(next()));
+        ChecksRead { control, done, gas }
+    }
+
+    /// How many parts of a read-back the checks take (the bed's follow).
+    pub(crate) fn parts(e: &GpuEngine) -> usize {
+        1 + e.fused.is_some() as usize + e.gas.is_some() as usize
     }
 }

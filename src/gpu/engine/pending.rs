@@ -5,9 +5,9 @@
 //! bed's particles, forces, gas grid and the completion and overflow checks of
 //! [`Engine::failure`] in one submission, judged exactly as the blocking read-backs judge them.
 
+use super::complete::ChecksRead;
 use super::*;
 use crate::base::gas::GasCell;
-use crate::gpu::gas::GasControl;
 use std::future::Future;
 use std::mem::size_of;
 use std::pin::Pin;
@@ -150,21 +150,27 @@ impl GpuEngine {
     /// for the same bytes (a dispatch that stopped short, an overflow). The completion counts
     /// go on from here, as after `failure`.
     pub fn finish_read(&mut self, read: Vec<Vec<u8>>) -> Result<FrameRead, SimError> {
-        let checks = self.checks_parts().len();
-        let (control, incomplete) = self.judge_checks(&read[..checks]);
+        let n = ChecksRead::parts(self);
+        let checks = ChecksRead::parse(self, &read[..n]);
+        let (control, incomplete) = self.judge_checks(&checks);
         if let Some(e) = failure_of(control, incomplete) {
             return Err(e);
         }
-        let gas = self.gas.as_ref().map(|_| {
-            let control: GasControl = bytemuck::pod_read_unaligned(&read[checks - 1][..16]);
-            (
-                bytemuck::pod_collect_to_vec(&read[checks + 2]),
-                control.residual,
-            )
-        });
+        // the bed's parts, as begin_read laid them out after the checks
+        let mut bed = read[n..].iter();
+        let mut next = || bed.next().expect("a part of the bed's read-back");
+        let particles = bytemuck::pod_collect_to_vec(next());
+        let forces = bytemuck::pod_collect_to_vec(next());
+        // the residual of the last solve: the first bed's control record
+        let gas = match (&self.gas, &checks.gas) {
+            (Some(_), Some(control)) => {
+                Some((bytemuck::pod_collect_to_vec(next()), control[0].residual))
+            }
+            _ => None,
+        };
         Ok(FrameRead {
-            particles: bytemuck::pod_collect_to_vec(&read[checks]),
-            forces: bytemuck::pod_collect_to_vec(&read[checks + 1]),
+            particles,
+            forces,
             gas,
         })
     }
