@@ -65,6 +65,7 @@ pub fn seed_times(case: &str) -> Option<&'static [f64]> {
 /// experiment that set the case against what may explain it.
 pub fn study(case: &str) -> Option<(&'static str, &'static str)> {
     match case {
+        "mixture-a" => Some(("convection", "mixture-a-rolls")),
         "mixture-c-200-45hz-g2.25" => Some(("heavy on top", "c200-width")),
         "mixture-c-600-9hz-g2.0" => Some(("top and bottom", "c600-9hz-20s")),
         c if c.starts_with("partition") => Some(("chamber separation", "partition-geometry")),
