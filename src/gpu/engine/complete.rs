@@ -3,7 +3,7 @@
 //! shaders/shared.wgsl `budget_left`), and the host checks the counts against what it
 //! dispatched, at the read-back of the control record it makes at each record of a run.
 
-use super::pending::{copy_parts, split};
+use super::pending::{copy_parts, split, ChecksRead};
 use super::*;
 use crate::gpu::describe;
 use crate::gpu::fused::CUT_VARIABLE;
@@ -106,36 +106,5 @@ impl GpuEngine {
             }
         }
         None
-    }
-}
-
-/// The checks' read-back by name: the parts of [`GpuEngine::checks_parts`] decoded.
-pub(crate) struct ChecksRead {
-    pub control: Control,
-    /// Each bed's invocation-steps finished whole (with the fused step).
-    pub done: Option<Vec<u32>>,
-    /// Each bed's gas control record: its solves finished whole and the last residual (with
-    /// air).
-    pub gas: Option<Vec<GasControl>>,
-}
-
-impl ChecksRead {
-    /// Decodes the first parts of `read` as [`GpuEngine::checks_parts`] laid them out; the
-    /// count of parts it took is [`ChecksRead::parts`].
-    pub(crate) fn parse(e: &GpuEngine, read: &[Vec<u8>]) -> ChecksRead {
-        let mut parts = read.iter();
-        let mut next = || parts.next().expect("a part of the checks' read-back");
-        let control: Control = bytemuck::pod_read_unaligned(&next()[..]);
-        let done = e
-            .fused
-            .as_ref()
-            .map(|_| bytemuck::pod_collect_to_vec(next()));
-        let gas = e.gas.as_ref().map(|_| bytemuck::pod_collect_to_vec(next()));
-        ChecksRead { control, done, gas }
-    }
-
-    /// How many parts of a read-back the checks take (the bed's follow).
-    pub(crate) fn parts(e: &GpuEngine) -> usize {
-        1 + e.fused.is_some() as usize + e.gas.is_some() as usize
     }
 }

@@ -5,9 +5,9 @@
 //! bed's particles, forces, gas grid and the completion and overflow checks of
 //! [`Engine::failure`] in one submission, judged exactly as the blocking read-backs judge them.
 
-use super::complete::ChecksRead;
 use super::*;
 use crate::base::gas::GasCell;
+use crate::gpu::gas::GasControl;
 use std::future::Future;
 use std::mem::size_of;
 use std::pin::Pin;
@@ -173,5 +173,36 @@ impl GpuEngine {
             forces,
             gas,
         })
+    }
+}
+
+/// The checks' read-back by name: the parts of [`GpuEngine::checks_parts`] decoded.
+pub(crate) struct ChecksRead {
+    pub control: Control,
+    /// Each bed's invocation-steps finished whole (with the fused step).
+    pub done: Option<Vec<u32>>,
+    /// Each bed's gas control record: its solves finished whole and the last residual (with
+    /// air).
+    pub gas: Option<Vec<GasControl>>,
+}
+
+impl ChecksRead {
+    /// Decodes the first parts of `read` as [`GpuEngine::checks_parts`] laid them out; the
+    /// count of parts it took is [`ChecksRead::parts`].
+    pub(crate) fn parse(e: &GpuEngine, read: &[Vec<u8>]) -> ChecksRead {
+        let mut parts = read.iter();
+        let mut next = || parts.next().expect("a part of the checks' read-back");
+        let control: Control = bytemuck::pod_read_unaligned(&next()[..]);
+        let done = e
+            .fused
+            .as_ref()
+            .map(|_| bytemuck::pod_collect_to_vec(next()));
+        let gas = e.gas.as_ref().map(|_| bytemuck::pod_collect_to_vec(next()));
+        ChecksRead { control, done, gas }
+    }
+
+    /// How many parts of a read-back the checks take (the bed's follow).
+    pub(crate) fn parts(e: &GpuEngine) -> usize {
+        1 + e.fused.is_some() as usize + e.gas.is_some() as usize
     }
 }
