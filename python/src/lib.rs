@@ -301,6 +301,14 @@ fn parse_range(flag: &str, text: &str) -> PyResult<Vec<f64>> {
     vibrobed::app::sweep::parse_range(flag, text).map_err(value_error)
 }
 
+/// Tells `progress(done, total)`, when given (a progress bar's callback), what is done.
+pub(crate) fn tell(progress: Option<&Bound<'_, PyAny>>, done: u64, total: u64) -> PyResult<()> {
+    match progress {
+        Some(f) => f.call1((done, total)).map(|_| ()),
+        None => Ok(()),
+    }
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     vibrobed::gpu::give_loader_a_runtime_dir();

@@ -255,12 +255,7 @@ impl PySimulation {
         self.drive_to(py, &busy, None, &|_| Ok(()))?;
         let start = self.lock().sim.step;
         let target = start + n;
-        let tell = |step: u64| -> PyResult<()> {
-            match progress {
-                Some(f) => f.call1((step.saturating_sub(start).min(n), n)).map(|_| ()),
-                None => Ok(()),
-            }
-        };
+        let tell = |step: u64| crate::tell(progress, step.saturating_sub(start).min(n), n);
         tell(start)?;
         self.drive_to(py, &busy, Some(target), &tell)?;
         Ok(self.lock().sim.time())

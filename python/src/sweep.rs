@@ -48,13 +48,7 @@ pub fn sweep<'py>(
     // as `vibrobed sweep --out`: the same sweep goes on, another one is refused unless
     // `overwrite`
     let done = match &out {
-        Some(dir) => plan::continue_from(dir, &base, &all, overwrite).map_err(|e| {
-            PyValueError::new_err(
-                format!("{e:#}")
-                    .replace("--overwrite", "overwrite=True")
-                    .replace("another --out", "another out"),
-            )
-        })?,
+        Some(dir) => plan::continue_from(dir, &base, &all, overwrite).map_err(continue_error)?,
         None => Vec::new(),
     };
     let members: Vec<_> = all
@@ -77,12 +71,7 @@ pub fn sweep<'py>(
         vibrobed::base::cadence::Cadence::new(&vibrobed::base::model::Model::new(&base)).total;
     let total = per_member.saturating_mul(members.len() as u64);
     let shaken = std::sync::atomic::AtomicU64::new(0);
-    let tell = |done: u64| -> PyResult<()> {
-        match progress {
-            Some(f) => f.call1((done.min(total), total)).map(|_| ()),
-            None => Ok(()),
-        }
-    };
+    let tell = |done: u64| crate::tell(progress, done.min(total), total);
     tell(0)?;
     let results = std::thread::scope(|sc| -> PyResult<Vec<anyhow::Result<MemberResult>>> {
         let (base, members, gpu, shaken) = (&base, &members, &gpu, &shaken);
@@ -208,13 +197,7 @@ pub fn sweep_plan(
 ) -> PyResult<(String, Vec<String>)> {
     let (base, all) = plan_of(scenario, &frequencies, &gammas, replicas, duration)?;
     if let Some(dir) = &out {
-        plan::continue_from(dir, &base, &all, overwrite).map_err(|e| {
-            PyValueError::new_err(
-                format!("{e:#}")
-                    .replace("--overwrite", "overwrite=True")
-                    .replace("another --out", "another out"),
-            )
-        })?;
+        plan::continue_from(dir, &base, &all, overwrite).map_err(continue_error)?;
     }
     let members = all
         .iter()
@@ -274,6 +257,16 @@ pub fn sweep_table<'py>(
     results.sort_by_key(|r| all.iter().position(|m| *m == r.member));
     write_out(out.as_deref(), &results)?;
     table(py, &results)
+}
+
+/// [`plan::continue_from`]'s refusal as a ValueError in Python's words (`overwrite=True`,
+/// `out`, not the CLI's flags).
+fn continue_error(e: anyhow::Error) -> PyErr {
+    PyValueError::new_err(
+        format!("{e:#}")
+            .replace("--overwrite", "overwrite=True")
+            .replace("another --out", "another out"),
+    )
 }
 
 /// `value` of the argument `name` as a count from 1 to `most`, else a ValueError naming it.
@@ -347,7 +340,7 @@ pub fn report_jobs<'py>(
         .iter()
         .map(|j| {
             let d = PyDict::new(py);
-            d.set_item("resume", j.resume)?;
+            d.set_item("resume", j.point.is_none())?;
             d.set_item("point", j.point.as_ref().map(|p| p.display().to_string()))?;
             d.set_item("duration", j.duration)?;
             d.set_item("out", j.out.display().to_string())?;
@@ -356,14 +349,13 @@ pub fn report_jobs<'py>(
         .collect()
 }
 
-/// Runs one of [`report_jobs`]'s jobs here (CPU, `threads` threads, the GIL released):
-/// "finished", or "failed: REASON" for a run the health checks stopped (a result the report
-/// keeps, not an error).
+/// Runs one of [`report_jobs`]'s jobs here (CPU, `threads` threads, the GIL released): start
+/// from `point`, or resume `out` where there is none; "finished", or "failed: REASON" for a
+/// run the health checks stopped (a result the report keeps, not an error).
 #[pyfunction]
-#[pyo3(signature = (resume, point, duration, out, threads = 1))]
+#[pyo3(signature = (point, duration, out, threads = 1))]
 pub fn run_report_job(
     py: Python<'_>,
-    resume: bool,
     point: Option<PathBuf>,
     duration: f64,
     out: PathBuf,
@@ -371,7 +363,6 @@ pub fn run_report_job(
 ) -> PyResult<String> {
     let threads = count_argument("threads", threads, 4096)?;
     let job = vibrobed::app::report::jobs::Job {
-        resume,
         point,
         duration,
         out,

@@ -438,24 +438,27 @@ def _run_member(base, member, cache, threads=1):
     return native.run_member(base, member, cache, threads)
 
 
+def _map(task, argss, executor, bar):
+    """`task(*args)` for every `args` of `argss`, on `executor` (None: here, one after
+    another), `bar` told as each ends: the results in `argss`' order."""
+    n = len(argss)
+    bar(0, n)
+    if executor is None:
+        calls = (lambda args=args: task(*args) for args in argss)
+    else:
+        calls = (f.result for f in [executor.submit(task, *args) for args in argss])
+    out = []
+    for call in calls:
+        out.append(call())
+        bar(len(out), n)
+    return out
+
+
 def _through_cache(tasks, executor, cache, bar):
     """Every (base TOML, member JSON) of `tasks` through the cache, on `executor` (None:
     here, one after another): [(row, ran)] in the tasks' order."""
     cache = _os.fspath(cache_folder() if cache is None else cache)
-    n = len(tasks)
-    bar(0, n)
-    if executor is None:
-        out = []
-        for base, member in tasks:
-            out.append(_run_member(base, member, cache))
-            bar(len(out), n)
-        return out
-    futures = [executor.submit(_run_member, base, member, cache) for base, member in tasks]
-    out = []
-    for f in futures:
-        out.append(f.result())
-        bar(len(out), n)
-    return out
+    return _map(_run_member, [(base, member, cache) for base, member in tasks], executor, bar)
 
 
 def run_many(runs, executor=None, cache=None, progress=None):
@@ -466,7 +469,7 @@ def run_many(runs, executor=None, cache=None, progress=None):
     finished is read, not run again. Returns the table of sweep.csv's columns, one row per
     run in the order given, with `ran` (False: from the cache) and `folder` (the run's
     folder, for `read_run`). The scenario must give its vibration by Γ."""
-    tasks, plans = [], []
+    tasks = []
     for item in runs:
         scen, seed, duration = (item if isinstance(item, tuple) else (item, None, None))
         if not isinstance(scen, Scenario):
@@ -480,7 +483,6 @@ def run_many(runs, executor=None, cache=None, progress=None):
         base, members = _native.sweep_plan(
             scen._native, [scen.get("vibration.frequency")], [gamma], 1, duration)
         tasks.append((base, members[0]))
-        plans.append(members[0])
     bar = _Progress("runs", progress)
     done = _through_cache(tasks, executor, cache, bar)
     cache = cache_folder() if cache is None else _Path(cache)
@@ -509,7 +511,7 @@ def _run_report_job(job):
     task calls."""
     from . import _native as native
 
-    return native.run_report_job(job["resume"], job["point"], job["duration"], job["out"])
+    return native.run_report_job(job["point"], job["duration"], job["out"])
 
 
 def run_report_jobs(jobs, executor=None, progress=None):
@@ -517,17 +519,5 @@ def run_report_jobs(jobs, executor=None, progress=None):
     second, on `executor` (any concurrent.futures.Executor; None: here, one after another);
     returns each job's outcome ("finished", or "failed: REASON" for a run the health checks
     stopped, a result the report keeps). Then `vibrobed report CASES` judges them."""
-    bar = _Progress("runs", progress)
-    bar(0, len(jobs))
-    if executor is None:
-        out = []
-        for job in jobs:
-            out.append(_run_report_job(job))
-            bar(len(out), len(jobs))
-        return out
-    futures = [executor.submit(_run_report_job, dict(job)) for job in jobs]
-    out = []
-    for f in futures:
-        out.append(f.result())
-        bar(len(out), len(jobs))
-    return out
+    return _map(_run_report_job, [(dict(job),) for job in jobs], executor,
+                _Progress("runs", progress))
