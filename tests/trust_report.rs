@@ -567,21 +567,18 @@ fn report_emits_the_runs_the_cases_lack_as_jobs_keeping_failed_runs() {
     mk("mixture-a.seed2", "running", true);
     mk("table2-600-7.0hz-g2.0.seed2", "running", false);
     let jobs = d.join("jobs");
-    let (code, err, stderr) = vibrobed(&[
-        "report",
-        cases.to_str().unwrap(),
-        "--seeds",
-        "2",
-        "--emit-jobs",
-        jobs.to_str().unwrap(),
-    ]);
-    println!("{}", err.trim());
-    assert_eq!(code, 0, "{stderr}");
+    let emit = |seeds: &str| {
+        let (c, j) = (cases.to_str().unwrap(), jobs.to_str().unwrap());
+        vibrobed(&["report", c, "--seeds", seeds, "--emit-jobs", j])
+    };
+    let (code, said, err) = emit("2");
+    println!("{}", said.trim());
+    assert_eq!(code, 0, "{err}");
     assert!(
-        err.contains("52 runs wanted") && err.contains("1 finished and 1 failed kept"),
-        "{err}"
+        said.contains("52 runs wanted") && said.contains("1 finished and 1 failed kept"),
+        "{said}"
     );
-    assert!(err.contains("1 to resume and 49 to start"), "{err}");
+    assert!(said.contains("1 to resume and 49 to start"), "{said}");
     let text = std::fs::read_to_string(jobs.join("jobs.txt")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 50);
@@ -626,14 +623,7 @@ fn report_emits_the_runs_the_cases_lack_as_jobs_keeping_failed_runs() {
     assert!(point.lines().any(|l| l.trim() == "seed = 2"), "{point}");
     let slurm = std::fs::read_to_string(jobs.join("report.slurm")).unwrap();
     assert!(slurm.contains("#SBATCH --array=0-49"), "{slurm}");
-    let (code, _, err) = vibrobed(&[
-        "report",
-        cases.to_str().unwrap(),
-        "--seeds",
-        "0",
-        "--emit-jobs",
-        jobs.to_str().unwrap(),
-    ]);
+    let (code, _, err) = emit("0");
     assert_eq!(code, 1);
     assert!(err.contains("--seeds = 0"), "{err}");
 }

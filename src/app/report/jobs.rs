@@ -15,11 +15,10 @@ use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// One run the report lacks: to resume from its checkpoint, or to start from `point` (the
-/// case's scenario with its seed) for `duration` s; into `out` either way.
+/// One run the report lacks: to start from `point` (the case's scenario with its seed) for
+/// `duration` s, or with no point to resume from its checkpoint; into `out` either way.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Job {
-    pub resume: bool,
     pub point: Option<PathBuf>,
     pub duration: f64,
     pub out: PathBuf,
@@ -33,12 +32,12 @@ impl Job {
             backend: Backend::Cpu,
             threads: Some(threads),
             checkpoint_every: Some(1.0),
-            overwrite: !self.resume,
+            overwrite: self.point.is_some(),
             ..RunOptions::new(&self.out)
         };
         match &self.point {
-            Some(point) if !self.resume => run(prepare(point, Some(self.duration))?, &opts),
-            _ => resume(&self.out, &opts),
+            Some(point) => run(prepare(point, Some(self.duration))?, &opts),
+            None => resume(&self.out, &opts),
         }
     }
 }
@@ -103,7 +102,6 @@ pub fn emit_jobs(cases: &Path, scenarios: &Path, seeds: u32, dir: &Path) -> Resu
                     Some(_) if run.join("checkpoint.bin").exists() => {
                         e.resumes += 1;
                         e.jobs.push(Job {
-                            resume: true,
                             point: None,
                             duration,
                             out: run.clone(),
@@ -121,7 +119,6 @@ pub fn emit_jobs(cases: &Path, scenarios: &Path, seeds: u32, dir: &Path) -> Resu
                         let point = points.join(format!("{name}.toml"));
                         write_atomic(&point, &s.to_toml())?;
                         e.jobs.push(Job {
-                            resume: false,
                             point: Some(point.clone()),
                             duration,
                             out: run.clone(),

@@ -5,7 +5,7 @@
 //! to it (the checks of `--collect`) is read, not run again; a failed, stopped or torn one
 //! is run again from the start.
 
-use super::files::{job_scenario, member_from_run, mismatch, scenario_hash};
+use super::files::{fnv1a, job_scenario, member_from_run, mismatch, scenario_hash};
 use super::{Member, MemberResult};
 use crate::app::run::{run, RunOptions};
 use crate::base::model::Model;
@@ -17,30 +17,23 @@ use std::path::{Path, PathBuf};
 /// The folder of `member` of the sweep over `base` in `cache`: `NAME-HASH`, the hash (16 hex
 /// digits) of the job scenario and of this engine's version.
 pub fn folder(cache: &Path, base: &Scenario, member: &Member) -> PathBuf {
-    let job = job_scenario(base, member);
-    let key = scenario_hash(&job) ^ version_hash();
+    folder_of(cache, member, &job_scenario(base, member))
+}
+
+/// [`folder`] of the member's job scenario `job`.
+fn folder_of(cache: &Path, member: &Member, job: &Scenario) -> PathBuf {
+    // a new version runs every member again
+    let key = scenario_hash(job) ^ fnv1a(env!("CARGO_PKG_VERSION")).rotate_left(17);
     cache.join(format!("{}-{key:016x}", member.name()))
 }
 
-/// FNV-1a of the engine's version: a new version runs every member again.
-fn version_hash() -> u64 {
-    env!("CARGO_PKG_VERSION")
-        .bytes()
-        .fold(0xcbf2_9ce4_8422_2325, |h, b| {
-            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-        })
-        .rotate_left(17)
-}
-
-/// The member's result from its folder in the cache, when that holds a finished run of it
-/// whose records read whole.
-pub fn cached(cache: &Path, base: &Scenario, member: &Member) -> Option<MemberResult> {
-    let dir = folder(cache, base, member);
-    if !dir.join("run.json").exists() || !matches!(mismatch(&dir, base, member), Ok(None)) {
+/// The member's result from its folder `dir` in the cache (its job's model `model`), when
+/// that holds a finished run of it whose records read whole.
+fn read(dir: &Path, base: &Scenario, member: &Member, model: &Model) -> Option<MemberResult> {
+    if !dir.join("run.json").exists() || !matches!(mismatch(dir, base, member), Ok(None)) {
         return None;
     }
-    let model = Model::new(&job_scenario(base, member));
-    member_from_run(&dir, member, &model).ok()
+    member_from_run(dir, member, model).ok()
 }
 
 /// The member's result: from the cache when it holds it, else run (CPU, `threads` threads)
@@ -52,13 +45,13 @@ pub fn run_member_cached(
     member: &Member,
     threads: usize,
 ) -> Result<(MemberResult, bool)> {
-    if let Some(r) = cached(cache, base, member) {
+    let job = job_scenario(base, member);
+    let dir = folder_of(cache, member, &job);
+    let model = Model::new(&job);
+    if let Some(r) = read(&dir, base, member, &model) {
         return Ok((r, false));
     }
-    let dir = folder(cache, base, member);
     std::fs::create_dir_all(cache)?;
-    let job = job_scenario(base, member);
-    let model = Model::new(&job);
     let opts = RunOptions {
         backend: Backend::Cpu,
         threads: Some(threads),

@@ -248,7 +248,11 @@ fn read_json(path: &Path) -> Result<serde_json::Value> {
 
 /// A scenario's fingerprint: FNV-1a (64 bits) of its JSON with the keys in order.
 pub(super) fn scenario_hash(s: &Scenario) -> u64 {
-    let text = serde_json::to_value(s).map_or(String::new(), |v| v.to_string());
+    fnv1a(&serde_json::to_value(s).map_or(String::new(), |v| v.to_string()))
+}
+
+/// FNV-1a (64 bits) of `text`'s bytes.
+pub(super) fn fnv1a(text: &str) -> u64 {
     text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
         (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
     })
