@@ -9,4 +9,5 @@ pub mod export;
 pub mod lock;
 pub mod output;
 pub mod render;
+pub mod shades;
 pub mod text;
