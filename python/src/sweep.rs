@@ -207,8 +207,8 @@ pub fn sweep_plan(
 }
 
 /// One member of a planned sweep through the run cache `cache` (a `vibrobed run` folder per
-/// member, [`vibrobed::app::sweep::cache`]): its sweep.csv row and whether it ran (False:
-/// read from the cache). Runs on the CPU on `threads` threads, the GIL released.
+/// member, [`vibrobed::app::sweep::cache`]): its sweep.csv row and why it ran, in words
+/// (None: read from the cache). Runs on the CPU on `threads` threads, the GIL released.
 #[pyfunction]
 #[pyo3(signature = (base, member, cache, threads = 1))]
 pub fn run_member(
@@ -217,15 +217,15 @@ pub fn run_member(
     member: &str,
     cache: PathBuf,
     threads: i64,
-) -> PyResult<(String, bool)> {
+) -> PyResult<(String, Option<String>)> {
     let threads = count_argument("threads", threads, 4096)?;
     let base = Scenario::from_toml(base).map_err(value_error)?;
     let member: Member = serde_json::from_str(member).map_err(value_error)?;
-    let (result, ran) = py
+    let (result, why) = py
         .detach(|| plan::cache::run_member_cached(&cache, &base, &member, threads))
         .map_err(runtime_error)?;
     let text = plan::csv_text(&[result]);
-    Ok((text[plan::CSV_HEADER.len()..].to_string(), ran))
+    Ok((text[plan::CSV_HEADER.len()..].to_string(), why))
 }
 
 /// The name of a member's folder in the run cache (NAME-HASH).

@@ -5,9 +5,10 @@ in-process sweep's to the last digit, a finished member is read from the cache a
 again, and a member whose worker is killed runs again on another."""
 
 import os
+import shutil
 import signal
 import threading
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -49,19 +50,49 @@ def test_a_sweep_on_a_dask_cluster_is_the_in_process_sweep_and_the_cache_runs_no
         ex = client.get_executor()
         first = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", out=scratch / "d1",
                                **ARGS)
-    # the second call reads the cache here: through the cluster it has run some members again
-    # in some runs of this test (not yet understood; the tables stay identical)
-    again = vibrobed.sweep(small(), cache=scratch / "cache", out=scratch / "d2", **ARGS)
+        again = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", out=scratch / "d2",
+                               **ARGS)
     got = (scratch / "d1" / "sweep.csv").read_text()
     print(f"in-process sweep.csv:\n{want}dask's:\n{got}"
-          f"members run: {first.attrs['members_run']}, then {again.attrs['members_run']}")
+          f"members run: {first.attrs['members_run']}, then {again.attrs['members_run']} "
+          f"({again.attrs['why_run']})")
     assert got == want, "the cluster's table differs from the in-process one"
     assert (scratch / "d2" / "sweep.csv").read_text() == want
     assert first.attrs["members_run"] == 4
     assert again.attrs["members_run"] == 0, "a second call ran members the cache holds"
+    assert again.attrs["why_run"] == [None] * 4
     folders = sorted(p.name for p in (scratch / "cache").iterdir())
     print(f"cache: {folders}")
     assert len(folders) == 4 and all(f.startswith("f30-g") for f in folders)
+
+
+class Memoizing(Executor):
+    """Runs each task here, once per function and arguments: a later submit of the same
+    hands back the first one's future, as Dask's executor does with its pure tasks."""
+
+    def __init__(self):
+        self.futures = {}
+
+    def submit(self, fn, *args):
+        key = (fn, args)
+        if key not in self.futures:
+            f = Future()
+            f.set_result(fn(*args))
+            self.futures[key] = f
+        return self.futures[key]
+
+
+def test_an_executor_that_keeps_results_by_arguments_still_runs_a_deleted_member(scratch):
+    ex = Memoizing()
+    first = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", **ARGS)
+    gone = sorted((scratch / "cache").iterdir())[2]
+    shutil.rmtree(gone)
+    again = vibrobed.sweep(small(), executor=ex, cache=scratch / "cache", **ARGS)
+    print(f"deleted {gone.name}; members run: {first.attrs['members_run']}, then "
+          f"{again.attrs['members_run']} ({again.attrs['why_run']})")
+    assert first.attrs["members_run"] == 4
+    assert again.attrs["why_run"] == [None, None, "not in the cache", None]
+    assert (gone / "run.json").exists()
 
 
 def test_a_process_pool_gives_the_same_table_and_a_torn_member_runs_again(scratch):

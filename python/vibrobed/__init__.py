@@ -384,7 +384,9 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
     `cache_folder()`), from which a finished member is read, not run again; giving `cache`
     alone runs the members here, one after another, through the cache. The table is the
     same, to the last digit, as the in-process sweep's; with pandas its `attrs["members_run"]`
-    counts the members that ran (the others came from the cache)."""
+    counts the members that ran (the others came from the cache) and `attrs["why_run"]`
+    says for each member in the table's order why it ran ("not in the cache", or what was
+    wrong with its folder) or None where it was read."""
     if not isinstance(scenario, Scenario):
         scenario = Scenario.load(scenario)
     if executor is not None or cache is not None:
@@ -401,7 +403,8 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
         done = _through_cache([(base, m) for m in members], executor, cache, bar)
         cols = _native.sweep_table(members, [row for row, _ in done],
                                    None if out is None else _os.fspath(out))
-        return _table(cols, members_run=sum(ran for _, ran in done))
+        why = [w for _, w in done]
+        return _table(cols, members_run=sum(w is not None for w in why), why_run=why)
     bar = _Progress("member-steps", progress)
     cols = _native.sweep(
         scenario._native,
@@ -431,7 +434,8 @@ def cache_folder():
 
 
 def _run_member(base, member, cache, threads=1):
-    """One member through the run cache: (its sweep.csv row, whether it ran). What an
+    """One member through the run cache: (its sweep.csv row, why it ran in words or None
+    where it was read from the cache). What an
     executor's task calls: importable by name in a worker process."""
     from . import _native as native
 
@@ -446,7 +450,12 @@ def _map(task, argss, executor, bar):
     if executor is None:
         calls = (lambda args=args: task(*args) for args in argss)
     else:
-        calls = (f.result for f in [executor.submit(task, *args) for args in argss])
+        # Dask's executor names a task by its function and arguments and hands an earlier
+        # call's result back for the same ones, without running it: each call's own token
+        import uuid
+
+        call = uuid.uuid4().hex
+        calls = (f.result for f in [executor.submit(_task, call, task, *args) for args in argss])
     out = []
     for call in calls:
         out.append(call())
@@ -454,9 +463,15 @@ def _map(task, argss, executor, bar):
     return out
 
 
+def _task(call, task, *args):
+    """`task(*args)`, as one of the tasks of the call `call` (a token that keeps two calls'
+    tasks apart where an executor would take them for the same)."""
+    return task(*args)
+
+
 def _through_cache(tasks, executor, cache, bar):
     """Every (base TOML, member JSON) of `tasks` through the cache, on `executor` (None:
-    here, one after another): [(row, ran)] in the tasks' order."""
+    here, one after another): [(row, why it ran or None)] in the tasks' order."""
     cache = _os.fspath(cache_folder() if cache is None else cache)
     return _map(_run_member, [(base, member, cache) for base, member in tasks], executor, bar)
 
@@ -467,7 +482,8 @@ def run_many(runs, executor=None, cache=None, progress=None):
     into its folder of the run cache (`cache`, default `cache_folder()`), on `executor` (any
     concurrent.futures.Executor; None: here, one after another); a run the cache holds
     finished is read, not run again. Returns the table of sweep.csv's columns, one row per
-    run in the order given, with `ran` (False: from the cache) and `folder` (the run's
+    run in the order given, with `ran` (False: from the cache), `why_run` (why it ran, in
+    words: "not in the cache" or what was wrong with its folder; None: read) and `folder` (the run's
     folder, for `read_run`). The scenario must give its vibration by Γ."""
     tasks = []
     for item in runs:
@@ -487,11 +503,12 @@ def run_many(runs, executor=None, cache=None, progress=None):
     done = _through_cache(tasks, executor, cache, bar)
     cache = cache_folder() if cache is None else _Path(cache)
     columns = {}
-    for (base, member), (row, ran) in zip(tasks, done):
+    for (base, member), (row, why) in zip(tasks, done):
         one = _native.sweep_table([member], [row])
         for k, v in one.items():
             columns.setdefault(k, []).extend(v)
-        columns.setdefault("ran", []).append(ran)
+        columns.setdefault("ran", []).append(why is not None)
+        columns.setdefault("why_run", []).append(why)
         columns.setdefault("folder", []).append(
             _os.fspath(cache / _native.cache_name(base, member)))
     return _table(columns)

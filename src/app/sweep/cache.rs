@@ -28,29 +28,41 @@ fn folder_of(cache: &Path, member: &Member, job: &Scenario) -> PathBuf {
 }
 
 /// The member's result from its folder `dir` in the cache (its job's model `model`), when
-/// that holds a finished run of it whose records read whole.
-fn read(dir: &Path, base: &Scenario, member: &Member, model: &Model) -> Option<MemberResult> {
-    if !dir.join("run.json").exists() || !matches!(mismatch(dir, base, member), Ok(None)) {
-        return None;
+/// that holds a finished run of it whose records read whole; else why not, in words.
+fn read(
+    dir: &Path,
+    base: &Scenario,
+    member: &Member,
+    model: &Model,
+) -> Result<MemberResult, String> {
+    if !dir.join("run.json").exists() {
+        return Err("not in the cache".into());
     }
-    member_from_run(dir, member, model).ok()
+    match mismatch(dir, base, member) {
+        Ok(None) => {}
+        Ok(Some(why)) => return Err(why),
+        Err(e) => return Err(format!("{e:#}")),
+    }
+    member_from_run(dir, member, model).map_err(|e| format!("its records do not read: {e:#}"))
 }
 
 /// The member's result: from the cache when it holds it, else run (CPU, `threads` threads)
-/// into its folder there, replacing what a failed or torn run left. Also whether it ran.
+/// into its folder there, replacing what a failed or torn run left. Also why it ran (None:
+/// read from the cache), in words: "not in the cache", or what was wrong with the folder.
 /// A member whose bed fails is a result of state `failed` with the reason, as a sweep writes.
 pub fn run_member_cached(
     cache: &Path,
     base: &Scenario,
     member: &Member,
     threads: usize,
-) -> Result<(MemberResult, bool)> {
+) -> Result<(MemberResult, Option<String>)> {
     let job = job_scenario(base, member);
     let dir = folder_of(cache, member, &job);
     let model = Model::new(&job);
-    if let Some(r) = read(&dir, base, member, &model) {
-        return Ok((r, false));
-    }
+    let why = match read(&dir, base, member, &model) {
+        Ok(r) => return Ok((r, None)),
+        Err(why) => why,
+    };
     std::fs::create_dir_all(cache)?;
     let opts = RunOptions {
         backend: Backend::Cpu,
@@ -65,5 +77,5 @@ pub fn run_member_cached(
             MemberResult::failed(member.clone(), why.lines().next().unwrap_or("").into())
         }
     };
-    Ok((result, true))
+    Ok((result, Some(why)))
 }
