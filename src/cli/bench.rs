@@ -10,13 +10,13 @@ use vibrobed::sim::backend::{Backend, GpuStepArg};
 pub fn bench(args: &super::BenchArgs) -> Result<()> {
     let (backend, adapter, budget, workgroup) = (
         Backend::from(args.backend),
-        &args.adapter,
+        &args.gpu.adapter,
         args.budget,
-        args.gpu_workgroup,
+        args.gpu.gpu_workgroup,
     );
     let sizes = args.sizes.clone();
     // the GPU executors to time: both side by side unless one is named
-    let steps: Vec<GpuStep> = match GpuStepArg::from(args.gpu_step) {
+    let steps: Vec<GpuStep> = match GpuStepArg::from(args.gpu.gpu_step) {
         GpuStepArg::Auto => vec![GpuStep::Fused, GpuStep::Passes],
         GpuStepArg::Fused => vec![GpuStep::Fused],
         GpuStepArg::Passes => vec![GpuStep::Passes],

@@ -73,21 +73,38 @@ pub enum OverlayArg {
     Pressure,
 }
 
+/// The GPU's choices, as `run`, `resume`, `sweep` and `bench` take them.
+#[derive(clap::Args)]
+pub struct GpuArgs {
+    /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// GPU executor: fused (one workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where each bed fits: at most 16384 particles; `bench` times both side by side).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub gpu_step: StepArg,
+    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256); the results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
+    pub gpu_workgroup: Option<u32>,
+}
+
+impl GpuArgs {
+    /// The executor and workgroup chosen.
+    pub fn choice(&self) -> GpuChoice {
+        GpuChoice {
+            step: self.gpu_step.into(),
+            workgroup: self.gpu_workgroup,
+        }
+    }
+}
+
 /// What `run` and `resume` share.
 #[derive(clap::Args)]
 pub struct Going {
     /// Compute backend (for `resume`, auto takes the checkpoint's).
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendArg,
-    /// GPU adapter: part of its name, as `vibrobed adapters` prints it (default: WGPU_ADAPTER_NAME, else the default adapter).
-    #[arg(long)]
-    pub adapter: Option<String>,
-    /// GPU executor: fused (one workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the bed fits: at most 16384 particles).
-    #[arg(long, value_enum, default_value = "auto")]
-    pub gpu_step: StepArg,
-    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256); the results do not depend on it.
-    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
-    pub gpu_workgroup: Option<u32>,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
     /// Simulated seconds to run after settling (overrides time.duration; `resume` may lengthen a run).
     #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
@@ -114,11 +131,8 @@ impl Going {
             duration: self.duration,
             progress: !self.quiet,
             backend: self.backend.into(),
-            adapter: self.adapter,
-            gpu: GpuChoice {
-                step: self.gpu_step.into(),
-                workgroup: self.gpu_workgroup,
-            },
+            gpu: self.gpu.choice(),
+            adapter: self.gpu.adapter,
             checkpoint_every: self.checkpoint_every,
             stop_at: self.stop_at,
             overwrite: false,
@@ -263,9 +277,8 @@ pub struct BenchArgs {
     /// cpu: the CPU alone; gpu (or auto with an adapter): the GPU and the CPU side by side.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: BackendArg,
-    /// GPU adapter (part of its name).
-    #[arg(long)]
-    pub adapter: Option<String>,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
     /// Bed sizes (particle counts, at least 50 each), comma-separated [default: 1000,10000,100000, and 1000000 with a GPU].
     #[arg(long, value_delimiter = ',')]
     pub sizes: Vec<u32>,
@@ -285,12 +298,6 @@ pub struct BenchArgs {
     /// Leave out the last comparison (1000 particles shaken with air against vacuum).
     #[arg(long)]
     pub no_air: bool,
-    /// GPU executor to time: auto times the fused step and the passes side by side.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub gpu_step: StepArg,
-    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 (default 256).
-    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
-    pub gpu_workgroup: Option<u32>,
     /// Instead: where the CPU's time goes: µs per pass per step on the settled, the shaken
     /// and the shaken bed with air (--sizes, default 1000; --budget particle-steps each)
     /// and on the bed a run shakes (the shipped Mixture A filled and settled as `run` does,
@@ -329,15 +336,8 @@ pub struct SweepArgs {
     /// hardware adapter.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
-    /// GPU adapter (a part of its name; see `vibrobed adapters`).
-    #[arg(long)]
-    pub adapter: Option<String>,
-    /// GPU executor: fused (a workgroup a bed, many steps a dispatch), passes (a dispatch a pass), or auto (fused where the beds fit: at most 16384 particles each).
-    #[arg(long, value_enum, default_value = "auto")]
-    pub gpu_step: StepArg,
-    /// Invocations of a fused GPU workgroup: 64, 128, 256, 512 or 1024 where the adapter allows (default 256).
-    #[arg(long, value_name = "N", value_parser = parse_workgroup)]
-    pub gpu_workgroup: Option<u32>,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
     /// Write one scenario per member, jobs.txt and a Slurm job array into this folder instead of running.
     #[arg(long, value_name = "DIR")]
     pub emit_jobs: Option<PathBuf>,

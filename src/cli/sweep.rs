@@ -89,7 +89,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             all.len()
         );
     }
-    let gpu = vibrobed::sim::backend::context(a.backend.into(), a.adapter.as_deref())?;
+    let gpu = vibrobed::sim::backend::context(a.backend.into(), a.gpu.adapter.as_deref())?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -126,10 +126,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             );
         }
     };
-    let choice = vibrobed::sim::backend::GpuChoice {
-        step: a.gpu_step.into(),
-        workgroup: a.gpu_workgroup,
-    };
+    let choice = a.gpu.choice();
     let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, choice, progress);
     let on = match &gpu {
         Some(ctx) => {
