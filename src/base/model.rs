@@ -137,7 +137,7 @@ impl Model {
             });
         }
 
-        let d_max = s.species.iter().map(|x| x.diameter).fold(0.0, f64::max);
+        let d_max = s.d_max();
         let skin = SKIN * d_max;
         let grid_nx = ((s.container.width / (d_max + skin)).floor() as u32).max(1);
         let grid_nz = ((s.container.height / (d_max + skin)).floor() as u32).max(1);
@@ -194,9 +194,8 @@ impl Model {
             params.c_t_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_t).sqrt()) as f32;
         }
         let gas = s.gas.enabled.then(|| {
-            let h = s.gas.cell_size.unwrap_or(4.0 * d_max);
-            let nx = ((s.container.width / h).round() as u32).max(1);
-            let nz = ((s.container.height / h).round() as u32).max(1);
+            let (nx, nz) = s.gas_grid();
+            let (nx, nz) = (nx as u32, nz as u32);
             GasParams {
                 nx,
                 nz,
@@ -322,11 +321,7 @@ impl Model {
 
     /// Largest particle diameter, m.
     pub fn d_max(&self) -> f64 {
-        self.scenario
-            .species
-            .iter()
-            .map(|x| x.diameter)
-            .fold(0.0, f64::max)
+        self.scenario.d_max()
     }
 
     /// Total particle mass, kg.

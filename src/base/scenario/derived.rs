@@ -35,7 +35,7 @@ impl Scenario {
                     ),
                 );
             }
-            let d_max = self.species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+            let d_max = self.d_max();
             if d_max >= c.width || d_max >= c.height {
                 v.fail(
                     "species[].diameter",
@@ -69,7 +69,7 @@ impl Scenario {
                 }
             }
             // grids a step can afford: the neighbour grid of one diameter, the gas grid
-            let d_max = self.species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+            let d_max = self.d_max();
             let n = self.particles.count as f64;
             let cells = (c.width / d_max) * (c.height / d_max);
             let budget = MAX_GRID_CELLS.min(GRID_CELLS_FREE.max(GRID_CELLS_PER_PARTICLE * n));
@@ -88,7 +88,7 @@ impl Scenario {
                 );
             }
             if self.gas.enabled {
-                let h = self.gas.cell_size.unwrap_or(4.0 * d_max);
+                let h = self.gas_cell();
                 let largest = (c.width * c.height / MIN_GAS_CELLS).sqrt();
                 if h > largest {
                     let given = if self.gas.cell_size.is_some() {
@@ -105,13 +105,13 @@ impl Scenario {
                              1/{MIN_GAS_CELLS} of the container's area)",
                             Num(c.width),
                             Num(c.height),
-                            (c.width / h).round().max(1.0),
-                            (c.height / h).round().max(1.0),
+                            self.gas_grid().0,
+                            self.gas_grid().1,
                             largest
                         ),
                     );
                 }
-                let gas_cells = (c.width / h).round().max(1.0) * (c.height / h).round().max(1.0);
+                let gas_cells = self.gas_grid().0 * self.gas_grid().1;
                 let budget = MAX_GAS_CELLS.min(262_144f64.max(64.0 * n));
                 if gas_cells > budget {
                     v.fail(

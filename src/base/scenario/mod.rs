@@ -433,6 +433,25 @@ impl Scenario {
         }
     }
 
+    /// Largest particle diameter, m.
+    pub fn d_max(&self) -> f64 {
+        self.species.iter().map(|x| x.diameter).fold(0.0, f64::max)
+    }
+
+    /// The gas cell's side asked for: `gas.cell_size`, else 4 × the largest diameter, m (the
+    /// grid then takes as many whole cells across the container as come nearest to it).
+    pub fn gas_cell(&self) -> f64 {
+        self.gas.cell_size.unwrap_or(4.0 * self.d_max())
+    }
+
+    /// The gas grid's columns and rows: the whole numbers of cells (at least 1) nearest to the
+    /// container's width and height over [`Scenario::gas_cell`].
+    pub fn gas_grid(&self) -> (f64, f64) {
+        let h = self.gas_cell();
+        let whole = |l: f64| (l / h).round().max(1.0);
+        (whole(self.container.width), whole(self.container.height))
+    }
+
     pub fn densest_species(&self) -> usize {
         (0..self.species.len())
             .max_by(|&a, &b| self.species[a].density.total_cmp(&self.species[b].density))
