@@ -333,7 +333,7 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
             return Err(format!("step {}: {f}", sim.step));
         }
         let frame = sim.frame_at(sim.step);
-        let base_z = frame.base_z as f64 + frame.base_z_lo as f64;
+        let base_z = frame.base_height();
         out.push(SoakSample {
             step: sim.step,
             t: sim.time(),

@@ -324,10 +324,9 @@ impl Drive {
         let particles = bed.particles();
         let gas = bed.gas();
         let frame = bed.model().frame(bed.step());
-        let base_z = frame.base_z as f64;
         let fault = health::check(
             bed.model(),
-            base_z + frame.base_z_lo as f64,
+            frame.base_height(),
             &particles,
             gas.as_ref().map(|(c, r)| (c.as_slice(), *r)),
         );
@@ -337,7 +336,7 @@ impl Drive {
                 t: bed.time(),
                 step: bed.step(),
             }),
-            None => Ok((particles, gas, base_z)),
+            None => Ok((particles, gas, frame.base_z as f64)),
         }
     }
 

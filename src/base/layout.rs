@@ -185,6 +185,13 @@ pub struct Frame {
     pub base_az: f32,
 }
 
+impl Frame {
+    /// The base's displacement in full, m: its high and low f32 parts recombined in f64.
+    pub fn base_height(&self) -> f64 {
+        self.base_z as f64 + self.base_z_lo as f64
+    }
+}
+
 impl Params {
     pub fn n_cells(&self) -> usize {
         (self.grid_nx * self.grid_nz) as usize

@@ -77,7 +77,7 @@ impl Simulation {
         let frame = self.frame_at(self.step);
         health::check(
             &self.model,
-            frame.base_z as f64 + frame.base_z_lo as f64,
+            frame.base_height(),
             particles,
             gas.map(|(c, r)| (c.as_slice(), *r)),
         )

@@ -195,7 +195,7 @@ impl Inner {
             0.0
         } else {
             let f = self.drive.frame_at_time(t - self.drive_t0);
-            f.base_z as f64 + f.base_z_lo as f64
+            f.base_height()
         };
         // the checks `vibrobed run` makes at its records, on every frame the page reads
         // (settling's chunks have made them in after_chunk)
