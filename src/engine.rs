@@ -1,7 +1,7 @@
 //! What runs the passes: the engine a simulation drives, and the CPU reference engine.
 
 use crate::base::error::SimError;
-use crate::base::gas::GasCell;
+use crate::base::gas::GasReading;
 use crate::base::layout::{Force, Frame, Particle, Slot};
 use crate::base::model::Model;
 use crate::cpu::adapt::{Adapt, Executor, LOOK_STEPS, MIN_STEPS};
@@ -38,7 +38,7 @@ pub trait Engine: wgpu::WasmNotSend {
     fn sync(&mut self) {}
     /// The gas grid's cells (row by row from the base) and the last update's continuity
     /// residual, 1/s; None in vacuum.
-    fn gas(&mut self) -> Option<(Vec<GasCell>, f32)> {
+    fn gas(&mut self) -> Option<GasReading> {
         None
     }
     /// Every buffer of the bed as a CPU state, for a checkpoint (the GPU reads its buffers
@@ -164,10 +164,10 @@ impl Engine for CpuEngine {
             g.g = p;
         }
     }
-    fn gas(&mut self) -> Option<(Vec<GasCell>, f32)> {
-        self.state
-            .gas
-            .as_ref()
-            .map(|g| (g.cells.clone(), g.residual))
+    fn gas(&mut self) -> Option<GasReading> {
+        self.state.gas.as_ref().map(|g| GasReading {
+            cells: g.cells.clone(),
+            residual: g.residual,
+        })
     }
 }

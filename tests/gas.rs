@@ -126,7 +126,7 @@ fn falling_particle_reaches_schiller_naumann_terminal_velocity() {
     let steps = (0.35 / m.delta_t) as u64;
     sim.advance(steps).unwrap();
     let p = sim.engine.particles()[0];
-    let (cells, _) = sim.engine.gas().unwrap();
+    let cells = sim.engine.gas().unwrap().cells;
     let (idx, w) = vibrobed::cpu::gas::stencil(&g, p.pos[0], p.pos[1]);
     let u_gas: f64 = (0..4)
         .map(|k| w[k] as f64 * cells[idx[k]].u[1] as f64)
@@ -220,7 +220,7 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
         // the air column alone: ρ_g (g + a) Δz between the bottom and the top row
         let a = sim.frame_at(sim.step).base_az as f64;
         let column = rho * (g.gravity as f64 + a) * (nz - 1.0) * hz;
-        let p = pressure_under_bed(&sim.engine.gas().unwrap().0, nx) - column;
+        let p = pressure_under_bed(&sim.engine.gas().unwrap().cells, nx) - column;
         flight = match (flight, on_base == 0.0) {
             (None, true) => Some((if k == 0 { usize::MAX } else { 0 }, p)),
             (Some((n, low)), true) => Some((n.saturating_add(1), low.min(p))),
@@ -280,8 +280,8 @@ fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
         let m = model(s);
         let mut sim = Simulation::cpu(m.clone(), vibrobed::app::bench::packed_fill(&m));
         sim.advance(3000).unwrap();
-        let gas = sim.engine.gas().map(|(cells, _)| {
-            cells
+        let gas = sim.engine.gas().map(|g| {
+            g.cells
                 .iter()
                 .map(|c| (c.eps as f64, c.p.abs() as f64))
                 .fold((1.0f64, 0.0f64), |a, b| (a.0.min(b.0), a.1.max(b.1)))

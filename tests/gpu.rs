@@ -305,7 +305,10 @@ fn bed_with_air_follows_the_cpu_for_500_steps() {
             let (x, y) = (p.centre(), q.centre());
             worst_pos = worst_pos.max(((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2)).sqrt() / d);
         }
-        let (ga, gb) = (cpu.engine.gas().unwrap().0, gpu.engine.gas().unwrap().0);
+        let (ga, gb) = (
+            cpu.engine.gas().unwrap().cells,
+            gpu.engine.gas().unwrap().cells,
+        );
         let scale = ga.iter().map(|c| c.p.abs() as f64).fold(1e-3, f64::max);
         for (x, y) in ga.iter().zip(&gb) {
             worst_p = worst_p.max((x.p - y.p).abs() as f64 / scale);
@@ -464,7 +467,7 @@ fn the_gpu_step_count_goes_on_past_two_to_the_32() {
         let state = sim.engine.state();
         (
             sim.engine.particles(),
-            sim.engine.gas().unwrap().0,
+            sim.engine.gas().unwrap().cells,
             state.steps,
         )
     };
@@ -505,15 +508,15 @@ fn an_awaited_read_back_gives_what_the_blocking_ones_give() {
         let same = bytemuck::cast_slice::<_, u8>(&got.particles)
             == bytemuck::cast_slice::<_, u8>(&p)
             && bytemuck::cast_slice::<_, u8>(&got.forces) == bytemuck::cast_slice::<_, u8>(&f)
-            && bytemuck::cast_slice::<_, u8>(&got.gas.as_ref().unwrap().0)
-                == bytemuck::cast_slice::<_, u8>(&g.0)
-            && got.gas.as_ref().unwrap().1 == g.1;
+            && bytemuck::cast_slice::<_, u8>(&got.gas.as_ref().unwrap().cells)
+                == bytemuck::cast_slice::<_, u8>(&g.cells)
+            && got.gas.as_ref().unwrap().residual == g.residual;
         println!(
             "{}: {} particles, {} gas cells, residual {:.3e}: awaited = blocking: {same}",
             step.name(),
             got.particles.len(),
-            g.0.len(),
-            g.1
+            g.cells.len(),
+            g.residual
         );
         assert!(same, "{}: the awaited read-back differs", step.name());
         assert!(engine.failure().is_none());

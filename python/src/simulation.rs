@@ -329,11 +329,11 @@ impl PySimulation {
             let mut g = self.lock();
             (g.sim.engine.gas(), g.sim.model.gas)
         });
-        let (Some((cells, _)), Some(p)) = (gas, params) else {
+        let (Some(gas), Some(p)) = (gas, params) else {
             return Ok(None);
         };
         let d = gas_arrays(py, p.nx as usize, p.nz as usize, |c| {
-            let cell = &cells[c];
+            let cell = &gas.cells[c];
             [
                 cell.eps as f64,
                 cell.p as f64,

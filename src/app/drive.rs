@@ -11,7 +11,7 @@
 
 use crate::base::cadence::Cadence;
 use crate::base::error::SimError;
-use crate::base::gas::GasCell;
+use crate::base::gas::GasReading;
 use crate::base::layout::{Force, Particle};
 use crate::base::model::Model;
 use crate::base::stop::piece;
@@ -21,7 +21,7 @@ use crate::sim::{SettleError, Settling, Simulation};
 use std::fmt;
 
 /// The gas grid as read back: its cells and the last update's residual, 1/s.
-pub type Gas = (Vec<GasCell>, f32);
+pub type Gas = GasReading;
 
 /// What the driver reads of a bed.
 pub trait Bed {
@@ -328,7 +328,7 @@ impl Drive {
             bed.model(),
             frame.base_height(),
             &particles,
-            gas.as_ref().map(|(c, r)| (c.as_slice(), *r)),
+            gas.as_ref().map(GasReading::view),
         );
         match fault {
             Some(fault) => Err(Failure::Health {

@@ -93,6 +93,21 @@ pub struct GasCell {
     pub _pad: f32,
 }
 
+/// The gas grid as an engine reads it back: its cells (row by row from the base) and the
+/// continuity residual of the last update, 1/s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GasReading {
+    pub cells: Vec<GasCell>,
+    pub residual: f32,
+}
+
+impl GasReading {
+    /// What the health checks and the series read of it: the cells and the residual.
+    pub fn view(&self) -> (&[GasCell], f32) {
+        (&self.cells, self.residual)
+    }
+}
+
 /// β/(1−ε), kg/(m³·s), for void fraction `eps`, slip speed `w` (m/s) and diameter `d` (m):
 /// Ergun below ε = 0.8, Wen–Yu (Schiller–Naumann C_D) above. Divided by the solid fraction so
 /// that it stays finite as ε → 1.

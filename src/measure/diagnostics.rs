@@ -1,7 +1,7 @@
 //! Figures measured on a state: energies, bed height, species heights, segregation index.
 //! All sums run in particle order in f64, so they are the same for any thread count.
 
-use crate::base::gas::GasCell;
+use crate::base::gas::{GasCell, GasReading};
 use crate::base::layout::{Force, Particle};
 use crate::base::model::Model;
 
@@ -107,12 +107,12 @@ pub fn series_row_now(
     base_z: f64,
     particles: &[Particle],
     forces: &[Force],
-    gas: Option<&(Vec<GasCell>, f32)>,
+    gas: Option<&GasReading>,
 ) -> SeriesRow {
     let mut r = series_row(model, t, base_z, particles, forces);
-    if let (Some((cells, residual)), Some(g)) = (gas, model.gas) {
-        r.pressure_under_bed = pressure_under_bed(cells, g.nx as usize);
-        r.gas_residual = *residual as f64;
+    if let (Some(gas), Some(g)) = (gas, model.gas) {
+        r.pressure_under_bed = pressure_under_bed(&gas.cells, g.nx as usize);
+        r.gas_residual = gas.residual as f64;
     }
     r
 }

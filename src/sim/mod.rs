@@ -6,7 +6,7 @@ pub mod resources;
 pub mod threads;
 
 use crate::base::error::SimError;
-use crate::base::gas::GasCell;
+use crate::base::gas::GasReading;
 use crate::base::layout::{Frame, Particle};
 use crate::base::model::Model;
 use crate::base::model::G;
@@ -60,7 +60,7 @@ impl Simulation {
     pub fn series_row_now(
         &mut self,
         particles: &[Particle],
-        gas: Option<&(Vec<GasCell>, f32)>,
+        gas: Option<&GasReading>,
     ) -> SeriesRow {
         let base_z = self.frame_at(self.step).base_z as f64;
         let f = self.engine.forces();
@@ -69,17 +69,13 @@ impl Simulation {
 
     /// The health checks ([`health::check`]) on the state now: `particles` and `gas` as just
     /// read back from the engine, the base where the clock puts it.
-    pub fn health(
-        &self,
-        particles: &[Particle],
-        gas: Option<&(Vec<GasCell>, f32)>,
-    ) -> Option<Fault> {
+    pub fn health(&self, particles: &[Particle], gas: Option<&GasReading>) -> Option<Fault> {
         let frame = self.frame_at(self.step);
         health::check(
             &self.model,
             frame.base_height(),
             particles,
-            gas.map(|(c, r)| (c.as_slice(), *r)),
+            gas.map(GasReading::view),
         )
     }
 
@@ -243,10 +239,10 @@ impl Settling {
         &mut self,
         model: &Model,
         particles: &[Particle],
-        gas: Option<&(Vec<GasCell>, f32)>,
+        gas: Option<&GasReading>,
     ) -> Result<bool, SettleError> {
         let settled = self.settled_after_chunk(particles);
-        let gas = gas.map(|(c, r)| (c.as_slice(), *r));
+        let gas = gas.map(GasReading::view);
         match health::check(model, 0.0, particles, gas) {
             Some(fault) => Err(SettleError::Health {
                 fault,

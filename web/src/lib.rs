@@ -8,6 +8,7 @@ use js_sys::{Float32Array, Object, Reflect};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::{Arc, Mutex};
+use vibrobed::base::gas::GasReading;
 use vibrobed::base::layout::Frame;
 use vibrobed::base::model::Model;
 use vibrobed::base::scenario::Scenario;
@@ -200,7 +201,7 @@ impl Inner {
         // the checks `vibrobed run` makes at its records, on every frame the page reads
         // (settling's chunks have made them in after_chunk)
         if settling.is_none() {
-            let gas = read.gas.as_ref().map(|(c, r)| (c.as_slice(), *r));
+            let gas = read.gas.as_ref().map(GasReading::view);
             if let Some(f) = health::check(&self.model, base_z, &read.particles, gas) {
                 return Err(format!("health check failed at t = {t:.6} s: {f}"));
             }

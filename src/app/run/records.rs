@@ -4,6 +4,7 @@
 use super::{RunSummary, Stop};
 use crate::app::drive::{Bed, Drive, Now, Records};
 use crate::base::cadence::Cadence;
+use crate::base::gas::GasReading;
 use crate::base::model::Model;
 use crate::base::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
@@ -172,7 +173,7 @@ impl Records for Files {
 
     fn snapshot(&mut self, bed: &mut dyn Bed, now: &Now) -> Result<()> {
         let (k, t) = (self.n_snap, bed.time());
-        if let (Some((cells, _)), Some(g)) = (now.gas, bed.model().gas) {
+        if let (Some(GasReading { cells, .. }), Some(g)) = (now.gas, bed.model().gas) {
             let p = self.snaps.join(format!("gas-{k:06}.csv"));
             write_gas_grid(&p, &g, t, cells)
                 .with_context(|| format!("cannot write {}", p.display()))?;

@@ -6,7 +6,7 @@
 //! [`Engine::failure`] in one submission, judged exactly as the blocking read-backs judge them.
 
 use super::*;
-use crate::base::gas::GasCell;
+use crate::base::gas::{GasCell, GasReading};
 use crate::gpu::gas::GasControl;
 use std::future::Future;
 use std::mem::size_of;
@@ -129,7 +129,7 @@ pub struct FrameRead {
     pub particles: Vec<Particle>,
     pub forces: Vec<Force>,
     /// The gas cells and the last solve's residual, with air.
-    pub gas: Option<(Vec<GasCell>, f32)>,
+    pub gas: Option<GasReading>,
 }
 
 impl GpuEngine {
@@ -163,9 +163,10 @@ impl GpuEngine {
         let forces = bytemuck::pod_collect_to_vec(next());
         // the residual of the last solve: the first bed's control record
         let gas = match (&self.gas, &checks.gas) {
-            (Some(_), Some(control)) => {
-                Some((bytemuck::pod_collect_to_vec(next()), control[0].residual))
-            }
+            (Some(_), Some(control)) => Some(GasReading {
+                cells: bytemuck::pod_collect_to_vec(next()),
+                residual: control[0].residual,
+            }),
             _ => None,
         };
         Ok(FrameRead {

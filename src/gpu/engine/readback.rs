@@ -2,7 +2,7 @@
 
 use super::pending::copy_parts;
 use super::*;
-use crate::base::gas::GasCell;
+use crate::base::gas::GasReading;
 use crate::cpu::gas::GasState;
 use crate::gpu::describe;
 use crate::gpu::gas::GasControl;
@@ -91,11 +91,14 @@ impl Engine for GpuEngine {
             .poll(wgpu::PollType::wait_indefinitely())
             .expect("the device answers");
     }
-    fn gas(&mut self) -> Option<(Vec<GasCell>, f32)> {
+    fn gas(&mut self) -> Option<GasReading> {
         let g = self.gas.as_ref()?;
         let cells = self.read(&g.cells, g.g.n_cells());
         let control = self.read::<GasControl>(&g.control, 1)[0];
-        Some((cells, control.residual))
+        Some(GasReading {
+            cells,
+            residual: control.residual,
+        })
     }
     fn state(&mut self) -> CpuState {
         let mut s = CpuState::new(self.params, Vec::new(), Vec::new());

@@ -2,7 +2,7 @@
 //! partners moved into and out of the ensemble's numbering).
 
 use super::*;
-use crate::base::gas::{GasCell, DRAG_WORDS};
+use crate::base::gas::{GasCell, GasReading, DRAG_WORDS};
 use crate::base::layout::EMPTY;
 use crate::base::layout::WALL_ID;
 use crate::cpu::gas::GasState;
@@ -268,12 +268,15 @@ impl GpuEngine {
 impl GpuEngine {
     /// Replica `k`'s gas grid (as [`Engine::gas`] reads a single bed's): its cells and the last
     /// update's residual, 1/s; None in vacuum.
-    pub fn replica_gas(&self, k: usize) -> Option<(Vec<GasCell>, f32)> {
+    pub fn replica_gas(&self, k: usize) -> Option<GasReading> {
         let g = self.gas.as_ref()?;
         let c = g.g.n_cells();
         let cells = self.read_range(&g.cells, k * c, c);
         let control = self.read_range::<GasControl>(&g.control, k, 1)[0];
-        Some((cells, control.residual))
+        Some(GasReading {
+            cells,
+            residual: control.residual,
+        })
     }
 
     /// Clears the overflow flags (an ensemble's member whose bed overflowed has failed; the
