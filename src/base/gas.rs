@@ -68,6 +68,15 @@ impl GasParams {
     pub fn n_cells(&self) -> usize {
         (self.nx * self.nz) as usize
     }
+    /// The centre of cell `k` (column k mod nx, row k / nx from the base), m. In f64 it is
+    /// exact: cast to f32 it is the f32 product (i + ½)·h.
+    pub fn cell_centre(&self, k: usize) -> [f64; 2] {
+        let nx = self.nx as usize;
+        [
+            ((k % nx) as f64 + 0.5) * self.h[0] as f64,
+            ((k / nx) as f64 + 0.5) * self.h[1] as f64,
+        ]
+    }
     pub fn n_xfaces(&self) -> usize {
         ((self.nx + 1) * self.nz) as usize
     }

@@ -576,15 +576,10 @@ pub fn write_gas_grid(
     let mut text = format!("# vibrobed gas grid v1 t={t:e}\ni,j,x,z,eps,p,ux,uz,beta_s\n");
     for (k, c) in cells.iter().enumerate() {
         let (i, j) = (k % g.nx as usize, k / g.nx as usize);
+        let [x, z] = g.cell_centre(k);
         text.push_str(&format!(
             "{i},{j},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-            (i as f32 + 0.5) * g.h[0],
-            (j as f32 + 0.5) * g.h[1],
-            c.eps,
-            c.p,
-            c.u[0],
-            c.u[1],
-            c.beta_s
+            x as f32, z as f32, c.eps, c.p, c.u[0], c.u[1], c.beta_s
         ));
     }
     write_atomic(path, &text)

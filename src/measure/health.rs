@@ -193,12 +193,7 @@ pub fn inside(model: &Model, base_z: f64, p: &Particle) -> bool {
 
 fn check_gas(g: &GasParams, cells: &[GasCell], residual: f32) -> Option<Fault> {
     let nx = g.nx as usize;
-    let at = |k: usize| {
-        [
-            ((k % nx) as f64 + 0.5) * g.h[0] as f64,
-            ((k / nx) as f64 + 0.5) * g.h[1] as f64,
-        ]
-    };
+    let at = |k: usize| g.cell_centre(k);
     // the cell's first non-finite field, else its pressure
     let worst = |c: &GasCell| -> (&'static str, [f64; 2]) {
         let v = |x: [f32; 2]| [x[0] as f64, x[1] as f64];
