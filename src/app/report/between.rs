@@ -1,7 +1,7 @@
 //! The claims of the seed that set one case beside another (air stronger at 40 Hz than at
 //! 30 Hz), judged on differences paired seed by seed.
 
-use super::judge::{number, paired_change, signed, verdict, Side};
+use super::judge::{number, paired_change, signed, verdict, Side, Verdict};
 use std::fmt::Write as _;
 
 /// The claims of the seed that set one case beside another, each judged on the paired
@@ -35,5 +35,14 @@ pub(super) fn between(gas_by_case: &[(String, Vec<(u64, f64)>)], tally: &mut [us
         md,
         "| {a} − {b} | air stronger at 40 Hz | air currents somewhat stronger than at 30 Hz (Figs. 7, 8) | mean gas speed above the bed, m/s (40 Hz, Γ 4 less 30 Hz, Γ 3.5) | {side} | {cell} | **{v}** |"
     );
+    if v == Verdict::Differs {
+        let _ = writeln!(
+            md,
+            "\n- **air stronger at 40 Hz** differs: the mean gas speed above the bed at 40 Hz, Γ 4 less that at 30 Hz, Γ 3.5 is {cell} m/s, the seed's side {side}; its study: [docs/studies/{GAS_STUDY}.md](studies/{GAS_STUDY}.md)."
+        );
+    }
     md
 }
+
+/// The study (docs/studies/NAME.md) of the gas speeds between the cases.
+const GAS_STUDY: &str = "gas-speed";

@@ -144,7 +144,7 @@ fn change_cell(j: &Judged) -> String {
 }
 
 /// The sentence of a phenomenon that does not agree: which side the figure is on, by how much.
-fn why_not(j: &Judged) -> Option<String> {
+fn why_not(case: &str, j: &Judged) -> Option<String> {
     let s = j.air.as_ref()?;
     let d = j.claim.measure.digits();
     let m = miss(s.mean, j.claim.side);
@@ -156,10 +156,14 @@ fn why_not(j: &Judged) -> Option<String> {
     } else {
         "no interval: the seeds' spread is undefined".to_string()
     };
+    let study = match study(case, j.claim.phenomenon) {
+        Some(name) => format!("; its study: [docs/studies/{name}.md](studies/{name}.md)"),
+        None => "; no study of it yet".to_string(),
+    };
     match j.verdict {
         Verdict::Agrees | Verdict::NotMeasured => None,
         Verdict::Differs => Some(format!(
-            "**{}** differs: {} {} with air ({ci}), the seed's side {}; it misses by {}",
+            "**{}** differs: {} {} with air ({ci}), the seed's side {}; it misses by {}{study}",
             j.claim.phenomenon,
             j.claim.measure.figure(),
             signed(s.mean, d),
@@ -491,18 +495,12 @@ fn section(
     let mut s = String::new();
     let _ = writeln!(s, "\n## {name}\n\n{description}\n");
     let _ = writeln!(s, "Seed: {}.\n", seed_finding(name));
-    let notes: Vec<String> = judged.iter().filter_map(why_not).collect();
+    let notes: Vec<String> = judged.iter().filter_map(|j| why_not(name, j)).collect();
     if notes.is_empty() && !judged.is_empty() {
         let _ = writeln!(s, "Every phenomenon the seed states here agrees.\n");
     }
     for n in notes {
         let _ = writeln!(s, "- {n}.");
-    }
-    if let Some((what, name)) = study(name) {
-        let _ = writeln!(
-            s,
-            "- The study of its {what}: [docs/studies/{name}.md](studies/{name}.md).",
-        );
     }
     for j in judged {
         if !j.unmeasured.is_empty() {

@@ -61,17 +61,64 @@ pub fn seed_times(case: &str) -> Option<&'static [f64]> {
     }
 }
 
-/// The study of a case's miss (docs/studies/NAME.md), for the phenomenon it diagnoses: the
-/// experiment that set the case against what may explain it.
-pub fn study(case: &str) -> Option<(&'static str, &'static str)> {
-    match case {
-        "mixture-a" => Some(("convection", "mixture-a-rolls")),
-        "mixture-c-200-45hz-g2.25" => Some(("heavy on top", "c200-width")),
-        "mixture-c-600-9hz-g2.0" => Some(("top and bottom", "c600-9hz-20s")),
-        c if c.starts_with("partition") => Some(("chamber separation", "partition-geometry")),
-        c if c.contains("7.0hz-g2.0") => Some(("layer separation", "t600-kn")),
-        _ => None,
-    }
+/// The studies of docs/studies/ (their file stems), each with the cases and the phenomena
+/// (the claims' names, or the start of them) whose misses it diagnoses: the experiment that set
+/// the case against what may explain it.
+const STUDIES: &[(&[&str], &str, &str)] = &[
+    (MIXTURES_AB, "convection", "mixture-a-rolls"),
+    (
+        &["mixture-a", "mixture-a-40hz-g4.0", "mixture-b-30hz-g3.0"],
+        "local concentrates",
+        "concentrates-scale",
+    ),
+    (
+        &[
+            "mixture-a",
+            "mixture-a-40hz-g4.0",
+            "table2-1000-6.3hz-g1.6",
+            "table2-1000-7.0hz-g2.0",
+        ],
+        "tracer near the walls",
+        "tracer-path",
+    ),
+    (&["table2-1000-7.0hz-g2.0"], "tilt held", "tilt-held"),
+    (&["mixture-c-200-45hz-g2.25"], "heavy on top", "c200-width"),
+    (
+        &["mixture-c-600-9hz-g2.0"],
+        "top and bottom",
+        "c600-9hz-20s",
+    ),
+    (
+        &["partition-cell-45hz-g2.25"],
+        "chamber separation",
+        "partition-geometry",
+    ),
+    (
+        &["partition-cell-45hz-g2.25"],
+        "separated by 1 s",
+        "partition-geometry",
+    ),
+    (
+        &["table2-600-7.0hz-g2.0", "table2-1000-7.0hz-g2.0"],
+        "layer separation",
+        "t600-kn",
+    ),
+];
+
+/// Mixtures A and B at the points where the seed sees rolls.
+const MIXTURES_AB: &[&str] = &[
+    "mixture-a",
+    "mixture-a-30hz-g3.0",
+    "mixture-a-40hz-g4.0",
+    "mixture-b-30hz-g3.0",
+];
+
+/// The study (docs/studies/NAME.md: its NAME) of `case`'s `phenomenon`, where one diagnoses it.
+pub fn study(case: &str, phenomenon: &str) -> Option<&'static str> {
+    STUDIES
+        .iter()
+        .find(|(cases, p, _)| cases.contains(&case) && phenomenon.starts_with(p))
+        .map(|s| s.2)
 }
 
 /// The duration of the seed's run of each case, s.
@@ -380,5 +427,51 @@ mod tests {
             Measure::TiltHeld
         ));
         assert!(has("mixture-a-30hz-g3.0", "convection", Measure::Rolls));
+    }
+
+    #[test]
+    fn each_study_names_a_written_study_and_claims_the_cases_state() {
+        let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/studies");
+        for (cases, phenomenon, name) in STUDIES {
+            let md = format!("{docs}/{name}.md");
+            assert!(std::path::Path::new(&md).is_file(), "{md} is not written");
+            for case in *cases {
+                assert!(CASES.contains(case), "{case} is not a case of the report");
+                let claimed = claims(case)
+                    .iter()
+                    .any(|c| c.phenomenon.starts_with(phenomenon));
+                assert!(claimed, "{case} states no phenomenon {phenomenon:?}");
+                assert_eq!(study(case, phenomenon), Some(*name));
+            }
+        }
+        assert_eq!(study("mixture-a", "no layering"), None);
+        // the kept report: each "differs" of a case links a study that is written
+        let root = env!("CARGO_MANIFEST_DIR");
+        let md = std::fs::read_to_string(format!("{root}/docs/results.md")).unwrap();
+        let misses: Vec<&str> = md.lines().filter(|l| l.contains("** differs: ")).collect();
+        for line in &misses {
+            let link = line
+                .split("](studies/")
+                .nth(1)
+                .and_then(|l| l.split(')').next());
+            let link = link.unwrap_or_else(|| panic!("no study linked: {line}"));
+            let path = format!("{root}/docs/studies/{link}");
+            assert!(
+                std::path::Path::new(&path).is_file(),
+                "{path} is not written"
+            );
+        }
+        assert!(
+            !misses.is_empty(),
+            "docs/results.md holds no \"differs\" note"
+        );
+        println!(
+            "docs/results.md: {} differs, each linking its study",
+            misses.len()
+        );
+        println!(
+            "{} studies, each written and each of its claims stated",
+            STUDIES.len()
+        );
     }
 }

@@ -179,7 +179,7 @@ fn concentrates_json(rec: &RunRecords, heavy: Option<u32>, d: f64) -> Value {
         "excess_first_half": num(first),
         "excess_second_half": num(second),
         "second_half_less_first": num(first.zip(second).map(|(a, b)| b - a)),
-        "definition": "Danckwerts' intensity I of the time-averaged heavy fraction over square cells of the strobe snapshots, less I_strata, the same with the species relabelled at random within each cell row of each snapshot: excess = I − I_strata, 0 for a mixed or a layered bed, near 1 for pure clusters side by side (Danckwerts 1952, Appl. Sci. Res. A3, 279); clusters: 4-connected cells whose heavy fraction is more than halfway from their row's to pure; lifetime: the lag at which the autocorrelation of the cells' deviations from their row falls below 1/e",
+        "definition": "Danckwerts' intensity I of the time-averaged heavy fraction over square cells of the strobe snapshots, less I_strata, the same with the species relabelled at random within height strata, particle by particle (the particles whose mean height falls in one cell row share their species out, each keeping its new label in every snapshot): excess = I − I_strata, 0 for a mixed or a layered bed, near 1 for pure clusters side by side (Danckwerts 1952, Appl. Sci. Res. A3, 279); clusters: 4-connected cells whose heavy fraction is more than halfway from their row's to pure; lifetime: the lag at which the autocorrelation of the cells' deviations from their row falls below 1/e",
         "cell_m": cell,
         "cell_diameters": INTENSITY_CELL_D,
         "min_mean_particles_per_cell": concentrates::MIN_PER_CELL,
