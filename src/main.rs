@@ -1,11 +1,9 @@
 use anyhow::Result;
 use clap::Parser;
-use cli::{Cli, Command, OverlayArg};
+use cli::{Cli, Command};
 use std::process::ExitCode;
 
 mod cli;
-use vibrobed::app::run::{prepare, run};
-use vibrobed::base::scenario::Scenario;
 use vibrobed::sim::backend::Backend;
 
 fn main() -> ExitCode {
@@ -41,118 +39,10 @@ fn install_signal_handler() {
     });
 }
 
-/// What a run or a resume prints at its end; exits with 130 after an interrupt.
-fn finish(
-    summary: &vibrobed::app::run::RunSummary,
-    out: &std::path::Path,
-    frames: bool,
-) -> Result<()> {
-    use vibrobed::app::run::Stop;
-    if let Some(why) = &summary.stopped {
-        let what = match why {
-            Stop::StopAt => "stopped",
-            Stop::Signal => "interrupted",
-        };
-        let at = match summary.stopped_settling {
-            Some(t) => format!("while settling, after about {t:.4} s of settling"),
-            None => format!(
-                "at t = {:.6} s (step {})",
-                summary.stopped_at, summary.steps
-            ),
-        };
-        vibrobed::say!(
-            "{what} {at}; checkpoint in {}; go on with `{} resume {}`",
-            vibrobed::io::checkpoint::path(out).display(),
-            vibrobed::app::run::command_form(),
-            out.display()
-        );
-        if *why == Stop::Signal {
-            std::process::exit(130);
-        }
-        return Ok(());
-    }
-    // a resumed run's steps and wall time are the whole run's: say so, with this session's
-    let sessions = if summary.session_seconds < summary.wall_seconds - 1e-6 {
-        format!(
-            " (every session of the run; this one {:.2} s)",
-            summary.session_seconds
-        )
-    } else {
-        String::new()
-    };
-    vibrobed::say!(
-        "{} particles on {}, settled {:.3} s, {} steps in {:.2} s{sessions} ({:.3e} particle-steps/s); outputs in {}",
-        summary.particles,
-        summary.device,
-        summary.settle_time,
-        summary.steps,
-        summary.wall_seconds,
-        summary.particle_steps_per_second,
-        out.display()
-    );
-    if frames {
-        let opts = vibrobed::io::export::RenderOptions {
-            scale: 0.0,
-            overlay: vibrobed::io::render::Overlay::None,
-            arrows: false,
-            trail: 20,
-            average: 10,
-            gpu: true,
-        };
-        let k = vibrobed::io::export::render(out, &opts)?;
-        vibrobed::say!("{k} frames in {}", out.join("frames").display());
-    }
-    Ok(())
-}
-
 fn real_main(cli: Cli) -> Result<()> {
+    use cli::commands;
     match cli.command {
-        Command::Check { file } => {
-            let scenario = Scenario::load(&file)?;
-            let model = vibrobed::base::model::Model::new(&scenario);
-            vibrobed::say!("{}: valid", file.display());
-            vibrobed::say_part!("{}", model.report());
-            let (bytes, snaps, rows) = scenario.projected_output();
-            vibrobed::say!(
-                "{:<34} about {} ({snaps} snapshots of {} particles, {rows} series rows)",
-                "projected output",
-                vibrobed::io::output::human_bytes(bytes),
-                scenario.particles.count
-            );
-            use vibrobed::sim::resources::{
-                cpu_host_bytes, device_bytes, gpu_host_bytes, host_available, mib,
-            };
-            let host = cpu_host_bytes(&model);
-            let (device, (largest, largest_bytes)) = device_bytes(&model);
-            vibrobed::say!(
-                "{:<34} about {} of host memory",
-                "memory on the CPU backend",
-                mib(host)
-            );
-            vibrobed::say!(
-                "{:<34} about {} of device memory (largest buffer: {largest}, {}) and {} of host memory",
-                "memory on a GPU",
-                mib(device),
-                mib(largest_bytes),
-                mib(gpu_host_bytes(&model))
-            );
-            if let Some((have, from)) = host_available().map_err(anyhow::Error::msg)? {
-                if host > have {
-                    eprintln!(
-                        "warning: the CPU backend would need about {}, more than the {} available ({from}): `run` will refuse it",
-                        mib(host),
-                        mib(have)
-                    );
-                }
-            }
-            if bytes > vibrobed::base::scenario::OUTPUT_WARN_BYTES {
-                eprintln!(
-                    "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
-                    vibrobed::io::output::human_bytes(bytes)
-                );
-            }
-            Ok(())
-        }
+        Command::Check { file } => commands::check(&file),
         Command::Render {
             dir,
             overlay,
@@ -162,28 +52,15 @@ fn real_main(cli: Cli) -> Result<()> {
             average,
             backend,
         } => {
-            let overlay = match overlay {
-                OverlayArg::None => vibrobed::io::render::Overlay::None,
-                OverlayArg::Eps => vibrobed::io::render::Overlay::VoidFraction,
-                OverlayArg::Pressure => vibrobed::io::render::Overlay::Pressure,
+            let opts = vibrobed::io::export::RenderOptions {
+                scale,
+                overlay: overlay.into(),
+                arrows,
+                trail,
+                average,
+                gpu: Backend::from(backend) != Backend::Cpu,
             };
-            let n = vibrobed::io::export::render(
-                &dir,
-                &vibrobed::io::export::RenderOptions {
-                    scale,
-                    overlay,
-                    arrows,
-                    trail,
-                    average,
-                    gpu: Backend::from(backend) != Backend::Cpu,
-                },
-            )?;
-            vibrobed::say!(
-                "{n} frames in {}; animation.gif, series.png and .svg, averaged/ (time-averaged maps) in {}",
-                dir.join("frames").display(),
-                dir.display()
-            );
-            Ok(())
+            commands::render(&dir, &opts)
         }
         Command::Report {
             emit_jobs: Some(dir),
@@ -191,120 +68,24 @@ fn real_main(cli: Cli) -> Result<()> {
             seeds,
             scenarios,
             ..
-        } => {
-            let e = vibrobed::app::report::jobs::emit_jobs(
-                &cases,
-                &scenarios,
-                seeds.unwrap_or(1),
-                &dir,
-            )?;
-            vibrobed::say!(
-                "{} runs wanted ({} seeds of {} cases, with air and in vacuum): {} finished and {} failed kept; {} to resume and {} to start as jobs in {}/jobs.txt (`parallel -j 2 < {}/jobs.txt`, or `sbatch {}/report.slurm`), then `{} report {}`",
-                e.wanted,
-                seeds.unwrap_or(1),
-                vibrobed::app::report::CASES.len(),
-                e.finished,
-                e.failed,
-                e.resumes,
-                e.starts,
-                dir.display(),
-                dir.display(),
-                dir.display(),
-                vibrobed::app::run::command_form(),
-                cases.display()
-            );
-            Ok(())
-        }
+        } => commands::report_jobs(&cases, &scenarios, seeds, &dir),
         Command::Report { cases, out, .. } => {
             let n = vibrobed::app::report::report(&cases, &out)?;
             vibrobed::say!("{n} cases in {}", out.display());
             Ok(())
         }
-        Command::Analyze { dir } => {
-            let json = vibrobed::io::analysis::analyze(&dir)?;
-            let c = &json["convection"];
-            let num = |v: &serde_json::Value, digits: usize| {
-                v.as_f64()
-                    .map_or("not measured".to_string(), |x| format!("{x:.digits$}"))
-            };
-            let rolls = match c["rolls"].as_u64() {
-                Some(0) | None => "no convection rolls".to_string(),
-                Some(1) => format!("1 roll ({})", c["walls"].as_str().unwrap_or("?")),
-                Some(n) => format!("{n} rolls ({})", c["walls"].as_str().unwrap_or("?")),
-            };
-            vibrobed::say!(
-                "{}: Δ mean {}, intensity of segregation {} (random-label baseline {}), {rolls}, tilt {}°, heap {}°; pictures in {}",
-                dir.join("analysis.json").display(),
-                num(&json["segregation"]["mean"], 3),
-                num(&json["intensity_of_segregation"]["mean"], 3),
-                num(&json["intensity_of_segregation"]["baseline_mean"], 3),
-                num(&json["surface"]["tilt_mean_deg"], 2),
-                num(&json["surface"]["heap_mean_deg"], 2),
-                dir.join("analysis").display()
-            );
-            Ok(())
-        }
-        Command::Export { dir } => {
-            let n = vibrobed::io::export::export(&dir)?;
-            vibrobed::say!(
-                "{n} snapshots to {} and {}",
-                dir.join("vtk").display(),
-                dir.join("dump.lammpstrj").display()
-            );
-            Ok(())
-        }
+        Command::Analyze { dir } => commands::analyze(&dir),
+        Command::Export { dir } => commands::export(&dir),
         Command::Run {
             file,
             out,
             overwrite,
             frames,
             go,
-        } => {
-            let mut opts = go.options(std::path::PathBuf::new())?;
-            opts.overwrite = overwrite;
-            let model = prepare(&file, opts.duration)?;
-            let (bytes, _, _) = model.scenario.projected_output();
-            if bytes > vibrobed::base::scenario::OUTPUT_WARN_BYTES {
-                eprintln!(
-                    "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
-                    vibrobed::io::output::human_bytes(bytes)
-                );
-            }
-            let out = match out {
-                Some(out) => out,
-                None => {
-                    let (dir, note) =
-                        vibrobed::app::run::fresh_out(std::path::Path::new("runs"), &file)?;
-                    if let Some(note) = note {
-                        eprintln!("note: {note}");
-                    }
-                    dir
-                }
-            };
-            opts.out = out.clone();
-            let summary = run(model, &opts)?;
-            finish(&summary, &out, frames)
-        }
-        Command::Resume { dir, set, go } => {
-            let opts = go.options(dir.clone())?;
-            let summary = vibrobed::app::run::resume_with(&dir, &opts, &set)?;
-            finish(&summary, &dir, false)
-        }
+        } => commands::run_file(&file, out, overwrite, frames, go),
+        Command::Resume { dir, set, go } => commands::resume(&dir, &set, go),
         Command::Sweep(a) => cli::sweep::sweep(a),
-        Command::Adapters => {
-            let all = vibrobed::gpu::adapters();
-            if all.is_empty() {
-                vibrobed::say!(
-                    "no adapters on {:?}; {}",
-                    vibrobed::gpu::backends(),
-                    vibrobed::gpu::INSTALL_HINT
-                );
-            }
-            for info in all {
-                vibrobed::say!("{}", vibrobed::gpu::describe(&info));
-            }
-            Ok(())
-        }
+        Command::Adapters => commands::adapters(),
         Command::Bench(args) => {
             if args.profile {
                 cli::bench::profile(args.backend.into(), args.sizes, args.budget)

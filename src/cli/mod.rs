@@ -50,6 +50,7 @@ impl From<StepArg> for GpuStepArg {
 use vibrobed::app::run::{positive_seconds, RunOptions};
 
 pub mod bench;
+pub mod commands;
 pub mod sweep;
 
 /// DEM simulator of vertically vibrated particle beds (glass/bronze mixtures in a shaken cell).
@@ -93,6 +94,16 @@ impl GpuArgs {
         GpuChoice {
             step: self.gpu_step.into(),
             workgroup: self.gpu_workgroup,
+        }
+    }
+}
+
+impl From<OverlayArg> for vibrobed::io::render::Overlay {
+    fn from(o: OverlayArg) -> Self {
+        match o {
+            OverlayArg::None => Self::None,
+            OverlayArg::Eps => Self::VoidFraction,
+            OverlayArg::Pressure => Self::Pressure,
         }
     }
 }
