@@ -8,10 +8,18 @@ use vibrobed::app::sweep::MemberResult;
 use vibrobed::app::sweep::MAX_MEMBERS;
 use vibrobed::sim::backend::Backend;
 
+/// The sweep's plan: its base scenario (duration applied), its frequencies and Γ values and
+/// every member, checked.
+struct Plan {
+    base: vibrobed::base::scenario::Scenario,
+    freqs: Vec<f64>,
+    gammas: Vec<f64>,
+    members: Vec<vibrobed::app::sweep::Member>,
+}
+
 pub fn sweep(a: SweepArgs) -> Result<()> {
-    use vibrobed::app::sweep;
-    if let Some(dir) = a.collect {
-        let results = sweep::collect(&dir)?;
+    if let Some(dir) = &a.collect {
+        let results = vibrobed::app::sweep::collect(dir)?;
         vibrobed::say!(
             "{} members merged into {} and {}",
             results.len(),
@@ -20,8 +28,19 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
+    let plan = plan(&a)?;
+    if let Some(dir) = &a.emit_jobs {
+        return emit(&a, dir, &plan);
+    }
+    run_in_process(&a, &plan)
+}
+
+/// The plan from the arguments: the scenario, the ranges, the replicas, each checked.
+fn plan(a: &SweepArgs) -> Result<Plan> {
+    use vibrobed::app::sweep;
     let file = a
         .file
+        .as_ref()
         .ok_or_else(|| anyhow::anyhow!("give a scenario file (or --collect DIR)"))?;
     let freqs = sweep::parse_range(
         "--frequency",
@@ -41,7 +60,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     if a.threads == Some(0) {
         anyhow::bail!("--threads = 0: give at least 1 (or leave it out for one per logical CPU)");
     }
-    let model = prepare(&file, a.duration)?;
+    let model = prepare(file, a.duration)?;
     let base = model.scenario;
     let count = (freqs.len() * gammas.len()).saturating_mul(a.replicas as usize);
     if count > MAX_MEMBERS {
@@ -52,30 +71,109 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             a.replicas
         );
     }
-    let all = sweep::members(&base, &freqs, &gammas, a.replicas);
-    let members = &all;
-    sweep::validate_members(&base, members)?;
-    if let Some(dir) = a.emit_jobs {
-        // each job runs one bed: on the CPU unless the sweep asks for the GPU
-        let backend = if Backend::from(a.backend) == Backend::Gpu {
-            "gpu"
-        } else {
-            "cpu"
-        };
-        sweep::emit_jobs(&dir, &base, members, backend)?;
-        vibrobed::say!(
-            "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
-            members.len(),
-            dir.join("points").display(),
-            dir.join("jobs.txt").display(),
-            dir.join("sweep.slurm").display(),
-            dir.display()
-        );
-        return Ok(());
+    let members = sweep::members(&base, &freqs, &gammas, a.replicas);
+    sweep::validate_members(&base, &members)?;
+    Ok(Plan {
+        base,
+        freqs,
+        gammas,
+        members,
+    })
+}
+
+/// `--emit-jobs DIR`: one scenario a member, jobs.txt and a Slurm array, nothing run.
+fn emit(a: &SweepArgs, dir: &std::path::Path, plan: &Plan) -> Result<()> {
+    // each job runs one bed: on the CPU unless the sweep asks for the GPU
+    let backend = if Backend::from(a.backend) == Backend::Gpu {
+        "gpu"
+    } else {
+        "cpu"
+    };
+    vibrobed::app::sweep::emit_jobs(dir, &plan.base, &plan.members, backend)?;
+    vibrobed::say!(
+        "{} members: scenarios in {}, one command per line in {} (GNU parallel), a Slurm job array in {}; merge with `vibrobed sweep --collect {}`",
+        plan.members.len(),
+        dir.join("points").display(),
+        dir.join("jobs.txt").display(),
+        dir.join("sweep.slurm").display(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// The bar of the members' shaking (`steps` member-steps each), hidden when `quiet`.
+fn progress_bar(quiet: bool, members: usize, steps: u64) -> indicatif::ProgressBar {
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(members as u64 * steps)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{percent}} % of {members} members' shaking | ETA {{eta}}"
+        ))
+        .expect("a valid template"),
+    );
+    bar
+}
+
+/// Where the members ran, in words: the GPU's ensembles or the CPU threads.
+fn where_run(
+    gpu: Option<&vibrobed::gpu::GpuContext>,
+    base: &vibrobed::base::scenario::Scenario,
+    members: usize,
+    threads: usize,
+) -> String {
+    match gpu {
+        Some(ctx) => {
+            let per = vibrobed::app::sweep::ensemble::capacity(
+                ctx,
+                &vibrobed::base::model::Model::new(base),
+            );
+            let groups = members.div_ceil(per);
+            format!(
+                "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
+                vibrobed::gpu::describe(&ctx.info),
+                if groups == 1 { "" } else { "s" }
+            )
+        }
+        None => format!("{threads} CPU threads"),
     }
+}
+
+/// The table of the sweep: the members `done` before and those `ran` now, in the order of
+/// the plan `all`; a member whose bed failed is a row of state failed, with why. Also how many
+/// were interrupted, and the failures' reasons.
+fn gather(
+    all: &[vibrobed::app::sweep::Member],
+    done: Vec<MemberResult>,
+    ran: &[vibrobed::app::sweep::Member],
+    results: Vec<Result<MemberResult>>,
+) -> (Vec<MemberResult>, usize, Vec<String>) {
+    let mut finished = done;
+    let (mut interrupted, mut failed) = (0, Vec::new());
+    for (m, r) in ran.iter().zip(results) {
+        match r {
+            Ok(r) => finished.push(r),
+            Err(e) if vibrobed::base::stop::is_interrupted(&e) => interrupted += 1,
+            Err(e) => {
+                let reason = format!("{e:#}");
+                failed.push(reason.clone());
+                finished.push(MemberResult::failed(m.clone(), reason));
+            }
+        }
+    }
+    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
+    (finished, interrupted, failed)
+}
+
+/// The members not yet in `out`'s sweep.csv run here (CPU threads or GPU ensembles), the
+/// table written in the plan's order.
+fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
+    let (base, all) = (&plan.base, &plan.members);
     // one sweep in a folder at a time: held until sweep.csv is written
     let _lock = vibrobed::io::lock::lock(&a.out, "the sweep")?;
-    let done = sweep::continue_from(&a.out, &base, &all, a.overwrite)?;
+    let done = vibrobed::app::sweep::continue_from(&a.out, base, all, a.overwrite)?;
     let members: Vec<_> = all
         .iter()
         .filter(|m| !done.iter().any(|r| r.member == **m))
@@ -97,19 +195,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     });
     // the bar counts member-steps of shaking (settling has no known length)
     let steps =
-        (base.time.duration / vibrobed::base::model::Model::new(&base).delta_t).ceil() as u64;
-    let bar = if a.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(members.len() as u64 * steps)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{percent}} % of {} members' shaking | ETA {{eta}}",
-            members.len()
-        ))
-        .expect("a valid template"),
-    );
+        (base.time.duration / vibrobed::base::model::Model::new(base).delta_t).ceil() as u64;
+    let bar = progress_bar(a.quiet, members.len(), steps);
     let start = std::time::Instant::now();
     // where no bar is drawn (a batch job's log, a pipe), a line as each member's shaking ends
     let lines = !a.quiet && !std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -127,41 +214,18 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         }
     };
     let choice = a.gpu.choice();
-    let results = sweep::run_members_on(gpu.as_ref(), &base, &members, threads, choice, progress);
-    let on = match &gpu {
-        Some(ctx) => {
-            let per = vibrobed::app::sweep::ensemble::capacity(
-                ctx,
-                &vibrobed::base::model::Model::new(&base),
-            );
-            let groups = members.len().div_ceil(per);
-            format!(
-                "the GPU ({}) as {groups} ensemble{} of up to {per} beds",
-                vibrobed::gpu::describe(&ctx.info),
-                if groups == 1 { "" } else { "s" }
-            )
-        }
-        None => format!("{threads} CPU threads"),
-    };
+    let results = vibrobed::app::sweep::run_members_on(
+        gpu.as_ref(),
+        base,
+        &members,
+        threads,
+        choice,
+        progress,
+    );
+    let on = where_run(gpu.as_ref(), base, members.len(), threads);
     bar.finish_and_clear();
-    let mut finished = done;
-    let (mut interrupted, mut failed) = (0, Vec::new());
-    for (m, r) in members.iter().zip(results) {
-        match r {
-            Ok(r) => finished.push(r),
-            Err(e) if vibrobed::base::stop::is_interrupted(&e) => interrupted += 1,
-            // a member whose bed failed is reported as failed, with why
-            Err(e) => {
-                let reason = format!("{e:#}");
-                failed.push(reason.clone());
-                finished.push(MemberResult::failed(m.clone(), reason));
-            }
-        }
-    }
-    // sweep.csv in the order of the plan
-    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
-    let results = finished;
-    sweep::finish(&a.out, &results)?;
+    let (results, interrupted, failed) = gather(all, done, &members, results);
+    vibrobed::app::sweep::finish(&a.out, &results)?;
     if interrupted > 0 {
         vibrobed::base::stop::kept(format!(
             "{} of {} members in {}; run the same command again to go on",
@@ -171,18 +235,15 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         ));
         anyhow::bail!(vibrobed::base::stop::Interrupted);
     }
+    let points = plan.freqs.len() * plan.gammas.len();
+    let plural = |n: usize| if n == 1 { "" } else { "s" };
     vibrobed::say!(
-        "{} member{} ({} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",
+        "{} member{} ({points} point{} × {} replica{}) on {on} in {:.1} s; {} and {}",
         results.len(),
-        if results.len() == 1 { "" } else { "s" },
-        freqs.len() * gammas.len(),
-        if freqs.len() * gammas.len() == 1 {
-            ""
-        } else {
-            "s"
-        },
+        plural(results.len()),
+        plural(points),
         a.replicas,
-        if a.replicas == 1 { "" } else { "s" },
+        plural(a.replicas as usize),
         start.elapsed().as_secs_f64(),
         a.out.join("sweep.csv").display(),
         a.out.join("phase-diagram.png").display()
