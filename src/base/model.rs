@@ -91,6 +91,95 @@ fn sine(a: f64, omega: f64, tau: f64) -> (f64, f64, f64) {
     )
 }
 
+/// The container's walls: the base, the two sides, the lid where there is one, and the
+/// scenario's segments.
+fn walls_of(s: &Scenario) -> Vec<Wall> {
+    let (w, h) = (s.container.width as f32, s.container.height as f32);
+    let mut walls = vec![
+        Wall {
+            a: [0.0, 0.0],
+            b: [w, 0.0],
+        },
+        Wall {
+            a: [0.0, 0.0],
+            b: [0.0, h],
+        },
+        Wall {
+            a: [w, 0.0],
+            b: [w, h],
+        },
+    ];
+    if s.container.lid {
+        walls.push(Wall {
+            a: [0.0, h],
+            b: [w, h],
+        });
+    }
+    for seg in &s.container.segments {
+        walls.push(Wall {
+            a: [seg.x0 as f32, seg.z0 as f32],
+            b: [seg.x1 as f32, seg.z1 as f32],
+        });
+    }
+    walls
+}
+
+/// The contacts' damping coefficients 2γ√(m k) for each pair of species and each species
+/// against a wall (normal and tangential), into `params`; `masses` per species, kg.
+fn damping(params: &mut Params, s: &Scenario, masses: &[f64]) {
+    let (gp, gw) = (s.contact.particle.gamma(), s.contact.wall.gamma());
+    for a in 0..s.species.len().min(MAX_SPECIES) {
+        for b in 0..s.species.len().min(MAX_SPECIES) {
+            let m_ij = masses[a] * masses[b] / (masses[a] + masses[b]);
+            params.c_n_pp[a * MAX_SPECIES + b] =
+                (2.0 * gp * (m_ij * s.contact.particle.k_n).sqrt()) as f32;
+            params.c_t_pp[a * MAX_SPECIES + b] =
+                (2.0 * gp * (m_ij * s.contact.particle.k_t).sqrt()) as f32;
+        }
+        params.c_n_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_n).sqrt()) as f32;
+        params.c_t_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_t).sqrt()) as f32;
+    }
+}
+
+/// The gas grid's parameters of a scenario with air, at the particles' time step `delta_t` (s).
+fn gas_params(s: &Scenario, delta_t: f64) -> GasParams {
+    let (nx, nz) = s.gas_grid();
+    let (nx, nz) = (nx as u32, nz as u32);
+    GasParams {
+        nx,
+        nz,
+        lid: s.container.lid as u32,
+        n_particles: s.particles.count,
+        h: [
+            (s.container.width / nx as f64) as f32,
+            (s.container.height / nz as f64) as f32,
+        ],
+        slab: s.gas.slab_thickness.unwrap_or(s.d_max()) as f32,
+        viscosity: s.gas.viscosity as f32,
+        density: s.gas.density as f32,
+        wen_yu_exponent: s.gas.wen_yu_exponent as f32,
+        delta_t: (s.gas.every as f64 * delta_t) as f32,
+        inflow: s.gas.inflow as f32,
+        drag_scale: {
+            // β/(1 − ε) of a packed bed (ε = 0.4) of the smallest particles at rest
+            let d_min = s
+                .species
+                .iter()
+                .map(|sp| sp.diameter)
+                .fold(f64::MAX, f64::min);
+            let beta_ref = 150.0 * 0.6 * s.gas.viscosity / (0.4 * d_min * d_min);
+            (1073741824.0 / beta_ref) as f32
+        },
+        gravity: G as f32,
+        omega_sor: OMEGA_SOR,
+        eps_min: EPS_MIN,
+        every: s.gas.every,
+        max_sweeps: s.gas.sweeps,
+        tolerance: s.gas.tolerance as f32,
+        replicas: 1,
+    }
+}
+
 impl Model {
     /// Builds the model of a scenario that has passed [`Scenario::validate`].
     pub fn new(scenario: &Scenario) -> Model {
@@ -109,33 +198,7 @@ impl Model {
             .delta_t
             .unwrap_or_else(|| s.time.c.unwrap_or(C_DEFAULT) * s.time_scale());
 
-        let (w, h) = (s.container.width as f32, s.container.height as f32);
-        let mut walls = vec![
-            Wall {
-                a: [0.0, 0.0],
-                b: [w, 0.0],
-            },
-            Wall {
-                a: [0.0, 0.0],
-                b: [0.0, h],
-            },
-            Wall {
-                a: [w, 0.0],
-                b: [w, h],
-            },
-        ];
-        if s.container.lid {
-            walls.push(Wall {
-                a: [0.0, h],
-                b: [w, h],
-            });
-        }
-        for seg in &s.container.segments {
-            walls.push(Wall {
-                a: [seg.x0 as f32, seg.z0 as f32],
-                b: [seg.x1 as f32, seg.z1 as f32],
-            });
-        }
+        let walls = walls_of(&s);
 
         let d_max = s.d_max();
         let skin = SKIN * d_max;
@@ -181,55 +244,8 @@ impl Model {
             replica_particles: s.particles.count.max(1),
             _pad: [0; 2],
         };
-        let (gp, gw) = (s.contact.particle.gamma(), s.contact.wall.gamma());
-        for a in 0..s.species.len().min(MAX_SPECIES) {
-            for b in 0..s.species.len().min(MAX_SPECIES) {
-                let m_ij = masses[a] * masses[b] / (masses[a] + masses[b]);
-                params.c_n_pp[a * MAX_SPECIES + b] =
-                    (2.0 * gp * (m_ij * s.contact.particle.k_n).sqrt()) as f32;
-                params.c_t_pp[a * MAX_SPECIES + b] =
-                    (2.0 * gp * (m_ij * s.contact.particle.k_t).sqrt()) as f32;
-            }
-            params.c_n_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_n).sqrt()) as f32;
-            params.c_t_pw[a] = (2.0 * gw * (masses[a] * s.contact.wall.k_t).sqrt()) as f32;
-        }
-        let gas = s.gas.enabled.then(|| {
-            let (nx, nz) = s.gas_grid();
-            let (nx, nz) = (nx as u32, nz as u32);
-            GasParams {
-                nx,
-                nz,
-                lid: s.container.lid as u32,
-                n_particles: s.particles.count,
-                h: [
-                    (s.container.width / nx as f64) as f32,
-                    (s.container.height / nz as f64) as f32,
-                ],
-                slab: s.gas.slab_thickness.unwrap_or(d_max) as f32,
-                viscosity: s.gas.viscosity as f32,
-                density: s.gas.density as f32,
-                wen_yu_exponent: s.gas.wen_yu_exponent as f32,
-                delta_t: (s.gas.every as f64 * delta_t) as f32,
-                inflow: s.gas.inflow as f32,
-                drag_scale: {
-                    // β/(1 − ε) of a packed bed (ε = 0.4) of the smallest particles at rest
-                    let d_min = s
-                        .species
-                        .iter()
-                        .map(|sp| sp.diameter)
-                        .fold(f64::MAX, f64::min);
-                    let beta_ref = 150.0 * 0.6 * s.gas.viscosity / (0.4 * d_min * d_min);
-                    (1073741824.0 / beta_ref) as f32
-                },
-                gravity: G as f32,
-                omega_sor: OMEGA_SOR,
-                eps_min: EPS_MIN,
-                every: s.gas.every,
-                max_sweeps: s.gas.sweeps,
-                tolerance: s.gas.tolerance as f32,
-                replicas: 1,
-            }
-        });
+        damping(&mut params, &s, &masses);
+        let gas = s.gas.enabled.then(|| gas_params(&s, delta_t));
         Model {
             gas,
             scenario: s,
