@@ -8,6 +8,7 @@ pub mod error;
 pub mod gas;
 pub mod layout;
 pub mod model;
+pub mod motion;
 pub mod passes;
 pub mod rng;
 pub mod scenario;

@@ -5,6 +5,8 @@ use crate::base::gas::EPS_MIN;
 use crate::base::gas::OMEGA_SOR;
 use crate::base::layout::Frame;
 use crate::base::layout::{Law, Params, SpeciesConst, Wall, MAX_SPECIES};
+use crate::base::motion::sine;
+pub use crate::base::motion::Motion;
 use crate::base::scenario::{ContactLaw, Integrator, Scenario, C_MAX};
 use std::f64::consts::PI;
 
@@ -41,54 +43,6 @@ pub struct Model {
     /// that changed the vibration, [`Motion`]); empty for a run that kept its scenario's.
     /// The scenario's own motion starts where the last of them ends.
     pub earlier: Vec<Motion>,
-}
-
-/// A motion the base followed before a resume changed the vibration: z = A sin(2πf(t − t0))
-/// for t0 ≤ t < `until` (at rest before t0). A change takes over at the end of a cycle of the
-/// motion it replaces, where the base is back at its rest height, so the base does not jump.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Motion {
-    /// f, Hz.
-    pub frequency_hz: f64,
-    /// A, m.
-    pub amplitude_m: f64,
-    /// t0, s after settling.
-    pub start_s: f64,
-    /// The time the next motion takes over, s (the end of one of this motion's cycles).
-    pub until_s: f64,
-    /// The run's count of base cycles at t0 (the strobe's cycle numbers go on from it).
-    pub first_cycle: u64,
-}
-
-impl Motion {
-    /// Whole cycles of this motion, from its start to its end.
-    pub fn cycles(&self) -> u64 {
-        ((self.until_s - self.start_s) * self.frequency_hz)
-            .round()
-            .max(0.0) as u64
-    }
-
-    /// Displacement, velocity and acceleration of the base at `t` (s).
-    fn at(&self, t: f64) -> (f64, f64, f64) {
-        sine(
-            self.amplitude_m,
-            2.0 * PI * self.frequency_hz,
-            t - self.start_s,
-        )
-    }
-}
-
-/// z = A sin(ωτ), its velocity and acceleration; at rest for τ < 0.
-fn sine(a: f64, omega: f64, tau: f64) -> (f64, f64, f64) {
-    if tau < 0.0 {
-        return (0.0, 0.0, 0.0);
-    }
-    let phase = omega * tau;
-    (
-        a * phase.sin(),
-        a * omega * phase.cos(),
-        -a * omega * omega * phase.sin(),
-    )
 }
 
 /// The container's walls: the base, the two sides, the lid where there is one, and the
