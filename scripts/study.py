@@ -171,6 +171,15 @@ def case_run(case, vacuum, k):
     return case + ("-vacuum" if vacuum else "") + ("" if k == 1 else f".seed{k}")
 
 
+def numbered(cases, vacuum_too=True):
+    """A study over a list of cases: its values 1..n (the plot's x) and the folder of each
+    (value, side, seed): the report's run of case n, its vacuum twin unless not `vacuum_too`."""
+    def folder(v, vacuum, k):
+        return None if vacuum and not vacuum_too else case_run(cases[v - 1], vacuum, k)
+
+    return list(range(1, len(cases) + 1)), folder
+
+
 def found(args, values, folder_of, missing):
     """Each run to read, for each value of the parameter, side (air, vacuum) and seed:
     (value, vacuum, seed, name, folder, run.json). `folder_of(value, vacuum, seed)` names its
@@ -401,23 +410,28 @@ def tracer_species(rj):
     return names.index(rj["scenario"]["tracer"]["species"])
 
 
+def analysed_frames(a, folder):
+    """The strobe snapshots of `folder` that its analysis `a` reads (the start-up left out, one
+    a period of the bed's motion: the times of `surface.t_s`), as [`strobe_grains`] gives them."""
+    used = {round(t, 6) for t in a["surface"]["t_s"]}
+    return [(t, g) for t, g in strobe_grains(folder, 0.0) if round(t, 6) in used]
+
+
 TRACER_CASES = ["mixture-a", "mixture-a-40hz-g4.0", "table2-1000-6.3hz-g1.6", "table2-1000-7.0hz-g2.0"]
 
 
 def tracer_path(args):
     # each case's runs: the tracer (particle 0, of the dense species) and the bed's drift by
     # the side walls, from the strobe snapshots from 1 s on (the start-up left out)
-    values = list(range(1, len(TRACER_CASES) + 1))
-
-    def folder(v, vacuum, k):
-        return case_run(TRACER_CASES[v - 1], vacuum, k)
+    values, folder = numbered(TRACER_CASES)
 
     rows, missing = [], []
     for v, vacuum, k, name, f, rj in found(args, values, folder, missing):
         a = analysed(args.vibrobed, f)
         band, width = a["tracer"]["near_wall_m"], rj["scenario"]["container"]["width"]
         at_wall = lambda x: x < band or x > width - band
-        frames = strobe_grains(f, 1.0)
+        every = strobe_grains(f, 0.0)
+        frames = [(t, g) for t, g in every if t >= 1.0]
         near = rank = 0
         up_at_wall = up = 0.0
         drift = {True: [0.0, 0], False: [0.0, 0]}
@@ -433,7 +447,7 @@ def tracer_path(args):
             if rise > 0:
                 up += rise
                 up_at_wall += rise if at_wall(x0) else 0.0
-        first = next((t for t, g in strobe_grains(f, 0.0) if at_wall(g[0][1])), None)
+        first = next((t for t, g in every if at_wall(g[0][1])), None)
         dense = tracer_species(rj)
         dense_near = dense_all = 0
         for _, g in frames:
@@ -532,16 +546,12 @@ def concentrates_scale(args):
     # from the snapshots the analysis reads
     import random
 
-    values = list(range(1, len(CONCENTRATE_CASES) + 1))
-
-    def folder(v, vacuum, k):
-        return case_run(CONCENTRATE_CASES[v - 1], vacuum, k)
+    values, folder = numbered(CONCENTRATE_CASES)
 
     rows, missing = [], []
     for v, vacuum, k, name, f, rj in found(args, values, folder, missing):
         a = analysed(args.vibrobed, f)
-        used = {round(t, 6) for t in a["surface"]["t_s"]}
-        frames = [(t, g) for t, g in strobe_grains(f, 0.0) if round(t, 6) in used]
+        frames = analysed_frames(a, f)
         species = rj["scenario"]["species"]
         heavy = max(range(len(species)), key=lambda i: species[i]["density"])
         d = sum(sp["diameter"] * sp["fraction"] for sp in species) / sum(sp["fraction"] for sp in species)
@@ -650,17 +660,13 @@ def rolls_depth(args):
     # the report's roll finder, reimplemented, over the whole depth (to check it against the
     # report's count, run by run), over the upper half of the bed and over the lower half;
     # Table 2 of 1000 at 6.3 Hz (rolls in most seeds) is the positive control
-    values = list(range(1, len(ROLL_CASES) + 1))
-
-    def folder(v, vacuum, k):
-        return case_run(ROLL_CASES[v - 1], vacuum, k)
+    values, folder = numbered(ROLL_CASES)
 
     rows, missing = [], []
     for v, vacuum, k, name, f, rj in found(args, values, folder, missing):
         a = analysed(args.vibrobed, f)
         conv = a["convection"]
-        used = {round(t, 6) for t in a["surface"]["t_s"]}
-        frames = [(t, g) for t, g in strobe_grains(f, 0.0) if round(t, 6) in used]
+        frames = analysed_frames(a, f)
         species = rj["scenario"]["species"]
         radius = {i: species[s]["diameter"] / 2 for i, (s, _, _) in frames[0][1].items()}
         width = rj["scenario"]["container"]["width"]
@@ -687,10 +693,7 @@ def gas_speed(args):
     # the gas speed above the bed and inside it at 30 Hz, Γ 3.5 and 3, and 40 Hz, Γ 4 (the
     # base's peak velocity Aω = Γg/ω: 0.182, 0.156 and 0.156 m/s), with air, from each run's
     # analysis; the paired differences seed by seed in the printout
-    values = list(range(1, len(GAS_CASES) + 1))
-
-    def folder(v, vacuum, k):
-        return None if vacuum else case_run(GAS_CASES[v - 1][0], False, k)
+    values, folder = numbered([c for c, _, _ in GAS_CASES], vacuum_too=False)
 
     rows, missing = [], []
     for v, vacuum, k, name, f, rj in found(args, values, folder, missing):
