@@ -2,6 +2,7 @@
 //! 30 Hz), judged on differences paired seed by seed.
 
 use super::judge::{number, paired_change, signed, verdict, Side, Verdict};
+use super::seed::study_link;
 use std::fmt::Write as _;
 
 /// The claims of the seed that set one case beside another, each judged on the paired
@@ -38,7 +39,8 @@ pub(super) fn between(gas_by_case: &[(String, Vec<(u64, f64)>)], tally: &mut [us
     if v == Verdict::Differs {
         let _ = writeln!(
             md,
-            "\n- **air stronger at 40 Hz** differs: the mean gas speed above the bed at 40 Hz, Γ 4 less that at 30 Hz, Γ 3.5 is {cell} m/s, the seed's side {side}; its study: [docs/studies/{GAS_STUDY}.md](studies/{GAS_STUDY}.md)."
+            "\n- **air stronger at 40 Hz** differs: the mean gas speed above the bed at 40 Hz, Γ 4 less that at 30 Hz, Γ 3.5 is {cell} m/s, the seed's side {side}; its study: {}.",
+            study_link(GAS_STUDY)
         );
     }
     md

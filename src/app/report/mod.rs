@@ -35,7 +35,7 @@ use runs::{
     case_scenario, judged_runs, run_names, stopped_by_health_check, unfinished_folders, Analysed,
     LeftOut, Want,
 };
-pub use seed::{claims, seed_duration, seed_finding, seed_times, study, Claim, CASES};
+pub use seed::{claims, seed_duration, seed_finding, seed_times, study, study_link, Claim, CASES};
 use text::{HEADER, THRESHOLDS};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
@@ -156,19 +156,18 @@ fn why_not(case: &str, j: &Judged) -> Option<String> {
     } else {
         "no interval: the seeds' spread is undefined".to_string()
     };
-    let study = match study(case, j.claim.phenomenon) {
-        Some(name) => format!("; its study: [docs/studies/{name}.md](studies/{name}.md)"),
-        None => "; no study of it yet".to_string(),
-    };
     match j.verdict {
         Verdict::Agrees | Verdict::NotMeasured => None,
         Verdict::Differs => Some(format!(
-            "**{}** differs: {} {} with air ({ci}), the seed's side {}; it misses by {}{study}",
+            "**{}** differs: {} {} with air ({ci}), the seed's side {}; it misses by {}; {}",
             j.claim.phenomenon,
             j.claim.measure.figure(),
             signed(s.mean, d),
             j.claim.side,
-            number(m, d)
+            number(m, d),
+            study(case, j.claim.phenomenon).map_or("no study of it yet".to_string(), |name| {
+                format!("its study: {}", study_link(name))
+            })
         )),
         Verdict::Undecided => Some(format!(
             "**{}** undecided: {} {} with air ({ci}) straddles {}",

@@ -113,6 +113,11 @@ const MIXTURES_AB: &[&str] = &[
     "mixture-b-30hz-g3.0",
 ];
 
+/// The link to study `name` (docs/studies/NAME.md) as docs/results.md writes it.
+pub fn study_link(name: &str) -> String {
+    format!("[docs/studies/{name}.md](studies/{name}.md)")
+}
+
 /// The study (docs/studies/NAME.md: its NAME) of `case`'s `phenomenon`, where one diagnoses it.
 pub fn study(case: &str, phenomenon: &str) -> Option<&'static str> {
     STUDIES
