@@ -7,6 +7,7 @@ use crate::base::cadence::Cadence;
 use crate::base::model::Model;
 use crate::base::model::C_DEFAULT;
 use crate::base::model::G;
+use crate::base::motion::cycles_since;
 
 impl Scenario {
     /// The checks of [`Scenario::validate`] that need the derived model (once every field is
@@ -328,8 +329,8 @@ impl Scenario {
         let per_row = 14.0 * (12 + 3 * self.species.len()) as f64;
         // one strobe snapshot (particles only) a base cycle whose phase point lies in the run
         let strobes = if o.strobe {
-            ((self.time.duration - self.vibration.start) * self.vibration.frequency
-                - o.strobe_phase)
+            let v = &self.vibration;
+            (cycles_since(self.time.duration, v.start, v.frequency) - o.strobe_phase)
                 .floor()
                 .max(-1.0)
                 + 1.0

@@ -372,6 +372,7 @@ pub struct Tracer {
 
 mod defaults;
 mod derived;
+mod sections;
 mod validate;
 
 use validate::shorten_lines;
