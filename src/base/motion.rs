@@ -3,6 +3,14 @@
 
 use std::f64::consts::PI;
 
+/// Base cycles at time `t`, s, of a motion of frequency `f`, Hz, that started at `start`, s:
+/// fractional, negative before the start; its floor is the number of the cycle `t` lies in.
+/// The one count of cycles that the strobe, the flight analysis, the estimate of a run's
+/// output and the page's change of motion use.
+pub fn cycles_since(t: f64, start: f64, f: f64) -> f64 {
+    (t - start) * f
+}
+
 /// A motion the base followed before a resume changed the vibration: z = A sin(2πf(t − t0))
 /// for t0 ≤ t < `until` (at rest before t0). A change takes over at the end of a cycle of the
 /// motion it replaces, where the base is back at its rest height, so the base does not jump.
@@ -23,7 +31,7 @@ pub struct Motion {
 impl Motion {
     /// Whole cycles of this motion, from its start to its end.
     pub fn cycles(&self) -> u64 {
-        ((self.until_s - self.start_s) * self.frequency_hz)
+        cycles_since(self.until_s, self.start_s, self.frequency_hz)
             .round()
             .max(0.0) as u64
     }

@@ -3,6 +3,7 @@
 //! inside the bed in the packing-fraction profile.
 
 use super::{mean, Grain};
+use crate::base::motion::cycles_since;
 use std::f64::consts::PI;
 
 /// The base bears no load when its force on the bed is below this fraction of the bed's
@@ -38,15 +39,15 @@ pub fn cycles(
     let mut out = Vec::new();
     let mut k0 = 0usize;
     while k0 < t.len() {
-        let c = ((t[k0] - start) * f).floor();
+        let c = cycles_since(t[k0], start, f).floor();
         // at least the row itself: a NaN time (c NaN) is a cycle of one row, never whole
         let mut k1 = k0 + 1;
-        while k1 < t.len() && ((t[k1] - start) * f).floor() == c {
+        while k1 < t.len() && cycles_since(t[k1], start, f).floor() == c {
             k1 += 1;
         }
         // a whole cycle: rows from its first tenth to its last (the series' ends cut cycles)
-        let first = (t[k0] - start) * f - c;
-        let last = (t[k1 - 1] - start) * f - c;
+        let first = cycles_since(t[k0], start, f) - c;
+        let last = cycles_since(t[k1 - 1], start, f) - c;
         if c >= 0.0 && c.is_finite() && k1 - k0 >= 4 && first < 0.1 && last > 0.9 {
             let free = (k0..k1).filter(|&i| force[i] < FREE * weight).count();
             let (lo, hi) = z_cm[k0..k1]
