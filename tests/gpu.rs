@@ -507,7 +507,8 @@ fn an_awaited_read_back_gives_what_the_blocking_ones_give() {
         let (p, f, g) = (engine.particles(), engine.forces(), engine.gas().unwrap());
         let same = bytemuck::cast_slice::<_, u8>(&got.particles)
             == bytemuck::cast_slice::<_, u8>(&p)
-            && bytemuck::cast_slice::<_, u8>(&got.forces) == bytemuck::cast_slice::<_, u8>(&f)
+            && bytemuck::cast_slice::<_, u8>(got.forces.as_deref().unwrap_or_default())
+                == bytemuck::cast_slice::<_, u8>(&f)
             && bytemuck::cast_slice::<_, u8>(&got.gas.as_ref().unwrap().cells)
                 == bytemuck::cast_slice::<_, u8>(&g.cells)
             && got.gas.as_ref().unwrap().residual == g.residual;

@@ -4,9 +4,10 @@
 
 use common::vibrobed;
 use std::path::{Path, PathBuf};
-use vibrobed::app::drive::{Bed, Drive, Now, Records};
+use vibrobed::app::drive::{self, Bed, Now, Records, WallTimes};
 use vibrobed::base::scenario::Scenario;
 use vibrobed::io::output::{write_strobe, Snapshot};
+use vibrobed::sim::driver::{Driver, Flow};
 
 mod common;
 
@@ -205,14 +206,18 @@ fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
     let reached = gpu.engine.state();
     cpu.engine.restore(&reached);
     let dir = scratch("cpu-gpu");
-    let mut drive = Drive::new(&model, &fill);
-    let strobe = drive.cadence.strobe.unwrap();
+    let strobe = Driver::new(&model, &fill).cadence.strobe.unwrap();
     let step = strobe.step(2);
     let mut seen = Vec::new();
     for (name, sim) in [("cpu", &mut cpu), ("gpu", &mut gpu)] {
         sim.step = step;
         let mut rec = Strobes(dir.join(name), Vec::new());
-        drive.records(sim, &mut rec).unwrap();
+        // the records at this step, then the driver's turn back
+        let mut drive = Driver::shaking_at(&model, step);
+        drive.pause_at = Some(step);
+        let walls = &mut WallTimes::default();
+        let flow = drive::run(&mut drive, sim, &mut rec, &|| false, &mut || false, walls);
+        assert_eq!(flow.unwrap(), Flow::Paused);
         assert_eq!(
             rec.1,
             vec![2],

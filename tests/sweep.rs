@@ -501,7 +501,7 @@ fn soft_bed() -> Scenario {
 /// A member whose bed fails a health check while it shakes is reported as failed, with the
 /// reason, and never recorded as a result; the member beside it has its result. On CPU
 /// threads (through the command, sweep.csv and its exit status) and in a GPU ensemble.
-/// Mutation-checked: the driver's health check at records taken out (Drive::healthy returning
+/// Mutation-checked: the driver's health check at records taken out (the driver's look returning
 /// the bed as it is) gives the Γ = 9 member a result ("mixed" with finite figures) and fails
 /// this test.
 #[test]

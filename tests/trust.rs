@@ -1470,7 +1470,7 @@ fn a_second_writer_of_a_sweep_folder_is_refused_naming_the_first() {
 /// `settle.max_time = 0` skips the settling and writes the series as any run: a row every
 /// `output.series_interval` from t = 0 to the end, and run.json says it settled for 0 s.
 /// Before (the probes), such a run wrote no series.csv. Mutation-checked: with the
-/// driver's unsettled start (`Drive::new`) turned off, series.csv is missing.
+/// driver's unsettled start (`Driver::new`) turned off, series.csv is missing.
 #[test]
 fn no_settling_writes_the_series_at_its_cadence() {
     let d = scratch("no-settling");

@@ -1,6 +1,6 @@
 //! `Simulation`: a bed filled, settled and shaken from Python, in pieces with the GIL released,
-//! by the driver every run uses (vibrobed::app::drive): the same settling, records and health
-//! checks as `vibrobed run`.
+//! by the driver every run uses (vibrobed::sim::driver, hosted by vibrobed::app::drive::run):
+//! the same settling, records and health checks as `vibrobed run`.
 
 use crate::{columns, gas_arrays, particle_arrays, runtime_error, value_error, PyScenario};
 use pyo3::exceptions::PyValueError;
@@ -8,9 +8,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
-use vibrobed::app::drive::{Bed, Drive, Failure, Now, Records};
+use vibrobed::app::drive::{self, Bed, Failure, Now, Records, WallTimes};
 use vibrobed::base::model::Model;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
+use vibrobed::sim::driver::Driver;
 use vibrobed::sim::threads::Threads;
 use vibrobed::sim::Simulation;
 
@@ -36,7 +37,7 @@ impl Records for Rows {
 /// What a simulation holds besides its engine.
 struct State {
     sim: Simulation,
-    drive: Drive,
+    drive: Driver,
     rows: Rows,
 }
 
@@ -103,14 +104,11 @@ impl PySimulation {
                 let mut first = true;
                 let mut pause = || !std::mem::take(&mut first);
                 let until = until.unwrap_or(st.sim.step);
+                st.drive.pause_at = Some(until);
+                let walls = &mut WallTimes::default();
                 self.threads.run(|| {
-                    st.drive.run(
-                        &mut st.sim,
-                        &mut st.rows,
-                        &|| false,
-                        &mut pause,
-                        Some(until),
-                    )
+                    let (sim, rows) = (&mut st.sim, &mut st.rows);
+                    drive::run(&mut st.drive, sim, rows, &|| false, &mut pause, walls)
                 })?;
                 Ok(st.drive.settles() || st.sim.step < until)
             });
@@ -187,7 +185,7 @@ impl PySimulation {
                 )?;
                 let columns = vibrobed::io::output::series_columns(&model);
                 let mut sim = Simulation::new(model, engine);
-                let mut drive = Drive::new(&sim.model, &sim.engine.particles());
+                let mut drive = Driver::new(&sim.model, &sim.engine.particles());
                 // a bed shaken from Python goes on as long as it is asked to
                 drive.cadence.total = u64::MAX;
                 Ok(State {

@@ -2,6 +2,7 @@
 //! (no gas) at several sizes. A bed of N particles is Mixture A in a container N/1000 times
 //! as wide, so its depth and physics stay those of the paper's case.
 
+use crate::app::drive::{self, Bed, Failure, Now, Records, WallTimes};
 use crate::app::sweep::ensemble::run_members;
 use crate::base::layout::Particle;
 use crate::base::model::Model;
@@ -20,6 +21,7 @@ use crate::measure::health::inside;
 use crate::say;
 use crate::sim::backend::GpuChoice;
 use crate::sim::backend::GpuStepArg;
+use crate::sim::driver::Driver;
 use crate::sim::fill::fill;
 use crate::sim::Simulation;
 use std::time::Instant;
@@ -312,38 +314,74 @@ pub fn rss_kb() -> u64 {
         .unwrap_or(0)
 }
 
+/// The soak's samples, taken as the driver's series rows (after the health check of each).
+struct Soak {
+    start: Instant,
+    samples: Vec<SoakSample>,
+}
+
+impl Records for Soak {
+    fn settled(&mut self, _bed: &mut dyn Bed, _settle_time: f64) -> anyhow::Result<()> {
+        self.start = Instant::now(); // the wall time is the shaking's
+        Ok(())
+    }
+    fn row(&mut self, bed: &mut dyn Bed, now: &Now) -> anyhow::Result<()> {
+        if bed.step() == 0 {
+            return Ok(()); // the first sample is a chunk into the shaking
+        }
+        let model = bed.model();
+        self.samples.push(SoakSample {
+            step: bed.step(),
+            t: bed.time(),
+            kinetic_energy: diagnostics::kinetic_energy(model, now.particles),
+            particles: (now.particles.iter())
+                .filter(|q| inside(model, now.base_z, q))
+                .count(),
+            rss_kb: rss_kb(),
+            wall_seconds: self.start.elapsed().as_secs_f64(),
+        });
+        Ok(())
+    }
+    fn snapshot(&mut self, _bed: &mut dyn Bed, _now: &Now) -> anyhow::Result<()> {
+        Ok(())
+    }
+    fn reads_forces(&self) -> bool {
+        false
+    }
+}
+
 /// The soak: `steps` steps of the shipped Mixture A (air on) on the CPU backend after its
-/// settling, sampled `samples` times; the health checks run at every sample and a fault ends
-/// the soak with an error.
+/// settling, sampled `samples` times; the health checks run at every sample (the driver's
+/// records) and a fault ends the soak with an error.
 pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
-    let s = Scenario::from_toml(MIXTURE_A).expect("the bundled scenario parses");
+    let mut s = Scenario::from_toml(MIXTURE_A).expect("the bundled scenario parses");
+    s.output.snapshots = false;
     let model = Model::new(&s);
     let particles = fill(&model).map_err(|e| e.to_string())?;
+    let mut driver = Driver::new(&model, &particles);
     let mut sim = Simulation::cpu(model, particles);
-    sim.settle().map_err(|e| e.to_string())?;
     let chunk = (steps / samples.max(1)).max(1);
-    let start = Instant::now();
-    let mut out = Vec::new();
-    while sim.step < steps {
-        let k = chunk.min(steps - sim.step);
-        sim.advance(k).map_err(|e| e.to_string())?;
-        let p = sim.engine.particles();
-        let gas = sim.engine.gas();
-        if let Some(f) = sim.health(&p, gas.as_ref()) {
-            return Err(format!("step {}: {f}", sim.step));
-        }
-        let frame = sim.frame_at(sim.step);
-        let base_z = frame.base_height();
-        out.push(SoakSample {
-            step: sim.step,
-            t: sim.time(),
-            kinetic_energy: diagnostics::kinetic_energy(&sim.model, &p),
-            particles: p.iter().filter(|q| inside(&sim.model, base_z, q)).count(),
-            rss_kb: rss_kb(),
-            wall_seconds: start.elapsed().as_secs_f64(),
-        });
-    }
-    Ok(out)
+    driver.cadence.total = steps;
+    driver.cadence.series_every = chunk;
+    driver.cadence.strobe = None;
+    let mut soak = Soak {
+        start: Instant::now(),
+        samples: Vec::new(),
+    };
+    let walls = &mut WallTimes::default();
+    drive::run(
+        &mut driver,
+        &mut sim,
+        &mut soak,
+        &|| false,
+        &mut || false,
+        walls,
+    )
+    .map_err(|e| match e {
+        Failure::Health { fault, step, .. } => format!("step {step}: {fault}"),
+        e => e.to_string(),
+    })?;
+    Ok(soak.samples)
 }
 
 /// The ensemble benchmark's scenario: Mixture A with air at 30 Hz, Γ 3.5, `steps` steps of

@@ -1,6 +1,7 @@
 //! When a run records.
 
 use crate::base::model::Model;
+use crate::base::motion::cycles_since;
 
 /// When a run records (the CPU's record cadence, in one place: `vibrobed run`, a sweep's
 /// members and a GPU ensemble's replicas follow it): a series row every
@@ -71,7 +72,7 @@ impl Strobe {
 
     /// Cycles since this motion started, minus φ, at `step` (may be negative).
     fn cycles(&self, step: u64) -> f64 {
-        (step as f64 * self.delta_t - self.start) / self.period - self.phase
+        cycles_since(step as f64 * self.delta_t, self.start, 1.0 / self.period) - self.phase
     }
 }
 
@@ -110,6 +111,19 @@ impl Cadence {
                 )),
                 _ => None,
             },
+        }
+    }
+
+    /// The cadence of a bed its host watches rather than records (the browser's page, which
+    /// reads a frame when it wants one): no end, and no records but the series row at step 0.
+    pub fn watched() -> Cadence {
+        Cadence {
+            total: u64::MAX,
+            series_every: u64::MAX,
+            snap_every: u64::MAX,
+            snap_skipped: None,
+            strobe: None,
+            strobe_before: None,
         }
     }
 

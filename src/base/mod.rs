@@ -10,6 +10,7 @@ pub mod layout;
 pub mod model;
 pub mod motion;
 pub mod passes;
+pub mod reading;
 pub mod rng;
 pub mod scenario;
 pub mod stop;

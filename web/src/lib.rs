@@ -8,19 +8,19 @@ use js_sys::{Float32Array, Object, Reflect};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::{Arc, Mutex};
-use vibrobed::base::gas::GasReading;
+use vibrobed::base::cadence::Cadence;
 use vibrobed::base::layout::Frame;
 use vibrobed::base::model::Model;
+use vibrobed::base::motion::cycles_since;
 use vibrobed::base::scenario::Scenario;
 use vibrobed::engine::Engine;
-use vibrobed::gpu::engine::{FrameRead, GpuEngine};
+use vibrobed::gpu::engine::GpuEngine;
 use vibrobed::gpu::{describe, GpuContext};
 use vibrobed::measure::diagnostics::series_row_now;
-use vibrobed::measure::health;
 use vibrobed::sim::backend::{gpu_engine, GpuChoice};
+use vibrobed::sim::driver::{Driver, Reading, Want};
 use vibrobed::sim::fill::fill;
 use vibrobed::sim::resources;
-use vibrobed::sim::Settling;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_futures::future_to_promise;
 
@@ -96,7 +96,7 @@ pub fn scenario(name: &str, seed: u64, air: Option<bool>) -> Result<Scenario, St
 }
 
 /// The base's motion for frequency `f`, Hz, and Γ, from `s` (validated: a bad value is named).
-pub fn drive(s: &Scenario, f: f64, gamma: f64) -> Result<Model, String> {
+pub fn motion(s: &Scenario, f: f64, gamma: f64) -> Result<Model, String> {
     let mut s = s.clone();
     s.vibration.frequency = f;
     s.vibration.gamma = Some(gamma);
@@ -109,17 +109,14 @@ pub fn drive(s: &Scenario, f: f64, gamma: f64) -> Result<Model, String> {
 struct Inner {
     model: Model,
     engine: GpuEngine,
+    /// The bed's driver: its settling, health checks and step (it records nothing here).
+    driver: Driver,
     /// The base's motion now: the scenario's, or f and Γ from the sliders.
-    drive: Model,
-    /// Time after settling at which `drive` is at its time 0, s.
-    drive_t0: f64,
+    motion: Model,
+    /// Time after settling at which `motion` is at its time 0, s.
+    motion_t0: f64,
     /// A motion the sliders asked for: it takes over where the current one ends a cycle.
     pending: Option<Model>,
-    /// The settling rule while the bed settles.
-    settling: Option<Settling>,
-    settle_time: f64,
-    /// Steps since the end of settling.
-    step: u64,
     adapter: String,
     executor: String,
     /// The first error the device raised that no call returned (a browser only logs those
@@ -135,83 +132,100 @@ impl Drop for Inner {
     }
 }
 
+/// What the page's host does next for the driver.
+enum Turn {
+    /// Read the bed back (the driver asked, or the page's frame is due).
+    Read,
+    /// Hand the reading the host has to the driver (it shows the bed as it stands).
+    Judge,
+    /// The page's frame is the reading it has.
+    Frame,
+}
+
 impl Inner {
-    /// Base frames for the next `k` steps: at rest while settling, else the drive's.
-    fn frames(&mut self, k: u64) -> Vec<Frame> {
-        if self.settling.is_some() {
+    /// Base frames for the next `k` steps: at rest while settling, else the motion's.
+    fn frames(&mut self, k: u64, at_rest: bool) -> Vec<Frame> {
+        if at_rest {
             return vec![Frame::default(); k as usize];
         }
         let dt = self.model.delta_t;
         let mut out = Vec::with_capacity(k as usize);
-        for s in self.step..self.step + k {
+        let step = self.driver.step();
+        for s in step..step + k {
             let t = s as f64 * dt;
             if self.pending.is_some() {
-                let d = &self.drive;
-                let cycles = |t: f64| (t - self.drive_t0 - d.scenario.vibration.start) * d.omega;
-                let turn = 2.0 * std::f64::consts::PI;
-                if s == 0 || (cycles(t) / turn).floor() > (cycles(t - dt) / turn).floor() {
-                    self.drive = self.pending.take().unwrap();
-                    self.drive_t0 = t;
+                let v = &self.motion.scenario.vibration;
+                let cycle = |t: f64| cycles_since(t - self.motion_t0, v.start, v.frequency).floor();
+                if s == 0 || cycle(t) > cycle(t - dt) {
+                    self.motion = self.pending.take().unwrap();
+                    self.motion_t0 = t;
                 }
             }
-            out.push(self.drive.frame_at_time(t - self.drive_t0));
+            out.push(self.motion.frame_at_time(t - self.motion_t0));
         }
         out
     }
 
-    /// Dispatches up to `k` steps (none: the read-back shows the bed as it stands): while
-    /// settling, at most to the end of the settling chunk.
-    fn submit(&mut self, k: u64) -> u64 {
-        let k = match &self.settling {
-            Some(s) => (s.chunk - s.done).min(k),
-            None => k,
-        };
-        let frames = self.frames(k);
-        // the GPU engine only records and submits here; failures come with the read-back
-        let _ = self.engine.advance(&frames);
-        match &mut self.settling {
-            Some(s) => s.done += k,
-            None => self.step += k,
+    /// The base's height now, m (0 while settling).
+    fn base_height(&self) -> f64 {
+        if self.driver.settles() {
+            return 0.0;
         }
-        k
+        let t = self.driver.time();
+        self.motion.frame_at_time(t - self.motion_t0).base_height()
     }
 
-    /// What a read-back says: settling goes on or ends at a chunk's end; the page's frame.
-    fn after_read(&mut self, read: FrameRead, advanced: u64) -> Result<JsValue, String> {
-        if let Some(s) = &mut self.settling {
-            if s.done == s.chunk {
-                s.done = 0;
-                let settled = s
-                    .after_chunk(&self.model, &read.particles, read.gas.as_ref())
-                    .map_err(|e| e.to_string())?;
-                if settled {
-                    self.settle_time = s.time;
-                    self.settling = None;
+    /// Does what the driver wants until it needs a reading or the page's frame is due: one
+    /// advance of at most `k` steps a call (the GPU engine only records and submits it;
+    /// failures come with the read-back). `fresh`: the reading the host has shows the bed as
+    /// it stands.
+    fn turn(&mut self, k: u64, advanced: &mut u64, fresh: bool) -> Turn {
+        loop {
+            match self.driver.poll() {
+                Want::Advance { steps, at_rest } if *advanced == 0 && k > 0 => {
+                    let j = steps.min(k);
+                    let frames = self.frames(j, at_rest);
+                    let _ = self.engine.advance(&frames);
+                    self.driver.advanced(j);
+                    *advanced = j;
+                    return Turn::Read;
+                }
+                Want::Read { .. } if !fresh => return Turn::Read,
+                Want::Read { .. } => return Turn::Judge,
+                // the page writes no records
+                Want::Record(_) => self.driver.recorded(),
+                Want::Advance { .. } | Want::Flow(_) => {
+                    return if fresh { Turn::Frame } else { Turn::Read };
                 }
             }
         }
-        let settling = self.settling.as_ref();
-        let t = self.step as f64 * self.model.delta_t;
-        let base_z = if settling.is_some() {
-            0.0
-        } else {
-            let f = self.drive.frame_at_time(t - self.drive_t0);
-            f.base_height()
+    }
+
+    /// A reading of the bed as it stands: to the driver where it asked for one (the settling
+    /// rule at a chunk's end, the health checks at a record), else the health checks `vibrobed
+    /// run` makes at its records, on every frame the page reads while shaking.
+    fn judge(&mut self, read: &Reading) -> Result<(), String> {
+        let base = self.base_height();
+        let asked = matches!(self.driver.poll(), Want::Read { .. });
+        let r = match asked {
+            true => self.driver.read(&self.model, base, read),
+            false => self.driver.look(&self.model, base, read),
         };
-        // the checks `vibrobed run` makes at its records, on every frame the page reads
-        // (settling's chunks have made them in after_chunk)
-        if settling.is_none() {
-            let gas = read.gas.as_ref().map(GasReading::view);
-            if let Some(f) = health::check(&self.model, base_z, &read.particles, gas) {
-                return Err(format!("health check failed at t = {t:.6} s: {f}"));
-            }
-        }
+        r.map_err(|e| e.to_string())
+    }
+
+    /// The page's frame of the bed as `read` shows it.
+    fn frame(&self, read: &Reading, advanced: u64) -> JsValue {
+        let settling = self.driver.settling.as_ref();
+        let t = self.driver.time();
+        let base_z = self.base_height();
+        let forces = read.forces.as_deref().unwrap_or_default();
         let row = series_row_now(
             &self.model,
             t,
             base_z,
             &read.particles,
-            &read.forces,
+            forces,
             read.gas.as_ref(),
         );
         let mut xs = Vec::with_capacity(4 * read.particles.len());
@@ -227,21 +241,19 @@ impl Inner {
         };
         set("settling", settling.is_some().into());
         set("advanced", (advanced as f64).into());
-        set(
-            "settle_time",
-            settling.map_or(self.settle_time, |s| s.time).into(),
-        );
+        let settle_time = settling.map_or(self.driver.settle_time, |s| s.time);
+        set("settle_time", settle_time.into());
         set("t", t.into());
-        set("steps", (self.step as f64).into());
+        set("steps", (self.driver.step() as f64).into());
         set("delta", row.segregation_index.into());
         set("kinetic_energy", row.kinetic_energy.into());
         set("bed_height", row.bed_height.into());
         set("base_z", base_z.into());
-        set("frequency", self.drive.scenario.vibration.frequency.into());
-        set("gamma", self.drive.gamma.into());
+        set("frequency", self.motion.scenario.vibration.frequency.into());
+        set("gamma", self.motion.gamma.into());
         set("xs", Float32Array::from(xs.as_slice()).into());
         set("state", js_sys::Float64Array::from(state.as_slice()).into());
-        Ok(o.into())
+        o.into()
     }
 }
 
@@ -289,7 +301,11 @@ impl Bed {
         };
         resources::check_device(&model, &limits, name).map_err(js)?;
         let particles = fill(&model).map_err(js)?;
-        let settling = Settling::new(&model, &particles);
+        let mut driver = Driver::new(&model, &particles);
+        // the page's frames are its records: the driver keeps the bed healthy and settles it,
+        // one advance a call at most to a settling chunk's end
+        driver.cadence = Cadence::watched();
+        driver.piece = u64::MAX;
         let device_error = Arc::new(Mutex::new(None::<String>));
         let first = device_error.clone();
         ctx.device
@@ -300,17 +316,15 @@ impl Bed {
         let (engine, executor) = gpu_engine(ctx, &model, &particles, GpuChoice::default())
             .await
             .map_err(js)?;
-        let drive = model.clone();
+        let motion = model.clone();
         Ok(Bed {
             inner: Rc::new(RefCell::new(Inner {
                 model,
                 engine,
-                drive,
-                drive_t0: 0.0,
+                driver,
+                motion,
+                motion_t0: 0.0,
                 pending: None,
-                settling,
-                settle_time: 0.0,
-                step: 0,
                 adapter,
                 executor,
                 device_error,
@@ -366,19 +380,31 @@ impl Bed {
     pub fn step(&self, k: u32) -> js_sys::Promise {
         let inner = self.inner.clone();
         future_to_promise(async move {
-            let (pending, advanced) = {
+            let mut advanced = 0;
+            let mut read: Option<Reading> = None;
+            loop {
+                let turn = inner
+                    .borrow_mut()
+                    .turn(k as u64, &mut advanced, read.is_some());
+                match (turn, &read) {
+                    (Turn::Frame, Some(r)) => return Ok(inner.borrow().frame(r, advanced)),
+                    (Turn::Judge, Some(r)) => {
+                        inner.borrow_mut().judge(r).map_err(js)?;
+                        continue;
+                    }
+                    _ => {}
+                }
+                let pending = inner.borrow().engine.begin_read();
+                let bytes = pending.await.map_err(js)?;
                 let mut b = inner.borrow_mut();
-                let advanced = b.submit(k as u64);
-                (b.engine.begin_read(), advanced)
-            };
-            let bytes = pending.await.map_err(js)?;
-            let mut b = inner.borrow_mut();
-            let raised = b.device_error.lock().map(|e| e.clone()).unwrap_or(None);
-            if let Some(e) = raised {
-                return Err(js(e));
+                let raised = b.device_error.lock().map(|e| e.clone()).unwrap_or(None);
+                if let Some(e) = raised {
+                    return Err(js(e));
+                }
+                let r = b.engine.finish_read(bytes).map_err(js)?;
+                b.judge(&r).map_err(js)?;
+                read = Some(r);
             }
-            let read = b.engine.finish_read(bytes).map_err(js)?;
-            b.after_read(read, advanced).map_err(js)
         })
     }
 
@@ -386,7 +412,7 @@ impl Bed {
     /// base at its rest height there, so it does not jump).
     pub fn set_drive(&self, f: f64, gamma: f64) -> Result<(), JsValue> {
         let mut b = self.inner.borrow_mut();
-        let m = drive(&b.model.scenario, f, gamma).map_err(js)?;
+        let m = motion(&b.model.scenario, f, gamma).map_err(js)?;
         b.pending = Some(m);
         Ok(())
     }
@@ -419,9 +445,9 @@ mod tests {
     #[test]
     fn a_bad_gamma_is_named() {
         let s = scenario("mixture-a", 1, None).unwrap();
-        let e = drive(&s, 30.0, -1.0).unwrap_err();
+        let e = motion(&s, 30.0, -1.0).unwrap_err();
         println!("{e}");
         assert!(e.contains("gamma"), "{e}");
-        assert!(drive(&s, 30.0, 2.0).is_ok());
+        assert!(motion(&s, 30.0, 2.0).is_ok());
     }
 }

@@ -23,7 +23,7 @@ pub use crate::app::drive::Stop;
 pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
 pub use set::{apply_sets, with_fields, with_motion_kept, with_sets};
 
-use crate::app::drive::{Drive, Failure, Flow};
+use crate::app::drive::{self, Failure, Flow, WallTimes};
 use crate::base::cadence::Cadence;
 use crate::base::model::Model;
 use crate::base::scenario::{Num, Scenario};
@@ -35,6 +35,7 @@ use crate::measure::diagnostics::Settled;
 use crate::sim::backend;
 use crate::sim::backend::Backend;
 use crate::sim::backend::GpuChoice;
+use crate::sim::driver::Driver;
 use crate::sim::fill::fill;
 use crate::sim::threads::Threads;
 use crate::sim::Simulation;
@@ -219,7 +220,7 @@ fn run_here(model: Model, opts: &RunOptions) -> Result<RunSummary> {
             return Err(e);
         }
     };
-    let drive = Drive::new(&sim.model, &sim.engine.particles());
+    let drive = Driver::new(&sim.model, &sim.engine.particles());
     let files = Files::new(dir, None, Settled::default(), 0.0, opts.checkpoint_every);
     go(sim, drive, files, opts)
 }
@@ -377,7 +378,13 @@ fn resume_here(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSumm
     let snaps = dir.join("snapshots");
     std::fs::create_dir_all(&snaps)
         .with_context(|| format!("cannot create {}", snaps.display()))?;
-    let drive = Drive::resumed(&sim.model, run.settling.clone(), run.settle_time, run.t);
+    let drive = Driver::resumed(
+        &sim.model,
+        run.settling.clone(),
+        sim.step,
+        run.settle_time,
+        run.t,
+    );
     let every = opts.checkpoint_every.or(run.checkpoint_every);
     let mut files = Files::new(dir, series, run.settled, run.wall_seconds, every);
     files.n_snap = run.snapshots;
@@ -425,11 +432,11 @@ fn recorded_end(dir: &Path) -> Option<(f64, String)> {
 }
 
 /// The run from where `drive` stands: the rest of the settling (when the bed still settles),
-/// then the shaking, record by record ([`Drive::run`]). A run that fails writes `run.json`
+/// then the shaking, record by record ([`drive::run`]). A run that fails writes `run.json`
 /// with status "failed" and the reason before the error goes up.
 fn go(
     mut sim: Simulation,
-    mut drive: Drive,
+    mut drive: Driver,
     mut files: Files,
     opts: &RunOptions,
 ) -> Result<RunSummary> {
@@ -448,6 +455,7 @@ fn go(
     } else {
         "the checkpoint's --checkpoint-every (give --checkpoint-every to change it)"
     };
+    let mut walls = WallTimes::default();
     let refused = check_cadence(&sim.model, files.checkpoint_every, every, opts.stop_at).err();
     let outcome = match (drive.stop_at, refused) {
         (Some(k), _) if k <= sim.step => Err(anyhow!(
@@ -464,13 +472,16 @@ fn go(
                 ));
             }
             files.start(&sim, &drive, opts.progress, start);
-            let mut flow = drive.run(&mut sim, &mut files, &interrupted, &mut || false, None);
+            let mut go = |drive: &mut Driver| {
+                let never = &mut || false;
+                drive::run(drive, &mut sim, &mut files, &interrupted, never, &mut walls)
+            };
+            let mut flow = go(&mut drive);
             // a finished run that keeps a checkpoint keeps it at its end, not where an earlier
             // session stopped: lengthening it (`resume --duration`) goes on from there
             if matches!(flow, Ok(Flow::Done)) && checkpoint::path(&dir).exists() {
-                if let Err(e) = drive.stop(&mut sim, &mut files) {
-                    flow = Err(e);
-                }
+                drive.checkpoint_at_end();
+                flow = go(&mut drive);
             }
             files.finish();
             flow.map_err(|e| match e {
@@ -484,7 +495,6 @@ fn go(
         }
     };
     let segment = start.elapsed().as_secs_f64();
-    let walls = drive.walls;
     let summary = RunSummary {
         particles: n,
         steps: sim.step,

@@ -2,7 +2,7 @@
 //! run.json ([`Files`], the run's [`Records`] for the driver); the messages of a failed run.
 
 use super::{RunSummary, Stop};
-use crate::app::drive::{Bed, Drive, Now, Records};
+use crate::app::drive::{Bed, Now, Records};
 use crate::base::cadence::Cadence;
 use crate::base::gas::GasReading;
 use crate::base::model::Model;
@@ -11,6 +11,7 @@ use crate::io::checkpoint::{self, Checkpoint, RunPoint};
 use crate::io::output::write_gas_grid;
 use crate::io::output::{snapshot_path, write_atomic, write_strobe, SeriesWriter, Snapshot};
 use crate::measure::diagnostics::Settled;
+use crate::sim::driver::Driver;
 use crate::sim::Simulation;
 use anyhow::{anyhow, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -92,7 +93,7 @@ impl Files {
     pub(super) fn start(
         &mut self,
         sim: &Simulation,
-        drive: &Drive,
+        drive: &Driver,
         progress: bool,
         start: Instant,
     ) {
@@ -206,7 +207,7 @@ impl Records for Files {
         Ok(())
     }
 
-    fn checkpoint(&mut self, bed: &mut dyn Bed, drive: &Drive) -> Result<()> {
+    fn checkpoint(&mut self, bed: &mut dyn Bed, drive: &Driver) -> Result<()> {
         let sim = bed.simulation().expect("a run checkpoints a simulation");
         let path = checkpoint::path(&self.dir);
         let ck = Checkpoint {

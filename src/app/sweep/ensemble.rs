@@ -4,15 +4,16 @@
 //! ([`GpuEngine::ensemble`]).
 //!
 //! Each replica follows the single run of its point step for step: it fills from its own
-//! seed, settles by its own rule (checked every settling chunk by its [`Drive`], as a single
+//! seed, settles by its own rule (checked every settling chunk by its [`Driver`], as a single
 //! run's is; while it settles its base is at rest), then shakes from phase zero from the step
 //! it settled on, and records at its own steps with a run's health checks. A replica that has
 //! finished (or failed) goes on shaking until the ensemble's last member is done; what it does
 //! then is not recorded.
 
-use crate::app::drive::{Bed, Drive, Failure, Gas};
+use crate::app::drive::{write_due, Bed, Failure, Records};
 use crate::app::sweep::{Member, MemberResult, Recorder};
 use crate::base::error::SimError;
+use crate::base::gas::GasReading;
 use crate::base::layout::{Force, Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
 use crate::base::model::Model;
 use crate::base::scenario::Scenario;
@@ -23,6 +24,7 @@ use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
 use crate::sim::backend::choose_step;
 use crate::sim::backend::GpuChoice;
+use crate::sim::driver::{Driver, Want};
 use crate::sim::fill;
 use anyhow::{anyhow, Result};
 
@@ -56,11 +58,11 @@ pub fn capacity(ctx: &GpuContext, model: &Model) -> usize {
     beds.into_iter().min().unwrap_or(1).max(1)
 }
 
-/// One bed of the ensemble, driven by its own [`Drive`].
+/// One bed of the ensemble, driven by its own [`Driver`].
 struct Replica {
     member: Member,
     model: Model,
-    drive: Drive,
+    drive: Driver,
     rec: Recorder,
     /// The ensemble step its shaking began on, once it has settled.
     shaking_from: Option<u64>,
@@ -78,6 +80,53 @@ impl Replica {
 
     fn live(&self) -> bool {
         self.result.is_none()
+    }
+
+    /// What this replica's driver wants up to its next advance, done on replica `k` (of `n`
+    /// particles) of `engine` at ensemble step `step`: Some(the steps it asks for), or None
+    /// once it has finished (its result is then set).
+    fn serve(
+        &mut self,
+        engine: &GpuEngine,
+        k: usize,
+        n: usize,
+        step: u64,
+    ) -> Result<Option<u64>, Failure> {
+        let mut reading = None;
+        loop {
+            let local = self.drive.step();
+            let mut bed = ReplicaBed {
+                engine,
+                model: &self.model,
+                k,
+                n,
+                step: local,
+            };
+            match self.drive.poll() {
+                Want::Advance { steps, .. } => return Ok(Some(steps)),
+                Want::Read { forces } => {
+                    let read = bed.read(forces && self.rec.reads_forces());
+                    let base = self.model.frame(local).base_height();
+                    self.drive.read(&self.model, base, &read)?;
+                    reading = Some(read);
+                }
+                Want::Record(due) => {
+                    if due.settled {
+                        self.shaking_from = Some(step);
+                    }
+                    let base_z = self.model.frame(local).base_z as f64;
+                    let (rec, drive) = (&mut self.rec, &mut self.drive);
+                    write_due(rec, &mut bed, drive, due, reading.as_ref(), base_z)?;
+                }
+                Want::Flow(_) => {
+                    let rec = std::mem::take(&mut self.rec);
+                    let mine = bed.particles();
+                    let settle_time = self.drive.settle_time;
+                    self.result = Some(Ok(rec.finish(self.member.clone(), settle_time, mine)));
+                    return Ok(None);
+                }
+            }
+        }
     }
 }
 
@@ -106,7 +155,7 @@ impl Bed for ReplicaBed<'_> {
         self.engine
             .read_range(&self.engine.forces, self.k * self.n, self.n)
     }
-    fn gas(&mut self) -> Option<Gas> {
+    fn gas(&mut self) -> Option<GasReading> {
         self.engine.replica_gas(self.k)
     }
 }
@@ -161,11 +210,13 @@ fn run_group(
                 continue;
             }
         };
-        let drive = Drive::new(&model, &fill);
+        let mut drive = Driver::new(&model, &fill);
+        // the ensemble bounds its advances itself
+        drive.piece = u64::MAX;
         let rep = Replica {
             member: m.clone(),
             rec: Recorder::default(),
-            shaking_from: (!drive.settles()).then_some(0),
+            shaking_from: None,
             drive,
             model,
             result: None,
@@ -195,7 +246,7 @@ fn run_group(
 }
 
 /// Advances the replicas together until each has recorded its run (or failed); each
-/// replica's [`Drive`] sees to it at its own steps: the end of each settling chunk, its
+/// replica's [`Driver`] sees to it at its own steps: the end of each settling chunk, its
 /// records with their health checks.
 fn advance_group(
     ctx: &GpuContext,
@@ -222,76 +273,25 @@ fn advance_group(
     let mut engine = GpuEngine::ensemble(ctx.clone(), first, particles, reps.len());
     choose_step(&mut engine, gpu)?;
     let dt = first.delta_t;
-    // the replicas share Δt, so their settling chunks line up
-    let chunk = reps
-        .iter()
-        .find_map(|r| r.drive.settling.as_ref().map(|s| s.chunk))
-        .unwrap_or(1);
     let mut step = 0u64;
     loop {
+        // each replica's driver does what it wants up to its next advance
+        let mut next = u64::MAX;
         for (k, r) in reps.iter_mut().enumerate() {
             if !r.live() {
                 continue;
             }
-            let name = r.member.name();
-            let outcome: Result<(), Failure> = match r.shaking_from {
-                // settling: the rule and health of Drive::settle_chunk at every chunk's end
-                None if step > 0 && step.is_multiple_of(chunk) => {
-                    let mut bed = ReplicaBed {
-                        engine: &engine,
-                        model: &r.model,
-                        k,
-                        n,
-                        step: 0,
-                    };
-                    r.drive.settle_chunk(&mut bed, &mut r.rec).map(|settled| {
-                        if settled {
-                            r.shaking_from = Some(step);
-                        }
-                    })
-                }
-                None => Ok(()),
-                Some(_) => Ok(()),
-            };
-            if let Err(e) = outcome {
-                r.result = Some(Err(anyhow!("{name}: {e}")));
-                continue;
-            }
-            // the records of a shaking replica at its own steps
-            let Some(s0) = r.shaking_from else { continue };
-            let local = step - s0;
-            let mut bed = ReplicaBed {
-                engine: &engine,
-                model: &r.model,
-                k,
-                n,
-                step: local,
-            };
-            match r.drive.records(&mut bed, &mut r.rec) {
-                Err(e) => r.result = Some(Err(anyhow!("{name}: {e}"))),
-                Ok(true) => {
-                    let rec = std::mem::take(&mut r.rec);
-                    let mine = bed.particles();
-                    r.result = Some(Ok(rec.finish(r.member.clone(), r.drive.settle_time, mine)));
-                }
-                Ok(false) => {}
+            match r.serve(&engine, k, n, step) {
+                Ok(Some(steps)) => next = next.min(step + steps),
+                Ok(None) => {}
+                Err(e) => r.result = Some(Err(anyhow!("{}: {e}", r.member.name()))),
             }
         }
         if reps.iter().all(|r| !r.live()) {
             return Ok(());
         }
-        // on to the next step at which some replica settles or records
-        let next = reps
-            .iter()
-            .filter(|r| r.live())
-            .map(|r| match r.shaking_from {
-                None => (step / chunk + 1) * chunk,
-                Some(s0) => s0 + r.drive.next(step - s0),
-            })
-            .min()
-            .unwrap_or(step + 1)
-            // at most about a million frames (16 MB) on the host per advance
-            .min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
+        // at most about a million frames (16 MB) on the host per advance
+        let next = next.min(step + (4096 / reps.len().div_ceil(256)).max(1) as u64);
         if interrupted() {
             return Ok(()); // the unfinished members have no result: interrupted
         }
@@ -299,6 +299,9 @@ fn advance_group(
             .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
             .collect();
         engine.advance(&frames).map_err(|(e, _)| anyhow!("{e}"))?;
+        for r in reps.iter_mut().filter(|r| r.live()) {
+            r.drive.advanced(next - step);
+        }
         // the shaking steps this advance took off the members' runs
         let done: u64 = reps
             .iter()

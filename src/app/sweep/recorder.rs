@@ -39,4 +39,8 @@ impl Records for Recorder {
             .push(enrichment(bed.model(), now.particles, now.base_z));
         Ok(())
     }
+
+    fn reads_forces(&self) -> bool {
+        false
+    }
 }

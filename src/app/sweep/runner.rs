@@ -1,7 +1,7 @@
 //! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
 
 use super::*;
-use crate::app::drive::{Drive, Flow};
+use crate::app::drive::{self, Flow, WallTimes};
 use crate::app::sweep::ensemble::run_members;
 use crate::base::cadence::Cadence;
 use crate::base::stop::interrupted;
@@ -10,6 +10,7 @@ use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
 use crate::sim::backend::choose_step;
 use crate::sim::backend::GpuChoice;
+use crate::sim::driver::Driver;
 use crate::sim::fill::fill;
 
 /// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
@@ -51,13 +52,21 @@ pub fn run_member_gpu(
     drive_member(Simulation::new(model, Box::new(engine)), member)
 }
 
-/// Settles, shakes and records one member's simulation ([`Drive::run`]: with the health
+/// Settles, shakes and records one member's simulation ([`drive::run`]: with the health
 /// checks of a run at every record); a signal stops it with [`Interrupted`], a failure with
 /// its reason, named by the member.
 pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<MemberResult> {
-    let mut drive = Drive::new(&sim.model, &sim.engine.particles());
+    let mut drive = Driver::new(&sim.model, &sim.engine.particles());
     let mut rec = Recorder::default();
-    match drive.run(&mut sim, &mut rec, &interrupted, &mut || false, None) {
+    let walls = &mut WallTimes::default();
+    match drive::run(
+        &mut drive,
+        &mut sim,
+        &mut rec,
+        &interrupted,
+        &mut || false,
+        walls,
+    ) {
         Ok(Flow::Done) => {}
         Ok(_) => bail!(Interrupted),
         Err(e) => bail!("{}: {e}", member.name()),

@@ -410,7 +410,7 @@ impl GpuEngine {
 mod complete;
 mod pending;
 mod readback;
-pub use pending::{FrameRead, PendingRead};
+pub use pending::PendingRead;
 use readback::failure_of;
 mod replicas;
 mod steps;

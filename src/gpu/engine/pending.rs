@@ -7,6 +7,7 @@
 
 use super::*;
 use crate::base::gas::{GasCell, GasReading};
+use crate::base::reading::Reading;
 use crate::gpu::gas::GasControl;
 use std::future::Future;
 use std::mem::size_of;
@@ -124,14 +125,6 @@ impl Future for PendingRead {
     }
 }
 
-/// A bed as one read-back saw it ([`GpuEngine::finish_read`]).
-pub struct FrameRead {
-    pub particles: Vec<Particle>,
-    pub forces: Vec<Force>,
-    /// The gas cells and the last solve's residual, with air.
-    pub gas: Option<GasReading>,
-}
-
 impl GpuEngine {
     /// Starts reading back the bed's particles, forces and gas cells, and the checks of
     /// [`Engine::failure`], in one submission of everything the device has been given so far.
@@ -149,7 +142,7 @@ impl GpuEngine {
     /// What [`GpuEngine::begin_read`] read: the bed, or the error [`Engine::failure`] gives
     /// for the same bytes (a dispatch that stopped short, an overflow). The completion counts
     /// go on from here, as after `failure`.
-    pub fn finish_read(&mut self, read: Vec<Vec<u8>>) -> Result<FrameRead, SimError> {
+    pub fn finish_read(&mut self, read: Vec<Vec<u8>>) -> Result<Reading, SimError> {
         let n = ChecksRead::parts(self);
         let checks = ChecksRead::parse(self, &read[..n]);
         let (control, incomplete) = self.judge_checks(&checks);
@@ -169,9 +162,9 @@ impl GpuEngine {
             }),
             _ => None,
         };
-        Ok(FrameRead {
+        Ok(Reading {
             particles,
-            forces,
+            forces: Some(forces),
             gas,
         })
     }
