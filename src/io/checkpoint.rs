@@ -8,13 +8,12 @@
 //! buffers exactly as [`CpuState`] holds them, and last a u64 FNV-1a hash of everything before
 //! it, so that a damaged or truncated file is refused with a message instead of resumed.
 
-use crate::base::gas::DRAG_WORDS;
 use crate::base::layout::MAX_NEIGHBOURS;
 use crate::base::layout::MAX_SLOTS;
 use crate::base::layout::{Force, Frame, Params, Particle, Slot};
 use crate::base::model::{Model, Motion};
 use crate::base::scenario::Scenario;
-use crate::cpu::gas::GasState;
+use crate::cpu::gas::{GasState, GAS_BUFFERS};
 use crate::cpu::CpuState;
 use crate::io::output;
 use crate::measure::diagnostics::Settled;
@@ -22,7 +21,7 @@ use crate::sim::Settling;
 use bytemuck::Pod;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicI32, AtomicU32, Ordering::Relaxed};
+use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
 
 /// The checkpoint's file name inside a run's folder.
 pub const FILE: &str = "checkpoint.bin";
@@ -122,6 +121,20 @@ impl<'a> Reader<'a> {
     }
     /// The next section, which must be `name` with `count` records (any count when None).
     fn section<T: Pod>(&mut self, name: &str, count: Option<usize>) -> Result<Vec<T>, String> {
+        let raw = self.records(name, count, std::mem::size_of::<T>())?;
+        let mut out = vec![T::zeroed(); raw.len() / std::mem::size_of::<T>()];
+        bytemuck::cast_slice_mut::<T, u8>(&mut out).copy_from_slice(raw);
+        Ok(out)
+    }
+
+    /// The bytes of the next section, which must be `name` with `count` records (any count
+    /// when None) of `size` bytes.
+    fn records(
+        &mut self,
+        name: &str,
+        count: Option<usize>,
+        size: usize,
+    ) -> Result<&'a [u8], String> {
         let len = self.u32()? as usize;
         let got = self.take(len)?;
         if got != name.as_bytes() {
@@ -131,17 +144,13 @@ impl<'a> Reader<'a> {
             ));
         }
         let bytes = self.u64()? as usize;
-        let size = std::mem::size_of::<T>();
         if !bytes.is_multiple_of(size) || count.is_some_and(|c| c * size != bytes) {
             return Err(format!(
                 "section {name:?} holds {bytes} bytes, expected {} records of {size}",
                 count.map_or("whole".to_string(), |c| c.to_string())
             ));
         }
-        let raw = self.take(bytes)?;
-        let mut out = vec![T::zeroed(); bytes / size];
-        bytemuck::cast_slice_mut::<T, u8>(&mut out).copy_from_slice(raw);
-        Ok(out)
+        self.take(bytes)
     }
     fn one<T: Pod>(&mut self, name: &str) -> Result<T, String> {
         Ok(self.section::<T>(name, Some(1))?[0])
@@ -149,10 +158,6 @@ impl<'a> Reader<'a> {
 }
 
 fn u32s(a: &[AtomicU32]) -> Vec<u32> {
-    a.iter().map(|x| x.load(Relaxed)).collect()
-}
-
-fn i32s(a: &[AtomicI32]) -> Vec<i32> {
     a.iter().map(|x| x.load(Relaxed)).collect()
 }
 
@@ -191,21 +196,9 @@ impl Checkpoint {
         w.section("slots_next", &s.slots_next);
         w.section("gas", &[s.gas.is_some() as u32]);
         if let Some(g) = &s.gas {
-            w.section("gas.vol", &i32s(&g.vol));
-            w.section("gas.drag", &i32s(&g.drag));
-            w.section("gas.eps", &g.eps);
-            w.section("gas.eps_old", &g.eps_old);
-            w.section("gas.ux", &g.ux);
-            w.section("gas.uz", &g.uz);
-            w.section("gas.fx", &g.fx);
-            w.section("gas.fz", &g.fz);
-            w.section("gas.kx", &g.kx);
-            w.section("gas.kz", &g.kz);
-            w.section("gas.p", &g.p);
-            w.section("gas.rhs", &g.rhs);
-            w.section("gas.coef", &g.coef);
-            w.section("gas.at_particles", &g.at_particles);
-            w.section("gas.cells", &g.cells);
+            for b in GAS_BUFFERS {
+                w.section(&format!("gas.{}", b.name), &g.bytes(b.name));
+            }
             w.section(
                 "gas.scalars",
                 &[
@@ -269,23 +262,11 @@ impl Checkpoint {
         }
         if let Some(gp) = model.gas {
             let mut g = GasState::new(gp);
-            let (c, fx, fz) = (gp.n_cells(), gp.n_xfaces(), gp.n_zfaces());
-            let ints = |v: Vec<i32>| v.into_iter().map(AtomicI32::new).collect::<Vec<_>>();
-            g.vol = ints(r.section("gas.vol", Some(c))?);
-            g.drag = ints(r.section("gas.drag", Some(DRAG_WORDS * c))?);
-            g.eps = r.section("gas.eps", Some(c))?;
-            g.eps_old = r.section("gas.eps_old", Some(c))?;
-            g.ux = r.section("gas.ux", Some(fx))?;
-            g.uz = r.section("gas.uz", Some(fz))?;
-            g.fx = r.section("gas.fx", Some(fx))?;
-            g.fz = r.section("gas.fz", Some(fz))?;
-            g.kx = r.section("gas.kx", Some(fx))?;
-            g.kz = r.section("gas.kz", Some(fz))?;
-            g.p = r.section("gas.p", Some(c))?;
-            g.rhs = r.section("gas.rhs", Some(c))?;
-            g.coef = r.section("gas.coef", Some(c))?;
-            g.at_particles = r.section("gas.at_particles", Some(n))?;
-            g.cells = r.section("gas.cells", Some(c))?;
+            for b in GAS_BUFFERS {
+                let name = format!("gas.{}", b.name);
+                let bytes = r.records(&name, Some(b.records(&gp, n)), b.bytes)?;
+                g.set_bytes(b.name, bytes);
+            }
             let k: Vec<u32> = r.section("gas.scalars", Some(4))?;
             g.residual = f32::from_bits(k[0]);
             g.flux_residual = f32::from_bits(k[1]);
@@ -370,5 +351,82 @@ impl Checkpoint {
         model.earlier = run.earlier.clone();
         let ck = Self::from_bytes(&bytes, &model).map_err(bad)?;
         Ok((ck, model))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cpu::gas::GasBuffer;
+    use crate::engine::{CpuEngine, Engine};
+
+    /// A bed of Mixture A of 200 with air, a few gas updates into its shaking.
+    fn shaken_with_air() -> (Model, CpuState) {
+        let mut s = Scenario::from_toml(include_str!("../../scenarios/mixture-a.toml")).unwrap();
+        s.container.width *= 200.0 / s.particles.count as f64;
+        s.particles.count = 200;
+        let model = Model::new(&s);
+        let fill = crate::sim::fill::fill(&model).unwrap();
+        let mut engine = CpuEngine::new(&model, fill);
+        let frames: Vec<Frame> = (0..40).map(|k| model.frame(k)).collect();
+        engine.advance(&frames).unwrap();
+        (model, engine.state())
+    }
+
+    #[test]
+    fn every_gas_buffer_of_the_table_goes_through_a_checkpoint_whole() {
+        // Mutation-checked: one buffer left out of from_bytes (its set_bytes skipped) reads
+        // back as a new grid's and this fails.
+        let (model, state) = shaken_with_air();
+        let gas = state.gas.as_ref().expect("a gas grid").duplicate();
+        let n = state.particles.len();
+        let ck = Checkpoint {
+            run: RunPoint {
+                scenario: model.scenario.clone(),
+                backend: "cpu".into(),
+                device: String::new(),
+                step: 40,
+                t: 40.0 * model.delta_t,
+                settle_time: 0.0,
+                settled: Settled::default(),
+                snapshots: 0,
+                strobes: 0,
+                series_bytes: 0,
+                wall_seconds: 0.0,
+                checkpoint_every: None,
+                settling: None,
+                earlier: Vec::new(),
+            },
+            state,
+        };
+        let bytes = ck.to_bytes();
+        let back = Checkpoint::from_bytes(&bytes, &model).unwrap();
+        let got = back.state.gas.as_ref().unwrap();
+        let fresh = GasState::new(gas.g);
+        let mut changed = 0;
+        for b in GAS_BUFFERS {
+            let want = gas.bytes(b.name);
+            assert_eq!(want.len(), b.records(&gas.g, n) * b.bytes, "{}", b.name);
+            assert!(
+                got.bytes(b.name) == want,
+                "gas.{} differs after a checkpoint",
+                b.name
+            );
+            changed += (fresh.bytes(b.name) != want) as usize;
+        }
+        println!(
+            "{} gas buffers through a checkpoint of {} bytes, {changed} of them no longer a new grid's",
+            GAS_BUFFERS.len(),
+            bytes.len()
+        );
+        assert!(
+            changed >= 10,
+            "the bed's gas hardly moved: {changed} buffers changed"
+        );
+        assert_eq!(GasBuffer::named("at_particles").shader, "reads");
+        assert!(
+            back.to_bytes() == bytes,
+            "a checkpoint read back writes other bytes"
+        );
     }
 }

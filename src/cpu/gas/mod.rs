@@ -11,124 +11,6 @@ use crate::base::passes::Gate;
 use crate::base::passes::Pass;
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
-/// The gas grid's buffers.
-pub struct GasState {
-    pub g: GasParams,
-    /// Deposited volume fraction per cell, fixed point ([`VOLUME_SCALE`]).
-    pub vol: Vec<AtomicI32>,
-    /// The particles' drag coefficients deposited per cell ([`DRAG_WORDS`] i32 each: hi and
-    /// lo of D, D·v_x, D·v_z; see [`crate::base::gas::cell_drag`]), what the gas predictor feels.
-    pub drag: Vec<AtomicI32>,
-    pub eps: Vec<f32>,
-    pub eps_old: Vec<f32>,
-    /// Interstitial gas velocity on x-faces ((nx + 1) × nz) and z-faces (nx × (nz + 1)), m/s.
-    pub ux: Vec<f32>,
-    pub uz: Vec<f32>,
-    /// Predicted superficial flux εû on the faces, m/s.
-    pub fx: Vec<f32>,
-    pub fz: Vec<f32>,
-    /// Face conductance K = ε²/(ρ_gε/Δt_g + β), m³·s/kg.
-    pub kx: Vec<f32>,
-    pub kz: Vec<f32>,
-    /// Pressure per cell (gauge), Pa.
-    pub p: Vec<f32>,
-    pub rhs: Vec<f32>,
-    /// Pressure-equation coefficients per cell: [west, east, south, north, diagonal], 1/(Pa·s).
-    pub coef: Vec<[f32; 5]>,
-    /// What each particle read of the gas at the last update: u (2), ∇p (2), β/(1 − ε).
-    pub at_particles: Vec<[f32; 5]>,
-    pub cells: Vec<GasCell>,
-    /// Largest |Σ K(p_nb − p)/h² − rhs| after the last update (the solver's residual), 1/s.
-    pub residual: f32,
-    /// Largest |∂ε/∂t + ∇·(εu)| after the last update, from the corrected fluxes, 1/s.
-    pub flux_residual: f32,
-    /// Sweeps the last update took.
-    pub sweeps: u32,
-    /// Wall time spent in gas updates so far, s.
-    pub seconds: f64,
-    /// Whether ε_old holds a previous update's ε.
-    pub started: bool,
-    /// The solver's scratch: the pressure equation split by colour.
-    pub by_colour: ColourGrid,
-}
-
-impl GasState {
-    /// A copy of every buffer (the atomics by value).
-    pub fn duplicate(&self) -> GasState {
-        use std::sync::atomic::Ordering::Relaxed;
-        let s = self;
-        use std::sync::atomic::AtomicI32;
-        let mut c = GasState::new(s.g);
-        c.vol = s
-            .vol
-            .iter()
-            .map(|a| AtomicI32::new(a.load(Relaxed)))
-            .collect();
-        c.drag = s
-            .drag
-            .iter()
-            .map(|a| AtomicI32::new(a.load(Relaxed)))
-            .collect();
-        c.eps = s.eps.clone();
-        c.eps_old = s.eps_old.clone();
-        c.ux = s.ux.clone();
-        c.uz = s.uz.clone();
-        c.fx = s.fx.clone();
-        c.fz = s.fz.clone();
-        c.kx = s.kx.clone();
-        c.kz = s.kz.clone();
-        c.p = s.p.clone();
-        c.rhs = s.rhs.clone();
-        c.coef = s.coef.clone();
-        c.cells = s.cells.clone();
-        c.at_particles = s.at_particles.clone();
-        c.residual = s.residual;
-        c.flux_residual = s.flux_residual;
-        c.sweeps = s.sweeps;
-        c.started = s.started;
-        c
-    }
-
-    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::base::gas::cell_drag`]).
-    pub fn cell_drag(&self, c: usize) -> [f32; 3] {
-        drag_of(&self.g, &self.drag, c)
-    }
-
-    pub fn new(g: GasParams) -> GasState {
-        let (c, fx, fz) = (g.n_cells(), g.n_xfaces(), g.n_zfaces());
-        GasState {
-            g,
-            vol: (0..c).map(|_| AtomicI32::new(0)).collect(),
-            drag: (0..DRAG_WORDS * c).map(|_| AtomicI32::new(0)).collect(),
-            eps: vec![1.0; c],
-            eps_old: vec![1.0; c],
-            ux: vec![0.0; fx],
-            uz: vec![0.0; fz],
-            fx: vec![0.0; fx],
-            fz: vec![0.0; fz],
-            kx: vec![0.0; fx],
-            kz: vec![0.0; fz],
-            p: vec![0.0; c],
-            rhs: vec![0.0; c],
-            coef: vec![[0.0; 5]; c],
-            at_particles: Vec::new(),
-            cells: vec![
-                GasCell {
-                    eps: 1.0,
-                    ..Default::default()
-                };
-                c
-            ],
-            residual: 0.0,
-            flux_residual: 0.0,
-            sweeps: 0,
-            seconds: 0.0,
-            started: false,
-            by_colour: ColourGrid::default(),
-        }
-    }
-}
-
 /// Cloud-in-cell stencil of a container-frame point: the four cells and their weights
 /// (indices clamped at the edges, so no weight leaves the grid).
 #[inline]
@@ -167,6 +49,7 @@ mod force;
 mod predict;
 mod rhs;
 mod solve;
+mod state;
 
 pub use beta::{beta_one, beta_solid, gas_beta, gas_beta_private};
 pub use cells::gas_cells;
@@ -178,6 +61,7 @@ pub use force::{gas_force, gas_force_one, gas_force_range};
 pub use predict::{face_drag, gas_predict};
 pub use rhs::{gas_coefficients, gas_rhs};
 pub use solve::{gas_gauge, gas_residual, gas_solve, gas_sweep, ColourGrid};
+pub use state::{GasBuffer, GasState, Per, GAS_BUFFERS};
 
 /// The fields of an update (after the deposit): ε, the drag accumulators cleared for
 /// gas_beta, and on the first update ε_old = ε.

@@ -134,7 +134,11 @@ impl GpuEngine {
         parts.push((&self.particles, 0, n * p as u64));
         parts.push((&self.forces, 0, n * f as u64));
         if let Some(g) = &self.gas {
-            parts.push((&g.cells, 0, (g.g.n_cells() * size_of::<GasCell>()) as u64));
+            parts.push((
+                g.buffer("cells"),
+                0,
+                (g.g.n_cells() * size_of::<GasCell>()) as u64,
+            ));
         }
         PendingRead::start(&self.ctx, &parts)
     }

@@ -93,7 +93,7 @@ impl Engine for GpuEngine {
     }
     fn gas(&mut self) -> Option<GasReading> {
         let g = self.gas.as_ref()?;
-        let cells = self.read(&g.cells, g.g.n_cells());
+        let cells = self.read(g.buffer("cells"), g.g.n_cells());
         let control = self.read::<GasControl>(&g.control, 1)[0];
         Some(GasReading {
             cells,

@@ -2,10 +2,10 @@
 //! partners moved into and out of the ensemble's numbering).
 
 use super::*;
-use crate::base::gas::{GasCell, GasReading, DRAG_WORDS};
+use crate::base::gas::GasReading;
 use crate::base::layout::EMPTY;
 use crate::base::layout::WALL_ID;
-use crate::cpu::gas::GasState;
+use crate::cpu::gas::{GasState, GAS_BUFFERS};
 use crate::gpu::gas::GasControl;
 
 /// A history slot's partner moved into (`into`) or out of the ensemble's numbering by `id`
@@ -217,47 +217,19 @@ impl GpuEngine {
 impl GpuEngine {
     /// Reads the gas buffers back into one gas state per replica.
     pub fn download_gas_replicas(&self, states: &mut [&mut GasState]) {
-        use std::sync::atomic::AtomicI32;
         let Some(g) = &self.gas else { return };
         let r = states.len();
-        let (c, nfx, nfz) = (g.g.n_cells(), g.g.n_xfaces(), g.g.n_zfaces());
         let n = g.g.n_particles as usize / r;
-        let vol: Vec<i32> = self.read(&g.vol, c * r);
-        let drag: Vec<i32> = self.read(&g.drag, DRAG_WORDS * c * r);
-        let eps: Vec<f32> = self.read(&g.eps, c * r);
-        let eps_old: Vec<f32> = self.read(&g.eps_old, c * r);
-        let ux: Vec<f32> = self.read(&g.ux, nfx * r);
-        let uz: Vec<f32> = self.read(&g.uz, nfz * r);
-        let fx: Vec<f32> = self.read(&g.fx, nfx * r);
-        let fz: Vec<f32> = self.read(&g.fz, nfz * r);
-        let kx: Vec<f32> = self.read(&g.kx, nfx * r);
-        let kz: Vec<f32> = self.read(&g.kz, nfz * r);
-        let p: Vec<f32> = self.read(&g.p, c * r);
-        let rhs: Vec<f32> = self.read(&g.rhs, c * r);
-        let coef: Vec<[f32; 5]> = self.read(&g.coef, c * r);
-        let cells: Vec<GasCell> = self.read(&g.cells, c * r);
-        let reads: Vec<[f32; 5]> = self.read(&g.reads, n * r);
+        for b in GAS_BUFFERS {
+            // a replica's part, bytes
+            let part = b.records(&g.g, n) * b.bytes;
+            let all: Vec<u8> = self.read(g.buffer(b.name), part * r);
+            for (k, s) in states.iter_mut().enumerate() {
+                s.set_bytes(b.name, &all[k * part..(k + 1) * part]);
+            }
+        }
         let control: Vec<GasControl> = self.read(&g.control, r);
         for (k, s) in states.iter_mut().enumerate() {
-            let part = |len: usize| k * len..(k + 1) * len;
-            s.vol = vol[part(c)].iter().map(|&x| AtomicI32::new(x)).collect();
-            s.drag = drag[part(DRAG_WORDS * c)]
-                .iter()
-                .map(|&x| AtomicI32::new(x))
-                .collect();
-            s.eps = eps[part(c)].to_vec();
-            s.eps_old = eps_old[part(c)].to_vec();
-            s.ux = ux[part(nfx)].to_vec();
-            s.uz = uz[part(nfz)].to_vec();
-            s.fx = fx[part(nfx)].to_vec();
-            s.fz = fz[part(nfz)].to_vec();
-            s.kx = kx[part(nfx)].to_vec();
-            s.kz = kz[part(nfz)].to_vec();
-            s.p = p[part(c)].to_vec();
-            s.rhs = rhs[part(c)].to_vec();
-            s.coef = coef[part(c)].to_vec();
-            s.cells = cells[part(c)].to_vec();
-            s.at_particles = reads[part(n)].to_vec();
             s.started = control[k].started != 0;
             s.sweeps = control[k].sweeps;
             s.residual = control[k].residual;
@@ -271,7 +243,7 @@ impl GpuEngine {
     pub fn replica_gas(&self, k: usize) -> Option<GasReading> {
         let g = self.gas.as_ref()?;
         let c = g.g.n_cells();
-        let cells = self.read_range(&g.cells, k * c, c);
+        let cells = self.read_range(g.buffer("cells"), k * c, c);
         let control = self.read_range::<GasControl>(&g.control, k, 1)[0];
         Some(GasReading {
             cells,
