@@ -5,7 +5,7 @@
 // normal force may turn attractive at the end of a damped contact).
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(1) var<storage, read> frames: array<BaseFrame>;
 @group(0) @binding(2) var<storage, read_write> control: Control;
 @group(0) @binding(3) var<storage, read> walls: array<Wall>;
 @group(0) @binding(4) var<storage, read> particles: array<Particle>;

@@ -3,7 +3,7 @@
 // Mirror: src/cpu/count.rs. Counts are zero on entry (sort_cells leaves them so).
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(1) var<storage, read> frames: array<BaseFrame>;
 @group(0) @binding(2) var<storage, read> control: ControlView;
 @group(0) @binding(3) var<storage, read> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read_write> cell_of: array<u32>;

@@ -7,7 +7,7 @@
 // Mirror: src/cpu/gas/beta.rs gas_beta (beta_one).
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
-@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(1) var<storage, read> frames: array<BaseFrame>;
 @group(0) @binding(2) var<storage, read> control: ControlView;
 @group(0) @binding(3) var<storage, read> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read> eps: array<f32>;

@@ -4,7 +4,7 @@
 // x-faces first ((nx + 1) × nz), then z-faces (nx × (nz + 1)). Mirror: src/cpu/gas/predict.rs gas_predict.
 
 @group(0) @binding(0) var<uniform> gas: GasParams;
-@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(1) var<storage, read> frames: array<BaseFrame>;
 @group(0) @binding(2) var<storage, read> control: ControlView;
 @group(0) @binding(3) var<storage, read> eps: array<f32>;
 @group(0) @binding(4) var<storage, read_write> drag: array<atomic<i32>>;

@@ -84,7 +84,7 @@ fn gas_replica(g: GasParams, i: u32) -> u32 {
     return i / (g.n_particles / g.replicas);
 }
 
-fn container_centre(q: Particle, frame: Frame) -> vec2<f32> {
+fn container_centre(q: Particle, frame: BaseFrame) -> vec2<f32> {
     return vec2<f32>(q.pos.x + q.pos_lo.x, (q.pos.y - frame.base_z) + (q.pos_lo.y - frame.base_z_lo));
 }
 
@@ -167,7 +167,7 @@ struct AtParticle {
     st: Stencil,
 }
 
-fn at_particle(g: GasParams, i: u32, q: Particle, frame: Frame) -> AtParticle {
+fn at_particle(g: GasParams, i: u32, q: Particle, frame: BaseFrame) -> AtParticle {
     let r = gas_replica(g, i);
     let c = container_centre(q, frame);
     return AtParticle(r, r * g.nx * g.nz, stencil(g, c.x, c.y));

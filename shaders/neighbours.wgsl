@@ -4,7 +4,7 @@
 // Mirror: src/cpu/neighbours.rs.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> frames: array<Frame>;
+@group(0) @binding(1) var<storage, read> frames: array<BaseFrame>;
 @group(0) @binding(2) var<storage, read_write> control: Control;
 @group(0) @binding(3) var<storage, read> particles: array<Particle>;
 @group(0) @binding(4) var<storage, read> cell_start: array<u32>;

@@ -81,7 +81,7 @@ struct Params {
     _pad3: u32,
 }
 
-struct Frame {
+struct BaseFrame {
     base_z: f32,
     base_vz: f32,
     base_z_lo: f32,
@@ -162,7 +162,7 @@ fn replica_cells(p: Params) -> u32 {
     return p.grid_nx * p.grid_nz;
 }
 
-fn cell_coords(p: Params, frame: Frame, pos: vec2<f32>) -> vec2<u32> {
+fn cell_coords(p: Params, frame: BaseFrame, pos: vec2<f32>) -> vec2<u32> {
     let cx = clamp(floor(pos.x / p.cell.x), 0.0, f32(p.grid_nx - 1u));
     let cz = clamp(floor((pos.y - frame.base_z) / p.cell.y), 0.0, f32(p.grid_nz - 1u));
     return vec2<u32>(u32(cx), u32(cz));

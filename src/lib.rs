@@ -2,10 +2,10 @@
 //!
 //! The crate reads bottom to top, each layer importing only from those below it (tests/layers.rs
 //! keeps it so; docs/architecture.md draws it):
-//! [`base`] (the scenario, the model, the record layouts, the step plan, the gas law, the errors,
+//! [`common`] (the scenario, the model, the record layouts, the step plan, the gas law, the errors,
 //! the stop flag) → [`measure`] (what a bed's state says: diagnostics, health) → [`cpu`] (the
-//! passes' CPU kernels and the CPU team) → [`engine`] (what runs the passes: the engine trait and
-//! the CPU engine) → [`gpu`] (the same passes as WGSL through wgpu) → [`sim`] (a simulation:
+//! passes' CPU kernels, the CPU team, and what runs the passes: the engine trait and the CPU
+//! engine) → [`gpu`] (the same passes as WGSL through wgpu) → [`sim`] (a simulation:
 //! fill, settling, the choice of engine) → [`io`] (files: outputs, checkpoints, pictures,
 //! exports) → [`app`] (run, resume, sweep, report, bench, and the driver they share); the binary's
 //! command line and the Python package sit on top.
@@ -17,9 +17,8 @@
 
 #[cfg(feature = "native")]
 pub mod app;
-pub mod base;
+pub mod common;
 pub mod cpu;
-pub mod engine;
 pub mod gpu;
 #[cfg(feature = "native")]
 pub mod io;

@@ -12,8 +12,8 @@ fn main() -> ExitCode {
     install_signal_handler();
     match real_main(cli) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if vibrobed::base::stop::is_interrupted(&e) => {
-            eprintln!("interrupted; kept: {}", vibrobed::base::stop::kept_text());
+        Err(e) if vibrobed::common::stop::is_interrupted(&e) => {
+            eprintln!("interrupted; kept: {}", vibrobed::common::stop::kept_text());
             ExitCode::from(130)
         }
         Err(e) => {
@@ -28,10 +28,10 @@ fn main() -> ExitCode {
 fn install_signal_handler() {
     use std::sync::atomic::Ordering;
     let _ = ctrlc::set_handler(|| {
-        if vibrobed::base::stop::INTERRUPT.swap(true, Ordering::SeqCst) {
+        if vibrobed::common::stop::INTERRUPT.swap(true, Ordering::SeqCst) {
             eprintln!(
                 "second signal: stopping at once; kept: {}",
-                vibrobed::base::stop::kept_text()
+                vibrobed::common::stop::kept_text()
             );
             std::process::exit(130);
         }

@@ -4,7 +4,7 @@
 //! checkerboard and of its random relabelling; and `vibrobed analyze` on short shipped runs.
 
 use common::vibrobed;
-use vibrobed::base::rng::Rng;
+use vibrobed::common::rng::Rng;
 use vibrobed::measure::analysis::convection::{drift, rolls};
 use vibrobed::measure::analysis::segregation::{intensity, relabelled_intensity, sandwich};
 use vibrobed::measure::analysis::surface::{heap, profile, tilt};

@@ -3,9 +3,9 @@
 
 mod common;
 use common::*;
-use vibrobed::base::gas::beta_over_solid;
-use vibrobed::base::layout::Frame;
-use vibrobed::base::scenario::{damping_ratio_from_restitution, Integrator, Segment};
+use vibrobed::common::gas::beta_over_solid;
+use vibrobed::common::layout::BaseFrame;
+use vibrobed::common::scenario::{damping_ratio_from_restitution, Integrator, Segment};
 use vibrobed::cpu::gas::{gas_update, GasState};
 
 /// A sphere rolling on the base with rolling friction μ_r decelerates at (5/7) μ_r g
@@ -125,7 +125,7 @@ fn explicit_euler_has_its_first_order_error_in_free_fall() {
     );
 }
 
-fn scenario_model() -> vibrobed::base::model::Model {
+fn scenario_model() -> vibrobed::common::model::Model {
     model(&scenario())
 }
 
@@ -187,7 +187,7 @@ fn lidded_gas_is_hydrostatic_with_zero_mean() {
     let g = m.gas.unwrap();
     assert_eq!(g.lid, 1);
     for a in [0.0f32, -24.5, 20.0] {
-        let frame = Frame {
+        let frame = BaseFrame {
             base_az: a,
             ..Default::default()
         };

@@ -3,9 +3,9 @@
 mod common;
 use common::*;
 use vibrobed::app::bench::{mixture_a, packed_fill};
-use vibrobed::base::layout::{Particle, Slot, EMPTY, MAX_SLOTS, WALL_ID};
-use vibrobed::base::model::Model;
-use vibrobed::base::rng::Rng;
+use vibrobed::common::layout::{Particle, Slot, EMPTY, MAX_SLOTS, WALL_ID};
+use vibrobed::common::model::Model;
+use vibrobed::common::rng::Rng;
 use vibrobed::measure::diagnostics::{area_fraction, kinetic_energy, max_overlap, series_row};
 use vibrobed::sim::fill::fill;
 use vibrobed::sim::Simulation;
@@ -261,7 +261,8 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
         mixture_a_on(threads, |model| {
             assert!(model.gas.is_some());
             let frames = Simulation::cpu(model.clone(), vec![]);
-            let mut state = vibrobed::engine::CpuEngine::new(&model, packed_fill(&model)).state;
+            let mut state =
+                vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model)).state;
             let (mut step, mut batches) = (0u64, 0);
             // batches of uneven lengths (odd ones swap the slots), past several list rebuilds
             // and gas updates
@@ -302,11 +303,11 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
 /// one thread.
 #[test]
 fn engine_batches_with_split_looks_give_the_bytes_of_one_thread() {
-    use vibrobed::engine::Engine;
+    use vibrobed::cpu::engine::Engine;
     let run = |threads: usize| {
         mixture_a_on(threads, |model| {
             let frames = Simulation::cpu(model.clone(), vec![]);
-            let mut engine = vibrobed::engine::CpuEngine::new(&model, packed_fill(&model));
+            let mut engine = vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model));
             // batches long enough to split (64 + 32 steps at least), and one that is not
             let mut step = 0u64;
             for len in [200u64, 200, 97, 200, 95, 200, 200, 200] {
@@ -392,7 +393,7 @@ fn slot_overflow_stops_the_run_and_says_how_many_were_needed() {
     let msg = err.to_string();
     println!("{msg}");
     match err {
-        vibrobed::base::error::SimError::SlotOverflow { needed, .. } => {
+        vibrobed::common::error::SimError::SlotOverflow { needed, .. } => {
             assert_eq!(needed, 13, "{msg}")
         }
         other => panic!("expected a slot overflow, got {other}"),
@@ -418,7 +419,7 @@ fn neighbour_list_overflow_stops_the_run_and_says_how_many() {
     let msg = err.to_string();
     println!("{msg}");
     match err {
-        vibrobed::base::error::SimError::NeighbourOverflow { needed, .. } => {
+        vibrobed::common::error::SimError::NeighbourOverflow { needed, .. } => {
             assert_eq!(needed, 25, "{msg}")
         }
         other => panic!("expected a neighbour-list overflow, got {other}"),

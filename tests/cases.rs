@@ -2,7 +2,7 @@
 
 mod common;
 
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::scenario::Scenario;
 use vibrobed::measure::diagnostics::{kinetic_energy, max_overlap};
 use vibrobed::sim::Simulation;
 
@@ -41,7 +41,7 @@ fn every_scenario_runs_briefly_and_stays_physical() {
     for path in files {
         let mut s = Scenario::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         s.settle.max_time = 0.02;
-        let model = vibrobed::base::model::Model::new(&s);
+        let model = vibrobed::common::model::Model::new(&s);
         let mut sim = Simulation::cpu(model.clone(), vibrobed::sim::fill::fill(&model).unwrap());
         sim.settle().unwrap();
         // the bed's energy as the shaking starts: kinetic and potential (above the base)

@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use vibrobed::base::scenario::damping_ratio_from_restitution;
+use vibrobed::common::scenario::damping_ratio_from_restitution;
 
 struct Collision {
     restitution: f64,
@@ -14,8 +14,8 @@ struct Collision {
 /// normal approach speed. Contact start and end are found by linear interpolation of δ_N.
 fn collide(
     mut sim: vibrobed::sim::Simulation,
-    overlap: impl Fn(&[vibrobed::base::layout::Particle]) -> f64,
-    approach: impl Fn(&[vibrobed::base::layout::Particle]) -> f64,
+    overlap: impl Fn(&[vibrobed::common::layout::Particle]) -> f64,
+    approach: impl Fn(&[vibrobed::common::layout::Particle]) -> f64,
 ) -> Collision {
     let dt = sim.model.delta_t;
     let v0 = approach(&sim.engine.particles());
@@ -218,7 +218,7 @@ fn oblique(v_n: f32, v_t: f32, omega0: f32) -> (f64, f64, f64, f64) {
     let r = m.scenario.species[0].diameter as f32 / 2.0;
     let mut p = particle(0.0125, r + 1e-6, v_t, -v_n, &m);
     p.omega = omega0;
-    let e = vibrobed::base::scenario::restitution_from_damping_ratio(0.3);
+    let e = vibrobed::common::scenario::restitution_from_damping_ratio(0.3);
     let mut sim = sim(m, vec![p], false);
     for _ in 0..200_000 {
         sim.advance(1).unwrap();

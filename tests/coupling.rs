@@ -6,12 +6,12 @@
 mod check;
 mod common;
 use common::*;
-use vibrobed::base::layout::Frame;
-use vibrobed::base::model::Model;
-use vibrobed::base::passes::{Pass, GAS};
+use vibrobed::common::layout::BaseFrame;
+use vibrobed::common::model::Model;
+use vibrobed::common::passes::{Pass, GAS};
+use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::gas::{drag_on_gas, drag_on_particles, face_drag, GasState};
 use vibrobed::cpu::CpuState;
-use vibrobed::engine::{CpuEngine, Engine};
 
 /// A bed of 250 µm and 500 µm glass with air flowing in through the base, after a few gas
 /// updates (the gas moving, the particles moving through it), at a step that updates the gas.
@@ -34,7 +34,9 @@ fn two_size_bed() -> (Model, CpuState) {
     }
     let mut engine = CpuEngine::new(&m, particles);
     let every = s.gas.every as usize;
-    engine.advance(&vec![Frame::default(); 5 * every]).unwrap();
+    engine
+        .advance(&vec![BaseFrame::default(); 5 * every])
+        .unwrap();
     (m, engine.state)
 }
 
@@ -125,7 +127,7 @@ fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
         .collect();
     // the update's passes up to the predictor, from rest
     let mut gas = GasState::new(g);
-    let frame = Frame::default();
+    let frame = BaseFrame::default();
     for &pass in &GAS[..4] {
         update_pass(pass, &mut gas, &frame, &particles);
     }

@@ -2,8 +2,8 @@
 //! that does not move (no engine: the test is the driver's decisions alone).
 
 use vibrobed::app::bench::{mixture_a, packed_fill};
-use vibrobed::base::model::Model;
-use vibrobed::base::reading::Reading;
+use vibrobed::common::model::Model;
+use vibrobed::common::reading::Reading;
 use vibrobed::sim::driver::{Driver, Due, Failure, Flow, Want};
 
 /// A host of a still bed: every want done at once, and the sequence of wants kept.

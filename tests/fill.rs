@@ -6,8 +6,8 @@
 //! figures of docs/validation.md) and prints them.
 
 mod common;
-use vibrobed::base::model::Model;
-use vibrobed::base::scenario::{Mix, Packing, Scenario};
+use vibrobed::common::model::Model;
+use vibrobed::common::scenario::{Mix, Packing, Scenario};
 use vibrobed::measure::diagnostics::Settled;
 use vibrobed::sim::fill::fill;
 use vibrobed::sim::Simulation;

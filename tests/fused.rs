@@ -12,11 +12,11 @@
 //! its first 256-step dispatch (llvmpipe ended its loops early without a word).
 
 use vibrobed::app::bench::{mixture_a, packed_fill};
-use vibrobed::base::error::SimError;
-use vibrobed::base::layout::Particle;
-use vibrobed::base::model::Model;
+use vibrobed::common::error::SimError;
+use vibrobed::common::layout::Particle;
+use vibrobed::common::model::Model;
+use vibrobed::cpu::engine::Engine;
 use vibrobed::cpu::CpuState;
-use vibrobed::engine::Engine;
 use vibrobed::gpu::engine::{GpuEngine, GpuStep, Mapping, StepOptions};
 use vibrobed::gpu::test_context;
 use vibrobed::sim::Simulation;
@@ -58,7 +58,7 @@ fn advance(
     }
     let clock = Simulation::new(
         m.clone(),
-        Box::new(vibrobed::engine::CpuEngine::new(m, vec![])),
+        Box::new(vibrobed::cpu::engine::CpuEngine::new(m, vec![])),
     );
     let (mut rebuilds, mut longest) = (0, 0);
     let mut built = Vec::new();
@@ -386,7 +386,7 @@ fn fused_equals_passes_in_the_partition_cell_under_its_lid() {
         "scenarios/partition-cell-45hz-g2.25.toml",
         "scenarios/partition-cell-45hz-g2.25-vacuum.toml",
     ] {
-        let s = vibrobed::base::scenario::Scenario::load(std::path::Path::new(file)).unwrap();
+        let s = vibrobed::common::scenario::Scenario::load(std::path::Path::new(file)).unwrap();
         assert!(s.container.lid, "the partition cell has a lid");
         let m = Model::new(&s);
         let fill = vibrobed::sim::fill::fill(&m).unwrap();

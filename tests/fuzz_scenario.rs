@@ -9,7 +9,7 @@
 
 use proptest::prelude::*;
 use toml::Value;
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::scenario::Scenario;
 
 fn cases() -> u32 {
     std::env::var("VIBROBED_FUZZ_CASES")
@@ -38,7 +38,7 @@ fn exercise(text: &str) {
         Ok(s) => match s.validate() {
             Err(e) => assert!(!e.to_string().is_empty()),
             Ok(()) => {
-                let m = vibrobed::base::model::Model::new(&s);
+                let m = vibrobed::common::model::Model::new(&s);
                 assert!(
                     m.delta_t.is_finite() && m.delta_t > 0.0,
                     "Δt = {}",

@@ -3,15 +3,15 @@
 
 mod common;
 use common::*;
-use vibrobed::base::gas::terminal_velocity;
-use vibrobed::base::layout::{Frame, Particle};
+use vibrobed::common::gas::terminal_velocity;
+use vibrobed::common::layout::{BaseFrame, Particle};
+use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::gas::{gas_update, GasState};
-use vibrobed::engine::{CpuEngine, Engine};
 use vibrobed::measure::diagnostics::pressure_under_bed;
 use vibrobed::sim::Simulation;
 
 /// A square lattice of 500 µm glass, `rows` rows from the base, in a 10 mm wide cell.
-fn lattice(m: &vibrobed::base::model::Model, rows: usize) -> Vec<Particle> {
+fn lattice(m: &vibrobed::common::model::Model, rows: usize) -> Vec<Particle> {
     let d = m.scenario.species[0].diameter as f32;
     let per_row = (m.scenario.container.width as f32 / d).round() as usize;
     (0..rows * per_row)
@@ -61,7 +61,7 @@ fn packed_bed_pressure_drop_matches_ergun() {
         for _ in 0..200 {
             gas_update(
                 &mut gas,
-                &Frame::default(),
+                &BaseFrame::default(),
                 &particles,
                 s.gas.sweeps,
                 s.gas.tolerance as f32,
@@ -187,7 +187,7 @@ fn every_gas_update_leaves_continuity_within_tolerance() {
 /// −3.7 to −4.9 Pa, where the sound drag gives −21.5 to −46.3 Pa).
 #[test]
 fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
-    let s = vibrobed::base::scenario::Scenario::load(std::path::Path::new(concat!(
+    let s = vibrobed::common::scenario::Scenario::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scenarios/mixture-a.toml"
     )))
@@ -263,7 +263,7 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
 #[test]
 fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     let load = |f: &str| {
-        vibrobed::base::scenario::Scenario::load(
+        vibrobed::common::scenario::Scenario::load(
             &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f),
         )
         .unwrap()
@@ -276,7 +276,7 @@ fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     assert!(air_off.gas.enabled);
     air_off.gas.viscosity = 1e-15;
     air_off.gas.density = 1e-15;
-    let run = |s: &vibrobed::base::scenario::Scenario| {
+    let run = |s: &vibrobed::common::scenario::Scenario| {
         let m = model(s);
         let mut sim = Simulation::cpu(m.clone(), vibrobed::app::bench::packed_fill(&m));
         sim.advance(3000).unwrap();
@@ -369,7 +369,7 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
         let mut engine = CpuEngine::new(&m, start.clone());
         engine.state.gas.as_mut().unwrap().g.inflow = u as f32;
         let steps = (t / m.delta_t) as u64;
-        let frames: Vec<Frame> = (0..steps).map(|k| clock.frame_at(k)).collect();
+        let frames: Vec<BaseFrame> = (0..steps).map(|k| clock.frame_at(k)).collect();
         let chunks = frames.len().div_ceil(256);
         let (mut base, mut dp, mut n) = (0.0, 0.0, 0);
         for (k, chunk) in frames.chunks(256).enumerate() {
@@ -396,7 +396,7 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     };
     // the fixed bed at half Ergun's minimum fluidisation
     let mut probe = CpuEngine::new(&m, start.clone());
-    probe.advance(&[Frame::default()]).unwrap();
+    probe.advance(&[BaseFrame::default()]).unwrap();
     let g = probe.state.gas.as_ref().unwrap();
     let eps: f64 = (0..rows * nx).map(|c| g.eps[c] as f64).sum::<f64>() / (rows * nx) as f64;
     let u_e = minimum_fluidisation(eps, d, rho_s);
@@ -472,8 +472,8 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
 /// clamp.
 #[test]
 fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
-    use vibrobed::base::gas::{split_fixed, split_fixed_12, DRAG_SPLIT};
-    let mut rng = vibrobed::base::rng::Rng::new(7);
+    use vibrobed::common::gas::{split_fixed, split_fixed_12, DRAG_SPLIT};
+    let mut rng = vibrobed::common::rng::Rng::new(7);
     let mut next = || (rng.next_u64() >> 32) as u32;
     let scales = [1.0f32, 3.0e7, 1.0e-3, DRAG_SPLIT];
     let mut values = vec![
@@ -532,9 +532,9 @@ fn the_twelve_lane_fixed_point_split_is_the_scalar_one_lane_by_lane() {
 /// and a NaN or infinite pressure.
 #[test]
 fn the_colour_split_sweeps_are_the_reference_sweeps_bit_for_bit() {
-    use vibrobed::base::gas::{GasParams, OMEGA_SOR};
+    use vibrobed::common::gas::{GasParams, OMEGA_SOR};
     use vibrobed::cpu::gas::{gas_residual, gas_sweep, ColourGrid};
-    let mut rng = vibrobed::base::rng::Rng::new(11);
+    let mut rng = vibrobed::common::rng::Rng::new(11);
     let mut uniform = || rng.uniform() as f32;
     let shapes = [
         (13, 25),

@@ -7,9 +7,9 @@ use check::{
 };
 use std::sync::atomic::Ordering::Relaxed;
 use vibrobed::app::bench::{mixture_a, packed_fill};
-use vibrobed::base::passes::{plan, Pass, Step, DEM};
+use vibrobed::common::passes::{plan, Pass, Step, DEM};
+use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::CpuState;
-use vibrobed::engine::{CpuEngine, Engine};
 use vibrobed::gpu::engine::{GpuEngine, GpuStep};
 use vibrobed::gpu::test_context;
 use vibrobed::measure::diagnostics::kinetic_energy;
@@ -17,7 +17,7 @@ use vibrobed::sim::Simulation;
 
 /// A shaken Mixture A bed of `n` particles after `steps` CPU steps, at a step that rebuilds
 /// the lists (so every pass has work).
-fn shaken_state(n: u32, steps: u64) -> (vibrobed::base::model::Model, CpuState) {
+fn shaken_state(n: u32, steps: u64) -> (vibrobed::common::model::Model, CpuState) {
     // small beds keep the seed's cell; the extra particles are dropped
     let model = mixture_a(n.max(1000), true);
     let mut particles = packed_fill(&model);
@@ -56,10 +56,10 @@ fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
         }
         let contacts: usize = cpu
             .slots
-            .chunks(vibrobed::base::layout::MAX_SLOTS)
+            .chunks(vibrobed::common::layout::MAX_SLOTS)
             .map(|s| {
                 s.iter()
-                    .take_while(|x| x.partner != vibrobed::base::layout::EMPTY)
+                    .take_while(|x| x.partner != vibrobed::common::layout::EMPTY)
                     .count()
             })
             .sum();
@@ -142,12 +142,12 @@ fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
     println!("cpu: {a}\ngpu ({}): {b}", step.name());
     match (&a, &b) {
         (
-            vibrobed::base::error::SimError::SlotOverflow {
+            vibrobed::common::error::SimError::SlotOverflow {
                 needed: na,
                 particle: pa,
                 ..
             },
-            vibrobed::base::error::SimError::SlotOverflow {
+            vibrobed::common::error::SimError::SlotOverflow {
                 needed: nb,
                 particle: pb,
                 ..
@@ -158,10 +158,10 @@ fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
 }
 
 /// Mixture A with air after `steps` CPU steps, at a step that updates the gas.
-fn airy_state(steps: u64) -> (vibrobed::base::model::Model, CpuState) {
+fn airy_state(steps: u64) -> (vibrobed::common::model::Model, CpuState) {
     let mut s = mixture_a(1000, true).scenario;
     s.gas.enabled = true;
-    let model = vibrobed::base::model::Model::new(&s);
+    let model = vibrobed::common::model::Model::new(&s);
     let sim = Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, vec![])));
     let mut engine = CpuEngine::new(&model, packed_fill(&model));
     let every = s.gas.every as u64;
@@ -253,10 +253,10 @@ macro_rules! each_pass_has_a_test {
         #[test]
         fn every_pass_of_the_plan_has_a_test() {
             let tested = [$(Pass::$pass),*];
-            for (p, _) in vibrobed::base::passes::PLAN {
+            for (p, _) in vibrobed::common::passes::PLAN {
                 assert!(tested.contains(&p), "{} has no test", p.name());
             }
-            println!("{} passes, {} tests", vibrobed::base::passes::PLAN.len(), tested.len());
+            println!("{} passes, {} tests", vibrobed::common::passes::PLAN.len(), tested.len());
         }
     };
 }
@@ -350,7 +350,7 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
     // a gas grid to overlay: made-up fields with structure in both directions
     let mut s = model.scenario.clone();
     s.gas.enabled = true;
-    let g = vibrobed::base::model::Model::new(&s).gas.unwrap();
+    let g = vibrobed::common::model::Model::new(&s).gas.unwrap();
     let cells: Vec<[f32; 4]> = (0..g.n_cells())
         .map(|k| {
             let (i, j) = ((k % g.nx as usize) as f32, (k / g.nx as usize) as f32);
@@ -408,7 +408,7 @@ fn gpu_and_cpu_frames_differ_by_under_one_percent() {
 
 #[test]
 fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
-    use vibrobed::base::passes::{BUILD, GAS};
+    use vibrobed::common::passes::{BUILD, GAS};
     let Some(ctx) = test_context() else { return };
     // three beds with air at different instants (their own frames), sharing one step count at
     // a gas update; replicas 0 and 2 rebuild their lists this step, replica 1 does not. 1000
@@ -425,7 +425,7 @@ fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
         s.max_moved.store(moved.to_bits(), Relaxed);
     }
     assert!(cpus[0].lists_stale() && !cpus[1].lists_stale() && cpus[2].lists_stale());
-    let all: Vec<vibrobed::base::layout::Particle> =
+    let all: Vec<vibrobed::common::layout::Particle> =
         cpus.iter().flat_map(|s| s.particles.clone()).collect();
     let mut gpu = GpuEngine::ensemble(ctx, &model, &all, cpus.len());
     let mut passes: Vec<Pass> = BUILD.to_vec();
@@ -545,7 +545,7 @@ fn an_awaited_read_back_gives_what_the_blocking_ones_give() {
         assert!(
             matches!(
                 a,
-                Some(vibrobed::base::error::SimError::SlotOverflow { .. })
+                Some(vibrobed::common::error::SimError::SlotOverflow { .. })
             ),
             "{a:?}"
         );

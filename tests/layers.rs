@@ -8,9 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The layers, bottom first: a file's layer is its first folder (or file) under src/.
-const LAYERS: [&str; 8] = [
-    "base", "measure", "cpu", "engine", "gpu", "sim", "io", "app",
-];
+const LAYERS: [&str; 7] = ["common", "measure", "cpu", "gpu", "sim", "io", "app"];
 
 /// A source file of the library: its path under src/ and its module path.
 struct File {
@@ -541,13 +539,13 @@ fn every_file_imports_only_from_its_layer_and_below_and_no_circle_is_left() {
 fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
     let mut files = library_files(&src());
     let at = |files: &[File], rel: &str| files.iter().position(|f| f.rel == rel).unwrap();
-    let layout = at(&files, "base/layout.rs");
-    let model = at(&files, "base/model.rs");
+    let layout = at(&files, "common/layout.rs");
+    let model = at(&files, "common/model.rs");
     files[layout].code = format!("use crate::app::run::RunOptions;\n{}", files[layout].code);
     // model imports layout already: layout importing model closes a circle
-    files[layout].code = format!("use crate::base::model::Model;\n{}", files[layout].code);
-    files[model].code = format!("pub use crate::base::rng::*;\n{}", files[model].code);
-    files[model].code += "\nfn stray() -> f64 { crate::base::model::G }\n";
+    files[layout].code = format!("use crate::common::model::Model;\n{}", files[layout].code);
+    files[model].code = format!("pub use crate::common::rng::*;\n{}", files[model].code);
+    files[model].code += "\nfn stray() -> f64 { crate::common::model::G }\n";
     let v = judge(&files);
     println!(
         "found: {:?}; {:?}; {:?}; {:?}",
@@ -557,10 +555,13 @@ fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
     assert!(v
         .circles
         .iter()
-        .any(|c| c.contains(&"base/layout.rs".to_string())
-            && c.contains(&"base/model.rs".to_string())));
-    assert!(v.globs.iter().any(|g| g.contains("base::rng::*")));
-    assert!(v.inline.iter().any(|i| i.contains("crate::base::model::G")));
+        .any(|c| c.contains(&"common/layout.rs".to_string())
+            && c.contains(&"common/model.rs".to_string())));
+    assert!(v.globs.iter().any(|g| g.contains("common::rng::*")));
+    assert!(v
+        .inline
+        .iter()
+        .any(|i| i.contains("crate::common::model::G")));
 }
 
 /// Four ways an earlier check was fooled, each written into a copy of a file of the lowest
@@ -581,7 +582,7 @@ fn the_check_is_not_fooled_by_path_modules_macros_attributes_or_dollar_crate() {
             .filter(|m| m.starts_with(rel))
             .collect::<Vec<_>>()
     };
-    // each line written into base/layout.rs, and what the finding must name
+    // each line written into common/layout.rs, and what the finding must name
     for (line, named) in [
         ("#[path =  ] mod elsewhere;", "#[path]"),
         ("use crate::say;", "crate::say (io)"),
@@ -594,7 +595,7 @@ fn the_check_is_not_fooled_by_path_modules_macros_attributes_or_dollar_crate() {
             "crate::app::run::RunOptions",
         ),
     ] {
-        let got = found("base/layout.rs", line);
+        let got = found("common/layout.rs", line);
         assert!(got.iter().any(|m| m.contains(named)), "{line:?}: {got:?}");
     }
     // and the real library has each of these only where it is sound: the io layer's macros

@@ -5,13 +5,13 @@
 
 use proptest::prelude::*;
 use vibrobed::app::bench::{mixture_a, packed_fill};
-use vibrobed::base::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
-use vibrobed::base::model::Model;
-use vibrobed::base::passes::plan;
+use vibrobed::common::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use vibrobed::common::model::Model;
+use vibrobed::common::passes::plan;
 use vibrobed::cpu::contacts;
+use vibrobed::cpu::engine::CpuEngine;
 use vibrobed::cpu::law::{min_quotient, wall_boxes, ContactInputs};
 use vibrobed::cpu::{pairs, CpuState};
-use vibrobed::engine::CpuEngine;
 
 /// Mixture A of 1000 particles (settled or shaken, in vacuum or with air) after `steps` steps.
 fn bed(shaken: bool, air: bool, steps: u64) -> (Model, CpuState) {

@@ -2,7 +2,7 @@
 //! waits of every thread at the pass's barriers.
 
 use vibrobed::app::bench_profile::profile_bed;
-use vibrobed::base::passes::Pass;
+use vibrobed::common::passes::Pass;
 
 /// On a gas update the lead runs the grid's passes (predict to cells) alone while the other
 /// thread waits at the barrier after them: that wait holds the lead's time in those passes.

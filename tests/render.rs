@@ -3,7 +3,7 @@
 
 mod common;
 
-use vibrobed::base::layout::{Particle, Wall};
+use vibrobed::common::layout::{Particle, Wall};
 use vibrobed::io::export::{lammps_frame, pvd, read_lammps};
 use vibrobed::io::output::Snapshot;
 use vibrobed::io::render::{Scene, BLACK, TRACER, WHITE};
@@ -459,7 +459,7 @@ fn vtk_files_read_back_as_the_format_lays_them_out() {
         "a file cut short reads as whole"
     );
 
-    let mut g = vibrobed::base::gas::GasParams {
+    let mut g = vibrobed::common::gas::GasParams {
         nx: 3,
         nz: 2,
         h: [1e-3, 2e-3],

@@ -111,7 +111,7 @@ fn resumed_gpu_run_is_bit_identical(step: &str) {
         "--checkpoint-every",
         "0.003",
     ];
-    let mut s = vibrobed::base::scenario::Scenario::load(Path::new(SMALL)).unwrap();
+    let mut s = vibrobed::common::scenario::Scenario::load(Path::new(SMALL)).unwrap();
     s.settle.max_time = 0.004;
     let dir = common::Scratch::new(&format!("resume-gpu-{step}-scenario"));
     let file = dir.join("small.toml");

@@ -2,7 +2,7 @@
 //! records they share have the Rust layout byte for byte.
 
 use std::mem::{offset_of, size_of};
-use vibrobed::base::layout::*;
+use vibrobed::common::layout::*;
 use vibrobed::gpu::shaders::{source, struct_layout, validate, SHADERS};
 
 #[test]
@@ -126,13 +126,13 @@ fn shared_structs_match_the_rust_layout() {
     );
     check(
         &module,
-        "Frame",
-        size_of::<Frame>(),
+        "BaseFrame",
+        size_of::<BaseFrame>(),
         &[
             ("base_z", 0),
             ("base_vz", 4),
-            ("base_z_lo", offset_of!(Frame, base_z_lo)),
-            ("base_az", offset_of!(Frame, base_az)),
+            ("base_z_lo", offset_of!(BaseFrame, base_z_lo)),
+            ("base_az", offset_of!(BaseFrame, base_az)),
         ],
     );
     check(
@@ -186,7 +186,7 @@ fn shader_constants_match_the_rust_ones() {
 
 #[test]
 fn gas_structs_match_the_rust_layout() {
-    use vibrobed::base::gas::{GasCell, GasParams};
+    use vibrobed::common::gas::{GasCell, GasParams};
     let module = validate("gas_solve", &source("gas_solve")).unwrap();
     check(
         &module,

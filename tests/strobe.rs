@@ -5,7 +5,7 @@
 use common::vibrobed;
 use std::path::{Path, PathBuf};
 use vibrobed::app::drive::{self, Bed, Now, Records, WallTimes};
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::scenario::Scenario;
 use vibrobed::io::output::{write_strobe, Snapshot};
 use vibrobed::sim::driver::{Driver, Flow};
 

@@ -5,8 +5,8 @@
 //! CPU run over a short horizon.
 
 use vibrobed::app::sweep::{classify, State};
-use vibrobed::base::layout::Particle;
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::layout::Particle;
+use vibrobed::common::scenario::Scenario;
 use vibrobed::measure::diagnostics::enrichment;
 
 mod common;
@@ -46,7 +46,7 @@ fn the_classifier_names_hand_made_profiles() {
 #[test]
 fn the_enrichment_of_hand_made_beds_gives_their_state() {
     let s = Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
-    let model = vibrobed::base::model::Model::new(&s);
+    let model = vibrobed::common::model::Model::new(&s);
     let heavy = s.densest_species() as u32;
     let light = s.lightest_species() as u32;
     // 30 columns × 9 rows; the heavy species fills the rows `rows`
@@ -220,7 +220,7 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
         ],
         &dir,
     );
-    let model = vibrobed::base::model::Model::new(&m.scenario(&s));
+    let model = vibrobed::common::model::Model::new(&m.scenario(&s));
     let single = member_from_run(&dir.join("runs").join(&name), m, &model).unwrap();
     let ens = results[3].as_ref().unwrap();
     assert_eq!(ens.member, *m);
@@ -245,7 +245,7 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
 fn short(settle: f64, steps: u64) -> Scenario {
     let mut s =
         Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
-    let dt = vibrobed::base::model::Model::new(&s).delta_t;
+    let dt = vibrobed::common::model::Model::new(&s).delta_t;
     s.settle.max_time = settle;
     s.time.duration = steps as f64 * dt;
     s.output.series_interval = 100.0 * dt;
@@ -396,10 +396,10 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
 /// Each checked bed's rebuild steps over `steps`, on the CPU: its fill, its frames (no
 /// settling: it shakes from step 0), the lists rebuilt when the step begins stale.
 fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::app::sweep::Member, steps: u64) -> Vec<u64> {
-    use vibrobed::engine::Engine;
-    let model = vibrobed::base::model::Model::new(&m.scenario(s));
+    use vibrobed::cpu::engine::Engine;
+    let model = vibrobed::common::model::Model::new(&m.scenario(s));
     let mut engine =
-        vibrobed::engine::CpuEngine::new(&model, vibrobed::sim::fill::fill(&model).unwrap());
+        vibrobed::cpu::engine::CpuEngine::new(&model, vibrobed::sim::fill::fill(&model).unwrap());
     let mut rebuilds = Vec::new();
     for k in 0..steps {
         if engine.state.lists_stale() {

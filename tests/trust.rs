@@ -521,12 +521,12 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
         p.vel = [-speed * c, -speed * s];
     }
     let (tx, rx) = std::sync::mpsc::channel();
-    let state0 = vibrobed::engine::CpuEngine::new(&model, particles).state;
+    let state0 = vibrobed::cpu::engine::CpuEngine::new(&model, particles).state;
     let trials = 300;
     std::thread::spawn(move || {
         for _ in 0..trials {
             let mut state = state0.duplicate();
-            let frames = vec![vibrobed::base::layout::Frame::default(); 4];
+            let frames = vec![vibrobed::common::layout::BaseFrame::default(); 4];
             let stopped = vibrobed::cpu::team::advance(&mut state, &frames, 8);
             if tx.send((stopped, state.failure())).is_err() {
                 return;
@@ -548,7 +548,7 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
         assert!(
             matches!(
                 failure,
-                Some(vibrobed::base::error::SimError::SlotOverflow {
+                Some(vibrobed::common::error::SimError::SlotOverflow {
                     needed: 13,
                     particle: 0,
                     ..
@@ -1665,9 +1665,9 @@ fn a_bed_too_large_for_the_machine_is_refused_before_the_fill_by_name() {
 /// `engine_on` the test panics inside wgpu.
 #[test]
 fn a_device_error_while_taking_a_bed_is_an_error_not_a_panic() {
-    use vibrobed::base::layout::Particle;
-    use vibrobed::base::model::Model;
-    use vibrobed::base::scenario::Scenario;
+    use vibrobed::common::layout::Particle;
+    use vibrobed::common::model::Model;
+    use vibrobed::common::scenario::Scenario;
     use vibrobed::sim::backend::{engine_on, Backend, GpuChoice};
     // a device held to a binding limit of 128 MiB, whatever the adapter allows
     let max = 128 << 20;

@@ -388,7 +388,7 @@ fn a_run_json_without_a_status_is_not_counted_as_finished() {
 
 #[test]
 fn a_resumed_lengthened_runs_analysis_is_stale_and_the_report_analyses_it_again() {
-    use vibrobed::io::analysis::{analysis_is_current, analysis_staleness};
+    use vibrobed::io::analyze::{analysis_is_current, analysis_staleness};
     let d = scratch("stale");
     let cases = d.join("cases");
     let dir = cases.join(CASE);

@@ -92,7 +92,7 @@ fn damage_duration(dir: &Path, d: f64) {
     let path = dir.join("checkpoint.bin");
     let bytes = std::fs::read(&path).unwrap();
     let run = Checkpoint::run_point(&bytes).unwrap();
-    let model = vibrobed::base::model::Model::new(&run.scenario);
+    let model = vibrobed::common::model::Model::new(&run.scenario);
     let mut ck = Checkpoint::from_bytes(&bytes, &model).unwrap();
     ck.run.scenario.time.duration = d;
     ck.write(&path).unwrap();

@@ -12,7 +12,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::scenario::Scenario;
 
 mod simulation;
 mod sweep;
@@ -122,14 +122,14 @@ impl PyScenario {
 
     /// The derived quantities (as run.json's "derived") as JSON text.
     fn check_json(&self) -> String {
-        vibrobed::base::model::Model::new(&self.inner)
+        vibrobed::common::model::Model::new(&self.inner)
             .derived_json()
             .to_string()
     }
 
     /// `vibrobed check`'s report of the derived quantities, as text.
     fn report(&self) -> String {
-        vibrobed::base::model::Model::new(&self.inner).report()
+        vibrobed::common::model::Model::new(&self.inner).report()
     }
 
     /// The scenario as TOML text (what `load` reads back).
@@ -164,10 +164,10 @@ pub(crate) fn columns<'py>(
 /// (rad), omega (rad/s), radius (m), species (index).
 pub(crate) fn particle_arrays<'py>(
     py: Python<'py>,
-    particles: &[vibrobed::base::layout::Particle],
+    particles: &[vibrobed::common::layout::Particle],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&vibrobed::base::layout::Particle) -> f64| -> Vec<f64> {
+    let col = |f: &dyn Fn(&vibrobed::common::layout::Particle) -> f64| -> Vec<f64> {
         particles.iter().map(f).collect()
     };
     d.set_item("x", col(&|p| p.centre()[0]).into_pyarray(py))?;
@@ -289,7 +289,7 @@ fn run_scenario(dir: PathBuf) -> PyResult<PyScenario> {
 #[pyfunction]
 fn analyze(py: Python<'_>, dir: PathBuf) -> PyResult<String> {
     let json = py
-        .detach(|| vibrobed::io::analysis::analyze(&dir))
+        .detach(|| vibrobed::io::analyze::analyze(&dir))
         .map_err(value_error)?;
     serde_json::to_string(&json).map_err(value_error)
 }

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use vibrobed::app::drive::{self, Bed, Failure, Now, Records, WallTimes};
-use vibrobed::base::model::Model;
+use vibrobed::common::model::Model;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
 use vibrobed::sim::driver::Driver;
 use vibrobed::sim::threads::Threads;

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use vibrobed::app::sweep::{self as plan, Member, MemberResult};
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::scenario::Scenario;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
 
 /// Runs every (frequency, Γ) point `replicas` times (seeds base, base + 1, …), on CPU threads
@@ -68,7 +68,7 @@ pub fn sweep<'py>(
     let rx = std::sync::Mutex::new(rx);
     // the members' shaking so far, in member-steps, for `progress(done, total)`
     let per_member =
-        vibrobed::base::cadence::Cadence::new(&vibrobed::base::model::Model::new(&base)).total;
+        vibrobed::common::cadence::Cadence::new(&vibrobed::common::model::Model::new(&base)).total;
     let total = per_member.saturating_mul(members.len() as u64);
     let shaken = std::sync::atomic::AtomicU64::new(0);
     let tell = |done: u64| crate::tell(progress, done.min(total), total);
@@ -97,13 +97,13 @@ pub fn sweep<'py>(
             if signal.is_none() {
                 if let Err(e) = tell(shaken.load(Ordering::Relaxed)) {
                     // a progress callback that raises stops the sweep as Ctrl-C does
-                    vibrobed::base::stop::INTERRUPT.store(true, Ordering::SeqCst);
+                    vibrobed::common::stop::INTERRUPT.store(true, Ordering::SeqCst);
                     signal = Some(e);
                 }
             }
             match got {
                 Ok(r) => {
-                    vibrobed::base::stop::INTERRUPT.store(false, Ordering::SeqCst);
+                    vibrobed::common::stop::INTERRUPT.store(false, Ordering::SeqCst);
                     return match signal {
                         Some(e) => {
                             // keep the members that finished
@@ -121,7 +121,7 @@ pub fn sweep<'py>(
                 Err(_) => {
                     if let Err(e) = py.check_signals() {
                         // the members stop at their next look at the flag
-                        vibrobed::base::stop::INTERRUPT.store(true, Ordering::SeqCst);
+                        vibrobed::common::stop::INTERRUPT.store(true, Ordering::SeqCst);
                         signal = Some(e);
                     }
                 }

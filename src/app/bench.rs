@@ -4,12 +4,12 @@
 
 use crate::app::drive::{self, Bed, Failure, Now, Records, WallTimes};
 use crate::app::sweep::ensemble::run_members;
-use crate::base::layout::Particle;
-use crate::base::model::Model;
-use crate::base::rng::Rng;
-use crate::base::scenario::Scenario;
-use crate::engine::CpuEngine;
-use crate::engine::Engine;
+use crate::common::layout::Particle;
+use crate::common::model::Model;
+use crate::common::rng::Rng;
+use crate::common::scenario::Scenario;
+use crate::cpu::engine::CpuEngine;
+use crate::cpu::engine::Engine;
 use crate::gpu::describe;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::engine::BATCH;

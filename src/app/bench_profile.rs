@@ -4,10 +4,10 @@
 
 use crate::app::bench::MIXTURE_A;
 use crate::app::bench::{mixture_a, packed_fill};
-use crate::base::model::Model;
-use crate::base::scenario::Scenario;
+use crate::common::model::Model;
+use crate::common::scenario::Scenario;
+use crate::cpu::engine::{CpuEngine, Engine};
 use crate::cpu::profile::Profile;
-use crate::engine::{CpuEngine, Engine};
 use crate::sim::fill::fill;
 use crate::sim::Simulation;
 use std::time::Instant;

@@ -7,9 +7,9 @@
 //! before each advance. A GPU ensemble advances its beds together and lets each replica's
 //! driver see to it at its own steps ([`write_due`] writes what one asks for).
 
-use crate::base::gas::GasReading;
-use crate::base::layout::{Force, Particle};
-use crate::base::model::Model;
+use crate::common::gas::GasReading;
+use crate::common::layout::{Force, Particle};
+use crate::common::model::Model;
 use crate::measure::diagnostics::{series_row_now, SeriesRow};
 use crate::sim::driver::{Driver, Due, Reading, Want};
 pub use crate::sim::driver::{Failure, Flow, Stop};

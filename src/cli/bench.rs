@@ -184,10 +184,10 @@ pub fn profile(backend: Backend, sizes: Vec<u32>, budget: f64) -> Result<()> {
     }
     // a whole run: where the wall time goes besides the steps
     let dir = std::env::temp_dir().join(format!("vibrobed-profile-{}", std::process::id()));
-    let mut scenario = vibrobed::base::scenario::Scenario::from_toml(bench::MIXTURE_A)?;
+    let mut scenario = vibrobed::common::scenario::Scenario::from_toml(bench::MIXTURE_A)?;
     scenario.time.duration = 0.05;
     scenario.validate()?;
-    let model = vibrobed::base::model::Model::new(&scenario);
+    let model = vibrobed::common::model::Model::new(&scenario);
     let mut opts = vibrobed::app::run::RunOptions::new(&dir);
     opts.backend = Backend::Cpu;
     let summary = vibrobed::app::run::run(model, &opts);

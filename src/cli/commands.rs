@@ -3,15 +3,15 @@
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 use vibrobed::app::run::{prepare, run};
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::scenario::Scenario;
 
-use super::Going;
+use super::RunArgs;
 
 /// `vibrobed check FILE`: the scenario valid, its derived quantities, its projected outputs
 /// and memory.
 pub fn check(file: &Path) -> Result<()> {
     let scenario = Scenario::load(file)?;
-    let model = vibrobed::base::model::Model::new(&scenario);
+    let model = vibrobed::common::model::Model::new(&scenario);
     vibrobed::say!("{}: valid", file.display());
     vibrobed::say_part!("{}", model.report());
     let (bytes, snaps, rows) = scenario.projected_output();
@@ -53,7 +53,7 @@ pub fn check(file: &Path) -> Result<()> {
 
 /// The warning that a run's outputs would be large, as `check` and `run` give it.
 fn warn_of_large_outputs(bytes: f64) {
-    if bytes > vibrobed::base::scenario::OUTPUT_WARN_BYTES {
+    if bytes > vibrobed::common::scenario::OUTPUT_WARN_BYTES {
         eprintln!(
             "warning: the outputs would take about {}: raise output.snapshot_interval or set output.snapshots = false",
             vibrobed::io::output::human_bytes(bytes)
@@ -95,7 +95,7 @@ pub fn report_jobs(cases: &Path, scenarios: &Path, seeds: Option<u32>, dir: &Pat
 
 /// `vibrobed analyze DIR`: analysis.json and its pictures, and a line of what they say.
 pub fn analyze(dir: &Path) -> Result<()> {
-    let json = vibrobed::io::analysis::analyze(dir)?;
+    let json = vibrobed::io::analyze::analyze(dir)?;
     let c = &json["convection"];
     let num = |v: &serde_json::Value, digits: usize| {
         v.as_f64()
@@ -136,7 +136,7 @@ pub fn run_file(
     out: Option<PathBuf>,
     overwrite: bool,
     frames: bool,
-    go: Going,
+    go: RunArgs,
 ) -> Result<()> {
     let mut opts = go.options(PathBuf::new())?;
     opts.overwrite = overwrite;
@@ -159,7 +159,7 @@ pub fn run_file(
 }
 
 /// `vibrobed resume DIR`: a run on from its checkpoint, its scenario changed by `set`.
-pub fn resume(dir: &Path, set: &[String], go: Going) -> Result<()> {
+pub fn resume(dir: &Path, set: &[String], go: RunArgs) -> Result<()> {
     let opts = go.options(dir.to_path_buf())?;
     let summary = vibrobed::app::run::resume_with(dir, &opts, set)?;
     finish(&summary, dir, false)

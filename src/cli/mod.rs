@@ -110,7 +110,7 @@ impl From<OverlayArg> for vibrobed::io::render::Overlay {
 
 /// What `run` and `resume` share.
 #[derive(clap::Args)]
-pub struct Going {
+pub struct RunArgs {
     /// Compute backend (for `resume`, auto takes the checkpoint's).
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendArg,
@@ -133,7 +133,7 @@ pub struct Going {
     pub stop_at: Option<f64>,
 }
 
-impl Going {
+impl RunArgs {
     pub fn options(self, out: PathBuf) -> Result<RunOptions> {
         positive_seconds("--checkpoint-every", self.checkpoint_every)?;
         positive_seconds("--stop-at", self.stop_at)?;
@@ -178,7 +178,7 @@ pub enum Command {
         #[arg(long)]
         frames: bool,
         #[command(flatten)]
-        go: Going,
+        go: RunArgs,
     },
     /// Go on with a run from its checkpoint: bit-identical to the uninterrupted run on the same backend and adapter.
     #[command(
@@ -193,7 +193,7 @@ pub enum Command {
         #[arg(long, value_name = "KEY=VALUE")]
         set: Vec<String>,
         #[command(flatten)]
-        go: Going,
+        go: RunArgs,
     },
     /// Run a phase diagram: every (f, Γ) point, R replicas each; write sweep.csv and phase-diagram.png.
     #[command(

@@ -11,7 +11,7 @@ use vibrobed::sim::backend::Backend;
 /// The sweep's plan: its base scenario (duration applied), its frequencies and Γ values and
 /// every member, checked.
 struct Plan {
-    base: vibrobed::base::scenario::Scenario,
+    base: vibrobed::common::scenario::Scenario,
     freqs: Vec<f64>,
     gammas: Vec<f64>,
     members: Vec<vibrobed::app::sweep::Member>,
@@ -120,7 +120,7 @@ fn progress_bar(quiet: bool, members: usize, steps: u64) -> indicatif::ProgressB
 /// Where the members ran, in words: the GPU's ensembles or the CPU threads.
 fn where_run(
     gpu: Option<&vibrobed::gpu::GpuContext>,
-    base: &vibrobed::base::scenario::Scenario,
+    base: &vibrobed::common::scenario::Scenario,
     members: usize,
     threads: usize,
 ) -> String {
@@ -128,7 +128,7 @@ fn where_run(
         Some(ctx) => {
             let per = vibrobed::app::sweep::ensemble::capacity(
                 ctx,
-                &vibrobed::base::model::Model::new(base),
+                &vibrobed::common::model::Model::new(base),
             );
             let groups = members.div_ceil(per);
             format!(
@@ -155,7 +155,7 @@ fn gather(
     for (m, r) in ran.iter().zip(results) {
         match r {
             Ok(r) => finished.push(r),
-            Err(e) if vibrobed::base::stop::is_interrupted(&e) => interrupted += 1,
+            Err(e) if vibrobed::common::stop::is_interrupted(&e) => interrupted += 1,
             Err(e) => {
                 let reason = format!("{e:#}");
                 failed.push(reason.clone());
@@ -195,7 +195,7 @@ fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
     });
     // the bar counts member-steps of shaking (settling has no known length)
     let steps =
-        (base.time.duration / vibrobed::base::model::Model::new(base).delta_t).ceil() as u64;
+        (base.time.duration / vibrobed::common::model::Model::new(base).delta_t).ceil() as u64;
     let bar = progress_bar(a.quiet, members.len(), steps);
     let start = std::time::Instant::now();
     // where no bar is drawn (a batch job's log, a pipe), a line as each member's shaking ends
@@ -227,13 +227,13 @@ fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
     let (results, interrupted, failed) = gather(all, done, &members, results);
     vibrobed::app::sweep::finish(&a.out, &results)?;
     if interrupted > 0 {
-        vibrobed::base::stop::kept(format!(
+        vibrobed::common::stop::kept(format!(
             "{} of {} members in {}; run the same command again to go on",
             results.len(),
             all.len(),
             a.out.join("sweep.csv").display()
         ));
-        anyhow::bail!(vibrobed::base::stop::Interrupted);
+        anyhow::bail!(vibrobed::common::stop::Interrupted);
     }
     let points = plan.freqs.len() * plan.gammas.len();
     let plural = |n: usize| if n == 1 { "" } else { "s" };

@@ -2,7 +2,7 @@
 //! moved half the skin since they were built (or they never were). Mirror of
 //! `shaders/begin_step.wgsl`; the CPU engine takes it on the host before each step.
 
-use crate::base::layout::Params;
+use crate::common::layout::Params;
 
 /// `max_moved`: the largest squared displacement since the build, as f32 bits.
 pub fn begin_step(p: &Params, max_moved: u32) -> bool {

@@ -6,7 +6,7 @@
 use super::law::{
     for_each_wall_contact, gather_all, history, pp_contact, ContactForce, ContactInputs, Gathered,
 };
-use crate::base::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::common::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
 use std::sync::atomic::AtomicU32;
 
 /// Calls `visit(partner, n, force)` for every contact of particle `i`: its neighbours in

@@ -2,13 +2,13 @@
 //! Mirror of `shaders/count.wgsl`.
 
 use super::for_each_run_mut;
-use crate::base::layout::{Frame, Params, Particle};
+use crate::common::layout::{BaseFrame, Params, Particle};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Cell of a lab-frame position in the grid fixed to the container; positions outside the
 /// grid fall into its edge cells.
 #[inline]
-pub fn cell_coords(p: &Params, frame: &Frame, pos: [f32; 2]) -> (u32, u32) {
+pub fn cell_coords(p: &Params, frame: &BaseFrame, pos: [f32; 2]) -> (u32, u32) {
     let cx = (pos[0] / p.cell[0]).floor();
     let cz = ((pos[1] - frame.base_z) / p.cell[1]).floor();
     let cx = cx.clamp(0.0, (p.grid_nx - 1) as f32) as u32;
@@ -22,7 +22,7 @@ const RUN: usize = 512;
 /// Counts are zero on entry: sort_cells leaves them so for the next build.
 pub fn count(
     p: &Params,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
@@ -38,7 +38,7 @@ pub fn count(
 #[inline]
 pub fn count_range(
     p: &Params,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     first: usize,
     cell_of: &mut [u32],

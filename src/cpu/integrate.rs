@@ -2,7 +2,7 @@
 //! Mirror of `shaders/integrate.wgsl`.
 
 use super::for_each_run_mut;
-use crate::base::layout::{two_sum, Force, Params, Particle};
+use crate::common::layout::{two_sum, Force, Params, Particle};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per workgroup: each reduces its largest displacement locally, then one atomic.

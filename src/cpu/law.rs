@@ -9,8 +9,8 @@
 //! of a damped contact (no clipping): that keeps the restitution at the analytic
 //! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
 
-use crate::base::layout::{
-    Force, Frame, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
+use crate::common::layout::{
+    BaseFrame, Force, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
 };
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -190,7 +190,7 @@ pub fn pp_contact(
 #[derive(Clone, Copy)]
 pub struct ContactInputs<'a> {
     pub p: &'a Params,
-    pub frame: &'a Frame,
+    pub frame: &'a BaseFrame,
     pub walls: &'a [Wall],
     /// Each wall's bounding box (x_min, x_max, z_min, z_max), m: [`wall_boxes`] of `walls`.
     pub wall_boxes: &'a [[f32; 4]],
@@ -220,7 +220,7 @@ pub fn wall_boxes(walls: &[Wall]) -> Vec<[f32; 4]> {
 #[inline(always)]
 pub fn for_each_wall_contact(
     p: &Params,
-    frame: &Frame,
+    frame: &BaseFrame,
     walls: &[Wall],
     boxes: &[[f32; 4]],
     me: &Particle,

@@ -10,6 +10,7 @@ pub mod barrier;
 pub mod begin_step;
 pub mod contacts;
 pub mod count;
+pub mod engine;
 pub mod gas;
 pub mod integrate;
 pub mod law;
@@ -23,12 +24,14 @@ pub mod sort_cells;
 pub mod tail;
 pub mod team;
 
-use crate::base::error::SimError;
-use crate::base::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::base::passes::gas_update_due;
-use crate::base::passes::plan;
-use crate::base::passes::Pass;
-use crate::base::passes::Step;
+use crate::common::error::SimError;
+use crate::common::layout::{
+    BaseFrame, Force, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS,
+};
+use crate::common::passes::gas_update_due;
+use crate::common::passes::plan;
+use crate::common::passes::Pass;
+use crate::common::passes::Step;
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -70,7 +73,7 @@ pub fn for_each_run_mut<T: Send>(
 pub struct CpuState {
     pub params: Params,
     pub walls: Vec<Wall>,
-    pub frame: Frame,
+    pub frame: BaseFrame,
     pub particles: Vec<Particle>,
     pub forces: Vec<Force>,
     /// Cell index of each particle (count pass).
@@ -116,7 +119,7 @@ impl CpuState {
         CpuState {
             params,
             walls,
-            frame: Frame::default(),
+            frame: BaseFrame::default(),
             forces: vec![Force::default(); n],
             cell_of: vec![0; n],
             cell_count: (0..n_cells).map(|_| AtomicU32::new(0)).collect(),
@@ -259,7 +262,7 @@ impl CpuState {
         }
     }
 
-    /// One step: every pass of [`crate::base::passes::PLAN`] its gates open, in order.
+    /// One step: every pass of [`crate::common::passes::PLAN`] its gates open, in order.
     pub fn step(&mut self) {
         let step = self.next_step();
         let mut gas_seconds = 0.0;

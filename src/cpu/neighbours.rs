@@ -4,7 +4,7 @@
 
 use super::count::cell_coords;
 use super::PAR_THRESHOLD;
-use crate::base::layout::{Frame, Params, Particle, MAX_NEIGHBOURS};
+use crate::common::layout::{BaseFrame, Params, Particle, MAX_NEIGHBOURS};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -15,7 +15,7 @@ const RUN: usize = 256;
 #[derive(Clone, Copy)]
 pub struct ListInputs<'a> {
     pub p: &'a Params,
-    pub frame: &'a Frame,
+    pub frame: &'a BaseFrame,
     pub particles: &'a [Particle],
     pub cell_start: &'a [u32],
     pub sorted: &'a [u32],
@@ -68,7 +68,7 @@ fn list_one(inputs: &ListInputs, i: usize, list: &mut [u32]) -> u32 {
 #[allow(clippy::too_many_arguments)]
 pub fn neighbours(
     p: &Params,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     cell_start: &[u32],
     sorted: &[u32],

@@ -14,7 +14,9 @@
 //! are computed once per build (the same operations, so the same bits).
 
 use super::law::{for_each_wall_contact, gather_all, history, pp_contact, ContactInputs, Gathered};
-use crate::base::layout::{Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES};
+use crate::common::layout::{
+    Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES,
+};
 use crate::cpu::law::CONTACTS_PAR_THRESHOLD;
 use std::cell::UnsafeCell;
 use std::ops::Range;

@@ -1,11 +1,11 @@
-//! Where a CPU step's time goes: wall time per pass of [`crate::base::passes::PLAN`], summed over
+//! Where a CPU step's time goes: wall time per pass of [`crate::common::passes::PLAN`], summed over
 //! the steps of a run, as `vibrobed bench --profile` prints it. On a team the lead thread's
 //! clock is read, so a pass's time includes the wait at its barrier (the imbalance shows as
 //! time of the pass the others finish late). Each thread of a team also times its own waits
 //! at each pass's barriers: the lead's and the others' waits say which pass is out of
 //! balance, and by how much.
 
-use crate::base::passes::{Pass, PLAN};
+use crate::common::passes::{Pass, PLAN};
 use std::time::Instant;
 
 /// Seconds and runs per pass, in plan order.

@@ -10,7 +10,7 @@ use super::gas::gas_force_one;
 use super::integrate::{integrate_one, WG_SIZE};
 use super::pairs::Pairs;
 use super::shared::Shared;
-use crate::base::layout::{Force, Particle, Slot, MAX_SLOTS};
+use crate::common::layout::{Force, Particle, Slot, MAX_SLOTS};
 use crate::cpu::law::{raise_overflow, ContactInputs};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};

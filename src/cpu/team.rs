@@ -31,9 +31,11 @@ use super::shared::Shared;
 use super::sort_cells::sort_cells_range;
 use super::tail::{tail, TailInputs};
 use super::CpuState;
-use crate::base::gas::DRAG_WORDS;
-use crate::base::layout::{Force, Frame, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::base::passes::{gas_update_due, plan, Pass, Step, PLAN};
+use crate::common::gas::DRAG_WORDS;
+use crate::common::layout::{
+    BaseFrame, Force, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS,
+};
+use crate::common::passes::{gas_update_due, plan, Pass, Step, PLAN};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
 use std::sync::{Mutex, RwLock};
@@ -97,7 +99,7 @@ unsafe fn sum_shares(
 
 /// Runs one step per frame on `threads` threads. Returns the index of the step after which a
 /// list or the slots overflowed, if one did.
-pub fn advance(state: &mut CpuState, frames: &[Frame], threads: usize) -> Option<usize> {
+pub fn advance(state: &mut CpuState, frames: &[BaseFrame], threads: usize) -> Option<usize> {
     let n = state.particles.len();
     state.refresh_pairs();
     let gas_cells = state.gas.as_ref().map_or(0, |g| g.g.n_cells());
@@ -292,7 +294,7 @@ impl<'a> Team<'a> {
 
     /// The batch on the team: the helpers on threads of their own, the lead on this one.
     /// Returns the lead's outcome and the helpers' waits, summed.
-    fn run(&self, frames: &[Frame]) -> (Outcome, [f64; PLAN.len()]) {
+    fn run(&self, frames: &[BaseFrame]) -> (Outcome, [f64; PLAN.len()]) {
         std::thread::scope(|s| {
             let helpers: Vec<_> = (1..self.threads)
                 .map(|t| s.spawn(move || self.member(t, frames)))
@@ -310,7 +312,7 @@ impl<'a> Team<'a> {
     }
 
     /// Thread `t`'s steps, one per frame, until one overflows.
-    fn member(&self, t: usize, frames: &[Frame]) -> Outcome {
+    fn member(&self, t: usize, frames: &[BaseFrame]) -> Outcome {
         let mut m = Member::new(t, self.ranges[t].clone(), self.profiling);
         for (k, frame) in frames.iter().enumerate() {
             let step = Step {
@@ -348,7 +350,7 @@ impl<'a> Team<'a> {
     /// Every thread of the team runs the same passes in the same order. Each writes only its
     /// own range, or cells and places claimed by atomics, or (the lead) what no other thread
     /// touches until the next barrier; the barriers order the passes.
-    unsafe fn pass(&self, m: &mut Member, pass: Pass, k: usize, frame: &Frame) -> bool {
+    unsafe fn pass(&self, m: &mut Member, pass: Pass, k: usize, frame: &BaseFrame) -> bool {
         let (t, mine) = (m.t, m.mine.clone());
         let n_cells = self.cell_count.len();
         match pass {
@@ -391,7 +393,7 @@ impl<'a> Team<'a> {
     ///
     /// # Safety
     /// As [`Team::pass`].
-    unsafe fn gas_pass(&self, m: &mut Member, pass: Pass, frame: &Frame) {
+    unsafe fn gas_pass(&self, m: &mut Member, pass: Pass, frame: &BaseFrame) {
         let (t, mine) = (m.t, m.mine.clone());
         match pass {
             Pass::GasDeposit => {
@@ -462,7 +464,7 @@ impl<'a> Team<'a> {
     ///
     /// # Safety
     /// As [`Team::pass`].
-    unsafe fn neighbours(&self, m: &mut Member, frame: &Frame) {
+    unsafe fn neighbours(&self, m: &mut Member, frame: &BaseFrame) {
         let mine = m.mine.clone();
         let inputs = ListInputs {
             p: &self.p,
@@ -508,7 +510,7 @@ impl<'a> Team<'a> {
     unsafe fn contact_inputs<'b>(
         &'b self,
         k: usize,
-        frame: &'b Frame,
+        frame: &'b BaseFrame,
         particles: &'b [Particle],
     ) -> ContactInputs<'b> {
         ContactInputs {
@@ -530,7 +532,7 @@ impl<'a> Team<'a> {
     ///
     /// # Safety
     /// As [`Team::pass`].
-    unsafe fn contacts(&self, m: &mut Member, k: usize, frame: &Frame) {
+    unsafe fn contacts(&self, m: &mut Member, k: usize, frame: &BaseFrame) {
         let inputs = self.contact_inputs(k, frame, self.particles.all());
         let pairs = &self.pairs.all()[0];
         let share = split(pairs.ij.len(), self.threads, m.t);
@@ -558,7 +560,7 @@ impl<'a> Team<'a> {
     ///
     /// # Safety
     /// As [`Team::pass`].
-    unsafe fn integrate(&self, m: &mut Member, k: usize, frame: &Frame) -> bool {
+    unsafe fn integrate(&self, m: &mut Member, k: usize, frame: &BaseFrame) -> bool {
         let mine = m.mine.clone();
         if !self.cut_short.load(Ordering::Relaxed) {
             let inputs = TailInputs {

@@ -16,8 +16,8 @@
 //! two-trip loop at its end, which runs both trips only while budget is left), so a bound
 //! that turned out short would stop the run with an error, never give a silent difference.
 
-use crate::base::gas::{GasParams, DRAG_WORDS};
-use crate::base::layout::{Params, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::common::gas::{GasParams, DRAG_WORDS};
+use crate::common::layout::{Params, MAX_NEIGHBOURS, MAX_SLOTS};
 
 /// Loop trips one 8-wide chunk of invocations may take in one dispatch on llvmpipe.
 pub const SOFTWARE_LOOP_BUDGET: u64 = 65_535;

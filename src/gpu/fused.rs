@@ -7,7 +7,7 @@
 //! twice and the step's order stays in the plan.
 
 use super::shaders::{GAS_SHARED, SHADERS, SHARED};
-use crate::base::passes::{Gate, Pass, PLAN};
+use crate::common::passes::{Gate, Pass, PLAN};
 
 /// Invocations of a fused workgroup unless `--gpu-workgroup` says otherwise (written into the
 /// kernel as FUSED_WG, and the gas solve's SOLVE_WG within it). The kernel is written for any

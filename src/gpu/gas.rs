@@ -1,8 +1,8 @@
 //! The gas passes on the GPU: their buffers, pipelines and bind groups, beside the DEM's.
 
 use super::bindings::{storage, Named, Over, Recorded};
-use crate::base::gas::GasParams;
-use crate::base::passes::Pass;
+use crate::common::gas::GasParams;
+use crate::common::passes::Pass;
 use crate::cpu::gas::{GasState, Per, GAS_BUFFERS};
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;

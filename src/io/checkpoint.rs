@@ -8,11 +8,11 @@
 //! buffers exactly as [`CpuState`] holds them, and last a u64 FNV-1a hash of everything before
 //! it, so that a damaged or truncated file is refused with a message instead of resumed.
 
-use crate::base::layout::MAX_NEIGHBOURS;
-use crate::base::layout::MAX_SLOTS;
-use crate::base::layout::{Force, Frame, Params, Particle, Slot};
-use crate::base::model::{Model, Motion};
-use crate::base::scenario::Scenario;
+use crate::common::layout::MAX_NEIGHBOURS;
+use crate::common::layout::MAX_SLOTS;
+use crate::common::layout::{BaseFrame, Force, Params, Particle, Slot};
+use crate::common::model::{Model, Motion};
+use crate::common::scenario::Scenario;
 use crate::cpu::gas::{GasState, GAS_BUFFERS};
 use crate::cpu::CpuState;
 use crate::io::output;
@@ -220,7 +220,7 @@ impl Checkpoint {
         let (run, mut r) = Self::header(bytes)?;
         let params: Params = r.one("params")?;
         let mut expected = model.params;
-        let frame: Frame = r.one("frame")?;
+        let frame: BaseFrame = r.one("frame")?;
         let steps: u64 = r.one("steps")?;
         let particles: Vec<Particle> = r.section("particles", None)?;
         let n = particles.len();
@@ -357,8 +357,9 @@ impl Checkpoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cpu::engine::{CpuEngine, Engine};
     use crate::cpu::gas::GasBuffer;
-    use crate::engine::{CpuEngine, Engine};
+    use crate::sim::fill::fill;
 
     /// A bed of Mixture A of 200 with air, a few gas updates into its shaking.
     fn shaken_with_air() -> (Model, CpuState) {
@@ -366,9 +367,9 @@ mod tests {
         s.container.width *= 200.0 / s.particles.count as f64;
         s.particles.count = 200;
         let model = Model::new(&s);
-        let fill = crate::sim::fill::fill(&model).unwrap();
+        let fill = fill(&model).unwrap();
         let mut engine = CpuEngine::new(&model, fill);
-        let frames: Vec<Frame> = (0..40).map(|k| model.frame(k)).collect();
+        let frames: Vec<BaseFrame> = (0..40).map(|k| model.frame(k)).collect();
         engine.advance(&frames).unwrap();
         (model, engine.state())
     }

@@ -2,7 +2,7 @@
 //! analysis, its checkpoint, the pictures (frames on the CPU or a GPU, plots, maps), the exports
 //! for ParaView and OVITO, and the lock that keeps one writer per folder.
 
-pub mod analysis;
+pub mod analyze;
 pub mod checkpoint;
 pub mod draw;
 pub mod export;

@@ -5,7 +5,7 @@ pub use super::files::{atomic, write_atomic, write_atomic_bytes};
 pub use super::snapshot::{
     snapshot_path, strobe_path, write_gas_grid, write_strobe, Snapshot, SNAPSHOT_HEADER,
 };
-use crate::base::model::Model;
+use crate::common::model::Model;
 use crate::measure::diagnostics;
 use crate::measure::diagnostics::SeriesRow;
 use std::fs::File;

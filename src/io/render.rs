@@ -2,8 +2,8 @@
 //! the tracer green with a ring and a trail, the walls where the base has them, a label),
 //! optional gas overlays, and `series.png`.
 
-use crate::base::gas::GasParams;
-use crate::base::layout::Wall;
+use crate::common::gas::GasParams;
+use crate::common::layout::Wall;
 use crate::io::output::atomic;
 use crate::io::output::Snapshot;
 pub use crate::io::shades::{pressure_shade, ramp, sig3, void_shade, Rgb};

@@ -3,9 +3,9 @@
 //! docs/outputs.md).
 
 use super::files::{atomic, shorten, write_atomic};
-use crate::base::gas::{GasCell, GasParams};
-use crate::base::layout::Particle;
-use crate::base::model::Model;
+use crate::common::gas::{GasCell, GasParams};
+use crate::common::layout::Particle;
+use crate::common::model::Model;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Lines, Write};
 use std::path::{Path, PathBuf};

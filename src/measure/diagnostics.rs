@@ -1,9 +1,9 @@
 //! Figures measured on a state: energies, bed height, species heights, segregation index.
 //! All sums run in particle order in f64, so they are the same for any thread count.
 
-use crate::base::gas::{GasCell, GasReading};
-use crate::base::layout::{Force, Particle};
-use crate::base::model::Model;
+use crate::common::gas::{GasCell, GasReading};
+use crate::common::layout::{Force, Particle};
+use crate::common::model::Model;
 
 /// Root-mean-square speed of the centres, m/s.
 pub fn rms_speed(particles: &[Particle]) -> f64 {

@@ -2,12 +2,12 @@
 //! checkpoint, on either backend: a non-finite number, a particle outside the container, an
 //! overlap above the scenario's `health.max_overlap` of a diameter (default
 //! [`MAX_OVERLAP`]), and a diverging gas solve. The contact-slot and
-//! neighbour-list overflows are flagged by the passes themselves ([`crate::base::error::SimError`]).
+//! neighbour-list overflows are flagged by the passes themselves ([`crate::common::error::SimError`]).
 
-use crate::base::gas::GasCell;
-use crate::base::gas::GasParams;
-use crate::base::layout::Particle;
-use crate::base::model::Model;
+use crate::common::gas::GasCell;
+use crate::common::gas::GasParams;
+use crate::common::layout::Particle;
+use crate::common::model::Model;
 use crate::measure::diagnostics::for_each_near_pair;
 use std::fmt;
 

@@ -1,9 +1,9 @@
 //! Choosing where the passes run.
 
-use crate::base::layout::Particle;
-use crate::base::model::Model;
+use crate::common::layout::Particle;
+use crate::common::model::Model;
 #[cfg(feature = "native")]
-use crate::engine::{CpuEngine, Engine};
+use crate::cpu::engine::{CpuEngine, Engine};
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::fused::WORKGROUPS;
 use crate::gpu::{GpuContext, GpuError};

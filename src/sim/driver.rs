@@ -21,13 +21,13 @@
 //! A signal or the host's wish for its turn back goes in by [`Driver::signal`] and
 //! [`Driver::pause`]; the driver heeds them where it would next advance.
 
-use crate::base::cadence::Cadence;
-use crate::base::error::SimError;
-use crate::base::gas::GasReading;
-use crate::base::layout::Particle;
-use crate::base::model::Model;
-pub use crate::base::reading::Reading;
-use crate::base::stop::piece;
+use crate::common::cadence::Cadence;
+use crate::common::error::SimError;
+use crate::common::gas::GasReading;
+use crate::common::layout::Particle;
+use crate::common::model::Model;
+pub use crate::common::reading::Reading;
+use crate::common::stop::piece;
 use crate::measure::health::{self, Fault};
 use crate::sim::settling::{SettleError, Settling};
 use std::fmt;

@@ -8,11 +8,11 @@
 //! the other ids are then given in spatial order (rows from the base up). Settling under
 //! gravity happens in [`crate::sim::Simulation::settle`].
 
-use crate::base::layout::{Particle, Wall};
-use crate::base::model::Model;
-use crate::base::rng::Rng;
-use crate::base::scenario::{Mix, Packing};
-use crate::base::stop::interrupted;
+use crate::common::layout::{Particle, Wall};
+use crate::common::model::Model;
+use crate::common::rng::Rng;
+use crate::common::scenario::{Mix, Packing};
+use crate::common::stop::interrupted;
 use crate::cpu::law::closest_on_segment;
 
 /// Area fraction the random placement aims for; it stops getting places near 0.55.

@@ -7,10 +7,10 @@ pub mod resources;
 pub mod settling;
 pub mod threads;
 
-use crate::base::error::SimError;
-use crate::base::layout::{Frame, Particle};
-use crate::base::model::Model;
-use crate::engine::{CpuEngine, Engine};
+use crate::common::error::SimError;
+use crate::common::layout::{BaseFrame, Particle};
+use crate::common::model::Model;
+use crate::cpu::engine::{CpuEngine, Engine};
 pub use driver::Failure;
 use driver::{Driver, Reading, Want};
 pub use settling::{SettleError, Settling};
@@ -47,9 +47,9 @@ impl Simulation {
     }
 
     /// The base state at the start of step `step`.
-    pub fn frame_at(&self, step: u64) -> Frame {
+    pub fn frame_at(&self, step: u64) -> BaseFrame {
         if !self.shaking {
-            return Frame::default();
+            return BaseFrame::default();
         }
         self.model.frame(step)
     }
@@ -62,7 +62,7 @@ impl Simulation {
         let mut left = n;
         while left > 0 {
             let k = left.min(batch);
-            let frames: Vec<Frame> = (0..k).map(|s| self.frame_at(self.step + s)).collect();
+            let frames: Vec<BaseFrame> = (0..k).map(|s| self.frame_at(self.step + s)).collect();
             match self.engine.advance(&frames) {
                 Ok(()) => self.step += k,
                 Err((e, done)) => {

@@ -10,9 +10,9 @@
 //! host memory is `MemAvailable` of /proc/meminfo, or `VIBROBED_HOST_MEMORY_LIMIT_MIB` when
 //! set (a limit of one's own, e.g. a share of a shared machine).
 
-use crate::base::gas::{GasCell, DRAG_WORDS};
-use crate::base::layout::{Force, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::base::model::Model;
+use crate::common::gas::{GasCell, DRAG_WORDS};
+use crate::common::layout::{Force, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::common::model::Model;
 use crate::cpu::pairs::PairForce;
 use crate::gpu::engine::dem_buffers;
 use crate::gpu::gas::gas_buffers;

@@ -1,10 +1,10 @@
 //! Settling: the rule a bed settles by before it shakes, and why settling failed. The
 //! [`Driver`](crate::sim::driver::Driver) follows it for every host.
 
-use crate::base::error::SimError;
-use crate::base::layout::Particle;
-use crate::base::model::{Model, G};
-use crate::base::scenario::SETTLE_CHUNK;
+use crate::common::error::SimError;
+use crate::common::layout::Particle;
+use crate::common::model::{Model, G};
+use crate::common::scenario::SETTLE_CHUNK;
 use crate::measure::diagnostics::rms_speed;
 use crate::measure::health::Fault;
 use std::fmt;

@@ -5,8 +5,8 @@
 #![allow(dead_code)]
 
 use std::sync::atomic::Ordering::Relaxed;
-use vibrobed::base::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
-use vibrobed::base::passes::{Pass, DEM};
+use vibrobed::common::layout::{EMPTY, MAX_NEIGHBOURS, MAX_SLOTS};
+use vibrobed::common::passes::{Pass, DEM};
 use vibrobed::cpu::contacts::for_each_contact;
 use vibrobed::cpu::law::ContactInputs;
 use vibrobed::cpu::CpuState;
@@ -374,7 +374,7 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
         slots_in: &c.slots_next,
     };
     for_each_contact(&inputs, i, |partner, _, k| {
-        let (law, c_t, v_rel, spin) = if partner >= vibrobed::base::layout::WALL_ID {
+        let (law, c_t, v_rel, spin) = if partner >= vibrobed::common::layout::WALL_ID {
             (
                 &c.params.wall,
                 c.params.c_t_pw[sp],
@@ -385,7 +385,7 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
             let o = c.particles[partner as usize];
             (
                 &c.params.particle,
-                c.params.c_t_pp[sp * vibrobed::base::layout::MAX_SPECIES + o.species as usize],
+                c.params.c_t_pp[sp * vibrobed::common::layout::MAX_SPECIES + o.species as usize],
                 [me.vel[0] - o.vel[0], me.vel[1] - o.vel[1]],
                 me.radius * me.omega + o.radius * o.omega,
             )
@@ -439,7 +439,7 @@ pub fn each_pass_replicas(
 ) -> Result<(), String> {
     let stale: Vec<bool> = cpus.iter().map(|c| c.lists_stale()).collect();
     for &pass in passes {
-        let build = vibrobed::base::passes::BUILD.contains(&pass);
+        let build = vibrobed::common::passes::BUILD.contains(&pass);
         gpu.upload_replicas(cpus, true);
         gpu.run_passes(&[pass]);
         for (c, &st) in cpus.iter_mut().zip(&stale) {

@@ -1,9 +1,9 @@
 //! Shared helpers for the physics tests.
 #![allow(dead_code)]
 
-use vibrobed::base::layout::Particle;
-use vibrobed::base::model::Model;
-use vibrobed::base::scenario::Scenario;
+use vibrobed::common::layout::Particle;
+use vibrobed::common::model::Model;
+use vibrobed::common::scenario::Scenario;
 use vibrobed::sim::Simulation;
 
 /// A test's own folder under the system's temporary one, removed when the test ends well; a

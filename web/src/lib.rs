@@ -8,12 +8,12 @@ use js_sys::{Float32Array, Object, Reflect};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::{Arc, Mutex};
-use vibrobed::base::cadence::Cadence;
-use vibrobed::base::layout::Frame;
-use vibrobed::base::model::Model;
-use vibrobed::base::motion::cycles_since;
-use vibrobed::base::scenario::Scenario;
-use vibrobed::engine::Engine;
+use vibrobed::common::cadence::Cadence;
+use vibrobed::common::layout::BaseFrame;
+use vibrobed::common::model::Model;
+use vibrobed::common::motion::cycles_since;
+use vibrobed::common::scenario::Scenario;
+use vibrobed::cpu::engine::Engine;
 use vibrobed::gpu::engine::GpuEngine;
 use vibrobed::gpu::{describe, GpuContext};
 use vibrobed::measure::diagnostics::series_row_now;
@@ -144,9 +144,9 @@ enum Turn {
 
 impl Inner {
     /// Base frames for the next `k` steps: at rest while settling, else the motion's.
-    fn frames(&mut self, k: u64, at_rest: bool) -> Vec<Frame> {
+    fn frames(&mut self, k: u64, at_rest: bool) -> Vec<BaseFrame> {
         if at_rest {
-            return vec![Frame::default(); k as usize];
+            return vec![BaseFrame::default(); k as usize];
         }
         let dt = self.model.delta_t;
         let mut out = Vec::with_capacity(k as usize);

@@ -8,7 +8,7 @@
 
 use super::{seed_duration, CASES};
 use crate::app::run::{prepare, resume, run, RunOptions, RunSummary};
-use crate::base::scenario::Scenario;
+use crate::common::scenario::Scenario;
 use crate::io::output::write_atomic;
 use crate::sim::backend::Backend;
 use anyhow::{bail, Context, Result};

@@ -9,7 +9,7 @@
 //! the part of its analysis the claims read), so a later report takes the earlier runs from
 //! there and new seeds from the cases folder; a run folder there replaces its record.
 
-use crate::io::analysis;
+use crate::io::analyze;
 use crate::io::export::run_model;
 use crate::say;
 use anyhow::{Context, Result};
@@ -41,7 +41,7 @@ use text::{HEADER, THRESHOLDS};
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
 /// it into the folder: for a report judged per phenomenon.
 pub fn analyse_case(dir: &Path) -> Result<Value> {
-    analysis::analyze(dir).with_context(|| format!("analysing the case in {}", dir.display()))
+    analyze::analyze(dir).with_context(|| format!("analysing the case in {}", dir.display()))
 }
 
 /// The statistics of a claim's figure over analysed runs (None: no run gave it), and the
@@ -505,7 +505,7 @@ fn section(
         if !j.unmeasured.is_empty() {
             let runs: Vec<String> = j.unmeasured.iter().map(|n| format!("`{n}`")).collect();
             let v = first.analysis["analysis_version"].as_u64().unwrap_or(1);
-            let why = if v < analysis::ANALYSIS_VERSION {
+            let why = if v < analyze::ANALYSIS_VERSION {
                 format!(
                     "the case's runs are of analysis version {v}, made before this figure: run the case again to measure it"
                 )

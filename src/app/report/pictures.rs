@@ -3,7 +3,7 @@
 //! gas pictures — all of its first seed's run, drawn by today's renderer.
 
 use super::seed_times;
-use crate::base::model::Model;
+use crate::common::model::Model;
 use crate::io::export::plot_series;
 use crate::io::export::{frame_scale, render_averages, scene, snapshot_files};
 use crate::io::output::Snapshot;

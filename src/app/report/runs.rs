@@ -13,7 +13,7 @@
 //! would keep only the runs that survived, the calmest, and break the pairing with its twin.
 
 use super::{analyse_case, Measure};
-use crate::io::analysis::analysis_staleness;
+use crate::io::analyze::analysis_staleness;
 use crate::io::export::run_model;
 use crate::io::output::SeriesTable;
 use crate::say;

@@ -24,10 +24,10 @@ pub use folder::{fresh_out, holds_run, prepare_out, OUTPUTS};
 pub use set::{apply_sets, with_fields, with_motion_kept, with_sets};
 
 use crate::app::drive::{self, Failure, Flow, WallTimes};
-use crate::base::cadence::Cadence;
-use crate::base::model::Model;
-use crate::base::scenario::{Num, Scenario};
-use crate::base::stop::{interrupted, is_interrupted, kept, Interrupted};
+use crate::common::cadence::Cadence;
+use crate::common::model::Model;
+use crate::common::scenario::{Num, Scenario};
+use crate::common::stop::{interrupted, is_interrupted, kept, Interrupted};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::lock::lock;
 use crate::io::output::{SeriesWriter, Snapshot};

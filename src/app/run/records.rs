@@ -3,10 +3,10 @@
 
 use super::{RunSummary, Stop};
 use crate::app::drive::{Bed, Now, Records};
-use crate::base::cadence::Cadence;
-use crate::base::gas::GasReading;
-use crate::base::model::Model;
-use crate::base::stop::kept;
+use crate::common::cadence::Cadence;
+use crate::common::gas::GasReading;
+use crate::common::model::Model;
+use crate::common::stop::kept;
 use crate::io::checkpoint::{self, Checkpoint, RunPoint};
 use crate::io::output::write_gas_grid;
 use crate::io::output::{snapshot_path, write_atomic, write_strobe, SeriesWriter, Snapshot};

@@ -1,9 +1,9 @@
 //! `vibrobed resume --set KEY=VALUE`: a parameter of the checkpoint's scenario changed
 //! before going on.
 
-use crate::base::model::{Model, Motion};
-use crate::base::scenario::Scenario;
-use crate::base::scenario::ScenarioError;
+use crate::common::model::{Model, Motion};
+use crate::common::scenario::Scenario;
+use crate::common::scenario::ScenarioError;
 use anyhow::{anyhow, bail, Context, Result};
 
 /// The scenario keys `resume --set` may change: none that changes the bed (species,

@@ -8,8 +8,8 @@
 use super::files::{fnv1a, job_scenario, member_from_run, mismatch, scenario_hash};
 use super::{Member, MemberResult};
 use crate::app::run::{run, RunOptions};
-use crate::base::model::Model;
-use crate::base::scenario::Scenario;
+use crate::common::model::Model;
+use crate::common::scenario::Scenario;
 use crate::sim::backend::Backend;
 use anyhow::Result;
 use std::path::{Path, PathBuf};

@@ -12,14 +12,14 @@
 
 use crate::app::drive::{write_due, Bed, Failure, Records};
 use crate::app::sweep::{Member, MemberResult, Recorder};
-use crate::base::error::SimError;
-use crate::base::gas::GasReading;
-use crate::base::layout::{Force, Frame, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
-use crate::base::model::Model;
-use crate::base::scenario::Scenario;
-use crate::base::stop::interrupted;
-use crate::base::stop::Interrupted;
-use crate::engine::Engine;
+use crate::common::error::SimError;
+use crate::common::gas::GasReading;
+use crate::common::layout::{BaseFrame, Force, Particle, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::common::model::Model;
+use crate::common::scenario::Scenario;
+use crate::common::stop::interrupted;
+use crate::common::stop::Interrupted;
+use crate::cpu::engine::Engine;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
 use crate::sim::backend::choose_step;
@@ -71,10 +71,10 @@ struct Replica {
 }
 
 impl Replica {
-    fn frame(&self, step: u64) -> Frame {
+    fn frame(&self, step: u64) -> BaseFrame {
         match self.shaking_from {
             Some(s0) if step >= s0 => self.model.frame(step - s0),
-            _ => Frame::default(),
+            _ => BaseFrame::default(),
         }
     }
 
@@ -295,7 +295,7 @@ fn advance_group(
         if interrupted() {
             return Ok(()); // the unfinished members have no result: interrupted
         }
-        let frames: Vec<Frame> = (step..next)
+        let frames: Vec<BaseFrame> = (step..next)
             .flat_map(|s| reps.iter().map(move |r| r.frame(s)))
             .collect();
         engine.advance(&frames).map_err(|(e, _)| anyhow!("{e}"))?;

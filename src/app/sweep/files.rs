@@ -3,7 +3,7 @@
 //! `--emit-jobs` or `--collect` at a time in a folder.
 
 use super::*;
-use crate::base::cadence::Cadence;
+use crate::common::cadence::Cadence;
 use crate::io::export::snapshot_files;
 use crate::io::lock::lock;
 use crate::io::output::write_atomic;

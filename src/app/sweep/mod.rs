@@ -17,9 +17,9 @@
 //! and the top are depleted (below 1); else *heavy-on-top* when the top third is richer than the
 //! bottom one, and *heavy-at-bottom* otherwise.
 
-use crate::base::layout::Particle;
-use crate::base::model::Model;
-use crate::base::scenario::Scenario;
+use crate::common::layout::Particle;
+use crate::common::model::Model;
+use crate::common::scenario::Scenario;
 use crate::io::output::Snapshot;
 use crate::io::render::Rgb;
 use crate::measure::diagnostics::enrichment;

@@ -3,7 +3,7 @@
 
 use super::{as_printed, summarise, Member, MemberResult};
 use crate::app::drive::{Bed, Now, Records};
-use crate::base::layout::Particle;
+use crate::common::layout::Particle;
 use crate::measure::diagnostics::enrichment;
 use crate::measure::diagnostics::series_row;
 

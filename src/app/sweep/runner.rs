@@ -3,9 +3,9 @@
 use super::*;
 use crate::app::drive::{self, Flow, WallTimes};
 use crate::app::sweep::ensemble::run_members;
-use crate::base::cadence::Cadence;
-use crate::base::stop::interrupted;
-use crate::base::stop::Interrupted;
+use crate::common::cadence::Cadence;
+use crate::common::stop::interrupted;
+use crate::common::stop::Interrupted;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
 use crate::sim::backend::choose_step;

@@ -10,7 +10,7 @@ use super::*;
 #[inline(always)]
 pub fn beta_one(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     q: &Particle,
     eps: &[f32],
     cells: &[GasCell],
@@ -57,7 +57,7 @@ pub fn beta_one(
 /// the sum of the drags on the particles.
 pub fn gas_beta(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     eps: &[f32],
     cells: &[GasCell],
@@ -75,7 +75,7 @@ pub fn gas_beta(
 /// ([`DRAG_WORDS`] per cell), summed into the grid's afterwards.
 pub fn gas_beta_private(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     eps: &[f32],
     cells: &[GasCell],
@@ -97,7 +97,7 @@ pub fn gas_beta_private(
 #[inline(always)]
 fn beta_range(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     eps: &[f32],
     cells: &[GasCell],

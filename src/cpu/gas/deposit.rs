@@ -6,14 +6,19 @@ use super::*;
 /// are zero on entry (gas_fields leaves them so). The shader adds with atomics; here one
 /// thread runs the loop, so a plain read-modify-write of each accumulator gives the same
 /// integer sums (fixed point: exact, in any order) without the locked adds.
-pub fn gas_deposit(g: &GasParams, frame: &Frame, particles: &[Particle], vol: &[AtomicI32]) {
+pub fn gas_deposit(g: &GasParams, frame: &BaseFrame, particles: &[Particle], vol: &[AtomicI32]) {
     deposit(g, frame, particles, |c, x| add(&vol[c], x));
 }
 
 /// gas_deposit for one thread's share of the particles, into that thread's own
 /// accumulators (one per cell); the shares are summed into the grid's afterwards, which gives
 /// the same integers as the shader's atomics.
-pub fn gas_deposit_private(g: &GasParams, frame: &Frame, particles: &[Particle], acc: &mut [i32]) {
+pub fn gas_deposit_private(
+    g: &GasParams,
+    frame: &BaseFrame,
+    particles: &[Particle],
+    acc: &mut [i32],
+) {
     deposit(g, frame, particles, |c, x| acc[c] = acc[c].wrapping_add(x));
 }
 
@@ -22,7 +27,7 @@ pub fn gas_deposit_private(g: &GasParams, frame: &Frame, particles: &[Particle],
 #[inline(always)]
 pub(crate) fn deposit(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     mut add: impl FnMut(usize, i32),
 ) {

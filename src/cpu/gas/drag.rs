@@ -7,7 +7,7 @@ use crate::cpu::for_each_run_mut;
 #[inline]
 pub(crate) fn at_particle(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     q: &Particle,
     cells: &[GasCell],
 ) -> ([f32; 2], [f32; 2]) {
@@ -32,7 +32,7 @@ const RUN: usize = 512;
 /// a particle moves a few µm; the cells are mm.)
 pub fn gas_drag(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     cells: &[GasCell],
     out: &mut [[f32; 5]],
@@ -46,7 +46,7 @@ pub fn gas_drag(
 #[inline]
 pub fn gas_drag_range(
     g: &GasParams,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     cells: &[GasCell],
     out: &mut [[f32; 5]],

@@ -8,7 +8,7 @@ const RUN: usize = 512;
 
 /// gas_force (every step): adds F = β/(1−ε) V (u − v) − V∇p to the contact force, with the
 /// particle's current velocity and what it read of the gas at the last update.
-pub fn gas_force(frame: &Frame, particles: &[Particle], at: &[[f32; 5]], forces: &mut [Force]) {
+pub fn gas_force(frame: &BaseFrame, particles: &[Particle], at: &[[f32; 5]], forces: &mut [Force]) {
     for_each_run_mut(forces, RUN, |first, run| {
         gas_force_range(frame, &particles[first..], &at[first..], run)
     });
@@ -17,7 +17,7 @@ pub fn gas_force(frame: &Frame, particles: &[Particle], at: &[[f32; 5]], forces:
 /// The pass's kernel over `forces` (`particles` and `at` from the same particle on).
 #[inline]
 pub fn gas_force_range(
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     at: &[[f32; 5]],
     forces: &mut [Force],
@@ -28,7 +28,7 @@ pub fn gas_force_range(
 }
 
 #[inline]
-pub fn gas_force_one(frame: &Frame, q: &Particle, at: &[f32; 5], f: &mut Force) {
+pub fn gas_force_one(frame: &BaseFrame, q: &Particle, at: &[f32; 5], f: &mut Force) {
     let v = particle_volume(q.radius);
     let slip = [at[0] - q.vel[0], at[1] - (q.vel[1] - frame.base_vz)];
     f.force[0] += at[4] * v * slip[0] - v * at[2];

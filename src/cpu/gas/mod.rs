@@ -2,13 +2,13 @@
 //! particles, cells or faces. Deposition scatters with i32 fixed-point atomics (exact and
 //! order-independent); everything else gathers.
 
-use crate::base::gas::{
+use crate::common::gas::{
     beta_over_solid, cell_drag, split_fixed_12, GasCell, GasParams, DRAG_WORDS, VOLUME_SCALE,
 };
-use crate::base::layout::{Force, Frame, Particle};
-use crate::base::passes::gated;
-use crate::base::passes::Gate;
-use crate::base::passes::Pass;
+use crate::common::layout::{BaseFrame, Force, Particle};
+use crate::common::passes::gated;
+use crate::common::passes::Gate;
+use crate::common::passes::Pass;
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
 /// Cloud-in-cell stencil of a container-frame point: the four cells and their weights
@@ -74,7 +74,7 @@ pub fn gas_start(s: &mut GasState) {
 }
 
 /// One pass of a gas update (every pass but the force) on a gas state, for `particles`.
-pub fn update_pass(pass: Pass, s: &mut GasState, frame: &Frame, particles: &[Particle]) {
+pub fn update_pass(pass: Pass, s: &mut GasState, frame: &BaseFrame, particles: &[Particle]) {
     let g = s.g;
     match pass {
         Pass::GasDeposit => gas_deposit(&g, frame, particles, &s.vol),
@@ -101,7 +101,7 @@ pub fn update_pass(pass: Pass, s: &mut GasState, frame: &Frame, particles: &[Par
 /// `gas.sweeps` and `gas.tolerance`).
 pub fn gas_update(
     s: &mut GasState,
-    frame: &Frame,
+    frame: &BaseFrame,
     particles: &[Particle],
     max_sweeps: u32,
     tolerance: f32,
@@ -121,7 +121,7 @@ pub fn gas_update(
 /// `gas.tolerance`, checked every 8 sweeps, or `gas.sweeps`; the first update starts from
 /// rest and may take ten times the sweeps), correct (and the update's continuity residual),
 /// cells.
-pub fn grid_pass(pass: Pass, s: &mut GasState, frame: &Frame) {
+pub fn grid_pass(pass: Pass, s: &mut GasState, frame: &BaseFrame) {
     let g = s.g;
     match pass {
         Pass::GasPredict => gas_predict(&g, frame, s),
@@ -179,7 +179,7 @@ pub fn drag_on_gas(s: &GasState) -> [f64; 2] {
 
 /// The sum of the particles' drags β/(1 − ε) V (u − v) (N, f64) from what they read at the
 /// last update and their velocities now (the pressure-gradient force left out).
-pub fn drag_on_particles(frame: &Frame, particles: &[Particle], at: &[[f32; 5]]) -> [f64; 2] {
+pub fn drag_on_particles(frame: &BaseFrame, particles: &[Particle], at: &[[f32; 5]]) -> [f64; 2] {
     let mut f = [0.0f64; 2];
     for (q, a) in particles.iter().zip(at) {
         let v = particle_volume(q.radius) as f64 * a[4] as f64;
@@ -196,7 +196,7 @@ pub(crate) fn particle_volume(r: f32) -> f32 {
 
 /// Container-frame centre of a particle.
 #[inline]
-pub(crate) fn centre(q: &Particle, frame: &Frame) -> [f32; 2] {
+pub(crate) fn centre(q: &Particle, frame: &BaseFrame) -> [f32; 2] {
     [
         q.pos[0] + q.pos_lo[0],
         (q.pos[1] - frame.base_z) + (q.pos_lo[1] - frame.base_z_lo),

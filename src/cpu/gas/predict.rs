@@ -33,7 +33,7 @@ pub(crate) fn predict_face(
 
 /// gas_predict: the drag-implicit predictor on every face. Side walls, the base (unless a
 /// distributor) and a lid carry no flux; an inflow base carries the imposed superficial flux.
-pub fn gas_predict(g: &GasParams, frame: &Frame, s: &mut GasState) {
+pub fn gas_predict(g: &GasParams, frame: &BaseFrame, s: &mut GasState) {
     let (nx, nz) = (g.nx as usize, g.nz as usize);
     let body_z = -(g.gravity + frame.base_az);
     let d = |c: usize| drag_of(g, &s.drag, c);

@@ -3,7 +3,7 @@
 //! (their sizes, bindings, upload and download) and an ensemble's replicas follow.
 
 use super::solve::ColourGrid;
-use crate::base::gas::{GasCell, GasParams, DRAG_WORDS};
+use crate::common::gas::{GasCell, GasParams, DRAG_WORDS};
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
 /// What a gas buffer holds records of.
@@ -148,10 +148,10 @@ gas_state! {
     buffers {
         /// Deposited volume fraction per cell, fixed point ([`VOLUME_SCALE`]).
         ///
-        /// [`VOLUME_SCALE`]: crate::base::gas::VOLUME_SCALE
+        /// [`VOLUME_SCALE`]: crate::common::gas::VOLUME_SCALE
         vol: AtomicI32, Cell x 1, "vol", |n| (0..n).map(|_| AtomicI32::new(0)).collect();
         /// The particles' drag coefficients deposited per cell ([`DRAG_WORDS`] i32 each: hi and
-        /// lo of D, D·v_x, D·v_z; see [`crate::base::gas::cell_drag`]), what the gas predictor
+        /// lo of D, D·v_x, D·v_z; see [`crate::common::gas::cell_drag`]), what the gas predictor
         /// feels.
         drag: AtomicI32, Cell x DRAG_WORDS, "drag", |n| (0..n).map(|_| AtomicI32::new(0)).collect();
         eps: f32, Cell x 1, "eps", |n| vec![1.0; n];
@@ -207,7 +207,7 @@ impl GasState {
         c
     }
 
-    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::base::gas::cell_drag`]).
+    /// Cell `c`'s deposited drag, [D, D·v_x, D·v_z] ([`crate::common::gas::cell_drag`]).
     pub fn cell_drag(&self, c: usize) -> [f32; 3] {
         super::drag_of(&self.g, &self.drag, c)
     }

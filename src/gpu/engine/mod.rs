@@ -5,14 +5,14 @@
 use super::bindings::{bind_group_of, pipeline, storage, Named, Over, Recorded};
 pub use super::fused::{GpuStep, Mapping, StepOptions};
 use super::GpuContext;
-use crate::base::error::SimError;
-use crate::base::layout::{
-    Control, Force, Frame, Params, Particle, ReplicaControl, Slot, MAX_NEIGHBOURS, MAX_SLOTS,
+use crate::common::error::SimError;
+use crate::common::layout::{
+    BaseFrame, Control, Force, Params, Particle, ReplicaControl, Slot, MAX_NEIGHBOURS, MAX_SLOTS,
 };
-use crate::base::model::Model;
-use crate::base::passes::Pass;
+use crate::common::model::Model;
+use crate::common::passes::Pass;
+use crate::cpu::engine::Engine;
 use crate::cpu::CpuState;
-use crate::engine::Engine;
 use bytemuck::Pod;
 use wgpu::util::DeviceExt;
 

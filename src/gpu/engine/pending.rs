@@ -6,8 +6,8 @@
 //! [`Engine::failure`] in one submission, judged exactly as the blocking read-backs judge them.
 
 use super::*;
-use crate::base::gas::{GasCell, GasReading};
-use crate::base::reading::Reading;
+use crate::common::gas::{GasCell, GasReading};
+use crate::common::reading::Reading;
 use crate::gpu::gas::GasControl;
 use std::future::Future;
 use std::mem::size_of;

@@ -2,7 +2,7 @@
 
 use super::pending::copy_parts;
 use super::*;
-use crate::base::gas::GasReading;
+use crate::common::gas::GasReading;
 use crate::cpu::gas::GasState;
 use crate::gpu::describe;
 use crate::gpu::gas::GasControl;
@@ -70,7 +70,7 @@ impl Engine for GpuEngine {
     }
     /// One step per frame; an ensemble takes `replicas` frames per step (step-major:
     /// `frames[step * replicas + r]`).
-    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+    fn advance(&mut self, frames: &[BaseFrame]) -> Result<(), (SimError, usize)> {
         for batch in frames.chunks(BATCH * self.replicas) {
             self.submit_steps(batch);
         }

@@ -2,9 +2,9 @@
 //! partners moved into and out of the ensemble's numbering).
 
 use super::*;
-use crate::base::gas::GasReading;
-use crate::base::layout::EMPTY;
-use crate::base::layout::WALL_ID;
+use crate::common::gas::GasReading;
+use crate::common::layout::EMPTY;
+use crate::common::layout::WALL_ID;
 use crate::cpu::gas::{GasState, GAS_BUFFERS};
 use crate::gpu::gas::GasControl;
 

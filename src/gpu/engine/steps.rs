@@ -1,9 +1,9 @@
 //! Recording the steps: the plan's passes with their pipelines and bind groups.
 
 use super::*;
-use crate::base::passes::gas_update_due;
-use crate::base::passes::plan;
-use crate::base::passes::Step;
+use crate::common::passes::gas_update_due;
+use crate::common::passes::plan;
+use crate::common::passes::Step;
 use crate::gpu::{bindings, budget, fused};
 
 impl GpuEngine {
@@ -177,7 +177,7 @@ impl GpuEngine {
 
     /// The fused executor's batch: each dispatch advances every bed (a workgroup each) by
     /// as many steps as [`GpuEngine::fused_dispatch_steps`] allows.
-    fn submit_fused(&mut self, frames: &[Frame]) {
+    fn submit_fused(&mut self, frames: &[BaseFrame]) {
         let mut at = 0;
         while at < frames.len() {
             let k = self
@@ -262,7 +262,7 @@ impl GpuEngine {
 
     /// Records and submits one step per `replicas` frames (at most [`BATCH`] steps); no
     /// read-back.
-    pub(crate) fn submit_steps(&mut self, frames: &[Frame]) {
+    pub(crate) fn submit_steps(&mut self, frames: &[BaseFrame]) {
         assert!(
             frames.len() <= BATCH * self.replicas && frames.len().is_multiple_of(self.replicas)
         );

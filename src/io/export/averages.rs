@@ -3,7 +3,7 @@
 //! a colour bar; as PNG and SVG.
 
 use super::plots::png_and_svg;
-use crate::base::layout::Wall;
+use crate::common::layout::Wall;
 use crate::io::render::ramp;
 use crate::io::text::{centred, font, FAMILY};
 use anyhow::{anyhow, Result};

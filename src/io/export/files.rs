@@ -2,9 +2,9 @@
 //! dump (OVITO).
 
 use super::*;
-use crate::base::stop::interrupted;
-use crate::base::stop::kept;
-use crate::base::stop::Interrupted;
+use crate::common::stop::interrupted;
+use crate::common::stop::kept;
+use crate::common::stop::Interrupted;
 
 /// An XML VTK file's arrays with their bytes appended raw after the XML (`format="appended"`,
 /// `<AppendedData encoding="raw">`), each block a UInt64 byte count and the little-endian

@@ -2,10 +2,10 @@
 //! ParaView (VTK PolyData and ImageData with `.pvd` collections) and OVITO (LAMMPS dump text),
 //! all from the files a run wrote.
 
-use crate::base::gas::GasParams;
-use crate::base::layout::Particle;
-use crate::base::model::Model;
-use crate::base::scenario::{parse_colour, Scenario};
+use crate::common::gas::GasParams;
+use crate::common::layout::Particle;
+use crate::common::model::Model;
+use crate::common::scenario::{parse_colour, Scenario};
 use crate::io::checkpoint;
 use crate::io::checkpoint::Checkpoint;
 use crate::io::output::{write_atomic_bytes, Snapshot};

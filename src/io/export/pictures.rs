@@ -1,9 +1,9 @@
 //! `vibrobed render`: frames, the animation, the time-averaged pictures, series.png.
 
 use super::*;
-use crate::base::stop::interrupted;
-use crate::base::stop::kept;
-use crate::base::stop::Interrupted;
+use crate::common::stop::interrupted;
+use crate::common::stop::kept;
+use crate::common::stop::Interrupted;
 use crate::gpu::GpuContext;
 use crate::io::draw;
 use crate::io::output::SeriesTable;

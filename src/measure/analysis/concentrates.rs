@@ -20,7 +20,7 @@
 //! lag at which the autocorrelation of the cells' deviations from their row falls below 1/e.
 
 use super::Grain;
-use crate::base::rng::Rng;
+use crate::common::rng::Rng;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// A cell of the time-averaged field counts when it held on average at least this many

@@ -3,7 +3,7 @@
 //! inside the bed in the packing-fraction profile.
 
 use super::{mean, Grain};
-use crate::base::motion::cycles_since;
+use crate::common::motion::cycles_since;
 use std::f64::consts::PI;
 
 /// The base bears no load when its force on the bed is below this fraction of the bed's

@@ -3,7 +3,7 @@
 //! same measure for random relabellings of the same positions (the finite-size baseline).
 
 use super::{mean, Grain};
-use crate::base::rng::Rng;
+use crate::common::rng::Rng;
 use std::collections::BTreeMap;
 
 /// The heavy species' number fraction c(z) in horizontal bins of height `bin` (m) from the

@@ -159,7 +159,7 @@ pub fn persistence(tilt: &[Option<f64>]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::base::rng::Rng;
+    use crate::common::rng::Rng;
 
     #[test]
     fn a_held_tilt_persists_and_noise_does_not() {

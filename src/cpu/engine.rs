@@ -1,9 +1,9 @@
 //! What runs the passes: the engine a simulation drives, and the CPU reference engine.
 
-use crate::base::error::SimError;
-use crate::base::gas::GasReading;
-use crate::base::layout::{Force, Frame, Particle, Slot};
-use crate::base::model::Model;
+use crate::common::error::SimError;
+use crate::common::gas::GasReading;
+use crate::common::layout::{BaseFrame, Force, Particle, Slot};
+use crate::common::model::Model;
 use crate::cpu::adapt::{Adapt, Executor, LOOK_STEPS, MIN_STEPS};
 use crate::cpu::gas::GasState;
 use crate::cpu::team;
@@ -27,7 +27,7 @@ pub trait Engine: wgpu::WasmNotSend {
         None
     }
     /// Runs one step per frame, each frame the base state at the start of its step.
-    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)>;
+    fn advance(&mut self, frames: &[BaseFrame]) -> Result<(), (SimError, usize)>;
     fn particles(&mut self) -> Vec<Particle>;
     fn forces(&mut self) -> Vec<Force>;
     fn slots(&mut self) -> Vec<Slot>;
@@ -75,7 +75,7 @@ impl CpuEngine {
     }
 
     /// `frames` on `e`: one step each.
-    fn advance_on(&mut self, e: Executor, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+    fn advance_on(&mut self, e: Executor, frames: &[BaseFrame]) -> Result<(), (SimError, usize)> {
         if e == Executor::Team {
             let threads = rayon::current_num_threads();
             return match team::advance(&mut self.state, frames, threads) {
@@ -109,7 +109,7 @@ impl Engine for CpuEngine {
             n => format!("CPU, {n} threads"),
         }
     }
-    fn advance(&mut self, frames: &[Frame]) -> Result<(), (SimError, usize)> {
+    fn advance(&mut self, frames: &[BaseFrame]) -> Result<(), (SimError, usize)> {
         let threads = rayon::current_num_threads();
         if threads == 1 || self.state.particles.len() < TEAM_THRESHOLD {
             return self.advance_on(Executor::Step, frames);

@@ -1,7 +1,7 @@
 //! A bed as its host read it back: what the driver judges and the records are written from.
 
-use crate::base::gas::GasReading;
-use crate::base::layout::{Force, Particle};
+use crate::common::gas::GasReading;
+use crate::common::layout::{Force, Particle};
 
 /// A bed as read back (all at one step).
 #[derive(Debug, Clone, Default)]

@@ -1,13 +1,13 @@
 //! Derived parameters: everything a run computes from its scenario before the first step.
 
-use crate::base::gas::GasParams;
-use crate::base::gas::EPS_MIN;
-use crate::base::gas::OMEGA_SOR;
-use crate::base::layout::Frame;
-use crate::base::layout::{Law, Params, SpeciesConst, Wall, MAX_SPECIES};
-use crate::base::motion::sine;
-pub use crate::base::motion::Motion;
-use crate::base::scenario::{ContactLaw, Integrator, Scenario, C_MAX};
+use crate::common::gas::GasParams;
+use crate::common::gas::EPS_MIN;
+use crate::common::gas::OMEGA_SOR;
+use crate::common::layout::BaseFrame;
+use crate::common::layout::{Law, Params, SpeciesConst, Wall, MAX_SPECIES};
+use crate::common::motion::sine;
+pub use crate::common::motion::Motion;
+use crate::common::scenario::{ContactLaw, Integrator, Scenario, C_MAX};
 use std::f64::consts::PI;
 
 /// Standard gravity used throughout (the seed's 9.8 m/s²).
@@ -263,15 +263,15 @@ impl Model {
     }
 
     /// The base state at the start of step `step` after settling.
-    pub fn frame(&self, step: u64) -> Frame {
+    pub fn frame(&self, step: u64) -> BaseFrame {
         self.frame_at_time(step as f64 * self.delta_t)
     }
 
     /// The base state at simulated time `t` after settling, s.
-    pub fn frame_at_time(&self, t: f64) -> Frame {
+    pub fn frame_at_time(&self, t: f64) -> BaseFrame {
         let (z, vz) = self.base(t);
         let hi = z as f32;
-        Frame {
+        BaseFrame {
             base_z: hi,
             base_vz: vz as f32,
             base_z_lo: (z - hi as f64) as f32,

@@ -3,7 +3,7 @@
 //! bed's motion), with analysis.json's record of that choice.
 
 use super::{column, num, RunRecords};
-use crate::base::model::{Model, G};
+use crate::common::model::{Model, G};
 use crate::measure::analysis::{flight, strobe};
 use anyhow::Result;
 use serde_json::{json, Value};

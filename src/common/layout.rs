@@ -174,7 +174,7 @@ pub struct Params {
 /// The per-step state of the container that the host advances.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct Frame {
+pub struct BaseFrame {
     /// Base (and all walls) vertical displacement, m.
     pub base_z: f32,
     /// Base vertical velocity, m/s.
@@ -185,7 +185,7 @@ pub struct Frame {
     pub base_az: f32,
 }
 
-impl Frame {
+impl BaseFrame {
     /// The base's displacement in full, m: its high and low f32 parts recombined in f64.
     pub fn base_height(&self) -> f64 {
         self.base_z as f64 + self.base_z_lo as f64

@@ -3,11 +3,11 @@
 
 use super::validate::{Checker, Num};
 use super::*;
-use crate::base::cadence::Cadence;
-use crate::base::model::Model;
-use crate::base::model::C_DEFAULT;
-use crate::base::model::G;
-use crate::base::motion::cycles_since;
+use crate::common::cadence::Cadence;
+use crate::common::model::Model;
+use crate::common::model::C_DEFAULT;
+use crate::common::model::G;
+use crate::common::motion::cycles_since;
 
 impl Scenario {
     /// The checks of [`Scenario::validate`] that need the derived model (once every field is

@@ -11,8 +11,8 @@ mod bed;
 mod figures;
 mod pictures;
 
-use crate::base::model::Model;
-use crate::base::stop::{interrupted, Interrupted};
+use crate::common::model::Model;
+use crate::common::stop::{interrupted, Interrupted};
 use crate::io::export::{progress, read_gas_grid, run_model, snapshot_files};
 use crate::io::output::{write_atomic, SeriesTable, Snapshot};
 use crate::measure::analysis::{Frame, Grain};
@@ -117,7 +117,7 @@ fn strobe_files(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files.into_iter().map(|(_, p)| p).collect())
 }
 
-/// An [`Interrupted`](crate::base::stop::Interrupted) error once SIGINT or SIGTERM has
+/// An [`Interrupted`](crate::common::stop::Interrupted) error once SIGINT or SIGTERM has
 /// arrived: the analysis looks between its files and its figures, so it stops within a
 /// moment, writing no analysis.json.
 pub(crate) fn stop_if_asked() -> Result<()> {

@@ -2,7 +2,7 @@
 
 use super::bed::bed_flight;
 use super::{column, num, stop_if_asked, RunRecords, MIN_STROBES};
-use crate::base::model::G;
+use crate::common::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
 use crate::measure::analysis::{

@@ -1,6 +1,6 @@
 //! Why a run stops: the errors the passes flag and the host finds.
 
-use crate::base::layout::{MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::common::layout::{MAX_NEIGHBOURS, MAX_SLOTS};
 use std::fmt;
 
 /// Why a run stopped.

@@ -3,7 +3,7 @@
 
 use super::validate::{Checker, Num, C_MAX, MAX_SETTLE_TIME};
 use super::*;
-use crate::base::layout::MAX_SPECIES;
+use crate::common::layout::MAX_SPECIES;
 
 impl Scenario {
     /// The container: its size and its wall segments.

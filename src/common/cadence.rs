@@ -1,7 +1,7 @@
 //! When a run records.
 
-use crate::base::model::Model;
-use crate::base::motion::cycles_since;
+use crate::common::model::Model;
+use crate::common::motion::cycles_since;
 
 /// When a run records (the CPU's record cadence, in one place: `vibrobed run`, a sweep's
 /// members and a GPU ensemble's replicas follow it): a series row every
