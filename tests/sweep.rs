@@ -228,13 +228,13 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
         ens.particles == single.particles,
         "the ensemble's member ends in another state than the single run"
     );
-    assert_eq!(ens.final_delta, single.final_delta);
-    assert_eq!(ens.mean_delta, single.mean_delta);
+    assert_eq!(ens.final_segregation, single.final_segregation);
+    assert_eq!(ens.mean_segregation, single.mean_segregation);
     assert_eq!(ens.enrichment, single.enrichment);
     println!(
         "member {name}: {} particles bit-identical to the single run; Δ {:+.6}, enrichment {:?}, {}",
         ens.particles.len(),
-        ens.final_delta,
+        ens.final_segregation,
         ens.enrichment,
         ens.state.name()
     );
@@ -293,15 +293,15 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
             "{}: ensemble vs alone on the GPU: {} (largest distance {worst:.3e} d); Δ {:+.6} vs {:+.6}",
             m.name(),
             if identical { "bit-identical" } else { "differs" },
-            e.final_delta,
-            single.final_delta
+            e.final_segregation,
+            single.final_segregation
         );
         assert!(
             identical,
             "{}: the replica differs from its point run alone by up to {worst:.3e} d (expected bit-identical: the same passes on the same data)",
             m.name()
         );
-        assert_eq!(e.final_delta, single.final_delta);
+        assert_eq!(e.final_segregation, single.final_segregation);
         assert_eq!(e.enrichment, single.enrichment);
     }
 }
@@ -330,8 +330,8 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
         println!(
             "{}: GPU ensemble vs CPU: largest distance {worst:.3e} d (tolerance 1e-3 d); Δ {:+.6} vs {:+.6}",
             m.name(),
-            e.final_delta,
-            cpu.final_delta
+            e.final_segregation,
+            cpu.final_segregation
         );
         assert!(
             worst < 1e-3,
@@ -339,11 +339,11 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
             m.name()
         );
         assert!(
-            (e.final_delta - cpu.final_delta).abs() < 1e-3,
+            (e.final_segregation - cpu.final_segregation).abs() < 1e-3,
             "{}: Δ {} on the GPU, {} on the CPU (tolerance 1e-3)",
             m.name(),
-            e.final_delta,
-            cpu.final_delta
+            e.final_segregation,
+            cpu.final_segregation
         );
     }
 }

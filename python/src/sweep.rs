@@ -51,11 +51,7 @@ pub fn sweep<'py>(
         Some(dir) => plan::continue_from(dir, &base, &all, overwrite).map_err(continue_error)?,
         None => Vec::new(),
     };
-    let members: Vec<_> = all
-        .iter()
-        .filter(|m| !done.iter().any(|r| r.member == **m))
-        .cloned()
-        .collect();
+    let members = plan::to_run(&all, &done);
     let threads = threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -73,13 +69,17 @@ pub fn sweep<'py>(
     let shaken = std::sync::atomic::AtomicU64::new(0);
     let tell = |done: u64| crate::tell(progress, done.min(total), total);
     tell(0)?;
-    let results = std::thread::scope(|sc| -> PyResult<Vec<anyhow::Result<MemberResult>>> {
-        let (base, members, gpu, shaken) = (&base, &members, &gpu, &shaken);
+    let outcome = std::thread::scope(|sc| -> PyResult<plan::Outcome> {
+        let (base, all, members, gpu, shaken) = (&base, &all, &members, &gpu, &shaken);
         sc.spawn(move || {
-            let r = plan::run_members_on(
-                gpu.as_ref(),
+            // sweep.csv is written on this thread, which holds `out`'s lock
+            let r = plan::run_rest(
+                None,
                 base,
+                all,
+                done,
                 members,
+                gpu.as_ref(),
                 threads,
                 GpuStepArg::Auto.into(),
                 |k| {
@@ -104,16 +104,13 @@ pub fn sweep<'py>(
             match got {
                 Ok(r) => {
                     vibrobed::common::stop::INTERRUPT.store(false, Ordering::SeqCst);
+                    let r = r.map_err(runtime_error)?;
+                    // the members that finished, kept in `out` also when interrupted
+                    if signal.is_none() || !r.table.is_empty() {
+                        write_out(out.as_deref(), &r.table)?;
+                    }
                     return match signal {
-                        Some(e) => {
-                            // keep the members that finished
-                            let mut finished = done.clone();
-                            finished.extend(r.into_iter().filter_map(Result::ok));
-                            if !finished.is_empty() {
-                                write_out(out.as_deref(), &finished)?;
-                            }
-                            Err(e)
-                        }
+                        Some(e) => Err(e),
                         None => Ok(r),
                     };
                 }
@@ -130,17 +127,7 @@ pub fn sweep<'py>(
     })?;
     // a member whose bed failed is a row of its own, state "failed" with the reason, as
     // `vibrobed sweep` writes it
-    let mut finished = done;
-    finished.extend(
-        members
-            .iter()
-            .zip(results)
-            .map(|(m, r)| r.unwrap_or_else(|e| MemberResult::failed(m.clone(), format!("{e:#}")))),
-    );
-    // in the plan's order, as sweep.csv has them
-    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
-    write_out(out.as_deref(), &finished)?;
-    table(py, &finished)
+    table(py, &outcome.table)
 }
 
 /// The sweep's base scenario (with `duration`) and its members, validated as `vibrobed sweep`
@@ -225,7 +212,7 @@ pub fn run_member(
         .detach(|| plan::cache::run_member_cached(&cache, &base, &member, threads))
         .map_err(runtime_error)?;
     let text = plan::csv_text(&[result]);
-    Ok((text[plan::CSV_HEADER.len()..].to_string(), why))
+    Ok((text[plan::csv_header().len()..].to_string(), why))
 }
 
 /// The name of a member's folder in the run cache (NAME-HASH).
@@ -252,7 +239,7 @@ pub fn sweep_table<'py>(
         .iter()
         .map(|m| serde_json::from_str(m).map_err(value_error))
         .collect::<PyResult<_>>()?;
-    let text = format!("{}{}", plan::CSV_HEADER, rows.concat());
+    let text = format!("{}{}", plan::csv_header(), rows.concat());
     let mut results = plan::parse_csv(&text, "a member's row").map_err(runtime_error)?;
     results.sort_by_key(|r| all.iter().position(|m| *m == r.member));
     write_out(out.as_deref(), &results)?;
@@ -289,30 +276,52 @@ fn write_out(out: Option<&std::path::Path>, finished: &[MemberResult]) -> PyResu
     Ok(())
 }
 
-/// The sweep table (the columns of sweep.csv) as a dict of lists.
+/// The sweep table (the columns of sweep.csv, [`plan::row`], and each failed member's reason
+/// apart) as a dict of lists.
 fn table<'py>(py: Python<'py>, results: &[MemberResult]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let col = |f: &dyn Fn(&MemberResult) -> f64| -> Vec<f64> { results.iter().map(f).collect() };
-    d.set_item("frequency", col(&|r| r.member.frequency))?;
-    d.set_item("gamma", col(&|r| r.member.gamma))?;
-    d.set_item(
-        "replica",
-        results.iter().map(|r| r.member.replica).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "seed",
-        results.iter().map(|r| r.member.seed).collect::<Vec<_>>(),
-    )?;
-    d.set_item("settle_time", col(&|r| r.settle_time))?;
-    d.set_item("final_delta", col(&|r| r.final_delta))?;
-    d.set_item("mean_delta", col(&|r| r.mean_delta))?;
-    d.set_item("enrichment_bottom", col(&|r| r.enrichment[0]))?;
-    d.set_item("enrichment_middle", col(&|r| r.enrichment[1]))?;
-    d.set_item("enrichment_top", col(&|r| r.enrichment[2]))?;
-    d.set_item(
-        "state",
-        results.iter().map(|r| r.state.name()).collect::<Vec<_>>(),
-    )?;
+    let rows: Vec<_> = results.iter().map(plan::row).collect();
+    let Some(first) = rows.first() else {
+        // no member: the columns, empty
+        let none = MemberResult::failed(Default::default(), String::new());
+        for (name, _) in plan::row(&none) {
+            d.set_item(name, Vec::<f64>::new())?;
+        }
+        d.set_item("reason", Vec::<Option<String>>::new())?;
+        return Ok(d);
+    };
+    for (k, (name, cell)) in first.iter().enumerate() {
+        let column = rows.iter().map(|r| &r[k].1);
+        match cell {
+            plan::Cell::Number(..) => d.set_item(
+                name,
+                column
+                    .map(|c| match c {
+                        plan::Cell::Number(x, _) => *x,
+                        _ => f64::NAN,
+                    })
+                    .collect::<Vec<_>>(),
+            )?,
+            plan::Cell::Count(_) => d.set_item(
+                name,
+                column
+                    .map(|c| match c {
+                        plan::Cell::Count(k) => *k,
+                        _ => 0,
+                    })
+                    .collect::<Vec<_>>(),
+            )?,
+            plan::Cell::State(..) => d.set_item(
+                name,
+                column
+                    .map(|c| match c {
+                        plan::Cell::State(s, _) => *s,
+                        _ => "",
+                    })
+                    .collect::<Vec<_>>(),
+            )?,
+        }
+    }
     d.set_item(
         "reason",
         results.iter().map(|r| r.reason.clone()).collect::<Vec<_>>(),

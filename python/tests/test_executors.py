@@ -155,10 +155,10 @@ def test_run_many_reads_what_the_cache_holds(scratch):
     first = vibrobed.run_many(runs, cache=scratch / "cache")
     with ProcessPoolExecutor(max_workers=2) as ex:
         again = vibrobed.run_many(runs, executor=ex, cache=scratch / "cache")
-    print(first[["seed", "final_delta", "ran"]], again[["seed", "ran"]])
+    print(first[["seed", "final_segregation", "ran"]], again[["seed", "ran"]])
     assert list(first["ran"]) == [True, True] and list(again["ran"]) == [False, False]
     assert list(first["seed"]) == [1, 2]
-    assert list(first["final_delta"]) == list(again["final_delta"])
+    assert list(first["final_segregation"]) == list(again["final_segregation"])
     run = vibrobed.read_run(first["folder"][0])
     assert len(run.series["t"]) > 0
 

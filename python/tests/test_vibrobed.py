@@ -425,12 +425,16 @@ def test_sweep_gives_the_table_vibrobed_sweep_writes(scratch):
                     "30:30:1", "--gamma", "2:3:1", "--duration", "0.05", "--backend", "cpu",
                     "--quiet", "--out", scratch / "cli")
     assert code == 0, err
-    print({k: list(table[k]) for k in ["gamma", "mean_delta", "state"]})
+    print({k: list(table[k]) for k in ["gamma", "mean_segregation", "state"]})
     assert list(table["gamma"]) == [2.0, 3.0]
     assert (scratch / "py" / "phase-diagram.png").exists()
     ours = (scratch / "py" / "sweep.csv").read_text()
     theirs = (scratch / "cli" / "sweep.csv").read_text()
     assert ours == theirs, "the same sweep, another table"
+    # one set of column names: the table's are sweep.csv's, and a failed member's reason
+    header = ours.splitlines()[0].split(",")
+    print("columns:", list(table.keys()))
+    assert list(table.keys()) == header + ["reason"]
     with pytest.raises(ValueError, match="--gamma|gamma"):
         vibrobed.sweep(VACUUM, frequency=30.0, gamma="3:2:1")
 
@@ -493,7 +497,7 @@ def test_sweep_arguments_and_out_follow_the_clis_rules(scratch):
     csv = (out / "sweep.csv").read_text()
     again = vibrobed.sweep(small, gamma=[2.0], out=out, **args)
     # the members come back from sweep.csv, as the CLI's do when it goes on
-    assert list(again["mean_delta"]) == pytest.approx(list(first["mean_delta"]), abs=1e-8)
+    assert list(again["mean_segregation"]) == pytest.approx(list(first["mean_segregation"]), abs=1e-8)
     assert (out / "sweep.csv").read_text() == csv
     with pytest.raises(ValueError, match="holds another sweep.*overwrite=True") as e:
         vibrobed.sweep(small, gamma=[3.0], out=out, **args)

@@ -374,8 +374,8 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
     goes on from the members in its sweep.csv, one holding another sweep raises ValueError
     unless `overwrite`. `replicas` and `threads` (members run at once on the CPU; default one
     per logical CPU) are whole numbers from 1. Returns the table (a DataFrame with pandas, else a dict of
-    arrays): frequency, gamma, replica, seed, settle_time, final_delta, mean_delta,
-    enrichment_bottom/middle/top, state. `progress`: a bar of the members' shaking on
+    arrays): frequency, gamma, replica, seed, settle_time, final_segregation, mean_segregation,
+    enrichment_bottom/middle/top, state (sweep.csv's columns) and reason. `progress`: a bar of the members' shaking on
     sys.stderr (None, the default: where it is a terminal; True: always; False: never).
 
     `executor` (any concurrent.futures.Executor: a ProcessPoolExecutor, Dask's

@@ -4,7 +4,6 @@
 use super::SweepArgs;
 use anyhow::Result;
 use vibrobed::app::run::prepare;
-use vibrobed::app::sweep::MemberResult;
 use vibrobed::app::sweep::MAX_MEMBERS;
 use vibrobed::sim::backend::Backend;
 
@@ -141,32 +140,6 @@ fn where_run(
     }
 }
 
-/// The table of the sweep: the members `done` before and those `ran` now, in the order of
-/// the plan `all`; a member whose bed failed is a row of state failed, with why. Also how many
-/// were interrupted, and the failures' reasons.
-fn gather(
-    all: &[vibrobed::app::sweep::Member],
-    done: Vec<MemberResult>,
-    ran: &[vibrobed::app::sweep::Member],
-    results: Vec<Result<MemberResult>>,
-) -> (Vec<MemberResult>, usize, Vec<String>) {
-    let mut finished = done;
-    let (mut interrupted, mut failed) = (0, Vec::new());
-    for (m, r) in ran.iter().zip(results) {
-        match r {
-            Ok(r) => finished.push(r),
-            Err(e) if vibrobed::common::stop::is_interrupted(&e) => interrupted += 1,
-            Err(e) => {
-                let reason = format!("{e:#}");
-                failed.push(reason.clone());
-                finished.push(MemberResult::failed(m.clone(), reason));
-            }
-        }
-    }
-    finished.sort_by_key(|r| all.iter().position(|m| *m == r.member));
-    (finished, interrupted, failed)
-}
-
 /// The members not yet in `out`'s sweep.csv run here (CPU threads or GPU ensembles), the
 /// table written in the plan's order.
 fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
@@ -174,11 +147,7 @@ fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
     // one sweep in a folder at a time: held until sweep.csv is written
     let _lock = vibrobed::io::lock::lock(&a.out, "the sweep")?;
     let done = vibrobed::app::sweep::continue_from(&a.out, base, all, a.overwrite)?;
-    let members: Vec<_> = all
-        .iter()
-        .filter(|m| !done.iter().any(|r| r.member == **m))
-        .cloned()
-        .collect();
+    let members = vibrobed::app::sweep::to_run(all, &done);
     if !done.is_empty() {
         eprintln!(
             "note: going on with the sweep in {}: {} of {} members are already in its sweep.csv",
@@ -213,19 +182,24 @@ fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
             );
         }
     };
-    let choice = a.gpu.choice();
-    let results = vibrobed::app::sweep::run_members_on(
-        gpu.as_ref(),
+    let outcome = vibrobed::app::sweep::run_rest(
+        Some(&a.out),
         base,
+        all,
+        done,
         &members,
+        gpu.as_ref(),
         threads,
-        choice,
+        a.gpu.choice(),
         progress,
     );
-    let on = where_run(gpu.as_ref(), base, members.len(), threads);
     bar.finish_and_clear();
-    let (results, interrupted, failed) = gather(all, done, &members, results);
-    vibrobed::app::sweep::finish(&a.out, &results)?;
+    let on = where_run(gpu.as_ref(), base, members.len(), threads);
+    let vibrobed::app::sweep::Outcome {
+        table: results,
+        interrupted,
+        failed,
+    } = outcome?;
     if interrupted > 0 {
         vibrobed::common::stop::kept(format!(
             "{} of {} members in {}; run the same command again to go on",

@@ -43,8 +43,8 @@ pub fn parse_csv(text: &str, origin: &str) -> Result<Vec<MemberResult>> {
         out.push(MemberResult {
             member,
             settle_time: num(4)?,
-            final_delta: num(5)?,
-            mean_delta: num(6)?,
+            final_segregation: num(5)?,
+            mean_segregation: num(6)?,
             enrichment: [num(7)?, num(8)?, num(9)?],
             state: State::parse(f[10]).ok_or_else(bad)?,
             reason: None,
@@ -115,41 +115,77 @@ pub fn write_csv(path: &Path, results: &[MemberResult]) -> Result<()> {
     Ok(())
 }
 
+/// A cell of the sweep table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    /// A figure, as sweep.csv prints it.
+    Number(f64, Print),
+    Count(u64),
+    /// The member's state, and why it failed.
+    State(&'static str, Option<String>),
+}
+
+/// How sweep.csv prints a figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Print {
+    /// As Rust prints it (the point's frequency and Γ as given).
+    Plain,
+    /// Six digits after the point, in exponent form.
+    Exp6,
+    /// Four digits after the point.
+    Fixed4,
+}
+
+/// The sweep table's columns and a member's cells in them: the one list of names sweep.csv
+/// and Python's `sweep()` and `sweep_table()` use.
+pub fn row(r: &MemberResult) -> [(&'static str, Cell); 11] {
+    let m = &r.member;
+    let n = |x: f64, p: Print| Cell::Number(x, p);
+    [
+        ("frequency", n(m.frequency, Print::Plain)),
+        ("gamma", n(m.gamma, Print::Plain)),
+        ("replica", Cell::Count(m.replica as u64)),
+        ("seed", Cell::Count(m.seed)),
+        ("settle_time", n(r.settle_time, Print::Exp6)),
+        ("final_segregation", n(r.final_segregation, Print::Exp6)),
+        ("mean_segregation", n(r.mean_segregation, Print::Exp6)),
+        ("enrichment_bottom", n(r.enrichment[0], Print::Fixed4)),
+        ("enrichment_middle", n(r.enrichment[1], Print::Fixed4)),
+        ("enrichment_top", n(r.enrichment[2], Print::Fixed4)),
+        ("state", Cell::State(r.state.name(), r.reason.clone())),
+    ]
+}
+
+impl Cell {
+    /// The cell as sweep.csv writes it (a figure of a failed member: nan).
+    fn csv(&self) -> String {
+        match self {
+            Cell::Number(x, _) if x.is_nan() => "nan".into(),
+            Cell::Number(x, Print::Plain) => x.to_string(),
+            Cell::Number(x, Print::Exp6) => format!("{x:.6e}"),
+            Cell::Number(x, Print::Fixed4) => format!("{x:.4}"),
+            Cell::Count(k) => k.to_string(),
+            Cell::State(_, Some(reason)) => failure_field(reason),
+            Cell::State(name, None) => name.to_string(),
+        }
+    }
+}
+
 /// The header of sweep.csv.
-pub const CSV_HEADER: &str = "frequency,gamma,replica,seed,settle_time,final_segregation,mean_segregation,enrichment_bottom,enrichment_middle,enrichment_top,state\n";
+pub fn csv_header() -> String {
+    let names: Vec<&str> = row(&MemberResult::failed(Member::default(), String::new()))
+        .iter()
+        .map(|(name, _)| *name)
+        .collect();
+    names.join(",") + "\n"
+}
 
 /// sweep.csv's text: the header, then one row per member.
 pub fn csv_text(results: &[MemberResult]) -> String {
-    let mut t = String::from(CSV_HEADER);
+    let mut t = csv_header();
     for r in results {
-        let m = &r.member;
-        if let Some(reason) = &r.reason {
-            let _ = writeln!(
-                t,
-                "{},{},{},{},nan,nan,nan,nan,nan,nan,{}",
-                m.frequency,
-                m.gamma,
-                m.replica,
-                m.seed,
-                failure_field(reason)
-            );
-            continue;
-        }
-        let _ = writeln!(
-            t,
-            "{},{},{},{},{:.6e},{:.6e},{:.6e},{:.4},{:.4},{:.4},{}",
-            m.frequency,
-            m.gamma,
-            m.replica,
-            m.seed,
-            r.settle_time,
-            r.final_delta,
-            r.mean_delta,
-            r.enrichment[0],
-            r.enrichment[1],
-            r.enrichment[2],
-            r.state.name()
-        );
+        let cells: Vec<String> = row(r).iter().map(|(_, c)| c.csv()).collect();
+        let _ = writeln!(t, "{}", cells.join(","));
     }
     t
 }

@@ -38,15 +38,16 @@ mod runner;
 
 pub use diagram::{phase_diagram, point_states};
 pub use files::{
-    collect, continue_from, csv_text, emit_jobs, finish, member_from_run, parse_csv, read_csv,
-    write_csv, Plan, CSV_HEADER,
+    collect, continue_from, csv_header, csv_text, emit_jobs, finish, member_from_run, parse_csv,
+    read_csv, row, write_csv, Cell, Plan, Print,
 };
 pub(crate) use recorder::Recorder;
 
 /// Most members of one sweep.
 pub const MAX_MEMBERS: usize = 100_000;
 pub use runner::{
-    run_ensemble, run_member, run_member_gpu, run_member_on, run_members_on, validate_members,
+    run_ensemble, run_member, run_member_gpu, run_member_on, run_members_on, run_rest, to_run,
+    validate_members, Outcome,
 };
 
 /// An enrichment within this of 1 counts as no enrichment.
@@ -147,7 +148,7 @@ pub fn parse_range(flag: &str, text: &str) -> Result<Vec<f64>> {
 }
 
 /// One member of the ensemble: a point and a replica.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Member {
     pub frequency: f64,
     pub gamma: f64,
@@ -195,9 +196,9 @@ pub struct MemberResult {
     pub member: Member,
     /// How long the member settled before the shaking began, s.
     pub settle_time: f64,
-    pub final_delta: f64,
+    pub final_segregation: f64,
     /// Mean segregation index over the second half of the series.
-    pub mean_delta: f64,
+    pub mean_segregation: f64,
     pub enrichment: [f64; 3],
     pub state: State,
     /// Why the member failed (state `failed`; its figures are NaN).
@@ -212,8 +213,8 @@ impl MemberResult {
         MemberResult {
             member,
             settle_time: f64::NAN,
-            final_delta: f64::NAN,
-            mean_delta: f64::NAN,
+            final_segregation: f64::NAN,
+            mean_segregation: f64::NAN,
             enrichment: [f64::NAN; 3],
             state: State::Failed,
             reason: Some(reason),
@@ -236,7 +237,7 @@ pub(crate) fn summarise(
     particles: Vec<Particle>,
 ) -> MemberResult {
     let half = &deltas[deltas.len() / 2..];
-    let mean_delta = half.iter().sum::<f64>() / half.len().max(1) as f64;
+    let mean_segregation = half.iter().sum::<f64>() / half.len().max(1) as f64;
     let second = &profiles[profiles.len() / 2..];
     let mut e = [0.0; 3];
     for p in second {
@@ -250,8 +251,8 @@ pub(crate) fn summarise(
     MemberResult {
         member,
         settle_time,
-        final_delta: *deltas.last().unwrap_or(&f64::NAN),
-        mean_delta,
+        final_segregation: *deltas.last().unwrap_or(&f64::NAN),
+        mean_segregation,
         enrichment: e,
         state: classify(e),
         reason: None,

@@ -1,10 +1,12 @@
 //! Running the members: one on the CPU or a GPU, many on CPU threads, and what each records.
 
+use super::files::finish;
 use super::*;
 use crate::app::drive::{self, Flow, WallTimes};
 use crate::app::sweep::ensemble::run_members;
 use crate::common::cadence::Cadence;
 use crate::common::stop::interrupted;
+use crate::common::stop::is_interrupted;
 use crate::common::stop::Interrupted;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
@@ -12,6 +14,7 @@ use crate::sim::backend::choose_step;
 use crate::sim::backend::GpuChoice;
 use crate::sim::driver::Driver;
 use crate::sim::fill::fill;
+use std::path::Path;
 
 /// Runs one member on the CPU, on the calling thread. Records at the steps `vibrobed run`
 /// writes them: series rows every `series_interval`, snapshots every `snapshot_interval`, and
@@ -139,4 +142,65 @@ pub fn run_members_on(
             run_ensemble(base, members, threads, || progress(steps))
         }
     }
+}
+
+/// What a sweep run in this process came to ([`run_rest`]).
+pub struct Outcome {
+    /// The table: the members done before and those run now, in the plan's order; a member
+    /// whose bed failed is a row of state failed, with why; one stopped by a signal is left out.
+    pub table: Vec<MemberResult>,
+    /// Members stopped by a signal.
+    pub interrupted: usize,
+    /// The failed members' reasons.
+    pub failed: Vec<String>,
+}
+
+/// The members of the plan `all` not among `done` (those an earlier run of the same sweep left
+/// in its sweep.csv), in the plan's order.
+pub fn to_run(all: &[Member], done: &[MemberResult]) -> Vec<Member> {
+    all.iter()
+        .filter(|m| !done.iter().any(|r| r.member == **m))
+        .cloned()
+        .collect()
+}
+
+/// The rest of a sweep, for `vibrobed sweep` and Python's `sweep()`: `members` of the plan
+/// `all` of `base` run on `gpu` or `threads` CPU threads ([`run_members_on`], `progress` as
+/// there), gathered with those `done` before into the table in the plan's order, written with
+/// its phase diagram into `out` when given.
+#[allow(clippy::too_many_arguments)]
+pub fn run_rest(
+    out: Option<&Path>,
+    base: &Scenario,
+    all: &[Member],
+    done: Vec<MemberResult>,
+    members: &[Member],
+    gpu: Option<&GpuContext>,
+    threads: usize,
+    choice: GpuChoice,
+    progress: impl Fn(u64) + Sync,
+) -> Result<Outcome> {
+    let results = run_members_on(gpu, base, members, threads, choice, progress);
+    let mut table = done;
+    let (mut interrupted, mut failed) = (0, Vec::new());
+    for (m, r) in members.iter().zip(results) {
+        match r {
+            Ok(r) => table.push(r),
+            Err(e) if is_interrupted(&e) => interrupted += 1,
+            Err(e) => {
+                let reason = format!("{e:#}");
+                failed.push(reason.clone());
+                table.push(MemberResult::failed(m.clone(), reason));
+            }
+        }
+    }
+    table.sort_by_key(|r| all.iter().position(|m| *m == r.member));
+    if let Some(dir) = out {
+        finish(dir, &table)?;
+    }
+    Ok(Outcome {
+        table,
+        interrupted,
+        failed,
+    })
 }
