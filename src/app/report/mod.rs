@@ -18,15 +18,19 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 mod between;
+mod case;
 pub mod jobs;
 pub mod judge;
 mod measure;
 mod pictures;
 mod runs;
 mod seed;
+mod table;
+mod tests_of_chance;
 mod text;
 
 use between::between;
+use case::{case_runs, judge_claims, run_figure};
 use judge::{
     miss, number, paired_change, seeds_to_decide, sign_test, signed, verdict, Stats, Verdict,
 };
@@ -36,147 +40,13 @@ use runs::{
     LeftOut, Want,
 };
 pub use seed::{claims, seed_duration, seed_finding, seed_times, study, study_link, Claim, CASES};
+use table::{case_rows, md_cell, section};
 use text::{HEADER, THRESHOLDS};
 
 /// The analysis of one case's run folder (docs/analysis.md), as `vibrobed analyze` writes
 /// it into the folder: for a report judged per phenomenon.
 pub fn analyse_case(dir: &Path) -> Result<Value> {
     analyze::analyze(dir).with_context(|| format!("analysing the case in {}", dir.display()))
-}
-
-/// The statistics of a claim's figure over analysed runs (None: no run gave it), and the
-/// runs that did not give it (null or absent in their analysis, or not finite), by name.
-fn stats_of(c: &Claim, runs: &[Analysed]) -> (Option<Stats>, Vec<String>) {
-    let of = if c.measure.is_count() {
-        Stats::of_presence
-    } else {
-        Stats::of
-    };
-    let v: Vec<Option<f64>> = runs
-        .iter()
-        .map(|r| {
-            c.measure
-                .value(&r.analysis, r.a_omega)
-                .filter(|x| x.is_finite())
-        })
-        .collect();
-    let missing = runs
-        .iter()
-        .zip(&v)
-        .filter(|(_, x)| x.is_none())
-        .map(|(r, _)| r.name.clone())
-        .collect();
-    (of(&v), missing)
-}
-
-/// A claim's figure run by run, with the run's seed (the runs whose figure is measured).
-fn seeded(c: &Claim, runs: &[Analysed]) -> Vec<(u64, f64)> {
-    runs.iter()
-        .filter_map(|r| {
-            let seed = r.run["scenario"]["seed"].as_u64()?;
-            let x = c.measure.value(&r.analysis, r.a_omega)?;
-            x.is_finite().then_some((seed, x))
-        })
-        .collect()
-}
-
-/// The statistics of a figure of run.json over runs.
-fn run_figure(runs: &[Analysed], f: impl Fn(&Value) -> Option<f64>) -> Option<Stats> {
-    Stats::of(&runs.iter().map(|r| f(&r.run)).collect::<Vec<_>>())
-}
-
-/// One phenomenon of one case, judged.
-struct Judged {
-    claim: Claim,
-    air: Option<Stats>,
-    vacuum: Option<Stats>,
-    verdict: Verdict,
-    vacuum_verdict: Option<Verdict>,
-    /// air − vacuum seed by seed ([`paired_change`]).
-    change: Option<(Stats, Option<bool>)>,
-    /// The runs judged whose figure is not measured (left out of its statistics), by name.
-    unmeasured: Vec<String>,
-}
-
-/// Text for a Markdown table cell: a `|` in it would end the cell, so it is escaped.
-fn md_cell(text: &str) -> String {
-    text.replace('|', "\\|")
-}
-
-fn cell(s: &Option<Stats>, digits: usize) -> String {
-    s.as_ref().map_or("—".into(), |s| s.cell(digits))
-}
-
-/// "air − vacuum" for the table: the difference, its s.e., and whether the air changes it.
-fn change_cell(j: &Judged) -> String {
-    let Some((s, changes)) = &j.change else {
-        return "—".into();
-    };
-    let d = j.claim.measure.digits();
-    let n = s.values.len();
-    let pairs = if n == 1 { "1 pair" } else { "pairs" };
-    if j.claim.measure.is_count() && n >= 2 {
-        let plus = s.values.iter().filter(|&&x| x > 0.0).count();
-        let minus = s.values.iter().filter(|&&x| x < 0.0).count();
-        return format!(
-            "{} ({n} pairs; {plus} up, {minus} down): {}",
-            signed(s.mean, d),
-            if *changes == Some(true) {
-                format!("changes, sign test p = {:.3}", sign_test(plus, minus))
-            } else {
-                format!("sign test p = {:.3}", sign_test(plus, minus))
-            }
-        );
-    }
-    match changes {
-        Some(true) => format!(
-            "{} ± {} ({n} {pairs}): changes",
-            signed(s.mean, d),
-            number(s.se, d)
-        ),
-        Some(false) => format!(
-            "{} ± {} ({n} {pairs}): 95 % interval holds 0",
-            signed(s.mean, d),
-            number(s.se, d)
-        ),
-        None => format!("{} ({pairs})", signed(s.mean, d)),
-    }
-}
-
-/// The sentence of a phenomenon that does not agree: which side the figure is on, by how much.
-fn why_not(case: &str, j: &Judged) -> Option<String> {
-    let s = j.air.as_ref()?;
-    let d = j.claim.measure.digits();
-    let m = miss(s.mean, j.claim.side);
-    let (lo, hi) = s.interval();
-    let ci = if s.values.len() < 2 {
-        "one seed, no interval".to_string()
-    } else if lo.is_finite() && hi.is_finite() {
-        format!("95 % interval {} to {}", signed(lo, d), signed(hi, d))
-    } else {
-        "no interval: the seeds' spread is undefined".to_string()
-    };
-    match j.verdict {
-        Verdict::Agrees | Verdict::NotMeasured => None,
-        Verdict::Differs => Some(format!(
-            "**{}** differs: {} {} with air ({ci}), the seed's side {}; it misses by {}; {}",
-            j.claim.phenomenon,
-            j.claim.measure.figure(),
-            signed(s.mean, d),
-            j.claim.side,
-            number(m, d),
-            study(case, j.claim.phenomenon).map_or("no study of it yet".to_string(), |name| {
-                format!("its study: {}", study_link(name))
-            })
-        )),
-        Verdict::Undecided => Some(format!(
-            "**{}** undecided: {} {} with air ({ci}) straddles {}",
-            j.claim.phenomenon,
-            j.claim.measure.figure(),
-            signed(s.mean, d),
-            j.claim.side
-        )),
-    }
 }
 
 /// The report's arguments checked before any work, and before anything is created: the cases
@@ -265,51 +135,11 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             scenario: &scenario,
             vacuum,
         };
-        let mut air = judged_runs(cases, &kept, &all, name, &want(false), &mut left, &mut seen)?;
-        let mut vac = judged_runs(
-            cases,
-            &kept,
-            &all,
-            &format!("{name}-vacuum"),
-            &want(true),
-            &mut left,
-            &mut seen,
-        )?;
-        // one analysis version a case: that of its newest run with air
-        let version = |r: &Analysed| r.analysis["analysis_version"].as_u64().unwrap_or(1);
-        if let Some(v) = air.iter().map(version).max() {
-            for side in [&mut air, &mut vac] {
-                side.retain(|r| {
-                    let of = version(r);
-                    if of != v {
-                        left.push(LeftOut {
-                            run: r.name.clone(),
-                            why: format!(
-                                "its figures are of analysis version {of}, the case's runs with air of version {v} (figures of two definitions are not set side by side): run the case again, or analyse its folders, with this vibrobed"
-                            ),
-                        });
-                    }
-                    of == v
-                });
-            }
-        }
+        let (air, vac) = case_runs(cases, &kept, &all, name, want, &mut left, &mut seen)?;
         if air.is_empty() {
-            // no run with air to judge: the case is not in the table; its runs are listed
-            for r in &vac {
-                left.push(LeftOut {
-                    run: r.name.clone(),
-                    why: format!("no run of `{name}` with air is judged to set it beside"),
-                });
-            }
             continue;
         }
         names.push(name.clone());
-        // the case's length: its longest run (a run the health check stopped is shorter)
-        let sim = air
-            .iter()
-            .chain(&vac)
-            .filter_map(|r| r.run["simulated_seconds"].as_f64())
-            .fold(f64::NAN, f64::max);
         for r in air.iter().chain(&vac) {
             if let Some(why) = stopped_by_health_check(&r.run) {
                 stopped.push((r.name.clone(), why));
@@ -324,92 +154,51 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             .filter(|(_, v)| v.is_finite())
             .collect();
         gas_by_case.push((name.clone(), gas_speed));
-        let judged: Vec<Judged> = claims(name)
-            .into_iter()
-            .map(|c| {
-                let (a, mut unmeasured) = stats_of(&c, &air);
-                let in_vacuum = !c.air_only && !vac.is_empty();
-                let v = if in_vacuum {
-                    let (v, missing) = stats_of(&c, &vac);
-                    unmeasured.extend(missing);
-                    v
-                } else {
-                    None
-                };
-                let change = in_vacuum
-                    .then(|| {
-                        paired_change(&seeded(&c, &air), &seeded(&c, &vac), c.measure.is_count())
-                    })
-                    .flatten();
-                Judged {
-                    verdict: verdict(a.as_ref(), c.side),
-                    vacuum_verdict: in_vacuum.then(|| verdict(v.as_ref(), c.side)),
-                    change,
-                    claim: c,
-                    air: a,
-                    vacuum: v,
-                    unmeasured,
-                }
-            })
-            .collect();
-        let halted = |runs: &[Analysed]| match runs
-            .iter()
-            .filter(|r| stopped_by_health_check(&r.run).is_some())
-            .count()
-        {
-            0 => String::new(),
-            k => format!(" ({k} stopped)"),
-        };
-        for (k, j) in judged.iter().enumerate() {
-            tally[j.verdict as usize] += 1;
-            if let (Verdict::Undecided, Some(a)) = (j.verdict, &j.air) {
-                let n = a.values.len();
-                to_decide.push(match seeds_to_decide(a, j.claim.side) {
-                    Some(m) if m <= 10 => format!(
-                        "{name}, {}: {m} seeds at today's mean and spread (has {n})",
-                        j.claim.phenomenon
-                    ),
-                    _ => format!(
-                        "{name}, {}: more than 10 seeds at today's mean and spread (has {n}): the mean lies near the threshold",
-                        j.claim.phenomenon
-                    ),
-                });
-            }
-            let d = j.claim.measure.digits();
-            let (case, seeds, simulated) = if k == 0 {
-                (
-                    format!("[{name}](#{name})"),
-                    format!(
-                        "{}{}, {}{}",
-                        air.len(),
-                        halted(&air),
-                        vac.len(),
-                        halted(&vac)
-                    ),
-                    format!("{} s", number(sim, 2)),
-                )
-            } else {
-                Default::default()
-            };
-            let _ = writeln!(
-                md,
-                "| {case} | {seeds} | {simulated} | {} | {} | {} | {} | {} | **{}** | {} | {} | {} |",
-                j.claim.phenomenon,
-                j.claim.seed_says,
-                md_cell(j.claim.measure.figure()),
-                j.claim.side,
-                cell(&j.air, d),
-                j.verdict,
-                cell(&j.vacuum, d),
-                j.vacuum_verdict.map_or("—".into(), |v| v.to_string()),
-                change_cell(j),
-            );
-        }
+        let judged = judge_claims(name, &air, &vac);
+        case_rows(
+            &mut md,
+            name,
+            &judged,
+            (&air, &vac),
+            &mut tally,
+            &mut to_decide,
+        );
         sections.push_str(&section(name, &air, &vac, &judged, &pictures, &rel)?);
     }
     // the claims that set one case beside another
     let between_md = between(&gas_by_case, &mut tally);
     md.push_str(&between_md);
+    notes(
+        &mut md,
+        cases,
+        &all,
+        &names,
+        tally,
+        &stopped,
+        &to_decide,
+        (left, &seen),
+    );
+    md.push_str(THRESHOLDS);
+    md.push_str(&sections);
+    std::fs::write(out, md)?;
+    Ok(names.len())
+}
+
+/// The notes under the table: the tally of verdicts, the paper's cases not run, the runs the
+/// health check stopped, what would decide each undecided verdict, and every run left out
+/// with why (those the cases left out, `left`, and those no case took up: not in `seen`, or in
+/// folders that hold no finished run).
+#[allow(clippy::too_many_arguments)]
+fn notes(
+    md: &mut String,
+    cases: &Path,
+    all: &[String],
+    names: &[String],
+    tally: [usize; 4],
+    stopped: &[(String, String)],
+    to_decide: &[String],
+    (mut left, seen): (Vec<LeftOut>, &[String]),
+) {
     let [agrees, undecided, differs, unmeasured] = tally;
     let _ = writeln!(
         md,
@@ -433,7 +222,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             md,
             "\nRuns the health check stopped, judged with their figures up to the stop (leaving them out would keep only the calmer runs, and break their pairs):\n"
         );
-        for (run, why) in &stopped {
+        for (run, why) in stopped {
             let _ = writeln!(md, "- `{run}`, stopped: {}.", md_cell(why));
         }
     }
@@ -442,7 +231,7 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             md,
             "\nWhat would decide the undecided verdicts: the seeds (with air) at which the 95 % interval would clear the threshold if the mean and the seeds' spread stayed as they are (an estimate to plan runs by, not a promise; each case is to be run to a decision or to 10 seeds):\n"
         );
-        for t in &to_decide {
+        for t in to_decide {
             let _ = writeln!(md, "- {t}.");
         }
     }
@@ -472,104 +261,6 @@ pub fn report(cases: &Path, out: &Path) -> Result<usize> {
             say!("left out {}: {}", l.run, l.why);
         }
     }
-    md.push_str(THRESHOLDS);
-    md.push_str(&sections);
-    std::fs::write(out, md)?;
-    Ok(names.len())
-}
-
-/// One case's section: what the seed says, how each phenomenon that does not agree misses,
-/// the settled start over the seeds, the wall time, the pictures of the first seed.
-fn section(
-    name: &str,
-    air: &[Analysed],
-    vac: &[Analysed],
-    judged: &[Judged],
-    pictures: &Path,
-    rel: &str,
-) -> Result<String> {
-    let first = &air[0];
-    let sim = first.run["simulated_seconds"].as_f64().unwrap_or(f64::NAN);
-    let description = first.run["scenario"]["description"].as_str().unwrap_or("");
-    let mut s = String::new();
-    let _ = writeln!(s, "\n## {name}\n\n{description}\n");
-    let _ = writeln!(s, "Seed: {}.\n", seed_finding(name));
-    let notes: Vec<String> = judged.iter().filter_map(|j| why_not(name, j)).collect();
-    if notes.is_empty() && !judged.is_empty() {
-        let _ = writeln!(s, "Every phenomenon the seed states here agrees.\n");
-    }
-    for n in notes {
-        let _ = writeln!(s, "- {n}.");
-    }
-    for j in judged {
-        if !j.unmeasured.is_empty() {
-            let runs: Vec<String> = j.unmeasured.iter().map(|n| format!("`{n}`")).collect();
-            let v = first.analysis["analysis_version"].as_u64().unwrap_or(1);
-            let why = if v < analyze::ANALYSIS_VERSION {
-                format!(
-                    "the case's runs are of analysis version {v}, made before this figure: run the case again to measure it"
-                )
-            } else {
-                "null or absent in the analysis".to_string()
-            };
-            let _ = writeln!(
-                s,
-                "- {} is not measured in {} ({why}): left out of its statistics.",
-                j.claim.measure.figure(),
-                runs.join(", ")
-            );
-        }
-    }
-    let d0 = |runs: &[Analysed]| {
-        cell(
-            &run_figure(runs, |j| j["settled"]["segregation_index"].as_f64()),
-            4,
-        )
-    };
-    let wall = |runs: &[Analysed]| {
-        run_figure(runs, |j| j["wall_seconds"].as_f64()).map_or("—".into(), |w| number(w.mean, 0))
-    };
-    let _ = writeln!(
-        s,
-        "\nSettled start Δ(0): {} with air, {} in vacuum. Simulated {} s after settling; mean wall time a run {} s with air, {} s in vacuum ({}).\n",
-        d0(air),
-        d0(vac),
-        number(sim, 2),
-        wall(air),
-        wall(vac),
-        air[0].run["device"].as_str().unwrap_or("device not recorded")
-    );
-    if sim + 1e-6 < seed_duration(name) {
-        let _ = writeln!(
-            s,
-            "This run is {} s, the seed's about {} s: slow processes (rolls, heaping, the chambers' separation) may not have developed.\n",
-            number(sim, 2),
-            seed_duration(name)
-        );
-    }
-    if let Some(c) = &first.chambers {
-        let _ = writeln!(
-            s,
-            "Particles per chamber at the end (first seed, with air): {c}.\n"
-        );
-    }
-    // the pictures of the first seed: drawn from its records, or those an earlier report drew
-    let kept_md = pictures.join("runs").join(format!("{name}.pictures.md"));
-    match &first.dir {
-        Some(dir) => {
-            let md = pictures::draw(name, dir, &run_model(dir)?, sim, pictures, rel)?;
-            std::fs::write(&kept_md, &md)
-                .with_context(|| format!("cannot write {}", kept_md.display()))?;
-            s.push_str(&md);
-        }
-        None => match std::fs::read_to_string(&kept_md) {
-            Ok(md) => s.push_str(&md),
-            Err(_) => s.push_str(
-                "*No pictures: the first seed's records were not at hand for this report or an earlier one.*\n",
-            ),
-        },
-    }
-    Ok(s)
 }
 
 #[cfg(test)]
