@@ -19,6 +19,7 @@ use std::path::Path;
 
 mod between;
 mod case;
+mod faults;
 pub mod jobs;
 pub mod judge;
 mod measure;
@@ -31,14 +32,12 @@ mod text;
 
 use between::between;
 use case::{case_runs, judge_claims, run_figure};
+use faults::{stopped_by_health_check, Want};
 use judge::{
     miss, number, paired_change, seeds_to_decide, sign_test, signed, verdict, Stats, Verdict,
 };
 pub use measure::Measure;
-use runs::{
-    case_scenario, judged_runs, run_names, stopped_by_health_check, unfinished_folders, Analysed,
-    LeftOut, Want,
-};
+use runs::{case_scenario, judged_runs, run_names, unfinished_folders, Analysed, LeftOut};
 pub use seed::{claims, seed_duration, seed_finding, seed_times, study, study_link, Claim, CASES};
 use table::{case_rows, md_cell, section};
 use text::{HEADER, THRESHOLDS};

@@ -13,158 +13,181 @@ impl Scenario {
     /// The checks of [`Scenario::validate`] that need the derived model (once every field is
     /// sane on its own).
     pub(super) fn check_model(&self, v: &mut Checker) {
-        let (c, t) = (&self.container, &self.time);
         // Checks that need the derived model: only once the basic values are sane.
         if v.errors.is_empty() {
-            let counts = self.species_counts();
-            let area: f64 = self
-                .species
-                .iter()
-                .zip(&counts)
-                .map(|(s, &n)| n as f64 * std::f64::consts::PI * s.diameter * s.diameter / 4.0)
-                .sum();
-            let capacity =
-                LOOSE_PACKING * c.width * (self.particles.x_max - self.particles.x_min) * c.height;
-            if area > capacity {
-                v.fail(
-                    "particles.count",
-                    self.particles.count,
-                    &format!(
-                        "more particles than fit the container at a loose packing: they cover {:.3e} m² \
-                         but {} × the fill's width × height = {:.3e} m²",
-                        area, LOOSE_PACKING, capacity
-                    ),
-                );
-            }
-            let d_max = self.d_max();
-            if d_max >= c.width || d_max >= c.height {
-                v.fail(
-                    "species[].diameter",
-                    d_max,
-                    "a particle must be smaller than the container",
-                );
-            }
-            if let Some(tr) = &self.tracer {
-                let k = self.tracer_species(tr);
-                if counts[k] == 0 {
-                    v.fail(
-                        "tracer.species",
-                        format!("{:?}", self.species[k].name),
-                        "that species has no particles at this count",
-                    );
-                }
-            }
-            if let Some(dt) = t.delta_t {
-                let limit = C_MAX * self.time_scale();
-                if dt > limit {
-                    v.fail(
-                        "time.delta_t",
-                        Num(dt),
-                        &format!(
-                            "above the stability limit {:.4e} s (= {} √(m_min/K_max); the contact time is {:.4e} s)",
-                            limit,
-                            C_MAX,
-                            self.contact_time_min()
-                        ),
-                    );
-                }
-            }
-            // grids a step can afford: the neighbour grid of one diameter, the gas grid
-            let d_max = self.d_max();
-            let n = self.particles.count as f64;
-            let cells = (c.width / d_max) * (c.height / d_max);
-            let budget = MAX_GRID_CELLS.min(GRID_CELLS_FREE.max(GRID_CELLS_PER_PARTICLE * n));
-            if cells > budget {
-                v.fail(
-                    "container.width",
-                    format!("{} m (height {} m)", c.width, c.height),
-                    &format!(
-                        "the container is {:.3e} × {:.3e} diameters ({cells:.3e} cells of one diameter) \
-                         for {n} particles; the budget is {budget:.3e} cells (at most 2^24, and above \
-                         2^20 at most {GRID_CELLS_PER_PARTICLE} per particle): a step visits every cell, \
-                         so a container mostly empty runs for a long time doing nothing",
-                        c.width / d_max,
-                        c.height / d_max
-                    ),
-                );
-            }
-            if self.gas.enabled {
-                let h = self.gas_cell();
-                let largest = (c.width * c.height / MIN_GAS_CELLS).sqrt();
-                if h > largest {
-                    let given = if self.gas.cell_size.is_some() {
-                        String::new()
-                    } else {
-                        " (unset: 4 × the largest diameter)".to_string()
-                    };
-                    v.fail(
-                        "gas.cell_size",
-                        format!("{}{given}", Num(h)),
-                        &format!(
-                            "a gas cell larger than a quarter of the container ({} m × {} m): the \
-                             grid would be {} × {} cells; at most {:.4e} m (a cell of at most \
-                             1/{MIN_GAS_CELLS} of the container's area)",
-                            Num(c.width),
-                            Num(c.height),
-                            self.gas_grid().0,
-                            self.gas_grid().1,
-                            largest
-                        ),
-                    );
-                }
-                let gas_cells = self.gas_grid().0 * self.gas_grid().1;
-                let budget = MAX_GAS_CELLS.min(262_144f64.max(64.0 * n));
-                if gas_cells > budget {
-                    v.fail(
-                        "gas.cell_size",
-                        h,
-                        &format!(
-                            "{gas_cells:.3e} gas cells for {n} particles; the budget is {budget:.3e} \
-                             (at most {MAX_GAS_CELLS:.0e}, and above 2^18 at most 64 per particle)"
-                        ),
-                    );
-                }
-            }
+            self.check_fit(v);
+            self.check_step_limit(v);
+            self.check_grids(v);
             self.check_derived(v);
         }
         if v.errors.is_empty() {
-            // a step far below the contact time only burns time (and a tiny one underflows)
-            let scale = self.time_scale();
-            let dt = t.delta_t.unwrap_or(t.c.unwrap_or(C_DEFAULT) * scale);
-            let field = if t.delta_t.is_some() {
-                "time.delta_t"
-            } else {
-                "time.c"
-            };
-            let value = t.delta_t.or(t.c).unwrap_or(C_DEFAULT);
-            if !(dt > 0.0 && dt >= C_MIN * scale) {
+            self.check_step_length(v);
+        }
+    }
+
+    /// The particles fit the container at a loose packing, each is smaller than it, and the
+    /// tracer's species has particles.
+    fn check_fit(&self, v: &mut Checker) {
+        let c = &self.container;
+        let counts = self.species_counts();
+        let area: f64 = self
+            .species
+            .iter()
+            .zip(&counts)
+            .map(|(s, &n)| n as f64 * std::f64::consts::PI * s.diameter * s.diameter / 4.0)
+            .sum();
+        let capacity =
+            LOOSE_PACKING * c.width * (self.particles.x_max - self.particles.x_min) * c.height;
+        if area > capacity {
+            v.fail(
+                "particles.count",
+                self.particles.count,
+                &format!(
+                    "more particles than fit the container at a loose packing: they cover {:.3e} m² \
+                     but {} × the fill's width × height = {:.3e} m²",
+                    area, LOOSE_PACKING, capacity
+                ),
+            );
+        }
+        let d_max = self.d_max();
+        if d_max >= c.width || d_max >= c.height {
+            v.fail(
+                "species[].diameter",
+                d_max,
+                "a particle must be smaller than the container",
+            );
+        }
+        if let Some(tr) = &self.tracer {
+            let k = self.tracer_species(tr);
+            if counts[k] == 0 {
                 v.fail(
-                    field,
-                    Num(value),
-                    &format!(
-                        "a step of {dt:.4e} s is below {C_MIN} √(m_min/K_max) = {:.4e} s, far shorter than accuracy needs",
-                        C_MIN * scale
-                    ),
+                    "tracer.species",
+                    format!("{:?}", self.species[k].name),
+                    "that species has no particles at this count",
                 );
-            } else if dt > 0.0 && t.duration / dt > MAX_STEPS {
-                // a step below a nanosecond is the stiffness's doing, not the duration's
-                let (k_field, k) = self.stiffest();
-                let (field, value) = if dt < 1e-9 {
-                    (k_field.clone(), k)
-                } else {
-                    ("time.duration".to_string(), t.duration)
-                };
+            }
+        }
+    }
+
+    /// A Δt given is within the stability limit.
+    fn check_step_limit(&self, v: &mut Checker) {
+        let t = &self.time;
+        if let Some(dt) = t.delta_t {
+            let limit = C_MAX * self.time_scale();
+            if dt > limit {
                 v.fail(
-                    &field,
-                    Num(value),
+                    "time.delta_t",
+                    Num(dt),
                     &format!(
-                        "time.duration = {} s would take {:.3e} steps of Δt = {dt:.4e} s (Δt = c·√(m_min/K_max), \
-                         K_max = {k:e} N/m from {k_field}); at most {MAX_STEPS:.0e} steps in one run",
-                        t.duration,
-                        t.duration / dt
+                        "above the stability limit {:.4e} s (= {} √(m_min/K_max); the contact time is {:.4e} s)",
+                        limit,
+                        C_MAX,
+                        self.contact_time_min()
                     ),
                 );
             }
+        }
+    }
+
+    /// The grids a step can afford: the neighbour grid of one diameter, the gas grid.
+    fn check_grids(&self, v: &mut Checker) {
+        let c = &self.container;
+        let d_max = self.d_max();
+        let n = self.particles.count as f64;
+        let cells = (c.width / d_max) * (c.height / d_max);
+        let budget = MAX_GRID_CELLS.min(GRID_CELLS_FREE.max(GRID_CELLS_PER_PARTICLE * n));
+        if cells > budget {
+            v.fail(
+                "container.width",
+                format!("{} m (height {} m)", c.width, c.height),
+                &format!(
+                    "the container is {:.3e} × {:.3e} diameters ({cells:.3e} cells of one diameter) \
+                     for {n} particles; the budget is {budget:.3e} cells (at most 2^24, and above \
+                     2^20 at most {GRID_CELLS_PER_PARTICLE} per particle): a step visits every cell, \
+                     so a container mostly empty runs for a long time doing nothing",
+                    c.width / d_max,
+                    c.height / d_max
+                ),
+            );
+        }
+        if self.gas.enabled {
+            let h = self.gas_cell();
+            let largest = (c.width * c.height / MIN_GAS_CELLS).sqrt();
+            if h > largest {
+                let given = if self.gas.cell_size.is_some() {
+                    String::new()
+                } else {
+                    " (unset: 4 × the largest diameter)".to_string()
+                };
+                v.fail(
+                    "gas.cell_size",
+                    format!("{}{given}", Num(h)),
+                    &format!(
+                        "a gas cell larger than a quarter of the container ({} m × {} m): the \
+                         grid would be {} × {} cells; at most {:.4e} m (a cell of at most \
+                         1/{MIN_GAS_CELLS} of the container's area)",
+                        Num(c.width),
+                        Num(c.height),
+                        self.gas_grid().0,
+                        self.gas_grid().1,
+                        largest
+                    ),
+                );
+            }
+            let gas_cells = self.gas_grid().0 * self.gas_grid().1;
+            let budget = MAX_GAS_CELLS.min(262_144f64.max(64.0 * n));
+            if gas_cells > budget {
+                v.fail(
+                    "gas.cell_size",
+                    h,
+                    &format!(
+                        "{gas_cells:.3e} gas cells for {n} particles; the budget is {budget:.3e} \
+                         (at most {MAX_GAS_CELLS:.0e}, and above 2^18 at most 64 per particle)"
+                    ),
+                );
+            }
+        }
+    }
+
+    /// The step is not far below the contact time (it only burns time, and a tiny one
+    /// underflows), and the run takes at most [`MAX_STEPS`] of them.
+    fn check_step_length(&self, v: &mut Checker) {
+        let t = &self.time;
+        let scale = self.time_scale();
+        let dt = t.delta_t.unwrap_or(t.c.unwrap_or(C_DEFAULT) * scale);
+        let field = if t.delta_t.is_some() {
+            "time.delta_t"
+        } else {
+            "time.c"
+        };
+        let value = t.delta_t.or(t.c).unwrap_or(C_DEFAULT);
+        if !(dt > 0.0 && dt >= C_MIN * scale) {
+            v.fail(
+                field,
+                Num(value),
+                &format!(
+                    "a step of {dt:.4e} s is below {C_MIN} √(m_min/K_max) = {:.4e} s, far shorter than accuracy needs",
+                    C_MIN * scale
+                ),
+            );
+        } else if dt > 0.0 && t.duration / dt > MAX_STEPS {
+            // a step below a nanosecond is the stiffness's doing, not the duration's
+            let (k_field, k) = self.stiffest();
+            let (field, value) = if dt < 1e-9 {
+                (k_field.clone(), k)
+            } else {
+                ("time.duration".to_string(), t.duration)
+            };
+            v.fail(
+                &field,
+                Num(value),
+                &format!(
+                    "time.duration = {} s would take {:.3e} steps of Δt = {dt:.4e} s (Δt = c·√(m_min/K_max), \
+                     K_max = {k:e} N/m from {k_field}); at most {MAX_STEPS:.0e} steps in one run",
+                    t.duration,
+                    t.duration / dt
+                ),
+            );
         }
     }
 

@@ -2,9 +2,9 @@
 //! strobe snapshots the figures read (the start-up transient left out, one a period of the
 //! bed's motion), with analysis.json's record of that choice.
 
-use super::{column, num, RunRecords};
+use super::{column, num, nums, RunRecords, PROFILE_BIN_D};
 use crate::common::model::{Model, G};
-use crate::measure::analysis::{flight, strobe};
+use crate::measure::analysis::{flight, mean, strobe};
 use anyhow::Result;
 use serde_json::{json, Value};
 
@@ -132,4 +132,51 @@ pub fn strobe_choice(rec: &RunRecords) -> Result<(strobe::Choice, Value)> {
         "note": note,
     });
     Ok((choice, v))
+}
+
+/// The flight figures of `analysis.json`: each whole cycle's flight from the series, and the
+/// void layers of the snapshots (or the strobe's).
+pub(super) fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
+    let s = &rec.model.scenario;
+    let (cyc, in_cycles) = bed_flight(rec)?;
+    let (dur, hgt) = flight::mean_flight(&cyc);
+    let frames = if rec.snapshots.is_empty() {
+        &rec.strobe
+    } else {
+        &rec.snapshots
+    };
+    let bin = PROFILE_BIN_D * d;
+    let voids: Vec<Vec<f64>> = frames
+        .iter()
+        .map(|f| flight::voids(&flight::packing(&f.grains, s.container.width, bin), bin))
+        .collect();
+    let with = voids.iter().filter(|v| !v.is_empty()).count();
+    let heavy = s.densest_species() as u32;
+    let lifted = (s.densest_species() != s.lightest_species()).then(|| {
+        frames
+            .iter()
+            .zip(&voids)
+            .filter(|(f, v)| flight::heavy_lifted(&f.grains, v, heavy))
+            .count()
+    });
+    Ok(json!({
+        "definition": "per whole base cycle from series.csv: time the base bears under 5 % of the bed's weight; rise of the centre of mass above the base; void layers: bins under a quarter of the median packing fraction between dense bins",
+        "cycles": cyc.len(),
+        "cycle": cyc.iter().map(|c| c.k).collect::<Vec<_>>(),
+        "duration_s": nums(cyc.iter().map(|c| Some(c.duration))),
+        "height_m": nums(cyc.iter().map(|c| Some(c.height))),
+        "duration_mean_s": num(dur),
+        "duration_mean_cycles": num(mean(in_cycles.iter().copied())),
+        "height_mean_m": num(hgt),
+        "height_mean_diameters": num(hgt.map(|x| x / d)),
+        "void_layers": {
+            "frames": frames.len(),
+            "from": if rec.snapshots.is_empty() { "strobe" } else { "snapshots" },
+            "frames_with_void": num((!frames.is_empty()).then(|| with as f64 / frames.len() as f64)),
+            "frames_with_heavy_lifted": num(lifted.filter(|_| !frames.is_empty()).map(|k| k as f64 / frames.len() as f64)),
+            "heavy_lifted_definition": "a void layer whose particles above hold a heavy number fraction at least 0.2 above those below: a heavy band lifted off a light one",
+            "mean_count": num(mean(voids.iter().map(|v| v.len() as f64))),
+            "mean_height_m": num(mean(voids.iter().flatten().copied())),
+        },
+    }))
 }

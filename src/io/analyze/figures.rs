@@ -1,7 +1,7 @@
 //! The figures of `analysis.json`, one function an observable (docs/analysis.md).
 
-use super::bed::bed_flight;
-use super::{column, num, stop_if_asked, RunRecords, MIN_STROBES};
+use super::bed::flight_json;
+use super::{column, num, nums, stop_if_asked, RunRecords, MIN_STROBES, PROFILE_BIN_D};
 use crate::common::model::G;
 use crate::measure::analysis::convection::{self, Drift};
 use crate::measure::analysis::gas::{self, GasMean};
@@ -12,8 +12,6 @@ use crate::measure::diagnostics::partitions;
 use anyhow::{anyhow, Result};
 use serde_json::{json, Value};
 
-/// Bins of the profiles: this many mean diameters.
-pub const PROFILE_BIN_D: f64 = 1.0;
 /// Cells of the intensity of segregation: this many mean diameters a side.
 pub const INTENSITY_CELL_D: f64 = 3.0;
 /// Cells of the drift field: this many mean diameters a side.
@@ -33,10 +31,6 @@ pub struct Parts {
     /// Its spread: the standard deviation of h(x) over the strobe snapshots, m (none where
     /// fewer than two snapshots have the column).
     pub surface_sd: Vec<Option<f64>>,
-}
-
-fn nums(v: impl IntoIterator<Item = Option<f64>>) -> Value {
-    Value::Array(v.into_iter().map(num).collect())
 }
 
 /// Every k-th of `n` items so that at most [`MAX_POINTS`] remain.
@@ -398,51 +392,6 @@ fn surface_json(rec: &RunRecords, d: f64) -> Surface {
         "tilt_flips_per_s": num(span.map(|s| flips.at.len() as f64 / s)),
     });
     (v, h_mean, surface_sd)
-}
-
-fn flight_json(rec: &RunRecords, d: f64) -> Result<Value> {
-    let s = &rec.model.scenario;
-    let (cyc, in_cycles) = bed_flight(rec)?;
-    let (dur, hgt) = flight::mean_flight(&cyc);
-    let frames = if rec.snapshots.is_empty() {
-        &rec.strobe
-    } else {
-        &rec.snapshots
-    };
-    let bin = PROFILE_BIN_D * d;
-    let voids: Vec<Vec<f64>> = frames
-        .iter()
-        .map(|f| flight::voids(&flight::packing(&f.grains, s.container.width, bin), bin))
-        .collect();
-    let with = voids.iter().filter(|v| !v.is_empty()).count();
-    let heavy = s.densest_species() as u32;
-    let lifted = (s.densest_species() != s.lightest_species()).then(|| {
-        frames
-            .iter()
-            .zip(&voids)
-            .filter(|(f, v)| flight::heavy_lifted(&f.grains, v, heavy))
-            .count()
-    });
-    Ok(json!({
-        "definition": "per whole base cycle from series.csv: time the base bears under 5 % of the bed's weight; rise of the centre of mass above the base; void layers: bins under a quarter of the median packing fraction between dense bins",
-        "cycles": cyc.len(),
-        "cycle": cyc.iter().map(|c| c.k).collect::<Vec<_>>(),
-        "duration_s": nums(cyc.iter().map(|c| Some(c.duration))),
-        "height_m": nums(cyc.iter().map(|c| Some(c.height))),
-        "duration_mean_s": num(dur),
-        "duration_mean_cycles": num(mean(in_cycles.iter().copied())),
-        "height_mean_m": num(hgt),
-        "height_mean_diameters": num(hgt.map(|x| x / d)),
-        "void_layers": {
-            "frames": frames.len(),
-            "from": if rec.snapshots.is_empty() { "strobe" } else { "snapshots" },
-            "frames_with_void": num((!frames.is_empty()).then(|| with as f64 / frames.len() as f64)),
-            "frames_with_heavy_lifted": num(lifted.filter(|_| !frames.is_empty()).map(|k| k as f64 / frames.len() as f64)),
-            "heavy_lifted_definition": "a void layer whose particles above hold a heavy number fraction at least 0.2 above those below: a heavy band lifted off a light one",
-            "mean_count": num(mean(voids.iter().map(|v| v.len() as f64))),
-            "mean_height_m": num(mean(voids.iter().flatten().copied())),
-        },
-    }))
 }
 
 fn chambers_json(rec: &RunRecords, heavy: usize, light: usize) -> Result<Value> {

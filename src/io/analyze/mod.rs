@@ -37,6 +37,14 @@ pub fn num(x: Option<f64>) -> Value {
     x.filter(|v| v.is_finite()).map_or(Value::Null, Value::from)
 }
 
+/// Figures, each a finite number or null.
+pub(super) fn nums(v: impl IntoIterator<Item = Option<f64>>) -> Value {
+    Value::Array(v.into_iter().map(num).collect())
+}
+
+/// Bins of the profiles: this many mean diameters.
+pub const PROFILE_BIN_D: f64 = 1.0;
+
 /// A column of the run's series.csv, by name.
 pub(super) fn column(rec: &RunRecords, name: &str) -> Result<Vec<f64>> {
     rec.series.column(name).ok_or_else(|| {

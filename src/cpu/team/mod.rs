@@ -41,61 +41,13 @@ use std::sync::atomic::{AtomicBool, AtomicI32, AtomicU32, Ordering};
 use std::sync::{Mutex, RwLock};
 use std::time::Instant;
 
+mod gas;
+mod ranges;
+
+use ranges::{balanced, split, sum_shares};
+
 /// Beds at least this large run on a team when there is more than one thread.
 pub const TEAM_THRESHOLD: usize = 512;
-
-fn split(n: usize, threads: usize, t: usize) -> Range<usize> {
-    (n * t / threads)..(n * (t + 1) / threads)
-}
-
-/// Particle ranges of equal work: a particle costs a fixed part plus one per entry of its
-/// neighbour list (as the lists stand at the batch's start). The fill gives ids in spatial
-/// order, so the bottom of the bed, densely packed and on the base, holds more work per id
-/// than its surface. Any cut gives the same bits: every pass is a gather per particle.
-fn balanced(list_count: &[u32], threads: usize) -> Vec<Range<usize>> {
-    const FIXED: u64 = 3;
-    let n = list_count.len();
-    let total: u64 = list_count.iter().map(|&c| FIXED + c as u64).sum();
-    let mut cuts = vec![0usize];
-    let mut acc = 0u64;
-    let mut t = 1;
-    for (i, &c) in list_count.iter().enumerate() {
-        while t < threads && acc >= total * t as u64 / threads as u64 {
-            cuts.push(i);
-            t += 1;
-        }
-        acc += FIXED + c as u64;
-    }
-    while cuts.len() < threads {
-        cuts.push(n);
-    }
-    cuts.push(n);
-    (0..threads).map(|t| cuts[t]..cuts[t + 1]).collect()
-}
-
-/// Sums the threads' private accumulators into `dest` for `cells` (`words` i32 per cell, from
-/// `at` in each thread's buffer) and clears them. Integer sums: the same in any order.
-///
-/// # Safety
-/// No other thread touches these cells' words of any buffer meanwhile.
-unsafe fn sum_shares(
-    private: &[Shared<i32>],
-    at: usize,
-    words: usize,
-    cells: Range<usize>,
-    dest: &[AtomicI32],
-) {
-    let words = words * cells.start..words * cells.end;
-    for (w, out) in words.clone().zip(&dest[words]) {
-        let mut sum = 0i32;
-        for acc in private {
-            let a = &mut acc.part(at + w..at + w + 1)[0];
-            sum = sum.wrapping_add(*a);
-            *a = 0;
-        }
-        out.store(sum, Ordering::Relaxed);
-    }
-}
 
 /// Runs one step per frame on `threads` threads. Returns the index of the step after which a
 /// list or the slots overflowed, if one did.
@@ -387,77 +339,6 @@ impl<'a> Team<'a> {
         false
     }
 
-    /// Thread `m`'s part of a gas pass, and its barriers: the depositions into private
-    /// accumulators summed by cell, the grid's passes on the lead, the particles' reads and
-    /// forces by range.
-    ///
-    /// # Safety
-    /// As [`Team::pass`].
-    unsafe fn gas_pass(&self, m: &mut Member, pass: Pass, frame: &BaseFrame) {
-        let (t, mine) = (m.t, m.mine.clone());
-        match pass {
-            Pass::GasDeposit => {
-                m.t_gas = Instant::now();
-                let kernel = |g: &GasState, acc: &mut [i32]| {
-                    let mine = &self.particles.all()[mine.clone()];
-                    gas_deposit_private(&g.g, frame, mine, acc);
-                };
-                self.deposit(m, 0, 1, kernel, |g| &g.vol[..]);
-            }
-            Pass::GasFields => {
-                if t == 0 {
-                    if let Some(g) = self.gas.write().unwrap().as_mut() {
-                        gas_start(g);
-                    }
-                }
-                self.wait(m);
-            }
-            Pass::GasBeta => {
-                let kernel = |g: &GasState, acc: &mut [i32]| {
-                    let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
-                    let mine = &all[mine.clone()];
-                    gas_beta_private(&g.g, frame, mine, &g.eps, &g.cells, acc, reads);
-                };
-                self.deposit(m, 1, DRAG_WORDS, kernel, |g| &g.drag[..]);
-            }
-            // the grid's passes: the lead alone, one after another; the others wait for them
-            // at the barrier after the last
-            Pass::GasPredict
-            | Pass::GasRhs
-            | Pass::GasSolve
-            | Pass::GasCorrect
-            | Pass::GasCells => {
-                if t == 0 {
-                    if let Some(g) = self.gas.write().unwrap().as_mut() {
-                        grid_pass(pass, g, frame);
-                    }
-                }
-                if pass == Pass::GasCells {
-                    self.wait(m);
-                }
-            }
-            // no barrier: what a particle reads of the gas is its own thread's until the next
-            // update
-            Pass::GasDrag => {
-                if let Some(g) = self.gas.read().unwrap().as_ref() {
-                    let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
-                    gas_drag_range(&g.g, frame, &all[mine], &g.cells, reads);
-                }
-                if t == 0 {
-                    *self.gas_seconds.lock().unwrap() += m.t_gas.elapsed().as_secs_f64();
-                }
-            }
-            // the tail adds the gas force unless a list was cut short
-            Pass::GasForce if !self.cut_short.load(Ordering::Relaxed) => {}
-            Pass::GasForce => {
-                let (all, reads) = (self.particles.all(), self.gas_reads.all());
-                let forces = self.forces.part(mine.clone());
-                gas_force_range(frame, &all[mine.clone()], &reads[mine], forces);
-            }
-            _ => unreachable!("{} is not a gas pass", pass.name()),
-        }
-    }
-
     /// The list build: each thread builds its particles' lists and counts their pairs; the
     /// lead lays the pairs out; each fills its particles' pairs and links ([`Pairs::build`],
     /// range by range).
@@ -597,32 +478,5 @@ impl<'a> Team<'a> {
         // the count's, before it can set one), so the threads agree on whether to stop
         self.overflow[1].load(Ordering::Relaxed) > 0
             || self.list_overflow[1].load(Ordering::Relaxed) > 0
-    }
-
-    /// A deposition into the gas grid: `kernel(gas, acc)` of this thread's particles into its
-    /// own accumulators (`words` per cell, from `at` cells' worth of words in), a barrier,
-    /// then this thread's share of the cells summed over every thread's into `dest(gas)`, and
-    /// a barrier.
-    ///
-    /// # Safety
-    /// As [`Team::pass`].
-    unsafe fn deposit(
-        &self,
-        m: &mut Member,
-        at: usize,
-        words: usize,
-        kernel: impl FnOnce(&GasState, &mut [i32]),
-        dest: impl FnOnce(&GasState) -> &[AtomicI32],
-    ) {
-        let cells = self.gas_cells;
-        if let Some(g) = self.gas.read().unwrap().as_ref() {
-            kernel(g, self.private[m.t].part(at * cells..(at + words) * cells));
-        }
-        self.wait(m);
-        if let Some(g) = self.gas.read().unwrap().as_ref() {
-            let share = split(cells, self.threads, m.t);
-            sum_shares(&self.private, at * cells, words, share, dest(g));
-        }
-        self.wait(m);
     }
 }
