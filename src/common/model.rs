@@ -355,6 +355,43 @@ impl Model {
                 ),
             );
         }
+        let t_c_min = self.contact_lines(&mut line);
+        line("shortest contact time", format!("{:.4e} s", t_c_min));
+        line(
+            "time step Δt",
+            format!(
+                "{:.4e} s ({:.1} steps per contact)",
+                self.delta_t,
+                t_c_min / self.delta_t
+            ),
+        );
+        line(
+            "stability limit on Δt",
+            format!("{:.4e} s", self.delta_t_limit),
+        );
+        line(
+            "steps per simulated second",
+            format!("{:.0}", self.steps_per_second()),
+        );
+        line(
+            "steps for the run",
+            format!("{:.0}", (s.time.duration / self.delta_t).ceil()),
+        );
+        line(
+            "cell grid",
+            format!(
+                "{} × {} cells of {:.4e} m × {:.4e} m",
+                self.params.grid_nx, self.params.grid_nz, self.params.cell[0], self.params.cell[1]
+            ),
+        );
+        self.gas_lines(&mut line);
+        out
+    }
+
+    /// The report's lines of each pair's reduced mass and contact time (and against the
+    /// walls); returns the shortest contact time, s.
+    fn contact_lines(&self, line: &mut impl FnMut(&str, String)) -> f64 {
+        let s = &self.scenario;
         let mut t_c_min = f64::INFINITY;
         for a in 0..s.species.len() {
             for b in a..s.species.len() {
@@ -389,34 +426,12 @@ impl Model {
                 s.contact.wall.delta_r()
             ),
         );
-        line("shortest contact time", format!("{:.4e} s", t_c_min));
-        line(
-            "time step Δt",
-            format!(
-                "{:.4e} s ({:.1} steps per contact)",
-                self.delta_t,
-                t_c_min / self.delta_t
-            ),
-        );
-        line(
-            "stability limit on Δt",
-            format!("{:.4e} s", self.delta_t_limit),
-        );
-        line(
-            "steps per simulated second",
-            format!("{:.0}", self.steps_per_second()),
-        );
-        line(
-            "steps for the run",
-            format!("{:.0}", (s.time.duration / self.delta_t).ceil()),
-        );
-        line(
-            "cell grid",
-            format!(
-                "{} × {} cells of {:.4e} m × {:.4e} m",
-                self.params.grid_nx, self.params.grid_nz, self.params.cell[0], self.params.cell[1]
-            ),
-        );
+        t_c_min
+    }
+
+    /// The report's lines of the gas grid, its step and its top.
+    fn gas_lines(&self, line: &mut impl FnMut(&str, String)) {
+        let s = &self.scenario;
         match &self.gas {
             None => line("gas", "off (vacuum)".into()),
             Some(g) => {
@@ -444,7 +459,6 @@ impl Model {
                 );
             }
         }
-        out
     }
 }
 

@@ -251,6 +251,47 @@ fn begin(model: Model, opts: &RunOptions) -> Result<Simulation> {
     Ok(Simulation::new(model, engine))
 }
 
+/// The run's settling and shaking ([`drive::run`]) into `files`, after the note that nothing is
+/// kept yet where the bed settles from its fill; the error of a failed run names its last good
+/// checkpoint.
+fn shake(
+    sim: &mut Simulation,
+    drive: &mut Driver,
+    files: &mut Files,
+    opts: &RunOptions,
+    start: Instant,
+    walls: &mut WallTimes,
+) -> Result<Flow> {
+    let dir = &opts.out;
+    if drive.settles() && drive.last_checkpoint.is_none() {
+        kept(format!(
+            "nothing yet in {} (the bed was settling)",
+            dir.display()
+        ));
+    }
+    files.start(sim, drive, opts.progress, start);
+    let mut go = |drive: &mut Driver| {
+        let never = &mut || false;
+        drive::run(drive, sim, files, &interrupted, never, walls)
+    };
+    let mut flow = go(drive);
+    // a finished run that keeps a checkpoint keeps it at its end, not where an earlier
+    // session stopped: lengthening it (`resume --duration`) goes on from there
+    if matches!(flow, Ok(Flow::Done)) && checkpoint::path(dir).exists() {
+        drive.checkpoint_at_end();
+        flow = go(drive);
+    }
+    files.finish();
+    flow.map_err(|e| match e {
+        // a file that cannot be written says so itself
+        Failure::Records(e) => e,
+        Failure::Health { .. } => {
+            with_checkpoint(format!("{e}; the run stops"), dir, drive.last_checkpoint)
+        }
+        e => with_checkpoint(e, dir, drive.last_checkpoint),
+    })
+}
+
 /// The run from where `drive` stands: the rest of the settling (when the bed still settles),
 /// then the shaking, record by record ([`drive::run`]). A run that fails writes `run.json`
 /// with status "failed" and the reason before the error goes up.
@@ -284,35 +325,7 @@ fn go(
             sim.time()
         )),
         (_, Some(e)) => Err(e),
-        _ => {
-            if drive.settles() && drive.last_checkpoint.is_none() {
-                kept(format!(
-                    "nothing yet in {} (the bed was settling)",
-                    dir.display()
-                ));
-            }
-            files.start(&sim, &drive, opts.progress, start);
-            let mut go = |drive: &mut Driver| {
-                let never = &mut || false;
-                drive::run(drive, &mut sim, &mut files, &interrupted, never, &mut walls)
-            };
-            let mut flow = go(&mut drive);
-            // a finished run that keeps a checkpoint keeps it at its end, not where an earlier
-            // session stopped: lengthening it (`resume --duration`) goes on from there
-            if matches!(flow, Ok(Flow::Done)) && checkpoint::path(&dir).exists() {
-                drive.checkpoint_at_end();
-                flow = go(&mut drive);
-            }
-            files.finish();
-            flow.map_err(|e| match e {
-                // a file that cannot be written says so itself
-                Failure::Records(e) => e,
-                Failure::Health { .. } => {
-                    with_checkpoint(format!("{e}; the run stops"), &dir, drive.last_checkpoint)
-                }
-                e => with_checkpoint(e, &dir, drive.last_checkpoint),
-            })
-        }
+        _ => shake(&mut sim, &mut drive, &mut files, opts, start, &mut walls),
     };
     let segment = start.elapsed().as_secs_f64();
     let summary = RunSummary {

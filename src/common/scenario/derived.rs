@@ -265,6 +265,12 @@ impl Scenario {
                 false,
             );
         }
+        self.check_step_fits(v, &m);
+    }
+
+    /// The step `m` derives fits the base's period and the snapshots' interval, and the gas
+    /// solve's tolerance is one its f32 resolves.
+    fn check_step_fits(&self, v: &mut Checker, m: &Model) {
         let dt = m.delta_t;
         if dt as f32 <= 0.0 || dt.is_nan() {
             return; // the step checks below say why
