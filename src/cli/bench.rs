@@ -7,6 +7,78 @@ use vibrobed::sim::backend::{Backend, GpuStepArg};
 
 /// Times the settled and the shaken Mixture A bed at each size (or an ensemble), as
 /// `vibrobed bench` prints it.
+/// One bed size at rest and shaken: each GPU executor of `steps` (unless the backend is the
+/// CPU), side by side, then the CPU (when `cpu`).
+fn bed_sizes(
+    n: u32,
+    backend: Backend,
+    cpu: bool,
+    steps: &[GpuStep],
+    adapter: Option<&str>,
+    (budget, workgroup): (f64, Option<u32>),
+) {
+    for shaken in [false, true] {
+        if backend != Backend::Cpu {
+            let results = bench::bench_gpu(adapter, n, shaken, budget, steps, workgroup);
+            for (r, step) in results.iter().zip(steps) {
+                match r {
+                    Ok(r) => vibrobed::say!("{}", bench::format_result(r)),
+                    Err(e) => {
+                        vibrobed::say!("gpu {:<7} N = {n:>7}: not run: {e}", step.name())
+                    }
+                }
+            }
+            say_ratio(&results);
+        }
+        if cpu {
+            vibrobed::say!(
+                "{}",
+                bench::format_result(&bench::bench_cpu(n, shaken, budget))
+            );
+        }
+    }
+}
+
+/// Mixture A of 1000, shaken, with air against vacuum: on the GPU executors `steps` (unless
+/// the backend is the CPU) and on the CPU (when `cpu`).
+fn air_against_vacuum(
+    backend: Backend,
+    cpu: bool,
+    steps: &[GpuStep],
+    adapter: Option<&str>,
+    workgroup: Option<u32>,
+) {
+    vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
+    let mut on: Vec<Vec<GpuStep>> = if cpu { vec![Vec::new()] } else { Vec::new() };
+    if backend != Backend::Cpu {
+        on.insert(0, steps.to_vec());
+    }
+    for gpu in on {
+        let n_steps = if gpu.is_empty() { 20_000 } else { 2000 };
+        let results = bench::bench_air(&gpu, adapter, n_steps, workgroup);
+        for r in &results {
+            match r {
+                Ok((air, vacuum, share)) => vibrobed::say!(
+                    "{:<11} with air {:.3e} particle-steps/s (median {:.3e}), vacuum {:.3e}: the gas takes {:.0} % of a step (medians){}",
+                    format!("{} {}", air.backend, air.executor).trim_end(),
+                    air.particle_steps_per_second,
+                    air.particle_steps_per_second * air.seconds / air.median_seconds,
+                    vacuum.particle_steps_per_second,
+                    100.0 * share,
+                    air.dispatches_per_step
+                        .map_or(String::new(), |d| format!("; {d:.3} dispatches/step with air"))
+                ),
+                Err(e) => vibrobed::say!("not run: {e}"),
+            }
+        }
+        let air: Vec<Result<bench::BenchResult, String>> = results
+            .into_iter()
+            .map(|r| r.map(|(air, _, _)| air))
+            .collect();
+        say_ratio(&air);
+    }
+}
+
 pub fn bench(args: &super::BenchArgs) -> Result<()> {
     let (backend, adapter, budget, workgroup) = (
         Backend::from(args.backend),
@@ -62,60 +134,19 @@ pub fn bench(args: &super::BenchArgs) -> Result<()> {
     }
     drop(gpu);
     for &n in &sizes {
-        for shaken in [false, true] {
-            if backend != Backend::Cpu {
-                let results =
-                    bench::bench_gpu(adapter.as_deref(), n, shaken, budget, &steps, workgroup);
-                for (r, step) in results.iter().zip(&steps) {
-                    match r {
-                        Ok(r) => vibrobed::say!("{}", bench::format_result(r)),
-                        Err(e) => {
-                            vibrobed::say!("gpu {:<7} N = {n:>7}: not run: {e}", step.name())
-                        }
-                    }
-                }
-                say_ratio(&results);
-            }
-            if cpu {
-                vibrobed::say!(
-                    "{}",
-                    bench::format_result(&bench::bench_cpu(n, shaken, budget))
-                );
-            }
-        }
+        bed_sizes(
+            n,
+            backend,
+            cpu,
+            &steps,
+            adapter.as_deref(),
+            (budget, workgroup),
+        );
     }
     if args.no_air {
         return Ok(());
     }
-    vibrobed::say!("Mixture A, 1000 particles, shaken, with air against vacuum:");
-    let mut on: Vec<Vec<GpuStep>> = if cpu { vec![Vec::new()] } else { Vec::new() };
-    if backend != Backend::Cpu {
-        on.insert(0, steps.clone());
-    }
-    for gpu in on {
-        let n_steps = if gpu.is_empty() { 20_000 } else { 2000 };
-        let results = bench::bench_air(&gpu, adapter.as_deref(), n_steps, workgroup);
-        for r in &results {
-            match r {
-                Ok((air, vacuum, share)) => vibrobed::say!(
-                    "{:<11} with air {:.3e} particle-steps/s (median {:.3e}), vacuum {:.3e}: the gas takes {:.0} % of a step (medians){}",
-                    format!("{} {}", air.backend, air.executor).trim_end(),
-                    air.particle_steps_per_second,
-                    air.particle_steps_per_second * air.seconds / air.median_seconds,
-                    vacuum.particle_steps_per_second,
-                    100.0 * share,
-                    air.dispatches_per_step
-                        .map_or(String::new(), |d| format!("; {d:.3} dispatches/step with air"))
-                ),
-                Err(e) => vibrobed::say!("not run: {e}"),
-            }
-        }
-        let air: Vec<Result<bench::BenchResult, String>> = results
-            .into_iter()
-            .map(|r| r.map(|(air, _, _)| air))
-            .collect();
-        say_ratio(&air);
-    }
+    air_against_vacuum(backend, cpu, &steps, adapter.as_deref(), workgroup);
     Ok(())
 }
 
