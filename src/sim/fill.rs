@@ -99,6 +99,71 @@ fn species_order(model: &Model, rng: &mut Rng, layer: usize) -> (Vec<u32>, Optio
     }
 }
 
+/// The row `row` of the fill marched from `order[next]` on, within `x_lo..x_hi`: each member's
+/// place in `order` and its x, m, the slack spread over the gaps of each segment (a segment
+/// ends at `obstacle`, the tracer's span on the base's row).
+fn march_row(
+    order: &[u32],
+    next: usize,
+    row: usize,
+    (x_lo, x_hi): (f64, f64),
+    radius: &dyn Fn(usize) -> f64,
+    obstacle: Option<(f64, f64)>,
+    gap: f64,
+) -> Result<Vec<(usize, f64)>, FillError> {
+    // march the row: (place in `order`, x); a new segment starts past the obstacle
+    let mut members: Vec<(usize, f64)> = Vec::new();
+    let mut segments: Vec<(usize, f64)> = Vec::new(); // (first member, right bound)
+    let mut x = x_lo
+        + if row % 2 == 1 {
+            radius(order[next] as usize)
+        } else {
+            0.0
+        };
+    let mut seg_start = 0;
+    let mut k = next;
+    while k < order.len() {
+        let r = radius(order[k] as usize);
+        let mut cx = x + r * CLEAR;
+        if let Some((a, b)) = obstacle {
+            if cx + r > a && cx - r < b {
+                segments.push((seg_start, a));
+                seg_start = members.len();
+                x = x.max(b);
+                cx = x + r * CLEAR;
+            }
+        }
+        if cx + r * CLEAR > x_hi {
+            break;
+        }
+        members.push((k, cx));
+        x = cx + r + gap;
+        k += 1;
+    }
+    segments.push((seg_start, x_hi));
+    if members.is_empty() {
+        return Err(FillError(format!(
+            "initial fill: a particle of {} m does not fit the fill's width ({} m)",
+            2.0 * radius(order[next] as usize),
+            x_hi - x_lo
+        )));
+    }
+    // spread each segment's slack over its gaps
+    for (s_idx, &(first, right)) in segments.iter().enumerate() {
+        let end = segments.get(s_idx + 1).map_or(members.len(), |s| s.0);
+        if end <= first {
+            continue;
+        }
+        let (last, cx) = members[end - 1];
+        let slack = (right - (cx + radius(order[last] as usize) * CLEAR)).max(0.0);
+        let m = (end - first) as f64;
+        for (j, member) in members[first..end].iter_mut().enumerate() {
+            member.1 += slack * j as f64 / m;
+        }
+    }
+    Ok(members)
+}
+
 /// The dense fill: rows from the base up, each marched from left to right with a small gap
 /// (odd rows start half a diameter in, so that rows nest), the row's slack spread over its
 /// gaps, and every particle dropped straight down onto the base or the particles below.
@@ -143,56 +208,15 @@ fn dense(model: &Model) -> Result<Vec<Particle>, FillError> {
         if interrupted() {
             return Err(FillError("interrupted while filling".into()));
         }
-        // march the row: (place in `order`, x); a new segment starts past the obstacle
-        let mut members: Vec<(usize, f64)> = Vec::new();
-        let mut segments: Vec<(usize, f64)> = Vec::new(); // (first member, right bound)
-        let mut x = x_lo
-            + if row % 2 == 1 {
-                radius(order[next] as usize)
-            } else {
-                0.0
-            };
-        let mut seg_start = 0;
-        let mut k = next;
-        while k < order.len() {
-            let r = radius(order[k] as usize);
-            let mut cx = x + r * CLEAR;
-            if let Some((a, b)) = obstacle.filter(|_| row == 0) {
-                if cx + r > a && cx - r < b {
-                    segments.push((seg_start, a));
-                    seg_start = members.len();
-                    x = x.max(b);
-                    cx = x + r * CLEAR;
-                }
-            }
-            if cx + r * CLEAR > x_hi {
-                break;
-            }
-            members.push((k, cx));
-            x = cx + r + gap;
-            k += 1;
-        }
-        segments.push((seg_start, x_hi));
-        if members.is_empty() {
-            return Err(FillError(format!(
-                "initial fill: a particle of {} m does not fit the fill's width ({} m)",
-                2.0 * radius(order[next] as usize),
-                x_hi - x_lo
-            )));
-        }
-        // spread each segment's slack over its gaps
-        for (s_idx, &(first, right)) in segments.iter().enumerate() {
-            let end = segments.get(s_idx + 1).map_or(members.len(), |s| s.0);
-            if end <= first {
-                continue;
-            }
-            let (last, cx) = members[end - 1];
-            let slack = (right - (cx + radius(order[last] as usize) * CLEAR)).max(0.0);
-            let m = (end - first) as f64;
-            for (j, member) in members[first..end].iter_mut().enumerate() {
-                member.1 += slack * j as f64 / m;
-            }
-        }
+        let members = march_row(
+            &order,
+            next,
+            row,
+            (x_lo, x_hi),
+            &radius,
+            obstacle.filter(|_| row == 0),
+            gap,
+        )?;
         for &(k, cx) in &members {
             let sp = order[k] as usize;
             let r = radius(sp);
