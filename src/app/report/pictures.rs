@@ -74,11 +74,26 @@ pub(crate) fn draw(
         "\n\n*Frames at {which}: t = {}{missing}; glass blue, bronze red, the tracer green.*\n",
         times.join(", ")
     );
-    let half = files.len().div_ceil(2).max(1);
+    md.push_str(&averages_and_plots(name, run, files.len(), pictures, rel)?);
+    Ok(md)
+}
+
+/// The time-averaged picture of the second half of the run's `snapshots`, its series plot,
+/// and the analysis's pictures, copied into `pictures` for case `name`; the Markdown that
+/// shows them.
+fn averages_and_plots(
+    name: &str,
+    run: &Path,
+    snapshots: usize,
+    pictures: &Path,
+    rel: &str,
+) -> Result<String> {
+    let mut md = String::new();
+    let half = snapshots.div_ceil(2).max(1);
     render_averages(run, half)?;
     let avg = run.join("averaged").join(format!(
         "average-{:06}.png",
-        (files.len().saturating_sub(1)) / half
+        (snapshots.saturating_sub(1)) / half
     ));
     if avg.exists() {
         let file = format!("{name}-average.png");
