@@ -103,41 +103,7 @@ pub struct RenderOptions {
 /// Renders every snapshot to `frames/frame-NNNNNN.png`, the animation `animation.gif`
 /// (and `animation.mp4` when ffmpeg is on the PATH), and `series.png`. Returns the frame count.
 pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
-    if !(opts.scale.is_finite() && opts.scale >= 0.0) {
-        bail!(
-            "--scale = {}: give a positive number of pixels per millimetre (0: the default, \
-             the smallest particle {MIN_PARTICLE_PX} px across)",
-            opts.scale
-        );
-    }
-    let model = run_model(dir)?;
-    if model.gas.is_none() && (opts.overlay != Overlay::None || opts.arrows) {
-        bail!(
-            "{}: the run has no gas (a vacuum scenario), so there is nothing for {} to draw",
-            dir.display(),
-            if opts.arrows { "--arrows" } else { "--overlay" }
-        );
-    }
-    let scale = if opts.scale > 0.0 {
-        opts.scale * 1e3
-    } else {
-        frame_scale(&model)
-    };
-    let sc = Scene {
-        overlay: opts.overlay,
-        arrows: opts.arrows,
-        ..scene(&model, scale)
-    };
-    if !fits(&model, scale) {
-        let (w, h) = sc.size();
-        bail!(
-            "--scale = {} px/mm draws {w} × {h} px frames; the largest is {} px a side, \
-             so give at most {:.1} px/mm",
-            opts.scale,
-            Scene::MAX_SIDE,
-            largest_fitting(&model, scale) / 1e3
-        );
-    }
+    let (model, sc) = render_scene(dir, opts)?;
     let files = snapshot_files(dir)?;
     if files.is_empty() {
         bail!("{}", no_snapshots(dir, &model, "render"));
@@ -192,6 +158,55 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
     }
     bar.finish_and_clear();
     write_gif(&dir.join("animation.gif"), gif_frames)?;
+    encode_mp4(dir, &frames_dir);
+    plot_series(dir)?;
+    render_averages(dir, opts.average)?;
+    Ok(files.len())
+}
+
+/// The run's model and the scene `render` draws it in: the options checked (a positive scale
+/// that fits the largest frame, an overlay or arrows only with gas).
+fn render_scene(dir: &Path, opts: &RenderOptions) -> Result<(Model, Scene)> {
+    if !(opts.scale.is_finite() && opts.scale >= 0.0) {
+        bail!(
+            "--scale = {}: give a positive number of pixels per millimetre (0: the default, \
+             the smallest particle {MIN_PARTICLE_PX} px across)",
+            opts.scale
+        );
+    }
+    let model = run_model(dir)?;
+    if model.gas.is_none() && (opts.overlay != Overlay::None || opts.arrows) {
+        bail!(
+            "{}: the run has no gas (a vacuum scenario), so there is nothing for {} to draw",
+            dir.display(),
+            if opts.arrows { "--arrows" } else { "--overlay" }
+        );
+    }
+    let scale = if opts.scale > 0.0 {
+        opts.scale * 1e3
+    } else {
+        frame_scale(&model)
+    };
+    let sc = Scene {
+        overlay: opts.overlay,
+        arrows: opts.arrows,
+        ..scene(&model, scale)
+    };
+    if !fits(&model, scale) {
+        let (w, h) = sc.size();
+        bail!(
+            "--scale = {} px/mm draws {w} × {h} px frames; the largest is {} px a side, \
+             so give at most {:.1} px/mm",
+            opts.scale,
+            Scene::MAX_SIDE,
+            largest_fitting(&model, scale) / 1e3
+        );
+    }
+    Ok((model, sc))
+}
+
+/// animation.mp4 from the frames, where ffmpeg is installed (nothing otherwise).
+fn encode_mp4(dir: &Path, frames_dir: &Path) {
     if std::process::Command::new("ffmpeg")
         .arg("-version")
         .output()
@@ -209,9 +224,6 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
             .arg(dir.join("animation.mp4"))
             .status();
     }
-    plot_series(dir)?;
-    render_averages(dir, opts.average)?;
-    Ok(files.len())
 }
 
 /// Time-averaged pictures, as in the seed's figures: over each window of `window` snapshots,
