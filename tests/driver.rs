@@ -171,3 +171,28 @@ fn a_bed_out_of_its_container_fails_its_health_check_at_the_record() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_resumed_chunk_that_is_already_whole_ends_there_instead_of_asking_for_no_steps() {
+    // A checkpoint whose settling says its chunk is done (done = chunk) must not leave the
+    // driver asking for zero steps for ever. Mutation-checked: without the check in
+    // decide_settling the host runs out of asks.
+    let m = model(0.01);
+    let fill = packed_fill(&m);
+    let bed = Reading {
+        particles: fill.clone(),
+        forces: None,
+        gas: None,
+    };
+    let mut settling = vibrobed::sim::Settling::new(&m, &fill).unwrap();
+    settling.done = settling.chunk;
+    let mut driver = Driver::resumed(&m, Some(settling), 0, 0.0, 0.0);
+    let (seen, flow) = host(&mut driver, &m, &bed, 100_000);
+    println!("{} asks, first {:?}", seen.len(), seen[0]);
+    assert_eq!(seen[0], Want::Read { forces: false });
+    assert!(!seen.contains(&Want::Advance {
+        steps: 0,
+        at_rest: true
+    }));
+    assert_eq!(flow, Flow::Done);
+}

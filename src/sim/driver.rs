@@ -253,8 +253,9 @@ impl Driver {
         self.pause = true;
     }
 
-    /// What the driver wants now. Asking again before answering asks the same (a
-    /// [`Flow::Paused`] is said once).
+    /// What the driver wants now. Asking again before answering asks the same (a pause the
+    /// host asked for with [`Driver::pause`] is said once; one at `pause_at` as long as the bed
+    /// stands there).
     pub fn poll(&mut self) -> Want {
         match self.next {
             Next::Read(why) => Want::Read {
@@ -282,7 +283,13 @@ impl Driver {
         if std::mem::take(&mut self.pause) {
             return Want::Flow(Flow::Paused);
         }
-        let s = self.settling.as_ref().expect("a settling bed");
+        let s = self.settling.as_mut().expect("a settling bed");
+        if s.done >= s.chunk {
+            // a chunk already whole (a checkpoint that says so): its end is due, not a step
+            s.done = 0;
+            self.next = Next::Read(ReadFor::Chunk);
+            return self.poll();
+        }
         Want::Advance {
             steps: (s.chunk - s.done).min(self.piece.max(1)),
             at_rest: true,
