@@ -283,8 +283,7 @@ fn table<'py>(py: Python<'py>, results: &[MemberResult]) -> PyResult<Bound<'py, 
     let rows: Vec<_> = results.iter().map(plan::row).collect();
     let Some(first) = rows.first() else {
         // no member: the columns, empty
-        let none = MemberResult::failed(Default::default(), String::new());
-        for (name, _) in plan::row(&none) {
+        for name in plan::columns() {
             d.set_item(name, Vec::<f64>::new())?;
         }
         d.set_item("reason", Vec::<Option<String>>::new())?;

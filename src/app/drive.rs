@@ -197,12 +197,6 @@ pub fn run(
         let t0 = Instant::now();
         let settling = driver.settles();
         let want = driver.poll();
-        let took = || t0.elapsed().as_secs_f64();
-        let wall = match (settling, want) {
-            (true, _) => &mut walls.settle,
-            (false, Want::Advance { .. } | Want::Flow(_)) => &mut walls.shake,
-            (false, _) => &mut walls.records,
-        };
         match want {
             Want::Advance { steps, at_rest } => {
                 if pause() {
@@ -230,10 +224,15 @@ pub fn run(
             }
             Want::Flow(flow) => return Ok(flow),
         }
-        *wall += took();
-        if !settling && !matches!(want, Want::Advance { .. }) {
+        let took = t0.elapsed().as_secs_f64();
+        match (settling, want) {
+            (true, _) => walls.settle += took,
+            (false, Want::Advance { .. }) => walls.shake += took,
             // the records are part of the shaking
-            walls.shake += took();
+            (false, _) => {
+                walls.shake += took;
+                walls.records += took;
+            }
         }
     }
 }

@@ -88,10 +88,10 @@ impl GpuGas {
         };
         // a new grid as a new CPU state holds it, every replica's
         let fresh = GasState::new(g);
-        for b in GAS_BUFFERS.iter().filter(|b| b.per != Per::Particle) {
+        for (b, buffer) in GAS_BUFFERS.iter().zip(&gas.buffers) {
             let one = fresh.bytes(b.name);
-            if one.iter().any(|&x| x != 0) {
-                queue.write_buffer(gas.buffer(b.name), 0, &one.repeat(r));
+            if b.per != Per::Particle && one.iter().any(|&x| x != 0) {
+                queue.write_buffer(buffer, 0, &one.repeat(r));
             }
         }
         let named = gas.named(dem);
@@ -144,10 +144,10 @@ impl GpuGas {
 
     /// Writes one CPU gas state per replica into the device buffers, one grid after another.
     pub fn upload(&self, queue: &wgpu::Queue, states: &[&GasState]) {
-        for b in GAS_BUFFERS {
+        for (b, buffer) in GAS_BUFFERS.iter().zip(&self.buffers) {
             let bytes: Vec<u8> = states.iter().flat_map(|s| s.bytes(b.name)).collect();
             if !bytes.is_empty() {
-                queue.write_buffer(self.buffer(b.name), 0, &bytes);
+                queue.write_buffer(buffer, 0, &bytes);
             }
         }
         let control: Vec<GasControl> = states

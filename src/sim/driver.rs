@@ -359,7 +359,7 @@ impl Driver {
 
     /// The first step after `step` at which a shaking bed needs looking at: its next record
     /// or checkpoint, its stop, or its end.
-    pub fn next_look(&self, step: u64) -> u64 {
+    fn next_look(&self, step: u64) -> u64 {
         let mut next = self.cadence.next(step);
         if let Some(k) = self.checkpoint_every {
             next = next.min((step / k + 1) * k);
@@ -486,7 +486,7 @@ impl Driver {
             self.last_checkpoint = Some(self.time());
         }
         self.next = match then {
-            Some(Flow::Paused) | None => Next::Decide,
+            None => Next::Decide,
             Some(flow) => Next::End(flow),
         };
     }

@@ -171,13 +171,17 @@ impl Cell {
     }
 }
 
-/// The header of sweep.csv.
-pub fn csv_header() -> String {
-    let names: Vec<&str> = row(&MemberResult::failed(Member::default(), String::new()))
+/// The sweep table's column names, in [`row`]'s order.
+pub fn columns() -> Vec<&'static str> {
+    row(&MemberResult::failed(Member::default(), String::new()))
         .iter()
         .map(|(name, _)| *name)
-        .collect();
-    names.join(",") + "\n"
+        .collect()
+}
+
+/// The header of sweep.csv.
+pub fn csv_header() -> String {
+    columns().join(",") + "\n"
 }
 
 /// sweep.csv's text: the header, then one row per member.

@@ -38,8 +38,8 @@ mod runner;
 
 pub use diagram::{phase_diagram, point_states};
 pub use files::{
-    collect, continue_from, csv_header, csv_text, emit_jobs, finish, member_from_run, parse_csv,
-    read_csv, row, write_csv, Cell, Plan, Print,
+    collect, columns, continue_from, csv_header, csv_text, emit_jobs, finish, member_from_run,
+    parse_csv, read_csv, row, write_csv, Cell, Plan, Print,
 };
 pub(crate) use recorder::Recorder;
 
