@@ -12,7 +12,7 @@ fn main() {
     let replicas = *args.first().unwrap_or(&64) as u32;
     let steps = *args.get(1).unwrap_or(&20000);
     let gpu_steps = *args.get(2).unwrap_or(&2000);
-    let ctx = match vibrobed::gpu::GpuContext::open(None) {
+    let ctx = match vibrobed::host::gpu::open(None) {
         Ok(c) => Some(c),
         Err(e) => {
             println!("no GPU ensemble: {e}");

@@ -12,7 +12,7 @@ fn main() {
     } else {
         sizes
     };
-    match vibrobed::gpu::GpuContext::open(None) {
+    match vibrobed::host::gpu::open(None) {
         Ok(ctx) => println!("gpu: {}", vibrobed::gpu::describe(&ctx.info)),
         Err(e) => {
             println!("no GPU adapter ({e}); CPU figures only");

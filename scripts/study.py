@@ -493,7 +493,7 @@ def concentrates_excess(frames, heavy, cell, draws, rng):
     """The excess of docs/analysis.md's `local_concentrates` (Danckwerts' intensity of the
     time-mean heavy field over square cells of `cell` m, less its mean over `draws`
     relabellings of the species within height strata, particle by particle) of `frames`
-    [{id: (species, x, z)}], as src/measure/analysis/concentrates.rs forms it."""
+    [{id: (species, x, z)}], as core/src/measure/analysis/concentrates.rs forms it."""
     ids = sorted(frames[0])
     minimum = 3.0 * len(frames)
     visits = {k: {} for k in ids}
@@ -584,7 +584,7 @@ def concentrates_scale(args):
 
 def touching(grains, radius):
     """Which of `grains` {id: (species, x, z)} touch another (centres within 1.2 times the
-    sum of their radii, as src/measure/analysis/surface.rs's `touching`): the others are in
+    sum of their radii, as core/src/measure/analysis/surface.rs's `touching`): the others are in
     flight above the bed, the splash layer. `radius` {id: m}."""
     reach = 2.4 * max(radius.values())
     grid = {}
@@ -601,7 +601,7 @@ def touching(grains, radius):
 
 
 def rolls_by_depth(frames, radius, width, cell):
-    """The roll finder of src/measure/analysis/convection.rs (each column's vertical drift over
+    """The roll finder of core/src/measure/analysis/convection.rs (each column's vertical drift over
     consecutive `frames` less the bed's, each cycle one sample; bands beyond 2 standard errors
     and 0.15 of the largest; a roll at each boundary of an up and a down band) over the whole
     depth, over the particles above the median height of each pair's first frame (the upper

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The browser build: compiles web/ (the library without its native feature, on the page's
-# WebGPU) to wasm, binds it with wasm-bindgen and writes the static page to web/dist/.
+# The browser build: compiles web/ (on the core crate, which has no operating system beneath
+# it; on the page's WebGPU) to wasm, binds it with wasm-bindgen and writes the static page to web/dist/.
 #   scripts/web.sh          build web/dist/ (needs the wasm32-unknown-unknown target and
 #                           wasm-bindgen-cli of the version web/Cargo.toml pins; see web/README.md)
 #   scripts/web.sh serve    build, then serve web/dist/ on http://localhost:${PORT:-8080}/

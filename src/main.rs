@@ -7,7 +7,7 @@ mod cli;
 use vibrobed::sim::backend::Backend;
 
 fn main() -> ExitCode {
-    vibrobed::gpu::give_loader_a_runtime_dir();
+    vibrobed::host::gpu::give_loader_a_runtime_dir();
     let cli = Cli::parse();
     install_signal_handler();
     match real_main(cli) {

@@ -6,13 +6,14 @@ use vibrobed::app::bench::{mixture_a, packed_fill};
 use vibrobed::common::layout::{Particle, Slot, EMPTY, MAX_SLOTS, WALL_ID};
 use vibrobed::common::model::Model;
 use vibrobed::common::rng::Rng;
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::{area_fraction, kinetic_energy, max_overlap, series_row};
 use vibrobed::sim::fill::fill;
 use vibrobed::sim::Simulation;
 
 /// Settles `model`'s bed and averages the base force over 20 ms, sampled every step.
 fn settled(model: &Model) -> (Simulation, f64, f64) {
-    let mut sim = Simulation::cpu(model.clone(), fill(model).unwrap());
+    let mut sim = Simulation::cpu(model.clone(), fill(model).unwrap(), &NATIVE);
     let settle = sim.settle().unwrap();
     let steps = (0.02 / model.delta_t) as u64;
     let mut sum = 0.0;
@@ -225,7 +226,7 @@ fn same_seed_gives_bit_identical_state_on_one_and_two_threads() {
             .unwrap();
         pool.install(|| {
             let model = mixture_a(4000, true);
-            let mut sim = Simulation::cpu(model.clone(), packed_fill(&model));
+            let mut sim = Simulation::cpu(model.clone(), packed_fill(&model), &NATIVE);
             sim.advance(400).unwrap();
             (
                 bytes(&sim.engine.particles()),
@@ -260,16 +261,16 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
     let run = |threads: usize| {
         mixture_a_on(threads, |model| {
             assert!(model.gas.is_some());
-            let frames = Simulation::cpu(model.clone(), vec![]);
+            let frames = Simulation::cpu(model.clone(), vec![], &NATIVE);
             let mut state =
-                vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model)).state;
+                vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model), &NATIVE).state;
             let (mut step, mut batches) = (0u64, 0);
             // batches of uneven lengths (odd ones swap the slots), past several list rebuilds
             // and gas updates
             for len in [37u64, 50, 1, 64, 101, 7, 90, 50] {
                 let batch: Vec<_> = (step..step + len).map(|s| frames.frame_at(s)).collect();
                 if threads > 1 && batches % 2 == 0 {
-                    assert!(vibrobed::cpu::team::advance(&mut state, &batch, threads).is_none());
+                    assert!(vibrobed::host::team::advance(&mut state, &batch, threads).is_none());
                 } else {
                     for f in &batch {
                         state.frame = *f;
@@ -306,8 +307,9 @@ fn engine_batches_with_split_looks_give_the_bytes_of_one_thread() {
     use vibrobed::cpu::engine::Engine;
     let run = |threads: usize| {
         mixture_a_on(threads, |model| {
-            let frames = Simulation::cpu(model.clone(), vec![]);
-            let mut engine = vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model));
+            let frames = Simulation::cpu(model.clone(), vec![], &NATIVE);
+            let mut engine =
+                vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model), &NATIVE);
             // batches long enough to split (64 + 32 steps at least), and one that is not
             let mut step = 0u64;
             for len in [200u64, 200, 97, 200, 95, 200, 200, 200] {

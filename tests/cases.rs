@@ -2,7 +2,7 @@
 
 mod common;
 
-use vibrobed::common::scenario::Scenario;
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::{kinetic_energy, max_overlap};
 use vibrobed::sim::Simulation;
 
@@ -39,10 +39,15 @@ fn every_scenario_runs_briefly_and_stays_physical() {
         files.len()
     );
     for path in files {
-        let mut s = Scenario::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut s = vibrobed::host::scenario::load(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         s.settle.max_time = 0.02;
         let model = vibrobed::common::model::Model::new(&s);
-        let mut sim = Simulation::cpu(model.clone(), vibrobed::sim::fill::fill(&model).unwrap());
+        let mut sim = Simulation::cpu(
+            model.clone(),
+            vibrobed::sim::fill::fill(&model).unwrap(),
+            &NATIVE,
+        );
         sim.settle().unwrap();
         // the bed's energy as the shaking starts: kinetic and potential (above the base)
         let energy = |sim: &mut Simulation| {

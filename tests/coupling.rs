@@ -12,6 +12,7 @@ use vibrobed::common::passes::{Pass, GAS};
 use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::gas::{drag_on_gas, drag_on_particles, face_drag, GasState};
 use vibrobed::cpu::CpuState;
+use vibrobed::host::cpu::NATIVE;
 
 /// A bed of 250 µm and 500 µm glass with air flowing in through the base, after a few gas
 /// updates (the gas moving, the particles moving through it), at a step that updates the gas.
@@ -32,7 +33,7 @@ fn two_size_bed() -> (Model, CpuState) {
     for (k, p) in particles.iter_mut().enumerate() {
         p.vel = [0.05 * ((k % 7) as f32 - 3.0), -0.1 + 0.02 * (k % 5) as f32];
     }
-    let mut engine = CpuEngine::new(&m, particles);
+    let mut engine = CpuEngine::new(&m, particles, &NATIVE);
     let every = s.gas.every as usize;
     engine
         .advance(&vec![BaseFrame::default(); 5 * every])
@@ -86,7 +87,7 @@ fn drag_on_the_gas_is_minus_the_drag_on_the_particles_on_the_cpu() {
 
 #[test]
 fn drag_on_the_gas_is_minus_the_drag_on_the_particles_on_the_gpu() {
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     let (m, s) = two_size_bed();
@@ -129,7 +130,7 @@ fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
     let mut gas = GasState::new(g);
     let frame = BaseFrame::default();
     for &pass in &GAS[..4] {
-        update_pass(pass, &mut gas, &frame, &particles);
+        update_pass(&NATIVE, pass, &mut gas, &frame, &particles);
     }
     assert_eq!(GAS[3], Pass::GasPredict);
     let nx = g.nx as usize;

@@ -8,6 +8,7 @@
 mod common;
 use vibrobed::common::model::Model;
 use vibrobed::common::scenario::{Mix, Packing, Scenario};
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::Settled;
 use vibrobed::sim::fill::fill;
 use vibrobed::sim::Simulation;
@@ -27,7 +28,7 @@ fn settled(s: &Scenario, seed: u64) -> (Settled, f64, f64) {
         .iter()
         .map(|p| p.pos[1] as f64 + p.radius as f64)
         .fold(0.0, f64::max);
-    let mut sim = Simulation::cpu(m.clone(), particles);
+    let mut sim = Simulation::cpu(m.clone(), particles, &NATIVE);
     let t = sim.settle().unwrap();
     (Settled::of(&m, &sim.engine.particles(), 0.0), t, top)
 }

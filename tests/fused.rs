@@ -18,7 +18,8 @@ use vibrobed::common::model::Model;
 use vibrobed::cpu::engine::Engine;
 use vibrobed::cpu::CpuState;
 use vibrobed::gpu::engine::{GpuEngine, GpuStep, Mapping, StepOptions};
-use vibrobed::gpu::test_context;
+use vibrobed::host::cpu::NATIVE;
+use vibrobed::host::gpu::test_context;
 use vibrobed::sim::Simulation;
 
 /// Mixture A shaken, `n` particles a bed (the seed's cell, its extra particles dropped; for
@@ -58,7 +59,7 @@ fn advance(
     }
     let clock = Simulation::new(
         m.clone(),
-        Box::new(vibrobed::cpu::engine::CpuEngine::new(m, vec![])),
+        Box::new(vibrobed::cpu::engine::CpuEngine::new(m, vec![], &NATIVE)),
     );
     let (mut rebuilds, mut longest) = (0, 0);
     let mut built = Vec::new();
@@ -386,7 +387,7 @@ fn fused_equals_passes_in_the_partition_cell_under_its_lid() {
         "scenarios/partition-cell-45hz-g2.25.toml",
         "scenarios/partition-cell-45hz-g2.25-vacuum.toml",
     ] {
-        let s = vibrobed::common::scenario::Scenario::load(std::path::Path::new(file)).unwrap();
+        let s = vibrobed::host::scenario::load(std::path::Path::new(file)).unwrap();
         assert!(s.container.lid, "the partition cell has a lid");
         let m = Model::new(&s);
         let fill = vibrobed::sim::fill::fill(&m).unwrap();

@@ -7,6 +7,7 @@ use vibrobed::common::gas::terminal_velocity;
 use vibrobed::common::layout::{BaseFrame, Particle};
 use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::gas::{gas_update, GasState};
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::pressure_under_bed;
 use vibrobed::sim::Simulation;
 
@@ -60,6 +61,7 @@ fn packed_bed_pressure_drop_matches_ergun() {
         let mut gas = GasState::new(g);
         for _ in 0..200 {
             gas_update(
+                &NATIVE,
                 &mut gas,
                 &BaseFrame::default(),
                 &particles,
@@ -121,6 +123,7 @@ fn falling_particle_reaches_schiller_naumann_terminal_velocity() {
         Box::new(CpuEngine::new(
             &m,
             vec![particle(0.005, 0.29, 0.0, 0.0, &m)],
+            &NATIVE,
         )),
     );
     let steps = (0.35 / m.delta_t) as u64;
@@ -153,8 +156,8 @@ fn every_gas_update_leaves_continuity_within_tolerance() {
     m.scenario.gas.enabled = true;
     let m = model(&m.scenario);
     let tol = m.scenario.gas.tolerance as f32;
-    let mut engine = CpuEngine::new(&m, vibrobed::app::bench::packed_fill(&m));
-    let sim = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![])));
+    let mut engine = CpuEngine::new(&m, vibrobed::app::bench::packed_fill(&m), &NATIVE);
+    let sim = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![], &NATIVE)));
     let (mut worst, mut worst_flux, mut updates) = (0.0f32, 0.0f32, 0);
     for k in 0..6000u64 {
         engine.advance(&[sim.frame_at(k)]).unwrap();
@@ -187,7 +190,7 @@ fn every_gas_update_leaves_continuity_within_tolerance() {
 /// −3.7 to −4.9 Pa, where the sound drag gives −21.5 to −46.3 Pa).
 #[test]
 fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
-    let s = vibrobed::common::scenario::Scenario::load(std::path::Path::new(concat!(
+    let s = vibrobed::host::scenario::load(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scenarios/mixture-a.toml"
     )))
@@ -196,7 +199,7 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
     let m = model(&s);
     let g = m.gas.unwrap();
     let nx = g.nx as usize;
-    let mut sim = Simulation::cpu(m.clone(), vibrobed::sim::fill::fill(&m).unwrap());
+    let mut sim = Simulation::cpu(m.clone(), vibrobed::sim::fill::fill(&m).unwrap(), &NATIVE);
     sim.settle().unwrap();
     let weight: f64 = sim
         .engine
@@ -263,10 +266,8 @@ fn pressure_under_the_bed_falls_below_ambient_in_each_flight() {
 #[test]
 fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     let load = |f: &str| {
-        vibrobed::common::scenario::Scenario::load(
-            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f),
-        )
-        .unwrap()
+        vibrobed::host::scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f))
+            .unwrap()
     };
     let (mut air_off, vacuum) = (
         load("scenarios/mixture-a.toml"),
@@ -278,7 +279,7 @@ fn a_gas_of_vanishing_viscosity_and_density_moves_the_bed_exactly_as_vacuum() {
     air_off.gas.density = 1e-15;
     let run = |s: &vibrobed::common::scenario::Scenario| {
         let m = model(s);
-        let mut sim = Simulation::cpu(m.clone(), vibrobed::app::bench::packed_fill(&m));
+        let mut sim = Simulation::cpu(m.clone(), vibrobed::app::bench::packed_fill(&m), &NATIVE);
         sim.advance(3000).unwrap();
         let gas = sim.engine.gas().map(|g| {
             g.cells
@@ -339,8 +340,8 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     s.gas.enabled = true;
     s.gas.cell_size = Some(0.002);
     let m = model(&s);
-    let clock = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![])));
-    let mut settle = Simulation::cpu(m.clone(), vibrobed::sim::fill::fill(&m).unwrap());
+    let clock = Simulation::new(m.clone(), Box::new(CpuEngine::new(&m, vec![], &NATIVE)));
+    let mut settle = Simulation::cpu(m.clone(), vibrobed::sim::fill::fill(&m).unwrap(), &NATIVE);
     settle.settle().unwrap();
     let start = settle.engine.particles();
     let height =
@@ -366,7 +367,7 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     // runs at superficial speed u for t seconds: (the engine at the end, the base's force
     // over W and the pressure drop across the bed over W/A, each averaged over the second half)
     let run = |u: f64, t: f64| {
-        let mut engine = CpuEngine::new(&m, start.clone());
+        let mut engine = CpuEngine::new(&m, start.clone(), &NATIVE);
         engine.state.gas.as_mut().unwrap().g.inflow = u as f32;
         let steps = (t / m.delta_t) as u64;
         let frames: Vec<BaseFrame> = (0..steps).map(|k| clock.frame_at(k)).collect();
@@ -395,7 +396,7 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
         (engine, base / n as f64, dp / n as f64)
     };
     // the fixed bed at half Ergun's minimum fluidisation
-    let mut probe = CpuEngine::new(&m, start.clone());
+    let mut probe = CpuEngine::new(&m, start.clone(), &NATIVE);
     probe.advance(&[BaseFrame::default()]).unwrap();
     let g = probe.state.gas.as_ref().unwrap();
     let eps: f64 = (0..rows * nx).map(|c| g.eps[c] as f64).sum::<f64>() / (rows * nx) as f64;

@@ -11,7 +11,8 @@ use vibrobed::common::passes::{plan, Pass, Step, DEM};
 use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::CpuState;
 use vibrobed::gpu::engine::{GpuEngine, GpuStep};
-use vibrobed::gpu::test_context;
+use vibrobed::host::cpu::NATIVE;
+use vibrobed::host::gpu::test_context;
 use vibrobed::measure::diagnostics::kinetic_energy;
 use vibrobed::sim::Simulation;
 
@@ -24,10 +25,10 @@ fn shaken_state(n: u32, steps: u64) -> (vibrobed::common::model::Model, CpuState
     particles.truncate(n as usize);
     let mut sim = Simulation::new(
         model.clone(),
-        Box::new(CpuEngine::new(&model, particles.clone())),
+        Box::new(CpuEngine::new(&model, particles.clone(), &NATIVE)),
     );
     sim.advance(steps).unwrap();
-    let mut engine = CpuEngine::new(&model, sim.engine.particles());
+    let mut engine = CpuEngine::new(&model, sim.engine.particles(), &NATIVE);
     engine.state.slots = sim.engine.slots();
     engine.state.frame = sim.frame_at(sim.step);
     // one CPU step builds lists and history consistent with this state
@@ -133,7 +134,7 @@ fn slot_overflow_stops_the_run_with_the_cpu_message(step: GpuStep) {
     }
     let mut cpu = Simulation::new(
         model.clone(),
-        Box::new(CpuEngine::new(&model, particles.clone())),
+        Box::new(CpuEngine::new(&model, particles.clone(), &NATIVE)),
     );
     let mut engine = GpuEngine::new(ctx, &model, &particles);
     engine.set_step(step).unwrap();
@@ -162,8 +163,11 @@ fn airy_state(steps: u64) -> (vibrobed::common::model::Model, CpuState) {
     let mut s = mixture_a(1000, true).scenario;
     s.gas.enabled = true;
     let model = vibrobed::common::model::Model::new(&s);
-    let sim = Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, vec![])));
-    let mut engine = CpuEngine::new(&model, packed_fill(&model));
+    let sim = Simulation::new(
+        model.clone(),
+        Box::new(CpuEngine::new(&model, vec![], &NATIVE)),
+    );
+    let mut engine = CpuEngine::new(&model, packed_fill(&model), &NATIVE);
     let every = s.gas.every as u64;
     let steps = steps.div_ceil(every) * every;
     let frames: Vec<_> = (0..steps).map(|k| sim.frame_at(k)).collect();
@@ -329,7 +333,7 @@ fn bed_with_air_follows_the_cpu_for_500_steps() {
 fn gpu_and_cpu_frames_differ_by_under_one_percent() {
     let Some(ctx) = test_context() else { return };
     let model = mixture_a(1000, true);
-    let mut sim = Simulation::cpu(model.clone(), packed_fill(&model));
+    let mut sim = Simulation::cpu(model.clone(), packed_fill(&model), &NATIVE);
     sim.advance(3000).unwrap();
     let p = sim.engine.particles();
     let snap = vibrobed::io::output::Snapshot {

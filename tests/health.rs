@@ -102,7 +102,7 @@ fn a_nan_velocity_stops_the_run_naming_the_particle() {
 
 #[test]
 fn a_nan_on_the_gpu_stops_the_run_the_same_way() {
-    if vibrobed::gpu::test_context().is_some() {
+    if vibrobed::host::gpu::test_context().is_some() {
         nan_velocity("gpu");
     }
 }

@@ -1,14 +1,24 @@
-//! The crate's layers (src/lib.rs, docs/architecture.md): each file imports only from its own
-//! layer and those below it, no two files import each other (no circle of imports), no
-//! module re-exports another's items by a glob, and every import stands at the top of its
-//! file (no `crate::` path in code). Read from the source text: comments and strings are left
-//! out, `use` trees are expanded, and `super::` paths are resolved to the module they name.
+//! The layers of the two crates (core/src/lib.rs, src/lib.rs, docs/architecture.md): the
+//! core's five, then the native crate's three, which re-exports the core's at its root (so
+//! that one module tree holds both). Each file imports only from its own layer and those below
+//! it, no two files import each other (no circle of imports), no module re-exports another's
+//! items by a glob, and every import stands at the top of its file (no `crate::` path in
+//! code). And the core uses no operating system: no files, threads, clocks, signals,
+//! environment or processes, and no dependency beyond its own short list. Read from the source
+//! text: comments and strings are left out, `use` trees are expanded, and `super::` paths are
+//! resolved to the module they name.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The layers, bottom first: a file's layer is its first folder (or file) under src/.
-const LAYERS: [&str; 7] = ["common", "measure", "cpu", "gpu", "sim", "io", "app"];
+/// The layers, bottom first: a file's layer is its first folder (or file) under core/src/ (the
+/// first five) or src/ (the rest).
+const LAYERS: [&str; 8] = [
+    "common", "measure", "cpu", "gpu", "sim", "host", "io", "app",
+];
+
+/// The core's layers.
+const CORE_LAYERS: usize = 5;
 
 /// A source file of the library: its path under src/ and its module path.
 struct File {
@@ -18,7 +28,14 @@ struct File {
     code: String,
 }
 
-fn library_files(src: &Path) -> Vec<File> {
+/// The files of both crates' libraries.
+fn library_files() -> Vec<File> {
+    let mut files = crate_files(&core_src());
+    files.extend(crate_files(&src()));
+    files
+}
+
+fn crate_files(src: &Path) -> Vec<File> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
@@ -369,9 +386,10 @@ fn judge(files: &[File]) -> Verdict {
             *layers.entry(LAYERS[l].to_string()).or_insert(0) += 1;
         } else if f.rel != "lib.rs" {
             upward.push(format!(
-                "{} is in no layer (src/{{{}}}/)",
+                "{} is in no layer (core/src/{{{}}}/ or src/{{{}}}/)",
                 f.rel,
-                LAYERS.join(",")
+                LAYERS[..CORE_LAYERS].join(","),
+                LAYERS[CORE_LAYERS..].join(",")
             ));
         }
         for (tree, _, _) in uses(&f.code) {
@@ -501,9 +519,13 @@ fn src() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
 }
 
+fn core_src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("core/src")
+}
+
 #[test]
 fn every_file_imports_only_from_its_layer_and_below_and_no_circle_is_left() {
-    let files = library_files(&src());
+    let files = library_files();
     let v = judge(&files);
     println!("layers (files): {:?}", v.layers);
     println!(
@@ -537,7 +559,7 @@ fn every_file_imports_only_from_its_layer_and_below_and_no_circle_is_left() {
 /// path, each written into a copy of a file, are found.
 #[test]
 fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
-    let mut files = library_files(&src());
+    let mut files = library_files();
     let at = |files: &[File], rel: &str| files.iter().position(|f| f.rel == rel).unwrap();
     let layout = at(&files, "common/layout.rs");
     let model = at(&files, "common/model.rs");
@@ -570,10 +592,10 @@ fn the_check_finds_an_upward_import_a_circle_a_glob_and_an_inline_path() {
 /// macro's `$crate::` path into a higher layer. Each is found.
 #[test]
 fn the_check_is_not_fooled_by_path_modules_macros_attributes_or_dollar_crate() {
-    let files = library_files(&src());
+    let files = library_files();
     let at = |rel: &str| files.iter().position(|f| f.rel == rel).unwrap();
     let found = |rel: &str, line: &str| {
-        let mut copy = library_files(&src());
+        let mut copy = library_files();
         copy[at(rel)].code = format!("{line}\n{}", copy[at(rel)].code);
         let v = judge(&copy);
         let all: Vec<String> = v.upward.into_iter().chain(v.unplaced).collect();
@@ -632,4 +654,161 @@ fn use_trees_expand_and_super_resolves() {
         strip("let s = \"crate::x\"; // crate::y\nlet c = 'a'; fn f<'a>() {}"),
         "let s =  ; \nlet c =  ; fn f<'a>() {}"
     );
+}
+
+/// What the core may not name: the standard library's ways to the operating system (files,
+/// threads, clocks, the environment, processes, the network, the platform's own modules,
+/// the standard streams) and the crates that wrap one (a thread pool, a blocking executor,
+/// signals).
+const OS: [&str; 16] = [
+    "std::fs",
+    "std::thread",
+    "std::time",
+    "std::env",
+    "std::process",
+    "std::net",
+    "std::os",
+    "std::io::stdin",
+    "std::io::stdout",
+    "std::io::stderr",
+    "Instant",
+    "SystemTime",
+    "rayon",
+    "pollster",
+    "ctrlc",
+    "libc",
+];
+
+/// The crates the core may depend on: memory, arithmetic, formats and wgpu.
+const CORE_DEPENDENCIES: [&str; 7] = [
+    "anyhow",
+    "bytemuck",
+    "naga",
+    "serde",
+    "serde_json",
+    "toml",
+    "wgpu",
+];
+
+/// Where a core file names the operating system: each `use` path and each path in its code
+/// that begins with (or, for a crate's or a type's name, holds as a word) one of [`OS`].
+fn os_uses(files: &[File]) -> Vec<String> {
+    let mut found = Vec::new();
+    for f in files
+        .iter()
+        .filter(|f| layer(&f.module).is_some_and(|l| l < CORE_LAYERS))
+    {
+        let mut names: Vec<String> = uses(&f.code)
+            .into_iter()
+            .flat_map(|(tree, _, _)| expand(&tree))
+            .collect();
+        // every path written in code, `a::b::c` as one word
+        let chars: Vec<char> = f.code.chars().collect();
+        let mut i = 0;
+        while i < chars.len() {
+            if ident(chars.get(i)) && (i == 0 || !ident(chars.get(i - 1))) {
+                let mut j = i;
+                while j < chars.len() && (ident(chars.get(j)) || chars[j] == ':') {
+                    j += 1;
+                }
+                names.push(chars[i..j].iter().collect());
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+        for name in names {
+            let name = name.trim_start_matches("::");
+            let words: Vec<&str> = name.split("::").collect();
+            for os in OS {
+                let hit = if os.contains("::") {
+                    name == os || name.starts_with(&format!("{os}::"))
+                } else {
+                    words.contains(&os)
+                };
+                if hit {
+                    found.push(format!("{}: {name}", f.rel));
+                }
+            }
+        }
+    }
+    found.sort();
+    found.dedup();
+    found
+}
+
+/// The core's dependencies, as core/Cargo.toml names them.
+fn core_dependencies() -> Vec<String> {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("core/Cargo.toml"))
+            .unwrap();
+    let mut out = Vec::new();
+    let mut inside = false;
+    for line in text.lines().map(str::trim) {
+        if line.starts_with('[') {
+            inside = line == "[dependencies]";
+        } else if inside && !line.is_empty() && !line.starts_with('#') {
+            out.push(line.split('=').next().unwrap().trim().to_string());
+        }
+    }
+    out
+}
+
+/// The core builds for a browser because it needs no operating system: none of its files
+/// names one, and it depends on no crate beyond [`CORE_DEPENDENCIES`] (.ci/run builds it for
+/// wasm32-unknown-unknown besides). The check itself: a clock, a thread pool and a file read,
+/// each written into a copy of a core file, are found.
+#[test]
+fn the_core_names_no_operating_system() {
+    let files = library_files();
+    let core = files
+        .iter()
+        .filter(|f| layer(&f.module).is_some_and(|l| l < CORE_LAYERS))
+        .count();
+    let found = os_uses(&files);
+    let deps = core_dependencies();
+    println!("{core} core files; names of the operating system: {found:?}; dependencies: {deps:?}");
+    assert!(core > 50, "the core's files are read ({core})");
+    assert!(
+        found.is_empty(),
+        "the core names the OS:\n{}",
+        found.join("\n")
+    );
+    let stray: Vec<&String> = deps
+        .iter()
+        .filter(|d| !CORE_DEPENDENCIES.contains(&d.as_str()))
+        .collect();
+    assert!(stray.is_empty(), "the core depends on {stray:?}");
+    assert!(
+        deps.iter().any(|d| d == "wgpu"),
+        "the manifest is read: {deps:?}"
+    );
+    let at = |rel: &str| files.iter().position(|f| f.rel == rel).unwrap();
+    for (rel, line, named) in [
+        (
+            "cpu/engine.rs",
+            "use std::time::{Duration, Instant};",
+            "std::time::Instant",
+        ),
+        (
+            "cpu/mod.rs",
+            "fn f() { rayon::join(|| 1, || 2); }",
+            "rayon::join",
+        ),
+        ("common/model.rs", "use std::{fs, path::Path};", "std::fs"),
+        (
+            "sim/driver.rs",
+            "fn g() -> std::thread::JoinHandle<()> { todo!() }",
+            "std::thread::JoinHandle",
+        ),
+    ] {
+        let mut copy = library_files();
+        let k = at(rel);
+        copy[k].code = format!("{}\n{line}\n", strip(&copy[k].code));
+        let got = os_uses(&copy);
+        assert!(
+            got.iter().any(|m| m == &format!("{rel}: {named}")),
+            "{line:?} in {rel}: {got:?}"
+        );
+    }
 }

@@ -12,6 +12,7 @@ use vibrobed::cpu::contacts;
 use vibrobed::cpu::engine::CpuEngine;
 use vibrobed::cpu::law::{min_quotient, wall_boxes, ContactInputs};
 use vibrobed::cpu::{pairs, CpuState};
+use vibrobed::host::cpu::NATIVE;
 
 /// Mixture A of 1000 particles (settled or shaken, in vacuum or with air) after `steps` steps.
 fn bed(shaken: bool, air: bool, steps: u64) -> (Model, CpuState) {
@@ -20,7 +21,7 @@ fn bed(shaken: bool, air: bool, steps: u64) -> (Model, CpuState) {
         model.scenario.gas.enabled = true;
         model = Model::new(&model.scenario);
     }
-    let mut state = CpuEngine::new(&model, packed_fill(&model)).state;
+    let mut state = CpuEngine::new(&model, packed_fill(&model), &NATIVE).state;
     advance(&mut state, &model, 0, steps, true);
     (model, state)
 }
@@ -61,10 +62,10 @@ fn contact_pass(state: &CpuState, by_pairs: bool) -> (Vec<Force>, Vec<Slot>, usi
     let mut touching = 0;
     if by_pairs {
         let mut p = pairs::Pairs::default();
-        pairs::contacts(&inputs, &mut p, &mut out, &mut forces, &s.overflow);
+        pairs::contacts(&NATIVE, &inputs, &mut p, &mut out, &mut forces, &s.overflow);
         touching = p.touching();
     } else {
-        contacts::contacts(&inputs, &mut out, &mut forces, &s.overflow);
+        contacts::contacts(&NATIVE, &inputs, &mut out, &mut forces, &s.overflow);
     }
     (forces, out, touching)
 }

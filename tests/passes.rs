@@ -3,6 +3,7 @@
 use std::sync::atomic::AtomicU32;
 use vibrobed::cpu::scan::exclusive_scan;
 use vibrobed::cpu::{scatter, sort_cells};
+use vibrobed::host::cpu::NATIVE;
 
 #[test]
 fn scan_is_exclusive_prefix_sum_on_awkward_lengths() {
@@ -32,9 +33,9 @@ fn scatter_then_sort_gives_each_cell_its_ids_in_order() {
         let start = exclusive_scan(&counts);
         let cursor: Vec<AtomicU32> = (0..n_cells).map(|_| AtomicU32::new(0)).collect();
         let mut sorted = vec![0u32; n];
-        scatter::scatter(&cell_of, &start, &cursor, &mut sorted);
+        scatter::scatter(&NATIVE, &cell_of, &start, &cursor, &mut sorted);
         let counts_atomic: Vec<AtomicU32> = counts.iter().map(|&c| AtomicU32::new(c)).collect();
-        sort_cells::sort_cells(&start, &mut sorted, &counts_atomic, &cursor);
+        sort_cells::sort_cells(&NATIVE, &start, &mut sorted, &counts_atomic, &cursor);
         let zero = |c: &AtomicU32| c.load(std::sync::atomic::Ordering::Relaxed) == 0;
         assert!(
             counts_atomic.iter().chain(&cursor).all(zero),

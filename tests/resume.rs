@@ -87,7 +87,7 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one_on_the_cpu() {
 /// particles' spin fails it with "series.csv differs … first difference at byte Some(947)".
 #[test]
 fn a_resumed_gpu_run_is_bit_identical_on_the_same_adapter() {
-    if vibrobed::gpu::test_context().is_none() {
+    if vibrobed::host::gpu::test_context().is_none() {
         return;
     }
     for step in ["fused", "passes"] {
@@ -111,7 +111,7 @@ fn resumed_gpu_run_is_bit_identical(step: &str) {
         "--checkpoint-every",
         "0.003",
     ];
-    let mut s = vibrobed::common::scenario::Scenario::load(Path::new(SMALL)).unwrap();
+    let mut s = vibrobed::host::scenario::load(Path::new(SMALL)).unwrap();
     s.settle.max_time = 0.004;
     let dir = common::Scratch::new(&format!("resume-gpu-{step}-scenario"));
     let file = dir.join("small.toml");

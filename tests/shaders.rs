@@ -254,7 +254,7 @@ fn gas_structs_match_the_rust_layout() {
 
 #[test]
 fn the_frame_drawing_shader_validates() {
-    if let Err(e) = validate("draw", include_str!("../shaders/draw.wgsl")) {
+    if let Err(e) = validate("draw", include_str!("../src/io/draw.wgsl")) {
         panic!("{e}");
     }
 }

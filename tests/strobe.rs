@@ -5,7 +5,7 @@
 use common::vibrobed;
 use std::path::{Path, PathBuf};
 use vibrobed::app::drive::{self, Bed, Now, Records, WallTimes};
-use vibrobed::common::scenario::Scenario;
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::io::output::{write_strobe, Snapshot};
 use vibrobed::sim::driver::{Driver, Flow};
 
@@ -20,7 +20,8 @@ fn scratch(name: &str) -> common::Scratch {
 /// The small shipped scenario with the strobe on at `phase`, written into `dir`.
 fn strobed(dir: &Path, phase: f64) -> PathBuf {
     let mut s =
-        Scenario::load(Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL).as_path()).unwrap();
+        vibrobed::host::scenario::load(Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL).as_path())
+            .unwrap();
     s.output.strobe = true;
     s.output.strobe_phase = phase;
     s.output.snapshots = false;
@@ -185,7 +186,7 @@ impl Records for Strobes {
 fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
     // Mutation-checked: the CPU not given the GPU's state (the restore taken out) writes other
     // bytes and this fails.
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     let mut model = vibrobed::app::bench::mixture_a(1000, true);
@@ -193,7 +194,7 @@ fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
     model.scenario.output.strobe_phase = 0.5;
     model.scenario.settle.max_time = 0.0;
     let fill = vibrobed::app::bench::packed_fill(&model);
-    let mut cpu = vibrobed::sim::Simulation::cpu(model.clone(), fill.clone());
+    let mut cpu = vibrobed::sim::Simulation::cpu(model.clone(), fill.clone(), &NATIVE);
     cpu.advance(300).unwrap();
     let state = cpu.engine.state();
     let mut engine = vibrobed::gpu::engine::GpuEngine::new(ctx, &model, &state.particles);

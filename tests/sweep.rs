@@ -7,6 +7,7 @@
 use vibrobed::app::sweep::{classify, State};
 use vibrobed::common::layout::Particle;
 use vibrobed::common::scenario::Scenario;
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::enrichment;
 
 mod common;
@@ -45,7 +46,10 @@ fn the_classifier_names_hand_made_profiles() {
 
 #[test]
 fn the_enrichment_of_hand_made_beds_gives_their_state() {
-    let s = Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
+    let s = vibrobed::host::scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL),
+    )
+    .unwrap();
     let model = vibrobed::common::model::Model::new(&s);
     let heavy = s.densest_species() as u32;
     let light = s.lightest_species() as u32;
@@ -181,7 +185,7 @@ fn a_two_by_two_sweep_with_two_replicas_gives_one_row_per_member() {
 
 #[test]
 fn a_two_by_two_sweep_on_the_gpu_runs_as_one_ensemble() {
-    if vibrobed::gpu::test_context().is_none() {
+    if vibrobed::host::gpu::test_context().is_none() {
         return;
     }
     let dir = scratch("grid-gpu");
@@ -198,8 +202,10 @@ fn a_two_by_two_sweep_on_the_gpu_runs_as_one_ensemble() {
 fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
     use vibrobed::app::sweep::{emit_jobs, member_from_run, members, run_ensemble};
     let dir = scratch("member");
-    let mut s =
-        Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
+    let mut s = vibrobed::host::scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL),
+    )
+    .unwrap();
     s.time.duration = 0.03;
     let all = members(&s, &[40.0], &[2.0, 3.0], 2);
     // the ensemble: four members, two at a time
@@ -243,8 +249,10 @@ fn a_member_of_an_ensemble_equals_a_single_run_of_its_point() {
 /// The small scenario cut to a GPU test's length: `settle` s of settling at most, then
 /// `steps` steps, a series row every 100 steps and a snapshot every 200.
 fn short(settle: f64, steps: u64) -> Scenario {
-    let mut s =
-        Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL)).unwrap();
+    let mut s = vibrobed::host::scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL),
+    )
+    .unwrap();
     let dt = vibrobed::common::model::Model::new(&s).delta_t;
     s.settle.max_time = settle;
     s.time.duration = steps as f64 * dt;
@@ -268,7 +276,7 @@ fn worst_distance(a: &[Particle], b: &[Particle], d: f64) -> f64 {
 #[test]
 fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
     use vibrobed::app::sweep::{members, run_member_gpu};
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     // settling (to its 0.004 s limit: 2 checks), then 800 steps of shaking, with air; two
@@ -309,7 +317,7 @@ fn a_replica_of_a_gpu_ensemble_equals_its_point_run_alone_on_the_gpu() {
 #[test]
 fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
     use vibrobed::app::sweep::{members, run_member};
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     // no settling: the fill falls on the shaken base for 500 steps (a chaotic trajectory,
@@ -351,15 +359,17 @@ fn a_replica_of_a_gpu_ensemble_follows_the_cpu_run_of_its_point() {
 #[test]
 fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
     use vibrobed::app::sweep::{members, run_member_gpu};
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     // the scenario's own settling rule (rms speed below 1e-3 m/s after the free-fall time):
     // each seed settles on its own step, so the replicas shake and record on shifted clocks
     let mut s = short(0.5, 600);
-    s.settle = Scenario::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL))
-        .unwrap()
-        .settle;
+    s.settle = vibrobed::host::scenario::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(SMALL),
+    )
+    .unwrap()
+    .settle;
     let all = members(&s, &[45.0], &[2.5], 3);
     let ens = vibrobed::app::sweep::ensemble::run_members(
         &ctx,
@@ -398,8 +408,11 @@ fn replicas_that_settle_at_different_times_each_equal_their_point_run_alone() {
 fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::app::sweep::Member, steps: u64) -> Vec<u64> {
     use vibrobed::cpu::engine::Engine;
     let model = vibrobed::common::model::Model::new(&m.scenario(s));
-    let mut engine =
-        vibrobed::cpu::engine::CpuEngine::new(&model, vibrobed::sim::fill::fill(&model).unwrap());
+    let mut engine = vibrobed::cpu::engine::CpuEngine::new(
+        &model,
+        vibrobed::sim::fill::fill(&model).unwrap(),
+        &NATIVE,
+    );
     let mut rebuilds = Vec::new();
     for k in 0..steps {
         if engine.state.lists_stale() {
@@ -422,7 +435,7 @@ fn cpu_rebuild_steps(s: &Scenario, m: &vibrobed::app::sweep::Member, steps: u64)
 #[test]
 fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
     use vibrobed::app::sweep::{members, run_member_gpu};
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     // more replicas than a begin-step workgroup has threads, and beds so small that one
@@ -485,7 +498,7 @@ fn seventy_beds_of_twenty_particles_each_equal_their_runs_alone() {
 /// stays healthy, at Γ = 9 the base drives particles into it by 22 % of a diameter within the
 /// first millisecond of shaking, above the health check's 10 %.
 fn soft_bed() -> Scenario {
-    let mut s = Scenario::load(std::path::Path::new(
+    let mut s = vibrobed::host::scenario::load(std::path::Path::new(
         "scenarios/mixture-c-200-45hz-g2.25-vacuum.toml",
     ))
     .unwrap();
@@ -551,7 +564,7 @@ fn a_member_whose_bed_fails_its_health_check_is_reported_as_failed_with_the_reas
         .contains("health check failed"));
 
     // the same two members as one GPU ensemble
-    let Some(ctx) = vibrobed::gpu::test_context() else {
+    let Some(ctx) = vibrobed::host::gpu::test_context() else {
         return;
     };
     let base = soft_bed();

@@ -4,6 +4,7 @@
 use common::{command, vibrobed, vibrobed_in};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use vibrobed::host::cpu::NATIVE;
 
 mod common;
 
@@ -521,13 +522,13 @@ fn the_cpu_team_stops_together_on_an_overflow_between_rebuilds() {
         p.vel = [-speed * c, -speed * s];
     }
     let (tx, rx) = std::sync::mpsc::channel();
-    let state0 = vibrobed::cpu::engine::CpuEngine::new(&model, particles).state;
+    let state0 = vibrobed::cpu::engine::CpuEngine::new(&model, particles, &NATIVE).state;
     let trials = 300;
     std::thread::spawn(move || {
         for _ in 0..trials {
             let mut state = state0.duplicate();
             let frames = vec![vibrobed::common::layout::BaseFrame::default(); 4];
-            let stopped = vibrobed::cpu::team::advance(&mut state, &frames, 8);
+            let stopped = vibrobed::host::team::advance(&mut state, &frames, 8);
             if tx.send((stopped, state.failure())).is_err() {
                 return;
             }
@@ -1573,7 +1574,7 @@ fn a_bed_too_large_for_the_machine_is_refused_before_the_fill_by_name() {
     // the slots buffer, 96 bytes a particle, passes llvmpipe's binding limit (128 MiB); an
     // adapter with larger limits takes it, and the bed's host share (the fill and a record's
     // copies) is refused instead
-    let binding = vibrobed::gpu::GpuContext::open(None).ok().map(|c| {
+    let binding = vibrobed::host::gpu::open(None).ok().map(|c| {
         let l = c.device.limits();
         l.max_storage_buffer_binding_size.min(l.max_buffer_size)
     });
@@ -1668,10 +1669,11 @@ fn a_device_error_while_taking_a_bed_is_an_error_not_a_panic() {
     use vibrobed::common::layout::Particle;
     use vibrobed::common::model::Model;
     use vibrobed::common::scenario::Scenario;
-    use vibrobed::sim::backend::{engine_on, Backend, GpuChoice};
+    use vibrobed::host::engine::engine_on;
+    use vibrobed::sim::backend::{Backend, GpuChoice};
     // a device held to a binding limit of 128 MiB, whatever the adapter allows
     let max = 128 << 20;
-    let opened = vibrobed::gpu::GpuContext::open_with(None, |l| wgpu::Limits {
+    let opened = vibrobed::host::gpu::open_with(None, |l| wgpu::Limits {
         max_storage_buffer_binding_size: max,
         ..l
     });

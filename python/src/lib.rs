@@ -311,7 +311,7 @@ pub(crate) fn tell(progress: Option<&Bound<'_, PyAny>>, done: u64, total: u64) -
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    vibrobed::gpu::give_loader_a_runtime_dir();
+    vibrobed::host::gpu::give_loader_a_runtime_dir();
     m.add_class::<PyScenario>()?;
     m.add_class::<simulation::PySimulation>()?;
     m.add_function(wrap_pyfunction!(read_series, m)?)?;

@@ -10,9 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use vibrobed::app::drive::{self, Bed, Failure, Now, Records, WallTimes};
 use vibrobed::common::model::Model;
+use vibrobed::host::threads::Threads;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
 use vibrobed::sim::driver::Driver;
-use vibrobed::sim::threads::Threads;
 use vibrobed::sim::Simulation;
 
 /// The most steps one `advance` takes (about 3·10⁹ simulated seconds of Mixture A).
@@ -144,7 +144,7 @@ impl PySimulation {
             Some(t) if t < 1 => {
                 return Err(PyValueError::new_err(format!(
                     "threads = {t}: give a whole number from 1 to {}",
-                    vibrobed::sim::threads::MOST_THREADS
+                    vibrobed::host::threads::MOST_THREADS
                 )))
             }
             t => Threads::new(t.map(|t| t as usize), "threads").map_err(value_error)?,
@@ -176,7 +176,7 @@ impl PySimulation {
         let state = py.detach(|| {
             threads.run(move || -> anyhow::Result<State> {
                 let particles = vibrobed::sim::fill::fill(&model)?;
-                let engine = vibrobed::sim::backend::engine(
+                let engine = vibrobed::host::engine::engine(
                     &model,
                     particles,
                     backend,

@@ -5,7 +5,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::Receiver;
+use std::sync::Mutex;
 use vibrobed::app::sweep::{self as plan, Member, MemberResult};
 use vibrobed::common::scenario::Scenario;
 use vibrobed::sim::backend::{Backend, GpuStepArg};
@@ -57,16 +59,16 @@ pub fn sweep<'py>(
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let gpu = vibrobed::sim::backend::context(backend, None).map_err(runtime_error)?;
+    let gpu = vibrobed::host::engine::context(backend, None).map_err(runtime_error)?;
     // the sweep on a thread of its own; this one waits with the GIL released and looks at
     // Python's signals ten times a second
     let (tx, rx) = std::sync::mpsc::channel();
-    let rx = std::sync::Mutex::new(rx);
+    let rx = Mutex::new(rx);
     // the members' shaking so far, in member-steps, for `progress(done, total)`
     let per_member =
         vibrobed::common::cadence::Cadence::new(&vibrobed::common::model::Model::new(&base)).total;
     let total = per_member.saturating_mul(members.len() as u64);
-    let shaken = std::sync::atomic::AtomicU64::new(0);
+    let shaken = AtomicU64::new(0);
     let tell = |done: u64| crate::tell(progress, done.min(total), total);
     tell(0)?;
     let outcome = std::thread::scope(|sc| -> PyResult<plan::Outcome> {
@@ -88,46 +90,60 @@ pub fn sweep<'py>(
             );
             let _ = tx.send(r);
         });
-        let mut signal = None;
-        loop {
-            let got = py.detach(|| {
-                let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
-                rx.recv_timeout(std::time::Duration::from_millis(100))
-            });
-            if signal.is_none() {
-                if let Err(e) = tell(shaken.load(Ordering::Relaxed)) {
-                    // a progress callback that raises stops the sweep as Ctrl-C does
-                    vibrobed::common::stop::INTERRUPT.store(true, Ordering::SeqCst);
-                    signal = Some(e);
-                }
-            }
-            match got {
-                Ok(r) => {
-                    vibrobed::common::stop::INTERRUPT.store(false, Ordering::SeqCst);
-                    let r = r.map_err(runtime_error)?;
-                    // the members that finished, kept in `out` also when interrupted
-                    if signal.is_none() || !r.table.is_empty() {
-                        write_out(out.as_deref(), &r.table)?;
-                    }
-                    return match signal {
-                        Some(e) => Err(e),
-                        None => Ok(r),
-                    };
-                }
-                Err(_) if signal.is_some() => continue,
-                Err(_) => {
-                    if let Err(e) = py.check_signals() {
-                        // the members stop at their next look at the flag
-                        vibrobed::common::stop::INTERRUPT.store(true, Ordering::SeqCst);
-                        signal = Some(e);
-                    }
-                }
-            }
-        }
+        wait_for(py, &rx, &tell, shaken, out.as_deref())
     })?;
     // a member whose bed failed is a row of its own, state "failed" with the reason, as
     // `vibrobed sweep` writes it
     table(py, &outcome.table)
+}
+
+/// Waits for the sweep's thread with the GIL released, telling `progress` the member-steps
+/// shaken so far and looking at Python's signals ten times a second: a signal, or a progress
+/// callback that raises, stops the members at their next look at the stop flag (as Ctrl-C stops
+/// `vibrobed sweep`), and the members that finished are kept in `out` also then.
+fn wait_for(
+    py: Python<'_>,
+    rx: &Mutex<Receiver<anyhow::Result<plan::Outcome>>>,
+    tell: &dyn Fn(u64) -> PyResult<()>,
+    shaken: &AtomicU64,
+    out: Option<&std::path::Path>,
+) -> PyResult<plan::Outcome> {
+    let mut signal = None;
+    loop {
+        let got = py.detach(|| {
+            let rx = rx.lock().unwrap_or_else(|p| p.into_inner());
+            rx.recv_timeout(std::time::Duration::from_millis(100))
+        });
+        if signal.is_none() {
+            if let Err(e) = tell(shaken.load(Ordering::Relaxed)) {
+                // a progress callback that raises stops the sweep as Ctrl-C does
+                vibrobed::common::stop::INTERRUPT.store(true, Ordering::SeqCst);
+                signal = Some(e);
+            }
+        }
+        match got {
+            Ok(r) => {
+                vibrobed::common::stop::INTERRUPT.store(false, Ordering::SeqCst);
+                let r = r.map_err(runtime_error)?;
+                // the members that finished, kept in `out` also when interrupted
+                if signal.is_none() || !r.table.is_empty() {
+                    write_out(out, &r.table)?;
+                }
+                return match signal {
+                    Some(e) => Err(e),
+                    None => Ok(r),
+                };
+            }
+            Err(_) if signal.is_some() => continue,
+            Err(_) => {
+                if let Err(e) = py.check_signals() {
+                    // the members stop at their next look at the flag
+                    vibrobed::common::stop::INTERRUPT.store(true, Ordering::SeqCst);
+                    signal = Some(e);
+                }
+            }
+        }
+    }
 }
 
 /// The sweep's base scenario (with `duration`) and its members, validated as `vibrobed sweep`

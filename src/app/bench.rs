@@ -16,6 +16,8 @@ use crate::gpu::engine::BATCH;
 use crate::gpu::fused::GpuStep;
 use crate::gpu::fused::StepOptions;
 use crate::gpu::GpuContext;
+use crate::host::cpu::NATIVE;
+use crate::host::gpu::open;
 use crate::measure::diagnostics;
 use crate::measure::health::inside;
 use crate::say;
@@ -102,7 +104,7 @@ pub const REPEATS: usize = 3;
 pub fn bench_cpu(n: u32, shaken: bool, budget: f64) -> BenchResult {
     let model = mixture_a(n, shaken);
     let particles = packed_fill(&model);
-    let engine = Box::new(CpuEngine::new(&model, particles));
+    let engine = Box::new(CpuEngine::new(&model, particles, &NATIVE));
     bench_engine(model, engine, n, shaken, budget)
 }
 
@@ -144,13 +146,11 @@ fn gpu_engines(
     let mut engines: Vec<Timed> = Vec::new();
     let mut slot = Vec::new();
     for &step in steps {
-        let made = GpuContext::open(adapter)
-            .map_err(|e| e.to_string())
-            .and_then(|ctx| {
-                let mut e = GpuEngine::new(ctx, model, particles);
-                e.set_step_with(step, opts)?;
-                Ok(e)
-            });
+        let made = open(adapter).map_err(|e| e.to_string()).and_then(|ctx| {
+            let mut e = GpuEngine::new(ctx, model, particles);
+            e.set_step_with(step, opts)?;
+            Ok(e)
+        });
         match made {
             Ok(e) => {
                 let batch = timed_steps.min(BATCH as u64) as usize;
@@ -250,7 +250,7 @@ pub fn bench_air(
         let model = Model::new(&model.scenario);
         let particles = packed_fill(&model);
         if gpu.is_empty() {
-            let engine = Box::new(CpuEngine::new(&model, particles));
+            let engine = Box::new(CpuEngine::new(&model, particles, &NATIVE));
             vec![Ok(bench_engine(model, engine, n, true, budget))]
         } else {
             let opts = StepOptions::with_workgroup(workgroup);
@@ -359,7 +359,7 @@ pub fn soak(steps: u64, samples: u64) -> Result<Vec<SoakSample>, String> {
     let model = Model::new(&s);
     let particles = fill(&model).map_err(|e| e.to_string())?;
     let mut driver = Driver::new(&model, &particles);
-    let mut sim = Simulation::cpu(model, particles);
+    let mut sim = Simulation::cpu(model, particles, &NATIVE);
     let chunk = (steps / samples.max(1)).max(1);
     driver.cadence.total = steps;
     driver.cadence.series_every = chunk;

@@ -8,6 +8,7 @@ use crate::common::model::Model;
 use crate::common::scenario::Scenario;
 use crate::cpu::engine::{CpuEngine, Engine};
 use crate::cpu::profile::Profile;
+use crate::host::cpu::NATIVE;
 use crate::sim::fill::fill;
 use crate::sim::Simulation;
 use std::time::Instant;
@@ -73,7 +74,7 @@ pub fn profile_bed(n: u32, shaken: bool, air: bool, steps: u64) -> BedProfile {
         model.scenario.gas.enabled = true;
         model = Model::new(&model.scenario);
     }
-    let mut engine = CpuEngine::new(&model, packed_fill(&model));
+    let mut engine = CpuEngine::new(&model, packed_fill(&model), &NATIVE);
     let warm = steps.max(200);
     step(&mut engine, &model, 0, warm);
     let bed = match (shaken, air) {
@@ -90,11 +91,14 @@ pub fn profile_run_bed(shaken_for: f64, steps: u64) -> Result<BedProfile, String
     let s = Scenario::from_toml(MIXTURE_A).map_err(|e| e.to_string())?;
     let model = Model::new(&s);
     let particles = fill(&model).map_err(|e| e.to_string())?;
-    let mut sim = Simulation::new(model.clone(), Box::new(CpuEngine::new(&model, particles)));
+    let mut sim = Simulation::new(
+        model.clone(),
+        Box::new(CpuEngine::new(&model, particles, &NATIVE)),
+    );
     sim.settle().map_err(|e| e.to_string())?;
     let warm = (shaken_for / model.delta_t).round() as u64;
     sim.advance(warm).map_err(|e| e.to_string())?;
-    let mut engine = CpuEngine::new(&model, Vec::new());
+    let mut engine = CpuEngine::new(&model, Vec::new(), &NATIVE);
     engine.restore(&sim.engine.state());
     Ok(profiled(
         engine,

@@ -95,8 +95,8 @@ pub fn bench(args: &super::BenchArgs) -> Result<()> {
     };
     let gpu = match backend {
         Backend::Cpu => None,
-        Backend::Gpu => Some(vibrobed::gpu::GpuContext::open(adapter.as_deref())?),
-        Backend::Auto => vibrobed::gpu::GpuContext::open(adapter.as_deref()).ok(),
+        Backend::Gpu => Some(vibrobed::host::gpu::open(adapter.as_deref())?),
+        Backend::Auto => vibrobed::host::gpu::open(adapter.as_deref()).ok(),
     };
     if args.gpu_only && gpu.is_none() {
         anyhow::bail!("--gpu-only: no GPU to time (--backend gpu, and see `vibrobed adapters`)");

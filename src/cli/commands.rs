@@ -3,14 +3,14 @@
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 use vibrobed::app::run::{prepare, run};
-use vibrobed::common::scenario::Scenario;
+use vibrobed::host::scenario::load as load_scenario;
 
 use super::RunArgs;
 
 /// `vibrobed check FILE`: the scenario valid, its derived quantities, its projected outputs
 /// and memory.
 pub fn check(file: &Path) -> Result<()> {
-    let scenario = Scenario::load(file)?;
+    let scenario = load_scenario(file)?;
     let model = vibrobed::common::model::Model::new(&scenario);
     vibrobed::say!("{}: valid", file.display());
     vibrobed::say_part!("{}", model.report());
@@ -21,9 +21,8 @@ pub fn check(file: &Path) -> Result<()> {
         vibrobed::io::output::human_bytes(bytes),
         scenario.particles.count
     );
-    use vibrobed::sim::resources::{
-        cpu_host_bytes, device_bytes, gpu_host_bytes, host_available, mib,
-    };
+    use vibrobed::host::memory::host_available;
+    use vibrobed::sim::resources::{cpu_host_bytes, device_bytes, gpu_host_bytes, mib};
     let host = cpu_host_bytes(&model);
     let (device, (largest, largest_bytes)) = device_bytes(&model);
     vibrobed::say!(
@@ -167,11 +166,11 @@ pub fn resume(dir: &Path, set: &[String], go: RunArgs) -> Result<()> {
 
 /// `vibrobed adapters`: the GPU adapters wgpu sees.
 pub fn adapters() -> Result<()> {
-    let all = vibrobed::gpu::adapters();
+    let all = vibrobed::host::gpu::adapters();
     if all.is_empty() {
         vibrobed::say!(
             "no adapters on {:?}; {}",
-            vibrobed::gpu::backends(),
+            vibrobed::host::gpu::backends(),
             vibrobed::gpu::INSTALL_HINT
         );
     }

@@ -156,7 +156,7 @@ fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
             all.len()
         );
     }
-    let gpu = vibrobed::sim::backend::context(a.backend.into(), a.gpu.adapter.as_deref())?;
+    let gpu = vibrobed::host::engine::context(a.backend.into(), a.gpu.adapter.as_deref())?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())

@@ -359,6 +359,7 @@ mod tests {
     use super::*;
     use crate::cpu::engine::{CpuEngine, Engine};
     use crate::cpu::gas::GasBuffer;
+    use crate::host::cpu::NATIVE;
     use crate::sim::fill::fill;
 
     /// A bed of Mixture A of 200 with air, a few gas updates into its shaking.
@@ -368,7 +369,7 @@ mod tests {
         s.particles.count = 200;
         let model = Model::new(&s);
         let fill = fill(&model).unwrap();
-        let mut engine = CpuEngine::new(&model, fill);
+        let mut engine = CpuEngine::new(&model, fill, &NATIVE);
         let frames: Vec<BaseFrame> = (0..40).map(|k| model.frame(k)).collect();
         engine.advance(&frames).unwrap();
         (model, engine.state())

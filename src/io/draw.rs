@@ -1,6 +1,6 @@
 //! Frames drawn by a wgpu render pass off-screen: the same shapes as the CPU rasteriser
 //! ([`crate::io::render::Scene::frame`]), as instanced capsules and rectangles
-//! (`shaders/draw.wgsl`); the label is added on the CPU.
+//! (`draw.wgsl` beside it); the label is added on the CPU.
 
 use crate::gpu::submit_and_map;
 use crate::gpu::GpuContext;
@@ -109,55 +109,8 @@ pub fn frame(
 ) -> Canvas {
     let (w, h) = sc.size();
     let device = &ctx.device;
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("vibrobed.frame"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8Unorm,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&Default::default());
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("draw"),
-        source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/draw.wgsl").into()),
-    });
-    let attributes = wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4];
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("vibrobed.draw"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some("vs"),
-            compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Shape>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &attributes,
-            })],
-        },
-        primitive: Default::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some("fs"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: wgpu::TextureFormat::Rgba8Unorm,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
+    let (texture, view) = target(device, w, h);
+    let pipeline = pipeline(device);
     let size = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("vibrobed.frame_size"),
         contents: bytemuck::cast_slice(&[w as f32, h as f32, 0.0, 0.0]),
@@ -215,15 +168,94 @@ pub fn frame(
         pass.set_vertex_buffer(0, instances.slice(..));
         pass.draw(0..6, 0..list.len() as u32);
     }
+    copy_out(&mut enc, &texture, &readback, row, (w, h));
+    let data = submit_and_map(ctx, enc, &readback, "frame");
+    let mut c = Canvas::new(w, h, [255; 3]);
+    for y in 0..h {
+        for x in 0..w {
+            let k = (y * row + 4 * x) as usize;
+            c.px[(y * w + x) as usize] = [data[k], data[k + 1], data[k + 2]];
+        }
+    }
+    sc.label(&mut c, snap, gas);
+    c
+}
+
+/// The render pipeline of draw.wgsl: one instance a shape, into an RGBA8 target.
+fn pipeline(device: &wgpu::Device) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("draw"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("draw.wgsl").into()),
+    });
+    let attributes = wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4];
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("vibrobed.draw"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<Shape>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &attributes,
+            })],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The frame's texture, w × h, and its view.
+fn target(device: &wgpu::Device, w: u32, h: u32) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("vibrobed.frame"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    (texture, view)
+}
+
+/// Copies the texture into `readback`, rows of `row` bytes.
+fn copy_out(
+    enc: &mut wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    readback: &wgpu::Buffer,
+    row: u32,
+    (w, h): (u32, u32),
+) {
     enc.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
-            texture: &texture,
+            texture,
             mip_level: 0,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },
         wgpu::TexelCopyBufferInfo {
-            buffer: &readback,
+            buffer: readback,
             layout: wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(row),
@@ -236,14 +268,4 @@ pub fn frame(
             depth_or_array_layers: 1,
         },
     );
-    let data = submit_and_map(ctx, enc, &readback, "frame");
-    let mut c = Canvas::new(w, h, [255; 3]);
-    for y in 0..h {
-        for x in 0..w {
-            let k = (y * row + 4 * x) as usize;
-            c.px[(y * w + x) as usize] = [data[k], data[k + 1], data[k + 2]];
-        }
-    }
-    sc.label(&mut c, snap, gas);
-    c
 }

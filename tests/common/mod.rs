@@ -4,6 +4,7 @@
 use vibrobed::common::layout::Particle;
 use vibrobed::common::model::Model;
 use vibrobed::common::scenario::Scenario;
+use vibrobed::host::cpu::NATIVE;
 use vibrobed::sim::Simulation;
 
 /// A test's own folder under the system's temporary one, removed when the test ends well; a
@@ -121,7 +122,7 @@ pub fn sim(mut m: Model, particles: Vec<Particle>, gravity: bool) -> Simulation 
     if !gravity {
         m.params.gravity = 0.0;
     }
-    Simulation::cpu(m, particles)
+    Simulation::cpu(m, particles, &NATIVE)
 }
 
 /// The words of `text` that spell a number that is not finite (NaN, inf, infinity), each a

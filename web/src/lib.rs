@@ -8,19 +8,18 @@ use js_sys::{Float32Array, Object, Reflect};
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::{Arc, Mutex};
-use vibrobed::common::cadence::Cadence;
-use vibrobed::common::layout::BaseFrame;
-use vibrobed::common::model::Model;
-use vibrobed::common::motion::cycles_since;
-use vibrobed::common::scenario::Scenario;
-use vibrobed::cpu::engine::Engine;
-use vibrobed::gpu::engine::GpuEngine;
-use vibrobed::gpu::{describe, GpuContext};
-use vibrobed::measure::diagnostics::series_row_now;
-use vibrobed::sim::backend::{gpu_engine, GpuChoice};
-use vibrobed::sim::driver::{Driver, Reading, Want};
-use vibrobed::sim::fill::fill;
-use vibrobed::sim::resources;
+use vibrobed_core::common::cadence::Cadence;
+use vibrobed_core::common::layout::BaseFrame;
+use vibrobed_core::common::model::Model;
+use vibrobed_core::common::motion::cycles_since;
+use vibrobed_core::common::scenario::Scenario;
+use vibrobed_core::gpu::engine::GpuEngine;
+use vibrobed_core::gpu::{default_backends, describe, GpuContext};
+use vibrobed_core::measure::diagnostics::series_row_now;
+use vibrobed_core::sim::backend::{gpu_engine, GpuChoice};
+use vibrobed_core::sim::driver::{Driver, Reading, Want};
+use vibrobed_core::sim::fill::fill;
+use vibrobed_core::sim::resources;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_futures::future_to_promise;
 
@@ -47,7 +46,7 @@ pub fn scenario_names() -> Vec<String> {
 /// browser's own compiler, whose uniformity analysis is stricter than naga's).
 #[wasm_bindgen]
 pub fn shader_sources() -> js_sys::Array {
-    use vibrobed::gpu::{fused, shaders};
+    use vibrobed_core::gpu::{fused, shaders};
     let out = js_sys::Array::new();
     let push = |name: String, src: String| {
         out.push(&js_sys::Array::of2(&name.into(), &src.into()));
@@ -185,7 +184,7 @@ impl Inner {
                 Want::Advance { steps, at_rest } if *advanced == 0 && k > 0 => {
                     let j = steps.min(k);
                     let frames = self.frames(j, at_rest);
-                    let _ = self.engine.advance(&frames);
+                    self.engine.submit(&frames);
                     self.driver.advanced(j);
                     *advanced = j;
                     return Turn::Read;
@@ -286,7 +285,9 @@ impl Bed {
             s.settle.max_time = 0.0;
         }
         let model = Model::new(&s);
-        let ctx = GpuContext::open_async(None, |l| l).await.map_err(js)?;
+        let ctx = GpuContext::open_async(default_backends(), None, |l| l)
+            .await
+            .map_err(js)?;
         // (a browser gives no device a limit below WebGPU's default, so the lower one is the
         // check's alone)
         let mut limits = ctx.device.limits();

@@ -8,7 +8,7 @@
 
 use super::{seed_duration, CASES};
 use crate::app::run::{prepare, resume, run, RunOptions, RunSummary};
-use crate::common::scenario::Scenario;
+use crate::host::scenario::load as load_scenario;
 use crate::io::output::write_atomic;
 use crate::sim::backend::Backend;
 use anyhow::{bail, Context, Result};
@@ -86,7 +86,7 @@ pub fn emit_jobs(cases: &Path, scenarios: &Path, seeds: u32, dir: &Path) -> Resu
         let duration = seed_duration(case);
         for twin in [case.to_string(), format!("{case}-vacuum")] {
             let file = scenarios.join(format!("{twin}.toml"));
-            let scenario = Scenario::load(&file)
+            let scenario = load_scenario(&file)
                 .with_context(|| format!("the case {twin}: cannot read {}", file.display()))?;
             for k in 1..=seeds {
                 e.wanted += 1;

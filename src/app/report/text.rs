@@ -50,7 +50,7 @@ Each was fixed, with its reason, before the runs it judges were analysed.
   less the same with the species relabelled at random among the particles of one row of
   cells (by their mean height), each keeping its new label all along: a bed in flat layers, a
   mixing bed or a random one at rest scores 0, pure clusters side by side near 1
-  (src/measure/analysis/concentrates.rs: layered −0.013, mixing −0.0003, frozen random −0.010,
+  (core/src/measure/analysis/concentrates.rs: layered −0.013, mixing −0.0003, frozen random −0.010,
   clusters 0.89). 0.05 is 5 % of the way from no concentrates to pure ones.
 - **Concentrates steadier later, 0.** The same excess over the second half of the snapshots
   less over the first: concentrates that come and go average away in a half's mean field, and

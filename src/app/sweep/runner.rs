@@ -10,6 +10,7 @@ use crate::common::stop::is_interrupted;
 use crate::common::stop::Interrupted;
 use crate::gpu::engine::GpuEngine;
 use crate::gpu::GpuContext;
+use crate::host::cpu::NATIVE;
 use crate::sim::backend::choose_step;
 use crate::sim::backend::GpuChoice;
 use crate::sim::driver::Driver;
@@ -35,7 +36,7 @@ pub fn run_member_on(base: &Scenario, member: &Member, threads: usize) -> Result
         .num_threads(threads.max(1))
         .build()
         .context("a thread pool")?;
-    pool.install(|| drive_member(Simulation::cpu(model, particles), member))
+    pool.install(|| drive_member(Simulation::cpu(model, particles, &NATIVE), member))
 }
 
 /// One member alone on a GPU (what a replica of a GPU ensemble is compared against).

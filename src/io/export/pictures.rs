@@ -4,7 +4,7 @@ use super::*;
 use crate::common::stop::interrupted;
 use crate::common::stop::kept;
 use crate::common::stop::Interrupted;
-use crate::gpu::GpuContext;
+use crate::host::gpu::open;
 use crate::io::draw;
 use crate::io::output::SeriesTable;
 
@@ -113,11 +113,7 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
         .with_context(|| format!("cannot create {}", frames_dir.display()))?;
     let mut trail: Vec<[f64; 2]> = Vec::new();
     let mut gif_frames = Vec::new();
-    let ctx = if opts.gpu {
-        GpuContext::open(None).ok()
-    } else {
-        None
-    };
+    let ctx = if opts.gpu { open(None).ok() } else { None };
     let bar = super::progress(files.len(), "frames");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
