@@ -11,7 +11,6 @@ use std::sync::{Arc, Mutex};
 use vibrobed_core::common::cadence::Cadence;
 use vibrobed_core::common::layout::BaseFrame;
 use vibrobed_core::common::model::Model;
-use vibrobed_core::common::motion::cycles_since;
 use vibrobed_core::common::scenario::Scenario;
 use vibrobed_core::gpu::engine::GpuEngine;
 use vibrobed_core::gpu::{default_backends, describe, GpuContext};
@@ -19,6 +18,7 @@ use vibrobed_core::measure::diagnostics::series_row_now;
 use vibrobed_core::sim::backend::{gpu_engine, GpuChoice};
 use vibrobed_core::sim::driver::{Driver, Reading, Want};
 use vibrobed_core::sim::fill::fill;
+use vibrobed_core::sim::live::{driven_at, LiveMotion};
 use vibrobed_core::sim::resources;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_futures::future_to_promise;
@@ -94,28 +94,13 @@ pub fn scenario(name: &str, seed: u64, air: Option<bool>) -> Result<Scenario, St
     Ok(s)
 }
 
-/// The base's motion for frequency `f`, Hz, and Γ, from `s` (validated: a bad value is named).
-pub fn motion(s: &Scenario, f: f64, gamma: f64) -> Result<Model, String> {
-    let mut s = s.clone();
-    s.vibration.frequency = f;
-    s.vibration.gamma = Some(gamma);
-    s.vibration.amplitude = None;
-    s.vibration.start = 0.0;
-    s.validate().map_err(|e| e.to_string())?;
-    Ok(Model::new(&s))
-}
-
 struct Inner {
     model: Model,
     engine: GpuEngine,
     /// The bed's driver: its settling, health checks and step (it records nothing here).
     driver: Driver,
-    /// The base's motion now: the scenario's, or f and Γ from the sliders.
-    motion: Model,
-    /// Time after settling at which `motion` is at its time 0, s.
-    motion_t0: f64,
-    /// A motion the sliders asked for: it takes over where the current one ends a cycle.
-    pending: Option<Model>,
+    /// The base's motion: the scenario's, or f and Γ from the sliders from the end of a cycle.
+    motion: LiveMotion,
     adapter: String,
     executor: String,
     /// The first error the device raised that no call returned (a browser only logs those
@@ -147,22 +132,8 @@ impl Inner {
         if at_rest {
             return vec![BaseFrame::default(); k as usize];
         }
-        let dt = self.model.delta_t;
-        let mut out = Vec::with_capacity(k as usize);
-        let step = self.driver.step();
-        for s in step..step + k {
-            let t = s as f64 * dt;
-            if self.pending.is_some() {
-                let v = &self.motion.scenario.vibration;
-                let cycle = |t: f64| cycles_since(t - self.motion_t0, v.start, v.frequency).floor();
-                if s == 0 || cycle(t) > cycle(t - dt) {
-                    self.motion = self.pending.take().unwrap();
-                    self.motion_t0 = t;
-                }
-            }
-            out.push(self.motion.frame_at_time(t - self.motion_t0));
-        }
-        out
+        self.motion
+            .frames(self.driver.step(), k, self.model.delta_t)
     }
 
     /// The base's height now, m (0 while settling).
@@ -170,8 +141,7 @@ impl Inner {
         if self.driver.settles() {
             return 0.0;
         }
-        let t = self.driver.time();
-        self.motion.frame_at_time(t - self.motion_t0).base_height()
+        self.motion.height(self.driver.time())
     }
 
     /// Does what the driver wants until it needs a reading or the page's frame is due: one
@@ -248,8 +218,11 @@ impl Inner {
         set("kinetic_energy", row.kinetic_energy.into());
         set("bed_height", row.bed_height.into());
         set("base_z", base_z.into());
-        set("frequency", self.motion.scenario.vibration.frequency.into());
-        set("gamma", self.motion.gamma.into());
+        set(
+            "frequency",
+            self.motion.now.scenario.vibration.frequency.into(),
+        );
+        set("gamma", self.motion.now.gamma.into());
         set("xs", Float32Array::from(xs.as_slice()).into());
         set("state", js_sys::Float64Array::from(state.as_slice()).into());
         o.into()
@@ -317,15 +290,13 @@ impl Bed {
         let (engine, executor) = gpu_engine(ctx, &model, &particles, GpuChoice::default())
             .await
             .map_err(js)?;
-        let motion = model.clone();
+        let motion = LiveMotion::new(&model);
         Ok(Bed {
             inner: Rc::new(RefCell::new(Inner {
                 model,
                 engine,
                 driver,
                 motion,
-                motion_t0: 0.0,
-                pending: None,
                 adapter,
                 executor,
                 device_error,
@@ -413,8 +384,8 @@ impl Bed {
     /// base at its rest height there, so it does not jump).
     pub fn set_drive(&self, f: f64, gamma: f64) -> Result<(), JsValue> {
         let mut b = self.inner.borrow_mut();
-        let m = motion(&b.model.scenario, f, gamma).map_err(js)?;
-        b.pending = Some(m);
+        let m = driven_at(&b.model.scenario, f, gamma).map_err(js)?;
+        b.motion.pending = Some(m);
         Ok(())
     }
 }
@@ -441,14 +412,5 @@ mod tests {
         for (n, _) in SCENARIOS {
             scenario(n, 7, Some(false)).unwrap();
         }
-    }
-
-    #[test]
-    fn a_bad_gamma_is_named() {
-        let s = scenario("mixture-a", 1, None).unwrap();
-        let e = motion(&s, 30.0, -1.0).unwrap_err();
-        println!("{e}");
-        assert!(e.contains("gamma"), "{e}");
-        assert!(motion(&s, 30.0, 2.0).is_ok());
     }
 }

@@ -3,6 +3,7 @@
 pub mod backend;
 pub mod driver;
 pub mod fill;
+pub mod live;
 pub mod resources;
 pub mod settling;
 
