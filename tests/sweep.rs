@@ -584,3 +584,28 @@ fn a_member_whose_bed_fails_its_health_check_is_reported_as_failed_with_the_reas
         "{e:#}"
     );
 }
+
+/// How a CPU sweep shares its threads out: one member a thread on the serial step where there
+/// are at least as many members as threads, else the threads shared out among the members
+/// (each on its team), never more threads in all than asked for.
+#[test]
+fn a_cpu_sweep_runs_one_member_a_thread_or_shares_the_threads_out() {
+    use vibrobed::app::sweep::members_at_once;
+    for (threads, members, want) in [
+        (2, 8, (2, 1)),
+        (2, 2, (2, 1)),
+        (2, 1, (1, 2)),
+        (4, 3, (3, 1)),
+        (8, 2, (2, 4)),
+        (1, 5, (1, 1)),
+        (0, 3, (1, 1)),
+    ] {
+        let got = members_at_once(threads, members);
+        println!(
+            "{threads} threads, {members} members: {} at once on {} threads each",
+            got.0, got.1
+        );
+        assert_eq!(got, want, "{threads} threads, {members} members");
+        assert!(got.0 * got.1 <= threads.max(1));
+    }
+}

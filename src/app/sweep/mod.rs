@@ -46,8 +46,8 @@ pub(crate) use recorder::Recorder;
 /// Most members of one sweep.
 pub const MAX_MEMBERS: usize = 100_000;
 pub use runner::{
-    run_ensemble, run_member, run_member_gpu, run_member_on, run_members_on, run_rest, to_run,
-    validate_members, Outcome,
+    members_at_once, run_ensemble, run_member, run_member_gpu, run_member_on, run_members_on,
+    run_rest, to_run, validate_members, Outcome,
 };
 
 /// An enrichment within this of 1 counts as no enrichment.

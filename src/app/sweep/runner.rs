@@ -79,7 +79,18 @@ pub(crate) fn drive_member(mut sim: Simulation, member: &Member) -> Result<Membe
     Ok(rec.finish(member.clone(), drive.settle_time, particles))
 }
 
-/// Runs the members on `threads` threads at once (each member on one), in order of the list;
+/// How `threads` CPU threads serve `members` members: (members run at once, threads each).
+/// With at least as many members as threads, one member a thread on the serial step (members
+/// side by side share no barrier, where a team's threads wait for each other at every pass);
+/// with fewer, the threads shared out among them, each member's on its team.
+pub fn members_at_once(threads: usize, members: usize) -> (usize, usize) {
+    let threads = threads.max(1);
+    let at_once = threads.min(members.max(1));
+    (at_once, threads / at_once)
+}
+
+/// Runs the members on `threads` threads at once ([`members_at_once`]: each member on one,
+/// or on a team where there are fewer members than threads), in order of the list;
 /// `progress` is called after each member.
 pub fn run_ensemble(
     base: &Scenario,
@@ -92,8 +103,9 @@ pub fn run_ensemble(
     let next = AtomicUsize::new(0);
     let out: Mutex<Vec<Option<Result<MemberResult>>>> =
         Mutex::new((0..members.len()).map(|_| None).collect());
+    let (at_once, each) = members_at_once(threads, members.len());
     std::thread::scope(|sc| {
-        for _ in 0..threads.max(1).min(members.len().max(1)) {
+        for _ in 0..at_once {
             sc.spawn(|| loop {
                 if interrupted() {
                     break;
@@ -102,7 +114,7 @@ pub fn run_ensemble(
                 if k >= members.len() {
                     break;
                 }
-                let r = run_member(base, &members[k]);
+                let r = run_member_on(base, &members[k], each);
                 out.lock().expect("no member panics")[k] = Some(r);
                 progress();
             });
