@@ -4,7 +4,6 @@ use cli::{Cli, Command};
 use std::process::ExitCode;
 
 mod cli;
-use vibrobed::sim::backend::Backend;
 
 fn main() -> ExitCode {
     vibrobed::host::gpu::give_loader_a_runtime_dir();
@@ -58,7 +57,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 arrows,
                 trail,
                 average,
-                gpu: Backend::from(backend) != Backend::Cpu,
+                backend: backend.into(),
             };
             commands::render(&dir, &opts)
         }

@@ -883,3 +883,49 @@ fn a_finished_resume_leaves_its_checkpoint_at_its_end() {
         "lengthened from the final checkpoint, series.csv differs"
     );
 }
+
+/// `render --backend gpu` where no adapter opens fails naming why, as `run --backend gpu` does
+/// (it drew on the CPU instead, saying nothing); `--backend auto` there draws on the CPU.
+#[test]
+fn render_on_the_gpu_without_an_adapter_fails_and_auto_draws_on_the_cpu() {
+    let dir = std::env::temp_dir().join(format!("vibrobed-cli-render-gpu-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let (code, _, err) = vibrobed(&[
+        "run",
+        "scenarios/mixture-a-vacuum.toml",
+        "--out",
+        d,
+        "--duration",
+        "0.002",
+        "--quiet",
+        "--backend",
+        "cpu",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // no adapter on a backend this platform lacks
+    let render = |backend: &str| {
+        let out = common::command()
+            .args(["render", d, "--backend", backend])
+            .env("WGPU_BACKEND", "metal")
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        println!(
+            "render --backend {backend}: exit {:?}, {}",
+            out.status.code(),
+            err.trim()
+        );
+        (out.status.code(), err)
+    };
+    let (code, err) = render("gpu");
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("render --backend gpu") && err.contains("no GPU adapter"),
+        "{err}"
+    );
+    let (code, err) = render("auto");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(dir.join("animation.gif").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -532,7 +532,7 @@ fn a_run_renders_frames_animation_plot_and_exports() {
         arrows: true,
         trail: 5,
         average: 2,
-        gpu: false,
+        backend: vibrobed::sim::backend::Backend::Cpu,
     };
     let n = vibrobed::io::export::render(&dir, &render).unwrap();
     assert_eq!(n, 3, "snapshots at 0, 2 and 4 ms");

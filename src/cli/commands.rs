@@ -232,7 +232,7 @@ fn finish(summary: &vibrobed::app::run::RunSummary, out: &Path, frames: bool) ->
             arrows: false,
             trail: 20,
             average: 10,
-            gpu: true,
+            backend: vibrobed::sim::backend::Backend::Auto,
         };
         let k = vibrobed::io::export::render(out, &opts)?;
         vibrobed::say!("{k} frames in {}", out.join("frames").display());

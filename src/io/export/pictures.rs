@@ -7,6 +7,7 @@ use crate::common::stop::Interrupted;
 use crate::host::gpu::open;
 use crate::io::draw;
 use crate::io::output::SeriesTable;
+use crate::sim::backend::Backend;
 
 /// The scene of a run's frames, `scale` pixels per metre.
 pub fn scene(model: &Model, scale: f64) -> Scene {
@@ -95,9 +96,10 @@ pub struct RenderOptions {
     pub trail: usize,
     /// Snapshots per time-averaged picture.
     pub average: usize,
-    /// Draw with a wgpu render pass when there is an adapter (the gas overlays are drawn on
-    /// the CPU either way); otherwise, or when false, the CPU rasteriser.
-    pub gpu: bool,
+    /// Where the frames are drawn (the gas overlays are drawn on the CPU either way): a wgpu
+    /// render pass on an adapter (auto: when one opens, else the CPU rasteriser; gpu: an
+    /// adapter or an error naming why none opened), or the CPU rasteriser (cpu).
+    pub backend: Backend,
 }
 
 /// Renders every snapshot to `frames/frame-NNNNNN.png`, the animation `animation.gif`
@@ -113,7 +115,11 @@ pub fn render(dir: &Path, opts: &RenderOptions) -> Result<usize> {
         .with_context(|| format!("cannot create {}", frames_dir.display()))?;
     let mut trail: Vec<[f64; 2]> = Vec::new();
     let mut gif_frames = Vec::new();
-    let ctx = if opts.gpu { open(None).ok() } else { None };
+    let ctx = match opts.backend {
+        Backend::Cpu => None,
+        Backend::Auto => open(None).ok(),
+        Backend::Gpu => Some(open(None).map_err(|e| anyhow!("render --backend gpu: {e}"))?),
+    };
     let bar = super::progress(files.len(), "frames");
     for (k, (snap_path, gas_path)) in files.iter().enumerate() {
         bar.set_position(k as u64);
