@@ -244,7 +244,7 @@ fn pass_matches_its_shader(pass: Pass) {
 }
 
 /// One test per pass of the plan, named after it: `cargo test --test gpu gas_rhs` finds the
-/// check of shaders/gas_rhs.wgsl against src/cpu/gas/rhs.rs.
+/// check of core/shaders/gas_rhs.wgsl against core/src/cpu/gas/rhs.rs.
 macro_rules! each_pass_has_a_test {
     ($($test:ident: $pass:ident),* $(,)?) => {
         $(

@@ -1,6 +1,6 @@
-//! The CPU's fast contact pass (each pair once, then a gather: src/cpu/pairs.rs) and its fused
-//! tail (gather, gas force and integration in one sweep: src/cpu/tail.rs) give the bytes of
-//! the per-side contact pass (the shader's shape, src/cpu/contacts.rs) and of the passes run
+//! The CPU's fast contact pass (each pair once, then a gather: core/src/cpu/pairs.rs) and its fused
+//! tail (gather, gas force and integration in one sweep: core/src/cpu/tail.rs) give the bytes of
+//! the per-side contact pass (the shader's shape, core/src/cpu/contacts.rs) and of the passes run
 //! one after another.
 
 use proptest::prelude::*;

@@ -13,8 +13,8 @@
 //! native crate (the repository's root) lends threads, a team of them and a clock to the CPU
 //! engine ([`cpu::workers::Workers`]), a clock to the GPU's context, the scenario's text, and
 //! blocks where the core awaits; a browser (web/) awaits the GPU's read-backs
-//! ([`gpu::engine::PendingRead`]) and runs the CPU engine on its one thread
-//! ([`cpu::workers::Alone`]). The blocking read-backs of the GPU engine compile only where a
+//! ([`gpu::engine::PendingRead`]), and a CPU engine that nobody lends threads runs on the
+//! calling thread ([`cpu::workers::Alone`]). The blocking read-backs of the GPU engine compile only where a
 //! thread may block (not for wasm32).
 
 pub mod common;

@@ -38,7 +38,7 @@ pub fn context(backend: Backend, adapter: Option<&str>) -> Result<Option<GpuCont
 }
 
 /// An engine for `particles` on the chosen backend (see [`context`]), on the GPU with the
-/// executor `gpu` asks for ([`choose_step`]).
+/// executor `gpu` asks for ([`crate::sim::backend::choose_step`]).
 pub fn engine(
     model: &Model,
     particles: Vec<Particle>,

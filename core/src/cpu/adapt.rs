@@ -1,5 +1,5 @@
-//! Whether a batch of steps runs on the team ([`super::team`]) or on the serial step
-//! ([`super::CpuState::step`], whose passes go to rayon's pool from
+//! Whether a batch of steps runs on the host's team ([`super::workers::Workers::team`]) or on
+//! the serial step ([`super::CpuState::step`], whose passes go to the host's threads from
 //! [`super::PAR_THRESHOLD`] items on). Both give the same bytes, so the choice may change
 //! from batch to batch; it follows their measured speed. On a quiet machine the team is the
 //! faster; when another process holds a core, a team's threads wait for each other at every
@@ -13,7 +13,7 @@
 /// Who runs a batch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Executor {
-    /// The serial step (its passes on rayon's pool when large).
+    /// The serial step (its passes on the host's threads when large).
     Step,
     /// The team of threads.
     Team,

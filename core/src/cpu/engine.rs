@@ -12,8 +12,10 @@ use crate::cpu::CpuState;
 /// Beds at least this large run on the host's team when it lends more than one thread.
 pub const TEAM_THRESHOLD: usize = 512;
 
-/// What runs the passes: the CPU reference or a GPU. Natively an engine can go to another
-/// thread; in a browser wgpu's handles cannot, and there is one thread ([`wgpu::WasmNotSend`]).
+/// What runs the passes: the CPU reference or a GPU (the GPU engine is one only where a thread
+/// may block: not in a browser's build, which awaits its read-backs). Natively an engine can go
+/// to another thread; in a browser wgpu's handles cannot, and there is one thread
+/// ([`wgpu::WasmNotSend`]).
 pub trait Engine: wgpu::WasmNotSend {
     /// "cpu" or "gpu".
     fn backend(&self) -> &'static str;

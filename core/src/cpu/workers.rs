@@ -29,8 +29,8 @@ pub trait Workers: Send + Sync {
     fn now(&self) -> Option<f64>;
 }
 
-/// The calling thread alone, with no clock: a browser's workers, and a bed's that nobody lent
-/// threads.
+/// The calling thread alone, with no clock: the workers of a bed that nobody lent threads
+/// (a state read from a checkpoint; a CPU engine built for wasm32).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Alone;
 

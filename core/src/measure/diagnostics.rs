@@ -82,7 +82,7 @@ pub fn pressure_under_bed(cells: &[GasCell], nx: usize) -> f64 {
 }
 
 impl SeriesRow {
-    /// The row's values in the order of [`crate::io::output::series_columns`].
+    /// The row's values in the order of `vibrobed::io::output::series_columns` (the native crate's).
     pub fn values(&self) -> Vec<f64> {
         let mut v = vec![self.t, self.base_z, self.kinetic_energy, self.bed_height];
         v.extend(&self.species_z);

@@ -4,7 +4,7 @@
 //! Every output is written atomically (snapshots, gas grids, `run.json`, the checkpoint) or
 //! appended a whole record at a time (`series.csv`), so a run killed at any moment leaves
 //! readable files up to its last record. A checkpoint is written every `--checkpoint-every`
-//! simulated seconds, at `--stop-at`, and when SIGINT or SIGTERM arrives ([`INTERRUPT`]); a
+//! simulated seconds, at `--stop-at`, and when SIGINT or SIGTERM arrives ([`crate::common::stop::INTERRUPT`]); a
 //! resumed run cuts `series.csv` back to the checkpoint and continues bit for bit as the
 //! uninterrupted run would have (same backend, same adapter).
 //!

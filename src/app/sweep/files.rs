@@ -404,7 +404,7 @@ pub(super) fn mismatch(run: &Path, base: &Scenario, member: &Member) -> Result<O
 }
 
 /// `--collect DIR`: every member's run folder to `sweep.csv` and `phase-diagram.png`. Each
-/// member's run must belong to the plan in `DIR/sweep.json` ([`mismatch`]); a plan with no
+/// member's run must belong to the plan in `DIR/sweep.json` (`mismatch`); a plan with no
 /// members, or one listing a member (a run folder) twice, is refused.
 pub fn collect(dir: &Path) -> Result<Vec<MemberResult>> {
     let path = dir.join("sweep.json");

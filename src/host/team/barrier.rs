@@ -1,4 +1,4 @@
-//! The barrier between the passes of a CPU team ([`super::team`]). A pass of a small bed
+//! The barrier between the passes of a CPU team ([`super`]). A pass of a small bed
 //! lasts microseconds, so a thread that arrives first spins for a while (the others are
 //! usually microseconds behind); past that it yields a few times, then sleeps on a condition
 //! variable until the last thread arrives and wakes it. On a quiet machine the spin almost

@@ -1,5 +1,5 @@
 //! `vibrobed analyze`: the seed's phenomena measured from a run's records (the library of
-//! src/measure/analysis on the files a run wrote), into `RUN_DIR/analysis.json` and the
+//! core/src/measure/analysis on the files a run wrote), into `RUN_DIR/analysis.json` and the
 //! pictures in `RUN_DIR/analysis/` (docs/analysis.md gives every figure's definition).
 //!
 //! It reads `series.csv` (Δ(t), flight, chambers), `strobe/` (profiles, intensity,

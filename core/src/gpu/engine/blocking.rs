@@ -233,7 +233,7 @@ impl Engine for GpuEngine {
     fn restore(&mut self, s: &CpuState) {
         self.upload(s);
     }
-    /// Also whether every dispatch since the last call finished ([`GpuEngine::incomplete`]):
+    /// Also whether every dispatch since the last call finished (`GpuEngine::incomplete`):
     /// one read-back for both.
     fn failure(&mut self) -> Option<SimError> {
         let (c, incomplete) = self.control_and_completion();

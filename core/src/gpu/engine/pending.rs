@@ -3,7 +3,7 @@
 //! a future (natively, polling it waits for the device, so a blocking executor such as
 //! pollster's completes it); [`GpuEngine::begin_read`] and [`GpuEngine::finish_read`] read a
 //! bed's particles, forces, gas grid and the completion and overflow checks of
-//! [`Engine::failure`] in one submission, judged exactly as the blocking read-backs judge them.
+//! [`crate::cpu::engine::Engine::failure`] in one submission, judged exactly as the blocking read-backs judge them.
 
 use super::*;
 use crate::common::gas::{GasCell, GasReading};
@@ -127,7 +127,7 @@ impl Future for PendingRead {
 
 impl GpuEngine {
     /// Starts reading back the bed's particles, forces and gas cells, and the checks of
-    /// [`Engine::failure`], in one submission of everything the device has been given so far.
+    /// [`crate::cpu::engine::Engine::failure`], in one submission of everything the device has been given so far.
     pub fn begin_read(&self) -> PendingRead {
         let mut parts = self.checks_parts();
         let (n, p, f) = (self.n as u64, size_of::<Particle>(), size_of::<Force>());
@@ -143,7 +143,7 @@ impl GpuEngine {
         PendingRead::start(&self.ctx, &parts)
     }
 
-    /// What [`GpuEngine::begin_read`] read: the bed, or the error [`Engine::failure`] gives
+    /// What [`GpuEngine::begin_read`] read: the bed, or the error [`crate::cpu::engine::Engine::failure`] gives
     /// for the same bytes (a dispatch that stopped short, an overflow). The completion counts
     /// go on from here, as after `failure`.
     pub fn finish_read(&mut self, read: Vec<Vec<u8>>) -> Result<Reading, SimError> {

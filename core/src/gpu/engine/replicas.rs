@@ -20,7 +20,7 @@ pub(super) fn renumber(mut s: Slot, id: u32, into: bool) -> Slot {
 }
 
 impl GpuEngine {
-    /// Writes a CPU state into the device buffers, to go on with [`Engine::advance`] (whose
+    /// Writes a CPU state into the device buffers, to go on with [`crate::cpu::engine::Engine::advance`] (whose
     /// begin-step pass makes the rebuild decision from the state's displacement record).
     pub fn upload(&mut self, s: &CpuState) {
         self.upload_state(s, false);
