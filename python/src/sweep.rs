@@ -373,6 +373,22 @@ pub fn report_jobs<'py>(
         .collect()
 }
 
+/// How `threads` CPU threads (None: one per logical CPU) serve `members` runs here, as a
+/// sweep shares them out: (runs at once, threads each). One run a thread, on the serial step,
+/// where there are at least as many runs as threads; otherwise the threads shared among them.
+#[pyfunction]
+#[pyo3(signature = (members, threads = None))]
+pub fn members_at_once(members: i64, threads: Option<i64>) -> PyResult<(usize, usize)> {
+    let members = count_argument("members", members, usize::MAX)?;
+    let threads = match threads {
+        Some(t) => count_argument("threads", t, 4096)?,
+        None => std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+    };
+    Ok(plan::members_at_once(threads, members))
+}
+
 /// Runs one of [`report_jobs`]'s jobs here (CPU, `threads` threads, the GIL released): start
 /// from `point`, or resume `out` where there is none; "finished", or "failed: REASON" for a
 /// run the health checks stopped (a result the report keeps, not an error).

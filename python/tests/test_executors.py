@@ -193,3 +193,43 @@ def test_the_reports_missing_seeds_run_on_an_executor(scratch):
         assert run.scenario.get("seed") == 2
         assert '"finished"' in (Path(j["out"]) / "run.json").read_text()
     assert vibrobed.report_jobs(cases, 2, scratch / "jobs", scenarios=ROOT / "scenarios") == []
+
+
+def test_runs_here_go_side_by_side_as_a_sweeps_members(scratch):
+    """Without an executor the runs go side by side, as a sweep shares its threads out: two
+    runs on two threads each have one and meet at a barrier (one after another, the first
+    would wait there alone until the barrier broke); one run has both threads; on one
+    thread, one run at a time. run_many's table is the same on 1 and 2 threads."""
+    assert vibrobed._native.members_at_once(5, 2) == (2, 1)
+    assert vibrobed._native.members_at_once(1, 2) == (1, 2)
+    quiet = lambda done, n: None  # noqa: E731
+    barrier = threading.Barrier(2, timeout=120)
+    given = []
+
+    def meet(k, threads):
+        given.append(threads)
+        barrier.wait()
+        return 10 * k
+
+    assert vibrobed._map(meet, [(1,), (2,)], None, quiet, threads=2) == [10, 20]
+    assert vibrobed._map(lambda k, threads: (k, threads), [(7,)], None, quiet, threads=2) \
+        == [(7, 2)]
+    lock, running, most = threading.Lock(), [0], [0]
+
+    def alone(k, threads):
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+        with lock:
+            running[0] -= 1
+        return k
+
+    assert vibrobed._map(alone, [(1,), (2,), (3,)], None, quiet, threads=1) == [1, 2, 3]
+    print("threads given", given, "most at once on one thread", most[0])
+    assert given == [1, 1] and most[0] == 1
+    runs = [(small(), 1, 0.03), (small(), 2, 0.03)]
+    one = vibrobed.run_many(runs, cache=scratch / "one", threads=1)
+    two = vibrobed.run_many(runs, cache=scratch / "two", threads=2)
+    print(one[["seed", "final_segregation"]], two[["seed", "final_segregation"]])
+    for column in ("seed", "final_segregation", "mean_segregation", "settle_time"):
+        assert list(one[column]) == list(two[column])

@@ -382,7 +382,8 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
     `Client.get_executor()`, submitit's for Slurm) runs each member as a task: a `vibrobed
     run` on one CPU thread into its folder in the run cache (`cache`, default
     `cache_folder()`), from which a finished member is read, not run again; giving `cache`
-    alone runs the members here, one after another, through the cache. The table is the
+    alone runs the members here through the cache, side by side on `threads` as the
+    in-process sweep does. The table is the
     same, to the last digit, as the in-process sweep's; with pandas its `attrs["members_run"]`
     counts the members that ran (the others came from the cache) and `attrs["why_run"]`
     says for each member in the table's order why it ran ("not in the cache", or what was
@@ -400,7 +401,7 @@ def sweep(scenario, frequency, gamma, replicas=1, duration=None, backend="cpu",
             overwrite,
         )
         bar = _Progress("members", progress)
-        done = _through_cache([(base, m) for m in members], executor, cache, bar)
+        done = _through_cache([(base, m) for m in members], executor, cache, bar, threads)
         cols = _native.sweep_table(members, [row for row, _ in done],
                                    None if out is None else _os.fspath(out))
         why = [w for _, w in done]
@@ -442,24 +443,37 @@ def _run_member(base, member, cache, threads=1):
     return native.run_member(base, member, cache, threads)
 
 
-def _map(task, argss, executor, bar):
-    """`task(*args)` for every `args` of `argss`, on `executor` (None: here, one after
-    another), `bar` told as each ends: the results in `argss`' order."""
+def _map(task, argss, executor, bar, threads=None):
+    """`task(*args)` for every `args` of `argss`, on `executor`, or where it is None here, as
+    a sweep runs its members (`task(*args, threads=k)` side by side: one a CPU thread where
+    there are at least as many as `threads`, None: one per logical CPU; otherwise the threads
+    shared among them); `bar` told as each ends: the results in `argss`' order."""
     n = len(argss)
     bar(0, n)
+    pool = None
     if executor is None:
-        calls = (lambda args=args: task(*args) for args in argss)
+        from concurrent.futures import ThreadPoolExecutor
+
+        # the runs release the GIL: threads of this process run them side by side
+        at_once, each = _native.members_at_once(max(n, 1), threads)
+        pool = ThreadPoolExecutor(max_workers=at_once)
+        calls = [pool.submit(task, *args, threads=each).result for args in argss]
     else:
         # Dask's executor names a task by its function and arguments and hands an earlier
         # call's result back for the same ones, without running it: each call's own token
         import uuid
 
         call = uuid.uuid4().hex
-        calls = (f.result for f in [executor.submit(_task, call, task, *args) for args in argss])
+        calls = [executor.submit(_task, call, task, *args).result for args in argss]
     out = []
-    for call in calls:
-        out.append(call())
-        bar(len(out), n)
+    try:
+        for call in calls:
+            out.append(call())
+            bar(len(out), n)
+    finally:
+        if pool is not None:
+            # an error or an interrupt: the runs not begun are not begun
+            pool.shutdown(wait=True, cancel_futures=True)
     return out
 
 
@@ -469,18 +483,22 @@ def _task(call, task, *args):
     return task(*args)
 
 
-def _through_cache(tasks, executor, cache, bar):
+def _through_cache(tasks, executor, cache, bar, threads=None):
     """Every (base TOML, member JSON) of `tasks` through the cache, on `executor` (None:
-    here, one after another): [(row, why it ran or None)] in the tasks' order."""
+    here, side by side on `threads` CPU threads, as `_map` says): [(row, why it ran or
+    None)] in the tasks' order."""
     cache = _os.fspath(cache_folder() if cache is None else cache)
-    return _map(_run_member, [(base, member, cache) for base, member in tasks], executor, bar)
+    return _map(_run_member, [(base, member, cache) for base, member in tasks], executor, bar,
+                threads)
 
 
-def run_many(runs, executor=None, cache=None, progress=None):
+def run_many(runs, executor=None, cache=None, progress=None, threads=None):
     """Runs each of `runs` — a Scenario (or a scenario file), or a tuple (scenario, seed,
-    duration) with either None for the scenario's own — as `vibrobed run` on one CPU thread
-    into its folder of the run cache (`cache`, default `cache_folder()`), on `executor` (any
-    concurrent.futures.Executor; None: here, one after another); a run the cache holds
+    duration) with either None for the scenario's own — as `vibrobed run` into its folder of
+    the run cache (`cache`, default `cache_folder()`), on `executor` (any
+    concurrent.futures.Executor, one CPU thread a run; None: here, side by side as a sweep
+    runs its members: one run a CPU thread of `threads`, default one per logical CPU, or
+    where there are fewer runs the threads shared among them); a run the cache holds
     finished is read, not run again. Returns the table of sweep.csv's columns, one row per
     run in the order given, with `ran` (False: from the cache), `why_run` (why it ran, in
     words: "not in the cache" or what was wrong with its folder; None: read) and `folder` (the run's
@@ -500,7 +518,7 @@ def run_many(runs, executor=None, cache=None, progress=None):
             scen._native, [scen.get("vibration.frequency")], [gamma], 1, duration)
         tasks.append((base, members[0]))
     bar = _Progress("runs", progress)
-    done = _through_cache(tasks, executor, cache, bar)
+    done = _through_cache(tasks, executor, cache, bar, threads)
     cache = cache_folder() if cache is None else _Path(cache)
     columns = {}
     for (base, member), (row, why) in zip(tasks, done):
@@ -523,18 +541,19 @@ def report_jobs(cases, seeds, jobs, scenarios="scenarios"):
     return _native.report_jobs(_os.fspath(cases), seeds, _os.fspath(jobs), _os.fspath(scenarios))
 
 
-def _run_report_job(job):
-    """One job of `report_jobs`, here: "finished" or "failed: REASON". What an executor's
-    task calls."""
+def _run_report_job(job, threads=1):
+    """One job of `report_jobs`, here on `threads` CPU threads: "finished" or "failed:
+    REASON". What an executor's task calls."""
     from . import _native as native
 
-    return native.run_report_job(job["point"], job["duration"], job["out"])
+    return native.run_report_job(job["point"], job["duration"], job["out"], threads)
 
 
-def run_report_jobs(jobs, executor=None, progress=None):
-    """Runs `report_jobs`'s jobs, each on one CPU thread with a checkpoint every simulated
-    second, on `executor` (any concurrent.futures.Executor; None: here, one after another);
+def run_report_jobs(jobs, executor=None, progress=None, threads=None):
+    """Runs `report_jobs`'s jobs, each with a checkpoint every simulated second, on
+    `executor` (any concurrent.futures.Executor, one CPU thread a job; None: here, side by
+    side as `run_many` runs them on `threads`);
     returns each job's outcome ("finished", or "failed: REASON" for a run the health checks
     stopped, a result the report keeps). Then `vibrobed report CASES` judges them."""
     return _map(_run_report_job, [(dict(job),) for job in jobs], executor,
-                _Progress("runs", progress))
+                _Progress("runs", progress), threads)
