@@ -329,6 +329,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::report_jobs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_report_job, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::members_at_once, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::stop_runs, m)?)?;
     m.add_function(wrap_pyfunction!(parse_range, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -373,6 +373,14 @@ pub fn report_jobs<'py>(
         .collect()
 }
 
+/// Asks every run under way in this process to stop where it next looks (`stop = True`), as
+/// Ctrl-C does a sweep's, or lets runs go on again (`False`): what `run_many` and
+/// `run_report_jobs` do when their caller is interrupted while runs go side by side.
+#[pyfunction]
+pub fn stop_runs(stop: bool) {
+    vibrobed::common::stop::INTERRUPT.store(stop, Ordering::SeqCst);
+}
+
 /// How `threads` CPU threads (None: one per logical CPU) serve `members` runs here, as a
 /// sweep shares them out: (runs at once, threads each). One run a thread, on the serial step,
 /// where there are at least as many runs as threads; otherwise the threads shared among them.

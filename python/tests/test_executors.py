@@ -195,11 +195,14 @@ def test_the_reports_missing_seeds_run_on_an_executor(scratch):
     assert vibrobed.report_jobs(cases, 2, scratch / "jobs", scenarios=ROOT / "scenarios") == []
 
 
-def test_runs_here_go_side_by_side_as_a_sweeps_members(scratch):
+def test_runs_here_go_side_by_side_as_a_sweeps_members(scratch, monkeypatch):
     """Without an executor the runs go side by side, as a sweep shares its threads out: two
     runs on two threads each have one and meet at a barrier (one after another, the first
     would wait there alone until the barrier broke); one run has both threads; on one
-    thread, one run at a time. run_many's table is the same on 1 and 2 threads."""
+    thread, a pool of one. A repeated run runs once; a task's error reaches the caller. And
+    the runs' bytes are the same on 1 and 2 threads, a lone run given both included."""
+    import concurrent.futures
+
     assert vibrobed._native.members_at_once(5, 2) == (2, 1)
     assert vibrobed._native.members_at_once(1, 2) == (1, 2)
     quiet = lambda done, n: None  # noqa: E731
@@ -214,22 +217,49 @@ def test_runs_here_go_side_by_side_as_a_sweeps_members(scratch):
     assert vibrobed._map(meet, [(1,), (2,)], None, quiet, threads=2) == [10, 20]
     assert vibrobed._map(lambda k, threads: (k, threads), [(7,)], None, quiet, threads=2) \
         == [(7, 2)]
-    lock, running, most = threading.Lock(), [0], [0]
+    pools = []
 
-    def alone(k, threads):
-        with lock:
-            running[0] += 1
-            most[0] = max(most[0], running[0])
-        with lock:
-            running[0] -= 1
-        return k
+    class Pool(concurrent.futures.ThreadPoolExecutor):
+        def __init__(self, max_workers):
+            pools.append(max_workers)
+            super().__init__(max_workers=max_workers)
 
-    assert vibrobed._map(alone, [(1,), (2,), (3,)], None, quiet, threads=1) == [1, 2, 3]
-    print("threads given", given, "most at once on one thread", most[0])
-    assert given == [1, 1] and most[0] == 1
-    runs = [(small(), 1, 0.03), (small(), 2, 0.03)]
+    monkeypatch.setattr(concurrent.futures, "ThreadPoolExecutor", Pool)
+    calls = []
+
+    def count(k, threads):
+        calls.append(k)
+        return -k
+
+    assert vibrobed._map(count, [(1,), (2,), (1,), (3,)], None, quiet, threads=1,
+                         key=lambda k: k) == [-1, -2, -1, -3]
+    print("threads given", given, "pools", pools, "calls", sorted(calls))
+    assert given == [1, 1] and pools == [1] and sorted(calls) == [1, 2, 3]
+
+    def fail(k, threads):
+        raise ValueError(f"run {k} fails")
+
+    with pytest.raises(ValueError, match="fails"):
+        vibrobed._map(fail, [(1,), (2,)], None, quiet, threads=2)
+    monkeypatch.undo()
+    runs = [(small(), 1, 0.03), (small(), 2, 0.03), (small(), 1, 0.03)]
     one = vibrobed.run_many(runs, cache=scratch / "one", threads=1)
     two = vibrobed.run_many(runs, cache=scratch / "two", threads=2)
-    print(one[["seed", "final_segregation"]], two[["seed", "final_segregation"]])
-    for column in ("seed", "final_segregation", "mean_segregation", "settle_time"):
-        assert list(one[column]) == list(two[column])
+    team = vibrobed.run_many(runs[:1], cache=scratch / "team", threads=2)
+    print(one[["seed", "final_segregation", "ran"]], two[["seed", "ran"]])
+    assert list(two["ran"]) == [True, True, False]
+    assert list(two["final_segregation"])[0] == list(two["final_segregation"])[2]
+    for a, b in [(one, two), (one, team)]:
+        for k in range(len(b["folder"])):
+            for name in ("series.csv", "snapshots"):
+                pa, pb = Path(a["folder"][k]) / name, Path(b["folder"][k]) / name
+                assert pa.exists() == pb.exists()
+                if not pa.exists():
+                    continue
+                if pa.is_dir():
+                    assert sorted(p.name for p in pa.iterdir()) == \
+                        sorted(p.name for p in pb.iterdir())
+                    for p in pa.iterdir():
+                        assert p.read_bytes() == (pb / p.name).read_bytes()
+                else:
+                    assert pa.read_bytes() == pb.read_bytes()

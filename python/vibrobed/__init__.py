@@ -443,38 +443,65 @@ def _run_member(base, member, cache, threads=1):
     return native.run_member(base, member, cache, threads)
 
 
-def _map(task, argss, executor, bar, threads=None):
+def _map(task, argss, executor, bar, threads=None, key=None):
     """`task(*args)` for every `args` of `argss`, on `executor`, or where it is None here, as
     a sweep runs its members (`task(*args, threads=k)` side by side: one a CPU thread where
     there are at least as many as `threads`, None: one per logical CPU; otherwise the threads
-    shared among them); `bar` told as each ends: the results in `argss`' order."""
-    n = len(argss)
-    bar(0, n)
+    shared among them); `bar` told as each ends: the results in `argss`' order. Calls of the
+    same `key(*args)` (None: every call its own) run once, each repeat given its result:
+    two runs into one folder at once would collide."""
+    firsts, slot = [], []
+    seen = {}
+    for args in argss:
+        k = object() if key is None else key(*args)
+        if k not in seen:
+            seen[k] = len(firsts)
+            firsts.append(args)
+        slot.append(seen[k])
+    n = len(firsts)
     pool = None
     if executor is None:
-        from concurrent.futures import ThreadPoolExecutor
-
-        # the runs release the GIL: threads of this process run them side by side
+        # checked before the bar is drawn: a bad `threads` raises ValueError
         at_once, each = _native.members_at_once(max(n, 1), threads)
-        pool = ThreadPoolExecutor(max_workers=at_once)
-        calls = [pool.submit(task, *args, threads=each).result for args in argss]
-    else:
-        # Dask's executor names a task by its function and arguments and hands an earlier
-        # call's result back for the same ones, without running it: each call's own token
-        import uuid
-
-        call = uuid.uuid4().hex
-        calls = [executor.submit(_task, call, task, *args).result for args in argss]
-    out = []
+    bar(0, n)
+    done = [None] * n
     try:
-        for call in calls:
-            out.append(call())
-            bar(len(out), n)
+        from concurrent.futures import FIRST_EXCEPTION, wait
+
+        if executor is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            # the runs release the GIL: threads of this process run them side by side
+            pool = ThreadPoolExecutor(max_workers=at_once)
+            futures = [pool.submit(task, *args, threads=each) for args in firsts]
+        else:
+            # Dask's executor names a task by its function and arguments and hands an
+            # earlier call's result back for the same ones, without running it: each call's
+            # own token
+            import uuid
+
+            call = uuid.uuid4().hex
+            futures = [executor.submit(_task, call, task, *args) for args in firsts]
+        where = {f: k for k, f in enumerate(futures)}
+        left = set(futures)
+        while left:
+            ended, left = wait(left, return_when=FIRST_EXCEPTION)
+            for f in ended:
+                # the first task that raised ends the call (the others are not waited for)
+                done[where[f]] = f.result()
+            bar(n - len(left), n)
+    except BaseException:
+        if pool is not None:
+            # the runs under way stop where they next look (as at Ctrl-C in a sweep); those
+            # not begun are not begun
+            _native.stop_runs(True)
+            pool.shutdown(wait=True, cancel_futures=True)
+            _native.stop_runs(False)
+        raise
     finally:
         if pool is not None:
-            # an error or an interrupt: the runs not begun are not begun
-            pool.shutdown(wait=True, cancel_futures=True)
-    return out
+            pool.shutdown(wait=True)
+    return [done[k] for k in slot]
 
 
 def _task(call, task, *args):
@@ -488,8 +515,14 @@ def _through_cache(tasks, executor, cache, bar, threads=None):
     here, side by side on `threads` CPU threads, as `_map` says): [(row, why it ran or
     None)] in the tasks' order."""
     cache = _os.fspath(cache_folder() if cache is None else cache)
-    return _map(_run_member, [(base, member, cache) for base, member in tasks], executor, bar,
-                threads)
+    done = _map(_run_member, [(base, member, cache) for base, member in tasks], executor, bar,
+                threads, key=lambda base, member, cache: (base, member))
+    # a repeat of a task is read from the cache its first run filled
+    out, seen = [], set()
+    for (base, member), (row, why) in zip(tasks, done):
+        out.append((row, why if (base, member) not in seen else None))
+        seen.add((base, member))
+    return out
 
 
 def run_many(runs, executor=None, cache=None, progress=None, threads=None):
@@ -556,4 +589,4 @@ def run_report_jobs(jobs, executor=None, progress=None, threads=None):
     returns each job's outcome ("finished", or "failed: REASON" for a run the health checks
     stopped, a result the report keeps). Then `vibrobed report CASES` judges them."""
     return _map(_run_report_job, [(dict(job),) for job in jobs], executor,
-                _Progress("runs", progress), threads)
+                _Progress("runs", progress), threads, key=lambda job: _os.fspath(job["out"]))
