@@ -4,20 +4,8 @@ mod common;
 
 use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::{kinetic_energy, max_overlap};
+use vibrobed::measure::health::segment_distance;
 use vibrobed::sim::Simulation;
-
-/// Distance from `q` to the segment `a`–`b`, m.
-fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
-    let (ax, az) = (a[0] as f64, a[1] as f64);
-    let (dx, dz) = (b[0] as f64 - ax, b[1] as f64 - az);
-    let len2 = dx * dx + dz * dz;
-    let s = if len2 > 0.0 {
-        (((q[0] - ax) * dx + (q[1] - az) * dz) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    ((q[0] - ax - s * dx).powi(2) + (q[1] - az - s * dz).powi(2)).sqrt()
-}
 
 /// Each shipped scenario, after a short settling (0.02 s), shaken for one base period (at
 /// least 0.02 s): no particle lost, every centre inside the container, no particle into a wall

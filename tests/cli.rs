@@ -585,11 +585,9 @@ fn bad_arguments_are_refused_by_name() {
     }
 }
 
-/// `render --overlay eps` or `--arrows` on a run without gas is refused, not ignored.
-#[test]
-fn gas_overlays_on_a_vacuum_run_are_refused() {
-    let dir = std::env::temp_dir().join(format!("vibrobed-cli-vacuum-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+/// A run of Mixture A in vacuum for 2 ms on the CPU, in its own folder `vibrobed-NAME-PID`.
+fn vacuum_run(name: &str) -> common::Scratch {
+    let dir = common::Scratch::path(name);
     let d = dir.to_str().unwrap();
     let (code, _, err) = vibrobed(&[
         "run",
@@ -603,6 +601,14 @@ fn gas_overlays_on_a_vacuum_run_are_refused() {
         "cpu",
     ]);
     assert_eq!(code, 0, "{err}");
+    dir
+}
+
+/// `render --overlay eps` or `--arrows` on a run without gas is refused, not ignored.
+#[test]
+fn gas_overlays_on_a_vacuum_run_are_refused() {
+    let dir = vacuum_run("cli-vacuum");
+    let d = dir.to_str().unwrap();
     for flag in [vec!["--overlay", "eps"], vec!["--arrows"]] {
         let args = [&["render", d, "--backend", "cpu"][..], &flag[..]].concat();
         let (code, _, err) = vibrobed(&args);
@@ -651,7 +657,6 @@ fn gas_overlays_on_a_vacuum_run_are_refused() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         assert!(matches!(out.status.code(), Some(0 | 1)), "{args:?}: {err}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A first run on a headless machine with no XDG_RUNTIME_DIR prints no `error:` line: the
@@ -888,21 +893,8 @@ fn a_finished_resume_leaves_its_checkpoint_at_its_end() {
 /// (it drew on the CPU instead, saying nothing); `--backend auto` there draws on the CPU.
 #[test]
 fn render_on_the_gpu_without_an_adapter_fails_and_auto_draws_on_the_cpu() {
-    let dir = std::env::temp_dir().join(format!("vibrobed-cli-render-gpu-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = vacuum_run("cli-render-gpu");
     let d = dir.to_str().unwrap();
-    let (code, _, err) = vibrobed(&[
-        "run",
-        "scenarios/mixture-a-vacuum.toml",
-        "--out",
-        d,
-        "--duration",
-        "0.002",
-        "--quiet",
-        "--backend",
-        "cpu",
-    ]);
-    assert_eq!(code, 0, "{err}");
     // no adapter on a backend this platform lacks
     let render = |backend: &str| {
         let out = common::command()
@@ -927,5 +919,4 @@ fn render_on_the_gpu_without_an_adapter_fails_and_auto_draws_on_the_cpu() {
     let (code, err) = render("auto");
     assert_eq!(code, Some(0), "{err}");
     assert!(dir.join("animation.gif").is_file());
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,6 +10,7 @@ use std::sync::mpsc::Receiver;
 use std::sync::Mutex;
 use vibrobed::app::sweep::{self as plan, Member, MemberResult};
 use vibrobed::common::scenario::Scenario;
+use vibrobed::host::threads::{logical_cpus, MOST_THREADS};
 use vibrobed::sim::backend::{Backend, GpuStepArg};
 
 /// Runs every (frequency, Γ) point `replicas` times (seeds base, base + 1, …), on CPU threads
@@ -38,7 +39,7 @@ pub fn sweep<'py>(
         .parse()
         .map_err(|e: String| PyValueError::new_err(e.replace("--backend", "backend")))?;
     let threads = threads
-        .map(|t| count_argument("threads", t, 4096))
+        .map(|t| count_argument("threads", t, MOST_THREADS))
         .transpose()?;
     let (base, all) = plan_of(scenario, &frequencies, &gammas, replicas, duration)?;
     // one writer in `out` at a time (a CLI sweep or another Python one is refused by name)
@@ -54,11 +55,7 @@ pub fn sweep<'py>(
         None => Vec::new(),
     };
     let members = plan::to_run(&all, &done);
-    let threads = threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let threads = threads.unwrap_or_else(logical_cpus);
     let gpu = vibrobed::host::engine::context(backend, None).map_err(runtime_error)?;
     // the sweep on a thread of its own; this one waits with the GIL released and looks at
     // Python's signals ten times a second
@@ -221,7 +218,7 @@ pub fn run_member(
     cache: PathBuf,
     threads: i64,
 ) -> PyResult<(String, Option<String>)> {
-    let threads = count_argument("threads", threads, 4096)?;
+    let threads = count_argument("threads", threads, MOST_THREADS)?;
     let base = Scenario::from_toml(base).map_err(value_error)?;
     let member: Member = serde_json::from_str(member).map_err(value_error)?;
     let (result, why) = py
@@ -389,10 +386,8 @@ pub fn stop_runs(stop: bool) {
 pub fn members_at_once(members: i64, threads: Option<i64>) -> PyResult<(usize, usize)> {
     let members = count_argument("members", members, usize::MAX)?;
     let threads = match threads {
-        Some(t) => count_argument("threads", t, 4096)?,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
+        Some(t) => count_argument("threads", t, MOST_THREADS)?,
+        None => logical_cpus(),
     };
     Ok(plan::members_at_once(threads, members))
 }
@@ -409,7 +404,7 @@ pub fn run_report_job(
     out: PathBuf,
     threads: i64,
 ) -> PyResult<String> {
-    let threads = count_argument("threads", threads, 4096)?;
+    let threads = count_argument("threads", threads, MOST_THREADS)?;
     let job = vibrobed::app::report::jobs::Job {
         point,
         duration,

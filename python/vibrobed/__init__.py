@@ -498,9 +498,8 @@ def _map(task, argss, executor, bar, threads=None, key=None):
             pool.shutdown(wait=True, cancel_futures=True)
             _native.stop_runs(False)
         raise
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True)
+    if pool is not None:
+        pool.shutdown(wait=True)
     return [done[k] for k in slot]
 
 

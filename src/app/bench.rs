@@ -18,6 +18,7 @@ use crate::gpu::fused::StepOptions;
 use crate::gpu::GpuContext;
 use crate::host::cpu::NATIVE;
 use crate::host::gpu::open;
+use crate::host::threads::logical_cpus;
 use crate::measure::diagnostics;
 use crate::measure::health::inside;
 use crate::say;
@@ -455,9 +456,7 @@ pub fn ensemble(
     if steps == 0 {
         return;
     }
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let cores = logical_cpus();
     let s = ensemble_scenario(steps);
     let ms = members(&s, &[30.0], &[3.5], replicas);
     say!(

@@ -186,9 +186,7 @@ fn check_beds(sizes: &[u32], budget: f64) -> Result<()> {
 fn say_machine() {
     vibrobed::say!(
         "machine: {} logical CPUs, rayon threads {}",
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
+        vibrobed::host::threads::logical_cpus(),
         rayon::current_num_threads()
     );
 }

@@ -5,6 +5,7 @@ use super::SweepArgs;
 use anyhow::Result;
 use vibrobed::app::run::prepare;
 use vibrobed::app::sweep::MAX_MEMBERS;
+use vibrobed::host::threads::logical_cpus;
 use vibrobed::sim::backend::Backend;
 
 /// The sweep's plan: its base scenario (duration applied), its frequencies and Γ values and
@@ -157,11 +158,7 @@ fn run_in_process(a: &SweepArgs, plan: &Plan) -> Result<()> {
         );
     }
     let gpu = vibrobed::host::engine::context(a.backend.into(), a.gpu.adapter.as_deref())?;
-    let threads = a.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let threads = a.threads.unwrap_or_else(logical_cpus);
     // the bar counts member-steps of shaking (settling has no known length)
     let steps =
         (base.time.duration / vibrobed::common::model::Model::new(base).delta_t).ceil() as u64;

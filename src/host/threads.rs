@@ -8,6 +8,14 @@ use anyhow::{bail, Context, Result};
 /// Most threads one simulation may ask for.
 pub const MOST_THREADS: usize = 4096;
 
+/// The machine's logical CPUs (1 where it cannot tell): how many members a sweep runs at once
+/// unless told.
+pub fn logical_cpus() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
 /// A pool of its own, or the process's.
 pub struct Threads {
     pool: Option<rayon::ThreadPool>,

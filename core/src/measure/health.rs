@@ -237,7 +237,8 @@ fn check_gas(g: &GasParams, cells: &[GasCell], residual: f32) -> Option<Fault> {
     None
 }
 
-fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
+/// Distance from `q` to the segment `a`–`b`, m.
+pub fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
     let (ax, az) = (a[0] as f64, a[1] as f64);
     let (dx, dz) = (b[0] as f64 - ax, b[1] as f64 - az);
     let len2 = dx * dx + dz * dz;
