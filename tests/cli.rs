@@ -920,3 +920,61 @@ fn render_on_the_gpu_without_an_adapter_fails_and_auto_draws_on_the_cpu() {
     assert_eq!(code, Some(0), "{err}");
     assert!(dir.join("animation.gif").is_file());
 }
+
+/// The kernels with their SIMD lanes off (`VIBROBED_SCALAR=1`: every block one lane at a time)
+/// give the bytes of the eight-lane kernels (where the CPU has AVX; elsewhere both are the one
+/// lane): series.csv and every snapshot of 3 ms of Mixture A with air, on 1 and 2 threads.
+/// Mutation-checked: a one-lane integration that adds 1e-9 m/s to vx fails it.
+#[test]
+fn the_kernels_with_their_lanes_off_give_the_same_bytes() {
+    let path = write(
+        "lanes.toml",
+        &GOOD.replace("max_time = 0.5", "max_time = 0.01"),
+    );
+    let dir = common::Scratch::new("cli-lanes");
+    let mut outs = Vec::new();
+    for (scalar, threads) in [("", "1"), ("1", "1"), ("1", "2")] {
+        let out = dir.join(format!("scalar{scalar}-t{threads}"));
+        let args = [
+            "run",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+            "--duration",
+            "0.003",
+            "--threads",
+            threads,
+            "--quiet",
+        ];
+        let o = common::command()
+            .env("VIBROBED_SCALAR", scalar)
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        outs.push(out);
+    }
+    let read = |out: &PathBuf, f: &str| std::fs::read(out.join(f)).unwrap();
+    let mut files = vec!["series.csv".to_string()];
+    let mut snaps: Vec<_> = std::fs::read_dir(outs[0].join("snapshots"))
+        .unwrap()
+        .map(|e| format!("snapshots/{}", e.unwrap().file_name().to_str().unwrap()))
+        .collect();
+    snaps.sort();
+    assert!(!snaps.is_empty());
+    files.extend(snaps);
+    for f in &files {
+        for other in &outs[1..] {
+            assert!(
+                read(&outs[0], f) == read(other, f),
+                "{f} differs in {other:?}"
+            );
+        }
+    }
+    println!(
+        "lanes on (1 thread), off (1 and 2 threads): series.csv and {} snapshots identical",
+        files.len() - 1
+    );
+}

@@ -2,8 +2,9 @@
 //! Mirror of `shaders/count.wgsl`.
 
 use super::for_each_run_mut;
+use super::soa::Particles;
 use super::workers::Workers;
-use crate::common::layout::{BaseFrame, Params, Particle};
+use crate::common::layout::{BaseFrame, Params};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Cell of a lab-frame position in the grid fixed to the container; positions outside the
@@ -25,7 +26,7 @@ pub fn count(
     w: &dyn Workers,
     p: &Params,
     frame: &BaseFrame,
-    particles: &[Particle],
+    particles: &Particles,
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
 ) {
@@ -41,13 +42,13 @@ pub fn count(
 pub fn count_range(
     p: &Params,
     frame: &BaseFrame,
-    particles: &[Particle],
+    particles: &Particles,
     first: usize,
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
 ) {
-    for (q, cell) in particles[first..].iter().zip(cell_of) {
-        let (cx, cz) = cell_coords(p, frame, q.pos);
+    for (k, cell) in cell_of.iter_mut().enumerate() {
+        let (cx, cz) = cell_coords(p, frame, particles.pos(first + k));
         *cell = cz * p.grid_nx + cx;
         cell_count[*cell as usize].fetch_add(1, Ordering::Relaxed);
     }

@@ -12,6 +12,7 @@ pub mod count;
 pub mod engine;
 pub mod gas;
 pub mod integrate;
+pub mod lanes;
 pub mod law;
 pub mod neighbours;
 pub mod pairs;
@@ -19,6 +20,7 @@ pub mod profile;
 pub mod scan;
 pub mod scatter;
 pub mod shared;
+pub mod soa;
 pub mod sort_cells;
 pub mod tail;
 pub mod workers;
@@ -32,6 +34,7 @@ use crate::common::passes::plan;
 use crate::common::passes::Pass;
 use crate::common::passes::Step;
 use shared::Shared;
+use soa::{Particles, SharedParticles};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
 use workers::{elapsed, Alone, Workers};
@@ -77,7 +80,8 @@ pub struct CpuState {
     pub params: Params,
     pub walls: Vec<Wall>,
     pub frame: BaseFrame,
-    pub particles: Vec<Particle>,
+    /// The particles, word by word ([`soa`]).
+    pub particles: Particles,
     pub forces: Vec<Force>,
     /// Cell index of each particle (count pass).
     pub cell_of: Vec<u32>,
@@ -144,7 +148,7 @@ impl CpuState {
             profile: None,
             pairs: pairs::Pairs::default(),
             workers: &Alone,
-            particles,
+            particles: Particles::new(&particles),
         }
     }
 
@@ -152,7 +156,8 @@ impl CpuState {
     pub fn duplicate(&self) -> CpuState {
         use std::sync::atomic::Ordering::Relaxed;
         let s = self;
-        let mut c = CpuState::new(s.params, s.walls.clone(), s.particles.clone());
+        let mut c = CpuState::new(s.params, s.walls.clone(), Vec::new());
+        c.particles = s.particles.clone();
         c.frame = s.frame;
         c.forces = s.forces.clone();
         c.cell_of = s.cell_of.clone();
@@ -351,7 +356,7 @@ impl CpuState {
                 frame: &self.frame,
                 walls: &self.walls,
                 wall_boxes: &wall_boxes,
-                particles: &[],
+                particles: &soa::NONE,
                 neighbours: &self.neighbours,
                 neighbour_count: &self.neighbour_count,
                 slots_in: &self.slots,
@@ -363,7 +368,7 @@ impl CpuState {
             overflow: &self.overflow,
         };
         let n = self.particles.len();
-        let particles = Shared::new(&mut self.particles);
+        let particles = SharedParticles::new(&mut self.particles);
         let forces = Shared::new(&mut self.forces);
         let slots_out = Shared::new(&mut self.slots_next);
         const WG: usize = integrate::WG_SIZE;

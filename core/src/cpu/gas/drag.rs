@@ -35,26 +35,28 @@ pub fn gas_drag(
     w: &dyn Workers,
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &[Particle],
+    particles: &Particles,
     cells: &[GasCell],
     out: &mut [[f32; 5]],
 ) {
     for_each_run_mut(w, out, RUN, |first, run| {
-        gas_drag_range(g, frame, &particles[first..], cells, run)
+        gas_drag_range(g, frame, particles, first, cells, run)
     });
 }
 
-/// The pass's kernel over `particles` (`out` theirs, as many or fewer).
+/// The pass's kernel over the particles from `first` (`out` theirs).
 #[inline]
 pub fn gas_drag_range(
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &[Particle],
+    particles: &Particles,
+    first: usize,
     cells: &[GasCell],
     out: &mut [[f32; 5]],
 ) {
-    for (q, o) in particles.iter().zip(out) {
-        let (u, gp) = at_particle(g, frame, q, cells);
+    let mine = particles.iter(first..first + out.len());
+    for (q, o) in mine.zip(out) {
+        let (u, gp) = at_particle(g, frame, &q, cells);
         *o = [u[0], u[1], gp[0], gp[1], o[4]];
     }
 }
