@@ -7,7 +7,6 @@ use vibrobed::common::gas::beta_over_solid;
 use vibrobed::common::layout::BaseFrame;
 use vibrobed::common::scenario::{damping_ratio_from_restitution, Integrator, Segment};
 use vibrobed::cpu::gas::{gas_update, GasState};
-use vibrobed::cpu::soa::NONE;
 use vibrobed::host::cpu::NATIVE;
 
 /// A sphere rolling on the base with rolling friction μ_r decelerates at (5/7) μ_r g
@@ -195,7 +194,7 @@ fn lidded_gas_is_hydrostatic_with_zero_mean() {
         };
         let mut gas = GasState::new(g);
         for _ in 0..5 {
-            gas_update(&NATIVE, &mut gas, &frame, &NONE, g.max_sweeps, g.tolerance);
+            gas_update(&NATIVE, &mut gas, &frame, &[], g.max_sweeps, g.tolerance);
         }
         let (nx, nz) = (g.nx as usize, g.nz as usize);
         let zbar = 0.5 * nz as f64 * g.h[1] as f64;

@@ -282,7 +282,7 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
             }
             assert!(state.failure().is_none());
             (
-                bytes(&state.particles.to_vec()),
+                bytes(&state.particles),
                 bytemuck::cast_slice::<Slot, u8>(&state.slots).to_vec(),
             )
         })

@@ -11,7 +11,6 @@ use vibrobed::common::model::Model;
 use vibrobed::common::passes::{Pass, GAS};
 use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::gas::{drag_on_gas, drag_on_particles, face_drag, GasState};
-use vibrobed::cpu::soa::Particles;
 use vibrobed::cpu::CpuState;
 use vibrobed::host::cpu::NATIVE;
 
@@ -92,7 +91,7 @@ fn drag_on_the_gas_is_minus_the_drag_on_the_particles_on_the_gpu() {
         return;
     };
     let (m, s) = two_size_bed();
-    let mut gpu = vibrobed::gpu::engine::GpuEngine::new(ctx, &m, &s.particles.to_vec());
+    let mut gpu = vibrobed::gpu::engine::GpuEngine::new(ctx, &m, &s.particles);
     gpu.upload_begun(&s);
     gpu.run_passes(&GAS[..UPDATE]);
     let mut g = check::clone_state(&s);
@@ -131,7 +130,7 @@ fn an_empty_neighbour_does_not_halve_the_face_solid_velocity() {
     let mut gas = GasState::new(g);
     let frame = BaseFrame::default();
     for &pass in &GAS[..4] {
-        update_pass(&NATIVE, pass, &mut gas, &frame, &Particles::new(&particles));
+        update_pass(&NATIVE, pass, &mut gas, &frame, &particles);
     }
     assert_eq!(GAS[3], Pass::GasPredict);
     let nx = g.nx as usize;

@@ -114,8 +114,8 @@ fn same(a: &[CpuState], b: &[CpuState]) -> Result<(), String> {
             }
         };
         bits(
-            bytemuck::cast_slice(&x.particles.to_vec()),
-            bytemuck::cast_slice(&y.particles.to_vec()),
+            bytemuck::cast_slice(&x.particles),
+            bytemuck::cast_slice(&y.particles),
             "particles",
         )?;
         bits(
@@ -156,7 +156,6 @@ fn same(a: &[CpuState], b: &[CpuState]) -> Result<(), String> {
 /// The largest distance a particle of replica 0 has moved from `fill`, in diameters.
 fn moved(end: &CpuState, fill: &[Particle]) -> f64 {
     end.particles
-        .to_vec()
         .iter()
         .zip(fill)
         .map(|(p, q)| {
@@ -244,7 +243,6 @@ impl Reference {
         }
         let kinetic: f64 = fused.states[0]
             .particles
-            .to_vec()
             .iter()
             .map(|p| (p.vel[0] as f64).powi(2) + (p.vel[1] as f64).powi(2))
             .sum();

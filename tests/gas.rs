@@ -7,7 +7,6 @@ use vibrobed::common::gas::terminal_velocity;
 use vibrobed::common::layout::{BaseFrame, Particle};
 use vibrobed::cpu::engine::{CpuEngine, Engine};
 use vibrobed::cpu::gas::{gas_update, GasState};
-use vibrobed::cpu::soa::Particles;
 use vibrobed::host::cpu::NATIVE;
 use vibrobed::measure::diagnostics::pressure_under_bed;
 use vibrobed::sim::Simulation;
@@ -65,7 +64,7 @@ fn packed_bed_pressure_drop_matches_ergun() {
                 &NATIVE,
                 &mut gas,
                 &BaseFrame::default(),
-                &Particles::new(&particles),
+                &particles,
                 s.gas.sweeps,
                 s.gas.tolerance as f32,
             );
@@ -434,7 +433,7 @@ fn bed_lifts_above_minimum_fluidisation_and_stays_below() {
     );
     for factor in [0.9, 1.1] {
         let (engine, base, dp) = run(factor * u_mf, 0.05);
-        let h = height(&engine.state.particles.to_vec());
+        let h = height(&engine.state.particles);
         let rise = h / h0 - 1.0;
         println!(
             "at {factor} U_mf: the bed's height {h0:.5e} → {h:.5e} m ({:+.2} %), the base carries {base:.3} of W, \

@@ -47,7 +47,7 @@ fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
     for n in [0u32, 1, 257, 15071, 20000] {
         let (model, mut cpu) = shaken_state(n, 300);
         let ctx = test_context().unwrap();
-        let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles.to_vec());
+        let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
         let empty = cpu.cell_count.len()
             - (0..cpu.cell_count.len())
                 .filter(|&k| cpu.cell_start[k + 1] > cpu.cell_start[k])
@@ -72,7 +72,7 @@ fn every_pass_matches_its_cpu_mirror_on_awkward_sizes() {
 fn cpu_then_gpu_agrees_at_every_split_of_a_step() {
     let Some(ctx) = test_context() else { return };
     let (model, start) = shaken_state(1000, 2000);
-    let mut gpu = GpuEngine::new(ctx, &model, &start.particles.to_vec());
+    let mut gpu = GpuEngine::new(ctx, &model, &start.particles);
     if let Some((pass, e)) = first_disagreeing_pass(&mut gpu, &start) {
         panic!("the first pass that disagrees is {}: {e}", pass.name());
     }
@@ -87,7 +87,7 @@ fn shaken_bed_follows_the_cpu_for_500_steps() {
         model.clone(),
         Box::new(CpuEngine::from_state(clone_state(&start))),
     );
-    let mut engine = GpuEngine::new(ctx, &model, &start.particles.to_vec());
+    let mut engine = GpuEngine::new(ctx, &model, &start.particles);
     engine.upload(&start);
     let mut gpu = Simulation::new(model.clone(), Box::new(engine));
     // both continue from the same step of the vibration
@@ -200,7 +200,7 @@ fn pass_matches_its_shader(pass: Pass) {
     for &p in &before {
         cpu.run(p);
     }
-    let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles.to_vec());
+    let mut gpu = GpuEngine::new(ctx, &model, &cpu.particles);
     if let Err(e) = each_pass(&mut gpu, &mut cpu, &[pass]) {
         panic!("{e}");
     }
@@ -295,7 +295,7 @@ fn bed_with_air_follows_the_cpu_for_500_steps() {
         model.clone(),
         Box::new(CpuEngine::from_state(clone_state(&start))),
     );
-    let mut engine = GpuEngine::new(ctx, &model, &start.particles.to_vec());
+    let mut engine = GpuEngine::new(ctx, &model, &start.particles);
     engine.upload(&start);
     let mut gpu = Simulation::new(model.clone(), Box::new(engine));
     cpu.step = steps0;
@@ -430,7 +430,7 @@ fn every_pass_of_an_ensemble_matches_the_cpu_mirror_of_each_replica() {
     }
     assert!(cpus[0].lists_stale() && !cpus[1].lists_stale() && cpus[2].lists_stale());
     let all: Vec<vibrobed::common::layout::Particle> =
-        cpus.iter().flat_map(|s| s.particles.to_vec()).collect();
+        cpus.iter().flat_map(|s| s.particles.clone()).collect();
     let mut gpu = GpuEngine::ensemble(ctx, &model, &all, cpus.len());
     let mut passes: Vec<Pass> = BUILD.to_vec();
     passes.push(Pass::Contacts);
@@ -463,7 +463,7 @@ fn the_gpu_step_count_goes_on_past_two_to_the_32() {
     let run = |steps0: u64| {
         let mut s = clone_state(&start);
         s.steps = steps0;
-        let mut engine = GpuEngine::new(ctx.clone(), &model, &s.particles.to_vec());
+        let mut engine = GpuEngine::new(ctx.clone(), &model, &s.particles);
         engine.upload(&s);
         let mut sim = Simulation::new(model.clone(), Box::new(engine));
         sim.step = start.steps;
@@ -479,7 +479,7 @@ fn the_gpu_step_count_goes_on_past_two_to_the_32() {
     let (b, gb, sb) = run(big % every);
     let moved = a
         .iter()
-        .zip(&start.particles.to_vec())
+        .zip(&start.particles)
         .filter(|(p, q)| p.pos != q.pos)
         .count();
     let same = a == b && ga == gb;
@@ -501,7 +501,7 @@ fn an_awaited_read_back_gives_what_the_blocking_ones_give() {
     for step in [GpuStep::Passes, GpuStep::Fused] {
         let Some(ctx) = test_context() else { return };
         let (model, start) = airy_state(3000);
-        let mut engine = GpuEngine::new(ctx.clone(), &model, &start.particles.to_vec());
+        let mut engine = GpuEngine::new(ctx.clone(), &model, &start.particles);
         engine.upload(&start);
         engine.set_step(step).unwrap();
         let frames: Vec<_> = (0..300).map(|k| model.frame(start.steps + k)).collect();

@@ -69,7 +69,7 @@ fn provoke(dir: &Path, backend: &str, edit: impl FnOnce(&mut Checkpoint)) -> Str
 
 /// The particle highest above the base.
 fn top_particle(ck: &Checkpoint) -> usize {
-    let ps = ck.state.particles.to_vec();
+    let ps = &ck.state.particles;
     (0..ps.len())
         .max_by(|&a, &b| ps[a].pos[1].total_cmp(&ps[b].pos[1]))
         .unwrap()
@@ -83,9 +83,7 @@ fn has(err: &str, parts: &[&str]) {
 
 fn nan_velocity(backend: &str) {
     let dir = stopped_run(&format!("nan-{backend}"), backend);
-    let err = provoke(&dir, backend, |ck| {
-        ck.state.particles.edit(|ps| ps[57].vel[1] = f32::NAN)
-    });
+    let err = provoke(&dir, backend, |ck| ck.state.particles[57].vel[1] = f32::NAN);
     has(
         &err,
         &[
@@ -113,10 +111,8 @@ fn a_nan_on_the_gpu_stops_the_run_the_same_way() {
 fn a_particle_outside_the_container_stops_the_run() {
     let dir = stopped_run("outside", "cpu");
     let err = provoke(&dir, "cpu", |ck| {
-        ck.state.particles.edit(|ps| {
-            ps[12].pos[0] = -0.004;
-            ps[12].pos_lo[0] = 0.0;
-        })
+        ck.state.particles[12].pos[0] = -0.004;
+        ck.state.particles[12].pos_lo[0] = 0.0;
     });
     has(&err, &["particle 12 is outside the container", "x = -"]);
     // where it was put, less what it moved in the few steps to the next record
@@ -143,14 +139,12 @@ fn an_overlap_above_a_tenth_of_a_diameter_stops_the_run() {
     let err = provoke(&dir, "cpu", |ck| {
         // particle 3 put 0.7 d above the bed's top particle (an overlap of 0.3 d)
         let top = top_particle(ck);
-        ck.state.particles.edit(|ps| {
-            let p = ps[top];
-            let q = &mut ps[3];
-            q.pos = [p.pos[0], p.pos[1] + 1.4 * p.radius];
-            q.pos_lo = p.pos_lo;
-            q.radius = p.radius;
-            q.vel = p.vel;
-        });
+        let p = ck.state.particles[top];
+        let q = &mut ck.state.particles[3];
+        q.pos = [p.pos[0], p.pos[1] + 1.4 * p.radius];
+        q.pos_lo = p.pos_lo;
+        q.radius = p.radius;
+        q.vel = p.vel;
         pair = format!("particles {} and {} overlap by", top.min(3), top.max(3));
     });
     has(&err, &[&pair, "% of a diameter"]);
@@ -163,15 +157,14 @@ fn a_contact_slot_overflow_stops_the_run_and_keeps_the_checkpoint() {
     let err = provoke(&dir, "cpu", |ck| {
         // 14 particles piled on one spot above the bed: 13 contacts each, one more than the
         // 12 slots
-        let top = ck.state.particles.get(top_particle(ck));
+        let top = ck.state.particles[top_particle(ck)];
         let spot = [top.pos[0], top.pos[1] + 6.0 * top.radius];
-        ck.state.particles.edit(|ps| {
-            for (k, q) in ps[100..114].iter_mut().enumerate() {
-                q.pos = [spot[0] + k as f32 * 1e-6, spot[1]];
-                q.pos_lo = [0.0; 2];
-                q.radius = top.radius;
-            }
-        });
+        for k in 0..14 {
+            let q = &mut ck.state.particles[100 + k];
+            q.pos = [spot[0] + k as f32 * 1e-6, spot[1]];
+            q.pos_lo = [0.0; 2];
+            q.radius = top.radius;
+        }
         // the lists are rebuilt on the first step
         ck.state.max_moved.store(
             f32::INFINITY.to_bits(),
@@ -208,7 +201,7 @@ fn the_checks_pass_a_sound_bed_and_flag_each_fault_directly() {
     let dir = stopped_run("direct", "cpu");
     let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
     let base_z = model.base(ck.run.t).0;
-    let ps = ck.state.particles.to_vec();
+    let ps = ck.state.particles.clone();
     assert_eq!(
         check(&model, base_z, &ps, None),
         None,
@@ -256,7 +249,7 @@ fn the_limits_lie_where_they_say_a_tenth_of_a_diameter_and_a_thousand_tolerances
     let dir = stopped_run("limits", "cpu");
     let (ck, model) = Checkpoint::read(&dir.join("checkpoint.bin")).unwrap();
     let base_z = model.base(ck.run.t).0;
-    let ps = ck.state.particles.to_vec();
+    let ps = ck.state.particles.clone();
     let top = top_particle(&ck);
     let p = ps[top];
     // particle 3 put on top of the bed's top particle, overlapping it by x d
@@ -360,7 +353,7 @@ fn a_diverged_gas_cell_names_its_bad_field() {
         let f = check(
             &model,
             base_z,
-            &ck.state.particles.to_vec(),
+            &ck.state.particles,
             Some((&cells, g.residual)),
         );
         let text = f.as_ref().map(|f| f.to_string()).unwrap_or_default();

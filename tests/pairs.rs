@@ -129,8 +129,8 @@ fn a_list_cut_short_is_computed_from_its_own_side() {
         by_passes.run(pass);
     }
     assert_eq!(
-        bytemuck::cast_slice::<_, u8>(&state.particles.to_vec()),
-        bytemuck::cast_slice::<_, u8>(&by_passes.particles.to_vec())
+        bytemuck::cast_slice::<_, u8>(&state.particles),
+        bytemuck::cast_slice::<_, u8>(&by_passes.particles)
     );
 }
 
@@ -147,8 +147,8 @@ fn the_fused_tail_gives_the_passes_one_after_another() {
             fused.steps
         );
         assert!(
-            bytemuck::cast_slice::<_, u8>(&fused.particles.to_vec())
-                == bytemuck::cast_slice::<_, u8>(&passes.particles.to_vec()),
+            bytemuck::cast_slice::<_, u8>(&fused.particles)
+                == bytemuck::cast_slice::<_, u8>(&passes.particles),
             "air {air}: particles differ"
         );
         assert!(
@@ -161,46 +161,6 @@ fn the_fused_tail_gives_the_passes_one_after_another() {
                 == bytemuck::cast_slice::<_, u8>(&passes.slots),
             "air {air}: slots differ"
         );
-    }
-}
-
-/// The tail in SIMD lanes (core/src/cpu/lanes.rs: eight particles at a time where the CPU has
-/// AVX, a block's ragged end one at a time) gives the bytes of the scalar passes one after
-/// another, with either integrator, in vacuum and with air, on a bed of 203 particles (203 =
-/// 25 · 8 + 3: every workgroup ends in a ragged block). Mutation-checked: the lanes' two-sum
-/// with its error term's last `- bb` left out fails here ("particles differ").
-#[test]
-fn the_tail_in_lanes_gives_the_scalar_passes_with_either_integrator() {
-    use vibrobed::common::scenario::Integrator;
-    println!("lanes: AVX {}", vibrobed::cpu::lanes::have_avx());
-    for integrator in [Integrator::SymplecticEuler, Integrator::ExplicitEuler] {
-        for air in [false, true] {
-            let mut model = mixture_a(203, true);
-            model.scenario.time.integrator = integrator;
-            model.scenario.gas.enabled = air;
-            model = Model::new(&model.scenario);
-            let mut start = CpuEngine::new(&model, packed_fill(&model), &NATIVE).state;
-            advance(&mut start, &model, 0, 100, true);
-            let mut fused = start.duplicate();
-            let mut passes = start.duplicate();
-            advance(&mut fused, &model, 100, 2000, true);
-            advance(&mut passes, &model, 100, 2000, false);
-            let moved = (0..203)
-                .filter(|&i| fused.particles.get(i).pos != start.particles.get(i).pos)
-                .count();
-            println!("{integrator:?}, air {air}: steps 100 to 2100, {moved} of 203 particles moved, compared");
-            assert!(moved > 150, "the bed hardly moved: {moved}");
-            assert!(
-                bytemuck::cast_slice::<_, u8>(&fused.particles.to_vec())
-                    == bytemuck::cast_slice::<_, u8>(&passes.particles.to_vec()),
-                "{integrator:?}, air {air}: particles differ"
-            );
-            assert!(
-                bytemuck::cast_slice::<_, u8>(&fused.forces)
-                    == bytemuck::cast_slice::<_, u8>(&passes.forces),
-                "{integrator:?}, air {air}: forces differ"
-            );
-        }
     }
 }
 

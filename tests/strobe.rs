@@ -197,7 +197,7 @@ fn the_cpu_and_a_gpu_write_the_same_strobe_bytes_for_the_same_state() {
     let mut cpu = vibrobed::sim::Simulation::cpu(model.clone(), fill.clone(), &NATIVE);
     cpu.advance(300).unwrap();
     let state = cpu.engine.state();
-    let mut engine = vibrobed::gpu::engine::GpuEngine::new(ctx, &model, &state.particles.to_vec());
+    let mut engine = vibrobed::gpu::engine::GpuEngine::new(ctx, &model, &state.particles);
     engine.upload(&state);
     let mut gpu = vibrobed::sim::Simulation::new(model.clone(), Box::new(engine));
     // the GPU steps on from there with its own passes (issue 44: an engine that never stepped

@@ -174,7 +174,7 @@ impl Checkpoint {
         w.section("params", &[s.params]);
         w.section("frame", &[s.frame]);
         w.section("steps", &[s.steps]);
-        w.section("particles", &s.particles.to_vec());
+        w.section("particles", &s.particles);
         w.section("forces", &s.forces);
         w.section("cell_of", &s.cell_of);
         w.section("cell_count", &u32s(&s.cell_count));

@@ -173,7 +173,7 @@ pub fn compare(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
         }
         Pass::Integrate => {
             for i in 0..n {
-                let (a, b) = (c.particles.get(i), g.particles.get(i));
+                let (a, b) = (c.particles[i], g.particles[i]);
                 // positions to 1e-15 m: the two-part position must keep its low part
                 let (x, y) = (a.centre(), b.centre());
                 let ok = (0..2)
@@ -359,7 +359,7 @@ fn compare_gas(pass: Pass, c: &CpuState, g: &CpuState) -> Result<(), String> {
 /// rounds with that size, not with its small F_T.
 fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
     let (mut f, mut m) = (0.0f64, 0.0f64);
-    let me = c.particles.get(i);
+    let me = c.particles[i];
     let r = me.radius as f64;
     let sp = me.species as usize;
     let dt = c.params.delta_t as f64;
@@ -382,7 +382,7 @@ fn contact_scales(c: &CpuState, i: usize) -> (f64, f64) {
                 me.radius * me.omega,
             )
         } else {
-            let o = c.particles.get(partner as usize);
+            let o = c.particles[partner as usize];
             (
                 &c.params.particle,
                 c.params.c_t_pp[sp * vibrobed::common::layout::MAX_SPECIES + o.species as usize],

@@ -29,14 +29,14 @@ pub fn for_each_contact(
         neighbour_count,
         slots_in,
     } = *inputs;
-    let me = particles.get(i);
+    let me = particles[i];
     let mi = p.species[me.species as usize];
     let old = &slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
 
     // particle–particle, over the neighbour list
     let list = &neighbours[i * MAX_NEIGHBOURS..i * MAX_NEIGHBOURS + neighbour_count[i] as usize];
     for &j in list {
-        let other = &particles.get(j as usize);
+        let other = &particles[j as usize];
         let effective = |r_sum: f32| {
             let mj = p.species[other.species as usize];
             (
@@ -55,7 +55,7 @@ pub fn for_each_contact(
 /// Gathers everything acting on particle `i`. Returns the force and the number of contacts
 /// (which may exceed [`MAX_SLOTS`]; only the first `MAX_SLOTS` are kept in `out`).
 pub fn contacts_one(inputs: &ContactInputs, i: usize, out: &mut [Slot]) -> (Force, u32) {
-    let mut acc = Gathered::new(inputs.particles.radius(i), out);
+    let mut acc = Gathered::new(inputs.particles[i].radius, out);
     for_each_contact(inputs, i, |partner, n, c| acc.contact(partner, n, c));
     acc.finish()
 }

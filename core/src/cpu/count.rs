@@ -2,9 +2,8 @@
 //! Mirror of `shaders/count.wgsl`.
 
 use super::for_each_run_mut;
-use super::soa::Particles;
 use super::workers::Workers;
-use crate::common::layout::{BaseFrame, Params};
+use crate::common::layout::{BaseFrame, Params, Particle};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Cell of a lab-frame position in the grid fixed to the container; positions outside the
@@ -26,7 +25,7 @@ pub fn count(
     w: &dyn Workers,
     p: &Params,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
 ) {
@@ -42,13 +41,13 @@ pub fn count(
 pub fn count_range(
     p: &Params,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     first: usize,
     cell_of: &mut [u32],
     cell_count: &[AtomicU32],
 ) {
-    for (k, cell) in cell_of.iter_mut().enumerate() {
-        let (cx, cz) = cell_coords(p, frame, particles.pos(first + k));
+    for (q, cell) in particles[first..].iter().zip(cell_of) {
+        let (cx, cz) = cell_coords(p, frame, q.pos);
         *cell = cz * p.grid_nx + cx;
         cell_count[*cell as usize].fetch_add(1, Ordering::Relaxed);
     }

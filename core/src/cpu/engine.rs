@@ -154,7 +154,7 @@ impl Engine for CpuEngine {
         Ok(())
     }
     fn particles(&mut self) -> Vec<Particle> {
-        self.state.particles.to_vec()
+        self.state.particles.clone()
     }
     fn forces(&mut self) -> Vec<Force> {
         self.state.forces.clone()

@@ -1,11 +1,9 @@
 //! Integrate pass: Newton for translation and rotation (seed eqs 29–33), with gravity along −z.
 //! Mirror of `shaders/integrate.wgsl`.
 
-use super::for_each_run;
-use super::soa::{Particles, SharedParticles};
+use super::for_each_run_mut;
 use super::workers::Workers;
 use crate::common::layout::{two_sum, Force, Params, Particle};
-use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per workgroup: each reduces its largest displacement locally, then one atomic.
@@ -20,44 +18,34 @@ pub fn integrate(
     w: &dyn Workers,
     p: &Params,
     forces: &[Force],
-    particles: &mut Particles,
+    particles: &mut [Particle],
     built_at: &[[f32; 2]],
     max_moved: &AtomicU32,
 ) {
-    let n = particles.len();
-    let particles = SharedParticles::new(particles);
-    // SAFETY: each run is one task's
-    for_each_run(w, n, WG_SIZE, |run| unsafe {
-        integrate_range(p, forces, &particles, run, built_at, max_moved)
+    for_each_run_mut(w, particles, WG_SIZE, |first, run| {
+        integrate_range(p, forces, run, first, built_at, max_moved)
     });
 }
 
-/// The particles `range` (from a multiple of [`WG_SIZE`]), in workgroups of [`WG_SIZE`], each
+/// The particles `first..first + particles.len()`, in workgroups of [`WG_SIZE`], each
 /// reducing its largest displacement locally before one atomic.
-///
-/// # Safety
-/// Only this thread touches the particles of `range` until the next barrier.
-pub unsafe fn integrate_range(
+pub fn integrate_range(
     p: &Params,
     forces: &[Force],
-    particles: &SharedParticles,
-    range: Range<usize>,
+    particles: &mut [Particle],
+    first: usize,
     built_at: &[[f32; 2]],
     max_moved: &AtomicU32,
 ) {
-    let mut start = range.start;
-    while start < range.end {
-        let end = (start + WG_SIZE).min(range.end);
+    for (wg, chunk) in particles.chunks_mut(WG_SIZE).enumerate() {
         let mut moved = 0.0f32;
-        for i in start..end {
-            let mut q = particles.get(i);
-            integrate_one(p, &forces[i], &mut q);
-            particles.set(i, &q);
+        for (local_ix, q) in chunk.iter_mut().enumerate() {
+            let i = first + wg * WG_SIZE + local_ix;
+            integrate_one(p, &forces[i], q);
             let d = [q.pos[0] - built_at[i][0], q.pos[1] - built_at[i][1]];
             moved = moved.max(d[0] * d[0] + d[1] * d[1]);
         }
         max_moved.fetch_max(moved.to_bits(), Ordering::Relaxed);
-        start = end;
     }
 }
 

@@ -10,7 +10,6 @@
 //! e = exp(−πγ/√(1−γ²)); clipping would raise it (0.5 → 0.55).
 
 use super::shared::Shared;
-use super::soa::Particles;
 use super::workers::Workers;
 use crate::common::layout::{
     BaseFrame, Force, Law, Params, Particle, Slot, Wall, EMPTY, MAX_SLOTS, MAX_SPECIES, WALL_ID,
@@ -196,7 +195,7 @@ pub struct ContactInputs<'a> {
     pub walls: &'a [Wall],
     /// Each wall's bounding box (x_min, x_max, z_min, z_max), m: [`wall_boxes`] of `walls`.
     pub wall_boxes: &'a [[f32; 4]],
-    pub particles: &'a Particles,
+    pub particles: &'a [Particle],
     pub neighbours: &'a [u32],
     pub neighbour_count: &'a [u32],
     pub slots_in: &'a [Slot],
@@ -227,24 +226,6 @@ pub fn for_each_wall_contact(
     boxes: &[[f32; 4]],
     me: &Particle,
     old: &[Slot],
-    visit: impl FnMut(u32, [f32; 2], &ContactForce),
-) {
-    for_each_wall_contact_near(p, frame, walls, boxes, me, old, None, visit)
-}
-
-/// [`for_each_wall_contact`], the bounding-box screen of the first 32 walls already done
-/// when `near` is given (bit w set where wall w's box, grown by the radius, holds the
-/// centre: [`crate::cpu::lanes::near_walls`], the same comparisons in lanes).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn for_each_wall_contact_near(
-    p: &Params,
-    frame: &BaseFrame,
-    walls: &[Wall],
-    boxes: &[[f32; 4]],
-    me: &Particle,
-    old: &[Slot],
-    near: Option<u32>,
     mut visit: impl FnMut(u32, [f32; 2], &ContactForce),
 ) {
     let mi = p.species[me.species as usize];
@@ -258,11 +239,7 @@ pub fn for_each_wall_contact_near(
     let r = me.radius;
     for (w, (wall, b)) in walls.iter().zip(boxes).enumerate() {
         // the segment's bounding box, grown by the radius, rejects most walls cheaply
-        let inside = match near {
-            Some(bits) if w < 32 => bits >> w & 1 != 0,
-            _ => !(pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3]),
-        };
-        if !inside {
+        if pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3] {
             continue;
         }
         let q = closest_on_segment(pc, wall.a, wall.b);

@@ -12,7 +12,6 @@ pub mod count;
 pub mod engine;
 pub mod gas;
 pub mod integrate;
-pub mod lanes;
 pub mod law;
 pub mod neighbours;
 pub mod pairs;
@@ -20,7 +19,6 @@ pub mod profile;
 pub mod scan;
 pub mod scatter;
 pub mod shared;
-pub mod soa;
 pub mod sort_cells;
 pub mod tail;
 pub mod workers;
@@ -34,7 +32,6 @@ use crate::common::passes::plan;
 use crate::common::passes::Pass;
 use crate::common::passes::Step;
 use shared::Shared;
-use soa::{Particles, SharedParticles};
 use std::ops::Range;
 use std::sync::atomic::{AtomicU32, Ordering};
 use workers::{elapsed, Alone, Workers};
@@ -80,8 +77,7 @@ pub struct CpuState {
     pub params: Params,
     pub walls: Vec<Wall>,
     pub frame: BaseFrame,
-    /// The particles, word by word ([`soa`]).
-    pub particles: Particles,
+    pub particles: Vec<Particle>,
     pub forces: Vec<Force>,
     /// Cell index of each particle (count pass).
     pub cell_of: Vec<u32>,
@@ -148,7 +144,7 @@ impl CpuState {
             profile: None,
             pairs: pairs::Pairs::default(),
             workers: &Alone,
-            particles: Particles::new(&particles),
+            particles,
         }
     }
 
@@ -156,8 +152,7 @@ impl CpuState {
     pub fn duplicate(&self) -> CpuState {
         use std::sync::atomic::Ordering::Relaxed;
         let s = self;
-        let mut c = CpuState::new(s.params, s.walls.clone(), Vec::new());
-        c.particles = s.particles.clone();
+        let mut c = CpuState::new(s.params, s.walls.clone(), s.particles.clone());
         c.frame = s.frame;
         c.forces = s.forces.clone();
         c.cell_of = s.cell_of.clone();
@@ -356,7 +351,7 @@ impl CpuState {
                 frame: &self.frame,
                 walls: &self.walls,
                 wall_boxes: &wall_boxes,
-                particles: &soa::NONE,
+                particles: &[],
                 neighbours: &self.neighbours,
                 neighbour_count: &self.neighbour_count,
                 slots_in: &self.slots,
@@ -368,7 +363,7 @@ impl CpuState {
             overflow: &self.overflow,
         };
         let n = self.particles.len();
-        let particles = SharedParticles::new(&mut self.particles);
+        let particles = Shared::new(&mut self.particles);
         let forces = Shared::new(&mut self.forces);
         let slots_out = Shared::new(&mut self.slots_next);
         const WG: usize = integrate::WG_SIZE;

@@ -4,10 +4,9 @@
 
 use super::count::cell_coords;
 use super::shared::Shared;
-use super::soa::Particles;
 use super::workers::Workers;
 use super::PAR_THRESHOLD;
-use crate::common::layout::{BaseFrame, Params, MAX_NEIGHBOURS};
+use crate::common::layout::{BaseFrame, Params, Particle, MAX_NEIGHBOURS};
 use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Particles per run when the serial step splits the pass over threads.
@@ -18,7 +17,7 @@ const RUN: usize = 256;
 pub struct ListInputs<'a> {
     pub p: &'a Params,
     pub frame: &'a BaseFrame,
-    pub particles: &'a Particles,
+    pub particles: &'a [Particle],
     pub cell_start: &'a [u32],
     pub sorted: &'a [u32],
     /// [most neighbours any particle had, 1 + id of the highest overflowing particle].
@@ -35,8 +34,8 @@ fn list_one(inputs: &ListInputs, i: usize, list: &mut [u32]) -> u32 {
         sorted,
         ..
     } = *inputs;
-    let (pos, radius) = (particles.pos(i), particles.radius(i));
-    let (cx, cz) = cell_coords(p, frame, pos);
+    let me = particles[i];
+    let (cx, cz) = cell_coords(p, frame, me.pos);
     let x0 = cx.saturating_sub(1);
     let x1 = (cx + 1).min(p.grid_nx - 1);
     let z0 = cz.saturating_sub(1);
@@ -52,9 +51,9 @@ fn list_one(inputs: &ListInputs, i: usize, list: &mut [u32]) -> u32 {
             if j as usize == i {
                 continue;
             }
-            let other = particles.pos(j as usize);
-            let d = [pos[0] - other[0], pos[1] - other[1]];
-            let reach = radius + particles.radius(j as usize) + p.skin;
+            let other = particles[j as usize];
+            let d = [me.pos[0] - other.pos[0], me.pos[1] - other.pos[1]];
+            let reach = me.radius + other.radius + p.skin;
             if d[0] * d[0] + d[1] * d[1] < reach * reach {
                 if (n as usize) < MAX_NEIGHBOURS {
                     list[n as usize] = j;
@@ -72,7 +71,7 @@ pub fn neighbours(
     w: &dyn Workers,
     p: &Params,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     cell_start: &[u32],
     sorted: &[u32],
     lists: &mut [u32],
@@ -124,7 +123,7 @@ pub fn neighbours_range(
         let i = first + k;
         let n = list_one(inputs, i, list);
         *count = n.min(MAX_NEIGHBOURS as u32);
-        *at = inputs.particles.pos(i);
+        *at = inputs.particles[i].pos;
         if n as usize > MAX_NEIGHBOURS {
             inputs.overflow[0].fetch_max(n, Ordering::Relaxed);
             inputs.overflow[1].fetch_max(i as u32 + 1, Ordering::Relaxed);

@@ -13,12 +13,7 @@
 //! The constants a contact needs of its pair, R_i R_j/(R_i + R_j) and I_i I_j/(I_i + I_j),
 //! are computed once per build (the same operations, so the same bits).
 
-#[cfg(target_arch = "x86_64")]
-use super::lanes::{have_avx, overlapping, Avx, BLOCK};
-use super::law::{
-    for_each_wall_contact_near, gather_all, history, pp_contact, ContactInputs, Gathered,
-};
-use super::soa::Particles;
+use super::law::{for_each_wall_contact, gather_all, history, pp_contact, ContactInputs, Gathered};
 use super::workers::Workers;
 use crate::common::layout::{
     Force, Params, Particle, Slot, MAX_NEIGHBOURS, MAX_SLOTS, MAX_SPECIES,
@@ -164,7 +159,7 @@ impl Default for Fill {
 impl Pairs {
     /// The pairs of `lists` (the lists of `particles`): [`upper_range`], [`Pairs::lay_out`]
     /// and [`Pairs::fill`] on one thread.
-    pub fn build(&mut self, p: &Params, particles: &Particles, lists: &[u32], counts: &[u32]) {
+    pub fn build(&mut self, p: &Params, particles: &[Particle], lists: &[u32], counts: &[u32]) {
         let mut upper = vec![0; counts.len()];
         upper_range(lists, counts, 0, &mut upper);
         let to = self.lay_out(p, &upper, counts);
@@ -219,22 +214,22 @@ impl Pairs {
     pub unsafe fn fill(
         &self,
         to: Fill,
-        particles: &Particles,
+        particles: &[Particle],
         lists: &[u32],
         counts: &[u32],
         range: Range<usize>,
     ) -> bool {
         let mut cut_short = false;
         for i in range {
-            let radius = particles.radius(i);
+            let me = &particles[i];
             let mut own = self.start[i] as usize;
             let first_link = self.link_start[i] as usize;
             for (m, &j) in list(lists, counts, i).iter().enumerate() {
                 let e = if j as usize > i {
-                    let other = particles.radius(j as usize);
-                    let r_sum = radius + other;
+                    let other = &particles[j as usize];
+                    let r_sum = me.radius + other.radius;
                     *to.ij.add(own) = [i as u32, j];
-                    *to.r_eff.add(own) = radius * other / r_sum;
+                    *to.r_eff.add(own) = me.radius * other.radius / r_sum;
                     own += 1;
                     own as u32 - 1
                 } else {
@@ -263,79 +258,33 @@ impl Pairs {
             .count()
     }
 
-    /// The pair kernel over `pairs`: each pair's contact from its lower id, the overlap
-    /// screened [`super::lanes::BLOCK`] pairs at a time in lanes of AVX where the CPU has it.
+    /// The pair kernel over `pairs`: each pair's contact from its lower id.
     ///
     /// # Safety
     /// No other thread reads or writes these pairs' results until the next barrier.
     pub unsafe fn compute(
         &self,
         p: &Params,
-        particles: &Particles,
+        particles: &[Particle],
         slots_in: &[Slot],
         pairs: Range<usize>,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if have_avx() {
-            return self.compute_avx(p, particles, slots_in, pairs);
-        }
         for k in pairs {
-            self.compute_one(p, particles, slots_in, k);
-        }
-    }
-
-    /// [`Pairs::compute`] in eight lanes of AVX: each full block of pairs screened at once,
-    /// then the contacts of those that pass one by one; the ragged end one by one.
-    ///
-    /// # Safety
-    /// As [`Pairs::compute`], on a CPU with AVX.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    unsafe fn compute_avx(
-        &self,
-        p: &Params,
-        particles: &Particles,
-        slots_in: &[Slot],
-        pairs: Range<usize>,
-    ) {
-        let mut k = pairs.start;
-        while k + BLOCK <= pairs.end {
-            let mut hits = overlapping::<Avx>(particles, &self.ij[k..k + BLOCK]);
-            for l in 0..BLOCK {
-                self.touches.set(k + l, false);
+            let [i, j] = self.ij[k];
+            let (me, other) = (&particles[i as usize], &particles[j as usize]);
+            let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
+            let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
+            let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
+            self.touches.set(k, hit.is_some());
+            if let Some((n, c)) = hit {
+                let result = PairForce {
+                    f: [c.f_n * n[0] + c.f_t * n[1], c.f_n * n[1] + c.f_t * -n[0]],
+                    f_t: c.f_t,
+                    roll: c.torque_roll,
+                    delta_t: c.delta_t,
+                };
+                self.out.set(k, result);
             }
-            while hits != 0 {
-                let l = hits.trailing_zeros() as usize;
-                self.compute_one(p, particles, slots_in, k + l);
-                hits &= hits - 1;
-            }
-            k += BLOCK;
-        }
-        for k in k..pairs.end {
-            self.compute_one(p, particles, slots_in, k);
-        }
-    }
-
-    /// Pair `k`'s contact and whether it touches.
-    ///
-    /// # Safety
-    /// No other thread reads or writes pair `k`'s results until the next barrier.
-    #[inline(always)]
-    unsafe fn compute_one(&self, p: &Params, particles: &Particles, slots_in: &[Slot], k: usize) {
-        let [i, j] = self.ij[k];
-        let (me, other) = (&particles.get(i as usize), &particles.get(j as usize));
-        let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
-        let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
-        let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
-        self.touches.set(k, hit.is_some());
-        if let Some((n, c)) = hit {
-            let result = PairForce {
-                f: [c.f_n * n[0] + c.f_t * n[1], c.f_n * n[1] + c.f_t * -n[0]],
-                f_t: c.f_t,
-                roll: c.torque_roll,
-                delta_t: c.delta_t,
-            };
-            self.out.set(k, result);
         }
     }
 
@@ -348,7 +297,7 @@ impl Pairs {
         &self,
         w: &dyn Workers,
         p: &Params,
-        particles: &Particles,
+        particles: &[Particle],
         slots_in: &[Slot],
     ) {
         const CHUNK: usize = 1024;
@@ -373,8 +322,7 @@ impl Pairs {
 
     /// Everything acting on particle `i` (`me`) from its pairs (in list order) and the walls,
     /// with its slots; the same as [`crate::cpu::contacts::contacts_one`]. Only a list entry
-    /// without a pair reads `inputs.particles` (never when `!self.cut_short`). `near` is the
-    /// walls' screen when it was done in lanes (`for_each_wall_contact_near`'s).
+    /// without a pair reads `inputs.particles` (never when `!self.cut_short`).
     ///
     /// # Safety
     /// The pair kernel has finished (a barrier lies between) and no thread writes pairs.
@@ -385,14 +333,13 @@ impl Pairs {
         i: usize,
         me: &Particle,
         out: &mut [Slot],
-        near: Option<u32>,
     ) -> (Force, u32) {
         let mut acc = Gathered::new(me.radius, out);
         let links = self.link_start[i] as usize..self.link_start[i + 1] as usize;
         for &[e, j] in &self.links[links] {
             if e == NO_PAIR {
                 // the partner's list was cut short: this side computes its own contact
-                let other = &inputs.particles.get(j as usize);
+                let other = &inputs.particles[j as usize];
                 let old = &inputs.slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
                 let effective = |r_sum: f32| {
                     let i_eff =
@@ -417,14 +364,13 @@ impl Pairs {
             }
         }
         let old = &inputs.slots_in[i * MAX_SLOTS..(i + 1) * MAX_SLOTS];
-        for_each_wall_contact_near(
+        for_each_wall_contact(
             inputs.p,
             inputs.frame,
             inputs.walls,
             inputs.wall_boxes,
             me,
             old,
-            near,
             |w, n, c| acc.contact(w, n, c),
         );
         acc.finish()
@@ -455,6 +401,6 @@ pub fn contacts(
     unsafe { pairs.compute_all(w, inputs.p, inputs.particles, inputs.slots_in) };
     gather_all(w, slots_out, forces, overflow, |i, out| {
         // SAFETY: the pair kernel has returned
-        unsafe { pairs.gather(inputs, i, &inputs.particles.get(i), out, None) }
+        unsafe { pairs.gather(inputs, i, &inputs.particles[i], out) }
     });
 }

@@ -19,10 +19,6 @@ impl<T> Shared<T> {
             len: v.len(),
         }
     }
-    /// The buffer's first item, for a caller that does its own indexing under the same rules.
-    pub fn ptr(&self) -> *mut T {
-        self.ptr
-    }
     /// # Safety
     /// No thread writes any part of the buffer until the next barrier.
     pub unsafe fn all(&self) -> &[T] {

@@ -31,7 +31,7 @@ fn resume_here(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSumm
     };
     let engine = backend::engine(
         &model,
-        ck.state.particles.to_vec(),
+        ck.state.particles.clone(),
         backend,
         opts.adapter.as_deref(),
         opts.gpu,

@@ -16,8 +16,8 @@ impl Team<'_> {
             Pass::GasDeposit => {
                 m.t_gas = Instant::now();
                 let kernel = |g: &GasState, acc: &mut [i32]| {
-                    let all = self.particles.all();
-                    gas_deposit_private(&g.g, frame, all, mine.clone(), acc);
+                    let mine = &self.particles.all()[mine.clone()];
+                    gas_deposit_private(&g.g, frame, mine, acc);
                 };
                 self.deposit(m, 0, 1, kernel, |g| &g.vol[..]);
             }
@@ -32,7 +32,8 @@ impl Team<'_> {
             Pass::GasBeta => {
                 let kernel = |g: &GasState, acc: &mut [i32]| {
                     let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
-                    gas_beta_private(&g.g, frame, all, mine.start, &g.eps, &g.cells, acc, reads);
+                    let mine = &all[mine.clone()];
+                    gas_beta_private(&g.g, frame, mine, &g.eps, &g.cells, acc, reads);
                 };
                 self.deposit(m, 1, DRAG_WORDS, kernel, |g| &g.drag[..]);
             }
@@ -57,7 +58,7 @@ impl Team<'_> {
             Pass::GasDrag => {
                 if let Some(g) = self.gas.read().unwrap().as_ref() {
                     let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
-                    gas_drag_range(&g.g, frame, all, mine.start, &g.cells, reads);
+                    gas_drag_range(&g.g, frame, &all[mine], &g.cells, reads);
                 }
                 if t == 0 {
                     *self.gas_seconds.lock().unwrap() += m.t_gas.elapsed().as_secs_f64();
@@ -68,7 +69,7 @@ impl Team<'_> {
             Pass::GasForce => {
                 let (all, reads) = (self.particles.all(), self.gas_reads.all());
                 let forces = self.forces.part(mine.clone());
-                gas_force_range(frame, all, mine.start, &reads[mine], forces);
+                gas_force_range(frame, &all[mine.clone()], &reads[mine], forces);
             }
             _ => unreachable!("{} is not a gas pass", pass.name()),
         }

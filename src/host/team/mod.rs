@@ -14,7 +14,9 @@
 //! pairs' layout, the gas grid).
 
 use crate::common::gas::DRAG_WORDS;
-use crate::common::layout::{BaseFrame, Force, Params, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS};
+use crate::common::layout::{
+    BaseFrame, Force, Params, Particle, Slot, Wall, MAX_NEIGHBOURS, MAX_SLOTS,
+};
 use crate::common::passes::{gas_update_due, plan, Pass, Step, PLAN};
 use crate::cpu::begin_step::begin_step;
 use crate::cpu::count::count_range;
@@ -30,7 +32,6 @@ use crate::cpu::profile::{slot, Profile};
 use crate::cpu::scan::scan;
 use crate::cpu::scatter::scatter_range;
 use crate::cpu::shared::Shared;
-use crate::cpu::soa::{Particles, SharedParticles, NONE};
 use crate::cpu::sort_cells::sort_cells_range;
 use crate::cpu::tail::{tail, TailInputs};
 use crate::cpu::CpuState;
@@ -124,7 +125,7 @@ struct Team<'a> {
     p: Params,
     walls: &'a [Wall],
     wall_boxes: Vec<[f32; 4]>,
-    particles: SharedParticles,
+    particles: Shared<Particle>,
     forces: Shared<Force>,
     cell_of: Shared<u32>,
     cell_count: &'a [AtomicU32],
@@ -210,7 +211,7 @@ impl<'a> Team<'a> {
             p: state.params,
             wall_boxes: wall_boxes(&state.walls),
             walls: &state.walls,
-            particles: SharedParticles::new(&mut state.particles),
+            particles: Shared::new(&mut state.particles),
             forces: Shared::new(&mut state.forces),
             cell_of: Shared::new(&mut state.cell_of),
             cell_count: &state.cell_count,
@@ -392,7 +393,7 @@ impl<'a> Team<'a> {
         &'b self,
         k: usize,
         frame: &'b BaseFrame,
-        particles: &'b Particles,
+        particles: &'b [Particle],
     ) -> ContactInputs<'b> {
         ContactInputs {
             p: &self.p,
@@ -422,9 +423,8 @@ impl<'a> Team<'a> {
         if self.cut_short.load(Ordering::Relaxed) {
             let mine = m.mine.clone();
             let out = self.slots[(k + 1) % 2].part(mine.start * MAX_SLOTS..mine.end * MAX_SLOTS);
-            let gather = |i: usize, out: &mut [Slot]| {
-                pairs.gather(&inputs, i, &inputs.particles.get(i), out, None)
-            };
+            let gather =
+                |i: usize, out: &mut [Slot]| pairs.gather(&inputs, i, &inputs.particles[i], out);
             gather_range(
                 mine.start,
                 self.forces.part(mine),
@@ -446,7 +446,7 @@ impl<'a> Team<'a> {
         let mine = m.mine.clone();
         if !self.cut_short.load(Ordering::Relaxed) {
             let inputs = TailInputs {
-                contacts: self.contact_inputs(k, frame, &NONE),
+                contacts: self.contact_inputs(k, frame, &[]),
                 pairs: &self.pairs.all()[0],
                 gas_reads: self.has_gas.then(|| self.gas_reads.all()),
                 built_at: self.built_at.all(),
@@ -462,11 +462,12 @@ impl<'a> Team<'a> {
             );
         } else {
             let forces = self.forces.all();
+            let run = self.particles.part(mine.clone());
             integrate_range(
                 &self.p,
                 forces,
-                &self.particles,
-                mine,
+                run,
+                mine.start,
                 self.built_at.all(),
                 self.max_moved,
             );

@@ -58,33 +58,31 @@ pub fn beta_one(
 pub fn gas_beta(
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     eps: &[f32],
     cells: &[GasCell],
     drag: &[AtomicI32],
     reads: &mut [[f32; 5]],
 ) {
-    beta_range(g, frame, particles, 0, eps, cells, reads, |c, words| {
+    beta_range(g, frame, particles, eps, cells, reads, |c, words| {
         for (a, &x) in drag[DRAG_WORDS * c..DRAG_WORDS * (c + 1)].iter().zip(words) {
             add(a, x)
         }
     });
 }
 
-/// gas_beta for one thread's share of the particles (from `first`, as many as `reads`), into
-/// that thread's own accumulators ([`DRAG_WORDS`] per cell), summed into the grid's afterwards.
-#[allow(clippy::too_many_arguments)]
+/// gas_beta for one thread's share of the particles, into that thread's own accumulators
+/// ([`DRAG_WORDS`] per cell), summed into the grid's afterwards.
 pub fn gas_beta_private(
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &Particles,
-    first: usize,
+    particles: &[Particle],
     eps: &[f32],
     cells: &[GasCell],
     acc: &mut [i32],
     reads: &mut [[f32; 5]],
 ) {
-    beta_range(g, frame, particles, first, eps, cells, reads, |c, words| {
+    beta_range(g, frame, particles, eps, cells, reads, |c, words| {
         for (a, &x) in acc[DRAG_WORDS * c..DRAG_WORDS * (c + 1)]
             .iter_mut()
             .zip(words)
@@ -94,23 +92,20 @@ pub fn gas_beta_private(
     });
 }
 
-/// The pass's kernel over the particles from `first` (`reads` theirs): [`beta_one`] of each
-/// into its `reads[4]`, its shares into `add(cell, words)`.
+/// The pass's kernel over `particles` (`reads` theirs): [`beta_one`] of each into its
+/// `reads[4]`, its shares into `add(cell, words)`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn beta_range(
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &Particles,
-    first: usize,
+    particles: &[Particle],
     eps: &[f32],
     cells: &[GasCell],
     reads: &mut [[f32; 5]],
     mut add: impl FnMut(usize, &[i32]),
 ) {
-    let mine = particles.iter(first..first + reads.len());
-    for (q, r) in mine.zip(reads.iter_mut()) {
-        r[4] = beta_one(g, frame, &q, eps, cells, &mut add);
+    for (q, r) in particles.iter().zip(reads.iter_mut()) {
+        r[4] = beta_one(g, frame, q, eps, cells, &mut add);
     }
 }
 

@@ -35,28 +35,26 @@ pub fn gas_drag(
     w: &dyn Workers,
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     cells: &[GasCell],
     out: &mut [[f32; 5]],
 ) {
     for_each_run_mut(w, out, RUN, |first, run| {
-        gas_drag_range(g, frame, particles, first, cells, run)
+        gas_drag_range(g, frame, &particles[first..], cells, run)
     });
 }
 
-/// The pass's kernel over the particles from `first` (`out` theirs).
+/// The pass's kernel over `particles` (`out` theirs, as many or fewer).
 #[inline]
 pub fn gas_drag_range(
     g: &GasParams,
     frame: &BaseFrame,
-    particles: &Particles,
-    first: usize,
+    particles: &[Particle],
     cells: &[GasCell],
     out: &mut [[f32; 5]],
 ) {
-    let mine = particles.iter(first..first + out.len());
-    for (q, o) in mine.zip(out) {
-        let (u, gp) = at_particle(g, frame, &q, cells);
+    for (q, o) in particles.iter().zip(out) {
+        let (u, gp) = at_particle(g, frame, q, cells);
         *o = [u[0], u[1], gp[0], gp[1], o[4]];
     }
 }

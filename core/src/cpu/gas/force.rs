@@ -12,27 +12,25 @@ const RUN: usize = 512;
 pub fn gas_force(
     w: &dyn Workers,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     at: &[[f32; 5]],
     forces: &mut [Force],
 ) {
     for_each_run_mut(w, forces, RUN, |first, run| {
-        gas_force_range(frame, particles, first, &at[first..], run)
+        gas_force_range(frame, &particles[first..], &at[first..], run)
     });
 }
 
-/// The pass's kernel over `forces` (the particles from `first`; `at` from the same one on).
+/// The pass's kernel over `forces` (`particles` and `at` from the same particle on).
 #[inline]
 pub fn gas_force_range(
     frame: &BaseFrame,
-    particles: &Particles,
-    first: usize,
+    particles: &[Particle],
     at: &[[f32; 5]],
     forces: &mut [Force],
 ) {
-    let mine = particles.iter(first..first + forces.len());
-    for ((q, a), f) in mine.zip(at).zip(forces) {
-        gas_force_one(frame, &q, a, f);
+    for ((q, a), f) in particles.iter().zip(at).zip(forces) {
+        gas_force_one(frame, q, a, f);
     }
 }
 

@@ -9,9 +9,7 @@ use crate::common::layout::{BaseFrame, Force, Particle};
 use crate::common::passes::gated;
 use crate::common::passes::Gate;
 use crate::common::passes::Pass;
-use crate::cpu::soa::Particles;
 use crate::cpu::workers::{elapsed, Workers};
-use std::ops::Range;
 use std::sync::atomic::{AtomicI32, Ordering::Relaxed};
 
 /// Cloud-in-cell stencil of a container-frame point: the four cells and their weights
@@ -82,7 +80,7 @@ pub fn update_pass(
     pass: Pass,
     s: &mut GasState,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
 ) {
     let g = s.g;
     match pass {
@@ -112,7 +110,7 @@ pub fn gas_update(
     w: &dyn Workers,
     s: &mut GasState,
     frame: &BaseFrame,
-    particles: &Particles,
+    particles: &[Particle],
     max_sweeps: u32,
     tolerance: f32,
 ) {
@@ -189,9 +187,9 @@ pub fn drag_on_gas(s: &GasState) -> [f64; 2] {
 
 /// The sum of the particles' drags β/(1 − ε) V (u − v) (N, f64) from what they read at the
 /// last update and their velocities now (the pressure-gradient force left out).
-pub fn drag_on_particles(frame: &BaseFrame, particles: &Particles, at: &[[f32; 5]]) -> [f64; 2] {
+pub fn drag_on_particles(frame: &BaseFrame, particles: &[Particle], at: &[[f32; 5]]) -> [f64; 2] {
     let mut f = [0.0f64; 2];
-    for (q, a) in particles.iter(0..particles.len()).zip(at) {
+    for (q, a) in particles.iter().zip(at) {
         let v = particle_volume(q.radius) as f64 * a[4] as f64;
         f[0] += v * (a[0] as f64 - q.vel[0] as f64);
         f[1] += v * (a[1] as f64 - (q.vel[1] - frame.base_vz) as f64);

@@ -11,7 +11,6 @@ use crate::common::gas::GasReading;
 use crate::cpu::engine::Engine;
 use crate::cpu::gas::GasState;
 use crate::cpu::gas::GAS_BUFFERS;
-use crate::cpu::soa::Particles;
 use crate::gpu::describe;
 use crate::gpu::gas::GasControl;
 use crate::gpu::submit_and_map;
@@ -88,7 +87,7 @@ impl GpuEngine {
             let ids = r * n..(r + 1) * n;
             let cs = r * cells..(r + 1) * cells;
             let atomics = |v: &[u32]| v.iter().map(|&x| AtomicU32::new(x)).collect();
-            s.particles = Particles::new(&particles[ids.clone()]);
+            s.particles = particles[ids.clone()].to_vec();
             s.forces = forces[ids.clone()].to_vec();
             s.cell_of = cell_of[ids.clone()]
                 .iter()

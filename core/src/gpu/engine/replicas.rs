@@ -66,7 +66,7 @@ impl GpuEngine {
             );
             let (id, cell) = ((r * n) as u32, (r * cells) as u32);
             frames.push(s.frame);
-            particles.extend(s.particles.iter(0..s.particles.len()));
+            particles.extend_from_slice(&s.particles);
             forces.extend_from_slice(&s.forces);
             built_at.extend_from_slice(&s.built_at);
             cell_of.extend(s.cell_of.iter().map(|c| c + cell));
