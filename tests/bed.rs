@@ -431,3 +431,45 @@ fn neighbour_list_overflow_stops_the_run_and_says_how_many() {
         "{msg}"
     );
 }
+
+/// A team of more threads than the machine has cores: its threads are descheduled in the
+/// middle of their shares, and the others take over their chunks of the pair kernel and the
+/// tail (team/claims.rs). Whichever thread computes a chunk, the bytes are the serial step's.
+#[test]
+fn a_team_whose_threads_take_each_others_chunks_gives_the_serial_bytes() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = (3 * cores).clamp(6, 16);
+    let (serial, team) = mixture_a_on(1, |model| {
+        let frames = Simulation::cpu(model.clone(), vec![], &NATIVE);
+        let fresh =
+            || vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model), &NATIVE).state;
+        let (mut serial, mut team) = (fresh(), fresh());
+        let (mut step, mut batches) = (0u64, 0);
+        for len in [64u64, 101, 50, 90] {
+            let batch: Vec<_> = (step..step + len).map(|s| frames.frame_at(s)).collect();
+            assert!(vibrobed::host::team::advance(&mut team, &batch, threads).is_none());
+            for f in &batch {
+                serial.frame = *f;
+                serial.step();
+            }
+            step += len;
+            batches += 1;
+        }
+        println!("{batches} batches, {step} steps, a team of {threads} threads on {cores} cores");
+        let state = |s: &vibrobed::cpu::CpuState| {
+            (
+                bytes(&s.particles),
+                bytemuck::cast_slice::<Slot, u8>(&s.slots).to_vec(),
+            )
+        };
+        (state(&serial), state(&team))
+    });
+    assert!(
+        serial.0 == team.0,
+        "particle states differ from the serial step's"
+    );
+    assert!(
+        serial.1 == team.1,
+        "history slots differ from the serial step's"
+    );
+}
