@@ -27,9 +27,8 @@ pub struct TailInputs<'a> {
     pub overflow: &'a [AtomicU32; 2],
 }
 
-/// The tail of particles `range`, in workgroups of at most [`WG_SIZE`] from its start that
-/// each reduce their largest displacement before one atomic (a maximum: any cut of the bed
-/// into ranges gives the same bits).
+/// The tail of particles `range` (a cut at multiples of [`WG_SIZE`], or the bed's end), in
+/// workgroups of [`WG_SIZE`] that each reduce their largest displacement before one atomic.
 ///
 /// # Safety
 /// The pair kernel has finished, `!t.pairs.cut_short`, and no other thread touches the
@@ -50,28 +49,16 @@ pub unsafe fn tail(
     let mut start = range.start;
     while start < range.end {
         let end = (start + WG_SIZE).min(range.end);
-        // the gathers of the workgroup first (their branches per link and per wall), then its
-        // gas force and integration in a loop without branches, where the divisions and the
-        // drifts of neighbouring particles overlap: each particle's operations are the same,
-        // in the same order
-        for i in start..end {
-            let q = &particles.part(i..i + 1)[0];
-            let out = slots_out.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
-            let (force, m) = t.pairs.gather(&inputs, i, q, out);
-            raise_overflow(t.overflow, m, i);
-            forces.part(i..i + 1)[0] = force;
-        }
         let mut moved = 0.0f32;
         for i in start..end {
             let q = &mut particles.part(i..i + 1)[0];
-            let f = &mut forces.part(i..i + 1)[0];
-            // a copy in registers: the gas force's stores and the integration's wider loads
-            // would meet in memory
-            let mut force = *f;
+            let out = slots_out.part(i * MAX_SLOTS..(i + 1) * MAX_SLOTS);
+            let (mut force, m) = t.pairs.gather(&inputs, i, q, out);
+            raise_overflow(t.overflow, m, i);
             if let Some(reads) = t.gas_reads {
                 gas_force_one(t.contacts.frame, q, &reads[i], &mut force);
-                *f = force;
             }
+            forces.part(i..i + 1)[0] = force;
             integrate_one(t.contacts.p, &force, q);
             let b = t.built_at[i];
             let d = [q.pos[0] - b[0], q.pos[1] - b[1]];

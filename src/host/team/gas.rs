@@ -53,8 +53,8 @@ impl Team<'_> {
                     self.wait(m);
                 }
             }
-            // then a barrier: the tail may take another thread's particles (team/claims.rs),
-            // and with them what they read of the gas
+            // no barrier: what a particle reads of the gas is its own thread's until the next
+            // update
             Pass::GasDrag => {
                 if let Some(g) = self.gas.read().unwrap().as_ref() {
                     let (all, reads) = (self.particles.all(), self.gas_reads.part(mine.clone()));
@@ -63,7 +63,6 @@ impl Team<'_> {
                 if t == 0 {
                     *self.gas_seconds.lock().unwrap() += m.t_gas.elapsed().as_secs_f64();
                 }
-                self.wait(m);
             }
             // the tail adds the gas force unless a list was cut short
             Pass::GasForce if !self.cut_short.load(Ordering::Relaxed) => {}

@@ -41,12 +41,10 @@ use std::sync::{Mutex, RwLock};
 use std::time::Instant;
 
 mod barrier;
-mod claims;
 mod gas;
 mod ranges;
 
 use barrier::SpinBarrier;
-use claims::Claims;
 
 use ranges::{balanced, split, sum_shares};
 
@@ -160,16 +158,7 @@ struct Team<'a> {
     steps0: u64,
     profiling: bool,
     barrier: SpinBarrier,
-    /// The pair kernel's chunks of pairs, and the tail's of particles, that a thread done
-    /// with its own takes from the others' shares.
-    pair_claims: Claims,
-    tail_claims: Claims,
 }
-
-/// Pairs a claim of the pair kernel takes (about a microsecond's work).
-const PAIR_CHUNK: usize = 256;
-/// Particles a claim of the tail takes (about a microsecond's work).
-const TAIL_CHUNK: usize = 64;
 
 /// One thread of the team: its particles and its clocks.
 struct Member {
@@ -253,8 +242,6 @@ impl<'a> Team<'a> {
             steps0: state.steps,
             profiling: state.profile.is_some(),
             barrier: SpinBarrier::new(threads),
-            pair_claims: Claims::new(threads),
-            tail_claims: Claims::new(threads),
         }
     }
 
@@ -421,23 +408,18 @@ impl<'a> Team<'a> {
     }
 
     /// The contact pass: each pair once, from its lower id (the pairs cut evenly over the
-    /// threads, in chunks a thread done with its own takes from the others'), then each
-    /// particle gathers its pairs. The gathers join the tail (the integration) unless a list
-    /// was cut short: then a gather reads its partner's position, and all gather here, before
-    /// a barrier.
+    /// threads), then each particle gathers its pairs. The gathers join the tail (the
+    /// integration) unless a list was cut short: then a gather reads its partner's position,
+    /// and all gather here, before a barrier.
     ///
     /// # Safety
     /// As [`Team::pass`].
     unsafe fn contacts(&self, m: &mut Member, k: usize, frame: &BaseFrame) {
         let inputs = self.contact_inputs(k, frame, self.particles.all());
         let pairs = &self.pairs.all()[0];
-        let n_pairs = pairs.ij.len();
-        let share = |u| split(n_pairs, self.threads, u);
-        self.pair_claims.share_out(m.t, share, PAIR_CHUNK, |chunk| {
-            pairs.compute(&self.p, inputs.particles, inputs.slots_in, chunk)
-        });
+        let share = split(pairs.ij.len(), self.threads, m.t);
+        pairs.compute(&self.p, inputs.particles, inputs.slots_in, share);
         self.wait(m);
-        self.pair_claims.reset(m.t);
         if self.cut_short.load(Ordering::Relaxed) {
             let mine = m.mine.clone();
             let out = self.slots[(k + 1) % 2].part(mine.start * MAX_SLOTS..mine.end * MAX_SLOTS);
@@ -471,11 +453,13 @@ impl<'a> Team<'a> {
                 max_moved: self.max_moved,
                 overflow: self.overflow,
             };
-            let share = |u: usize| self.ranges[u].clone();
-            self.tail_claims.share_out(m.t, share, TAIL_CHUNK, |chunk| {
-                let slots_out = &self.slots[(k + 1) % 2];
-                tail(&inputs, &self.particles, &self.forces, slots_out, chunk)
-            });
+            tail(
+                &inputs,
+                &self.particles,
+                &self.forces,
+                &self.slots[(k + 1) % 2],
+                mine,
+            );
         } else {
             let forces = self.forces.all();
             let run = self.particles.part(mine.clone());
@@ -489,7 +473,6 @@ impl<'a> Team<'a> {
             );
         }
         self.wait(m);
-        self.tail_claims.reset(m.t);
         // every thread reads the overflow flags right after the end-of-step barrier: all were
         // set before it (in the gathers and the list build), and none of the next step's can
         // be set yet (a fast thread meets the next step's first barrier, the pair kernel's or
