@@ -51,6 +51,13 @@ pub struct BenchResult {
     pub particle_steps_per_second: f64,
 }
 
+impl BenchResult {
+    /// Particle-steps per second from the median repetition.
+    pub fn median_rate(&self) -> f64 {
+        self.particle_steps_per_second * self.seconds / self.median_seconds
+    }
+}
+
 /// The smallest bed the bench times: Mixture A's cell scaled to 50 particles is 1.25 mm wide.
 pub const MIN_SIZE: u32 = 50;
 

@@ -62,9 +62,9 @@ fn air_against_vacuum(
                     "{:<11} with air {:.3e} particle-steps/s (median {:.3e}), vacuum {:.3e} (median {:.3e}): the gas takes {:.0} % of a step (medians){}",
                     format!("{} {}", air.backend, air.executor).trim_end(),
                     air.particle_steps_per_second,
-                    air.particle_steps_per_second * air.seconds / air.median_seconds,
+                    air.median_rate(),
                     vacuum.particle_steps_per_second,
-                    vacuum.particle_steps_per_second * vacuum.seconds / vacuum.median_seconds,
+                    vacuum.median_rate(),
                     100.0 * share,
                     air.dispatches_per_step
                         .map_or(String::new(), |d| format!("; {d:.3} dispatches/step with air"))
