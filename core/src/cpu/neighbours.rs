@@ -40,6 +40,10 @@ fn list_one(inputs: &ListInputs, i: usize, list: &mut [u32]) -> u32 {
     let x1 = (cx + 1).min(p.grid_nx - 1);
     let z0 = cz.saturating_sub(1);
     let z1 = (cz + 1).min(p.grid_nz - 1);
+    // the candidates' ids go to `found` whether they are neighbours or not, the count moving
+    // on only for a neighbour: no branch on the distance (the last place takes the ids past
+    // a full list, which is only counted)
+    let mut found = [0u32; MAX_NEIGHBOURS + 1];
     let mut n = 0u32;
     for gz in z0..=z1 {
         let row = (gz * p.grid_nx) as usize;
@@ -48,20 +52,16 @@ fn list_one(inputs: &ListInputs, i: usize, list: &mut [u32]) -> u32 {
             cell_start[row + x1 as usize + 1] as usize,
         );
         for &j in &sorted[from..to] {
-            if j as usize == i {
-                continue;
-            }
-            let other = particles[j as usize];
+            let other = &particles[j as usize];
             let d = [me.pos[0] - other.pos[0], me.pos[1] - other.pos[1]];
             let reach = me.radius + other.radius + p.skin;
-            if d[0] * d[0] + d[1] * d[1] < reach * reach {
-                if (n as usize) < MAX_NEIGHBOURS {
-                    list[n as usize] = j;
-                }
-                n += 1;
-            }
+            let near = (d[0] * d[0] + d[1] * d[1] < reach * reach) & (j as usize != i);
+            found[(n as usize).min(MAX_NEIGHBOURS)] = j;
+            n += near as u32;
         }
     }
+    let kept = (n as usize).min(MAX_NEIGHBOURS);
+    list[..kept].copy_from_slice(&found[..kept]);
     n
 }
 
