@@ -5,6 +5,7 @@
 
 use proptest::prelude::*;
 use vibrobed::app::bench::{mixture_a, packed_fill};
+use vibrobed::common::layout::Wall;
 use vibrobed::common::layout::{Force, Slot, MAX_NEIGHBOURS, MAX_SLOTS};
 use vibrobed::common::model::Model;
 use vibrobed::common::passes::plan;
@@ -164,7 +165,70 @@ fn the_fused_tail_gives_the_passes_one_after_another() {
     }
 }
 
+/// Whether a particle of radius `r` at `pc` lies inside the walls' interior rectangle, as
+/// the wall loop tests it, and whether every wall's own bounding-box test rejects it.
+fn inside_and_rejected(walls: &[Wall], pc: [f32; 2], r: f32) -> (bool, bool) {
+    let boxes = wall_boxes(walls);
+    let [x_lo, x_hi, z_lo, z_hi] = boxes.interior;
+    let inside = (pc[0] - r > x_lo) & (pc[0] + r < x_hi) & (pc[1] - r > z_lo) & (pc[1] + r < z_hi);
+    let rejected = boxes
+        .boxes
+        .iter()
+        .all(|b| pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3]);
+    (inside, rejected)
+}
+
+#[test]
+fn the_walls_interior_is_the_cell_inside_its_four_walls() {
+    // the shipped cell of 25 mm x 50 mm with its lid, as the model lays its walls
+    let model = mixture_a(1000, true);
+    let state = CpuEngine::new(&model, packed_fill(&model), &NATIVE).state;
+    let interior = wall_boxes(&state.walls).interior;
+    println!("walls {:?}: interior {interior:?} m", state.walls);
+    let (w, h) = (
+        model.scenario.container.width as f32,
+        model.scenario.container.height as f32,
+    );
+    assert_eq!(interior, [0.0, w, 0.0, h], "the interior is the cell");
+    let r = 250e-6;
+    // the centre is inside, a particle touching the floor or a side wall is not
+    assert_eq!(
+        inside_and_rejected(&state.walls, [0.5 * w, 0.5 * h], r),
+        (true, true)
+    );
+    assert_eq!(
+        inside_and_rejected(&state.walls, [0.5 * w, 0.9 * r], r),
+        (false, false)
+    );
+    assert_eq!(
+        inside_and_rejected(&state.walls, [w - 0.9 * r, 0.5 * h], r),
+        (false, false)
+    );
+}
+
 proptest! {
+    /// Inside the walls' interior rectangle every wall's bounding box rejects the particle,
+    /// for any walls: the one test the wall loop makes first decides as all of theirs.
+    #[test]
+    fn inside_the_walls_interior_every_wall_rejects(
+        ends in proptest::collection::vec(
+            (-0.05f32..0.05, -0.05f32..0.05, -0.05f32..0.05, -0.05f32..0.05), 0..7),
+        box_walls in any::<bool>(),
+        points in proptest::collection::vec((-0.06f32..0.06, -0.06f32..0.06, 1e-5f32..5e-3), 64),
+    ) {
+        let mut walls: Vec<Wall> = ends.iter().map(|&(ax, az, bx, bz)| Wall { a: [ax, az], b: [bx, bz] }).collect();
+        if box_walls {
+            let (w, h) = (0.025, 0.05);
+            for (a, b) in [([0.0, 0.0], [w, 0.0]), ([0.0, 0.0], [0.0, h]), ([w, 0.0], [w, h]), ([0.0, h], [w, h])] {
+                walls.push(Wall { a, b });
+            }
+        }
+        for &(x, z, r) in &points {
+            let (inside, rejected) = inside_and_rejected(&walls, [x, z], r);
+            prop_assert!(!inside || rejected, "inside at ({x}, {z}) r {r} but a wall's box takes it");
+        }
+    }
+
     /// The rolling torque's min(a, x/dt) without the division when a is the smaller.
     #[test]
     fn min_quotient_is_the_min_of_the_quotient(

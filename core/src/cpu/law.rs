@@ -193,17 +193,29 @@ pub struct ContactInputs<'a> {
     pub p: &'a Params,
     pub frame: &'a BaseFrame,
     pub walls: &'a [Wall],
-    /// Each wall's bounding box (x_min, x_max, z_min, z_max), m: [`wall_boxes`] of `walls`.
-    pub wall_boxes: &'a [[f32; 4]],
+    /// The walls' bounding boxes, m: [`wall_boxes`] of `walls`.
+    pub wall_boxes: &'a WallBoxes,
     pub particles: &'a [Particle],
     pub neighbours: &'a [u32],
     pub neighbour_count: &'a [u32],
     pub slots_in: &'a [Slot],
 }
 
-/// Each wall's bounding box (x_min, x_max, z_min, z_max) in container coordinates, m.
-pub fn wall_boxes(walls: &[Wall]) -> Vec<[f32; 4]> {
-    walls
+/// The walls' bounding boxes and a rectangle inside them all, in container coordinates, m.
+#[derive(Clone, Debug, Default)]
+pub struct WallBoxes {
+    /// Each wall's bounding box (x_min, x_max, z_min, z_max).
+    pub boxes: Vec<[f32; 4]>,
+    /// (x_lo, x_hi, z_lo, z_hi): a particle of radius r at (x, z) with x − r > x_lo,
+    /// x + r < x_hi, z − r > z_lo and z + r < z_hi lies outside every box grown by r, so
+    /// that one test stands for every wall's ([`interior`]).
+    pub interior: [f32; 4],
+}
+
+/// Each wall's bounding box (x_min, x_max, z_min, z_max) in container coordinates, m, and
+/// the rectangle inside them ([`interior`]).
+pub fn wall_boxes(walls: &[Wall]) -> WallBoxes {
+    let boxes: Vec<[f32; 4]> = walls
         .iter()
         .map(|w| {
             [
@@ -213,7 +225,55 @@ pub fn wall_boxes(walls: &[Wall]) -> Vec<[f32; 4]> {
                 w.a[1].max(w.b[1]),
             ]
         })
-        .collect()
+        .collect();
+    let interior = interior(&boxes);
+    WallBoxes { boxes, interior }
+}
+
+/// The rectangle (x_lo, x_hi, z_lo, z_hi) a particle inside which every box rejects. Each
+/// box's test rejects a particle of radius r at (x, z) when x + r < x_min, x − r > x_max,
+/// z + r < z_min or z − r > z_max; each box is given the one of its four sides that faces
+/// the centre of all the boxes most (a side wall its inner x, the floor its top z), and the
+/// rectangle's edges are the tightest of those sides. The same f32 sums compared with a
+/// bound past each box's side decide as the box's own test: inside the rectangle, every
+/// box's chosen comparison holds, so every box rejects (an empty rectangle, when the boxes
+/// leave none, is never entered, and NaN positions fail it).
+pub fn interior(boxes: &[[f32; 4]]) -> [f32; 4] {
+    let mut out = [
+        f32::NEG_INFINITY,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::INFINITY,
+    ];
+    if boxes.is_empty() {
+        return out;
+    }
+    let span = |k: usize| {
+        let lo = boxes.iter().map(|b| b[2 * k]).fold(f32::INFINITY, f32::min);
+        let hi = boxes
+            .iter()
+            .map(|b| b[2 * k + 1])
+            .fold(f32::NEG_INFINITY, f32::max);
+        0.5 * (lo + hi)
+    };
+    let c = [span(0), span(1)];
+    for b in boxes {
+        // how far each side lies past the centre: left of it, right, below, above
+        let past = [c[0] - b[1], b[0] - c[0], c[1] - b[3], b[2] - c[1]];
+        let mut side = 0;
+        for k in 1..4 {
+            if past[k] > past[side] {
+                side = k;
+            }
+        }
+        match side {
+            0 => out[0] = out[0].max(b[1]),
+            1 => out[1] = out[1].min(b[0]),
+            2 => out[2] = out[2].max(b[3]),
+            _ => out[3] = out[3].min(b[2]),
+        }
+    }
+    out
 }
 
 /// Calls `visit(WALL_ID + w, n, force)` for every wall `w` particle `me` touches, in order,
@@ -223,7 +283,7 @@ pub fn for_each_wall_contact(
     p: &Params,
     frame: &BaseFrame,
     walls: &[Wall],
-    boxes: &[[f32; 4]],
+    boxes: &WallBoxes,
     me: &Particle,
     old: &[Slot],
     mut visit: impl FnMut(u32, [f32; 2], &ContactForce),
@@ -237,7 +297,12 @@ pub fn for_each_wall_contact(
         (me.pos[1] - frame.base_z) + (me.pos_lo[1] - frame.base_z_lo),
     ];
     let r = me.radius;
-    for (w, (wall, b)) in walls.iter().zip(boxes).enumerate() {
+    let [x_lo, x_hi, z_lo, z_hi] = boxes.interior;
+    // one test for the particles away from every wall, the same decision as every box's
+    if (pc[0] - r > x_lo) & (pc[0] + r < x_hi) & (pc[1] - r > z_lo) & (pc[1] + r < z_hi) {
+        return;
+    }
+    for (w, (wall, b)) in walls.iter().zip(&boxes.boxes).enumerate() {
         // the segment's bounding box, grown by the radius, rejects most walls cheaply
         if pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3] {
             continue;

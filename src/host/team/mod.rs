@@ -25,7 +25,7 @@ use crate::cpu::gas::{
     GasState,
 };
 use crate::cpu::integrate::integrate_range;
-use crate::cpu::law::{gather_range, wall_boxes, ContactInputs};
+use crate::cpu::law::{gather_range, wall_boxes, ContactInputs, WallBoxes};
 use crate::cpu::neighbours::{neighbours_range, ListInputs};
 use crate::cpu::pairs::{upper_range, Fill, Pairs};
 use crate::cpu::profile::{slot, Profile};
@@ -124,7 +124,7 @@ struct Team<'a> {
     ranges: Vec<Range<usize>>,
     p: Params,
     walls: &'a [Wall],
-    wall_boxes: Vec<[f32; 4]>,
+    wall_boxes: WallBoxes,
     particles: Shared<Particle>,
     forces: Shared<Force>,
     cell_of: Shared<u32>,
