@@ -68,15 +68,18 @@ pub fn contact_law(
     let f_n = f_ne - c_n * v_n - law.cohesion;
     // tangential spring, integrated over the contact's life
     let v_t = g.v_rel[0] * nz - g.v_rel[1] * nx - g.spin;
-    let mut delta_t = delta_t_old + v_t * dt;
+    let spring = delta_t_old + v_t * dt;
     let delta_t_max = law.delta_r * g.delta_n;
-    let f_t = if delta_t.abs() > delta_t_max {
-        // gross sliding: the spring stops growing, friction μF_NE opposes the slip
-        delta_t = delta_t_max.copysign(delta_t);
-        -(law.mu * f_ne).copysign(delta_t)
-    } else {
-        -law.k_t * delta_t - c_t * v_t
-    };
+    // gross sliding: the spring stops growing, friction μF_NE opposes the slip (the
+    // stopped spring has the slip's sign). Both outcomes computed and one kept by a mask:
+    // whether a contact slides is a coin toss to the branch predictor
+    let slides = spring.abs() > delta_t_max;
+    let delta_t = select(slides, delta_t_max.copysign(spring), spring);
+    let f_t = select(
+        slides,
+        -(law.mu * f_ne).copysign(spring),
+        -law.k_t * spring - c_t * v_t,
+    );
     // rolling resistance, never reversing the relative rolling within one step
     let torque_roll = if law.mu_roll > 0.0 && g.omega_rel != 0.0 {
         let m = min_quotient(
@@ -94,6 +97,13 @@ pub fn contact_law(
         torque_roll,
         delta_t,
     }
+}
+
+/// `if c { a } else { b }` by a mask of bits, without a branch.
+#[inline(always)]
+pub fn select(c: bool, a: f32, b: f32) -> f32 {
+    let m = (c as u32).wrapping_neg();
+    f32::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
 }
 
 /// `a.min(x / dt)` for a, x ≥ 0 and dt > 0, bit for bit, dividing only when the quotient is
