@@ -272,9 +272,13 @@ impl Pairs {
         for k in pairs {
             let [i, j] = self.ij[k];
             let (me, other) = (&particles[i as usize], &particles[j as usize]);
-            let i_eff = self.i_eff[me.species as usize * MAX_SPECIES + other.species as usize];
-            let old = &slots_in[i as usize * MAX_SLOTS..(i as usize + 1) * MAX_SLOTS];
-            let hit = pp_contact(p, me, other, |_| (self.r_eff[k], i_eff), || history(old, j));
+            // what only a contact needs is looked up only for one (most pairs do not touch)
+            let effective = |_| {
+                let species = me.species as usize * MAX_SPECIES + other.species as usize;
+                (self.r_eff[k], self.i_eff[species])
+            };
+            let old = || history(&slots_in[i as usize * MAX_SLOTS..][..MAX_SLOTS], j);
+            let hit = pp_contact(p, me, other, effective, old);
             self.touches.set(k, hit.is_some());
             if let Some((n, c)) = hit {
                 let result = PairForce {
