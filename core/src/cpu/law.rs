@@ -298,9 +298,6 @@ pub fn for_each_wall_contact(
     old: &[Slot],
     mut visit: impl FnMut(u32, [f32; 2], &ContactForce),
 ) {
-    let mi = p.species[me.species as usize];
-    let sp = me.species as usize;
-    let dt = p.delta_t;
     // particle–wall, in the container frame
     let pc = [
         me.pos[0] + me.pos_lo[0],
@@ -312,6 +309,9 @@ pub fn for_each_wall_contact(
     if (pc[0] - r > x_lo) & (pc[0] + r < x_hi) & (pc[1] - r > z_lo) & (pc[1] + r < z_hi) {
         return;
     }
+    let mi = p.species[me.species as usize];
+    let sp = me.species as usize;
+    let dt = p.delta_t;
     for (w, (wall, b)) in walls.iter().zip(&boxes.boxes).enumerate() {
         // the segment's bounding box, grown by the radius, rejects most walls cheaply
         if pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3] {
