@@ -11,7 +11,7 @@ use vibrobed::common::model::Model;
 use vibrobed::common::passes::plan;
 use vibrobed::cpu::contacts;
 use vibrobed::cpu::engine::CpuEngine;
-use vibrobed::cpu::law::{min_quotient, wall_boxes, ContactInputs};
+use vibrobed::cpu::law::{wall_boxes, ContactInputs};
 use vibrobed::cpu::{pairs, CpuState};
 use vibrobed::host::cpu::NATIVE;
 
@@ -226,20 +226,6 @@ proptest! {
         for &(x, z, r) in &points {
             let (inside, rejected) = inside_and_rejected(&walls, [x, z], r);
             prop_assert!(!inside || rejected, "inside at ({x}, {z}) r {r} but a wall's box takes it");
-        }
-    }
-
-    /// The rolling torque's min(a, x/dt) without the division when a is the smaller.
-    #[test]
-    fn min_quotient_is_the_min_of_the_quotient(
-        a in 0.0f32..1e-6, x in 0.0f32..1e-12, dt in 1e-7f32..1e-4, scale in -30i32..30
-    ) {
-        let a = a * 2f32.powi(scale);
-        prop_assert_eq!(min_quotient(a, x, dt).to_bits(), a.min(x / dt).to_bits());
-        // near the tie, where the two are a rounding apart
-        let x = a * dt;
-        for x in [x, f32::from_bits(x.to_bits() + 1), f32::from_bits(x.to_bits().max(1) - 1)] {
-            prop_assert_eq!(min_quotient(a, x, dt).to_bits(), a.min(x / dt).to_bits());
         }
     }
 }

@@ -82,11 +82,8 @@ pub fn contact_law(
     );
     // rolling resistance, never reversing the relative rolling within one step
     let torque_roll = if law.mu_roll > 0.0 && g.omega_rel != 0.0 {
-        let m = min_quotient(
-            law.mu_roll * g.r_eff * f_ne,
-            g.i_eff * g.omega_rel.abs(),
-            dt,
-        );
+        // the division on every contact, no branch on which is smaller: one is unpredictable
+        let m = (law.mu_roll * g.r_eff * f_ne).min(g.i_eff * g.omega_rel.abs() / dt);
         -m.copysign(g.omega_rel)
     } else {
         0.0
@@ -104,18 +101,6 @@ pub fn contact_law(
 pub fn select(c: bool, a: f32, b: f32) -> f32 {
     let m = (c as u32).wrapping_neg();
     f32::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
-}
-
-/// `a.min(x / dt)` for a, x ≥ 0 and dt > 0, bit for bit, dividing only when the quotient is
-/// the smaller: a · dt is exact in f64 (two 24-bit significands), and rounding is monotone, so
-/// x ≥ a · dt exactly means x / dt rounds to a or above.
-#[inline(always)]
-pub fn min_quotient(a: f32, x: f32, dt: f32) -> f32 {
-    if x as f64 >= a as f64 * dt as f64 {
-        a
-    } else {
-        a.min(x / dt)
-    }
 }
 
 /// Closest point to `p` on the segment a–b.
