@@ -191,13 +191,27 @@ fn a_run_interrupted_while_settling_resumes_bit_identical() {
     let d = scratch("settle");
     let scenario = long_settling(&d, 0.15);
     let s = scenario.to_str().unwrap();
-    let (full, part) = (d.join("full"), d.join("part"));
+    let full = d.join("full");
     let common = ["--duration", "0.004", "--quiet", "--backend", "cpu"];
     run_ok(&[&["run", s, "--out", full.to_str().unwrap()], &common[..]].concat());
-    let args = [&["run", s, "--out", part.to_str().unwrap()], &common[..]].concat();
     let begun = |dir: PathBuf| move |_: &str| dir.join("run.json").exists();
-    let (code, err, latency) = interrupted(&args, "-INT", &begun(part.clone()));
-    println!("interrupted while settling: exit {code} {latency:.3} s after the signal\n{err}");
+    // the signal goes once run.json is written, which is before the fill: on a loaded
+    // machine it may land in the fill (nothing to resume, and the run says so), so the run
+    // is tried again in a new folder until a signal lands in the settling
+    let mut tries = 0;
+    let (part, code, err) = loop {
+        tries += 1;
+        let part = d.join(format!("part-{tries}"));
+        let args = [&["run", s, "--out", part.to_str().unwrap()], &common[..]].concat();
+        let (code, err, latency) = interrupted(&args, "-INT", &begun(part.clone()));
+        println!("try {tries}: exit {code} {latency:.3} s after the signal\n{err}");
+        if !err.contains("(the run was filling its container)") || tries == 20 {
+            break (part, code, err);
+        }
+        assert_eq!(code, 130, "{err}");
+        assert!(!part.join("checkpoint.bin").exists(), "{err}");
+    };
+    println!("interrupted while settling on try {tries}");
     assert_eq!(code, 130, "{err}");
     assert!(err.contains("signal: stopping at the next record"), "{err}");
     assert!(part.join("checkpoint.bin").exists() && !part.join("series.csv").exists());
