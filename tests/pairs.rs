@@ -11,7 +11,7 @@ use vibrobed::common::model::Model;
 use vibrobed::common::passes::plan;
 use vibrobed::cpu::contacts;
 use vibrobed::cpu::engine::CpuEngine;
-use vibrobed::cpu::law::{wall_boxes, ContactInputs};
+use vibrobed::cpu::law::{box_rejects, wall_boxes, ContactInputs};
 use vibrobed::cpu::{pairs, CpuState};
 use vibrobed::host::cpu::NATIVE;
 
@@ -165,17 +165,12 @@ fn the_fused_tail_gives_the_passes_one_after_another() {
     }
 }
 
-/// Whether a particle of radius `r` at `pc` lies inside the walls' interior rectangle, as
-/// the wall loop tests it, and whether every wall's own bounding-box test rejects it.
+/// Whether a particle of radius `r` at `pc` lies inside the walls' interior rectangle, and
+/// whether every wall's own bounding-box test rejects it: the wall loop's two tests.
 fn inside_and_rejected(walls: &[Wall], pc: [f32; 2], r: f32) -> (bool, bool) {
     let boxes = wall_boxes(walls);
-    let [x_lo, x_hi, z_lo, z_hi] = boxes.interior;
-    let inside = (pc[0] - r > x_lo) & (pc[0] + r < x_hi) & (pc[1] - r > z_lo) & (pc[1] + r < z_hi);
-    let rejected = boxes
-        .boxes
-        .iter()
-        .all(|b| pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3]);
-    (inside, rejected)
+    let rejected = boxes.boxes.iter().all(|b| box_rejects(b, pc, r));
+    (boxes.clear_of_all(pc, r), rejected)
 }
 
 #[test]

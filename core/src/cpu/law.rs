@@ -207,6 +207,22 @@ pub struct WallBoxes {
     pub interior: [f32; 4],
 }
 
+impl WallBoxes {
+    /// Whether a particle of radius `r` at `pc` (container frame) lies inside
+    /// [`WallBoxes::interior`]: then [`box_rejects`] holds for every box.
+    #[inline(always)]
+    pub fn clear_of_all(&self, pc: [f32; 2], r: f32) -> bool {
+        let [x_lo, x_hi, z_lo, z_hi] = self.interior;
+        (pc[0] - r > x_lo) & (pc[0] + r < x_hi) & (pc[1] - r > z_lo) & (pc[1] + r < z_hi)
+    }
+}
+
+/// Whether a wall's bounding box `b`, grown by the radius `r`, misses a particle at `pc`.
+#[inline(always)]
+pub fn box_rejects(b: &[f32; 4], pc: [f32; 2], r: f32) -> bool {
+    pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3]
+}
+
 /// Each wall's bounding box (x_min, x_max, z_min, z_max) in container coordinates, m, and
 /// the rectangle inside them ([`interior`]).
 pub fn wall_boxes(walls: &[Wall]) -> WallBoxes {
@@ -240,9 +256,6 @@ pub fn interior(boxes: &[[f32; 4]]) -> [f32; 4] {
         f32::NEG_INFINITY,
         f32::INFINITY,
     ];
-    if boxes.is_empty() {
-        return out;
-    }
     let span = |k: usize| {
         let lo = boxes.iter().map(|b| b[2 * k]).fold(f32::INFINITY, f32::min);
         let hi = boxes
@@ -289,9 +302,8 @@ pub fn for_each_wall_contact(
         (me.pos[1] - frame.base_z) + (me.pos_lo[1] - frame.base_z_lo),
     ];
     let r = me.radius;
-    let [x_lo, x_hi, z_lo, z_hi] = boxes.interior;
     // one test for the particles away from every wall, the same decision as every box's
-    if (pc[0] - r > x_lo) & (pc[0] + r < x_hi) & (pc[1] - r > z_lo) & (pc[1] + r < z_hi) {
+    if boxes.clear_of_all(pc, r) {
         return;
     }
     let mi = p.species[me.species as usize];
@@ -299,7 +311,7 @@ pub fn for_each_wall_contact(
     let dt = p.delta_t;
     for (w, (wall, b)) in walls.iter().zip(&boxes.boxes).enumerate() {
         // the segment's bounding box, grown by the radius, rejects most walls cheaply
-        if pc[0] + r < b[0] || pc[0] - r > b[1] || pc[1] + r < b[2] || pc[1] - r > b[3] {
+        if box_rejects(b, pc, r) {
             continue;
         }
         let q = closest_on_segment(pc, wall.a, wall.b);
