@@ -366,3 +366,111 @@ fn a_diverged_gas_cell_names_its_bad_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// What [`check`](vibrobed::measure::health::check) reports of a finite bed inside its
+/// container, found the long way: every particle against every wall in order (the first
+/// overlap above the limit), then every pair (the largest overlap above it).
+fn exhaustive(
+    model: &vibrobed::common::model::Model,
+    ps: &[vibrobed::common::layout::Particle],
+) -> Option<vibrobed::measure::health::Fault> {
+    use vibrobed::measure::health::{segment_distance, Fault};
+    let limit = model.scenario.health.max_overlap;
+    for (i, p) in ps.iter().enumerate() {
+        let q = p.centre();
+        let r = p.radius as f64;
+        for (k, w) in model.walls.iter().enumerate() {
+            let overlap = (r - segment_distance(q, w.a, w.b)) / (2.0 * r);
+            if overlap > limit {
+                return Some(Fault::WallOverlap {
+                    particle: i,
+                    wall: k,
+                    at: q,
+                    overlap,
+                    limit,
+                });
+            }
+        }
+    }
+    let mut worst = None;
+    let mut worst_overlap = limit;
+    for i in 0..ps.len() {
+        for j in i + 1..ps.len() {
+            let (a, b) = (ps[i].centre(), ps[j].centre());
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            let (ri, rj) = (ps[i].radius, ps[j].radius);
+            let overlap = (ri as f64 + rj as f64 - d) / (2.0 * ri.min(rj) as f64);
+            if overlap > worst_overlap {
+                worst_overlap = overlap;
+                worst = Some(Fault::Overlap {
+                    a: i,
+                    b: j,
+                    at: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])],
+                    overlap,
+                    limit,
+                });
+            }
+        }
+    }
+    worst
+}
+
+/// The checks' screens (each wall's bounding box, each pair's squared distance) and their
+/// grid change no verdict: on 600 beds of 2 to 120 particles of two sizes, crowded low in the
+/// container (from far apart to deep in each other), one in twenty placed anywhere and one in
+/// twenty within 0.5–1.2 radii of the left wall, at limits from 0.001 to 0.5, `check` reports what the exhaustive search
+/// reports, field for field; the counts of each verdict are printed and each kind occurs.
+/// Mutation-checked: the pair screen at 0.9 r_sum² (a touching pair skipped) fails, and the
+/// wall screen at 0.9 r.
+#[test]
+fn the_checks_screens_change_no_verdict() {
+    use vibrobed::common::layout::Particle;
+    use vibrobed::measure::health::{check, Fault};
+    let mut s =
+        vibrobed::common::scenario::Scenario::from_toml(&std::fs::read_to_string(SMALL).unwrap())
+            .unwrap();
+    let (w, h) = (s.container.width as f32, s.container.height as f32);
+    let mut x = 7u64;
+    let mut u = move || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (x >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let (mut sound, mut walls, mut pairs) = (0, 0, 0);
+    for case in 0..600 {
+        let n = 2 + (u() * 118.0) as usize;
+        s.health.max_overlap = 0.001 + (u() as f64) * 0.499;
+        let model = vibrobed::common::model::Model::new(&s);
+        let ps: Vec<Particle> = (0..n)
+            .map(|i| {
+                let r = if i % 3 == 0 { 4e-4 } else { 2.5e-4 };
+                let pos = if u() < 0.05 {
+                    [u() * w, u() * h]
+                } else if u() < 0.05 {
+                    // within 0.5–1.2 radii of the left wall
+                    [r * (0.5 + 0.7 * u()), r + u() * 0.1 * h]
+                } else {
+                    [r + u() * (w - 2.0 * r), r + u() * 0.1 * h]
+                };
+                Particle {
+                    pos,
+                    pos_lo: [u() * 1e-9, 0.0],
+                    radius: r,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        let got = check(&model, 0.0, &ps, None);
+        let want = exhaustive(&model, &ps);
+        assert_eq!(got, want, "bed {case}: {n} particles");
+        match got {
+            None => sound += 1,
+            Some(Fault::WallOverlap { .. }) => walls += 1,
+            Some(Fault::Overlap { .. }) => pairs += 1,
+            Some(f) => panic!("bed {case}: {f}"),
+        }
+    }
+    println!("600 beds: {sound} sound, {walls} with a wall overlap, {pairs} with a pair overlap");
+    assert!(sound > 0 && walls > 0 && pairs > 0);
+}

@@ -235,25 +235,129 @@ fn hash_grid(particles: &[Particle], cell: f64) -> HashGrid {
 /// two largest radii of each other (so every touching pair), in the order of i, then of the
 /// 3 × 3 cells around it, then of j: an O(N) grid search.
 pub(crate) fn for_each_near_pair(particles: &[Particle], mut f: impl FnMut(usize, usize, f64)) {
+    for_each_near_pair_squared(particles, |i, j, d2| f(i, j, d2.sqrt()));
+}
+
+/// [`for_each_near_pair`] with the squared distance, m², in the same order: a caller that
+/// needs only the close pairs screens on it before it takes the root.
+pub(crate) fn for_each_near_pair_squared(particles: &[Particle], f: impl FnMut(usize, usize, f64)) {
     let r_max = particles.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
     if particles.is_empty() || r_max <= 0.0 {
         return;
     }
     let cell = 2.0 * r_max;
-    let map = hash_grid(particles, cell);
+    let keys: Vec<(i64, i64)> = particles
+        .iter()
+        .map(|p| cell_key(p.pos[0] as f64, p.pos[1] as f64, cell))
+        .collect();
+    let grid = match DenseGrid::of(&keys) {
+        Some(grid) => Grid::Dense(grid),
+        // the cells spread far wider than the bed (a particle flown off)
+        None => Grid::Hashed(hash_grid(particles, cell)),
+    };
+    visit_near(particles, &keys, &grid, f);
+}
+
+/// The search of [`for_each_near_pair_squared`] on `grid`, the particles' cells `keys`.
+fn visit_near(
+    particles: &[Particle],
+    keys: &[(i64, i64)],
+    grid: &Grid,
+    mut f: impl FnMut(usize, usize, f64),
+) {
     for (i, p) in particles.iter().enumerate() {
-        let (cx, cz) = cell_key(p.pos[0] as f64, p.pos[1] as f64, cell);
+        let (cx, cz) = keys[i];
         for dx in -1..=1 {
             for dz in -1..=1 {
-                let Some(v) = map.get(&(cx + dx, cz + dz)) else {
-                    continue;
-                };
-                for &j in v.iter().filter(|&&j| j > i) {
+                let near = grid.cell((cx.wrapping_add(dx), cz.wrapping_add(dz)));
+                for &j in near.iter().filter(|&&j| j > i) {
                     let (a, b) = (p.centre(), particles[j].centre());
-                    f(i, j, ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+                    f(i, j, (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2));
                 }
             }
         }
+    }
+}
+
+/// The particles by cell: dense over the rectangle of cells they occupy, or hashed where that
+/// rectangle is far wider than the bed.
+enum Grid {
+    Dense(DenseGrid),
+    Hashed(HashGrid),
+}
+
+impl Grid {
+    /// The indices in cell `k`, ascending.
+    fn cell(&self, k: (i64, i64)) -> &[usize] {
+        match self {
+            Grid::Dense(g) => g.cell(k),
+            Grid::Hashed(m) => m.get(&k).map_or(&[], |v| v.as_slice()),
+        }
+    }
+}
+
+/// Particle indices by cell over the rectangle of cells the particles occupy, in a counting
+/// sort: each cell's indices ascending, as [`hash_grid`] pushes them, so that a search visits
+/// the same pairs in the same order with either grid.
+struct DenseGrid {
+    x0: i64,
+    z0: i64,
+    nx: i64,
+    nz: i64,
+    /// Cell c's indices are `order[starts[c]..starts[c + 1]]` (c = (x − x0) · nz + z − z0).
+    starts: Vec<usize>,
+    order: Vec<usize>,
+}
+
+impl DenseGrid {
+    /// The grid of `keys` (each particle's cell); None where the rectangle holds more than a
+    /// few cells a particle.
+    fn of(keys: &[(i64, i64)]) -> Option<DenseGrid> {
+        let (x0, x1) = (
+            keys.iter().map(|k| k.0).min()?,
+            keys.iter().map(|k| k.0).max()?,
+        );
+        let (z0, z1) = (
+            keys.iter().map(|k| k.1).min()?,
+            keys.iter().map(|k| k.1).max()?,
+        );
+        let (nx, nz) = (x1 as i128 - x0 as i128 + 1, z1 as i128 - z0 as i128 + 1);
+        if nx * nz > 8 * keys.len() as i128 + 1024 {
+            return None;
+        }
+        let (nx, nz) = (nx as i64, nz as i64);
+        let at = |(x, z): (i64, i64)| ((x - x0) * nz + (z - z0)) as usize;
+        let mut starts = vec![0usize; (nx * nz) as usize + 1];
+        for &k in keys {
+            starts[at(k) + 1] += 1;
+        }
+        for c in 1..starts.len() {
+            starts[c] += starts[c - 1];
+        }
+        let mut next = starts.clone();
+        let mut order = vec![0usize; keys.len()];
+        for (i, &k) in keys.iter().enumerate() {
+            order[next[at(k)]] = i;
+            next[at(k)] += 1;
+        }
+        Some(DenseGrid {
+            x0,
+            z0,
+            nx,
+            nz,
+            starts,
+            order,
+        })
+    }
+
+    /// The indices in cell `(x, z)`, ascending; none outside the rectangle.
+    fn cell(&self, (x, z): (i64, i64)) -> &[usize] {
+        let (a, b) = (x.wrapping_sub(self.x0), z.wrapping_sub(self.z0));
+        if a < 0 || a >= self.nx || b < 0 || b >= self.nz {
+            return &[];
+        }
+        let c = (a * self.nz + b) as usize;
+        &self.order[self.starts[c]..self.starts[c + 1]]
     }
 }
 
@@ -348,4 +452,98 @@ pub fn enrichment(model: &Model, particles: &[Particle], base_z: f64) -> [f64; 3
         }
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` particles of radius 250 µm (every fifth 400 µm) in a `w` × `h` box, m, from a
+    /// fixed linear congruential sequence.
+    fn bed(n: usize, w: f32, h: f32, seed: u64) -> Vec<Particle> {
+        let mut s = seed;
+        let mut u = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        (0..n)
+            .map(|i| Particle {
+                pos: [u() * w, u() * h],
+                pos_lo: [u() * 1e-9, 0.0],
+                radius: if i % 5 == 0 { 400e-6 } else { 250e-6 },
+                ..Default::default()
+            })
+            .collect()
+    }
+
+    /// Every (i, j, d²) a search calls, in its order.
+    fn calls(particles: &[Particle], grid: &Grid, keys: &[(i64, i64)]) -> Vec<(usize, usize, u64)> {
+        let mut out = Vec::new();
+        visit_near(particles, keys, grid, |i, j, d2| {
+            out.push((i, j, d2.to_bits()))
+        });
+        out
+    }
+
+    /// The dense grid visits the pairs the hashed grid visits, in the same order, with the
+    /// same distances, on a packed bed, a sparse one and one with a particle flown far off
+    /// (where the search takes the hashed grid itself); and every pair within one cell is
+    /// among them. Mutation-checked: each cell's indices in reverse order fails the order.
+    #[test]
+    fn the_dense_grid_visits_what_the_hashed_grid_visits_in_its_order() {
+        for (n, w, h, seed) in [
+            (1000, 0.025, 0.012, 1),
+            (300, 0.025, 0.05, 2),
+            (40, 0.003, 0.003, 3),
+        ] {
+            let mut ps = bed(n, w, h, seed);
+            for flown in [false, true] {
+                if flown {
+                    ps[n / 2].pos = [0.5, 40.0];
+                }
+                let r_max = ps.iter().map(|p| p.radius).fold(0.0f32, f32::max) as f64;
+                let cell = 2.0 * r_max;
+                let keys: Vec<_> = ps
+                    .iter()
+                    .map(|p| cell_key(p.pos[0] as f64, p.pos[1] as f64, cell))
+                    .collect();
+                let hashed = calls(&ps, &Grid::Hashed(hash_grid(&ps, cell)), &keys);
+                let dense = DenseGrid::of(&keys);
+                assert_eq!(
+                    dense.is_none(),
+                    flown,
+                    "the dense grid refused only the far-flown bed"
+                );
+                if let Some(g) = dense {
+                    let dense = calls(&ps, &Grid::Dense(g), &keys);
+                    println!(
+                        "{n} particles in {w} × {h} m: {} pairs visited",
+                        dense.len()
+                    );
+                    let first = dense.iter().zip(&hashed).position(|(a, b)| a != b);
+                    assert!(
+                        first.is_none() && dense.len() == hashed.len(),
+                        "{n} particles, seed {seed}: {} and {} calls, first differing at {first:?}",
+                        dense.len(),
+                        hashed.len()
+                    );
+                }
+                let mut searched = Vec::new();
+                for_each_near_pair_squared(&ps, |i, j, d2| searched.push((i, j, d2.to_bits())));
+                assert!(searched == hashed, "the search took another grid's order");
+                // every pair closer than a cell's side is visited
+                for i in 0..n {
+                    for j in i + 1..n {
+                        let (a, b) = (ps[i].centre(), ps[j].centre());
+                        let d2 = (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+                        if d2 < cell * cell {
+                            assert!(hashed.iter().any(|c| c.0 == i && c.1 == j), "{i}, {j}");
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -8,7 +8,7 @@ use crate::common::gas::GasCell;
 use crate::common::gas::GasParams;
 use crate::common::layout::Particle;
 use crate::common::model::Model;
-use crate::measure::diagnostics::for_each_near_pair;
+use crate::measure::diagnostics::for_each_near_pair_squared;
 use std::fmt;
 
 /// The default of the largest overlap a healthy run shows (`health.max_overlap`), as a fraction
@@ -252,11 +252,38 @@ pub fn segment_distance(q: [f64; 2], a: [f32; 2], b: [f32; 2]) -> f64 {
 
 fn check_walls(model: &Model, base_z: f64, particles: &[Particle]) -> Option<Fault> {
     let limit = model.scenario.health.max_overlap;
+    // a particle farther than its radius from a wall's bounding box (by a margin past the
+    // rounding of the distance) overlaps it by less than 0, within any limit (limit > 0)
+    let boxes: Vec<[f64; 4]> = model
+        .walls
+        .iter()
+        .map(|w| {
+            let (a, b) = (
+                [w.a[0] as f64, w.a[1] as f64],
+                [w.b[0] as f64, w.b[1] as f64],
+            );
+            [
+                a[0].min(b[0]),
+                a[0].max(b[0]),
+                a[1].min(b[1]),
+                a[1].max(b[1]),
+            ]
+        })
+        .collect();
     for (i, p) in particles.iter().enumerate() {
         let [x, z] = p.centre();
         let q = [x, z - base_z];
         let r = p.radius as f64;
+        let reach = 1.001 * r;
         for (k, w) in model.walls.iter().enumerate() {
+            let b = &boxes[k];
+            let apart = q[0] + reach < b[0]
+                || q[0] - reach > b[1]
+                || q[1] + reach < b[2]
+                || q[1] - reach > b[3];
+            if apart && limit > 0.0 {
+                continue;
+            }
             let overlap = (r - segment_distance(q, w.a, w.b)) / (2.0 * r);
             if overlap > limit {
                 return Some(Fault::WallOverlap {
@@ -275,10 +302,16 @@ fn check_walls(model: &Model, base_z: f64, particles: &[Particle]) -> Option<Fau
 fn check_pairs(limit: f64, base_z: f64, particles: &[Particle]) -> Option<Fault> {
     let mut worst: Option<Fault> = None;
     let mut worst_overlap = limit;
-    for_each_near_pair(particles, |i, j, d| {
+    for_each_near_pair_squared(particles, |i, j, d2| {
         let (p, q) = (&particles[i], &particles[j]);
-        let overlap =
-            (p.radius as f64 + q.radius as f64 - d) / (2.0 * p.radius.min(q.radius) as f64);
+        let r_sum = p.radius as f64 + q.radius as f64;
+        // a pair apart by more than its radii (with a margin past the root's rounding)
+        // overlaps by less than 0, within any limit (limit > 0)
+        if d2 > 1.001 * r_sum * r_sum && limit > 0.0 {
+            return;
+        }
+        let d = d2.sqrt();
+        let overlap = (r_sum - d) / (2.0 * p.radius.min(q.radius) as f64);
         if overlap > worst_overlap {
             let (a, b) = (p.centre(), q.centre());
             worst_overlap = overlap;
