@@ -42,6 +42,7 @@ use std::time::Instant;
 
 mod barrier;
 mod gas;
+mod helpers;
 mod ranges;
 
 use barrier::SpinBarrier;
@@ -245,23 +246,25 @@ impl<'a> Team<'a> {
         }
     }
 
-    /// The batch on the team: the helpers on threads of their own, the lead on this one.
-    /// Returns the lead's outcome and the helpers' waits, summed.
+    /// The batch on the team: the helpers on the threads kept for them ([`helpers`]), the
+    /// lead on this one. Returns the lead's outcome and the helpers' waits, summed.
     fn run(&self, frames: &[BaseFrame]) -> (Outcome, [f64; PLAN.len()]) {
-        std::thread::scope(|s| {
-            let helpers: Vec<_> = (1..self.threads)
-                .map(|t| s.spawn(move || self.member(t, frames)))
-                .collect();
-            let lead = self.member(0, frames);
-            let mut others = [0.0f64; PLAN.len()];
-            for h in helpers {
-                let (.., waits) = h.join().expect("a team thread panicked");
-                for (sum, w) in others.iter_mut().zip(waits.unwrap_or_default()) {
-                    *sum += w;
-                }
+        let outcomes: Vec<Mutex<Option<Outcome>>> =
+            (0..self.threads).map(|_| Mutex::new(None)).collect();
+        let part = |t: usize| {
+            let outcome = self.member(t, frames);
+            *outcomes[t].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+        };
+        let lead = helpers::scope(self.threads - 1, &part, || self.member(0, frames));
+        let mut others = [0.0f64; PLAN.len()];
+        for o in &outcomes[1..] {
+            let outcome = o.lock().unwrap_or_else(|e| e.into_inner()).take();
+            let (.., waits) = outcome.expect("a team thread returned its outcome");
+            for (sum, w) in others.iter_mut().zip(waits.unwrap_or_default()) {
+                *sum += w;
             }
-            (lead, others)
-        })
+        }
+        (lead, others)
     }
 
     /// Thread `t`'s steps, one per frame, until one overflows.
