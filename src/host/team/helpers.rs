@@ -113,7 +113,9 @@ fn spawn() -> Arc<Helper> {
 
 /// Runs `part(t)` for each t in 1..=`helpers` on helper threads and `lead()` on this thread,
 /// all at once, and returns `lead()`'s value once every part has returned. A part that
-/// panicked panics here, as a scoped thread's join would.
+/// panicked panics here, as a scoped thread's join would. (In a team a member that panics
+/// leaves the others waiting at its barrier, as it did with scoped threads.) When `lead()`
+/// unwinds, this still waits for the parts and gives the helpers back.
 pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce() -> R) -> R {
     let latch = Arc::new(Latch {
         left: AtomicUsize::new(helpers),
@@ -144,17 +146,25 @@ pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce
         });
         h.posted.notify_one();
     }
-    struct Joined<'a>(&'a Latch);
+    // waits for every helper, then gives them back to the idle list, also when `lead()`
+    // unwinds
+    struct Joined<'a> {
+        latch: &'a Latch,
+        held: Vec<Arc<Helper>>,
+    }
     impl Drop for Joined<'_> {
         fn drop(&mut self) {
-            self.0.wait();
+            self.latch.wait();
+            lock(&IDLE).append(&mut self.held);
         }
     }
     let value = {
-        let _joined = Joined(&latch);
+        let _joined = Joined {
+            latch: &latch,
+            held,
+        };
         lead()
     };
-    lock(&IDLE).extend(held);
     if latch.panicked.load(Ordering::Acquire) {
         panic!("a team thread panicked");
     }
@@ -222,6 +232,34 @@ mod tests {
         assert_eq!(done.load(Ordering::Acquire), 2);
         // the helpers go on serving
         assert_eq!(scope(3, &|_| (), || 1), 1);
+    }
+
+    /// A lead that panics still waits for its helpers and gives them back to the idle list.
+    /// Mutation-checked: the helpers given back after `lead()` returns (skipped by its unwind)
+    /// fails.
+    #[test]
+    fn a_leads_panic_gives_its_helpers_back() {
+        let _one = ONE.lock().unwrap_or_else(|e| e.into_inner());
+        scope(3, &|_| (), || ());
+        let idle = super::lock(&super::IDLE).len();
+        let done = AtomicUsize::new(0);
+        let part = |_| {
+            done.fetch_add(1, Ordering::AcqRel);
+        };
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            scope(3, &part, || panic!("the lead"))
+        }));
+        assert!(r.is_err());
+        assert_eq!(
+            done.load(Ordering::Acquire),
+            3,
+            "the parts ran to their end"
+        );
+        assert_eq!(
+            super::lock(&super::IDLE).len(),
+            idle,
+            "the helpers are idle again"
+        );
     }
 
     /// A child forked after a batch (as Python's multiprocessing forks) has the idle list but
