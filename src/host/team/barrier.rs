@@ -6,7 +6,7 @@
 //! was descheduled stops burning the core that partner needs, instead of spinning through
 //! its whole time slice.
 
-use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex};
 use std::time::{Duration, Instant};
 
@@ -28,6 +28,9 @@ pub struct SpinBarrier {
     lock: Mutex<()>,
     wake: Condvar,
     n: usize,
+    /// A thread of the team panicked: it will not arrive, and every wait panics in turn
+    /// (instead of waiting for it for ever).
+    poisoned: AtomicBool,
 }
 
 impl SpinBarrier {
@@ -39,11 +42,27 @@ impl SpinBarrier {
             lock: Mutex::new(()),
             wake: Condvar::new(),
             n,
+            poisoned: AtomicBool::new(false),
+        }
+    }
+
+    /// Marks the barrier as one that a thread will never reach again (it panicked): the
+    /// threads waiting at it, and any that arrive later, panic.
+    pub fn poison(&self) {
+        self.poisoned.store(true, Ordering::SeqCst);
+        let _held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+        self.wake.notify_all();
+    }
+
+    fn check_poison(&self) {
+        if self.poisoned.load(Ordering::SeqCst) {
+            panic!("another thread of the team panicked");
         }
     }
 
     /// Waits until all `n` threads have arrived.
     pub fn wait(&self) {
+        self.check_poison();
         let generation = self.generation.load(Ordering::Acquire);
         if self.waiting.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
             self.waiting.store(0, Ordering::Relaxed);
@@ -65,6 +84,7 @@ impl SpinBarrier {
                 }
                 std::hint::spin_loop();
             }
+            self.check_poison();
             if start.elapsed() >= SPIN {
                 break 'spin;
             }
@@ -73,16 +93,23 @@ impl SpinBarrier {
             if passed() {
                 return;
             }
+            self.check_poison();
             std::thread::yield_now();
         }
         let mut held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
         self.sleepers.fetch_add(1, Ordering::SeqCst);
         // the last arrival wakes the sleepers holding the lock, so none is missed between
         // this look and the wait (which gives the lock up as it starts sleeping)
-        while self.generation.load(Ordering::SeqCst) == generation {
+        while self.generation.load(Ordering::SeqCst) == generation
+            && !self.poisoned.load(Ordering::SeqCst)
+        {
             held = self.wake.wait(held).unwrap_or_else(|e| e.into_inner());
         }
         self.sleepers.fetch_sub(1, Ordering::SeqCst);
+        drop(held);
+        if self.generation.load(Ordering::SeqCst) == generation {
+            self.check_poison();
+        }
     }
 
     /// [`SpinBarrier::wait`], adding the seconds waited to `waited` when there is one (the
@@ -103,6 +130,39 @@ impl SpinBarrier {
 mod tests {
     use super::SpinBarrier;
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A barrier poisoned while two of its three threads wait (spinning or asleep) makes
+    /// both panic instead of waiting for the third for ever, and a thread arriving after
+    /// panics too. A waiter still waiting 20 s after the poison fails the test.
+    /// Mutation-checked: the poison without its wake-up leaves the sleepers waiting.
+    #[test]
+    fn a_poisoned_barrier_wakes_its_waiters_with_a_panic() {
+        let barrier = SpinBarrier::new(3);
+        let left = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..2 {
+                s.spawn(|| {
+                    let r = std::panic::catch_unwind(|| barrier.wait());
+                    assert!(r.is_err(), "a waiter left without a panic");
+                    left.fetch_add(1, Ordering::SeqCst);
+                });
+            }
+            // let them reach the barrier and, most likely, fall asleep at it
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            barrier.poison();
+            let t0 = std::time::Instant::now();
+            while left.load(Ordering::SeqCst) < 2 {
+                if t0.elapsed() > std::time::Duration::from_secs(20) {
+                    // wake them by hand, so that the failure ends
+                    let _held = barrier.lock.lock().unwrap();
+                    barrier.wake.notify_all();
+                    panic!("a waiter was still waiting 20 s after the poison");
+                }
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        });
+        assert!(std::panic::catch_unwind(|| barrier.wait()).is_err());
+    }
 
     /// Rounds through the barrier where one thread always arrives late (past the spin, so the
     /// others sleep): no thread may leave a round before every thread has entered it.

@@ -251,11 +251,20 @@ impl<'a> Team<'a> {
     fn run(&self, frames: &[BaseFrame]) -> (Outcome, [f64; PLAN.len()]) {
         let outcomes: Vec<Mutex<Option<Outcome>>> =
             (0..self.threads).map(|_| Mutex::new(None)).collect();
+        // a member that panics poisons the barrier, so that the others panic out of their
+        // waits for it instead of waiting for ever
+        let member = |t: usize| {
+            let run = std::panic::AssertUnwindSafe(|| self.member(t, frames));
+            std::panic::catch_unwind(run).unwrap_or_else(|e| {
+                self.barrier.poison();
+                std::panic::resume_unwind(e)
+            })
+        };
         let part = |t: usize| {
-            let outcome = self.member(t, frames);
+            let outcome = member(t);
             *outcomes[t].lock().unwrap_or_else(|e| e.into_inner()) = Some(outcome);
         };
-        let lead = helpers::scope(self.threads - 1, &part, || self.member(0, frames));
+        let lead = helpers::scope(self.threads - 1, &part, || member(0));
         let mut others = [0.0f64; PLAN.len()];
         for o in &outcomes[1..] {
             let outcome = o.lock().unwrap_or_else(|e| e.into_inner()).take();
