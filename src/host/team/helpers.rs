@@ -114,8 +114,8 @@ fn spawn() -> Arc<Helper> {
 /// Runs `part(t)` for each t in 1..=`helpers` on helper threads and `lead()` on this thread,
 /// all at once, and returns `lead()`'s value once every part has returned. A part that
 /// panicked panics here, as a scoped thread's join would. (In a team a member that panics
-/// leaves the others waiting at its barrier, as it did with scoped threads.) When `lead()`
-/// unwinds, this still waits for the parts and gives the helpers back.
+/// poisons the team's barrier, so that the others panic out of their waits and their parts
+/// return.) When `lead()` unwinds, this still waits for the parts and gives the helpers back.
 pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce() -> R) -> R {
     let latch = Arc::new(Latch {
         left: AtomicUsize::new(helpers),
