@@ -7,7 +7,7 @@
 //! get their own.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -68,13 +68,44 @@ impl Latch {
 struct Helper {
     task: Mutex<Option<Task>>,
     posted: Condvar,
-    /// The process it runs in: a child forked from this process (Python's multiprocessing)
-    /// inherits the idle list but not the threads, and starts its own.
-    pid: u32,
 }
 
-/// The helpers between batches.
-static IDLE: Mutex<Vec<Arc<Helper>>> = Mutex::new(Vec::new());
+/// The helpers between batches of the process that made the list.
+struct Idle {
+    pid: u32,
+    list: Mutex<Vec<Arc<Helper>>>,
+}
+
+/// The idle list, made by the first batch of each process. A child forked from this process
+/// (Python's multiprocessing) inherits the list but not its threads, and its lock held if
+/// another thread held it at the fork (that thread is not in the child, so the lock would
+/// stay held): the child makes a list of its own and never touches its parent's.
+static IDLE: AtomicPtr<Idle> = AtomicPtr::new(std::ptr::null_mut());
+
+/// This process's idle list.
+fn idle() -> &'static Mutex<Vec<Arc<Helper>>> {
+    let pid = std::process::id();
+    loop {
+        let at = IDLE.load(Ordering::Acquire);
+        // SAFETY: a list once published is never freed (a parent's stays in its child, unused)
+        if let Some(list) = unsafe { at.as_ref() } {
+            if list.pid == pid {
+                return &list.list;
+            }
+        }
+        let list = Box::into_raw(Box::new(Idle {
+            pid,
+            list: Mutex::new(Vec::new()),
+        }));
+        match IDLE.compare_exchange(at, list, Ordering::AcqRel, Ordering::Acquire) {
+            // SAFETY: published, so never freed
+            Ok(_) => return unsafe { &(*list).list },
+            // another thread of this process published one first: take it
+            // SAFETY: `list` was never published
+            Err(_) => drop(unsafe { Box::from_raw(list) }),
+        }
+    }
+}
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
@@ -85,7 +116,6 @@ fn spawn() -> Arc<Helper> {
     let helper = Arc::new(Helper {
         task: Mutex::new(None),
         posted: Condvar::new(),
-        pid: std::process::id(),
     });
     let me = helper.clone();
     std::thread::Builder::new()
@@ -124,9 +154,7 @@ pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce
         done: Condvar::new(),
     });
     let held: Vec<Arc<Helper>> = {
-        let mut idle = lock(&IDLE);
-        let pid = std::process::id();
-        idle.retain(|h| h.pid == pid);
+        let mut idle = lock(idle());
         let from = idle.len().saturating_sub(helpers);
         idle.drain(from..).collect()
     };
@@ -155,7 +183,7 @@ pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce
     impl Drop for Joined<'_> {
         fn drop(&mut self) {
             self.latch.wait();
-            lock(&IDLE).append(&mut self.held);
+            lock(idle()).append(&mut self.held);
         }
     }
     let value = {
@@ -241,7 +269,7 @@ mod tests {
     fn a_leads_panic_gives_its_helpers_back() {
         let _one = ONE.lock().unwrap_or_else(|e| e.into_inner());
         scope(3, &|_| (), || ());
-        let idle = super::lock(&super::IDLE).len();
+        let idle = super::lock(super::idle()).len();
         let done = AtomicUsize::new(0);
         let part = |_| {
             done.fetch_add(1, Ordering::AcqRel);
@@ -256,7 +284,7 @@ mod tests {
             "the parts ran to their end"
         );
         assert_eq!(
-            super::lock(&super::IDLE).len(),
+            super::lock(super::idle()).len(),
             idle,
             "the helpers are idle again"
         );
@@ -270,6 +298,25 @@ mod tests {
     fn a_forked_child_runs_its_batches_on_helpers_of_its_own() {
         let _one = ONE.lock().unwrap_or_else(|e| e.into_inner());
         assert_eq!(scope(2, &|_| (), || 1), 1);
+        forked_child_runs_a_batch(|| ());
+    }
+
+    /// A child forked while another thread of its parent holds the idle list's lock (a
+    /// sweep's team taking its helpers as Python forks) inherits the lock held, by a thread it
+    /// does not have: its batches still start and finish. Mutation-checked: a child that takes
+    /// its parent's list's lock before it looks at the list's process hangs until its alarm
+    /// (and the test before this one still passes).
+    #[test]
+    fn a_child_forked_while_the_idle_list_is_locked_runs_its_batches() {
+        let _one = ONE.lock().unwrap_or_else(|e| e.into_inner());
+        assert_eq!(scope(2, &|_| (), || 1), 1);
+        let held = super::lock(super::idle());
+        forked_child_runs_a_batch(|| drop(held));
+    }
+
+    /// Forks: the child runs a batch of two helpers and exits (status 0 when it ran); the
+    /// parent runs `after_fork`, then waits for the child and checks that it exited with 0.
+    fn forked_child_runs_a_batch(after_fork: impl FnOnce()) {
         // SAFETY: the child calls only this module's code and exits without unwinding
         match unsafe { libc::fork() } {
             0 => {
@@ -282,6 +329,7 @@ mod tests {
                 unsafe { libc::_exit(if ok { 0 } else { 1 }) }
             }
             child => {
+                after_fork();
                 assert!(child > 0, "fork failed");
                 let mut status = 0;
                 unsafe { libc::waitpid(child, &mut status, 0) };
