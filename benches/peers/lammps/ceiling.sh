@@ -24,6 +24,10 @@ for tool in lmp python3 taskset; do
     exit 1
   fi
 done
+if [ "$(nproc)" -lt 2 ]; then
+  echo "ceiling.sh pins a copy to each of CPUs 0 and 1: this machine has $(nproc) CPU" >&2
+  exit 1
+fi
 vb=${VIBROBED:-$root/target/release/vibrobed}
 if [ ! -x "$vb" ]; then
   (cd "$root" && cargo build --release --quiet)
