@@ -28,20 +28,9 @@ if [ "$(nproc)" -lt 2 ]; then
   echo "ceiling.sh pins a copy to each of CPUs 0 and 1: this machine has $(nproc) CPU" >&2
   exit 1
 fi
-vb=${VIBROBED:-$root/target/release/vibrobed}
-if [ ! -x "$vb" ]; then
-  (cd "$root" && cargo build --release --quiet)
-fi
-work=$(mktemp -d)
-trap '[ -n "${KEEP:-}" ] || rm -rf "$work"' EXIT
-echo "work: $work" >&2
+source "$here/common.sh"
 # seed 1 prepared as compare.sh prepares it
-sed -e "s/^seed = .*/seed = 1/" -e "s/^rolling_friction = .*/rolling_friction = 0.0/" \
-  "$root/scenarios/mixture-a-vacuum.toml" >"$work/s1.toml"
-sed -e 's/^max_time = .*/max_time = 0.0/' "$work/s1.toml" >"$work/fill1.toml"
-"$vb" run "$work/fill1.toml" --duration 1e-5 --backend cpu --out "$work/fill1" >/dev/null
-"$vb" run "$work/s1.toml" --duration "$duration" --backend cpu --out "$work/vb1" >/dev/null
-python3 "$here/peer.py" prepare "$work" 1
+prepare_seed 1
 rate() {
   python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['particle_steps_per_second'])" "$1/run.json"
 }

@@ -25,21 +25,10 @@ if ! command -v python3 >/dev/null 2>&1; then
   echo "python3 is needed to read both codes' outputs" >&2
   exit 1
 fi
-vb=${VIBROBED:-$root/target/release/vibrobed}
-if [ ! -x "$vb" ]; then
-  (cd "$root" && cargo build --release --quiet)
-fi
-work=$(mktemp -d)
-trap '[ -n "${KEEP:-}" ] || rm -rf "$work"' EXIT; echo "work: $work" >&2
+source "$here/common.sh"
 for seed in $(seq 1 "$n"); do
   echo "seed $seed: vibrobed ..." >&2
-  sed -e "s/^seed = .*/seed = $seed/" -e "s/^rolling_friction = .*/rolling_friction = 0.0/" \
-    "$root/scenarios/mixture-a-vacuum.toml" >"$work/s$seed.toml"
-  # the fill alone (no settling): its snapshot at t = 0 starts LAMMPS
-  sed -e 's/^max_time = .*/max_time = 0.0/' "$work/s$seed.toml" >"$work/fill$seed.toml"
-  "$vb" run "$work/fill$seed.toml" --duration 1e-5 --backend cpu --out "$work/fill$seed" >/dev/null
-  "$vb" run "$work/s$seed.toml" --duration "$duration" --backend cpu --out "$work/vb$seed" >/dev/null
-  python3 "$here/peer.py" prepare "$work" "$seed"
+  prepare_seed "$seed"
   echo "seed $seed: LAMMPS, pair_style granular ..." >&2
   (cd "$work" && lmp -in "$here/in.mixture-a-vacuum" -log "lmp$seed.log" -screen none \
     $(cat "vars$seed.txt"))
