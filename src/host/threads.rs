@@ -3,6 +3,7 @@
 //! CPU engine takes as many threads as the pool it runs on has; its results are the same bytes
 //! for any count.
 
+use super::process::PerProcess;
 use anyhow::{bail, Context, Result};
 
 /// Most threads one simulation may ask for.
@@ -18,7 +19,20 @@ pub fn logical_cpus() -> usize {
 
 /// A pool of its own, or the process's.
 pub struct Threads {
-    pool: Option<rayon::ThreadPool>,
+    /// The threads asked for (None: the process's pool).
+    asked: Option<usize>,
+    /// A pool of that many threads, one for each process that runs on it: a child forked
+    /// from the process (Python's multiprocessing) starts one of its own, since its parent's
+    /// threads are not in it.
+    pool: PerProcess<Option<rayon::ThreadPool>>,
+}
+
+/// A pool of `n` threads.
+fn pool(n: usize) -> std::result::Result<rayon::ThreadPool, rayon::ThreadPoolBuildError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .thread_name(|k| format!("vibrobed-{k}"))
+        .build()
 }
 
 impl Threads {
@@ -26,22 +40,31 @@ impl Threads {
     /// for a count outside 1..=[`MOST_THREADS`] (`--threads`, `threads`).
     pub fn new(count: Option<usize>, what: &str) -> Result<Threads> {
         let Some(n) = count else {
-            return Ok(Threads { pool: None });
+            return Ok(Threads {
+                asked: None,
+                pool: PerProcess::new(),
+            });
         };
         if n == 0 || n > MOST_THREADS {
             bail!("{what} = {n}: give a whole number from 1 to {MOST_THREADS} (or leave it out for one thread per logical CPU)");
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .thread_name(|k| format!("vibrobed-{k}"))
-            .build()
-            .with_context(|| format!("{what} = {n}: cannot start {n} threads"))?;
-        Ok(Threads { pool: Some(pool) })
+        let made = pool(n).with_context(|| format!("{what} = {n}: cannot start {n} threads"))?;
+        Ok(Threads {
+            asked: Some(n),
+            pool: PerProcess::with(Some(made)),
+        })
+    }
+
+    /// This process's pool of the threads asked for (None: the process's pool was asked for,
+    /// or a forked child could start no threads: then the caller's thread runs).
+    fn own(&self) -> Option<&rayon::ThreadPool> {
+        let n = self.asked?;
+        self.pool.get(|| pool(n).ok()).as_ref()
     }
 
     /// Runs `f` on these threads.
     pub fn run<T: Send>(&self, f: impl FnOnce() -> T + Send) -> T {
-        match &self.pool {
+        match self.own() {
             Some(pool) => pool.install(f),
             None => f(),
         }
@@ -49,9 +72,64 @@ impl Threads {
 
     /// How many threads `run` gives the engine.
     pub fn count(&self) -> usize {
-        match &self.pool {
+        match self.own() {
             Some(pool) => pool.current_num_threads(),
             None => rayon::current_num_threads(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Threads;
+    use crate::cpu::workers::Workers;
+    use crate::host::cpu::NATIVE;
+    use crate::host::process::alone;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A pool of two threads made and used by a parent, then run on by a child forked from it
+    /// (a `Simulation(threads=2)` of Python's reached from a `ProcessPoolExecutor`'s worker):
+    /// the child's run starts threads of its own and finishes (a child that hangs is ended
+    /// by an alarm after 20 s, and the test fails).
+    #[test]
+    fn a_forked_child_runs_on_a_pool_its_parent_made() {
+        if !alone("host::threads::tests::a_forked_child_runs_on_a_pool_its_parent_made") {
+            return;
+        }
+        let threads = Threads::new(Some(2), "threads").unwrap();
+        let runs = || {
+            threads.run(|| {
+                let sum = AtomicUsize::new(0);
+                NATIVE.each(64, &|r| {
+                    sum.fetch_add(r, Ordering::AcqRel);
+                });
+                (sum.into_inner(), NATIVE.threads())
+            })
+        };
+        assert_eq!(runs(), (2016, 2));
+        // SAFETY: the child runs on the pool and exits without unwinding
+        match unsafe { libc::fork() } {
+            0 => {
+                unsafe { libc::alarm(20) };
+                let ok = runs() == (2016, 2) && threads.count() == 2;
+                unsafe { libc::_exit(if ok { 0 } else { 1 }) }
+            }
+            child => {
+                assert!(child > 0, "fork failed");
+                let mut status = 0;
+                unsafe { libc::waitpid(child, &mut status, 0) };
+                let signal = if libc::WIFSIGNALED(status) {
+                    libc::WTERMSIG(status)
+                } else {
+                    0
+                };
+                println!(
+                    "the child exited: {}, status {}, signal {signal}",
+                    libc::WIFEXITED(status),
+                    libc::WEXITSTATUS(status)
+                );
+                assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
+            }
         }
     }
 }

@@ -6,8 +6,9 @@
 //! one idle list, so that teams running at once (a sweep's members sharing the threads) each
 //! get their own.
 
+use crate::host::process::PerProcess;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
@@ -70,41 +71,15 @@ struct Helper {
     posted: Condvar,
 }
 
-/// The helpers between batches of the process that made the list.
-struct Idle {
-    pid: u32,
-    list: Mutex<Vec<Arc<Helper>>>,
-}
-
 /// The idle list, made by the first batch of each process. A child forked from this process
 /// (Python's multiprocessing) inherits the list but not its threads, and its lock held if
 /// another thread held it at the fork (that thread is not in the child, so the lock would
 /// stay held): the child makes a list of its own and never touches its parent's.
-static IDLE: AtomicPtr<Idle> = AtomicPtr::new(std::ptr::null_mut());
+static IDLE: PerProcess<Mutex<Vec<Arc<Helper>>>> = PerProcess::new();
 
 /// This process's idle list.
 fn idle() -> &'static Mutex<Vec<Arc<Helper>>> {
-    let pid = std::process::id();
-    loop {
-        let at = IDLE.load(Ordering::Acquire);
-        // SAFETY: a list once published is never freed (a parent's stays in its child, unused)
-        if let Some(list) = unsafe { at.as_ref() } {
-            if list.pid == pid {
-                return &list.list;
-            }
-        }
-        let list = Box::into_raw(Box::new(Idle {
-            pid,
-            list: Mutex::new(Vec::new()),
-        }));
-        match IDLE.compare_exchange(at, list, Ordering::AcqRel, Ordering::Acquire) {
-            // SAFETY: published, so never freed
-            Ok(_) => return unsafe { &(*list).list },
-            // another thread of this process published one first: take it
-            // SAFETY: `list` was never published
-            Err(_) => drop(unsafe { Box::from_raw(list) }),
-        }
-    }
+    IDLE.get(|| Mutex::new(Vec::new()))
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -202,10 +177,11 @@ pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce
 #[cfg(test)]
 mod tests {
     use super::scope;
+    use crate::host::process::alone;
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
 
-    /// The tests one at a time: the fork's child must not inherit a lock another test holds.
+    /// The tests one at a time (they share the idle list).
     static ONE: Mutex<()> = Mutex::new(());
 
     /// Every part runs once, at the same time as the lead (each part and the lead wait for
@@ -296,6 +272,11 @@ mod tests {
     /// process check the child hangs.
     #[test]
     fn a_forked_child_runs_its_batches_on_helpers_of_its_own() {
+        if !alone(
+            "host::team::helpers::tests::a_forked_child_runs_its_batches_on_helpers_of_its_own",
+        ) {
+            return;
+        }
         let _one = ONE.lock().unwrap_or_else(|e| e.into_inner());
         assert_eq!(scope(2, &|_| (), || 1), 1);
         forked_child_runs_a_batch(|| ());
@@ -308,6 +289,9 @@ mod tests {
     /// (and the test before this one still passes).
     #[test]
     fn a_child_forked_while_the_idle_list_is_locked_runs_its_batches() {
+        if !alone("host::team::helpers::tests::a_child_forked_while_the_idle_list_is_locked_runs_its_batches") {
+            return;
+        }
         let _one = ONE.lock().unwrap_or_else(|e| e.into_inner());
         assert_eq!(scope(2, &|_| (), || 1), 1);
         let held = super::lock(super::idle());
