@@ -222,6 +222,8 @@ fn run_writes_run_json_series_and_snapshots() {
         serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(json["backend"], "cpu");
     assert!(json["particle_steps_per_second"].as_f64().unwrap() > 0.0);
+    // which engine's results these are: the fingerprint of scripts/identity.md5
+    assert_eq!(json["vibrobed_results"], vibrobed::app::RESULTS);
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let header = series.lines().next().unwrap();
     assert_eq!(header, "t,base_z,kinetic_energy,bed_height,z_mean_glass,z_mean_bronze,segregation_index,base_force,tracer_x,tracer_z,pressure_under_bed,gas_residual");

@@ -3,6 +3,7 @@
 
 use super::{RunSummary, Stop};
 use crate::app::drive::{Bed, Now, Records};
+use crate::app::RESULTS;
 use crate::common::cadence::Cadence;
 use crate::common::gas::GasReading;
 use crate::common::model::Model;
@@ -268,6 +269,7 @@ pub(super) fn write_run_json(
     };
     let json = serde_json::json!({
         "vibrobed_version": env!("CARGO_PKG_VERSION"),
+        "vibrobed_results": RESULTS,
         "status": status,
         "backend": sim.engine.backend(),
         "device": sim.engine.device(),
@@ -332,6 +334,7 @@ pub(super) fn write_start_json(
     };
     let mut json = serde_json::json!({
         "vibrobed_version": env!("CARGO_PKG_VERSION"),
+        "vibrobed_results": RESULTS,
         "status": status,
         "backend": backend,
         "scenario": serde_json::to_value(&model.scenario)?,

@@ -8,6 +8,7 @@
 use super::files::{fnv1a, job_scenario, member_from_run, mismatch, scenario_hash};
 use super::{Member, MemberResult};
 use crate::app::run::{run, RunOptions};
+use crate::app::RESULTS;
 use crate::common::model::Model;
 use crate::common::scenario::Scenario;
 use crate::sim::backend::Backend;
@@ -15,16 +16,23 @@ use anyhow::Result;
 use std::path::{Path, PathBuf};
 
 /// The folder of `member` of the sweep over `base` in `cache`: `NAME-HASH`, the hash (16 hex
-/// digits) of the job scenario and of this engine's version.
+/// digits) of the job scenario, of this engine's version and of the fingerprint of its results
+/// ([`RESULTS`]).
 pub fn folder(cache: &Path, base: &Scenario, member: &Member) -> PathBuf {
     folder_of(cache, member, &job_scenario(base, member))
 }
 
 /// [`folder`] of the member's job scenario `job`.
 fn folder_of(cache: &Path, member: &Member, job: &Scenario) -> PathBuf {
-    // a new version runs every member again
-    let key = scenario_hash(job) ^ fnv1a(env!("CARGO_PKG_VERSION")).rotate_left(17);
+    let key = key(job, env!("CARGO_PKG_VERSION"), RESULTS);
     cache.join(format!("{}-{key:016x}", member.name()))
+}
+
+/// The cache's key for a job scenario run by an engine of `version` whose results have the
+/// fingerprint `results`: a new version runs every member again, and so does an engine whose
+/// results differ under the same version (a member the cache kept would be another engine's).
+fn key(job: &Scenario, version: &str, results: &str) -> u64 {
+    scenario_hash(job) ^ fnv1a(version).rotate_left(17) ^ fnv1a(results).rotate_left(41)
 }
 
 /// The member's result from its folder `dir` in the cache (its job's model `model`), when
@@ -78,4 +86,46 @@ pub fn run_member_cached(
         }
     };
     Ok((result, Some(why)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::key;
+    use crate::app::RESULTS;
+    use crate::common::scenario::Scenario;
+
+    /// The key follows the job, the version and the results' fingerprint, each on its own.
+    /// Mutation-checked: the fingerprint left out of the key fails.
+    #[test]
+    fn an_engine_whose_results_differ_has_other_cache_folders() {
+        let job = Scenario::from_toml(include_str!("../../../scenarios/mixture-a.toml")).unwrap();
+        let mut other = job.clone();
+        other.seed += 1;
+        let here = key(&job, "0.1.0", RESULTS);
+        println!("key {here:016x} for results {}", RESULTS);
+        assert_eq!(here, key(&job, "0.1.0", RESULTS));
+        assert_ne!(here, key(&other, "0.1.0", RESULTS), "another seed");
+        assert_ne!(here, key(&job, "0.1.1", RESULTS), "another version");
+        assert_ne!(
+            here,
+            key(&job, "0.1.0", "0123456789abcdef"),
+            "other results"
+        );
+    }
+
+    /// The fingerprint is scripts/identity.md5's as it stands (the build script follows the
+    /// file). Mutation-checked: a build script that hashes a constant fails.
+    #[test]
+    fn the_results_fingerprint_is_the_identity_files() {
+        let file = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/identity.md5"))
+            .expect("scripts/identity.md5");
+        let h = file.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        });
+        println!(
+            "scripts/identity.md5: {} bytes, fingerprint {h:016x}",
+            file.len()
+        );
+        assert_eq!(RESULTS, format!("{h:016x}"));
+    }
 }
