@@ -263,3 +263,37 @@ def test_runs_here_go_side_by_side_as_a_sweeps_members(scratch, monkeypatch):
                         assert p.read_bytes() == (pb / p.name).read_bytes()
                 else:
                     assert pa.read_bytes() == pb.read_bytes()
+
+
+def bed_of(n):
+    """Mixture A in vacuum with `n` particles, the cell widened to keep the bed's depth."""
+    s = vibrobed.Scenario.load(ROOT / "scenarios" / "mixture-a-vacuum.toml")
+    width = s.container.width
+    return s.set("particles.count", n).set("container.width", width * n / 1000)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork on this platform")
+def test_a_forked_worker_runs_its_beds_on_threads_of_its_own():
+    """A worker forked from a process that has run simulations (a ProcessPoolExecutor's on
+    Linux) has the parent's pools but not their threads: its beds run on threads of its own.
+    A bed of 2048 particles or more, whose passes go to the process's pool, and any bed of a
+    Simulation(threads=2) its parent made, waited for ever in the child before (the child is
+    ended by an alarm after 60 s, and the test fails). Mutation-checked: with the per-process
+    check taken out of src/host/process.rs the child is ended by its alarm."""
+    large = bed_of(2200)
+    vibrobed.Simulation(large, backend="cpu").advance(2e-4)
+    made = vibrobed.Simulation(bed_of(200), backend="cpu", threads=2)
+    made.advance(2e-4)
+    pid = os.fork()
+    if pid == 0:
+        code = 1
+        try:
+            signal.alarm(60)
+            vibrobed.Simulation(large, backend="cpu").advance(2e-4)
+            made.advance(2e-4)
+            code = 0
+        finally:
+            os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    print(f"the child's wait status {status}: exit {os.waitstatus_to_exitcode(status)}")
+    assert os.waitstatus_to_exitcode(status) == 0
