@@ -922,3 +922,20 @@ fn render_on_the_gpu_without_an_adapter_fails_and_auto_draws_on_the_cpu() {
     assert_eq!(code, Some(0), "{err}");
     assert!(dir.join("animation.gif").is_file());
 }
+
+/// `--version` names the fingerprint of the engine's results beside the version (what
+/// run.json records as vibrobed_results), so that a user can say which engine a figure is from.
+#[test]
+fn version_names_the_results_fingerprint() {
+    let (code, stdout, err) = vibrobed(&["--version"]);
+    assert_eq!(code, 0, "{err}");
+    println!("{}", stdout.trim());
+    assert_eq!(
+        stdout.trim(),
+        format!(
+            "vibrobed {} (results {})",
+            env!("CARGO_PKG_VERSION"),
+            vibrobed::app::RESULTS
+        )
+    );
+}

@@ -57,7 +57,7 @@ pub mod sweep;
 #[derive(Parser)]
 #[command(
     name = "vibrobed",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (results ", env!("VIBROBED_RESULTS"), ")"),
     after_help = "Examples:\n  vibrobed check scenarios/mixture-a.toml\n  vibrobed run scenarios/mixture-a.toml --out runs/mixture-a --duration 0.2\n  vibrobed run scenarios/mixture-a.toml --out runs/long --duration 10 --checkpoint-every 1\n  vibrobed resume runs/long\n  vibrobed sweep scenarios/mixture-a.toml --frequency 20:40:10 --gamma 2:4:1 --replicas 2 --duration 1\n  vibrobed adapters\n  vibrobed bench --backend cpu"
 )]
 pub struct Cli {
