@@ -293,3 +293,46 @@ fn a_resume_that_would_end_before_the_records_is_refused_and_changes_nothing() {
     );
     assert!((j["simulated_seconds"].as_f64().unwrap() - 0.12).abs() < 1e-5);
 }
+
+/// A checkpoint names the fingerprint of the results of the engine that wrote it. A resume by
+/// an engine whose results differ (the fingerprint rewritten here, as a build that changed a
+/// result would have it) goes on with a note naming both; a resume by the same engine says
+/// nothing of it. Mutation-checked: the note compared with the wrong fingerprint fails.
+#[test]
+fn a_checkpoint_of_an_engine_whose_results_differ_is_resumed_with_a_note() {
+    let ours = vibrobed::app::RESULTS;
+    let other = "0123456789abcdef";
+    let mut notes = Vec::new();
+    for (name, theirs) in [("same-engine", ours), ("other-engine", other)] {
+        let dir = scratch(name);
+        short_run(&dir, 0.02, Some(0.01), &[]);
+        let path = dir.join("checkpoint.bin");
+        let bytes = std::fs::read(&path).unwrap();
+        let run = Checkpoint::run_point(&bytes).unwrap();
+        assert_eq!(
+            run.results.as_deref(),
+            Some(ours),
+            "the checkpoint's fingerprint"
+        );
+        let model = vibrobed::common::model::Model::new(&run.scenario);
+        let mut ck = Checkpoint::from_bytes(&bytes, &model).unwrap();
+        ck.run.results = Some(theirs.to_string());
+        ck.write(&path).unwrap();
+        let (code, err) = bounded(&["resume", &s(&dir), "--threads", "1"]);
+        println!(
+            "resume of a checkpoint of results {theirs}: exit {code}: {}",
+            err.trim()
+        );
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(json(&dir.join("run.json"))["status"], "finished");
+        notes.push(err.contains("another engine's"));
+        if theirs == other {
+            assert!(err.contains(other) && err.contains(ours), "{err}");
+        }
+    }
+    assert_eq!(
+        notes,
+        [false, true],
+        "a note only for the other engine's checkpoint"
+    );
+}

@@ -64,6 +64,10 @@ pub struct RunPoint {
     /// The base's earlier motions (a resume changed the vibration; [`Model::earlier`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub earlier: Vec<Motion>,
+    /// The fingerprint of the results of the engine that wrote the checkpoint (the app's
+    /// `RESULTS`: run.json's `vibrobed_results`); None in a checkpoint from before it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub results: Option<String>,
 }
 
 /// A checkpoint: the run's place and the engine's buffers.
@@ -398,6 +402,7 @@ mod tests {
                 checkpoint_every: None,
                 settling: None,
                 earlier: Vec::new(),
+                results: None,
             },
             state,
         };

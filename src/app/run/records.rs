@@ -227,6 +227,7 @@ impl Records for Files {
                 checkpoint_every: self.checkpoint_every,
                 settling: drive.settling.clone(),
                 earlier: sim.model.earlier.clone(),
+                results: Some(RESULTS.to_string()),
             },
             state: sim.engine.state(),
         };

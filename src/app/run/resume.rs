@@ -1,6 +1,7 @@
 //! `vibrobed resume`: a run going on from its checkpoint.
 
 use super::*;
+use crate::app::RESULTS;
 
 /// `vibrobed resume`: goes on from `RUN_DIR/checkpoint.bin`. `opts.duration` may lengthen the
 /// run; `opts.backend` auto takes the checkpoint's backend; `opts.checkpoint_every` None keeps
@@ -50,6 +51,13 @@ fn resume_here(dir: &Path, opts: &RunOptions, sets: &[String]) -> Result<RunSumm
             run.device,
             sim.engine.backend(),
             sim.engine.device()
+        );
+    }
+    if let Some(theirs) = run.results.as_deref().filter(|&r| r != RESULTS) {
+        eprintln!(
+            "note: the checkpoint was written by an engine whose results differ from this one's \
+             (results {theirs}; this vibrobed's are {RESULTS}): the run goes on, but what it \
+             records from here on is another engine's than what it recorded before"
         );
     }
     // a run stopped while settling has no series yet
