@@ -76,7 +76,7 @@ pub fn engine(model: &Model, particles: Vec<Particle>) -> CpuEngine {
 mod tests {
     use super::NATIVE;
     use crate::cpu::workers::Workers;
-    use crate::host::process::alone;
+    use crate::host::process::{alone, forked_child_succeeds};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// The sum of 0..64 over `NATIVE.each`'s runs.
@@ -98,29 +98,6 @@ mod tests {
             return;
         }
         assert_eq!(sum_of_runs(), 2016);
-        // SAFETY: the child runs a pass and exits without unwinding
-        match unsafe { libc::fork() } {
-            0 => {
-                unsafe { libc::alarm(20) };
-                let ok = sum_of_runs() == 2016 && NATIVE.threads() >= 1;
-                unsafe { libc::_exit(if ok { 0 } else { 1 }) }
-            }
-            child => {
-                assert!(child > 0, "fork failed");
-                let mut status = 0;
-                unsafe { libc::waitpid(child, &mut status, 0) };
-                let signal = if libc::WIFSIGNALED(status) {
-                    libc::WTERMSIG(status)
-                } else {
-                    0
-                };
-                println!(
-                    "the child exited: {}, status {}, signal {signal}",
-                    libc::WIFEXITED(status),
-                    libc::WEXITSTATUS(status)
-                );
-                assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
-            }
-        }
+        forked_child_succeeds(|| sum_of_runs() == 2016 && NATIVE.threads() >= 1, || ());
     }
 }

@@ -89,6 +89,39 @@ impl<T> Drop for PerProcess<T> {
     }
 }
 
+/// Forks: the child runs `child` under an alarm of 20 s and exits with status 0 when it
+/// returns true, 1 when false (a child that hangs is ended by the alarm); the parent runs
+/// `after_fork`, then waits for the child, says how it ended and checks that it exited with 0.
+/// `child` must not unwind: the child exits without returning to the test harness.
+#[cfg(test)]
+pub fn forked_child_succeeds(child: impl FnOnce() -> bool, after_fork: impl FnOnce()) {
+    // SAFETY: the child runs `child` and exits without unwinding
+    match unsafe { libc::fork() } {
+        0 => {
+            unsafe { libc::alarm(20) };
+            let ok = child();
+            unsafe { libc::_exit(if ok { 0 } else { 1 }) }
+        }
+        pid => {
+            after_fork();
+            assert!(pid > 0, "fork failed");
+            let mut status = 0;
+            unsafe { libc::waitpid(pid, &mut status, 0) };
+            let signal = if libc::WIFSIGNALED(status) {
+                libc::WTERMSIG(status)
+            } else {
+                0
+            };
+            println!(
+                "the child exited: {}, status {}, signal {signal}",
+                libc::WIFEXITED(status),
+                libc::WEXITSTATUS(status)
+            );
+            assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
+        }
+    }
+}
+
 /// Whether this process is the one test `name` (its path in the crate, as `cargo test` lists
 /// it) runs in alone. Called first in a test that forks: where other tests run beside it, it
 /// runs the test again in a process of its own (this test binary, the test alone) and checks

@@ -84,7 +84,7 @@ mod tests {
     use super::Threads;
     use crate::cpu::workers::Workers;
     use crate::host::cpu::NATIVE;
-    use crate::host::process::alone;
+    use crate::host::process::{alone, forked_child_succeeds};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// A pool of two threads made and used by a parent, then run on by a child forked from it
@@ -107,29 +107,6 @@ mod tests {
             })
         };
         assert_eq!(runs(), (2016, 2));
-        // SAFETY: the child runs on the pool and exits without unwinding
-        match unsafe { libc::fork() } {
-            0 => {
-                unsafe { libc::alarm(20) };
-                let ok = runs() == (2016, 2) && threads.count() == 2;
-                unsafe { libc::_exit(if ok { 0 } else { 1 }) }
-            }
-            child => {
-                assert!(child > 0, "fork failed");
-                let mut status = 0;
-                unsafe { libc::waitpid(child, &mut status, 0) };
-                let signal = if libc::WIFSIGNALED(status) {
-                    libc::WTERMSIG(status)
-                } else {
-                    0
-                };
-                println!(
-                    "the child exited: {}, status {}, signal {signal}",
-                    libc::WIFEXITED(status),
-                    libc::WEXITSTATUS(status)
-                );
-                assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
-            }
-        }
+        forked_child_succeeds(|| runs() == (2016, 2) && threads.count() == 2, || ());
     }
 }

@@ -90,7 +90,7 @@ pub fn run_member_cached(
 
 #[cfg(test)]
 mod tests {
-    use super::key;
+    use super::{fnv1a, key};
     use crate::app::RESULTS;
     use crate::common::scenario::Scenario;
 
@@ -117,11 +117,10 @@ mod tests {
     /// file). Mutation-checked: a build script that hashes a constant fails.
     #[test]
     fn the_results_fingerprint_is_the_identity_files() {
-        let file = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/identity.md5"))
-            .expect("scripts/identity.md5");
-        let h = file.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-        });
+        let file =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/identity.md5"))
+                .expect("scripts/identity.md5");
+        let h = fnv1a(&file);
         println!(
             "scripts/identity.md5: {} bytes, fingerprint {h:016x}",
             file.len()

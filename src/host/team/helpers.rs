@@ -177,7 +177,7 @@ pub fn scope<R>(helpers: usize, part: &(dyn Fn(usize) + Sync), lead: impl FnOnce
 #[cfg(test)]
 mod tests {
     use super::scope;
-    use crate::host::process::alone;
+    use crate::host::process::{alone, forked_child_succeeds};
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
 
@@ -298,37 +298,16 @@ mod tests {
         forked_child_runs_a_batch(|| drop(held));
     }
 
-    /// Forks: the child runs a batch of two helpers and exits (status 0 when it ran); the
-    /// parent runs `after_fork`, then waits for the child and checks that it exited with 0.
+    /// Forks: the child runs a batch of two helpers (status 0 when it ran); the parent runs
+    /// `after_fork`, then waits for the child and checks that it exited with 0.
     fn forked_child_runs_a_batch(after_fork: impl FnOnce()) {
-        // SAFETY: the child calls only this module's code and exits without unwinding
-        match unsafe { libc::fork() } {
-            0 => {
-                unsafe { libc::alarm(20) };
-                let ran = AtomicUsize::new(0);
-                let part = |_| {
-                    ran.fetch_add(1, Ordering::AcqRel);
-                };
-                let ok = scope(2, &part, || 2) == 2 && ran.load(Ordering::Acquire) == 2;
-                unsafe { libc::_exit(if ok { 0 } else { 1 }) }
-            }
-            child => {
-                after_fork();
-                assert!(child > 0, "fork failed");
-                let mut status = 0;
-                unsafe { libc::waitpid(child, &mut status, 0) };
-                println!(
-                    "the child exited: {}, status {}, signal {}",
-                    libc::WIFEXITED(status),
-                    libc::WEXITSTATUS(status),
-                    if libc::WIFSIGNALED(status) {
-                        libc::WTERMSIG(status)
-                    } else {
-                        0
-                    }
-                );
-                assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
-            }
-        }
+        let batch = || {
+            let ran = AtomicUsize::new(0);
+            let part = |_| {
+                ran.fetch_add(1, Ordering::AcqRel);
+            };
+            scope(2, &part, || 2) == 2 && ran.load(Ordering::Acquire) == 2
+        };
+        forked_child_succeeds(batch, after_fork);
     }
 }
