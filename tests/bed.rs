@@ -299,6 +299,55 @@ fn batches_alternating_between_the_team_and_the_step_give_the_same_bytes() {
     );
 }
 
+/// The team cuts its pairs and particles by each thread's share of the work, and moves the
+/// shares batch by batch toward its threads' measured speeds (src/host/team/ranges.rs): any
+/// shares give the bytes of the serial step. Team batches with skewed shares set before each
+/// (on 2 and 3 threads, a thread down to a tenth of the work), past list rebuilds and gas
+/// updates, against the serial step. Mutation-checked: with each thread's pair cut ending one
+/// pair short, the particle states differ.
+#[test]
+fn team_batches_with_uneven_shares_give_the_bytes_of_the_serial_step() {
+    let run = |shares: &[&[f64]]| {
+        mixture_a_on(shares[0].len(), |model| {
+            let frames = Simulation::cpu(model.clone(), vec![], &NATIVE);
+            let mut state =
+                vibrobed::cpu::engine::CpuEngine::new(&model, packed_fill(&model), &NATIVE).state;
+            let mut step = 0u64;
+            for (k, len) in [64u64, 101, 80, 37, 90, 128].into_iter().enumerate() {
+                let batch: Vec<_> = (step..step + len).map(|s| frames.frame_at(s)).collect();
+                let threads = shares[0].len();
+                if threads > 1 {
+                    state.team_shares = shares[k % shares.len()].to_vec();
+                    assert!(vibrobed::host::team::advance(&mut state, &batch, threads).is_none());
+                    println!(
+                        "{threads} threads, batch {k} on shares {:?}: the next {:?}",
+                        shares[k % shares.len()],
+                        state.team_shares
+                    );
+                } else {
+                    for f in &batch {
+                        state.frame = *f;
+                        state.step();
+                    }
+                }
+                step += len;
+            }
+            assert!(state.failure().is_none());
+            (
+                bytes(&state.particles),
+                bytemuck::cast_slice::<Slot, u8>(&state.slots).to_vec(),
+            )
+        })
+    };
+    let serial = run(&[&[1.0]]);
+    let two = run(&[&[0.1, 0.9], &[0.8, 0.2], &[0.35, 0.65]]);
+    let three = run(&[&[0.1, 0.3, 0.6], &[0.6, 0.1, 0.3]]);
+    assert!(serial.0 == two.0, "particle states differ on 2 threads");
+    assert!(serial.1 == two.1, "history slots differ on 2 threads");
+    assert!(serial.0 == three.0, "particle states differ on 3 threads");
+    assert!(serial.1 == three.1, "history slots differ on 3 threads");
+}
+
 /// The engine's own batches on two threads, where a look at the other executor runs a
 /// batch's first steps and the choice the rest (cpu/adapt.rs, engine.rs), give the bytes of
 /// one thread.

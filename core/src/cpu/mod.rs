@@ -115,6 +115,10 @@ pub struct CpuState {
     pub pairs: pairs::Pairs,
     /// The host's threads and clock ([`Alone`] unless the engine was lent some).
     pub workers: &'static dyn Workers,
+    /// Each thread's share of the work in the host's team's next batch (empty: even shares;
+    /// the team moves them toward its threads' measured speeds). Not part of the bed: any
+    /// shares give the same bytes.
+    pub team_shares: Vec<f64>,
 }
 
 impl CpuState {
@@ -144,6 +148,7 @@ impl CpuState {
             profile: None,
             pairs: pairs::Pairs::default(),
             workers: &Alone,
+            team_shares: Vec::new(),
             particles,
         }
     }

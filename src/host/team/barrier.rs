@@ -60,8 +60,9 @@ impl SpinBarrier {
         }
     }
 
-    /// Waits until all `n` threads have arrived.
-    pub fn wait(&self) {
+    /// Waits until all `n` threads have arrived. Returns the seconds this thread waited
+    /// (0 for the last to arrive, which reads no clock).
+    pub fn wait(&self) -> f64 {
         self.check_poison();
         let generation = self.generation.load(Ordering::Acquire);
         if self.waiting.fetch_add(1, Ordering::AcqRel) + 1 == self.n {
@@ -73,14 +74,14 @@ impl SpinBarrier {
                 let _held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
                 self.wake.notify_all();
             }
-            return;
+            return 0.0;
         }
         let passed = || self.generation.load(Ordering::Acquire) != generation;
         let start = Instant::now();
         'spin: loop {
             for _ in 0..SPINS_PER_LOOK {
                 if passed() {
-                    return;
+                    return start.elapsed().as_secs_f64();
                 }
                 std::hint::spin_loop();
             }
@@ -91,7 +92,7 @@ impl SpinBarrier {
         }
         for _ in 0..YIELDS {
             if passed() {
-                return;
+                return start.elapsed().as_secs_f64();
             }
             self.check_poison();
             std::thread::yield_now();
@@ -110,16 +111,19 @@ impl SpinBarrier {
         if self.generation.load(Ordering::SeqCst) == generation {
             self.check_poison();
         }
+        start.elapsed().as_secs_f64()
     }
 
     /// [`SpinBarrier::wait`], adding the seconds waited to `waited` when there is one (the
-    /// profile's clock).
-    pub fn wait_timed(&self, waited: Option<&mut f64>) {
+    /// profile's clock, read on both sides of the wait). Returns the seconds waited.
+    pub fn wait_timed(&self, waited: Option<&mut f64>) -> f64 {
         match waited {
             Some(w) => {
                 let t0 = std::time::Instant::now();
                 self.wait();
-                *w += t0.elapsed().as_secs_f64();
+                let s = t0.elapsed().as_secs_f64();
+                *w += s;
+                s
             }
             None => self.wait(),
         }

@@ -47,7 +47,7 @@ mod ranges;
 
 use barrier::SpinBarrier;
 
-use ranges::{balanced, split, sum_shares};
+use ranges::{balanced, cut, even, rebalance, split, sum_shares};
 
 /// Runs one step per frame on `threads` threads. Returns the index of the step after which a
 /// list or the slots overflowed, if one did.
@@ -64,12 +64,18 @@ pub fn advance(state: &mut CpuState, frames: &[BaseFrame], threads: usize) -> Op
         private: (0..threads).map(|_| vec![0; WORDS * gas_cells]).collect(),
     };
     scratch.reads.resize(n, [0.0; 5]);
-    let (((done, failed, prof, lead_waits), other_waits), cut_short, gas_seconds) = {
-        let team = Team::new(state, &mut scratch, threads);
+    let shares = if state.team_shares.len() == threads {
+        state.team_shares.clone()
+    } else {
+        even(threads)
+    };
+    let (((done, failed, prof, lead_waits, _), other_waits, busy), cut_short, gas_seconds) = {
+        let team = Team::new(state, &mut scratch, &shares);
         let outcome = team.run(frames);
         let gas_seconds = team.gas_seconds.into_inner().unwrap();
         (outcome, team.cut_short.into_inner(), gas_seconds)
     };
+    state.team_shares = rebalance(&shares, &busy, done);
     state.pairs.cut_short = cut_short;
     if let (Some(total), Some(mut p)) = (state.profile.as_mut(), prof) {
         p.lead_waits = lead_waits.unwrap_or_default();
@@ -109,18 +115,22 @@ struct Scratch {
 }
 
 /// What a thread of the team returns: the steps done, the step that overflowed, the lead's
-/// profile and, when profiling, the thread's waits at each pass's barriers.
+/// profile, when profiling the thread's waits at each pass's barriers, and the seconds it was
+/// busy (the batch less its waits).
 type Outcome = (
     usize,
     Option<usize>,
     Option<Profile>,
     Option<[f64; PLAN.len()]>,
+    f64,
 );
 
 /// A bed's buffers as the threads of the team share them for a batch of steps, and the
 /// barrier between the passes.
 struct Team<'a> {
     threads: usize,
+    /// Each thread's share of the work this batch (of the pairs, and of the particles' lists).
+    shares: Vec<f64>,
     /// Each thread's particles.
     ranges: Vec<Range<usize>>,
     p: Params,
@@ -173,6 +183,8 @@ struct Member {
     waited: f64,
     /// When the current gas update began.
     t_gas: Instant,
+    /// Seconds waited at the barriers in the batch.
+    waited_all: f64,
 }
 
 impl Member {
@@ -185,6 +197,7 @@ impl Member {
             waits: profiling.then_some([0.0; PLAN.len()]),
             waited: 0.0,
             t_gas: Instant::now(),
+            waited_all: 0.0,
         }
     }
 
@@ -203,12 +216,14 @@ impl Member {
 }
 
 impl<'a> Team<'a> {
-    fn new(state: &'a mut CpuState, scratch: &'a mut Scratch, threads: usize) -> Team<'a> {
+    fn new(state: &'a mut CpuState, scratch: &'a mut Scratch, shares: &[f64]) -> Team<'a> {
+        let threads = shares.len();
         let has_gas = state.gas.is_some();
         let gas_every = state.gas.as_ref().map_or(1, |g| g.g.every);
         Team {
             threads,
-            ranges: balanced(&state.neighbour_count, threads),
+            shares: shares.to_vec(),
+            ranges: balanced(&state.neighbour_count, shares),
             p: state.params,
             wall_boxes: wall_boxes(&state.walls),
             walls: &state.walls,
@@ -247,8 +262,9 @@ impl<'a> Team<'a> {
     }
 
     /// The batch on the team: the helpers on the threads kept for them ([`helpers`]), the
-    /// lead on this one. Returns the lead's outcome and the helpers' waits, summed.
-    fn run(&self, frames: &[BaseFrame]) -> (Outcome, [f64; PLAN.len()]) {
+    /// lead on this one. Returns the lead's outcome, the helpers' waits summed, and every
+    /// thread's busy seconds.
+    fn run(&self, frames: &[BaseFrame]) -> (Outcome, [f64; PLAN.len()], Vec<f64>) {
         let outcomes: Vec<Mutex<Option<Outcome>>> =
             (0..self.threads).map(|_| Mutex::new(None)).collect();
         // a member that panics poisons the barrier, so that the others panic out of their
@@ -266,19 +282,23 @@ impl<'a> Team<'a> {
         };
         let lead = helpers::scope(self.threads - 1, &part, || member(0));
         let mut others = [0.0f64; PLAN.len()];
+        let mut busy = vec![lead.4];
         for o in &outcomes[1..] {
             let outcome = o.lock().unwrap_or_else(|e| e.into_inner()).take();
-            let (.., waits) = outcome.expect("a team thread returned its outcome");
+            let (.., waits, b) = outcome.expect("a team thread returned its outcome");
+            busy.push(b);
             for (sum, w) in others.iter_mut().zip(waits.unwrap_or_default()) {
                 *sum += w;
             }
         }
-        (lead, others)
+        (lead, others, busy)
     }
 
     /// Thread `t`'s steps, one per frame, until one overflows.
     fn member(&self, t: usize, frames: &[BaseFrame]) -> Outcome {
         let mut m = Member::new(t, self.ranges[t].clone(), self.profiling);
+        let start = Instant::now();
+        let busy = |m: &Member| start.elapsed().as_secs_f64() - m.waited_all;
         for (k, frame) in frames.iter().enumerate() {
             let step = Step {
                 rebuild: begin_step(&self.p, self.max_moved.load(Ordering::Relaxed)),
@@ -295,15 +315,19 @@ impl<'a> Team<'a> {
                 p.steps += 1;
             }
             if failed {
-                return (k + 1, Some(k), m.prof, m.waits);
+                let b = busy(&m);
+                return (k + 1, Some(k), m.prof, m.waits, b);
             }
         }
-        (frames.len(), None, m.prof, m.waits)
+        let b = busy(&m);
+        (frames.len(), None, m.prof, m.waits, b)
     }
 
-    /// Waits at the barrier, on the profile's clock when profiling.
+    /// Waits at the barrier, on the profile's clock when profiling, and adds the wait to the
+    /// thread's waits in the batch.
     fn wait(&self, m: &mut Member) {
-        self.barrier
+        m.waited_all += self
+            .barrier
             .wait_timed(self.profiling.then_some(&mut m.waited));
     }
 
@@ -419,8 +443,8 @@ impl<'a> Team<'a> {
         }
     }
 
-    /// The contact pass: each pair once, from its lower id (the pairs cut evenly over the
-    /// threads), then each particle gathers its pairs. The gathers join the tail (the
+    /// The contact pass: each pair once, from its lower id (the pairs cut by the threads'
+    /// shares), then each particle gathers its pairs. The gathers join the tail (the
     /// integration) unless a list was cut short: then a gather reads its partner's position,
     /// and all gather here, before a barrier.
     ///
@@ -429,7 +453,7 @@ impl<'a> Team<'a> {
     unsafe fn contacts(&self, m: &mut Member, k: usize, frame: &BaseFrame) {
         let inputs = self.contact_inputs(k, frame, self.particles.all());
         let pairs = &self.pairs.all()[0];
-        let share = split(pairs.ij.len(), self.threads, m.t);
+        let share = cut(pairs.ij.len(), &self.shares, m.t);
         pairs.compute(&self.p, inputs.particles, inputs.slots_in, share);
         self.wait(m);
         if self.cut_short.load(Ordering::Relaxed) {
