@@ -324,6 +324,14 @@ fn team_batches_with_uneven_shares_give_the_bytes_of_the_serial_step() {
                         shares[k % shares.len()],
                         state.team_shares
                     );
+                    // the batch leaves shares of its own for the next
+                    let next = &state.team_shares;
+                    assert_eq!(next.len(), threads);
+                    assert!((next.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+                    assert!(next.iter().all(|&w| w > 0.0));
+                    if len >= 64 {
+                        assert!(next[..] != shares[k % shares.len()][..]);
+                    }
                 } else {
                     for f in &batch {
                         state.frame = *f;

@@ -117,7 +117,7 @@ pub struct CpuState {
     pub workers: &'static dyn Workers,
     /// Each thread's share of the work in the host's team's next batch (empty: even shares;
     /// the team moves them toward its threads' measured speeds). Not part of the bed: any
-    /// shares give the same bytes.
+    /// shares give the same bytes, and a copy of the state or a checkpoint starts even.
     pub team_shares: Vec<f64>,
 }
 

@@ -97,7 +97,7 @@ impl Team<'_> {
         self.wait(m);
         if let Some(g) = self.gas.read().unwrap().as_ref() {
             let share = split(cells, self.threads, m.t);
-            sum_shares(&self.private, at * cells, words, share, dest(g));
+            sum_private(&self.private, at * cells, words, share, dest(g));
         }
         self.wait(m);
     }

@@ -47,28 +47,14 @@ mod ranges;
 
 use barrier::SpinBarrier;
 
-use ranges::{balanced, cut, even, rebalance, split, sum_shares};
+use ranges::{balanced, cut, rebalance, split, sum_private, usable};
 
 /// Runs one step per frame on `threads` threads. Returns the index of the step after which a
 /// list or the slots overflowed, if one did.
 pub fn advance(state: &mut CpuState, frames: &[BaseFrame], threads: usize) -> Option<usize> {
-    let n = state.particles.len();
     state.refresh_pairs();
-    let gas_cells = state.gas.as_ref().map_or(0, |g| g.g.n_cells());
-    let mut scratch = Scratch {
-        upper: vec![0; n],
-        fill_to: [Fill::default()],
-        reads: (state.gas.as_mut())
-            .map(|g| std::mem::take(&mut g.at_particles))
-            .unwrap_or_default(),
-        private: (0..threads).map(|_| vec![0; WORDS * gas_cells]).collect(),
-    };
-    scratch.reads.resize(n, [0.0; 5]);
-    let shares = if state.team_shares.len() == threads {
-        state.team_shares.clone()
-    } else {
-        even(threads)
-    };
+    let mut scratch = Scratch::new(state, threads);
+    let shares = usable(&state.team_shares, threads);
     let (((done, failed, prof, lead_waits, _), other_waits, busy), cut_short, gas_seconds) = {
         let team = Team::new(state, &mut scratch, &shares);
         let outcome = team.run(frames);
@@ -112,6 +98,25 @@ struct Scratch {
     /// Each thread's own deposition accumulators ([`WORDS`] per gas cell: the volumes, then
     /// the drag), summed per cell afterwards.
     private: Vec<Vec<i32>>,
+}
+
+impl Scratch {
+    /// The team's buffers for `state` on `threads` threads; the particles' gas reads are
+    /// taken from the gas for the batch (and given back after it).
+    fn new(state: &mut CpuState, threads: usize) -> Scratch {
+        let n = state.particles.len();
+        let gas_cells = state.gas.as_ref().map_or(0, |g| g.g.n_cells());
+        let mut scratch = Scratch {
+            upper: vec![0; n],
+            fill_to: [Fill::default()],
+            reads: (state.gas.as_mut())
+                .map(|g| std::mem::take(&mut g.at_particles))
+                .unwrap_or_default(),
+            private: (0..threads).map(|_| vec![0; WORDS * gas_cells]).collect(),
+        };
+        scratch.reads.resize(n, [0.0; 5]);
+        scratch
+    }
 }
 
 /// What a thread of the team returns: the steps done, the step that overflowed, the lead's
@@ -421,6 +426,14 @@ impl<'a> Team<'a> {
         self.wait(m);
     }
 
+    /// Thread `t`'s pairs of the current lists, by its share.
+    ///
+    /// # Safety
+    /// No thread lays the pairs out until the next barrier.
+    unsafe fn pairs_of(&self, t: usize) -> Range<usize> {
+        cut(self.pairs.all()[0].ij.len(), &self.shares, t)
+    }
+
     /// What the contact law reads in step `k`, with `particles` (none for the tail's gathers).
     ///
     /// # Safety
@@ -453,8 +466,12 @@ impl<'a> Team<'a> {
     unsafe fn contacts(&self, m: &mut Member, k: usize, frame: &BaseFrame) {
         let inputs = self.contact_inputs(k, frame, self.particles.all());
         let pairs = &self.pairs.all()[0];
-        let share = cut(pairs.ij.len(), &self.shares, m.t);
-        pairs.compute(&self.p, inputs.particles, inputs.slots_in, share);
+        pairs.compute(
+            &self.p,
+            inputs.particles,
+            inputs.slots_in,
+            self.pairs_of(m.t),
+        );
         self.wait(m);
         if self.cut_short.load(Ordering::Relaxed) {
             let mine = m.mine.clone();
@@ -515,5 +532,63 @@ impl<'a> Team<'a> {
         // the count's, before it can set one), so the threads agree on whether to stop
         self.overflow[1].load(Ordering::Relaxed) > 0
             || self.list_overflow[1].load(Ordering::Relaxed) > 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Scratch, Team};
+    use crate::common::model::Model;
+    use crate::common::scenario::Scenario;
+    use crate::cpu::engine::CpuEngine;
+    use crate::cpu::workers::Alone;
+    use crate::sim::fill::fill;
+
+    /// The team cuts its particles by the shares it is given (by their lists' work) and the
+    /// pairs likewise; unusable shares (a NaN, a negative, another number of threads) give
+    /// even ones. (tests/bed.rs runs batches on shares.) Mutation-checked: a team that cuts
+    /// evenly whatever its shares fails.
+    #[test]
+    fn the_team_cuts_its_work_by_the_shares() {
+        let s =
+            Scenario::from_toml(include_str!("../../../scenarios/mixture-a-vacuum.toml")).unwrap();
+        let model = Model::new(&s);
+        let mut state = CpuEngine::new(&model, fill(&model).unwrap(), &Alone).state;
+        // the lists and pairs of a few steps
+        for _ in 0..5 {
+            state.step();
+        }
+        state.refresh_pairs();
+        let n = state.particles.len();
+        let work = |r: &std::ops::Range<usize>, counts: &[u32]| -> u64 {
+            counts[r.clone()].iter().map(|&c| 3 + c as u64).sum()
+        };
+        let counts = state.neighbour_count.clone();
+        let pairs = state.pairs.ij.len();
+        let total = work(&(0..n), &counts);
+        for shares in [vec![0.2, 0.8], vec![0.7, 0.1, 0.2]] {
+            let mut scratch = Scratch::new(&mut state, shares.len());
+            let team = Team::new(&mut state, &mut scratch, &shares);
+            // SAFETY: one thread
+            let cuts: Vec<_> = (0..shares.len())
+                .map(|t| unsafe { team.pairs_of(t) })
+                .collect();
+            let ranges = team.ranges.clone();
+            println!("shares {shares:?}: particles {ranges:?}, pairs {cuts:?} of {pairs}");
+            for (t, w) in shares.iter().enumerate() {
+                let f = work(&ranges[t], &counts) as f64 / total as f64;
+                assert!(
+                    (f - w).abs() < 0.01,
+                    "thread {t}: {f} of the particles' work"
+                );
+                let g = cuts[t].len() as f64 / pairs as f64;
+                assert!((g - w).abs() < 0.01, "thread {t}: {g} of the pairs");
+            }
+        }
+        for bad in [vec![0.5, f64::NAN], vec![1.3, -0.3], vec![1.0]] {
+            let shares = super::usable(&bad, 2);
+            println!("{bad:?} -> {shares:?}");
+            assert_eq!(shares, vec![0.5, 0.5]);
+        }
     }
 }

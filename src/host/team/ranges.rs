@@ -1,6 +1,7 @@
-//! How a pass splits among the team's threads: even shares, particle ranges and pairs by each
-//! thread's share of the work, the shares moved batch by batch toward each thread's measured
-//! speed, and the sum of the threads' private accumulators.
+//! How a pass splits among the team's threads: particle ranges and pairs by each thread's
+//! share of the work, the shares moved batch by batch toward the threads' measured speeds, even
+//! shares of the grid's cells (the cell sort and the deposits' sums, whose cost follows the
+//! cells, not the particles), and the sum of the threads' private accumulators.
 
 use crate::cpu::shared::Shared;
 use std::ops::Range;
@@ -63,12 +64,25 @@ pub(super) fn even(threads: usize) -> Vec<f64> {
     vec![1.0 / threads as f64; threads]
 }
 
+/// `shares` for a batch on `threads` threads: as they are when there is one for each thread
+/// and each is finite and above 0 (scaled to sum to 1), else even. The cuts of shares that
+/// are not would overlap.
+pub(super) fn usable(shares: &[f64], threads: usize) -> Vec<f64> {
+    let fine = shares.len() == threads && shares.iter().all(|&w| w.is_finite() && w > 0.0);
+    if !fine {
+        return even(threads);
+    }
+    let sum: f64 = shares.iter().sum();
+    shares.iter().map(|w| w / sum).collect()
+}
+
 /// Batches shorter than this many steps leave the shares as they are (too short to say).
 const MIN_STEPS: usize = 64;
 /// How far the shares move toward those the last batch measured: half-way, so that one
 /// disturbed batch moves them by half its error.
 const GAIN: f64 = 0.5;
-/// The least share a thread keeps, as a fraction of an even share.
+/// The least share a thread keeps, as a fraction of an even share, before the shares are
+/// scaled to sum to 1 (so a share may end a little below it).
 const FLOOR: f64 = 0.2;
 
 /// The shares for the next batch, from this batch's `shares` and each thread's `busy`
@@ -80,7 +94,8 @@ const FLOOR: f64 = 0.2;
 /// 1.6–1.9 times the other's speed for half a second at a time, docs/performance-log.md), and
 /// an even split waits for the slower at every barrier. The lead's passes of its own (the
 /// scan, the pairs' layout, the gas grid) count in its busy time, so it is given less of the
-/// shared ones. Shares of the wrong length (another number of threads) start even.
+/// shared ones. Shares of the wrong length (another number of threads) start even (a
+/// safeguard: the team passes [`usable`] shares).
 pub(super) fn rebalance(shares: &[f64], busy: &[f64], steps: usize) -> Vec<f64> {
     let threads = busy.len();
     if shares.len() != threads {
@@ -109,7 +124,7 @@ pub(super) fn rebalance(shares: &[f64], busy: &[f64], steps: usize) -> Vec<f64> 
 ///
 /// # Safety
 /// No other thread touches these cells' words of any buffer meanwhile.
-pub(super) unsafe fn sum_shares(
+pub(super) unsafe fn sum_private(
     private: &[Shared<i32>],
     at: usize,
     words: usize,
@@ -161,8 +176,8 @@ mod tests {
             &rebalance(&[0.5, 0.5], &[0.01, 0.01, 0.01], 400),
             &even(3)
         ));
-        // a thread a thousand times as slow, batch after batch, keeps about the floor (a tenth
-        // of an even share before the shares are scaled to sum to 1)
+        // a thread a thousand times as slow, batch after batch, keeps about the floor (a fifth
+        // of an even share, a tenth of the work, before the shares are scaled to sum to 1)
         let mut floored = vec![0.5, 0.5];
         for _ in 0..40 {
             floored = rebalance(&floored, &[0.001, 1.0], 400);
