@@ -135,6 +135,60 @@ fn a_list_cut_short_is_computed_from_its_own_side() {
     );
 }
 
+/// With a list cut short the team gathers inside its contact pass and adds the gas force
+/// range by range (src/host/team/mod.rs): on uneven shares, a thread with a tenth of the
+/// work and with the air on, its steps give the serial step's bytes. Mutation-checked: the
+/// gathers of that branch skipping each range's last particle fail it.
+#[test]
+fn a_list_cut_short_on_the_team_with_uneven_shares_gives_the_serial_bytes() {
+    for (air, shares) in [(false, [0.1, 0.9]), (true, [0.75, 0.25])] {
+        let (model, mut state) = bed(false, air, 4000);
+        let i = (0..1000).find(|&i| state.neighbour_count[i] > 2).unwrap();
+        let j = state.neighbours[i * MAX_NEIGHBOURS] as usize;
+        let list = &mut state.neighbours[j * MAX_NEIGHBOURS..(j + 1) * MAX_NEIGHBOURS];
+        let m = state.neighbour_count[j] as usize;
+        let at = list[..m].iter().position(|&k| k as usize == i).unwrap();
+        list.copy_within(at + 1..m, at);
+        state.neighbour_count[j] -= 1;
+        state.pairs.fresh = false;
+        let mut team = state.duplicate();
+        // the step with the list cut short, then 29 more (past the next list build)
+        for (k, steps) in [(4000u64, 1u64), (4001, 29)] {
+            let frames: Vec<_> = (k..k + steps).map(|s| model.frame(s)).collect();
+            for f in &frames {
+                state.frame = *f;
+                state.step();
+            }
+            team.team_shares = shares.to_vec();
+            assert!(vibrobed::host::team::advance(&mut team, &frames, 2).is_none());
+            println!(
+                "air {air}, shares {shares:?}, steps {k} to {}: cut short: serial {}, team {}",
+                k + steps,
+                state.pairs.cut_short,
+                team.pairs.cut_short
+            );
+            if k == 4000 {
+                assert!(state.pairs.cut_short && team.pairs.cut_short);
+            }
+        }
+        assert_eq!(
+            bytemuck::cast_slice::<_, u8>(&state.particles),
+            bytemuck::cast_slice::<_, u8>(&team.particles),
+            "air {air}: particles"
+        );
+        assert_eq!(
+            bytemuck::cast_slice::<_, u8>(&state.forces),
+            bytemuck::cast_slice::<_, u8>(&team.forces),
+            "air {air}: forces"
+        );
+        assert_eq!(
+            bytemuck::cast_slice::<_, u8>(&state.slots),
+            bytemuck::cast_slice::<_, u8>(&team.slots),
+            "air {air}: slots"
+        );
+    }
+}
+
 #[test]
 fn the_fused_tail_gives_the_passes_one_after_another() {
     for air in [false, true] {
