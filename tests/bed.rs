@@ -317,11 +317,11 @@ fn team_batches_with_uneven_shares_give_the_bytes_of_the_serial_step() {
                 let batch: Vec<_> = (step..step + len).map(|s| frames.frame_at(s)).collect();
                 let threads = shares[0].len();
                 if threads > 1 {
-                    state.team_shares = shares[k % shares.len()].to_vec();
+                    let set = shares[k % shares.len()];
+                    state.team_shares = set.to_vec();
                     assert!(vibrobed::host::team::advance(&mut state, &batch, threads).is_none());
                     println!(
-                        "{threads} threads, batch {k} on shares {:?}: the next {:?}",
-                        shares[k % shares.len()],
+                        "{threads} threads, batch {k} on shares {set:?}: the next {:?}",
                         state.team_shares
                     );
                     // the batch leaves shares of its own for the next
@@ -330,7 +330,7 @@ fn team_batches_with_uneven_shares_give_the_bytes_of_the_serial_step() {
                     assert!((next.iter().sum::<f64>() - 1.0).abs() < 1e-12);
                     assert!(next.iter().all(|&w| w > 0.0));
                     if len >= 64 {
-                        assert!(next[..] != shares[k % shares.len()][..]);
+                        assert!(next[..] != set[..]);
                     }
                 } else {
                     for f in &batch {

@@ -107,11 +107,11 @@ fn each_pair_once_gives_the_per_side_contact_pass_bit_for_bit() {
     }
 }
 
-#[test]
-fn a_list_cut_short_is_computed_from_its_own_side() {
-    let (model, mut state) = bed(false, false, 4000);
-    // drop particle i from its first partner's list: the pair is then listed by i alone
-    let i = (0..1000).find(|&i| state.neighbour_count[i] > 2).unwrap();
+/// Drops a particle i from its first partner's list: the pair is then listed by i alone, and
+/// the pairs are built again at the next contact pass.
+fn cut_one_list_short(state: &mut CpuState) {
+    let n = state.particles.len();
+    let i = (0..n).find(|&i| state.neighbour_count[i] > 2).unwrap();
     let j = state.neighbours[i * MAX_NEIGHBOURS] as usize;
     let list = &mut state.neighbours[j * MAX_NEIGHBOURS..(j + 1) * MAX_NEIGHBOURS];
     let m = state.neighbour_count[j] as usize;
@@ -119,6 +119,12 @@ fn a_list_cut_short_is_computed_from_its_own_side() {
     list.copy_within(at + 1..m, at);
     state.neighbour_count[j] -= 1;
     state.pairs.fresh = false;
+}
+
+#[test]
+fn a_list_cut_short_is_computed_from_its_own_side() {
+    let (model, mut state) = bed(false, false, 4000);
+    cut_one_list_short(&mut state);
     same_contacts(&state, "settled, one list cut short");
     // the CPU's step takes the unfused way then, and still gives the passes' bytes
     let mut by_passes = state.duplicate();
@@ -143,14 +149,7 @@ fn a_list_cut_short_is_computed_from_its_own_side() {
 fn a_list_cut_short_on_the_team_with_uneven_shares_gives_the_serial_bytes() {
     for (air, shares) in [(false, [0.1, 0.9]), (true, [0.75, 0.25])] {
         let (model, mut state) = bed(false, air, 4000);
-        let i = (0..1000).find(|&i| state.neighbour_count[i] > 2).unwrap();
-        let j = state.neighbours[i * MAX_NEIGHBOURS] as usize;
-        let list = &mut state.neighbours[j * MAX_NEIGHBOURS..(j + 1) * MAX_NEIGHBOURS];
-        let m = state.neighbour_count[j] as usize;
-        let at = list[..m].iter().position(|&k| k as usize == i).unwrap();
-        list.copy_within(at + 1..m, at);
-        state.neighbour_count[j] -= 1;
-        state.pairs.fresh = false;
+        cut_one_list_short(&mut state);
         let mut team = state.duplicate();
         // the step with the list cut short, then 29 more (past the next list build)
         for (k, steps) in [(4000u64, 1u64), (4001, 29)] {
